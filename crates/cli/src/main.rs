@@ -1,0 +1,2 @@
+//! The cpgwalk binary.
+fn main() {}
