@@ -161,3 +161,14 @@ def test_settings_are_used():
     assert j1 == j2
     with pytest.raises(TypeError):
         m.rollout_costs(g, bogus=1)
+
+
+@pytest.mark.parametrize("idx", [0, 3, 11, 16])
+def test_rk4_converged(idx):
+    """RK4 at 1 ms agrees with RK4 at 0.1 ms (pulse edges still on steps)."""
+    g = GENOMES[idx].copy()
+    g[[3, 9]] = np.maximum(g[[3, 9]], 0.1)  # spec's accuracy claim is for tau_m >= 0.1
+    coarse = m.rollout_trace(g, duration=3.0)
+    fine = m.rollout_trace(g, duration=3.0, dt=1e-4)
+    for col in ("V2", "q2", "V3", "q3"):
+        assert np.abs(coarse[col] - fine[col][::10]).max() < 1e-7
