@@ -1,2 +1,17 @@
-//! Placeholder, filled by its issue.
 #![no_std]
+#![doc = include_str!("../README.md")]
+
+#[cfg(feature = "std")]
+extern crate std;
+
+mod error;
+mod leg;
+mod neuron;
+mod pulse;
+mod rk4;
+
+pub use error::{NeuronParam, ParamError};
+pub use leg::{HipKnee, LegCpg};
+pub use neuron::{NeuronState, RowatSelverston};
+pub use pulse::{PulseError, PulseTrain, whole_steps};
+pub use rk4::rk4_step;

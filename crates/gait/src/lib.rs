@@ -1,2 +1,33 @@
-//! Placeholder, filled by its issue.
 #![no_std]
+#![doc = include_str!("../README.md")]
+
+#[cfg(feature = "std")]
+extern crate std;
+
+mod costs;
+mod error;
+mod genome;
+mod rollout;
+mod search_box;
+mod settings;
+mod walker;
+
+#[cfg(feature = "std")]
+pub mod csv;
+#[cfg(feature = "std")]
+pub mod file;
+#[cfg(feature = "std")]
+mod trace;
+
+pub use costs::{CostAccumulator, Costs};
+pub use error::GaitError;
+pub use genome::{GENE_NAMES, Genome, Joint, JointGenes};
+pub use rollout::{SampleSink, Simulator};
+pub use search_box::{GeneRange, JointBox, SearchBox};
+pub use settings::Settings;
+#[cfg(feature = "std")]
+pub use trace::Trace;
+pub use walker::{Sample, Walker};
+
+pub use cpg::{HipKnee, NeuronState};
+pub use kinematics::{JointAngles, LegGeometry, Point};

@@ -1,2 +1,11 @@
-//! Placeholder, filled by its issue.
 #![no_std]
+#![doc = include_str!("../README.md")]
+
+#[cfg(feature = "std")]
+extern crate std;
+
+mod contact;
+mod geometry;
+
+pub use contact::{Contact, Leg, LegPose, Stance};
+pub use geometry::{GeometryError, JointAngles, LegGeometry, Point};

@@ -1,0 +1,231 @@
+//! The Rowat-Selverston neuron: a two-variable CPG cell.
+//!
+//! ```text
+//! tau_m dV/dt = -F(V, sigma_f) - q + I_inj
+//! tau_s dq/dt = -q + sigma_s V
+//! F(V, sigma_f) = V - A_f tanh(sigma_f V / A_f)
+//! ```
+//!
+//! `V` is the fast (membrane) variable and the cell's output; `q` the slow current.
+
+use crate::error::{NeuronParam, ParamError};
+use crate::rk4::rk4_step;
+
+/// The state of one neuron: membrane potential `v` (the output, used as a joint angle in
+/// radians) and slow current `q`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct NeuronState {
+    /// Membrane potential `V`.
+    pub v: f64,
+    /// Slow current `q`.
+    pub q: f64,
+}
+
+/// Validated parameters of a Rowat-Selverston neuron.
+///
+/// Build it with [`RowatSelverston::new`], which rejects parameters the dynamics cannot
+/// use (non-finite values, `tau_m <= 0`, `tau_s <= 0`, `A_f <= 0`).
+///
+/// ```
+/// use cpg::{NeuronState, RowatSelverston};
+/// // A_f, tau_s, tau_m, sigma_f, sigma_s: an endogenous oscillator.
+/// let cell = RowatSelverston::new(0.5, 1.0, 0.1, 2.0, 5.0)?;
+/// let mut state = NeuronState::default();
+/// for _ in 0..1000 {
+///     state = cell.step(state, 1.0, 1e-3); // 1 s of a constant 1.0 input
+/// }
+/// assert!(state.v.is_finite());
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+pub struct RowatSelverston {
+    a_f: f64,
+    tau_s: f64,
+    tau_m: f64,
+    sigma_f: f64,
+    sigma_s: f64,
+    // Precomputed reciprocals: the hot loop multiplies instead of dividing.
+    #[cfg_attr(feature = "serde", serde(skip))]
+    inv_a_f: f64,
+    #[cfg_attr(feature = "serde", serde(skip))]
+    inv_tau_m: f64,
+    #[cfg_attr(feature = "serde", serde(skip))]
+    inv_tau_s: f64,
+}
+
+impl RowatSelverston {
+    /// Validates and builds a neuron from `A_f`, `tau_s`, `tau_m`, `sigma_f`, `sigma_s`.
+    ///
+    /// # Errors
+    /// [`ParamError::NotFinite`] for NaN or infinite values; [`ParamError::NotPositive`] when
+    /// `A_f`, `tau_s` or `tau_m` is not strictly positive.
+    pub fn new(
+        a_f: f64,
+        tau_s: f64,
+        tau_m: f64,
+        sigma_f: f64,
+        sigma_s: f64,
+    ) -> Result<Self, ParamError> {
+        let all = [
+            (NeuronParam::AF, a_f),
+            (NeuronParam::TauS, tau_s),
+            (NeuronParam::TauM, tau_m),
+            (NeuronParam::SigmaF, sigma_f),
+            (NeuronParam::SigmaS, sigma_s),
+        ];
+        for (param, value) in all {
+            if !value.is_finite() {
+                return Err(ParamError::NotFinite { param, value });
+            }
+        }
+        for (param, value) in [
+            (NeuronParam::AF, a_f),
+            (NeuronParam::TauS, tau_s),
+            (NeuronParam::TauM, tau_m),
+        ] {
+            if value <= 0.0 {
+                return Err(ParamError::NotPositive { param, value });
+            }
+        }
+        Ok(Self {
+            a_f,
+            tau_s,
+            tau_m,
+            sigma_f,
+            sigma_s,
+            inv_a_f: 1.0 / a_f,
+            inv_tau_m: 1.0 / tau_m,
+            inv_tau_s: 1.0 / tau_s,
+        })
+    }
+
+    /// `A_f`.
+    pub fn a_f(&self) -> f64 {
+        self.a_f
+    }
+    /// `tau_s` (s).
+    pub fn tau_s(&self) -> f64 {
+        self.tau_s
+    }
+    /// `tau_m` (s).
+    pub fn tau_m(&self) -> f64 {
+        self.tau_m
+    }
+    /// `sigma_f`.
+    pub fn sigma_f(&self) -> f64 {
+        self.sigma_f
+    }
+    /// `sigma_s`.
+    pub fn sigma_s(&self) -> f64 {
+        self.sigma_s
+    }
+
+    /// The fast current `F(V, sigma_f) = V - A_f tanh(sigma_f V / A_f)`.
+    #[inline]
+    pub fn fast_current(&self, v: f64) -> f64 {
+        v - self.a_f * libm::tanh(self.sigma_f * v * self.inv_a_f)
+    }
+
+    /// The right-hand side `[dV/dt, dq/dt]` at `[V, q]` under the injected current `i_inj`.
+    #[inline]
+    pub fn derivative(&self, x: &[f64; 2], i_inj: f64) -> [f64; 2] {
+        let [v, q] = *x;
+        [
+            (-self.fast_current(v) - q + i_inj) * self.inv_tau_m,
+            (-q + self.sigma_s * v) * self.inv_tau_s,
+        ]
+    }
+
+    /// Advances `state` by one classic RK4 step of `dt` seconds, with `i_inj` held constant
+    /// over the step.
+    #[inline]
+    pub fn step(&self, state: NeuronState, i_inj: f64, dt: f64) -> NeuronState {
+        let [v, q] = rk4_step(
+            |_, x| self.derivative(x, i_inj),
+            0.0,
+            &[state.v, state.q],
+            dt,
+        );
+        NeuronState { v, q }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rejects_bad_parameters_with_the_field_named() {
+        let e = RowatSelverston::new(0.5, 1.0, 0.0, 1.0, 1.0).unwrap_err();
+        assert_eq!(
+            e,
+            ParamError::NotPositive {
+                param: NeuronParam::TauM,
+                value: 0.0
+            }
+        );
+        let e = RowatSelverston::new(f64::NAN, 1.0, 0.1, 1.0, 1.0).unwrap_err();
+        assert!(matches!(
+            e,
+            ParamError::NotFinite {
+                param: NeuronParam::AF,
+                ..
+            }
+        ));
+        let e = RowatSelverston::new(0.5, -1.0, 0.1, 1.0, 1.0).unwrap_err();
+        assert!(matches!(
+            e,
+            ParamError::NotPositive {
+                param: NeuronParam::TauS,
+                ..
+            }
+        ));
+        let e = RowatSelverston::new(0.0, 1.0, 0.1, 1.0, 1.0).unwrap_err();
+        assert!(matches!(
+            e,
+            ParamError::NotPositive {
+                param: NeuronParam::AF,
+                ..
+            }
+        ));
+        let e = RowatSelverston::new(0.5, 1.0, 0.1, f64::INFINITY, 1.0).unwrap_err();
+        assert!(matches!(
+            e,
+            ParamError::NotFinite {
+                param: NeuronParam::SigmaF,
+                ..
+            }
+        ));
+        let e = RowatSelverston::new(0.5, 1.0, 0.1, 1.0, f64::NEG_INFINITY).unwrap_err();
+        assert!(matches!(
+            e,
+            ParamError::NotFinite {
+                param: NeuronParam::SigmaS,
+                ..
+            }
+        ));
+    }
+
+    #[test]
+    fn rest_is_a_fixed_point_without_input() {
+        let cell = RowatSelverston::new(0.5, 1.0, 0.1, 2.0, 5.0).unwrap();
+        let s = cell.step(NeuronState::default(), 0.0, 1e-3);
+        assert_eq!(s, NeuronState::default());
+    }
+
+    #[test]
+    fn quiescent_cell_settles_at_the_closed_form_equilibrium() {
+        // With sigma_f = 0 the cell is linear: tau_m V' = -V - q + I, tau_s q' = -q + sigma_s V.
+        // Equilibrium: V* = I / (1 + sigma_s), q* = sigma_s V*.
+        let cell = RowatSelverston::new(0.5, 0.5, 0.1, 0.0, 3.0).unwrap();
+        let mut s = NeuronState::default();
+        for _ in 0..20_000 {
+            s = cell.step(s, 1.2, 1e-3);
+        }
+        let v_star = 1.2 / 4.0;
+        assert!((s.v - v_star).abs() < 1e-12, "{}", s.v);
+        assert!((s.q - 3.0 * v_star).abs() < 1e-12, "{}", s.q);
+    }
+}

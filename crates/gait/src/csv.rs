@@ -1,0 +1,77 @@
+//! The rollout as CSV: header `t,theta2,theta3,theta2_cmd,theta3_cmd,V2,q2,V3,q3,x_b,x_foot,
+//! y_foot,stance`, one row per sample `k = 0..N`, floats in the shortest form that parses back
+//! to the same bits, stance as 0/1.
+
+use std::io::{self, Write};
+
+use crate::rollout::SampleSink;
+use crate::walker::Sample;
+
+/// The CSV header line (without the newline).
+pub const HEADER: &str =
+    "t,theta2,theta3,theta2_cmd,theta3_cmd,V2,q2,V3,q3,x_b,x_foot,y_foot,stance";
+
+/// Writes one sample as a CSV row (with its newline).
+///
+/// # Errors
+/// Whatever the writer returns.
+pub fn write_row<W: Write>(w: &mut W, s: &Sample) -> io::Result<()> {
+    // `{}` on f64 prints the shortest decimal that round-trips to the same bits.
+    writeln!(
+        w,
+        "{},{},{},{},{},{},{},{},{},{},{},{},{}",
+        s.t,
+        s.angles.hip,
+        s.angles.knee,
+        s.commanded.hip,
+        s.commanded.knee,
+        s.neurons.hip.v,
+        s.neurons.hip.q,
+        s.neurons.knee.v,
+        s.neurons.knee.q,
+        s.x_b,
+        s.foot.x,
+        s.foot.y,
+        u8::from(s.stance)
+    )
+}
+
+/// A [`SampleSink`] that writes CSV rows to `W` (the header first). The first I/O error stops
+/// the writing and is returned by [`CsvSink::finish`].
+pub struct CsvSink<W: Write> {
+    out: W,
+    error: Option<io::Error>,
+}
+
+impl<W: Write> CsvSink<W> {
+    /// Writes the header and returns the sink.
+    ///
+    /// # Errors
+    /// When the header cannot be written.
+    pub fn new(mut out: W) -> io::Result<Self> {
+        writeln!(out, "{HEADER}")?;
+        Ok(Self { out, error: None })
+    }
+
+    /// Flushes and returns the writer, or the first error met.
+    ///
+    /// # Errors
+    /// The first write error, or the flush's.
+    pub fn finish(mut self) -> io::Result<W> {
+        if let Some(e) = self.error.take() {
+            return Err(e);
+        }
+        self.out.flush()?;
+        Ok(self.out)
+    }
+}
+
+impl<W: Write> SampleSink for CsvSink<W> {
+    fn push(&mut self, sample: &Sample) {
+        if self.error.is_none() {
+            if let Err(e) = write_row(&mut self.out, sample) {
+                self.error = Some(e);
+            }
+        }
+    }
+}

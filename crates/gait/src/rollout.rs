@@ -1,0 +1,155 @@
+//! The simulator: validated settings, and the rollout of a genome that streams samples to a
+//! sink and accumulates the costs.
+
+use cpg::{HipKnee, LegCpg, PulseTrain, RowatSelverston};
+use kinematics::Leg;
+
+use crate::costs::{CostAccumulator, Costs};
+use crate::error::GaitError;
+use crate::genome::{Genome, Joint, JointGenes};
+use crate::settings::Settings;
+use crate::walker::{Sample, Walker};
+
+/// Where a rollout sends its samples. Implement it to keep a trace; `()` keeps nothing.
+pub trait SampleSink {
+    /// Whether this sink wants samples at all. When `false` the rollout skips building them
+    /// (no foot kinematics), so scoring pays only for the costs.
+    const KEEPS_SAMPLES: bool = true;
+
+    /// Receives sample `k` (called for `k = 0..=N` in order).
+    fn push(&mut self, sample: &Sample);
+}
+
+/// The sink that keeps nothing: cost-only scoring.
+impl SampleSink for () {
+    const KEEPS_SAMPLES: bool = false;
+    #[inline]
+    fn push(&mut self, _: &Sample) {}
+}
+
+impl<S: SampleSink + ?Sized> SampleSink for &mut S {
+    const KEEPS_SAMPLES: bool = S::KEEPS_SAMPLES;
+    #[inline]
+    fn push(&mut self, sample: &Sample) {
+        (**self).push(sample);
+    }
+}
+
+/// The one gait simulator. The GA scores with it; the CLI, Python and the bench run it.
+///
+/// ```
+/// use gait::{Genome, Settings, Simulator};
+/// let sim = Simulator::new(Settings::default())?;
+/// let costs = sim.score(&Genome::EXAMPLE)?;
+/// assert!(costs.j1.is_finite());
+/// assert_eq!(costs.j1, sim.score(&Genome::EXAMPLE)?.j1); // deterministic to the bit
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Simulator {
+    settings: Settings,
+    steps: u64,
+    timing: PulseTrain,
+}
+
+impl Simulator {
+    /// Validates the settings.
+    ///
+    /// # Errors
+    /// [`GaitError::Setting`] naming the first invalid field.
+    pub fn new(settings: Settings) -> Result<Self, GaitError> {
+        let steps = settings.validate()?;
+        let timing = PulseTrain::from_seconds(
+            0.0,
+            settings.pulse_period,
+            settings.pulse_width,
+            settings.dt,
+        )
+        .map_err(|_| GaitError::Setting {
+            field: "pulse_period",
+            value: settings.pulse_period,
+            expected: "must be a positive whole number of dt steps",
+        })?;
+        Ok(Self {
+            settings,
+            steps,
+            timing,
+        })
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &Settings {
+        &self.settings
+    }
+
+    /// The number of steps `N` (samples are `k = 0..=N`).
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// The CPG pair a genome describes, at rest.
+    ///
+    /// # Errors
+    /// [`GaitError::Gene`] or [`GaitError::Amplitude`] naming the invalid gene.
+    pub fn cpg(&self, genome: &Genome) -> Result<LegCpg, GaitError> {
+        let neuron = |joint, g: &JointGenes| {
+            if !g.a.is_finite() {
+                return Err(GaitError::Amplitude { joint, value: g.a });
+            }
+            RowatSelverston::new(g.a_f, g.tau_s, g.tau_m, g.sigma_f, g.sigma_s)
+                .map_err(|source| GaitError::Gene { joint, source })
+        };
+        let neurons = HipKnee {
+            hip: neuron(Joint::Hip, &genome.hip)?,
+            knee: neuron(Joint::Knee, &genome.knee)?,
+        };
+        let pulses = HipKnee {
+            hip: self.timing.with_amplitude(genome.hip.a),
+            knee: self.timing.with_amplitude(genome.knee.a),
+        };
+        Ok(LegCpg::new(neurons, pulses, self.settings.dt))
+    }
+
+    /// A walker for the genome at sample 0.
+    ///
+    /// # Errors
+    /// As [`Simulator::cpg`].
+    pub fn walker(&self, genome: &Genome) -> Result<Walker, GaitError> {
+        Ok(Walker::new(self.cpg(genome)?, Leg::new(self.settings.leg)))
+    }
+
+    /// Simulates `genome` for the settings' duration, sending samples `k = 0..=N` to `sink`,
+    /// and returns the costs over `k = 1..N`. Allocates nothing.
+    ///
+    /// # Errors
+    /// Invalid genes, or [`GaitError::Diverged`] if the state stops being finite (the sink has
+    /// then received the samples up to the one before).
+    pub fn rollout<S: SampleSink>(&self, genome: &Genome, mut sink: S) -> Result<Costs, GaitError> {
+        let mut walker = self.walker(genome)?;
+        if S::KEEPS_SAMPLES {
+            sink.push(&walker.sample());
+        }
+        let mut costs = CostAccumulator::new(walker.pose().x_b, self.settings.energy_weight);
+        for _ in 0..self.steps {
+            let pose = walker.step();
+            let s = walker.cpg().state();
+            if !(s.hip.v + s.hip.q + s.knee.v + s.knee.q).is_finite() {
+                return Err(GaitError::Diverged { step: walker.k() });
+            }
+            costs.add(&pose);
+            if S::KEEPS_SAMPLES {
+                sink.push(&walker.sample());
+            }
+        }
+        Ok(costs.costs())
+    }
+
+    /// The costs of `genome`, without keeping a trace.
+    ///
+    /// # Errors
+    /// As [`Simulator::rollout`].
+    #[inline]
+    pub fn score(&self, genome: &Genome) -> Result<Costs, GaitError> {
+        self.rollout(genome, ())
+    }
+}

@@ -1,0 +1,122 @@
+//! A rollout kept in memory, one column per quantity.
+
+use std::vec::Vec;
+
+use crate::rollout::SampleSink;
+use crate::walker::Sample;
+
+/// Every sample of a rollout as columns (the CSV format's columns, in its order). Used by the
+/// MCAP writer, `inspect` and the Python bindings.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Trace {
+    /// Time (s).
+    pub t: Vec<f64>,
+    /// Actual hip angle `theta2` (rad).
+    pub theta2: Vec<f64>,
+    /// Actual knee angle `theta3` (rad).
+    pub theta3: Vec<f64>,
+    /// Commanded hip angle (rad).
+    pub theta2_cmd: Vec<f64>,
+    /// Commanded knee angle (rad).
+    pub theta3_cmd: Vec<f64>,
+    /// Hip neuron `V`.
+    pub v2: Vec<f64>,
+    /// Hip neuron `q`.
+    pub q2: Vec<f64>,
+    /// Knee neuron `V`.
+    pub v3: Vec<f64>,
+    /// Knee neuron `q`.
+    pub q3: Vec<f64>,
+    /// Body position (m).
+    pub x_b: Vec<f64>,
+    /// Foot x (m).
+    pub x_foot: Vec<f64>,
+    /// Foot y (m).
+    pub y_foot: Vec<f64>,
+    /// Foot on the ground.
+    pub stance: Vec<bool>,
+}
+
+impl Trace {
+    /// An empty trace with room for `n` samples.
+    pub fn with_capacity(n: usize) -> Self {
+        let c = || Vec::with_capacity(n);
+        Self {
+            t: c(),
+            theta2: c(),
+            theta3: c(),
+            theta2_cmd: c(),
+            theta3_cmd: c(),
+            v2: c(),
+            q2: c(),
+            v3: c(),
+            q3: c(),
+            x_b: c(),
+            x_foot: c(),
+            y_foot: c(),
+            stance: Vec::with_capacity(n),
+        }
+    }
+
+    /// The number of samples.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    /// Whether there are no samples.
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+
+    /// Sample `i` of the trace, or `None` past the end.
+    pub fn sample(&self, i: usize) -> Option<Sample> {
+        use cpg::{HipKnee, NeuronState};
+        use kinematics::{JointAngles, Point};
+        Some(Sample {
+            k: i as u64,
+            t: *self.t.get(i)?,
+            angles: JointAngles {
+                hip: self.theta2[i],
+                knee: self.theta3[i],
+            },
+            commanded: JointAngles {
+                hip: self.theta2_cmd[i],
+                knee: self.theta3_cmd[i],
+            },
+            neurons: HipKnee {
+                hip: NeuronState {
+                    v: self.v2[i],
+                    q: self.q2[i],
+                },
+                knee: NeuronState {
+                    v: self.v3[i],
+                    q: self.q3[i],
+                },
+            },
+            x_b: self.x_b[i],
+            foot: Point {
+                x: self.x_foot[i],
+                y: self.y_foot[i],
+            },
+            stance: self.stance[i],
+        })
+    }
+}
+
+impl SampleSink for Trace {
+    fn push(&mut self, s: &Sample) {
+        self.t.push(s.t);
+        self.theta2.push(s.angles.hip);
+        self.theta3.push(s.angles.knee);
+        self.theta2_cmd.push(s.commanded.hip);
+        self.theta3_cmd.push(s.commanded.knee);
+        self.v2.push(s.neurons.hip.v);
+        self.q2.push(s.neurons.hip.q);
+        self.v3.push(s.neurons.knee.v);
+        self.q3.push(s.neurons.knee.q);
+        self.x_b.push(s.x_b);
+        self.x_foot.push(s.foot.x);
+        self.y_foot.push(s.foot.y);
+        self.stance.push(s.stance);
+    }
+}

@@ -1,0 +1,134 @@
+//! Leg geometry and forward kinematics.
+
+/// The joint angles of the leg (rad): `hip` is `theta2`, the thigh's angle from the downward
+/// vertical, positive toward +x; `knee` is `theta3`, the knee flexion (0 = straight,
+/// positive bends the shank backward).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct JointAngles {
+    /// `theta2` (rad).
+    pub hip: f64,
+    /// `theta3` (rad).
+    pub knee: f64,
+}
+
+/// A point in the leg's plane (m): `x` along the rail, `y` up from the ground.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Point {
+    /// Along the rail (m).
+    pub x: f64,
+    /// Height above the ground (m).
+    pub y: f64,
+}
+
+/// The leg's dimensions: thigh `l1`, shank `l2`, and the hip's fixed height `hip_height`
+/// above the ground (all metres). Defaults: 0.10, 0.10, 0.18.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+pub struct LegGeometry {
+    /// Thigh length `L1` (m).
+    pub l1: f64,
+    /// Shank length `L2` (m).
+    pub l2: f64,
+    /// Hip height `h` above the ground (m).
+    pub hip_height: f64,
+}
+
+impl Default for LegGeometry {
+    fn default() -> Self {
+        Self {
+            l1: 0.10,
+            l2: 0.10,
+            hip_height: 0.18,
+        }
+    }
+}
+
+/// A leg geometry the model cannot use.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[error("leg.{field} = {value} m must be a positive finite length")]
+pub struct GeometryError {
+    /// The field's name (`l1`, `l2` or `hip_height`).
+    pub field: &'static str,
+    /// Its value.
+    pub value: f64,
+}
+
+impl LegGeometry {
+    /// Checks that every length is positive and finite.
+    ///
+    /// # Errors
+    /// A [`GeometryError`] naming the first bad field.
+    pub fn validate(&self) -> Result<(), GeometryError> {
+        for (field, value) in [
+            ("l1", self.l1),
+            ("l2", self.l2),
+            ("hip_height", self.hip_height),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(GeometryError { field, value });
+            }
+        }
+        Ok(())
+    }
+
+    /// The foot's position relative to the hip: `(L1 sin θ2 + L2 sin(θ2 − θ3),
+    /// −L1 cos θ2 − L2 cos(θ2 − θ3))`.
+    #[inline]
+    pub fn foot_offset(&self, angles: JointAngles) -> Point {
+        let shank = angles.hip - angles.knee;
+        Point {
+            x: self.l1 * libm::sin(angles.hip) + self.l2 * libm::sin(shank),
+            y: -(self.l1 * libm::cos(angles.hip) + self.l2 * libm::cos(shank)),
+        }
+    }
+
+    /// The foot's position with the hip at `(x_b, h)`.
+    ///
+    /// ```
+    /// use kinematics::{JointAngles, LegGeometry};
+    /// let leg = LegGeometry::default();
+    /// let foot = leg.foot(0.0, JointAngles { hip: 0.0, knee: 0.0 });
+    /// assert!((foot.y - (0.18 - 0.20)).abs() < 1e-15); // a straight leg reaches below ground
+    /// ```
+    #[inline]
+    pub fn foot(&self, x_b: f64, angles: JointAngles) -> Point {
+        let offset = self.foot_offset(angles);
+        Point {
+            x: x_b + offset.x,
+            y: self.hip_height + offset.y,
+        }
+    }
+
+    /// The knee position with the hip at `(x_b, h)`.
+    #[inline]
+    pub fn knee(&self, x_b: f64, angles: JointAngles) -> Point {
+        Point {
+            x: x_b + self.l1 * libm::sin(angles.hip),
+            y: self.hip_height - self.l1 * libm::cos(angles.hip),
+        }
+    }
+
+    /// How far down the leg reaches below the hip: `L1 cos θ2 + L2 cos(θ2 − θ3)`.
+    #[inline]
+    pub fn reach(&self, angles: JointAngles) -> f64 {
+        self.l1 * libm::cos(angles.hip) + self.l2 * libm::cos(angles.hip - angles.knee)
+    }
+
+    /// The squared hip-to-foot distance, which depends on the knee only:
+    /// `d² = L1² + L2² + 2 L1 L2 cos θ3`.
+    #[inline]
+    pub fn hip_to_foot_squared(&self, knee: f64) -> f64 {
+        self.l1 * self.l1 + self.l2 * self.l2 + 2.0 * self.l1 * self.l2 * libm::cos(knee)
+    }
+
+    /// The horizontal hip-to-foot distance with the foot on the ground:
+    /// `sqrt(max(0, d² − h²))` (clamped against rounding).
+    #[inline]
+    pub fn ground_span(&self, knee: f64) -> f64 {
+        let h = self.hip_height;
+        libm::sqrt(libm::fmax(self.hip_to_foot_squared(knee) - h * h, 0.0))
+    }
+}
