@@ -1,0 +1,106 @@
+//! Joint actuation: the [`JointActuator`] trait and the [`JointAngles`] it takes.
+//!
+//! Angles are in radians in the model's convention (`../shared/spec/kinematic-model.md`):
+//! the hip angle `theta2` is the thigh's angle from the downward vertical, positive forward;
+//! the knee angle `theta3` is the flexion, `0` for a straight leg. Turning those into servo
+//! pulses or Dynamixel ticks is the back-end's job, through the [`Calibration`](crate::Calibration).
+
+use crate::error::ErrorType;
+
+/// One of the leg's two joints.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Joint {
+    /// The hip (`theta2`), joint index 2 in the model.
+    Hip,
+    /// The knee (`theta3`), joint index 3 in the model.
+    Knee,
+}
+
+impl Joint {
+    /// Both joints, hip first.
+    pub const ALL: [Joint; 2] = [Joint::Hip, Joint::Knee];
+
+    /// The joint's lower-case name, as used in calibration files.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Hip => "hip",
+            Self::Knee => "knee",
+        }
+    }
+}
+
+impl core::fmt::Display for Joint {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A hip and a knee angle, in radians (model convention).
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub struct JointAngles {
+    /// Hip angle `theta2` (rad), from the downward vertical, positive forward.
+    pub hip: f64,
+    /// Knee angle `theta3` (rad), flexion, `0` = straight leg.
+    pub knee: f64,
+}
+
+impl JointAngles {
+    /// Both angles.
+    pub const fn new(hip: f64, knee: f64) -> Self {
+        Self { hip, knee }
+    }
+
+    /// The angle of one joint.
+    pub const fn get(&self, joint: Joint) -> f64 {
+        match joint {
+            Joint::Hip => self.hip,
+            Joint::Knee => self.knee,
+        }
+    }
+}
+
+/// Something that moves the hip and knee: hobby servos on a Firmata board, Dynamixel servos,
+/// or the in-process mock bench.
+///
+/// Every method is fallible: a serial write can time out, a command can be outside the
+/// calibrated joint limits ([`ErrorKind::OutOfRange`](crate::ErrorKind::OutOfRange)).
+/// Back-ends check the angle limits but do not rate-limit: apply
+/// [`JointCalibration::limit`](crate::JointCalibration::limit) in the control loop, where the
+/// time step is known.
+pub trait JointActuator: ErrorType {
+    /// Command both joint angles (rad, model convention).
+    ///
+    /// Returns an [`ErrorKind::OutOfRange`](crate::ErrorKind::OutOfRange) error, and sends
+    /// nothing, when an angle is not finite or is outside its calibrated limits.
+    fn write_angles(&mut self, angles: JointAngles) -> Result<(), Self::Error>;
+
+    /// Turn holding torque on: hobby servos get their pulses again, Dynamixels get Torque
+    /// Enable = 1. Call before the first [`write_angles`](Self::write_angles).
+    fn enable_torque(&mut self) -> Result<(), Self::Error>;
+
+    /// Release the joints: stop driving them so the leg goes limp (hobby servos get no more
+    /// pulses, Dynamixels get Torque Enable = 0).
+    fn release(&mut self) -> Result<(), Self::Error>;
+
+    /// Drive the joints to the calibration's safe pose (foot lifted, see
+    /// [`Calibration::safe_pose`](crate::Calibration::safe_pose)).
+    fn move_to_safe_pose(&mut self) -> Result<(), Self::Error>;
+}
+
+impl<T: JointActuator + ?Sized> JointActuator for &mut T {
+    fn write_angles(&mut self, angles: JointAngles) -> Result<(), Self::Error> {
+        T::write_angles(self, angles)
+    }
+
+    fn enable_torque(&mut self) -> Result<(), Self::Error> {
+        T::enable_torque(self)
+    }
+
+    fn release(&mut self) -> Result<(), Self::Error> {
+        T::release(self)
+    }
+
+    fn move_to_safe_pose(&mut self) -> Result<(), Self::Error> {
+        T::move_to_safe_pose(self)
+    }
+}

@@ -1,0 +1,12 @@
+//! The integration tests of `bench-io`, one binary with a module per subject.
+
+/// Published byte vectors for Dynamixel Protocol 2.0 (e-manual examples, CRC check value).
+mod dynamixel_golden;
+/// Properties of the Dynamixel codec: no panics, round trips, stuffing.
+mod dynamixel_props;
+/// Published byte vectors for Firmata (protocol documents, StandardFirmata behaviour).
+mod firmata_golden;
+/// Properties of the Firmata codec: no panics, round trips, resynchronisation.
+mod firmata_props;
+/// Shared helpers.
+mod util;
