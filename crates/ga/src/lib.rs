@@ -1,2 +1,97 @@
-//! Placeholder, filled by its issue.
-#![no_std]
+//! Evolution engine of cpgwalk: a real-coded genetic algorithm and CMA-ES
+//! behind one ask/tell [`Strategy`] trait, for bounded genomes such as the 12
+//! gait parameters of a Central Pattern Generator.
+//!
+//! - A [`Problem`] gives [`Bound`]s (linear or log-scale per gene) and
+//!   evaluates a genome to an [`Evaluation`]: a cost to minimise and a
+//!   constraint violation.
+//! - [`Ga`] (tournament selection, SBX or BLX-α crossover, polynomial or
+//!   Gaussian mutation, elitism) and [`CmaEs`] (with IPOP restarts) both work
+//!   in the unit-scaled space, with log genes transformed.
+//! - Constraints: Deb's feasibility rules or a weighted penalty
+//!   ([`ConstraintHandling`]).
+//! - [`run`] evaluates each batch on a rayon pool of exactly the requested
+//!   number of threads, one contiguous chunk per task
+//!   ([`Problem::evaluate_batch`]); results are bit-identical for a seed
+//!   whatever the thread count, because all randomness is drawn in `ask` from
+//!   one seeded ChaCha8 RNG.
+//! - Outside evaluators (Python, a cluster, the physical bench) drive the same
+//!   strategies with [`Strategy::ask`] and [`Strategy::tell`].
+//! - Every generation's [`GenerationStats`] goes to an [`Observer`]; a run
+//!   stops on [`StopCriteria`] and says why ([`StopReason`]).
+//! - The whole state serialises ([`AnyStrategy::to_json`]); a resumed run
+//!   continues bit-identically.
+//!
+//! # Example
+//!
+//! ```
+//! use ga::{Bound, Evaluation, GaConfig, Problem, RunOptions, StopCriteria, Strategy, StrategyConfig};
+//!
+//! /// Minimise (x - 3)² + (ln τ)² with τ a time constant on a log scale.
+//! struct Demo {
+//!     bounds: [Bound; 2],
+//! }
+//!
+//! impl Problem for Demo {
+//!     fn bounds(&self) -> &[Bound] {
+//!         &self.bounds
+//!     }
+//!     fn evaluate(&self, g: &[f64]) -> Evaluation {
+//!         Evaluation::new((g[0] - 3.0).powi(2) + g[1].ln().powi(2))
+//!     }
+//! }
+//!
+//! let problem = Demo { bounds: [Bound::linear(-10.0, 10.0), Bound::log(0.01, 100.0)] };
+//! let config = StrategyConfig::Ga(GaConfig { population: 30, ..GaConfig::default() });
+//! let mut strategy = config.build(problem.bounds().to_vec(), 42)?;
+//! let options = RunOptions {
+//!     threads: 2,
+//!     stop: StopCriteria { max_generations: Some(60), ..StopCriteria::default() },
+//!     ..RunOptions::default()
+//! };
+//! let report = strategy.run(&problem, &options, &mut ())?;
+//! let best = report.best.ok_or("no result")?;
+//! assert!(best.evaluation.cost < 1e-3, "{best:?}");
+//!
+//! // Checkpoint and resume: the restored strategy continues exactly.
+//! let json = strategy.to_json()?;
+//! let restored = ga::AnyStrategy::from_json(&json)?;
+//! assert_eq!(restored.generation(), strategy.generation());
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+mod bounds;
+mod cmaes;
+mod constraints;
+mod error;
+mod evaluate;
+mod float_serde;
+mod ga;
+mod observer;
+mod operators;
+mod problem;
+mod record;
+mod run;
+mod selection;
+mod stats;
+mod stop;
+mod strategy;
+pub mod test_problems;
+
+pub use bounds::{Bound, Scale, validate_bounds};
+pub use cmaes::{CmaEs, CmaEsConfig};
+pub use constraints::{ConstraintHandling, default_penalty_weight};
+pub use error::GaError;
+pub use evaluate::ParallelEvaluator;
+pub use ga::{Ga, GaConfig};
+pub use observer::Observer;
+pub use operators::{
+    Crossover, Mutation, default_blx_alpha, default_gaussian_sigma, default_polynomial_eta,
+    default_sbx_eta,
+};
+pub use problem::{Evaluation, Individual, Problem};
+pub use run::{RunOptions, RunReport, run};
+pub use selection::{Selection, default_tournament_size};
+pub use stats::GenerationStats;
+pub use stop::{StopCriteria, StopReason};
+pub use strategy::{AnyStrategy, CHECKPOINT_FORMAT, Checkpoint, Strategy, StrategyConfig};

@@ -1,0 +1,2 @@
+//! Placeholder; the overhead benchmark follows.
+fn main() {}

@@ -1,0 +1,137 @@
+//! The crate's error type: every bad configuration, bad bound or misuse of the
+//! ask/tell protocol is reported as a [`GaError`] variant, never as a panic.
+
+use thiserror::Error;
+
+/// Everything that can go wrong when configuring or driving a strategy.
+///
+/// Messages say what was wrong and what would be valid, so they can be shown to
+/// a user as they are (for example by the CLI when a TOML file is bad).
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum GaError {
+    /// No bounds were given: the genome would have no genes.
+    #[error("the bounds are empty: give at least one gene bound")]
+    EmptyBounds,
+
+    /// A bound has a NaN or infinite end.
+    #[error(
+        "bound of gene {gene} is not finite (min = {min}, max = {max}): both ends must be finite numbers"
+    )]
+    NonFiniteBound {
+        /// Index of the gene.
+        gene: usize,
+        /// The lower end as given.
+        min: f64,
+        /// The upper end as given.
+        max: f64,
+    },
+
+    /// A bound has `min > max`.
+    #[error("bound of gene {gene} has min = {min} > max = {max}: min must be <= max")]
+    InvertedBound {
+        /// Index of the gene.
+        gene: usize,
+        /// The lower end as given.
+        min: f64,
+        /// The upper end as given.
+        max: f64,
+    },
+
+    /// A log-scale bound does not lie strictly above zero.
+    #[error(
+        "bound of gene {gene} is log-scale but min = {min}: a log-scale bound needs 0 < min <= max"
+    )]
+    NonPositiveLogBound {
+        /// Index of the gene.
+        gene: usize,
+        /// The lower end as given.
+        min: f64,
+    },
+
+    /// The population (GA) or offspring count (CMA-ES) is below two.
+    #[error("population = {population} is too small: it must be at least 2")]
+    PopulationTooSmall {
+        /// The population size as given.
+        population: usize,
+    },
+
+    /// A numeric parameter is NaN, infinite or outside its valid range.
+    #[error("{name} = {value} is invalid: expected {expected}")]
+    InvalidParameter {
+        /// The parameter's name as it appears in the configuration.
+        name: &'static str,
+        /// The value given.
+        value: f64,
+        /// The valid range, in words.
+        expected: &'static str,
+    },
+
+    /// The tournament size is zero or larger than the population.
+    #[error("tournament size = {size} is invalid: expected 1 <= size <= population ({population})")]
+    TournamentSize {
+        /// The tournament size as given.
+        size: usize,
+        /// The population size.
+        population: usize,
+    },
+
+    /// Elitism would keep the whole population, leaving no room for offspring.
+    #[error("elitism = {elitism} is invalid: expected elitism < population ({population})")]
+    ElitismTooLarge {
+        /// The number of elites as given.
+        elitism: usize,
+        /// The population size.
+        population: usize,
+    },
+
+    /// The number of threads for parallel evaluation is zero.
+    #[error("threads = 0 is invalid: expected at least 1 thread")]
+    ZeroThreads,
+
+    /// The evaluation chunk size is zero.
+    #[error("chunk_size = 0 is invalid: expected at least 1 genome per chunk")]
+    ZeroChunkSize,
+
+    /// rayon could not build the thread pool.
+    #[error("could not build a thread pool of {threads} threads: {message}")]
+    ThreadPool {
+        /// The number of threads asked for.
+        threads: usize,
+        /// rayon's reason.
+        message: String,
+    },
+
+    /// No stop criterion is set, so `run` would never return.
+    #[error(
+        "no stop criterion is set: set at least one of max_generations, max_evaluations, target_cost, stagnation_generations, max_wall_time_s"
+    )]
+    NoStopCriterion,
+
+    /// The problem's dimension or bounds do not match the strategy's.
+    #[error("dimension mismatch: the strategy has {expected} genes but the problem has {got}")]
+    DimensionMismatch {
+        /// The strategy's number of genes.
+        expected: usize,
+        /// The problem's number of genes.
+        got: usize,
+    },
+
+    /// `tell` was given a number of evaluations other than the batch size.
+    #[error(
+        "tell() got {got} evaluations but the batch handed out by ask() has {expected} genomes"
+    )]
+    WrongEvaluationCount {
+        /// Size of the pending batch.
+        expected: usize,
+        /// Number of evaluations given.
+        got: usize,
+    },
+
+    /// `tell` was called with no batch pending.
+    #[error("tell() was called with no batch pending: call ask() first")]
+    NothingAsked,
+
+    /// A checkpoint could not be written or read, or is inconsistent.
+    #[error("checkpoint error: {0}")]
+    Checkpoint(String),
+}

@@ -1,0 +1,266 @@
+//! The [`Strategy`] trait shared by the GA and CMA-ES, the [`StrategyConfig`]
+//! that picks one, and [`AnyStrategy`], either of them behind one type (for
+//! the CLI, Python and checkpoints).
+
+use serde::{Deserialize, Serialize};
+
+use crate::{
+    Bound, CmaEs, CmaEsConfig, Evaluation, Ga, GaConfig, GaError, GenerationStats, Individual,
+    Observer, Problem, RunOptions, RunReport,
+};
+
+/// An optimiser driven by ask/tell.
+///
+/// One generation is: [`ask`](Strategy::ask) for a batch of genomes, evaluate
+/// them anywhere (in-process, Python, a cluster, the physical bench), then
+/// [`tell`](Strategy::tell) their evaluations in the same order.
+/// [`run`](Strategy::run) does this loop with a rayon pool.
+///
+/// All randomness comes from the strategy's own seeded RNG and is drawn in
+/// `ask`, so results depend only on the seed and the evaluations told.
+pub trait Strategy {
+    /// The gene bounds the strategy searches.
+    fn bounds(&self) -> &[Bound];
+
+    /// The next batch of genomes to evaluate, each inside the bounds.
+    ///
+    /// Calling `ask` again before `tell` returns the same batch (nothing is
+    /// drawn twice), so an outside evaluator that lost a batch can ask again.
+    fn ask(&mut self) -> &[Vec<f64>];
+
+    /// Takes the evaluations of the batch from [`ask`](Strategy::ask), in
+    /// order, and closes the generation, returning its statistics.
+    ///
+    /// # Errors
+    /// [`GaError::NothingAsked`] if no batch is pending, or
+    /// [`GaError::WrongEvaluationCount`] if `evaluations.len()` differs from
+    /// the batch size (the batch stays pending).
+    fn tell(&mut self, evaluations: &[Evaluation]) -> Result<&GenerationStats, GaError>;
+
+    /// The best individual told so far, `None` before the first `tell`.
+    fn best(&self) -> Option<&Individual>;
+
+    /// Generations completed (number of successful `tell`s).
+    fn generation(&self) -> u64;
+
+    /// Evaluations told so far.
+    fn evaluations(&self) -> u64;
+
+    /// Statistics of every completed generation, oldest first.
+    fn stats(&self) -> &[GenerationStats];
+
+    /// The current population: the GA's evaluated population, or the last
+    /// batch CMA-ES sampled, with evaluations. Empty before the first `tell`.
+    fn population(&self) -> &[Individual];
+
+    /// Generations since the best so far last improved.
+    fn generations_since_improvement(&self) -> u64;
+
+    /// Runs ask → evaluate (rayon pool) → tell → observe until a stop
+    /// criterion is met. See [`run`](crate::run).
+    ///
+    /// # Errors
+    /// As [`run`](crate::run).
+    fn run<P: Problem + Sync + ?Sized>(
+        &mut self,
+        problem: &P,
+        options: &RunOptions,
+        observer: &mut dyn Observer,
+    ) -> Result<RunReport, GaError>
+    where
+        Self: Sized,
+    {
+        crate::run(self, problem, options, observer)
+    }
+}
+
+/// Which strategy to use and its settings.
+///
+/// Serialised with a `kind` tag, so in TOML one setting switches strategy:
+///
+/// ```toml
+/// kind = "cma_es"     # or "ga"
+/// initial_sigma = 0.3 # any field left out takes its default
+/// ```
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum StrategyConfig {
+    /// The real-coded genetic algorithm.
+    Ga(GaConfig),
+    /// CMA-ES with optional IPOP restarts.
+    CmaEs(CmaEsConfig),
+}
+
+impl Default for StrategyConfig {
+    /// The GA with its defaults.
+    fn default() -> Self {
+        Self::Ga(GaConfig::default())
+    }
+}
+
+impl StrategyConfig {
+    /// Checks the settings (without bounds).
+    ///
+    /// # Errors
+    /// As [`GaConfig::validate`] or [`CmaEsConfig::validate`].
+    pub fn validate(&self) -> Result<(), GaError> {
+        match self {
+            Self::Ga(c) => c.validate(),
+            Self::CmaEs(c) => c.validate(),
+        }
+    }
+
+    /// Builds the chosen strategy over `bounds`, seeded with `seed`.
+    ///
+    /// # Errors
+    /// As [`Ga::new`] or [`CmaEs::new`].
+    pub fn build(&self, bounds: Vec<Bound>, seed: u64) -> Result<AnyStrategy, GaError> {
+        Ok(match self {
+            Self::Ga(c) => AnyStrategy::Ga(Ga::new(c.clone(), bounds, seed)?),
+            Self::CmaEs(c) => AnyStrategy::CmaEs(CmaEs::new(c.clone(), bounds, seed)?),
+        })
+    }
+}
+
+/// Either strategy, serialisable as a whole (a checkpoint).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AnyStrategy {
+    /// A genetic algorithm.
+    Ga(Ga),
+    /// A CMA-ES.
+    CmaEs(CmaEs),
+}
+
+impl AnyStrategy {
+    /// The strategy as a trait object.
+    #[must_use]
+    pub fn as_dyn(&self) -> &dyn Strategy {
+        match self {
+            Self::Ga(s) => s,
+            Self::CmaEs(s) => s,
+        }
+    }
+
+    /// The strategy as a mutable trait object.
+    pub fn as_dyn_mut(&mut self) -> &mut dyn Strategy {
+        match self {
+            Self::Ga(s) => s,
+            Self::CmaEs(s) => s,
+        }
+    }
+
+    /// Serialises the whole state to a JSON checkpoint (see [`Checkpoint`]).
+    ///
+    /// # Errors
+    /// [`GaError::Checkpoint`] if serialisation fails.
+    pub fn to_json(&self) -> Result<String, GaError> {
+        let checkpoint = CheckpointRef {
+            format: CHECKPOINT_FORMAT,
+            strategy: self,
+        };
+        serde_json::to_string(&checkpoint).map_err(|e| GaError::Checkpoint(e.to_string()))
+    }
+
+    /// Restores a strategy from [`to_json`](AnyStrategy::to_json) output; it
+    /// continues exactly as the original would have.
+    ///
+    /// # Errors
+    /// [`GaError::Checkpoint`] if the JSON is malformed, of another format
+    /// version, or inconsistent; or the configuration errors of the strategy.
+    pub fn from_json(json: &str) -> Result<Self, GaError> {
+        let checkpoint: Checkpoint =
+            serde_json::from_str(json).map_err(|e| GaError::Checkpoint(e.to_string()))?;
+        checkpoint.into_strategy()
+    }
+
+    /// Checks a deserialised state for consistency.
+    ///
+    /// # Errors
+    /// As [`Ga::validate_state`] or [`CmaEs::validate_state`].
+    pub fn validate_state(&self) -> Result<(), GaError> {
+        match self {
+            Self::Ga(s) => s.validate_state(),
+            Self::CmaEs(s) => s.validate_state(),
+        }
+    }
+}
+
+/// Version of the checkpoint layout written by [`AnyStrategy::to_json`].
+pub const CHECKPOINT_FORMAT: u32 = 1;
+
+/// A checkpoint: a format version and the whole strategy state.
+///
+/// JSON floats round-trip bit-exactly (this crate enables serde_json's
+/// `float_roundtrip`); NaN and infinities are written as strings.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Checkpoint {
+    /// Layout version, [`CHECKPOINT_FORMAT`] when written by this crate.
+    pub format: u32,
+    /// The strategy state.
+    pub strategy: AnyStrategy,
+}
+
+impl Checkpoint {
+    /// Checks the format version and the state, and returns the strategy.
+    ///
+    /// # Errors
+    /// [`GaError::Checkpoint`] for another format version or an inconsistent
+    /// state.
+    pub fn into_strategy(self) -> Result<AnyStrategy, GaError> {
+        if self.format != CHECKPOINT_FORMAT {
+            return Err(GaError::Checkpoint(format!(
+                "checkpoint format {} is not supported: this build reads format {CHECKPOINT_FORMAT}",
+                self.format
+            )));
+        }
+        self.strategy.validate_state()?;
+        Ok(self.strategy)
+    }
+}
+
+#[derive(Serialize)]
+struct CheckpointRef<'a> {
+    format: u32,
+    strategy: &'a AnyStrategy,
+}
+
+macro_rules! delegate {
+    ($self:ident, $s:ident => $e:expr) => {
+        match $self {
+            AnyStrategy::Ga($s) => $e,
+            AnyStrategy::CmaEs($s) => $e,
+        }
+    };
+}
+
+impl Strategy for AnyStrategy {
+    fn bounds(&self) -> &[Bound] {
+        delegate!(self, s => s.bounds())
+    }
+    fn ask(&mut self) -> &[Vec<f64>] {
+        delegate!(self, s => s.ask())
+    }
+    fn tell(&mut self, evaluations: &[Evaluation]) -> Result<&GenerationStats, GaError> {
+        delegate!(self, s => s.tell(evaluations))
+    }
+    fn best(&self) -> Option<&Individual> {
+        delegate!(self, s => s.best())
+    }
+    fn generation(&self) -> u64 {
+        delegate!(self, s => s.generation())
+    }
+    fn evaluations(&self) -> u64 {
+        delegate!(self, s => s.evaluations())
+    }
+    fn stats(&self) -> &[GenerationStats] {
+        delegate!(self, s => s.stats())
+    }
+    fn population(&self) -> &[Individual] {
+        delegate!(self, s => s.population())
+    }
+    fn generations_since_improvement(&self) -> u64 {
+        delegate!(self, s => s.generations_since_improvement())
+    }
+}

@@ -1,0 +1,10 @@
+//! Integration tests of the evolution engine: convergence on standard
+//! problems, determinism across thread counts, checkpoint/resume, bad
+//! configurations, NaN handling and operator properties.
+
+mod checkpoint;
+mod common;
+mod config_errors;
+mod convergence;
+mod determinism;
+mod properties;
