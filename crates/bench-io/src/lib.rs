@@ -5,6 +5,7 @@
 extern crate std;
 
 mod actuator;
+mod calibration;
 mod curves;
 mod error;
 mod sensors;
@@ -14,6 +15,10 @@ pub mod dynamixel;
 pub mod firmata;
 
 pub use actuator::{Joint, JointActuator, JointAngles};
+pub use calibration::{
+    AngleError, Calibration, CalibrationError, Direction, DynamixelCalibration, FirmataCalibration,
+    JointCalibration, SafePose, ServoPulse,
+};
 pub use curves::{Adc, CurveError, FsrCurve, SharpCurve};
 pub use error::{Error, ErrorKind, ErrorType};
 pub use sensors::{FOOT_SENSORS, RawSensors, SensorSample, Sensors};

@@ -1,5 +1,9 @@
 //! The integration tests of `bench-io`, one binary with a module per subject.
 
+/// Calibration TOML, validation and angle conversions.
+mod calibration;
+/// Sensor curves and their inversions.
+mod curves;
 /// Published byte vectors for Dynamixel Protocol 2.0 (e-manual examples, CRC check value).
 mod dynamixel_golden;
 /// Properties of the Dynamixel codec: no panics, round trips, stuffing.

@@ -1,0 +1,855 @@
+//! The bench calibration: pins and IDs, servo pulse ranges, joint offsets and limits, and the
+//! sensor curves — with conversions both ways and validation.
+//!
+//! A calibration is written as TOML (see the crate README for a complete file). Every field
+//! has a documented default, so an empty file is the stock bench: hip servo on pin 9, knee on
+//! 10, the Sharp IR on A0, the FSRs on A1 and A2, Dynamixel IDs 1 and 2 at 57600 baud. Unknown
+//! fields are rejected, so a typo is an error rather than a silently ignored setting.
+//!
+//! Conversions go both ways because the host needs *reading → quantity* and the mock bench
+//! and board emulators need *quantity → reading*:
+//!
+//! | quantity | to the wire | from the wire |
+//! |---|---|---|
+//! | joint angle | [`Calibration::pulse_us`], [`Calibration::ticks`] | [`Calibration::angle_from_pulse`], [`Calibration::angle_from_ticks`] |
+//! | IR distance | [`Calibration::proximity_counts`] | [`Calibration::sample`] |
+//! | foot force | [`Calibration::fsr_counts`] | [`Calibration::sample`] |
+
+use serde::{Deserialize, Serialize};
+
+use crate::actuator::{Joint, JointAngles};
+use crate::curves::{Adc, CurveError, FsrCurve, SharpCurve};
+use crate::dynamixel;
+use crate::firmata;
+use crate::sensors::{FOOT_SENSORS, RawSensors, SensorSample};
+
+/// Which way a joint turns relative to its servo.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Direction {
+    /// A positive model angle turns the servo positive (longer pulse, more ticks).
+    #[default]
+    Normal,
+    /// A positive model angle turns the servo negative.
+    Reversed,
+}
+
+impl Direction {
+    /// `+1.0` or `-1.0`.
+    pub const fn sign(self) -> f64 {
+        match self {
+            Self::Normal => 1.0,
+            Self::Reversed => -1.0,
+        }
+    }
+}
+
+/// How one joint maps onto its servo, and how far and fast it may move.
+///
+/// `servo angle = sign(direction) · (model angle − zero_offset_rad)`; the servo angle is 0 at
+/// the pulse's `center_us` or the Dynamixel's centre tick.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct JointCalibration {
+    /// The model angle (rad) at the servo's centre. Default 0.
+    pub zero_offset_rad: f64,
+    /// Whether the servo turns with or against the model angle. Default `"normal"`.
+    pub direction: Direction,
+    /// The lowest commandable model angle (rad). Default −1.5 (inside a 180° servo's travel).
+    pub min_rad: f64,
+    /// The highest commandable model angle (rad). Default 1.5.
+    pub max_rad: f64,
+    /// The fastest allowed command change (rad/s). Default 8.0, below an SG90's no-load
+    /// 10.5 rad/s (0.1 s/60°).
+    pub max_rate_rad_s: f64,
+}
+
+impl Default for JointCalibration {
+    fn default() -> Self {
+        Self {
+            zero_offset_rad: 0.0,
+            direction: Direction::Normal,
+            min_rad: -1.5,
+            max_rad: 1.5,
+            max_rate_rad_s: 8.0,
+        }
+    }
+}
+
+/// A joint angle that cannot be commanded.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum AngleError {
+    /// The angle is NaN or infinite.
+    #[error("{joint} angle {angle} is not a finite number")]
+    NotFinite {
+        /// The joint.
+        joint: Joint,
+        /// The angle (rad).
+        angle: f64,
+    },
+    /// The angle is outside the joint's calibrated limits.
+    #[error(
+        "{joint} angle {angle} rad is outside its limits {min}..={max} rad; \
+         limit the command or widen {joint}.min_rad/max_rad"
+    )]
+    OutOfLimits {
+        /// The joint.
+        joint: Joint,
+        /// The angle (rad).
+        angle: f64,
+        /// The joint's `min_rad`.
+        min: f64,
+        /// The joint's `max_rad`.
+        max: f64,
+    },
+}
+
+impl crate::error::Error for AngleError {
+    fn kind(&self) -> crate::ErrorKind {
+        crate::ErrorKind::OutOfRange
+    }
+}
+
+impl JointCalibration {
+    /// The servo angle (rad, 0 at the servo's centre) for a model angle.
+    pub fn servo_angle(&self, model_rad: f64) -> f64 {
+        self.direction.sign() * (model_rad - self.zero_offset_rad)
+    }
+
+    /// The model angle for a servo angle (the inverse of [`servo_angle`](Self::servo_angle)).
+    pub fn model_angle(&self, servo_rad: f64) -> f64 {
+        self.zero_offset_rad + self.direction.sign() * servo_rad
+    }
+
+    /// Checks that a model angle is finite and inside `min_rad..=max_rad`.
+    pub fn check(&self, joint: Joint, angle: f64) -> Result<f64, AngleError> {
+        if !angle.is_finite() {
+            Err(AngleError::NotFinite { joint, angle })
+        } else if angle < self.min_rad || angle > self.max_rad {
+            Err(AngleError::OutOfLimits {
+                joint,
+                angle,
+                min: self.min_rad,
+                max: self.max_rad,
+            })
+        } else {
+            Ok(angle)
+        }
+    }
+
+    /// The command to send after `previous` when the controller wants `target`, `dt` seconds
+    /// later: moved toward `target` by at most `max_rate_rad_s · dt`, then clamped to the
+    /// limits. A non-finite `target` holds `previous` (clamped).
+    pub fn limit(&self, previous: f64, target: f64, dt: f64) -> f64 {
+        let prev = if previous.is_finite() {
+            previous
+        } else {
+            self.zero_offset_rad
+        };
+        let step = (self.max_rate_rad_s * dt.max(0.0)).max(0.0);
+        let next = if target.is_finite() {
+            target.clamp(prev - step, prev + step)
+        } else {
+            prev
+        };
+        next.clamp(self.min_rad, self.max_rad)
+    }
+}
+
+/// The pose the leg goes to before it is released: foot lifted clear of the ground.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SafePose {
+    /// Hip angle (rad). Default 0 (thigh vertical).
+    pub hip_rad: f64,
+    /// Knee angle (rad). Default 1.0: with the model's L1 = L2 = 0.10 m the foot then reaches
+    /// 0.154 m down, above the ground at h = 0.18 m.
+    pub knee_rad: f64,
+}
+
+impl Default for SafePose {
+    fn default() -> Self {
+        Self {
+            hip_rad: 0.0,
+            knee_rad: 1.0,
+        }
+    }
+}
+
+impl SafePose {
+    /// The pose as joint angles.
+    pub const fn angles(&self) -> JointAngles {
+        JointAngles {
+            hip: self.hip_rad,
+            knee: self.knee_rad,
+        }
+    }
+}
+
+/// A hobby servo's pulse range and scale.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ServoPulse {
+    /// Shortest pulse (µs), sent in SERVO_CONFIG. Default 544 (Servo library). StandardFirmata
+    /// stores it in an int8 as `(544 − min)/4`, so it must be in 36..=1056.
+    pub min_us: u16,
+    /// Longest pulse (µs), sent in SERVO_CONFIG. Default 2400 (Servo library); must be in
+    /// 1892..=2912.
+    pub max_us: u16,
+    /// The pulse at servo angle 0 (µs). Default 1472, the middle of 544–2400 (the Servo
+    /// library's 90°).
+    pub center_us: f64,
+    /// Pulse change per radian of servo angle (µs/rad). Default 590.79 = 1856 µs / π, the
+    /// Servo library's mapping of 0–180° onto 544–2400 µs.
+    pub us_per_rad: f64,
+}
+
+impl Default for ServoPulse {
+    fn default() -> Self {
+        Self {
+            min_us: firmata::SERVO_DEFAULT_MIN_US,
+            max_us: firmata::SERVO_DEFAULT_MAX_US,
+            center_us: 1472.0,
+            us_per_rad: 1856.0 / core::f64::consts::PI,
+        }
+    }
+}
+
+impl ServoPulse {
+    /// The pulse (µs, unrounded) for a servo angle (rad).
+    pub fn pulse_us(&self, servo_rad: f64) -> f64 {
+        self.center_us + servo_rad * self.us_per_rad
+    }
+
+    /// The servo angle (rad) for a pulse (µs).
+    pub fn servo_angle(&self, pulse_us: f64) -> f64 {
+        (pulse_us - self.center_us) / self.us_per_rad
+    }
+
+    /// The pulses a host can actually send: from `max(min_us, 544)` (StandardFirmata reads
+    /// smaller values as degrees) to `max_us`.
+    pub fn writable_range(&self) -> (u16, u16) {
+        (
+            self.min_us.max(firmata::SERVO_MICROSECONDS_THRESHOLD),
+            self.max_us,
+        )
+    }
+}
+
+/// How the bench is wired to a StandardFirmata board.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FirmataCalibration {
+    /// Serial rate. Default 57600 (StandardFirmata).
+    pub baud: u32,
+    /// The hip servo's pin. Default 9.
+    pub hip_pin: u8,
+    /// The knee servo's pin. Default 10.
+    pub knee_pin: u8,
+    /// The Sharp IR sensor's analog channel. Default 0 (A0).
+    pub proximity_channel: u8,
+    /// The foot FSRs' analog channels. Default `[1, 2]` (A1, A2).
+    pub fsr_channels: [u8; FOOT_SENSORS],
+    /// Analog sampling interval (ms). Default 2: three channels then use 78 % of 57600 baud
+    /// (StandardFirmata's own default is 19).
+    pub sampling_interval_ms: u16,
+    /// How long to wait for the board to answer after opening the port (ms). Default 5000:
+    /// opening resets an Uno, and the bootloader takes 1–2 s (pyfirmata waits 5 s).
+    pub handshake_timeout_ms: u32,
+    /// The hip servo's pulses.
+    pub hip_servo: ServoPulse,
+    /// The knee servo's pulses.
+    pub knee_servo: ServoPulse,
+}
+
+impl Default for FirmataCalibration {
+    fn default() -> Self {
+        Self {
+            baud: firmata::DEFAULT_BAUD,
+            hip_pin: 9,
+            knee_pin: 10,
+            proximity_channel: 0,
+            fsr_channels: [1, 2],
+            sampling_interval_ms: 2,
+            handshake_timeout_ms: 5000,
+            hip_servo: ServoPulse::default(),
+            knee_servo: ServoPulse::default(),
+        }
+    }
+}
+
+impl FirmataCalibration {
+    /// The servo pin of a joint.
+    pub const fn pin(&self, joint: Joint) -> u8 {
+        match joint {
+            Joint::Hip => self.hip_pin,
+            Joint::Knee => self.knee_pin,
+        }
+    }
+
+    /// The pulse calibration of a joint's servo.
+    pub const fn servo(&self, joint: Joint) -> &ServoPulse {
+        match joint {
+            Joint::Hip => &self.hip_servo,
+            Joint::Knee => &self.knee_servo,
+        }
+    }
+}
+
+/// How the bench is wired to Dynamixel servos (Protocol 2.0, position mode).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DynamixelCalibration {
+    /// Serial rate; must be one the X series supports. Default 57600 (the servos' factory
+    /// rate; ≥ 1 000 000 is needed for a fast loop).
+    pub baud: u32,
+    /// The hip servo's ID. Default 1.
+    pub hip_id: u8,
+    /// The knee servo's ID. Default 2.
+    pub knee_id: u8,
+    /// Ticks added to the centre (2048) for the hip's servo angle 0. Default 0.
+    pub hip_tick_offset: i32,
+    /// Ticks added to the centre (2048) for the knee's servo angle 0. Default 0.
+    pub knee_tick_offset: i32,
+    /// How long to wait for a status packet (ms). Default 100.
+    pub timeout_ms: u32,
+}
+
+impl Default for DynamixelCalibration {
+    fn default() -> Self {
+        Self {
+            baud: dynamixel::DEFAULT_BAUD,
+            hip_id: 1,
+            knee_id: 2,
+            hip_tick_offset: 0,
+            knee_tick_offset: 0,
+            timeout_ms: 100,
+        }
+    }
+}
+
+impl DynamixelCalibration {
+    /// The ID of a joint's servo.
+    pub const fn id(&self, joint: Joint) -> u8 {
+        match joint {
+            Joint::Hip => self.hip_id,
+            Joint::Knee => self.knee_id,
+        }
+    }
+
+    /// The tick offset of a joint's servo.
+    pub const fn tick_offset(&self, joint: Joint) -> i32 {
+        match joint {
+            Joint::Hip => self.hip_tick_offset,
+            Joint::Knee => self.knee_tick_offset,
+        }
+    }
+}
+
+/// The whole bench calibration.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Calibration {
+    /// The hip joint.
+    pub hip: JointCalibration,
+    /// The knee joint.
+    pub knee: JointCalibration,
+    /// Where the leg goes before release.
+    pub safe_pose: SafePose,
+    /// The ADC the sensors are read through.
+    pub adc: Adc,
+    /// The Sharp IR sensor's curve.
+    pub proximity: SharpCurve,
+    /// The FSRs' divider and curve (the same for every FSR).
+    pub fsr: FsrCurve,
+    /// The Firmata wiring.
+    pub firmata: FirmataCalibration,
+    /// The Dynamixel wiring.
+    pub dynamixel: DynamixelCalibration,
+}
+
+/// A calibration field with a value that cannot work. Each variant names the field as it is
+/// written in the TOML file (`hip.min_rad`, `firmata.hip_servo.max_us`, …).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum CalibrationError {
+    /// A number is NaN or infinite.
+    #[error("{field} = {value} is not a finite number; give a finite value")]
+    NotFinite {
+        /// The field.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// A number must be strictly positive.
+    #[error("{field} = {value} must be greater than 0")]
+    NotPositive {
+        /// The field.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// A lower bound is not below its upper bound.
+    #[error("{min_field} = {min} must be below {max_field} = {max}; swap or correct them")]
+    MinNotBelowMax {
+        /// The lower bound's field.
+        min_field: &'static str,
+        /// Its value.
+        min: f64,
+        /// The upper bound's field.
+        max_field: &'static str,
+        /// Its value.
+        max: f64,
+    },
+    /// A value is outside the range the hardware accepts.
+    #[error("{field} = {value} is outside {min}..={max}: {reason}")]
+    OutOfRange {
+        /// The field.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+        /// The lowest accepted value.
+        min: f64,
+        /// The highest accepted value.
+        max: f64,
+        /// Why the range is what it is.
+        reason: &'static str,
+    },
+    /// Two fields that must differ have the same value.
+    #[error("{field} = {value} is also used by {other}; give each its own")]
+    Duplicate {
+        /// The field.
+        field: &'static str,
+        /// The field it clashes with.
+        other: &'static str,
+        /// The shared value.
+        value: u32,
+    },
+    /// The TOML text could not be read as a calibration.
+    #[cfg(feature = "std")]
+    #[error("calibration TOML: {0}")]
+    Toml(#[from] toml::de::Error),
+    /// The calibration could not be written as TOML.
+    #[cfg(feature = "std")]
+    #[error("writing calibration TOML: {0}")]
+    TomlWrite(#[from] toml::ser::Error),
+}
+
+impl crate::error::Error for CalibrationError {
+    fn kind(&self) -> crate::ErrorKind {
+        crate::ErrorKind::OutOfRange
+    }
+}
+
+type Check = Result<(), CalibrationError>;
+
+fn finite(field: &'static str, value: f64) -> Check {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(CalibrationError::NotFinite { field, value })
+    }
+}
+
+fn positive(field: &'static str, value: f64) -> Check {
+    finite(field, value)?;
+    if value > 0.0 {
+        Ok(())
+    } else {
+        Err(CalibrationError::NotPositive { field, value })
+    }
+}
+
+fn ordered(min_field: &'static str, min: f64, max_field: &'static str, max: f64) -> Check {
+    finite(min_field, min)?;
+    finite(max_field, max)?;
+    if min < max {
+        Ok(())
+    } else {
+        Err(CalibrationError::MinNotBelowMax {
+            min_field,
+            min,
+            max_field,
+            max,
+        })
+    }
+}
+
+fn in_range(field: &'static str, value: f64, min: f64, max: f64, reason: &'static str) -> Check {
+    finite(field, value)?;
+    if value >= min && value <= max {
+        Ok(())
+    } else {
+        Err(CalibrationError::OutOfRange {
+            field,
+            value,
+            min,
+            max,
+            reason,
+        })
+    }
+}
+
+fn distinct(fields: &[(&'static str, u32)]) -> Check {
+    for (i, &(field, value)) in fields.iter().enumerate() {
+        if let Some(&(other, _)) = fields.iter().skip(i + 1).find(|&&(_, v)| v == value) {
+            return Err(CalibrationError::Duplicate {
+                field,
+                other,
+                value,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Field names per joint, so errors name the TOML path.
+struct JointFields {
+    zero: &'static str,
+    min: &'static str,
+    max: &'static str,
+    rate: &'static str,
+    min_us: &'static str,
+    max_us: &'static str,
+    center_us: &'static str,
+    us_per_rad: &'static str,
+    tick_offset: &'static str,
+}
+
+const fn fields(joint: Joint) -> JointFields {
+    match joint {
+        Joint::Hip => JointFields {
+            zero: "hip.zero_offset_rad",
+            min: "hip.min_rad",
+            max: "hip.max_rad",
+            rate: "hip.max_rate_rad_s",
+            min_us: "firmata.hip_servo.min_us",
+            max_us: "firmata.hip_servo.max_us",
+            center_us: "firmata.hip_servo.center_us",
+            us_per_rad: "firmata.hip_servo.us_per_rad",
+            tick_offset: "dynamixel.hip_tick_offset",
+        },
+        Joint::Knee => JointFields {
+            zero: "knee.zero_offset_rad",
+            min: "knee.min_rad",
+            max: "knee.max_rad",
+            rate: "knee.max_rate_rad_s",
+            min_us: "firmata.knee_servo.min_us",
+            max_us: "firmata.knee_servo.max_us",
+            center_us: "firmata.knee_servo.center_us",
+            us_per_rad: "firmata.knee_servo.us_per_rad",
+            tick_offset: "dynamixel.knee_tick_offset",
+        },
+    }
+}
+
+impl Calibration {
+    /// The calibration of one joint.
+    pub const fn joint(&self, joint: Joint) -> &JointCalibration {
+        match joint {
+            Joint::Hip => &self.hip,
+            Joint::Knee => &self.knee,
+        }
+    }
+
+    /// Checks every field; the first problem found is returned, naming its field.
+    pub fn validate(&self) -> Result<(), CalibrationError> {
+        for joint in Joint::ALL {
+            self.validate_joint(joint)?;
+        }
+        let pose = &self.safe_pose;
+        finite("safe_pose.hip_rad", pose.hip_rad)?;
+        finite("safe_pose.knee_rad", pose.knee_rad)?;
+        for (field, joint, angle) in [
+            ("safe_pose.hip_rad", Joint::Hip, pose.hip_rad),
+            ("safe_pose.knee_rad", Joint::Knee, pose.knee_rad),
+        ] {
+            let j = self.joint(joint);
+            in_range(
+                field,
+                angle,
+                j.min_rad,
+                j.max_rad,
+                "the safe pose must be within the joint limits",
+            )?;
+        }
+        self.validate_sensors()?;
+        self.validate_firmata()?;
+        self.validate_dynamixel()
+    }
+
+    fn validate_joint(&self, joint: Joint) -> Check {
+        let f = fields(joint);
+        let j = self.joint(joint);
+        finite(f.zero, j.zero_offset_rad)?;
+        ordered(f.min, j.min_rad, f.max, j.max_rad)?;
+        positive(f.rate, j.max_rate_rad_s)?;
+
+        let servo = self.firmata.servo(joint);
+        in_range(
+            f.min_us,
+            f64::from(servo.min_us),
+            36.0,
+            1056.0,
+            "StandardFirmata stores (544 - min)/4 in an int8",
+        )?;
+        in_range(
+            f.max_us,
+            f64::from(servo.max_us),
+            1892.0,
+            2912.0,
+            "StandardFirmata stores (2400 - max)/4 in an int8",
+        )?;
+        finite(f.center_us, servo.center_us)?;
+        positive(f.us_per_rad, servo.us_per_rad)?;
+        let (lo, hi) = servo.writable_range();
+        for (field, angle) in [(f.min, j.min_rad), (f.max, j.max_rad)] {
+            let pulse = servo.pulse_us(j.servo_angle(angle));
+            if !(f64::from(lo)..=f64::from(hi)).contains(&pulse) {
+                let a = self.angle_from_pulse(joint, lo);
+                let b = self.angle_from_pulse(joint, hi);
+                return Err(CalibrationError::OutOfRange {
+                    field,
+                    value: angle,
+                    min: a.min(b),
+                    max: a.max(b),
+                    reason: "the joint limit maps outside the servo's writable pulses \
+                             (max(min_us, 544)..=max_us)",
+                });
+            }
+        }
+
+        let offset = self.dynamixel.tick_offset(joint);
+        in_range(
+            f.tick_offset,
+            f64::from(offset),
+            -2048.0,
+            2047.0,
+            "the centre must stay inside 0..=4095",
+        )?;
+        for (field, angle) in [(f.min, j.min_rad), (f.max, j.max_rad)] {
+            let ticks = self.ticks_unchecked(joint, angle);
+            if !(0..=dynamixel::MAX_POSITION_TICK).contains(&ticks) {
+                let a = self.angle_from_ticks(joint, 0);
+                let b = self.angle_from_ticks(joint, dynamixel::MAX_POSITION_TICK);
+                return Err(CalibrationError::OutOfRange {
+                    field,
+                    value: angle,
+                    min: a.min(b),
+                    max: a.max(b),
+                    reason: "the joint limit maps outside Dynamixel position mode's 0..=4095 ticks",
+                });
+            }
+        }
+        Ok(())
+    }
+
+    fn validate_sensors(&self) -> Check {
+        positive("adc.reference_volts", self.adc.reference_volts)?;
+        in_range(
+            "adc.bits",
+            f64::from(self.adc.bits),
+            1.0,
+            16.0,
+            "ADC counts are 16-bit at most",
+        )?;
+        let p = &self.proximity;
+        positive("proximity.coefficient", p.coefficient)?;
+        finite("proximity.exponent", p.exponent)?;
+        if p.exponent >= 0.0 {
+            return Err(CalibrationError::OutOfRange {
+                field: "proximity.exponent",
+                value: p.exponent,
+                min: f64::NEG_INFINITY,
+                max: 0.0,
+                reason: "the Sharp output falls with distance, so the fit's exponent is negative",
+            });
+        }
+        positive("proximity.min_cm", p.min_cm)?;
+        ordered("proximity.min_cm", p.min_cm, "proximity.max_cm", p.max_cm)?;
+        let fsr = &self.fsr;
+        positive("fsr.supply_volts", fsr.supply_volts)?;
+        positive("fsr.divider_ohms", fsr.divider_ohms)?;
+        positive("fsr.r_at_1n_ohms", fsr.r_at_1n_ohms)?;
+        finite("fsr.exponent", fsr.exponent)?;
+        if fsr.exponent >= 0.0 {
+            return Err(CalibrationError::OutOfRange {
+                field: "fsr.exponent",
+                value: fsr.exponent,
+                min: f64::NEG_INFINITY,
+                max: 0.0,
+                reason: "an FSR's resistance falls with force, so the exponent is negative",
+            });
+        }
+        finite("fsr.actuation_n", fsr.actuation_n)?;
+        if fsr.actuation_n < 0.0 {
+            return Err(CalibrationError::OutOfRange {
+                field: "fsr.actuation_n",
+                value: fsr.actuation_n,
+                min: 0.0,
+                max: f64::INFINITY,
+                reason: "a force threshold cannot be negative",
+            });
+        }
+        Ok(())
+    }
+
+    fn validate_firmata(&self) -> Check {
+        let fw = &self.firmata;
+        positive("firmata.baud", f64::from(fw.baud))?;
+        for (field, pin) in [
+            ("firmata.hip_pin", fw.hip_pin),
+            ("firmata.knee_pin", fw.knee_pin),
+        ] {
+            in_range(
+                field,
+                f64::from(pin),
+                2.0,
+                127.0,
+                "pins 0 and 1 are the serial link; Firmata pins are 7-bit",
+            )?;
+        }
+        distinct(&[
+            ("firmata.hip_pin", u32::from(fw.hip_pin)),
+            ("firmata.knee_pin", u32::from(fw.knee_pin)),
+        ])?;
+        let [fsr_a, fsr_b] = fw.fsr_channels;
+        let channels = [
+            ("firmata.proximity_channel", fw.proximity_channel),
+            ("firmata.fsr_channels[0]", fsr_a),
+            ("firmata.fsr_channels[1]", fsr_b),
+        ];
+        for (field, channel) in channels {
+            in_range(
+                field,
+                f64::from(channel),
+                0.0,
+                15.0,
+                "REPORT_ANALOG addresses channels 0-15",
+            )?;
+        }
+        distinct(&channels.map(|(f, c)| (f, u32::from(c))))?;
+        in_range(
+            "firmata.sampling_interval_ms",
+            f64::from(fw.sampling_interval_ms),
+            1.0,
+            f64::from(firmata::MAX_14BIT),
+            "StandardFirmata's minimum is 1 ms and the field is 14-bit",
+        )?;
+        positive(
+            "firmata.handshake_timeout_ms",
+            f64::from(fw.handshake_timeout_ms),
+        )
+    }
+
+    fn validate_dynamixel(&self) -> Check {
+        let dx = &self.dynamixel;
+        if dynamixel::baud_code(dx.baud).is_none() {
+            return Err(CalibrationError::OutOfRange {
+                field: "dynamixel.baud",
+                value: f64::from(dx.baud),
+                min: 9600.0,
+                max: 4_500_000.0,
+                reason: "X-series rates are 9600, 57600, 115200, 1M, 2M, 3M, 4M and 4.5M",
+            });
+        }
+        for (field, id) in [
+            ("dynamixel.hip_id", dx.hip_id),
+            ("dynamixel.knee_id", dx.knee_id),
+        ] {
+            in_range(
+                field,
+                f64::from(id),
+                0.0,
+                f64::from(dynamixel::MAX_ID),
+                "IDs are 0-252 (FE is broadcast)",
+            )?;
+        }
+        distinct(&[
+            ("dynamixel.hip_id", u32::from(dx.hip_id)),
+            ("dynamixel.knee_id", u32::from(dx.knee_id)),
+        ])?;
+        positive("dynamixel.timeout_ms", f64::from(dx.timeout_ms))
+    }
+
+    // ---- Joint angles ↔ servo commands --------------------------------------------------
+
+    /// The hobby-servo pulse (µs, rounded) for a joint angle; fails outside the joint limits.
+    pub fn pulse_us(&self, joint: Joint, angle: f64) -> Result<u16, AngleError> {
+        let j = self.joint(joint);
+        let angle = j.check(joint, angle)?;
+        let servo = self.firmata.servo(joint);
+        let (lo, hi) = servo.writable_range();
+        let pulse = libm::round(servo.pulse_us(j.servo_angle(angle)));
+        Ok(pulse.clamp(f64::from(lo), f64::from(hi)) as u16)
+    }
+
+    fn angle_at_pulse(&self, joint: Joint, pulse_us: f64) -> f64 {
+        self.joint(joint)
+            .model_angle(self.firmata.servo(joint).servo_angle(pulse_us))
+    }
+
+    /// The joint angle a hobby-servo pulse (µs) commands (for an emulator).
+    pub fn angle_from_pulse(&self, joint: Joint, pulse_us: u16) -> f64 {
+        self.angle_at_pulse(joint, f64::from(pulse_us))
+    }
+
+    fn ticks_unchecked(&self, joint: Joint, angle: f64) -> i32 {
+        let servo = self.joint(joint).servo_angle(angle);
+        dynamixel::radians_to_ticks(servo).saturating_add(self.dynamixel.tick_offset(joint))
+    }
+
+    /// The Dynamixel goal position (ticks) for a joint angle; fails outside the joint limits.
+    pub fn ticks(&self, joint: Joint, angle: f64) -> Result<i32, AngleError> {
+        let angle = self.joint(joint).check(joint, angle)?;
+        Ok(self.ticks_unchecked(joint, angle))
+    }
+
+    /// The joint angle a Dynamixel present position (ticks) stands for.
+    pub fn angle_from_ticks(&self, joint: Joint, ticks: i32) -> f64 {
+        let servo =
+            dynamixel::ticks_to_radians(ticks.saturating_sub(self.dynamixel.tick_offset(joint)));
+        self.joint(joint).model_angle(servo)
+    }
+
+    // ---- Sensors -----------------------------------------------------------------------
+
+    /// Converts raw ADC counts into a [`SensorSample`].
+    pub fn sample(&self, raw: RawSensors, joint_angles: Option<JointAngles>) -> SensorSample {
+        let proximity_volts = self.adc.volts(raw.proximity_counts);
+        let foot_volts = raw.foot_counts.map(|c| self.adc.volts(c));
+        SensorSample {
+            raw,
+            proximity_volts,
+            foot_volts,
+            proximity_m: self.proximity.distance_m(proximity_volts),
+            foot_force_n: foot_volts.map(|v| self.fsr.force_n(v)),
+            joint_angles,
+        }
+    }
+
+    /// The ADC counts the IR sensor gives at a distance (m), for an emulator.
+    pub fn proximity_counts(&self, distance_m: f64) -> Result<u16, CurveError> {
+        self.adc.counts(self.proximity.volts(distance_m * 100.0)?)
+    }
+
+    /// The ADC counts an FSR gives under a force (N), for an emulator.
+    pub fn fsr_counts(&self, force_n: f64) -> Result<u16, CurveError> {
+        self.adc.counts(self.fsr.volts(force_n)?)
+    }
+}
+
+#[cfg(feature = "std")]
+impl Calibration {
+    /// Reads a calibration from TOML text and validates it.
+    pub fn from_toml_str(text: &str) -> Result<Self, CalibrationError> {
+        let calibration: Self = toml::from_str(text)?;
+        calibration.validate()?;
+        Ok(calibration)
+    }
+
+    /// Writes the calibration as TOML text (every field, defaults included).
+    pub fn to_toml_string(&self) -> Result<std::string::String, CalibrationError> {
+        Ok(toml::to_string(self)?)
+    }
+}
