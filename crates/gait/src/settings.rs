@@ -77,7 +77,7 @@ impl Settings {
                 );
             }
         };
-        if !whole_steps(self.pulse_width, self.dt).is_some_and(|w| w <= period) {
+        if whole_steps(self.pulse_width, self.dt).is_none_or(|w| w > period) {
             return bad(
                 "pulse_width",
                 self.pulse_width,

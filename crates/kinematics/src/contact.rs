@@ -104,7 +104,8 @@ impl Leg {
     pub fn step(&mut self, cmd: JointAngles) -> LegPose {
         let g = &self.geometry;
         let h = g.hip_height;
-        if !(g.reach(cmd) >= h) {
+        let reaches_ground = g.reach(cmd) >= h; // false for NaN: flight
+        if !reaches_ground {
             // Flight (and lift-off): the body stays, the joints follow their commands.
             self.contact = Contact::Flight;
             return LegPose {

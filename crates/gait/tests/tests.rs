@@ -1,0 +1,10 @@
+//! Integration tests of the gait simulator (one test binary; see each module).
+
+/// Costs against the trace, determinism and a pinned reference rollout.
+mod costs;
+/// The CSV trace: header, row count, floats that parse back to the same bits.
+mod csv;
+/// The gait file: round trips and errors that name the field.
+mod file;
+/// Spec invariants as property tests over random genomes of the default search box.
+mod invariants;

@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# Runs every check and test of cpgwalk, installing what it needs: formatting, clippy with
+# -D warnings, rustdoc with -D warnings, the no_std canary, the Rust tests, and (once the
+# Python package exists) its pytest suite. `.ci/run` calls exactly this.
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+
+step() { printf '\n==> %s\n' "$*"; }
+
+step "rustfmt"
+rustup component add rustfmt clippy >/dev/null 2>&1 || true
+cargo fmt --all -- --check
+
+step "clippy (-D warnings)"
+cargo clippy --workspace --all-targets --all-features --profile ci -- -D warnings
+
+step "rustdoc (-D warnings)"
+RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --all-features --profile ci
+
+step "no_std canary: cpg, kinematics and gait link without std and without an allocator"
+(cd canary && cargo build --release --quiet)
+
+step "Rust tests"
+cargo test --workspace --all-features --profile ci
