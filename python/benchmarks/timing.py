@@ -10,8 +10,9 @@ Measures, after JIT warm-up:
     ``Pool(2)``, one seed), as ``deap_ga.py`` reports it.
 
 Usage: NUMBA_NUM_THREADS=2 python timing.py --json results/timing.json
-Each measurement is the best of ``--repeats`` runs (least disturbed by other
-load on the machine); the median is saved too.
+Each measurement is the best of ``--repeats`` wall-clock runs (least disturbed
+by other load on the machine); the median is saved too, and for the single
+thread loop also the process CPU time per rollout.
 """
 
 from __future__ import annotations
@@ -58,8 +59,13 @@ def main(argv=None):
 
     single = genomes[: a.single]
     best, med = _best_and_median(lambda: [m.rollout_costs(g) for g in single], a.repeats)
+    c0 = time.process_time()  # CPU time: less sensitive to other load
+    for g in single:
+        m.rollout_costs(g)
+    cpu = time.process_time() - c0
     res["ms_per_rollout_single_thread"] = dict(best=best / len(single) * 1e3,
                                                median=med / len(single) * 1e3,
+                                               cpu_ms=cpu / len(single) * 1e3,
                                                genomes=len(single))
 
     threads = numba.config.NUMBA_NUM_THREADS

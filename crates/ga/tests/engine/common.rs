@@ -1,15 +1,18 @@
 //! Helpers shared by the test modules.
 
 use ga::{
-    AnyStrategy, CmaEsConfig, GaConfig, GaError, Problem, RunOptions, RunReport, StopCriteria,
-    Strategy, StrategyConfig,
+    AnyStrategy, Bound, CmaEsConfig, Evaluation, GaConfig, GaError, Problem, RunOptions, RunReport,
+    StopCriteria, Strategy, StrategyConfig,
 };
 
 /// Run options stopping after `generations` generations, on `threads` threads.
 pub fn generations(generations: u64, threads: usize) -> RunOptions {
     RunOptions {
         threads,
-        stop: StopCriteria { max_generations: Some(generations), ..StopCriteria::default() },
+        stop: StopCriteria {
+            max_generations: Some(generations),
+            ..StopCriteria::default()
+        },
         ..RunOptions::default()
     }
 }
@@ -42,7 +45,10 @@ pub fn solve<P: Problem + Sync>(
 
 /// The GA with defaults and the given population.
 pub fn ga(population: usize) -> StrategyConfig {
-    StrategyConfig::Ga(GaConfig { population, ..GaConfig::default() })
+    StrategyConfig::Ga(GaConfig {
+        population,
+        ..GaConfig::default()
+    })
 }
 
 /// CMA-ES with defaults.
@@ -54,7 +60,11 @@ pub fn cmaes() -> StrategyConfig {
 /// statistics without wall time), compared by f64 bits; `None` if identical.
 pub fn first_divergence(a: &dyn Strategy, b: &dyn Strategy) -> Option<String> {
     if a.generation() != b.generation() {
-        return Some(format!("generation {} vs {}", a.generation(), b.generation()));
+        return Some(format!(
+            "generation {} vs {}",
+            a.generation(),
+            b.generation()
+        ));
     }
     let (pa, pb) = (a.population(), b.population());
     if pa.len() != pb.len() {
@@ -85,8 +95,43 @@ pub fn first_divergence(a: &dyn Strategy, b: &dyn Strategy) -> Option<String> {
     }
     for (s, t) in a.stats().iter().zip(b.stats()) {
         if !s.same_result(t) {
-            return Some(format!("stats of generation {}: {s:?} vs {t:?}", s.generation));
+            return Some(format!(
+                "stats of generation {}: {s:?} vs {t:?}",
+                s.generation
+            ));
         }
     }
     None
+}
+
+/// A 12-gene stand-in for the gait problem: genes 0–3 are log-scale time
+/// constants in `[0.01, 10]` (best at 0.3), genes 4–11 linear in `[-1, 1]`
+/// (best at `0.1 * (j - 4)`), under the constraint `Σ x_4..x_11 <= 1`.
+pub struct GaitLike {
+    bounds: Vec<Bound>,
+}
+
+impl GaitLike {
+    /// The problem.
+    pub fn new() -> Self {
+        let mut bounds = vec![Bound::log(0.01, 10.0); 4];
+        bounds.extend(std::iter::repeat_n(Bound::linear(-1.0, 1.0), 8));
+        Self { bounds }
+    }
+}
+
+impl Problem for GaitLike {
+    fn bounds(&self) -> &[Bound] {
+        &self.bounds
+    }
+    fn evaluate(&self, x: &[f64]) -> Evaluation {
+        let logs: f64 = x[..4].iter().map(|t| (t.ln() - 0.3_f64.ln()).powi(2)).sum();
+        let lin: f64 = x[4..]
+            .iter()
+            .enumerate()
+            .map(|(j, v)| (v - 0.1 * j as f64).powi(2))
+            .sum();
+        let total: f64 = x[4..].iter().sum();
+        Evaluation::constrained(logs + lin, (total - 1.0).max(0.0))
+    }
 }

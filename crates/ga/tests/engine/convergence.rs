@@ -8,7 +8,14 @@ fn explore<P: Problem + Sync>(name: &str, config: StrategyConfig, problem: &P, e
     for seed in 0..8 {
         let (s, r) = solve(config.clone(), problem, seed, &budget(evals, None)).unwrap();
         let b = r.best.unwrap();
-        println!("{name} seed {seed}: cost {:e} viol {:e} evals {} gens {} x {:?}", b.evaluation.cost, b.evaluation.violation, r.evaluations, s.generation(), &b.genome[..2]);
+        println!(
+            "{name} seed {seed}: cost {:e} viol {:e} evals {} gens {} x {:?}",
+            b.evaluation.cost,
+            b.evaluation.violation,
+            r.evaluations,
+            s.generation(),
+            &b.genome[..2]
+        );
     }
 }
 
