@@ -1,7 +1,10 @@
 //! Baseline speed of the model: one neuron RK4 step, one leg step, and a 10 s rollout
 //! (cost-only, and with a full in-memory trace). `cargo bench -p cpgwalk-gait --features std`.
 
-#![expect(missing_docs, reason = "criterion's macros generate undocumented functions")]
+#![expect(
+    missing_docs,
+    reason = "criterion's macros generate undocumented functions"
+)]
 
 use std::hint::black_box;
 

@@ -7,6 +7,7 @@ extern crate std;
 mod costs;
 mod error;
 mod genome;
+mod metrics;
 mod rollout;
 mod search_box;
 mod settings;
@@ -16,12 +17,17 @@ mod walker;
 pub mod csv;
 #[cfg(feature = "std")]
 pub mod file;
+#[cfg(feature = "ga")]
+mod problem;
 #[cfg(feature = "std")]
 mod trace;
 
 pub use costs::{CostAccumulator, Costs};
 pub use error::GaitError;
 pub use genome::{GENE_NAMES, Genome, Joint, JointGenes};
+pub use metrics::{GaitMetrics, MetricsSink};
+#[cfg(feature = "ga")]
+pub use problem::{EvolveConfig, GaitProblem, Objective};
 pub use rollout::{SampleSink, Simulator};
 pub use search_box::{GeneRange, JointBox, SearchBox};
 pub use settings::Settings;

@@ -1,0 +1,199 @@
+//! The gait as an optimisation problem for `ga`: 12 bounded genes, J1 or J2, and the
+//! constraints `theta2 > 0`, `theta3 > 0` as a violation.
+
+use std::vec::Vec;
+
+use crate::error::GaitError;
+use crate::genome::Genome;
+use crate::rollout::Simulator;
+use crate::search_box::SearchBox;
+use crate::settings::Settings;
+
+/// Which cost the optimiser minimises.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Objective {
+    /// `J1 = -sum x_b`: distance only.
+    #[default]
+    J1,
+    /// `J2 = J1 + w_E sum (theta2^2 + theta3^2)`: distance and energy.
+    J2,
+}
+
+impl Objective {
+    /// Its name in files and on the command line (`"j1"`, `"j2"`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::J1 => "j1",
+            Self::J2 => "j2",
+        }
+    }
+}
+
+/// A gait problem: the simulator, the cost, whether constraints apply, and the search box as
+/// `ga` bounds (the time constants on a log scale).
+///
+/// ```
+/// use ga::Problem;
+/// use gait::{GaitProblem, Genome, Objective, SearchBox, Settings};
+/// let problem = GaitProblem::new(Settings::default(), &SearchBox::default(), Objective::J1, true)?;
+/// let e = problem.evaluate(&Genome::EXAMPLE.to_array());
+/// assert!(e.cost.is_finite());
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct GaitProblem {
+    simulator: Simulator,
+    objective: Objective,
+    constraints: bool,
+    bounds: Vec<ga::Bound>,
+}
+
+impl GaitProblem {
+    /// Builds the problem.
+    ///
+    /// # Errors
+    /// Invalid settings (the box is checked by the optimiser when it is built).
+    pub fn new(
+        settings: Settings,
+        search_box: &SearchBox,
+        objective: Objective,
+        constraints: bool,
+    ) -> Result<Self, GaitError> {
+        Ok(Self {
+            simulator: Simulator::new(settings)?,
+            objective,
+            constraints,
+            bounds: Self::bounds_of(search_box),
+        })
+    }
+
+    /// The search box as `ga` bounds in genome order (log scale where the box says so).
+    pub fn bounds_of(search_box: &SearchBox) -> Vec<ga::Bound> {
+        search_box
+            .to_array()
+            .iter()
+            .map(|r| {
+                if r.log {
+                    ga::Bound::log(r.min, r.max)
+                } else {
+                    ga::Bound::linear(r.min, r.max)
+                }
+            })
+            .collect()
+    }
+
+    /// The simulator it scores with.
+    pub fn simulator(&self) -> &Simulator {
+        &self.simulator
+    }
+
+    /// The cost minimised.
+    pub fn objective(&self) -> Objective {
+        self.objective
+    }
+
+    /// Whether the constraints apply.
+    pub fn constraints(&self) -> bool {
+        self.constraints
+    }
+
+    /// The evaluation of a genome: its cost, and its violation when constraints apply (else
+    /// 0). A genome that cannot be simulated (wrong length, invalid genes, divergence) is
+    /// [`ga::Evaluation::INVALID`], which ranks below every valid one.
+    pub fn evaluation(&self, genes: &[f64]) -> ga::Evaluation {
+        let Some(genome) = Genome::from_slice(genes) else {
+            return ga::Evaluation::INVALID;
+        };
+        match self.simulator.score(&genome) {
+            Ok(c) => {
+                let cost = match self.objective {
+                    Objective::J1 => c.j1,
+                    Objective::J2 => c.j2,
+                };
+                let violation = if self.constraints { c.violation } else { 0.0 };
+                ga::Evaluation::constrained(cost, violation)
+            }
+            Err(_) => ga::Evaluation::INVALID,
+        }
+    }
+}
+
+impl ga::Problem for GaitProblem {
+    fn bounds(&self) -> &[ga::Bound] {
+        &self.bounds
+    }
+
+    fn evaluate(&self, genome: &[f64]) -> ga::Evaluation {
+        self.evaluation(genome)
+    }
+}
+
+/// Everything an evolution run needs besides its seed and thread count: the cost, whether
+/// constraints apply, the simulation settings, the search box, the optimiser and when to
+/// stop. The CLI reads it from TOML (`cpgwalk config` prints the defaults) and the Python
+/// package builds it from keyword arguments, so both run the same job.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EvolveConfig {
+    /// The cost minimised (default J1).
+    pub cost: Objective,
+    /// Impose `theta2 > 0`, `theta3 > 0` (default true).
+    pub constraints: bool,
+    /// The simulation settings.
+    pub settings: Settings,
+    /// The genes' ranges.
+    pub search_box: SearchBox,
+    /// The optimiser and its settings (default: the GA with its defaults).
+    pub strategy: ga::StrategyConfig,
+    /// When to stop (default: 100 generations).
+    pub stop: ga::StopCriteria,
+}
+
+impl Default for EvolveConfig {
+    fn default() -> Self {
+        Self {
+            cost: Objective::J1,
+            constraints: true,
+            settings: Settings::default(),
+            search_box: SearchBox::default(),
+            strategy: ga::StrategyConfig::default(),
+            stop: ga::StopCriteria::default(),
+        }
+    }
+}
+
+impl EvolveConfig {
+    /// Sets the population: the GA's population, or CMA-ES's offspring count λ.
+    pub fn set_population(&mut self, population: usize) {
+        match &mut self.strategy {
+            ga::StrategyConfig::Ga(c) => c.population = population,
+            ga::StrategyConfig::CmaEs(c) => c.population = Some(population),
+        }
+    }
+
+    /// The strategy's name (`"ga"` or `"cma_es"`).
+    pub fn strategy_name(&self) -> &'static str {
+        match self.strategy {
+            ga::StrategyConfig::Ga(_) => "ga",
+            ga::StrategyConfig::CmaEs(_) => "cma_es",
+        }
+    }
+
+    /// The problem this configuration describes.
+    ///
+    /// # Errors
+    /// Invalid settings.
+    pub fn problem(&self) -> Result<GaitProblem, GaitError> {
+        GaitProblem::new(self.settings, &self.search_box, self.cost, self.constraints)
+    }
+
+    /// A fresh optimiser over the search box, seeded with `seed`.
+    ///
+    /// # Errors
+    /// Invalid strategy settings or bounds (e.g. `min > max`, a population below 2).
+    pub fn strategy(&self, seed: u64) -> Result<ga::AnyStrategy, ga::GaError> {
+        let bounds = GaitProblem::bounds_of(&self.search_box);
+        self.strategy.build(bounds, seed)
+    }
+}
