@@ -26,6 +26,7 @@ from __future__ import annotations
 import json
 import math
 import multiprocessing as mp
+import os
 import platform
 import time
 
@@ -118,6 +119,7 @@ def print_summary(s: dict) -> None:
 
 def save_json(path: str, config: dict, runs: list[dict], summary: dict) -> None:
     env = dict(python=platform.python_version(), machine=platform.machine(),
+               loadavg_at_end=os.getloadavg(),  # wall times suffer from other load
                timestamp=time.strftime("%Y-%m-%dT%H:%M:%S"))
     with open(path, "w") as f:
         json.dump(dict(config=config, env=env, summary=summary, runs=runs), f,
