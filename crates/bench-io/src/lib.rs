@@ -6,9 +6,14 @@ extern crate std;
 
 mod actuator;
 mod calibration;
+mod clock;
 mod curves;
 mod error;
+#[cfg(feature = "std")]
+mod scripted;
 mod sensors;
+#[cfg(feature = "std")]
+mod stream;
 mod wire;
 
 pub mod dynamixel;
@@ -19,7 +24,12 @@ pub use calibration::{
     AngleError, Calibration, CalibrationError, Direction, DynamixelCalibration, FirmataCalibration,
     JointCalibration, SafePose, ServoPulse,
 };
+#[cfg(feature = "std")]
+pub use clock::SystemClock;
+pub use clock::{Clock, ManualClock};
 pub use curves::{Adc, CurveError, FsrCurve, SharpCurve};
 pub use error::{Error, ErrorKind, ErrorType};
+#[cfg(feature = "std")]
+pub use scripted::{ScriptError, ScriptedStream, Transaction};
 pub use sensors::{FOOT_SENSORS, RawSensors, SensorSample, Sensors};
 pub use wire::EncodeError;

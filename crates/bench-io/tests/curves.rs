@@ -85,7 +85,7 @@ fn sample_converts_raw_counts() {
     let d = s.proximity_m.unwrap();
     assert!((d - 0.30).abs() < 0.005, "{d}");
     assert_eq!(s.foot_force_n[0], Ok(0.0));
-    let f = *s.foot_force_n[1].as_ref().unwrap();
+    let f = s.foot_force_n[1].unwrap();
     assert!((f - 5.0).abs() < 0.3, "{f}");
     assert!(s.joint_angles.is_none());
     // An IR reading of 0 counts (nothing in range) is an error in that field only.

@@ -4,6 +4,8 @@
 mod calibration;
 /// Sensor curves and their inversions.
 mod curves;
+/// The host-side drivers against scripted streams.
+mod drivers;
 /// Published byte vectors for Dynamixel Protocol 2.0 (e-manual examples, CRC check value).
 mod dynamixel_golden;
 /// Properties of the Dynamixel codec: no panics, round trips, stuffing.

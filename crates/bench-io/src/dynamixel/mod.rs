@@ -25,8 +25,12 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+#[cfg(feature = "std")]
+mod bus;
 mod control_table;
 mod crc;
+#[cfg(feature = "std")]
+mod leg;
 mod packet;
 mod parser;
 mod stuffing;
@@ -43,3 +47,8 @@ pub use parser::{
     Status, StatusParser, SyncWrite,
 };
 pub use stuffing::{stuff, stuffed_len, unstuff_in_place};
+
+#[cfg(feature = "std")]
+pub use bus::{DynamixelBus, DynamixelError, PingInfo};
+#[cfg(feature = "std")]
+pub use leg::DynamixelLeg;

@@ -31,9 +31,13 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+#[cfg(feature = "std")]
+mod board;
 mod command;
 mod constants;
 mod frame;
+#[cfg(feature = "std")]
+mod leg;
 mod report;
 
 pub use command::{Command, CommandParser, DEFAULT_SYSEX_CAPACITY, MAX_COMMAND_LEN};
@@ -48,3 +52,8 @@ pub use report::{
     encode_analog, encode_analog_mapping, encode_capabilities, encode_digital, encode_firmware,
     encode_pin_state, encode_string, encode_version,
 };
+
+#[cfg(feature = "std")]
+pub use board::{BoardInfo, FirmataBoard, FirmataError};
+#[cfg(feature = "std")]
+pub use leg::FirmataLeg;
