@@ -5,8 +5,15 @@ use crate::common::*;
 use ga::test_problems::Rastrigin;
 use ga::{AnyStrategy, CmaEsConfig, Evaluation, Problem, Strategy, StrategyConfig};
 
-fn resume_matches<P: Problem + Sync>(config: StrategyConfig, problem: &P, n: u64, k: u64) -> AnyStrategy {
-    let straight = solve(config.clone(), problem, 99, &generations(n, 2)).expect("straight run").0;
+fn resume_matches<P: Problem + Sync>(
+    config: StrategyConfig,
+    problem: &P,
+    n: u64,
+    k: u64,
+) -> AnyStrategy {
+    let straight = solve(config.clone(), problem, 99, &generations(n, 2))
+        .expect("straight run")
+        .0;
 
     let (first, report) = solve(config, problem, 99, &generations(k, 1)).expect("first part");
     assert_eq!(report.generation, k);
@@ -14,7 +21,9 @@ fn resume_matches<P: Problem + Sync>(config: StrategyConfig, problem: &P, n: u64
     drop(first);
     let mut resumed = AnyStrategy::from_json(&json).expect("deserialise");
     // max_generations counts over the strategy's life, so this runs N - k more.
-    let report = resumed.run(problem, &generations(n, 4), &mut ()).expect("resumed run");
+    let report = resumed
+        .run(problem, &generations(n, 4), &mut ())
+        .expect("resumed run");
     assert_eq!(report.generations_run, n - k);
 
     if let Some(diff) = first_divergence(straight.as_dyn(), resumed.as_dyn()) {
@@ -37,10 +46,20 @@ fn ga_resume_is_bit_identical() {
 /// of the checkpoint.
 #[test]
 fn cmaes_resume_is_bit_identical_across_restarts() {
-    let config = StrategyConfig::CmaEs(CmaEsConfig { tol_fun: 1e-3, tol_x: 1e-4, ..CmaEsConfig::default() });
+    let config = StrategyConfig::CmaEs(CmaEsConfig {
+        tol_fun: 1e-3,
+        tol_x: 1e-4,
+        ..CmaEsConfig::default()
+    });
     let straight = resume_matches(config, &Rastrigin::new(3), 120, 47);
-    let AnyStrategy::CmaEs(cma) = straight else { panic!("not CMA-ES") };
-    assert!(cma.restarts() >= 2, "test needs restarts, got {}", cma.restarts());
+    let AnyStrategy::CmaEs(cma) = straight else {
+        panic!("not CMA-ES")
+    };
+    assert!(
+        cma.restarts() >= 2,
+        "test needs restarts, got {}",
+        cma.restarts()
+    );
 }
 
 /// A checkpoint taken between ask and tell keeps the pending batch: the
@@ -69,13 +88,20 @@ fn checkpoint_between_ask_and_tell() {
 /// NaN evaluations survive a JSON round trip (written as strings).
 #[test]
 fn checkpoint_keeps_nan_evaluations() {
-    let mut s = ga(4).build(GaitLike::new().bounds().to_vec(), 1).expect("build");
+    let mut s = ga(4)
+        .build(GaitLike::new().bounds().to_vec(), 1)
+        .expect("build");
     let n = s.ask().len();
     let evals = vec![Evaluation::new(f64::NAN); n];
     s.tell(&evals).expect("tell");
     let json = s.to_json().expect("json");
     assert!(json.contains("\"NaN\""), "{json}");
     let restored = AnyStrategy::from_json(&json).expect("restore");
-    assert!(restored.population().iter().all(|i| i.evaluation.cost.is_nan()));
+    assert!(
+        restored
+            .population()
+            .iter()
+            .all(|i| i.evaluation.cost.is_nan())
+    );
     assert!(restored.stats()[0].mean_cost.is_nan());
 }
