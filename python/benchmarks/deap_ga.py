@@ -16,7 +16,11 @@ Algorithm (DEAP's ``eaSimple``):
     and reported.
 ``--generations G`` counts evaluated populations including the initial one, so
 the budget is exactly ``pop * G`` evaluations (50 x 100 = 5000), run as
-``eaSimple(ngen=G - 1)``. Evaluation goes through ``multiprocessing.Pool(P).map``.
+``eaSimple(ngen=G - 1)`` (with ``--mutpb`` < 1 some offspring are unchanged
+clones that DEAP does not re-evaluate, so fewer evaluations are used; the count
+is reported). Evaluation goes through ``multiprocessing.Pool(P).map``.
+The operator settings can be changed with ``--cxpb --mutpb --indpb --cx-eta
+--mut-eta --tournsize``.
 
 Usage:
   python deap_ga.py --seeds 10 --pop 50 --generations 100 --processes 2 \
@@ -54,7 +58,7 @@ def _counting_map(pool, counter):
     return mapper
 
 
-def make_toolbox(pool, counter, cx_eta=15.0, mut_eta=20.0, tournsize=3):
+def make_toolbox(pool, counter, cx_eta=15.0, mut_eta=20.0, indpb=1.0 / 12, tournsize=3):
     tb = base.Toolbox()
     tb.register("attr", lambda: [random.uniform(lo, hi) for lo, hi in zip(LOW, UP)])
     tb.register("individual", tools.initIterate, creator.Individual, tb.attr)
@@ -62,18 +66,21 @@ def make_toolbox(pool, counter, cx_eta=15.0, mut_eta=20.0, tournsize=3):
     tb.register("evaluate", _evaluate)
     tb.register("mate", tools.cxSimulatedBinaryBounded, eta=cx_eta, low=LOW, up=UP)
     tb.register("mutate", tools.mutPolynomialBounded, eta=mut_eta, low=LOW, up=UP,
-                indpb=1.0 / len(LOW))
+                indpb=indpb)
     tb.register("select", tools.selTournament, tournsize=tournsize)
     tb.register("map", _counting_map(pool, counter))
     return tb
 
 
-def run_seed(seed, pop_size, generations, pool, cxpb=0.9, mutpb=1.0):
-    """One GA run; returns the per-seed record of the best individual."""
+def run_seed(seed, pop_size, generations, pool, cxpb=0.9, mutpb=1.0, **ops):
+    """One GA run; returns the per-seed record of the best individual.
+
+    ``ops`` go to ``make_toolbox`` (cx_eta, mut_eta, indpb, tournsize).
+    """
     random.seed(seed)
     np.random.seed(seed)
     counter = [0]
-    tb = make_toolbox(pool, counter)
+    tb = make_toolbox(pool, counter, **ops)
     hof = tools.HallOfFame(1)
     t0 = time.perf_counter()
     pop = tb.population(n=pop_size)
@@ -91,6 +98,12 @@ def main(argv=None):
     ap.add_argument("--generations", type=int, default=100,
                     help="evaluated populations incl. the initial one")
     ap.add_argument("--processes", type=int, default=2, help="0 = evaluate in-process")
+    ap.add_argument("--cxpb", type=float, default=0.9)
+    ap.add_argument("--mutpb", type=float, default=1.0)
+    ap.add_argument("--indpb", type=float, default=1.0 / 12)
+    ap.add_argument("--cx-eta", type=float, default=15.0)
+    ap.add_argument("--mut-eta", type=float, default=20.0)
+    ap.add_argument("--tournsize", type=int, default=3)
     ap.add_argument("--json", help="write the results here")
     a = ap.parse_args(argv)
 
@@ -101,7 +114,9 @@ def main(argv=None):
     runs = []
     try:
         for seed in range(a.first_seed, a.first_seed + a.seeds):
-            r = run_seed(seed, a.pop, a.generations, pool)
+            r = run_seed(seed, a.pop, a.generations, pool, cxpb=a.cxpb, mutpb=a.mutpb,
+                         cx_eta=a.cx_eta, mut_eta=a.mut_eta, indpb=a.indpb,
+                         tournsize=a.tournsize)
             gp.print_run(r)
             runs.append(r)
     finally:
@@ -112,8 +127,8 @@ def main(argv=None):
     gp.print_summary(summary)
     if a.json:
         cfg = dict(script="deap_ga.py", pop=a.pop, generations=a.generations,
-                   processes=a.processes, cxpb=0.9, mutpb=1.0, cx_eta=15.0,
-                   mut_eta=20.0, indpb=1 / 12, tournsize=3, elitism=False,
+                   processes=a.processes, cxpb=a.cxpb, mutpb=a.mutpb, cx_eta=a.cx_eta,
+                   mut_eta=a.mut_eta, indpb=a.indpb, tournsize=a.tournsize, elitism=False,
                    constraints="Deb feasibility rules via penalty 1e9 + violation",
                    pool_startup_s=startup)
         gp.save_json(a.json, cfg, runs, summary)

@@ -9,7 +9,8 @@ Search space: normalised u in [0, 1]^12, decoded by ``gait_problem.decode``
 pycma's ``bounds=[0, 1]`` (its default boundary handler, BoundTransform).
 Start: x0 uniform at random in [0, 1]^12 from the seed, ``sigma0 = 0.3``.
 Population: pycma's default for n = 12 (4 + floor(3 ln 12) = 11) unless
-``--popsize`` is given. Budget ``maxfevals = 5000``; no restarts, so a run that
+``--popsize`` is given. Budget: whole generations while they fit in 5000
+evaluations (454 x 11 = 4994; 100 x 50 = 5000); no restarts, so a run that
 meets one of pycma's own stopping rules earlier reports fewer evaluations.
 Each population is evaluated through ``multiprocessing.Pool(P).map``.
 
@@ -41,7 +42,9 @@ def run_seed(seed, budget, sigma0, popsize, pool):
     t0 = time.perf_counter()
     es = cma.CMAEvolutionStrategy(x0, sigma0, opts)
     best_u, best_f, n_evals = None, np.inf, 0
-    while not es.stop():
+    # stop before a generation that would exceed the budget, so at most
+    # `budget` evaluations are used (pycma's maxfevals alone overshoots)
+    while not es.stop() and n_evals + es.popsize <= budget:
         xs = es.ask()
         fs = pool.map(gp.fitness_unit, xs) if pool is not None else [gp.fitness_unit(x) for x in xs]
         es.tell(xs, fs)
@@ -51,8 +54,9 @@ def run_seed(seed, budget, sigma0, popsize, pool):
             best_f, best_u = fs[i], np.array(xs[i])
     wall = time.perf_counter() - t0
     r = gp.describe(gp.decode(best_u), seed, wall, n_evals)
-    r["stop"] = {k: (v if isinstance(v, (int, float, str)) else str(v))
-                 for k, v in es.stop().items()}
+    stop = {k: (v if isinstance(v, (int, float, str)) else str(v))
+            for k, v in es.stop().items()}
+    r["stop"] = stop or {"budget": budget}
     return r
 
 
