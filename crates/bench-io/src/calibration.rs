@@ -199,7 +199,7 @@ pub struct ServoPulse {
     /// The pulse at servo angle 0 (µs). Default 1472, the middle of 544–2400 (the Servo
     /// library's 90°).
     pub center_us: f64,
-    /// Pulse change per radian of servo angle (µs/rad). Default 590.79 = 1856 µs / π, the
+    /// Pulse change per radian of servo angle (µs/rad). Default 590.78 = 1856 µs / π, the
     /// Servo library's mapping of 0–180° onto 544–2400 µs.
     pub us_per_rad: f64,
 }

@@ -14,7 +14,7 @@ use super::constants::command_byte;
 
 /// Which way the bytes flow, which fixes how many data bytes each command takes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Direction {
+pub(crate) enum Direction {
     /// Board → host: reports (analog and digital values, version).
     ToHost,
     /// Host → board: commands (pin modes, writes, queries).

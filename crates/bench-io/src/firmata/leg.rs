@@ -71,6 +71,9 @@ impl<T, C> ErrorType for FirmataLeg<T, C> {
 }
 
 impl<T: Read + Write, C: Clock> JointActuator for FirmataLeg<T, C> {
+    /// Two ANALOG_MESSAGE pulse writes in one serial write. While the servos are released
+    /// the angles are only remembered: they become the first pulses of
+    /// [`enable_torque`](JointActuator::enable_torque).
     fn write_angles(&mut self, angles: JointAngles) -> Result<(), FirmataError> {
         let pulses = self.pulses(angles)?;
         if self.torque {

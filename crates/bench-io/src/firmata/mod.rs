@@ -46,7 +46,7 @@ pub use constants::{
     MAX_ANALOG_MESSAGE_CHANNEL, PROTOCOL_VERSION, PinMode, SERVO_DEFAULT_MAX_US,
     SERVO_DEFAULT_MIN_US, SERVO_MICROSECONDS_THRESHOLD, STANDARD_FIRMATA_NAME, command_byte, sysex,
 };
-pub use frame::{Direction, ParserStats};
+pub use frame::ParserStats;
 pub use report::{
     AnalogMapping, Capabilities, PinCapabilities, PinCapability, Report, ReportParser, Text,
     encode_analog, encode_analog_mapping, encode_capabilities, encode_digital, encode_firmware,
