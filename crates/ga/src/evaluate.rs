@@ -82,8 +82,19 @@ impl ParallelEvaluator {
                 got: out.len(),
             });
         }
+        self.evaluate_same_len(problem, genomes, out);
+        Ok(())
+    }
+
+    /// [`evaluate`](Self::evaluate) for `out.len() == genomes.len()`.
+    pub(crate) fn evaluate_same_len<P: Problem + Sync + ?Sized>(
+        &self,
+        problem: &P,
+        genomes: &[Vec<f64>],
+        out: &mut [Evaluation],
+    ) {
         if genomes.is_empty() {
-            return Ok(());
+            return;
         }
         match &self.pool {
             None => problem.evaluate_batch(genomes, out),
@@ -99,6 +110,5 @@ impl ParallelEvaluator {
                 });
             }
         }
-        Ok(())
     }
 }

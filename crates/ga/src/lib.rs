@@ -90,7 +90,7 @@ pub use operators::{
     default_sbx_eta,
 };
 pub use problem::{Evaluation, Individual, Problem};
-pub use run::{RunOptions, RunReport, run};
+pub use run::{RunOptions, RunReport, run, run_with};
 pub use selection::{Selection, default_tournament_size};
 pub use stats::GenerationStats;
 pub use stop::{StopCriteria, StopReason};

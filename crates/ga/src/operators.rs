@@ -260,6 +260,9 @@ fn polynomial(y: f64, eta: f64, u: f64) -> f64 {
 /// Folds any real into `[0, 1]` by mirroring at 0 and 1 (period 2).
 #[must_use]
 pub(crate) fn mirror_unit(u: f64) -> f64 {
+    if (0.0..=1.0).contains(&u) {
+        return u;
+    }
     if !u.is_finite() {
         return 0.5;
     }

@@ -80,6 +80,33 @@ where
     if let Some(chunk) = options.chunk_size {
         evaluator = evaluator.with_chunk_size(chunk)?;
     }
+    run_with(strategy, options, observer, |genomes, out| {
+        evaluator.evaluate_same_len(problem, genomes, out);
+    })
+}
+
+/// The loop of [`run`] with a caller-supplied batch evaluator instead of a
+/// [`Problem`] and a pool: `evaluate(genomes, out)` must fill `out[i]` for
+/// `genomes[i]` (`out` comes filled with [`Evaluation::INVALID`]).
+///
+/// For evaluators that are not `Sync` or live elsewhere (a Python callable,
+/// the physical bench): `options.threads` and `options.chunk_size` are not
+/// used. To abort from inside, leave NaNs and have the observer break.
+///
+/// # Errors
+/// [`GaError::NoStopCriterion`] and the other errors of
+/// [`StopCriteria::validate`].
+pub fn run_with<S, F>(
+    strategy: &mut S,
+    options: &RunOptions,
+    observer: &mut dyn Observer,
+    mut evaluate: F,
+) -> Result<RunReport, GaError>
+where
+    S: Strategy + ?Sized,
+    F: FnMut(&[Vec<f64>], &mut [Evaluation]),
+{
+    options.stop.validate()?;
     let start = Instant::now();
     let mut evaluations = Vec::new();
     let mut generations_run = 0;
@@ -100,7 +127,7 @@ where
         let genomes = strategy.ask();
         evaluations.clear();
         evaluations.resize(genomes.len(), Evaluation::INVALID);
-        evaluator.evaluate(problem, genomes, &mut evaluations)?;
+        evaluate(genomes, &mut evaluations);
         let stats = strategy.tell(&evaluations)?.clone();
         generations_run += 1;
         if observer.on_generation(&stats, strategy.best()).is_break() {

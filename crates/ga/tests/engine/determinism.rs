@@ -137,3 +137,35 @@ const CMAES_GOLDEN_GENOME: [u64; 12] = [
     0x3fe121a91a2720a6,
     0xbfc8607d5f8cbca8,
 ];
+
+/// `run_with` and a stateful, non-`Sync` evaluator (as the physical bench or
+/// a Python callable would be) give the same run as `run` with a pool.
+#[test]
+fn run_with_outside_evaluator_matches_run() {
+    use ga::{Evaluation, Problem};
+    use std::cell::Cell;
+
+    let problem = GaitLike::new();
+    let pooled = solve(ga(30), &problem, 8, &generations(12, 2))
+        .expect("run")
+        .0;
+
+    let calls = Cell::new(0_usize);
+    let mut outside = ga(30).build(problem.bounds().to_vec(), 8).expect("build");
+    let report = ga::run_with(
+        &mut outside,
+        &generations(12, 1),
+        &mut (),
+        |genomes, out: &mut [Evaluation]| {
+            calls.set(calls.get() + 1);
+            for (g, o) in genomes.iter().zip(out.iter_mut()) {
+                *o = problem.evaluate(g);
+            }
+        },
+    )
+    .expect("run_with");
+    assert_eq!((report.generation, calls.get()), (12, 12));
+    if let Some(diff) = first_divergence(pooled.as_dyn(), outside.as_dyn()) {
+        panic!("run_with diverges from run: first at {diff}");
+    }
+}
