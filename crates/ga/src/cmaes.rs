@@ -324,9 +324,29 @@ impl CmaEs {
     }
 
     /// Updates mean, paths, covariance and step size from the ranked batch.
-    fn update(&mut self, order: &[usize]) {
+    ///
+    /// Only valid samples are recombined: with fewer than μ valid ones the
+    /// leading weights are renormalised over them; with none, the
+    /// distribution stays as it is.
+    fn update(&mut self, order: &[usize], evaluations: &[Evaluation]) {
         let n = self.bounds.len();
-        let p = Params::new(n, self.lambda);
+        let mut p = Params::new(n, self.lambda);
+        let valid = order
+            .iter()
+            .take(p.mu)
+            .filter(|&&i| evaluations[i].is_valid())
+            .count();
+        if valid == 0 {
+            self.local_generation += 1;
+            return;
+        }
+        if valid < p.mu {
+            p.weights.truncate(valid);
+            let sum: f64 = p.weights.iter().sum();
+            p.weights.iter_mut().for_each(|w| *w /= sum);
+            p.mu_eff = 1.0 / p.weights.iter().map(|w| w * w).sum::<f64>();
+            p.mu = valid;
+        }
         let b = DMatrix::from_row_slice(n, n, &self.eigvecs);
         let mean_old = DVector::from_column_slice(&self.mean);
         let cap = (n as f64).sqrt() + 2.0 * n as f64 / (n as f64 + 2.0);
@@ -479,7 +499,7 @@ impl Strategy for CmaEs {
         }
         let handling = self.config.constraints;
         let order = handling.ranking(evaluations);
-        self.update(&order);
+        self.update(&order, evaluations);
         let best_cost = order.first().map_or(f64::NAN, |&i| evaluations[i].cost);
         let window = 10 + (30 * self.bounds.len()).div_ceil(self.lambda);
         self.recent_best.push(best_cost);

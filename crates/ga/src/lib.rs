@@ -16,7 +16,8 @@
 //!   whatever the thread count, because all randomness is drawn in `ask` from
 //!   one seeded ChaCha8 RNG.
 //! - Outside evaluators (Python, a cluster, the physical bench) drive the same
-//!   strategies with [`Strategy::ask`] and [`Strategy::tell`].
+//!   strategies with [`Strategy::ask`] and [`Strategy::tell`], or hand
+//!   [`run_with`] a batch-evaluating closure.
 //! - Every generation's [`GenerationStats`] goes to an [`Observer`]; a run
 //!   stops on [`StopCriteria`] and says why ([`StopReason`]).
 //! - The whole state serialises ([`AnyStrategy::to_json`]); a resumed run
