@@ -44,7 +44,7 @@ pub struct CmaEsConfig {
     /// How many times to restart with a larger population once a run has
     /// converged (0: never).
     pub max_restarts: u32,
-    /// Factor λ is multiplied by at each restart, finite and `>= 1`.
+    /// Factor λ is multiplied by at each restart, in `[1, 10]`.
     pub population_growth: f64,
     /// Restart when `sigma * sqrt(C_ii)` is below this for every `i`, `>= 0`.
     pub tol_x: f64,
@@ -86,8 +86,8 @@ impl CmaEsConfig {
             (
                 "population_growth",
                 self.population_growth,
-                self.population_growth >= 1.0,
-                "a finite number >= 1",
+                (1.0..=10.0).contains(&self.population_growth),
+                "a number in [1, 10]",
             ),
             (
                 "tol_x",
