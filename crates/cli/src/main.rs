@@ -1,2 +1,38 @@
-//! The cpgwalk binary.
-fn main() {}
+//! `cpgwalk`: evolve CPG gaits, simulate and inspect them. The clap structs in `args` only
+//! describe the command line; each command converts them once into the domain's settings.
+
+mod args;
+mod config;
+mod evolve;
+mod failure;
+mod inspect;
+mod mcap_log;
+mod output;
+mod simulate;
+
+use std::process::ExitCode;
+
+use clap::Parser;
+
+use crate::args::{Cli, Command};
+use crate::failure::exit_code;
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Evolve(a) => evolve::run(a),
+        Command::Simulate(a) => simulate::run(a),
+        Command::Inspect(a) => inspect::run(a),
+        Command::Config(a) => config::print_default(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            let code = exit_code(&err);
+            if code != failure::BROKEN_PIPE {
+                eprintln!("error: {err:#}");
+            }
+            ExitCode::from(code)
+        }
+    }
+}

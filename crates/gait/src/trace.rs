@@ -2,6 +2,8 @@
 
 use std::vec::Vec;
 
+use crate::costs::{CostAccumulator, Costs};
+use crate::metrics::{GaitMetrics, MetricsSink};
 use crate::rollout::SampleSink;
 use crate::walker::Sample;
 
@@ -68,38 +70,68 @@ impl Trace {
         self.t.is_empty()
     }
 
-    /// Sample `i` of the trace, or `None` past the end.
+    /// Sample `i` of the trace, or `None` past the end of any column.
     pub fn sample(&self, i: usize) -> Option<Sample> {
         use cpg::{HipKnee, NeuronState};
         use kinematics::{JointAngles, Point};
+        let at = |c: &Vec<f64>| c.get(i).copied();
         Some(Sample {
             k: i as u64,
-            t: *self.t.get(i)?,
+            t: at(&self.t)?,
             angles: JointAngles {
-                hip: self.theta2[i],
-                knee: self.theta3[i],
+                hip: at(&self.theta2)?,
+                knee: at(&self.theta3)?,
             },
             commanded: JointAngles {
-                hip: self.theta2_cmd[i],
-                knee: self.theta3_cmd[i],
+                hip: at(&self.theta2_cmd)?,
+                knee: at(&self.theta3_cmd)?,
             },
             neurons: HipKnee {
                 hip: NeuronState {
-                    v: self.v2[i],
-                    q: self.q2[i],
+                    v: at(&self.v2)?,
+                    q: at(&self.q2)?,
                 },
                 knee: NeuronState {
-                    v: self.v3[i],
-                    q: self.q3[i],
+                    v: at(&self.v3)?,
+                    q: at(&self.q3)?,
                 },
             },
-            x_b: self.x_b[i],
+            x_b: at(&self.x_b)?,
             foot: Point {
-                x: self.x_foot[i],
-                y: self.y_foot[i],
+                x: at(&self.x_foot)?,
+                y: at(&self.y_foot)?,
             },
-            stance: self.stance[i],
+            stance: *self.stance.get(i)?,
         })
+    }
+}
+
+impl Trace {
+    /// The costs of the recorded samples (`k = 1..N`), summed as the simulator does: a trace
+    /// read back from a log reproduces the rollout's costs exactly.
+    pub fn costs(&self, energy_weight: f64) -> Costs {
+        let mut acc = CostAccumulator::new(self.x_b.first().copied().unwrap_or(0.0), energy_weight);
+        for i in 1..self.len() {
+            if let Some(s) = self.sample(i) {
+                acc.add(&kinematics::LegPose {
+                    angles: s.angles,
+                    x_b: s.x_b,
+                    stance: s.stance,
+                });
+            }
+        }
+        acc.costs()
+    }
+
+    /// The gait metrics of the recorded samples.
+    pub fn metrics(&self) -> GaitMetrics {
+        let mut sink = MetricsSink::default();
+        for i in 0..self.len() {
+            if let Some(s) = self.sample(i) {
+                sink.push(&s);
+            }
+        }
+        sink.metrics()
     }
 }
 

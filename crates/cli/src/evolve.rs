@@ -1,0 +1,402 @@
+//! `cpgwalk evolve`: the main job. Resolves the configuration (defaults ← `--config` ← flags),
+//! runs the optimiser on the gait problem in segments of [`CHECKPOINT_EVERY`] generations,
+//! and leaves in the output directory, each written atomically:
+//!
+//! - `config.toml`: the resolved configuration (rerun it with `--config`);
+//! - `checkpoint.json`: everything `--resume` needs (seed, configuration, optimiser state);
+//! - `history.csv`: one row of statistics per generation;
+//! - `best.json`: the best gait (genome, settings, costs, provenance);
+//! - `best.mcap`: the best gait's rollout.
+//!
+//! Ctrl-C finishes the current generation, writes all of these, and exits with 130.
+
+use std::io::{IsTerminal, Write};
+use std::ops::ControlFlow;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use ga::{AnyStrategy, Checkpoint, GenerationStats, Individual, Observer, RunOptions, StopReason};
+use gait::file::{GaitFile, Provenance};
+use gait::{EvolveConfig, Genome, Objective, Trace};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::{Deserialize, Serialize};
+
+use crate::args::{CostArg, EvolveArgs, StrategyArg};
+use crate::config::{self, describe_ga_error};
+use crate::failure::{Interrupted, bad_input};
+use crate::{output, simulate};
+
+/// Generations between checkpoints.
+const CHECKPOINT_EVERY: u64 = 10;
+
+/// What `checkpoint.json` holds: enough to continue the run exactly.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RunState {
+    cpgwalk_version: String,
+    seed: u64,
+    command: Vec<String>,
+    config: EvolveConfig,
+    optimizer: Checkpoint,
+}
+
+/// How the run was set up, after flags and files are resolved.
+struct Job {
+    out: PathBuf,
+    seed: u64,
+    threads: usize,
+    command: Vec<String>,
+    config: EvolveConfig,
+    strategy: AnyStrategy,
+    quiet: bool,
+}
+
+fn resolve(args: EvolveArgs) -> Result<Job> {
+    let command: Vec<String> = std::env::args().collect();
+    let threads = match args.threads {
+        Some(0) => return Err(bad_input("--threads 0: give at least 1 thread")),
+        Some(n) => n,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    if let Some(dir) = args.resume {
+        let path = dir.join("checkpoint.json");
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| bad_input(format!("cannot read {}: {e}", path.display())))?;
+        let state: RunState = serde_json::from_str(&text)
+            .map_err(|e| bad_input(format!("checkpoint {}: {e}", path.display())))?;
+        let mut config = state.config;
+        if let Some(g) = args.generations {
+            config.stop.max_generations = Some(g);
+        }
+        let strategy = state
+            .optimizer
+            .into_strategy()
+            .map_err(|e| bad_input(format!("checkpoint {}: {e}", path.display())))?;
+        output::prepare_dir(&dir)?;
+        return Ok(Job {
+            out: dir,
+            seed: state.seed,
+            threads,
+            command,
+            config,
+            strategy,
+            quiet: args.quiet,
+        });
+    }
+    let mut config = match &args.config {
+        Some(path) => config::load(path)?,
+        None => EvolveConfig::default(),
+    };
+    if let Some(s) = args.strategy {
+        config.strategy = match s {
+            StrategyArg::Ga => ga::StrategyConfig::Ga(ga::GaConfig::default()),
+            StrategyArg::CmaEs => ga::StrategyConfig::CmaEs(ga::CmaEsConfig::default()),
+        };
+    }
+    if let Some(p) = args.pop {
+        config.set_population(p);
+    }
+    if let Some(g) = args.generations {
+        config.stop.max_generations = Some(g);
+    }
+    if let Some(c) = args.cost {
+        config.cost = match c {
+            CostArg::J1 => Objective::J1,
+            CostArg::J2 => Objective::J2,
+        };
+    }
+    if args.no_constraints {
+        config.constraints = false;
+    }
+    config::validate(&config).map_err(bad_input)?;
+    let seed = args.seed.unwrap_or_else(draw_seed);
+    let strategy = config
+        .strategy(seed)
+        .map_err(|e| bad_input(describe_ga_error(&e)))?;
+    let out = args
+        .out
+        .unwrap_or_else(|| Path::new("runs").join(output::utc_timestamp()));
+    output::prepare_dir(&out)?;
+    output::write_bytes_atomic(
+        &out.join("config.toml"),
+        config::to_toml(&config)?.as_bytes(),
+    )?;
+    Ok(Job {
+        out,
+        seed,
+        threads,
+        command,
+        config,
+        strategy,
+        quiet: args.quiet,
+    })
+}
+
+/// A fresh seed when none is given (recorded in every output file).
+fn draw_seed() -> u64 {
+    use std::hash::{BuildHasher, RandomState};
+    RandomState::new().hash_one(std::time::SystemTime::now()) >> 11
+}
+
+/// Progress on a terminal (a bar), one line per generation otherwise, or nothing.
+struct Progress {
+    bar: Option<ProgressBar>,
+    lines: bool,
+    total: Option<u64>,
+    started: Instant,
+    evaluations_at_start: u64,
+    interrupted: Arc<AtomicBool>,
+}
+
+impl Progress {
+    fn new(job: &Job, interrupted: Arc<AtomicBool>) -> Self {
+        let total = job.config.stop.max_generations;
+        let terminal = std::io::stdout().is_terminal();
+        let bar = (!job.quiet && terminal).then(|| {
+            let bar = ProgressBar::new(total.unwrap_or(0));
+            let style = ProgressStyle::with_template(
+                "{spinner} gen {pos}/{len} [{bar:30}] {msg} eta {eta}",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> ");
+            bar.set_style(style);
+            bar.set_position(job.strategy.as_dyn().generation());
+            bar
+        });
+        Self {
+            bar,
+            lines: !job.quiet && !terminal,
+            total,
+            started: Instant::now(),
+            evaluations_at_start: job.strategy.as_dyn().evaluations(),
+            interrupted,
+        }
+    }
+
+    fn rate(&self, evaluations: u64) -> f64 {
+        (evaluations - self.evaluations_at_start) as f64
+            / self.started.elapsed().as_secs_f64().max(1e-9)
+    }
+}
+
+impl Observer for Progress {
+    fn on_generation(&mut self, s: &GenerationStats, _: Option<&Individual>) -> ControlFlow<()> {
+        let rate = self.rate(s.evaluations);
+        if let Some(bar) = &self.bar {
+            bar.set_position(s.generation + 1);
+            bar.set_message(format!(
+                "best {:.2} (viol {:.3}) {:.0} evals/s",
+                s.best_cost, s.best_violation, rate
+            ));
+        } else if self.lines {
+            let total = self.total.map_or_else(|| "?".into(), |t| t.to_string());
+            println!(
+                "gen {}/{total} best {:.6} viol {:.6} mean {:.6} feasible {:.2} diversity {:.4} evals {} ({:.0}/s)",
+                s.generation + 1,
+                s.best_cost,
+                s.best_violation,
+                s.mean_cost,
+                s.feasible_fraction,
+                s.diversity,
+                s.evaluations,
+                rate
+            );
+        }
+        if self.interrupted.load(Ordering::SeqCst) {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    }
+}
+
+/// The columns of `history.csv`.
+const HISTORY_HEADER: &str = "generation,best_cost,best_violation,mean_cost,worst_cost,std_cost,feasible_fraction,invalid,diversity,evaluations,wall_time_s";
+
+fn write_history(path: &Path, stats: &[GenerationStats]) -> Result<()> {
+    output::write_atomic(path, |w| {
+        writeln!(w, "{HISTORY_HEADER}")?;
+        for s in stats {
+            writeln!(
+                w,
+                "{},{},{},{},{},{},{},{},{},{},{}",
+                s.generation,
+                s.best_cost,
+                s.best_violation,
+                s.mean_cost,
+                s.worst_cost,
+                s.std_cost,
+                s.feasible_fraction,
+                s.invalid,
+                s.diversity,
+                s.evaluations,
+                s.wall_time_s
+            )?;
+        }
+        Ok(())
+    })
+}
+
+fn write_checkpoint(job: &Job) -> Result<()> {
+    let state = RunState {
+        cpgwalk_version: env!("CARGO_PKG_VERSION").into(),
+        seed: job.seed,
+        command: job.command.clone(),
+        config: job.config.clone(),
+        optimizer: Checkpoint {
+            format: ga::CHECKPOINT_FORMAT,
+            strategy: job.strategy.clone(),
+        },
+    };
+    let json = serde_json::to_vec(&state).context("serialising the checkpoint")?;
+    output::write_bytes_atomic(&job.out.join("checkpoint.json"), &json)?;
+    write_history(&job.out.join("history.csv"), job.strategy.as_dyn().stats())
+}
+
+/// Writes `best.json` and `best.mcap`; returns the best gait file.
+fn write_best(job: &Job, problem: &gait::GaitProblem) -> Result<Option<GaitFile>> {
+    let strategy = job.strategy.as_dyn();
+    let Some(best) = strategy.best() else {
+        return Ok(None);
+    };
+    let genome = Genome::from_slice(&best.genome)
+        .context("the optimiser returned a genome of the wrong length")?;
+    let sim = problem.simulator();
+    let mut trace = Trace::with_capacity(sim.steps() as usize + 1);
+    let costs = sim.rollout(&genome, &mut trace)?;
+    let gait = GaitFile {
+        genome,
+        settings: job.config.settings,
+        costs: Some(costs),
+        provenance: Some(Provenance {
+            cpgwalk_version: Some(env!("CARGO_PKG_VERSION").into()),
+            seed: Some(job.seed),
+            generations: Some(strategy.generation()),
+            evaluations: Some(strategy.evaluations()),
+            cost: Some(job.config.cost.name().into()),
+            constraints: Some(job.config.constraints),
+            strategy: Some(job.config.strategy_name().into()),
+            command: Some(job.command.clone()),
+            created_unix: std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .ok()
+                .map(|d| d.as_secs()),
+        }),
+    };
+    output::write_bytes_atomic(&job.out.join("best.json"), gait.to_json().as_bytes())?;
+    simulate::write_mcap(&job.out.join("best.mcap"), &trace, &gait)?;
+    Ok(Some(gait))
+}
+
+/// `cpgwalk evolve`.
+pub fn run(args: EvolveArgs) -> Result<()> {
+    let mut job = resolve(args)?;
+    let problem = job.config.problem().map_err(|e| bad_input(e.to_string()))?;
+    if !job.quiet {
+        println!(
+            "cpgwalk evolve: {} on {}{}, seed {}, {} thread(s), output {}",
+            job.config.strategy_name(),
+            job.config.cost.name(),
+            if job.config.constraints {
+                " with constraints"
+            } else {
+                ""
+            },
+            job.seed,
+            job.threads,
+            job.out.display()
+        );
+    }
+    let interrupted = Arc::new(AtomicBool::new(false));
+    {
+        let flag = Arc::clone(&interrupted);
+        // A second handler cannot be installed (e.g. in tests running several jobs in one
+        // process); then Ctrl-C keeps its default behaviour.
+        let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
+    }
+    let mut progress = Progress::new(&job, Arc::clone(&interrupted));
+    let started = Instant::now();
+    let evaluations_before = job.strategy.as_dyn().evaluations();
+    let limit = job.config.stop.max_generations;
+    let reason = loop {
+        let generation = job.strategy.as_dyn().generation();
+        let mut stop = job.config.stop.clone();
+        let segment_end = generation + CHECKPOINT_EVERY;
+        stop.max_generations = Some(limit.map_or(segment_end, |l| l.min(segment_end)));
+        if let Some(w) = stop.max_wall_time_s.as_mut() {
+            *w = (*w - started.elapsed().as_secs_f64()).max(0.0);
+        }
+        let options = RunOptions {
+            threads: job.threads,
+            chunk_size: None,
+            stop,
+        };
+        let report = ga::run(job.strategy.as_dyn_mut(), &problem, &options, &mut progress)
+            .map_err(|e| anyhow::anyhow!(describe_ga_error(&e)))?;
+        write_checkpoint(&job)?;
+        let done = match report.reason {
+            StopReason::Generations => limit.is_some_and(|l| report.generation >= l),
+            _ => true,
+        };
+        if done {
+            break report.reason;
+        }
+    };
+    if let Some(bar) = &progress.bar {
+        bar.finish_and_clear();
+    }
+    let best = write_best(&job, &problem)?;
+    let wall = started.elapsed().as_secs_f64();
+    let evaluations = job.strategy.as_dyn().evaluations() - evaluations_before;
+    if !job.quiet {
+        summary(&job, best.as_ref(), reason, evaluations, wall);
+    }
+    if reason == StopReason::Observer && interrupted.load(Ordering::SeqCst) {
+        return Err(anyhow::Error::new(Interrupted(format!(
+            "interrupted at generation {}; state saved; continue with `cpgwalk evolve --resume {}`",
+            job.strategy.as_dyn().generation(),
+            job.out.display()
+        ))));
+    }
+    Ok(())
+}
+
+fn summary(job: &Job, best: Option<&GaitFile>, reason: StopReason, evaluations: u64, wall: f64) {
+    let s = job.strategy.as_dyn();
+    println!(
+        "stopped: {reason:?} after {} generations, {} evaluations",
+        s.generation(),
+        s.evaluations()
+    );
+    if let Some(c) = best.and_then(|g| g.costs) {
+        println!(
+            "best: J1 = {:.6}  J2 = {:.6}  distance = {:.6} m in {} s  violation = {:.6} ({})",
+            c.j1,
+            c.j2,
+            c.distance,
+            job.config.settings.duration,
+            c.violation,
+            if c.feasible() {
+                "feasible"
+            } else {
+                "infeasible"
+            }
+        );
+    }
+    println!(
+        "speed: {evaluations} evaluations in {wall:.2} s ({:.0} evaluations/s, {} thread(s))",
+        evaluations as f64 / wall.max(1e-9),
+        job.threads
+    );
+    println!(
+        "files: {0}/best.json {0}/best.mcap {0}/history.csv {0}/checkpoint.json {0}/config.toml",
+        job.out.display()
+    );
+    println!(
+        "next: cpgwalk simulate --params {}/best.json --csv gait.csv",
+        job.out.display()
+    );
+}

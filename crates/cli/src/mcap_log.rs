@@ -1,0 +1,217 @@
+//! MCAP logs of a rollout: one channel per concern, JSON messages with a JSON schema on every
+//! channel, `log_time = publish_time =` the simulated time in ns, chunked (zstd) and indexed
+//! with a summary section, so Foxglove and PlotJuggler open and plot them.
+//!
+//! | topic | schema | fields |
+//! | --- | --- | --- |
+//! | `/joints` | `cpgwalk.Joints` | `theta2`, `theta3` (actual), `theta2_cmd`, `theta3_cmd` (rad) |
+//! | `/cpg` | `cpgwalk.Cpg` | `V2`, `q2`, `V3`, `q3` |
+//! | `/body` | `cpgwalk.Body` | `x_b`, `x_foot`, `y_foot` (m) |
+//! | `/contact` | `cpgwalk.Contact` | `stance` (bool) |
+//!
+//! Every message also carries `timestamp: {sec, nsec}` (Foxglove's time) and the sample
+//! index `k`. The metadata record `cpgwalk.gait` holds the gait file (genome, settings,
+//! costs) as JSON under the key `gait`.
+
+use std::collections::BTreeMap;
+use std::io::{Seek, Write};
+
+use anyhow::{Context, Result, bail};
+use gait::Trace;
+use gait::file::GaitFile;
+use serde_json::{Map, Value, json};
+
+/// The channels: topic, schema name, and the numeric fields after `timestamp` and `k`.
+const CHANNELS: [(&str, &str, &[&str]); 4] = [
+    (
+        "/joints",
+        "cpgwalk.Joints",
+        &["theta2", "theta3", "theta2_cmd", "theta3_cmd"],
+    ),
+    ("/cpg", "cpgwalk.Cpg", &["V2", "q2", "V3", "q3"]),
+    ("/body", "cpgwalk.Body", &["x_b", "x_foot", "y_foot"]),
+    ("/contact", "cpgwalk.Contact", &["stance"]),
+];
+
+/// The JSON schema of a channel's messages.
+fn schema(name: &str, fields: &[&str]) -> Value {
+    let mut props = Map::new();
+    props.insert(
+        "timestamp".into(),
+        json!({
+            "type": "object", "title": "time",
+            "properties": {"sec": {"type": "integer", "minimum": 0}, "nsec": {"type": "integer", "minimum": 0}},
+            "required": ["sec", "nsec"]
+        }),
+    );
+    props.insert(
+        "k".into(),
+        json!({"type": "integer", "minimum": 0, "description": "sample index"}),
+    );
+    for f in fields {
+        let kind = if *f == "stance" { "boolean" } else { "number" };
+        props.insert((*f).into(), json!({ "type": kind }));
+    }
+    let mut required = vec!["timestamp".to_string(), "k".to_string()];
+    required.extend(fields.iter().map(|f| (*f).to_string()));
+    json!({"title": name, "type": "object", "properties": props, "required": required})
+}
+
+/// The simulated time of sample `t` (s) in ns.
+fn nanos(t: f64) -> u64 {
+    (t * 1e9).round().max(0.0) as u64
+}
+
+/// The value of `field` at sample `i`.
+fn field(trace: &Trace, name: &str, i: usize) -> Value {
+    let column = match name {
+        "theta2" => &trace.theta2,
+        "theta3" => &trace.theta3,
+        "theta2_cmd" => &trace.theta2_cmd,
+        "theta3_cmd" => &trace.theta3_cmd,
+        "V2" => &trace.v2,
+        "q2" => &trace.q2,
+        "V3" => &trace.v3,
+        "q3" => &trace.q3,
+        "x_b" => &trace.x_b,
+        "x_foot" => &trace.x_foot,
+        "y_foot" => &trace.y_foot,
+        _ => return Value::Bool(trace.stance[i]),
+    };
+    json!(column[i])
+}
+
+/// Writes `trace` (the rollout of `gait`) as an MCAP log to `w`.
+pub fn write_rollout<W: Write + Seek>(w: W, trace: &Trace, gait: &GaitFile) -> Result<()> {
+    let mut writer = mcap::WriteOptions::new()
+        .compression(Some(mcap::Compression::Zstd))
+        .chunk_size(Some(256 * 1024))
+        .profile("")
+        .create(w)?;
+    let mut ids = Vec::new();
+    for (topic, name, fields) in CHANNELS {
+        let schema_id = writer.add_schema(
+            name,
+            "jsonschema",
+            &serde_json::to_vec(&schema(name, fields))?,
+        )?;
+        ids.push(writer.add_channel(schema_id, topic, "json", &BTreeMap::new())?);
+    }
+    let mut buf = Vec::with_capacity(256);
+    for i in 0..trace.len() {
+        let ns = nanos(trace.t[i]);
+        for (c, (_, _, fields)) in CHANNELS.iter().enumerate() {
+            let mut msg = Map::new();
+            msg.insert(
+                "timestamp".into(),
+                json!({"sec": ns / 1_000_000_000, "nsec": ns % 1_000_000_000}),
+            );
+            msg.insert("k".into(), json!(i));
+            for f in *fields {
+                msg.insert((*f).into(), field(trace, f, i));
+            }
+            buf.clear();
+            serde_json::to_writer(&mut buf, &msg)?;
+            writer.write_to_known_channel(
+                &mcap::records::MessageHeader {
+                    channel_id: ids[c],
+                    sequence: i as u32,
+                    log_time: ns,
+                    publish_time: ns,
+                },
+                &buf,
+            )?;
+        }
+    }
+    writer.write_metadata(&mcap::records::Metadata {
+        name: "cpgwalk.gait".into(),
+        metadata: BTreeMap::from([("gait".to_string(), gait.to_json())]),
+    })?;
+    writer.finish()?;
+    Ok(())
+}
+
+/// A rollout log read back: the trace and, if present, the gait it came from.
+pub struct RolloutLog {
+    /// Every sample.
+    pub trace: Trace,
+    /// The gait file stored in the metadata.
+    pub gait: Option<GaitFile>,
+}
+
+/// Reads a log written by [`write_rollout`].
+pub fn read_rollout(bytes: &[u8]) -> Result<RolloutLog> {
+    let mut columns: BTreeMap<&str, Vec<f64>> = BTreeMap::new();
+    let mut stance = Vec::new();
+    let mut times = Vec::new();
+    let mut seen = 0usize;
+    for message in mcap::MessageStream::new(bytes).context("not an MCAP file")? {
+        let message = message.context("corrupt MCAP record")?;
+        let topic = message.channel.topic.as_str();
+        let Some((_, _, fields)) = CHANNELS.iter().find(|(t, _, _)| *t == topic) else {
+            continue;
+        };
+        seen += 1;
+        let value: Value = serde_json::from_slice(&message.data)
+            .with_context(|| format!("message on {topic} is not JSON"))?;
+        for f in *fields {
+            let v = value
+                .get(f)
+                .with_context(|| format!("message on {topic} lacks `{f}`"))?;
+            if *f == "stance" {
+                stance.push(v.as_bool().context("`stance` is not a boolean")?);
+            } else {
+                let x = v
+                    .as_f64()
+                    .with_context(|| format!("`{f}` is not a number"))?;
+                columns.entry(f).or_default().push(x);
+            }
+        }
+        if topic == "/joints" {
+            times.push(message.log_time as f64 * 1e-9);
+        }
+    }
+    if seen == 0 {
+        bail!(
+            "the log has no /joints, /cpg, /body or /contact messages: it is not a cpgwalk rollout log"
+        );
+    }
+    let mut take = |name: &str| columns.remove(name).unwrap_or_default();
+    let trace = Trace {
+        t: times,
+        theta2: take("theta2"),
+        theta3: take("theta3"),
+        theta2_cmd: take("theta2_cmd"),
+        theta3_cmd: take("theta3_cmd"),
+        v2: take("V2"),
+        q2: take("q2"),
+        v3: take("V3"),
+        q3: take("q3"),
+        x_b: take("x_b"),
+        x_foot: take("x_foot"),
+        y_foot: take("y_foot"),
+        stance,
+    };
+    let n = trace.len();
+    let lengths = [trace.x_b.len(), trace.v2.len(), trace.stance.len()];
+    if lengths.iter().any(|&l| l != n) {
+        bail!(
+            "the log's channels hold different sample counts ({n} joints, {lengths:?} body/cpg/contact)"
+        );
+    }
+    let summary = mcap::Summary::read(bytes).context("cannot read the MCAP summary")?;
+    let gait = match summary {
+        Some(s) => s
+            .metadata_indexes
+            .iter()
+            .find(|m| m.name == "cpgwalk.gait")
+            .map(|index| mcap::read::metadata(bytes, index))
+            .transpose()?
+            .and_then(|m| m.metadata.get("gait").cloned())
+            .map(|text| GaitFile::from_json(&text))
+            .transpose()
+            .context("the log's stored gait file is invalid")?,
+        None => None,
+    };
+    Ok(RolloutLog { trace, gait })
+}

@@ -1,0 +1,115 @@
+//! `cpgwalk simulate`: a gait file's rollout as CSV (the core format) and/or an MCAP log.
+
+use std::io::{self, BufWriter, Write};
+use std::path::Path;
+
+use anyhow::Result;
+use gait::csv::CsvSink;
+use gait::file::GaitFile;
+use gait::{Costs, Trace};
+
+use crate::args::SimulateArgs;
+use crate::failure::bad_input;
+use crate::{mcap_log, output};
+
+/// Reads and validates a gait file; every problem is bad input naming the file.
+pub fn load_gait(path: &Path) -> Result<GaitFile> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| bad_input(format!("cannot read gait file {}: {e}", path.display())))?;
+    GaitFile::from_json(&text).map_err(|e| bad_input(format!("gait file {}: {e}", path.display())))
+}
+
+/// Writes the MCAP log of a rollout atomically.
+pub fn write_mcap(path: &Path, trace: &Trace, gait: &GaitFile) -> Result<()> {
+    output::write_atomic(path, |w| mcap_log::write_rollout(w, trace, gait))
+}
+
+/// `cpgwalk simulate`.
+pub fn run(args: SimulateArgs) -> Result<()> {
+    let mut gait = load_gait(&args.params)?;
+    let recorded = gait.costs;
+    if let Some(d) = args.duration {
+        gait.settings.duration = d;
+    }
+    let sim = gait.simulator().map_err(|e| {
+        bad_input(format!(
+            "--duration {}: {e}",
+            args.duration.unwrap_or(f64::NAN)
+        ))
+    })?;
+    let to_stdout =
+        args.csv.as_deref() == Some(Path::new("-")) || (args.csv.is_none() && args.mcap.is_none());
+    let needs_trace = args.mcap.is_some() || (args.csv.is_some() && !to_stdout);
+
+    let costs = if to_stdout {
+        let mut sink = CsvSink::new(BufWriter::new(io::stdout().lock()))?;
+        let costs = sim.rollout(&gait.genome, &mut sink)?;
+        sink.finish()?;
+        costs
+    } else {
+        sim.score(&gait.genome)?
+    };
+    if needs_trace {
+        let mut trace = Trace::with_capacity(sim.steps() as usize + 1);
+        sim.rollout(&gait.genome, &mut trace)?;
+        if let Some(path) = args.csv.as_deref().filter(|_| !to_stdout) {
+            output::write_atomic(path, |w| {
+                let mut sink = CsvSink::new(w)?;
+                for i in 0..trace.len() {
+                    if let Some(s) = trace.sample(i) {
+                        gait::SampleSink::push(&mut sink, &s);
+                    }
+                }
+                sink.finish()?;
+                Ok(())
+            })?;
+        }
+        if let Some(path) = &args.mcap {
+            let logged = GaitFile {
+                costs: Some(costs),
+                ..gait.clone()
+            };
+            write_mcap(path, &trace, &logged)?;
+        }
+    }
+    report(&costs, recorded.as_ref(), args.duration.is_some())?;
+    Ok(())
+}
+
+fn report(costs: &Costs, recorded: Option<&Costs>, duration_changed: bool) -> Result<()> {
+    let mut err = io::stderr().lock();
+    writeln!(
+        err,
+        "J1 = {}  J2 = {}  energy = {}  violation = {}  distance = {} m",
+        costs.j1, costs.j2, costs.energy, costs.violation, costs.distance
+    )?;
+    match recorded {
+        Some(r) if !duration_changed => {
+            let same = [r.j1, r.j2, r.energy, r.violation, r.distance]
+                .iter()
+                .zip([
+                    costs.j1,
+                    costs.j2,
+                    costs.energy,
+                    costs.violation,
+                    costs.distance,
+                ])
+                .all(|(a, b)| a.to_bits() == b.to_bits());
+            if same {
+                writeln!(
+                    err,
+                    "the costs recorded in the file are reproduced bit for bit"
+                )?;
+            } else {
+                writeln!(
+                    err,
+                    "warning: the file records other costs (J1 = {}, J2 = {}, violation = {}); \
+                     was it written by another model version?",
+                    r.j1, r.j2, r.violation
+                )?;
+            }
+        }
+        _ => {}
+    }
+    Ok(())
+}

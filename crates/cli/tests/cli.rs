@@ -1,0 +1,11 @@
+//! End-to-end tests of the `cpgwalk` binary: each runs the built executable in a temporary
+//! directory and checks the files it leaves and its exit codes.
+
+/// Bad input: each exits 2 with a clear message and no panic.
+mod bad_input;
+/// `evolve`: the files it writes, determinism across threads, resume, Ctrl-C.
+mod evolve;
+/// `simulate` and `inspect`: CSV and MCAP, reproducing recorded costs.
+mod simulate;
+/// Shared helpers: running the binary, temp dirs, reading outputs.
+mod util;
