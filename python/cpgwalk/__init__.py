@@ -1,0 +1,80 @@
+"""cpgwalk: evolve, simulate and plot Central Pattern Generator gaits of a one-leg robot.
+
+The simulator and the optimisers are cpgwalk's Rust crates (the ones the ``cpgwalk`` CLI
+runs), compiled into the private extension module :mod:`cpgwalk._cpgwalk`; this package
+re-exports them and adds the Python-side pieces:
+
+- :func:`simulate` a :class:`Genome` at some :class:`Settings` into a :class:`Trace` of numpy
+  columns with its :class:`Costs` and :class:`Metrics`;
+- :func:`load_gait` / :func:`save_gait`: the CLI's JSON gait file (a :class:`Gait`);
+- :class:`Evaluator`: batches of genomes scored in parallel in Rust, for pymoo, pycma, DEAP;
+- :func:`evolve` and the ask/tell :class:`Optimizer` (GA or CMA-ES), in-process or over any
+  ``concurrent.futures.Executor`` (dask, process pools);
+- :func:`read_mcap`: a recorded log back into numpy arrays;
+- :mod:`cpgwalk.plot` (needs the ``plot`` extra): stick figures, animations, displacement,
+  CPG outputs, convergence.
+
+Errors derive from :class:`CpgwalkError` and from ``ValueError`` (bad parameters, malformed
+files), ``OSError`` (files that cannot be read) or ``RuntimeError`` (ask/tell misuse).
+"""
+
+from __future__ import annotations
+
+from ._cpgwalk import (
+    COLUMNS,
+    GENE_NAMES,
+    STATS_FIELDS,
+    CheckpointError,
+    Costs,
+    CpgwalkError,
+    DivergedError,
+    Evaluator,
+    Gait,
+    GaitFileError,
+    GaitIOError,
+    Genome,
+    Individual,
+    InvalidParameterError,
+    Metrics,
+    OptimizerStateError,
+    Optimizer,
+    Settings,
+    Trace,
+    __version__,
+    load_gait,
+    save_gait,
+    simulate,
+)
+from ._distributed import evaluate_chunk
+from ._evolve import Result, evolve
+from ._mcap import read_mcap
+
+__all__ = [
+    "COLUMNS",
+    "GENE_NAMES",
+    "STATS_FIELDS",
+    "CheckpointError",
+    "Costs",
+    "CpgwalkError",
+    "DivergedError",
+    "Evaluator",
+    "Gait",
+    "GaitFileError",
+    "GaitIOError",
+    "Genome",
+    "Individual",
+    "InvalidParameterError",
+    "Metrics",
+    "Optimizer",
+    "OptimizerStateError",
+    "Result",
+    "Settings",
+    "Trace",
+    "__version__",
+    "evaluate_chunk",
+    "evolve",
+    "load_gait",
+    "read_mcap",
+    "save_gait",
+    "simulate",
+]

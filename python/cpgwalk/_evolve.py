@@ -1,0 +1,144 @@
+"""``evolve``: the CLI's ``cpgwalk evolve`` from Python, in-process or on an executor."""
+
+from __future__ import annotations
+
+import concurrent.futures
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from ._cpgwalk import Gait, Individual, InvalidParameterError, Optimizer, Settings
+from ._distributed import evaluate_chunk
+
+#: A callback gets each generation's statistics (a dict of the ``STATS_FIELDS``); a true
+#: return value stops the run.
+Callback = Callable[[dict[str, Any]], object]
+
+
+@dataclass(frozen=True)
+class Result:
+    """What :func:`evolve` found.
+
+    ``best`` is the best gait with its settings, its costs (simulated again) and the run's
+    provenance, as the CLI writes ``best.json``; ``history`` has one array per
+    ``GenerationStats`` field (``STATS_FIELDS``), one entry per generation; ``population`` is
+    the final population's genes ``(n, 12)`` with ``population_costs`` and
+    ``population_violations``; ``optimizer`` is the optimiser's final state (to continue or
+    checkpoint it).
+    """
+
+    best: Gait
+    best_individual: Individual
+    history: Mapping[str, npt.NDArray[Any]]
+    population: npt.NDArray[np.float64]
+    population_costs: npt.NDArray[np.float64]
+    population_violations: npt.NDArray[np.float64]
+    seed: int
+    generations: int
+    evaluations: int
+    stop_reason: str
+    optimizer: Optimizer
+
+    def save(self, path: str) -> None:
+        """Writes the best gait as a gait file (the CLI's ``best.json``)."""
+        self.best.save(path)
+
+    @classmethod
+    def of(cls, optimizer: Optimizer, stop_reason: str) -> Result:
+        """The result of the run ``optimizer`` has done."""
+        best = optimizer.best
+        if best is None:
+            raise InvalidParameterError("the run made no generation: ask for generations >= 1")
+        genes, costs, violations = optimizer.population()
+        return cls(
+            best=optimizer.best_gait(),
+            best_individual=best,
+            history=optimizer.history(),
+            population=genes,
+            population_costs=costs,
+            population_violations=violations,
+            seed=optimizer.seed,
+            generations=optimizer.generation,
+            evaluations=optimizer.evaluations,
+            stop_reason=stop_reason,
+            optimizer=optimizer,
+        )
+
+
+def _run_on_executor(
+    optimizer: Optimizer,
+    generations: int,
+    executor: concurrent.futures.Executor,
+    chunk_size: int,
+    callback: Callback | None,
+) -> str:
+    """The loop of ``ga::run`` with the evaluation sent to ``executor`` in chunks."""
+    config = optimizer.config_json()
+    while optimizer.generation < generations:
+        genomes = optimizer.ask()
+        futures = [
+            executor.submit(evaluate_chunk, config, genomes[i : i + chunk_size])
+            for i in range(0, len(genomes), chunk_size)
+        ]
+        parts = [f.result() for f in futures]
+        costs = np.concatenate([p[0] for p in parts]) if parts else np.empty(0)
+        violations = np.concatenate([p[1] for p in parts]) if parts else np.empty(0)
+        stats = optimizer.tell(costs, violations)
+        if callback is not None and callback(stats):
+            return "observer"
+    return "generations"
+
+
+def evolve(
+    pop: int = 50,
+    generations: int = 100,
+    threads: int = 2,
+    cost: str = "j1",
+    constraints: bool = True,
+    seed: int = 0,
+    executor: concurrent.futures.Executor | None = None,
+    callback: Callback | None = None,
+    *,
+    settings: Settings | None = None,
+    strategy: str = "ga",
+    chunk_size: int | None = None,
+) -> Result:
+    """Evolves a gait exactly as ``cpgwalk evolve`` does: the same configuration, optimiser
+    and seed give the same result, bit for bit, whatever ``threads`` or ``executor``.
+
+    - ``pop``: individuals per generation (CMA-ES: offspring λ); ``generations``: how many.
+    - ``cost``: ``"j1"`` (distance) or ``"j2"`` (distance and energy); ``constraints``:
+      impose ``theta2 >= 0``, ``theta3 >= 0`` (Deb's feasibility rules).
+    - ``threads``: evaluation threads in-process (the GIL is released); with an
+      ``executor``, each generation is cut into ``threads`` chunks (or chunks of
+      ``chunk_size`` genomes), each evaluated by :func:`cpgwalk.evaluate_chunk` on the
+      executor: a dask ``client.get_executor()``, a ``ProcessPoolExecutor``, ...
+    - ``callback(stats)`` is called after every generation with its statistics; return a
+      true value to stop.
+    - ``settings`` (default: the spec's) and ``strategy`` (``"ga"`` or ``"cma_es"``).
+    """
+    if threads < 1:
+        raise InvalidParameterError(f"threads = {threads} is invalid: expected at least 1 thread")
+    if generations < 1:
+        raise InvalidParameterError(f"generations = {generations} is invalid: expected at least 1")
+    optimizer = Optimizer(
+        pop=pop,
+        seed=seed,
+        cost=cost,
+        constraints=constraints,
+        settings=settings,
+        strategy=strategy,
+    )
+    if executor is None:
+        reason = optimizer.run(generations, threads=threads, callback=callback)
+    else:
+        if chunk_size is not None and chunk_size < 1:
+            raise InvalidParameterError(
+                f"chunk_size = {chunk_size} is invalid: expected at least 1 genome per chunk"
+            )
+        size = chunk_size or max(1, -(-pop // threads))
+        reason = _run_on_executor(optimizer, generations, executor, size, callback)
+    return Result.of(optimizer, reason)

@@ -1,0 +1,219 @@
+//! `Evaluator`: a batch of genomes scored by the gait simulator on a rayon pool, with the GIL
+//! released, for optimisers written in Python (pymoo, pycma, DEAP, ...).
+
+use std::sync::OnceLock;
+
+use gait::{Costs, EvolveConfig, GaitProblem, Genome};
+use numpy::{AllowTypeChange, PyArray1, PyArrayLikeDyn, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use rayon::prelude::*;
+
+use crate::config::{Floats, config_from_json, config_to_json, evolve_config};
+use crate::errors::{Kind, ga_error, gait_error, invalid, raise};
+use crate::model::{PySettings, settings_or_default};
+
+/// Scores genomes exactly as the optimiser in `cpgwalk.evolve` (and the CLI) does:
+/// `evaluate` goes through `ga::ParallelEvaluator` and `gait::GaitProblem`.
+#[pyclass(name = "Evaluator", module = "cpgwalk._cpgwalk", frozen)]
+pub struct PyEvaluator {
+    config: EvolveConfig,
+    problem: GaitProblem,
+    evaluator: ga::ParallelEvaluator,
+    threads: usize,
+    /// The pool for `costs`, made on first use.
+    pool: OnceLock<Option<rayon::ThreadPool>>,
+}
+
+impl PyEvaluator {
+    /// An evaluator for the problem `config` describes, on `threads` threads.
+    pub fn build(config: EvolveConfig, threads: usize) -> PyResult<Self> {
+        let problem = config.problem().map_err(|e| gait_error(&e))?;
+        let evaluator = ga::ParallelEvaluator::new(threads).map_err(|e| ga_error(&e))?;
+        Ok(Self {
+            config,
+            problem,
+            evaluator,
+            threads,
+            pool: OnceLock::new(),
+        })
+    }
+
+    fn pool(&self) -> PyResult<Option<&rayon::ThreadPool>> {
+        if self.pool.get().is_none() {
+            let pool = if self.threads > 1 {
+                let p = rayon::ThreadPoolBuilder::new()
+                    .num_threads(self.threads)
+                    .thread_name(|i| format!("cpgwalk-py-eval-{i}"))
+                    .build()
+                    .map_err(|e| {
+                        raise(
+                            Kind::State,
+                            format!("could not start {} threads: {e}", self.threads),
+                            &[],
+                        )
+                    })?;
+                Some(p)
+            } else {
+                None
+            };
+            let _ = self.pool.set(pool);
+        }
+        Ok(self.pool.get().and_then(Option::as_ref))
+    }
+}
+
+/// The rows of an `(n, 12)` array.
+pub fn genome_rows(genomes: &PyArrayLikeDyn<'_, f64, AllowTypeChange>) -> PyResult<Vec<Vec<f64>>> {
+    let shape = genomes.shape();
+    let n_genes = gait::GENE_NAMES.len();
+    if shape.len() != 2 || shape[1] != n_genes {
+        return Err(invalid(
+            format!("genomes must be an array of shape (n, {n_genes}), got {shape:?}"),
+            None,
+        ));
+    }
+    Ok(genomes
+        .as_array()
+        .rows()
+        .into_iter()
+        .map(|r| r.to_vec())
+        .collect())
+}
+
+#[pymethods]
+impl PyEvaluator {
+    /// An evaluator of genomes for `cost` (`"j1"` or `"j2"`), with or without the
+    /// constraints `theta2 >= 0`, `theta3 >= 0`, at `settings` (default: the spec's), on a
+    /// pool of `threads` threads.
+    #[new]
+    #[pyo3(signature = (settings = None, cost = "j1", constraints = true, threads = 1))]
+    fn new(
+        settings: Option<PyRef<'_, PySettings>>,
+        cost: &str,
+        constraints: bool,
+        threads: usize,
+    ) -> PyResult<Self> {
+        let settings = settings_or_default(settings.as_deref());
+        let pop = ga::GaConfig::default().population;
+        Self::build(
+            evolve_config(pop, cost, constraints, settings, "ga")?,
+            threads,
+        )
+    }
+
+    /// The evaluator for a configuration in JSON (`config_json()` of an `Evaluator` or an
+    /// `Optimizer`): how distributed workers rebuild it.
+    #[staticmethod]
+    #[pyo3(signature = (config, threads = 1))]
+    fn from_config_json(config: &str, threads: usize) -> PyResult<Self> {
+        Self::build(config_from_json(config)?, threads)
+    }
+
+    /// The configuration as JSON.
+    fn config_json(&self) -> PyResult<String> {
+        config_to_json(&self.config)
+    }
+
+    /// The cost and constraint violation of each row of `genomes` (shape `(n, 12)`), as the
+    /// optimiser sees them: `cost` is J1 or J2, `violation` is 0 without constraints, and a
+    /// genome the simulator cannot run (NaN or non-positive time constant, divergence) has
+    /// NaN for both. Runs in parallel without the GIL.
+    fn evaluate<'py>(
+        &self,
+        py: Python<'py>,
+        genomes: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+    ) -> PyResult<(Floats<'py>, Floats<'py>)> {
+        let rows = genome_rows(&genomes)?;
+        drop(genomes);
+        let mut out = vec![ga::Evaluation::INVALID; rows.len()];
+        let (evaluator, problem) = (&self.evaluator, &self.problem);
+        py.detach(|| evaluator.evaluate(problem, &rows, &mut out))
+            .map_err(|e| ga_error(&e))?;
+        let cost: Vec<f64> = out.iter().map(|e| e.cost).collect();
+        let violation: Vec<f64> = out.iter().map(|e| e.violation).collect();
+        Ok((
+            PyArray1::from_vec(py, cost),
+            PyArray1::from_vec(py, violation),
+        ))
+    }
+
+    /// Every cost of each row of `genomes` (shape `(n, 12)`): a dict of arrays `j1`, `j2`,
+    /// `energy`, `violation` (always the constraint violation) and `distance`; NaN where the
+    /// simulator cannot run the genome. Runs in parallel without the GIL.
+    fn costs<'py>(
+        &self,
+        py: Python<'py>,
+        genomes: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let rows = genome_rows(&genomes)?;
+        drop(genomes);
+        let pool = self.pool()?;
+        let sim = *self.problem.simulator();
+        let score = |g: &Vec<f64>| -> Option<Costs> {
+            Genome::from_slice(g).and_then(|g| sim.score(&g).ok())
+        };
+        let results: Vec<Option<Costs>> = py.detach(|| match pool {
+            Some(pool) => pool.install(|| rows.par_iter().map(score).collect()),
+            None => rows.iter().map(score).collect(),
+        });
+        let column = |f: fn(&Costs) -> f64| -> Vec<f64> {
+            results
+                .iter()
+                .map(|c| c.as_ref().map_or(f64::NAN, f))
+                .collect()
+        };
+        let d = PyDict::new(py);
+        d.set_item("j1", PyArray1::from_vec(py, column(|c| c.j1)))?;
+        d.set_item("j2", PyArray1::from_vec(py, column(|c| c.j2)))?;
+        d.set_item("energy", PyArray1::from_vec(py, column(|c| c.energy)))?;
+        d.set_item("violation", PyArray1::from_vec(py, column(|c| c.violation)))?;
+        d.set_item("distance", PyArray1::from_vec(py, column(|c| c.distance)))?;
+        Ok(d)
+    }
+
+    /// The number of evaluation threads.
+    #[getter]
+    fn threads(&self) -> usize {
+        self.threads
+    }
+
+    /// The cost minimised (`"j1"` or `"j2"`).
+    #[getter]
+    fn cost(&self) -> &'static str {
+        self.problem.objective().name()
+    }
+
+    /// Whether the constraints apply.
+    #[getter]
+    fn constraints(&self) -> bool {
+        self.problem.constraints()
+    }
+
+    /// The simulation settings.
+    #[getter]
+    fn settings(&self) -> PySettings {
+        PySettings {
+            inner: *self.problem.simulator().settings(),
+        }
+    }
+
+    /// The default search box as `(lower, upper)` arrays of the 12 genes (for optimisers
+    /// that need bounds; the time constants are searched on a log scale by cpgwalk's own).
+    fn bounds<'py>(&self, py: Python<'py>) -> (Floats<'py>, Floats<'py>) {
+        let r = self.config.search_box.to_array();
+        (
+            PyArray1::from_vec(py, r.iter().map(|g| g.min).collect()),
+            PyArray1::from_vec(py, r.iter().map(|g| g.max).collect()),
+        )
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Evaluator(cost={:?}, constraints={}, threads={})",
+            self.cost(),
+            if self.constraints() { "True" } else { "False" },
+            self.threads
+        )
+    }
+}

@@ -1,0 +1,44 @@
+//! `cpgwalk._cpgwalk`: the Python extension module of cpgwalk, built by maturin from the
+//! same crates as the CLI (`gait`, `ga`), so Python runs the one simulator and the same
+//! optimisers. The public, documented API is the `cpgwalk` package that re-exports it.
+//!
+//! - [`model`]: `Genome`, `Settings`, `Costs`, `Metrics`.
+//! - [`trace`]: `simulate` and `Trace`.
+//! - [`file`]: `Gait`, `load_gait`, `save_gait` (the gait file via `gait::file`).
+//! - [`evaluator`]: `Evaluator` (batches on a rayon pool, GIL released).
+//! - [`optimizer`]: `Optimizer` (ask/tell, in-process runs, checkpoints).
+//! - [`errors`]: the exception classes.
+
+pub mod config;
+pub mod errors;
+pub mod evaluator;
+pub mod file;
+pub mod model;
+pub mod optimizer;
+pub mod trace;
+
+use pyo3::prelude::*;
+use pyo3::types::PyTuple;
+
+#[pymodule]
+fn _cpgwalk(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    errors::register(m)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("GENE_NAMES", PyTuple::new(py, gait::GENE_NAMES)?)?;
+    m.add("COLUMNS", PyTuple::new(py, trace::COLUMNS)?)?;
+    m.add("STATS_FIELDS", PyTuple::new(py, config::STATS_FIELDS)?)?;
+    m.add_class::<model::PyGenome>()?;
+    m.add_class::<model::PySettings>()?;
+    m.add_class::<model::PyCosts>()?;
+    m.add_class::<model::PyMetrics>()?;
+    m.add_class::<trace::PyTrace>()?;
+    m.add_class::<file::PyGait>()?;
+    m.add_class::<evaluator::PyEvaluator>()?;
+    m.add_class::<optimizer::PyOptimizer>()?;
+    m.add_class::<optimizer::PyIndividual>()?;
+    m.add_function(wrap_pyfunction!(trace::simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(file::load_gait, m)?)?;
+    m.add_function(wrap_pyfunction!(file::save_gait, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,518 @@
+//! `Genome`, `Settings`, `Costs` and `Metrics`: thin, immutable wrappers of the `gait` types.
+
+use gait::{Costs, GENE_NAMES, GaitMetrics, Genome, JointGenes, LegGeometry, Settings, Simulator};
+use numpy::{AllowTypeChange, PyArray1, PyArrayLikeDyn, PyUntypedArrayMethods};
+use pyo3::exceptions::PyKeyError;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyMapping, PyTuple};
+
+use crate::errors::{gait_error, invalid};
+
+/// The six gene names of one joint, in genome order.
+pub const JOINT_GENES: [&str; 6] = ["A", "A_f", "tau_s", "tau_m", "sigma_f", "sigma_s"];
+
+/// Checks that the simulator can run `genome` (every gene finite, `A_f`, `tau_s`, `tau_m` > 0).
+pub fn check_genome(genome: &Genome) -> PyResult<()> {
+    let sim = Simulator::new(Settings::default()).map_err(|e| gait_error(&e))?;
+    sim.cpg(genome).map_err(|e| gait_error(&e))?;
+    Ok(())
+}
+
+/// Reads a flat array of genes, checking its shape is `(12,)`.
+pub fn genes_from_array(genes: &PyArrayLikeDyn<'_, f64, AllowTypeChange>) -> PyResult<Genome> {
+    let shape = genes.shape();
+    let values: Vec<f64> = genes.as_array().iter().copied().collect();
+    match (shape, Genome::from_slice(&values)) {
+        ([12], Some(g)) => Ok(g),
+        _ => Err(invalid(
+            format!("a genome array must have shape (12,), got {shape:?}"),
+            None,
+        )),
+    }
+}
+
+/// The genes of one joint from a mapping `{"A": .., "A_f": .., ...}` with all six names.
+fn joint_from_mapping(joint: &str, m: &Bound<'_, PyAny>) -> PyResult<JointGenes> {
+    let m = m.cast::<PyMapping>().map_err(|_| {
+        invalid(
+            format!("genome.{joint} must be a mapping of the genes {JOINT_GENES:?}"),
+            Some(&format!("genome.{joint}")),
+        )
+    })?;
+    for key in m.keys()?.iter() {
+        let key: String = key.extract()?;
+        if !JOINT_GENES.contains(&key.as_str()) {
+            return Err(invalid(
+                format!("genome.{joint}.{key} is not a gene; the genes are {JOINT_GENES:?}"),
+                Some(&format!("genome.{joint}.{key}")),
+            ));
+        }
+    }
+    let mut g = [0.0; 6];
+    for (slot, name) in g.iter_mut().zip(JOINT_GENES) {
+        let field = format!("genome.{joint}.{name}");
+        let value = m.get_item(name).map_err(|_| {
+            invalid(
+                format!("{field} is missing; give all six genes {JOINT_GENES:?}"),
+                Some(&field),
+            )
+        })?;
+        *slot = value
+            .extract::<f64>()
+            .map_err(|_| invalid(format!("{field} = {value} is not a number"), Some(&field)))?;
+    }
+    Ok(JointGenes::from_array(g))
+}
+
+fn joint_dict<'py>(py: Python<'py>, g: &JointGenes) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for (name, value) in JOINT_GENES.iter().zip(g.to_array()) {
+        d.set_item(name, value)?;
+    }
+    Ok(d)
+}
+
+fn joint_repr(g: &JointGenes) -> String {
+    let parts: Vec<String> = JOINT_GENES
+        .iter()
+        .zip(g.to_array())
+        .map(|(n, v)| format!("{n}={v:?}"))
+        .collect();
+    format!("dict({})", parts.join(", "))
+}
+
+/// The 12 CPG parameters: six genes for the hip and six for the knee.
+#[pyclass(name = "Genome", module = "cpgwalk._cpgwalk", frozen, eq)]
+#[derive(Debug, Clone, PartialEq)]
+pub struct PyGenome {
+    /// The genome.
+    pub inner: Genome,
+}
+
+#[pymethods]
+impl PyGenome {
+    /// A genome from the genes of each joint, by name:
+    /// `Genome(hip=dict(A=.., A_f=.., tau_s=.., tau_m=.., sigma_f=.., sigma_s=..), knee=...)`.
+    #[new]
+    #[pyo3(signature = (hip, knee))]
+    fn new(hip: &Bound<'_, PyAny>, knee: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let inner = Genome {
+            hip: joint_from_mapping("hip", hip)?,
+            knee: joint_from_mapping("knee", knee)?,
+        };
+        check_genome(&inner)?;
+        Ok(Self { inner })
+    }
+
+    /// The fixed example genome of the docs and golden tests (`gait::Genome::EXAMPLE`).
+    #[staticmethod]
+    fn example() -> Self {
+        Self {
+            inner: Genome::EXAMPLE,
+        }
+    }
+
+    /// A genome from 12 genes in genome order (`GENE_NAMES`).
+    #[staticmethod]
+    fn from_array(genes: PyArrayLikeDyn<'_, f64, AllowTypeChange>) -> PyResult<Self> {
+        let inner = genes_from_array(&genes)?;
+        check_genome(&inner)?;
+        Ok(Self { inner })
+    }
+
+    /// The 12 genes in genome order (`GENE_NAMES`).
+    fn to_array<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.inner.to_array())
+    }
+
+    /// The hip genes by name.
+    #[getter]
+    fn hip<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        joint_dict(py, &self.inner.hip)
+    }
+
+    /// The knee genes by name.
+    #[getter]
+    fn knee<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        joint_dict(py, &self.inner.knee)
+    }
+
+    /// `{"hip": {...}, "knee": {...}}`, the gait file's shape.
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        d.set_item("hip", joint_dict(py, &self.inner.hip)?)?;
+        d.set_item("knee", joint_dict(py, &self.inner.knee)?)?;
+        Ok(d)
+    }
+
+    /// One gene by its full name (`"hip.tau_m"`).
+    fn __getitem__(&self, name: &str) -> PyResult<f64> {
+        match GENE_NAMES.iter().position(|n| *n == name) {
+            Some(i) => Ok(self.inner.to_array()[i]),
+            None => Err(PyKeyError::new_err(format!(
+                "{name:?} is not a gene name; the names are {GENE_NAMES:?}"
+            ))),
+        }
+    }
+
+    fn __len__(&self) -> usize {
+        GENE_NAMES.len()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Genome(hip={}, knee={})",
+            joint_repr(&self.inner.hip),
+            joint_repr(&self.inner.knee)
+        )
+    }
+
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let from_array = py.get_type::<Self>().getattr("from_array")?;
+        let genes: Vec<f64> = self.inner.to_array().to_vec();
+        PyTuple::new(
+            py,
+            [
+                from_array,
+                PyTuple::new(py, [genes.into_pyobject(py)?])?.into_any(),
+            ],
+        )
+    }
+}
+
+/// The simulation settings, with the spec's defaults (10 s at 1 ms, pulses every 1 s lasting
+/// 0.1 s, `L1 = L2 = 0.10 m`, `h = 0.18 m`, `w_E = 1`).
+#[pyclass(name = "Settings", module = "cpgwalk._cpgwalk", frozen, eq)]
+#[derive(Debug, Clone, PartialEq)]
+pub struct PySettings {
+    /// The settings (validated).
+    pub inner: Settings,
+}
+
+impl PySettings {
+    /// Validated settings.
+    pub fn checked(inner: Settings) -> PyResult<Self> {
+        Simulator::new(inner).map_err(|e| gait_error(&e))?;
+        Ok(Self { inner })
+    }
+}
+
+/// The settings argument of a function: the given ones or the defaults.
+pub fn settings_or_default(settings: Option<&PySettings>) -> Settings {
+    settings.map_or_else(Settings::default, |s| s.inner)
+}
+
+#[pymethods]
+impl PySettings {
+    /// Settings; every field is checked (the error names the first invalid one).
+    #[new]
+    #[pyo3(signature = (
+        duration = 10.0, dt = 0.001, pulse_period = 1.0, pulse_width = 0.1,
+        l1 = 0.1, l2 = 0.1, hip_height = 0.18, energy_weight = 1.0,
+    ))]
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "keyword arguments of a Python class"
+    )]
+    fn new(
+        duration: f64,
+        dt: f64,
+        pulse_period: f64,
+        pulse_width: f64,
+        l1: f64,
+        l2: f64,
+        hip_height: f64,
+        energy_weight: f64,
+    ) -> PyResult<Self> {
+        Self::checked(Settings {
+            duration,
+            dt,
+            pulse_period,
+            pulse_width,
+            leg: LegGeometry { l1, l2, hip_height },
+            energy_weight,
+        })
+    }
+
+    /// Simulated time (s).
+    #[getter]
+    fn duration(&self) -> f64 {
+        self.inner.duration
+    }
+    /// Integration step (s).
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.inner.dt
+    }
+    /// Pulse period `T_pulse` (s).
+    #[getter]
+    fn pulse_period(&self) -> f64 {
+        self.inner.pulse_period
+    }
+    /// Pulse width `w_pulse` (s).
+    #[getter]
+    fn pulse_width(&self) -> f64 {
+        self.inner.pulse_width
+    }
+    /// Thigh length `L1` (m).
+    #[getter]
+    fn l1(&self) -> f64 {
+        self.inner.leg.l1
+    }
+    /// Shank length `L2` (m).
+    #[getter]
+    fn l2(&self) -> f64 {
+        self.inner.leg.l2
+    }
+    /// Hip height `h` (m).
+    #[getter]
+    fn hip_height(&self) -> f64 {
+        self.inner.leg.hip_height
+    }
+    /// The energy weight `w_E` of J2.
+    #[getter]
+    fn energy_weight(&self) -> f64 {
+        self.inner.energy_weight
+    }
+    /// The number of steps `N` (a trace has `N + 1` samples).
+    #[getter]
+    fn steps(&self) -> PyResult<u64> {
+        self.inner.validate().map_err(|e| gait_error(&e))
+    }
+
+    /// A copy with some fields changed (same keywords as the constructor).
+    #[pyo3(signature = (**changes))]
+    fn replace(&self, changes: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        let mut s = self.inner;
+        if let Some(changes) = changes {
+            for (k, v) in changes.iter() {
+                let key: String = k.extract()?;
+                let value: f64 = v.extract().map_err(|_| {
+                    invalid(
+                        format!("settings.{key} = {v} is not a number"),
+                        Some(&format!("settings.{key}")),
+                    )
+                })?;
+                let slot = match key.as_str() {
+                    "duration" => &mut s.duration,
+                    "dt" => &mut s.dt,
+                    "pulse_period" => &mut s.pulse_period,
+                    "pulse_width" => &mut s.pulse_width,
+                    "l1" => &mut s.leg.l1,
+                    "l2" => &mut s.leg.l2,
+                    "hip_height" => &mut s.leg.hip_height,
+                    "energy_weight" => &mut s.energy_weight,
+                    _ => {
+                        return Err(invalid(
+                            format!("{key:?} is not a setting"),
+                            Some(&format!("settings.{key}")),
+                        ));
+                    }
+                };
+                *slot = value;
+            }
+        }
+        Self::checked(s)
+    }
+
+    /// The gait file's shape: `{"duration": .., "dt": .., ..., "leg": {"l1": .., ...}}`.
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let s = &self.inner;
+        let d = PyDict::new(py);
+        d.set_item("duration", s.duration)?;
+        d.set_item("dt", s.dt)?;
+        d.set_item("pulse_period", s.pulse_period)?;
+        d.set_item("pulse_width", s.pulse_width)?;
+        let leg = PyDict::new(py);
+        leg.set_item("l1", s.leg.l1)?;
+        leg.set_item("l2", s.leg.l2)?;
+        leg.set_item("hip_height", s.leg.hip_height)?;
+        d.set_item("leg", leg)?;
+        d.set_item("energy_weight", s.energy_weight)?;
+        Ok(d)
+    }
+
+    fn __repr__(&self) -> String {
+        let s = &self.inner;
+        format!(
+            "Settings(duration={:?}, dt={:?}, pulse_period={:?}, pulse_width={:?}, l1={:?}, \
+             l2={:?}, hip_height={:?}, energy_weight={:?})",
+            s.duration,
+            s.dt,
+            s.pulse_period,
+            s.pulse_width,
+            s.leg.l1,
+            s.leg.l2,
+            s.leg.hip_height,
+            s.energy_weight
+        )
+    }
+
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let s = &self.inner;
+        let args = PyTuple::new(
+            py,
+            [
+                s.duration,
+                s.dt,
+                s.pulse_period,
+                s.pulse_width,
+                s.leg.l1,
+                s.leg.l2,
+                s.leg.hip_height,
+                s.energy_weight,
+            ],
+        )?;
+        PyTuple::new(py, [py.get_type::<Self>().into_any(), args.into_any()])
+    }
+}
+
+/// The costs of one rollout (over the samples `k = 1..N`).
+#[pyclass(name = "Costs", module = "cpgwalk._cpgwalk", frozen, eq, get_all)]
+#[derive(Debug, Clone, PartialEq)]
+pub struct PyCosts {
+    /// `J1 = -sum x_b`.
+    pub j1: f64,
+    /// `J2 = J1 + w_E * energy`.
+    pub j2: f64,
+    /// `sum (theta2^2 + theta3^2)`, unweighted.
+    pub energy: f64,
+    /// `sum (max(0, -theta2) + max(0, -theta3))`: 0 iff feasible.
+    pub violation: f64,
+    /// `x_b(N) - x_b(0)` (m).
+    pub distance: f64,
+}
+
+impl From<Costs> for PyCosts {
+    fn from(c: Costs) -> Self {
+        Self {
+            j1: c.j1,
+            j2: c.j2,
+            energy: c.energy,
+            violation: c.violation,
+            distance: c.distance,
+        }
+    }
+}
+
+impl From<&PyCosts> for Costs {
+    fn from(c: &PyCosts) -> Self {
+        Self {
+            j1: c.j1,
+            j2: c.j2,
+            energy: c.energy,
+            violation: c.violation,
+            distance: c.distance,
+        }
+    }
+}
+
+#[pymethods]
+impl PyCosts {
+    /// Costs as recorded (e.g. read from a file); `simulate` computes them.
+    #[new]
+    #[pyo3(signature = (j1, j2, energy, violation, distance))]
+    fn new(j1: f64, j2: f64, energy: f64, violation: f64, distance: f64) -> Self {
+        Self {
+            j1,
+            j2,
+            energy,
+            violation,
+            distance,
+        }
+    }
+
+    /// Whether the constraints `theta2 >= 0`, `theta3 >= 0` held at every sample.
+    #[getter]
+    fn feasible(&self) -> bool {
+        Costs::from(self).feasible()
+    }
+
+    /// The costs by name.
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        d.set_item("j1", self.j1)?;
+        d.set_item("j2", self.j2)?;
+        d.set_item("energy", self.energy)?;
+        d.set_item("violation", self.violation)?;
+        d.set_item("distance", self.distance)?;
+        Ok(d)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Costs(j1={:?}, j2={:?}, energy={:?}, violation={:?}, distance={:?})",
+            self.j1, self.j2, self.energy, self.violation, self.distance
+        )
+    }
+}
+
+/// Gait metrics of a rollout: steps, step length, duty factor, stride frequency, angle ranges.
+#[pyclass(name = "Metrics", module = "cpgwalk._cpgwalk", frozen, get_all)]
+#[derive(Debug, Clone)]
+pub struct PyMetrics {
+    /// Samples seen.
+    pub samples: u64,
+    /// Simulated time from the first to the last sample (s).
+    pub duration: f64,
+    /// Distance travelled (m).
+    pub distance: f64,
+    /// Stance phases that moved the body forward by more than 0.1 mm.
+    pub steps: u64,
+    /// Mean forward travel per step (m).
+    pub mean_step_length: f64,
+    /// Fraction of samples in stance.
+    pub duty_factor: f64,
+    /// Steps per second (Hz).
+    pub stride_frequency: f64,
+    /// Smallest and largest `theta2` (rad).
+    pub theta2_range: (f64, f64),
+    /// Smallest and largest `theta3` (rad).
+    pub theta3_range: (f64, f64),
+}
+
+impl From<GaitMetrics> for PyMetrics {
+    fn from(m: GaitMetrics) -> Self {
+        Self {
+            samples: m.samples,
+            duration: m.duration,
+            distance: m.distance,
+            steps: m.steps,
+            mean_step_length: m.mean_step_length,
+            duty_factor: m.duty_factor,
+            stride_frequency: m.stride_frequency,
+            theta2_range: m.theta2_range,
+            theta3_range: m.theta3_range,
+        }
+    }
+}
+
+#[pymethods]
+impl PyMetrics {
+    /// The metrics by name.
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        d.set_item("samples", self.samples)?;
+        d.set_item("duration", self.duration)?;
+        d.set_item("distance", self.distance)?;
+        d.set_item("steps", self.steps)?;
+        d.set_item("mean_step_length", self.mean_step_length)?;
+        d.set_item("duty_factor", self.duty_factor)?;
+        d.set_item("stride_frequency", self.stride_frequency)?;
+        d.set_item("theta2_range", self.theta2_range)?;
+        d.set_item("theta3_range", self.theta3_range)?;
+        Ok(d)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Metrics(steps={}, mean_step_length={:?}, duty_factor={:?}, stride_frequency={:?}, \
+             distance={:?})",
+            self.steps,
+            self.mean_step_length,
+            self.duty_factor,
+            self.stride_frequency,
+            self.distance
+        )
+    }
+}

@@ -1,0 +1,381 @@
+//! `Optimizer`: the CLI's optimiser (GA or CMA-ES over the default search box) driven by
+//! ask/tell from Python, run in-process like `cpgwalk evolve`, and checkpointed to JSON.
+
+use std::ops::ControlFlow;
+
+use ga::Strategy;
+use gait::file::{GaitFile, Provenance};
+use gait::{EvolveConfig, Genome};
+use numpy::{
+    AllowTypeChange, PyArray1, PyArray2, PyArrayLikeDyn, PyArrayMethods, PyUntypedArrayMethods,
+};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+use serde::{Deserialize, Serialize};
+
+use crate::config::{config_to_json, evolve_config, history_dict, individuals, stats_dict};
+use crate::errors::{Kind, ga_error, gait_error, invalid, raise};
+use crate::evaluator::PyEvaluator;
+use crate::file::PyGait;
+use crate::model::{PyGenome, PySettings, settings_or_default};
+
+/// One genome and how it scored.
+#[pyclass(name = "Individual", module = "cpgwalk._cpgwalk", frozen, get_all)]
+pub struct PyIndividual {
+    /// The 12 genes.
+    pub genes: Py<PyArray1<f64>>,
+    /// Its cost (J1 or J2).
+    pub cost: f64,
+    /// Its constraint violation (0 when feasible).
+    pub violation: f64,
+}
+
+#[pymethods]
+impl PyIndividual {
+    /// The genes as a `Genome`.
+    #[getter]
+    fn genome(&self, py: Python<'_>) -> PyResult<PyGenome> {
+        let genes: Vec<f64> = self.genes.bind(py).readonly().as_array().to_vec();
+        let inner = Genome::from_slice(&genes)
+            .ok_or_else(|| invalid("an individual must have 12 genes", None))?;
+        Ok(PyGenome { inner })
+    }
+
+    /// Whether it is valid and satisfies the constraints.
+    #[getter]
+    fn feasible(&self) -> bool {
+        ga::Evaluation::constrained(self.cost, self.violation).is_feasible()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Individual(cost={:?}, violation={:?})",
+            self.cost, self.violation
+        )
+    }
+}
+
+fn individual(py: Python<'_>, ind: &ga::Individual) -> PyIndividual {
+    PyIndividual {
+        genes: PyArray1::from_slice(py, &ind.genome).unbind(),
+        cost: ind.evaluation.cost,
+        violation: ind.evaluation.violation,
+    }
+}
+
+/// What `Optimizer.to_json` writes: the job, the seed and the strategy's whole state.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct OptimizerCheckpoint {
+    config: EvolveConfig,
+    seed: u64,
+    checkpoint: ga::Checkpoint,
+}
+
+/// The CLI's optimiser, driven by ask/tell: `ask()` the next batch of genomes, evaluate them
+/// anywhere, `tell(costs, violations)`. With the same seed and the same evaluations it
+/// follows `cpgwalk evolve` and `cpgwalk.evolve` step for step.
+#[pyclass(name = "Optimizer", module = "cpgwalk._cpgwalk")]
+pub struct PyOptimizer {
+    config: EvolveConfig,
+    seed: u64,
+    strategy: ga::AnyStrategy,
+}
+
+impl PyOptimizer {
+    fn problem(&self) -> PyResult<gait::GaitProblem> {
+        self.config.problem().map_err(|e| gait_error(&e))
+    }
+}
+
+#[pymethods]
+impl PyOptimizer {
+    /// An optimiser (`strategy` `"ga"` or `"cma_es"`, with their defaults) of `pop`
+    /// individuals per generation over the default search box, seeded with `seed`, for
+    /// `cost` with or without constraints at `settings`.
+    #[new]
+    #[pyo3(signature = (
+        pop = 50, seed = 0, cost = "j1", constraints = true, settings = None, strategy = "ga",
+    ))]
+    fn new(
+        pop: usize,
+        seed: u64,
+        cost: &str,
+        constraints: bool,
+        settings: Option<PyRef<'_, PySettings>>,
+        strategy: &str,
+    ) -> PyResult<Self> {
+        let settings = settings_or_default(settings.as_deref());
+        let config = evolve_config(pop, cost, constraints, settings, strategy)?;
+        config.problem().map_err(|e| gait_error(&e))?;
+        let strategy = config.strategy(seed).map_err(|e| ga_error(&e))?;
+        Ok(Self {
+            config,
+            seed,
+            strategy,
+        })
+    }
+
+    /// The next batch of genomes to evaluate, shape `(n, 12)`. Asking again before `tell`
+    /// returns the same batch. (After the first generation the GA asks for
+    /// `pop - elitism` genomes: the elites are not evaluated again.)
+    fn ask<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let batch = self.strategy.ask();
+        if batch.is_empty() {
+            return Ok(PyArray2::zeros(py, [0, gait::GENE_NAMES.len()], false));
+        }
+        PyArray2::from_vec2(py, batch).map_err(|e| invalid(e.to_string(), None))
+    }
+
+    /// Takes the costs (and constraint violations, default 0) of the batch from `ask`, in
+    /// order, and closes the generation; returns its statistics. NaN marks a genome that
+    /// could not be evaluated.
+    #[pyo3(signature = (costs, violations = None))]
+    fn tell<'py>(
+        &mut self,
+        py: Python<'py>,
+        costs: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+        violations: Option<PyArrayLikeDyn<'py, f64, AllowTypeChange>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        if costs.ndim() != 1 {
+            return Err(invalid(
+                format!("costs must be 1-D, got shape {:?}", costs.shape()),
+                None,
+            ));
+        }
+        let costs: Vec<f64> = costs.as_array().iter().copied().collect();
+        let violations: Vec<f64> = match &violations {
+            Some(v) if v.shape() != [costs.len()] => {
+                return Err(invalid(
+                    format!(
+                        "violations must have the shape of costs ({},), got {:?}",
+                        costs.len(),
+                        v.shape()
+                    ),
+                    None,
+                ));
+            }
+            Some(v) => v.as_array().iter().copied().collect(),
+            None => vec![0.0; costs.len()],
+        };
+        let evaluations: Vec<ga::Evaluation> = costs
+            .iter()
+            .zip(&violations)
+            .map(|(&c, &v)| ga::Evaluation::constrained(c, v))
+            .collect();
+        let stats = self.strategy.tell(&evaluations).map_err(|e| ga_error(&e))?;
+        stats_dict(py, stats)
+    }
+
+    /// Runs generations in-process until `generations` are done in all (ask, evaluate on
+    /// `threads` threads without the GIL, tell), exactly as `cpgwalk evolve`. `callback`,
+    /// if given, gets each generation's statistics as a dict; a true return value stops the
+    /// run. Returns why it stopped (`"generations"`, `"observer"`, ...).
+    #[pyo3(signature = (generations, threads = 1, callback = None))]
+    fn run(
+        &mut self,
+        py: Python<'_>,
+        generations: u64,
+        threads: usize,
+        callback: Option<Py<PyAny>>,
+    ) -> PyResult<String> {
+        let problem = self.problem()?;
+        let mut stop = self.config.stop.clone();
+        stop.max_generations = Some(generations);
+        let options = ga::RunOptions {
+            threads,
+            chunk_size: None,
+            stop,
+        };
+        let mut failure: Option<PyErr> = None;
+        let strategy = &mut self.strategy;
+        let report = py.detach(|| {
+            let mut observer = |stats: &ga::GenerationStats, _: Option<&ga::Individual>| {
+                Python::attach(|py| {
+                    let step = || -> PyResult<bool> {
+                        py.check_signals()?;
+                        match &callback {
+                            Some(cb) => cb.bind(py).call1((stats_dict(py, stats)?,))?.is_truthy(),
+                            None => Ok(false),
+                        }
+                    };
+                    match step() {
+                        Ok(false) => ControlFlow::Continue(()),
+                        Ok(true) => ControlFlow::Break(()),
+                        Err(e) => {
+                            failure = Some(e);
+                            ControlFlow::Break(())
+                        }
+                    }
+                })
+            };
+            ga::run(strategy.as_dyn_mut(), &problem, &options, &mut observer)
+        });
+        if let Some(e) = failure {
+            return Err(e);
+        }
+        let report = report.map_err(|e| ga_error(&e))?;
+        let reason = serde_json::to_value(report.reason)
+            .ok()
+            .and_then(|v| v.as_str().map(str::to_owned))
+            .unwrap_or_else(|| format!("{:?}", report.reason));
+        Ok(reason)
+    }
+
+    /// The best individual so far (`None` before the first `tell`).
+    #[getter]
+    fn best(&self, py: Python<'_>) -> Option<PyIndividual> {
+        self.strategy.best().map(|b| individual(py, b))
+    }
+
+    /// The best genome so far as a `Gait` with its settings, its costs (simulated again, as
+    /// the CLI writes `best.json`) and the provenance of the run.
+    fn best_gait(&self, py: Python<'_>) -> PyResult<PyGait> {
+        let best = self
+            .strategy
+            .best()
+            .ok_or_else(|| raise(Kind::State, "no generation has been told yet", &[]))?;
+        let genome = Genome::from_slice(&best.genome)
+            .ok_or_else(|| invalid("the best individual does not have 12 genes", None))?;
+        let problem = self.problem()?;
+        let costs = py
+            .detach(|| problem.simulator().score(&genome))
+            .map_err(|e| gait_error(&e))?;
+        let provenance = Provenance {
+            cpgwalk_version: Some(env!("CARGO_PKG_VERSION").to_owned()),
+            seed: Some(self.seed),
+            generations: Some(self.strategy.generation()),
+            evaluations: Some(self.strategy.evaluations()),
+            cost: Some(self.config.cost.name().to_owned()),
+            constraints: Some(self.config.constraints),
+            strategy: Some(self.config.strategy_name().to_owned()),
+            ..Provenance::default()
+        };
+        let mut file = GaitFile::new(genome, self.config.settings);
+        file.costs = Some(costs);
+        file.provenance = Some(provenance);
+        Ok(PyGait { inner: file })
+    }
+
+    /// Generations completed.
+    #[getter]
+    fn generation(&self) -> u64 {
+        self.strategy.generation()
+    }
+
+    /// Evaluations told so far.
+    #[getter]
+    fn evaluations(&self) -> u64 {
+        self.strategy.evaluations()
+    }
+
+    /// Generations since the best so far last improved.
+    #[getter]
+    fn generations_since_improvement(&self) -> u64 {
+        self.strategy.generations_since_improvement()
+    }
+
+    /// The seed.
+    #[getter]
+    fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// The optimiser's name (`"ga"` or `"cma_es"`).
+    #[getter]
+    fn strategy(&self) -> &'static str {
+        self.config.strategy_name()
+    }
+
+    /// The cost minimised (`"j1"` or `"j2"`).
+    #[getter]
+    fn cost(&self) -> &'static str {
+        self.config.cost.name()
+    }
+
+    /// Whether the constraints apply.
+    #[getter]
+    fn constraints(&self) -> bool {
+        self.config.constraints
+    }
+
+    /// The simulation settings.
+    #[getter]
+    fn settings(&self) -> PySettings {
+        PySettings {
+            inner: self.config.settings,
+        }
+    }
+
+    /// Every completed generation's statistics: one array per `GenerationStats` field
+    /// (`generation`, `best_cost`, `best_violation`, `mean_cost`, `worst_cost`, `std_cost`,
+    /// `feasible_fraction`, `invalid`, `diversity`, `evaluations`, `wall_time_s`).
+    fn history<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        history_dict(py, self.strategy.stats())
+    }
+
+    /// The current population as `(genes (n, 12), costs (n,), violations (n,))`.
+    fn population<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let (g, c, v) = individuals(py, self.strategy.population())?;
+        PyTuple::new(py, [g.into_any(), c.into_any(), v.into_any()])
+    }
+
+    /// The evaluator of this optimiser's problem (same cost, constraints and settings).
+    #[pyo3(signature = (threads = 1))]
+    fn evaluator(&self, threads: usize) -> PyResult<PyEvaluator> {
+        PyEvaluator::build(self.config.clone(), threads)
+    }
+
+    /// The job's configuration (`gait::EvolveConfig`) as JSON.
+    fn config_json(&self) -> PyResult<String> {
+        config_to_json(&self.config)
+    }
+
+    /// A checkpoint of the whole state as JSON; `Optimizer.from_json` continues exactly.
+    fn to_json(&self) -> PyResult<String> {
+        let checkpoint = OptimizerCheckpoint {
+            config: self.config.clone(),
+            seed: self.seed,
+            checkpoint: ga::Checkpoint {
+                format: ga::CHECKPOINT_FORMAT,
+                strategy: self.strategy.clone(),
+            },
+        };
+        serde_json::to_string(&checkpoint)
+            .map_err(|e| raise(Kind::Checkpoint, format!("checkpoint error: {e}"), &[]))
+    }
+
+    /// Restores an optimiser from `to_json`'s output.
+    #[staticmethod]
+    fn from_json(text: &str) -> PyResult<Self> {
+        let c: OptimizerCheckpoint = serde_json::from_str(text)
+            .map_err(|e| raise(Kind::Checkpoint, format!("checkpoint error: {e}"), &[]))?;
+        c.config.problem().map_err(|e| gait_error(&e))?;
+        let strategy = c.checkpoint.into_strategy().map_err(|e| ga_error(&e))?;
+        if strategy.bounds().len() != gait::GENE_NAMES.len() {
+            return Err(raise(
+                Kind::Checkpoint,
+                format!(
+                    "checkpoint error: the strategy has {} genes, a gait has 12",
+                    strategy.bounds().len()
+                ),
+                &[],
+            ));
+        }
+        Ok(Self {
+            config: c.config,
+            seed: c.seed,
+            strategy,
+        })
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Optimizer(strategy={:?}, cost={:?}, seed={}, generation={})",
+            self.strategy(),
+            self.cost(),
+            self.seed,
+            self.generation()
+        )
+    }
+}

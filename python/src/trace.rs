@@ -1,0 +1,280 @@
+//! `simulate`: one rollout of the gait simulator kept as numpy columns, with its costs and
+//! metrics.
+
+use gait::{Genome, MetricsSink, Sample, SampleSink, Settings, Simulator, Trace};
+use numpy::{AllowTypeChange, PyArray1, PyArrayLikeDyn};
+use pyo3::exceptions::PyKeyError;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+
+use crate::errors::gait_error;
+use crate::model::{PyCosts, PyGenome, PyMetrics, PySettings, check_genome, genes_from_array};
+
+/// The columns of a trace, in the CSV format's order.
+pub const COLUMNS: [&str; 13] = [
+    "t",
+    "theta2",
+    "theta3",
+    "theta2_cmd",
+    "theta3_cmd",
+    "V2",
+    "q2",
+    "V3",
+    "q3",
+    "x_b",
+    "x_foot",
+    "y_foot",
+    "stance",
+];
+
+/// A genome argument: a `Genome`, or 12 genes in genome order.
+pub fn genome_arg(obj: &Bound<'_, PyAny>) -> PyResult<Genome> {
+    if let Ok(g) = obj.cast::<PyGenome>() {
+        return Ok(g.get().inner);
+    }
+    let genes: PyArrayLikeDyn<'_, f64, AllowTypeChange> = obj.extract()?;
+    let genome = genes_from_array(&genes)?;
+    check_genome(&genome)?;
+    Ok(genome)
+}
+
+/// Keeps every sample and the metrics.
+struct TraceAndMetrics {
+    trace: Trace,
+    metrics: MetricsSink,
+}
+
+impl SampleSink for TraceAndMetrics {
+    fn push(&mut self, sample: &Sample) {
+        self.trace.push(sample);
+        self.metrics.push(sample);
+    }
+}
+
+/// A read-only numpy copy of a column.
+fn column<'py, T: numpy::Element>(py: Python<'py>, v: &[T]) -> PyResult<Py<PyArray1<T>>> {
+    let a = PyArray1::from_slice(py, v);
+    let kwargs = PyDict::new(py);
+    kwargs.set_item("write", false)?;
+    a.call_method("setflags", (), Some(&kwargs))?;
+    Ok(a.unbind())
+}
+
+/// Every sample of a rollout (`k = 0..N`) as read-only numpy arrays, one per CSV column
+/// (`t, theta2, theta3, theta2_cmd, theta3_cmd, V2, q2, V3, q3, x_b, x_foot, y_foot, stance`),
+/// with the costs and gait metrics.
+#[pyclass(name = "Trace", module = "cpgwalk._cpgwalk", frozen)]
+pub struct PyTrace {
+    rust: Trace,
+    float_columns: Vec<Py<PyArray1<f64>>>,
+    stance: Py<PyArray1<bool>>,
+    costs: PyCosts,
+    metrics: PyMetrics,
+    genome: Genome,
+    settings: Settings,
+}
+
+impl PyTrace {
+    fn float(&self, py: Python<'_>, i: usize) -> Py<PyArray1<f64>> {
+        self.float_columns[i].clone_ref(py)
+    }
+}
+
+#[pymethods]
+impl PyTrace {
+    /// The column names, in CSV order.
+    #[classattr]
+    fn columns(py: Python<'_>) -> PyResult<Py<PyTuple>> {
+        Ok(PyTuple::new(py, COLUMNS)?.unbind())
+    }
+
+    /// Time `k dt` (s).
+    #[getter]
+    fn t(&self, py: Python<'_>) -> Py<PyArray1<f64>> {
+        self.float(py, 0)
+    }
+    /// Actual hip angle (rad).
+    #[getter]
+    fn theta2(&self, py: Python<'_>) -> Py<PyArray1<f64>> {
+        self.float(py, 1)
+    }
+    /// Actual knee angle (rad).
+    #[getter]
+    fn theta3(&self, py: Python<'_>) -> Py<PyArray1<f64>> {
+        self.float(py, 2)
+    }
+    /// Commanded hip angle, the hip CPG output `V2` (rad).
+    #[getter]
+    fn theta2_cmd(&self, py: Python<'_>) -> Py<PyArray1<f64>> {
+        self.float(py, 3)
+    }
+    /// Commanded knee angle, the knee CPG output `V3` (rad).
+    #[getter]
+    fn theta3_cmd(&self, py: Python<'_>) -> Py<PyArray1<f64>> {
+        self.float(py, 4)
+    }
+    /// Hip neuron `V`.
+    #[getter(V2)]
+    fn v2(&self, py: Python<'_>) -> Py<PyArray1<f64>> {
+        self.float(py, 5)
+    }
+    /// Hip neuron `q`.
+    #[getter]
+    fn q2(&self, py: Python<'_>) -> Py<PyArray1<f64>> {
+        self.float(py, 6)
+    }
+    /// Knee neuron `V`.
+    #[getter(V3)]
+    fn v3(&self, py: Python<'_>) -> Py<PyArray1<f64>> {
+        self.float(py, 7)
+    }
+    /// Knee neuron `q`.
+    #[getter]
+    fn q3(&self, py: Python<'_>) -> Py<PyArray1<f64>> {
+        self.float(py, 8)
+    }
+    /// Body (hip) position on the rail (m).
+    #[getter]
+    fn x_b(&self, py: Python<'_>) -> Py<PyArray1<f64>> {
+        self.float(py, 9)
+    }
+    /// Foot x (m).
+    #[getter]
+    fn x_foot(&self, py: Python<'_>) -> Py<PyArray1<f64>> {
+        self.float(py, 10)
+    }
+    /// Foot y (m).
+    #[getter]
+    fn y_foot(&self, py: Python<'_>) -> Py<PyArray1<f64>> {
+        self.float(py, 11)
+    }
+    /// Whether the foot is on the ground.
+    #[getter]
+    fn stance(&self, py: Python<'_>) -> Py<PyArray1<bool>> {
+        self.stance.clone_ref(py)
+    }
+    /// J1, J2, energy, violation and distance.
+    #[getter]
+    fn costs(&self) -> PyCosts {
+        self.costs.clone()
+    }
+    /// Steps, step length, duty factor, stride frequency, angle ranges.
+    #[getter]
+    fn metrics(&self) -> PyMetrics {
+        self.metrics.clone()
+    }
+    /// The genome simulated.
+    #[getter]
+    fn genome(&self) -> PyGenome {
+        PyGenome { inner: self.genome }
+    }
+    /// The settings simulated with.
+    #[getter]
+    fn settings(&self) -> PySettings {
+        PySettings {
+            inner: self.settings,
+        }
+    }
+
+    /// A column by name (`trace["x_b"]`).
+    fn __getitem__(&self, py: Python<'_>, name: &str) -> PyResult<Py<PyAny>> {
+        match COLUMNS.iter().position(|c| *c == name) {
+            Some(12) => Ok(self.stance.clone_ref(py).into_any()),
+            Some(i) => Ok(self.float(py, i).into_any()),
+            None => Err(PyKeyError::new_err(format!(
+                "{name:?} is not a trace column; the columns are {COLUMNS:?}"
+            ))),
+        }
+    }
+
+    /// The number of samples (`N + 1`).
+    fn __len__(&self) -> usize {
+        self.rust.len()
+    }
+
+    /// `{column: array}` for every column.
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for name in COLUMNS {
+            d.set_item(name, self.__getitem__(py, name)?)?;
+        }
+        Ok(d)
+    }
+
+    /// The trace in the CLI's CSV format (header, one row per sample, shortest round-trip
+    /// floats), as a string.
+    fn to_csv(&self) -> PyResult<String> {
+        let mut out = Vec::with_capacity(self.rust.len() * 200);
+        let err = |e: std::io::Error| crate::errors::invalid(e.to_string(), None);
+        std::io::Write::write_all(&mut out, gait::csv::HEADER.as_bytes()).map_err(err)?;
+        out.push(b'\n');
+        for i in 0..self.rust.len() {
+            if let Some(s) = self.rust.sample(i) {
+                gait::csv::write_row(&mut out, &s).map_err(err)?;
+            }
+        }
+        String::from_utf8(out).map_err(|e| crate::errors::invalid(e.to_string(), None))
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Trace({} samples, distance={:?} m, J1={:?})",
+            self.rust.len(),
+            self.costs.distance,
+            self.costs.j1
+        )
+    }
+}
+
+/// Simulates `genome` (a `Genome` or 12 genes) with `settings` (default: the spec's) and
+/// returns every sample, the costs and the metrics. Raises `InvalidParameterError` for a
+/// gene the simulator cannot use and `DivergedError` if the state stops being finite.
+#[pyfunction]
+#[pyo3(signature = (genome, settings = None))]
+pub fn simulate(
+    py: Python<'_>,
+    genome: &Bound<'_, PyAny>,
+    settings: Option<PyRef<'_, PySettings>>,
+) -> PyResult<PyTrace> {
+    let genome = genome_arg(genome)?;
+    let settings = crate::model::settings_or_default(settings.as_deref());
+    let sim = Simulator::new(settings).map_err(|e| gait_error(&e))?;
+    let capacity = usize::try_from(sim.steps()).unwrap_or(0).saturating_add(1);
+    let (result, sink) = py.detach(move || {
+        let mut sink = TraceAndMetrics {
+            trace: Trace::with_capacity(capacity),
+            metrics: MetricsSink::default(),
+        };
+        let result = sim.rollout(&genome, &mut sink);
+        (result, sink)
+    });
+    let costs = result.map_err(|e| gait_error(&e))?;
+    let t = &sink.trace;
+    let float_columns = [
+        &t.t,
+        &t.theta2,
+        &t.theta3,
+        &t.theta2_cmd,
+        &t.theta3_cmd,
+        &t.v2,
+        &t.q2,
+        &t.v3,
+        &t.q3,
+        &t.x_b,
+        &t.x_foot,
+        &t.y_foot,
+    ]
+    .iter()
+    .map(|c| column(py, c))
+    .collect::<PyResult<Vec<_>>>()?;
+    let stance = column(py, &t.stance)?;
+    Ok(PyTrace {
+        float_columns,
+        stance,
+        costs: costs.into(),
+        metrics: sink.metrics.metrics().into(),
+        genome,
+        settings,
+        rust: sink.trace,
+    })
+}
