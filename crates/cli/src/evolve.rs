@@ -14,7 +14,7 @@ use std::io::{IsTerminal, Write};
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
@@ -139,6 +139,28 @@ fn resolve(args: EvolveArgs) -> Result<Job> {
 fn draw_seed() -> u64 {
     use std::hash::{BuildHasher, RandomState};
     RandomState::new().hash_one(std::time::SystemTime::now()) >> 11
+}
+
+/// The gait problem, timing the rollouts so the summary can say how much of the job they
+/// were (everything else — the optimiser, I/O, logging, progress — is overhead).
+struct TimedProblem {
+    inner: gait::GaitProblem,
+    rollout_nanos: AtomicU64,
+}
+
+impl ga::Problem for TimedProblem {
+    fn bounds(&self) -> &[ga::Bound] {
+        self.inner.bounds()
+    }
+    fn evaluate(&self, genome: &[f64]) -> ga::Evaluation {
+        self.inner.evaluation(genome)
+    }
+    fn evaluate_batch(&self, genomes: &[Vec<f64>], out: &mut [ga::Evaluation]) {
+        let start = Instant::now();
+        self.inner.evaluate_batch(genomes, out);
+        let nanos = u64::try_from(start.elapsed().as_nanos()).unwrap_or(u64::MAX);
+        self.rollout_nanos.fetch_add(nanos, Ordering::Relaxed);
+    }
 }
 
 /// Progress on a terminal (a bar), one line per generation otherwise, or nothing.
@@ -294,7 +316,10 @@ fn write_best(job: &Job, problem: &gait::GaitProblem) -> Result<Option<GaitFile>
 /// `cpgwalk evolve`.
 pub fn run(args: EvolveArgs) -> Result<()> {
     let mut job = resolve(args)?;
-    let problem = job.config.problem().map_err(|e| bad_input(e.to_string()))?;
+    let problem = TimedProblem {
+        inner: job.config.problem().map_err(|e| bad_input(e.to_string()))?,
+        rollout_nanos: AtomicU64::new(0),
+    };
     if !job.quiet {
         println!(
             "cpgwalk evolve: {} on {}{}, seed {}, {} thread(s), output {}",
@@ -348,11 +373,21 @@ pub fn run(args: EvolveArgs) -> Result<()> {
     if let Some(bar) = &progress.bar {
         bar.finish_and_clear();
     }
-    let best = write_best(&job, &problem)?;
+    let best = write_best(&job, &problem.inner)?;
     let wall = started.elapsed().as_secs_f64();
+    // Rollout time summed over threads, as a share of the threads' wall time.
+    let rollouts = problem.rollout_nanos.load(Ordering::Relaxed) as f64 * 1e-9;
+    let rollout_share = rollouts / (wall * job.threads as f64).max(1e-9);
     let evaluations = job.strategy.as_dyn().evaluations() - evaluations_before;
     if !job.quiet {
-        summary(&job, best.as_ref(), reason, evaluations, wall);
+        summary(
+            &job,
+            best.as_ref(),
+            reason,
+            evaluations,
+            wall,
+            rollout_share,
+        );
     }
     if reason == StopReason::Observer && interrupted.load(Ordering::SeqCst) {
         return Err(anyhow::Error::new(Interrupted(format!(
@@ -364,7 +399,14 @@ pub fn run(args: EvolveArgs) -> Result<()> {
     Ok(())
 }
 
-fn summary(job: &Job, best: Option<&GaitFile>, reason: StopReason, evaluations: u64, wall: f64) {
+fn summary(
+    job: &Job,
+    best: Option<&GaitFile>,
+    reason: StopReason,
+    evaluations: u64,
+    wall: f64,
+    rollout_share: f64,
+) {
     let s = job.strategy.as_dyn();
     println!(
         "stopped: {reason:?} after {} generations, {} evaluations",
@@ -387,9 +429,11 @@ fn summary(job: &Job, best: Option<&GaitFile>, reason: StopReason, evaluations: 
         );
     }
     println!(
-        "speed: {evaluations} evaluations in {wall:.2} s ({:.0} evaluations/s, {} thread(s))",
+        "speed: {evaluations} evaluations in {wall:.2} s ({:.0} evaluations/s, {} thread(s)); \
+         rollouts {:.1} % of the threads' time",
         evaluations as f64 / wall.max(1e-9),
-        job.threads
+        job.threads,
+        100.0 * rollout_share
     );
     println!(
         "files: {0}/best.json {0}/best.mcap {0}/history.csv {0}/checkpoint.json {0}/config.toml",

@@ -103,24 +103,26 @@ pub struct Genome {
 }
 
 impl Genome {
-    /// A fixed example genome inside the default search box: a pulse-driven hip and an
-    /// oscillating knee that steps forward (used by the examples, docs and golden tests).
+    /// A fixed example genome inside the default search box: a feasible walker found by
+    /// `cpgwalk evolve --pop 50 --generations 100 --seed 1` (rounded to 4 digits). At the
+    /// default settings it walks 0.548 m in 10 s in 11 steps, with J1 = -3289.7 (used by the
+    /// examples, docs and tests).
     pub const EXAMPLE: Genome = Genome {
         hip: JointGenes {
-            a: 0.9,
-            a_f: 0.35,
-            tau_s: 0.6,
-            tau_m: 0.12,
-            sigma_f: 1.6,
-            sigma_s: 4.0,
+            a: 0.9931,
+            a_f: 0.1655,
+            tau_s: 0.1315,
+            tau_m: 0.203,
+            sigma_f: 0.6637,
+            sigma_s: 0.01773,
         },
         knee: JointGenes {
-            a: 1.2,
-            a_f: 0.45,
-            tau_s: 0.5,
-            tau_m: 0.1,
-            sigma_f: 2.2,
-            sigma_s: 6.0,
+            a: 0.4289,
+            a_f: 0.7054,
+            tau_s: 0.1099,
+            tau_m: 0.05652,
+            sigma_f: 3.232,
+            sigma_s: 0.0008473,
         },
     };
 

@@ -56,3 +56,45 @@ fn invalid_genes_are_named() {
             .starts_with("genome.hip.A_f = 0 must be > 0")
     );
 }
+
+/// Pins the example genome's rollout at the default settings: J1, J2 and the distance to the
+/// bit. A change here means the model's arithmetic changed (operation order, a libm update or
+/// a new approximation); if that is intended, say so in the commit and update the constants.
+#[test]
+fn the_example_gait_is_pinned() {
+    let c = Simulator::new(Settings::default())
+        .unwrap()
+        .score(&Genome::EXAMPLE)
+        .unwrap();
+    eprintln!(
+        "j1 {:#x} j2 {:#x} distance {:#x} ({c:?})",
+        c.j1.to_bits(),
+        c.j2.to_bits(),
+        c.distance.to_bits()
+    );
+    assert!(c.feasible());
+    assert!((c.j1 - -3289.743479).abs() < 1e-6, "{}", c.j1);
+    assert!((c.distance - 0.548224).abs() < 1e-6, "{}", c.distance);
+    assert_eq!(c.j1.to_bits(), GOLDEN_J1, "J1 = {}", c.j1);
+    assert_eq!(c.j2.to_bits(), GOLDEN_J2, "J2 = {}", c.j2);
+}
+
+const GOLDEN_J1: u64 = 0xc0a9_b37c_a94a_fda1;
+const GOLDEN_J2: u64 = 0x40a3_d3b0_5aa9_6813;
+
+#[test]
+fn the_example_walks_with_regular_steps() {
+    let sim = Simulator::new(Settings::default()).unwrap();
+    let mut m = gait::MetricsSink::default();
+    sim.rollout(&Genome::EXAMPLE, &mut m).unwrap();
+    let m = m.metrics();
+    assert_eq!(m.samples, 10_001);
+    assert_eq!(m.steps, 11);
+    assert!((m.mean_step_length * m.steps as f64 - m.distance).abs() < 1e-9);
+    assert!(
+        m.duty_factor > 0.5 && m.duty_factor < 1.0,
+        "{}",
+        m.duty_factor
+    );
+    assert!((m.stride_frequency - 1.1).abs() < 1e-9);
+}
