@@ -63,13 +63,16 @@ fn individual(py: Python<'_>, ind: &ga::Individual) -> PyIndividual {
     }
 }
 
-/// What `Optimizer.to_json` writes: the job, the seed and the strategy's whole state.
+/// What `Optimizer.to_json` writes: the layout of the CLI's `checkpoint.json` (version, seed,
+/// command, job, the strategy's whole state), so a run can move between the two.
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct OptimizerCheckpoint {
-    config: EvolveConfig,
+struct RunState {
+    cpgwalk_version: String,
     seed: u64,
-    checkpoint: ga::Checkpoint,
+    command: Vec<String>,
+    config: EvolveConfig,
+    optimizer: ga::Checkpoint,
 }
 
 /// The CLI's optimiser, driven by ask/tell: `ask()` the next batch of genomes, evaluate them
@@ -249,7 +252,11 @@ impl PyOptimizer {
             cost: Some(self.config.cost.name().to_owned()),
             constraints: Some(self.config.constraints),
             strategy: Some(self.config.strategy_name().to_owned()),
-            ..Provenance::default()
+            command: None,
+            created_unix: std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .ok()
+                .map(|d| d.as_secs()),
         };
         let mut file = GaitFile::new(genome, self.config.settings);
         file.costs = Some(costs);
@@ -331,12 +338,15 @@ impl PyOptimizer {
         config_to_json(&self.config)
     }
 
-    /// A checkpoint of the whole state as JSON; `Optimizer.from_json` continues exactly.
+    /// A checkpoint of the whole state as JSON (the layout of the CLI's `checkpoint.json`);
+    /// `Optimizer.from_json` continues exactly.
     fn to_json(&self) -> PyResult<String> {
-        let checkpoint = OptimizerCheckpoint {
-            config: self.config.clone(),
+        let checkpoint = RunState {
+            cpgwalk_version: env!("CARGO_PKG_VERSION").to_owned(),
             seed: self.seed,
-            checkpoint: ga::Checkpoint {
+            command: Vec::new(),
+            config: self.config.clone(),
+            optimizer: ga::Checkpoint {
                 format: ga::CHECKPOINT_FORMAT,
                 strategy: self.strategy.clone(),
             },
@@ -345,13 +355,13 @@ impl PyOptimizer {
             .map_err(|e| raise(Kind::Checkpoint, format!("checkpoint error: {e}"), &[]))
     }
 
-    /// Restores an optimiser from `to_json`'s output.
+    /// Restores an optimiser from `to_json`'s output or a CLI run's `checkpoint.json`.
     #[staticmethod]
     fn from_json(text: &str) -> PyResult<Self> {
-        let c: OptimizerCheckpoint = serde_json::from_str(text)
+        let c: RunState = serde_json::from_str(text)
             .map_err(|e| raise(Kind::Checkpoint, format!("checkpoint error: {e}"), &[]))?;
         c.config.problem().map_err(|e| gait_error(&e))?;
-        let strategy = c.checkpoint.into_strategy().map_err(|e| ga_error(&e))?;
+        let strategy = c.optimizer.into_strategy().map_err(|e| ga_error(&e))?;
         if strategy.bounds().len() != gait::GENE_NAMES.len() {
             return Err(raise(
                 Kind::Checkpoint,
