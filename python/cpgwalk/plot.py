@@ -1,0 +1,276 @@
+"""Plots of gaits and runs (needs the ``plot`` extra: ``pip install 'cpgwalk[plot]'``).
+
+- :func:`stick_figure`: the leg drawn at regular intervals over a run (the paper's Figs. 7,
+  8 and 10);
+- :func:`animate`: the leg walking, saved as GIF (Pillow) or MP4 (ffmpeg);
+- :func:`displacement`: body displacement against time, one or several gaits (Figs. 9, 11);
+- :func:`cpg_outputs`: the neurons' ``V`` (the commanded angles) and ``q``;
+- :func:`joint_angles`: actual and commanded joint angles, stance shaded;
+- :func:`convergence`: the optimiser's best and mean cost per generation.
+
+Each function takes a :class:`~cpgwalk.Trace` (or a mapping of its columns, e.g. a topic of
+:func:`~cpgwalk.read_mcap` merged into one dict, with ``settings``) and returns the
+matplotlib ``Figure`` it drew on. Figures are made without pyplot, so nothing is shown and no
+global state is touched; call ``fig.savefig(...)``.
+"""
+
+from __future__ import annotations
+
+import shutil
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+from matplotlib import animation
+from matplotlib.axes import Axes
+from matplotlib.collections import LineCollection
+from matplotlib.figure import Figure
+
+from ._cpgwalk import InvalidParameterError, Settings, Trace
+
+__all__ = [
+    "LegPoints",
+    "animate",
+    "convergence",
+    "cpg_outputs",
+    "displacement",
+    "joint_angles",
+    "leg_points",
+    "stick_figure",
+]
+
+_Floats = npt.NDArray[np.float64]
+TraceLike = Trace | Mapping[str, npt.ArrayLike]
+
+
+def _column(trace: TraceLike, name: str) -> _Floats:
+    try:
+        values = trace[name]
+    except KeyError:
+        raise InvalidParameterError(f"the trace has no column {name!r}") from None
+    return np.asarray(values, dtype=np.float64)
+
+
+def _settings(trace: TraceLike, settings: Settings | None) -> Settings:
+    if settings is not None:
+        return settings
+    if isinstance(trace, Trace):
+        return trace.settings
+    return Settings()
+
+
+@dataclass(frozen=True)
+class LegPoints:
+    """The leg's joints at every sample: ``(n, 2)`` arrays of ``(x, y)`` (m)."""
+
+    hip: _Floats
+    knee: _Floats
+    foot: _Floats
+
+
+def leg_points(trace: TraceLike, settings: Settings | None = None) -> LegPoints:
+    """Hip, knee and foot from the actual angles: hip on the rail at ``(x_b, h)``,
+    ``knee = hip + L1 (sin θ2, −cos θ2)``, ``foot = knee + L2 (sin(θ2−θ3), −cos(θ2−θ3))``."""
+    s = _settings(trace, settings)
+    x_b, th2, th3 = (_column(trace, c) for c in ("x_b", "theta2", "theta3"))
+    hip = np.column_stack([x_b, np.full_like(x_b, s.hip_height)])
+    knee = hip + s.l1 * np.column_stack([np.sin(th2), -np.cos(th2)])
+    foot = knee + s.l2 * np.column_stack([np.sin(th2 - th3), -np.cos(th2 - th3)])
+    return LegPoints(hip=hip, knee=knee, foot=foot)
+
+
+def _frames(t: _Floats, every: float, start: float, end: float | None) -> npt.NDArray[np.intp]:
+    """Sample indices at ``start, start + every, ...`` up to ``end``."""
+    if not every > 0:
+        raise InvalidParameterError(f"every = {every} is invalid: expected a positive interval (s)")
+    stop = float(t[-1]) if end is None else end
+    times = np.arange(start, stop + every * 1e-9, every)
+    idx = np.searchsorted(t, times - 1e-12)
+    return np.unique(idx[idx < len(t)])
+
+
+def _ground(ax: Axes, x_min: float, x_max: float, s: Settings) -> None:
+    pad = 0.2 * (s.l1 + s.l2)
+    ax.axhline(0.0, color="0.3", lw=1.5)
+    ax.fill_between([x_min - pad, x_max + pad], -0.02, 0.0, color="0.85", zorder=0)
+    ax.axhline(s.hip_height, color="0.6", lw=0.8, ls="--")
+    ax.set_xlim(x_min - pad, x_max + pad)
+    ax.set_ylim(-0.02, s.hip_height + 0.03)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+
+
+def stick_figure(
+    trace: TraceLike,
+    every: float = 0.1,
+    start: float = 0.0,
+    end: float | None = None,
+    settings: Settings | None = None,
+    ax: Axes | None = None,
+) -> Figure:
+    """The leg as a stick figure every ``every`` seconds from ``start`` to ``end`` (default:
+    the whole run), darker as time goes on, feet in stance marked; the rail and the ground."""
+    s = _settings(trace, settings)
+    t = _column(trace, "t")
+    pts = leg_points(trace, s)
+    idx = _frames(t, every, start, end)
+    fig, ax = _figure(ax, (9.0, 3.2))
+    colours = _cmap(len(idx))
+    segments = [np.array([pts.hip[i], pts.knee[i], pts.foot[i]]) for i in idx]
+    ax.add_collection(LineCollection(segments, colors=colours, linewidths=1.4))
+    ax.scatter(pts.hip[idx, 0], pts.hip[idx, 1], s=10, c=colours, zorder=3)
+    stance = _column(trace, "stance")[idx] > 0.5
+    ax.scatter(pts.foot[idx][stance, 0], pts.foot[idx][stance, 1], s=14, marker="^",
+               color="tab:red", zorder=3, label="foot in stance")
+    xs = np.concatenate([pts.hip[idx, 0], pts.foot[idx, 0], pts.knee[idx, 0]])
+    _ground(ax, float(xs.min()), float(xs.max()), s)
+    ax.set_title(f"leg every {every:g} s, t = {t[idx[0]]:g} to {t[idx[-1]]:g} s")
+    if stance.any():
+        ax.legend(loc="upper right", fontsize="small")
+    return fig
+
+
+def animate(
+    trace: TraceLike,
+    path: str | Path,
+    fps: int = 25,
+    speed: float = 1.0,
+    settings: Settings | None = None,
+    dpi: int = 80,
+) -> Figure:
+    """The leg walking, saved to ``path``: ``.gif`` with Pillow, ``.mp4`` with ffmpeg (which
+    must be installed). ``speed`` > 1 plays faster than real time. Returns the Figure."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    writer: animation.AbstractMovieWriter
+    if suffix == ".gif":
+        writer = animation.PillowWriter(fps=fps)
+    elif suffix == ".mp4":
+        if shutil.which("ffmpeg") is None:
+            raise InvalidParameterError(f"{path}: writing MP4 needs ffmpeg on PATH; use .gif")
+        writer = animation.FFMpegWriter(fps=fps)
+    else:
+        raise InvalidParameterError(f"{path}: the animation format is chosen by suffix, .gif or .mp4")
+    s = _settings(trace, settings)
+    t = _column(trace, "t")
+    pts = leg_points(trace, s)
+    idx = _frames(t, speed / fps, float(t[0]), None)
+    fig, ax = _figure(None, (7.0, 2.8))
+    xs = np.concatenate([pts.hip[:, 0], pts.foot[:, 0]])
+    _ground(ax, float(xs.min()), float(xs.max()), s)
+    (leg,) = ax.plot([], [], "-o", color="tab:blue", lw=2.5, ms=4)
+    (trail,) = ax.plot([], [], color="tab:red", lw=0.8, alpha=0.6)
+    label = ax.text(0.01, 0.95, "", transform=ax.transAxes, va="top")
+
+    def draw(frame: int) -> tuple[Any, ...]:
+        i = idx[frame]
+        leg.set_data([pts.hip[i, 0], pts.knee[i, 0], pts.foot[i, 0]],
+                     [pts.hip[i, 1], pts.knee[i, 1], pts.foot[i, 1]])
+        trail.set_data(pts.foot[: i + 1, 0], pts.foot[: i + 1, 1])
+        label.set_text(f"t = {t[i]:.2f} s")
+        return leg, trail, label
+
+    anim = animation.FuncAnimation(fig, draw, frames=len(idx), interval=1000 / fps, blit=False)
+    anim.save(str(path), writer=writer, dpi=dpi)
+    return fig
+
+
+def displacement(
+    traces: TraceLike | Sequence[TraceLike],
+    labels: Sequence[str] | None = None,
+    ax: Axes | None = None,
+) -> Figure:
+    """Body displacement ``x_b(t) − x_b(0)`` against time, for one gait or several (e.g. the
+    J1 and J2 gaits side by side)."""
+    many = list(traces) if isinstance(traces, Sequence) else [traces]
+    names = list(labels) if labels is not None else [f"gait {i + 1}" for i in range(len(many))]
+    fig, ax = _figure(ax, (7.0, 3.5))
+    for trace, name in zip(many, names, strict=False):
+        t, x = _column(trace, "t"), _column(trace, "x_b")
+        ax.plot(t, x - x[0], label=name, lw=1.2)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("body displacement (m)")
+    ax.grid(alpha=0.3)
+    if len(many) > 1 or labels is not None:
+        ax.legend()
+    return fig
+
+
+def cpg_outputs(trace: TraceLike, end: float | None = None) -> Figure:
+    """The hip and knee neurons over time: ``V`` (the commanded angle) and ``q``."""
+    fig = Figure(figsize=(8.0, 4.5), layout="constrained")
+    axes = fig.subplots(2, 1, sharex=True)
+    t = _column(trace, "t")
+    keep = t <= (t[-1] if end is None else end)
+    for ax, joint, v, q in zip(axes, ("hip", "knee"), ("V2", "V3"), ("q2", "q3"), strict=True):
+        ax.plot(t[keep], _column(trace, v)[keep], label=f"{v} (commanded angle)", lw=1.2)
+        ax.plot(t[keep], _column(trace, q)[keep], label=q, lw=1.0, alpha=0.8)
+        ax.set_ylabel(f"{joint} CPG")
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper right", fontsize="small")
+    axes[-1].set_xlabel("t (s)")
+    return fig
+
+
+def joint_angles(trace: TraceLike, end: float | None = None) -> Figure:
+    """Actual and commanded ``θ2`` and ``θ3`` over time, stance phases shaded."""
+    fig = Figure(figsize=(8.0, 4.5), layout="constrained")
+    axes = fig.subplots(2, 1, sharex=True)
+    t = _column(trace, "t")
+    keep = t <= (t[-1] if end is None else end)
+    stance = _column(trace, "stance")[keep] > 0.5
+    for ax, name in zip(axes, ("theta2", "theta3"), strict=True):
+        ax.plot(t[keep], _column(trace, name)[keep], label=f"{name} (actual)", lw=1.3)
+        ax.plot(t[keep], _column(trace, name + "_cmd")[keep], "--", label="commanded", lw=1.0)
+        lo, hi = ax.get_ylim()
+        ax.fill_between(t[keep], lo, hi, where=stance, color="tab:green", alpha=0.12,
+                        label="stance", step="mid")
+        ax.set_ylim(lo, hi)
+        ax.set_ylabel(f"{name} (rad)")
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper right", fontsize="small")
+    axes[-1].set_xlabel("t (s)")
+    return fig
+
+
+def convergence(history: Mapping[str, npt.ArrayLike] | Any, ax: Axes | None = None) -> Figure:
+    """The optimiser's convergence: best and mean cost per generation, and the feasible
+    fraction. ``history`` is ``Result.history``, ``Optimizer.history()`` or a ``Result``."""
+    h = getattr(history, "history", history)
+    gen = np.asarray(h["generation"], dtype=np.float64)
+    fig, ax = _figure(ax, (7.0, 3.8))
+    ax.plot(gen, np.asarray(h["best_cost"], dtype=np.float64), label="best", lw=1.6)
+    ax.plot(gen, np.asarray(h["mean_cost"], dtype=np.float64), label="mean", lw=1.0, alpha=0.8)
+    ax.set_xlabel("generation")
+    ax.set_ylabel("cost")
+    ax.grid(alpha=0.3)
+    share = ax.twinx()
+    share.plot(gen, np.asarray(h["feasible_fraction"], dtype=np.float64), color="tab:green",
+               lw=0.8, ls=":", label="feasible fraction")
+    share.set_ylim(0.0, 1.05)
+    share.set_ylabel("feasible fraction")
+    lines = ax.get_legend_handles_labels()
+    more = share.get_legend_handles_labels()
+    ax.legend(lines[0] + more[0], lines[1] + more[1], loc="upper right", fontsize="small")
+    return fig
+
+
+def _figure(ax: Axes | None, size: tuple[float, float]) -> tuple[Figure, Axes]:
+    if ax is not None:
+        fig = ax.get_figure()
+        if not isinstance(fig, Figure):
+            raise InvalidParameterError("the axes given belong to no figure")
+        return fig, ax
+    fig = Figure(figsize=size, layout="constrained")
+    return fig, fig.add_subplot()
+
+
+def _cmap(n: int) -> npt.NDArray[np.float64]:
+    """Blues from light to dark, ``n`` RGBA colours."""
+    from matplotlib import colormaps
+
+    return np.asarray(colormaps["Blues"](np.linspace(0.35, 1.0, max(n, 1))), dtype=np.float64)
