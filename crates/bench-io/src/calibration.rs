@@ -313,6 +313,10 @@ pub struct DynamixelCalibration {
     pub knee_tick_offset: i32,
     /// How long to wait for a status packet (ms). Default 100.
     pub timeout_ms: u32,
+    /// The ID of the sensor node on the same bus (an OpenRB-150 or an Arduino running a
+    /// Dynamixel2Arduino slave sketch) that serves the IR and FSR counts; see
+    /// [`dynamixel::sensor_node`]. Default 100.
+    pub sensor_id: u8,
 }
 
 impl Default for DynamixelCalibration {
@@ -324,6 +328,7 @@ impl Default for DynamixelCalibration {
             hip_tick_offset: 0,
             knee_tick_offset: 0,
             timeout_ms: 100,
+            sensor_id: 100,
         }
     }
 }
@@ -346,6 +351,41 @@ impl DynamixelCalibration {
     }
 }
 
+/// Where the IR proximity sensor sits on the rail.
+///
+/// The sensor is fixed at the rail's far end, at `ir_sensor_x_m` in the model's `x` (the body
+/// starts at `x_b = 0` and walks toward `+x`), and looks back along the rail at the body. So
+/// the distance it reads is `ir_sensor_x_m − x_b`, and `x_b = ir_sensor_x_m − distance`. With
+/// the default 0.40 m the body at the start reads 40 cm, and the Sharp's 10–80 cm range covers
+/// `x_b` from −0.40 m to +0.30 m: 30 cm of walking, with the resolution improving as the body
+/// comes closer (0.3 cm per LSB at 40 cm, 0.08 at 20 cm).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RailCalibration {
+    /// The IR sensor's position along the rail (m, model `x`). Default 0.40.
+    pub ir_sensor_x_m: f64,
+}
+
+impl Default for RailCalibration {
+    fn default() -> Self {
+        Self {
+            ir_sensor_x_m: 0.40,
+        }
+    }
+}
+
+impl RailCalibration {
+    /// The body position (m) for an IR distance reading (m).
+    pub fn body_x_m(&self, distance_m: f64) -> f64 {
+        self.ir_sensor_x_m - distance_m
+    }
+
+    /// The distance (m) the IR sensor sees with the body at `x_b` (m).
+    pub fn distance_m(&self, x_b: f64) -> f64 {
+        self.ir_sensor_x_m - x_b
+    }
+}
+
 /// The whole bench calibration.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -362,6 +402,8 @@ pub struct Calibration {
     pub proximity: SharpCurve,
     /// The FSRs' divider and curve (the same for every FSR).
     pub fsr: FsrCurve,
+    /// Where the IR sensor is mounted.
+    pub rail: RailCalibration,
     /// The Firmata wiring.
     pub firmata: FirmataCalibration,
     /// The Dynamixel wiring.
@@ -574,6 +616,7 @@ impl Calibration {
             )?;
         }
         self.validate_sensors()?;
+        finite("rail.ir_sensor_x_m", self.rail.ir_sensor_x_m)?;
         self.validate_firmata()?;
         self.validate_dynamixel()
     }
@@ -765,9 +808,17 @@ impl Calibration {
                 "IDs are 0-252 (FE is broadcast)",
             )?;
         }
+        in_range(
+            "dynamixel.sensor_id",
+            f64::from(dx.sensor_id),
+            0.0,
+            f64::from(dynamixel::MAX_ID),
+            "IDs are 0-252 (FE is broadcast)",
+        )?;
         distinct(&[
             ("dynamixel.hip_id", u32::from(dx.hip_id)),
             ("dynamixel.knee_id", u32::from(dx.knee_id)),
+            ("dynamixel.sensor_id", u32::from(dx.sensor_id)),
         ])?;
         positive("dynamixel.timeout_ms", f64::from(dx.timeout_ms))
     }

@@ -8,7 +8,11 @@ mod actuator;
 mod calibration;
 mod clock;
 mod curves;
+#[cfg(feature = "mock")]
+pub mod emulator;
 mod error;
+#[cfg(feature = "mock")]
+pub mod mock;
 #[cfg(feature = "std")]
 mod scripted;
 mod sensors;
@@ -22,7 +26,7 @@ pub mod firmata;
 pub use actuator::{Joint, JointActuator, JointAngles};
 pub use calibration::{
     AngleError, Calibration, CalibrationError, Direction, DynamixelCalibration, FirmataCalibration,
-    JointCalibration, SafePose, ServoPulse,
+    JointCalibration, RailCalibration, SafePose, ServoPulse,
 };
 #[cfg(feature = "std")]
 pub use clock::SystemClock;

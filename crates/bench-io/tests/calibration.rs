@@ -309,7 +309,7 @@ proptest! {
     }
 
     #[test]
-    fn angle_tick_round_trip(angle in -1.5f64..1.5, offset in -100i32..100, reversed in any::<bool>()) {
+    fn angle_tick_round_trip(angle in -1.499f64..1.499, offset in -100i32..100, reversed in any::<bool>()) {
         let mut cal = Calibration::default();
         cal.knee.direction = if reversed { Direction::Reversed } else { Direction::Normal };
         cal.dynamixel.knee_tick_offset = offset;

@@ -14,5 +14,8 @@ mod dynamixel_props;
 mod firmata_golden;
 /// Properties of the Firmata codec: no panics, round trips, resynchronisation.
 mod firmata_props;
+/// The mock bench and the board emulators, in simulated time.
+#[cfg(feature = "mock")]
+mod mock;
 /// Shared helpers.
 mod util;

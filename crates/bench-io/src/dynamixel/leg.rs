@@ -1,31 +1,59 @@
 //! [`DynamixelLeg`]: the leg on two Dynamixel X-series servos in position mode — a
 //! [`JointActuator`] that can also read the joints' measured angles.
 //!
-//! Dynamixels carry no IR or FSR inputs, so this is not a [`Sensors`](crate::Sensors)
-//! back-end on its own; a combined bench reads those from a Firmata board and fills
-//! [`SensorSample::joint_angles`](crate::SensorSample::joint_angles) from
-//! [`DynamixelLeg::read_angles`].
+//! Dynamixels carry no IR or FSR inputs, so [`Sensors`] reads those from the bench's sensor
+//! node on the same bus ([`sensor_node`](super::sensor_node), ID `dynamixel.sensor_id`) and
+//! fills [`SensorSample::joint_angles`] from the servos' Present Positions
+//! ([`DynamixelLeg::read_angles`]).
 
 use std::io::{Read, Write};
 
 use super::bus::{DynamixelBus, DynamixelError};
+use super::sensor_node::{SENSORS, SensorBlock};
 use super::{GOAL_POSITION, PRESENT_POSITION, TORQUE_ENABLE};
 use crate::ErrorType;
 use crate::actuator::{Joint, JointActuator, JointAngles};
 use crate::calibration::Calibration;
 use crate::clock::Clock;
+use crate::sensors::{RawSensors, SensorSample, Sensors};
 
 /// Hip and knee Dynamixels on one bus.
 #[derive(Debug)]
 pub struct DynamixelLeg<T, C = crate::clock::SystemClock> {
     bus: DynamixelBus<T, C>,
     calibration: Calibration,
+    last_counter: Option<u16>,
+    fresh_samples: u64,
 }
 
 impl<T: Read + Write, C: Clock> DynamixelLeg<T, C> {
     /// A leg on `bus`, with IDs and tick offsets from `calibration.dynamixel`.
     pub fn new(bus: DynamixelBus<T, C>, calibration: Calibration) -> Self {
-        Self { bus, calibration }
+        Self {
+            bus,
+            calibration,
+            last_counter: None,
+            fresh_samples: 0,
+        }
+    }
+
+    /// How many new sensor-node samples [`Sensors::read_sample`] has seen (the node's counter
+    /// moved): a value that stops growing means the node has stopped sampling.
+    pub fn fresh_samples(&self) -> u64 {
+        self.fresh_samples
+    }
+
+    /// Reads the sensor node's counts and counter (one READ of eight bytes).
+    pub fn read_sensor_block(&mut self) -> Result<SensorBlock, DynamixelError> {
+        let mut buf = [0u8; 8];
+        let id = self.calibration.dynamixel.sensor_id;
+        self.bus.read(id, SENSORS.address, &mut buf)?;
+        let block = SensorBlock::from_bytes(buf);
+        if self.last_counter != Some(block.counter) {
+            self.fresh_samples = self.fresh_samples.saturating_add(1);
+            self.last_counter = Some(block.counter);
+        }
+        Ok(block)
     }
 
     /// The bus driver.
@@ -111,5 +139,18 @@ impl<T: Read + Write, C: Clock> JointActuator for DynamixelLeg<T, C> {
     fn move_to_safe_pose(&mut self) -> Result<(), DynamixelError> {
         self.set_torque(true)?;
         self.write_angles(self.calibration.safe_pose.angles())
+    }
+}
+
+impl<T: Read + Write, C: Clock> Sensors for DynamixelLeg<T, C> {
+    /// One SYNC READ of both Present Positions, then one READ of the sensor node.
+    fn read_sample(&mut self) -> Result<SensorSample, DynamixelError> {
+        let angles = self.read_angles()?;
+        let block = self.read_sensor_block()?;
+        let raw = RawSensors {
+            proximity_counts: block.proximity,
+            foot_counts: block.fsr,
+        };
+        Ok(self.calibration.sample(raw, Some(angles)))
     }
 }

@@ -33,6 +33,7 @@ mod crc;
 mod leg;
 mod packet;
 mod parser;
+pub mod sensor_node;
 mod stuffing;
 
 pub use control_table::*;
