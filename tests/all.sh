@@ -21,4 +21,7 @@ step "no_std canary: cpg, kinematics and gait link without std and without an al
 (cd canary && cargo build --release --quiet)
 
 step "Rust tests"
-cargo test --workspace --all-features --profile ci
+cargo test --workspace --exclude cpgwalk-python --all-features --profile ci
+
+step "Python package"
+bash python/run-tests.sh

@@ -4,7 +4,7 @@
 //!
 //! - [`model`]: `Genome`, `Settings`, `Costs`, `Metrics`.
 //! - [`trace`]: `simulate` and `Trace`.
-//! - [`file`]: `Gait`, `load_gait`, `save_gait` (the gait file via `gait::file`).
+//! - [`file`](mod@file): `Gait`, `load_gait`, `save_gait` (the gait file via `gait::file`).
 //! - [`evaluator`]: `Evaluator` (batches on a rayon pool, GIL released).
 //! - [`optimizer`]: `Optimizer` (ask/tell, in-process runs, checkpoints).
 //! - [`errors`]: the exception classes.
