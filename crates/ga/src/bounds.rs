@@ -80,7 +80,11 @@ impl Bound {
     pub fn to_unit(&self, x: f64) -> f64 {
         let (lo, hi, v) = match self.scale {
             Scale::Linear => (self.min, self.max, x),
-            Scale::Log => (self.min.ln(), self.max.ln(), x.max(f64::MIN_POSITIVE).ln()),
+            Scale::Log => (
+                libm::log(self.min),
+                libm::log(self.max),
+                libm::log(x.max(f64::MIN_POSITIVE)),
+            ),
         };
         let width = hi - lo;
         if width > 0.0 { (v - lo) / width } else { 0.5 }
@@ -94,8 +98,8 @@ impl Bound {
         let x = match self.scale {
             Scale::Linear => self.min + u * (self.max - self.min),
             Scale::Log => {
-                let (lo, hi) = (self.min.ln(), self.max.ln());
-                (lo + u * (hi - lo)).exp()
+                let (lo, hi) = (libm::log(self.min), libm::log(self.max));
+                libm::exp(lo + u * (hi - lo))
             }
         };
         x.clamp(self.min, self.max)

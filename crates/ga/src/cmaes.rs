@@ -117,7 +117,7 @@ impl CmaEsConfig {
     /// λ for `n` genes.
     fn lambda(&self, n: usize) -> usize {
         self.population
-            .unwrap_or_else(|| 4 + (3.0 * (n as f64).ln()).floor() as usize)
+            .unwrap_or_else(|| 4 + libm::floor(3.0 * libm::log(n as f64)) as usize)
     }
 }
 
@@ -139,7 +139,7 @@ impl Params {
         let nf = n as f64;
         let mu = (lambda / 2).max(1);
         let raw: Vec<f64> = (1..=mu)
-            .map(|i| ((lambda as f64 + 1.0) / 2.0).ln() - (i as f64).ln())
+            .map(|i| libm::log((lambda as f64 + 1.0) / 2.0) - libm::log(i as f64))
             .collect();
         let sum: f64 = raw.iter().sum();
         let weights: Vec<f64> = raw.iter().map(|w| w / sum).collect();
@@ -372,7 +372,7 @@ impl CmaEs {
         ps = ps * (1.0 - p.c_sigma) + whitened * (p.c_sigma * (2.0 - p.c_sigma) * p.mu_eff).sqrt();
         let generation = self.local_generation as f64 + 1.0;
         let ps_norm = ps.norm();
-        let correction = (1.0 - (1.0 - p.c_sigma).powf(2.0 * generation)).sqrt();
+        let correction = (1.0 - libm::pow(1.0 - p.c_sigma, 2.0 * generation)).sqrt();
         let h_sigma = ps_norm / correction / p.chi_n < 1.4 + 2.0 / (n as f64 + 1.0);
         let h = if h_sigma { 1.0 } else { 0.0 };
         let mut pc = DVector::from_column_slice(&self.path_c);
@@ -385,7 +385,7 @@ impl CmaEs {
             c += (y * y.transpose()) * (p.c_mu * w);
         }
         let c = (&c + c.transpose()) * 0.5;
-        self.sigma *= ((p.c_sigma / p.d_sigma) * (ps_norm / p.chi_n - 1.0)).exp();
+        self.sigma *= libm::exp((p.c_sigma / p.d_sigma) * (ps_norm / p.chi_n - 1.0));
         self.path_sigma = ps.iter().copied().collect();
         self.path_c = pc.iter().copied().collect();
         self.cov = row_major(&c);

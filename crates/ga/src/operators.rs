@@ -166,11 +166,11 @@ impl Crossover {
 
 /// The spread factor of bounded SBX for one side, from a uniform draw `u`.
 fn sbx_beta_q(u: f64, beta: f64, eta: f64) -> f64 {
-    let alpha = 2.0 - beta.powf(-(eta + 1.0));
+    let alpha = 2.0 - libm::pow(beta, -(eta + 1.0));
     if u <= 1.0 / alpha {
-        (u * alpha).powf(1.0 / (eta + 1.0))
+        libm::pow(u * alpha, 1.0 / (eta + 1.0))
     } else {
-        (1.0 / (2.0 - u * alpha)).powf(1.0 / (eta + 1.0))
+        libm::pow(1.0 / (2.0 - u * alpha), 1.0 / (eta + 1.0))
     }
 }
 
@@ -247,12 +247,12 @@ fn polynomial(y: f64, eta: f64, u: f64) -> f64 {
     let power = 1.0 / (eta + 1.0);
     let step = if u < 0.5 {
         let xy = 1.0 - y;
-        let val = 2.0 * u + (1.0 - 2.0 * u) * xy.powf(eta + 1.0);
-        val.powf(power) - 1.0
+        let val = 2.0 * u + (1.0 - 2.0 * u) * libm::pow(xy, eta + 1.0);
+        libm::pow(val, power) - 1.0
     } else {
         let xy = y;
-        let val = 2.0 * (1.0 - u) + 2.0 * (u - 0.5) * xy.powf(eta + 1.0);
-        1.0 - val.powf(power)
+        let val = 2.0 * (1.0 - u) + 2.0 * (u - 0.5) * libm::pow(xy, eta + 1.0);
+        1.0 - libm::pow(val, power)
     };
     (y + step).clamp(0.0, 1.0)
 }
@@ -275,7 +275,7 @@ pub(crate) fn mirror_unit(u: f64) -> f64 {
 pub(crate) fn standard_normal<R: Rng + ?Sized>(rng: &mut R) -> f64 {
     let u1 = 1.0 - rng.random::<f64>(); // (0, 1]
     let u2: f64 = rng.random();
-    (-2.0 * u1.ln()).sqrt() * (core::f64::consts::TAU * u2).cos()
+    (-2.0 * libm::log(u1)).sqrt() * libm::cos(core::f64::consts::TAU * u2)
 }
 
 #[cfg(test)]
