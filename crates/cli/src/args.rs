@@ -25,6 +25,10 @@ pub enum Command {
     Inspect(InspectArgs),
     /// Print the full default evolve configuration (TOML), to start a `--config` file from.
     Config(ConfigArgs),
+    /// Run a gait on the bench (a serial device, or the in-process mock) in a fixed-rate loop.
+    Run(RunArgs),
+    /// Emulate the bench's board (Firmata) or servo bus (Dynamixel) on a pseudo-terminal.
+    Emulate(EmulateArgs),
 }
 
 /// The cost to minimise.
@@ -112,6 +116,73 @@ pub struct InspectArgs {
 /// `cpgwalk config`.
 #[derive(Debug, Args)]
 pub struct ConfigArgs {}
+
+/// The bench's wire protocol.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ProtocolArg {
+    /// StandardFirmata 2.5 on an Arduino: hobby servos, IR and FSRs on analog inputs.
+    Firmata,
+    /// Dynamixel Protocol 2.0: X-series servos and the sensor node on one bus.
+    Dynamixel,
+}
+
+/// `cpgwalk run`.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// The serial device (e.g. /dev/ttyACM0, /dev/ttyUSB0, a pty from `cpgwalk emulate`), or
+    /// `mock` for the in-process mock bench in simulated time.
+    #[arg(long, value_name = "PATH|mock")]
+    pub device: String,
+    /// The gait file (e.g. a run's best.json).
+    #[arg(long, value_name = "FILE")]
+    pub params: PathBuf,
+    /// The wire protocol (and, with `--device mock`, which servos the mock models).
+    #[arg(long, value_enum, default_value = "firmata")]
+    pub protocol: ProtocolArg,
+    /// Control rate (Hz); the period must be a whole number of the gait's dt.
+    #[arg(long, value_name = "HZ", default_value_t = 100.0)]
+    pub rate: f64,
+    /// How long to walk (s), after the leg has been brought to the gait's start pose.
+    #[arg(long, value_name = "S", default_value_t = 10.0)]
+    pub duration: f64,
+    /// Write every cycle (references, sensors raw and converted, mode, timing) to an MCAP log.
+    #[arg(long, value_name = "FILE")]
+    pub log: Option<PathBuf>,
+    /// The bench calibration (TOML; see `crates/bench-io/README.md`) [default: the stock bench].
+    #[arg(long, value_name = "FILE")]
+    pub calibration: Option<PathBuf>,
+    /// Seed of the mock bench's noise (with `--device mock`).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Stop when no new sensor data has come for this many periods [default: 0.25 s worth].
+    #[arg(long, value_name = "PERIODS")]
+    pub watchdog: Option<u32>,
+    /// Stop when the IR reading has not changed for this long (s); 0 turns the check off.
+    #[arg(long, value_name = "S", default_value_t = 1.0)]
+    pub stuck_after: f64,
+}
+
+/// `cpgwalk emulate`.
+#[derive(Debug, Args)]
+pub struct EmulateArgs {
+    /// Which device to emulate.
+    #[arg(long, value_enum)]
+    pub protocol: ProtocolArg,
+    /// Seed of the emulated bench's noise and servo phases.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// The bench calibration (TOML) the emulated bench is wired and scaled by.
+    #[arg(long, value_name = "FILE")]
+    pub calibration: Option<PathBuf>,
+    /// Inject a fault at T seconds after start: `silent=T` (stop answering),
+    /// `disconnect=T` (close the pty and exit), `garbage=T` (stray bytes between messages),
+    /// `stuck-sensor=T` (the IR reading freezes). Repeatable.
+    #[arg(long, value_name = "KIND=T")]
+    pub fault: Vec<String>,
+    /// Exit after this many seconds [default: run until killed].
+    #[arg(long, value_name = "S")]
+    pub duration: Option<f64>,
+}
 
 #[cfg(test)]
 mod tests {

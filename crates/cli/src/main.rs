@@ -2,12 +2,15 @@
 //! describe the command line; each command converts them once into the domain's settings.
 
 mod args;
+mod bench_log;
 mod config;
+mod emulate;
 mod evolve;
 mod failure;
 mod inspect;
 mod mcap_log;
 mod output;
+mod run;
 mod simulate;
 
 use std::process::ExitCode;
@@ -24,6 +27,8 @@ fn main() -> ExitCode {
         Command::Simulate(a) => simulate::run(a),
         Command::Inspect(a) => inspect::run(a),
         Command::Config(a) => config::print_default(a),
+        Command::Run(a) => run::run(a),
+        Command::Emulate(a) => emulate::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -126,6 +126,17 @@ impl<T: Read + Write, C: Clock> DynamixelBus<T, C> {
         }
     }
 
+    /// How long each status packet is waited for.
+    pub fn timeout(&self) -> Duration {
+        self.timeout
+    }
+
+    /// Changes how long each status packet is waited for (e.g. a generous timeout for the
+    /// pings at start-up, then a fraction of the control period).
+    pub fn set_timeout(&mut self, timeout: Duration) {
+        self.timeout = timeout;
+    }
+
     /// The ERR byte of the last status packet (check [`StatusError::alert`]).
     pub fn last_error(&self) -> StatusError {
         self.last_error

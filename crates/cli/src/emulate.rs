@@ -1,0 +1,217 @@
+//! `cpgwalk emulate`: a StandardFirmata board or a Dynamixel bus on a pseudo-terminal, attached
+//! to the mock bench (the same servo, leg and sensor models as `cpgwalk run --device mock`),
+//! paced by the wall clock — to rehearse `cpgwalk run` without hardware, and for the
+//! end-to-end tests.
+//!
+//! It opens a pty pair, prints the device path (e.g. `/dev/pts/3`) as the first line on stdout,
+//! and then loops: wait for host bytes (at most until the next millisecond), hand them to the
+//! emulator, advance the bench by the wall time that has passed, and send what the device
+//! says, no faster than the calibration's baud rate allows (10 bits a byte) — a pty itself
+//! ignores the baud rate.
+//!
+//! Faults for tests, each at `T` seconds after the start: `silent=T` stops answering (the
+//! pty stays open), `disconnect=T` closes the pty and exits, `garbage=T` sends 24 stray bytes
+//! (0x00–0x7F, which no message starts with) between messages every 10 ms, `stuck-sensor=T`
+//! freezes the IR reading.
+
+use std::io::{Read, Write};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result};
+use bench_io::Calibration;
+use bench_io::emulator::{DynamixelEmulator, Emulator, FirmataEmulator};
+use bench_io::mock::{MockBench, MockConfig};
+use serialport::{SerialPort, TTYPort};
+
+use crate::args::{EmulateArgs, ProtocolArg};
+use crate::failure::bad_input;
+
+/// The fault switches.
+#[derive(Debug, Default, Clone, Copy, PartialEq)]
+struct Faults {
+    silent: Option<f64>,
+    disconnect: Option<f64>,
+    garbage: Option<f64>,
+    stuck_sensor: Option<f64>,
+}
+
+fn parse_faults(specs: &[String]) -> Result<Faults> {
+    let mut faults = Faults::default();
+    for spec in specs {
+        let (kind, t) = spec.split_once('=').ok_or_else(|| {
+            bad_input(format!(
+                "--fault {spec}: write KIND=SECONDS, e.g. --fault disconnect=1.5"
+            ))
+        })?;
+        let t: f64 = t
+            .parse()
+            .ok()
+            .filter(|t: &f64| t.is_finite() && *t >= 0.0)
+            .ok_or_else(|| bad_input(format!("--fault {spec}: {t:?} is not a time in seconds")))?;
+        let slot = match kind {
+            "silent" => &mut faults.silent,
+            "disconnect" => &mut faults.disconnect,
+            "garbage" => &mut faults.garbage,
+            "stuck-sensor" => &mut faults.stuck_sensor,
+            other => {
+                return Err(bad_input(format!(
+                    "--fault {other}: unknown fault; use silent, disconnect, garbage or stuck-sensor"
+                )));
+            }
+        };
+        *slot = Some(t);
+    }
+    Ok(faults)
+}
+
+fn reached(at: Option<f64>, t: f64) -> bool {
+    at.is_some_and(|at| t >= at)
+}
+
+/// `cpgwalk emulate`.
+pub fn run(args: EmulateArgs) -> Result<()> {
+    let faults = parse_faults(&args.fault)?;
+    let cal = match &args.calibration {
+        None => Calibration::default(),
+        Some(p) => {
+            let text = std::fs::read_to_string(p).map_err(|e| {
+                bad_input(format!("cannot read the calibration {}: {e}", p.display()))
+            })?;
+            Calibration::from_toml_str(&text)
+                .map_err(|e| bad_input(format!("{}: {e}", p.display())))?
+        }
+    };
+    if let Some(d) = args.duration {
+        if !(d.is_finite() && d > 0.0) {
+            return Err(bad_input(format!(
+                "--duration {d} must be a positive number of seconds"
+            )));
+        }
+    }
+    let (mut emulator, baud): (Box<dyn Emulator>, u32) = match args.protocol {
+        ProtocolArg::Firmata => {
+            let bench = MockBench::new(cal, MockConfig::hobby(args.seed))
+                .map_err(|e| anyhow::anyhow!("{e}"))?;
+            (Box::new(FirmataEmulator::new(bench)), cal.firmata.baud)
+        }
+        ProtocolArg::Dynamixel => {
+            let bench = MockBench::new(cal, MockConfig::dynamixel(args.seed))
+                .map_err(|e| anyhow::anyhow!("{e}"))?;
+            (Box::new(DynamixelEmulator::new(bench)), cal.dynamixel.baud)
+        }
+    };
+
+    let (mut master, slave) = TTYPort::pair().context("cannot open a pseudo-terminal")?;
+    let name = slave
+        .name()
+        .context("the pseudo-terminal has no device name")?;
+    {
+        let mut stdout = std::io::stdout().lock();
+        writeln!(stdout, "{name}")?;
+        stdout.flush()?;
+    }
+    // The slave stays open here, so the master never sees a hang-up between host sessions.
+    let _slave = slave;
+
+    let start = Instant::now();
+    let mut last = start;
+    let mut outbox: Vec<u8> = Vec::with_capacity(1 << 16);
+    let mut rx = [0u8; 1024];
+    let bytes_per_s = f64::from(baud) / 10.0;
+    let mut budget = 0.0f64;
+    let mut next_garbage = 0.0f64;
+    let mut garbage_state: u32 = 0x2545_F491 ^ (args.seed as u32);
+    emulator.boot(&mut outbox);
+    loop {
+        let now = Instant::now();
+        let t = now.duration_since(start).as_secs_f64();
+        if reached(faults.disconnect, t) {
+            eprintln!("emulate: fault injected: disconnecting at {t:.3} s");
+            return Ok(());
+        }
+        if args.duration.is_some_and(|d| t >= d) {
+            return Ok(());
+        }
+        if reached(faults.stuck_sensor, t) {
+            emulator.bench_mut().set_proximity_stuck(true);
+        }
+        let silent = reached(faults.silent, t);
+
+        // Wait for host bytes, at most until the next millisecond.
+        let elapsed_in_ms = now.duration_since(start).as_nanos() % 1_000_000;
+        let wait = Duration::from_nanos(1_000_000 - elapsed_in_ms as u64);
+        master.set_timeout(wait)?;
+        let n = match master.read(&mut rx) {
+            Ok(n) => n,
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    std::io::ErrorKind::TimedOut
+                        | std::io::ErrorKind::WouldBlock
+                        | std::io::ErrorKind::Interrupted
+                ) =>
+            {
+                0
+            }
+            Err(e) => return Err(e).context("reading from the pseudo-terminal"),
+        };
+
+        // The bench follows the wall clock.
+        let now = Instant::now();
+        let dt = now.duration_since(last);
+        last = now;
+        if !silent {
+            if n > 0 {
+                emulator.receive(rx.get(..n).unwrap_or_default(), &mut outbox);
+            }
+            emulator.advance(dt, &mut outbox);
+        } else {
+            emulator.bench_mut().advance(dt);
+            outbox.clear();
+        }
+        if reached(faults.garbage, t) && t >= next_garbage {
+            next_garbage = t + 0.010;
+            for _ in 0..24 {
+                // xorshift32: stray data bytes (bit 7 clear), which no message starts with.
+                garbage_state ^= garbage_state << 13;
+                garbage_state ^= garbage_state >> 17;
+                garbage_state ^= garbage_state << 5;
+                outbox.push((garbage_state & 0x7F) as u8);
+            }
+        }
+
+        // Send at the baud rate: a byte takes 10 bit times.
+        budget = (budget + dt.as_secs_f64() * bytes_per_s).min(bytes_per_s * 0.05 + 64.0);
+        let send = outbox.len().min(budget as usize);
+        if send > 0 {
+            master.set_timeout(Duration::from_millis(5))?;
+            match master.write(outbox.get(..send).unwrap_or_default()) {
+                Ok(written) => {
+                    outbox.drain(..written);
+                    budget -= written as f64;
+                }
+                // Nobody is reading (the host has not opened the port, or left): drop it.
+                Err(e) if e.kind() == std::io::ErrorKind::TimedOut => outbox.clear(),
+                Err(e) => return Err(e).context("writing to the pseudo-terminal"),
+            }
+        }
+        if outbox.len() > 1 << 20 {
+            outbox.clear();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn faults_parse() {
+        let f = parse_faults(&["silent=1.5".into(), "stuck-sensor=0".into()]).unwrap();
+        assert_eq!(f.silent, Some(1.5));
+        assert_eq!(f.stuck_sensor, Some(0.0));
+        assert!(parse_faults(&["boom=1".into()]).is_err());
+        assert!(parse_faults(&["silent".into()]).is_err());
+        assert!(parse_faults(&["silent=-1".into()]).is_err());
+    }
+}
