@@ -7,5 +7,7 @@ mod bad_input;
 mod evolve;
 /// `simulate` and `inspect`: CSV and MCAP, reproducing recorded costs.
 mod simulate;
+/// Repository hygiene: module docs on every source file.
+mod tidy;
 /// Shared helpers: running the binary, temp dirs, reading outputs.
 mod util;
