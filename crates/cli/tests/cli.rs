@@ -1,6 +1,8 @@
 //! End-to-end tests of the `cpgwalk` binary: each runs the built executable in a temporary
 //! directory and checks the files it leaves and its exit codes.
 
+/// `run` and `emulate`: the mock bench, both protocols over a pty, faults, Ctrl-C.
+mod bench;
 /// Bad input: each exits 2 with a clear message and no panic.
 mod bad_input;
 /// `evolve`: the files it writes, determinism across threads, resume, Ctrl-C.

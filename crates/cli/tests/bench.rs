@@ -1,0 +1,530 @@
+//! `run` and `emulate`: the mock bench in simulated time, and `cpgwalk run` against
+//! `cpgwalk emulate` over a real pseudo-terminal for both protocols — the gait walks as the
+//! simulation predicts, faults end in a safe stop with a clear message, a non-zero exit and
+//! a complete log. No assertion depends on timing.
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::Duration;
+
+use gait::file::GaitFile;
+use gait::{Genome, Settings, Simulator};
+use serde_json::Value;
+
+use crate::util::{cpgwalk, s, temp_dir};
+
+/// A gait file of `Genome::EXAMPLE`, a feasible walker (0.55 m in 10 s at one step a second).
+fn example_gait(dir: &Path) -> PathBuf {
+    let path = dir.join("example.json");
+    let file = GaitFile::new(Genome::EXAMPLE, Settings::default());
+    std::fs::write(&path, file.to_json()).unwrap();
+    path
+}
+
+/// A calibration with the Dynamixel bus at 1 Mbps (57600 baud cannot carry 100 Hz).
+fn fast_bus(dir: &Path) -> PathBuf {
+    let path = dir.join("dx.toml");
+    std::fs::write(&path, "[dynamixel]\nbaud = 1000000\n").unwrap();
+    path
+}
+
+/// A running `cpgwalk emulate` and the pty it serves.
+struct Emulator {
+    child: Child,
+    path: String,
+}
+
+impl Emulator {
+    fn start(args: &[&str]) -> Self {
+        let mut child = cpgwalk()
+            .arg("emulate")
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let mut line = String::new();
+        BufReader::new(child.stdout.take().unwrap())
+            .read_line(&mut line)
+            .unwrap();
+        let path = line.trim().to_string();
+        assert!(path.starts_with("/dev/"), "emulate printed {line:?}");
+        Self { child, path }
+    }
+
+    fn kill(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+impl Drop for Emulator {
+    fn drop(&mut self) {
+        self.kill();
+    }
+}
+
+fn run_bench(args: &[&str]) -> Output {
+    cpgwalk().arg("run").args(args).output().unwrap()
+}
+
+/// A bench log read back: its samples (JSON), its `/log` texts and its result metadata.
+struct BenchLog {
+    samples: Vec<Value>,
+    events: Vec<String>,
+    result: std::collections::BTreeMap<String, String>,
+}
+
+/// Reads a bench log and checks its structure: a summary, a schema on every channel, and
+/// message counts that agree with the statistics.
+fn read_log(path: &Path) -> BenchLog {
+    let bytes = std::fs::read(path).unwrap();
+    let summary = mcap::Summary::read(&bytes)
+        .expect("readable summary")
+        .expect("the log has a summary");
+    assert!(!summary.channels.is_empty());
+    for channel in summary.channels.values() {
+        let schema = channel.schema.as_ref().expect("every channel has a schema");
+        assert_eq!(schema.encoding, "jsonschema", "{}", channel.topic);
+        assert_eq!(channel.message_encoding, "json");
+        let parsed: Value = serde_json::from_slice(&schema.data).unwrap();
+        assert_eq!(parsed["type"], "object");
+    }
+    let stats = summary.stats.as_ref().expect("statistics");
+    let mut samples = Vec::new();
+    let mut events = Vec::new();
+    let mut last_time = 0;
+    for message in mcap::MessageStream::new(&bytes).unwrap() {
+        let message = message.unwrap();
+        assert_eq!(message.log_time, message.publish_time);
+        let value: Value = serde_json::from_slice(&message.data).unwrap();
+        match message.channel.topic.as_str() {
+            "/bench/sample" => {
+                assert!(message.log_time >= last_time, "sample times are monotonic");
+                last_time = message.log_time;
+                samples.push(value);
+            }
+            "/log" => events.push(value["message"].as_str().unwrap().to_string()),
+            other => panic!("unexpected topic {other}"),
+        }
+    }
+    assert_eq!(stats.message_count, (samples.len() + events.len()) as u64);
+    let index = summary
+        .metadata_indexes
+        .iter()
+        .find(|m| m.name == "cpgwalk.bench_result")
+        .expect("result metadata");
+    let result = mcap::read::metadata(&bytes, index).unwrap().metadata;
+    assert_eq!(result["samples"], samples.len().to_string());
+    assert!(
+        summary
+            .metadata_indexes
+            .iter()
+            .any(|m| m.name == "cpgwalk.bench"),
+        "start metadata"
+    );
+    BenchLog {
+        samples,
+        events,
+        result,
+    }
+}
+
+/// The body position in the simulation `t` seconds into the gait.
+fn simulated_x(t: f64) -> f64 {
+    let sim = Simulator::new(Settings::default()).unwrap();
+    let mut walker = sim.walker(&Genome::EXAMPLE).unwrap();
+    let steps = (t / 1e-3).round() as u64;
+    let mut x = walker.pose().x_b;
+    for _ in 0..steps {
+        x = walker.step().x_b;
+    }
+    x
+}
+
+/// The logged body estimate `t` seconds into the walk.
+fn logged_x(log: &BenchLog, t: f64) -> f64 {
+    let walk: Vec<&Value> = log.samples.iter().filter(|v| v["mode"] == "walk").collect();
+    let t0 = walk[0]["t_s"].as_f64().unwrap();
+    let at = walk
+        .iter()
+        .min_by(|a, b| {
+            let da = (a["t_s"].as_f64().unwrap() - t0 - t).abs();
+            let db = (b["t_s"].as_f64().unwrap() - t0 - t).abs();
+            da.total_cmp(&db)
+        })
+        .unwrap();
+    at["x_body_m"].as_f64().expect("a body estimate")
+}
+
+/// The bench walks as the simulation predicts.
+///
+/// Compared: the body's progress between 0.9 s and 2.9 s into the walk, two whole steps, both
+/// ends in the quiet end of a stance phase where the body barely moves (< 1 mm in 0.25 s in
+/// the simulation), so the servos' 20–40 ms of latch and lag do not matter there. The first
+/// step is left out: the CPG flexes the knee at 12 rad/s, above the joints' 8 rad/s rate
+/// limit, so the bench's first stride is shorter by design. Tolerance: 1.5 cm for the IR (two
+/// ends, each a median of 15 readings with σ ≈ 0.9 cm at 40 cm and 0.3–0.4 cm per LSB) plus
+/// 20 % of the distance for the step-length change the servo model makes (the deadband and
+/// lag change the knee's excursions; 2–16 % in the runs seen so far, both ways).
+fn assert_walks_like_the_simulation(log: &BenchLog) {
+    let sim = simulated_x(2.9) - simulated_x(0.9);
+    let bench = logged_x(log, 2.9) - logged_x(log, 0.9);
+    assert!(sim > 0.08, "the example gait walks: {sim}");
+    let tolerance = 0.015 + 0.2 * sim;
+    assert!(
+        (bench - sim).abs() <= tolerance,
+        "bench moved {bench:.4} m, the simulation {sim:.4} m (tolerance {tolerance:.4})"
+    );
+    let whole = logged_x(log, 2.9) - logged_x(log, 0.0);
+    assert!(
+        whole > 0.5 * sim,
+        "the body moved forward over the walk: {whole}"
+    );
+}
+
+fn assert_completed(out: &Output, log: &BenchLog, walk_s: f64, rate: f64) {
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "run failed: {stderr}");
+    assert_eq!(log.result["outcome"], "completed");
+    // Every walk period is either logged or counted as a missed deadline.
+    let walk: Vec<&Value> = log.samples.iter().filter(|v| v["mode"] == "walk").collect();
+    let missed = walk.last().unwrap()["missed"].as_u64().unwrap()
+        - walk.first().unwrap()["missed"].as_u64().unwrap();
+    assert_eq!(
+        (walk.len() as u64 + missed) as f64,
+        (walk_s * rate).round(),
+        "walk cycles"
+    );
+    for mode in ["approach", "walk", "safe"] {
+        assert!(
+            log.samples.iter().any(|v| v["mode"] == mode),
+            "{mode} logged"
+        );
+    }
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("missed deadlines:"), "{stdout}");
+    assert!(
+        stdout.contains(&format!("log: {} samples", log.samples.len())),
+        "{stdout}"
+    );
+}
+
+#[test]
+fn mock_bench_walks_reproducibly_in_simulated_time() {
+    let dir = temp_dir("bench-mock");
+    let gait = example_gait(&dir);
+    let mut logs = Vec::new();
+    for name in ["a.mcap", "b.mcap"] {
+        let log = dir.join(name);
+        let args = [
+            "--device",
+            "mock",
+            "--params",
+            s(&gait),
+            "--duration",
+            "3",
+            "--seed",
+            "5",
+            "--log",
+            s(&log),
+        ];
+        let out = run_bench(&args);
+        let read = read_log(&log);
+        assert_completed(&out, &read, 3.0, 100.0);
+        logs.push(read);
+    }
+    assert_eq!(logs[0].samples, logs[1].samples, "same seed, same run");
+    assert_walks_like_the_simulation(&logs[0]);
+    // The references respect the rate limit: at most 8 rad/s × 10 ms per cycle.
+    for pair in logs[0].samples.windows(2) {
+        for key in ["hip_cmd_rad", "knee_cmd_rad"] {
+            let d = pair[1][key].as_f64().unwrap() - pair[0][key].as_f64().unwrap();
+            assert!(d.abs() <= 0.08 + 1e-9, "{key} jumped by {d}");
+        }
+    }
+}
+
+#[test]
+fn mock_dynamixel_reports_measured_angles() {
+    let dir = temp_dir("bench-mock-dx");
+    let gait = example_gait(&dir);
+    let log = dir.join("run.mcap");
+    let out = run_bench(&[
+        "--device",
+        "mock",
+        "--protocol",
+        "dynamixel",
+        "--params",
+        s(&gait),
+        "--duration",
+        "1",
+        "--rate",
+        "200",
+        "--log",
+        s(&log),
+    ]);
+    let read = read_log(&log);
+    assert_completed(&out, &read, 1.0, 200.0);
+    assert!(read.samples.iter().all(|v| v["hip_rad"].is_f64()));
+}
+
+#[test]
+fn firmata_over_a_pty_walks_like_the_simulation() {
+    let dir = temp_dir("bench-firmata");
+    let gait = example_gait(&dir);
+    let log = dir.join("run.mcap");
+    let emulator = Emulator::start(&["--protocol", "firmata", "--seed", "1"]);
+    let out = run_bench(&[
+        "--device",
+        &emulator.path,
+        "--params",
+        s(&gait),
+        "--duration",
+        "3",
+        "--log",
+        s(&log),
+    ]);
+    let read = read_log(&log);
+    assert_completed(&out, &read, 3.0, 100.0);
+    assert!(
+        read.samples.iter().all(|v| v["hip_rad"].is_null()),
+        "hobby servos report nothing"
+    );
+    assert_walks_like_the_simulation(&read);
+}
+
+#[test]
+fn dynamixel_over_a_pty_walks_like_the_simulation() {
+    let dir = temp_dir("bench-dynamixel");
+    let gait = example_gait(&dir);
+    let cal = fast_bus(&dir);
+    let log = dir.join("run.mcap");
+    let emulator = Emulator::start(&["--protocol", "dynamixel", "--calibration", s(&cal)]);
+    let out = run_bench(&[
+        "--device",
+        &emulator.path,
+        "--protocol",
+        "dynamixel",
+        "--calibration",
+        s(&cal),
+        "--params",
+        s(&gait),
+        "--duration",
+        "3",
+        "--log",
+        s(&log),
+    ]);
+    let read = read_log(&log);
+    assert_completed(&out, &read, 3.0, 100.0);
+    let measured = read
+        .samples
+        .iter()
+        .filter(|v| v["hip_rad"].is_f64())
+        .count();
+    assert!(
+        measured > read.samples.len() * 9 / 10,
+        "present positions logged"
+    );
+    assert_walks_like_the_simulation(&read);
+}
+
+/// A fault: exit 1, a message naming it, a safe stop (or the attempt), and a complete log
+/// whose last event is the message.
+fn assert_fault(out: &Output, log: &Path, expected: &str) -> BenchLog {
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(
+        stderr.contains(expected),
+        "expected {expected:?} in: {stderr}"
+    );
+    let read = read_log(log);
+    assert_eq!(read.result["outcome"], "fault");
+    assert!(read.result["message"].contains(expected));
+    assert!(read.events.last().unwrap().contains(expected));
+    assert!(
+        read.samples.iter().any(|v| v["mode"] == "walk"),
+        "it walked before the fault"
+    );
+    read
+}
+
+#[test]
+fn emulator_killed_mid_run_stops_with_a_clear_message() {
+    let dir = temp_dir("bench-killed");
+    let gait = example_gait(&dir);
+    let log = dir.join("run.mcap");
+    let mut emulator = Emulator::start(&["--protocol", "firmata"]);
+    let run = cpgwalk()
+        .args([
+            "run",
+            "--device",
+            &emulator.path,
+            "--params",
+            s(&gait),
+            "--duration",
+            "3",
+        ])
+        .args(["--log", s(&log)])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    emulator.kill();
+    let out = run.wait_with_output().unwrap();
+    let read = assert_fault(&out, &log, "has gone");
+    let walked = read.samples.iter().filter(|v| v["mode"] == "walk").count();
+    assert!(walked < 300, "stopped early: {walked} walk cycles");
+}
+
+#[test]
+fn garbage_bytes_stop_the_run_safely() {
+    let dir = temp_dir("bench-garbage");
+    let gait = example_gait(&dir);
+    let log = dir.join("run.mcap");
+    let emulator = Emulator::start(&["--protocol", "firmata", "--fault", "garbage=1.2"]);
+    let out = run_bench(&[
+        "--device",
+        &emulator.path,
+        "--params",
+        s(&gait),
+        "--duration",
+        "3",
+        "--log",
+        s(&log),
+    ]);
+    let read = assert_fault(&out, &log, "break the protocol");
+    assert!(
+        read.samples.iter().any(|v| v["mode"] == "safe"),
+        "ramped to the safe pose"
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("safe pose was commanded"));
+}
+
+#[test]
+fn stuck_sensor_stops_the_run_safely() {
+    let dir = temp_dir("bench-stuck");
+    let gait = example_gait(&dir);
+    let log = dir.join("run.mcap");
+    let emulator = Emulator::start(&["--protocol", "firmata", "--fault", "stuck-sensor=1.0"]);
+    let out = run_bench(&[
+        "--device",
+        &emulator.path,
+        "--params",
+        s(&gait),
+        "--duration",
+        "3",
+        "--stuck-after",
+        "0.5",
+        "--log",
+        s(&log),
+    ]);
+    let read = assert_fault(&out, &log, "stuck at");
+    assert!(read.samples.iter().any(|v| v["mode"] == "safe"));
+}
+
+#[test]
+fn silent_bus_trips_the_watchdog() {
+    let dir = temp_dir("bench-silent");
+    let gait = example_gait(&dir);
+    let cal = fast_bus(&dir);
+    let log = dir.join("run.mcap");
+    let emulator = Emulator::start(&[
+        "--protocol",
+        "dynamixel",
+        "--calibration",
+        s(&cal),
+        "--fault",
+        "silent=1.2",
+    ]);
+    let out = run_bench(&[
+        "--device",
+        &emulator.path,
+        "--protocol",
+        "dynamixel",
+        "--calibration",
+        s(&cal),
+        "--params",
+        s(&gait),
+        "--duration",
+        "3",
+        "--log",
+        s(&log),
+    ]);
+    assert_fault(&out, &log, "watchdog");
+}
+
+#[test]
+fn ctrl_c_stops_at_the_safe_pose_with_exit_130() {
+    let dir = temp_dir("bench-ctrl-c");
+    let gait = example_gait(&dir);
+    let log = dir.join("run.mcap");
+    let emulator = Emulator::start(&["--protocol", "firmata"]);
+    let run = cpgwalk()
+        .args([
+            "run",
+            "--device",
+            &emulator.path,
+            "--params",
+            s(&gait),
+            "--duration",
+            "5",
+        ])
+        .args(["--log", s(&log)])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1200));
+    let status = Command::new("kill")
+        .args(["-INT", &run.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let out = run.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{stderr}");
+    assert!(stderr.contains("interrupted"), "{stderr}");
+    let read = read_log(&log);
+    assert_eq!(read.result["outcome"], "interrupted");
+    assert_eq!(read.samples.last().unwrap()["mode"], "safe");
+}
+
+#[test]
+fn bad_run_and_emulate_arguments_exit_2() {
+    let dir = temp_dir("bench-bad");
+    let gait = example_gait(&dir);
+    for args in [
+        vec![
+            "run",
+            "--device",
+            "mock",
+            "--params",
+            s(&gait),
+            "--rate",
+            "300",
+        ],
+        vec![
+            "run",
+            "--device",
+            "mock",
+            "--params",
+            s(&gait),
+            "--duration",
+            "-1",
+        ],
+        vec!["run", "--device", "mock", "--params", "/nonexistent.json"],
+        vec!["emulate", "--protocol", "firmata", "--fault", "boom=1"],
+    ] {
+        let out = cpgwalk().args(&args).output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(
+            stderr.starts_with("error: ") && !stderr.contains("panicked"),
+            "{stderr}"
+        );
+    }
+}
