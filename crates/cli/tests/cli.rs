@@ -1,10 +1,10 @@
 //! End-to-end tests of the `cpgwalk` binary: each runs the built executable in a temporary
 //! directory and checks the files it leaves and its exit codes.
 
-/// `run` and `emulate`: the mock bench, both protocols over a pty, faults, Ctrl-C.
-mod bench;
 /// Bad input: each exits 2 with a clear message and no panic.
 mod bad_input;
+/// `run` and `emulate`: the mock bench, both protocols over a pty, faults, Ctrl-C.
+mod bench;
 /// `evolve`: the files it writes, determinism across threads, resume, Ctrl-C.
 mod evolve;
 /// `simulate` and `inspect`: CSV and MCAP, reproducing recorded costs.
