@@ -1,0 +1,807 @@
+"""Reproduce the seed paper's experiments and write a report (``docs/reproduction.md``).
+
+The paper (*A Test Bench to Study Bioinspired Control for Robot Walking*, section 5) evolves
+CPG gaits for one leg, 10 s at 1 ms, with populations of 20, 30 and 50, in three settings:
+
+1. J1 without constraints (its Fig. 7);
+2. J1 with ``theta2 > 0``, ``theta3 > 0`` (Figs. 8 and 9);
+3. J2 with the constraints (Figs. 10 and 11), at the paper's ``w_E = 1``, and here also a
+   sweep of the energy weight ``w_E``, whose units the paper does not give.
+
+Each experiment runs every population size with the seeds ``1..N``, 100 generations, on the
+reference model (``Settings()``), one run after another, the GA's evaluations on 2 threads.
+The report has, per experiment, the stick figure and displacement of the best gait, the GA's
+convergence per population size and a table (mean ± standard deviation over seeds), and a
+discussion of each claim of the paper whose sentences are chosen from the measured numbers.
+
+Usage (the ``plot`` extra is needed)::
+
+    python -m cpgwalk.reproduce --out docs              # the full run (about 20 min on 2 cores)
+    python -m cpgwalk.reproduce --out /tmp/r --quick    # a smoke test: tiny runs, < 1 min
+    python -m cpgwalk.reproduce --out docs --seeds 3 --sweep-seeds 2   # less time
+
+It writes ``OUT/reproduction.md`` and, in ``OUT/reproduction/``, the figures (PNG), the
+per-run numbers (``runs.csv``) and the best gait of each experiment (``*_best.json``, a gait
+file for ``cpgwalk inspect`` or :func:`cpgwalk.load_gait`). Every number except the wall
+times is the same bit for bit on every rerun.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import itertools
+import platform
+import statistics
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+from . import plot
+from ._cpgwalk import Costs, Gait, Settings, __version__
+from ._evolve import evolve
+
+__all__ = [
+    "SWEEP",
+    "TABLE_COLUMNS",
+    "Experiment",
+    "Plan",
+    "Run",
+    "discussion",
+    "main",
+    "run_plan",
+    "write_report",
+]
+
+#: The columns of each experiment's table in the report, in order.
+TABLE_COLUMNS = (
+    "population",
+    "runs",
+    "distance in 10 s (m)",
+    "energy Σ(θ2²+θ3²)",
+    "violation",
+    "steps",
+    "stride frequency (Hz)",
+    "duty factor",
+    "evaluations",
+    "wall time (s)",
+    "gap to best",
+)
+
+#: The energy weights of the J2 sweep (the paper's w_E = 1 last).
+SWEEP = (0.003, 0.01, 0.03, 0.1, 0.3, 1.0)
+
+#: A gait "walks" if it makes at least this many steps: it lifts the foot and sets it down
+#: again at least once (a step is a stance phase that moves the body forward > 0.1 mm).
+WALKING_STEPS = 2
+
+_DPI = 90
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """One of the paper's settings: a cost, with or without the angle constraints."""
+
+    key: str
+    title: str
+    figures: str
+    cost: str
+    constraints: bool
+    energy_weight: float = 1.0
+
+    def objective(self, costs: Costs) -> float:
+        """The cost this experiment minimises, for any gait's costs (J2 re-weighted)."""
+        if self.cost == "j1":
+            return costs.j1
+        return costs.j1 + self.energy_weight * costs.energy
+
+    def admits(self, costs: Costs) -> bool:
+        """Whether a gait competes in this experiment (feasible, if constrained)."""
+        return not self.constraints or costs.violation == 0.0
+
+    @property
+    def cost_label(self) -> str:
+        return "J1" if self.cost == "j1" else f"J2 (w_E = {self.energy_weight:g})"
+
+
+EXP1 = Experiment("exp1", "J1 without constraints", "Fig. 7", "j1", False)
+EXP2 = Experiment("exp2", "J1 with θ2 > 0, θ3 > 0", "Figs. 8 and 9", "j1", True)
+EXP3 = Experiment("exp3", "J2 with the constraints, w_E = 1", "Figs. 10 and 11", "j2", True)
+
+
+def sweep_experiment(weight: float) -> Experiment:
+    """J2 with the constraints at energy weight ``weight`` (``w_E = 1`` is experiment 3)."""
+    if weight == 1.0:
+        return EXP3
+    return Experiment(f"w{weight:g}", f"J2 with the constraints, w_E = {weight:g}",
+                      "Figs. 10 and 11", "j2", True, weight)
+
+
+@dataclass(frozen=True)
+class Plan:
+    """What to run: population sizes, seeds, generations and the J2 sweep."""
+
+    pops: tuple[int, ...]
+    seeds: tuple[int, ...]
+    generations: int
+    weights: tuple[float, ...]
+    sweep_pop: int
+    sweep_seeds: tuple[int, ...]
+    quick: bool = False
+    threads: int = 2
+
+    @staticmethod
+    def full(seeds: int = 5, sweep_seeds: int | None = None) -> Plan:
+        return Plan(pops=(20, 30, 50), seeds=tuple(range(1, seeds + 1)), generations=100,
+                    weights=SWEEP, sweep_pop=50,
+                    sweep_seeds=tuple(range(1, (sweep_seeds or seeds) + 1)))
+
+    @staticmethod
+    def quick_plan() -> Plan:
+        return Plan(pops=(10, 16), seeds=(1,), generations=10, weights=(0.01, 1.0),
+                    sweep_pop=16, sweep_seeds=(1,), quick=True)
+
+    def jobs(self) -> list[tuple[Experiment, int, int]]:
+        """Every (experiment, population, seed) to run, in order, without repeats."""
+        jobs = [(e, p, s) for e in (EXP1, EXP2, EXP3) for p in self.pops for s in self.seeds]
+        for w in self.weights:
+            for s in self.sweep_seeds:
+                job = (sweep_experiment(w), self.sweep_pop, s)
+                if job not in jobs:
+                    jobs.append(job)
+        return jobs
+
+
+@dataclass(frozen=True)
+class Run:
+    """One GA run's outcome: its best gait, that gait's costs and metrics, and its cost."""
+
+    experiment: Experiment
+    pop: int
+    seed: int
+    gait: Gait
+    costs: Costs
+    steps: int
+    stride_frequency: float
+    duty_factor: float
+    theta2_min: float
+    theta3_min: float
+    evaluations: int
+    generations: int
+    wall_time: float
+    history_evaluations: npt.NDArray[np.float64] = field(repr=False)
+    history_best: npt.NDArray[np.float64] = field(repr=False)
+
+    @property
+    def cost(self) -> float:
+        return self.experiment.objective(self.costs)
+
+    @property
+    def walks(self) -> bool:
+        return self.steps >= WALKING_STEPS
+
+    @property
+    def name(self) -> str:
+        return f"{self.experiment.key} pop {self.pop} seed {self.seed}"
+
+
+def run_one(experiment: Experiment, pop: int, seed: int, plan: Plan) -> Run:
+    """Evolves one gait and measures it."""
+    settings = Settings(energy_weight=experiment.energy_weight)
+    start = time.perf_counter()
+    result = evolve(pop=pop, generations=plan.generations, threads=plan.threads,
+                    cost=experiment.cost, constraints=experiment.constraints, seed=seed,
+                    settings=settings)
+    wall = time.perf_counter() - start
+    trace = result.best.simulate()
+    m = trace.metrics
+    return Run(experiment=experiment, pop=pop, seed=seed, gait=result.best, costs=trace.costs,
+               steps=m.steps, stride_frequency=m.stride_frequency, duty_factor=m.duty_factor,
+               theta2_min=m.theta2_range[0], theta3_min=m.theta3_range[0],
+               evaluations=result.evaluations, generations=result.generations, wall_time=wall,
+               history_evaluations=np.asarray(result.history["evaluations"], dtype=np.float64),
+               history_best=np.asarray(result.history["best_cost"], dtype=np.float64))
+
+
+def run_plan(plan: Plan, log: Callable[[str], object] = print) -> list[Run]:
+    """Runs every job of ``plan`` sequentially, logging one line per run."""
+    jobs = plan.jobs()
+    runs = []
+    for i, (experiment, pop, seed) in enumerate(jobs, 1):
+        run = run_one(experiment, pop, seed, plan)
+        runs.append(run)
+        log(f"[{i}/{len(jobs)}] {run.name}: {experiment.cost_label} = {run.cost:.1f}, "
+            f"distance {run.costs.distance:.3f} m, violation {run.costs.violation:.3g}, "
+            f"{run.wall_time:.1f} s")
+    return runs
+
+
+# Statistics -----------------------------------------------------------------------------
+
+
+def _mean(xs: Iterable[float]) -> float:
+    return statistics.fmean(xs)
+
+
+def _sd(xs: Sequence[float]) -> float:
+    return statistics.stdev(xs) if len(xs) > 1 else 0.0
+
+
+def _pm(xs: Sequence[float], digits: int) -> str:
+    return f"{_mean(xs):.{digits}f} ± {_sd(xs):.{digits}f}"
+
+
+def select(runs: Iterable[Run], experiment: Experiment, pop: int | None = None) -> list[Run]:
+    """The runs of ``experiment`` (at population ``pop``), in seed order."""
+    return [r for r in runs if r.experiment == experiment and (pop is None or r.pop == pop)]
+
+
+def best_of(runs: Sequence[Run]) -> Run:
+    """The best of runs of one experiment by Deb's rules: least violation if constrained,
+    then least cost."""
+    def rank(r: Run) -> tuple[float, float]:
+        return (r.costs.violation if r.experiment.constraints else 0.0, r.cost)
+    return min(runs, key=rank)
+
+
+def best_known(runs: Sequence[Run], experiment: Experiment) -> Run | None:
+    """The run whose gait scores best on ``experiment``'s cost among every gait any run found
+    (J2 re-weighted; infeasible gaits excluded if the experiment is constrained)."""
+    eligible = [r for r in runs if experiment.admits(r.costs)]
+    return min(eligible, key=lambda r: experiment.objective(r.costs), default=None)
+
+
+def gap(run: Run, best: Run | None) -> float:
+    """How much worse ``run``'s cost is than the best known gait's, on its experiment's cost."""
+    if best is None:
+        return float("nan")
+    return run.cost - run.experiment.objective(best.costs)
+
+
+def _gaps(group: Sequence[Run], best: Run | None) -> str:
+    """Mean ± sd of the gaps of the group's admitted runs, and the mean relative to the best
+    cost; infeasible runs of a constrained experiment have no gap."""
+    if best is None or not group:
+        return "n/a (no feasible gait)"
+    e = group[0].experiment
+    gaps = [gap(r, best) for r in group if e.admits(r.costs)]
+    if not gaps:
+        return "n/a (all infeasible)"
+    scale = abs(e.objective(best.costs))
+    rel = f" ({100 * _mean(gaps) / scale:.0f} %)" if scale > 1e-12 else ""
+    left = len(group) - len(gaps)
+    return _pm(gaps, 0) + rel + (f", {left} infeasible left out" if left else "")
+
+
+def _steps(n: int) -> str:
+    return f"{n} step{'s' if n != 1 else ''}"
+
+
+# Figures --------------------------------------------------------------------------------
+
+
+def _save(fig: Figure, path: Path) -> str:
+    fig.savefig(path, dpi=_DPI)
+    return path.name
+
+
+def gait_figure(best: Run, runs: Sequence[Run], path: Path) -> str:
+    """Stick figure of the best gait (first 3 s) over the displacement of each seed's best."""
+    fig = Figure(figsize=(9.0, 6.0), layout="constrained")
+    top, bottom = fig.subplots(2, 1, height_ratios=(1.0, 1.2))
+    trace = best.gait.simulate()
+    plot.stick_figure(trace, every=0.05, end=3.0, ax=top)
+    top.set_title(f"{best.experiment.key}: best gait ({best.name}), first 3 s, every 0.05 s")
+    largest = max(r.pop for r in runs)
+    others = [r for r in runs if r.pop == largest and r is not best]
+    traces = [trace] + [r.gait.simulate() for r in others]
+    labels = [f"best ({best.name})"] + [f"pop {r.pop} seed {r.seed}" for r in others]
+    plot.displacement(traces, labels=labels, ax=bottom)
+    for line in bottom.get_lines()[1:]:
+        line.set_linewidth(0.8)
+        line.set_alpha(0.6)
+    bottom.set_title("body displacement: the best gait, and each seed's best at the largest "
+                     "population")
+    bottom.legend(fontsize="x-small", loc="upper left")
+    return _save(fig, path)
+
+
+def _band(ax: Axes, x: npt.NDArray[np.float64], ys: npt.NDArray[np.float64], label: str) -> None:
+    (line,) = ax.plot(x, np.median(ys, axis=0), lw=1.5, label=label)
+    if len(ys) > 1:
+        ax.fill_between(x, ys.min(axis=0), ys.max(axis=0), color=line.get_color(), alpha=0.2)
+
+
+def convergence_figure(experiment: Experiment, runs: Sequence[Run], best: Run | None,
+                       path: Path) -> str:
+    """Best cost per generation and per evaluation, median over seeds with the min–max band,
+    one colour per population size; the best known cost dashed."""
+    fig = Figure(figsize=(9.0, 3.6), layout="constrained")
+    by_gen, by_eval = fig.subplots(1, 2, sharey=True)
+    for pop in sorted({r.pop for r in runs}):
+        group = select(runs, experiment, pop)
+        ys = np.vstack([r.history_best for r in group])
+        gens = np.arange(1, ys.shape[1] + 1, dtype=np.float64)
+        _band(by_gen, gens, ys, f"pop {pop} ({len(group)} seed{'s' if len(group) != 1 else ''})")
+        _band(by_eval, np.median(np.vstack([r.history_evaluations for r in group]), axis=0),
+              ys, f"pop {pop}")
+    for ax in (by_gen, by_eval):
+        if best is not None:
+            ax.axhline(experiment.objective(best.costs), color="0.3", ls="--", lw=0.8,
+                       label="best any run found")
+        ax.grid(alpha=0.3)
+    by_gen.set_xlabel("generation")
+    by_eval.set_xlabel("evaluations")
+    by_gen.set_ylabel(f"best {experiment.cost_label}")
+    by_gen.legend(fontsize="small")
+    fig.suptitle(f"{experiment.key}: GA convergence (median over seeds, band = min to max)")
+    return _save(fig, path)
+
+
+def _distance(r: Run) -> float:
+    return r.costs.distance
+
+
+def _energy(r: Run) -> float:
+    return r.costs.energy
+
+
+def sweep_figure(runs: Sequence[Run], plan: Plan, path: Path) -> str:
+    """Distance and energy of the J2 runs against w_E, with the J1 (constrained) runs'."""
+    fig = Figure(figsize=(9.0, 3.6), layout="constrained")
+    dist_ax, energy_ax = fig.subplots(1, 2)
+    ws = np.asarray(plan.weights)
+    groups = [select(runs, sweep_experiment(w), plan.sweep_pop) for w in plan.weights]
+    j1 = select(runs, EXP2, plan.sweep_pop)
+    panels: list[tuple[Axes, Callable[[Run], float], str]] = [
+        (dist_ax, _distance, "distance in 10 s (m)"),
+        (energy_ax, _energy, "energy Σ(θ2²+θ3²)"),
+    ]
+    for ax, value, label in panels:
+        for w, group in zip(ws, groups, strict=True):
+            ax.scatter([w] * len(group), [value(r) for r in group], s=14, color="tab:blue",
+                       alpha=0.6)
+        ax.plot(ws, [_mean(value(r) for r in g) for g in groups], color="tab:blue",
+                label=f"J2 runs (pop {plan.sweep_pop}), mean")
+        best = [best_known(runs, sweep_experiment(w)) for w in plan.weights]
+        ax.plot(ws, [value(b) if b else np.nan for b in best], "k--", lw=0.9,
+                label="best J2 gait any run found")
+        if j1:
+            ax.axhline(_mean(value(r) for r in j1), color="tab:orange", lw=1.0,
+                       label=f"experiment 2 (J1), pop {plan.sweep_pop}, mean")
+        ax.set_xscale("log")
+        ax.set_xlabel("energy weight w_E")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    dist_ax.legend(fontsize="x-small")
+    fig.suptitle("J2 with the constraints: what the energy weight does (dots: one seed each)")
+    return _save(fig, path)
+
+
+def sweep_displacement_figure(runs: Sequence[Run], plan: Plan, path: Path) -> str:
+    """Displacement of the best gait each w_E's runs found, beside experiment 2's best."""
+    traces, labels = [], []
+    exp2_best = best_known(select(runs, EXP2), EXP2)
+    if exp2_best is not None:
+        traces.append(exp2_best.gait.simulate())
+        labels.append(f"J1, constrained ({exp2_best.name})")
+    for w in plan.weights:
+        b = best_known(select(runs, sweep_experiment(w)), sweep_experiment(w))
+        if b is not None:
+            traces.append(b.gait.simulate())
+            labels.append(f"J2, w_E = {w:g} ({b.name})")
+    if traces:
+        fig = plot.displacement(traces, labels=labels)
+        ax = fig.axes[0]
+        ax.legend(fontsize="x-small")
+    else:
+        fig = Figure(figsize=(7.0, 3.5), layout="constrained")
+        ax = fig.add_subplot()
+        ax.text(0.5, 0.5, "no feasible gait", ha="center", transform=ax.transAxes)
+    ax.set_title("body displacement of the best feasible gait found per cost")
+    return _save(fig, path)
+
+
+# Report ---------------------------------------------------------------------------------
+
+
+def _row(cells: Iterable[str]) -> str:
+    return "| " + " | ".join(cells) + " |"
+
+
+def _violation(xs: Sequence[float]) -> str:
+    if all(x == 0.0 for x in xs):
+        return "0 (all runs)"
+    return f"{_mean(xs):.3g} ± {_sd(xs):.3g} ({sum(x > 0 for x in xs)} > 0)"
+
+
+def experiment_table(runs: Sequence[Run], experiment: Experiment, best: Run | None,
+                     pops: Sequence[int]) -> list[str]:
+    """The markdown table of one experiment, a row per population size."""
+    lines = [_row(TABLE_COLUMNS), _row("---" for _ in TABLE_COLUMNS)]
+    for pop in pops:
+        g = select(runs, experiment, pop)
+        if not g:
+            continue
+        lines.append(_row([
+            str(pop), str(len(g)),
+            (f"{_pm([r.costs.distance for r in g], 3)} "
+            f"[{min(r.costs.distance for r in g):.3f}, {max(r.costs.distance for r in g):.3f}]"),
+            _pm([r.costs.energy for r in g], 0),
+            _violation([r.costs.violation for r in g]),
+            _pm([float(r.steps) for r in g], 1),
+            _pm([r.stride_frequency for r in g], 2),
+            _pm([r.duty_factor for r in g], 2),
+            f"{_mean(float(r.evaluations) for r in g):.0f}",
+            _pm([r.wall_time for r in g], 1),
+            _gaps(g, best),
+        ]))
+    return lines
+
+
+def sweep_table(runs: Sequence[Run], plan: Plan) -> list[str]:
+    cols = ("w_E", "runs", "walking runs", "distance in 10 s (m)", "energy Σ(θ2²+θ3²)",
+            "violation", "J2 of the GA's best", "best J2 any run found (its distance, source)",
+            "gap to best")
+    lines = [_row(cols), _row("---" for _ in cols)]
+    for w in plan.weights:
+        e = sweep_experiment(w)
+        g = select(runs, e, plan.sweep_pop)
+        b = best_known(runs, e)
+        if not g:
+            continue
+        found = "none feasible" if b is None else (
+            f"{e.objective(b.costs):.0f} ({b.costs.distance:.3f} m, {b.name})")
+        lines.append(_row([
+            f"{w:g}", str(len(g)), str(sum(r.walks for r in g)),
+            _pm([r.costs.distance for r in g], 3), _pm([r.costs.energy for r in g], 0),
+            _violation([r.costs.violation for r in g]), _pm([r.cost for r in g], 0),
+            found, _gaps(g, b),
+        ]))
+    return lines
+
+
+def _runs(k: int, n: int) -> str:
+    return f"{k} of {n} run{'s' if n != 1 else ''}"
+
+
+def _compare(a: Sequence[float], b: Sequence[float]) -> str:
+    """Whether two groups' means differ by more than their spread over seeds."""
+    spread = max(_sd(a), _sd(b))
+    if len(a) < 2 or len(b) < 2:
+        return "one seed each, so no spread to compare with"
+    if abs(_mean(a) - _mean(b)) > spread:
+        return "more than the spread over seeds"
+    return "within the spread over seeds"
+
+
+def claim_constraints(runs: Sequence[Run]) -> list[str]:
+    """Claim: the constrained GA gives gaits that keep both angles positive (Figs. 8, 9)."""
+    e2, e1 = select(runs, EXP2), select(runs, EXP1)
+    if not e2:
+        return []
+    zero = [r for r in e2 if r.costs.violation == 0.0]
+    out = [f"Experiment 2 ended with zero violation in {_runs(len(zero), len(e2))}"]
+    if len(zero) == len(e2):
+        out[0] += ", so the constrained GA keeps both angles non-negative as Figs. 8 and 9 show."
+    else:
+        worst = max(e2, key=lambda r: r.costs.violation)
+        out[0] += (f"; {len(e2) - len(zero)} ended on an infeasible gait (largest "
+                   f"violation {worst.costs.violation:.3g}, {worst.name}), so the claim does "
+                   "not hold for every run.")
+    t2, t3 = min(r.theta2_min for r in e2), min(r.theta3_min for r in e2)
+    out.append(f"The smallest angles any experiment-2 gait reaches are θ2 = {t2:.3g} rad and "
+               f"θ3 = {t3:.3g} rad.")
+    if min(t2, t3) == 0.0:
+        out[-1] += (" An angle of exactly 0 costs no violation (the straight knee is the "
+                    "leg's rest pose), so \"positive\" is met as \"non-negative\".")
+    if e1:
+        neg = [r for r in e1 if r.costs.violation > 0.0]
+        d1, d2 = [r.costs.distance for r in e1], [r.costs.distance for r in e2]
+        more = "further" if _mean(d1) > _mean(d2) else "less far"
+        out.append(f"Without constraints (experiment 1) {_runs(len(neg), len(e1))} use negative "
+                   f"angles, and the gaits walk {more} on average ({_mean(d1):.3f} m against "
+                   f"{_mean(d2):.3f} m with the constraints, {_compare(d1, d2)}).")
+    return out
+
+
+def claim_energy(runs: Sequence[Run], plan: Plan) -> list[str]:
+    """Claim: the energy term of J2 gives gaits that cover less ground in 10 s (Figs. 10, 11)."""
+    e2, e3 = select(runs, EXP2), select(runs, EXP3)
+    if not e2 or not e3:
+        return []
+    pairs = [(a, b) for a in e3 for b in e2 if (a.pop, a.seed) == (b.pop, b.seed)]
+    less = sum(a.costs.distance < b.costs.distance for a, b in pairs)
+    d3, d2 = [r.costs.distance for r in e3], [r.costs.distance for r in e2]
+    walkers = [r for r in e3 if r.walks]
+    out = [(f"Experiment 3 (J2, w_E = 1) travelled less than experiment 2 (J1) of the same "
+           f"population and seed in {less} of {len(pairs)} pairs: {_pm(d3, 3)} m against "
+           f"{_pm(d2, 3)} m.")]
+    if less == len(pairs):
+        out[0] += " In that sense the paper's claim holds."
+    best3 = best_known(runs, EXP3)
+    if not walkers:
+        out.append(f"But at w_E = 1 none of the {len(e3)} J2 runs walks (at most "
+                   f"{_steps(max(r.steps for r in e3))}): the GA keeps the leg standing.")
+    else:
+        out.append(f"At w_E = 1, {_runs(len(walkers), len(e3))} found a walking gait.")
+    if best3 is not None:
+        kind = "walks" if best3.walks else "does not walk"
+        out.append(f"The best gait any run found for J2 at w_E = 1 ({best3.name}, "
+                   f"J2 = {EXP3.objective(best3.costs):.0f}) {kind} "
+                   f"({best3.costs.distance:.3f} m).")
+        best2 = best_known(runs, EXP2)
+        if best2 is not None and best2.walks and not best3.walks:
+            out[-1] += (f" The best experiment-2 walker ({best2.name}, "
+                        f"{best2.costs.distance:.3f} m) scores J2 = "
+                        f"{EXP3.objective(best2.costs):.0f} there, worse: in metres and radians "
+                        "the energy sum of a walk outweighs its Σ x_b, so at w_E = 1 standing "
+                        "still beats walking on J2. The energy term does not shorten the walk, "
+                        "it removes it.")
+        if not walkers:
+            out.append("This differs from the paper, whose Figs. 10 and 11 and the sentence "
+                       "'energy terms … reduce the displacement' describe a J2 gait that still "
+                       "moves, less far: presumably its energy term weighed less, in units it "
+                       "does not give.")
+    e2_by = {(r.pop, r.seed): r for r in e2}
+    shorter = [r for w in plan.weights for r in select(runs, sweep_experiment(w))
+               if r.walks and (r.pop, r.seed) in e2_by
+               and r.costs.distance < e2_by[(r.pop, r.seed)].costs.distance]
+    if shorter:
+        ws = sorted({r.experiment.energy_weight for r in shorter})
+        out.append("Gaits like the paper's, J2 walkers that cover less ground than the J1 gait "
+                   f"of the same seed, appear in {len(shorter)} run"
+                   f"{'s' if len(shorter) != 1 else ''} at w_E = "
+                   + ", ".join(f"{w:g}" for w in ws) + ".")
+    sweep = [(w, select(runs, sweep_experiment(w), plan.sweep_pop)) for w in plan.weights]
+    sweep = [(w, g) for w, g in sweep if g]
+    if len(sweep) > 1:
+        means = [_mean(r.costs.distance for r in g) for _, g in sweep]
+        shape = ("falls as the weight grows" if all(a >= b for a, b in itertools.pairwise(means))
+                 else "does not fall steadily with the weight")
+        points = [f"{m:.3f} m at {w:g}" for (w, _), m in zip(sweep, means, strict=True)]
+        out.append(f"Across the sweep the mean distance {shape}: {', '.join(points)}.")
+        trapped = []
+        for w, g in sweep:
+            b = best_known(runs, sweep_experiment(w))
+            if b is not None and b.walks and sum(r.walks for r in g) < len(g):
+                trapped.append(f"w_E = {w:g} ({sum(r.walks for r in g)} of {len(g)} runs walk "
+                               f"though {b.name} walks {b.costs.distance:.3f} m with a better J2)")
+        if trapped:
+            out.append("The search trap shows where a walking gait scores better on J2 than "
+                       "what the GA settled on: " + "; ".join(trapped) + ". There the shorter "
+                       "J2 distance is partly the GA's failure, not the energy term's effect.")
+        j1 = {r.seed: r for r in select(runs, EXP2, plan.sweep_pop)}
+        further = [r for _, g in sweep for r in g
+                   if r.seed in j1 and r.costs.distance > j1[r.seed].costs.distance]
+        n = sum(len(g) for _, g in sweep if g)
+        if further:
+            out.append(f"In {_runs(len(further), n)} of the sweep a J2 gait walked further than "
+                       f"the J1 gait of the same seed ({', '.join(r.name for r in further)}): "
+                       "J2 only adds a positive term to J1, so this is a weak J1 search in "
+                       "that seed, not a property of J2.")
+        else:
+            out.append(f"No J2 run of the sweep ({n} runs) walked further than the J1 run of "
+                       "the same seed and population.")
+    return out
+
+
+def _mean_gap(group: Sequence[Run], best: Run | None) -> str:
+    gaps = [gap(r, best) for r in group if r.experiment.admits(r.costs)]
+    return f"{_mean(gaps):.0f}" if best is not None and gaps else "n/a"
+
+
+def claim_population(runs: Sequence[Run], plan: Plan) -> list[str]:
+    """Claim: more individuals cost more computation time (and what they buy)."""
+    lo, hi = min(plan.pops), max(plan.pops)
+    out = []
+    grew = 0
+    experiments = [e for e in (EXP1, EXP2, EXP3) if select(runs, e)]
+    for e in experiments:
+        times = [_mean(r.wall_time for r in select(runs, e, p)) for p in sorted(plan.pops)]
+        grew += all(a < b for a, b in itertools.pairwise(times))
+    out.append(f"The mean wall time grew with the population in {grew} of {len(experiments)} "
+               f"experiments{', as the paper says' if grew == len(experiments) else ''}.")
+    for e in experiments:
+        a, b = select(runs, e, lo), select(runs, e, hi)
+        best = best_known(runs, e)
+        ta, tb = _mean(r.wall_time for r in a), _mean(r.wall_time for r in b)
+        ea, eb = _mean(float(r.evaluations) for r in a), _mean(float(r.evaluations) for r in b)
+        ca, cb = [r.cost for r in a], [r.cost for r in b]
+        verdict = "better" if _mean(cb) < _mean(ca) else "no better"
+        text = (f"Experiment {e.key[-1]}: {lo} → {hi} individuals took {tb / ta:.1f}× the wall "
+                f"time ({ta:.1f} s → {tb:.1f} s) for {eb / ea:.1f}× the evaluations; the final "
+                f"{e.cost_label} was {verdict} on average ({_mean(ca):.0f} → {_mean(cb):.0f}, "
+                f"{_compare(ca, cb)}), the mean gap to the best gait any run found "
+                f"{_mean_gap(a, best)} → {_mean_gap(b, best)}")
+        # the larger population at the smaller one's whole budget
+        budget = [r.history_best[r.history_evaluations <= ea] for r in b]
+        if all(len(x) for x in budget):
+            at = _mean(float(x[-1]) for x in budget)
+            cmp = "better than" if at < _mean(ca) else "no better than"
+            text += (f"; after the evaluations of a {lo}-individual run ({ea:.0f}) the "
+                     f"{hi}-individual runs stood at {at:.0f}, {cmp} the {lo}-individual "
+                     "runs' end")
+        text += "."
+        if best is not None:
+            text += f" The best gait came from {best.name}."
+        out.append(text)
+    return out
+
+
+def claim_search(runs: Sequence[Run], plan: Plan) -> list[str]:
+    """How far each GA run ends from the best gait any run found, per experiment."""
+    out = []
+    for e in [EXP1, EXP2, EXP3] + [sweep_experiment(w) for w in plan.weights if w != 1.0]:
+        group, best = select(runs, e), best_known(runs, e)
+        admitted = [r for r in group if e.admits(r.costs)]
+        if not group or best is None or not admitted:
+            continue
+        scale = abs(e.objective(best.costs)) or 1.0
+        rel = [gap(r, best) / scale for r in admitted]
+        worst = max(admitted, key=lambda r: gap(r, best))
+        near = sum(x <= 0.05 for x in rel)
+        label = (f"Experiment {e.key[-1]}" if e in (EXP1, EXP2, EXP3)
+                 else f"At w_E = {e.energy_weight:g}")
+        out.append(f"{label}: {_runs(near, len(group))} end within 5 % of the best "
+                   f"{e.cost_label} any run found ({best.name}); the worst feasible one, "
+                   f"{worst.name}, is {100 * max(rel):.0f} % off.")
+    if out:
+        out.append("A single GA run of this size is therefore a sample of the search, not the "
+                   "optimum: read the tables' spread before comparing two costs.")
+    return out
+
+
+def discussion(runs: Sequence[Run], plan: Plan) -> dict[str, list[str]]:
+    """The report's sentences on each claim of the paper, chosen from the measured values."""
+    return {
+        "Constrained gaits keep both angles positive (Figs. 8, 9)": claim_constraints(runs),
+        "The energy term in J2 gives gaits that cover less ground in 10 s (Figs. 10, 11)":
+            claim_energy(runs, plan),
+        "A larger population costs more time (section 6)": claim_population(runs, plan),
+        "How far each GA run is from the best gait any run found": claim_search(runs, plan),
+    }
+
+
+def write_csv(runs: Sequence[Run], path: Path) -> None:
+    """One row per run: configuration, costs, metrics, evaluations, wall time."""
+    with path.open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["experiment", "cost", "constraints", "energy_weight", "pop", "seed",
+                    "objective", "j1", "j2", "energy", "violation", "distance", "steps",
+                    "stride_frequency", "duty_factor", "theta2_min", "theta3_min",
+                    "evaluations", "generations", "wall_time_s"])
+        for r in runs:
+            e, c = r.experiment, r.costs
+            w.writerow([e.key, e.cost, int(e.constraints), e.energy_weight, r.pop, r.seed,
+                        repr(r.cost), repr(c.j1), repr(c.j2), repr(c.energy), repr(c.violation),
+                        repr(c.distance), r.steps, repr(r.stride_frequency),
+                        repr(r.duty_factor), repr(r.theta2_min), repr(r.theta3_min),
+                        r.evaluations, r.generations, f"{r.wall_time:.3f}"])
+
+
+def _git_commit() -> str:
+    try:
+        out = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                             text=True, check=True, timeout=10, cwd=Path(__file__).parent)
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return out.stdout.strip() or "unknown"
+
+
+def write_report(runs: Sequence[Run], plan: Plan, out: Path, command: str,
+                 started: float) -> Path:
+    """Writes ``out/reproduction.md`` and its figures and data in ``out/reproduction/``;
+    ``started`` is the command's start (``time.perf_counter()``), for its wall time."""
+    fig_dir = out / "reproduction"
+    fig_dir.mkdir(parents=True, exist_ok=True)
+    rel = fig_dir.name
+    write_csv(runs, fig_dir / "runs.csv")
+    s = Settings()
+    lines = []
+    if plan.quick:
+        lines += [("> **Quick mode**: tiny populations and few generations, to test the "
+                  "pipeline. These numbers say nothing about the paper."), ""]
+    lines += [
+        (f"- Model: the reference model (`Settings()`): {s.duration:g} s at dt = {s.dt:g} s, "
+        f"pulses every {s.pulse_period:g} s for {s.pulse_width:g} s, L1 = L2 = {s.l1:g} m, "
+        f"h = {s.hip_height:g} m."),
+        (f"- GA: cpgwalk {__version__} (commit {_git_commit()}), strategy `ga`, "
+        f"{plan.generations} generations, populations {', '.join(map(str, plan.pops))}, seeds "
+        f"{', '.join(map(str, plan.seeds))} for experiments 1–3; the w_E sweep at population "
+        f"{plan.sweep_pop} with seeds {', '.join(map(str, plan.sweep_seeds))} (its w_E = 1 runs "
+        "are experiment 3's). Every number but the wall times is the same bit for bit on a "
+        "rerun."),
+        ("- Tables: mean ± standard deviation over seeds; distance also [min, max]. "
+        "*Energy* is the unweighted sum Σ(θ2²+θ3²) over the 10 000 samples (J2 adds w_E times "
+        "it). *Gap to best*: how much worse the run's cost is than the best gait **any** run "
+        "found on that experiment's cost (gaits of other experiments re-scored, infeasible ones "
+        "excluded where constrained), with that mean gap relative to the best cost. "
+        f"A gait *walks* if it makes at least {WALKING_STEPS} steps."),
+        ("- The paper reports figures but no numbers, so the comparison below is with its "
+        "qualitative claims."),
+        "",
+        "## The paper's claims against the measurements",
+        "",
+    ]
+    for claim, sentences in discussion(runs, plan).items():
+        lines += [f"**{claim}.** " + " ".join(sentences), ""]
+    experiments = [(EXP1, "Fig. 7: J1, no constraints"),
+                   (EXP2, "Figs. 8 and 9: J1 with θ2 > 0, θ3 > 0"),
+                   (EXP3, "Figs. 10 and 11: J2 with the constraints, w_E = 1")]
+    for n, (e, heading) in enumerate(experiments, 1):
+        group = select(runs, e)
+        if not group:
+            continue
+        best = best_known(runs, e)
+        mine = best_of(group)
+        lines += [f"## Experiment {n} — {heading}", ""]
+        lines += [*experiment_table(runs, e, best, plan.pops), ""]
+        gait_png = gait_figure(mine, group, fig_dir / f"{e.key}_gait.png")
+        conv_png = convergence_figure(e, group, best, fig_dir / f"{e.key}_convergence.png")
+        mine.gait.save(fig_dir / f"{e.key}_best.json")
+        lines += [(f"Best gait of the experiment: {mine.name}, {e.cost_label} = {mine.cost:.1f}, "
+                  f"{mine.costs.distance:.3f} m in 10 s, {_steps(mine.steps)}, violation "
+                  f"{mine.costs.violation:.3g} (`{rel}/{e.key}_best.json`)."), "",
+                  f"![{e.key} gait]({rel}/{gait_png})", "",
+                  f"![{e.key} convergence]({rel}/{conv_png})", ""]
+    if any(select(runs, sweep_experiment(w), plan.sweep_pop) for w in plan.weights):
+        lines += ["## The energy weight w_E (J2 with the constraints)", "",
+                  ("The paper writes J2 without a weight and without units; in metres and "
+                  "radians the energy term dwarfs Σ x_b, so the weight decides what J2 means. "
+                  f"Population {plan.sweep_pop}, {plan.generations} generations, one run per "
+                  "seed and weight."), ""]
+        lines += [*sweep_table(runs, plan), ""]
+        lines += [f"![w_E sweep]({rel}/{sweep_figure(runs, plan, fig_dir / 'sweep.png')})", "",
+                  (f"![displacement per cost]({rel}/"
+                  f"{sweep_displacement_figure(runs, plan, fig_dir / 'sweep_displacement.png')})"),
+                  ""]
+    lines += ["## Files", "",
+              (f"`{rel}/runs.csv` has one row per run (costs, metrics, evaluations, wall time; "
+              f"floats round-trip); `{rel}/*_best.json` are the best gaits, for "
+              "`cpgwalk inspect` or `cpgwalk.load_gait`."), ""]
+    wall = time.perf_counter() - started
+    runs_wall = sum(r.wall_time for r in runs)
+    head = ["# Does cpgwalk reproduce the paper?", "",
+            "Generated by `" + command + "` — do not edit by hand; rerun the command instead. "
+            f"It took {wall / 60:.1f} min ({wall:.0f} s) of wall time, {runs_wall:.0f} s of "
+            f"it in the {len(runs)} GA runs, on {platform.machine()} with the GA's evaluations "
+            f"on {plan.threads} threads and the runs one after another.", ""]
+    report = out / "reproduction.md"
+    report.write_text("\n".join(head + lines))
+    return report
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="python -m cpgwalk.reproduce",
+        description="Run the seed paper's experiments and write OUT/reproduction.md.")
+    parser.add_argument("--out", type=Path, required=True,
+                        help="directory for reproduction.md and reproduction/")
+    parser.add_argument("--seeds", type=int, default=5, help="seeds 1..N (default 5)")
+    parser.add_argument("--sweep-seeds", type=int, default=None,
+                        help="seeds 1..N for the w_E sweep (default: --seeds)")
+    parser.add_argument("--quick", action="store_true",
+                        help="tiny populations, 4 generations, one seed: tests the pipeline")
+    args = parser.parse_args(argv)
+    if args.seeds < 1 or (args.sweep_seeds is not None and args.sweep_seeds < 1):
+        parser.error("--seeds and --sweep-seeds need at least 1")
+    plan = Plan.quick_plan() if args.quick else Plan.full(args.seeds, args.sweep_seeds)
+    words = ["python -m cpgwalk.reproduce", *(sys.argv[1:] if argv is None else argv)]
+    start = time.perf_counter()
+    runs = run_plan(plan, log=lambda line: print(line, file=sys.stderr, flush=True))
+    report = write_report(runs, plan, args.out, " ".join(words), start)
+    print(report)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
