@@ -54,7 +54,8 @@ def _counting_map(pool, counter):
     def mapper(func, items):
         items = list(items)
         counter[0] += len(items)
-        return pool.map(func, items) if pool is not None else list(map(func, items))
+        # chunksize 1 balances the two workers (one rollout is ~3 ms, IPC ~0.1 ms)
+        return pool.map(func, items, chunksize=1) if pool is not None else list(map(func, items))
     return mapper
 
 

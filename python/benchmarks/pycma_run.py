@@ -46,7 +46,7 @@ def run_seed(seed, budget, sigma0, popsize, pool):
     # `budget` evaluations are used (pycma's maxfevals alone overshoots)
     while not es.stop() and n_evals + es.popsize <= budget:
         xs = es.ask()
-        fs = pool.map(gp.fitness_unit, xs) if pool is not None else [gp.fitness_unit(x) for x in xs]
+        fs = pool.map(gp.fitness_unit, xs, chunksize=1) if pool is not None else [gp.fitness_unit(x) for x in xs]
         es.tell(xs, fs)
         n_evals += len(xs)
         i = int(np.argmin(fs))
