@@ -12,8 +12,10 @@
 //!    target (CPG, or a pose) → references limited to the joint and rate limits
 //!    (`JointCalibration::limit`) → write; read the sensors; estimate `x_b` from the IR
 //!    (median over a 150 ms window, which rejects the Sharp's outliers); check the watchdogs;
-//!    hand the cycle's record to the log. Nothing in the cycle allocates or blocks but the
-//!    port's own I/O.
+//!    hand the cycle's record to the log (a `Copy` record into a bounded channel allocated
+//!    up front; a full channel drops and counts it). In the steady state nothing in the cycle
+//!    allocates or blocks but the port's own I/O; a phase change or a fault queues one text
+//!    event.
 //!    - *approach*: from the safe pose (foot lifted) the hip swings forward in the air, the
 //!      knee straightens until the foot touches down ahead of the hip, and the leg goes to
 //!      the CPGs' first command — the touchdown the simulation starts with — then settles;
