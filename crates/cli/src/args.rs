@@ -77,7 +77,7 @@ pub struct EvolveArgs {
     /// `cpgwalk config`); flags override it.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
-    /// Output directory [default: runs/<UTC timestamp>].
+    /// Output directory (default: `runs/<UTC timestamp>`).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Continue the run saved in DIR (its checkpoint.json); `--generations` may extend it.

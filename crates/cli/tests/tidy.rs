@@ -41,7 +41,7 @@ fn every_rust_file_starts_with_a_module_doc() {
             let first = text
                 .lines()
                 .map(str::trim)
-                .find(|l| !l.is_empty() && !(l.starts_with("#![") && !l.starts_with("#![doc")));
+                .find(|l| !l.is_empty() && (!l.starts_with("#![") || l.starts_with("#![doc")));
             !first.is_some_and(|l| l.starts_with("//!") || l.starts_with("#![doc"))
         })
         .collect();
