@@ -528,11 +528,14 @@ def claim_energy(runs: Sequence[Run], plan: Plan) -> list[str]:
     if less == len(pairs):
         out[0] += " In that sense the paper's claim holds."
     best3 = best_known(runs, EXP3)
+    most = max(r.steps for r in e3)
     if not walkers:
-        out.append(f"But at w_E = 1 none of the {len(e3)} J2 runs walks (at most "
-                   f"{_steps(max(r.steps for r in e3))}): the GA keeps the leg standing.")
+        out.append(f"But at w_E = 1 none of the {len(e3)} J2 runs walks "
+                   f"({'not one step' if most == 0 else f'at most {_steps(most)}'}): "
+                   "every run ends on a gait that keeps the leg standing.")
     else:
         out.append(f"At w_E = 1, {_runs(len(walkers), len(e3))} found a walking gait.")
+    standing = [r for r in e3 if not r.walks]
     if best3 is not None:
         kind = "walks" if best3.walks else "does not walk"
         out.append(f"The best gait any run found for J2 at w_E = 1 ({best3.name}, "
@@ -546,11 +549,23 @@ def claim_energy(runs: Sequence[Run], plan: Plan) -> list[str]:
                         "the energy sum of a walk outweighs its Σ x_b, so at w_E = 1 standing "
                         "still beats walking on J2. The energy term does not shorten the walk, "
                         "it removes it.")
+            why = "presumably its energy term weighed less, in units it does not give"
+        elif best3.walks and standing:
+            stand = min(standing, key=lambda r: r.cost)
+            margin = stand.cost - EXP3.objective(best3.costs)
+            out[-1] += (f" So at w_E = 1 walking does beat standing on J2, by {margin:.0f} "
+                        f"({100 * margin / abs(stand.cost):.0f} % of the best standing gait's "
+                        f"{stand.cost:.0f}), yet {_runs(len(standing), len(e3))} of J2 ended "
+                        f"standing and the walker came from the {best3.experiment.cost_label} "
+                        "search: the search trap of the reference model.")
+            why = ("its GA may have escaped the trap, or weighed the energy term less (the "
+                   "paper gives no units)")
+        else:
+            why = "the paper gives no units for the energy term"
         if not walkers:
             out.append("This differs from the paper, whose Figs. 10 and 11 and the sentence "
                        "'energy terms … reduce the displacement' describe a J2 gait that still "
-                       "moves, less far: presumably its energy term weighed less, in units it "
-                       "does not give.")
+                       f"moves, less far: {why}.")
     e2_by = {(r.pop, r.seed): r for r in e2}
     shorter = [r for w in plan.weights for r in select(runs, sweep_experiment(w))
                if r.walks and (r.pop, r.seed) in e2_by
@@ -573,12 +588,13 @@ def claim_energy(runs: Sequence[Run], plan: Plan) -> list[str]:
         for w, g in sweep:
             b = best_known(runs, sweep_experiment(w))
             if b is not None and b.walks and sum(r.walks for r in g) < len(g):
-                trapped.append(f"w_E = {w:g} ({sum(r.walks for r in g)} of {len(g)} runs walk "
-                               f"though {b.name} walks {b.costs.distance:.3f} m with a better J2)")
+                trapped.append(f"{w:g} ({sum(r.walks for r in g)} of {len(g)} runs walk; best: "
+                               f"{b.name}, {b.costs.distance:.3f} m)")
         if trapped:
-            out.append("The search trap shows where a walking gait scores better on J2 than "
-                       "what the GA settled on: " + "; ".join(trapped) + ". There the shorter "
-                       "J2 distance is partly the GA's failure, not the energy term's effect.")
+            out.append("The search trap shows where the best J2 gait any run found walks but "
+                       "some J2 runs settled on standing or a single step, at w_E = "
+                       + "; ".join(trapped) + ". There the shorter J2 distance is partly the "
+                       "GA's failure, not the energy term's effect.")
         j1 = {r.seed: r for r in select(runs, EXP2, plan.sweep_pop)}
         further = [r for _, g in sweep for r in g
                    if r.seed in j1 and r.costs.distance > j1[r.seed].costs.distance]
@@ -616,23 +632,29 @@ def claim_population(runs: Sequence[Run], plan: Plan) -> list[str]:
         ta, tb = _mean(r.wall_time for r in a), _mean(r.wall_time for r in b)
         ea, eb = _mean(float(r.evaluations) for r in a), _mean(float(r.evaluations) for r in b)
         ca, cb = [r.cost for r in a], [r.cost for r in b]
-        verdict = "better" if _mean(cb) < _mean(ca) else "no better"
+        tol = 1e-9 * max(abs(_mean(ca)), abs(_mean(cb)), 1.0)
+        verdict = ("the same" if abs(_mean(cb) - _mean(ca)) <= tol
+                   else "better" if _mean(cb) < _mean(ca) else "no better")
+        per_pop = ", ".join(f"{_mean(r.cost for r in select(runs, e, p)):.0f} at {p}"
+                            for p in sorted(plan.pops) if select(runs, e, p))
         text = (f"Experiment {e.key[-1]}: {lo} → {hi} individuals took {tb / ta:.1f}× the wall "
                 f"time ({ta:.1f} s → {tb:.1f} s) for {eb / ea:.1f}× the evaluations; the final "
                 f"{e.cost_label} was {verdict} on average ({_mean(ca):.0f} → {_mean(cb):.0f}, "
                 f"{_compare(ca, cb)}), the mean gap to the best gait any run found "
-                f"{_mean_gap(a, best)} → {_mean_gap(b, best)}")
+                f"{_mean_gap(a, best)} → {_mean_gap(b, best)} (mean final cost per population: "
+                f"{per_pop})")
         # the larger population at the smaller one's whole budget
         budget = [r.history_best[r.history_evaluations <= ea] for r in b]
         if all(len(x) for x in budget):
             at = _mean(float(x[-1]) for x in budget)
-            cmp = "better than" if at < _mean(ca) else "no better than"
+            cmp = ("the same as" if abs(at - _mean(ca)) <= tol
+                   else "better than" if at < _mean(ca) else "no better than")
             text += (f"; after the evaluations of a {lo}-individual run ({ea:.0f}) the "
                      f"{hi}-individual runs stood at {at:.0f}, {cmp} the {lo}-individual "
                      "runs' end")
         text += "."
         if best is not None:
-            text += f" The best gait came from {best.name}."
+            text += f" The best gait any run found on this cost came from {best.name}."
         out.append(text)
     return out
 
@@ -774,7 +796,8 @@ def write_report(runs: Sequence[Run], plan: Plan, out: Path, command: str,
             "Generated by `" + command + "` — do not edit by hand; rerun the command instead. "
             f"It took {wall / 60:.1f} min ({wall:.0f} s) of wall time, {runs_wall:.0f} s of "
             f"it in the {len(runs)} GA runs, on {platform.machine()} with the GA's evaluations "
-            f"on {plan.threads} threads and the runs one after another.", ""]
+            f"on {plan.threads} threads and the runs one after another (wall times depend on "
+            "the machine and its load; the evaluations do not).", ""]
     report = out / "reproduction.md"
     report.write_text("\n".join(head + lines))
     return report
