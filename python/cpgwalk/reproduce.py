@@ -16,7 +16,7 @@ discussion of each claim of the paper whose sentences are chosen from the measur
 
 Usage (the ``plot`` extra is needed)::
 
-    python -m cpgwalk.reproduce --out docs              # the full run (about 20 min on 2 cores)
+    python -m cpgwalk.reproduce --out docs              # the full run (about 12 min on 2 cores)
     python -m cpgwalk.reproduce --out /tmp/r --quick    # a smoke test: tiny runs, < 1 min
     python -m cpgwalk.reproduce --out docs --seeds 3 --sweep-seeds 2   # less time
 

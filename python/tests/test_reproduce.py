@@ -98,7 +98,7 @@ def test_full_plan_is_the_papers() -> None:
 @pytest.fixture(scope="module")
 def committed() -> tuple[str, list[dict[str, str]]]:
     if not (DOCS / "reproduction.md").is_file():
-        pytest.skip("docs/reproduction.md is not generated yet: python -m cpgwalk.reproduce --out docs")
+        pytest.fail("docs/reproduction.md is missing: python -m cpgwalk.reproduce --out docs")
     return check_report(DOCS)
 
 
