@@ -21,10 +21,10 @@ use crate::{
 /// | `population` | 50 | about 4 × the 12 gait genes: enough spread for SBX to recombine, few enough simulations per generation |
 /// | `elitism` | 2 | the best never gets lost, while 48 of 50 slots still explore |
 /// | `selection` | binary tournament | mild pressure, keeps diversity (see [`Selection`]) |
-/// | `crossover` | SBX, `eta = 15` | the usual real-coded setting (see [`Crossover`]) |
+/// | `crossover` | SBX, `eta = 3` | wide children: keeps exploring past the gait problem's trap of barely-stepping gaits (see [`Crossover`]) |
 /// | `crossover_probability` | 0.9 | most children recombine; 10 % are mutated copies |
-/// | `mutation` | polynomial, `eta = 20` | small steps, bounded (see [`Mutation`]) |
-/// | `mutation_probability` | `None` = 1 / n per gene | on average one gene mutated per child |
+/// | `mutation` | polynomial, `eta = 5` | moderate steps, bounded (see [`Mutation`]) |
+/// | `mutation_probability` | 0.25 per gene | three of the 12 gait genes mutated per child on average; `None` means 1 / n |
 /// | `constraints` | Deb's feasibility rules | no weight to tune (see [`ConstraintHandling`]) |
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -58,7 +58,7 @@ impl Default for GaConfig {
             crossover: Crossover::default(),
             crossover_probability: 0.9,
             mutation: Mutation::default(),
-            mutation_probability: None,
+            mutation_probability: Some(0.25),
             constraints: ConstraintHandling::default(),
         }
     }

@@ -11,7 +11,7 @@ use crate::GaError;
 
 /// How two parents are recombined into two children.
 ///
-/// In TOML: `crossover = { kind = "sbx", eta = 15.0 }` or
+/// In TOML: `crossover = { kind = "sbx", eta = 3.0 }` or
 /// `crossover = { kind = "blx", alpha = 0.5 }`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
@@ -19,8 +19,10 @@ pub enum Crossover {
     /// Simulated binary crossover (Deb & Agrawal 1995), bounded variant; each
     /// gene is recombined with probability 1/2.
     ///
-    /// Default `eta = 15`: children land fairly close to their parents, as in
-    /// the usual NSGA-II setting; a larger `eta` keeps them closer still.
+    /// Default `eta = 3`: children spread well beyond their parents (NSGA-II's
+    /// usual 15 keeps them close). On the gait problem the wider spread keeps
+    /// the search from settling on gaits that barely step (see the crate README
+    /// for the measurement); a larger `eta` exploits more, a smaller explores more.
     Sbx {
         /// Distribution index, finite and `>= 0`.
         #[serde(default = "default_sbx_eta")]
@@ -39,10 +41,10 @@ pub enum Crossover {
     },
 }
 
-/// The default SBX distribution index, `15`.
+/// The default SBX distribution index, `3`.
 #[must_use]
 pub const fn default_sbx_eta() -> f64 {
-    15.0
+    3.0
 }
 
 /// The default BLX-α widening factor, `0.5`.
@@ -61,15 +63,16 @@ impl Default for Crossover {
 
 /// How a child is perturbed, gene by gene.
 ///
-/// In TOML: `mutation = { kind = "polynomial", eta = 20.0 }` or
+/// In TOML: `mutation = { kind = "polynomial", eta = 5.0 }` or
 /// `mutation = { kind = "gaussian", sigma = 0.1 }`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Mutation {
     /// Bounded polynomial mutation (Deb & Deb 2014).
     ///
-    /// Default `eta = 20`, the usual NSGA-II setting: mostly small steps, an
-    /// occasional large one, never outside the bounds.
+    /// Default `eta = 5`: mostly moderate steps, an occasional large one, never
+    /// outside the bounds (NSGA-II's usual 20 makes smaller steps; see the
+    /// crate README for why the gait problem wants larger ones).
     Polynomial {
         /// Distribution index, finite and `>= 0`.
         #[serde(default = "default_polynomial_eta")]
@@ -86,10 +89,10 @@ pub enum Mutation {
     },
 }
 
-/// The default polynomial mutation distribution index, `20`.
+/// The default polynomial mutation distribution index, `5`.
 #[must_use]
 pub const fn default_polynomial_eta() -> f64 {
-    20.0
+    5.0
 }
 
 /// The default Gaussian mutation step, `0.1` of the range.

@@ -104,7 +104,8 @@ pub struct Genome {
 
 impl Genome {
     /// A fixed example genome inside the default search box: a feasible walker found by
-    /// `cpgwalk evolve --pop 50 --generations 100 --seed 1` (rounded to 4 digits). At the
+    /// `cpgwalk evolve --pop 50 --generations 100 --seed 1` with the GA's first defaults
+    /// (SBX 15, polynomial 20, 1/n; rounded to 4 digits). At the
     /// default settings it walks 0.548 m in 10 s in 11 steps, with J1 = -3289.7 (used by the
     /// examples, docs and tests).
     pub const EXAMPLE: Genome = Genome {

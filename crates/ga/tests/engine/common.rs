@@ -51,6 +51,19 @@ pub fn ga(population: usize) -> StrategyConfig {
     })
 }
 
+/// The GA with NSGA-II's usual, exploitative operators (SBX `eta = 15`, polynomial
+/// `eta = 20`, `1/n` per gene): the setting for smooth benchmark functions, where the
+/// defaults' wide steps (tuned against the gait problem's trap) cost final precision.
+pub fn ga_precise(population: usize) -> StrategyConfig {
+    StrategyConfig::Ga(GaConfig {
+        population,
+        crossover: ga::Crossover::Sbx { eta: 15.0 },
+        mutation: ga::Mutation::Polynomial { eta: 20.0 },
+        mutation_probability: None,
+        ..GaConfig::default()
+    })
+}
+
 /// CMA-ES with defaults.
 pub fn cmaes() -> StrategyConfig {
     StrategyConfig::CmaEs(CmaEsConfig::default())

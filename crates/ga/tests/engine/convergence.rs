@@ -1,6 +1,8 @@
 //! Convergence on standard problems within stated budgets. Each test runs
-//! seeds 0, 1 and 2 with default settings (unless it says otherwise) and
-//! asserts a real tolerance on every seed. Budgets count evaluations; the
+//! seeds 0, 1 and 2 and asserts a real tolerance on every seed. CMA-ES runs
+//! with its defaults; the GA with NSGA-II's exploitative operators
+//! (`ga_precise`), since its defaults are tuned for the gait problem's trap and
+//! trade final precision for it (`ga_defaults_*` pins what they reach). Budgets count evaluations; the
 //! last generation may overshoot by less than one batch.
 
 use crate::common::*;
@@ -53,10 +55,37 @@ fn assert_cost_below<P: Problem + Sync>(
     }
 }
 
+/// The GA's defaults on the same budgets: the global basin, coarser. Sphere-10
+/// in 20 000 evaluations below 0.5 (from about 80 at random), Rastrigin-5 in
+/// 30 000 below 0.2 (still the global basin: other minima cost about 1).
+#[test]
+fn ga_defaults_find_the_basin() {
+    assert_cost_below(
+        "GA defaults sphere-10",
+        ga(50),
+        &Sphere::new(10),
+        20_000,
+        0.5,
+    );
+    assert_cost_below(
+        "GA defaults rastrigin-5",
+        ga(50),
+        &Rastrigin::new(5),
+        30_000,
+        0.2,
+    );
+}
+
 /// GA, sphere in 10-D, 20 000 evaluations: cost < 1e-3 (seen: <= 3e-5).
 #[test]
 fn ga_sphere_10d() {
-    assert_cost_below("GA sphere-10", ga(50), &Sphere::new(10), 20_000, 1e-3);
+    assert_cost_below(
+        "GA sphere-10",
+        ga_precise(50),
+        &Sphere::new(10),
+        20_000,
+        1e-3,
+    );
 }
 
 /// CMA-ES, sphere in 10-D, 10 000 evaluations: cost < 1e-10.
@@ -70,7 +99,13 @@ fn cmaes_sphere_10d() {
 /// along it; CMA-ES is the strategy for this kind of landscape.
 #[test]
 fn ga_rosenbrock_5d() {
-    assert_cost_below("GA rosenbrock-5", ga(50), &Rosenbrock::new(5), 50_000, 5.0);
+    assert_cost_below(
+        "GA rosenbrock-5",
+        ga_precise(50),
+        &Rosenbrock::new(5),
+        50_000,
+        5.0,
+    );
 }
 
 /// CMA-ES, Rosenbrock in 5-D, 20 000 evaluations: cost < 1e-10.
@@ -89,7 +124,13 @@ fn cmaes_rosenbrock_5d() {
 /// basin (every other local minimum costs about 1 or more).
 #[test]
 fn ga_rastrigin_5d() {
-    assert_cost_below("GA rastrigin-5", ga(50), &Rastrigin::new(5), 30_000, 1e-3);
+    assert_cost_below(
+        "GA rastrigin-5",
+        ga_precise(50),
+        &Rastrigin::new(5),
+        30_000,
+        1e-3,
+    );
 }
 
 /// CMA-ES with IPOP restarts, Rastrigin in 5-D, 60 000 evaluations: cost < 1e-8.
