@@ -180,3 +180,15 @@ def test_gap_ignores_infeasible_gaits_where_constrained() -> None:
     assert reproduce.best_known([cheat, fair], reproduce.EXP2) is fair
     assert reproduce.best_known([cheat, fair], reproduce.EXP1) is cheat
     assert reproduce.gap(fair, cheat) == pytest.approx(-1000 + 18000)
+
+
+@pytest.mark.slow
+def test_committed_report_is_current(committed: tuple[str, list[dict[str, str]]]) -> None:
+    """One job of the report, rerun, gives its row to the bit: if the model or the GA changed,
+    the report is stale and must be regenerated (python -m cpgwalk.reproduce --out docs)."""
+    _, rows = committed
+    row = next(r for r in rows if (r["experiment"], r["pop"], r["seed"]) == ("exp1", "20", "1"))
+    run = reproduce.run_one(reproduce.EXP1, 20, 1, reproduce.Plan.full())
+    assert (repr(run.cost), repr(run.costs.distance), str(run.evaluations)) == (
+        row["objective"], row["distance"], row["evaluations"]
+    ), "docs/reproduction.md is stale: rerun python -m cpgwalk.reproduce --out docs"
