@@ -356,20 +356,22 @@ impl DynamixelCalibration {
 /// The sensor is fixed at the rail's far end, at `ir_sensor_x_m` in the model's `x` (the body
 /// starts at `x_b = 0` and walks toward `+x`), and looks back along the rail at the body. So
 /// the distance it reads is `ir_sensor_x_m − x_b`, and `x_b = ir_sensor_x_m − distance`. With
-/// the default 0.40 m the body at the start reads 40 cm, and the Sharp's 10–80 cm range covers
-/// `x_b` from −0.40 m to +0.30 m: 30 cm of walking, with the resolution improving as the body
-/// comes closer (0.3 cm per LSB at 40 cm, 0.08 at 20 cm).
+/// the default 0.70 m the body at the start reads 70 cm, and the Sharp's 10–80 cm range covers
+/// `x_b` from −0.10 m to +0.60 m: room for a whole 10 s gait of the paper's kind (evolved
+/// walkers cover about 0.55 m). The resolution improves as the body comes closer (about
+/// 0.8 cm per LSB at 70 cm, 0.3 at 40 cm, 0.08 at 20 cm); a short walk measured more finely
+/// can use a nearer sensor (0.40 m covers −0.40…+0.30 m).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RailCalibration {
-    /// The IR sensor's position along the rail (m, model `x`). Default 0.40.
+    /// The IR sensor's position along the rail (m, model `x`). Default 0.70.
     pub ir_sensor_x_m: f64,
 }
 
 impl Default for RailCalibration {
     fn default() -> Self {
         Self {
-            ir_sensor_x_m: 0.40,
+            ir_sensor_x_m: 0.70,
         }
     }
 }

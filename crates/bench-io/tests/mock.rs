@@ -161,7 +161,9 @@ fn ir_holds_its_reading_for_its_measurement_period() {
 #[test]
 fn body_x_from_the_ir_is_within_the_sensor_resolution() {
     let cal = Calibration::default();
-    for x_b in [-0.35, -0.2, 0.0, 0.1, 0.2, 0.28] {
+    // Body positions that put the body 12 to 78 cm from the sensor, inside its 10-80 cm range.
+    for d in [0.12, 0.2, 0.35, 0.5, 0.7, 0.78] {
+        let x_b = cal.rail.ir_sensor_x_m - d;
         let mut config = MockConfig::hobby(1);
         config.sensors = SensorParams::noiseless();
         config.initial_x_b_m = x_b;
@@ -231,7 +233,9 @@ fn ideal_servos_move_the_body_by_the_models_rule() {
 
 #[test]
 fn firmata_host_drives_the_emulated_board() {
-    let cal = Calibration::default();
+    // The IR 0.40 m ahead, where its noise is about 0.9 cm (2.5 cm at the default 0.70 m).
+    let mut cal = Calibration::default();
+    cal.rail.ir_sensor_x_m = 0.40;
     let board = FirmataEmulator::new(MockBench::new(cal, MockConfig::hobby(4)).unwrap());
     let port = EmulatorStream::new(board, MS);
     let host = FirmataBoard::with_clock(port, cal.firmata, ManualClock::stepping(MS));
@@ -251,6 +255,7 @@ fn firmata_host_drives_the_emulated_board() {
         (bench.hip - 0.4).abs() < 0.01 && (bench.knee - 0.9).abs() < 0.01,
         "{bench:?}"
     );
+    // The body at x_b = 0 reads the sensor's distance from the start, 0.40 m here.
     assert!((sample.proximity_m.unwrap() - 0.40).abs() < 0.03);
     assert_eq!(sample.joint_angles, None);
 }
@@ -258,7 +263,9 @@ fn firmata_host_drives_the_emulated_board() {
 #[test]
 fn dynamixel_host_drives_the_emulated_bus() {
     use bench_io::dynamixel::{DynamixelBus, DynamixelLeg, model, sensor_node};
-    let cal = Calibration::default();
+    // The IR 0.40 m ahead, where its noise is about 0.9 cm (2.5 cm at the default 0.70 m).
+    let mut cal = Calibration::default();
+    cal.rail.ir_sensor_x_m = 0.40;
     let bus = DynamixelEmulator::new(MockBench::new(cal, MockConfig::dynamixel(4)).unwrap());
     let port = EmulatorStream::new(bus, MS);
     let mut host =
@@ -282,6 +289,7 @@ fn dynamixel_host_drives_the_emulated_bus() {
         (measured.hip - 0.4).abs() < 0.01 && (measured.knee - 0.9).abs() < 0.01,
         "{measured:?}"
     );
+    // The body at x_b = 0 reads the sensor's distance from the start, 0.40 m here.
     assert!((sample.proximity_m.unwrap() - 0.40).abs() < 0.03);
     let before = leg.fresh_samples();
     leg.bus_mut().port_mut().advance(Duration::from_millis(10));

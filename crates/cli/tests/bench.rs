@@ -22,10 +22,22 @@ fn example_gait(dir: &Path) -> PathBuf {
     path
 }
 
-/// A calibration with the Dynamixel bus at 1 Mbps (57600 baud cannot carry 100 Hz).
+/// The walking-agreement tests measure 2 s of a walk with the IR sensor 0.40 m ahead, where it
+/// resolves 0.3 cm per ADC step (the default 0.70 m, for whole 10 s gaits, resolves 0.8 cm).
+const NEAR_IR: &str = "[rail]\nir_sensor_x_m = 0.40\n";
+
+/// A calibration with the IR sensor near (see [`NEAR_IR`]).
+fn near_ir(dir: &Path) -> PathBuf {
+    let path = dir.join("near.toml");
+    std::fs::write(&path, NEAR_IR).unwrap();
+    path
+}
+
+/// A calibration with the Dynamixel bus at 1 Mbps (57600 baud cannot carry 100 Hz) and the
+/// IR sensor near.
 fn fast_bus(dir: &Path) -> PathBuf {
     let path = dir.join("dx.toml");
-    std::fs::write(&path, "[dynamixel]\nbaud = 1000000\n").unwrap();
+    std::fs::write(&path, format!("{NEAR_IR}[dynamixel]\nbaud = 1000000\n")).unwrap();
     path
 }
 
@@ -240,6 +252,7 @@ fn assert_completed(out: &Output, log: &BenchLog, walk_s: f64, rate: f64) {
 fn mock_bench_walks_reproducibly_in_simulated_time() {
     let dir = temp_dir("bench-mock");
     let gait = example_gait(&dir);
+    let cal = near_ir(&dir);
     let mut logs = Vec::new();
     for name in ["a.mcap", "b.mcap"] {
         let log = dir.join(name);
@@ -248,6 +261,8 @@ fn mock_bench_walks_reproducibly_in_simulated_time() {
             "mock",
             "--params",
             s(&gait),
+            "--calibration",
+            s(&cal),
             "--duration",
             "3",
             "--seed",
@@ -269,6 +284,20 @@ fn mock_bench_walks_reproducibly_in_simulated_time() {
             assert!(d.abs() <= 0.08 + 1e-9, "{key} jumped by {d}");
         }
     }
+}
+
+/// With the stock calibration a whole 10 s run of the example gait (0.55 m) stays inside the IR
+/// sensor's range and completes.
+#[test]
+fn a_whole_ten_second_walk_fits_the_default_rail() {
+    let dir = temp_dir("bench-mock-10s");
+    let gait = example_gait(&dir);
+    let log = dir.join("run.mcap");
+    let out = run_bench(&["--device", "mock", "--params", s(&gait), "--log", s(&log)]);
+    let read = read_log(&log);
+    assert_completed(&out, &read, 10.0, 100.0);
+    let whole = logged_x(&read, 9.9) - logged_x(&read, 0.0);
+    assert!(whole > 0.25, "walked {whole} m");
 }
 
 #[test]
@@ -300,10 +329,20 @@ fn firmata_over_a_pty_walks_like_the_simulation() {
     let dir = temp_dir("bench-firmata");
     let gait = example_gait(&dir);
     let log = dir.join("run.mcap");
-    let emulator = Emulator::start(&["--protocol", "firmata", "--seed", "1"]);
+    let cal = near_ir(&dir);
+    let emulator = Emulator::start(&[
+        "--protocol",
+        "firmata",
+        "--seed",
+        "1",
+        "--calibration",
+        s(&cal),
+    ]);
     let out = run_bench(&[
         "--device",
         &emulator.path,
+        "--calibration",
+        s(&cal),
         "--params",
         s(&gait),
         "--duration",

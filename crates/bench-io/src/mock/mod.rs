@@ -24,8 +24,9 @@
 //! bench.advance(Duration::from_millis(500));
 //! assert!((bench.servo_angles().hip - 0.3).abs() < 0.01);
 //! let sample = bench.read_sample()?;
-//! // The body is at x_b = 0, 0.40 m from the IR sensor at the rail's end.
-//! assert!((sample.proximity_m? - 0.40).abs() < 0.03);
+//! // The body is at x_b = 0, 0.70 m from the IR sensor at the rail's end (its noise there is
+//! // about 2.5 cm, σ).
+//! assert!((sample.proximity_m? - 0.70).abs() < 0.1);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
