@@ -206,13 +206,7 @@ impl PyTrace {
     fn to_csv(&self) -> PyResult<String> {
         let mut out = Vec::with_capacity(self.rust.len() * 200);
         let err = |e: std::io::Error| crate::errors::invalid(e.to_string(), None);
-        std::io::Write::write_all(&mut out, gait::csv::HEADER.as_bytes()).map_err(err)?;
-        out.push(b'\n');
-        for i in 0..self.rust.len() {
-            if let Some(s) = self.rust.sample(i) {
-                gait::csv::write_row(&mut out, &s).map_err(err)?;
-            }
-        }
+        gait::csv::write_trace(&mut out, &self.rust).map_err(err)?;
         String::from_utf8(out).map_err(|e| crate::errors::invalid(e.to_string(), None))
     }
 

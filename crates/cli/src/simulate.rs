@@ -39,30 +39,25 @@ pub fn run(args: SimulateArgs) -> Result<()> {
     })?;
     let to_stdout =
         args.csv.as_deref() == Some(Path::new("-")) || (args.csv.is_none() && args.mcap.is_none());
-    let needs_trace = args.mcap.is_some() || (args.csv.is_some() && !to_stdout);
+    let csv_file = args.csv.as_deref().filter(|_| !to_stdout);
 
-    let costs = if to_stdout {
+    let costs = if args.mcap.is_none() && csv_file.is_none() {
+        // CSV to stdout only: stream the rows, keep nothing.
         let mut sink = CsvSink::new(BufWriter::new(io::stdout().lock()))?;
         let costs = sim.rollout(&gait.genome, &mut sink)?;
         sink.finish()?;
         costs
     } else {
-        sim.score(&gait.genome)?
-    };
-    if needs_trace {
+        // One rollout kept in memory serves every output.
         let mut trace = Trace::with_capacity(sim.steps() as usize + 1);
-        sim.rollout(&gait.genome, &mut trace)?;
-        if let Some(path) = args.csv.as_deref().filter(|_| !to_stdout) {
-            output::write_atomic(path, |w| {
-                let mut sink = CsvSink::new(w)?;
-                for i in 0..trace.len() {
-                    if let Some(s) = trace.sample(i) {
-                        gait::SampleSink::push(&mut sink, &s);
-                    }
-                }
-                sink.finish()?;
-                Ok(())
-            })?;
+        let costs = sim.rollout(&gait.genome, &mut trace)?;
+        if to_stdout && args.csv.is_some() {
+            let mut out = BufWriter::new(io::stdout().lock());
+            gait::csv::write_trace(&mut out, &trace)?;
+            out.flush()?;
+        }
+        if let Some(path) = csv_file {
+            output::write_atomic(path, |w| Ok(gait::csv::write_trace(w, &trace)?))?;
         }
         if let Some(path) = &args.mcap {
             let logged = GaitFile {
@@ -71,7 +66,8 @@ pub fn run(args: SimulateArgs) -> Result<()> {
             };
             write_mcap(path, &trace, &logged)?;
         }
-    }
+        costs
+    };
     report(&costs, recorded.as_ref(), args.duration.is_some())?;
     Ok(())
 }

@@ -5,6 +5,7 @@
 use std::io::{self, Write};
 
 use crate::rollout::SampleSink;
+use crate::trace::Trace;
 use crate::walker::Sample;
 
 /// The CSV header line (without the newline).
@@ -34,6 +35,18 @@ pub fn write_row<W: Write>(w: &mut W, s: &Sample) -> io::Result<()> {
         s.foot.y,
         u8::from(s.stance)
     )
+}
+
+/// Writes a whole [`Trace`] as CSV: the header, then one row per sample.
+///
+/// # Errors
+/// Whatever the writer returns.
+pub fn write_trace<W: Write>(w: &mut W, trace: &Trace) -> io::Result<()> {
+    writeln!(w, "{HEADER}")?;
+    for s in (0..trace.len()).map_while(|i| trace.sample(i)) {
+        write_row(w, &s)?;
+    }
+    Ok(())
 }
 
 /// A [`SampleSink`] that writes CSV rows to `W` (the header first). The first I/O error stops
