@@ -81,12 +81,12 @@ pub fn run(args: EmulateArgs) -> Result<()> {
                 .map_err(|e| bad_input(format!("{}: {e}", p.display())))?
         }
     };
-    if let Some(d) = args.duration {
-        if !(d.is_finite() && d > 0.0) {
-            return Err(bad_input(format!(
-                "--duration {d} must be a positive number of seconds"
-            )));
-        }
+    if let Some(d) = args.duration
+        && !(d.is_finite() && d > 0.0)
+    {
+        return Err(bad_input(format!(
+            "--duration {d} must be a positive number of seconds"
+        )));
     }
     let (mut emulator, baud): (Box<dyn Emulator>, u32) = match args.protocol {
         ProtocolArg::Firmata => {

@@ -773,7 +773,7 @@ fn control_loop(
                 });
             }
             let rate = (1.0 / plan.period_s).round().max(1.0) as u64;
-            if cycle % rate == 0 {
+            if cycle.is_multiple_of(rate) {
                 garbage_window_start = device.garbage();
             } else {
                 let count = device.garbage().saturating_sub(garbage_window_start);
@@ -905,10 +905,10 @@ pub fn run(args: RunArgs) -> Result<()> {
         ProtocolArg::Dynamixel => "dynamixel",
     };
 
-    if args.device != "mock" {
-        if let Some(w) = ftdi_latency_warning(&args.device) {
-            eprintln!("{w}");
-        }
+    if args.device != "mock"
+        && let Some(w) = ftdi_latency_warning(&args.device)
+    {
+        eprintln!("{w}");
     }
     let mut device = open_device(&args, &cal, Duration::from_nanos(plan.period_ns))?;
 

@@ -1,6 +1,8 @@
 //! The two oscillators of one leg: a hip CPG and a knee CPG sharing one pulse timing.
 
-use crate::neuron::{NeuronState, RowatSelverston};
+use lanes::Lane;
+
+use crate::neuron::{NeuronLanes, NeuronState, RowatSelverston};
 use crate::pulse::PulseTrain;
 
 /// A pair of values, one for the hip (joint 2) and one for the knee (joint 3).
@@ -100,5 +102,124 @@ impl LegCpg {
     /// The pulse trains.
     pub fn pulses(&self) -> &HipKnee<PulseTrain> {
         &self.pulses
+    }
+}
+
+/// [`LegCpg`]s stepped together, one per lane of `L`, sharing one pulse timing (the
+/// simulator's settings) with per-lane amplitudes.
+///
+/// Stepping it gives lane by lane the same bits as stepping each [`LegCpg`] alone.
+///
+/// ```
+/// use cpg::{HipKnee, LegCpg, LegCpgLanes, PulseTrain, RowatSelverston};
+/// use lanes::{Lane, Lanes};
+/// let timing = PulseTrain::from_seconds(0.0, 1.0, 0.1, 1e-3)?;
+/// let leg = |a: f64, tau_m: f64| -> Result<LegCpg, cpg::ParamError> {
+///     let cell = RowatSelverston::new(0.5, 1.0, tau_m, 2.0, 5.0)?;
+///     let pulse = timing.with_amplitude(a);
+///     Ok(LegCpg::new(HipKnee { hip: cell, knee: cell }, HipKnee { hip: pulse, knee: pulse }, 1e-3))
+/// };
+/// let mut one = [leg(0.4, 0.1)?, leg(0.9, 0.05)?];
+/// let mut both = LegCpgLanes::<Lanes<2>>::new((), &one).expect("one timing and dt");
+/// for _ in 0..500 {
+///     both.step();
+///     one.iter_mut().for_each(LegCpg::step);
+/// }
+/// assert_eq!(both.output().knee.0, [one[0].output().knee, one[1].output().knee]);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+#[derive(Debug, Clone, Copy)]
+pub struct LegCpgLanes<L> {
+    neurons: HipKnee<NeuronLanes<L>>,
+    amplitude: HipKnee<L>,
+    zero: L,
+    timing: PulseTrain,
+    v: HipKnee<L>,
+    q: HipKnee<L>,
+    dt: f64,
+    steps: u64,
+}
+
+impl<L: Lane> LegCpgLanes<L> {
+    /// Lane `i` is `cpgs[i]`, in its current state; lanes past the end of `cpgs` repeat its
+    /// last one. `None` if `cpgs` is empty, or unless all of them share one `dt`, one step
+    /// count and one pulse timing (period and width, both joints); the amplitudes may differ.
+    pub fn new(token: L::Token, cpgs: &[LegCpg]) -> Option<Self> {
+        let first = cpgs.first()?;
+        let timing = first.pulses.hip;
+        let same_timing = |p: &PulseTrain| {
+            p.period_steps() == timing.period_steps() && p.width_steps() == timing.width_steps()
+        };
+        let shared = cpgs.iter().all(|c| {
+            c.dt.to_bits() == first.dt.to_bits()
+                && c.steps == first.steps
+                && same_timing(&c.pulses.hip)
+                && same_timing(&c.pulses.knee)
+        });
+        if !shared {
+            return None;
+        }
+        let last = cpgs.len() - 1;
+        let lanes = |f: &dyn Fn(&LegCpg) -> f64| L::from_fn(token, |i| f(&cpgs[i.min(last)]));
+        let zero = lanes(&|_| 0.0);
+        Some(Self {
+            neurons: HipKnee {
+                hip: NeuronLanes::from_fn(token, |i| cpgs[i.min(last)].neurons.hip),
+                knee: NeuronLanes::from_fn(token, |i| cpgs[i.min(last)].neurons.knee),
+            },
+            amplitude: HipKnee {
+                hip: lanes(&|c| c.pulses.hip.amplitude()),
+                knee: lanes(&|c| c.pulses.knee.amplitude()),
+            },
+            zero,
+            timing,
+            v: HipKnee {
+                hip: lanes(&|c| c.state.hip.v),
+                knee: lanes(&|c| c.state.knee.v),
+            },
+            q: HipKnee {
+                hip: lanes(&|c| c.state.hip.q),
+                knee: lanes(&|c| c.state.knee.q),
+            },
+            dt: first.dt,
+            steps: first.steps,
+        })
+    }
+
+    /// Advances every lane by one RK4 step, each with its pulse level at the step's start.
+    #[inline(always)]
+    pub fn step(&mut self) {
+        let high = self.timing.is_high(self.steps);
+        let level = |a: L| if high { a } else { self.zero };
+        let (v, q) =
+            self.neurons
+                .hip
+                .step(self.v.hip, self.q.hip, level(self.amplitude.hip), self.dt);
+        (self.v.hip, self.q.hip) = (v, q);
+        let (v, q) = self.neurons.knee.step(
+            self.v.knee,
+            self.q.knee,
+            level(self.amplitude.knee),
+            self.dt,
+        );
+        (self.v.knee, self.q.knee) = (v, q);
+        self.steps += 1;
+    }
+
+    /// The commanded angles `V` (rad) per lane.
+    #[inline(always)]
+    pub fn output(&self) -> HipKnee<L> {
+        self.v
+    }
+
+    /// The slow currents `q` per lane.
+    #[inline(always)]
+    pub fn slow_current(&self) -> HipKnee<L> {
+        self.q
+    }
+
+    /// Steps taken since rest.
+    pub fn steps(&self) -> u64 {
+        self.steps
     }
 }

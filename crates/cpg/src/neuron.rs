@@ -8,8 +8,9 @@
 //!
 //! `V` is the fast (membrane) variable and the cell's output; `q` the slow current.
 
+use lanes::Lane;
+
 use crate::error::{NeuronParam, ParamError};
-use crate::rk4::rk4_step;
 
 /// The state of one neuron: membrane potential `v` (the output, used as a joint angle in
 /// radians) and slow current `q`.
@@ -125,30 +126,114 @@ impl RowatSelverston {
     /// The fast current `F(V, sigma_f) = V - A_f tanh(sigma_f V / A_f)`.
     #[inline]
     pub fn fast_current(&self, v: f64) -> f64 {
-        v - self.a_f * libm::tanh(self.sigma_f * v * self.inv_a_f)
+        self.lanes().fast_current(v)
     }
 
     /// The right-hand side `[dV/dt, dq/dt]` at `[V, q]` under the injected current `i_inj`.
     #[inline]
     pub fn derivative(&self, x: &[f64; 2], i_inj: f64) -> [f64; 2] {
-        let [v, q] = *x;
-        [
-            (-self.fast_current(v) - q + i_inj) * self.inv_tau_m,
-            (-q + self.sigma_s * v) * self.inv_tau_s,
-        ]
+        let (dv, dq) = self.lanes().derivative(x[0], x[1], i_inj);
+        [dv, dq]
     }
 
     /// Advances `state` by one classic RK4 step of `dt` seconds, with `i_inj` held constant
-    /// over the step.
+    /// over the step. This is [`NeuronLanes::step`] at one lane (`f64`), so it gives the
+    /// same bits as a batched rollout.
     #[inline]
     pub fn step(&self, state: NeuronState, i_inj: f64, dt: f64) -> NeuronState {
-        let [v, q] = rk4_step(
-            |_, x| self.derivative(x, i_inj),
-            0.0,
-            &[state.v, state.q],
-            dt,
-        );
+        let (v, q) = self.lanes().step(state.v, state.q, i_inj, dt);
         NeuronState { v, q }
+    }
+
+    /// This neuron as one lane.
+    #[inline]
+    fn lanes(&self) -> NeuronLanes<f64> {
+        NeuronLanes::from_neurons((), &[*self])
+    }
+}
+
+/// Rowat-Selverston neurons stepped together, one per lane of `L` (structure of arrays).
+///
+/// Its [`step`](Self::step) is the only implementation of the neuron's RK4 step:
+/// [`RowatSelverston::step`] calls it with `L = f64`, so a batch and a single neuron agree to
+/// the bit.
+///
+/// ```
+/// use cpg::{NeuronLanes, NeuronState, RowatSelverston};
+/// use lanes::{Lane, Lanes};
+/// let a = RowatSelverston::new(0.5, 1.0, 0.1, 2.0, 5.0)?;
+/// let b = RowatSelverston::new(1.5, 0.4, 0.05, 1.0, 2.0)?;
+/// let batch = NeuronLanes::<Lanes<2>>::from_neurons((), &[a, b]);
+/// let zero = Lanes([0.0; 2]);
+/// let (v, q) = batch.step(zero, zero, Lanes([1.0, 0.7]), 1e-3);
+/// let one = b.step(NeuronState::default(), 0.7, 1e-3);
+/// assert_eq!((v.lane(1), q.lane(1)), (one.v, one.q));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+#[derive(Debug, Clone, Copy)]
+pub struct NeuronLanes<L> {
+    a_f: L,
+    inv_a_f: L,
+    sigma_f: L,
+    sigma_s: L,
+    inv_tau_m: L,
+    inv_tau_s: L,
+}
+
+impl<L: Lane> NeuronLanes<L> {
+    /// Lane `i` is `cells[i]`; lanes past the end of `cells` repeat its last cell.
+    ///
+    /// # Panics
+    /// If `cells` is empty.
+    #[inline]
+    pub fn from_neurons(token: L::Token, cells: &[RowatSelverston]) -> Self {
+        let last = cells.len() - 1;
+        Self::from_fn(token, |i| cells[i.min(last)])
+    }
+
+    /// Lane `i` is `cell(i)`.
+    #[inline]
+    pub fn from_fn(token: L::Token, cell: impl Fn(usize) -> RowatSelverston) -> Self {
+        let field = |f: fn(&RowatSelverston) -> f64| L::from_fn(token, |i| f(&cell(i)));
+        Self {
+            a_f: field(|c| c.a_f),
+            inv_a_f: field(|c| c.inv_a_f),
+            sigma_f: field(|c| c.sigma_f),
+            sigma_s: field(|c| c.sigma_s),
+            inv_tau_m: field(|c| c.inv_tau_m),
+            inv_tau_s: field(|c| c.inv_tau_s),
+        }
+    }
+
+    /// `F(V, sigma_f) = V - A_f tanh(sigma_f V / A_f)` per lane.
+    #[inline(always)]
+    pub fn fast_current(&self, v: L) -> L {
+        v - self.a_f * lanes::tanh(self.sigma_f * v * self.inv_a_f)
+    }
+
+    /// `(dV/dt, dq/dt)` per lane.
+    #[inline(always)]
+    pub fn derivative(&self, v: L, q: L, i_inj: L) -> (L, L) {
+        (
+            (-self.fast_current(v) - q + i_inj) * self.inv_tau_m,
+            (-q + self.sigma_s * v) * self.inv_tau_s,
+        )
+    }
+
+    /// One classic RK4 step of `dt` per lane, `i_inj` held over the step; the arithmetic is
+    /// [`rk4_step`](crate::rk4_step)'s, in the same order.
+    #[inline(always)]
+    pub fn step(&self, v: L, q: L, i_inj: L, dt: f64) -> (L, L) {
+        let half = 0.5 * dt;
+        let (k1v, k1q) = self.derivative(v, q, i_inj);
+        let (k2v, k2q) = self.derivative(v + k1v * half, q + k1q * half, i_inj);
+        let (k3v, k3q) = self.derivative(v + k2v * half, q + k2q * half, i_inj);
+        let (k4v, k4q) = self.derivative(v + k3v * dt, q + k3q * dt, i_inj);
+        let sixth = dt / 6.0;
+        (
+            v + (k1v + k2v * 2.0 + k3v * 2.0 + k4v) * sixth,
+            q + (k1q + k2q * 2.0 + k3q * 2.0 + k4q) * sixth,
+        )
     }
 }
 

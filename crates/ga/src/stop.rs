@@ -103,10 +103,10 @@ impl StopCriteria {
     /// The first criterion met, in the order target, generations,
     /// evaluations, stagnation, wall time.
     pub(crate) fn check(&self, p: &Progress) -> Option<StopReason> {
-        if let (Some(target), Some(best)) = (self.target_cost, p.best_feasible_cost) {
-            if best <= target {
-                return Some(StopReason::TargetReached);
-            }
+        if let (Some(target), Some(best)) = (self.target_cost, p.best_feasible_cost)
+            && best <= target
+        {
+            return Some(StopReason::TargetReached);
         }
         if self.max_generations.is_some_and(|g| p.generation >= g) {
             return Some(StopReason::Generations);

@@ -1,6 +1,7 @@
 //! The costs J1 and J2 and the constraint violation, accumulated over samples `k = 1..N`.
 
 use kinematics::LegPose;
+use lanes::Lane;
 
 /// The costs of one rollout.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -27,13 +28,12 @@ impl Costs {
 }
 
 /// Running sums for [`Costs`], fed one pose per sample `k = 1..N` in order.
+///
+/// It is [`CostLanes`] at one lane (`f64`), so scalar and batched rollouts sum the same
+/// bits.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CostAccumulator {
-    x_b0: f64,
-    x_b: f64,
-    sum_x_b: f64,
-    energy: f64,
-    violation: f64,
+    sums: CostLanes<f64>,
     energy_weight: f64,
 }
 
@@ -41,11 +41,7 @@ impl CostAccumulator {
     /// Empty sums, with the body's start `x_b0` and the J2 weight `w_E`.
     pub fn new(x_b0: f64, energy_weight: f64) -> Self {
         Self {
-            x_b0,
-            x_b: x_b0,
-            sum_x_b: 0.0,
-            energy: 0.0,
-            violation: 0.0,
+            sums: CostLanes::new(x_b0),
             energy_weight,
         }
     }
@@ -53,27 +49,63 @@ impl CostAccumulator {
     /// Adds one sample's pose.
     #[inline]
     pub fn add(&mut self, pose: &LegPose) {
-        let (hip, knee) = (pose.angles.hip, pose.angles.knee);
-        self.x_b = pose.x_b;
-        self.sum_x_b += pose.x_b;
-        self.energy += hip * hip + knee * knee;
-        self.violation += positive_part(-hip) + positive_part(-knee);
+        self.sums.add(pose.angles.hip, pose.angles.knee, pose.x_b);
     }
 
     /// The costs so far.
     pub fn costs(&self) -> Costs {
+        self.sums.costs(0, self.energy_weight)
+    }
+}
+
+/// The running sums of rollouts, one per lane of `L`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CostLanes<L> {
+    x_b0: L,
+    x_b: L,
+    sum_x_b: L,
+    energy: L,
+    violation: L,
+}
+
+impl<L: Lane> CostLanes<L> {
+    /// Empty sums, with the bodies' starts `x_b0`.
+    pub fn new(x_b0: L) -> Self {
+        let zero = x_b0.splat(0.0);
+        Self {
+            x_b0,
+            x_b: x_b0,
+            sum_x_b: zero,
+            energy: zero,
+            violation: zero,
+        }
+    }
+
+    /// Adds one sample's actual angles and body positions.
+    #[inline(always)]
+    pub fn add(&mut self, hip: L, knee: L, x_b: L) {
+        self.x_b = x_b;
+        self.sum_x_b = self.sum_x_b + x_b;
+        self.energy = self.energy + (hip * hip + knee * knee);
+        self.violation = self.violation + (positive_part(-hip) + positive_part(-knee));
+    }
+
+    /// The costs of lane `i` so far, with the J2 weight `w_E`.
+    pub fn costs(&self, i: usize, energy_weight: f64) -> Costs {
+        let sum_x_b = self.sum_x_b.lane(i);
         Costs {
-            j1: -self.sum_x_b,
-            j2: -self.sum_x_b + self.energy_weight * self.energy,
-            energy: self.energy,
-            violation: self.violation,
-            distance: self.x_b - self.x_b0,
+            j1: -sum_x_b,
+            j2: -sum_x_b + energy_weight * self.energy.lane(i),
+            energy: self.energy.lane(i),
+            violation: self.violation.lane(i),
+            distance: self.x_b.lane(i) - self.x_b0.lane(i),
         }
     }
 }
 
 /// `max(0, x)`, NaN-propagating (a NaN angle must not read as feasible).
-#[inline]
-fn positive_part(x: f64) -> f64 {
-    if x > 0.0 || x.is_nan() { x } else { 0.0 }
+#[inline(always)]
+fn positive_part<L: Lane>(x: L) -> L {
+    let zero = x.splat(0.0);
+    L::select(x.gt(zero) | !x.eq(x), x, zero)
 }

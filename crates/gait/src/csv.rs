@@ -81,10 +81,10 @@ impl<W: Write> CsvSink<W> {
 
 impl<W: Write> SampleSink for CsvSink<W> {
     fn push(&mut self, sample: &Sample) {
-        if self.error.is_none() {
-            if let Err(e) = write_row(&mut self.out, sample) {
-                self.error = Some(e);
-            }
+        if self.error.is_none()
+            && let Err(e) = write_row(&mut self.out, sample)
+        {
+            self.error = Some(e);
         }
     }
 }

@@ -4,6 +4,7 @@
 #[cfg(feature = "std")]
 extern crate std;
 
+mod batch;
 mod costs;
 mod error;
 mod genome;
@@ -22,7 +23,8 @@ mod problem;
 #[cfg(feature = "std")]
 mod trace;
 
-pub use costs::{CostAccumulator, Costs};
+pub use batch::{Isa, Kernel, KernelError};
+pub use costs::{CostAccumulator, CostLanes, Costs};
 pub use error::GaitError;
 pub use genome::{GENE_NAMES, Genome, Joint, JointGenes};
 pub use metrics::{GaitMetrics, MetricsSink};

@@ -124,8 +124,17 @@ impl Simulator {
     /// # Errors
     /// Invalid genes, or [`GaitError::Diverged`] if the state stops being finite (the sink has
     /// then received the samples up to the one before).
-    pub fn rollout<S: SampleSink>(&self, genome: &Genome, mut sink: S) -> Result<Costs, GaitError> {
-        let mut walker = self.walker(genome)?;
+    pub fn rollout<S: SampleSink>(&self, genome: &Genome, sink: S) -> Result<Costs, GaitError> {
+        self.rollout_cpg(self.cpg(genome)?, sink)
+    }
+
+    /// [`Simulator::score`] from the genome's CPG pair.
+    pub(crate) fn score_cpg(&self, cpg: LegCpg) -> Result<Costs, GaitError> {
+        self.rollout_cpg(cpg, ())
+    }
+
+    fn rollout_cpg<S: SampleSink>(&self, cpg: LegCpg, mut sink: S) -> Result<Costs, GaitError> {
+        let mut walker = Walker::new(cpg, Leg::new(self.settings.leg));
         if S::KEEPS_SAMPLES {
             sink.push(&walker.sample());
         }

@@ -1,5 +1,7 @@
 //! Integration tests of the gait simulator (one test binary; see each module).
 
+/// Batched rollouts give the scalar rollout's bits, at every lane count.
+mod batch;
 /// Costs against the trace, determinism and a pinned reference rollout.
 mod costs;
 /// The CSV trace: header, row count, floats that parse back to the same bits.

@@ -6,6 +6,8 @@
 //! in stance the knee follows its command, the body slides so the foot stays pinned, and the
 //! hip angle is solved from the geometry.
 
+use lanes::Lane;
+
 use crate::geometry::{JointAngles, LegGeometry};
 
 /// A stance phase: the foot pinned on the ground at `foot_x`, on the `side` of the hip it
@@ -100,48 +102,127 @@ impl Leg {
     /// sign of the commanded foot's x-offset (`+1` when zero). Stance sets `θ3 = θ3_cmd`,
     /// `x_b = x_c − s sqrt(d² − h²)` and `θ2 = atan2(x_c − x_b, h) + atan2(L2 sin θ3, L1 + L2
     /// cos θ3)`. Lift-off leaves the body where it is.
+    ///
+    /// This is [`LegLanes::step`] at one lane (`f64`), so it gives the same bits as a batched
+    /// rollout.
     #[inline]
     pub fn step(&mut self, cmd: JointAngles) -> LegPose {
-        let g = &self.geometry;
-        let h = g.hip_height;
-        let reaches_ground = g.reach(cmd) >= h; // false for NaN: flight
-        if !reaches_ground {
-            // Flight (and lift-off): the body stays, the joints follow their commands.
-            self.contact = Contact::Flight;
-            return LegPose {
-                angles: cmd,
-                x_b: self.x_b,
-                stance: false,
-            };
-        }
-        let knee = cmd.knee;
-        let span = g.ground_span(knee);
-        let stance = match self.contact {
-            Contact::Stance(stance) => stance,
-            Contact::Flight => {
-                // Touchdown: pin the foot where the commanded knee puts it on the ground.
-                let side = if g.foot_offset(cmd).x < 0.0 {
-                    -1.0
-                } else {
-                    1.0
-                };
-                Stance {
-                    foot_x: self.x_b + side * span,
-                    side,
-                }
-            }
+        let (stance, foot_x, side) = match self.contact {
+            Contact::Stance(s) => (true, s.foot_x, s.side),
+            Contact::Flight => (false, 0.0, 1.0),
         };
-        self.contact = Contact::Stance(stance);
-        self.x_b = stance.foot_x - stance.side * span;
-        let phi = libm::atan2(stance.foot_x - self.x_b, h);
-        let alpha = libm::atan2(g.l2 * libm::sin(knee), g.l1 + g.l2 * libm::cos(knee));
+        let mut one = LegLanes {
+            geometry: self.geometry,
+            x_b: self.x_b,
+            foot_x,
+            side,
+            stance,
+        };
+        let pose = one.step(cmd.hip, cmd.knee);
+        self.x_b = one.x_b;
+        self.contact = if one.stance {
+            Contact::Stance(Stance {
+                foot_x: one.foot_x,
+                side: one.side,
+            })
+        } else {
+            Contact::Flight
+        };
         LegPose {
             angles: JointAngles {
-                hip: phi + alpha,
-                knee,
+                hip: pose.hip,
+                knee: pose.knee,
             },
+            x_b: pose.x_b,
+            stance: pose.stance,
+        }
+    }
+}
+
+/// The actual poses of legs after a step, one per lane of `L`.
+#[derive(Debug, Clone, Copy)]
+pub struct PoseLanes<L: Lane> {
+    /// Actual `theta2` (rad).
+    pub hip: L,
+    /// Actual `theta3` (rad).
+    pub knee: L,
+    /// Body position (m).
+    pub x_b: L,
+    /// Whether the foot is on the ground.
+    pub stance: L::Mask,
+}
+
+/// Legs of one geometry, one per lane of `L`, stepped together by a branch-free version of
+/// the hybrid rule: every lane computes the flight, touchdown and stance formulas and a mask
+/// picks its mode.
+///
+/// It is the only implementation of the rule: [`Leg::step`] calls it with `L = f64`.
+///
+/// ```
+/// use kinematics::{JointAngles, Leg, LegGeometry, LegLanes};
+/// use lanes::{Lane, Lanes};
+/// let geometry = LegGeometry::default();
+/// let mut legs = LegLanes::<Lanes<2>>::new((), geometry);
+/// let mut one = Leg::new(geometry);
+/// for (hip, knee) in [(0.3, 0.2), (0.3, 0.5), (0.1, 0.9)] {
+///     let both = legs.step(Lanes([hip, 0.0]), Lanes([knee, 0.0]));
+///     let pose = one.step(JointAngles { hip, knee });
+///     assert_eq!((both.x_b.lane(0), both.hip.lane(0)), (pose.x_b, pose.angles.hip));
+/// }
+/// ```
+#[derive(Debug, Clone, Copy)]
+pub struct LegLanes<L: Lane> {
+    geometry: LegGeometry,
+    x_b: L,
+    foot_x: L,
+    side: L,
+    stance: L::Mask,
+}
+
+impl<L: Lane> LegLanes<L> {
+    /// Legs in flight with their bodies at `x_b = 0`.
+    pub fn new(token: L::Token, geometry: LegGeometry) -> Self {
+        let zero = L::from_fn(token, |_| 0.0);
+        Self {
+            geometry,
+            x_b: zero,
+            foot_x: zero,
+            side: zero.splat(1.0),
+            stance: zero.lt(zero),
+        }
+    }
+
+    /// The body positions (m).
+    pub fn x_b(&self) -> L {
+        self.x_b
+    }
+
+    /// Applies the hybrid rule of [`Leg::step`] to each lane's commanded angles.
+    #[inline(always)]
+    pub fn step(&mut self, hip: L, knee: L) -> PoseLanes<L> {
+        let g = &self.geometry;
+        let h = hip.splat(g.hip_height);
+        let zero = hip.splat(0.0);
+        let (sin_hip, cos_hip) = lanes::sin_cos(hip);
+        let (sin_knee, cos_knee) = lanes::sin_cos(knee);
+        let (ahead, below) = g.foot_offset_lanes((sin_hip, cos_hip), (sin_knee, cos_knee));
+        let ground = (-below).ge(h); // reach >= h; false for NaN: flight
+        let span = g.ground_span_lanes(cos_knee);
+        // Touchdown pins the foot on the side the commanded foot is on.
+        let touchdown = ground & !self.stance;
+        let side = L::select(ahead.lt(zero), hip.splat(-1.0), hip.splat(1.0));
+        self.foot_x = L::select(touchdown, self.x_b + side * span, self.foot_x);
+        self.side = L::select(touchdown, side, self.side);
+        // Stance: the body slides to keep the foot pinned; flight and lift-off keep it.
+        self.x_b = L::select(ground, self.foot_x - self.side * span, self.x_b);
+        self.stance = ground;
+        let phi = lanes::atan2(self.foot_x - self.x_b, h);
+        let alpha = lanes::atan2(sin_knee * g.l2, cos_knee * g.l2 + g.l1);
+        PoseLanes {
+            hip: L::select(ground, phi + alpha, hip),
+            knee,
             x_b: self.x_b,
-            stance: true,
+            stance: ground,
         }
     }
 }

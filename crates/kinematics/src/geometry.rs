@@ -1,5 +1,7 @@
 //! Leg geometry and forward kinematics.
 
+use lanes::Lane;
+
 /// The joint angles of the leg (rad): `hip` is `theta2`, the thigh's angle from the downward
 /// vertical, positive toward +x; `knee` is `theta3`, the knee flexion (0 = straight,
 /// positive bends the shank backward).
@@ -78,11 +80,22 @@ impl LegGeometry {
     /// −L1 cos θ2 − L2 cos(θ2 − θ3))`.
     #[inline]
     pub fn foot_offset(&self, angles: JointAngles) -> Point {
-        let shank = angles.hip - angles.knee;
-        Point {
-            x: self.l1 * libm::sin(angles.hip) + self.l2 * libm::sin(shank),
-            y: -(self.l1 * libm::cos(angles.hip) + self.l2 * libm::cos(shank)),
-        }
+        let (x, y) =
+            self.foot_offset_lanes(lanes::sin_cos(angles.hip), lanes::sin_cos(angles.knee));
+        Point { x, y }
+    }
+
+    /// [`foot_offset`](Self::foot_offset) per lane, from `(sin θ2, cos θ2)` and
+    /// `(sin θ3, cos θ3)`; the shank's angle `θ2 − θ3` by the angle-difference identities.
+    #[inline(always)]
+    pub fn foot_offset_lanes<L: Lane>(&self, hip: (L, L), knee: (L, L)) -> (L, L) {
+        let ((sin_hip, cos_hip), (sin_knee, cos_knee)) = (hip, knee);
+        let sin_shank = sin_hip * cos_knee - cos_hip * sin_knee;
+        let cos_shank = cos_hip * cos_knee + sin_hip * sin_knee;
+        (
+            sin_hip * self.l1 + sin_shank * self.l2,
+            -(cos_hip * self.l1 + cos_shank * self.l2),
+        )
     }
 
     /// The foot's position with the hip at `(x_b, h)`.
@@ -105,30 +118,46 @@ impl LegGeometry {
     /// The knee position with the hip at `(x_b, h)`.
     #[inline]
     pub fn knee(&self, x_b: f64, angles: JointAngles) -> Point {
+        let (sin_hip, cos_hip) = lanes::sin_cos(angles.hip);
         Point {
-            x: x_b + self.l1 * libm::sin(angles.hip),
-            y: self.hip_height - self.l1 * libm::cos(angles.hip),
+            x: x_b + self.l1 * sin_hip,
+            y: self.hip_height - self.l1 * cos_hip,
         }
     }
 
     /// How far down the leg reaches below the hip: `L1 cos θ2 + L2 cos(θ2 − θ3)`.
     #[inline]
     pub fn reach(&self, angles: JointAngles) -> f64 {
-        self.l1 * libm::cos(angles.hip) + self.l2 * libm::cos(angles.hip - angles.knee)
+        -self.foot_offset(angles).y
     }
 
     /// The squared hip-to-foot distance, which depends on the knee only:
     /// `d² = L1² + L2² + 2 L1 L2 cos θ3`.
     #[inline]
     pub fn hip_to_foot_squared(&self, knee: f64) -> f64 {
-        self.l1 * self.l1 + self.l2 * self.l2 + 2.0 * self.l1 * self.l2 * libm::cos(knee)
+        self.hip_to_foot_squared_lanes(lanes::sin_cos(knee).1)
+    }
+
+    /// [`hip_to_foot_squared`](Self::hip_to_foot_squared) per lane, from `cos θ3`.
+    #[inline(always)]
+    pub fn hip_to_foot_squared_lanes<L: Lane>(&self, cos_knee: L) -> L {
+        cos_knee * (2.0 * self.l1 * self.l2) + (self.l1 * self.l1 + self.l2 * self.l2)
     }
 
     /// The horizontal hip-to-foot distance with the foot on the ground:
     /// `sqrt(max(0, d² − h²))` (clamped against rounding).
     #[inline]
     pub fn ground_span(&self, knee: f64) -> f64 {
+        self.ground_span_lanes(lanes::sin_cos(knee).1)
+    }
+
+    /// [`ground_span`](Self::ground_span) per lane, from `cos θ3`.
+    #[inline(always)]
+    pub fn ground_span_lanes<L: Lane>(&self, cos_knee: L) -> L {
         let h = self.hip_height;
-        libm::sqrt(libm::fmax(self.hip_to_foot_squared(knee) - h * h, 0.0))
+        let gap = self.hip_to_foot_squared_lanes(cos_knee) - h * h;
+        // Clamped at 0 against rounding; a NaN stays NaN.
+        let zero = gap.splat(0.0);
+        lanes::sqrt(L::select(gap.lt(zero), zero, gap))
     }
 }

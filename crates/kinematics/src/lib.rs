@@ -7,5 +7,5 @@ extern crate std;
 mod contact;
 mod geometry;
 
-pub use contact::{Contact, Leg, LegPose, Stance};
+pub use contact::{Contact, Leg, LegLanes, LegPose, PoseLanes, Stance};
 pub use geometry::{GeometryError, JointAngles, LegGeometry, Point};

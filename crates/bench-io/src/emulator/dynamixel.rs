@@ -233,10 +233,10 @@ impl Bus {
             return ERR_ACCESS;
         }
         let role = device.role;
-        if let Some(device) = self.devices.get_mut(index) {
-            if let Some(dst) = device.table.get_mut(start..end) {
-                dst.copy_from_slice(data);
-            }
+        if let Some(device) = self.devices.get_mut(index)
+            && let Some(dst) = device.table.get_mut(start..end)
+        {
+            dst.copy_from_slice(data);
         }
         if let Role::Servo(joint) = role {
             self.apply(index, joint);

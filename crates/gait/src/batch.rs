@@ -1,0 +1,377 @@
+//! The batched rollout: genomes stepped together in SIMD lanes for cost-only scoring.
+//!
+//! [`Simulator::score_batch`] cuts a slice of genomes into batches of [`Kernel::lanes`],
+//! steps each batch as one [`LegCpgLanes`] and one [`LegLanes`], and returns per genome the
+//! same bits [`Simulator::score`] does: both run the same generic code, and its lane math
+//! (`lanes`) uses only operations IEEE 754 rounds identically in scalar and vector registers.
+//! The instruction set is chosen at run time ([`Kernel::detect`]); a kernel for AVX2 or
+//! AVX-512 holds the `lanes` token that proves the machine has it.
+
+use core::fmt;
+use core::str::FromStr;
+
+use cpg::{LegCpg, LegCpgLanes};
+use kinematics::LegLanes;
+use lanes::{Lane, LaneMask, Lanes};
+
+use crate::costs::{CostLanes, Costs};
+use crate::error::GaitError;
+use crate::genome::Genome;
+use crate::rollout::Simulator;
+
+/// The instruction set a batched kernel is compiled for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Isa {
+    /// The target's baseline (SSE2 on x86_64, NEON on aarch64): runs everywhere.
+    Portable,
+    /// x86_64 AVX2: four f64 lanes per instruction.
+    Avx2,
+    /// x86_64 AVX-512F: eight f64 lanes per instruction.
+    Avx512,
+}
+
+impl Isa {
+    /// Its name in kernel names (`portable`, `avx2`, `avx512`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Portable => "portable",
+            Self::Avx2 => "avx2",
+            Self::Avx512 => "avx512",
+        }
+    }
+
+    /// The lane counts compiled in for it.
+    pub fn lane_counts(self) -> &'static [usize] {
+        match self {
+            Self::Portable => &[1, 2, 4, 8, 16],
+            Self::Avx2 => &[4, 8, 16],
+            Self::Avx512 => &[8, 16, 32],
+        }
+    }
+
+    /// Whether this machine can run it (detected at run time with `std`, else from the
+    /// compile-time target features).
+    pub fn is_available(self) -> bool {
+        Backend::of(self).is_some()
+    }
+}
+
+/// An instruction set with the proof that this machine has it.
+#[derive(Debug, Clone, Copy)]
+enum Backend {
+    Portable,
+    #[cfg(target_arch = "x86_64")]
+    Avx2(lanes::Avx2Token),
+    #[cfg(target_arch = "x86_64")]
+    Avx512(lanes::Avx512Token),
+}
+
+impl Backend {
+    fn of(isa: Isa) -> Option<Self> {
+        match isa {
+            Isa::Portable => Some(Self::Portable),
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 => lanes::Avx2Token::detect().map(Self::Avx2),
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 => lanes::Avx512Token::detect().map(Self::Avx512),
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => None,
+        }
+    }
+
+    fn isa(self) -> Isa {
+        match self {
+            Self::Portable => Isa::Portable,
+            #[cfg(target_arch = "x86_64")]
+            Self::Avx2(_) => Isa::Avx2,
+            #[cfg(target_arch = "x86_64")]
+            Self::Avx512(_) => Isa::Avx512,
+        }
+    }
+}
+
+/// A batched kernel: how many genomes a batch steps together, and on which instruction set.
+///
+/// Only kernels this machine can run can be built.
+///
+/// ```
+/// use gait::{Genome, Kernel, Settings, Simulator};
+/// let sim = Simulator::new(Settings::default())?;
+/// let kernel = Kernel::detect();
+/// let genomes = [Genome::EXAMPLE; 3];
+/// let mut out = [Ok(Default::default()); 3];
+/// sim.score_batch(kernel, &genomes, &mut out);
+/// assert_eq!(out[2]?, sim.score(&Genome::EXAMPLE)?); // the same bits as the scalar path
+/// assert_eq!("portable-x4".parse::<Kernel>()?.lanes(), 4);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+#[derive(Debug, Clone, Copy)]
+pub struct Kernel {
+    lanes: usize,
+    backend: Backend,
+}
+
+impl PartialEq for Kernel {
+    fn eq(&self, other: &Self) -> bool {
+        (self.lanes, self.isa()) == (other.lanes, other.isa())
+    }
+}
+
+impl Eq for Kernel {}
+
+/// A kernel that cannot be built here.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum KernelError {
+    /// Not one of the lane counts compiled in for the instruction set.
+    #[error("{isa} has no {lanes}-lane kernel; use one of {counts:?}")]
+    Lanes {
+        /// The instruction set's name.
+        isa: &'static str,
+        /// The lane count asked for.
+        lanes: usize,
+        /// The lane counts it has.
+        counts: &'static [usize],
+    },
+    /// The machine lacks the instruction set.
+    #[error("this machine has no {0} instructions; use `portable-x4` or `auto`")]
+    Unavailable(&'static str),
+    /// The name does not parse.
+    #[error(
+        "unknown kernel name; give `auto`, `scalar` where a scalar path is offered, or \
+         ISA-xLANES: portable-x1|2|4|8|16, avx2-x4|8|16, avx512-x8|16|32"
+    )]
+    Name,
+}
+
+impl Kernel {
+    /// The kernel stepping `lanes` genomes together on `isa`.
+    ///
+    /// # Errors
+    /// A lane count not in [`Isa::lane_counts`], or an instruction set this machine lacks.
+    pub fn new(lanes: usize, isa: Isa) -> Result<Self, KernelError> {
+        if !isa.lane_counts().contains(&lanes) {
+            return Err(KernelError::Lanes {
+                isa: isa.name(),
+                lanes,
+                counts: isa.lane_counts(),
+            });
+        }
+        let backend = Backend::of(isa).ok_or(KernelError::Unavailable(isa.name()))?;
+        Ok(Self { lanes, backend })
+    }
+
+    /// The fastest kernel for this machine (measured on the 2-core development machine,
+    /// see `docs/performance.md`).
+    pub fn detect() -> Self {
+        [(Isa::Avx512, 16), (Isa::Avx2, 8)]
+            .into_iter()
+            .find_map(|(isa, lanes)| Self::new(lanes, isa).ok())
+            .unwrap_or(Self {
+                lanes: 4,
+                backend: Backend::Portable,
+            })
+    }
+
+    /// Every kernel this machine can run.
+    pub fn all_available() -> impl Iterator<Item = Self> {
+        [Isa::Portable, Isa::Avx2, Isa::Avx512]
+            .into_iter()
+            .filter_map(Backend::of)
+            .flat_map(|backend| {
+                backend
+                    .isa()
+                    .lane_counts()
+                    .iter()
+                    .map(move |&lanes| Self { lanes, backend })
+            })
+    }
+
+    /// Genomes per batch.
+    pub fn lanes(&self) -> usize {
+        self.lanes
+    }
+
+    /// The instruction set.
+    pub fn isa(&self) -> Isa {
+        self.backend.isa()
+    }
+}
+
+impl fmt::Display for Kernel {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}-x{}", self.isa().name(), self.lanes)
+    }
+}
+
+impl FromStr for Kernel {
+    type Err = KernelError;
+
+    /// `auto` ([`Kernel::detect`]) or `ISA-xLANES`, e.g. `avx2-x8`.
+    fn from_str(s: &str) -> Result<Self, KernelError> {
+        if s == "auto" {
+            return Ok(Self::detect());
+        }
+        let (isa, lanes) = s.split_once("-x").ok_or(KernelError::Name)?;
+        let isa = [Isa::Portable, Isa::Avx2, Isa::Avx512]
+            .into_iter()
+            .find(|i| i.name() == isa)
+            .ok_or(KernelError::Name)?;
+        Self::new(lanes.parse().map_err(|_| KernelError::Name)?, isa)
+    }
+}
+
+/// The most lanes any kernel has.
+const MAX_LANES: usize = 32;
+
+impl Simulator {
+    /// The costs of each genome (`out[i]` for `genomes[i]`), stepping [`Kernel::lanes`]
+    /// genomes together. Lane for lane the same bits as [`Simulator::score`], errors
+    /// included; a short last batch is padded with copies of a valid genome.
+    ///
+    /// Allocates nothing; `out` must be as long as `genomes` (extra slots on either side are
+    /// left alone).
+    pub fn score_batch(
+        &self,
+        kernel: Kernel,
+        genomes: &[Genome],
+        out: &mut [Result<Costs, GaitError>],
+    ) {
+        for (batch, results) in genomes
+            .chunks(kernel.lanes)
+            .zip(out.chunks_mut(kernel.lanes))
+        {
+            let mut cpgs = [None; MAX_LANES];
+            for ((genome, result), cpg) in batch.iter().zip(results.iter_mut()).zip(&mut cpgs) {
+                match self.cpg(genome) {
+                    Ok(c) => *cpg = Some(c),
+                    Err(e) => *result = Err(e),
+                }
+            }
+            // Lanes without a valid genome repeat a valid one; their results are dropped.
+            let Some(fill) = cpgs.iter().flatten().next().copied() else {
+                continue;
+            };
+            let lanes = cpgs.map(|c| c.unwrap_or(fill));
+            let mut costs = [Ok(Costs::default()); MAX_LANES];
+            run(kernel, self, &lanes[..kernel.lanes], &mut costs);
+            for ((result, cpg), cost) in results.iter_mut().zip(&cpgs).zip(costs) {
+                if cpg.is_some() {
+                    *result = cost;
+                }
+            }
+        }
+    }
+}
+
+type Out = [Result<Costs, GaitError>; MAX_LANES];
+
+/// Runs [`rollout`] with the kernel's lane type, compiled for its instruction set.
+#[allow(unsafe_code)]
+fn run(kernel: Kernel, sim: &Simulator, cpgs: &[LegCpg], out: &mut Out) {
+    match (kernel.backend, kernel.lanes) {
+        (Backend::Portable, 1) => rollout::<Lanes<1>>((), sim, cpgs, out),
+        (Backend::Portable, 2) => rollout::<Lanes<2>>((), sim, cpgs, out),
+        (Backend::Portable, 4) => rollout::<Lanes<4>>((), sim, cpgs, out),
+        (Backend::Portable, 8) => rollout::<Lanes<8>>((), sim, cpgs, out),
+        (Backend::Portable, _) => rollout::<Lanes<16>>((), sim, cpgs, out),
+        // SAFETY (every arm below): the token proves this machine has the instruction set
+        // the function is compiled for.
+        #[cfg(target_arch = "x86_64")]
+        (Backend::Avx2(t), 4) => unsafe { x86::avx2::<lanes::Avx2<1>>(t, sim, cpgs, out) },
+        #[cfg(target_arch = "x86_64")]
+        (Backend::Avx2(t), 8) => unsafe { x86::avx2::<lanes::Avx2<2>>(t, sim, cpgs, out) },
+        #[cfg(target_arch = "x86_64")]
+        (Backend::Avx2(t), _) => unsafe { x86::avx2::<lanes::Avx2<4>>(t, sim, cpgs, out) },
+        #[cfg(target_arch = "x86_64")]
+        (Backend::Avx512(t), 8) => unsafe { x86::avx512::<lanes::Avx512<1>>(t, sim, cpgs, out) },
+        #[cfg(target_arch = "x86_64")]
+        (Backend::Avx512(t), 16) => unsafe { x86::avx512::<lanes::Avx512<2>>(t, sim, cpgs, out) },
+        #[cfg(target_arch = "x86_64")]
+        (Backend::Avx512(t), _) => unsafe { x86::avx512::<lanes::Avx512<4>>(t, sim, cpgs, out) },
+    }
+}
+
+/// [`rollout`] compiled with AVX2 or AVX-512F enabled, so the intrinsics inline.
+#[cfg(target_arch = "x86_64")]
+mod x86 {
+    use super::{LegCpg, Out, Simulator, rollout};
+    use lanes::{Avx2Token, Avx512Token, Lane};
+
+    #[target_feature(enable = "avx2")]
+    pub(super) fn avx2<L: Lane<Token = Avx2Token>>(
+        t: Avx2Token,
+        sim: &Simulator,
+        cpgs: &[LegCpg],
+        out: &mut Out,
+    ) {
+        rollout::<L>(t, sim, cpgs, out);
+    }
+
+    #[target_feature(enable = "avx512f")]
+    pub(super) fn avx512<L: Lane<Token = Avx512Token>>(
+        t: Avx512Token,
+        sim: &Simulator,
+        cpgs: &[LegCpg],
+        out: &mut Out,
+    ) {
+        rollout::<L>(t, sim, cpgs, out);
+    }
+}
+
+/// Steps the CPGs run ahead of the leg in [`rollout`].
+const BLOCK: usize = 32;
+
+/// [`Simulator::rollout`] without samples, for the CPG pairs of one simulator at once (lane
+/// `i` is `cpgs[i]`, its result `out[i]`).
+#[inline(always)]
+fn rollout<L: Lane>(token: L::Token, sim: &Simulator, cpgs: &[LegCpg], out: &mut Out) {
+    let Some(mut cpg) = LegCpgLanes::<L>::new(token, cpgs) else {
+        // Cannot happen (one simulator's CPGs share dt and timing); score them one by one.
+        for (slot, c) in out.iter_mut().zip(cpgs) {
+            *slot = sim.score_cpg(*c);
+        }
+        return;
+    };
+    let mut leg = LegLanes::<L>::new(token, sim.settings().leg);
+    let v = cpg.output();
+    let mut costs = CostLanes::new(leg.step(v.hip, v.knee).x_b);
+    // The first step at which each lane's state stopped being finite (0: never).
+    let mut diverged = [0_u64; MAX_LANES];
+    let lanes = L::LANES.min(cpgs.len());
+    // The CPGs run a block of steps ahead of the leg: the two are independent chains of
+    // dependent operations, and stepping them in separate loops lets the processor overlap
+    // the leg's steps with each other instead of waiting on each CPG step's latency.
+    let mut commands = [(v.hip, v.knee); BLOCK];
+    let mut left = sim.steps();
+    while left > 0 {
+        let n = left.min(BLOCK as u64) as usize;
+        for command in &mut commands[..n] {
+            cpg.step();
+            let (v, q) = (cpg.output(), cpg.slow_current());
+            let finite = (v.hip + q.hip + v.knee + q.knee).is_finite();
+            if !finite.all() {
+                for (i, at) in diverged[..lanes].iter_mut().enumerate() {
+                    if !finite.lane(i) && *at == 0 {
+                        *at = cpg.steps();
+                    }
+                }
+            }
+            *command = (v.hip, v.knee);
+        }
+        if diverged[..lanes].iter().all(|&at| at != 0) {
+            break;
+        }
+        for &(hip, knee) in &commands[..n] {
+            let pose = leg.step(hip, knee);
+            costs.add(pose.hip, pose.knee, pose.x_b);
+        }
+        left -= n as u64;
+    }
+    let weight = sim.settings().energy_weight;
+    for (i, slot) in out[..lanes].iter_mut().enumerate() {
+        *slot = match diverged[i] {
+            0 => Ok(costs.costs(i, weight)),
+            step => Err(GaitError::Diverged { step }),
+        };
+    }
+}

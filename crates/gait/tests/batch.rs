@@ -1,0 +1,107 @@
+use gait::{Genome, Isa, Kernel, SearchBox, Settings, Simulator};
+use proptest::prelude::*;
+
+fn genomes(n: usize) -> impl Strategy<Value = Vec<Genome>> {
+    proptest::collection::vec(
+        proptest::array::uniform12(0.0..=1.0f64).prop_map(|u| SearchBox::default().genome_at(&u)),
+        n,
+    )
+}
+
+/// Every costs field, as bits (NaN-safe equality).
+fn bits(c: &gait::Costs) -> [u64; 5] {
+    [c.j1, c.j2, c.energy, c.violation, c.distance].map(f64::to_bits)
+}
+
+fn assert_same(sim: &Simulator, kernel: Kernel, genomes: &[Genome]) -> Result<(), TestCaseError> {
+    let mut out = vec![Ok(gait::Costs::default()); genomes.len()];
+    sim.score_batch(kernel, genomes, &mut out);
+    for (i, (g, batched)) in genomes.iter().zip(&out).enumerate() {
+        match (sim.score(g), batched) {
+            (Ok(a), Ok(b)) => prop_assert_eq!(bits(&a), bits(b), "{} genome {}", kernel, i),
+            (a, b) => prop_assert_eq!(&a, b, "{} genome {}", kernel, i),
+        }
+    }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
+
+    /// Batched and scalar rollouts agree to the bit over random genomes of the default box,
+    /// for every lane count and instruction set this machine has (a short rollout, so every
+    /// kernel gets many genomes).
+    #[test]
+    fn every_kernel_gives_the_scalar_bits(gs in genomes(19)) {
+        let sim = Simulator::new(Settings { duration: 2.0, ..Settings::default() }).unwrap();
+        for kernel in Kernel::all_available() {
+            assert_same(&sim, kernel, &gs)?;
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 4, ..ProptestConfig::default() })]
+
+    /// The same over the full default 10 s, for the kernel `auto` picks.
+    #[test]
+    fn the_detected_kernel_gives_the_scalar_bits_over_ten_seconds(gs in genomes(16)) {
+        let sim = Simulator::new(Settings::default()).unwrap();
+        assert_same(&sim, Kernel::detect(), &gs)?;
+    }
+}
+
+#[test]
+fn invalid_and_diverging_genomes_give_the_scalar_errors_in_their_lanes() {
+    let sim = Simulator::new(Settings {
+        duration: 1.0,
+        ..Settings::default()
+    })
+    .unwrap();
+    let mut bad_tau = Genome::EXAMPLE;
+    bad_tau.knee.tau_m = -1.0;
+    let mut nan_a = Genome::EXAMPLE;
+    nan_a.hip.a = f64::NAN;
+    // RK4 at dt = 1 ms cannot follow tau_m = 1e-5 s: the state blows up within a few steps.
+    let mut diverging = Genome::EXAMPLE;
+    diverging.hip.tau_m = 1e-5;
+    let genomes = [Genome::EXAMPLE, bad_tau, diverging, nan_a, Genome::EXAMPLE];
+    assert!(matches!(
+        sim.score(&diverging),
+        Err(gait::GaitError::Diverged { .. })
+    ));
+    for kernel in Kernel::all_available() {
+        let mut out = vec![Ok(gait::Costs::default()); genomes.len()];
+        sim.score_batch(kernel, &genomes, &mut out);
+        for (g, got) in genomes.iter().zip(&out) {
+            assert_eq!(
+                format!("{:?}", sim.score(g)),
+                format!("{got:?}"),
+                "{kernel}"
+            );
+        }
+    }
+    // A batch with no valid genome leaves its slots alone.
+    let mut out = vec![Ok(gait::Costs::default()); 2];
+    sim.score_batch(Kernel::detect(), &[bad_tau, nan_a], &mut out);
+    assert!(out.iter().all(Result::is_err));
+}
+
+#[test]
+fn kernels_parse_and_refuse_what_cannot_run() {
+    let k: Kernel = "portable-x8".parse().unwrap();
+    assert_eq!((k.lanes(), k.isa()), (8, Isa::Portable));
+    assert_eq!(k.to_string(), "portable-x8");
+    assert_eq!("auto".parse::<Kernel>().unwrap(), Kernel::detect());
+    assert!("portable-x3".parse::<Kernel>().is_err());
+    assert!("sse9-x4".parse::<Kernel>().is_err());
+    assert!("avx2".parse::<Kernel>().is_err());
+    for isa in [Isa::Avx2, Isa::Avx512] {
+        assert_eq!(Kernel::new(16, isa).is_ok(), isa.is_available());
+    }
+    assert!(Kernel::new(4, Isa::Avx512).is_err());
+    assert!(Kernel::all_available().count() >= 5);
+    for k in Kernel::all_available() {
+        assert_eq!(k.to_string().parse::<Kernel>().unwrap(), k);
+    }
+}
