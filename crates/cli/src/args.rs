@@ -83,6 +83,12 @@ pub struct EvolveArgs {
     /// Continue the run saved in DIR (its checkpoint.json); `--generations` may extend it.
     #[arg(long, value_name = "DIR", conflicts_with_all = ["pop", "cost", "no_constraints", "strategy", "seed", "config", "out"])]
     pub resume: Option<PathBuf>,
+    /// How rollouts run: `auto` (the fastest batched SIMD kernel this machine has),
+    /// `scalar` (one genome at a time, the path `simulate` uses), or ISA-xLANES
+    /// (portable-x1|2|4|8|16, avx2-x4|8|16, avx512-x8|16|32). Every choice gives the same
+    /// bits, so only the speed differs.
+    #[arg(long, value_name = "KERNEL", default_value = "auto")]
+    pub kernel: String,
     /// No progress output and no summary.
     #[arg(long, short)]
     pub quiet: bool,

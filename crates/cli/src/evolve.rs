@@ -51,6 +51,8 @@ struct Job {
     command: Vec<String>,
     config: EvolveConfig,
     strategy: AnyStrategy,
+    /// The batched kernel rollouts run on (`None`: one genome at a time).
+    kernel: Option<gait::Kernel>,
     quiet: bool,
 }
 
@@ -60,6 +62,13 @@ fn resolve(args: EvolveArgs) -> Result<Job> {
         Some(0) => return Err(bad_input("--threads 0: give at least 1 thread")),
         Some(n) => n,
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    let kernel = match args.kernel.as_str() {
+        "scalar" => None,
+        name => Some(
+            name.parse::<gait::Kernel>()
+                .map_err(|e| bad_input(format!("--kernel {name}: {e}")))?,
+        ),
     };
     if let Some(dir) = args.resume {
         let path = dir.join("checkpoint.json");
@@ -83,6 +92,7 @@ fn resolve(args: EvolveArgs) -> Result<Job> {
             command,
             config,
             strategy,
+            kernel,
             quiet: args.quiet,
         });
     }
@@ -131,6 +141,7 @@ fn resolve(args: EvolveArgs) -> Result<Job> {
         command,
         config,
         strategy,
+        kernel,
         quiet: args.quiet,
     })
 }
@@ -317,12 +328,16 @@ fn write_best(job: &Job, problem: &gait::GaitProblem) -> Result<Option<GaitFile>
 pub fn run(args: EvolveArgs) -> Result<()> {
     let mut job = resolve(args)?;
     let problem = TimedProblem {
-        inner: job.config.problem().map_err(|e| bad_input(e.to_string()))?,
+        inner: job
+            .config
+            .problem()
+            .map_err(|e| bad_input(e.to_string()))?
+            .with_kernel(job.kernel),
         rollout_nanos: AtomicU64::new(0),
     };
     if !job.quiet {
         println!(
-            "cpgwalk evolve: {} on {}{}, seed {}, {} thread(s), output {}",
+            "cpgwalk evolve: {} on {}{}, seed {}, {} thread(s), kernel {}, output {}",
             job.config.strategy_name(),
             job.config.cost.name(),
             if job.config.constraints {
@@ -332,6 +347,7 @@ pub fn run(args: EvolveArgs) -> Result<()> {
             },
             job.seed,
             job.threads,
+            job.kernel.map_or("scalar".into(), |k| k.to_string()),
             job.out.display()
         );
     }
@@ -429,11 +445,13 @@ fn summary(
         );
     }
     println!(
-        "speed: {evaluations} evaluations in {wall:.2} s ({:.0} evaluations/s, {} thread(s)); \
-         rollouts {:.1} % of the threads' time",
+        "speed: {evaluations} evaluations in {wall:.3} s ({:.0} evaluations/s, {} thread(s), \
+         kernel {}); rollouts {:.1} % of the threads' time, {:.3} ms of thread time each",
         evaluations as f64 / wall.max(1e-9),
         job.threads,
-        100.0 * rollout_share
+        job.kernel.map_or("scalar".into(), |k| k.to_string()),
+        100.0 * rollout_share,
+        1e3 * rollout_share * wall * job.threads as f64 / (evaluations.max(1) as f64)
     );
     println!(
         "files: {0}/best.json {0}/best.mcap {0}/history.csv {0}/checkpoint.json {0}/config.toml",

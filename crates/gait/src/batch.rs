@@ -163,7 +163,7 @@ impl Kernel {
     /// The fastest kernel for this machine (measured on the 2-core development machine,
     /// see `docs/performance.md`).
     pub fn detect() -> Self {
-        [(Isa::Avx512, 16), (Isa::Avx2, 8)]
+        [(Isa::Avx512, 32), (Isa::Avx2, 16)]
             .into_iter()
             .find_map(|(isa, lanes)| Self::new(lanes, isa).ok())
             .unwrap_or(Self {
@@ -236,28 +236,55 @@ impl Simulator {
         genomes: &[Genome],
         out: &mut [Result<Costs, GaitError>],
     ) {
-        for (batch, results) in genomes
-            .chunks(kernel.lanes)
-            .zip(out.chunks_mut(kernel.lanes))
-        {
-            let mut cpgs = [None; MAX_LANES];
-            for ((genome, result), cpg) in batch.iter().zip(results.iter_mut()).zip(&mut cpgs) {
-                match self.cpg(genome) {
-                    Ok(c) => *cpg = Some(c),
-                    Err(e) => *result = Err(e),
-                }
-            }
-            // Lanes without a valid genome repeat a valid one; their results are dropped.
-            let Some(fill) = cpgs.iter().flatten().next().copied() else {
-                continue;
+        let mut start = 0;
+        while start < genomes.len().min(out.len()) {
+            // A short last batch runs on the narrowest kernel of the instruction set that
+            // holds it (fewer padded lanes; the bits do not depend on the width).
+            let left = genomes.len() - start;
+            let lanes = if left >= kernel.lanes {
+                kernel.lanes
+            } else {
+                let counts = kernel.isa().lane_counts();
+                counts
+                    .iter()
+                    .copied()
+                    .find(|&n| n >= left)
+                    .unwrap_or(kernel.lanes)
             };
-            let lanes = cpgs.map(|c| c.unwrap_or(fill));
-            let mut costs = [Ok(Costs::default()); MAX_LANES];
-            run(kernel, self, &lanes[..kernel.lanes], &mut costs);
-            for ((result, cpg), cost) in results.iter_mut().zip(&cpgs).zip(costs) {
-                if cpg.is_some() {
-                    *result = cost;
-                }
+            let end = (start + lanes).min(genomes.len());
+            let batch = Kernel {
+                lanes,
+                backend: kernel.backend,
+            };
+            self.score_one_batch(batch, &genomes[start..end], &mut out[start..end]);
+            start = end;
+        }
+    }
+
+    /// Scores at most `kernel.lanes` genomes as one batch.
+    fn score_one_batch(
+        &self,
+        kernel: Kernel,
+        batch: &[Genome],
+        results: &mut [Result<Costs, GaitError>],
+    ) {
+        let mut cpgs = [None; MAX_LANES];
+        for ((genome, result), cpg) in batch.iter().zip(results.iter_mut()).zip(&mut cpgs) {
+            match self.cpg(genome) {
+                Ok(c) => *cpg = Some(c),
+                Err(e) => *result = Err(e),
+            }
+        }
+        // Lanes without a valid genome repeat a valid one; their results are dropped.
+        let Some(fill) = cpgs.iter().flatten().next().copied() else {
+            return;
+        };
+        let lanes = cpgs.map(|c| c.unwrap_or(fill));
+        let mut costs = [Ok(Costs::default()); MAX_LANES];
+        run(kernel, self, &lanes[..kernel.lanes], &mut costs);
+        for ((result, cpg), cost) in results.iter_mut().zip(&cpgs).zip(costs) {
+            if cpg.is_some() {
+                *result = cost;
             }
         }
     }

@@ -1,8 +1,11 @@
 //! The gait as an optimisation problem for `ga`: 12 bounded genes, J1 or J2, and the
 //! constraints `theta2 > 0`, `theta3 > 0` as a violation.
 
+use std::vec;
 use std::vec::Vec;
 
+use crate::batch::Kernel;
+use crate::costs::Costs;
 use crate::error::GaitError;
 use crate::genome::Genome;
 use crate::rollout::Simulator;
@@ -47,6 +50,7 @@ pub struct GaitProblem {
     objective: Objective,
     constraints: bool,
     bounds: Vec<ga::Bound>,
+    kernel: Option<Kernel>,
 }
 
 impl GaitProblem {
@@ -65,7 +69,22 @@ impl GaitProblem {
             objective,
             constraints,
             bounds: Self::bounds_of(search_box),
+            kernel: Some(Kernel::detect()),
         })
+    }
+
+    /// Scores batches with `kernel` ([`Simulator::score_batch`]), or genome by genome with
+    /// [`Simulator::score`] for `None`. Both give the same bits, so the choice changes the
+    /// speed of a run and nothing else. The default is [`Kernel::detect`].
+    #[must_use]
+    pub fn with_kernel(mut self, kernel: Option<Kernel>) -> Self {
+        self.kernel = kernel;
+        self
+    }
+
+    /// The batched kernel it scores with (`None`: the scalar path).
+    pub fn kernel(&self) -> Option<Kernel> {
+        self.kernel
     }
 
     /// The search box as `ga` bounds in genome order (log scale where the box says so).
@@ -105,7 +124,12 @@ impl GaitProblem {
         let Some(genome) = Genome::from_slice(genes) else {
             return ga::Evaluation::INVALID;
         };
-        match self.simulator.score(&genome) {
+        self.evaluation_of(&self.simulator.score(&genome))
+    }
+
+    /// The evaluation of a rollout's result.
+    fn evaluation_of(&self, costs: &Result<Costs, GaitError>) -> ga::Evaluation {
+        match costs {
             Ok(c) => {
                 let cost = match self.objective {
                     Objective::J1 => c.j1,
@@ -126,6 +150,29 @@ impl ga::Problem for GaitProblem {
 
     fn evaluate(&self, genome: &[f64]) -> ga::Evaluation {
         self.evaluation(genome)
+    }
+
+    /// The chunk in one batched call ([`Simulator::score_batch`]) with the problem's kernel;
+    /// genome by genome without one.
+    fn evaluate_batch(&self, genomes: &[Vec<f64>], out: &mut [ga::Evaluation]) {
+        let Some(kernel) = self.kernel else {
+            for (genes, slot) in genomes.iter().zip(out.iter_mut()) {
+                *slot = self.evaluation(genes);
+            }
+            return;
+        };
+        // Genomes of the wrong length are INVALID; the rest are scored together.
+        let parsed: Vec<Option<Genome>> = genomes.iter().map(|g| Genome::from_slice(g)).collect();
+        let valid: Vec<Genome> = parsed.iter().flatten().copied().collect();
+        let mut costs = vec![Ok(Costs::default()); valid.len()];
+        self.simulator.score_batch(kernel, &valid, &mut costs);
+        let mut scored = costs.iter();
+        for (genome, slot) in parsed.iter().zip(out.iter_mut()) {
+            *slot = match genome.and_then(|_| scored.next()) {
+                Some(c) => self.evaluation_of(c),
+                None => ga::Evaluation::INVALID,
+            };
+        }
     }
 }
 

@@ -64,11 +64,19 @@ pub struct Avx512<const K: usize>([__m512d; K]);
 #[derive(Debug, Clone, Copy)]
 pub struct Avx512Mask<const K: usize>([__mmask8; K]);
 
-/// `K` results of `f` on the vectors (each `unsafe` block: see the module's safety note).
+/// `K` results of `$body` for `$i` in `0..K` (each `unsafe` block: see the module's safety
+/// note). A plain loop rather than `array::from_fn`, so no closure stands between the
+/// intrinsics and the `#[target_feature]` function they must inline into.
 macro_rules! each {
-    ($k:expr, |$i:ident| $body:expr) => {
-        core::array::from_fn::<_, $k, _>(|$i| unsafe { $body })
-    };
+    ($k:expr, |$i:ident| $body:expr) => {{
+        let mut out = [unsafe { core::mem::zeroed() }; $k];
+        let mut $i = 0;
+        while $i < $k {
+            out[$i] = unsafe { $body };
+            $i += 1;
+        }
+        out
+    }};
 }
 
 macro_rules! arithmetic {
