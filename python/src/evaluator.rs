@@ -1,9 +1,11 @@
 //! `Evaluator`: a batch of genomes scored by the gait simulator on a rayon pool, with the GIL
-//! released, for optimisers written in Python (pymoo, pycma, DEAP, ...).
+//! released, for optimisers written in Python (pymoo, pycma, DEAP, ...). Each thread scores
+//! its contiguous chunk with the batched SIMD kernel (`gait::Simulator::score_batch`), which
+//! gives the scalar simulator's bits.
 
 use std::sync::OnceLock;
 
-use gait::{Costs, EvolveConfig, GaitProblem, Genome};
+use gait::{Costs, EvolveConfig, GaitError, GaitProblem, Genome, Kernel};
 use numpy::{AllowTypeChange, PyArray1, PyArrayLikeDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -26,9 +28,20 @@ pub struct PyEvaluator {
 }
 
 impl PyEvaluator {
-    /// An evaluator for the problem `config` describes, on `threads` threads.
-    pub fn build(config: EvolveConfig, threads: usize) -> PyResult<Self> {
-        let problem = config.problem().map_err(|e| gait_error(&e))?;
+    /// An evaluator for the problem `config` describes, on `threads` threads, scoring with
+    /// `kernel` (`"auto"`, `"scalar"` or a name like `"avx2-x8"`).
+    pub fn build(config: EvolveConfig, threads: usize, kernel: &str) -> PyResult<Self> {
+        let kernel = match kernel {
+            "scalar" => None,
+            name => Some(
+                name.parse::<Kernel>()
+                    .map_err(|e| invalid(format!("kernel {name:?}: {e}"), Some("kernel".into())))?,
+            ),
+        };
+        let problem = config
+            .problem()
+            .map_err(|e| gait_error(&e))?
+            .with_kernel(kernel);
         let evaluator = ga::ParallelEvaluator::new(threads).map_err(|e| ga_error(&e))?;
         Ok(Self {
             config,
@@ -86,28 +99,34 @@ impl PyEvaluator {
     /// An evaluator of genomes for `cost` (`"j1"` or `"j2"`), with or without the
     /// constraints `theta2 >= 0`, `theta3 >= 0`, at `settings` (default: the spec's), on a
     /// pool of `threads` threads.
+    ///
+    /// `kernel` picks how rollouts run: `"auto"` (the fastest batched SIMD kernel this
+    /// machine has), `"scalar"` (one genome at a time) or a name such as `"avx2-x8"`; every
+    /// choice gives the same bits.
     #[new]
-    #[pyo3(signature = (settings = None, cost = "j1", constraints = true, threads = 1))]
+    #[pyo3(signature = (settings = None, cost = "j1", constraints = true, threads = 1, kernel = "auto"))]
     fn new(
         settings: Option<PyRef<'_, PySettings>>,
         cost: &str,
         constraints: bool,
         threads: usize,
+        kernel: &str,
     ) -> PyResult<Self> {
         let settings = settings_or_default(settings.as_deref());
         let pop = ga::GaConfig::default().population;
         Self::build(
             evolve_config(pop, cost, constraints, settings, "ga")?,
             threads,
+            kernel,
         )
     }
 
     /// The evaluator for a configuration in JSON (`config_json()` of an `Evaluator` or an
     /// `Optimizer`): how distributed workers rebuild it.
     #[staticmethod]
-    #[pyo3(signature = (config, threads = 1))]
-    fn from_config_json(config: &str, threads: usize) -> PyResult<Self> {
-        Self::build(config_from_json(config)?, threads)
+    #[pyo3(signature = (config, threads = 1, kernel = "auto"))]
+    fn from_config_json(config: &str, threads: usize, kernel: &str) -> PyResult<Self> {
+        Self::build(config_from_json(config)?, threads, kernel)
     }
 
     /// The configuration as JSON.
@@ -150,13 +169,33 @@ impl PyEvaluator {
         drop(genomes);
         let pool = self.pool()?;
         let sim = *self.problem.simulator();
-        let score = |g: &Vec<f64>| -> Option<Costs> {
-            Genome::from_slice(g).and_then(|g| sim.score(&g).ok())
+        let kernel = self.problem.kernel();
+        // Rows of the wrong length cannot be genomes; they stay NaN.
+        let parsed: Vec<Option<Genome>> = rows.iter().map(|g| Genome::from_slice(g)).collect();
+        let genomes: Vec<Genome> = parsed.iter().flatten().copied().collect();
+        let mut scored: Vec<Result<Costs, GaitError>> = vec![Ok(Costs::default()); genomes.len()];
+        let score = |g: &[Genome], out: &mut [Result<Costs, GaitError>]| match kernel {
+            Some(k) => sim.score_batch(k, g, out),
+            None => g.iter().zip(out).for_each(|(g, o)| *o = sim.score(g)),
         };
-        let results: Vec<Option<Costs>> = py.detach(|| match pool {
-            Some(pool) => pool.install(|| rows.par_iter().map(score).collect()),
-            None => rows.iter().map(score).collect(),
+        py.detach(|| match pool {
+            // One contiguous chunk per thread, each scored as batches.
+            Some(pool) if !genomes.is_empty() => {
+                let chunk = genomes.len().div_ceil(self.threads);
+                pool.install(|| {
+                    genomes
+                        .par_chunks(chunk)
+                        .zip(scored.par_chunks_mut(chunk))
+                        .for_each(|(g, o)| score(g, o));
+                });
+            }
+            _ => score(&genomes, &mut scored),
         });
+        let mut scored = scored.into_iter();
+        let results: Vec<Option<Costs>> = parsed
+            .iter()
+            .map(|g| g.and_then(|_| scored.next()).and_then(Result::ok))
+            .collect();
         let column = |f: fn(&Costs) -> f64| -> Vec<f64> {
             results
                 .iter()
@@ -176,6 +215,14 @@ impl PyEvaluator {
     #[getter]
     fn threads(&self) -> usize {
         self.threads
+    }
+
+    /// The rollout kernel: `"scalar"` or a batched kernel's name such as `"avx512-x32"`.
+    #[getter]
+    fn kernel(&self) -> String {
+        self.problem
+            .kernel()
+            .map_or_else(|| "scalar".to_owned(), |k| k.to_string())
     }
 
     /// The cost minimised (`"j1"` or `"j2"`).
@@ -210,10 +257,11 @@ impl PyEvaluator {
 
     fn __repr__(&self) -> String {
         format!(
-            "Evaluator(cost={:?}, constraints={}, threads={})",
+            "Evaluator(cost={:?}, constraints={}, threads={}, kernel={:?})",
             self.cost(),
             if self.constraints() { "True" } else { "False" },
-            self.threads
+            self.threads,
+            self.kernel()
         )
     }
 }

@@ -330,7 +330,7 @@ impl PyOptimizer {
     /// The evaluator of this optimiser's problem (same cost, constraints and settings).
     #[pyo3(signature = (threads = 1))]
     fn evaluator(&self, threads: usize) -> PyResult<PyEvaluator> {
-        PyEvaluator::build(self.config.clone(), threads)
+        PyEvaluator::build(self.config.clone(), threads, "auto")
     }
 
     /// The job's configuration (`gait::EvolveConfig`) as JSON.

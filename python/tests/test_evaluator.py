@@ -30,6 +30,28 @@ def test_batch_equals_per_genome_simulate(quick, threads: int) -> None:
             assert same_bits(full[k][i], getattr(c, k)), k
 
 
+@pytest.mark.parametrize("kernel", ["scalar", "portable-x1", "portable-x4", "portable-x16"])
+def test_every_kernel_gives_the_same_bits(quick, kernel: str) -> None:
+    genomes = batch(21, seed=7)
+    genomes[4, 3] = 0.0  # an invalid row inside a batch
+    auto = cpgwalk.Evaluator(settings=quick, threads=2)
+    other = cpgwalk.Evaluator(settings=quick, threads=2, kernel=kernel)
+    assert other.kernel == kernel and auto.kernel != "scalar"
+    assert f'kernel="{kernel}"' in repr(other)
+    a, b = auto.costs(genomes), other.costs(genomes)
+    for k in ("j1", "j2", "energy", "violation", "distance"):
+        assert same_bits(a[k], b[k]), k
+    assert np.isnan(a["j1"][4]) and np.isfinite(np.delete(a["j1"], 4)).all()
+    ea, eb = auto.evaluate(genomes), other.evaluate(genomes)
+    assert same_bits(ea[0], eb[0]) and same_bits(ea[1], eb[1])
+
+
+@pytest.mark.parametrize("kernel", ["avx2", "portable-x3", "sse9-x4", ""])
+def test_unknown_kernels_are_refused(kernel: str) -> None:
+    with pytest.raises(ValueError, match="kernel"):
+        cpgwalk.Evaluator(kernel=kernel)
+
+
 def test_cost_and_constraints_options(quick) -> None:
     genomes = batch(5)
     full = cpgwalk.Evaluator(settings=quick).costs(genomes)

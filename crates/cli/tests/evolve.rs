@@ -62,41 +62,82 @@ fn a_small_evolve_writes_files_that_parse() {
     }
 }
 
-#[test]
-fn one_and_two_threads_give_the_same_best_gait() {
-    let dir = temp_dir("evolve-threads");
+/// Runs the same small job once per `(threads, kernel)` and checks that every run chose the
+/// same best gait and logged the same statistics (all but the wall-time column).
+fn same_runs(name: &str, runs: &[(&str, &str)]) {
+    let dir = temp_dir(name);
     let cfg = short_config(&dir);
-    for threads in ["1", "2"] {
-        ok(&[
+    for (i, (threads, kernel)) in runs.iter().enumerate() {
+        let stdout = ok(&[
             "evolve",
             "--pop",
-            "12",
+            "21",
             "--generations",
             "5",
             "--seed",
             "11",
             "--threads",
             threads,
+            "--kernel",
+            kernel,
             "--out",
-            s(&dir.join(threads)),
+            s(&dir.join(i.to_string())),
             "--config",
             s(&cfg),
-            "--quiet",
         ]);
+        let shown = if *kernel == "auto" { "kernel " } else { kernel };
+        assert!(stdout.contains(shown), "{stdout}");
     }
-    assert_eq!(
-        gait_core(&dir.join("1/best.json")),
-        gait_core(&dir.join("2/best.json"))
-    );
-    let h1 = std::fs::read_to_string(dir.join("1/history.csv")).unwrap();
-    let h2 = std::fs::read_to_string(dir.join("2/history.csv")).unwrap();
-    // Same statistics apart from the wall time (last column).
     let strip = |h: &str| {
         h.lines()
             .map(|l| l.rsplit_once(',').unwrap().0.to_string())
             .collect::<Vec<_>>()
     };
-    assert_eq!(strip(&h1), strip(&h2));
+    let first_history = std::fs::read_to_string(dir.join("0/history.csv")).unwrap();
+    for i in 1..runs.len() {
+        assert_eq!(
+            gait_core(&dir.join("0/best.json")),
+            gait_core(&dir.join(format!("{i}/best.json"))),
+            "{:?} vs {:?}",
+            runs[0],
+            runs[i]
+        );
+        let history = std::fs::read_to_string(dir.join(format!("{i}/history.csv"))).unwrap();
+        assert_eq!(strip(&first_history), strip(&history), "{:?}", runs[i]);
+    }
+}
+
+#[test]
+fn one_and_two_threads_give_the_same_best_gait() {
+    same_runs("evolve-threads", &[("1", "auto"), ("2", "auto")]);
+}
+
+#[test]
+fn the_scalar_and_batched_paths_give_the_same_run() {
+    // 21 genomes in 2 chunks: full batches, a padded tail and the narrow-tail kernel.
+    same_runs(
+        "evolve-kernels",
+        &[
+            ("2", "scalar"),
+            ("2", "auto"),
+            ("1", "portable-x4"),
+            ("2", "portable-x16"),
+        ],
+    );
+}
+
+#[test]
+fn an_unknown_kernel_is_bad_input() {
+    let out = cpgwalk()
+        .args(["evolve", "--kernel", "avx9-x4", "--generations", "1"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("--kernel avx9-x4") && stderr.contains("portable-x"),
+        "{stderr}"
+    );
 }
 
 #[test]

@@ -1,5 +1,7 @@
-//! Baseline speed of the model: one neuron RK4 step, one leg step, and a 10 s rollout
-//! (cost-only, and with a full in-memory trace). `cargo bench -p cpgwalk-gait --features std`.
+//! Speed of the model: one neuron RK4 step, one leg step, a 10 s rollout (cost-only, and
+//! with a full in-memory trace), and a batch of 10 s rollouts on every batched kernel this
+//! machine has (throughput in rollouts per second; the time per rollout is its inverse).
+//! `cargo bench -p cpgwalk-gait --features std`.
 
 #![expect(
     missing_docs,
@@ -8,8 +10,8 @@
 
 use std::hint::black_box;
 
-use criterion::{Criterion, criterion_group, criterion_main};
-use gait::{Genome, Settings, Simulator, Trace};
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use gait::{Costs, Genome, Kernel, Settings, Simulator, Trace};
 
 fn neuron_step(c: &mut Criterion) {
     let cell = cpg::RowatSelverston::new(0.5, 0.5, 0.1, 2.5, 6.0).expect("valid");
@@ -50,5 +52,20 @@ fn rollout(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, neuron_step, leg_step, rollout);
+fn batched(c: &mut Criterion) {
+    let sim = Simulator::new(Settings::default()).expect("valid");
+    let mut group = c.benchmark_group("10 s rollouts batched");
+    group.sample_size(20);
+    for kernel in Kernel::all_available() {
+        let genomes = vec![Genome::EXAMPLE; kernel.lanes()];
+        let mut out = vec![Ok(Costs::default()); kernel.lanes()];
+        group.throughput(Throughput::Elements(kernel.lanes() as u64));
+        group.bench_function(kernel.to_string(), |b| {
+            b.iter(|| sim.score_batch(kernel, black_box(&genomes), &mut out))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, neuron_step, leg_step, rollout, batched);
 criterion_main!(benches);

@@ -49,18 +49,23 @@ impl SampleSink for Extremes {
 
 fn main() {
     let sim = Simulator::new(Settings::default()).expect("default settings are valid");
+    let kernel = gait::Kernel::detect();
+    let genomes = [Genome::EXAMPLE; 5];
+    let mut batch = [Ok(gait::Costs::default()); 5];
     let before = ALLOCATIONS.load(Ordering::SeqCst);
     let costs = sim
         .score(&Genome::EXAMPLE)
         .expect("the example genome is valid");
     let mut sink = Extremes::default();
     let traced = sim.rollout(&Genome::EXAMPLE, &mut sink).expect("valid");
+    sim.score_batch(kernel, &genomes, &mut batch);
     let allocations = ALLOCATIONS.load(Ordering::SeqCst) - before;
     assert_eq!(costs, traced);
+    assert!(batch.iter().all(|b| *b == Ok(costs)));
     assert_eq!(sink.samples, sim.steps() + 1);
     assert_eq!(allocations, 0, "the rollout allocated {allocations} times");
     println!(
-        "no_alloc: 2 rollouts of {} steps, 0 allocations",
+        "no_alloc: 2 rollouts and a {kernel} batch of 5, {} steps each, 0 allocations",
         sim.steps()
     );
     println!("1 passed, 0 failed");
