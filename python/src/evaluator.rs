@@ -35,7 +35,7 @@ impl PyEvaluator {
             "scalar" => None,
             name => Some(
                 name.parse::<Kernel>()
-                    .map_err(|e| invalid(format!("kernel {name:?}: {e}"), Some("kernel".into())))?,
+                    .map_err(|e| invalid(format!("kernel {name:?}: {e}"), Some("kernel")))?,
             ),
         };
         let problem = config
