@@ -1,6 +1,8 @@
 //! MCAP logs of a rollout: one channel per concern, JSON messages with a JSON schema on every
-//! channel, `log_time = publish_time =` the simulated time in ns, chunked (zstd) and indexed
-//! with a summary section, so Foxglove and PlotJuggler open and plot them.
+//! channel, `log_time = publish_time =` the simulated time in ns, chunked and indexed with a
+//! summary section, so Foxglove and PlotJuggler open and plot them. Chunks are LZ4: a 10 s
+//! log is 2.4 MB written in ~15 ms, where zstd took ~40 ms for 1.9 MB (the end of every
+//! `evolve` writes one).
 //!
 //! | topic | schema | fields |
 //! | --- | --- | --- |
@@ -62,9 +64,9 @@ fn nanos(t: f64) -> u64 {
     (t * 1e9).round().max(0.0) as u64
 }
 
-/// The value of `field` at sample `i`.
-fn field(trace: &Trace, name: &str, i: usize) -> Value {
-    let column = match name {
+/// The column of a numeric field (`None` for the boolean `stance`).
+fn column<'a>(trace: &'a Trace, name: &str) -> Option<&'a [f64]> {
+    Some(match name {
         "theta2" => &trace.theta2,
         "theta3" => &trace.theta3,
         "theta2_cmd" => &trace.theta2_cmd,
@@ -76,15 +78,14 @@ fn field(trace: &Trace, name: &str, i: usize) -> Value {
         "x_b" => &trace.x_b,
         "x_foot" => &trace.x_foot,
         "y_foot" => &trace.y_foot,
-        _ => return Value::Bool(trace.stance[i]),
-    };
-    json!(column[i])
+        _ => return None,
+    })
 }
 
 /// Writes `trace` (the rollout of `gait`) as an MCAP log to `w`.
 pub fn write_rollout<W: Write + Seek>(w: W, trace: &Trace, gait: &GaitFile) -> Result<()> {
     let mut writer = mcap::WriteOptions::new()
-        .compression(Some(mcap::Compression::Zstd))
+        .compression(Some(mcap::Compression::Lz4))
         .chunk_size(Some(256 * 1024))
         .profile("")
         .create(w)?;
@@ -97,21 +98,31 @@ pub fn write_rollout<W: Write + Seek>(w: W, trace: &Trace, gait: &GaitFile) -> R
         )?;
         ids.push(writer.add_channel(schema_id, topic, "json", &BTreeMap::new())?);
     }
+    // Each message is written straight into one buffer (no JSON tree per sample); numbers go
+    // through serde_json, so they print as shortest round-trip floats and NaN as null.
+    let channels: Vec<Vec<(&str, Option<&[f64]>)>> = CHANNELS
+        .iter()
+        .map(|(_, _, fields)| fields.iter().map(|f| (*f, column(trace, f))).collect())
+        .collect();
     let mut buf = Vec::with_capacity(256);
     for i in 0..trace.len() {
         let ns = nanos(trace.t[i]);
-        for (c, (_, _, fields)) in CHANNELS.iter().enumerate() {
-            let mut msg = Map::new();
-            msg.insert(
-                "timestamp".into(),
-                json!({"sec": ns / 1_000_000_000, "nsec": ns % 1_000_000_000}),
-            );
-            msg.insert("k".into(), json!(i));
-            for f in *fields {
-                msg.insert((*f).into(), field(trace, f, i));
-            }
+        for (c, fields) in channels.iter().enumerate() {
             buf.clear();
-            serde_json::to_writer(&mut buf, &msg)?;
+            write!(
+                buf,
+                "{{\"timestamp\":{{\"sec\":{},\"nsec\":{}}},\"k\":{i}",
+                ns / 1_000_000_000,
+                ns % 1_000_000_000
+            )?;
+            for (name, values) in fields {
+                write!(buf, ",\"{name}\":")?;
+                match values {
+                    Some(values) => serde_json::to_writer(&mut buf, &values[i])?,
+                    None => buf.extend_from_slice(if trace.stance[i] { b"true" } else { b"false" }),
+                }
+            }
+            buf.push(b'}');
             writer.write_to_known_channel(
                 &mcap::records::MessageHeader {
                     channel_id: ids[c],

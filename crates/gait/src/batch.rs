@@ -324,7 +324,7 @@ mod x86 {
     use super::{LegCpg, Out, Simulator, rollout};
     use lanes::{Avx2Token, Avx512Token, Lane};
 
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,fma")]
     pub(super) fn avx2<L: Lane<Token = Avx2Token>>(
         t: Avx2Token,
         sim: &Simulator,

@@ -80,6 +80,46 @@ fn the_example_gait_is_pinned() {
 }
 
 const GOLDEN_J1: u64 = 0xc0a9_b37c_a94a_fda1;
+
+/// FNV-1a over the bits of every sample of every float column of a trace.
+fn fingerprint(t: &gait::Trace) -> u64 {
+    let columns = [
+        &t.theta2,
+        &t.theta3,
+        &t.theta2_cmd,
+        &t.theta3_cmd,
+        &t.v2,
+        &t.q2,
+        &t.v3,
+        &t.q3,
+        &t.x_b,
+        &t.x_foot,
+        &t.y_foot,
+    ];
+    let mut h = 0xcbf2_9ce4_8422_2325_u64;
+    for x in columns.iter().flat_map(|c| c.iter()) {
+        for byte in x.to_bits().to_le_bytes() {
+            h = (h ^ u64::from(byte)).wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    h
+}
+
+/// The costs sum 10 000 samples and hide last-bit changes of the samples; this pins every
+/// sample of the example's trace, so any change to the model's arithmetic (the `lanes` math
+/// included) shows here and is made on purpose: update the value, regenerate
+/// `docs/reproduction` (`python -m cpgwalk.reproduce --out docs`), say so in the commit.
+#[test]
+fn the_example_trace_is_pinned_to_the_bit() {
+    let sim = Simulator::new(Settings::default()).unwrap();
+    let mut trace = gait::Trace::with_capacity(10_001);
+    sim.rollout(&Genome::EXAMPLE, &mut trace).unwrap();
+    let f = fingerprint(&trace);
+    eprintln!("trace fingerprint {f:#x}");
+    assert_eq!(f, GOLDEN_TRACE, "trace fingerprint {f:#x}");
+}
+
+const GOLDEN_TRACE: u64 = 0xbf4f_c5f3_1fd3_7940;
 const GOLDEN_J2: u64 = 0x40a3_d3b0_5aa9_6813;
 
 #[test]

@@ -8,14 +8,16 @@
 //! - `f64` itself: one lane, the scalar model (traces, `simulate`, the bench loop);
 //! - [`Lanes<N>`]: `N` lanes in a plain array, portable (LLVM vectorises what it can);
 //! - [`Avx2<K>`] and [`Avx512<K>`] (x86_64): `K` native vectors of 4 or 8 lanes, built only
-//!   from an [`Avx2Token`] or [`Avx512Token`], which exist only once the instruction set was
-//!   detected on this machine.
+//!   from an [`Avx2Token`] (AVX2 and FMA) or [`Avx512Token`] (AVX-512F), which exist only once
+//!   the instruction set was detected on this machine.
 //!
 //! # One set of math
 //! Every function here ([`tanh`], [`sin_cos`], [`atan2`], [`sqrt`]) is written once, generic
 //! over [`Lane`], from operations IEEE 754 rounds correctly and identically in scalar and
-//! vector registers (`+ - * /`, `sqrt`, comparisons, sign and exponent bits); nothing is fused
-//! (Rust never contracts `a * b + c` into an FMA, and no backend uses FMA instructions). So
+//! vector registers (`+ - * /`, the fused multiply-add [`Lane::mul_add`], `sqrt`,
+//! comparisons, sign and exponent bits). A fused multiply-add is used only where the code
+//! says `mul_add` (Rust never contracts `a * b + c` by itself), and it is correctly rounded
+//! whether the FMA instruction or libm's software `fma` computes it. So
 //! lane `i` of a batched result is the same bits as the `f64` result for lane `i`'s input,
 //! at every width and on every instruction set. `tanh`, `sin_cos` and `atan2` are polynomial
 //! approximations written here for that reason: a libm call cannot be vectorised, and a
@@ -113,10 +115,19 @@ pub trait Lane:
     fn abs(self) -> Self;
     /// The magnitude of `self` with the sign of `sign`.
     fn copysign(self, sign: Self) -> Self;
+    /// `self * b + c` with one rounding (IEEE 754 fusedMultiplyAdd): correctly rounded, so
+    /// the hardware instruction and libm's software version give the same bits.
+    fn mul_add(self, b: Self, c: Self) -> Self;
     /// The correctly rounded square root.
     fn sqrt(self) -> Self;
     /// `2^k` for lanes holding whole numbers `k` in `-1022..=1023`.
     fn exp2_int(self) -> Self;
+
+    /// `self * b + c` with one rounding, for constant `b` and `c`.
+    #[inline(always)]
+    fn mul_add_c(self, b: f64, c: f64) -> Self {
+        self.mul_add(self.splat(b), self.splat(c))
+    }
 
     /// Where the lane is neither NaN nor infinite.
     #[inline(always)]

@@ -1,7 +1,8 @@
 //! `tanh`, `sin_cos`, `atan2` and `sqrt`, generic over [`Lane`], from IEEE basic operations.
 //!
 //! Each reduces its argument exactly (or to well below an ulp) and evaluates a polynomial by
-//! Estrin's scheme (a shorter dependency chain than Horner's for the same operations). Every
+//! Estrin's scheme (a shorter dependency chain than Horner's for the same operations), every
+//! `a * b + c` of it a fused [`Lane::mul_add`] (one rounding, one instruction). Every
 //! branch of a piecewise formula is computed and one is chosen per lane with
 //! [`Lane::select`], so lanes never diverge in control flow.
 
@@ -43,12 +44,12 @@ fn expm1_small<L: Lane>(r: L) -> L {
     let r2 = r * r;
     let r4 = r2 * r2;
     let r8 = r4 * r4;
-    let pair = |i: usize| r * C[i + 1] + C[i];
-    let b0 = pair(2) * r2 + pair(0);
-    let b1 = pair(6) * r2 + pair(4);
-    let b2 = pair(10) * r2 + pair(8);
-    let p = (b2 * r8 + b1 * r4) + b0;
-    r + r2 * p
+    let pair = |i: usize| r.mul_add_c(C[i + 1], C[i]);
+    let b0 = pair(2).mul_add(r2, pair(0));
+    let b1 = pair(6).mul_add(r2, pair(4));
+    let b2 = pair(10).mul_add(r2, pair(8));
+    let p = b2.mul_add(r8, b1.mul_add(r4, b0));
+    r2.mul_add(p, r)
 }
 
 /// Hyperbolic tangent, lane by lane. Within 3 ulp of libm's `tanh` for all finite inputs;
@@ -69,10 +70,10 @@ pub fn tanh<L: Lane>(x: L) -> L {
     let forty = x.splat(40.0);
     let t = -L::select(u.gt(forty), forty, u);
     let k = round(t * INV_LN2);
-    let r = (t - k * LN2_HI) - k * LN2_LO;
+    let r = k.mul_add(x.splat(-LN2_LO), k.mul_add(x.splat(-LN2_HI), t));
     let p = expm1_small(r);
     let scale = k.exp2_int();
-    let m = scale * p + (scale - 1.0);
+    let m = scale.mul_add(p, scale - 1.0);
     let y = -m / (m + 2.0);
     y.copysign(x)
 }
@@ -89,9 +90,9 @@ const PIO2_2T: f64 = 2.022_266_248_795_950_631_54e-21;
 fn estrin7<L: Lane>(c: &[f64; 7], z: L) -> L {
     let z2 = z * z;
     let z4 = z2 * z2;
-    let low = (z * c[3] + c[2]) * z2 + (z * c[1] + c[0]);
-    let high = z2 * c[6] + (z * c[5] + c[4]);
-    high * z4 + low
+    let low = z.mul_add_c(c[3], c[2]).mul_add(z2, z.mul_add_c(c[1], c[0]));
+    let high = z2.mul_add(z.splat(c[6]), z.mul_add_c(c[5], c[4]));
+    high.mul_add(z4, low)
 }
 
 /// `sin r` for `|r| <= pi/4`: Taylor series to `r^15`.
@@ -107,7 +108,7 @@ fn sin_small<L: Lane>(r: L, r2: L) -> L {
         -1.0 / 1_307_674_368_000.0,
     ];
     // sin r has the sign of r on this interval; copysign also keeps sin(-0) = -0.
-    (r + r * r2 * estrin7(&S, r2)).copysign(r)
+    (r * r2).mul_add(estrin7(&S, r2), r).copysign(r)
 }
 
 /// `cos r` for `|r| <= pi/4`: Taylor series to `r^16`.
@@ -122,7 +123,7 @@ fn cos_small<L: Lane>(r2: L) -> L {
         -1.0 / 87_178_291_200.0,
         1.0 / 20_922_789_888_000.0,
     ];
-    (r2.splat(1.0) - r2 * 0.5) + r2 * r2 * estrin7(&C, r2)
+    (r2 * r2).mul_add(estrin7(&C, r2), r2.mul_add_c(-0.5, 1.0))
 }
 
 /// `(sin x, cos x)`, lane by lane. Within 2 ulp of libm (absolute error below `2^-53` near the
@@ -139,7 +140,9 @@ fn cos_small<L: Lane>(r2: L) -> L {
 #[inline(always)]
 pub fn sin_cos<L: Lane>(x: L) -> (L, L) {
     let q = round(x * FRAC_2_PI);
-    let r = ((x - q * PIO2_1) - q * PIO2_2) - q * PIO2_2T;
+    let r = q.mul_add(x.splat(-PIO2_1), x);
+    let r = q.mul_add(x.splat(-PIO2_2), r);
+    let r = q.mul_add(x.splat(-PIO2_2T), r);
     let r2 = r * r;
     let s = sin_small(r, r2);
     let c = cos_small(r2);
@@ -206,16 +209,25 @@ fn atan_ratio<L: Lane>(num: L, den: L) -> L {
         L::select(high, num.splat(ATAN_ONE_LO), num.splat(ATAN_HALF_LO)),
         zero,
     );
-    let z = (a * num - b * den) / (b * num + a * den);
+    let z = a.mul_add(num, -(b * den)) / b.mul_add(num, a * den);
     let z2 = z * z;
     let w = z2 * z2;
     let w2 = w * w;
     let w4 = w2 * w2;
     // fdlibm's two parts, by Estrin's scheme: s1 = z2 (AT0 + AT2 w + ... + AT10 w^5),
     // s2 = w (AT1 + AT3 w + ... + AT9 w^4).
-    let s1 = z2 * (((w * AT[10] + AT[8]) * w4 + (w * AT[6] + AT[4]) * w2) + (w * AT[2] + AT[0]));
-    let s2 = w * ((w4 * AT[9] + (w * AT[7] + AT[5]) * w2) + (w * AT[3] + AT[1]));
-    hi - ((z * (s1 + s2) - lo) - z)
+    let even = w.mul_add_c(AT[10], AT[8]).mul_add(
+        w4,
+        w.mul_add_c(AT[6], AT[4])
+            .mul_add(w2, w.mul_add_c(AT[2], AT[0])),
+    );
+    let odd = w4.mul_add(
+        w.splat(AT[9]),
+        w.mul_add_c(AT[7], AT[5])
+            .mul_add(w2, w.mul_add_c(AT[3], AT[1])),
+    );
+    let s = z2.mul_add(even, w * odd);
+    hi - (z.mul_add(s, -lo) - z)
 }
 
 /// The angle of the point `(x, y)`, in `[-pi, pi]`, lane by lane. Within 2 ulp of libm's

@@ -109,6 +109,12 @@ impl<const N: usize> Lane for Lanes<N> {
         }))
     }
     #[inline(always)]
+    fn mul_add(self, b: Self, c: Self) -> Self {
+        Self(core::array::from_fn(|i| {
+            libm::fma(self.0[i], b.0[i], c.0[i])
+        }))
+    }
+    #[inline(always)]
     fn sqrt(self) -> Self {
         self.map(libm::sqrt)
     }

@@ -73,6 +73,11 @@ impl Lane for f64 {
         f64::from_bits((self.to_bits() & !SIGN) | (sign.to_bits() & SIGN))
     }
     #[inline(always)]
+    fn mul_add(self, b: Self, c: Self) -> Self {
+        // The FMA instruction where the machine has it (detected once), else software.
+        libm::fma(self, b, c)
+    }
+    #[inline(always)]
     fn sqrt(self) -> Self {
         libm::sqrt(self)
     }

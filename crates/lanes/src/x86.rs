@@ -1,7 +1,7 @@
 //! x86_64 backends: [`Avx2<K>`] (`K` vectors of 4 lanes) and [`Avx512<K>`] (`K` vectors of 8).
 //!
 //! # Safety
-//! The intrinsics below need AVX2 or AVX-512F. A value of these types can only be made by
+//! The intrinsics below need AVX2 and FMA, or AVX-512F. A value of these types can only be made by
 //! `from_fn`, which takes a token, or from an existing value; a token can only be made where
 //! the instruction set was detected at run time (or enabled at compile time). So holding a
 //! value proves the instructions exist, which is what every `unsafe` block here relies on.
@@ -16,18 +16,18 @@ use crate::{Lane, LaneMask, ROUNDER};
 /// The bits subtracted from `k + ROUNDER` to leave `k + 1023`.
 const EXP2_OFFSET: i64 = (ROUNDER.to_bits() - 1023) as i64;
 
-/// Proof that this machine runs AVX2. Build it with [`Avx2Token::detect`].
+/// Proof that this machine runs AVX2 and FMA. Build it with [`Avx2Token::detect`].
 #[derive(Debug, Clone, Copy)]
 pub struct Avx2Token(());
 
 impl Avx2Token {
-    /// The token, if this machine has AVX2 (detected at run time with the `std` feature,
-    /// else from the compile-time target features).
+    /// The token, if this machine has AVX2 and FMA (detected at run time with the `std`
+    /// feature, else from the compile-time target features).
     pub fn detect() -> Option<Self> {
         #[cfg(feature = "std")]
-        let found = std::is_x86_feature_detected!("avx2");
+        let found = std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma");
         #[cfg(not(feature = "std"))]
-        let found = cfg!(target_feature = "avx2");
+        let found = cfg!(all(target_feature = "avx2", target_feature = "fma"));
         found.then_some(Self(()))
     }
 }
@@ -48,7 +48,7 @@ impl Avx512Token {
     }
 }
 
-/// `4 K` lanes in `K` AVX2 registers.
+/// `4 K` lanes in `K` AVX2 registers (with FMA).
 #[derive(Debug, Clone, Copy)]
 pub struct Avx2<const K: usize>([__m256d; K]);
 
@@ -247,6 +247,10 @@ impl<const K: usize> Lane for Avx2<K> {
         )))
     }
     #[inline(always)]
+    fn mul_add(self, b: Self, c: Self) -> Self {
+        Self(each!(K, |i| _mm256_fmadd_pd(self.0[i], b.0[i], c.0[i])))
+    }
+    #[inline(always)]
     fn sqrt(self) -> Self {
         Self(each!(K, |i| _mm256_sqrt_pd(self.0[i])))
     }
@@ -394,6 +398,10 @@ impl<const K: usize> Lane for Avx512<K> {
             _mm512_andnot_si512(sign512(), _mm512_castpd_si512(self.0[i])),
             _mm512_and_si512(sign512(), _mm512_castpd_si512(sign.0[i])),
         ))))
+    }
+    #[inline(always)]
+    fn mul_add(self, b: Self, c: Self) -> Self {
+        Self(each!(K, |i| _mm512_fmadd_pd(self.0[i], b.0[i], c.0[i])))
     }
     #[inline(always)]
     fn sqrt(self) -> Self {
