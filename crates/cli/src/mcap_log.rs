@@ -64,6 +64,9 @@ fn nanos(t: f64) -> u64 {
     (t * 1e9).round().max(0.0) as u64
 }
 
+/// A message field: its name and its column (`None` for the boolean `stance`).
+type Field<'a> = (&'static str, Option<&'a [f64]>);
+
 /// The column of a numeric field (`None` for the boolean `stance`).
 fn column<'a>(trace: &'a Trace, name: &str) -> Option<&'a [f64]> {
     Some(match name {
@@ -100,7 +103,7 @@ pub fn write_rollout<W: Write + Seek>(w: W, trace: &Trace, gait: &GaitFile) -> R
     }
     // Each message is written straight into one buffer (no JSON tree per sample); numbers go
     // through serde_json, so they print as shortest round-trip floats and NaN as null.
-    let channels: Vec<Vec<(&str, Option<&[f64]>)>> = CHANNELS
+    let channels: Vec<Vec<Field<'_>>> = CHANNELS
         .iter()
         .map(|(_, _, fields)| fields.iter().map(|f| (*f, column(trace, f))).collect())
         .collect();
