@@ -1,6 +1,8 @@
 //! Times cost-only scoring of 64 random genomes of the default box with the scalar path and
 //! with every batched kernel this machine has, one thread:
 //! `cargo run --release -p cpgwalk-gait --features std --example kernels`.
+//! With a kernel name (`... --example kernels avx512-x32`) it only runs that kernel, 20 times
+//! over (a fixed workload for a profiler).
 
 use std::time::Instant;
 
