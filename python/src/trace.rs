@@ -244,23 +244,11 @@ pub fn simulate(
     });
     let costs = result.map_err(|e| gait_error(&e))?;
     let t = &sink.trace;
-    let float_columns = [
-        &t.t,
-        &t.theta2,
-        &t.theta3,
-        &t.theta2_cmd,
-        &t.theta3_cmd,
-        &t.v2,
-        &t.q2,
-        &t.v3,
-        &t.q3,
-        &t.x_b,
-        &t.x_foot,
-        &t.y_foot,
-    ]
-    .iter()
-    .map(|c| column(py, c))
-    .collect::<PyResult<Vec<_>>>()?;
+    let float_columns = t
+        .float_columns()
+        .iter()
+        .map(|c| column(py, c))
+        .collect::<PyResult<Vec<_>>>()?;
     let stance = column(py, &t.stance)?;
     Ok(PyTrace {
         float_columns,

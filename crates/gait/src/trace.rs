@@ -60,6 +60,25 @@ impl Trace {
         }
     }
 
+    /// Every float column, in the CSV's order (`t`, `theta2`, `theta3`, `theta2_cmd`,
+    /// `theta3_cmd`, `V2`, `q2`, `V3`, `q3`, `x_b`, `x_foot`, `y_foot`); `stance` is the rest.
+    pub fn float_columns(&self) -> [&[f64]; 12] {
+        [
+            &self.t,
+            &self.theta2,
+            &self.theta3,
+            &self.theta2_cmd,
+            &self.theta3_cmd,
+            &self.v2,
+            &self.q2,
+            &self.v3,
+            &self.q3,
+            &self.x_b,
+            &self.x_foot,
+            &self.y_foot,
+        ]
+    }
+
     /// The number of samples.
     pub fn len(&self) -> usize {
         self.t.len()

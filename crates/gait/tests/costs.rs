@@ -81,23 +81,10 @@ fn the_example_gait_is_pinned() {
 
 const GOLDEN_J1: u64 = 0xc0a9_b37c_a94a_fda1;
 
-/// FNV-1a over the bits of every sample of every float column of a trace.
+/// FNV-1a over the bits of every sample of every float column of a trace (time included).
 fn fingerprint(t: &gait::Trace) -> u64 {
-    let columns = [
-        &t.theta2,
-        &t.theta3,
-        &t.theta2_cmd,
-        &t.theta3_cmd,
-        &t.v2,
-        &t.q2,
-        &t.v3,
-        &t.q3,
-        &t.x_b,
-        &t.x_foot,
-        &t.y_foot,
-    ];
     let mut h = 0xcbf2_9ce4_8422_2325_u64;
-    for x in columns.iter().flat_map(|c| c.iter()) {
+    for x in t.float_columns().iter().flat_map(|c| c.iter()) {
         for byte in x.to_bits().to_le_bytes() {
             h = (h ^ u64::from(byte)).wrapping_mul(0x0100_0000_01b3);
         }
@@ -119,7 +106,7 @@ fn the_example_trace_is_pinned_to_the_bit() {
     assert_eq!(f, GOLDEN_TRACE, "trace fingerprint {f:#x}");
 }
 
-const GOLDEN_TRACE: u64 = 0xbf4f_c5f3_1fd3_7940;
+const GOLDEN_TRACE: u64 = 0xa7b1_01fc_2d37_d9f4;
 const GOLDEN_J2: u64 = 0x40a3_d3b0_5aa9_6813;
 
 #[test]
