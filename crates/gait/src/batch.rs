@@ -228,19 +228,20 @@ impl Simulator {
     /// genomes together. Lane for lane the same bits as [`Simulator::score`], errors
     /// included; a short last batch is padded with copies of a valid genome.
     ///
-    /// Allocates nothing; `out` must be as long as `genomes` (extra slots on either side are
-    /// left alone).
+    /// Allocates nothing. `out[i]` is written for `i < min(genomes.len(), out.len())`; extra
+    /// genomes or slots are left alone.
     pub fn score_batch(
         &self,
         kernel: Kernel,
         genomes: &[Genome],
         out: &mut [Result<Costs, GaitError>],
     ) {
+        let n = genomes.len().min(out.len());
         let mut start = 0;
-        while start < genomes.len().min(out.len()) {
+        while start < n {
             // A short last batch runs on the narrowest kernel of the instruction set that
             // holds it (fewer padded lanes; the bits do not depend on the width).
-            let left = genomes.len() - start;
+            let left = n - start;
             let lanes = if left >= kernel.lanes {
                 kernel.lanes
             } else {
@@ -251,7 +252,7 @@ impl Simulator {
                     .find(|&n| n >= left)
                     .unwrap_or(kernel.lanes)
             };
-            let end = (start + lanes).min(genomes.len());
+            let end = (start + lanes).min(n);
             let batch = Kernel {
                 lanes,
                 backend: kernel.backend,

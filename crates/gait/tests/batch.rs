@@ -81,6 +81,14 @@ fn invalid_and_diverging_genomes_give_the_scalar_errors_in_their_lanes() {
             );
         }
     }
+    // Unequal lengths: only the common prefix is scored, nothing panics.
+    let mut short = vec![Ok(gait::Costs::default()); 2];
+    sim.score_batch(Kernel::detect(), &genomes, &mut short);
+    assert_eq!(short[0], sim.score(&Genome::EXAMPLE));
+    let mut long = vec![Err(gait::GaitError::Diverged { step: 7 }); 3];
+    sim.score_batch(Kernel::detect(), &genomes[..1], &mut long);
+    assert_eq!(long[0], sim.score(&Genome::EXAMPLE));
+    assert_eq!(long[2], Err(gait::GaitError::Diverged { step: 7 }));
     // A batch with no valid genome leaves its slots alone.
     let mut out = vec![Ok(gait::Costs::default()); 2];
     sim.score_batch(Kernel::detect(), &[bad_tau, nan_a], &mut out);
