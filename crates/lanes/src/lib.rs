@@ -68,8 +68,8 @@ pub trait LaneMask:
 
 /// `LANES` f64 values operated on together.
 ///
-/// Every operation works lane by lane and is exact IEEE 754 arithmetic, so a generic function
-/// gives lane for lane the same bits at every implementation.
+/// Every operation works lane by lane and is correctly rounded IEEE 754 arithmetic, so a
+/// generic function gives lane for lane the same bits at every implementation.
 pub trait Lane:
     Copy
     + Add<Output = Self>
