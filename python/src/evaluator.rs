@@ -5,7 +5,7 @@
 
 use std::sync::OnceLock;
 
-use gait::{Costs, EvolveConfig, GaitError, GaitProblem, Genome, Kernel};
+use gait::{Costs, EvolveConfig, GaitProblem, Kernel};
 use numpy::{AllowTypeChange, PyArray1, PyArrayLikeDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -31,13 +31,8 @@ impl PyEvaluator {
     /// An evaluator for the problem `config` describes, on `threads` threads, scoring with
     /// `kernel` (`"auto"`, `"scalar"` or a name like `"avx2-x8"`).
     pub fn build(config: EvolveConfig, threads: usize, kernel: &str) -> PyResult<Self> {
-        let kernel = match kernel {
-            "scalar" => None,
-            name => Some(
-                name.parse::<Kernel>()
-                    .map_err(|e| invalid(format!("kernel {name:?}: {e}"), Some("kernel")))?,
-            ),
-        };
+        let kernel = Kernel::choice(kernel)
+            .map_err(|e| invalid(format!("kernel {kernel:?}: {e}"), Some("kernel")))?;
         let problem = config
             .problem()
             .map_err(|e| gait_error(&e))?
@@ -168,34 +163,20 @@ impl PyEvaluator {
         let rows = genome_rows(&genomes)?;
         drop(genomes);
         let pool = self.pool()?;
-        let sim = *self.problem.simulator();
-        let kernel = self.problem.kernel();
-        // Rows of the wrong length cannot be genomes; they stay NaN.
-        let parsed: Vec<Option<Genome>> = rows.iter().map(|g| Genome::from_slice(g)).collect();
-        let genomes: Vec<Genome> = parsed.iter().flatten().copied().collect();
-        let mut scored: Vec<Result<Costs, GaitError>> = vec![Ok(Costs::default()); genomes.len()];
-        let score = |g: &[Genome], out: &mut [Result<Costs, GaitError>]| match kernel {
-            Some(k) => sim.score_batch(k, g, out),
-            None => g.iter().zip(out).for_each(|(g, o)| *o = sim.score(g)),
-        };
-        py.detach(|| match pool {
-            // One contiguous chunk per thread, each scored as batches.
-            Some(pool) if !genomes.is_empty() => {
-                let chunk = genomes.len().div_ceil(self.threads);
+        let problem = &self.problem;
+        // One contiguous chunk per thread, each scored as batches; NaN where a row cannot run.
+        let results: Vec<Option<Costs>> = py.detach(|| match pool {
+            Some(pool) if !rows.is_empty() => {
+                let chunk = rows.len().div_ceil(self.threads);
                 pool.install(|| {
-                    genomes
-                        .par_chunks(chunk)
-                        .zip(scored.par_chunks_mut(chunk))
-                        .for_each(|(g, o)| score(g, o));
-                });
+                    rows.par_chunks(chunk)
+                        .map(|c| problem.costs_of(c))
+                        .collect::<Vec<_>>()
+                        .concat()
+                })
             }
-            _ => score(&genomes, &mut scored),
+            _ => problem.costs_of(&rows),
         });
-        let mut scored = scored.into_iter();
-        let results: Vec<Option<Costs>> = parsed
-            .iter()
-            .map(|g| g.and_then(|_| scored.next()).and_then(Result::ok))
-            .collect();
         let column = |f: fn(&Costs) -> f64| -> Vec<f64> {
             results
                 .iter()
@@ -220,9 +201,7 @@ impl PyEvaluator {
     /// The rollout kernel: `"scalar"` or a batched kernel's name such as `"avx512-x32"`.
     #[getter]
     fn kernel(&self) -> String {
-        self.problem
-            .kernel()
-            .map_or_else(|| "scalar".to_owned(), |k| k.to_string())
+        Kernel::choice_name(self.problem.kernel()).to_string()
     }
 
     /// The cost minimised (`"j1"` or `"j2"`).

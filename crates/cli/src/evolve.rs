@@ -63,13 +63,8 @@ fn resolve(args: EvolveArgs) -> Result<Job> {
         Some(n) => n,
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
-    let kernel = match args.kernel.as_str() {
-        "scalar" => None,
-        name => Some(
-            name.parse::<gait::Kernel>()
-                .map_err(|e| bad_input(format!("--kernel {name}: {e}")))?,
-        ),
-    };
+    let kernel = gait::Kernel::choice(&args.kernel)
+        .map_err(|e| bad_input(format!("--kernel {}: {e}", args.kernel)))?;
     if let Some(dir) = args.resume {
         let path = dir.join("checkpoint.json");
         let text = std::fs::read_to_string(&path)
@@ -347,7 +342,7 @@ pub fn run(args: EvolveArgs) -> Result<()> {
             },
             job.seed,
             job.threads,
-            job.kernel.map_or("scalar".into(), |k| k.to_string()),
+            gait::Kernel::choice_name(job.kernel),
             job.out.display()
         );
     }
@@ -449,7 +444,7 @@ fn summary(
          kernel {}); rollouts {:.1} % of the threads' time, {:.3} ms of thread time each",
         evaluations as f64 / wall.max(1e-9),
         job.threads,
-        job.kernel.map_or("scalar".into(), |k| k.to_string()),
+        gait::Kernel::choice_name(job.kernel),
         100.0 * rollout_share,
         1e3 * rollout_share * wall * job.threads as f64 / (evaluations.max(1) as f64)
     );

@@ -67,22 +67,13 @@ fn nanos(t: f64) -> u64 {
 /// A message field: its name and its column (`None` for the boolean `stance`).
 type Field<'a> = (&'static str, Option<&'a [f64]>);
 
-/// The column of a numeric field (`None` for the boolean `stance`).
+/// The column of a numeric field (`None` for the boolean `stance`): the trace's float column
+/// of that name in the CSV header.
 fn column<'a>(trace: &'a Trace, name: &str) -> Option<&'a [f64]> {
-    Some(match name {
-        "theta2" => &trace.theta2,
-        "theta3" => &trace.theta3,
-        "theta2_cmd" => &trace.theta2_cmd,
-        "theta3_cmd" => &trace.theta3_cmd,
-        "V2" => &trace.v2,
-        "q2" => &trace.q2,
-        "V3" => &trace.v3,
-        "q3" => &trace.q3,
-        "x_b" => &trace.x_b,
-        "x_foot" => &trace.x_foot,
-        "y_foot" => &trace.y_foot,
-        _ => return None,
-    })
+    gait::csv::HEADER
+        .split(',')
+        .zip(trace.float_columns())
+        .find_map(|(n, c)| (n == name).then_some(c))
 }
 
 /// Writes `trace` (the rollout of `gait`) as an MCAP log to `w`.

@@ -132,7 +132,6 @@ impl LegCpg {
 pub struct LegCpgLanes<L> {
     neurons: HipKnee<NeuronLanes<L>>,
     amplitude: HipKnee<L>,
-    zero: L,
     timing: PulseTrain,
     v: HipKnee<L>,
     q: HipKnee<L>,
@@ -161,7 +160,6 @@ impl<L: Lane> LegCpgLanes<L> {
         }
         let last = cpgs.len() - 1;
         let lanes = |f: &dyn Fn(&LegCpg) -> f64| L::from_fn(token, |i| f(&cpgs[i.min(last)]));
-        let zero = lanes(&|_| 0.0);
         Some(Self {
             neurons: HipKnee {
                 hip: NeuronLanes::from_fn(token, |i| cpgs[i.min(last)].neurons.hip),
@@ -171,7 +169,6 @@ impl<L: Lane> LegCpgLanes<L> {
                 hip: lanes(&|c| c.pulses.hip.amplitude()),
                 knee: lanes(&|c| c.pulses.knee.amplitude()),
             },
-            zero,
             timing,
             v: HipKnee {
                 hip: lanes(&|c| c.state.hip.v),
@@ -190,7 +187,7 @@ impl<L: Lane> LegCpgLanes<L> {
     #[inline(always)]
     pub fn step(&mut self) {
         let high = self.timing.is_high(self.steps);
-        let level = |a: L| if high { a } else { self.zero };
+        let level = |a: L| if high { a } else { a.splat(0.0) };
         let (v, q) =
             self.neurons
                 .hip

@@ -186,6 +186,24 @@ impl Kernel {
             })
     }
 
+    /// A choice of how rollouts run, by name: `"scalar"` is `None` (one genome at a time,
+    /// [`Simulator::score`]), anything else a kernel ([`Kernel::from_str`]: `auto` or
+    /// ISA-xLANES).
+    ///
+    /// # Errors
+    /// As [`Kernel::from_str`].
+    pub fn choice(name: &str) -> Result<Option<Self>, KernelError> {
+        match name {
+            "scalar" => Ok(None),
+            name => name.parse().map(Some),
+        }
+    }
+
+    /// The name of a choice: `"scalar"` for `None`, else the kernel's (`"avx2-x8"`).
+    pub fn choice_name(kernel: Option<Self>) -> impl fmt::Display {
+        ChoiceName(kernel)
+    }
+
     /// Genomes per batch.
     pub fn lanes(&self) -> usize {
         self.lanes
@@ -200,6 +218,18 @@ impl Kernel {
 impl fmt::Display for Kernel {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "{}-x{}", self.isa().name(), self.lanes)
+    }
+}
+
+/// What [`Kernel::choice_name`] displays.
+struct ChoiceName(Option<Kernel>);
+
+impl fmt::Display for ChoiceName {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.0 {
+            Some(k) => k.fmt(f),
+            None => f.write_str("scalar"),
+        }
     }
 }
 

@@ -124,13 +124,35 @@ impl GaitProblem {
         let Some(genome) = Genome::from_slice(genes) else {
             return ga::Evaluation::INVALID;
         };
-        self.evaluation_of(&self.simulator.score(&genome))
+        self.evaluation_of(self.simulator.score(&genome).ok().as_ref())
     }
 
-    /// The evaluation of a rollout's result.
-    fn evaluation_of(&self, costs: &Result<Costs, GaitError>) -> ga::Evaluation {
+    /// The costs of each row of genes (`None` where the row is not a genome of the right
+    /// length or cannot be simulated), scored with the problem's kernel in one batched call
+    /// ([`Simulator::score_batch`]), or genome by genome without one.
+    pub fn costs_of(&self, rows: &[Vec<f64>]) -> Vec<Option<Costs>> {
+        let parsed: Vec<Option<Genome>> = rows.iter().map(|g| Genome::from_slice(g)).collect();
+        let Some(kernel) = self.kernel else {
+            return parsed
+                .iter()
+                .map(|g| g.and_then(|g| self.simulator.score(&g).ok()))
+                .collect();
+        };
+        // Rows of the wrong length stay None; the rest are scored together.
+        let valid: Vec<Genome> = parsed.iter().flatten().copied().collect();
+        let mut costs = vec![Ok(Costs::default()); valid.len()];
+        self.simulator.score_batch(kernel, &valid, &mut costs);
+        let mut scored = costs.into_iter();
+        parsed
+            .iter()
+            .map(|g| g.and_then(|_| scored.next()).and_then(Result::ok))
+            .collect()
+    }
+
+    /// The evaluation of a rollout's costs (`None`: it could not run).
+    fn evaluation_of(&self, costs: Option<&Costs>) -> ga::Evaluation {
         match costs {
-            Ok(c) => {
+            Some(c) => {
                 let cost = match self.objective {
                     Objective::J1 => c.j1,
                     Objective::J2 => c.j2,
@@ -138,7 +160,7 @@ impl GaitProblem {
                 let violation = if self.constraints { c.violation } else { 0.0 };
                 ga::Evaluation::constrained(cost, violation)
             }
-            Err(_) => ga::Evaluation::INVALID,
+            None => ga::Evaluation::INVALID,
         }
     }
 }
@@ -152,26 +174,10 @@ impl ga::Problem for GaitProblem {
         self.evaluation(genome)
     }
 
-    /// The chunk in one batched call ([`Simulator::score_batch`]) with the problem's kernel;
-    /// genome by genome without one.
+    /// The chunk in one batched call ([`GaitProblem::costs_of`]).
     fn evaluate_batch(&self, genomes: &[Vec<f64>], out: &mut [ga::Evaluation]) {
-        let Some(kernel) = self.kernel else {
-            for (genes, slot) in genomes.iter().zip(out.iter_mut()) {
-                *slot = self.evaluation(genes);
-            }
-            return;
-        };
-        // Genomes of the wrong length are INVALID; the rest are scored together.
-        let parsed: Vec<Option<Genome>> = genomes.iter().map(|g| Genome::from_slice(g)).collect();
-        let valid: Vec<Genome> = parsed.iter().flatten().copied().collect();
-        let mut costs = vec![Ok(Costs::default()); valid.len()];
-        self.simulator.score_batch(kernel, &valid, &mut costs);
-        let mut scored = costs.iter();
-        for (genome, slot) in parsed.iter().zip(out.iter_mut()) {
-            *slot = match genome.and_then(|_| scored.next()) {
-                Some(c) => self.evaluation_of(c),
-                None => ga::Evaluation::INVALID,
-            };
+        for (costs, slot) in self.costs_of(genomes).iter().zip(out.iter_mut()) {
+            *slot = self.evaluation_of(costs.as_ref());
         }
     }
 }

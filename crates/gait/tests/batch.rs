@@ -101,6 +101,11 @@ fn kernels_parse_and_refuse_what_cannot_run() {
     assert_eq!((k.lanes(), k.isa()), (8, Isa::Portable));
     assert_eq!(k.to_string(), "portable-x8");
     assert_eq!("auto".parse::<Kernel>().unwrap(), Kernel::detect());
+    assert_eq!(Kernel::choice("scalar"), Ok(None));
+    assert_eq!(Kernel::choice("portable-x8"), Ok(Some(k)));
+    assert!(Kernel::choice("avx2").is_err());
+    assert_eq!(Kernel::choice_name(None).to_string(), "scalar");
+    assert_eq!(Kernel::choice_name(Some(k)).to_string(), "portable-x8");
     assert!("portable-x3".parse::<Kernel>().is_err());
     assert!("sse9-x4".parse::<Kernel>().is_err());
     assert!("avx2".parse::<Kernel>().is_err());

@@ -192,11 +192,6 @@ impl<L: Lane> LegLanes<L> {
         }
     }
 
-    /// The body positions (m).
-    pub fn x_b(&self) -> L {
-        self.x_b
-    }
-
     /// Applies the hybrid rule of [`Leg::step`] to each lane's commanded angles.
     #[inline(always)]
     pub fn step(&mut self, hip: L, knee: L) -> PoseLanes<L> {
