@@ -160,8 +160,30 @@ fn gait_field(e: &GaitError) -> Option<String> {
             Some(format!("genome.{joint}.{}", param.name()))
         }
         GaitError::Amplitude { joint, .. } => Some(format!("genome.{joint}.A")),
+        GaitError::GeneOutOfRange { joint, gene, .. } | GaitError::Stiff { joint, gene, .. } => {
+            Some(format!("genome.{joint}.{gene}"))
+        }
         GaitError::Setting { field, .. } => Some(format!("settings.{field}")),
+        GaitError::TooManySteps { .. } => Some("settings.duration".into()),
         GaitError::Diverged { .. } => None,
+    }
+}
+
+/// An evolve configuration error as `InvalidParameterError` naming the field (or
+/// `CheckpointError` for a checkpoint that does not fit its configuration).
+pub fn config_error(e: &gait::ConfigError) -> PyErr {
+    use gait::ConfigError as C;
+    match e {
+        C::Gait(g) => gait_error(g),
+        C::SearchBox { gene, end, .. } => {
+            invalid(e.to_string(), Some(&format!("search_box.{gene}.{end}")))
+        }
+        C::Strategy(
+            ga::GaError::PopulationTooSmall { .. } | ga::GaError::PopulationTooLarge { .. },
+        ) => invalid(e.to_string(), Some("pop")),
+        C::Strategy(g) | C::Stop(g) => ga_error(g),
+        C::Generations { .. } => invalid(e.to_string(), Some("generations")),
+        C::Checkpoint(_) => raise(Kind::Checkpoint, format!("checkpoint error: {e}"), &[]),
     }
 }
 

@@ -12,7 +12,7 @@ use pyo3::types::PyDict;
 use rayon::prelude::*;
 
 use crate::config::{Floats, config_from_json, config_to_json, evolve_config};
-use crate::errors::{Kind, ga_error, gait_error, invalid, raise};
+use crate::errors::{Kind, config_error, ga_error, gait_error, invalid, raise};
 use crate::model::{PySettings, settings_or_default};
 
 /// Scores genomes exactly as the optimiser in `cpgwalk.evolve` (and the CLI) does:
@@ -33,6 +33,7 @@ impl PyEvaluator {
     pub fn build(config: EvolveConfig, threads: usize, kernel: &str) -> PyResult<Self> {
         let kernel = Kernel::choice(kernel)
             .map_err(|e| invalid(format!("kernel {kernel:?}: {e}"), Some("kernel")))?;
+        config.validate().map_err(|e| config_error(&e))?;
         let problem = config
             .problem()
             .map_err(|e| gait_error(&e))?

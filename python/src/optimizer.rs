@@ -14,7 +14,7 @@ use pyo3::types::{PyDict, PyTuple};
 use serde::{Deserialize, Serialize};
 
 use crate::config::{config_to_json, evolve_config, history_dict, individuals, stats_dict};
-use crate::errors::{Kind, ga_error, gait_error, invalid, raise};
+use crate::errors::{Kind, config_error, ga_error, gait_error, invalid, raise};
 use crate::evaluator::PyEvaluator;
 use crate::file::PyGait;
 use crate::model::{PyGenome, PySettings, settings_or_default};
@@ -110,7 +110,7 @@ impl PyOptimizer {
     ) -> PyResult<Self> {
         let settings = settings_or_default(settings.as_deref());
         let config = evolve_config(pop, cost, constraints, settings, strategy)?;
-        config.problem().map_err(|e| gait_error(&e))?;
+        config.validate().map_err(|e| config_error(&e))?;
         let strategy = config.strategy(seed).map_err(|e| ga_error(&e))?;
         Ok(Self {
             config,
@@ -185,6 +185,11 @@ impl PyOptimizer {
         let problem = self.problem()?;
         let mut stop = self.config.stop.clone();
         stop.max_generations = Some(generations);
+        if generations > gait::limits::MAX_GENERATIONS {
+            return Err(config_error(&gait::ConfigError::Generations {
+                value: Some(generations),
+            }));
+        }
         let options = ga::RunOptions {
             threads,
             chunk_size: None,
@@ -360,18 +365,11 @@ impl PyOptimizer {
     fn from_json(text: &str) -> PyResult<Self> {
         let c: RunState = serde_json::from_str(text)
             .map_err(|e| raise(Kind::Checkpoint, format!("checkpoint error: {e}"), &[]))?;
-        c.config.problem().map_err(|e| gait_error(&e))?;
+        c.config.validate().map_err(|e| config_error(&e))?;
         let strategy = c.optimizer.into_strategy().map_err(|e| ga_error(&e))?;
-        if strategy.bounds().len() != gait::GENE_NAMES.len() {
-            return Err(raise(
-                Kind::Checkpoint,
-                format!(
-                    "checkpoint error: the strategy has {} genes, a gait has 12",
-                    strategy.bounds().len()
-                ),
-                &[],
-            ));
-        }
+        c.config
+            .validate_strategy(&strategy)
+            .map_err(|e| config_error(&e))?;
         Ok(Self {
             config: c.config,
             seed: c.seed,

@@ -34,7 +34,7 @@ pub fn to_toml(config: &EvolveConfig) -> Result<String> {
 
 /// Reads and validates a configuration file.
 pub fn load(path: &Path) -> Result<EvolveConfig> {
-    let text = std::fs::read_to_string(path)
+    let text = crate::output::read_capped(path, crate::output::MAX_INPUT_BYTES)
         .map_err(|e| bad_input(format!("cannot read config file {}: {e}", path.display())))?;
     let config: EvolveConfig = toml::from_str(&text).map_err(|e| {
         bad_input(format!(
@@ -47,26 +47,10 @@ pub fn load(path: &Path) -> Result<EvolveConfig> {
     Ok(config)
 }
 
-/// Checks that a configuration can run: settings, search box, optimiser and stop criteria.
+/// Checks that a configuration can run within every limit (see `gait::limits`): settings,
+/// search box, optimiser and stop criteria.
 pub fn validate(config: &EvolveConfig) -> std::result::Result<(), String> {
-    config.problem().map_err(|e| e.to_string())?;
-    config.strategy(0).map_err(|e| describe_ga_error(&e))?;
-    config.stop.validate().map_err(|e| format!("stop: {e}"))?;
-    Ok(())
+    config.validate().map_err(|e| e.to_string())
 }
 
-/// A GA error with gene indices turned into gene names (`gene 3` → `search_box.hip.tau_m`).
-pub fn describe_ga_error(e: &ga::GaError) -> String {
-    let text = e.to_string();
-    for (i, name) in gait::GENE_NAMES.iter().enumerate().rev() {
-        let needle = format!("gene {i}");
-        if let Some(pos) = text.find(&needle) {
-            let end = pos + needle.len();
-            // Only a whole number: "gene 1" must not match inside "gene 10".
-            if !text[end..].starts_with(|c: char| c.is_ascii_digit()) {
-                return format!("{}search_box.{name}{}", &text[..pos], &text[end..]);
-            }
-        }
-    }
-    text
-}
+pub use gait::describe_ga_error;

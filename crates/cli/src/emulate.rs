@@ -74,9 +74,10 @@ pub fn run(args: EmulateArgs) -> Result<()> {
     let cal = match &args.calibration {
         None => Calibration::default(),
         Some(p) => {
-            let text = std::fs::read_to_string(p).map_err(|e| {
-                bad_input(format!("cannot read the calibration {}: {e}", p.display()))
-            })?;
+            let text =
+                crate::output::read_capped(p, crate::output::MAX_INPUT_BYTES).map_err(|e| {
+                    bad_input(format!("cannot read the calibration {}: {e}", p.display()))
+                })?;
             Calibration::from_toml_str(&text)
                 .map_err(|e| bad_input(format!("{}: {e}", p.display())))?
         }

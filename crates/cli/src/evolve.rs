@@ -67,7 +67,7 @@ fn resolve(args: EvolveArgs) -> Result<Job> {
         .map_err(|e| bad_input(format!("--kernel {}: {e}", args.kernel)))?;
     if let Some(dir) = args.resume {
         let path = dir.join("checkpoint.json");
-        let text = std::fs::read_to_string(&path)
+        let text = crate::output::read_capped(&path, crate::output::MAX_CHECKPOINT_BYTES)
             .map_err(|e| bad_input(format!("cannot read {}: {e}", path.display())))?;
         let state: RunState = serde_json::from_str(&text)
             .map_err(|e| bad_input(format!("checkpoint {}: {e}", path.display())))?;
@@ -75,10 +75,17 @@ fn resolve(args: EvolveArgs) -> Result<Job> {
         if let Some(g) = args.generations {
             config.stop.max_generations = Some(g);
         }
+        // A checkpoint is input like any other: its configuration is checked as a fresh
+        // one would be, and its optimiser must belong to that configuration.
+        let bad_checkpoint = |e: String| bad_input(format!("checkpoint {}: {e}", path.display()));
+        config::validate(&config).map_err(bad_checkpoint)?;
         let strategy = state
             .optimizer
             .into_strategy()
-            .map_err(|e| bad_input(format!("checkpoint {}: {e}", path.display())))?;
+            .map_err(|e| bad_checkpoint(describe_ga_error(&e)))?;
+        config
+            .validate_strategy(&strategy)
+            .map_err(|e| bad_checkpoint(e.to_string()))?;
         output::prepare_dir(&dir)?;
         return Ok(Job {
             out: dir,
@@ -448,12 +455,23 @@ fn summary(
         100.0 * rollout_share,
         1e3 * rollout_share * wall * job.threads as f64 / (evaluations.max(1) as f64)
     );
-    println!(
-        "files: {0}/best.json {0}/best.mcap {0}/history.csv {0}/checkpoint.json {0}/config.toml",
-        job.out.display()
-    );
-    println!(
-        "next: cpgwalk simulate --params {}/best.json --csv gait.csv",
-        job.out.display()
-    );
+    let files: Vec<String> = [
+        "best.json",
+        "best.mcap",
+        "history.csv",
+        "checkpoint.json",
+        "config.toml",
+    ]
+    .iter()
+    .map(|name| job.out.join(name))
+    .filter(|path| path.exists())
+    .map(|path| path.display().to_string())
+    .collect();
+    println!("files: {}", files.join(" "));
+    if best.is_some() {
+        println!(
+            "next: cpgwalk simulate --params {}/best.json --csv gait.csv",
+            job.out.display()
+        );
+    }
 }

@@ -8,6 +8,7 @@ mod emulate;
 mod evolve;
 mod failure;
 mod inspect;
+mod jitter;
 mod mcap_log;
 mod output;
 mod run;

@@ -29,6 +29,32 @@ pub fn prepare_dir(dir: &Path) -> Result<()> {
     Ok(())
 }
 
+/// The most bytes a gait file, configuration or calibration may have (16 MiB; they are
+/// kilobytes): a larger file, or an endless one such as `/dev/zero`, is refused before it
+/// fills memory.
+pub const MAX_INPUT_BYTES: u64 = 16 << 20;
+
+/// The most bytes a checkpoint may have (1 GiB: a population of `ga::MAX_POPULATION` with
+/// its statistics is about 100 MB).
+pub const MAX_CHECKPOINT_BYTES: u64 = 1 << 30;
+
+/// Reads a text file of at most `max` bytes.
+///
+/// # Errors
+/// The file cannot be read, is not UTF-8, or is longer than `max` bytes.
+pub fn read_capped(path: &Path, max: u64) -> io::Result<String> {
+    use std::io::Read;
+    let mut text = String::new();
+    File::open(path)?.take(max + 1).read_to_string(&mut text)?;
+    if text.len() as u64 > max {
+        return Err(io::Error::new(
+            io::ErrorKind::InvalidData,
+            format!("the file is larger than {max} bytes, far more than any valid one"),
+        ));
+    }
+    Ok(text)
+}
+
 fn temp_path(path: &Path) -> PathBuf {
     let name = path
         .file_name()
@@ -51,6 +77,14 @@ where
         let file = w.into_inner().map_err(io::IntoInnerError::into_error)?;
         file.sync_all()?;
         fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
+        // The rename is durable only once the directory entry is on disk too.
+        let dir = path
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        File::open(dir)
+            .and_then(|d| d.sync_all())
+            .with_context(|| format!("cannot sync directory {}", dir.display()))?;
         Ok(())
     })();
     if result.is_err() {

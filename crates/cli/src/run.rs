@@ -51,6 +51,7 @@ use serialport::TTYPort;
 use crate::args::{ProtocolArg, RunArgs};
 use crate::bench_log::{BenchLog, CycleRecord, Mode, level};
 use crate::failure::{Interrupted, bad_input};
+use crate::jitter::Histogram;
 
 // ---- The device, as the loop sees it -------------------------------------------------------
 
@@ -322,30 +323,6 @@ fn ftdi_latency_warning(device: &str) -> Option<String> {
 
 // ---- Statistics -----------------------------------------------------------------------------
 
-/// Percentiles of a sample of durations (ns), in µs.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-struct Jitter {
-    p50_us: f64,
-    p99_us: f64,
-    max_us: f64,
-}
-
-fn jitter(values: &mut [u64]) -> Jitter {
-    if values.is_empty() {
-        return Jitter::default();
-    }
-    values.sort_unstable();
-    let at = |q: f64| {
-        let i = ((values.len() - 1) as f64 * q).round() as usize;
-        values.get(i).copied().unwrap_or(0) as f64 / 1e3
-    };
-    Jitter {
-        p50_us: at(0.5),
-        p99_us: at(0.99),
-        max_us: at(1.0),
-    }
-}
-
 /// A fixed-capacity median filter for the IR distance.
 struct Median {
     ring: Vec<f64>,
@@ -473,8 +450,10 @@ struct Outcome {
     cycles: u64,
     walk_cycles_done: u64,
     missed: u64,
-    latencies_ns: Vec<u64>,
-    periods_ns: Vec<u64>,
+    /// How late each cycle woke (ns).
+    latencies: Histogram,
+    /// How far each cycle's period was from the nominal one (ns).
+    period_deviations: Histogram,
     x_walk_start: Option<f64>,
     x_end: Option<f64>,
     work_ns_max: u64,
@@ -524,12 +503,7 @@ fn control_loop(
     log: &mut Option<BenchLog>,
     interrupts: &AtomicU32,
 ) -> Outcome {
-    let total_cycles = plan.walk_cycles + 4096;
-    let mut out = Outcome {
-        latencies_ns: Vec::with_capacity(total_cycles as usize),
-        periods_ns: Vec::with_capacity(total_cycles as usize),
-        ..Outcome::default()
-    };
+    let mut out = Outcome::default();
     let mut clock = if device.simulated() {
         LoopClock::Simulated { now_ns: 0 }
     } else {
@@ -590,11 +564,11 @@ fn control_loop(
                 walk_cycle += skipped;
             }
         }
-        if out.latencies_ns.len() < out.latencies_ns.capacity() {
-            out.latencies_ns.push(late);
-            if cycle > 0 {
-                out.periods_ns.push(woke.saturating_sub(last_wake_ns));
-            }
+        out.latencies.record(late);
+        if cycle > 0 {
+            let period = woke.saturating_sub(last_wake_ns);
+            out.period_deviations
+                .record(period.abs_diff(plan.period_ns));
         }
         last_wake_ns = woke;
 
@@ -814,8 +788,13 @@ fn control_loop(
 
 // ---- The command ----------------------------------------------------------------------------
 
+/// The longest bench run `--duration` accepts (s): a day. Nothing is allocated per cycle
+/// (the timing statistics are a fixed histogram, the log streams to its writer), so the
+/// limit is about the log's size and the cycle counts, which stay far within `u64`.
+pub const MAX_RUN_DURATION_S: f64 = 86_400.0;
+
 fn read_gait(path: &Path) -> Result<GaitFile> {
-    let text = std::fs::read_to_string(path)
+    let text = crate::output::read_capped(path, crate::output::MAX_INPUT_BYTES)
         .map_err(|e| bad_input(format!("cannot read the gait file {}: {e}", path.display())))?;
     GaitFile::from_json(&text)
         .map_err(|e| bad_input(format!("{} is not a valid gait file: {e}", path.display())))
@@ -825,9 +804,10 @@ fn read_calibration(path: Option<&Path>) -> Result<Calibration> {
     match path {
         None => Ok(Calibration::default()),
         Some(p) => {
-            let text = std::fs::read_to_string(p).map_err(|e| {
-                bad_input(format!("cannot read the calibration {}: {e}", p.display()))
-            })?;
+            let text =
+                crate::output::read_capped(p, crate::output::MAX_INPUT_BYTES).map_err(|e| {
+                    bad_input(format!("cannot read the calibration {}: {e}", p.display()))
+                })?;
             Calibration::from_toml_str(&text)
                 .map_err(|e| bad_input(format!("{}: {e}", p.display())))
         }
@@ -859,9 +839,10 @@ fn plan(
             (1.0 / dt).round()
         )));
     }
-    if !(args.duration.is_finite() && args.duration > 0.0) {
+    if !(args.duration.is_finite() && args.duration > 0.0 && args.duration <= MAX_RUN_DURATION_S) {
         return Err(bad_input(format!(
-            "--duration {} must be a positive number of seconds",
+            "--duration {} must be a positive number of seconds, at most {MAX_RUN_DURATION_S} \
+             (24 h); split a longer run into several",
             args.duration
         )));
     }
@@ -958,14 +939,8 @@ pub fn run(args: RunArgs) -> Result<()> {
     );
 
     // ---- Report -------------------------------------------------------------------------
-    let mut latencies = outcome.latencies_ns.clone();
-    let lat = jitter(&mut latencies);
-    let mut deviations: Vec<u64> = outcome
-        .periods_ns
-        .iter()
-        .map(|&p| p.abs_diff(plan.period_ns))
-        .collect();
-    let per = jitter(&mut deviations);
+    let lat = outcome.latencies.jitter();
+    let per = outcome.period_deviations.jitter();
     let watchdog_ms = plan.watchdog_periods as f64 * plan.period_s * 1e3;
     let message = outcome.fault.as_ref().map(|f| {
         let mut m = f.describe(&args.device, watchdog_ms);
@@ -1080,14 +1055,6 @@ mod tests {
             assert_eq!(m.push(5.0), 0.1);
         }
         assert_eq!(m.push(5.0), 5.0);
-    }
-
-    #[test]
-    fn jitter_percentiles() {
-        let mut v: Vec<u64> = (1..=100).map(|x| x * 1000).collect();
-        let j = jitter(&mut v);
-        assert_eq!((j.p50_us, j.p99_us, j.max_us), (51.0, 99.0, 100.0));
-        assert_eq!(jitter(&mut []), Jitter::default());
     }
 
     #[test]

@@ -14,7 +14,7 @@ use crate::{mcap_log, output};
 
 /// Reads and validates a gait file; every problem is bad input naming the file.
 pub fn load_gait(path: &Path) -> Result<GaitFile> {
-    let text = std::fs::read_to_string(path)
+    let text = crate::output::read_capped(path, crate::output::MAX_INPUT_BYTES)
         .map_err(|e| bad_input(format!("cannot read gait file {}: {e}", path.display())))?;
     GaitFile::from_json(&text).map_err(|e| bad_input(format!("gait file {}: {e}", path.display())))
 }

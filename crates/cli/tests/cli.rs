@@ -7,6 +7,8 @@ mod bad_input;
 mod bench;
 /// `evolve`: the files it writes, determinism across threads, resume, Ctrl-C.
 mod evolve;
+/// The limits on sizes and values (issue 18): each refused as bad input, nothing written.
+mod limits;
 /// `simulate` and `inspect`: CSV and MCAP, reproducing recorded costs.
 mod simulate;
 /// Repository hygiene: module docs on every source file.

@@ -71,10 +71,17 @@ impl CmaEsConfig {
     /// Checks every setting.
     ///
     /// # Errors
-    /// [`GaError::PopulationTooSmall`] or [`GaError::InvalidParameter`].
+    /// [`GaError::PopulationTooSmall`], [`GaError::PopulationTooLarge`] or
+    /// [`GaError::InvalidParameter`].
     pub fn validate(&self) -> Result<(), GaError> {
         if let Some(population) = self.population.filter(|&p| p < 2) {
             return Err(GaError::PopulationTooSmall { population });
+        }
+        if let Some(population) = self.population.filter(|&p| p > crate::MAX_POPULATION) {
+            return Err(GaError::PopulationTooLarge {
+                population,
+                max: crate::MAX_POPULATION,
+            });
         }
         let checks = [
             (
@@ -290,6 +297,12 @@ impl CmaEs {
                 .iter()
                 .chain(&self.pending_unit)
                 .all(|g| g.len() == n);
+        if self.lambda > crate::MAX_POPULATION {
+            return Err(GaError::PopulationTooLarge {
+                population: self.lambda,
+                max: crate::MAX_POPULATION,
+            });
+        }
         if !sizes_ok || !batch_ok || self.lambda < 2 {
             return Err(GaError::Checkpoint(format!(
                 "CMA-ES state does not fit {n} genes and lambda = {}",
@@ -508,7 +521,10 @@ impl Strategy for CmaEs {
         }
         if self.restarts < self.config.max_restarts && self.should_restart(evaluations, best_cost) {
             self.restarts += 1;
-            let grown = (self.lambda as f64 * self.config.population_growth).ceil();
+            // IPOP grows λ geometrically; it never grows past MAX_POPULATION.
+            let grown = (self.lambda as f64 * self.config.population_growth)
+                .ceil()
+                .min(crate::MAX_POPULATION as f64);
             self.lambda = (grown as usize).max(self.lambda);
             self.fresh = true;
         }

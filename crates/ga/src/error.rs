@@ -55,6 +55,17 @@ pub enum GaError {
         population: usize,
     },
 
+    /// The population (GA) or offspring count (CMA-ES) is above [`MAX_POPULATION`](crate::MAX_POPULATION).
+    #[error(
+        "population = {population} is too large: at most {max} individuals per generation (each is held in memory and in every checkpoint)"
+    )]
+    PopulationTooLarge {
+        /// The population size as given.
+        population: usize,
+        /// The limit, [`MAX_POPULATION`](crate::MAX_POPULATION).
+        max: usize,
+    },
+
     /// A numeric parameter is NaN, infinite or outside its valid range.
     #[error("{name} = {value} is invalid: expected {expected}")]
     InvalidParameter {

@@ -80,12 +80,18 @@ impl GaConfig {
     /// Checks every setting.
     ///
     /// # Errors
-    /// [`GaError::PopulationTooSmall`], [`GaError::ElitismTooLarge`],
+    /// [`GaError::PopulationTooSmall`], [`GaError::PopulationTooLarge`], [`GaError::ElitismTooLarge`],
     /// [`GaError::TournamentSize`] or [`GaError::InvalidParameter`].
     pub fn validate(&self) -> Result<(), GaError> {
         if self.population < 2 {
             return Err(GaError::PopulationTooSmall {
                 population: self.population,
+            });
+        }
+        if self.population > crate::MAX_POPULATION {
+            return Err(GaError::PopulationTooLarge {
+                population: self.population,
+                max: crate::MAX_POPULATION,
             });
         }
         if self.elitism >= self.population {

@@ -96,3 +96,13 @@ pub use selection::{Selection, default_tournament_size};
 pub use stats::GenerationStats;
 pub use stop::{StopCriteria, StopReason};
 pub use strategy::{AnyStrategy, CHECKPOINT_FORMAT, Checkpoint, Strategy, StrategyConfig};
+
+/// The largest population (GA) or offspring count λ (CMA-ES, restarts included) a
+/// configuration or a checkpoint may ask for: 100 000.
+///
+/// Why: every individual of a generation is held in memory (the GA keeps parents and
+/// children, a few hundred bytes each) and written into every checkpoint, so a population
+/// of 10¹² would abort on its allocation instead of failing as bad input. 100 000 is 2 000
+/// times the paper's largest population and about 100 MB of checkpoint; beyond it, evaluate
+/// across machines with an outside evaluator ([`Strategy::ask`]/[`Strategy::tell`]).
+pub const MAX_POPULATION: usize = 100_000;

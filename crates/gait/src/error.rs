@@ -22,6 +22,52 @@ pub enum GaitError {
         /// The value.
         value: f64,
     },
+    /// A gene is outside the range the model can simulate ([`GENE_LIMITS`](crate::limits::GENE_LIMITS)).
+    #[error(
+        "genome.{joint}.{gene} = {value} is outside [{min}, {max}], the range the model can simulate; give a value within it"
+    )]
+    GeneOutOfRange {
+        /// Which joint.
+        joint: Joint,
+        /// The gene's name (`A`, `A_f`, `tau_s`, …).
+        gene: &'static str,
+        /// Its value.
+        value: f64,
+        /// The smallest value allowed (excluded for `A_f` and the time constants).
+        min: f64,
+        /// The largest value allowed.
+        max: f64,
+    },
+    /// A neuron is too fast for RK4 at this `dt`: the state would diverge.
+    #[error(
+        "genome.{joint}.{gene} = {value}: this neuron changes at up to {rate:.4e} /s, too fast for RK4 at dt = {dt} s (dt times the rate must be at most {max}); raise tau_m and tau_s, lower sigma_s and sigma_f, or use a smaller dt",
+        max = crate::limits::MAX_RK4_RATE
+    )]
+    Stiff {
+        /// Which joint.
+        joint: Joint,
+        /// The gene that contributes most to the rate (`tau_m`, `tau_s` or `sigma_s`).
+        gene: &'static str,
+        /// Its value.
+        value: f64,
+        /// The bound on the neuron's fastest rate (1/s).
+        rate: f64,
+        /// The integration step (s).
+        dt: f64,
+    },
+    /// The rollout would take more than [`MAX_STEPS`](crate::limits::MAX_STEPS) steps.
+    #[error(
+        "settings.duration = {duration} s at dt = {dt} s is {steps:.4e} steps; a rollout takes at most {max} steps (a trace keeps every one): shorten the duration or use a larger dt",
+        max = crate::limits::MAX_STEPS
+    )]
+    TooManySteps {
+        /// The duration (s).
+        duration: f64,
+        /// The step (s).
+        dt: f64,
+        /// `duration / dt`.
+        steps: f64,
+    },
     /// A setting is out of its valid range.
     #[error("settings.{field} = {value}: {expected}")]
     Setting {

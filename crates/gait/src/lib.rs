@@ -8,6 +8,7 @@ mod batch;
 mod costs;
 mod error;
 mod genome;
+pub mod limits;
 mod metrics;
 mod rollout;
 mod search_box;
@@ -29,7 +30,7 @@ pub use error::GaitError;
 pub use genome::{GENE_NAMES, Genome, Joint, JointGenes};
 pub use metrics::{GaitMetrics, MetricsSink};
 #[cfg(feature = "ga")]
-pub use problem::{EvolveConfig, GaitProblem, Objective};
+pub use problem::{ConfigError, EvolveConfig, GaitProblem, Objective, describe_ga_error};
 pub use rollout::{SampleSink, Simulator};
 pub use search_box::{GeneRange, JointBox, SearchBox};
 pub use settings::Settings;

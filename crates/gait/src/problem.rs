@@ -1,6 +1,8 @@
 //! The gait as an optimisation problem for `ga`: 12 bounded genes, J1 or J2, and the
 //! constraints `theta2 > 0`, `theta3 > 0` as a violation.
 
+use std::format;
+use std::string::{String, ToString};
 use std::vec;
 use std::vec::Vec;
 
@@ -233,6 +235,88 @@ impl EvolveConfig {
         }
     }
 
+    /// Checks that the configuration can run, within every limit of [`crate::limits`]:
+    /// the settings, the search box (each end within the gene's
+    /// [`GENE_LIMITS`](crate::limits::GENE_LIMITS)), the optimiser (a population within
+    /// [`ga::MAX_POPULATION`]) and the stop criteria (`max_generations` set, at most
+    /// [`MAX_GENERATIONS`](crate::limits::MAX_GENERATIONS)). The CLI checks its files, flags
+    /// and resumed checkpoints with this, and Python its keyword arguments.
+    ///
+    /// # Errors
+    /// A [`ConfigError`] naming the field.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.problem().map_err(ConfigError::Gait)?;
+        for (i, (range, name)) in self
+            .search_box
+            .to_array()
+            .iter()
+            .zip(crate::GENE_NAMES)
+            .enumerate()
+        {
+            let limit = crate::limits::GENE_LIMITS[i % 6];
+            for (end, value) in [("min", range.min), ("max", range.max)] {
+                if !(limit.min..=limit.max).contains(&value) {
+                    return Err(ConfigError::SearchBox {
+                        gene: name,
+                        end,
+                        value,
+                        min: limit.min,
+                        max: limit.max,
+                    });
+                }
+            }
+        }
+        self.strategy(0).map_err(ConfigError::Strategy)?;
+        match self.stop.max_generations {
+            Some(g) if g <= crate::limits::MAX_GENERATIONS => {}
+            value => return Err(ConfigError::Generations { value }),
+        }
+        self.stop.validate().map_err(ConfigError::Stop)
+    }
+
+    /// Checks that an optimiser restored from a checkpoint belongs to this configuration:
+    /// the same search box (its genes and their bounds) and a state within the limits.
+    ///
+    /// # Errors
+    /// [`ConfigError::Checkpoint`] saying what does not match.
+    pub fn validate_strategy(&self, strategy: &ga::AnyStrategy) -> Result<(), ConfigError> {
+        use ga::Strategy;
+        let expected = GaitProblem::bounds_of(&self.search_box);
+        let got = strategy.bounds();
+        if got.len() != expected.len() {
+            return Err(ConfigError::Checkpoint(format!(
+                "the optimiser has {} genes but a gait has {}",
+                got.len(),
+                expected.len()
+            )));
+        }
+        if got != expected.as_slice() {
+            return Err(ConfigError::Checkpoint(
+                "the optimiser's gene bounds differ from the configuration's search_box".into(),
+            ));
+        }
+        let same = match (strategy, &self.strategy) {
+            (ga::AnyStrategy::Ga(s), ga::StrategyConfig::Ga(c)) => Some(s.config() == c),
+            (ga::AnyStrategy::CmaEs(s), ga::StrategyConfig::CmaEs(c)) => Some(s.config() == c),
+            _ => None,
+        };
+        match same {
+            None => {
+                return Err(ConfigError::Checkpoint(format!(
+                    "the optimiser's state is not a {} as the configuration says",
+                    self.strategy_name()
+                )));
+            }
+            Some(false) => {
+                return Err(ConfigError::Checkpoint(
+                    "the optimiser's settings differ from the configuration's strategy".into(),
+                ));
+            }
+            Some(true) => {}
+        }
+        strategy.validate_state().map_err(ConfigError::Strategy)
+    }
+
     /// The problem this configuration describes.
     ///
     /// # Errors
@@ -249,4 +333,63 @@ impl EvolveConfig {
         let bounds = GaitProblem::bounds_of(&self.search_box);
         self.strategy.build(bounds, seed)
     }
+}
+
+/// Why an evolve configuration cannot run, naming the field.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ConfigError {
+    /// The settings (or the problem they make) are invalid.
+    #[error("{0}")]
+    Gait(GaitError),
+    /// A search-box bound is outside the gene's limits.
+    #[error(
+        "search_box.{gene}.{end} = {value} is outside [{min}, {max}], the range the model can simulate"
+    )]
+    SearchBox {
+        /// The gene (`hip.A`, …).
+        gene: &'static str,
+        /// `"min"` or `"max"`.
+        end: &'static str,
+        /// The bound's value.
+        value: f64,
+        /// The gene's lower limit.
+        min: f64,
+        /// The gene's upper limit.
+        max: f64,
+    },
+    /// The optimiser's settings or state are invalid.
+    #[error("{}", describe_ga_error(.0))]
+    Strategy(ga::GaError),
+    /// The stop criteria are invalid.
+    #[error("stop: {0}")]
+    Stop(ga::GaError),
+    /// `stop.max_generations` is missing or above the limit.
+    #[error(
+        "stop.max_generations = {}: a run needs an end of at most {max} generations (every generation's statistics are kept and checkpointed); set it, e.g. with --generations",
+        value.map_or_else(|| "none".into(), |g| g.to_string()),
+        max = crate::limits::MAX_GENERATIONS
+    )]
+    Generations {
+        /// The value given.
+        value: Option<u64>,
+    },
+    /// A checkpoint's optimiser does not belong to its configuration.
+    #[error("the checkpoint is inconsistent: {0}")]
+    Checkpoint(String),
+}
+
+/// A `ga` error with gene indices turned into gene names (`gene 3` → `search_box.hip.tau_m`).
+pub fn describe_ga_error(e: &ga::GaError) -> String {
+    let text = e.to_string();
+    for (i, name) in crate::GENE_NAMES.iter().enumerate().rev() {
+        let needle = std::format!("gene {i}");
+        if let Some(pos) = text.find(&needle) {
+            let end = pos + needle.len();
+            // Only a whole number: "gene 1" must not match inside "gene 10".
+            if !text[end..].starts_with(|c: char| c.is_ascii_digit()) {
+                return std::format!("{}search_box.{name}{}", &text[..pos], &text[end..]);
+            }
+        }
+    }
+    text
 }

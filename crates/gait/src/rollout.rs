@@ -7,6 +7,7 @@ use kinematics::Leg;
 use crate::costs::{CostAccumulator, Costs};
 use crate::error::GaitError;
 use crate::genome::{Genome, Joint, JointGenes};
+use crate::limits;
 use crate::settings::Settings;
 use crate::walker::{Sample, Walker};
 
@@ -90,14 +91,19 @@ impl Simulator {
     /// The CPG pair a genome describes, at rest.
     ///
     /// # Errors
-    /// [`GaitError::Gene`] or [`GaitError::Amplitude`] naming the invalid gene.
+    /// [`GaitError::Gene`] or [`GaitError::Amplitude`] naming the invalid gene,
+    /// [`GaitError::GeneOutOfRange`] outside [`GENE_LIMITS`](crate::limits::GENE_LIMITS), and
+    /// [`GaitError::Stiff`] for a neuron RK4 cannot follow at this `dt`.
     pub fn cpg(&self, genome: &Genome) -> Result<LegCpg, GaitError> {
+        let dt = self.settings.dt;
         let neuron = |joint, g: &JointGenes| {
             if !g.a.is_finite() {
                 return Err(GaitError::Amplitude { joint, value: g.a });
             }
-            RowatSelverston::new(g.a_f, g.tau_s, g.tau_m, g.sigma_f, g.sigma_s)
-                .map_err(|source| GaitError::Gene { joint, source })
+            let neuron = RowatSelverston::new(g.a_f, g.tau_s, g.tau_m, g.sigma_f, g.sigma_s)
+                .map_err(|source| GaitError::Gene { joint, source })?;
+            check_limits(joint, g, dt)?;
+            Ok(neuron)
         };
         let neurons = HipKnee {
             hip: neuron(Joint::Hip, &genome.hip)?,
@@ -161,4 +167,36 @@ impl Simulator {
     pub fn score(&self, genome: &Genome) -> Result<Costs, GaitError> {
         self.rollout(genome, ())
     }
+}
+
+/// The genes of one joint against [`limits::GENE_LIMITS`] and RK4's stability at `dt`.
+fn check_limits(joint: Joint, g: &JointGenes, dt: f64) -> Result<(), GaitError> {
+    for (limit, value) in limits::GENE_LIMITS.iter().zip(g.to_array()) {
+        if !limit.contains(value) {
+            return Err(GaitError::GeneOutOfRange {
+                joint,
+                gene: limit.name,
+                value,
+                min: limit.min,
+                max: limit.max,
+            });
+        }
+    }
+    let (rate, gene) = limits::neuron_rate(g.tau_s, g.tau_m, g.sigma_f, g.sigma_s);
+    let scaled = dt * rate;
+    if scaled.is_nan() || scaled > limits::MAX_RK4_RATE {
+        let value = match gene {
+            "tau_m" => g.tau_m,
+            "tau_s" => g.tau_s,
+            _ => g.sigma_s,
+        };
+        return Err(GaitError::Stiff {
+            joint,
+            gene,
+            value,
+            rate,
+            dt,
+        });
+    }
+    Ok(())
 }

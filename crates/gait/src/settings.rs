@@ -4,6 +4,16 @@ use cpg::whole_steps;
 use kinematics::LegGeometry;
 
 use crate::error::GaitError;
+use crate::limits;
+
+/// The gait file's name of a leg field.
+fn leg_field(field: &str) -> &'static str {
+    match field {
+        "l1" => "leg.l1",
+        "l2" => "leg.l2",
+        _ => "leg.hip_height",
+    }
+}
 
 /// The simulation settings, with the spec's defaults (10 s at 1 ms, pulses of 1 s / 0.1 s,
 /// `L1 = L2 = 0.10 m`, `h = 0.18 m`, `w_E = 1`).
@@ -45,7 +55,8 @@ impl Settings {
     /// Checks every field and returns the number of steps `N`.
     ///
     /// # Errors
-    /// [`GaitError::Setting`] naming the first invalid field and what would be valid.
+    /// [`GaitError::Setting`] naming the first invalid field and what would be valid, or
+    /// [`GaitError::TooManySteps`] beyond [`MAX_STEPS`](crate::limits::MAX_STEPS).
     pub fn validate(&self) -> Result<u64, GaitError> {
         let bad = |field, value, expected| {
             Err(GaitError::Setting {
@@ -56,6 +67,21 @@ impl Settings {
         };
         if !(self.dt.is_finite() && self.dt > 0.0) {
             return bad("dt", self.dt, "must be a positive finite number of seconds");
+        }
+        if self.dt < limits::MIN_DT {
+            return bad(
+                "dt",
+                self.dt,
+                "must be at least 1e-6 s (1 µs: no time scale of the model needs a finer step)",
+            );
+        }
+        let ratio = self.duration / self.dt;
+        if ratio > limits::MAX_STEPS as f64 + 0.5 {
+            return Err(GaitError::TooManySteps {
+                duration: self.duration,
+                dt: self.dt,
+                steps: ratio,
+            });
         }
         let steps = match whole_steps(self.duration, self.dt) {
             Some(n) if n > 0 => n,
@@ -84,20 +110,34 @@ impl Settings {
                 "must be a whole number of dt steps between 0 and pulse_period",
             );
         }
-        if !self.energy_weight.is_finite() {
+        if !(self.energy_weight.is_finite()
+            && libm::fabs(self.energy_weight) <= limits::MAX_ENERGY_WEIGHT)
+        {
             return bad(
                 "energy_weight",
                 self.energy_weight,
-                "must be a finite number",
+                "must be a finite number within ±1e6 (so that J2 stays finite)",
             );
         }
         if let Err(e) = self.leg.validate() {
-            let field = match e.field {
-                "l1" => "leg.l1",
-                "l2" => "leg.l2",
-                _ => "leg.hip_height",
-            };
-            return bad(field, e.value, "must be a positive finite length in metres");
+            return bad(
+                leg_field(e.field),
+                e.value,
+                "must be a positive finite length in metres",
+            );
+        }
+        for (field, value) in [
+            ("l1", self.leg.l1),
+            ("l2", self.leg.l2),
+            ("hip_height", self.leg.hip_height),
+        ] {
+            if value > limits::MAX_LENGTH {
+                return bad(
+                    leg_field(field),
+                    value,
+                    "must be at most 1000 m (lengths are squared and summed)",
+                );
+            }
         }
         Ok(steps)
     }

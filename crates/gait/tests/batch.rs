@@ -52,7 +52,7 @@ proptest! {
 }
 
 #[test]
-fn invalid_and_diverging_genomes_give_the_scalar_errors_in_their_lanes() {
+fn invalid_and_stiff_genomes_give_the_scalar_errors_in_their_lanes() {
     let sim = Simulator::new(Settings {
         duration: 1.0,
         ..Settings::default()
@@ -62,13 +62,13 @@ fn invalid_and_diverging_genomes_give_the_scalar_errors_in_their_lanes() {
     bad_tau.knee.tau_m = -1.0;
     let mut nan_a = Genome::EXAMPLE;
     nan_a.hip.a = f64::NAN;
-    // RK4 at dt = 1 ms cannot follow tau_m = 1e-5 s: the state blows up within a few steps.
-    let mut diverging = Genome::EXAMPLE;
-    diverging.hip.tau_m = 1e-5;
-    let genomes = [Genome::EXAMPLE, bad_tau, diverging, nan_a, Genome::EXAMPLE];
+    // RK4 at dt = 1 ms cannot follow tau_m = 1e-5 s: refused before the rollout.
+    let mut stiff = Genome::EXAMPLE;
+    stiff.hip.tau_m = 1e-5;
+    let genomes = [Genome::EXAMPLE, bad_tau, stiff, nan_a, Genome::EXAMPLE];
     assert!(matches!(
-        sim.score(&diverging),
-        Err(gait::GaitError::Diverged { .. })
+        sim.score(&stiff),
+        Err(gait::GaitError::Stiff { gene: "tau_m", .. })
     ));
     for kernel in Kernel::all_available() {
         let mut out = vec![Ok(gait::Costs::default()); genomes.len()];

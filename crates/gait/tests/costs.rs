@@ -26,16 +26,31 @@ fn the_energy_weight_only_scales_the_energy_term() {
 }
 
 #[test]
-fn a_diverging_genome_is_an_error_not_a_panic() {
-    // tau_m far below the box: RK4 at 1 ms is unstable and the state overflows.
+fn a_genome_rk4_cannot_follow_is_refused_naming_the_gene() {
+    // tau_m far below the box: RK4 at 1 ms would be unstable and the state overflow.
     let mut g = Genome::EXAMPLE;
     g.hip.tau_m = 1e-6;
     let err = Simulator::new(Settings::default())
         .unwrap()
         .score(&g)
         .unwrap_err();
-    assert!(matches!(err, GaitError::Diverged { .. }), "{err}");
-    assert!(err.to_string().contains("diverged"));
+    assert!(
+        matches!(err, GaitError::Stiff { gene: "tau_m", .. }),
+        "{err}"
+    );
+    assert!(
+        err.to_string().starts_with("genome.hip.tau_m = 0.000001"),
+        "{err}"
+    );
+    // The same genome at a step RK4 can follow runs.
+    let fine = Settings {
+        dt: 1e-6,
+        duration: 0.01,
+        pulse_period: 0.005,
+        pulse_width: 0.001,
+        ..Settings::default()
+    };
+    assert!(Simulator::new(fine).unwrap().score(&g).is_ok());
 }
 
 #[test]

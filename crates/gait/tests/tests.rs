@@ -10,3 +10,6 @@ mod csv;
 mod file;
 /// Spec invariants as property tests over random genomes of the default search box.
 mod invariants;
+/// The limits on sizes and values: what passes validation stays within them, and
+/// what would diverge is refused naming the field.
+mod limits;

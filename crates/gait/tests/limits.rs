@@ -1,0 +1,186 @@
+use ga::Strategy as _;
+use gait::limits::{GENE_LIMITS, MAX_GENERATIONS, MAX_STEPS};
+use gait::{ConfigError, EvolveConfig, GaitError, Genome, JointGenes, Settings, Simulator};
+use proptest::prelude::*;
+
+/// A value spread over many decades: `sign · 10^e`, `e` in `[lo, hi]`.
+fn decades(lo: f64, hi: f64, signed: bool) -> impl Strategy<Value = f64> {
+    (lo..hi, any::<bool>()).prop_map(move |(e, neg)| {
+        let x = 10f64.powf(e);
+        if signed && neg { -x } else { x }
+    })
+}
+
+/// Genes anywhere within (and a little past) the gene limits, on log scales.
+fn joint() -> impl Strategy<Value = JointGenes> {
+    (
+        decades(-4.0, 3.2, true),
+        decades(-4.0, 3.2, false),
+        decades(-7.0, 6.2, false),
+        decades(-7.0, 6.2, false),
+        decades(-4.0, 3.2, true),
+        prop_oneof![Just(0.0), decades(-4.0, 6.2, false)],
+    )
+        .prop_map(|(a, a_f, tau_s, tau_m, sigma_f, sigma_s)| JointGenes {
+            a,
+            a_f,
+            tau_s,
+            tau_m,
+            sigma_f,
+            sigma_s,
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+
+    /// Every genome the simulator accepts runs to the end with finite costs: what would
+    /// diverge or overflow is refused up front, naming a gene.
+    #[test]
+    fn an_accepted_genome_never_diverges(hip in joint(), knee in joint()) {
+        let sim = Simulator::new(Settings { duration: 2.0, ..Settings::default() }).unwrap();
+        let genome = Genome { hip, knee };
+        match sim.cpg(&genome) {
+            Ok(_) => {
+                let costs = sim.score(&genome);
+                prop_assert!(costs.is_ok(), "{genome:?}: {costs:?}");
+                let c = costs.unwrap();
+                for x in [c.j1, c.j2, c.energy, c.violation, c.distance] {
+                    prop_assert!(x.is_finite(), "{genome:?}: {c:?}");
+                }
+            }
+            Err(e) => {
+                let named = matches!(
+                    e,
+                    GaitError::GeneOutOfRange { .. }
+                        | GaitError::Stiff { .. }
+                        | GaitError::Gene { .. }
+                );
+                prop_assert!(named, "{e}");
+                prop_assert!(e.to_string().starts_with("genome."), "{e}");
+            }
+        }
+    }
+
+    /// No settings that pass validation ask for more than `MAX_STEPS` steps.
+    #[test]
+    fn valid_settings_stay_within_the_step_limit(
+        duration in decades(-4.0, 18.0, false),
+        dt in decades(-9.0, 0.0, false),
+    ) {
+        let settings = Settings { duration, dt, pulse_period: dt, pulse_width: 0.0, ..Settings::default() };
+        if let Ok(steps) = settings.validate() {
+            prop_assert!(steps <= MAX_STEPS && steps as f64 * dt <= duration * (1.0 + 1e-9));
+        }
+        if duration / dt > MAX_STEPS as f64 + 1.0 {
+            prop_assert!(settings.validate().is_err());
+        }
+    }
+
+    /// No evolve configuration that passes validation asks for more than the limits: its
+    /// optimiser asks for at most `MAX_POPULATION` genomes of rollouts of at most
+    /// `MAX_STEPS`, for at most `MAX_GENERATIONS` generations.
+    #[test]
+    fn valid_configurations_stay_within_the_limits(
+        pop in (0.0f64..13.0).prop_map(|e| 10f64.powf(e) as usize),
+        generations in prop_oneof![Just(None), (0.0f64..8.0).prop_map(|e| Some(10f64.powf(e) as u64))],
+        duration in decades(-3.0, 9.0, false),
+        cma in any::<bool>(),
+    ) {
+        let mut config = EvolveConfig::default();
+        if cma {
+            config.strategy = ga::StrategyConfig::CmaEs(ga::CmaEsConfig::default());
+        }
+        config.set_population(pop);
+        config.stop.max_generations = generations;
+        config.settings.duration = duration;
+        if config.validate().is_ok() {
+            prop_assert!(pop <= ga::MAX_POPULATION);
+            prop_assert!(generations.is_some_and(|g| g <= MAX_GENERATIONS));
+            prop_assert!(config.settings.validate().unwrap() <= MAX_STEPS);
+            let mut strategy = config.strategy(1).unwrap();
+            prop_assert!(strategy.ask().len() <= ga::MAX_POPULATION);
+        } else {
+            let within = (2..=ga::MAX_POPULATION).contains(&pop)
+                && generations.is_some_and(|g| g <= MAX_GENERATIONS)
+                && (duration / 1e-3 - (duration / 1e-3).round()).abs() > 1e-6;
+            // A configuration within every limit is refused only for its duration (not a
+            // whole number of steps, or too long).
+            if within {
+                prop_assert!(matches!(config.validate(), Err(ConfigError::Gait(_))));
+            }
+        }
+    }
+}
+
+#[test]
+fn each_limit_names_its_field() {
+    let err = |s: Settings| s.validate().unwrap_err().to_string();
+    let long = err(Settings {
+        duration: 1e7,
+        ..Settings::default()
+    });
+    assert!(long.starts_with("settings.duration = 10000000 s"), "{long}");
+    let tiny_dt = err(Settings {
+        dt: 1e-300,
+        ..Settings::default()
+    });
+    assert!(tiny_dt.starts_with("settings.dt = "), "{tiny_dt}");
+    let weight = err(Settings {
+        energy_weight: 1e308,
+        ..Settings::default()
+    });
+    assert!(weight.starts_with("settings.energy_weight = "), "{weight}");
+    let mut leg = Settings::default();
+    leg.leg.l1 = 1e308;
+    assert!(err(leg).starts_with("settings.leg.l1 = "));
+
+    let sim = Simulator::new(Settings::default()).unwrap();
+    for (i, limit) in GENE_LIMITS.iter().enumerate() {
+        let mut g = Genome::EXAMPLE.to_array();
+        g[6 + i] = 1e308;
+        let e = sim.cpg(&Genome::from_array(g)).unwrap_err().to_string();
+        let field = format!("genome.knee.{} = ", limit.name);
+        assert!(e.starts_with(&field), "{e}");
+    }
+
+    let mut config = EvolveConfig::default();
+    config.set_population(1_000_000_000_000);
+    let e = config.validate().unwrap_err().to_string();
+    assert!(
+        e.starts_with("population = 1000000000000 is too large"),
+        "{e}"
+    );
+    let mut config = EvolveConfig::default();
+    config.stop.max_generations = None;
+    let e = config.validate().unwrap_err().to_string();
+    assert!(e.starts_with("stop.max_generations = none"), "{e}");
+    let mut config = EvolveConfig::default();
+    config.search_box.hip.A.max = 1e308;
+    let e = config.validate().unwrap_err().to_string();
+    assert!(e.starts_with("search_box.hip.A.max = "), "{e}");
+}
+
+#[test]
+fn a_checkpoint_must_belong_to_its_configuration() {
+    let config = EvolveConfig::default();
+    let mut strategy = config.strategy(3).unwrap();
+    strategy.ask();
+    assert_eq!(config.validate_strategy(&strategy), Ok(()));
+    // Three genes: not a gait's optimiser.
+    let three = ga::StrategyConfig::default()
+        .build(vec![ga::Bound::linear(0.0, 1.0); 3], 3)
+        .unwrap();
+    let e = config.validate_strategy(&three).unwrap_err().to_string();
+    assert!(e.contains("3 genes but a gait has 12"), "{e}");
+    // Another search box.
+    let mut other = config.clone();
+    other.search_box.knee.A.max = 1.0;
+    let e = other.validate_strategy(&strategy).unwrap_err().to_string();
+    assert!(e.contains("search_box"), "{e}");
+    // Another kind of optimiser.
+    let mut cma = config.clone();
+    cma.strategy = ga::StrategyConfig::CmaEs(ga::CmaEsConfig::default());
+    let e = cma.validate_strategy(&strategy).unwrap_err().to_string();
+    assert!(e.contains("cma_es"), "{e}");
+}
