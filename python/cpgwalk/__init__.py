@@ -23,6 +23,7 @@ from __future__ import annotations
 from ._cpgwalk import (
     COLUMNS,
     GENE_NAMES,
+    LIMITS,
     STATS_FIELDS,
     CheckpointError,
     Costs,
@@ -52,6 +53,7 @@ from ._mcap import read_mcap
 __all__ = [
     "COLUMNS",
     "GENE_NAMES",
+    "LIMITS",
     "STATS_FIELDS",
     "CheckpointError",
     "Costs",

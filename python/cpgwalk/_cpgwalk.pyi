@@ -10,6 +10,7 @@ import numpy.typing as npt
 __all__ = [
     "COLUMNS",
     "GENE_NAMES",
+    "LIMITS",
     "STATS_FIELDS",
     "CheckpointError",
     "Costs",
@@ -36,6 +37,7 @@ __all__ = [
 __version__: Final[str]
 GENE_NAMES: Final[tuple[str, ...]]
 COLUMNS: Final[tuple[str, ...]]
+LIMITS: Final[dict[str, int | float]]
 STATS_FIELDS: Final[tuple[str, ...]]
 
 _Floats = npt.NDArray[np.float64]

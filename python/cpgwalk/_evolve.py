@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from ._cpgwalk import Gait, Individual, InvalidParameterError, Optimizer, Settings
+from ._cpgwalk import LIMITS, Gait, Individual, InvalidParameterError, Optimizer, Settings
 from ._distributed import evaluate_chunk
 
 #: A callback gets each generation's statistics (a dict of the ``STATS_FIELDS``); a true
@@ -123,8 +123,13 @@ def evolve(
     """
     if threads < 1:
         raise InvalidParameterError(f"threads = {threads} is invalid: expected at least 1 thread")
-    if generations < 1:
-        raise InvalidParameterError(f"generations = {generations} is invalid: expected at least 1")
+    if not 1 <= generations <= LIMITS["max_generations"]:
+        error = InvalidParameterError(
+            f"generations = {generations} is invalid: expected 1 to "
+            f"{LIMITS['max_generations']} (every generation's statistics are kept)"
+        )
+        error.field = "generations"
+        raise error
     optimizer = Optimizer(
         pop=pop,
         seed=seed,

@@ -163,3 +163,16 @@ pub fn individuals<'py>(
         PyArray1::from_vec(py, violations),
     ))
 }
+
+/// The limits every input is checked against (see `gait::limits`), by name.
+pub fn limits(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    use gait::limits as l;
+    let d = PyDict::new(py);
+    d.set_item("max_steps", l::MAX_STEPS)?;
+    d.set_item("min_dt", l::MIN_DT)?;
+    d.set_item("max_length", l::MAX_LENGTH)?;
+    d.set_item("max_energy_weight", l::MAX_ENERGY_WEIGHT)?;
+    d.set_item("max_generations", l::MAX_GENERATIONS)?;
+    d.set_item("max_population", ga::MAX_POPULATION)?;
+    Ok(d)
+}

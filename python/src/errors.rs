@@ -183,7 +183,9 @@ pub fn config_error(e: &gait::ConfigError) -> PyErr {
         ) => invalid(e.to_string(), Some("pop")),
         C::Strategy(g) | C::Stop(g) => ga_error(g),
         C::Generations { .. } => invalid(e.to_string(), Some("generations")),
-        C::Checkpoint(_) => raise(Kind::Checkpoint, format!("checkpoint error: {e}"), &[]),
+        C::Checkpoint(_) | C::CheckpointJson(_) => {
+            raise(Kind::Checkpoint, format!("checkpoint error: {e}"), &[])
+        }
     }
 }
 

@@ -28,6 +28,7 @@ fn _cpgwalk(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("GENE_NAMES", PyTuple::new(py, gait::GENE_NAMES)?)?;
     m.add("COLUMNS", PyTuple::new(py, trace::COLUMNS)?)?;
     m.add("STATS_FIELDS", PyTuple::new(py, config::STATS_FIELDS)?)?;
+    m.add("LIMITS", config::limits(py)?)?;
     m.add_class::<model::PyGenome>()?;
     m.add_class::<model::PySettings>()?;
     m.add_class::<model::PyCosts>()?;

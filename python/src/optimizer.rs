@@ -11,7 +11,6 @@ use numpy::{
 };
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
-use serde::{Deserialize, Serialize};
 
 use crate::config::{config_to_json, evolve_config, history_dict, individuals, stats_dict};
 use crate::errors::{Kind, config_error, ga_error, gait_error, invalid, raise};
@@ -61,18 +60,6 @@ fn individual(py: Python<'_>, ind: &ga::Individual) -> PyIndividual {
         cost: ind.evaluation.cost,
         violation: ind.evaluation.violation,
     }
-}
-
-/// What `Optimizer.to_json` writes: the layout of the CLI's `checkpoint.json` (version, seed,
-/// command, job, the strategy's whole state), so a run can move between the two.
-#[derive(Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RunState {
-    cpgwalk_version: String,
-    seed: u64,
-    command: Vec<String>,
-    config: EvolveConfig,
-    optimizer: ga::Checkpoint,
 }
 
 /// The CLI's optimiser, driven by ask/tell: `ask()` the next batch of genomes, evaluate them
@@ -346,34 +333,26 @@ impl PyOptimizer {
     /// A checkpoint of the whole state as JSON (the layout of the CLI's `checkpoint.json`);
     /// `Optimizer.from_json` continues exactly.
     fn to_json(&self) -> PyResult<String> {
-        let checkpoint = RunState {
-            cpgwalk_version: env!("CARGO_PKG_VERSION").to_owned(),
-            seed: self.seed,
-            command: Vec::new(),
-            config: self.config.clone(),
-            optimizer: ga::Checkpoint {
-                format: ga::CHECKPOINT_FORMAT,
-                strategy: self.strategy.clone(),
-            },
-        };
-        serde_json::to_string(&checkpoint)
-            .map_err(|e| raise(Kind::Checkpoint, format!("checkpoint error: {e}"), &[]))
+        gait::RunCheckpoint::new(
+            self.seed,
+            Vec::new(),
+            self.config.clone(),
+            self.strategy.clone(),
+        )
+        .to_json()
+        .map_err(|e| config_error(&e))
     }
 
     /// Restores an optimiser from `to_json`'s output or a CLI run's `checkpoint.json`.
     #[staticmethod]
     fn from_json(text: &str) -> PyResult<Self> {
-        let c: RunState = serde_json::from_str(text)
-            .map_err(|e| raise(Kind::Checkpoint, format!("checkpoint error: {e}"), &[]))?;
-        c.config.validate().map_err(|e| config_error(&e))?;
-        let strategy = c.optimizer.into_strategy().map_err(|e| ga_error(&e))?;
-        c.config
-            .validate_strategy(&strategy)
+        let run = gait::RunCheckpoint::from_json(text)
+            .and_then(gait::RunCheckpoint::validate)
             .map_err(|e| config_error(&e))?;
         Ok(Self {
-            config: c.config,
-            seed: c.seed,
-            strategy,
+            config: run.config,
+            seed: run.seed,
+            strategy: run.strategy,
         })
     }
 

@@ -103,10 +103,11 @@ def test_simulate_releases_the_gil() -> None:
     assert ticks > 1000
 
 
-def test_divergence_is_an_error() -> None:
+def test_a_genome_that_would_diverge_is_refused_naming_the_gene() -> None:
     g = cpgwalk.Genome.example().to_dict()
     g["hip"]["tau_m"] = 1e-7
     g["hip"]["tau_s"] = 1e-7
-    with pytest.raises(cpgwalk.DivergedError, match="diverged") as e:
+    with pytest.raises(cpgwalk.InvalidParameterError, match="too fast for RK4") as e:
         cpgwalk.simulate(cpgwalk.Genome(**g))
-    assert isinstance(e.value, ValueError) and isinstance(e.value.step, int)
+    assert e.value.field == "genome.hip.tau_m"
+    assert not isinstance(e.value, cpgwalk.DivergedError)

@@ -18,11 +18,10 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use ga::{AnyStrategy, Checkpoint, GenerationStats, Individual, Observer, RunOptions, StopReason};
+use ga::{AnyStrategy, GenerationStats, Individual, Observer, RunOptions, StopReason};
 use gait::file::{GaitFile, Provenance};
-use gait::{EvolveConfig, Genome, Objective, Trace};
+use gait::{EvolveConfig, Genome, Objective, RunCheckpoint, Trace};
 use indicatif::{ProgressBar, ProgressStyle};
-use serde::{Deserialize, Serialize};
 
 use crate::args::{CostArg, EvolveArgs, StrategyArg};
 use crate::config::{self, describe_ga_error};
@@ -31,17 +30,6 @@ use crate::{output, simulate};
 
 /// Generations between checkpoints.
 const CHECKPOINT_EVERY: u64 = 10;
-
-/// What `checkpoint.json` holds: enough to continue the run exactly.
-#[derive(Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RunState {
-    cpgwalk_version: String,
-    seed: u64,
-    command: Vec<String>,
-    config: EvolveConfig,
-    optimizer: Checkpoint,
-}
 
 /// How the run was set up, after flags and files are resolved.
 struct Job {
@@ -69,27 +57,23 @@ fn resolve(args: EvolveArgs) -> Result<Job> {
         let path = dir.join("checkpoint.json");
         let text = crate::output::read_capped(&path, crate::output::MAX_CHECKPOINT_BYTES)
             .map_err(|e| bad_input(format!("cannot read {}: {e}", path.display())))?;
-        let state: RunState = serde_json::from_str(&text)
-            .map_err(|e| bad_input(format!("checkpoint {}: {e}", path.display())))?;
-        let mut config = state.config;
-        if let Some(g) = args.generations {
-            config.stop.max_generations = Some(g);
-        }
         // A checkpoint is input like any other: its configuration is checked as a fresh
         // one would be, and its optimiser must belong to that configuration.
-        let bad_checkpoint = |e: String| bad_input(format!("checkpoint {}: {e}", path.display()));
-        config::validate(&config).map_err(bad_checkpoint)?;
-        let strategy = state
-            .optimizer
-            .into_strategy()
-            .map_err(|e| bad_checkpoint(describe_ga_error(&e)))?;
-        config
-            .validate_strategy(&strategy)
-            .map_err(|e| bad_checkpoint(e.to_string()))?;
+        let bad_checkpoint =
+            |e: gait::ConfigError| bad_input(format!("checkpoint {}: {e}", path.display()));
+        let mut state = RunCheckpoint::from_json(&text).map_err(bad_checkpoint)?;
+        if let Some(g) = args.generations {
+            state.config.stop.max_generations = Some(g);
+        }
+        let gait::ResumedRun {
+            seed,
+            config,
+            strategy,
+        } = state.validate().map_err(bad_checkpoint)?;
         output::prepare_dir(&dir)?;
         return Ok(Job {
             out: dir,
-            seed: state.seed,
+            seed,
             threads,
             command,
             config,
@@ -276,18 +260,14 @@ fn write_history(path: &Path, stats: &[GenerationStats]) -> Result<()> {
 }
 
 fn write_checkpoint(job: &Job) -> Result<()> {
-    let state = RunState {
-        cpgwalk_version: env!("CARGO_PKG_VERSION").into(),
-        seed: job.seed,
-        command: job.command.clone(),
-        config: job.config.clone(),
-        optimizer: Checkpoint {
-            format: ga::CHECKPOINT_FORMAT,
-            strategy: job.strategy.clone(),
-        },
-    };
-    let json = serde_json::to_vec(&state).context("serialising the checkpoint")?;
-    output::write_bytes_atomic(&job.out.join("checkpoint.json"), &json)?;
+    let state = RunCheckpoint::new(
+        job.seed,
+        job.command.clone(),
+        job.config.clone(),
+        job.strategy.clone(),
+    );
+    let json = state.to_json().context("serialising the checkpoint")?;
+    output::write_bytes_atomic(&job.out.join("checkpoint.json"), json.as_bytes())?;
     write_history(&job.out.join("history.csv"), job.strategy.as_dyn().stats())
 }
 

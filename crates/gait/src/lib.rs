@@ -15,6 +15,8 @@ mod search_box;
 mod settings;
 mod walker;
 
+#[cfg(feature = "ga")]
+mod checkpoint;
 #[cfg(feature = "std")]
 pub mod csv;
 #[cfg(feature = "std")]
@@ -25,6 +27,8 @@ mod problem;
 mod trace;
 
 pub use batch::{Isa, Kernel, KernelError};
+#[cfg(feature = "ga")]
+pub use checkpoint::{ResumedRun, RunCheckpoint};
 pub use costs::{CostAccumulator, CostLanes, Costs};
 pub use error::GaitError;
 pub use genome::{GENE_NAMES, Genome, Joint, JointGenes};

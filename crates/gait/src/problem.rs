@@ -373,6 +373,9 @@ pub enum ConfigError {
         /// The value given.
         value: Option<u64>,
     },
+    /// A checkpoint that is not JSON or not a checkpoint's shape.
+    #[error("not a cpgwalk checkpoint: {0}")]
+    CheckpointJson(String),
     /// A checkpoint's optimiser does not belong to its configuration.
     #[error("the checkpoint is inconsistent: {0}")]
     Checkpoint(String),
