@@ -131,6 +131,42 @@ pub enum GaError {
     #[error("tell() was called with no batch pending: call ask() first")]
     NothingAsked,
 
+    /// A multi-objective evaluation was given more objectives than it can hold.
+    #[error("{got} objectives is too many: an evaluation holds at most {max}")]
+    TooManyObjectives {
+        /// The number of objectives given.
+        got: usize,
+        /// [`MAX_OBJECTIVES`](crate::MAX_OBJECTIVES).
+        max: usize,
+    },
+
+    /// A multi-objective evaluation was given no objective.
+    #[error("a multi-objective evaluation needs at least one objective, got none")]
+    NoObjectives,
+
+    /// An evaluation told to NSGA-II has a different number of objectives
+    /// from the others (or from the reference point); the batch stays pending.
+    #[error(
+        "evaluation {index} has {got} objectives but {expected} were expected (from earlier evaluations or the reference point)"
+    )]
+    ObjectiveCount {
+        /// Index of the evaluation in the batch told.
+        index: usize,
+        /// The number of objectives expected.
+        expected: usize,
+        /// The number of objectives it has.
+        got: usize,
+    },
+
+    /// The hypervolume reference point does not have two coordinates.
+    #[error(
+        "reference_point has {got} coordinates: the hypervolume is computed for 2 objectives, so give 2"
+    )]
+    ReferencePointDimension {
+        /// The number of coordinates given.
+        got: usize,
+    },
+
     /// A checkpoint could not be written or read, or is inconsistent.
     #[error("checkpoint error: {0}")]
     Checkpoint(String),

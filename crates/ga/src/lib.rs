@@ -1,6 +1,6 @@
-//! Evolution engine of cpgwalk: a real-coded genetic algorithm and CMA-ES
-//! behind one ask/tell [`Strategy`] trait, for bounded genomes such as the 12
-//! gait parameters of a Central Pattern Generator.
+//! Evolution engine of cpgwalk: a real-coded genetic algorithm, CMA-ES and
+//! NSGA-II behind one ask/tell [`Strategy`] trait, for bounded genomes such as
+//! the 12 gait parameters of a Central Pattern Generator.
 //!
 //! - A [`Problem`] gives [`Bound`]s (linear or log-scale per gene) and
 //!   evaluates a genome to an [`Evaluation`]: a cost to minimise and a
@@ -8,6 +8,10 @@
 //! - [`Ga`] (tournament selection, SBX or BLX-α crossover, polynomial or
 //!   Gaussian mutation, elitism) and [`CmaEs`] (with IPOP restarts) both work
 //!   in the unit-scaled space, with log genes transformed.
+//! - [`Nsga2`] searches several objectives at once ([`Evaluation::multi`]):
+//!   non-dominated sorting, crowding distance, Deb's constrained dominance,
+//!   the GA's operators; it keeps the feasible non-dominated front found
+//!   ([`Nsga2::front`]) and its hypervolume ([`pareto`] has the tools).
 //! - Constraints: Deb's feasibility rules or a weighted penalty
 //!   ([`ConstraintHandling`]).
 //! - [`run`] evaluates each batch on a rayon pool of exactly the requested
@@ -68,8 +72,10 @@ mod error;
 mod evaluate;
 mod float_serde;
 mod ga;
+mod nsga2;
 mod observer;
 mod operators;
+pub mod pareto;
 mod problem;
 mod record;
 mod run;
@@ -85,12 +91,13 @@ pub use constraints::{ConstraintHandling, default_penalty_weight};
 pub use error::GaError;
 pub use evaluate::ParallelEvaluator;
 pub use ga::{Ga, GaConfig};
+pub use nsga2::{Nsga2, Nsga2Config};
 pub use observer::Observer;
 pub use operators::{
     Crossover, Mutation, default_blx_alpha, default_gaussian_sigma, default_polynomial_eta,
     default_sbx_eta,
 };
-pub use problem::{Evaluation, Individual, Problem};
+pub use problem::{Evaluation, Individual, MAX_OBJECTIVES, Objectives, Problem};
 pub use run::{RunOptions, RunReport, run, run_with};
 pub use selection::{Selection, default_tournament_size};
 pub use stats::GenerationStats;

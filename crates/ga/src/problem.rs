@@ -1,9 +1,105 @@
 //! What an optimisation problem is: bounds, and a genome's cost and constraint
 //! violation.
 
-use serde::{Deserialize, Serialize};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
-use crate::Bound;
+use crate::{Bound, GaError};
+
+/// The most objectives an [`Evaluation`] can carry (NSGA-II's crowding distance
+/// is meant for two or three).
+pub const MAX_OBJECTIVES: usize = 4;
+
+/// The objective vector of a multi-objective evaluation, stored inline (so
+/// [`Evaluation`] stays `Copy`): up to [`MAX_OBJECTIVES`] values, each
+/// minimised. Empty for a single-objective evaluation, whose only objective is
+/// its `cost`.
+///
+/// Serialised as a JSON array of numbers (NaN and infinities as strings, like
+/// every float of a checkpoint).
+#[derive(Clone, Copy)]
+pub struct Objectives {
+    len: u8,
+    values: [f64; MAX_OBJECTIVES],
+}
+
+impl Objectives {
+    /// No objective vector (a single-objective evaluation).
+    pub const NONE: Self = Self {
+        len: 0,
+        values: [0.0; MAX_OBJECTIVES],
+    };
+
+    /// An objective vector.
+    ///
+    /// # Errors
+    /// [`GaError::TooManyObjectives`] for more than [`MAX_OBJECTIVES`] values.
+    pub fn new(values: &[f64]) -> Result<Self, GaError> {
+        if values.len() > MAX_OBJECTIVES {
+            return Err(GaError::TooManyObjectives {
+                got: values.len(),
+                max: MAX_OBJECTIVES,
+            });
+        }
+        let mut out = Self::NONE;
+        out.values[..values.len()].copy_from_slice(values);
+        out.len = values.len() as u8; // <= MAX_OBJECTIVES
+        Ok(out)
+    }
+
+    /// The values.
+    #[must_use]
+    pub fn as_slice(&self) -> &[f64] {
+        &self.values[..usize::from(self.len)]
+    }
+
+    /// The number of objectives (0 for a single-objective evaluation).
+    #[must_use]
+    pub fn len(&self) -> usize {
+        usize::from(self.len)
+    }
+
+    /// Whether there is no objective vector.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+}
+
+impl Default for Objectives {
+    fn default() -> Self {
+        Self::NONE
+    }
+}
+
+impl PartialEq for Objectives {
+    fn eq(&self, other: &Self) -> bool {
+        self.as_slice() == other.as_slice()
+    }
+}
+
+impl core::fmt::Debug for Objectives {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_list().entries(self.as_slice()).finish()
+    }
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(transparent)]
+struct Float(#[serde(with = "crate::float_serde")] f64);
+
+impl Serialize for Objectives {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_seq(self.as_slice().iter().map(|&v| Float(v)))
+    }
+}
+
+impl<'de> Deserialize<'de> for Objectives {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let values: Vec<Float> = Vec::deserialize(deserializer)?;
+        let values: Vec<f64> = values.into_iter().map(|v| v.0).collect();
+        Self::new(&values).map_err(serde::de::Error::custom)
+    }
+}
 
 /// The result of evaluating one genome.
 ///
@@ -12,9 +108,15 @@ use crate::Bound;
 /// problem without constraints returns `0`. A usual choice for inequality
 /// constraints `g_i(x) <= 0` is `violation = Σ max(0, g_i(x))`.
 ///
-/// An evaluation with a NaN or infinite cost or violation is *invalid*: it
-/// ranks below every valid one, whatever the constraint handling, and is
-/// counted in [`GenerationStats::invalid`](crate::GenerationStats::invalid).
+/// A multi-objective problem (for [`Nsga2`](crate::Nsga2)) also fills
+/// `objectives` ([`Evaluation::multi`]); its `cost` is then the first
+/// objective, which is what the single-objective strategies minimise and what
+/// [`Strategy::best`](crate::Strategy::best) ranks by.
+///
+/// An evaluation with a NaN or infinite cost, violation or objective is
+/// *invalid*: it ranks below every valid one, whatever the constraint
+/// handling, and is counted in
+/// [`GenerationStats::invalid`](crate::GenerationStats::invalid).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Evaluation {
@@ -24,6 +126,11 @@ pub struct Evaluation {
     /// Total constraint violation, `<= 0` when feasible.
     #[serde(with = "crate::float_serde", default)]
     pub violation: f64,
+    /// The objective vector of a multi-objective evaluation, empty otherwise
+    /// (left out of the JSON when empty, so single-objective checkpoints are
+    /// unchanged).
+    #[serde(default, skip_serializing_if = "Objectives::is_empty")]
+    pub objectives: Objectives,
 }
 
 impl Evaluation {
@@ -33,13 +140,76 @@ impl Evaluation {
         Self {
             cost,
             violation: 0.0,
+            objectives: Objectives::NONE,
         }
     }
 
     /// An evaluation with a constraint violation.
     #[must_use]
     pub const fn constrained(cost: f64, violation: f64) -> Self {
-        Self { cost, violation }
+        Self {
+            cost,
+            violation,
+            objectives: Objectives::NONE,
+        }
+    }
+
+    /// A multi-objective evaluation of `M` objectives (`1 <= M <=`
+    /// [`MAX_OBJECTIVES`], checked at compile time), all minimised, with a
+    /// constraint violation (`0` when unconstrained). Its `cost` is the first
+    /// objective.
+    ///
+    /// ```
+    /// let (j1, energy, violation) = (-3200.0, 850.0, 0.0);
+    /// let e = ga::Evaluation::multi([j1, energy], violation);
+    /// assert_eq!((e.cost, e.objective_values()), (j1, &[j1, energy][..]));
+    /// ```
+    #[must_use]
+    pub fn multi<const M: usize>(objectives: [f64; M], violation: f64) -> Self {
+        const {
+            assert!(
+                M >= 1 && M <= MAX_OBJECTIVES,
+                "1 to MAX_OBJECTIVES objectives"
+            )
+        };
+        let mut values = [0.0; MAX_OBJECTIVES];
+        values[..M].copy_from_slice(&objectives);
+        Self {
+            cost: objectives[0],
+            violation,
+            objectives: Objectives {
+                len: M as u8, // <= MAX_OBJECTIVES
+                values,
+            },
+        }
+    }
+
+    /// [`multi`](Self::multi) for a number of objectives known only at run
+    /// time (from Python, say).
+    ///
+    /// # Errors
+    /// [`GaError::TooManyObjectives`] for more than [`MAX_OBJECTIVES`]
+    /// objectives, [`GaError::NoObjectives`] for none.
+    pub fn try_multi(objectives: &[f64], violation: f64) -> Result<Self, GaError> {
+        let Some(&cost) = objectives.first() else {
+            return Err(GaError::NoObjectives);
+        };
+        Ok(Self {
+            cost,
+            violation,
+            objectives: Objectives::new(objectives)?,
+        })
+    }
+
+    /// The objectives: the `objectives` vector, or `[cost]` for a
+    /// single-objective evaluation.
+    #[must_use]
+    pub fn objective_values(&self) -> &[f64] {
+        if self.objectives.is_empty() {
+            core::slice::from_ref(&self.cost)
+        } else {
+            self.objectives.as_slice()
+        }
     }
 
     /// The evaluation given to genomes not evaluated yet and to failures:
@@ -47,12 +217,15 @@ impl Evaluation {
     pub const INVALID: Self = Self {
         cost: f64::NAN,
         violation: f64::NAN,
+        objectives: Objectives::NONE,
     };
 
-    /// Whether cost and violation are both finite.
+    /// Whether cost, violation and every objective are finite.
     #[must_use]
     pub fn is_valid(&self) -> bool {
-        self.cost.is_finite() && self.violation.is_finite()
+        self.cost.is_finite()
+            && self.violation.is_finite()
+            && self.objectives.as_slice().iter().all(|v| v.is_finite())
     }
 
     /// Whether the evaluation is valid and satisfies the constraints.

@@ -48,6 +48,17 @@ pub struct GenerationStats {
     /// Seconds of wall time since the strategy was created, carried across
     /// checkpoints. Not deterministic: leave it out of reproducibility checks.
     pub wall_time_s: f64,
+    /// [`Nsga2`](crate::Nsga2) only: the number of solutions in its archive of
+    /// feasible non-dominated solutions after this generation. `None` for the
+    /// other strategies (and then left out of the JSON).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub front_size: Option<usize>,
+    /// [`Nsga2`](crate::Nsga2) with a
+    /// [`reference_point`](crate::Nsga2Config::reference_point) only: the
+    /// hypervolume of that archive against it (`0` while it is empty). `None`
+    /// otherwise (and then left out of the JSON).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hypervolume: Option<f64>,
 }
 
 impl GenerationStats {
@@ -67,6 +78,8 @@ impl GenerationStats {
         };
         self.generation == other.generation
             && self.invalid == other.invalid
+            && self.front_size == other.front_size
+            && self.hypervolume.map(f64::to_bits) == other.hypervolume.map(f64::to_bits)
             && self.evaluations == other.evaluations
             && bits(self) == bits(other)
     }
@@ -164,6 +177,8 @@ where
         diversity,
         evaluations: ctx.evaluations,
         wall_time_s: ctx.wall_time_s,
+        front_size: None,
+        hypervolume: None,
     }
 }
 

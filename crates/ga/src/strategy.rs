@@ -1,12 +1,12 @@
-//! The [`Strategy`] trait shared by the GA and CMA-ES, the [`StrategyConfig`]
-//! that picks one, and [`AnyStrategy`], either of them behind one type (for
-//! the CLI, Python and checkpoints).
+//! The [`Strategy`] trait shared by the GA, CMA-ES and NSGA-II, the
+//! [`StrategyConfig`] that picks one, and [`AnyStrategy`], any of them behind
+//! one type (for the CLI, Python and checkpoints).
 
 use serde::{Deserialize, Serialize};
 
 use crate::{
     Bound, CmaEs, CmaEsConfig, Evaluation, Ga, GaConfig, GaError, GenerationStats, Individual,
-    Observer, Problem, RunOptions, RunReport,
+    Nsga2, Nsga2Config, Observer, Problem, RunOptions, RunReport,
 };
 
 /// An optimiser driven by ask/tell.
@@ -79,7 +79,7 @@ pub trait Strategy {
 /// Serialised with a `kind` tag, so in TOML one setting switches strategy:
 ///
 /// ```toml
-/// kind = "cma_es"     # or "ga"
+/// kind = "cma_es"     # or "ga", "nsga2"
 /// initial_sigma = 0.3 # any field left out takes its default
 /// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -89,6 +89,8 @@ pub enum StrategyConfig {
     Ga(GaConfig),
     /// CMA-ES with optional IPOP restarts.
     CmaEs(CmaEsConfig),
+    /// NSGA-II, for several objectives ([`Evaluation::multi`]).
+    Nsga2(Nsga2Config),
 }
 
 impl Default for StrategyConfig {
@@ -102,27 +104,30 @@ impl StrategyConfig {
     /// Checks the settings (without bounds).
     ///
     /// # Errors
-    /// As [`GaConfig::validate`] or [`CmaEsConfig::validate`].
+    /// As [`GaConfig::validate`], [`CmaEsConfig::validate`] or
+    /// [`Nsga2Config::validate`].
     pub fn validate(&self) -> Result<(), GaError> {
         match self {
             Self::Ga(c) => c.validate(),
             Self::CmaEs(c) => c.validate(),
+            Self::Nsga2(c) => c.validate(),
         }
     }
 
     /// Builds the chosen strategy over `bounds`, seeded with `seed`.
     ///
     /// # Errors
-    /// As [`Ga::new`] or [`CmaEs::new`].
+    /// As [`Ga::new`], [`CmaEs::new`] or [`Nsga2::new`].
     pub fn build(&self, bounds: Vec<Bound>, seed: u64) -> Result<AnyStrategy, GaError> {
         Ok(match self {
             Self::Ga(c) => AnyStrategy::Ga(Ga::new(c.clone(), bounds, seed)?),
             Self::CmaEs(c) => AnyStrategy::CmaEs(CmaEs::new(c.clone(), bounds, seed)?),
+            Self::Nsga2(c) => AnyStrategy::Nsga2(Nsga2::new(c.clone(), bounds, seed)?),
         })
     }
 }
 
-/// Either strategy, serialisable as a whole (a checkpoint).
+/// Any strategy, serialisable as a whole (a checkpoint).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum AnyStrategy {
@@ -130,6 +135,8 @@ pub enum AnyStrategy {
     Ga(Ga),
     /// A CMA-ES.
     CmaEs(CmaEs),
+    /// An NSGA-II (its front: [`AnyStrategy::front`]).
+    Nsga2(Nsga2),
 }
 
 impl AnyStrategy {
@@ -139,6 +146,7 @@ impl AnyStrategy {
         match self {
             Self::Ga(s) => s,
             Self::CmaEs(s) => s,
+            Self::Nsga2(s) => s,
         }
     }
 
@@ -147,6 +155,17 @@ impl AnyStrategy {
         match self {
             Self::Ga(s) => s,
             Self::CmaEs(s) => s,
+            Self::Nsga2(s) => s,
+        }
+    }
+
+    /// NSGA-II's archive of feasible non-dominated solutions
+    /// ([`Nsga2::front`]); `None` for the single-objective strategies.
+    #[must_use]
+    pub fn front(&self) -> Option<&[Individual]> {
+        match self {
+            Self::Nsga2(s) => Some(s.front()),
+            Self::Ga(_) | Self::CmaEs(_) => None,
         }
     }
 
@@ -177,11 +196,13 @@ impl AnyStrategy {
     /// Checks a deserialised state for consistency.
     ///
     /// # Errors
-    /// As [`Ga::validate_state`] or [`CmaEs::validate_state`].
+    /// As [`Ga::validate_state`], [`CmaEs::validate_state`] or
+    /// [`Nsga2::validate_state`].
     pub fn validate_state(&self) -> Result<(), GaError> {
         match self {
             Self::Ga(s) => s.validate_state(),
             Self::CmaEs(s) => s.validate_state(),
+            Self::Nsga2(s) => s.validate_state(),
         }
     }
 }
@@ -231,6 +252,7 @@ macro_rules! delegate {
         match $self {
             AnyStrategy::Ga($s) => $e,
             AnyStrategy::CmaEs($s) => $e,
+            AnyStrategy::Nsga2($s) => $e,
         }
     };
 }

@@ -217,19 +217,21 @@ impl Default for EvolveConfig {
 }
 
 impl EvolveConfig {
-    /// Sets the population: the GA's population, or CMA-ES's offspring count λ.
+    /// Sets the population: the GA's or NSGA-II's population, or CMA-ES's offspring count λ.
     pub fn set_population(&mut self, population: usize) {
         match &mut self.strategy {
             ga::StrategyConfig::Ga(c) => c.population = population,
             ga::StrategyConfig::CmaEs(c) => c.population = Some(population),
+            ga::StrategyConfig::Nsga2(c) => c.population = population,
         }
     }
 
-    /// The strategy's name (`"ga"` or `"cma_es"`).
+    /// The strategy's name (`"ga"`, `"cma_es"` or `"nsga2"`).
     pub fn strategy_name(&self) -> &'static str {
         match self.strategy {
             ga::StrategyConfig::Ga(_) => "ga",
             ga::StrategyConfig::CmaEs(_) => "cma_es",
+            ga::StrategyConfig::Nsga2(_) => "nsga2",
         }
     }
 

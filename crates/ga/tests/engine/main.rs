@@ -7,4 +7,5 @@ mod common;
 mod config_errors;
 mod convergence;
 mod determinism;
+mod nsga2;
 mod properties;
