@@ -54,7 +54,11 @@ fn front_divergence(a: &[Individual], b: &[Individual]) -> Option<String> {
 /// literature's NSGA-II results), seed 1: the IGD of the archived front
 /// against 1 000 samples of the true front.
 fn zdt_igd(problem: &Zdt, seed: u64) -> Igd {
-    let (s, report) = solve(nsga2(100), problem, seed, &generations(250, 2)).expect("run");
+    zdt_igd_with(nsga2(100), problem, seed)
+}
+
+fn zdt_igd_with(config: StrategyConfig, problem: &Zdt, seed: u64) -> Igd {
+    let (s, report) = solve(config, problem, seed, &generations(250, 2)).expect("run");
     assert_eq!(report.evaluations, 25_000);
     let front = front_of(&s);
     assert!(front.iter().all(|i| i.evaluation.is_feasible()));
@@ -90,14 +94,25 @@ fn first_front(population: &[Individual]) -> Vec<[f64; 2]> {
 #[test]
 #[ignore = "a measurement, about 5 s"]
 fn igd_table() {
-    for problem in [Zdt::zdt1(), Zdt::zdt2(), Zdt::zdt3()] {
-        let runs: Vec<Igd> = (1..=5).map(|seed| zdt_igd(&problem, seed)).collect();
-        println!("{:?}", problem.kind());
-        for (seed, r) in (1..).zip(&runs) {
-            println!(
-                "  seed {seed}: archive IGD {:.3e} ({} solutions), population IGD {:.3e}",
-                r.archive, r.size, r.population
-            );
+    let wide = StrategyConfig::Nsga2(Nsga2Config {
+        population: 100,
+        crossover: ga::Crossover::Sbx { eta: 3.0 },
+        mutation: ga::Mutation::Polynomial { eta: 5.0 },
+        mutation_probability: Some(0.25),
+        ..Nsga2Config::default()
+    });
+    for (name, config) in [("defaults", nsga2(100)), ("GA's gait operators", wide)] {
+        for problem in [Zdt::zdt1(), Zdt::zdt2(), Zdt::zdt3()] {
+            let runs: Vec<Igd> = (1..=5)
+                .map(|seed| zdt_igd_with(config.clone(), &problem, seed))
+                .collect();
+            println!("{name}: {:?}", problem.kind());
+            for (seed, r) in (1..).zip(&runs) {
+                println!(
+                    "  seed {seed}: archive IGD {:.3e} ({} solutions), population IGD {:.3e}",
+                    r.archive, r.size, r.population
+                );
+            }
         }
     }
 }
