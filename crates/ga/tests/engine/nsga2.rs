@@ -552,3 +552,43 @@ fn single_objective_strategies_minimise_the_first_objective() {
         "{best:?}"
     );
 }
+
+/// FNV-1a over the bits of the front's genes, objectives and violations.
+fn front_fingerprint(front: &[Individual]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for i in front {
+        let values = i
+            .genome
+            .iter()
+            .chain(i.evaluation.objective_values())
+            .chain([&i.evaluation.violation]);
+        for v in values {
+            for byte in v.to_bits().to_le_bytes() {
+                h = (h ^ u64::from(byte)).wrapping_mul(0x0100_0000_01b3);
+            }
+        }
+    }
+    h
+}
+
+/// Pins NSGA-II's exact output: defaults except population 20, seed 2024,
+/// 10 generations of CONSTR on 2 threads. It changes if the RNG stream, the
+/// order of draws, an operator, the sorting, the crowding or the survival
+/// change; update it only for a deliberate change of the algorithm (and say
+/// so).
+#[test]
+fn nsga2_golden_run() {
+    let (s, _) = solve(nsga2(20), &Constr, 2024, &generations(10, 2)).expect("run");
+    let AnyStrategy::Nsga2(n) = &s else { panic!() };
+    let hv = n.hypervolume([1.1, 10.0]).expect("2 objectives");
+    let got = (n.front().len(), hv.to_bits(), front_fingerprint(n.front()));
+    assert_eq!(
+        got, NSGA2_GOLDEN,
+        "NSGA-II golden run changed: front of {}, hypervolume {hv}, fingerprint {:#x}",
+        got.0, got.2
+    );
+}
+
+/// (front size, hypervolume bits, front fingerprint) of the golden run:
+/// 21 solutions, hypervolume 4.991062250474871 against (1.1, 10).
+const NSGA2_GOLDEN: (usize, u64, u64) = (21, 0x4013_f6d9_05c8_5be3, 0x7636_a30d_7a9c_26f2);

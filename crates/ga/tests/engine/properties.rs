@@ -1,6 +1,7 @@
 //! Property tests: operators keep children in the unit cube, the unit-space
-//! maps keep genomes inside their bounds, and both strategies only ever ask
-//! for genomes inside the bounds, whatever the bounds.
+//! maps keep genomes inside their bounds, every strategy only ever asks for
+//! genomes inside the bounds, whatever the bounds; non-dominated sorting
+//! gives proper fronts and the 2-D hypervolume is exact.
 
 use ga::{Bound, Crossover, Evaluation, Mutation, Scale, Strategy as _, StrategyConfig};
 use proptest::prelude::*;
@@ -70,17 +71,22 @@ proptest! {
     fn strategies_ask_inside_bounds(
         bounds in proptest::collection::vec(bound(), 1..6),
         seed in any::<u64>(),
-        use_cma in any::<bool>(),
+        kind in 0..3_u8,
     ) {
-        let config = if use_cma {
-            StrategyConfig::CmaEs(ga::CmaEsConfig { initial_sigma: 2.0, ..Default::default() })
-        } else {
-            StrategyConfig::Ga(ga::GaConfig {
+        let config = match kind {
+            0 => StrategyConfig::CmaEs(ga::CmaEsConfig { initial_sigma: 2.0, ..Default::default() }),
+            1 => StrategyConfig::Ga(ga::GaConfig {
                 population: 8,
                 mutation: Mutation::Gaussian { sigma: 1.0 },
                 mutation_probability: Some(1.0),
                 ..Default::default()
-            })
+            }),
+            _ => StrategyConfig::Nsga2(ga::Nsga2Config {
+                population: 8,
+                mutation: Mutation::Gaussian { sigma: 1.0 },
+                mutation_probability: Some(1.0),
+                ..Default::default()
+            }),
         };
         let mut s = config.build(bounds.clone(), seed).map_err(|e| TestCaseError::fail(e.to_string()))?;
         for generation in 0..4 {
@@ -94,9 +100,73 @@ proptest! {
             // A deterministic but rugged cost.
             let evals: Vec<Evaluation> = batch
                 .iter()
-                .map(|g| Evaluation::new(g.iter().enumerate().map(|(i, x)| (x * (i as f64 + 1.0)).sin()).sum()))
+                .map(|g| {
+                    let f: f64 = g.iter().enumerate().map(|(i, x)| (x * (i as f64 + 1.0)).sin()).sum();
+                    Evaluation::multi([f, g[0].cos()], 0.0)
+                })
                 .collect();
             s.tell(&evals).map_err(|e| TestCaseError::fail(e.to_string()))?;
         }
+    }
+}
+
+/// Evaluations on a small integer grid (so ties and duplicates happen), some
+/// infeasible, some invalid.
+fn evaluations() -> impl Strategy<Value = Vec<Evaluation>> {
+    let one = prop_oneof![
+        8 => (0..6_u8, 0..6_u8, prop_oneof![3 => Just(0_u8), 1 => 1..4_u8]).prop_map(|(a, b, v)| {
+            Evaluation::multi([f64::from(a), f64::from(b)], f64::from(v))
+        }),
+        1 => Just(Evaluation::INVALID),
+        1 => (0..6_u8).prop_map(|a| Evaluation::multi([f64::from(a), f64::NAN], 0.0)),
+    ];
+    proptest::collection::vec(one, 0..40)
+}
+
+proptest! {
+    #[test]
+    fn non_dominated_sort_gives_proper_fronts(e in evaluations()) {
+        use ga::pareto::{constrained_dominates, crowding_distance, non_dominated_sort};
+        let fronts = non_dominated_sort(&e);
+        let mut seen: Vec<usize> = fronts.iter().flatten().copied().collect();
+        seen.sort_unstable();
+        prop_assert_eq!(seen, (0..e.len()).collect::<Vec<_>>());
+        for (k, front) in fronts.iter().enumerate() {
+            prop_assert!(!front.is_empty());
+            prop_assert!(front.windows(2).all(|w| w[0] < w[1]));
+            for &i in front {
+                // Nothing in this or a later front dominates it...
+                for later in &fronts[k..] {
+                    prop_assert!(!later.iter().any(|&j| constrained_dominates(&e[j], &e[i])));
+                }
+                // ...and something in the previous front does.
+                if k > 0 {
+                    prop_assert!(fronts[k - 1].iter().any(|&j| constrained_dominates(&e[j], &e[i])));
+                }
+            }
+            let d = crowding_distance(&e, front);
+            prop_assert!(d.iter().all(|v| *v >= 0.0));
+        }
+    }
+
+    #[test]
+    fn hypervolume_is_exact_on_a_grid(
+        pts in proptest::collection::vec((0..12_u8, 0..12_u8), 0..30),
+    ) {
+        use ga::pareto::{hypervolume_2d, non_dominated};
+        let points: Vec<[f64; 2]> = pts.iter().map(|&(a, b)| [f64::from(a), f64::from(b)]).collect();
+        let reference = [10.0, 10.0];
+        // Count the unit cells [i, i+1] x [j, j+1] inside the reference box that some point dominates.
+        let mut cells = 0_u32;
+        for i in 0..10_u8 {
+            for j in 0..10_u8 {
+                if pts.iter().any(|&(a, b)| a <= i && b <= j) {
+                    cells += 1;
+                }
+            }
+        }
+        let hv = hypervolume_2d(&points, reference);
+        prop_assert_eq!(hv, f64::from(cells));
+        prop_assert_eq!(hypervolume_2d(&non_dominated(&points), reference), hv);
     }
 }
