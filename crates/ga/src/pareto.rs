@@ -5,7 +5,7 @@
 
 use core::cmp::Ordering;
 
-use crate::Evaluation;
+use crate::{Evaluation, Individual};
 
 /// Whether objective vector `a` Pareto-dominates `b` (minimisation): no worse
 /// in every objective and better in at least one. Vectors of different
@@ -203,6 +203,30 @@ pub fn non_dominated<A: AsRef<[f64]> + Clone>(points: &[A]) -> Vec<A> {
     out
 }
 
+/// The member of `front` with the lowest weighted sum `Σ weights[i] ·
+/// objective[i]` (the first one on a tie), skipping invalid members and those
+/// with another number of objectives than `weights`: the gait the weighted
+/// cost `J2 = J1 + w_E · energy` picks from a (J1, energy) front is
+/// `lowest_weighted_sum(front, &[1.0, w_e])`. `None` if no member qualifies.
+#[must_use]
+pub fn lowest_weighted_sum<'a>(front: &'a [Individual], weights: &[f64]) -> Option<&'a Individual> {
+    let score = |i: &Individual| -> Option<f64> {
+        let f = i.evaluation.objective_values();
+        (i.evaluation.is_valid() && f.len() == weights.len())
+            .then(|| f.iter().zip(weights).map(|(v, w)| v * w).sum::<f64>())
+            .filter(|s| !s.is_nan())
+    };
+    let mut best: Option<(&Individual, f64)> = None;
+    for member in front {
+        if let Some(s) = score(member)
+            && best.is_none_or(|(_, b)| s < b)
+        {
+            best = Some((member, s));
+        }
+    }
+    best.map(|(member, _)| member)
+}
+
 /// Total order of objective vectors: lexicographic by `total_cmp`.
 pub(crate) fn lexicographic(a: &[f64], b: &[f64]) -> Ordering {
     for (x, y) in a.iter().zip(b) {
@@ -269,6 +293,25 @@ mod tests {
             hypervolume_2d(&[[1.0, 1.0], [f64::NAN, 0.0]], [1.0, 2.0]),
             0.0
         );
+    }
+
+    #[test]
+    fn weighted_pick() {
+        let member = |a: f64, b: f64| Individual {
+            genome: vec![a],
+            evaluation: Evaluation::multi([a, b], 0.0),
+        };
+        let front = [
+            member(-3000.0, 2000.0),
+            member(-2000.0, 500.0),
+            member(0.0, 0.0),
+        ];
+        let pick = |w: f64| lowest_weighted_sum(&front, &[1.0, w]).map(|i| i.genome[0]);
+        assert_eq!(pick(0.0), Some(-3000.0));
+        assert_eq!(pick(1.0), Some(-2000.0));
+        assert_eq!(pick(10.0), Some(0.0));
+        assert_eq!(lowest_weighted_sum(&front, &[1.0]), None);
+        assert_eq!(lowest_weighted_sum(&[], &[1.0, 1.0]), None);
     }
 
     #[test]
