@@ -1,6 +1,6 @@
 //! Gene bounds and the map between a genome and the unit cube.
 //!
-//! Every operator and both strategies work in the *unit-scaled* space
+//! Every operator and every strategy works in the *unit-scaled* space
 //! `[0, 1]^n`: a linear gene maps affinely, a log-scale gene maps through its
 //! logarithm, so that a mutation of a time constant changes it by a factor
 //! rather than by an absolute amount.

@@ -7,7 +7,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::{Evaluation, GaError};
 
-/// How constraint violations enter the ranking. Used by both strategies.
+/// How constraint violations enter the ranking of the GA and CMA-ES
+/// (NSGA-II always uses Deb's constrained dominance, see
+/// [`pareto::constrained_dominates`](crate::pareto::constrained_dominates)).
 ///
 /// In TOML: `constraints = { kind = "feasibility" }` or
 /// `constraints = { kind = "penalty", weight = 1000.0 }`.

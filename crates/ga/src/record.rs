@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use crate::stats::{StatsContext, WallClock, compute};
 use crate::{Bound, ConstraintHandling, Evaluation, GenerationStats, Individual};
 
-/// Bookkeeping shared by the GA and CMA-ES.
+/// Bookkeeping shared by the GA, CMA-ES and NSGA-II.
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct Record {

@@ -49,8 +49,9 @@ pub trait Strategy {
     /// Statistics of every completed generation, oldest first.
     fn stats(&self) -> &[GenerationStats];
 
-    /// The current population: the GA's evaluated population, or the last
-    /// batch CMA-ES sampled, with evaluations. Empty before the first `tell`.
+    /// The current population: the GA's evaluated population, the last
+    /// batch CMA-ES sampled, or NSGA-II's parents (best first), with
+    /// evaluations. Empty before the first `tell`.
     fn population(&self) -> &[Individual];
 
     /// Generations since the best so far last improved.
