@@ -181,17 +181,29 @@ fn constr_front_is_reached() {
     }
 }
 
-/// 1, 2 and 4 threads and odd chunkings give the same populations, best,
-/// statistics (hypervolume included) and front, by bits.
-#[test]
-fn nsga2_is_identical_for_1_2_4_threads() {
-    let problem = Zdt::zdt1();
+/// [`GaitLike`] with a second objective, the squared size of its linear
+/// genes: log-scale genes, a constraint, two objectives, as the gait's
+/// (J1, energy) will have.
+struct GaitLikeTwo(GaitLike);
+
+impl Problem for GaitLikeTwo {
+    fn bounds(&self) -> &[Bound] {
+        self.0.bounds()
+    }
+    fn evaluate(&self, x: &[f64]) -> Evaluation {
+        let e = self.0.evaluate(x);
+        let energy: f64 = x[4..].iter().map(|v| v * v).sum();
+        Evaluation::multi([e.cost, energy], e.violation)
+    }
+}
+
+fn assert_thread_independent<P: Problem + Sync>(problem: &P, reference_point: [f64; 2]) {
     let config = StrategyConfig::Nsga2(Nsga2Config {
         population: 40,
-        reference_point: Some(vec![1.1, 1.1]),
+        reference_point: Some(reference_point.to_vec()),
         ..Nsga2Config::default()
     });
-    let reference = solve(config.clone(), &problem, 1234, &generations(40, 1))
+    let reference = solve(config.clone(), problem, 1234, &generations(40, 1))
         .expect("run")
         .0;
     for (threads, chunk_size) in [(2, None), (4, Some(3)), (3, Some(1))] {
@@ -199,7 +211,7 @@ fn nsga2_is_identical_for_1_2_4_threads() {
             chunk_size,
             ..generations(40, threads)
         };
-        let other = solve(config.clone(), &problem, 1234, &options)
+        let other = solve(config.clone(), problem, 1234, &options)
             .expect("run")
             .0;
         let diff = first_divergence(reference.as_dyn(), other.as_dyn())
@@ -209,6 +221,16 @@ fn nsga2_is_identical_for_1_2_4_threads() {
         }
     }
     assert!(reference.stats().iter().all(|s| s.hypervolume.is_some()));
+    assert!(!front_of(&reference).is_empty());
+}
+
+/// 1, 2 and 4 threads and odd chunkings give the same populations, best,
+/// statistics (hypervolume included) and front, by bits: on ZDT1 and on the
+/// constrained, partly log-scale GaitLikeTwo.
+#[test]
+fn nsga2_is_identical_for_1_2_4_threads() {
+    assert_thread_independent(&Zdt::zdt1(), [1.1, 1.1]);
+    assert_thread_independent(&GaitLikeTwo(GaitLike::new()), [100.0, 8.0]);
 }
 
 /// 70 generations straight (2 threads) vs 23 + JSON checkpoint + 47 (1 then 4
