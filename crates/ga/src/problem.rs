@@ -128,7 +128,9 @@ pub struct Evaluation {
     pub violation: f64,
     /// The objective vector of a multi-objective evaluation, empty otherwise
     /// (left out of the JSON when empty, so single-objective checkpoints are
-    /// unchanged).
+    /// unchanged). NSGA-II ranks by it; `cost`, which the single-objective
+    /// strategies and [`Strategy::best`](crate::Strategy::best) use, is its
+    /// first value when built with [`Evaluation::multi`].
     #[serde(default, skip_serializing_if = "Objectives::is_empty")]
     pub objectives: Objectives,
 }
