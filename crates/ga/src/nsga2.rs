@@ -96,6 +96,12 @@ impl Nsga2Config {
                 population: self.population,
             });
         }
+        if self.population > crate::MAX_POPULATION {
+            return Err(GaError::PopulationTooLarge {
+                population: self.population,
+                max: crate::MAX_POPULATION,
+            });
+        }
         self.crossover.validate()?;
         self.mutation.validate()?;
         check_probability("crossover_probability", self.crossover_probability)?;

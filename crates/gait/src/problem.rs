@@ -300,6 +300,7 @@ impl EvolveConfig {
         let same = match (strategy, &self.strategy) {
             (ga::AnyStrategy::Ga(s), ga::StrategyConfig::Ga(c)) => Some(s.config() == c),
             (ga::AnyStrategy::CmaEs(s), ga::StrategyConfig::CmaEs(c)) => Some(s.config() == c),
+            (ga::AnyStrategy::Nsga2(s), ga::StrategyConfig::Nsga2(c)) => Some(s.config() == c),
             _ => None,
         };
         match same {
