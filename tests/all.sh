@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Runs every check and test of cpgwalk, installing what it needs: formatting, clippy with
-# -D warnings, rustdoc with -D warnings, the no_std canary, the Rust tests, and (once the
-# Python package exists) its pytest suite. `.ci/run` calls exactly this.
+# -D warnings, rustdoc with -D warnings, the no_std canary, the Rust tests, the fuzz corpus
+# replay, and the Python package's pytest suite. `.ci/run` calls exactly this.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
@@ -22,6 +22,14 @@ step "no_std canary: cpg, kinematics and gait link without std and without an al
 
 step "Rust tests"
 cargo test --workspace --exclude cpgwalk-python --all-features --profile ci
+
+step "fuzz targets: the saved corpus replayed through every target's properties"
+# The fuzz crate is its own workspace (cargo-fuzz's layout); it shares the build directory.
+cargo fmt --manifest-path fuzz/Cargo.toml -- --check
+CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$PWD/target}" \
+    cargo clippy --manifest-path fuzz/Cargo.toml --lib --tests --profile ci -- -D warnings
+CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$PWD/target}" \
+    cargo test --manifest-path fuzz/Cargo.toml --profile ci
 
 step "Python package"
 bash python/run-tests.sh

@@ -35,7 +35,7 @@ pub fn prepare_dir(dir: &Path) -> Result<()> {
 pub const MAX_INPUT_BYTES: u64 = 16 << 20;
 
 /// The most bytes a checkpoint may have (1 GiB: a population of `ga::MAX_POPULATION` with
-/// its statistics is about 100 MB).
+/// its statistics is about 30 MB).
 pub const MAX_CHECKPOINT_BYTES: u64 = 1 << 30;
 
 /// Reads a text file of at most `max` bytes.

@@ -110,6 +110,6 @@ pub use strategy::{AnyStrategy, CHECKPOINT_FORMAT, Checkpoint, Strategy, Strateg
 /// Why: every individual of a generation is held in memory (the GA keeps parents and
 /// children, a few hundred bytes each) and written into every checkpoint, so a population
 /// of 10¹² would abort on its allocation instead of failing as bad input. 100 000 is 2 000
-/// times the paper's largest population and about 100 MB of checkpoint; beyond it, evaluate
+/// times the paper's largest population and a 30 MB checkpoint; beyond it, evaluate
 /// across machines with an outside evaluator ([`Strategy::ask`]/[`Strategy::tell`]).
 pub const MAX_POPULATION: usize = 100_000;

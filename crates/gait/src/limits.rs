@@ -6,7 +6,7 @@
 //!
 //! | limit | value | why |
 //! | --- | --- | --- |
-//! | [`MAX_STEPS`] | 1 000 000 steps per rollout | a kept trace preallocates every sample (~120 B each: 120 MB at the limit), a GA generation costs population × steps; 100 × the paper's 10 s at 1 ms |
+//! | [`MAX_STEPS`] | 1 000 000 steps per rollout | a kept trace preallocates every sample (12 floats and a flag, ~100 MB at the limit), a GA generation costs population × steps; 100 × the paper's 10 s at 1 ms |
 //! | [`MIN_DT`] | 1 µs | below it no CPG or leg time scale is resolved any better, and `duration / dt` only grows |
 //! | [`MAX_LENGTH`] | 1 000 m | segment lengths and the hip height are squared and summed; a bench leg is decimetres |
 //! | [`MAX_ENERGY_WEIGHT`] | 10⁶ | `w_E` times the energy sum (at most ~10¹³ within the gene limits) stays far from overflow |
