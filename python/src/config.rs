@@ -174,5 +174,6 @@ pub fn limits(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("max_energy_weight", l::MAX_ENERGY_WEIGHT)?;
     d.set_item("max_generations", l::MAX_GENERATIONS)?;
     d.set_item("max_population", ga::MAX_POPULATION)?;
+    d.set_item("max_threads", ga::MAX_THREADS)?;
     Ok(d)
 }

@@ -17,6 +17,7 @@ def test_the_limits_are_published() -> None:
         "max_energy_weight": 1e6,
         "max_generations": 100_000,
         "max_population": 100_000,
+        "max_threads": 1024,
     }
 
 
@@ -55,7 +56,11 @@ def test_population_and_generations_beyond_the_limits() -> None:
     with pytest.raises(cpgwalk.InvalidParameterError, match="generations = 1000000000") as e:
         cpgwalk.evolve(pop=4, generations=10**9)
     assert e.value.field == "generations"
+    with pytest.raises(cpgwalk.InvalidParameterError, match="threads = 100000 is too many"):
+        cpgwalk.Evaluator(threads=100_000)
     opt = cpgwalk.Optimizer(pop=4)
+    with pytest.raises(cpgwalk.InvalidParameterError, match="threads = 5000 is too many"):
+        opt.run(1, threads=5000)
     with pytest.raises(cpgwalk.InvalidParameterError, match="stop.max_generations") as e:
         opt.run(10**9)
     assert e.value.field == "generations"

@@ -48,6 +48,13 @@ fn resolve(args: EvolveArgs) -> Result<Job> {
     let command: Vec<String> = std::env::args().collect();
     let threads = match args.threads {
         Some(0) => return Err(bad_input("--threads 0: give at least 1 thread")),
+        Some(n) if n > ga::MAX_THREADS => {
+            return Err(bad_input(format!(
+                "--threads {n}: at most {} threads (each is an OS thread; more than the \
+                 machine's cores only adds switching)",
+                ga::MAX_THREADS
+            )));
+        }
         Some(n) => n,
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };

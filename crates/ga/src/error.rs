@@ -99,6 +99,17 @@ pub enum GaError {
     #[error("threads = 0 is invalid: expected at least 1 thread")]
     ZeroThreads,
 
+    /// More evaluation threads than [`MAX_THREADS`](crate::MAX_THREADS).
+    #[error(
+        "threads = {threads} is too many: at most {max} (each is an OS thread with its own stack; more than the machine's cores only adds switching)"
+    )]
+    TooManyThreads {
+        /// The number of threads asked for.
+        threads: usize,
+        /// The limit.
+        max: usize,
+    },
+
     /// The evaluation chunk size is zero.
     #[error("chunk_size = 0 is invalid: expected at least 1 genome per chunk")]
     ZeroChunkSize,

@@ -21,11 +21,18 @@ impl ParallelEvaluator {
     /// An evaluator with `threads` worker threads.
     ///
     /// # Errors
-    /// [`GaError::ZeroThreads`] for `threads == 0`, [`GaError::ThreadPool`] if
+    /// [`GaError::ZeroThreads`] for `threads == 0`, [`GaError::TooManyThreads`] above
+    /// [`MAX_THREADS`](crate::MAX_THREADS), [`GaError::ThreadPool`] if
     /// rayon cannot start the threads.
     pub fn new(threads: usize) -> Result<Self, GaError> {
         if threads == 0 {
             return Err(GaError::ZeroThreads);
+        }
+        if threads > crate::MAX_THREADS {
+            return Err(GaError::TooManyThreads {
+                threads,
+                max: crate::MAX_THREADS,
+            });
         }
         let pool = if threads == 1 {
             None

@@ -113,3 +113,9 @@ pub use strategy::{AnyStrategy, CHECKPOINT_FORMAT, Checkpoint, Strategy, Strateg
 /// times the paper's largest population and a 30 MB checkpoint; beyond it, evaluate
 /// across machines with an outside evaluator ([`Strategy::ask`]/[`Strategy::tell`]).
 pub const MAX_POPULATION: usize = 100_000;
+
+/// The most evaluation threads a [`ParallelEvaluator`] (and so [`run`]) starts: 1 024.
+///
+/// Why: each is an OS thread with its own stack, started up front; asking for 100 000 makes
+/// the pool's start-up take minutes instead of failing as bad input.
+pub const MAX_THREADS: usize = 1024;
