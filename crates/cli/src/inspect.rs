@@ -17,7 +17,7 @@ pub fn run(args: InspectArgs) -> Result<()> {
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("mcap"));
     let (costs, metrics, source) = if is_mcap {
-        let bytes = std::fs::read(path)
+        let bytes = crate::output::read_bytes_capped(path, crate::output::MAX_LOG_BYTES)
             .map_err(|e| bad_input(format!("cannot read {}: {e}", path.display())))?;
         let log = mcap_log::read_rollout(&bytes)
             .map_err(|e| bad_input(format!("MCAP log {}: {e:#}", path.display())))?;

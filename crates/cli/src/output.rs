@@ -38,6 +38,27 @@ pub const MAX_INPUT_BYTES: u64 = 16 << 20;
 /// its statistics is about 30 MB).
 pub const MAX_CHECKPOINT_BYTES: u64 = 1 << 30;
 
+/// The most bytes an MCAP rollout log may have for `inspect` (1 GiB: a rollout of the
+/// longest allowed duration, `gait::limits::MAX_STEPS` samples, is a few hundred MB).
+pub const MAX_LOG_BYTES: u64 = 1 << 30;
+
+/// Reads a file of at most `max` bytes.
+///
+/// # Errors
+/// The file cannot be read or is longer than `max` bytes.
+pub fn read_bytes_capped(path: &Path, max: u64) -> io::Result<Vec<u8>> {
+    use std::io::Read;
+    let mut bytes = Vec::new();
+    File::open(path)?.take(max + 1).read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > max {
+        return Err(io::Error::new(
+            io::ErrorKind::InvalidData,
+            format!("the file is larger than {max} bytes, far more than any valid one"),
+        ));
+    }
+    Ok(bytes)
+}
+
 /// Reads a text file of at most `max` bytes.
 ///
 /// # Errors
