@@ -30,3 +30,17 @@ pub extern "C" fn cpgwalk_canary_step(v: f64, knee: f64) -> f64 {
     let mut leg = kinematics::Leg::new(kinematics::LegGeometry::default());
     leg.step(kinematics::JointAngles { hip: s.v, knee }).x_b
 }
+
+/// One second of the dynamic leg at the nominal bench, straight from `dynamics`: `x_b`.
+#[unsafe(no_mangle)]
+pub extern "C" fn cpgwalk_canary_dynamics(hip: f64, knee: f64) -> f64 {
+    match dynamics::DynamicLeg::new((), &dynamics::Bench::NOMINAL, 1e-3, 1) {
+        Ok(mut leg) => {
+            for _ in 0..1000 {
+                leg.step(hip, knee);
+            }
+            leg.q()[0]
+        }
+        Err(_) => f64::NAN,
+    }
+}

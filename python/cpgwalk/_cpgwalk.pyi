@@ -28,6 +28,11 @@ __all__ = [
     "Settings",
     "Trace",
     "__version__",
+    "dynamics_bias",
+    "dynamics_export_mjcf",
+    "dynamics_mass_matrix",
+    "dynamics_nominal_bench",
+    "dynamics_rollout",
     "load_gait",
     "save_gait",
     "simulate",
@@ -328,3 +333,22 @@ class Optimizer:
     def to_json(self) -> str: ...
     @staticmethod
     def from_json(text: str) -> Optimizer: ...
+
+# Kinetic model (crates/dynamics) --------------------------------------------------------
+
+def dynamics_mass_matrix(q: tuple[float, float, float] | list[float], bench_toml: str | None = None) -> _Floats: ...
+def dynamics_bias(
+    q: tuple[float, float, float] | list[float],
+    qdot: tuple[float, float, float] | list[float],
+    bench_toml: str | None = None,
+) -> _Floats: ...
+def dynamics_rollout(
+    commands: npt.ArrayLike,
+    dt: float = 0.001,
+    substeps: int = 1,
+    bench_toml: str | None = None,
+    q0: tuple[float, float, float] | list[float] | None = None,
+    v0: tuple[float, float, float] | list[float] | None = None,
+) -> dict[str, _Floats]: ...
+def dynamics_export_mjcf(bench_toml: str | None = None) -> str: ...
+def dynamics_nominal_bench() -> str: ...

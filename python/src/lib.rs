@@ -10,6 +10,7 @@
 //! - [`errors`]: the exception classes.
 
 pub mod config;
+pub mod dynamics;
 pub mod errors;
 pub mod evaluator;
 pub mod file;
@@ -24,6 +25,7 @@ use pyo3::types::PyTuple;
 fn _cpgwalk(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     errors::register(m)?;
+    dynamics::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("GENE_NAMES", PyTuple::new(py, gait::GENE_NAMES)?)?;
     m.add("COLUMNS", PyTuple::new(py, trace::COLUMNS)?)?;

@@ -1,0 +1,330 @@
+//! The bench description: every physical parameter of the carriage, the leg, the servos and
+//! the contacts, with the nominal values of the bench (`Bench::NOMINAL`).
+
+/// The carriage on its rail.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+pub struct Carriage {
+    /// Carriage mass (kg), the hip's mount; it moves along x only (two-sided rail).
+    pub mass: f64,
+    /// Viscous rail friction (N·s/m).
+    pub viscous: f64,
+    /// Coulomb rail friction (N), regularised as `−F·v/√(v² + v_s²)`.
+    pub coulomb: f64,
+    /// The Coulomb regularisation speed `v_s` (m/s).
+    pub slip_speed: f64,
+}
+
+/// The leg's links, masses and joint ranges.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+pub struct Links {
+    /// Thigh length `L1` (m), hip to knee.
+    pub l1: f64,
+    /// Shank length `L2` (m), knee to the foot sphere's centre.
+    pub l2: f64,
+    /// Hip height `h` (m) above `y = 0`, where the foot sphere's centre touches the ground.
+    pub hip_height: f64,
+    /// Thigh mass (kg), a uniform rod from hip to knee.
+    pub thigh_mass: f64,
+    /// Knee servo mass (kg), a point mass at the knee.
+    pub knee_mass: f64,
+    /// Shank mass (kg), a uniform rod from knee to foot centre.
+    pub shank_mass: f64,
+    /// Foot mass (kg), a uniform sphere centred at the shank's end.
+    pub foot_mass: f64,
+    /// Foot sphere radius `r` (m); the ground is the plane `y = −r`.
+    pub foot_radius: f64,
+    /// The hip's mechanical range `[lo, hi]` of `θ2` (rad).
+    pub hip_range: [f64; 2],
+    /// The knee's mechanical range `[lo, hi]` of `θ3` (rad); `lo = 0` is the knee stop.
+    pub knee_range: [f64; 2],
+}
+
+/// The two position servos (hip and knee, identical).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+pub struct Servo {
+    /// Position gain `kp` (N·m/rad).
+    pub kp: f64,
+    /// Stall torque `τ_max` (N·m): the proportional torque is clipped to `±τ_max`.
+    pub torque_limit: f64,
+    /// No-load speed `ω0` (rad/s): back-EMF damping `τ_max/ω0`.
+    pub no_load_speed: f64,
+    /// Rotor armature (kg·m²), added to the joint's diagonal of the mass matrix.
+    pub armature: f64,
+    /// Servo frame (s): the reference is latched at frame boundaries and held in between.
+    pub frame: f64,
+}
+
+/// The foot-ground contact: a compliant one-sided penalty with regularised Coulomb friction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+pub struct FootContact {
+    /// Friction coefficient `μ`.
+    pub friction: f64,
+    /// Normal stiffness `k` (N/m).
+    pub stiffness: f64,
+    /// Hunt–Crossley damping `d` (s/m): `F_n = max(0, k·δ·(1 + d·δ̇))`.
+    pub damping: f64,
+    /// Friction regularisation speed `v_s` (m/s): `F_t = −μ·F_n·v_t/√(v_t² + v_s²)`.
+    pub slip_speed: f64,
+    /// Stance is a normal force above this (N).
+    pub stance_force: f64,
+}
+
+/// The joint stops at the ends of the hip and knee ranges: stiff one-sided penalties of the
+/// same Hunt–Crossley form as the foot, in torque per radian of overtravel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+pub struct Stops {
+    /// Stiffness (N·m/rad).
+    pub stiffness: f64,
+    /// Hunt–Crossley damping (s/rad).
+    pub damping: f64,
+}
+
+/// The whole bench: what the dynamic model simulates and `mjcf` exports.
+///
+/// In a bench file (TOML, [`Bench::from_toml`]) every field is optional (a missing one takes
+/// its nominal value) and an unknown one is an error.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+pub struct Bench {
+    /// Gravity (m/s²), pointing toward −y.
+    pub gravity: f64,
+    /// The carriage and rail.
+    pub carriage: Carriage,
+    /// The leg.
+    pub links: Links,
+    /// The servos.
+    pub servo: Servo,
+    /// The foot contact.
+    pub contact: FootContact,
+    /// The joint stops.
+    pub stops: Stops,
+}
+
+impl Default for Carriage {
+    fn default() -> Self {
+        Bench::NOMINAL.carriage
+    }
+}
+impl Default for Links {
+    fn default() -> Self {
+        Bench::NOMINAL.links
+    }
+}
+impl Default for Servo {
+    fn default() -> Self {
+        Bench::NOMINAL.servo
+    }
+}
+impl Default for FootContact {
+    fn default() -> Self {
+        Bench::NOMINAL.contact
+    }
+}
+impl Default for Stops {
+    fn default() -> Self {
+        Bench::NOMINAL.stops
+    }
+}
+impl Default for Bench {
+    fn default() -> Self {
+        Bench::NOMINAL
+    }
+}
+
+/// A bench parameter the model cannot use.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[error("bench.{field} = {value} {expected}")]
+pub struct BenchError {
+    /// The field's path in the bench file, e.g. `links.l1`.
+    pub field: &'static str,
+    /// Its value.
+    pub value: f64,
+    /// What would be valid.
+    pub expected: &'static str,
+}
+
+const POSITIVE: &str = "must be positive and finite";
+const NON_NEGATIVE: &str = "must be non-negative and finite";
+
+impl Bench {
+    /// The nominal bench (see `docs/dynamics.md` for where each value comes from).
+    pub const NOMINAL: Bench = Bench {
+        gravity: 9.81,
+        carriage: Carriage {
+            mass: 0.6,
+            viscous: 0.5,
+            coulomb: 0.1,
+            slip_speed: 1e-3,
+        },
+        links: Links {
+            l1: 0.10,
+            l2: 0.10,
+            hip_height: 0.18,
+            thigh_mass: 0.030,
+            knee_mass: 0.040,
+            shank_mass: 0.020,
+            foot_mass: 0.010,
+            foot_radius: 0.010,
+            hip_range: [-core::f64::consts::FRAC_PI_2, core::f64::consts::FRAC_PI_2],
+            knee_range: [0.0, 2.5],
+        },
+        servo: Servo {
+            kp: 10.0,
+            torque_limit: 1.0,
+            no_load_speed: 6.0,
+            armature: 1e-3,
+            frame: 0.020,
+        },
+        contact: FootContact {
+            friction: 0.8,
+            stiffness: 1e4,
+            damping: 3.0,
+            slip_speed: 1e-2,
+            stance_force: 0.05,
+        },
+        stops: Stops {
+            stiffness: 1e3,
+            damping: 1.0,
+        },
+    };
+
+    /// Checks every field.
+    ///
+    /// # Errors
+    /// A [`BenchError`] naming the first field that is not finite or out of its range:
+    /// masses of the carriage, thigh and shank, lengths, hip height, `ω0`, the frame, the
+    /// stiffnesses and the regularisation speeds must be positive; the other scalars
+    /// non-negative; each range `lo < hi`.
+    pub fn validate(&self) -> Result<(), BenchError> {
+        let (c, l, s, f, st) = (
+            &self.carriage,
+            &self.links,
+            &self.servo,
+            &self.contact,
+            &self.stops,
+        );
+        let positive = [
+            ("carriage.mass", c.mass),
+            ("carriage.slip_speed", c.slip_speed),
+            ("links.l1", l.l1),
+            ("links.l2", l.l2),
+            ("links.hip_height", l.hip_height),
+            ("links.thigh_mass", l.thigh_mass),
+            ("links.shank_mass", l.shank_mass),
+            ("servo.no_load_speed", s.no_load_speed),
+            ("servo.frame", s.frame),
+            ("contact.stiffness", f.stiffness),
+            ("contact.slip_speed", f.slip_speed),
+        ];
+        for (field, value) in positive {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(BenchError {
+                    field,
+                    value,
+                    expected: POSITIVE,
+                });
+            }
+        }
+        let non_negative = [
+            ("gravity", self.gravity),
+            ("carriage.viscous", c.viscous),
+            ("carriage.coulomb", c.coulomb),
+            ("links.knee_mass", l.knee_mass),
+            ("links.foot_mass", l.foot_mass),
+            ("links.foot_radius", l.foot_radius),
+            ("servo.kp", s.kp),
+            ("servo.torque_limit", s.torque_limit),
+            ("servo.armature", s.armature),
+            ("contact.friction", f.friction),
+            ("contact.damping", f.damping),
+            ("contact.stance_force", f.stance_force),
+            ("stops.stiffness", st.stiffness),
+            ("stops.damping", st.damping),
+        ];
+        for (field, value) in non_negative {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(BenchError {
+                    field,
+                    value,
+                    expected: NON_NEGATIVE,
+                });
+            }
+        }
+        for (field, [lo, hi]) in [
+            ("links.hip_range", l.hip_range),
+            ("links.knee_range", l.knee_range),
+        ] {
+            for value in [lo, hi] {
+                if !value.is_finite() {
+                    return Err(BenchError {
+                        field,
+                        value,
+                        expected: "must be finite",
+                    });
+                }
+            }
+            if lo >= hi {
+                return Err(BenchError {
+                    field,
+                    value: hi,
+                    expected: "must be above the range's lower end",
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The back-EMF damping `τ_max/ω0` of each servo (N·m·s/rad).
+    pub fn servo_damping(&self) -> f64 {
+        self.servo.torque_limit / self.servo.no_load_speed
+    }
+}
+
+/// A bench file that cannot be used.
+#[cfg(feature = "std")]
+#[derive(Debug, thiserror::Error)]
+pub enum BenchFileError {
+    /// Not TOML, or not a bench description (an unknown field, a wrong type).
+    #[error("bench file: {0}")]
+    Parse(#[from] toml::de::Error),
+    /// A value out of range.
+    #[error(transparent)]
+    Invalid(#[from] BenchError),
+}
+
+#[cfg(feature = "std")]
+impl Bench {
+    /// Parses and validates a bench file; missing fields take their nominal values.
+    ///
+    /// # Errors
+    /// [`BenchFileError::Parse`] for bad TOML or an unknown field,
+    /// [`BenchFileError::Invalid`] for a value out of range.
+    ///
+    /// ```
+    /// let bench = dynamics::Bench::from_toml("[links]\nhip_height = 0.5\n").unwrap();
+    /// assert_eq!(bench.links.hip_height, 0.5);
+    /// assert_eq!(bench.carriage, dynamics::Bench::NOMINAL.carriage);
+    /// ```
+    pub fn from_toml(text: &str) -> Result<Bench, BenchFileError> {
+        let bench: Bench = toml::from_str(text)?;
+        bench.validate()?;
+        Ok(bench)
+    }
+
+    /// The bench as a TOML file (every field; it parses back to the same bits).
+    pub fn to_toml(&self) -> std::string::String {
+        // A struct of floats and arrays always serialises.
+        toml::to_string(self).unwrap_or_default()
+    }
+}

@@ -1,0 +1,19 @@
+#![no_std]
+#![doc = include_str!("../README.md")]
+
+#[cfg(feature = "std")]
+extern crate std;
+
+mod bench;
+#[cfg(feature = "std")]
+mod mjcf;
+mod model;
+mod step;
+
+#[cfg(feature = "std")]
+pub use bench::BenchFileError;
+pub use bench::{Bench, BenchError, Carriage, FootContact, Links, Servo, Stops};
+#[cfg(feature = "std")]
+pub use mjcf::{MJCF_TIMESTEP, mjcf};
+pub use model::{Inertia, Sym3, Trig, sym_mul, sym_solve};
+pub use step::{DynamicLeg, DynamicsError, DynamicsLanes, StepLanes, start_hip_angle};

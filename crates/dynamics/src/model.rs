@@ -1,0 +1,191 @@
+//! The equations of motion in `q = (x_b, θ2, θ3)`: the mass matrix, the bias forces, the
+//! foot's kinematics and the energy, over [`Lane`]. Derivation: `docs/dynamics.md`.
+
+use lanes::Lane;
+
+use crate::bench::Bench;
+
+/// The lumped inertial constants of the bench (derived once from a [`Bench`]).
+///
+/// With the shank angle `φ = θ2 − θ3` (from the downward vertical):
+/// `T = ½·m·ẋ² + ½·a·θ̇2² + ½·b·φ̇² + p·cos θ2·ẋ·θ̇2 + s·cos φ·ẋ·φ̇ + L1·s·cos θ3·θ̇2·φ̇` and
+/// `V = −g·(p·cos θ2 + s·cos φ)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Inertia {
+    /// Total moving mass `m` (carriage + thigh + knee servo + shank + foot) (kg).
+    pub mass: f64,
+    /// `a`: the thigh's and knee servo's inertia about the hip plus the shank and foot's
+    /// mass at the knee, `m1·L1²/3 + m_k·L1² + (m2 + m_f)·L1²` (kg·m²).
+    pub a: f64,
+    /// `b`: the shank's and foot's inertia about the knee,
+    /// `m2·L2²/3 + m_f·L2² + (2/5)·m_f·r²` (kg·m²).
+    pub b: f64,
+    /// `p`: the first moment about the hip of everything below it along the thigh,
+    /// `m1·L1/2 + (m_k + m2 + m_f)·L1` (kg·m).
+    pub p: f64,
+    /// `s`: the first moment of shank and foot about the knee, `m2·L2/2 + m_f·L2` (kg·m).
+    pub s: f64,
+    /// `L1·s` (kg·m²).
+    pub l1s: f64,
+    /// Rotor armature on each servo joint (kg·m²).
+    pub armature: f64,
+    /// Gravity (m/s²).
+    pub gravity: f64,
+}
+
+impl Inertia {
+    /// The constants of `bench`.
+    pub fn of(bench: &Bench) -> Self {
+        let l = &bench.links;
+        let (m1, mk, m2, mf) = (l.thigh_mass, l.knee_mass, l.shank_mass, l.foot_mass);
+        let (l1, l2, r) = (l.l1, l.l2, l.foot_radius);
+        let below_knee = m2 + mf;
+        let s = m2 * l2 / 2.0 + mf * l2;
+        Self {
+            mass: bench.carriage.mass + m1 + mk + below_knee,
+            a: m1 * l1 * l1 / 3.0 + mk * l1 * l1 + below_knee * l1 * l1,
+            b: m2 * l2 * l2 / 3.0 + mf * l2 * l2 + 0.4 * mf * r * r,
+            p: m1 * l1 / 2.0 + (mk + below_knee) * l1,
+            s,
+            l1s: l1 * s,
+            armature: bench.servo.armature,
+            gravity: bench.gravity,
+        }
+    }
+}
+
+/// A symmetric 3×3 matrix by its upper triangle: `[m00, m01, m02, m11, m12, m22]`.
+pub type Sym3<L> = [L; 6];
+
+/// The sines and cosines a configuration needs: `θ2`, `θ3` and the shank angle `φ = θ2 − θ3`
+/// (by the angle-difference identities, as `kinematics` does).
+#[derive(Debug, Clone, Copy)]
+pub struct Trig<L: Lane> {
+    /// `sin θ2`, `cos θ2`.
+    pub hip: (L, L),
+    /// `sin θ3`, `cos θ3`.
+    pub knee: (L, L),
+    /// `sin φ`, `cos φ`.
+    pub shank: (L, L),
+}
+
+impl<L: Lane> Trig<L> {
+    /// From the joint angles.
+    #[inline(always)]
+    pub fn new(hip: L, knee: L) -> Self {
+        let (sa, ca) = lanes::sin_cos(hip);
+        let (sb, cb) = lanes::sin_cos(knee);
+        Self {
+            hip: (sa, ca),
+            knee: (sb, cb),
+            shank: (sa * cb - ca * sb, ca * cb + sa * sb),
+        }
+    }
+}
+
+impl Inertia {
+    /// The mass matrix `M(q)` with the armature on the two servo joints' diagonal.
+    ///
+    /// ```text
+    /// M = | m                  p cθ2 + s cφ           −s cφ            |
+    ///     |                    a + b + 2 L1 s cθ3 + J  −(b + L1 s cθ3) |
+    ///     | sym                                        b + J           |
+    /// ```
+    #[inline(always)]
+    pub fn mass_matrix<L: Lane>(&self, t: &Trig<L>) -> Sym3<L> {
+        let (_, ca) = t.hip;
+        let (_, cb) = t.knee;
+        let (_, cf) = t.shank;
+        let z = ca.splat(0.0);
+        let s_cf = cf * self.s;
+        let coupling = cb * self.l1s + self.b;
+        [
+            z + self.mass,
+            ca * self.p + s_cf,
+            -s_cf,
+            coupling * 2.0 + (self.a - self.b + self.armature),
+            -coupling,
+            z + (self.b + self.armature),
+        ]
+    }
+
+    /// The bias forces `c(q, q̇) + g(q)` (Coriolis, centrifugal and gravity; MuJoCo's
+    /// `qfrc_bias`), so that `M·q̈ + bias = τ`.
+    ///
+    /// ```text
+    /// f_x = −(p sθ2 θ̇2² + s sφ φ̇²)
+    /// f_a = L1 s sθ3 φ̇² + g p sθ2          (the thigh's equation in (x, θ2, φ))
+    /// f_φ = −L1 s sθ3 θ̇2² + g s sφ         (the shank's)
+    /// bias = (f_x, f_a + f_φ, −f_φ)         (φ̇ = θ̇2 − θ̇3)
+    /// ```
+    #[inline(always)]
+    pub fn bias<L: Lane>(&self, t: &Trig<L>, v: &[L; 3]) -> [L; 3] {
+        let (sa, _) = t.hip;
+        let (sb, _) = t.knee;
+        let (sf, _) = t.shank;
+        let wa = v[1];
+        let wf = v[1] - v[2];
+        let wa2 = wa * wa;
+        let wf2 = wf * wf;
+        let f_x = -(sa * wa2 * self.p + sf * wf2 * self.s);
+        let f_a = sb * wf2 * self.l1s + sa * (self.gravity * self.p);
+        let f_f = sf * (self.gravity * self.s) - sb * wa2 * self.l1s;
+        [f_x, f_a + f_f, -f_f]
+    }
+
+    /// The kinetic energy `½ q̇ᵀ M q̇` (armature included) plus the potential
+    /// `−g (p cos θ2 + s cos φ)` (zero-point: the hip), in J.
+    #[inline(always)]
+    pub fn energy<L: Lane>(&self, t: &Trig<L>, v: &[L; 3]) -> L {
+        let m = self.mass_matrix(t);
+        let kinetic = (m[0] * v[0] * v[0]
+            + m[3] * v[1] * v[1]
+            + m[5] * v[2] * v[2]
+            + (m[1] * v[0] * v[1] + m[2] * v[0] * v[2] + m[4] * v[1] * v[2]) * 2.0)
+            * 0.5;
+        let potential = -(t.hip.1 * self.p + t.shank.1 * self.s) * self.gravity;
+        kinetic + potential
+    }
+}
+
+/// `m·x` for a symmetric `m`.
+#[inline(always)]
+pub fn sym_mul<L: Lane>(m: &Sym3<L>, x: &[L; 3]) -> [L; 3] {
+    [
+        m[0] * x[0] + m[1] * x[1] + m[2] * x[2],
+        m[1] * x[0] + m[3] * x[1] + m[4] * x[2],
+        m[2] * x[0] + m[4] * x[1] + m[5] * x[2],
+    ]
+}
+
+/// Solves `m·x = rhs` for a symmetric positive definite `m` by its `L·D·Lᵀ` factorisation in
+/// closed form (no square root, no branch). A matrix that is not positive definite gives
+/// non-finite or meaningless lanes, never a panic.
+#[inline(always)]
+pub fn sym_solve<L: Lane>(m: &Sym3<L>, rhs: &[L; 3]) -> [L; 3] {
+    let d0 = m[0];
+    let l10 = m[1] / d0;
+    let l20 = m[2] / d0;
+    let d1 = m[3] - l10 * m[1];
+    let l21 = (m[4] - l20 * m[1]) / d1;
+    let d2 = m[5] - l20 * m[2] - l21 * l21 * d1;
+    let y0 = rhs[0];
+    let y1 = rhs[1] - l10 * y0;
+    let y2 = rhs[2] - l20 * y0 - l21 * y1;
+    let x2 = y2 / d2;
+    let x1 = y1 / d1 - l21 * x2;
+    let x0 = y0 / d0 - l10 * x1 - l20 * x2;
+    [x0, x1, x2]
+}
+
+/// Adds `w·jᵀj` (a rank-one symmetric term) to `m`.
+#[inline(always)]
+pub(crate) fn add_outer<L: Lane>(m: &mut Sym3<L>, j: &[L; 3], w: L) {
+    let wj = [j[0] * w, j[1] * w, j[2] * w];
+    m[0] = m[0] + wj[0] * j[0];
+    m[1] = m[1] + wj[0] * j[1];
+    m[2] = m[2] + wj[0] * j[2];
+    m[3] = m[3] + wj[1] * j[1];
+    m[4] = m[4] + wj[1] * j[2];
+    m[5] = m[5] + wj[2] * j[2];
+}

@@ -1,0 +1,377 @@
+//! The time step: servos, rail friction, foot contact and joint stops, integrated by
+//! semi-implicit Euler with the stiff terms linearly implicit. One branch-free implementation
+//! over [`Lane`]; the scalar model is its `f64` instance.
+
+use lanes::Lane;
+
+use crate::bench::{Bench, BenchError};
+use crate::model::{Inertia, Sym3, Trig, add_outer, sym_mul, sym_solve};
+
+/// Why a dynamic model cannot be built.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum DynamicsError {
+    /// A bench parameter out of range.
+    #[error(transparent)]
+    Bench(#[from] BenchError),
+    /// The step is not a positive finite time or `substeps` is zero.
+    #[error(
+        "dt = {dt} s with {substeps} substeps: dt must be positive and finite, substeps at least 1"
+    )]
+    Step {
+        /// The caller's step (s).
+        dt: f64,
+        /// Internal steps per caller step.
+        substeps: u32,
+    },
+    /// The servo frame is not a whole number of internal steps (to 1e-9 relative).
+    #[error("servo.frame = {frame} s is not a whole number of internal steps of {step} s")]
+    Frame {
+        /// The servo frame (s).
+        frame: f64,
+        /// The internal step `dt / substeps` (s).
+        step: f64,
+    },
+}
+
+/// The constants of a step, derived once from the bench and the step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Params {
+    inertia: Inertia,
+    l1: f64,
+    l2: f64,
+    hip_height: f64,
+    radius: f64,
+    h: f64,
+    h2: f64,
+    substeps: u32,
+    frame_steps: u64,
+    kp: f64,
+    torque_limit: f64,
+    servo_damping: f64,
+    rail_viscous: f64,
+    rail_coulomb: f64,
+    rail_slip2: f64,
+    k_contact: f64,
+    d_contact: f64,
+    friction: f64,
+    slip2: f64,
+    stance_force: f64,
+    k_stop: f64,
+    d_stop: f64,
+    ranges: [[f64; 2]; 2],
+}
+
+/// What one step did, per lane: the state after it and the forces of its last internal step
+/// (computed from the state at that internal step's start).
+#[derive(Debug, Clone, Copy)]
+pub struct StepLanes<L: Lane> {
+    /// `q = (x_b, θ2, θ3)` after the step (m, rad, rad).
+    pub q: [L; 3],
+    /// `q̇` after the step (m/s, rad/s, rad/s).
+    pub v: [L; 3],
+    /// Foot contact normal force `F_n ≥ 0` (N, pushing the foot up).
+    pub normal: L,
+    /// Foot contact tangential (friction) force on the foot along +x (N).
+    pub tangential: L,
+    /// Servo torques on `θ2` and `θ3`, back-EMF damping included (N·m).
+    pub torque: [L; 2],
+    /// The servo references in force (rad), as latched at the last frame boundary.
+    pub reference: [L; 2],
+    /// Stance: `F_n` above `contact.stance_force`.
+    pub stance: L::Mask,
+}
+
+/// Legs of one bench, one per lane of `L`, stepped together. It is the only implementation
+/// of the dynamics: [`DynamicLeg`] is its `f64` instance.
+///
+/// Each [`step`](Self::step) advances `dt` in `substeps` internal steps of `h = dt/substeps`.
+/// At each internal step `k` with `k mod (frame/h) == 0` (step counting, from `k = 0`) the
+/// servos latch the commanded angles; in between they hold them.
+///
+/// Non-finite commands or states are not refused: they propagate as NaN through the state
+/// (no panic), which [`is_finite`](Self::is_finite) detects.
+///
+/// ```
+/// use dynamics::{Bench, DynamicLeg, DynamicsLanes};
+/// use lanes::{Lane, Lanes};
+/// let mut one = DynamicLeg::new((), &Bench::NOMINAL, 1e-3, 1).unwrap();
+/// let mut four = DynamicsLanes::<Lanes<4>>::new((), &Bench::NOMINAL, 1e-3, 1).unwrap();
+/// for _ in 0..100 {
+///     let a = one.step(0.6, 0.8);
+///     let b = four.step(Lanes([0.6; 4]), Lanes([0.8; 4]));
+///     assert_eq!(a.q[0].to_bits(), b.q[0].lane(3).to_bits());
+/// }
+/// ```
+#[derive(Debug, Clone, Copy)]
+pub struct DynamicsLanes<L: Lane> {
+    params: Params,
+    q: [L; 3],
+    v: [L; 3],
+    reference: [L; 2],
+    steps: u64,
+}
+
+/// The scalar dynamic leg: traces, `simulate`, the bench loop.
+pub type DynamicLeg = DynamicsLanes<f64>;
+
+/// The hip angle of the start pose: the straight leg with its foot on the ground,
+/// `θ2 = acos(h/(L1 + L2))` (`acos 0.9` at the nominal bench), or `0` if the leg cannot reach.
+pub fn start_hip_angle(bench: &Bench) -> f64 {
+    let l = &bench.links;
+    let reach = l.l1 + l.l2;
+    let span2 = reach * reach - l.hip_height * l.hip_height;
+    let span = lanes::sqrt(if span2 > 0.0 { span2 } else { 0.0 });
+    lanes::atan2(span, l.hip_height)
+}
+
+/// A one-sided Hunt–Crossley penalty on an overtravel `p` (positive when violated) with rate
+/// `pd`: `(force, ∂force/∂p, ∂force/∂pd)`, all zero where inactive.
+#[inline(always)]
+fn penalty<L: Lane>(p: L, pd: L, k: f64, d: f64) -> (L, L, L) {
+    let z = p.splat(0.0);
+    let grow = pd.mul_add_c(d, 1.0);
+    let raw = p * grow * k;
+    let active = p.gt(z) & raw.gt(z);
+    (
+        L::select(active, raw, z),
+        L::select(active, grow * k, z),
+        L::select(active, p * (k * d), z),
+    )
+}
+
+impl<L: Lane> DynamicsLanes<L> {
+    /// Legs at rest in the start pose (`x_b = 0`, `θ2 =` [`start_hip_angle`], `θ3 = 0`, the
+    /// foot on the ground), the servo references at that pose.
+    ///
+    /// # Errors
+    /// [`DynamicsError`] for an invalid bench, a bad step, or a servo frame that is not a
+    /// whole number of internal steps.
+    pub fn new(
+        token: L::Token,
+        bench: &Bench,
+        dt: f64,
+        substeps: u32,
+    ) -> Result<Self, DynamicsError> {
+        bench.validate()?;
+        if !(dt.is_finite() && dt > 0.0) || substeps == 0 {
+            return Err(DynamicsError::Step { dt, substeps });
+        }
+        let h = dt / f64::from(substeps);
+        let frame_steps = match cpg::whole_steps(bench.servo.frame, h) {
+            Some(n) if n > 0 => n,
+            _ => {
+                return Err(DynamicsError::Frame {
+                    frame: bench.servo.frame,
+                    step: h,
+                });
+            }
+        };
+        let l = &bench.links;
+        let params = Params {
+            inertia: Inertia::of(bench),
+            l1: l.l1,
+            l2: l.l2,
+            hip_height: l.hip_height,
+            radius: l.foot_radius,
+            h,
+            h2: h * h,
+            substeps,
+            frame_steps,
+            kp: bench.servo.kp,
+            torque_limit: bench.servo.torque_limit,
+            servo_damping: bench.servo_damping(),
+            rail_viscous: bench.carriage.viscous,
+            rail_coulomb: bench.carriage.coulomb,
+            rail_slip2: bench.carriage.slip_speed * bench.carriage.slip_speed,
+            k_contact: bench.contact.stiffness,
+            d_contact: bench.contact.damping,
+            friction: bench.contact.friction,
+            slip2: bench.contact.slip_speed * bench.contact.slip_speed,
+            stance_force: bench.contact.stance_force,
+            k_stop: bench.stops.stiffness,
+            d_stop: bench.stops.damping,
+            ranges: [l.hip_range, l.knee_range],
+        };
+        let zero = L::from_fn(token, |_| 0.0);
+        let hip = zero.splat(start_hip_angle(bench));
+        Ok(Self {
+            params,
+            q: [zero, hip, zero],
+            v: [zero; 3],
+            reference: [hip, zero],
+            steps: 0,
+        })
+    }
+
+    /// Replaces the state (each lane's `q` and `q̇`); the step count and references stay.
+    pub fn set_state(&mut self, q: [L; 3], v: [L; 3]) {
+        self.q = q;
+        self.v = v;
+    }
+
+    /// `q = (x_b, θ2, θ3)`.
+    pub fn q(&self) -> [L; 3] {
+        self.q
+    }
+
+    /// `q̇`.
+    pub fn v(&self) -> [L; 3] {
+        self.v
+    }
+
+    /// Internal steps taken so far.
+    pub fn internal_steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// The internal step `h = dt/substeps` (s).
+    pub fn internal_dt(&self) -> f64 {
+        self.params.h
+    }
+
+    /// The lumped inertial constants.
+    pub fn inertia(&self) -> &Inertia {
+        &self.params.inertia
+    }
+
+    /// Where every lane's state is finite.
+    pub fn is_finite(&self) -> L::Mask {
+        let mut m = self.q[0].is_finite();
+        for x in self.q.iter().chain(&self.v) {
+            m = m & x.is_finite();
+        }
+        m
+    }
+
+    /// The foot centre `(x_f, y_f)` of the current state (m); `y_f < 0` is penetration.
+    pub fn foot(&self) -> (L, L) {
+        let t = Trig::new(self.q[1], self.q[2]);
+        self.foot_of(&t)
+    }
+
+    #[inline(always)]
+    fn foot_of(&self, t: &Trig<L>) -> (L, L) {
+        let p = &self.params;
+        let (sa, ca) = t.hip;
+        let (sf, cf) = t.shank;
+        (
+            self.q[0] + sa * p.l1 + sf * p.l2,
+            -(ca * p.l1 + cf * p.l2) + p.hip_height,
+        )
+    }
+
+    /// The mechanical energy `½ q̇ᵀ M q̇ + V` of the current state (J).
+    pub fn energy(&self) -> L {
+        let t = Trig::new(self.q[1], self.q[2]);
+        self.params.inertia.energy(&t, &self.v)
+    }
+
+    /// Advances every lane by `dt` with the commanded angles `θ2_cmd = hip`, `θ3_cmd = knee`
+    /// (latched at servo frame boundaries).
+    #[inline(always)]
+    pub fn step(&mut self, hip: L, knee: L) -> StepLanes<L> {
+        let mut out = self.substep(hip, knee);
+        for _ in 1..self.params.substeps {
+            out = self.substep(hip, knee);
+        }
+        out
+    }
+
+    /// One internal step of `h`.
+    #[inline(always)]
+    fn substep(&mut self, hip: L, knee: L) -> StepLanes<L> {
+        let p = self.params;
+        if self.steps.is_multiple_of(p.frame_steps) {
+            self.reference = [hip, knee];
+        }
+        let (q, v) = (self.q, self.v);
+        let z = hip.splat(0.0);
+        let t = Trig::new(q[1], q[2]);
+        let mut a: Sym3<L> = p.inertia.mass_matrix(&t);
+        let bias = p.inertia.bias(&t, &v);
+
+        // Servos: clipped P control, back-EMF damping (implicit, like MuJoCo's joint damping).
+        let tmax = z + p.torque_limit;
+        let clip = |x: L| L::select(x.gt(tmax), tmax, L::select(x.lt(-tmax), -tmax, x));
+        let drive = [
+            clip((self.reference[0] - q[1]) * p.kp),
+            clip((self.reference[1] - q[2]) * p.kp),
+        ];
+        let torque = [
+            drive[0] - v[1] * p.servo_damping,
+            drive[1] - v[2] * p.servo_damping,
+        ];
+
+        // Rail: viscous + regularised Coulomb, and its slope for the implicit update.
+        let root = lanes::sqrt(v[0].mul_add(v[0], z + p.rail_slip2));
+        let rail = -(v[0] * p.rail_viscous) - v[0] * p.rail_coulomb / root;
+        let rail_slope =
+            (z + p.rail_coulomb * p.rail_slip2) / (root * root * root) + p.rail_viscous;
+
+        // Foot contact at the sphere's lowest point.
+        let (sa, ca) = t.hip;
+        let (sf, cf) = t.shank;
+        let (_, y_f) = self.foot_of(&t);
+        let jn = [z, sa * p.l1 + sf * p.l2, -(sf * p.l2)];
+        let shank_t = cf * p.l2 + p.radius;
+        let jt = [z + 1.0, ca * p.l1 + shank_t, -shank_t];
+        let vn = jn[1] * v[1] + jn[2] * v[2];
+        let vt = v[0] + jt[1] * v[1] + jt[2] * v[2];
+        let (normal, kn, cn) = penalty(-y_f, -vn, p.k_contact, p.d_contact);
+        let rt = lanes::sqrt(vt.mul_add(vt, z + p.slip2));
+        let mu_n = normal * p.friction;
+        let tangential = -(mu_n * vt) / rt;
+        let ct = mu_n * p.slip2 / (rt * rt * rt);
+
+        // Joint stops at both ends of both ranges.
+        let mut stop = [z; 2];
+        let mut stop_k = [z; 2];
+        let mut stop_c = [z; 2];
+        for j in 0..2 {
+            let [lo, hi] = p.ranges[j];
+            let (f_lo, k_lo, c_lo) = penalty(-q[j + 1] + lo, -v[j + 1], p.k_stop, p.d_stop);
+            let (f_hi, k_hi, c_hi) = penalty(q[j + 1] - hi, v[j + 1], p.k_stop, p.d_stop);
+            stop[j] = f_lo - f_hi;
+            stop_k[j] = k_lo + k_hi;
+            stop_c[j] = c_lo + c_hi;
+        }
+
+        let f = [
+            rail + tangential - bias[0],
+            torque[0] + jn[1] * normal + jt[1] * tangential + stop[0] - bias[1],
+            torque[1] + jn[2] * normal + jt[2] * tangential + stop[1] - bias[2],
+        ];
+
+        // (M + h C + h² K) Δv = h (f − h K v).
+        a[0] = a[0] + rail_slope * p.h;
+        a[3] = a[3] + (stop_c[0] + p.servo_damping) * p.h + stop_k[0] * p.h2;
+        a[5] = a[5] + (stop_c[1] + p.servo_damping) * p.h + stop_k[1] * p.h2;
+        add_outer(&mut a, &jn, cn * p.h + kn * p.h2);
+        add_outer(&mut a, &jt, ct * p.h);
+        let mut stiff: Sym3<L> = [z; 6];
+        stiff[3] = stop_k[0];
+        stiff[5] = stop_k[1];
+        add_outer(&mut stiff, &jn, kn);
+        let kv = sym_mul(&stiff, &v);
+        let rhs = [
+            (f[0] - kv[0] * p.h) * p.h,
+            (f[1] - kv[1] * p.h) * p.h,
+            (f[2] - kv[2] * p.h) * p.h,
+        ];
+        let dv = sym_solve(&a, &rhs);
+        for i in 0..3 {
+            self.v[i] = v[i] + dv[i];
+            self.q[i] = q[i] + self.v[i] * p.h;
+        }
+        self.steps += 1;
+        StepLanes {
+            q: self.q,
+            v: self.v,
+            normal,
+            tangential,
+            torque,
+            reference: self.reference,
+            stance: normal.gt(z + p.stance_force),
+        }
+    }
+}

@@ -1,0 +1,141 @@
+//! The kinetic model (`crates/dynamics`) for Python: the mass matrix, the bias forces, a
+//! scalar rollout and the MJCF export, which the MuJoCo agreement tests use.
+
+use numpy::{PyArray1, PyArray2};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::errors::invalid;
+
+fn bench(toml: Option<&str>) -> PyResult<::dynamics::Bench> {
+    match toml {
+        None => Ok(::dynamics::Bench::NOMINAL),
+        Some(text) => ::dynamics::Bench::from_toml(text).map_err(|e| {
+            let field = match &e {
+                ::dynamics::BenchFileError::Invalid(b) => Some(b.field),
+                ::dynamics::BenchFileError::Parse(_) => None,
+            };
+            invalid(e.to_string(), field)
+        }),
+    }
+}
+
+/// The mass matrix `M(q)` (3×3, armature included) of the bench at `q = (x_b, θ2, θ3)`.
+#[pyfunction]
+#[pyo3(signature = (q, bench_toml=None))]
+pub fn dynamics_mass_matrix<'py>(
+    py: Python<'py>,
+    q: [f64; 3],
+    bench_toml: Option<&str>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let inertia = ::dynamics::Inertia::of(&bench(bench_toml)?);
+    let m = inertia.mass_matrix(&::dynamics::Trig::new(q[1], q[2]));
+    let rows = vec![
+        vec![m[0], m[1], m[2]],
+        vec![m[1], m[3], m[4]],
+        vec![m[2], m[4], m[5]],
+    ];
+    PyArray2::from_vec2(py, &rows).map_err(|e| invalid(e.to_string(), None))
+}
+
+/// The bias forces `c(q, q̇) + g(q)` (MuJoCo's `qfrc_bias`) of the bench.
+#[pyfunction]
+#[pyo3(signature = (q, qdot, bench_toml=None))]
+pub fn dynamics_bias<'py>(
+    py: Python<'py>,
+    q: [f64; 3],
+    qdot: [f64; 3],
+    bench_toml: Option<&str>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let inertia = ::dynamics::Inertia::of(&bench(bench_toml)?);
+    let b = inertia.bias(&::dynamics::Trig::new(q[1], q[2]), &qdot);
+    Ok(PyArray1::from_vec(py, b.to_vec()))
+}
+
+/// Rolls the scalar dynamic leg out over `commands` (one `(θ2_cmd, θ3_cmd)` pair per step of
+/// `dt`), from the start pose or from `q0`, `v0`. Returns a dict of arrays, one row per step
+/// (the state after it): `q` and `v` (n×3), `normal`, `tangential` (n), `torque` and
+/// `reference` (n×2), `stance` (n, 0/1), `foot` (n×2).
+#[pyfunction]
+#[pyo3(signature = (commands, dt=1e-3, substeps=1, bench_toml=None, q0=None, v0=None))]
+pub fn dynamics_rollout<'py>(
+    py: Python<'py>,
+    commands: Vec<[f64; 2]>,
+    dt: f64,
+    substeps: u32,
+    bench_toml: Option<&str>,
+    q0: Option<[f64; 3]>,
+    v0: Option<[f64; 3]>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let b = bench(bench_toml)?;
+    let mut leg = ::dynamics::DynamicLeg::new((), &b, dt, substeps)
+        .map_err(|e| invalid(e.to_string(), None))?;
+    leg.set_state(q0.unwrap_or(leg.q()), v0.unwrap_or(leg.v()));
+    let n = commands.len();
+    let (mut q, mut v, mut torque, mut reference, mut foot) = (
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+    );
+    let (mut normal, mut tangential, mut stance) = (
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+    );
+    py.detach(|| {
+        for [hip, knee] in &commands {
+            let s = leg.step(*hip, *knee);
+            q.push(s.q.to_vec());
+            v.push(s.v.to_vec());
+            torque.push(s.torque.to_vec());
+            reference.push(s.reference.to_vec());
+            let (x, y) = leg.foot();
+            foot.push(vec![x, y]);
+            normal.push(s.normal);
+            tangential.push(s.tangential);
+            stance.push(f64::from(u8::from(s.stance)));
+        }
+    });
+    let d = PyDict::new(py);
+    let table = |rows: &Vec<Vec<f64>>, width: usize| -> PyResult<Bound<'py, PyArray2<f64>>> {
+        if rows.is_empty() {
+            Ok(PyArray2::zeros(py, [0, width], false))
+        } else {
+            PyArray2::from_vec2(py, rows).map_err(|e| invalid(e.to_string(), None))
+        }
+    };
+    d.set_item("q", table(&q, 3)?)?;
+    d.set_item("v", table(&v, 3)?)?;
+    d.set_item("torque", table(&torque, 2)?)?;
+    d.set_item("reference", table(&reference, 2)?)?;
+    d.set_item("foot", table(&foot, 2)?)?;
+    d.set_item("normal", PyArray1::from_vec(py, normal))?;
+    d.set_item("tangential", PyArray1::from_vec(py, tangential))?;
+    d.set_item("stance", PyArray1::from_vec(py, stance))?;
+    Ok(d)
+}
+
+/// The bench (nominal, or parsed from `bench_toml`) as a MuJoCo MJCF model.
+#[pyfunction]
+#[pyo3(signature = (bench_toml=None))]
+pub fn dynamics_export_mjcf(bench_toml: Option<&str>) -> PyResult<String> {
+    Ok(::dynamics::mjcf(&bench(bench_toml)?))
+}
+
+/// The nominal bench description as TOML (every field).
+#[pyfunction]
+pub fn dynamics_nominal_bench() -> String {
+    ::dynamics::Bench::NOMINAL.to_toml()
+}
+
+/// Adds this module's functions to the extension module.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(dynamics_mass_matrix, m)?)?;
+    m.add_function(wrap_pyfunction!(dynamics_bias, m)?)?;
+    m.add_function(wrap_pyfunction!(dynamics_rollout, m)?)?;
+    m.add_function(wrap_pyfunction!(dynamics_export_mjcf, m)?)?;
+    m.add_function(wrap_pyfunction!(dynamics_nominal_bench, m)?)?;
+    Ok(())
+}
