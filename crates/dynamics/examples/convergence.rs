@@ -89,5 +89,18 @@ fn main() {
         "worst change per halving (relative to max(|x|, 5 cm)): {}",
         ws.join(" ")
     );
-    println!("({:.1} s)", started.elapsed().as_secs_f64());
+    println!("(study: {:.1} s)", started.elapsed().as_secs_f64());
+    for n in substeps {
+        let best = (0..5)
+            .map(|_| {
+                let t = std::time::Instant::now();
+                std::hint::black_box(distance(&bench, n, &NAMED[0]));
+                t.elapsed().as_secs_f64()
+            })
+            .fold(f64::INFINITY, f64::min);
+        println!(
+            "one scalar 10 s rollout at h = 1/{n} ms: {:.2} ms",
+            best * 1e3
+        );
+    }
 }

@@ -114,6 +114,34 @@ pub struct DynamicsLanes<L: Lane> {
 /// The scalar dynamic leg: traces, `simulate`, the bench loop.
 pub type DynamicLeg = DynamicsLanes<f64>;
 
+/// The largest internal step (s) at which halving the step moves the 10 s distance of every
+/// gait of the convergence study (`examples/convergence.rs`, `docs/dynamics.md`) by less
+/// than 1 %: 1/8 ms.
+pub const CONVERGED_STEP: f64 = 1.25e-4;
+
+/// The substeps that bring a caller's step `dt` down to at most [`CONVERGED_STEP`]
+/// (8 at the default 1 ms); 1 for a `dt` that is not positive and finite (which
+/// [`DynamicsLanes::new`] then refuses).
+///
+/// ```
+/// assert_eq!(dynamics::substeps_for(1e-3), 8);
+/// assert_eq!(dynamics::substeps_for(1.25e-4), 1);
+/// assert_eq!(dynamics::substeps_for(2e-3), 16);
+/// ```
+pub fn substeps_for(dt: f64) -> u32 {
+    let n = dt / CONVERGED_STEP;
+    if !(n.is_finite() && n > 1.0) {
+        return 1;
+    }
+    // Within 1e-9 of a whole number counts as that number (1 ms / 0.125 ms = 8 exactly).
+    let whole = (n - 1e-9 * n).ceil();
+    if whole >= f64::from(u32::MAX) {
+        u32::MAX
+    } else {
+        whole as u32
+    }
+}
+
 /// The hip angle of the start pose: the straight leg with its foot on the ground,
 /// `θ2 = acos(h/(L1 + L2))` (`acos 0.9` at the nominal bench), or `0` if the leg cannot reach.
 pub fn start_hip_angle(bench: &Bench) -> f64 {
