@@ -19,6 +19,8 @@ import numpy as np
 import numpy.typing as npt
 import pytest
 
+import cpgwalk
+from conftest import REPO
 from cpgwalk import _cpgwalk as c
 
 Floats = npt.NDArray[np.float64]
@@ -131,9 +133,22 @@ def random_gaits(n: int) -> list[tuple[float, ...]]:
     return [tuple(float(x) for x in rng.uniform(lo, hi)) for _ in range(n)]
 
 
-def distances(gait: tuple[float, ...]) -> tuple[float, float]:
-    """The 10 s distance in our model (1 ms commands, 8 substeps) and in MuJoCo (1 ms)."""
-    commands = sinusoids(gait, 10_000)
+def cpg_commands(name: str) -> Floats:
+    """The CPG's commanded angles of a gait (the example genome or a docs/reproduction
+    file), one pair per 1 ms step of the 10 s rollout."""
+    genome = (
+        cpgwalk.Genome.example()
+        if name == "example"
+        else cpgwalk.load_gait(REPO / "docs" / "reproduction" / f"{name}.json").genome
+    )
+    trace = cpgwalk.simulate(genome)
+    return np.stack([trace["theta2_cmd"][:-1], trace["theta3_cmd"][:-1]], axis=1)
+
+
+def distances(gait: tuple[float, ...] | Floats) -> tuple[float, float]:
+    """The 10 s distance in our model (1 ms commands, 8 substeps) and in MuJoCo (1 ms), for
+    sinusoid parameters or a (10 000, 2) array of commands."""
+    commands = sinusoids(gait, 10_000) if isinstance(gait, tuple) else gait
     ours = c.dynamics_rollout(commands, dt=1e-3, substeps=8)["q"][-1, 0]
     start = np.array([0.0, math.acos(0.9), 0.0])
     theirs, _ = mujoco_rollout(model(), commands, start)
@@ -147,6 +162,25 @@ def within(ours: float, theirs: float) -> bool:
 @pytest.mark.parametrize("name", sorted(NAMED))
 def test_named_gaits_walk_as_far_as_in_mujoco(name: str) -> None:
     ours, theirs = distances(NAMED[name])
+    assert within(ours, theirs), (ours, theirs)
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        "example",
+        "exp2_best",
+        "exp3_best",
+        pytest.param(
+            "exp1_best",
+            marks=pytest.mark.xfail(
+                strict=True, reason="-0.44 m against MuJoCo's -0.23 m (docs/dynamics.md)"
+            ),
+        ),
+    ],
+)
+def test_cpg_gaits_walk_as_far_as_in_mujoco(name: str) -> None:
+    ours, theirs = distances(cpg_commands(name))
     assert within(ours, theirs), (ours, theirs)
 
 
