@@ -20,42 +20,79 @@ fn bench(toml: Option<&str>) -> PyResult<::dynamics::Bench> {
     }
 }
 
-/// The mass matrix `M(q)` (3×3, armature included) of the bench at `q = (x_b, θ2, θ3)`.
+/// The configuration: `(x_b, θ2, θ3)`, or with the one-sided rail `(x_b, θ2, θ3, y_b)`.
+fn configuration(b: &::dynamics::Bench, q: &[f64], name: &str) -> PyResult<()> {
+    let n = if b.carriage.one_sided { 4 } else { 3 };
+    if q.len() == n {
+        Ok(())
+    } else {
+        Err(invalid(
+            format!(
+                "{name} has {} values; this bench has {n} coordinates",
+                q.len()
+            ),
+            Some(name),
+        ))
+    }
+}
+
+/// The mass matrix `M(q)` (armature included) of the bench at `q = (x_b, θ2, θ3)` (3×3),
+/// or with the one-sided rail at `(x_b, θ2, θ3, y_b)` (4×4).
 #[pyfunction]
 #[pyo3(signature = (q, bench_toml=None))]
 pub fn dynamics_mass_matrix<'py>(
     py: Python<'py>,
-    q: [f64; 3],
+    q: Vec<f64>,
     bench_toml: Option<&str>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let inertia = ::dynamics::Inertia::of(&bench(bench_toml)?);
-    let m = inertia.mass_matrix(&::dynamics::Trig::new(q[1], q[2]));
-    let rows = vec![
+    let b = bench(bench_toml)?;
+    configuration(&b, &q, "q")?;
+    let inertia = ::dynamics::Inertia::of(&b);
+    let t = ::dynamics::Trig::new(q[1], q[2]);
+    let m = inertia.mass_matrix(&t);
+    let mut rows = vec![
         vec![m[0], m[1], m[2]],
         vec![m[1], m[3], m[4]],
         vec![m[2], m[4], m[5]],
     ];
+    if b.carriage.one_sided {
+        let col = inertia.lift_column(&t);
+        for (row, c) in rows.iter_mut().zip(col) {
+            row.push(c);
+        }
+        rows.push(vec![col[0], col[1], col[2], inertia.mass]);
+    }
     PyArray2::from_vec2(py, &rows).map_err(|e| invalid(e.to_string(), None))
 }
 
-/// The bias forces `c(q, q̇) + g(q)` (MuJoCo's `qfrc_bias`) of the bench.
+/// The bias forces `c(q, q̇) + g(q)` (MuJoCo's `qfrc_bias`) of the bench, in the
+/// coordinates of [`dynamics_mass_matrix`].
 #[pyfunction]
 #[pyo3(signature = (q, qdot, bench_toml=None))]
 pub fn dynamics_bias<'py>(
     py: Python<'py>,
-    q: [f64; 3],
-    qdot: [f64; 3],
+    q: Vec<f64>,
+    qdot: Vec<f64>,
     bench_toml: Option<&str>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let inertia = ::dynamics::Inertia::of(&bench(bench_toml)?);
-    let b = inertia.bias(&::dynamics::Trig::new(q[1], q[2]), &qdot);
-    Ok(PyArray1::from_vec(py, b.to_vec()))
+    let b = bench(bench_toml)?;
+    configuration(&b, &q, "q")?;
+    configuration(&b, &qdot, "qdot")?;
+    let inertia = ::dynamics::Inertia::of(&b);
+    let t = ::dynamics::Trig::new(q[1], q[2]);
+    let v = [qdot[0], qdot[1], qdot[2]];
+    let mut out = inertia.bias(&t, &v).to_vec();
+    if b.carriage.one_sided {
+        out.push(inertia.lift_bias(&t, &v));
+    }
+    Ok(PyArray1::from_vec(py, out))
 }
 
 /// Rolls the scalar dynamic leg out over `commands` (one `(θ2_cmd, θ3_cmd)` pair per step of
 /// `dt`), from the start pose or from `q0`, `v0`. Returns a dict of arrays, one row per step
-/// (the state after it): `q` and `v` (n×3), `normal`, `tangential` (n), `torque` and
-/// `reference` (n×2), `stance` (n, 0/1), `foot` (n×2).
+/// (the state after it): `q` and `v` (n×3), `lift` (n×2: the carriage's height above its
+/// rails and its rate, zero with the two-sided rail), `normal`, `tangential` (n), `torque`
+/// and `reference` (n×2), `stance` (n, 0/1), `foot` (n×2).
 #[pyfunction]
 #[pyo3(signature = (commands, dt=1e-3, substeps=1, bench_toml=None, q0=None, v0=None))]
 pub fn dynamics_rollout<'py>(
@@ -72,6 +109,7 @@ pub fn dynamics_rollout<'py>(
         .map_err(|e| invalid(e.to_string(), None))?;
     leg.set_state(q0.unwrap_or(leg.q()), v0.unwrap_or(leg.v()));
     let n = commands.len();
+    let mut lift = Vec::with_capacity(n);
     let (mut q, mut v, mut torque, mut reference, mut foot) = (
         Vec::with_capacity(n),
         Vec::with_capacity(n),
@@ -89,6 +127,7 @@ pub fn dynamics_rollout<'py>(
             let s = leg.step(*hip, *knee);
             q.push(s.q.to_vec());
             v.push(s.v.to_vec());
+            lift.push(s.lift.to_vec());
             torque.push(s.torque.to_vec());
             reference.push(s.reference.to_vec());
             let (x, y) = leg.foot();
@@ -108,6 +147,7 @@ pub fn dynamics_rollout<'py>(
     };
     d.set_item("q", table(&q, 3)?)?;
     d.set_item("v", table(&v, 3)?)?;
+    d.set_item("lift", table(&lift, 2)?)?;
     d.set_item("torque", table(&torque, 2)?)?;
     d.set_item("reference", table(&reference, 2)?)?;
     d.set_item("foot", table(&foot, 2)?)?;

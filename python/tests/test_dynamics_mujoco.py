@@ -7,7 +7,10 @@
   MuJoCo, regularised in ours), the trajectory equals MuJoCo's ``Euler`` integration at the
   same step to 1e-6 rad over 2 s.
 - With contact (MuJoCo's own soft contact against our compliant one), the 10 s distances of
-  sinusoidal gaits agree in rank and mostly within 20 % + 5 cm; docs/dynamics.md has the table.
+  sinusoidal and CPG gaits agree in rank and mostly within 20 % + 5 cm; docs/dynamics.md has
+  the table.
+- With the one-sided rail (the carriage's height a fourth coordinate), the same for the 4×4
+  mass matrix and the bias, and the carriage lifts as high as in MuJoCo.
 """
 
 from __future__ import annotations
@@ -27,6 +30,10 @@ Floats = npt.NDArray[np.float64]
 
 #: The bench with the hip too high for the foot to reach and no rail Coulomb friction.
 FLIGHT = "[links]\nhip_height = 0.5\n[carriage]\ncoulomb = 0.0\n"
+#: The bench with the one-sided rail: the carriage rests on its rails and may lift.
+ONE_SIDED = "[carriage]\none_sided = true\n"
+#: Our coordinates (x_b, θ2, θ3, y_b) in MuJoCo's qpos of the one-sided model.
+ONE_SIDED_QPOS = [0, 2, 3, 1]
 FRAME = 0.02
 
 
@@ -63,6 +70,27 @@ def mujoco_rollout(
             k += 1
         out[i] = d.qpos
     return out, d
+
+
+def test_one_sided_mass_matrix_and_bias_match_mujoco() -> None:
+    m = model(ONE_SIDED)
+    d = mujoco.MjData(m)
+    assert [m.joint(i).name for i in range(m.njnt)] == ["x_b", "y_b", "theta2", "theta3"]
+    order = ONE_SIDED_QPOS
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        q = rng.uniform([-1.0, -math.pi, -math.pi, 0.0], [1.0, math.pi, math.pi, 0.5])
+        v = rng.uniform(-8.0, 8.0, 4)
+        d.qpos[order] = q
+        d.qvel[order] = v
+        mujoco.mj_forward(m, d)
+        mass = full_mass_matrix(m, d)[np.ix_(order, order)]
+        ours = c.dynamics_mass_matrix(q, ONE_SIDED)
+        assert np.abs(ours - mass).max() <= 1e-10 * np.abs(mass).max()
+        bias = c.dynamics_bias(q, v, ONE_SIDED)
+        assert np.abs(bias - d.qfrc_bias[order]).max() <= 1e-10 * np.abs(d.qfrc_bias).max()
+    with pytest.raises(cpgwalk.InvalidParameterError):
+        c.dynamics_mass_matrix([0.0, 0.1, 0.2], ONE_SIDED)
 
 
 def sinusoids(g: tuple[float, ...], steps: int, dt: float = 1e-3) -> Floats:
@@ -182,6 +210,21 @@ def test_named_gaits_walk_as_far_as_in_mujoco(name: str) -> None:
 def test_cpg_gaits_walk_as_far_as_in_mujoco(name: str) -> None:
     ours, theirs = distances(cpg_commands(name))
     assert within(ours, theirs), (ours, theirs)
+
+
+@pytest.mark.parametrize("name", ["push", "example", "exp2_best"])
+def test_one_sided_rail_lifts_and_walks_as_in_mujoco(name: str) -> None:
+    cpg = name in ("example", "exp2_best")
+    commands = cpg_commands(name) if cpg else sinusoids(NAMED[name], 10_000)
+    ours = c.dynamics_rollout(commands, dt=1e-3, substeps=8, bench_toml=ONE_SIDED)
+    start = np.array([0.0, 0.0, math.acos(0.9), 0.0])
+    theirs, _ = mujoco_rollout(model(ONE_SIDED), commands, start)
+    assert within(ours["q"][-1, 0], theirs[-1, 0]), (ours["q"][-1, 0], theirs[-1, 0])
+    # The servos press the foot harder than the robot weighs: the carriage lifts, by as much
+    # in both models.
+    lift, their_lift = ours["lift"][:, 0].max(), theirs[:, 1].max()
+    assert lift > 5e-3
+    assert lift == pytest.approx(their_lift, rel=0.25)
 
 
 def test_random_gaits_rank_as_in_mujoco() -> None:

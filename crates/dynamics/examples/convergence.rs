@@ -2,7 +2,7 @@
 //! (four named ones and twelve drawn from a fixed seed) at internal steps of 1, 1/2, 1/4,
 //! 1/8 and 1/16 ms, and the change each halving makes.
 //!
-//! `cargo run -p cpgwalk-dynamics --profile ci --example convergence [v_s k d [k_stop d_stop]]`
+//! `cargo run -p cpgwalk-dynamics --profile ci --example convergence [one-sided] [v_s k d [k_stop d_stop]]`
 
 use dynamics::{Bench, DynamicLeg};
 
@@ -42,6 +42,7 @@ fn main() {
         .filter_map(|a| a.parse().ok())
         .collect();
     let mut bench = Bench::NOMINAL;
+    bench.carriage.one_sided = std::env::args().any(|a| a == "one-sided");
     if let [v_s, k, d, ref stops @ ..] = args[..] {
         bench.contact.slip_speed = v_s;
         bench.contact.stiffness = k;
@@ -64,7 +65,10 @@ fn main() {
         ]);
     }
     let substeps = [1u32, 2, 4, 8, 16];
-    println!("contact: {:?}\nstops: {:?}", bench.contact, bench.stops);
+    println!(
+        "contact: {:?}\nstops: {:?}\none-sided rail: {}",
+        bench.contact, bench.stops, bench.carriage.one_sided
+    );
     println!("distance (m) at h = 1, 1/2, 1/4, 1/8, 1/16 ms; then |change| per halving, relative");
     let mut worst = [0.0f64; 4];
     let started = std::time::Instant::now();

@@ -14,6 +14,15 @@ pub struct Carriage {
     pub coulomb: f64,
     /// The Coulomb regularisation speed `v_s` (m/s).
     pub slip_speed: f64,
+    /// One-sided rail: the carriage rests on the rails and may lift (a fourth coordinate,
+    /// its height `y_b` above the rest height). `false` (default): the rail holds the hip at
+    /// `h`.
+    pub one_sided: bool,
+    /// One-sided rail: the rails' stiffness under the carriage (N/m), a Hunt–Crossley
+    /// penalty like the foot's.
+    pub rail_stiffness: f64,
+    /// One-sided rail: the rails' Hunt–Crossley damping (s/m).
+    pub rail_damping: f64,
 }
 
 /// The leg's links, masses and joint ranges.
@@ -166,6 +175,9 @@ impl Bench {
             viscous: 0.5,
             coulomb: 0.1,
             slip_speed: 1e-3,
+            one_sided: false,
+            rail_stiffness: 1e4,
+            rail_damping: 3.0,
         },
         links: Links {
             l1: 0.10,
@@ -217,6 +229,7 @@ impl Bench {
         let positive = [
             ("carriage.mass", c.mass),
             ("carriage.slip_speed", c.slip_speed),
+            ("carriage.rail_stiffness", c.rail_stiffness),
             ("links.l1", l.l1),
             ("links.l2", l.l2),
             ("links.hip_height", l.hip_height),
@@ -240,6 +253,7 @@ impl Bench {
             ("gravity", self.gravity),
             ("carriage.viscous", c.viscous),
             ("carriage.coulomb", c.coulomb),
+            ("carriage.rail_damping", c.rail_damping),
             ("links.knee_mass", l.knee_mass),
             ("links.foot_mass", l.foot_mass),
             ("links.foot_radius", l.foot_radius),

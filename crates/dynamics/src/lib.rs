@@ -15,7 +15,7 @@ pub use bench::BenchFileError;
 pub use bench::{Bench, BenchError, Carriage, FootContact, Links, Servo, Stops};
 #[cfg(feature = "std")]
 pub use mjcf::{MJCF_TIMESTEP, mjcf};
-pub use model::{Inertia, Sym3, Trig, sym_mul, sym_solve};
+pub use model::{Inertia, Sym3, Sym4, Trig, sym_mul, sym_solve, sym_solve4};
 pub use step::{
     CONVERGED_STEP, DynamicLeg, DynamicsError, DynamicsLanes, StepLanes, start_hip_angle,
     substeps_for,

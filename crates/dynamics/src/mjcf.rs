@@ -20,7 +20,9 @@ pub const MJCF_TIMESTEP: f64 = 1e-3;
 /// collides, with the plane `z = −r`. The servos are `position` actuators (`kp`, `forcerange
 /// ±τ_max`) with the back-EMF damping `τ_max/ω0` and the armature on their joints; the rail's
 /// viscous friction is the slide's `damping`, its Coulomb friction `frictionloss` (a
-/// constraint in MuJoCo, regularised in our model). Angles in radians
+/// constraint in MuJoCo, regularised in our model). With `carriage.one_sided` the carriage
+/// also slides along +z (joint `y_b`, after `x_b` in `qpos`) above a lower limit at its rest
+/// height (MuJoCo's soft limit, our penalty). Angles in radians
 /// (`<compiler angle="radian"/>`); integrator `Euler` at [`MJCF_TIMESTEP`].
 ///
 /// ```
@@ -55,7 +57,7 @@ pub fn mjcf(bench: &Bench) -> String {
   <worldbody>
     <geom name="ground" type="plane" pos="0 0 {ground:?}" size="5 1 0.1" friction="{mu:?} 0.005 0.0001"/>
     <body name="carriage" pos="0 0 {hh:?}">
-      <joint name="x_b" type="slide" axis="1 0 0" damping="{cv:?}" frictionloss="{cc:?}"/>
+      <joint name="x_b" type="slide" axis="1 0 0" damping="{cv:?}" frictionloss="{cc:?}"/>{lift}
       <inertial pos="0 0 0" mass="{mc:?}" diaginertia="1e-4 1e-4 1e-4"/>
       <geom type="box" size="0.03 0.02 0.01" contype="0" conaffinity="0"/>
       <body name="thigh">
@@ -77,6 +79,11 @@ pub fn mjcf(bench: &Bench) -> String {
   </actuator>
 </mujoco>
 "#,
+        lift = if c.one_sided {
+            "\n      <joint name=\"y_b\" type=\"slide\" axis=\"0 0 1\" range=\"0 1\"/>"
+        } else {
+            ""
+        },
         gz = -bench.gravity,
         ground = -r,
         hh = l.hip_height,

@@ -148,6 +148,70 @@ impl Inertia {
     }
 }
 
+/// A symmetric 4×4 matrix by its upper triangle:
+/// `[m00, m01, m02, m03, m11, m12, m13, m22, m23, m33]`.
+pub type Sym4<L> = [L; 10];
+
+impl Inertia {
+    /// The one-sided rail's extra column of the mass matrix, for the carriage height `y_b`
+    /// as a fourth coordinate: `(M[x_b][y_b], M[θ2][y_b], M[θ3][y_b]) = (0, p sθ2 + s sφ,
+    /// −s sφ)`; `M[y_b][y_b]` is the total mass.
+    #[inline(always)]
+    pub fn lift_column<L: Lane>(&self, t: &Trig<L>) -> [L; 3] {
+        let (sa, _) = t.hip;
+        let (sf, _) = t.shank;
+        let s_sf = sf * self.s;
+        [sa.splat(0.0), sa * self.p + s_sf, -s_sf]
+    }
+
+    /// The one-sided rail's bias force on `y_b`: `p cθ2 θ̇2² + s cφ φ̇² + m g` (the bias
+    /// on the other coordinates does not change).
+    #[inline(always)]
+    pub fn lift_bias<L: Lane>(&self, t: &Trig<L>, v: &[L; 3]) -> L {
+        let (_, ca) = t.hip;
+        let (_, cf) = t.shank;
+        let wf = v[1] - v[2];
+        ca * v[1] * v[1] * self.p + cf * wf * wf * self.s + self.mass * self.gravity
+    }
+
+    /// [`energy`](Self::energy) with the carriage at height `y` moving at `vy` (one-sided
+    /// rail): adds `½ m vy² + vy·(column · q̇) + m g y`.
+    #[inline(always)]
+    pub fn energy_lifted<L: Lane>(&self, t: &Trig<L>, v: &[L; 3], y: L, vy: L) -> L {
+        let col = self.lift_column(t);
+        let cross = col[1] * v[1] + col[2] * v[2];
+        self.energy(t, v)
+            + vy * vy * (0.5 * self.mass)
+            + vy * cross
+            + y * (self.mass * self.gravity)
+    }
+}
+
+/// Solves `m·x = rhs` for a symmetric positive definite 4×4 `m` by its `L·D·Lᵀ`
+/// factorisation in closed form, as [`sym_solve`].
+#[inline(always)]
+pub fn sym_solve4<L: Lane>(m: &Sym4<L>, rhs: &[L; 4]) -> [L; 4] {
+    let d0 = m[0];
+    let l10 = m[1] / d0;
+    let l20 = m[2] / d0;
+    let l30 = m[3] / d0;
+    let d1 = m[4] - l10 * m[1];
+    let l21 = (m[5] - l20 * m[1]) / d1;
+    let l31 = (m[6] - l30 * m[1]) / d1;
+    let d2 = m[7] - l20 * m[2] - l21 * l21 * d1;
+    let l32 = (m[8] - l30 * m[2] - l31 * l21 * d1) / d2;
+    let d3 = m[9] - l30 * m[3] - l31 * l31 * d1 - l32 * l32 * d2;
+    let y0 = rhs[0];
+    let y1 = rhs[1] - l10 * y0;
+    let y2 = rhs[2] - l20 * y0 - l21 * y1;
+    let y3 = rhs[3] - l30 * y0 - l31 * y1 - l32 * y2;
+    let x3 = y3 / d3;
+    let x2 = y2 / d2 - l32 * x3;
+    let x1 = y1 / d1 - l21 * x2 - l31 * x3;
+    let x0 = y0 / d0 - l10 * x1 - l20 * x2 - l30 * x3;
+    [x0, x1, x2, x3]
+}
+
 /// `m·x` for a symmetric `m`.
 #[inline(always)]
 pub fn sym_mul<L: Lane>(m: &Sym3<L>, x: &[L; 3]) -> [L; 3] {

@@ -5,7 +5,7 @@
 use lanes::Lane;
 
 use crate::bench::{Bench, BenchError};
-use crate::model::{Inertia, Sym3, Trig, add_outer, sym_mul, sym_solve};
+use crate::model::{Inertia, Sym3, Sym4, Trig, add_outer, sym_mul, sym_solve, sym_solve4};
 
 /// Why a dynamic model cannot be built.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
@@ -56,6 +56,9 @@ struct Params {
     friction: f64,
     slip2: f64,
     stance_force: f64,
+    one_sided: bool,
+    k_rail: f64,
+    d_rail: f64,
     k_stop: f64,
     d_stop: f64,
     ranges: [[f64; 2]; 2],
@@ -69,6 +72,9 @@ pub struct StepLanes<L: Lane> {
     pub q: [L; 3],
     /// `q̇` after the step (m/s, rad/s, rad/s).
     pub v: [L; 3],
+    /// One-sided rail: the carriage's height `y_b` above its rest height and its rate
+    /// (m, m/s); zero with the two-sided rail.
+    pub lift: [L; 2],
     /// Foot contact normal force `F_n ≥ 0` (N, pushing the foot up).
     pub normal: L,
     /// Foot contact tangential (friction) force on the foot along +x (N).
@@ -107,6 +113,7 @@ pub struct DynamicsLanes<L: Lane> {
     params: Params,
     q: [L; 3],
     v: [L; 3],
+    lift: [L; 2],
     reference: [L; 2],
     steps: u64,
 }
@@ -133,12 +140,14 @@ pub fn substeps_for(dt: f64) -> u32 {
     if !(n.is_finite() && n > 1.0) {
         return 1;
     }
-    // Within 1e-9 of a whole number counts as that number (1 ms / 0.125 ms = 8 exactly).
-    let whole = (n - 1e-9 * n).ceil();
-    if whole >= f64::from(u32::MAX) {
-        u32::MAX
+    // Within 1e-9 of a whole number counts as that number (1 ms / 0.125 ms = 8 exactly);
+    // the ceiling by a saturating cast (no `f64::ceil` without std).
+    let target = n - 1e-9 * n;
+    let below = target as u32;
+    if f64::from(below) < target {
+        below.saturating_add(1)
     } else {
-        whole as u32
+        below
     }
 }
 
@@ -216,6 +225,9 @@ impl<L: Lane> DynamicsLanes<L> {
             friction: bench.contact.friction,
             slip2: bench.contact.slip_speed * bench.contact.slip_speed,
             stance_force: bench.contact.stance_force,
+            one_sided: bench.carriage.one_sided,
+            k_rail: bench.carriage.rail_stiffness,
+            d_rail: bench.carriage.rail_damping,
             k_stop: bench.stops.stiffness,
             d_stop: bench.stops.damping,
             ranges: [l.hip_range, l.knee_range],
@@ -226,6 +238,7 @@ impl<L: Lane> DynamicsLanes<L> {
             params,
             q: [zero, hip, zero],
             v: [zero; 3],
+            lift: [zero; 2],
             reference: [hip, zero],
             steps: 0,
         })
@@ -235,6 +248,20 @@ impl<L: Lane> DynamicsLanes<L> {
     pub fn set_state(&mut self, q: [L; 3], v: [L; 3]) {
         self.q = q;
         self.v = v;
+    }
+
+    /// One-sided rail: sets the carriage's height above its rest height and its rate
+    /// (ignored with the two-sided rail, which holds them at zero).
+    pub fn set_lift(&mut self, y: L, vy: L) {
+        if self.params.one_sided {
+            self.lift = [y, vy];
+        }
+    }
+
+    /// The carriage's height above its rest height and its rate (zero with the two-sided
+    /// rail).
+    pub fn lift(&self) -> [L; 2] {
+        self.lift
     }
 
     /// `q = (x_b, θ2, θ3)`.
@@ -265,7 +292,7 @@ impl<L: Lane> DynamicsLanes<L> {
     /// Where every lane's state is finite.
     pub fn is_finite(&self) -> L::Mask {
         let mut m = self.q[0].is_finite();
-        for x in self.q.iter().chain(&self.v) {
+        for x in self.q.iter().chain(&self.v).chain(&self.lift) {
             m = m & x.is_finite();
         }
         m
@@ -282,16 +309,22 @@ impl<L: Lane> DynamicsLanes<L> {
         let p = &self.params;
         let (sa, ca) = t.hip;
         let (sf, cf) = t.shank;
+        let y = -(ca * p.l1 + cf * p.l2) + p.hip_height;
         (
             self.q[0] + sa * p.l1 + sf * p.l2,
-            -(ca * p.l1 + cf * p.l2) + p.hip_height,
+            if p.one_sided { y + self.lift[0] } else { y },
         )
     }
 
     /// The mechanical energy `½ q̇ᵀ M q̇ + V` of the current state (J).
     pub fn energy(&self) -> L {
         let t = Trig::new(self.q[1], self.q[2]);
-        self.params.inertia.energy(&t, &self.v)
+        let [y, vy] = self.lift;
+        if self.params.one_sided {
+            self.params.inertia.energy_lifted(&t, &self.v, y, vy)
+        } else {
+            self.params.inertia.energy(&t, &self.v)
+        }
     }
 
     /// Advances every lane by `dt` with the commanded angles `θ2_cmd = hip`, `θ3_cmd = knee`
@@ -343,7 +376,9 @@ impl<L: Lane> DynamicsLanes<L> {
         let jn = [z, sa * p.l1 + sf * p.l2, -(sf * p.l2)];
         let shank_t = cf * p.l2 + p.radius;
         let jt = [z + 1.0, ca * p.l1 + shank_t, -shank_t];
-        let vn = jn[1] * v[1] + jn[2] * v[2];
+        let vn3 = jn[1] * v[1] + jn[2] * v[2];
+        // With the one-sided rail the foot also rises with the carriage (∂y_f/∂y_b = 1).
+        let vn = if p.one_sided { vn3 + self.lift[1] } else { vn3 };
         let vt = v[0] + jt[1] * v[1] + jt[2] * v[2];
         let (normal, kn, cn) = penalty(-y_f, -vn, p.k_contact, p.d_contact);
         let rt = lanes::sqrt(vt.mul_add(vt, z + p.slip2));
@@ -381,12 +416,49 @@ impl<L: Lane> DynamicsLanes<L> {
         stiff[5] = stop_k[1];
         add_outer(&mut stiff, &jn, kn);
         let kv = sym_mul(&stiff, &v);
-        let rhs = [
-            (f[0] - kv[0] * p.h) * p.h,
-            (f[1] - kv[1] * p.h) * p.h,
-            (f[2] - kv[2] * p.h) * p.h,
-        ];
-        let dv = sym_solve(&a, &rhs);
+        let dv = if p.one_sided {
+            // The carriage height as a fourth coordinate: its column of M, the foot's normal
+            // Jacobian (J_n, 1), gravity and the rails' penalty.
+            let [y, vy] = self.lift;
+            let col = p.inertia.lift_column(&t);
+            let (rail_up, k_up, c_up) = penalty(-y, -vy, p.k_rail, p.d_rail);
+            let w_n = cn * p.h + kn * p.h2;
+            let a4: Sym4<L> = [
+                a[0],
+                a[1],
+                a[2],
+                col[0] + w_n * jn[0],
+                a[3],
+                a[4],
+                col[1] + w_n * jn[1],
+                a[5],
+                col[2] + w_n * jn[2],
+                z + p.inertia.mass + w_n + c_up * p.h + k_up * p.h2,
+            ];
+            let kv4 = [
+                kv[0] + kn * jn[0] * vy,
+                kv[1] + kn * jn[1] * vy,
+                kv[2] + kn * jn[2] * vy,
+                kn * vn3 + (kn + k_up) * vy,
+            ];
+            let f_y = normal + rail_up - p.inertia.lift_bias(&t, &v);
+            let f4 = [f[0], f[1], f[2], f_y];
+            let mut rhs4 = [z; 4];
+            for i in 0..4 {
+                rhs4[i] = (f4[i] - kv4[i] * p.h) * p.h;
+            }
+            let dv4 = sym_solve4(&a4, &rhs4);
+            self.lift[1] = vy + dv4[3];
+            self.lift[0] = y + self.lift[1] * p.h;
+            [dv4[0], dv4[1], dv4[2]]
+        } else {
+            let rhs = [
+                (f[0] - kv[0] * p.h) * p.h,
+                (f[1] - kv[1] * p.h) * p.h,
+                (f[2] - kv[2] * p.h) * p.h,
+            ];
+            sym_solve(&a, &rhs)
+        };
         for i in 0..3 {
             self.v[i] = v[i] + dv[i];
             self.q[i] = q[i] + self.v[i] * p.h;
@@ -395,6 +467,7 @@ impl<L: Lane> DynamicsLanes<L> {
         StepLanes {
             q: self.q,
             v: self.v,
+            lift: self.lift,
             normal,
             tangential,
             torque,

@@ -97,8 +97,9 @@ proptest! {
 
     /// Random gaits with contact, stops and friction: every lane type gives the scalar bits.
     #[test]
-    fn every_lane_type_gives_the_scalar_bits(gs in gaits(8)) {
-        let bench = Bench::NOMINAL;
+    fn every_lane_type_gives_the_scalar_bits(gs in gaits(8), one_sided in any::<bool>()) {
+        let mut bench = Bench::NOMINAL;
+        bench.carriage.one_sided = one_sided;
         check::<lanes::Lanes<4>>((), &bench, &gs)?;
         check::<lanes::Lanes<8>>((), &bench, &gs)?;
         #[cfg(target_arch = "x86_64")]

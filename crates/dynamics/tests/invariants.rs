@@ -19,8 +19,13 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
 
     #[test]
-    fn the_foot_and_the_joints_respect_their_bounds(refs in references(), substeps in prop_oneof![Just(1u32), Just(8)]) {
-        let bench = Bench::NOMINAL;
+    fn the_foot_and_the_joints_respect_their_bounds(
+        refs in references(),
+        substeps in prop_oneof![Just(1u32), Just(8)],
+        one_sided in any::<bool>(),
+    ) {
+        let mut bench = Bench::NOMINAL;
+        bench.carriage.one_sided = one_sided;
         let [hip_lo, hip_hi] = bench.links.hip_range;
         let [knee_lo, knee_hi] = bench.links.knee_range;
         let mut leg = DynamicLeg::new((), &bench, 1e-3, substeps).unwrap();

@@ -215,3 +215,46 @@ fn bad_steps_and_frames_are_refused() {
     }
     assert_eq!(leg.internal_steps(), 240);
 }
+
+/// The one-sided rail: the mass matrix with the carriage height is positive definite, the
+/// energy of a falling, unactuated robot is conserved to first order, and the carriage lifts
+/// when the servos press the foot harder than the robot weighs.
+#[test]
+fn the_one_sided_rail_conserves_energy_and_lets_the_carriage_lift() {
+    let mut b = conservative();
+    b.carriage.one_sided = true;
+    let errors: Vec<f64> = [2u32, 4, 8]
+        .iter()
+        .map(|&n| {
+            let mut leg = DynamicLeg::new((), &b, 1e-3, n).unwrap();
+            leg.set_state([0.0, 0.8, 0.6], [0.1, 3.0, -2.0]);
+            leg.set_lift(0.4, 0.5);
+            let e0 = leg.energy();
+            let mut worst = 0.0f64;
+            // 0.3 s: the carriage rises and falls but stays above its rails.
+            for _ in 0..300 {
+                leg.step(0.0, 0.0);
+                assert!(leg.lift()[0] > 0.0);
+                worst = worst.max((leg.energy() - e0).abs());
+            }
+            worst
+        })
+        .collect();
+    for w in errors.windows(2) {
+        assert!((1.6..2.6).contains(&(w[0] / w[1])), "{errors:?}");
+    }
+    // At rest on its rails, a straight leg commanded down presses the carriage up.
+    let mut b = Bench::NOMINAL;
+    b.carriage.one_sided = true;
+    let mut leg = DynamicLeg::new((), &b, 1e-3, 8).unwrap();
+    let mut highest = 0.0f64;
+    for _ in 0..500 {
+        let s = leg.step(0.0, 0.0);
+        highest = highest.max(s.lift[0]);
+    }
+    assert!(highest > 1e-3, "the carriage never lifted: {highest}");
+    let mut fixed = DynamicLeg::new((), &Bench::NOMINAL, 1e-3, 8).unwrap();
+    for _ in 0..500 {
+        assert_eq!(fixed.step(0.0, 0.0).lift, [0.0, 0.0]);
+    }
+}
