@@ -184,3 +184,40 @@ fn a_checkpoint_must_belong_to_its_configuration() {
     let e = cma.validate_strategy(&strategy).unwrap_err().to_string();
     assert!(e.contains("cma_es"), "{e}");
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+
+    /// No checkpoint that passes validation asks for more than the limits, whatever its
+    /// configuration and its optimiser's own settings say.
+    #[test]
+    fn valid_checkpoints_stay_within_the_limits(
+        pop in (0.0f64..13.0).prop_map(|e| 10f64.powf(e) as u64),
+        other_pop in prop_oneof![Just(None), (0.0f64..13.0).prop_map(|e| Some(10f64.powf(e) as u64))],
+        generations in prop_oneof![Just(None), (0.0f64..8.0).prop_map(|e| Some(10f64.powf(e) as u64))],
+        duration in prop_oneof![Just(2.0), decades(-3.0, 9.0, false)],
+    ) {
+        let inner_pop = other_pop.unwrap_or(pop);
+        let config = EvolveConfig {
+            settings: Settings { duration: 0.05, pulse_period: 0.01, pulse_width: 0.002, ..Settings::default() },
+            ..EvolveConfig::default()
+        };
+        let mut strategy = config.strategy(2).unwrap();
+        strategy.ask();
+        let json = gait::RunCheckpoint::new(2, Vec::new(), config, strategy).to_json().unwrap();
+        let mut v: serde_json::Value = serde_json::from_str(&json).unwrap();
+        v["config"]["strategy"]["population"] = pop.into();
+        v["optimizer"]["strategy"]["ga"]["config"]["population"] = inner_pop.into();
+        v["config"]["stop"]["max_generations"] = generations.into();
+        v["config"]["settings"]["duration"] = duration.into();
+        let Ok(state) = gait::RunCheckpoint::from_json(&v.to_string()) else {
+            return Ok(());
+        };
+        if let Ok(mut run) = state.validate() {
+            prop_assert!(pop as usize <= ga::MAX_POPULATION && pop == inner_pop);
+            prop_assert!(generations.is_some_and(|g| g <= MAX_GENERATIONS));
+            prop_assert!(run.config.settings.validate().unwrap() <= MAX_STEPS);
+            prop_assert!(run.strategy.ask().len() <= ga::MAX_POPULATION);
+        }
+    }
+}
