@@ -185,16 +185,25 @@ fn a_checkpoint_must_belong_to_its_configuration() {
     assert!(e.contains("cma_es"), "{e}");
 }
 
+/// How many generated checkpoints passed validation (the property must not be vacuous).
+static VALID_CHECKPOINTS: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+
+#[test]
+fn some_generated_checkpoints_are_valid() {
+    valid_checkpoints_stay_within_the_limits();
+    assert!(VALID_CHECKPOINTS.load(std::sync::atomic::Ordering::Relaxed) >= 3);
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 128, ..ProptestConfig::default() })]
 
     /// No checkpoint that passes validation asks for more than the limits, whatever its
     /// configuration and its optimiser's own settings say.
     #[test]
     fn valid_checkpoints_stay_within_the_limits(
-        pop in (0.0f64..13.0).prop_map(|e| 10f64.powf(e) as u64),
+        pop in prop_oneof![3u64..200, (0.0f64..13.0).prop_map(|e| 10f64.powf(e) as u64)],
         other_pop in prop_oneof![Just(None), (0.0f64..13.0).prop_map(|e| Some(10f64.powf(e) as u64))],
-        generations in prop_oneof![Just(None), (0.0f64..8.0).prop_map(|e| Some(10f64.powf(e) as u64))],
+        generations in prop_oneof![Just(None), Just(Some(100)), (0.0f64..8.0).prop_map(|e| Some(10f64.powf(e) as u64))],
         duration in prop_oneof![Just(2.0), decades(-3.0, 9.0, false)],
     ) {
         let inner_pop = other_pop.unwrap_or(pop);
@@ -214,6 +223,7 @@ proptest! {
             return Ok(());
         };
         if let Ok(mut run) = state.validate() {
+            VALID_CHECKPOINTS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
             prop_assert!(pop as usize <= ga::MAX_POPULATION && pop == inner_pop);
             prop_assert!(generations.is_some_and(|g| g <= MAX_GENERATIONS));
             prop_assert!(run.config.settings.validate().unwrap() <= MAX_STEPS);
