@@ -596,10 +596,35 @@ impl Calibration {
         }
     }
 
-    /// Checks every field; the first problem found is returned, naming its field.
+    /// Checks what every bench shares — the joints, the safe pose, the sensor curves, the
+    /// rail — and **both** protocol sections, each against its own hardware. Strict: a
+    /// Dynamixel bench whose joint limits no hobby servo could reach fails here; use
+    /// [`validate_for`](Self::validate_for) with the bench's protocol instead.
     pub fn validate(&self) -> Result<(), CalibrationError> {
+        self.validate_shared()?;
+        for protocol in Protocol::ALL {
+            self.validate_section(protocol)?;
+        }
+        Ok(())
+    }
+
+    /// Checks what every bench shares and the section of `protocol` only: a Dynamixel
+    /// calibration is never checked against hobby-servo pulses, nor a Firmata one against
+    /// Dynamixel ticks. The first problem found is returned, naming its TOML field.
+    pub fn validate_for(&self, protocol: Protocol) -> Result<(), CalibrationError> {
+        self.validate_shared()?;
+        self.validate_section(protocol)
+    }
+
+    /// Checks the fields every bench shares, whatever its protocol: joint offsets, limits
+    /// and rates, the safe pose, the ADC, the IR and FSR curves and the rail.
+    pub fn validate_shared(&self) -> Result<(), CalibrationError> {
         for joint in Joint::ALL {
-            self.validate_joint(joint)?;
+            let f = fields(joint);
+            let j = self.joint(joint);
+            finite(f.zero, j.zero_offset_rad)?;
+            ordered(f.min, j.min_rad, f.max, j.max_rad)?;
+            positive(f.rate, j.max_rate_rad_s)?;
         }
         let pose = &self.safe_pose;
         finite("safe_pose.hip_rad", pose.hip_rad)?;
@@ -618,75 +643,16 @@ impl Calibration {
             )?;
         }
         self.validate_sensors()?;
-        finite("rail.ir_sensor_x_m", self.rail.ir_sensor_x_m)?;
-        self.validate_firmata()?;
-        self.validate_dynamixel()
+        finite("rail.ir_sensor_x_m", self.rail.ir_sensor_x_m)
     }
 
-    fn validate_joint(&self, joint: Joint) -> Check {
-        let f = fields(joint);
-        let j = self.joint(joint);
-        finite(f.zero, j.zero_offset_rad)?;
-        ordered(f.min, j.min_rad, f.max, j.max_rad)?;
-        positive(f.rate, j.max_rate_rad_s)?;
-
-        let servo = self.firmata.servo(joint);
-        in_range(
-            f.min_us,
-            f64::from(servo.min_us),
-            36.0,
-            1056.0,
-            "StandardFirmata stores (544 - min)/4 in an int8",
-        )?;
-        in_range(
-            f.max_us,
-            f64::from(servo.max_us),
-            1892.0,
-            2912.0,
-            "StandardFirmata stores (2400 - max)/4 in an int8",
-        )?;
-        finite(f.center_us, servo.center_us)?;
-        positive(f.us_per_rad, servo.us_per_rad)?;
-        let (lo, hi) = servo.writable_range();
-        for (field, angle) in [(f.min, j.min_rad), (f.max, j.max_rad)] {
-            let pulse = servo.pulse_us(j.servo_angle(angle));
-            if !(f64::from(lo)..=f64::from(hi)).contains(&pulse) {
-                let a = self.angle_from_pulse(joint, lo);
-                let b = self.angle_from_pulse(joint, hi);
-                return Err(CalibrationError::OutOfRange {
-                    field,
-                    value: angle,
-                    min: a.min(b),
-                    max: a.max(b),
-                    reason: "the joint limit maps outside the servo's writable pulses \
-                             (max(min_us, 544)..=max_us)",
-                });
-            }
+    /// Checks one protocol's section against the shared part (the one place that lists the
+    /// sections).
+    fn validate_section(&self, protocol: Protocol) -> Check {
+        match protocol {
+            Protocol::Firmata => self.firmata.validate(self),
+            Protocol::Dynamixel => self.dynamixel.validate(self),
         }
-
-        let offset = self.dynamixel.tick_offset(joint);
-        in_range(
-            f.tick_offset,
-            f64::from(offset),
-            -2048.0,
-            2047.0,
-            "the centre must stay inside 0..=4095",
-        )?;
-        for (field, angle) in [(f.min, j.min_rad), (f.max, j.max_rad)] {
-            let ticks = self.ticks_unchecked(joint, angle);
-            if !(0..=dynamixel::MAX_POSITION_TICK).contains(&ticks) {
-                let a = self.angle_from_ticks(joint, 0);
-                let b = self.angle_from_ticks(joint, dynamixel::MAX_POSITION_TICK);
-                return Err(CalibrationError::OutOfRange {
-                    field,
-                    value: angle,
-                    min: a.min(b),
-                    max: a.max(b),
-                    reason: "the joint limit maps outside Dynamixel position mode's 0..=4095 ticks",
-                });
-            }
-        }
-        Ok(())
     }
 
     fn validate_sensors(&self) -> Check {
@@ -737,92 +703,6 @@ impl Calibration {
             });
         }
         Ok(())
-    }
-
-    fn validate_firmata(&self) -> Check {
-        let fw = &self.firmata;
-        positive("firmata.baud", f64::from(fw.baud))?;
-        for (field, pin) in [
-            ("firmata.hip_pin", fw.hip_pin),
-            ("firmata.knee_pin", fw.knee_pin),
-        ] {
-            in_range(
-                field,
-                f64::from(pin),
-                2.0,
-                127.0,
-                "pins 0 and 1 are the serial link; Firmata pins are 7-bit",
-            )?;
-        }
-        distinct(&[
-            ("firmata.hip_pin", u32::from(fw.hip_pin)),
-            ("firmata.knee_pin", u32::from(fw.knee_pin)),
-        ])?;
-        let [fsr_a, fsr_b] = fw.fsr_channels;
-        let channels = [
-            ("firmata.proximity_channel", fw.proximity_channel),
-            ("firmata.fsr_channels[0]", fsr_a),
-            ("firmata.fsr_channels[1]", fsr_b),
-        ];
-        for (field, channel) in channels {
-            in_range(
-                field,
-                f64::from(channel),
-                0.0,
-                15.0,
-                "REPORT_ANALOG addresses channels 0-15",
-            )?;
-        }
-        distinct(&channels.map(|(f, c)| (f, u32::from(c))))?;
-        in_range(
-            "firmata.sampling_interval_ms",
-            f64::from(fw.sampling_interval_ms),
-            1.0,
-            f64::from(firmata::MAX_14BIT),
-            "StandardFirmata's minimum is 1 ms and the field is 14-bit",
-        )?;
-        positive(
-            "firmata.handshake_timeout_ms",
-            f64::from(fw.handshake_timeout_ms),
-        )
-    }
-
-    fn validate_dynamixel(&self) -> Check {
-        let dx = &self.dynamixel;
-        if dynamixel::baud_code(dx.baud).is_none() {
-            return Err(CalibrationError::OutOfRange {
-                field: "dynamixel.baud",
-                value: f64::from(dx.baud),
-                min: 9600.0,
-                max: 4_500_000.0,
-                reason: "X-series rates are 9600, 57600, 115200, 1M, 2M, 3M, 4M and 4.5M",
-            });
-        }
-        for (field, id) in [
-            ("dynamixel.hip_id", dx.hip_id),
-            ("dynamixel.knee_id", dx.knee_id),
-        ] {
-            in_range(
-                field,
-                f64::from(id),
-                0.0,
-                f64::from(dynamixel::MAX_ID),
-                "IDs are 0-252 (FE is broadcast)",
-            )?;
-        }
-        in_range(
-            "dynamixel.sensor_id",
-            f64::from(dx.sensor_id),
-            0.0,
-            f64::from(dynamixel::MAX_ID),
-            "IDs are 0-252 (FE is broadcast)",
-        )?;
-        distinct(&[
-            ("dynamixel.hip_id", u32::from(dx.hip_id)),
-            ("dynamixel.knee_id", u32::from(dx.knee_id)),
-            ("dynamixel.sensor_id", u32::from(dx.sensor_id)),
-        ])?;
-        positive("dynamixel.timeout_ms", f64::from(dx.timeout_ms))
     }
 
     // ---- Joint angles ↔ servo commands --------------------------------------------------
@@ -892,12 +772,224 @@ impl Calibration {
     }
 }
 
+// ---- The protocol sections ---------------------------------------------------------------
+
+/// The servo protocol of a bench: which calibration section applies to it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Protocol {
+    /// Hobby servos and analog sensors on a StandardFirmata board (`[firmata]`).
+    Firmata,
+    /// Dynamixel X-series servos and a sensor node on one bus (`[dynamixel]`).
+    Dynamixel,
+}
+
+impl Protocol {
+    /// Every protocol.
+    pub const ALL: [Protocol; 2] = [Protocol::Firmata, Protocol::Dynamixel];
+
+    /// The protocol's name, which is also its calibration section's.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Firmata => FirmataCalibration::SECTION,
+            Self::Dynamixel => DynamixelCalibration::SECTION,
+        }
+    }
+}
+
+impl core::fmt::Display for Protocol {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// One protocol's section of the calibration: its wiring and how joint angles map onto its
+/// servos. A new protocol adds a section type implementing this trait, a field of
+/// [`Calibration`] and a [`Protocol`] variant.
+pub trait ProtocolSection {
+    /// The section's table name in the TOML file (`firmata`, `dynamixel`).
+    const SECTION: &'static str;
+
+    /// Checks the section on its own and against the shared part of `calibration` (e.g.
+    /// that the joint limits map onto commands this hardware accepts). Errors name the TOML
+    /// field.
+    fn validate(&self, calibration: &Calibration) -> Result<(), CalibrationError>;
+}
+
+impl ProtocolSection for FirmataCalibration {
+    const SECTION: &'static str = "firmata";
+
+    /// Pins, channels, the sampling interval, the servo pulse ranges StandardFirmata can
+    /// store, and joint limits that map inside the writable pulses.
+    fn validate(&self, calibration: &Calibration) -> Result<(), CalibrationError> {
+        let fw = self;
+        for joint in Joint::ALL {
+            let f = fields(joint);
+            let j = calibration.joint(joint);
+            let servo = fw.servo(joint);
+            in_range(
+                f.min_us,
+                f64::from(servo.min_us),
+                36.0,
+                1056.0,
+                "StandardFirmata stores (544 - min)/4 in an int8",
+            )?;
+            in_range(
+                f.max_us,
+                f64::from(servo.max_us),
+                1892.0,
+                2912.0,
+                "StandardFirmata stores (2400 - max)/4 in an int8",
+            )?;
+            finite(f.center_us, servo.center_us)?;
+            positive(f.us_per_rad, servo.us_per_rad)?;
+            let (lo, hi) = servo.writable_range();
+            let angle_at = |pulse: u16| j.model_angle(servo.servo_angle(f64::from(pulse)));
+            for (field, angle) in [(f.min, j.min_rad), (f.max, j.max_rad)] {
+                let pulse = servo.pulse_us(j.servo_angle(angle));
+                if !(f64::from(lo)..=f64::from(hi)).contains(&pulse) {
+                    let (a, b) = (angle_at(lo), angle_at(hi));
+                    return Err(CalibrationError::OutOfRange {
+                        field,
+                        value: angle,
+                        min: a.min(b),
+                        max: a.max(b),
+                        reason: "on a Firmata bench the joint limit maps outside the servo's \
+                                 writable pulses (max(min_us, 544)..=max_us)",
+                    });
+                }
+            }
+        }
+        positive("firmata.baud", f64::from(fw.baud))?;
+        for (field, pin) in [
+            ("firmata.hip_pin", fw.hip_pin),
+            ("firmata.knee_pin", fw.knee_pin),
+        ] {
+            in_range(
+                field,
+                f64::from(pin),
+                2.0,
+                127.0,
+                "pins 0 and 1 are the serial link; Firmata pins are 7-bit",
+            )?;
+        }
+        distinct(&[
+            ("firmata.hip_pin", u32::from(fw.hip_pin)),
+            ("firmata.knee_pin", u32::from(fw.knee_pin)),
+        ])?;
+        let [fsr_a, fsr_b] = fw.fsr_channels;
+        let channels = [
+            ("firmata.proximity_channel", fw.proximity_channel),
+            ("firmata.fsr_channels[0]", fsr_a),
+            ("firmata.fsr_channels[1]", fsr_b),
+        ];
+        for (field, channel) in channels {
+            in_range(
+                field,
+                f64::from(channel),
+                0.0,
+                15.0,
+                "REPORT_ANALOG addresses channels 0-15",
+            )?;
+        }
+        distinct(&channels.map(|(f, c)| (f, u32::from(c))))?;
+        in_range(
+            "firmata.sampling_interval_ms",
+            f64::from(fw.sampling_interval_ms),
+            1.0,
+            f64::from(firmata::MAX_14BIT),
+            "StandardFirmata's minimum is 1 ms and the field is 14-bit",
+        )?;
+        positive(
+            "firmata.handshake_timeout_ms",
+            f64::from(fw.handshake_timeout_ms),
+        )
+    }
+}
+
+impl ProtocolSection for DynamixelCalibration {
+    const SECTION: &'static str = "dynamixel";
+
+    /// The baud rate, IDs, timeout, tick offsets, and joint limits that map inside position
+    /// mode's 0..=4095 ticks.
+    fn validate(&self, calibration: &Calibration) -> Result<(), CalibrationError> {
+        let dx = self;
+        for joint in Joint::ALL {
+            let f = fields(joint);
+            let j = calibration.joint(joint);
+            let offset = dx.tick_offset(joint);
+            in_range(
+                f.tick_offset,
+                f64::from(offset),
+                -2048.0,
+                2047.0,
+                "the centre must stay inside 0..=4095",
+            )?;
+            let angle_at = |ticks: i32| {
+                j.model_angle(dynamixel::ticks_to_radians(ticks.saturating_sub(offset)))
+            };
+            for (field, angle) in [(f.min, j.min_rad), (f.max, j.max_rad)] {
+                let ticks =
+                    dynamixel::radians_to_ticks(j.servo_angle(angle)).saturating_add(offset);
+                if !(0..=dynamixel::MAX_POSITION_TICK).contains(&ticks) {
+                    let (a, b) = (angle_at(0), angle_at(dynamixel::MAX_POSITION_TICK));
+                    return Err(CalibrationError::OutOfRange {
+                        field,
+                        value: angle,
+                        min: a.min(b),
+                        max: a.max(b),
+                        reason: "on a Dynamixel bench the joint limit maps outside position \
+                                 mode's 0..=4095 ticks",
+                    });
+                }
+            }
+        }
+        if dynamixel::baud_code(dx.baud).is_none() {
+            return Err(CalibrationError::OutOfRange {
+                field: "dynamixel.baud",
+                value: f64::from(dx.baud),
+                min: 9600.0,
+                max: 4_500_000.0,
+                reason: "X-series rates are 9600, 57600, 115200, 1M, 2M, 3M, 4M and 4.5M",
+            });
+        }
+        for (field, id) in [
+            ("dynamixel.hip_id", dx.hip_id),
+            ("dynamixel.knee_id", dx.knee_id),
+            ("dynamixel.sensor_id", dx.sensor_id),
+        ] {
+            in_range(
+                field,
+                f64::from(id),
+                0.0,
+                f64::from(dynamixel::MAX_ID),
+                "IDs are 0-252 (FE is broadcast)",
+            )?;
+        }
+        distinct(&[
+            ("dynamixel.hip_id", u32::from(dx.hip_id)),
+            ("dynamixel.knee_id", u32::from(dx.knee_id)),
+            ("dynamixel.sensor_id", u32::from(dx.sensor_id)),
+        ])?;
+        positive("dynamixel.timeout_ms", f64::from(dx.timeout_ms))
+    }
+}
+
 #[cfg(feature = "std")]
 impl Calibration {
-    /// Reads a calibration from TOML text and validates it.
+    /// Reads a calibration from TOML text and validates it for every protocol
+    /// ([`validate`](Self::validate)); a bench reads its file with
+    /// [`from_toml_str_for`](Self::from_toml_str_for).
     pub fn from_toml_str(text: &str) -> Result<Self, CalibrationError> {
         let calibration: Self = toml::from_str(text)?;
         calibration.validate()?;
+        Ok(calibration)
+    }
+
+    /// Reads a calibration from TOML text and validates what every bench shares and the
+    /// section of `protocol` ([`validate_for`](Self::validate_for)).
+    pub fn from_toml_str_for(text: &str, protocol: Protocol) -> Result<Self, CalibrationError> {
+        let calibration: Self = toml::from_str(text)?;
+        calibration.validate_for(protocol)?;
         Ok(calibration)
     }
 

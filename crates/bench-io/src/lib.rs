@@ -7,7 +7,9 @@ extern crate std;
 mod actuator;
 mod calibration;
 mod clock;
+pub mod controller;
 mod curves;
+mod device;
 #[cfg(feature = "mock")]
 pub mod emulator;
 mod error;
@@ -26,12 +28,13 @@ pub mod firmata;
 pub use actuator::{Joint, JointActuator, JointAngles};
 pub use calibration::{
     AngleError, Calibration, CalibrationError, Direction, DynamixelCalibration, FirmataCalibration,
-    JointCalibration, RailCalibration, SafePose, ServoPulse,
+    JointCalibration, Protocol, ProtocolSection, RailCalibration, SafePose, ServoPulse,
 };
 #[cfg(feature = "std")]
 pub use clock::SystemClock;
 pub use clock::{Clock, ManualClock};
 pub use curves::{Adc, CurveError, FsrCurve, SharpCurve};
+pub use device::{Bench, LinkHealth};
 pub use error::{Error, ErrorKind, ErrorType};
 #[cfg(feature = "std")]
 pub use scripted::{ScriptError, ScriptedStream, Transaction};

@@ -132,6 +132,15 @@ pub enum ProtocolArg {
     Dynamixel,
 }
 
+impl From<ProtocolArg> for bench_io::Protocol {
+    fn from(p: ProtocolArg) -> Self {
+        match p {
+            ProtocolArg::Firmata => Self::Firmata,
+            ProtocolArg::Dynamixel => Self::Dynamixel,
+        }
+    }
+}
+
 /// `cpgwalk run`.
 #[derive(Debug, Args)]
 pub struct RunArgs {

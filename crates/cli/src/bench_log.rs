@@ -23,78 +23,8 @@ use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
 use std::thread::JoinHandle;
 
 use anyhow::{Context, Result};
+pub use bench_io::controller::CycleRecord;
 use serde_json::{Value, json};
-
-/// The loop's mode in a cycle.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Mode {
-    /// Bringing the leg from rest to the gait's first pose.
-    Approach = 0,
-    /// The CPGs drive the leg.
-    Walk = 1,
-    /// Moving to the safe pose (the end of the run, or a fault).
-    Safe = 2,
-}
-
-impl Mode {
-    /// The mode's name in the log.
-    pub const fn name(self) -> &'static str {
-        match self {
-            Self::Approach => "approach",
-            Self::Walk => "walk",
-            Self::Safe => "safe",
-        }
-    }
-}
-
-/// Everything one control cycle logs. `NaN` stands for "none" and is written as `null`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct CycleRecord {
-    /// Nanoseconds since the run started (the cycle's deadline).
-    pub t_ns: u64,
-    /// The cycle index.
-    pub cycle: u64,
-    /// The mode.
-    pub mode: Mode,
-    /// CPG outputs (rad): what the gait asks for.
-    pub hip_cpg_rad: f64,
-    /// CPG knee output (rad).
-    pub knee_cpg_rad: f64,
-    /// The hip reference written, after the joint and rate limits (rad).
-    pub hip_cmd_rad: f64,
-    /// The knee reference written (rad).
-    pub knee_cmd_rad: f64,
-    /// Measured hip angle (rad), Dynamixel only.
-    pub hip_rad: f64,
-    /// Measured knee angle (rad), Dynamixel only.
-    pub knee_rad: f64,
-    /// IR counts.
-    pub ir_counts: u16,
-    /// IR volts.
-    pub ir_v: f64,
-    /// IR distance (m), NaN when out of the sensor's range.
-    pub ir_m: f64,
-    /// FSR counts.
-    pub fsr_counts: [u16; 2],
-    /// FSR volts.
-    pub fsr_v: [f64; 2],
-    /// FSR forces (N), NaN when saturated.
-    pub fsr_n: [f64; 2],
-    /// Body position from this cycle's IR reading alone (m).
-    pub x_body_raw_m: f64,
-    /// Body position, the median over the filter window (m).
-    pub x_body_m: f64,
-    /// Foot loaded (FSR total above the threshold).
-    pub stance: bool,
-    /// How late the loop woke for this cycle (µs).
-    pub wake_latency_us: f64,
-    /// How long the cycle's work took (µs), from the previous cycle.
-    pub work_us: f64,
-    /// Deadlines missed so far.
-    pub missed: u64,
-    /// Whether the sensors were read successfully this cycle.
-    pub sensors_ok: bool,
-}
 
 /// What the loop sends to the writer.
 enum Item {
@@ -216,7 +146,7 @@ fn sample_json(r: &CycleRecord) -> Value {
         "cycle": r.cycle,
         "t_s": r.t_ns as f64 * 1e-9,
         "mode": r.mode.name(),
-        "mode_id": r.mode as u8,
+        "mode_id": r.mode.id(),
         "hip_cpg_rad": num(r.hip_cpg_rad),
         "knee_cpg_rad": num(r.knee_cpg_rad),
         "hip_cmd_rad": num(r.hip_cmd_rad),

@@ -78,7 +78,7 @@ pub fn run(args: EmulateArgs) -> Result<()> {
                 crate::output::read_capped(p, crate::output::MAX_INPUT_BYTES).map_err(|e| {
                     bad_input(format!("cannot read the calibration {}: {e}", p.display()))
                 })?;
-            Calibration::from_toml_str(&text)
+            Calibration::from_toml_str_for(&text, args.protocol.into())
                 .map_err(|e| bad_input(format!("{}: {e}", p.display())))?
         }
     };

@@ -1,35 +1,28 @@
 //! `cpgwalk run`: a gait on the bench, in a fixed-rate loop on absolute deadlines.
 //!
-//! 1. **Set-up** (may allocate and block): read the gait and the calibration, open the device
-//!    (Firmata handshake, or Dynamixel pings of both servos and the sensor node), warn about
-//!    an FTDI `latency_timer` above 1 ms, start the log writer thread, install the Ctrl-C
-//!    handler, then lock memory (`mlockall`) and switch to `SCHED_FIFO` where permitted (a
-//!    note says when not).
+//! The control logic — phases, joint and rate limits, the IR filter, stance, every watchdog,
+//! the safe stop — is `bench_io::controller::Controller`, which does no I/O. This file keeps
+//! what only the binary can do:
+//!
+//! 1. **Set-up** (may allocate and block): read the gait and the calibration (validated for
+//!    the chosen protocol), install the Ctrl-C handler, create the log (its writer thread),
+//!    open the device (Firmata handshake, or Dynamixel pings; a Ctrl-C makes them give up at
+//!    once), warn about an FTDI `latency_timer` above 1 ms, then lock memory (`mlockall`) and
+//!    switch to `SCHED_FIFO` where permitted (a note says when not).
 //! 2. **The loop**, one cycle per period `T = 1/rate`, woken by `clock_nanosleep` on the
 //!    absolute deadline `start + k·T`. A cycle that wakes more than a period late counts the
-//!    deadlines it missed and skips them — the CPGs still advance through the skipped
-//!    periods, so the gait stays on time — instead of catching up with a burst. Each cycle:
-//!    target (CPG, or a pose) → references limited to the joint and rate limits
-//!    (`JointCalibration::limit`) → write; read the sensors; estimate `x_b` from the IR
-//!    (median over a 150 ms window, which rejects the Sharp's outliers); check the watchdogs;
-//!    hand the cycle's record to the log (a `Copy` record into a bounded channel allocated
-//!    up front; a full channel drops and counts it). In the steady state nothing in the cycle
-//!    allocates or blocks but the port's own I/O; a phase change or a fault queues one text
-//!    event.
-//!    - *approach*: from the safe pose (foot lifted) the hip swings forward in the air, the
-//!      knee straightens until the foot touches down ahead of the hip, and the leg goes to
-//!      the CPGs' first command — the touchdown the simulation starts with — then settles;
-//!    - *walk*: the CPGs integrate at their own `dt` (`T/dt` RK4 steps per cycle);
-//!    - *safe*: at the end, or on a fault the device can still act on, the leg ramps to the
-//!      calibration's safe pose and holds it.
+//!    deadlines it missed and skips them (the controller runs the CPGs through them) instead
+//!    of catching up with a burst. Each cycle: read the sensors, step the controller, do
+//!    what it says (write the references, or release the joints, or stop), hand the cycle's
+//!    record to the log (a `Copy` record into a bounded channel allocated up front; a full
+//!    channel drops and counts it). Nothing in the cycle allocates or blocks but the port's
+//!    own I/O; a phase change or a fault queues one text event.
 //! 3. **The end**: the log is closed with every cycle up to the last (summary included), and
 //!    missed deadlines and the wake-up latency and period jitter (p50/p99/max) are printed.
 //!
-//! Faults — Ctrl-C, a serial error, a vanished device, no fresh sensor data for
-//! `--watchdog` periods, an IR reading out of range for as long, a stuck IR, a stream of
-//! bytes that break the protocol — end the run with the safe pose (or, where the device
-//! cannot be reached, an attempt to release it), a message that says what happened and what
-//! to do, and a non-zero exit (130 for Ctrl-C, 1 otherwise).
+//! Every way a run ends — done, Ctrl-C at any moment (the handshake included), a serial
+//! error, a vanished device, a watchdog — leaves a closed, readable log, a message that says
+//! what happened and what to do, and an exit code (0, 130 for Ctrl-C, 1 otherwise).
 //!
 //! With `--device mock` the loop runs the in-process [`MockBench`] in simulated time: no
 //! sleeping, the same numbers on every run.
@@ -37,112 +30,58 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicU32, Ordering};
-use std::time::Duration;
+use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
+use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, anyhow};
+use bench_io::controller::{
+    Action, ConfigError, Controller, ControllerConfig, DeviceOp, End, Event, Fault, Inputs,
+    ReleaseReason,
+};
 use bench_io::dynamixel::{DynamixelBus, DynamixelLeg};
 use bench_io::firmata::{FirmataBoard, FirmataLeg};
 use bench_io::mock::{MockBench, MockConfig};
-use bench_io::{Calibration, ErrorKind, JointActuator, JointAngles, SensorSample, Sensors};
+use bench_io::{Bench, Calibration, Clock, ErrorKind, Protocol};
 use gait::file::GaitFile;
 use serialport::TTYPort;
 
-use crate::args::{ProtocolArg, RunArgs};
-use crate::bench_log::{BenchLog, CycleRecord, Mode, level};
+use crate::args::RunArgs;
+use crate::bench_log::{BenchLog, level};
 use crate::failure::{Interrupted, bad_input};
 use crate::jitter::Histogram;
 
-// ---- The device, as the loop sees it -------------------------------------------------------
+/// The longest bench run `--duration` accepts (s): a day. Nothing is allocated per cycle
+/// (the timing statistics are a fixed histogram, the log streams to its writer), so the
+/// limit is about the log's size and the cycle counts, which stay far within `u64`.
+pub const MAX_RUN_DURATION_S: f64 = ControllerConfig::MAX_DURATION_S;
 
-/// A failed device call: its generic kind and its message.
-#[derive(Debug)]
-struct DeviceError {
-    kind: ErrorKind,
-    message: String,
+// ---- Opening the device ---------------------------------------------------------------------
+
+/// The set-up's clock: the system clock, except that once Ctrl-C is pressed during the
+/// set-up it reads "the end of time", so a handshake or a ping waiting for the device gives
+/// up at once. Disarmed when the loop starts, so status timeouts in the loop stay real.
+#[derive(Debug, Clone)]
+struct SetupClock {
+    start: Instant,
+    interrupts: Arc<AtomicU32>,
+    armed: Arc<AtomicBool>,
 }
 
-fn dev<E: bench_io::Error>(e: E) -> DeviceError {
-    DeviceError {
-        kind: e.kind(),
-        message: e.to_string(),
-    }
-}
-
-/// What the loop needs from a back-end.
-trait Device {
-    fn write(&mut self, angles: JointAngles) -> Result<(), DeviceError>;
-    fn read(&mut self) -> Result<SensorSample, DeviceError>;
-    fn enable(&mut self) -> Result<(), DeviceError>;
-    fn safe_pose(&mut self) -> Result<(), DeviceError>;
-    fn release(&mut self) -> Result<(), DeviceError>;
-    /// A count that grows with every fresh sensor reading.
-    fn fresh(&mut self) -> u64;
-    /// A count that grows with every byte or frame that broke the protocol.
-    fn garbage(&mut self) -> u64;
-    /// Moves a simulated device's time; real devices ignore it.
-    fn advance(&mut self, _dt: Duration) {}
-    /// Whether time is simulated (no sleeping, no real-time set-up).
-    fn simulated(&self) -> bool {
-        false
-    }
-}
-
-/// Forwards the bench traits of a back-end.
-macro_rules! forward_bench_traits {
-    () => {
-        fn write(&mut self, angles: JointAngles) -> Result<(), DeviceError> {
-            self.write_angles(angles).map_err(dev)
+impl Clock for SetupClock {
+    fn now(&mut self) -> Duration {
+        if self.armed.load(Ordering::Relaxed) && self.interrupts.load(Ordering::Relaxed) > 0 {
+            Duration::MAX
+        } else {
+            self.start.elapsed()
         }
-        fn read(&mut self) -> Result<SensorSample, DeviceError> {
-            self.read_sample().map_err(dev)
-        }
-        fn enable(&mut self) -> Result<(), DeviceError> {
-            self.enable_torque().map_err(dev)
-        }
-        fn safe_pose(&mut self) -> Result<(), DeviceError> {
-            self.move_to_safe_pose().map_err(dev)
-        }
-        fn release(&mut self) -> Result<(), DeviceError> {
-            JointActuator::release(self).map_err(dev)
-        }
-    };
-}
-
-impl Device for MockBench {
-    forward_bench_traits!();
-    fn fresh(&mut self) -> u64 {
-        self.steps()
-    }
-    fn garbage(&mut self) -> u64 {
-        0
-    }
-    fn advance(&mut self, dt: Duration) {
-        MockBench::advance(self, dt);
-    }
-    fn simulated(&self) -> bool {
-        true
     }
 }
 
-impl Device for FirmataLeg<TTYPort> {
-    forward_bench_traits!();
-    fn fresh(&mut self) -> u64 {
-        self.board_mut().analog_reports()
-    }
-    fn garbage(&mut self) -> u64 {
-        u64::from(self.board_mut().parser_stats().total())
-    }
-}
-
-impl Device for DynamixelLeg<TTYPort> {
-    forward_bench_traits!();
-    fn fresh(&mut self) -> u64 {
-        self.fresh_samples()
-    }
-    fn garbage(&mut self) -> u64 {
-        u64::from(self.bus_mut().parser_stats().total())
-    }
+/// An opened bench: the one place that knows every back-end.
+enum Device {
+    Mock(Box<MockBench>),
+    Firmata(Box<FirmataLeg<TTYPort, SetupClock>>),
+    Dynamixel(Box<DynamixelLeg<TTYPort, SetupClock>>),
 }
 
 fn open_port(path: &str, baud: u32, timeout: Duration) -> Result<TTYPort> {
@@ -157,20 +96,23 @@ fn open_port(path: &str, baud: u32, timeout: Duration) -> Result<TTYPort> {
         })
 }
 
-fn open_device(args: &RunArgs, cal: &Calibration, period: Duration) -> Result<Box<dyn Device>> {
+fn open_device(
+    args: &RunArgs,
+    cal: &Calibration,
+    period: Duration,
+    clock: SetupClock,
+) -> Result<Device> {
+    let protocol = Protocol::from(args.protocol);
     if args.device == "mock" {
-        let config = match args.protocol {
-            ProtocolArg::Firmata => MockConfig::hobby(args.seed),
-            ProtocolArg::Dynamixel => MockConfig::dynamixel(args.seed),
-        };
-        let bench = MockBench::new(*cal, config).map_err(|e| anyhow!("{e}"))?;
-        return Ok(Box::new(bench));
+        let bench = MockBench::new(*cal, MockConfig::for_protocol(protocol, args.seed))
+            .map_err(|e| anyhow!("{e}"))?;
+        return Ok(Device::Mock(Box::new(bench)));
     }
     let path = args.device.as_str();
-    match args.protocol {
-        ProtocolArg::Firmata => {
+    match protocol {
+        Protocol::Firmata => {
             let port = open_port(path, cal.firmata.baud, Duration::from_millis(1))?;
-            let mut board = FirmataBoard::new(port, cal.firmata);
+            let mut board = FirmataBoard::with_clock(port, cal.firmata, clock);
             let info = board
                 .handshake()
                 .with_context(|| format!("the Firmata handshake on {path} failed"))?;
@@ -185,12 +127,12 @@ fn open_device(args: &RunArgs, cal: &Calibration, period: Duration) -> Result<Bo
             );
             // From now on, polling must not wait: the loop reads what has arrived.
             serialport::SerialPort::set_timeout(board.port_mut(), Duration::ZERO)?;
-            Ok(Box::new(FirmataLeg::new(board, *cal)))
+            Ok(Device::Firmata(Box::new(FirmataLeg::new(board, *cal))))
         }
-        ProtocolArg::Dynamixel => {
+        Protocol::Dynamixel => {
             let port = open_port(path, cal.dynamixel.baud, Duration::from_millis(1))?;
             let timeout = Duration::from_millis(u64::from(cal.dynamixel.timeout_ms));
-            let mut bus = DynamixelBus::new(port, timeout);
+            let mut bus = DynamixelBus::with_clock(port, timeout, clock);
             let dx = cal.dynamixel;
             for (what, id) in [
                 ("hip servo", dx.hip_id),
@@ -211,17 +153,24 @@ fn open_device(args: &RunArgs, cal: &Calibration, period: Duration) -> Result<Bo
             }
             // In the loop a status may take at most half a period.
             bus.set_timeout(timeout.min(period / 2).max(Duration::from_millis(1)));
-            Ok(Box::new(DynamixelLeg::new(bus, *cal)))
+            Ok(Device::Dynamixel(Box::new(DynamixelLeg::new(bus, *cal))))
         }
     }
 }
 
 // ---- Time ------------------------------------------------------------------------------------
 
-/// The loop's clock: the monotonic clock and absolute sleeps, or simulated time.
-enum LoopClock {
-    Real { start: nix::sys::time::TimeSpec },
-    Simulated { now_ns: u64 },
+/// The loop's time: when it is, and waiting for a deadline.
+trait Pacer<D: ?Sized> {
+    /// Nanoseconds since the loop started.
+    fn now_ns(&self) -> u64;
+    /// Sleeps until `deadline_ns` after the start (returns at once if it has passed).
+    fn sleep_until(&mut self, deadline_ns: u64, device: &mut D);
+}
+
+/// The monotonic clock and absolute sleeps.
+struct WallClock {
+    start: nix::sys::time::TimeSpec,
 }
 
 fn monotonic() -> nix::sys::time::TimeSpec {
@@ -233,35 +182,38 @@ fn timespec_ns(ts: nix::sys::time::TimeSpec) -> i128 {
     i128::from(ts.tv_sec()) * 1_000_000_000 + i128::from(ts.tv_nsec())
 }
 
-impl LoopClock {
+impl<D: ?Sized> Pacer<D> for WallClock {
     fn now_ns(&self) -> u64 {
-        match self {
-            Self::Real { start } => {
-                u64::try_from(timespec_ns(monotonic()) - timespec_ns(*start)).unwrap_or(0)
-            }
-            Self::Simulated { now_ns } => *now_ns,
-        }
+        u64::try_from(timespec_ns(monotonic()) - timespec_ns(self.start)).unwrap_or(0)
     }
 
-    /// Sleeps until `deadline_ns` after the start (returns at once if it has passed).
-    fn sleep_until(&mut self, deadline_ns: u64, device: &mut dyn Device) {
-        match self {
-            Self::Real { start } => {
-                let at = *start
-                    + nix::sys::time::TimeSpec::from_duration(Duration::from_nanos(deadline_ns));
-                // Retry when a signal (Ctrl-C) interrupts the sleep.
-                while let Err(nix::errno::Errno::EINTR) = nix::time::clock_nanosleep(
-                    nix::time::ClockId::CLOCK_MONOTONIC,
-                    nix::time::ClockNanosleepFlags::TIMER_ABSTIME,
-                    &at,
-                ) {}
-            }
-            Self::Simulated { now_ns } => {
-                if deadline_ns > *now_ns {
-                    device.advance(Duration::from_nanos(deadline_ns - *now_ns));
-                    *now_ns = deadline_ns;
-                }
-            }
+    fn sleep_until(&mut self, deadline_ns: u64, _device: &mut D) {
+        let at =
+            self.start + nix::sys::time::TimeSpec::from_duration(Duration::from_nanos(deadline_ns));
+        // Retry when a signal (Ctrl-C) interrupts the sleep.
+        while let Err(nix::errno::Errno::EINTR) = nix::time::clock_nanosleep(
+            nix::time::ClockId::CLOCK_MONOTONIC,
+            nix::time::ClockNanosleepFlags::TIMER_ABSTIME,
+            &at,
+        ) {}
+    }
+}
+
+/// Simulated time: sleeping moves the mock bench's physics.
+#[derive(Default)]
+struct SimulatedTime {
+    now_ns: u64,
+}
+
+impl Pacer<MockBench> for SimulatedTime {
+    fn now_ns(&self) -> u64 {
+        self.now_ns
+    }
+
+    fn sleep_until(&mut self, deadline_ns: u64, device: &mut MockBench) {
+        if deadline_ns > self.now_ns {
+            device.advance(Duration::from_nanos(deadline_ns - self.now_ns));
+            self.now_ns = deadline_ns;
         }
     }
 }
@@ -321,477 +273,218 @@ fn ftdi_latency_warning(device: &str) -> Option<String> {
     })
 }
 
-// ---- Statistics -----------------------------------------------------------------------------
-
-/// A fixed-capacity median filter for the IR distance.
-struct Median {
-    ring: Vec<f64>,
-    scratch: Vec<f64>,
-    next: usize,
-    len: usize,
-}
-
-impl Median {
-    fn new(window: usize) -> Self {
-        let window = window.max(1);
-        Self {
-            ring: vec![0.0; window],
-            scratch: Vec::with_capacity(window),
-            next: 0,
-            len: 0,
-        }
-    }
-
-    fn push(&mut self, x: f64) -> f64 {
-        if let Some(slot) = self.ring.get_mut(self.next) {
-            *slot = x;
-        }
-        self.next = (self.next + 1) % self.ring.len();
-        self.len = (self.len + 1).min(self.ring.len());
-        self.scratch.clear();
-        self.scratch
-            .extend_from_slice(self.ring.get(..self.len).unwrap_or_default());
-        self.scratch.sort_unstable_by(f64::total_cmp);
-        self.scratch.get(self.len / 2).copied().unwrap_or(f64::NAN)
-    }
-}
-
-// ---- Faults ---------------------------------------------------------------------------------
-
-/// Why the loop stopped early.
-#[derive(Debug)]
-enum Fault {
-    Interrupted,
-    Device {
-        during: &'static str,
-        error: DeviceError,
-    },
-    Watchdog {
-        periods: u64,
-    },
-    OutOfRange {
-        periods: u64,
-        error: String,
-    },
-    Stuck {
-        counts: u16,
-        seconds: f64,
-    },
-    Garbage {
-        count: u64,
-    },
-}
-
-impl Fault {
-    /// Whether the device can still be commanded (so the leg can ramp to the safe pose).
-    fn device_usable(&self) -> bool {
-        !matches!(self, Self::Device { .. })
-    }
-
-    fn describe(&self, device: &str, watchdog_ms: f64) -> String {
-        match self {
-            Self::Interrupted => "interrupted (Ctrl-C)".into(),
-            Self::Device { during, error } => {
-                let vanished = device != "mock" && !Path::new(device).exists();
-                let mut msg = format!(
-                    "serial error while {during} the device ({}): {}",
-                    error.kind, error.message
-                );
-                if vanished || error.kind == ErrorKind::Disconnected {
-                    msg.push_str(&format!(
-                        "; the device {device} has gone (unplugged, powered off or the emulator \
-                         exited): reconnect it and run again"
-                    ));
-                }
-                msg
-            }
-            Self::Watchdog { periods } => format!(
-                "watchdog: no fresh sensor data for {periods} periods ({watchdog_ms:.0} ms): the \
-                 device stopped answering; check its power and the cable, then run again"
-            ),
-            Self::OutOfRange { periods, error } => format!(
-                "the IR sensor has read out of range for {periods} periods ({error}): the body is \
-                 outside the sensor's 10-80 cm or the sensor is unplugged; check the wiring and \
-                 rail.ir_sensor_x_m"
-            ),
-            Self::Stuck { counts, seconds } => format!(
-                "the IR reading has been stuck at {counts} counts for {seconds:.2} s: the sensor \
-                 or its wire has failed; check A0's wiring (or raise --stuck-after)"
-            ),
-            Self::Garbage { count } => format!(
-                "the device sent {count} bytes in one second that break the protocol: check the \
-                 baud rate in the calibration and the cable"
-            ),
-        }
-    }
-}
-
 // ---- The loop -------------------------------------------------------------------------------
 
-/// The loop's fixed inputs.
-struct LoopPlan {
-    period_ns: u64,
-    period_s: f64,
-    steps_per_cycle: u64,
-    walk_cycles: u64,
-    waypoints: Vec<JointAngles>,
-    settle_cycles: u64,
-    watchdog_periods: u64,
-    stuck_cycles: u64,
-    median_window: usize,
-}
-
-/// What the loop reports at the end.
+/// What the loop measured besides the controller's summary.
 #[derive(Debug, Default)]
-struct Outcome {
-    fault: Option<Fault>,
-    safe_reached: bool,
-    released: bool,
-    cycles: u64,
-    walk_cycles_done: u64,
-    missed: u64,
+struct LoopStats {
     /// How late each cycle woke (ns).
     latencies: Histogram,
     /// How far each cycle's period was from the nominal one (ns).
     period_deviations: Histogram,
-    x_walk_start: Option<f64>,
-    x_end: Option<f64>,
     work_ns_max: u64,
+    /// The message of the device error that stopped the run.
+    device_error: Option<String>,
+    /// Why the joints were released, when the controller asked for it.
+    release: Option<ReleaseReason>,
 }
 
-fn angles_close(a: JointAngles, b: JointAngles) -> bool {
-    (a.hip - b.hip).abs() < 1e-9 && (a.knee - b.knee).abs() < 1e-9
+fn event_text(event: Event) -> (u8, &'static str) {
+    match event {
+        Event::Walk => (level::INFO, "walk: the CPGs drive the leg"),
+        Event::WalkOver => (level::INFO, "safe: the walk is over"),
+        Event::Releasing(ReleaseReason::DeviceFault) => (
+            level::WARNING,
+            "release: the device failed, so the joints are released",
+        ),
+        Event::Releasing(ReleaseReason::SafeTimeout) => (
+            level::WARNING,
+            "release: the safe pose was not reached in time, so the joints are released",
+        ),
+        Event::Releasing(ReleaseReason::SecondStop) => (
+            level::WARNING,
+            "release: a second Ctrl-C, so the joints are released",
+        ),
+    }
 }
 
-/// The approach waypoints: swing the hip forward in the air, straighten the knee until the
-/// foot touches down ahead of the hip, then go to the CPGs' first command.
-fn approach_waypoints(
-    cal: &Calibration,
-    leg: &kinematics::LegGeometry,
-    first: JointAngles,
-) -> Vec<JointAngles> {
-    let safe = cal.safe_pose.angles();
-    let ratio = (leg.hip_height - leg.l2) / leg.l1;
-    let a = if ratio.abs() < 1.0 {
-        0.9 * ratio.acos()
-    } else {
-        0.5
-    };
-    let clamp = |x: JointAngles| {
-        JointAngles::new(
-            x.hip.clamp(cal.hip.min_rad, cal.hip.max_rad),
-            x.knee.clamp(cal.knee.min_rad, cal.knee.max_rad),
-        )
-    };
-    vec![
-        clamp(safe),
-        clamp(JointAngles::new(a, safe.knee)),
-        clamp(JointAngles::new(a, a)),
-        clamp(first),
-    ]
-}
-
-#[expect(
-    clippy::too_many_lines,
-    reason = "one cycle of the loop reads best in one place"
-)]
-fn control_loop(
-    device: &mut dyn Device,
-    cpg: &mut cpg::LegCpg,
-    cal: &Calibration,
-    plan: &LoopPlan,
+/// Runs the controller on a device until it says stop: the one loop for every back-end.
+fn drive<D: Bench, P: Pacer<D>>(
+    device: &mut D,
+    pacer: &mut P,
+    ctrl: &mut Controller,
     log: &mut Option<BenchLog>,
     interrupts: &AtomicU32,
-) -> Outcome {
-    let mut out = Outcome::default();
-    let mut clock = if device.simulated() {
-        LoopClock::Simulated { now_ns: 0 }
-    } else {
-        LoopClock::Real { start: monotonic() }
+) -> LoopStats {
+    let mut stats = LoopStats::default();
+    let period_ns = ctrl.config().period_ns();
+    let Some(pose) = ctrl.power_up(
+        interrupts.load(Ordering::Relaxed),
+        device.fresh_readings(),
+        device.garbage(),
+    ) else {
+        return stats;
     };
-    let mut median = Median::new(plan.median_window);
-    let safe = cal.safe_pose.angles();
-    let mut refs = safe;
-    let mut mode = Mode::Approach;
-    let mut waypoint = 0usize;
-    let mut hold = 0u64;
-    let mut walk_cycle = 0u64;
-    let mut safe_cycles = 0u64;
-    let safe_cycles_max = (3.0 / plan.period_s) as u64;
-    let mut last_fresh = device.fresh();
-    let mut last_fresh_cycle = 0u64;
-    let mut bad_ir = 0u64;
-    let mut last_error = String::new();
-    let mut last_ir: Option<u16> = None;
-    let mut ir_same_cycles = 0u64;
-    let mut garbage_window_start = device.garbage();
-    let mut x_est = f64::NAN;
-    let mut last_wake_ns = 0u64;
-    let mut work_ns = 0u64;
-    let mut cycle = 0u64;
-    let mut deadline = 0u64;
-
     // Power-up: the leg starts from the safe pose with torque on.
-    let start = device.write(safe).and_then(|()| device.enable());
-    if let Err(error) = start {
-        out.fault = Some(Fault::Device {
-            during: "enabling",
-            error,
-        });
-        return out;
-    }
-    if let Some(l) = log.as_mut() {
-        l.event(
-            0,
-            level::INFO,
-            "approach: from the safe pose to the gait's first pose",
-        );
-    }
-
-    loop {
-        clock.sleep_until(deadline, device);
-        let woke = clock.now_ns();
+    let mut last = match device
+        .write_angles(pose)
+        .and_then(|()| device.enable_torque())
+    {
+        Ok(()) => {
+            if let Some(l) = log.as_mut() {
+                l.event(
+                    0,
+                    level::INFO,
+                    "approach: from the safe pose to the gait's first pose",
+                );
+            }
+            None
+        }
+        Err(e) => {
+            stats.device_error = Some(e.to_string());
+            Some(ctrl.device_failed(DeviceOp::Enabling, bench_io::Error::kind(&e)))
+        }
+    };
+    let mut deadline = 0u64;
+    let mut last_wake: Option<u64> = None;
+    let mut work_ns = 0u64;
+    while last.is_none() {
+        pacer.sleep_until(deadline, device);
+        let woke = pacer.now_ns();
         let late = woke.saturating_sub(deadline);
-        // Deadlines missed entirely: skip them, and let the CPGs run through them.
-        let skipped = late / plan.period_ns;
-        if skipped > 0 {
-            out.missed += skipped;
-            deadline += skipped * plan.period_ns;
-            if mode == Mode::Walk {
-                for _ in 0..skipped * plan.steps_per_cycle {
-                    cpg.step();
-                }
-                walk_cycle += skipped;
-            }
+        let skipped = late / period_ns;
+        deadline += skipped * period_ns;
+        stats.latencies.record(late);
+        if let Some(previous) = last_wake {
+            stats
+                .period_deviations
+                .record(woke.saturating_sub(previous).abs_diff(period_ns));
         }
-        out.latencies.record(late);
-        if cycle > 0 {
-            let period = woke.saturating_sub(last_wake_ns);
-            out.period_deviations
-                .record(period.abs_diff(plan.period_ns));
-        }
-        last_wake_ns = woke;
+        last_wake = Some(woke);
 
-        // Ctrl-C: the first stops the gait, a second one stops the safe ramp too.
-        let n_int = interrupts.load(Ordering::Relaxed);
-        if n_int > 0 && out.fault.is_none() {
-            out.fault = Some(Fault::Interrupted);
-        }
-        if let Some(fault) = &out.fault {
-            if !fault.device_usable() || n_int > 1 {
-                break;
+        let mut read_error = None;
+        let sample = device.read_sample().map_err(|e| {
+            let kind = bench_io::Error::kind(&e);
+            if kind != ErrorKind::Timeout {
+                read_error = Some(e.to_string());
             }
-            if mode != Mode::Safe {
-                mode = Mode::Safe;
-                safe_cycles = 0;
-            }
-        }
-
-        // 1. The target of this cycle.
-        let mut cpg_out = (f64::NAN, f64::NAN);
-        let target = match mode {
-            Mode::Approach => {
-                let wp = plan.waypoints.get(waypoint).copied().unwrap_or(refs);
-                if angles_close(refs, wp) {
-                    if waypoint + 1 < plan.waypoints.len() {
-                        waypoint += 1;
-                    } else {
-                        hold += 1;
-                    }
-                }
-                if hold > plan.settle_cycles {
-                    mode = Mode::Walk;
-                    out.x_walk_start = x_est.is_finite().then_some(x_est);
-                    if let Some(l) = log.as_mut() {
-                        l.event(deadline, level::INFO, "walk: the CPGs drive the leg");
-                    }
-                }
-                wp
-            }
-            Mode::Walk | Mode::Safe => safe,
-        };
-        let target = if mode == Mode::Walk {
-            if walk_cycle >= plan.walk_cycles {
-                mode = Mode::Safe;
-                if let Some(l) = log.as_mut() {
-                    l.event(deadline, level::INFO, "safe: the walk is over");
-                }
-                safe
-            } else {
-                let v = cpg.output();
-                cpg_out = (v.hip, v.knee);
-                for _ in 0..plan.steps_per_cycle {
-                    cpg.step();
-                }
-                walk_cycle += 1;
-                out.walk_cycles_done = walk_cycle;
-                JointAngles::new(v.hip, v.knee)
-            }
-        } else {
-            target
-        };
-
-        // 2. References within the joint and rate limits, written.
-        refs = JointAngles::new(
-            cal.hip.limit(refs.hip, target.hip, plan.period_s),
-            cal.knee.limit(refs.knee, target.knee, plan.period_s),
-        );
-        if let Err(error) = device.write(refs) {
-            if out.fault.is_none() {
-                out.fault = Some(Fault::Device {
-                    during: "writing to",
-                    error,
-                });
-            }
-            break;
-        }
-
-        // 3. Sensors.
-        let sample = device.read();
-        let mut record = CycleRecord {
+            kind
+        });
+        let step = ctrl.step(&Inputs {
             t_ns: deadline,
-            cycle,
-            mode,
-            hip_cpg_rad: cpg_out.0,
-            knee_cpg_rad: cpg_out.1,
-            hip_cmd_rad: refs.hip,
-            knee_cmd_rad: refs.knee,
-            hip_rad: f64::NAN,
-            knee_rad: f64::NAN,
-            ir_counts: 0,
-            ir_v: f64::NAN,
-            ir_m: f64::NAN,
-            fsr_counts: [0; 2],
-            fsr_v: [f64::NAN; 2],
-            fsr_n: [f64::NAN; 2],
-            x_body_raw_m: f64::NAN,
-            x_body_m: x_est,
-            stance: false,
-            wake_latency_us: late as f64 / 1e3,
-            work_us: work_ns as f64 / 1e3,
-            missed: out.missed,
-            sensors_ok: false,
-        };
-        let checking = mode != Mode::Safe;
-        match sample {
-            Ok(s) => {
-                record.sensors_ok = true;
-                if let Some(a) = s.joint_angles {
-                    record.hip_rad = a.hip;
-                    record.knee_rad = a.knee;
-                }
-                record.ir_counts = s.raw.proximity_counts;
-                record.ir_v = s.proximity_volts;
-                record.fsr_counts = s.raw.foot_counts;
-                record.fsr_v = s.foot_volts;
-                record.fsr_n = s.foot_force_n.map(|f| f.unwrap_or(f64::NAN));
-                let total: f64 = record.fsr_n.iter().filter(|f| f.is_finite()).sum();
-                record.stance = total >= 2.0 * cal.fsr.actuation_n;
-                match s.proximity_m {
-                    Ok(d) => {
-                        bad_ir = 0;
-                        record.ir_m = d;
-                        record.x_body_raw_m = cal.rail.body_x_m(d);
-                        x_est = median.push(record.x_body_raw_m);
-                        record.x_body_m = x_est;
-                    }
-                    Err(e) => {
-                        bad_ir += 1;
-                        if checking && bad_ir > plan.watchdog_periods {
-                            last_error.clear();
-                            last_error.push_str(&e.to_string());
-                        }
+            skipped,
+            sample,
+            fresh: device.fresh_readings(),
+            garbage: device.garbage(),
+            stop_requests: interrupts.load(Ordering::Relaxed),
+        });
+        if matches!(ctrl.fault(), Some(Fault::Device { .. })) && stats.device_error.is_none() {
+            stats.device_error = read_error;
+        }
+        if let Some(event) = step.event {
+            if let Event::Releasing(reason) = event {
+                stats.release = Some(reason);
+            }
+            if let Some(l) = log.as_mut() {
+                let (lvl, text) = event_text(event);
+                l.event(deadline, lvl, text);
+            }
+        }
+        match step.action {
+            Action::Write(refs) => match device.write_angles(refs) {
+                Ok(()) => {
+                    if let Some(l) = log.as_mut() {
+                        let mut record = step.record;
+                        record.wake_latency_us = late as f64 / 1e3;
+                        record.work_us = work_ns as f64 / 1e3;
+                        l.sample(&record);
                     }
                 }
-                if last_ir == Some(s.raw.proximity_counts) {
-                    ir_same_cycles += 1;
-                } else {
-                    ir_same_cycles = 0;
-                    last_ir = Some(s.raw.proximity_counts);
+                Err(e) => {
+                    stats.device_error.get_or_insert_with(|| e.to_string());
+                    last = Some(ctrl.device_failed(DeviceOp::Writing, bench_io::Error::kind(&e)));
                 }
-            }
-            Err(error) => {
-                if checking && error.kind != ErrorKind::Timeout && out.fault.is_none() {
-                    out.fault = Some(Fault::Device {
-                        during: "reading from",
-                        error,
-                    });
-                }
-            }
+            },
+            other => last = Some(other),
         }
-        out.x_end = x_est.is_finite().then_some(x_est);
-        if let Some(l) = log.as_mut() {
-            l.sample(&record);
-        }
-
-        // 4. Watchdogs.
-        let fresh = device.fresh();
-        if fresh != last_fresh {
-            last_fresh = fresh;
-            last_fresh_cycle = cycle;
-        }
-        if checking && out.fault.is_none() {
-            if cycle - last_fresh_cycle > plan.watchdog_periods {
-                out.fault = Some(Fault::Watchdog {
-                    periods: cycle - last_fresh_cycle,
-                });
-            } else if bad_ir > plan.watchdog_periods {
-                out.fault = Some(Fault::OutOfRange {
-                    periods: bad_ir,
-                    error: last_error.clone(),
-                });
-            } else if plan.stuck_cycles > 0 && ir_same_cycles > plan.stuck_cycles {
-                out.fault = Some(Fault::Stuck {
-                    counts: last_ir.unwrap_or(0),
-                    seconds: ir_same_cycles as f64 * plan.period_s,
-                });
-            }
-            let rate = (1.0 / plan.period_s).round().max(1.0) as u64;
-            if cycle.is_multiple_of(rate) {
-                garbage_window_start = device.garbage();
-            } else {
-                let count = device.garbage().saturating_sub(garbage_window_start);
-                if count > 64 {
-                    out.fault = Some(Fault::Garbage { count });
-                }
-            }
-        }
-
-        // 5. The safe ramp ends once the pose is reached and has settled.
-        if mode == Mode::Safe {
-            safe_cycles += 1;
-            if angles_close(refs, safe) {
-                out.safe_reached = true;
-            }
-            let settled = out.safe_reached && safe_cycles > plan.settle_cycles;
-            if settled || safe_cycles > safe_cycles_max {
-                break;
-            }
-        }
-        work_ns = clock.now_ns().saturating_sub(woke);
-        out.work_ns_max = out.work_ns_max.max(work_ns);
-        cycle += 1;
-        out.cycles = cycle;
-        deadline += plan.period_ns;
+        work_ns = pacer.now_ns().saturating_sub(woke);
+        stats.work_ns_max = stats.work_ns_max.max(work_ns);
+        deadline += period_ns;
     }
-
-    // A device fault: one attempt at the safe pose, then at releasing the joints.
-    if out.fault.as_ref().is_some_and(|f| !f.device_usable()) || !out.safe_reached {
-        if device.safe_pose().is_ok() {
-            out.safe_reached = true;
-        } else if device.release().is_ok() {
-            out.released = true;
-        }
+    if last == Some(Action::Release) {
+        stats.release.get_or_insert(ReleaseReason::DeviceFault);
+        ctrl.released(device.release().is_ok());
     }
-    out
+    stats
+}
+
+// ---- Messages -------------------------------------------------------------------------------
+
+fn describe(
+    fault: &Fault,
+    args: &RunArgs,
+    config: &ControllerConfig,
+    error: Option<&str>,
+) -> String {
+    let device = args.device.as_str();
+    match fault {
+        Fault::Interrupted => "interrupted (Ctrl-C)".into(),
+        Fault::Device { op, kind } => {
+            let vanished = device != "mock" && !Path::new(device).exists();
+            let mut msg = format!(
+                "serial error while {} the device ({kind}): {}",
+                op.as_str(),
+                error.unwrap_or("no message")
+            );
+            if vanished || *kind == ErrorKind::Disconnected {
+                msg.push_str(&format!(
+                    "; the device {device} has gone (unplugged, powered off or the emulator \
+                     exited): reconnect it and run again"
+                ));
+            }
+            msg
+        }
+        Fault::Watchdog { periods } => format!(
+            "watchdog: no fresh sensor data for {periods} periods ({:.0} ms): the device \
+             stopped answering; check its power and the cable, then run again",
+            config.watchdog_periods as f64 * config.period_s * 1e3
+        ),
+        Fault::OutOfRange { periods, error } => format!(
+            "the IR sensor has read out of range for {periods} periods ({error}): the body is \
+             outside the sensor's 10-80 cm or the sensor is unplugged; check the wiring and \
+             rail.ir_sensor_x_m"
+        ),
+        Fault::Stuck { counts, cycles } => format!(
+            "the IR reading has been stuck at {counts} counts for {:.2} s: the sensor or its \
+             wire has failed; check A0's wiring (or raise --stuck-after)",
+            *cycles as f64 * config.period_s
+        ),
+        Fault::Garbage { count } => format!(
+            "the device sent {count} bytes in one second that break the protocol: check the \
+             baud rate in the calibration and the cable"
+        ),
+    }
+}
+
+fn end_text(end: End, release: Option<ReleaseReason>) -> &'static str {
+    match (end, release) {
+        (End::SafePose, _) => "; the safe pose was commanded",
+        (End::Released, Some(ReleaseReason::SecondStop)) => {
+            "; the joints were released (a second Ctrl-C ended the ramp to the safe pose)"
+        }
+        (End::Released, Some(ReleaseReason::SafeTimeout)) => {
+            "; the joints were released (the ramp did not reach the safe pose in time)"
+        }
+        (End::Released, _) => "; the joints were released (the safe pose could not be commanded)",
+        (End::Unreachable, _) => {
+            "; the device could not be reached to move the leg to the safe pose or release it"
+        }
+        (End::NothingMoved, _) => " before anything moved",
+        (End::Running, _) => "",
+    }
 }
 
 // ---- The command ----------------------------------------------------------------------------
-
-/// The longest bench run `--duration` accepts (s): a day. Nothing is allocated per cycle
-/// (the timing statistics are a fixed histogram, the log streams to its writer), so the
-/// limit is about the log's size and the cycle counts, which stay far within `u64`.
-pub const MAX_RUN_DURATION_S: f64 = 86_400.0;
 
 fn read_gait(path: &Path) -> Result<GaitFile> {
     let text = crate::output::read_capped(path, crate::output::MAX_INPUT_BYTES)
@@ -800,7 +493,7 @@ fn read_gait(path: &Path) -> Result<GaitFile> {
         .map_err(|e| bad_input(format!("{} is not a valid gait file: {e}", path.display())))
 }
 
-fn read_calibration(path: Option<&Path>) -> Result<Calibration> {
+fn read_calibration(path: Option<&Path>, protocol: Protocol) -> Result<Calibration> {
     match path {
         None => Ok(Calibration::default()),
         Some(p) => {
@@ -808,110 +501,72 @@ fn read_calibration(path: Option<&Path>) -> Result<Calibration> {
                 crate::output::read_capped(p, crate::output::MAX_INPUT_BYTES).map_err(|e| {
                     bad_input(format!("cannot read the calibration {}: {e}", p.display()))
                 })?;
-            Calibration::from_toml_str(&text)
+            Calibration::from_toml_str_for(&text, protocol)
                 .map_err(|e| bad_input(format!("{}: {e}", p.display())))
         }
     }
 }
 
-fn plan(
-    args: &RunArgs,
-    gait: &GaitFile,
-    cal: &Calibration,
-    first: JointAngles,
-) -> Result<LoopPlan> {
-    let dt = gait.settings.dt;
-    if !(args.rate.is_finite() && args.rate > 0.0 && args.rate <= 10_000.0) {
-        return Err(bad_input(format!(
-            "--rate {} must be a rate in Hz between 0 and 10000",
-            args.rate
-        )));
-    }
-    let period_s = 1.0 / args.rate;
-    let steps = (period_s / dt).round();
-    if steps < 1.0 || ((steps * dt - period_s) / period_s).abs() > 1e-9 {
-        return Err(bad_input(format!(
-            "--rate {} Hz gives a period of {:.4} ms, which is not a whole number of the gait's \
-             dt = {} ms steps: choose a rate that divides {} Hz (e.g. 1000, 500, 250, 200, 100, 50)",
-            args.rate,
-            period_s * 1e3,
-            dt * 1e3,
-            (1.0 / dt).round()
-        )));
-    }
-    if !(args.duration.is_finite() && args.duration > 0.0 && args.duration <= MAX_RUN_DURATION_S) {
-        return Err(bad_input(format!(
-            "--duration {} must be a positive number of seconds, at most {MAX_RUN_DURATION_S} \
-             (24 h); split a longer run into several",
-            args.duration
-        )));
-    }
-    if !(args.stuck_after.is_finite() && args.stuck_after >= 0.0) {
-        return Err(bad_input(format!(
-            "--stuck-after {} must be 0 (off) or a positive number of seconds",
-            args.stuck_after
-        )));
-    }
-    let watchdog = match args.watchdog {
-        Some(0) => return Err(bad_input("--watchdog must be at least 1 period")),
-        Some(n) => u64::from(n),
-        None => ((0.25 / period_s).ceil() as u64).max(3),
+/// The controller's settings from the flags; errors name the flag.
+fn loop_config(args: &RunArgs, dt: f64) -> Result<ControllerConfig> {
+    let flag = |e: ConfigError| {
+        bad_input(match e {
+            ConfigError::Rate { .. } => format!(
+                "--rate {} must be a rate in Hz between 0 and 10000",
+                args.rate
+            ),
+            ConfigError::NotWholeSteps { period_s, .. } => format!(
+                "--rate {} Hz gives a period of {:.4} ms, which is not a whole number of the \
+                 gait's dt = {} ms steps: choose a rate that divides {} Hz (e.g. 1000, 500, \
+                 250, 200, 100, 50)",
+                args.rate,
+                period_s * 1e3,
+                dt * 1e3,
+                (1.0 / dt).round()
+            ),
+            ConfigError::Duration { .. } => format!(
+                "--duration {} must be a positive number of seconds, at most \
+                 {MAX_RUN_DURATION_S} (24 h); split a longer run into several",
+                args.duration
+            ),
+            ConfigError::StuckAfter { .. } => format!(
+                "--stuck-after {} must be 0 (off) or a positive number of seconds",
+                args.stuck_after
+            ),
+            ConfigError::Watchdog => "--watchdog must be at least 1 period".to_string(),
+            other => other.to_string(),
+        })
     };
-    Ok(LoopPlan {
-        period_ns: (period_s * 1e9).round() as u64,
-        period_s,
-        steps_per_cycle: steps as u64,
-        walk_cycles: (args.duration / period_s).round() as u64,
-        waypoints: approach_waypoints(cal, &gait.settings.leg, first),
-        settle_cycles: (0.3 / period_s).ceil() as u64,
-        watchdog_periods: watchdog,
-        stuck_cycles: (args.stuck_after / period_s).ceil() as u64,
-        median_window: ((0.15 / period_s).round() as usize).clamp(5, 256),
-    })
+    let mut config = ControllerConfig::new(args.rate, dt, args.duration)
+        .and_then(|c| c.with_stuck_after(args.stuck_after))
+        .map_err(flag)?;
+    if let Some(n) = args.watchdog {
+        config = config.with_watchdog_periods(n).map_err(flag)?;
+    }
+    Ok(config)
+}
+
+fn start_metadata(args: &RunArgs, gait: &GaitFile, cal: &Calibration) -> BTreeMap<String, String> {
+    let mut meta = BTreeMap::new();
+    meta.insert("device".to_string(), args.device.clone());
+    meta.insert(
+        "protocol".into(),
+        Protocol::from(args.protocol).name().into(),
+    );
+    meta.insert("rate_hz".into(), args.rate.to_string());
+    meta.insert("duration_s".into(), args.duration.to_string());
+    meta.insert("seed".into(), args.seed.to_string());
+    meta.insert("gait".into(), gait.to_json());
+    meta.insert(
+        "calibration".into(),
+        cal.to_toml_string().unwrap_or_default(),
+    );
+    meta
 }
 
 /// `cpgwalk run`.
 pub fn run(args: RunArgs) -> Result<()> {
-    let gait = read_gait(&args.params)?;
-    let cal = read_calibration(args.calibration.as_deref())?;
-    let sim = gait::Simulator::new(gait.settings)
-        .map_err(|e| bad_input(format!("{}: {e}", args.params.display())))?;
-    let mut cpg = sim
-        .cpg(&gait.genome)
-        .map_err(|e| bad_input(format!("{}: {e}", args.params.display())))?;
-    let v0 = cpg.output();
-    let plan = plan(&args, &gait, &cal, JointAngles::new(v0.hip, v0.knee))?;
-    let protocol = match args.protocol {
-        ProtocolArg::Firmata => "firmata",
-        ProtocolArg::Dynamixel => "dynamixel",
-    };
-
-    if args.device != "mock"
-        && let Some(w) = ftdi_latency_warning(&args.device)
-    {
-        eprintln!("{w}");
-    }
-    let mut device = open_device(&args, &cal, Duration::from_nanos(plan.period_ns))?;
-
-    let mut log = match &args.log {
-        Some(path) => {
-            let mut meta = BTreeMap::new();
-            meta.insert("device".to_string(), args.device.clone());
-            meta.insert("protocol".into(), protocol.into());
-            meta.insert("rate_hz".into(), args.rate.to_string());
-            meta.insert("duration_s".into(), args.duration.to_string());
-            meta.insert("seed".into(), args.seed.to_string());
-            meta.insert("gait".into(), gait.to_json());
-            meta.insert(
-                "calibration".into(),
-                cal.to_toml_string().unwrap_or_default(),
-            );
-            let capacity = (plan.walk_cycles as usize + 4096).min(1 << 20);
-            Some(BenchLog::create(path, meta, capacity)?)
-        }
-        None => None,
-    };
-
+    // Ctrl-C is counted from the very start, so it ends every stage safely.
     let interrupts = Arc::new(AtomicU32::new(0));
     {
         let interrupts = Arc::clone(&interrupts);
@@ -920,7 +575,57 @@ pub fn run(args: RunArgs) -> Result<()> {
             interrupts.fetch_add(1, Ordering::Relaxed);
         });
     }
-    if !device.simulated() {
+    let protocol = Protocol::from(args.protocol);
+    let gait = read_gait(&args.params)?;
+    let cal = read_calibration(args.calibration.as_deref(), protocol)?;
+    let sim = gait::Simulator::new(gait.settings)
+        .map_err(|e| bad_input(format!("{}: {e}", args.params.display())))?;
+    let cpg = sim
+        .cpg(&gait.genome)
+        .map_err(|e| bad_input(format!("{}: {e}", args.params.display())))?;
+    let config = loop_config(&args, gait.settings.dt)?;
+    let mut ctrl = Controller::new(cal, config, cpg, &gait.settings.leg);
+
+    let mut log = match &args.log {
+        Some(path) => {
+            let capacity = (config.walk_cycles as usize + 4096).min(1 << 20);
+            Some(BenchLog::create(
+                path,
+                start_metadata(&args, &gait, &cal),
+                capacity,
+            )?)
+        }
+        None => None,
+    };
+
+    if args.device != "mock"
+        && let Some(w) = ftdi_latency_warning(&args.device)
+    {
+        eprintln!("{w}");
+    }
+    let armed = Arc::new(AtomicBool::new(true));
+    let clock = SetupClock {
+        start: Instant::now(),
+        interrupts: Arc::clone(&interrupts),
+        armed: Arc::clone(&armed),
+    };
+    let opened = open_device(&args, &cal, Duration::from_nanos(config.period_ns()), clock);
+    armed.store(false, Ordering::Relaxed);
+    let device = match opened {
+        Ok(d) => Some(d),
+        Err(e) if interrupts.load(Ordering::Relaxed) == 0 => {
+            if let Some(l) = log.take() {
+                let message = format!("{e:#}");
+                finish_log(l, 0, Some(&message), "fault", &ctrl, &LoopStats::default())?;
+            }
+            return Err(e);
+        }
+        // Ctrl-C during the handshake made it give up: nothing has moved.
+        Err(_) => None,
+    };
+
+    let simulated = matches!(device, Some(Device::Mock(_)));
+    if device.is_some() && !simulated {
         for note in realtime_setup() {
             eprintln!("note: {note}");
             if let Some(l) = log.as_mut() {
@@ -928,112 +633,94 @@ pub fn run(args: RunArgs) -> Result<()> {
             }
         }
     }
+    let stats = match device {
+        None => {
+            // The controller records the interruption and that nothing moved.
+            let _ = ctrl.power_up(interrupts.load(Ordering::Relaxed).max(1), 0, 0);
+            LoopStats::default()
+        }
+        Some(Device::Mock(mut bench)) => drive(
+            &mut *bench,
+            &mut SimulatedTime::default(),
+            &mut ctrl,
+            &mut log,
+            &interrupts,
+        ),
+        Some(Device::Firmata(mut leg)) => drive(
+            &mut *leg,
+            &mut WallClock { start: monotonic() },
+            &mut ctrl,
+            &mut log,
+            &interrupts,
+        ),
+        Some(Device::Dynamixel(mut leg)) => drive(
+            &mut *leg,
+            &mut WallClock { start: monotonic() },
+            &mut ctrl,
+            &mut log,
+            &interrupts,
+        ),
+    };
+    report(&args, protocol, simulated, &ctrl, &stats, log)
+}
 
-    let outcome = control_loop(
-        device.as_mut(),
-        &mut cpg,
-        &cal,
-        &plan,
-        &mut log,
-        &interrupts,
-    );
-
-    // ---- Report -------------------------------------------------------------------------
-    let lat = outcome.latencies.jitter();
-    let per = outcome.period_deviations.jitter();
-    let watchdog_ms = plan.watchdog_periods as f64 * plan.period_s * 1e3;
-    let message = outcome.fault.as_ref().map(|f| {
-        let mut m = f.describe(&args.device, watchdog_ms);
-        m.push_str(if outcome.safe_reached {
-            "; the safe pose was commanded"
-        } else if outcome.released {
-            "; the joints were released (the safe pose could not be commanded)"
-        } else {
-            "; the device could not be reached to move the leg to the safe pose or release it"
-        });
+/// Prints the run's figures, closes the log, and turns the outcome into the exit status.
+fn report(
+    args: &RunArgs,
+    protocol: Protocol,
+    simulated: bool,
+    ctrl: &Controller,
+    stats: &LoopStats,
+    log: Option<BenchLog>,
+) -> Result<()> {
+    let summary = ctrl.summary();
+    let config = ctrl.config();
+    let lat = stats.latencies.jitter();
+    let per = stats.period_deviations.jitter();
+    let message = summary.fault.as_ref().map(|f| {
+        let mut m = describe(f, args, config, stats.device_error.as_deref());
+        m.push_str(end_text(summary.end, stats.release));
         m
     });
-    let walked_s = outcome.walk_cycles_done as f64 * plan.period_s;
+    let walked_s = summary.walk_cycles as f64 * config.period_s;
     let fmt_x = |x: Option<f64>| x.map_or("n/a".to_string(), |x| format!("{x:.4}"));
     println!(
         "walked {walked_s:.2} s of {:.2} s at {} Hz ({} cycles in all, {} on the {protocol} {})",
         args.duration,
         args.rate,
-        outcome.cycles,
-        if device.simulated() {
-            "simulated"
-        } else {
-            "real"
-        },
-        if device.simulated() {
-            "mock bench"
-        } else {
-            "device"
-        },
+        summary.cycles,
+        if simulated { "simulated" } else { "real" },
+        if simulated { "mock bench" } else { "device" },
     );
     println!(
         "body x (IR): {} m at the start of the walk, {} m at the end",
-        fmt_x(outcome.x_walk_start),
-        fmt_x(outcome.x_end)
+        fmt_x(summary.x_walk_start),
+        fmt_x(summary.x_end)
     );
     println!(
         "missed deadlines: {}; wake-up latency p50 {:.0} us, p99 {:.0} us, max {:.0} us; \
          period jitter p50 {:.0} us, p99 {:.0} us, max {:.0} us; longest cycle {:.0} us",
-        outcome.missed,
+        summary.missed,
         lat.p50_us,
         lat.p99_us,
         lat.max_us,
         per.p50_us,
         per.p99_us,
         per.max_us,
-        outcome.work_ns_max as f64 / 1e3
+        stats.work_ns_max as f64 / 1e3
     );
 
-    if let Some(mut l) = log.take() {
-        let t_end = outcome.cycles.saturating_mul(plan.period_ns);
-        if let Some(m) = &message {
-            l.event(t_end, level::ERROR, m.clone());
-        } else {
-            l.event(
-                t_end,
-                level::INFO,
-                "done: the walk is over, the leg is at the safe pose",
-            );
-        }
-        let mut result = BTreeMap::new();
-        let outcome_name = match &outcome.fault {
+    if let Some(l) = log {
+        let t_end = summary.cycles.saturating_mul(config.period_ns());
+        let outcome = match &summary.fault {
             None => "completed",
             Some(Fault::Interrupted) => "interrupted",
             Some(_) => "fault",
         };
-        result.insert("outcome".to_string(), outcome_name.to_string());
-        result.insert("message".into(), message.clone().unwrap_or_default());
-        result.insert("cycles".into(), outcome.cycles.to_string());
-        result.insert("walk_cycles".into(), outcome.walk_cycles_done.to_string());
-        result.insert("missed_deadlines".into(), outcome.missed.to_string());
-        result.insert("latency_p50_us".into(), format!("{:.1}", lat.p50_us));
-        result.insert("latency_p99_us".into(), format!("{:.1}", lat.p99_us));
-        result.insert("latency_max_us".into(), format!("{:.1}", lat.max_us));
-        result.insert("period_jitter_p50_us".into(), format!("{:.1}", per.p50_us));
-        result.insert("period_jitter_p99_us".into(), format!("{:.1}", per.p99_us));
-        result.insert("period_jitter_max_us".into(), format!("{:.1}", per.max_us));
-        result.insert("x_walk_start_m".into(), fmt_x(outcome.x_walk_start));
-        result.insert("x_end_m".into(), fmt_x(outcome.x_end));
-        let dropped = l.dropped();
-        let counts = l.finish(result)?;
-        println!(
-            "log: {} samples, {} events{}",
-            counts.samples,
-            counts.events,
-            if dropped > 0 {
-                format!(", {dropped} samples dropped (the writer fell behind)")
-            } else {
-                String::new()
-            }
-        );
+        finish_log(l, t_end, message.as_deref(), outcome, ctrl, stats)?;
     }
 
-    match (outcome.fault, message) {
+    match (summary.fault, message) {
         (None, _) => Ok(()),
         (Some(Fault::Interrupted), Some(m)) => Err(anyhow::Error::new(Interrupted(m))),
         (Some(_), Some(m)) => Err(anyhow!(m)),
@@ -1041,46 +728,52 @@ pub fn run(args: RunArgs) -> Result<()> {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn median_rejects_a_short_outlier() {
-        let mut m = Median::new(9);
-        for _ in 0..9 {
-            m.push(0.1);
-        }
-        for _ in 0..4 {
-            assert_eq!(m.push(5.0), 0.1);
-        }
-        assert_eq!(m.push(5.0), 5.0);
+/// Writes the last event and the result metadata, and closes the log.
+fn finish_log(
+    mut log: BenchLog,
+    t_end: u64,
+    message: Option<&str>,
+    outcome: &str,
+    ctrl: &Controller,
+    stats: &LoopStats,
+) -> Result<()> {
+    let summary = ctrl.summary();
+    let lat = stats.latencies.jitter();
+    let per = stats.period_deviations.jitter();
+    let fmt_x = |x: Option<f64>| x.map_or("n/a".to_string(), |x| format!("{x:.4}"));
+    match message {
+        Some(m) => log.event(t_end, level::ERROR, m),
+        None => log.event(
+            t_end,
+            level::INFO,
+            "done: the walk is over, the leg is at the safe pose",
+        ),
     }
-
-    #[test]
-    fn approach_touches_down_ahead_of_the_hip() {
-        // Replay the approach through the model's contact rule at fine steps: it must end in
-        // stance with the foot ahead (side +1), as the simulation starts.
-        let cal = Calibration::default();
-        let geom = kinematics::LegGeometry::default();
-        let wps = approach_waypoints(&cal, &geom, JointAngles::new(0.0, 0.0));
-        let mut leg = kinematics::Leg::new(geom);
-        let mut refs = wps[0];
-        for wp in &wps {
-            while !angles_close(refs, *wp) {
-                refs = JointAngles::new(
-                    cal.hip.limit(refs.hip, wp.hip, 1e-3),
-                    cal.knee.limit(refs.knee, wp.knee, 1e-3),
-                );
-                leg.step(kinematics::JointAngles {
-                    hip: refs.hip,
-                    knee: refs.knee,
-                });
-            }
+    let mut result = BTreeMap::new();
+    result.insert("outcome".to_string(), outcome.to_string());
+    result.insert("message".into(), message.unwrap_or_default().to_string());
+    result.insert("cycles".into(), summary.cycles.to_string());
+    result.insert("walk_cycles".into(), summary.walk_cycles.to_string());
+    result.insert("missed_deadlines".into(), summary.missed.to_string());
+    result.insert("latency_p50_us".into(), format!("{:.1}", lat.p50_us));
+    result.insert("latency_p99_us".into(), format!("{:.1}", lat.p99_us));
+    result.insert("latency_max_us".into(), format!("{:.1}", lat.max_us));
+    result.insert("period_jitter_p50_us".into(), format!("{:.1}", per.p50_us));
+    result.insert("period_jitter_p99_us".into(), format!("{:.1}", per.p99_us));
+    result.insert("period_jitter_max_us".into(), format!("{:.1}", per.max_us));
+    result.insert("x_walk_start_m".into(), fmt_x(summary.x_walk_start));
+    result.insert("x_end_m".into(), fmt_x(summary.x_end));
+    let dropped = log.dropped();
+    let counts = log.finish(result)?;
+    println!(
+        "log: {} samples, {} events{}",
+        counts.samples,
+        counts.events,
+        if dropped > 0 {
+            format!(", {dropped} samples dropped (the writer fell behind)")
+        } else {
+            String::new()
         }
-        match leg.contact() {
-            kinematics::Contact::Stance(s) => assert_eq!(s.side, 1.0),
-            other => panic!("not in stance: {other:?}"),
-        }
-    }
+    );
+    Ok(())
 }

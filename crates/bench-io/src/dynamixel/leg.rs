@@ -154,3 +154,15 @@ impl<T: Read + Write, C: Clock> Sensors for DynamixelLeg<T, C> {
         Ok(self.calibration.sample(raw, Some(angles)))
     }
 }
+
+impl<T: Read + Write, C: Clock> crate::LinkHealth for DynamixelLeg<T, C> {
+    /// Sensor-node samples seen with a new counter ([`DynamixelLeg::fresh_samples`]).
+    fn fresh_readings(&self) -> u64 {
+        self.fresh_samples
+    }
+
+    /// Bytes the status parser skipped and packets it rejected.
+    fn garbage(&self) -> u64 {
+        u64::from(self.bus.parser_stats().total())
+    }
+}

@@ -140,3 +140,15 @@ impl<T: Read + Write, C: Clock> Sensors for FirmataLeg<T, C> {
         Ok(self.calibration.sample(raw, None))
     }
 }
+
+impl<T: Read + Write, C: Clock> crate::LinkHealth for FirmataLeg<T, C> {
+    /// Analog reports received (every enabled channel reports every sampling interval).
+    fn fresh_readings(&self) -> u64 {
+        self.board.analog_reports()
+    }
+
+    /// Bytes and messages the report parser skipped or rejected.
+    fn garbage(&self) -> u64 {
+        u64::from(self.board.parser_stats().total())
+    }
+}

@@ -99,6 +99,15 @@ impl MockConfig {
             ..Self::hobby(seed)
         }
     }
+
+    /// The servos a bench of `protocol` has: hobby servos on Firmata, Dynamixels on a
+    /// Dynamixel bus.
+    pub fn for_protocol(protocol: crate::Protocol, seed: u64) -> Self {
+        match protocol {
+            crate::Protocol::Firmata => Self::hobby(seed),
+            crate::Protocol::Dynamixel => Self::dynamixel(seed),
+        }
+    }
 }
 
 /// Why the mock refused a call.
@@ -371,5 +380,17 @@ impl Sensors for MockBench {
             ServoKind::Dynamixel => Some(self.measured_angles()),
         };
         Ok(self.calibration.sample(raw, angles))
+    }
+}
+
+impl crate::LinkHealth for MockBench {
+    /// Physics steps: the mock's sensors are fresh at every step.
+    fn fresh_readings(&self) -> u64 {
+        self.steps()
+    }
+
+    /// Always 0: there is no wire.
+    fn garbage(&self) -> u64 {
+        0
     }
 }

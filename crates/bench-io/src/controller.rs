@@ -1,0 +1,959 @@
+//! The bench's control logic, without I/O: [`Controller`].
+//!
+//! A real-time loop (the CLI's `cpgwalk run`, a test, a microcontroller) owns the port and
+//! the clock; every cycle it reads the sensors, hands the reading to [`Controller::step`]
+//! with the time and the link's counters, and does what the returned [`Action`] says: write
+//! the joint references, release the joints, or stop. The controller owns everything else:
+//!
+//! - the **phases** ([`Phase`]): *approach* (from the safe pose, foot lifted, the hip swings
+//!   forward in the air, the knee straightens until the foot touches down ahead of the hip,
+//!   then the leg goes to the CPGs' first command and settles), *walk* (the gait's
+//!   [`LegCpg`] integrates `steps_per_cycle` RK4 steps a cycle), *safe* (a ramp to the
+//!   calibration's safe pose, held until it settles);
+//! - the **joint and rate limits**: every reference goes through
+//!   [`JointCalibration::limit`](crate::JointCalibration::limit), in every phase, the safe
+//!   stop included — no path jumps;
+//! - the **body estimate**: `x_b` from the IR distance (`rail.ir_sensor_x_m − d`), median over
+//!   a window of about 150 ms, which rejects the Sharp's outliers;
+//! - **stance** from the FSRs: the finite forces summed against twice `fsr.actuation_n`
+//!   ([`stance_threshold_n`]), known before the CPGs step, so sensory feedback into the CPGs
+//!   belongs in [`Controller::step`] and nowhere else;
+//! - every **watchdog** and the **fault** classification ([`Fault`]): a stop request
+//!   (Ctrl-C), a device error ([`Controller::device_failed`]), no fresh sensor data for
+//!   `watchdog_periods`, an IR reading out of range for as long, an IR reading stuck for
+//!   `stuck_cycles`, more than `garbage_per_second` bytes in a second that break the protocol.
+//!
+//! How a run ends ([`End`]): at the safe pose after the ramp; or, where the leg cannot be
+//! brought there — a device error, the ramp not done within `safe_timeout_cycles`, a second
+//! stop request — with the joints released ([`Action::Release`]), never with a jump.
+//!
+//! The controller is `no_std`, allocates nothing (the median window is a fixed array of
+//! [`MAX_MEDIAN_WINDOW`]) and never panics, whatever the readings: NaN, garbage counts,
+//! errors.
+
+use cpg::LegCpg;
+use kinematics::LegGeometry;
+
+use crate::actuator::JointAngles;
+use crate::calibration::Calibration;
+use crate::curves::CurveError;
+use crate::error::ErrorKind;
+use crate::sensors::{FOOT_SENSORS, SensorSample};
+
+/// The longest median window for the IR body estimate (cycles).
+pub const MAX_MEDIAN_WINDOW: usize = 256;
+
+/// The FSR force (N, summed over the foot) at and above which the foot is in stance: twice
+/// the sensors' actuation force, so one FSR just touched does not count.
+pub fn stance_threshold_n(calibration: &Calibration) -> f64 {
+    2.0 * calibration.fsr.actuation_n
+}
+
+/// The controller's phase in a cycle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Phase {
+    /// Bringing the leg from the safe pose to the gait's first pose.
+    Approach = 0,
+    /// The CPGs drive the leg.
+    Walk = 1,
+    /// Ramping to the safe pose and holding it (the end of the walk, or a fault).
+    Safe = 2,
+}
+
+impl Phase {
+    /// The phase's name in the log.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Approach => "approach",
+            Self::Walk => "walk",
+            Self::Safe => "safe",
+        }
+    }
+
+    /// The phase's number in the log (`mode_id`).
+    pub const fn id(self) -> u8 {
+        self as u8
+    }
+}
+
+// ---- Configuration ---------------------------------------------------------------------------
+
+/// The controller's fixed settings, in cycles. Build them with [`ControllerConfig::new`],
+/// which derives every count from the rate; the fields are public for tests that want other
+/// values.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControllerConfig {
+    /// The control period (s).
+    pub period_s: f64,
+    /// CPG RK4 steps per period (`period_s / dt`).
+    pub steps_per_cycle: u32,
+    /// Walk cycles (`duration / period_s`).
+    pub walk_cycles: u64,
+    /// Cycles a pose is held before the next phase (0.3 s).
+    pub settle_cycles: u64,
+    /// Cycles without fresh sensor data, or with the IR out of range, that trip the
+    /// watchdog (default 0.25 s, at least 3).
+    pub watchdog_periods: u64,
+    /// Cycles of an unchanged IR reading that count as a stuck sensor; 0 turns the check
+    /// off (default 1 s).
+    pub stuck_cycles: u64,
+    /// The IR median window (cycles, 150 ms, clamped to 5..=[`MAX_MEDIAN_WINDOW`]).
+    pub median_window: usize,
+    /// Cycles the safe ramp may take before the joints are released instead (3 s).
+    pub safe_timeout_cycles: u64,
+    /// Bytes breaking the protocol in one second that stop the run (64).
+    pub garbage_per_second: u64,
+}
+
+/// Settings the controller cannot run with.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ConfigError {
+    /// The rate is not a number in (0, [`ControllerConfig::MAX_RATE_HZ`]].
+    #[error("the rate {rate_hz} Hz must be a rate in Hz between 0 and 10000")]
+    Rate {
+        /// The rate (Hz).
+        rate_hz: f64,
+    },
+    /// The period is not a whole number of the CPGs' steps.
+    #[error("the period {period_s} s is not a whole number of the gait's dt = {dt_s} s steps")]
+    NotWholeSteps {
+        /// The period (s).
+        period_s: f64,
+        /// The CPGs' step (s).
+        dt_s: f64,
+    },
+    /// The walk's duration is not a positive number of seconds up to
+    /// [`ControllerConfig::MAX_DURATION_S`].
+    #[error("the duration {duration_s} s must be a positive number of seconds, at most 86400")]
+    Duration {
+        /// The duration (s).
+        duration_s: f64,
+    },
+    /// The stuck-IR time is negative or not a number.
+    #[error("the stuck-IR time {seconds} s must be 0 (off) or a positive number of seconds")]
+    StuckAfter {
+        /// The time (s).
+        seconds: f64,
+    },
+    /// The watchdog is 0 periods.
+    #[error("the watchdog must be at least 1 period")]
+    Watchdog,
+}
+
+impl ControllerConfig {
+    /// The highest control rate (Hz).
+    pub const MAX_RATE_HZ: f64 = 10_000.0;
+    /// The longest walk (s): a day.
+    pub const MAX_DURATION_S: f64 = 86_400.0;
+
+    /// The settings for a loop at `rate_hz` over CPGs that step at `dt_s`, walking for
+    /// `duration_s`, with the default watchdogs.
+    pub fn new(rate_hz: f64, dt_s: f64, duration_s: f64) -> Result<Self, ConfigError> {
+        if !(rate_hz.is_finite() && rate_hz > 0.0 && rate_hz <= Self::MAX_RATE_HZ) {
+            return Err(ConfigError::Rate { rate_hz });
+        }
+        let period_s = 1.0 / rate_hz;
+        let steps = libm::round(period_s / dt_s);
+        let whole = dt_s.is_finite()
+            && dt_s > 0.0
+            && steps >= 1.0
+            && steps <= f64::from(u32::MAX)
+            && libm::fabs((steps * dt_s - period_s) / period_s) <= 1e-9;
+        if !whole {
+            return Err(ConfigError::NotWholeSteps { period_s, dt_s });
+        }
+        if !(duration_s.is_finite() && duration_s > 0.0 && duration_s <= Self::MAX_DURATION_S) {
+            return Err(ConfigError::Duration { duration_s });
+        }
+        let cycles = |seconds: f64| libm::ceil(seconds / period_s) as u64;
+        Ok(Self {
+            period_s,
+            steps_per_cycle: steps as u32,
+            walk_cycles: libm::round(duration_s / period_s) as u64,
+            settle_cycles: cycles(0.3),
+            watchdog_periods: cycles(0.25).max(3),
+            stuck_cycles: cycles(1.0),
+            median_window: (libm::round(0.15 / period_s) as usize).clamp(5, MAX_MEDIAN_WINDOW),
+            safe_timeout_cycles: (3.0 / period_s) as u64,
+            garbage_per_second: 64,
+        })
+    }
+
+    /// The same settings with the watchdog at `periods` cycles (at least 1).
+    pub fn with_watchdog_periods(self, periods: u32) -> Result<Self, ConfigError> {
+        if periods == 0 {
+            return Err(ConfigError::Watchdog);
+        }
+        Ok(Self {
+            watchdog_periods: u64::from(periods),
+            ..self
+        })
+    }
+
+    /// The same settings with the stuck-IR check after `seconds` (0 turns it off).
+    pub fn with_stuck_after(self, seconds: f64) -> Result<Self, ConfigError> {
+        if !(seconds.is_finite() && seconds >= 0.0) {
+            return Err(ConfigError::StuckAfter { seconds });
+        }
+        Ok(Self {
+            stuck_cycles: libm::ceil(seconds / self.period_s) as u64,
+            ..self
+        })
+    }
+
+    /// The period in nanoseconds.
+    pub fn period_ns(&self) -> u64 {
+        libm::round(self.period_s * 1e9) as u64
+    }
+
+    /// The control rate, rounded to whole cycles per second (at least 1).
+    pub fn cycles_per_second(&self) -> u64 {
+        (libm::round(1.0 / self.period_s) as u64).max(1)
+    }
+}
+
+// ---- Faults, actions and the cycle's record --------------------------------------------------
+
+/// Which device call failed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum DeviceOp {
+    /// Writing the first pose and turning torque on.
+    Enabling,
+    /// Writing joint references.
+    Writing,
+    /// Reading the sensors.
+    Reading,
+}
+
+impl DeviceOp {
+    /// The call as a phrase: "enabling", "writing to", "reading from" (the device).
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            Self::Enabling => "enabling",
+            Self::Writing => "writing to",
+            Self::Reading => "reading from",
+        }
+    }
+}
+
+/// Why a run stopped early.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Fault {
+    /// A stop was requested (Ctrl-C).
+    Interrupted,
+    /// A device call failed with an error that is not a timeout.
+    Device {
+        /// The call.
+        op: DeviceOp,
+        /// The error's kind.
+        kind: ErrorKind,
+    },
+    /// No fresh sensor data for this many cycles.
+    Watchdog {
+        /// Cycles since the last fresh reading.
+        periods: u64,
+    },
+    /// The IR distance could not be converted for this many cycles in a row.
+    OutOfRange {
+        /// Cycles in a row.
+        periods: u64,
+        /// The last conversion error.
+        error: CurveError,
+    },
+    /// The IR counts have not changed for this many cycles.
+    Stuck {
+        /// The reading.
+        counts: u16,
+        /// Cycles unchanged.
+        cycles: u64,
+    },
+    /// Too many bytes broke the protocol within one second.
+    Garbage {
+        /// Bytes (or frames) since the start of the second.
+        count: u64,
+    },
+}
+
+impl Fault {
+    /// Whether the device can still be commanded, so the leg can ramp to the safe pose.
+    pub const fn device_usable(&self) -> bool {
+        !matches!(self, Self::Device { .. })
+    }
+}
+
+/// What the loop does after a step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Action {
+    /// Write these joint references (rad), already within the joint and rate limits.
+    Write(JointAngles),
+    /// Release the joints (torque off), report the result with
+    /// [`Controller::released`], and stop.
+    Release,
+    /// Nothing more to do: the run is over.
+    Stop,
+}
+
+/// Why the controller chose to release the joints.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ReleaseReason {
+    /// A device call failed, so the leg cannot be commanded to the safe pose.
+    DeviceFault,
+    /// The ramp to the safe pose did not end within `safe_timeout_cycles`.
+    SafeTimeout,
+    /// A second stop request arrived during the safe ramp.
+    SecondStop,
+}
+
+/// Something the log should say about a cycle (rare: phase changes and releases).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Event {
+    /// The approach is over; the CPGs drive the leg.
+    Walk,
+    /// The walk is over; the leg ramps to the safe pose.
+    WalkOver,
+    /// The joints are about to be released.
+    Releasing(ReleaseReason),
+}
+
+/// How the run ended, as far as the leg is concerned.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum End {
+    /// Still running.
+    Running,
+    /// Stopped before anything moved (a stop request during the set-up).
+    NothingMoved,
+    /// The leg reached the safe pose and held it.
+    SafePose,
+    /// The joints were released.
+    Released,
+    /// The device could be neither brought to the safe pose nor released.
+    Unreachable,
+}
+
+/// Everything one control cycle logs. `NaN` stands for "none".
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CycleRecord {
+    /// Nanoseconds since the run started (the cycle's deadline).
+    pub t_ns: u64,
+    /// The cycle index.
+    pub cycle: u64,
+    /// The phase.
+    pub mode: Phase,
+    /// CPG hip output (rad): what the gait asks for; NaN outside the walk.
+    pub hip_cpg_rad: f64,
+    /// CPG knee output (rad).
+    pub knee_cpg_rad: f64,
+    /// The hip reference, after the joint and rate limits (rad).
+    pub hip_cmd_rad: f64,
+    /// The knee reference (rad).
+    pub knee_cmd_rad: f64,
+    /// Measured hip angle (rad), where the hardware measures it.
+    pub hip_rad: f64,
+    /// Measured knee angle (rad).
+    pub knee_rad: f64,
+    /// IR counts.
+    pub ir_counts: u16,
+    /// IR volts.
+    pub ir_v: f64,
+    /// IR distance (m), NaN when out of the sensor's range.
+    pub ir_m: f64,
+    /// FSR counts.
+    pub fsr_counts: [u16; FOOT_SENSORS],
+    /// FSR volts.
+    pub fsr_v: [f64; FOOT_SENSORS],
+    /// FSR forces (N), NaN when saturated.
+    pub fsr_n: [f64; FOOT_SENSORS],
+    /// Body position from this cycle's IR reading alone (m).
+    pub x_body_raw_m: f64,
+    /// Body position, the median over the filter window (m).
+    pub x_body_m: f64,
+    /// Foot loaded (FSR total at or above [`stance_threshold_n`]).
+    pub stance: bool,
+    /// How late the loop woke for this cycle (µs); filled in by the loop (NaN otherwise).
+    pub wake_latency_us: f64,
+    /// How long the previous cycle's work took (µs); filled in by the loop.
+    pub work_us: f64,
+    /// Deadlines missed so far.
+    pub missed: u64,
+    /// Whether the sensors were read successfully this cycle.
+    pub sensors_ok: bool,
+}
+
+/// One cycle's inputs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Inputs {
+    /// The cycle's deadline (ns since the run started).
+    pub t_ns: u64,
+    /// Deadlines the loop skipped before this cycle (it woke that many periods late); the
+    /// CPGs run through them so the gait keeps time.
+    pub skipped: u64,
+    /// This cycle's sensor reading, or the kind of error reading failed with.
+    pub sample: Result<SensorSample, ErrorKind>,
+    /// [`LinkHealth::fresh_readings`](crate::LinkHealth::fresh_readings) now.
+    pub fresh: u64,
+    /// [`LinkHealth::garbage`](crate::LinkHealth::garbage) now.
+    pub garbage: u64,
+    /// Stop requests (Ctrl-C presses) so far.
+    pub stop_requests: u32,
+}
+
+/// What [`Controller::step`] returns.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Step {
+    /// What to do now.
+    pub action: Action,
+    /// The cycle's record (log it when the action is a successful write).
+    pub record: CycleRecord,
+    /// A phase change or release, for the log.
+    pub event: Option<Event>,
+}
+
+/// What a finished (or running) controller reports.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Summary {
+    /// The fault that stopped the run, if any.
+    pub fault: Option<Fault>,
+    /// How the leg ended.
+    pub end: End,
+    /// Cycles stepped.
+    pub cycles: u64,
+    /// Walk cycles done (skipped deadlines included).
+    pub walk_cycles: u64,
+    /// Deadlines missed.
+    pub missed: u64,
+    /// The body estimate when the walk began (m).
+    pub x_walk_start: Option<f64>,
+    /// The last body estimate (m).
+    pub x_end: Option<f64>,
+}
+
+// ---- The IR filter ---------------------------------------------------------------------------
+
+/// A median over the last `window` values, in fixed memory.
+#[derive(Debug, Clone)]
+struct Median {
+    ring: [f64; MAX_MEDIAN_WINDOW],
+    scratch: [f64; MAX_MEDIAN_WINDOW],
+    window: usize,
+    next: usize,
+    len: usize,
+}
+
+impl Median {
+    fn new(window: usize) -> Self {
+        Self {
+            ring: [0.0; MAX_MEDIAN_WINDOW],
+            scratch: [0.0; MAX_MEDIAN_WINDOW],
+            window: window.clamp(1, MAX_MEDIAN_WINDOW),
+            next: 0,
+            len: 0,
+        }
+    }
+
+    fn push(&mut self, x: f64) -> f64 {
+        if let Some(slot) = self.ring.get_mut(self.next) {
+            *slot = x;
+        }
+        self.next = (self.next + 1) % self.window;
+        self.len = (self.len + 1).min(self.window);
+        let (Some(values), Some(sorted)) =
+            (self.ring.get(..self.len), self.scratch.get_mut(..self.len))
+        else {
+            return f64::NAN;
+        };
+        sorted.copy_from_slice(values);
+        sorted.sort_unstable_by(f64::total_cmp);
+        sorted.get(self.len / 2).copied().unwrap_or(f64::NAN)
+    }
+}
+
+// ---- The controller --------------------------------------------------------------------------
+
+fn close(a: JointAngles, b: JointAngles) -> bool {
+    libm::fabs(a.hip - b.hip) < 1e-9 && libm::fabs(a.knee - b.knee) < 1e-9
+}
+
+/// The approach waypoints: from the safe pose swing the hip forward in the air, straighten
+/// the knee until the foot touches down ahead of the hip, then go to the CPGs' first
+/// command. Each is clamped to the joint limits.
+pub fn approach_waypoints(
+    calibration: &Calibration,
+    leg: &LegGeometry,
+    first: JointAngles,
+) -> [JointAngles; 4] {
+    let safe = calibration.safe_pose.angles();
+    let ratio = (leg.hip_height - leg.l2) / leg.l1;
+    let a = if libm::fabs(ratio) < 1.0 {
+        0.9 * libm::acos(ratio)
+    } else {
+        0.5
+    };
+    let clamp = |x: JointAngles| {
+        let (h, k) = (&calibration.hip, &calibration.knee);
+        let hip = if x.hip.is_finite() { x.hip } else { safe.hip };
+        let knee = if x.knee.is_finite() {
+            x.knee
+        } else {
+            safe.knee
+        };
+        JointAngles::new(
+            hip.clamp(h.min_rad, h.max_rad),
+            knee.clamp(k.min_rad, k.max_rad),
+        )
+    };
+    [
+        clamp(safe),
+        clamp(JointAngles::new(a, safe.knee)),
+        clamp(JointAngles::new(a, a)),
+        clamp(first),
+    ]
+}
+
+/// The bench's control logic for one run; see the [module docs](self).
+#[derive(Debug, Clone)]
+pub struct Controller {
+    cal: Calibration,
+    config: ControllerConfig,
+    cpg: LegCpg,
+    waypoints: [JointAngles; 4],
+    phase: Phase,
+    started: bool,
+    end: End,
+    fault: Option<Fault>,
+    waypoint: usize,
+    hold: u64,
+    walk_cycle: u64,
+    safe_cycles: u64,
+    safe_reached: bool,
+    refs: JointAngles,
+    median: Median,
+    x_est: f64,
+    x_walk_start: Option<f64>,
+    stance: bool,
+    last_fresh: u64,
+    last_fresh_cycle: u64,
+    bad_ir: u64,
+    last_ir_error: Option<CurveError>,
+    last_ir: Option<u16>,
+    ir_same_cycles: u64,
+    garbage_window_start: u64,
+    cycle: u64,
+    missed: u64,
+}
+
+impl Controller {
+    /// A controller for one run of `cpg` (the gait, at its first step) on a bench with this
+    /// calibration and the model's leg geometry (for the approach).
+    pub fn new(
+        calibration: Calibration,
+        config: ControllerConfig,
+        cpg: LegCpg,
+        geometry: &LegGeometry,
+    ) -> Self {
+        let v0 = cpg.output();
+        let safe = calibration.safe_pose.angles();
+        Self {
+            waypoints: approach_waypoints(
+                &calibration,
+                geometry,
+                JointAngles::new(v0.hip, v0.knee),
+            ),
+            cal: calibration,
+            median: Median::new(config.median_window),
+            config,
+            cpg,
+            phase: Phase::Approach,
+            started: false,
+            end: End::Running,
+            fault: None,
+            waypoint: 0,
+            hold: 0,
+            walk_cycle: 0,
+            safe_cycles: 0,
+            safe_reached: false,
+            refs: safe,
+            x_est: f64::NAN,
+            x_walk_start: None,
+            stance: false,
+            last_fresh: 0,
+            last_fresh_cycle: 0,
+            bad_ir: 0,
+            last_ir_error: None,
+            last_ir: None,
+            ir_same_cycles: 0,
+            garbage_window_start: 0,
+            cycle: 0,
+            missed: 0,
+        }
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &ControllerConfig {
+        &self.config
+    }
+
+    /// The calibration.
+    pub fn calibration(&self) -> &Calibration {
+        &self.cal
+    }
+
+    /// The gait's CPGs.
+    pub fn cpg(&self) -> &LegCpg {
+        &self.cpg
+    }
+
+    /// The phase the next cycle starts in.
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    /// The last references commanded (the safe pose before the first cycle).
+    pub fn references(&self) -> JointAngles {
+        self.refs
+    }
+
+    /// Whether the foot was in stance at the last reading.
+    pub fn stance(&self) -> bool {
+        self.stance
+    }
+
+    /// The approach's waypoints.
+    pub fn waypoints(&self) -> &[JointAngles; 4] {
+        &self.waypoints
+    }
+
+    /// The fault that stopped the run, if any.
+    pub fn fault(&self) -> Option<Fault> {
+        self.fault
+    }
+
+    /// Whether the run is over (nothing more to write).
+    pub fn finished(&self) -> bool {
+        self.end != End::Running
+    }
+
+    /// The run so far.
+    pub fn summary(&self) -> Summary {
+        Summary {
+            fault: self.fault,
+            end: self.end,
+            cycles: self.cycle,
+            walk_cycles: self.walk_cycle,
+            missed: self.missed,
+            x_walk_start: self.x_walk_start,
+            x_end: self.x_est.is_finite().then_some(self.x_est),
+        }
+    }
+
+    /// Starts the run: returns the pose to write before turning torque on (the safe pose),
+    /// or `None` — nothing is to move — when a stop was requested already (during the
+    /// set-up). `fresh` and `garbage` are the link's counters now.
+    pub fn power_up(
+        &mut self,
+        stop_requests: u32,
+        fresh: u64,
+        garbage: u64,
+    ) -> Option<JointAngles> {
+        if self.started || self.finished() {
+            return None;
+        }
+        if stop_requests > 0 {
+            self.fault = Some(Fault::Interrupted);
+            self.end = End::NothingMoved;
+            return None;
+        }
+        self.started = true;
+        self.last_fresh = fresh;
+        self.garbage_window_start = garbage;
+        Some(self.refs)
+    }
+
+    /// A device call (enabling or writing; a failed read goes into [`Inputs::sample`])
+    /// failed with an error of `kind`. The device cannot be trusted to follow a ramp, so the
+    /// answer is [`Action::Release`] (or [`Action::Stop`] if the run never started). The
+    /// first fault of a run is the one reported.
+    pub fn device_failed(&mut self, op: DeviceOp, kind: ErrorKind) -> Action {
+        if self.fault.is_none() {
+            self.fault = Some(Fault::Device { op, kind });
+        }
+        if self.finished() {
+            Action::Stop
+        } else if self.started {
+            Action::Release
+        } else {
+            self.end = End::NothingMoved;
+            Action::Stop
+        }
+    }
+
+    /// Reports whether the release asked for by [`Action::Release`] succeeded.
+    pub fn released(&mut self, ok: bool) {
+        if self.end == End::Running {
+            self.end = if ok { End::Released } else { End::Unreachable };
+        }
+    }
+
+    fn record(&self, input: &Inputs) -> CycleRecord {
+        CycleRecord {
+            t_ns: input.t_ns,
+            cycle: self.cycle,
+            mode: self.phase,
+            hip_cpg_rad: f64::NAN,
+            knee_cpg_rad: f64::NAN,
+            hip_cmd_rad: self.refs.hip,
+            knee_cmd_rad: self.refs.knee,
+            hip_rad: f64::NAN,
+            knee_rad: f64::NAN,
+            ir_counts: 0,
+            ir_v: f64::NAN,
+            ir_m: f64::NAN,
+            fsr_counts: [0; FOOT_SENSORS],
+            fsr_v: [f64::NAN; FOOT_SENSORS],
+            fsr_n: [f64::NAN; FOOT_SENSORS],
+            x_body_raw_m: f64::NAN,
+            x_body_m: self.x_est,
+            stance: false,
+            wake_latency_us: f64::NAN,
+            work_us: f64::NAN,
+            missed: self.missed,
+            sensors_ok: false,
+        }
+    }
+
+    fn release(&mut self, reason: ReleaseReason, record: CycleRecord) -> Step {
+        Step {
+            action: Action::Release,
+            record,
+            event: Some(Event::Releasing(reason)),
+        }
+    }
+
+    /// Runs one cycle: the skipped deadlines, the reading (filter, stance, watchdogs), the
+    /// phase, the target and its limits. Returns what to do and the cycle's record.
+    pub fn step(&mut self, input: &Inputs) -> Step {
+        let mut record = self.record(input);
+        if !self.started || self.finished() {
+            return Step {
+                action: Action::Stop,
+                record,
+                event: None,
+            };
+        }
+        let config = self.config;
+        let safe = self.cal.safe_pose.angles();
+
+        // 0. The safe ramp: over once the pose is reached and has settled; released when it
+        //    takes too long or a second stop is requested.
+        if self.phase == Phase::Safe {
+            if self.safe_reached && self.safe_cycles > config.settle_cycles {
+                self.end = End::SafePose;
+                return Step {
+                    action: Action::Stop,
+                    record,
+                    event: None,
+                };
+            }
+            if self.safe_cycles > config.safe_timeout_cycles {
+                return self.release(ReleaseReason::SafeTimeout, record);
+            }
+            if input.stop_requests > 1 {
+                if self.fault.is_none() {
+                    self.fault = Some(Fault::Interrupted);
+                }
+                return self.release(ReleaseReason::SecondStop, record);
+            }
+        }
+
+        // 1. Deadlines missed entirely: the CPGs run through them.
+        if input.skipped > 0 {
+            self.missed = self.missed.saturating_add(input.skipped);
+            record.missed = self.missed;
+            if self.phase == Phase::Walk {
+                let n = input
+                    .skipped
+                    .min(config.walk_cycles.saturating_sub(self.walk_cycle));
+                for _ in 0..n.saturating_mul(u64::from(config.steps_per_cycle)) {
+                    self.cpg.step();
+                }
+                self.walk_cycle = self.walk_cycle.saturating_add(input.skipped);
+            }
+        }
+
+        // 2. The reading: body estimate, stance, watchdogs.
+        self.read(input, &mut record);
+
+        // 3. A fault or a stop request ends the gait: ramp to the safe pose.
+        if input.stop_requests > 0 && self.fault.is_none() {
+            self.fault = Some(Fault::Interrupted);
+        }
+        if let Some(fault) = self.fault {
+            if !fault.device_usable() {
+                return self.release(ReleaseReason::DeviceFault, record);
+            }
+            if self.phase != Phase::Safe {
+                self.phase = Phase::Safe;
+                self.safe_cycles = 0;
+            }
+        }
+
+        // 4. The target of this cycle.
+        let mut event = None;
+        let mut target = safe;
+        if self.phase == Phase::Approach {
+            let wp = self
+                .waypoints
+                .get(self.waypoint)
+                .copied()
+                .unwrap_or(self.refs);
+            if close(self.refs, wp) {
+                if self.waypoint + 1 < self.waypoints.len() {
+                    self.waypoint += 1;
+                } else {
+                    self.hold += 1;
+                }
+            }
+            if self.hold > config.settle_cycles {
+                self.phase = Phase::Walk;
+                self.x_walk_start = self.x_est.is_finite().then_some(self.x_est);
+                event = Some(Event::Walk);
+            }
+            target = wp;
+        }
+        if self.phase == Phase::Walk {
+            if self.walk_cycle >= config.walk_cycles {
+                self.phase = Phase::Safe;
+                self.safe_cycles = 0;
+                event = Some(Event::WalkOver);
+                target = safe;
+            } else {
+                // Sensory feedback into the CPGs goes here: `self.stance` and the body
+                // estimate are this cycle's.
+                let v = self.cpg.output();
+                record.hip_cpg_rad = v.hip;
+                record.knee_cpg_rad = v.knee;
+                for _ in 0..config.steps_per_cycle {
+                    self.cpg.step();
+                }
+                self.walk_cycle += 1;
+                target = JointAngles::new(v.hip, v.knee);
+            }
+        }
+        record.mode = self.phase;
+
+        // 5. References within the joint and rate limits.
+        self.refs = JointAngles::new(
+            self.cal
+                .hip
+                .limit(self.refs.hip, target.hip, config.period_s),
+            self.cal
+                .knee
+                .limit(self.refs.knee, target.knee, config.period_s),
+        );
+        record.hip_cmd_rad = self.refs.hip;
+        record.knee_cmd_rad = self.refs.knee;
+        if self.phase == Phase::Safe {
+            self.safe_cycles += 1;
+            if close(self.refs, safe) {
+                self.safe_reached = true;
+            }
+        }
+        self.cycle += 1;
+        Step {
+            action: Action::Write(self.refs),
+            record,
+            event,
+        }
+    }
+
+    /// The reading's part of a cycle.
+    fn read(&mut self, input: &Inputs, record: &mut CycleRecord) {
+        let config = self.config;
+        let checking = self.phase != Phase::Safe;
+        match &input.sample {
+            Ok(s) => {
+                record.sensors_ok = true;
+                if let Some(a) = s.joint_angles {
+                    record.hip_rad = a.hip;
+                    record.knee_rad = a.knee;
+                }
+                record.ir_counts = s.raw.proximity_counts;
+                record.ir_v = s.proximity_volts;
+                record.fsr_counts = s.raw.foot_counts;
+                record.fsr_v = s.foot_volts;
+                record.fsr_n = s.foot_force_n.map(|f| f.unwrap_or(f64::NAN));
+                let total: f64 = record.fsr_n.iter().filter(|f| f.is_finite()).sum();
+                self.stance = total >= stance_threshold_n(&self.cal);
+                record.stance = self.stance;
+                match s.proximity_m {
+                    Ok(d) if d.is_finite() => {
+                        self.bad_ir = 0;
+                        record.ir_m = d;
+                        record.x_body_raw_m = self.cal.rail.body_x_m(d);
+                        self.x_est = self.median.push(record.x_body_raw_m);
+                        record.x_body_m = self.x_est;
+                    }
+                    Ok(d) => {
+                        self.bad_ir = self.bad_ir.saturating_add(1);
+                        self.last_ir_error = Some(CurveError::NotFinite {
+                            quantity: "IR distance (m)",
+                            value: d,
+                        });
+                    }
+                    Err(e) => {
+                        self.bad_ir = self.bad_ir.saturating_add(1);
+                        self.last_ir_error = Some(e);
+                    }
+                }
+                if self.last_ir == Some(s.raw.proximity_counts) {
+                    self.ir_same_cycles = self.ir_same_cycles.saturating_add(1);
+                } else {
+                    self.ir_same_cycles = 0;
+                    self.last_ir = Some(s.raw.proximity_counts);
+                }
+            }
+            Err(kind) => {
+                if checking && *kind != ErrorKind::Timeout && self.fault.is_none() {
+                    self.fault = Some(Fault::Device {
+                        op: DeviceOp::Reading,
+                        kind: *kind,
+                    });
+                }
+            }
+        }
+
+        // Watchdogs.
+        if input.fresh != self.last_fresh {
+            self.last_fresh = input.fresh;
+            self.last_fresh_cycle = self.cycle;
+        }
+        if !checking || self.fault.is_some() {
+            return;
+        }
+        let stale = self.cycle.saturating_sub(self.last_fresh_cycle);
+        if stale > config.watchdog_periods {
+            self.fault = Some(Fault::Watchdog { periods: stale });
+        } else if self.bad_ir > config.watchdog_periods {
+            self.fault = Some(Fault::OutOfRange {
+                periods: self.bad_ir,
+                error: self.last_ir_error.unwrap_or(CurveError::NotFinite {
+                    quantity: "IR distance (m)",
+                    value: f64::NAN,
+                }),
+            });
+        } else if config.stuck_cycles > 0 && self.ir_same_cycles > config.stuck_cycles {
+            self.fault = Some(Fault::Stuck {
+                counts: self.last_ir.unwrap_or(0),
+                cycles: self.ir_same_cycles,
+            });
+        }
+        if self.cycle.is_multiple_of(config.cycles_per_second()) {
+            self.garbage_window_start = input.garbage;
+        } else {
+            let count = input.garbage.saturating_sub(self.garbage_window_start);
+            if count > config.garbage_per_second {
+                self.fault = Some(Fault::Garbage { count });
+            }
+        }
+    }
+}
