@@ -191,7 +191,8 @@ pub struct EmulateArgs {
     pub calibration: Option<PathBuf>,
     /// Inject a fault at T seconds after start: `silent=T` (stop answering),
     /// `disconnect=T` (close the pty and exit), `garbage=T` (stray bytes between messages),
-    /// `stuck-sensor=T` (the IR reading freezes). Repeatable.
+    /// `stuck-sensor=T` (the IR reading freezes), `boot=T` (silent until T, then boot).
+    /// Repeatable.
     #[arg(long, value_name = "KIND=T")]
     pub fault: Vec<String>,
     /// Exit after this many seconds [default: run until killed].

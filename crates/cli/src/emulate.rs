@@ -12,7 +12,8 @@
 //! Faults for tests, each at `T` seconds after the start: `silent=T` stops answering (the
 //! pty stays open), `disconnect=T` closes the pty and exits, `garbage=T` sends 24 stray bytes
 //! (0x00–0x7F, which no message starts with) between messages every 10 ms, `stuck-sensor=T`
-//! freezes the IR reading.
+//! freezes the IR reading, `boot=T` stays silent until `T` and only then boots (sends the
+//! banner and answers), like an Uno whose bootloader takes long.
 
 use std::io::{Read, Write};
 use std::time::{Duration, Instant};
@@ -33,6 +34,7 @@ struct Faults {
     disconnect: Option<f64>,
     garbage: Option<f64>,
     stuck_sensor: Option<f64>,
+    boot: Option<f64>,
 }
 
 fn parse_faults(specs: &[String]) -> Result<Faults> {
@@ -53,9 +55,11 @@ fn parse_faults(specs: &[String]) -> Result<Faults> {
             "disconnect" => &mut faults.disconnect,
             "garbage" => &mut faults.garbage,
             "stuck-sensor" => &mut faults.stuck_sensor,
+            "boot" => &mut faults.boot,
             other => {
                 return Err(bad_input(format!(
-                    "--fault {other}: unknown fault; use silent, disconnect, garbage or stuck-sensor"
+                    "--fault {other}: unknown fault; use silent, disconnect, garbage, \
+                     stuck-sensor or boot"
                 )));
             }
         };
@@ -122,7 +126,7 @@ pub fn run(args: EmulateArgs) -> Result<()> {
     let mut budget = 0.0f64;
     let mut next_garbage = 0.0f64;
     let mut garbage_state: u32 = 0x2545_F491 ^ (args.seed as u32);
-    emulator.boot(&mut outbox);
+    let mut booted = false;
     loop {
         let now = Instant::now();
         let t = now.duration_since(start).as_secs_f64();
@@ -136,7 +140,12 @@ pub fn run(args: EmulateArgs) -> Result<()> {
         if reached(faults.stuck_sensor, t) {
             emulator.bench_mut().set_proximity_stuck(true);
         }
-        let silent = reached(faults.silent, t);
+        let booting = faults.boot.is_some_and(|b| t < b);
+        if !booting && !booted {
+            emulator.boot(&mut outbox);
+            booted = true;
+        }
+        let silent = booting || reached(faults.silent, t);
 
         // Wait for host bytes, at most until the next millisecond.
         let elapsed_in_ms = now.duration_since(start).as_nanos() % 1_000_000;

@@ -442,8 +442,33 @@ fn emulator_killed_mid_run_stops_with_a_clear_message() {
     emulator.kill();
     let out = run.wait_with_output().unwrap();
     let read = assert_fault(&out, &log, "has gone");
-    let walked = read.samples.iter().filter(|v| v["mode"] == "walk").count();
-    assert!(walked < 800, "stopped early: {walked} walk cycles");
+    // The run must notice at once, not after the walk or the stuck-sensor check: once the
+    // emulator is gone the readings freeze, so count the cycles at the end of the log whose
+    // readings equal the last one. The IR holds a value for ~38 ms and the FSRs are noisy, so
+    // a run that went on after the device died would show a long frozen tail.
+    let key = |v: &Value| {
+        (
+            v["ir_counts"].as_u64(),
+            v["fsr0_counts"].as_u64(),
+            v["fsr1_counts"].as_u64(),
+        )
+    };
+    let last = key(read.samples.last().unwrap());
+    let frozen = read
+        .samples
+        .iter()
+        .rev()
+        .take_while(|v| key(v) == last)
+        .count();
+    assert!(
+        frozen <= 30,
+        "{frozen} cycles ran on frozen readings after the device vanished"
+    );
+    assert_eq!(
+        read.samples.last().unwrap()["mode"],
+        "walk",
+        "stopped mid-walk"
+    );
 }
 
 #[test]
@@ -523,40 +548,167 @@ fn silent_bus_trips_the_watchdog() {
     assert_fault(&out, &log, "watchdog");
 }
 
+/// A `cpgwalk run` whose stderr is read line by line as it runs.
+struct Running {
+    child: Child,
+    stderr: std::sync::mpsc::Receiver<String>,
+    seen: Vec<String>,
+}
+
+impl Running {
+    fn start(args: &[&str]) -> Self {
+        let mut child = cpgwalk()
+            .arg("run")
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let pipe = child.stderr.take().unwrap();
+        let (tx, stderr) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            for line in BufReader::new(pipe).lines().map_while(Result::ok) {
+                if tx.send(line).is_err() {
+                    break;
+                }
+            }
+        });
+        Self {
+            child,
+            stderr,
+            seen: Vec::new(),
+        }
+    }
+
+    /// Waits (at most 60 s) for a stderr line containing `text`.
+    fn wait_for(&mut self, text: &str) {
+        loop {
+            match self.stderr.recv_timeout(Duration::from_secs(60)) {
+                Ok(line) => {
+                    let found = line.contains(text);
+                    self.seen.push(line);
+                    if found {
+                        return;
+                    }
+                }
+                Err(_) => panic!("no {text:?} on stderr: {:?}", self.seen),
+            }
+        }
+    }
+
+    fn interrupt(&self) {
+        let status = Command::new("kill")
+            .args(["-INT", &self.child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(status.success());
+    }
+
+    /// Waits (at most 60 s) for the exit; returns its code and the whole stderr.
+    fn finish(mut self) -> (Option<i32>, String) {
+        let deadline = std::time::Instant::now() + Duration::from_secs(60);
+        let status = loop {
+            if let Some(status) = self.child.try_wait().unwrap() {
+                break status;
+            }
+            if std::time::Instant::now() > deadline {
+                let _ = self.child.kill();
+                panic!("cpgwalk run did not stop within 60 s of the interrupt");
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        };
+        let mut stderr = self.seen.join("\n");
+        while let Ok(line) = self.stderr.recv_timeout(Duration::from_secs(5)) {
+            stderr.push('\n');
+            stderr.push_str(&line);
+        }
+        (status.code(), stderr)
+    }
+}
+
 #[test]
 fn ctrl_c_stops_at_the_safe_pose_with_exit_130() {
     let dir = temp_dir("bench-ctrl-c");
     let gait = example_gait(&dir);
     let log = dir.join("run.mcap");
     let emulator = Emulator::start(&["--protocol", "firmata"]);
-    let run = cpgwalk()
-        .args([
-            "run",
-            "--device",
-            &emulator.path,
-            "--params",
-            s(&gait),
-            "--duration",
-            "5",
-        ])
-        .args(["--log", s(&log)])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut run = Running::start(&[
+        "--device",
+        &emulator.path,
+        "--params",
+        s(&gait),
+        "--duration",
+        "5",
+        "--log",
+        s(&log),
+    ]);
+    // The handshake is over (the handler was installed before it); then about 0.5 s of
+    // approach, so 1.2 s later the leg is moving.
+    run.wait_for("board:");
     std::thread::sleep(Duration::from_millis(1200));
-    let status = Command::new("kill")
-        .args(["-INT", &run.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(status.success());
-    let out = run.wait_with_output().unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(130), "{stderr}");
+    run.interrupt();
+    let (code, stderr) = run.finish();
+    assert_eq!(code, Some(130), "{stderr}");
     assert!(stderr.contains("interrupted"), "{stderr}");
+    assert!(stderr.contains("the safe pose was commanded"), "{stderr}");
     let read = read_log(&log);
     assert_eq!(read.result["outcome"], "interrupted");
-    assert_eq!(read.samples.last().unwrap()["mode"], "safe");
+    let last = read.samples.last().unwrap();
+    assert_eq!(last["mode"], "safe");
+    // It ended at the safe pose (hip 0, knee 1.0) and never outran the rate limit on the way.
+    assert!(last["hip_cmd_rad"].as_f64().unwrap().abs() < 1e-9, "{last}");
+    assert!(
+        (last["knee_cmd_rad"].as_f64().unwrap() - 1.0).abs() < 1e-9,
+        "{last}"
+    );
+    for pair in read.samples.windows(2) {
+        for key in ["hip_cmd_rad", "knee_cmd_rad"] {
+            let d = pair[1][key].as_f64().unwrap() - pair[0][key].as_f64().unwrap();
+            assert!(d.abs() <= 0.08 + 1e-9, "{key} jumped by {d}");
+        }
+    }
+}
+
+/// Ctrl-C while the board is still booting (the handshake waits for it): exit 130, nothing
+/// moved, a readable log. The handshake timeout is set to ten minutes, so only giving up on
+/// the interrupt ends the run within the 60 s the test waits.
+#[test]
+fn ctrl_c_during_the_handshake_exits_130_with_a_readable_log() {
+    let dir = temp_dir("bench-ctrl-c-handshake");
+    let gait = example_gait(&dir);
+    let log = dir.join("run.mcap");
+    let cal = dir.join("slow.toml");
+    std::fs::write(&cal, "[firmata]\nhandshake_timeout_ms = 600000\n").unwrap();
+    let emulator = Emulator::start(&["--protocol", "firmata", "--fault", "boot=600"]);
+    let started = std::time::Instant::now();
+    let run = Running::start(&[
+        "--device",
+        &emulator.path,
+        "--calibration",
+        s(&cal),
+        "--params",
+        s(&gait),
+        "--log",
+        s(&log),
+    ]);
+    // The log is created after the Ctrl-C handler is installed and before the device is
+    // opened: once it exists, an interrupt is handled.
+    while !log.exists() || started.elapsed() < Duration::from_millis(300) {
+        assert!(started.elapsed() < Duration::from_secs(60), "no log file");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    run.interrupt();
+    let (code, stderr) = run.finish();
+    assert_eq!(code, Some(130), "{stderr}");
+    assert!(stderr.contains("interrupted"), "{stderr}");
+    assert!(
+        !stderr.contains("board:"),
+        "the handshake cannot have finished: {stderr}"
+    );
+    let read = read_log(&log);
+    assert_eq!(read.result["outcome"], "interrupted");
+    assert!(read.samples.is_empty(), "nothing moved");
+    assert!(read.events.last().unwrap().contains("interrupted"));
 }
 
 #[test]
