@@ -957,3 +957,30 @@ impl Controller {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_median_rejects_a_short_outlier() {
+        let mut m = Median::new(9);
+        for _ in 0..9 {
+            m.push(0.1);
+        }
+        for _ in 0..4 {
+            assert_eq!(m.push(5.0), 0.1);
+        }
+        assert_eq!(m.push(5.0), 5.0);
+    }
+
+    #[test]
+    fn the_median_survives_nan_and_any_window() {
+        for window in [0, 1, 5, MAX_MEDIAN_WINDOW, usize::MAX] {
+            let mut m = Median::new(window);
+            for x in [f64::NAN, 1.0, f64::INFINITY, -2.0, f64::NAN] {
+                let _ = m.push(x);
+            }
+        }
+    }
+}

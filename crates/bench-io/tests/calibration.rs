@@ -1,7 +1,7 @@
 //! Calibration: TOML round trip, defaults, typed validation errors naming the field, and
 //! angle ↔ pulse/tick conversions.
 
-use bench_io::{Calibration, CalibrationError, Direction, Joint, JointAngles};
+use bench_io::{Calibration, CalibrationError, Direction, Joint, JointAngles, Protocol};
 use proptest::prelude::*;
 
 #[test]
@@ -200,6 +200,78 @@ fn pins_and_ids_out_of_range_or_shared() {
         ),
         "{e:?}"
     );
+}
+
+/// Each protocol's section is checked against its own hardware only: a Dynamixel's 4096
+/// ticks cover ±2.0 rad, which no hobby-servo pulse range does.
+#[test]
+fn each_protocol_is_validated_against_its_own_hardware() {
+    let text = "[hip]\nmin_rad = -2.0\nmax_rad = 2.0\n[dynamixel]\nbaud = 1000000\n";
+    let cal = Calibration::from_toml_str_for(text, Protocol::Dynamixel).unwrap();
+    assert_eq!((cal.hip.min_rad, cal.hip.max_rad), (-2.0, 2.0));
+    for e in [
+        Calibration::from_toml_str_for(text, Protocol::Firmata).unwrap_err(),
+        Calibration::from_toml_str(text).unwrap_err(),
+    ] {
+        assert!(
+            matches!(
+                e,
+                CalibrationError::OutOfRange {
+                    field: "hip.min_rad",
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
+        assert!(e.to_string().contains("hip.min_rad"), "{e}");
+        assert!(e.to_string().contains("Firmata"), "{e}");
+    }
+    // Beyond a Dynamixel's travel is refused for Dynamixel, naming the field.
+    let e =
+        Calibration::from_toml_str_for("[knee]\nmax_rad = 3.3\n", Protocol::Dynamixel).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            CalibrationError::OutOfRange {
+                field: "knee.max_rad",
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    assert!(e.to_string().contains("Dynamixel"), "{e}");
+    // A hobby-servo bench is not checked against Dynamixel IDs, and the other way round.
+    let firmata_only = "[dynamixel]\nhip_id = 2\n";
+    assert!(Calibration::from_toml_str_for(firmata_only, Protocol::Firmata).is_ok());
+    let e = Calibration::from_toml_str_for(firmata_only, Protocol::Dynamixel).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            CalibrationError::Duplicate {
+                field: "dynamixel.hip_id",
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    let dynamixel_only = "[firmata]\nhip_pin = 1\n";
+    assert!(Calibration::from_toml_str_for(dynamixel_only, Protocol::Dynamixel).is_ok());
+    assert!(Calibration::from_toml_str_for(dynamixel_only, Protocol::Firmata).is_err());
+    // What every bench shares is checked for both.
+    for protocol in Protocol::ALL {
+        let e =
+            Calibration::from_toml_str_for("[knee]\nmax_rate_rad_s = 0.0\n", protocol).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                CalibrationError::NotPositive {
+                    field: "knee.max_rate_rad_s",
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
+    }
 }
 
 #[test]

@@ -2,6 +2,9 @@
 
 /// Calibration TOML, validation and angle conversions.
 mod calibration;
+/// The I/O-free controller against the mock bench, in simulated time.
+#[cfg(feature = "mock")]
+mod controller;
 /// Sensor curves and their inversions.
 mod curves;
 /// The host-side drivers against scripted streams.

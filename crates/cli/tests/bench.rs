@@ -711,6 +711,37 @@ fn ctrl_c_during_the_handshake_exits_130_with_a_readable_log() {
     assert!(read.events.last().unwrap().contains("interrupted"));
 }
 
+/// A Dynamixel bench may use its servos' whole travel (hip ±2.0 rad): the calibration is
+/// checked against the chosen protocol only. The same file for hobby servos exits 2 naming
+/// the field.
+#[test]
+fn the_calibration_is_checked_against_the_chosen_protocol() {
+    let dir = temp_dir("bench-protocol-cal");
+    let gait = example_gait(&dir);
+    let cal = dir.join("wide.toml");
+    std::fs::write(&cal, "[hip]\nmin_rad = -2.0\nmax_rad = 2.0\n").unwrap();
+    let base = [
+        "--device",
+        "mock",
+        "--params",
+        s(&gait),
+        "--calibration",
+        s(&cal),
+        "--duration",
+        "0.5",
+    ];
+    let out = run_bench(&[&base[..], &["--protocol", "dynamixel"]].concat());
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = run_bench(&[&base[..], &["--protocol", "firmata"]].concat());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("hip.min_rad"), "{stderr}");
+}
+
 #[test]
 fn bad_run_and_emulate_arguments_exit_2() {
     let dir = temp_dir("bench-bad");
