@@ -64,9 +64,9 @@ impl JointAngles {
 ///
 /// Every method is fallible: a serial write can time out, a command can be outside the
 /// calibrated joint limits ([`ErrorKind::OutOfRange`](crate::ErrorKind::OutOfRange)).
-/// Back-ends check the angle limits but do not rate-limit: apply
-/// [`JointCalibration::limit`](crate::JointCalibration::limit) in the control loop, where the
-/// time step is known.
+/// Back-ends check the angle limits but do not rate-limit: the
+/// [`Controller`](crate::controller::Controller) applies
+/// [`JointCalibration::limit`](crate::JointCalibration::limit) to every reference it emits.
 pub trait JointActuator: ErrorType {
     /// Command both joint angles (rad, model convention).
     ///
@@ -83,7 +83,10 @@ pub trait JointActuator: ErrorType {
     fn release(&mut self) -> Result<(), Self::Error>;
 
     /// Drive the joints to the calibration's safe pose (foot lifted, see
-    /// [`Calibration::safe_pose`](crate::Calibration::safe_pose)).
+    /// [`Calibration::safe_pose`](crate::Calibration::safe_pose)) at once, with no rate
+    /// limit: for tools and tests. The controller never calls it; its safe stop is a
+    /// rate-limited ramp of [`write_angles`](Self::write_angles), or a
+    /// [`release`](Self::release).
     fn move_to_safe_pose(&mut self) -> Result<(), Self::Error>;
 }
 

@@ -6,6 +6,12 @@
 //! 10, the Sharp IR on A0, the FSRs on A1 and A2, Dynamixel IDs 1 and 2 at 57600 baud. Unknown
 //! fields are rejected, so a typo is an error rather than a silently ignored setting.
 //!
+//! The file has what every bench shares (`[hip]`, `[knee]`, `[safe_pose]`, `[adc]`,
+//! `[proximity]`, `[fsr]`, `[rail]`) and one section per protocol (`[firmata]`,
+//! `[dynamixel]`, each a [`ProtocolSection`]). [`Calibration::validate_for`] checks the shared
+//! part and the section of the bench's [`Protocol`] only, so a Dynamixel bench is never held
+//! to hobby-servo pulse ranges; [`Calibration::validate`] checks every section.
+//!
 //! Conversions go both ways because the host needs *reading → quantity* and the mock bench
 //! and board emulators need *quantity → reading*:
 //!
