@@ -5,6 +5,8 @@
 //! - `cpg + limits`: the CPGs' RK4 steps and the joint/rate limits on both references;
 //! - `+ firmata bytes`: that, plus encoding both servo writes and parsing one round of three
 //!   analog reports (the host's protocol work per cycle);
+//! - `controller`: one `Controller::step` (sensor filter, stance, watchdogs, CPG steps,
+//!   limits) on a reading that changes every cycle, the whole control logic of a cycle;
 //! - `mock bench cycle`: write both angles to the mock bench, advance it by the period
 //!   (servo models, hybrid leg, sensor models at 1 ms) and read a sample — the whole cycle of
 //!   `cpgwalk run --device mock`.
@@ -15,9 +17,10 @@
 use std::hint::black_box;
 use std::time::Duration;
 
+use bench_io::controller::{Controller, ControllerConfig, Inputs};
 use bench_io::firmata::{Command, Report, ReportParser, encode_analog};
 use bench_io::mock::{MockBench, MockConfig};
-use bench_io::{Calibration, Joint, JointActuator, JointAngles, Sensors};
+use bench_io::{Calibration, Joint, JointActuator, JointAngles, RawSensors, Sensors};
 use cpg::LegCpg;
 use criterion::{Criterion, criterion_main};
 
@@ -86,6 +89,30 @@ fn bench(c: &mut Criterion) {
                     }
                 }
                 black_box((n, sum))
+            })
+        });
+        c.bench_function(&format!("control step {rate}: controller"), |b| {
+            let settings = gait::Settings::default();
+            let rate_hz = 1.0 / period;
+            let config = ControllerConfig::new(rate_hz, settings.dt, 86_400.0).unwrap();
+            let mut ctrl = Controller::new(cal, config, example_cpg(), &settings.leg);
+            let _ = ctrl.power_up(0, 0, 0);
+            let mut k = 0u64;
+            b.iter(|| {
+                k += 1;
+                let raw = RawSensors {
+                    proximity_counts: 250 + (k % 50) as u16,
+                    foot_counts: [400 + (k % 7) as u16, 420],
+                };
+                let step = ctrl.step(&Inputs {
+                    t_ns: k,
+                    skipped: 0,
+                    sample: Ok(cal.sample(raw, None)),
+                    fresh: k,
+                    garbage: 0,
+                    stop_requests: 0,
+                });
+                black_box(step.action)
             })
         });
         c.bench_function(&format!("mock bench cycle {rate}"), |b| {
