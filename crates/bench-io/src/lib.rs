@@ -13,6 +13,8 @@ mod device;
 #[cfg(feature = "mock")]
 pub mod emulator;
 mod error;
+#[cfg(feature = "std")]
+pub mod host;
 #[cfg(feature = "mock")]
 pub mod mock;
 #[cfg(feature = "std")]

@@ -8,10 +8,12 @@ use bench_io::controller::{
     Action, Controller, ControllerConfig, DeviceOp, End, Event, Fault, Inputs, Phase,
     ReleaseReason, Step, Summary, approach_waypoints, stance_threshold_n,
 };
+use bench_io::emulator::{DynamixelEmulator, EmulatorStream, FirmataEmulator};
+use bench_io::host::HostBench;
 use bench_io::mock::{MockBench, MockConfig};
 use bench_io::{
     Calibration, CurveError, Error as _, ErrorKind, JointActuator, JointAngles, LinkHealth,
-    RawSensors, SensorSample, Sensors,
+    ManualClock, Protocol, RawSensors, SensorSample, Sensors,
 };
 use gait::{Genome, Settings, Simulator};
 use proptest::prelude::*;
@@ -601,6 +603,63 @@ fn the_config_refuses_what_cannot_run() {
     assert_eq!(c.steps_per_cycle, 10);
     assert_eq!(c.walk_cycles, 100);
     assert_eq!(c.watchdog_periods, 25);
+}
+
+// ---- On the host drivers ----------------------------------------------------------------------
+
+/// The same controller over the host drivers and the byte-level emulators, opened through
+/// `HostBench::open`, for each protocol: the generic path `cpgwalk run` takes.
+fn walk_on_host<E: bench_io::emulator::Emulator>(protocol: Protocol, emulator: E) {
+    let cal = Calibration::default();
+    let port = EmulatorStream::new(emulator, Duration::from_millis(1));
+    let clock = ManualClock::stepping(Duration::from_millis(1));
+    let (mut bench, found) = HostBench::open(protocol, port, &cal, clock, PERIOD).unwrap();
+    assert_eq!(bench.protocol(), protocol);
+    assert!(!found.is_empty());
+    let mut ctrl = controller(cal, config(1.0));
+    let pose = ctrl
+        .power_up(0, bench.fresh_readings(), bench.garbage())
+        .unwrap();
+    bench.write_angles(pose).unwrap();
+    bench.enable_torque().unwrap();
+    let mut written = vec![pose];
+    let mut walk = 0;
+    for cycle in 0..1000u64 {
+        bench.port_mut().advance(PERIOD);
+        let step = ctrl.step(&Inputs {
+            t_ns: cycle * 10_000_000,
+            skipped: 0,
+            sample: bench.read_sample().map_err(|e| e.kind()),
+            fresh: bench.fresh_readings(),
+            garbage: bench.garbage(),
+            stop_requests: 0,
+        });
+        match step.action {
+            Action::Write(a) => {
+                bench.write_angles(a).unwrap();
+                written.push(a);
+                walk += usize::from(step.record.mode == Phase::Walk);
+            }
+            _ => break,
+        }
+    }
+    let s = ctrl.summary();
+    assert_eq!((s.fault, s.end), (None, End::SafePose), "{protocol}");
+    assert_eq!(walk, 100);
+    assert_limited(&written, &cal, 0.01);
+}
+
+#[test]
+fn the_controller_walks_over_each_host_driver() {
+    let cal = Calibration::default();
+    walk_on_host(
+        Protocol::Firmata,
+        FirmataEmulator::new(MockBench::new(cal, MockConfig::hobby(2)).unwrap()),
+    );
+    walk_on_host(
+        Protocol::Dynamixel,
+        DynamixelEmulator::new(MockBench::new(cal, MockConfig::dynamixel(2)).unwrap()),
+    );
 }
 
 // ---- Any input -------------------------------------------------------------------------------

@@ -19,12 +19,11 @@ use std::io::{Read, Write};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
-use bench_io::Calibration;
-use bench_io::emulator::{DynamixelEmulator, Emulator, FirmataEmulator};
 use bench_io::mock::{MockBench, MockConfig};
+use bench_io::{Calibration, Protocol};
 use serialport::{SerialPort, TTYPort};
 
-use crate::args::{EmulateArgs, ProtocolArg};
+use crate::args::EmulateArgs;
 use crate::failure::bad_input;
 
 /// The fault switches.
@@ -93,18 +92,11 @@ pub fn run(args: EmulateArgs) -> Result<()> {
             "--duration {d} must be a positive number of seconds"
         )));
     }
-    let (mut emulator, baud): (Box<dyn Emulator>, u32) = match args.protocol {
-        ProtocolArg::Firmata => {
-            let bench = MockBench::new(cal, MockConfig::hobby(args.seed))
-                .map_err(|e| anyhow::anyhow!("{e}"))?;
-            (Box::new(FirmataEmulator::new(bench)), cal.firmata.baud)
-        }
-        ProtocolArg::Dynamixel => {
-            let bench = MockBench::new(cal, MockConfig::dynamixel(args.seed))
-                .map_err(|e| anyhow::anyhow!("{e}"))?;
-            (Box::new(DynamixelEmulator::new(bench)), cal.dynamixel.baud)
-        }
-    };
+    let protocol = Protocol::from(args.protocol);
+    let bench = MockBench::new(cal, MockConfig::for_protocol(protocol, args.seed))
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let mut emulator = bench_io::emulator::for_protocol(protocol, bench);
+    let baud = cal.baud(protocol);
 
     let (mut master, slave) = TTYPort::pair().context("cannot open a pseudo-terminal")?;
     let name = slave

@@ -6,8 +6,8 @@
 //!
 //! 1. **Set-up** (may allocate and block): read the gait and the calibration (validated for
 //!    the chosen protocol), install the Ctrl-C handler, create the log (its writer thread),
-//!    open the device (Firmata handshake, or Dynamixel pings; a Ctrl-C makes them give up at
-//!    once), warn about an FTDI `latency_timer` above 1 ms, then lock memory (`mlockall`) and
+//!    open the port and bring the bench up (`bench_io::host::HostBench::open`: the Firmata
+//!    handshake, or Dynamixel pings; a Ctrl-C makes them give up at once), warn about an FTDI `latency_timer` above 1 ms, then lock memory (`mlockall`) and
 //!    switch to `SCHED_FIFO` where permitted (a note says when not).
 //! 2. **The loop**, one cycle per period `T = 1/rate`, woken by `clock_nanosleep` on the
 //!    absolute deadline `start + k·T`. A cycle that wakes more than a period late counts the
@@ -38,8 +38,7 @@ use bench_io::controller::{
     Action, ConfigError, Controller, ControllerConfig, DeviceOp, End, Event, Fault, Inputs,
     ReleaseReason,
 };
-use bench_io::dynamixel::{DynamixelBus, DynamixelLeg};
-use bench_io::firmata::{FirmataBoard, FirmataLeg};
+use bench_io::host::{HostBench, Port};
 use bench_io::mock::{MockBench, MockConfig};
 use bench_io::{Bench, Calibration, Clock, ErrorKind, Protocol};
 use gait::file::GaitFile;
@@ -78,23 +77,35 @@ impl Clock for SetupClock {
     }
 }
 
-/// An opened bench: the one place that knows every back-end.
+/// An opened bench: in-process and simulated, or on a serial port.
 enum Device {
     Mock(Box<MockBench>),
-    Firmata(Box<FirmataLeg<TTYPort, SetupClock>>),
-    Dynamixel(Box<DynamixelLeg<TTYPort, SetupClock>>),
+    Host(Box<HostBench<Serial, SetupClock>>),
 }
 
-fn open_port(path: &str, baud: u32, timeout: Duration) -> Result<TTYPort> {
-    serialport::new(path, baud)
-        .timeout(timeout)
-        .open_native()
-        .with_context(|| {
-            format!(
-                "cannot open {path}: check that the device is plugged in, the path is right \
-                 and you may use it (the `dialout` group)"
-            )
-        })
+/// The serial port, as the host drivers see it.
+struct Serial(TTYPort);
+
+impl std::io::Read for Serial {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        self.0.read(buf)
+    }
+}
+
+impl std::io::Write for Serial {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.0.write(buf)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.0.flush()
+    }
+}
+
+impl Port for Serial {
+    fn set_read_timeout(&mut self, timeout: Duration) -> std::io::Result<()> {
+        Ok(serialport::SerialPort::set_timeout(&mut self.0, timeout)?)
+    }
 }
 
 fn open_device(
@@ -110,53 +121,22 @@ fn open_device(
         return Ok(Device::Mock(Box::new(bench)));
     }
     let path = args.device.as_str();
-    match protocol {
-        Protocol::Firmata => {
-            let port = open_port(path, cal.firmata.baud, Duration::from_millis(1))?;
-            let mut board = FirmataBoard::with_clock(port, cal.firmata, clock);
-            let info = board
-                .handshake()
-                .with_context(|| format!("the Firmata handshake on {path} failed"))?;
-            eprintln!(
-                "board: {} {}.{}, Firmata protocol {}.{}, {} pins",
-                info.firmware_name,
-                info.firmware_version.0,
-                info.firmware_version.1,
-                info.protocol.0,
-                info.protocol.1,
-                info.pin_count
-            );
-            // From now on, polling must not wait: the loop reads what has arrived.
-            serialport::SerialPort::set_timeout(board.port_mut(), Duration::ZERO)?;
-            Ok(Device::Firmata(Box::new(FirmataLeg::new(board, *cal))))
-        }
-        Protocol::Dynamixel => {
-            let port = open_port(path, cal.dynamixel.baud, Duration::from_millis(1))?;
-            let timeout = Duration::from_millis(u64::from(cal.dynamixel.timeout_ms));
-            let mut bus = DynamixelBus::with_clock(port, timeout, clock);
-            let dx = cal.dynamixel;
-            for (what, id) in [
-                ("hip servo", dx.hip_id),
-                ("knee servo", dx.knee_id),
-                ("sensor node", dx.sensor_id),
-            ] {
-                let info = bus.ping(id).with_context(|| {
-                    format!(
-                        "no answer from the {what} (ID {id}) on {path} at {} baud: check its \
-                         power, its ID and the baud rate (dynamixel.baud)",
-                        dx.baud
-                    )
-                })?;
-                eprintln!(
-                    "bus: {what} ID {id}, model {}, firmware {}",
-                    info.model, info.firmware
-                );
-            }
-            // In the loop a status may take at most half a period.
-            bus.set_timeout(timeout.min(period / 2).max(Duration::from_millis(1)));
-            Ok(Device::Dynamixel(Box::new(DynamixelLeg::new(bus, *cal))))
-        }
+    let baud = cal.baud(protocol);
+    let port = serialport::new(path, baud)
+        .timeout(Duration::from_millis(1))
+        .open_native()
+        .with_context(|| {
+            format!(
+                "cannot open {path}: check that the device is plugged in, the path is right \
+                 and you may use it (the `dialout` group)"
+            )
+        })?;
+    let (bench, found) = HostBench::open(protocol, Serial(port), cal, clock, period)
+        .with_context(|| format!("bringing up the {protocol} bench on {path} failed"))?;
+    for line in found {
+        eprintln!("{line}");
     }
+    Ok(Device::Host(Box::new(bench)))
 }
 
 // ---- Time ------------------------------------------------------------------------------------
@@ -561,15 +541,8 @@ pub fn run(args: RunArgs) -> Result<()> {
             &mut log,
             &interrupts,
         ),
-        Some(Device::Firmata(mut leg)) => drive(
-            &mut *leg,
-            &mut WallClock::start(),
-            &mut ctrl,
-            &mut log,
-            &interrupts,
-        ),
-        Some(Device::Dynamixel(mut leg)) => drive(
-            &mut *leg,
+        Some(Device::Host(mut bench)) => drive(
+            &mut *bench,
             &mut WallClock::start(),
             &mut ctrl,
             &mut log,

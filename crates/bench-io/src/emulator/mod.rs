@@ -46,6 +46,15 @@ pub trait Emulator {
     fn rejected_bytes(&self) -> u32;
 }
 
+/// The emulator of a bench of `protocol` over `bench`: a StandardFirmata board or a
+/// Dynamixel bus.
+pub fn for_protocol(protocol: crate::Protocol, bench: MockBench) -> std::boxed::Box<dyn Emulator> {
+    match protocol {
+        crate::Protocol::Firmata => std::boxed::Box::new(FirmataEmulator::new(bench)),
+        crate::Protocol::Dynamixel => std::boxed::Box::new(DynamixelEmulator::new(bench)),
+    }
+}
+
 /// An emulator as an in-memory serial port, in simulated time: a write hands the bytes to
 /// the emulator, and every read first advances it by a fixed step (as if the read had waited
 /// that long) and then returns what it has sent. A read that finds nothing fails with
@@ -121,6 +130,13 @@ impl<E: Emulator> std::io::Read for EmulatorStream<E> {
             *dst = src;
         }
         Ok(n)
+    }
+}
+
+/// Reads never wait in simulated time, so the timeout is ignored.
+impl<E: Emulator> crate::host::Port for EmulatorStream<E> {
+    fn set_read_timeout(&mut self, _timeout: Duration) -> std::io::Result<()> {
+        Ok(())
     }
 }
 
