@@ -800,6 +800,23 @@ impl Protocol {
             Self::Dynamixel => DynamixelCalibration::SECTION,
         }
     }
+
+    /// What a bench of this protocol is, in a line (for command-line help).
+    pub const fn description(self) -> &'static str {
+        match self {
+            Self::Firmata => {
+                "StandardFirmata 2.5 on an Arduino: hobby servos, IR and FSRs on analog inputs"
+            }
+            Self::Dynamixel => {
+                "Dynamixel Protocol 2.0: X-series servos and the sensor node on one bus"
+            }
+        }
+    }
+
+    /// The protocol of a [`name`](Self::name), if any.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|p| p.name() == name)
+    }
 }
 
 impl core::fmt::Display for Protocol {

@@ -123,22 +123,13 @@ pub struct InspectArgs {
 #[derive(Debug, Args)]
 pub struct ConfigArgs {}
 
-/// The bench's wire protocol.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum ProtocolArg {
-    /// StandardFirmata 2.5 on an Arduino: hobby servos, IR and FSRs on analog inputs.
-    Firmata,
-    /// Dynamixel Protocol 2.0: X-series servos and the sensor node on one bus.
-    Dynamixel,
-}
-
-impl From<ProtocolArg> for bench_io::Protocol {
-    fn from(p: ProtocolArg) -> Self {
-        match p {
-            ProtocolArg::Firmata => Self::Firmata,
-            ProtocolArg::Dynamixel => Self::Dynamixel,
-        }
-    }
+/// `--protocol`: one of `bench_io::Protocol`'s names, each with its description as help.
+fn protocol_parser() -> impl clap::builder::TypedValueParser<Value = bench_io::Protocol> {
+    use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser as _};
+    PossibleValuesParser::new(
+        bench_io::Protocol::ALL.map(|p| PossibleValue::new(p.name()).help(p.description())),
+    )
+    .map(|name| bench_io::Protocol::from_name(&name).unwrap_or(bench_io::Protocol::Firmata))
 }
 
 /// `cpgwalk run`.
@@ -152,8 +143,8 @@ pub struct RunArgs {
     #[arg(long, value_name = "FILE")]
     pub params: PathBuf,
     /// The wire protocol (and, with `--device mock`, which servos the mock models).
-    #[arg(long, value_enum, default_value = "firmata")]
-    pub protocol: ProtocolArg,
+    #[arg(long, value_parser = protocol_parser(), default_value = "firmata")]
+    pub protocol: bench_io::Protocol,
     /// Control rate (Hz); the period must be a whole number of the gait's dt.
     #[arg(long, value_name = "HZ", default_value_t = 100.0)]
     pub rate: f64,
@@ -181,8 +172,8 @@ pub struct RunArgs {
 #[derive(Debug, Args)]
 pub struct EmulateArgs {
     /// Which device to emulate.
-    #[arg(long, value_enum)]
-    pub protocol: ProtocolArg,
+    #[arg(long, value_parser = protocol_parser())]
+    pub protocol: bench_io::Protocol,
     /// Seed of the emulated bench's noise and servo phases.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,

@@ -19,8 +19,8 @@ use std::io::{Read, Write};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
+use bench_io::Calibration;
 use bench_io::mock::{MockBench, MockConfig};
-use bench_io::{Calibration, Protocol};
 use serialport::{SerialPort, TTYPort};
 
 use crate::args::EmulateArgs;
@@ -81,7 +81,7 @@ pub fn run(args: EmulateArgs) -> Result<()> {
                 crate::output::read_capped(p, crate::output::MAX_INPUT_BYTES).map_err(|e| {
                     bad_input(format!("cannot read the calibration {}: {e}", p.display()))
                 })?;
-            Calibration::from_toml_str_for(&text, args.protocol.into())
+            Calibration::from_toml_str_for(&text, args.protocol)
                 .map_err(|e| bad_input(format!("{}: {e}", p.display())))?
         }
     };
@@ -92,7 +92,7 @@ pub fn run(args: EmulateArgs) -> Result<()> {
             "--duration {d} must be a positive number of seconds"
         )));
     }
-    let protocol = Protocol::from(args.protocol);
+    let protocol = args.protocol;
     let bench = MockBench::new(cal, MockConfig::for_protocol(protocol, args.seed))
         .map_err(|e| anyhow::anyhow!("{e}"))?;
     let mut emulator = bench_io::emulator::for_protocol(protocol, bench);

@@ -114,7 +114,7 @@ fn open_device(
     period: Duration,
     clock: SetupClock,
 ) -> Result<Device> {
-    let protocol = Protocol::from(args.protocol);
+    let protocol = args.protocol;
     if args.device == "mock" {
         let bench = MockBench::new(*cal, MockConfig::for_protocol(protocol, args.seed))
             .map_err(|e| anyhow!("{e}"))?;
@@ -444,10 +444,7 @@ fn loop_config(args: &RunArgs, dt: f64) -> Result<ControllerConfig> {
 fn start_metadata(args: &RunArgs, gait: &GaitFile, cal: &Calibration) -> BTreeMap<String, String> {
     let mut meta = BTreeMap::new();
     meta.insert("device".to_string(), args.device.clone());
-    meta.insert(
-        "protocol".into(),
-        Protocol::from(args.protocol).name().into(),
-    );
+    meta.insert("protocol".into(), args.protocol.name().into());
     meta.insert("rate_hz".into(), args.rate.to_string());
     meta.insert("duration_s".into(), args.duration.to_string());
     meta.insert("seed".into(), args.seed.to_string());
@@ -470,7 +467,7 @@ pub fn run(args: RunArgs) -> Result<()> {
             interrupts.fetch_add(1, Ordering::Relaxed);
         });
     }
-    let protocol = Protocol::from(args.protocol);
+    let protocol = args.protocol;
     let gait = read_gait(&args.params)?;
     let cal = read_calibration(args.calibration.as_deref(), protocol)?;
     let sim = gait::Simulator::new(gait.settings)
