@@ -736,7 +736,7 @@ fn inputs() -> impl Strategy<Value = Inputs> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(64))]
+    #![proptest_config(ProptestConfig::with_cases(128))]
 
     /// No command sequence exceeds the joint and rate limits, for any readings, counters and
     /// stop requests; after a release or a stop nothing more is written.
@@ -745,6 +745,7 @@ proptest! {
         cycles in proptest::collection::vec(inputs(), 1..600),
         tight in any::<bool>(),
         write_fails in proptest::option::of(0usize..600),
+        benign in any::<bool>(),
     ) {
         let mut cal = Calibration::default();
         if tight {
@@ -758,8 +759,22 @@ proptest! {
         let mut ctrl = controller(cal, config(1.0));
         let mut written = vec![ctrl.power_up(0, 0, 0).unwrap()];
         let mut over = false;
+        let mut walked = false;
         for (i, input) in cycles.iter().enumerate() {
-            let step = ctrl.step(input);
+            let mut input = *input;
+            if benign {
+                // A healthy link (fresh data, no garbage, no Ctrl-C, no failed reads) with any
+                // readings, so the run gets into the walk and the CPGs drive the commands.
+                input.fresh = i as u64;
+                input.garbage = 0;
+                input.stop_requests = 0;
+                input.skipped = 0;
+                if input.sample.is_err() {
+                    input.sample = Err(ErrorKind::Timeout);
+                }
+            }
+            let step = ctrl.step(&input);
+            walked |= step.record.mode == Phase::Walk;
             if over {
                 prop_assert_eq!(step.action, Action::Stop);
                 continue;
@@ -784,5 +799,8 @@ proptest! {
             }
         }
         assert_limited(&written, &cal, 0.01);
+        if benign && cycles.len() > 150 && write_fails.is_none_or(|i| i > 150) {
+            prop_assert!(walked, "a healthy link reaches the walk: {:?}", ctrl.summary());
+        }
     }
 }
