@@ -3,6 +3,7 @@
 
 mod args;
 mod bench_log;
+mod bench_report;
 mod config;
 mod emulate;
 mod evolve;

@@ -17,8 +17,9 @@
 //!    record to the log (a `Copy` record into a bounded channel allocated up front; a full
 //!    channel drops and counts it). Nothing in the cycle allocates or blocks but the port's
 //!    own I/O; a phase change or a fault queues one text event.
-//! 3. **The end**: the log is closed with every cycle up to the last (summary included), and
-//!    missed deadlines and the wake-up latency and period jitter (p50/p99/max) are printed.
+//! 3. **The end** (`bench_report.rs`): the log is closed with every cycle up to the last
+//!    (summary included), and missed deadlines and the wake-up latency and period jitter
+//!    (p50/p99/max) are printed.
 //!
 //! Every way a run ends — done, Ctrl-C at any moment (the handshake included), a serial
 //! error, a vanished device, a watchdog — leaves a closed, readable log, a message that says
@@ -35,7 +36,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, anyhow};
 use bench_io::controller::{
-    Action, ConfigError, Controller, ControllerConfig, DeviceOp, End, Event, Fault, Inputs,
+    Action, ConfigError, Controller, ControllerConfig, DeviceOp, Event, Fault, Inputs,
     ReleaseReason,
 };
 use bench_io::host::{HostBench, Port};
@@ -46,7 +47,8 @@ use serialport::TTYPort;
 
 use crate::args::RunArgs;
 use crate::bench_log::{BenchLog, level};
-use crate::failure::{Interrupted, bad_input};
+use crate::bench_report::{event_text, finish_log, report};
+use crate::failure::bad_input;
 use crate::jitter::Histogram;
 use crate::realtime::{WallClock, ftdi_latency_warning, realtime_setup};
 
@@ -172,35 +174,17 @@ impl Pacer<MockBench> for SimulatedTime {
 
 /// What the loop measured besides the controller's summary.
 #[derive(Debug, Default)]
-struct LoopStats {
+pub(crate) struct LoopStats {
     /// How late each cycle woke (ns).
-    latencies: Histogram,
+    pub latencies: Histogram,
     /// How far each cycle's period was from the nominal one (ns).
-    period_deviations: Histogram,
-    work_ns_max: u64,
+    pub period_deviations: Histogram,
+    /// The longest cycle's work (ns).
+    pub work_ns_max: u64,
     /// The message of the device error that stopped the run.
-    device_error: Option<String>,
+    pub device_error: Option<String>,
     /// Why the joints were released, when the controller asked for it.
-    release: Option<ReleaseReason>,
-}
-
-fn event_text(event: Event) -> (u8, &'static str) {
-    match event {
-        Event::Walk => (level::INFO, "walk: the CPGs drive the leg"),
-        Event::WalkOver => (level::INFO, "safe: the walk is over"),
-        Event::Releasing(ReleaseReason::DeviceFault) => (
-            level::WARNING,
-            "release: the device failed, so the joints are released",
-        ),
-        Event::Releasing(ReleaseReason::SafeTimeout) => (
-            level::WARNING,
-            "release: the safe pose was not reached in time, so the joints are released",
-        ),
-        Event::Releasing(ReleaseReason::SecondStop) => (
-            level::WARNING,
-            "release: a second Ctrl-C, so the joints are released",
-        ),
-    }
+    pub release: Option<ReleaseReason>,
 }
 
 /// Runs the controller on a device until it says stop: the one loop for every back-end.
@@ -311,72 +295,6 @@ fn drive<D: Bench, P: Pacer<D>>(
         ctrl.released(device.release().is_ok());
     }
     stats
-}
-
-// ---- Messages -------------------------------------------------------------------------------
-
-fn describe(
-    fault: &Fault,
-    args: &RunArgs,
-    config: &ControllerConfig,
-    error: Option<&str>,
-) -> String {
-    let device = args.device.as_str();
-    match fault {
-        Fault::Interrupted => "interrupted (Ctrl-C)".into(),
-        Fault::Device { op, kind } => {
-            let vanished = device != "mock" && !Path::new(device).exists();
-            let mut msg = format!(
-                "serial error while {} the device ({kind}): {}",
-                op.as_str(),
-                error.unwrap_or("no message")
-            );
-            if vanished || *kind == ErrorKind::Disconnected {
-                msg.push_str(&format!(
-                    "; the device {device} has gone (unplugged, powered off or the emulator \
-                     exited): reconnect it and run again"
-                ));
-            }
-            msg
-        }
-        Fault::Watchdog { periods } => format!(
-            "watchdog: no fresh sensor data for {periods} periods ({:.0} ms): the device \
-             stopped answering; check its power and the cable, then run again",
-            config.watchdog_periods as f64 * config.period_s * 1e3
-        ),
-        Fault::OutOfRange { periods, error } => format!(
-            "the IR sensor has read out of range for {periods} periods ({error}): the body is \
-             outside the sensor's 10-80 cm or the sensor is unplugged; check the wiring and \
-             rail.ir_sensor_x_m"
-        ),
-        Fault::Stuck { counts, cycles } => format!(
-            "the IR reading has been stuck at {counts} counts for {:.2} s: the sensor or its \
-             wire has failed; check A0's wiring (or raise --stuck-after)",
-            *cycles as f64 * config.period_s
-        ),
-        Fault::Garbage { count } => format!(
-            "the device sent {count} bytes in one second that break the protocol: check the \
-             baud rate in the calibration and the cable"
-        ),
-    }
-}
-
-fn end_text(end: End, release: Option<ReleaseReason>) -> &'static str {
-    match (end, release) {
-        (End::SafePose, _) => "; the safe pose was commanded",
-        (End::Released, Some(ReleaseReason::SecondStop)) => {
-            "; the joints were released (a second Ctrl-C ended the ramp to the safe pose)"
-        }
-        (End::Released, Some(ReleaseReason::SafeTimeout)) => {
-            "; the joints were released (the ramp did not reach the safe pose in time)"
-        }
-        (End::Released, _) => "; the joints were released (the safe pose could not be commanded)",
-        (End::Unreachable, _) => {
-            "; the device could not be reached to move the leg to the safe pose or release it"
-        }
-        (End::NothingMoved, _) => " before anything moved",
-        (End::Running, _) => "",
-    }
 }
 
 // ---- The command ----------------------------------------------------------------------------
@@ -547,118 +465,4 @@ pub fn run(args: RunArgs) -> Result<()> {
         ),
     };
     report(&args, protocol, simulated, &ctrl, &stats, log)
-}
-
-/// Prints the run's figures, closes the log, and turns the outcome into the exit status.
-fn report(
-    args: &RunArgs,
-    protocol: Protocol,
-    simulated: bool,
-    ctrl: &Controller,
-    stats: &LoopStats,
-    log: Option<BenchLog>,
-) -> Result<()> {
-    let summary = ctrl.summary();
-    let config = ctrl.config();
-    let lat = stats.latencies.jitter();
-    let per = stats.period_deviations.jitter();
-    let message = summary.fault.as_ref().map(|f| {
-        let mut m = describe(f, args, config, stats.device_error.as_deref());
-        m.push_str(end_text(summary.end, stats.release));
-        m
-    });
-    let walked_s = summary.walk_cycles as f64 * config.period_s;
-    let fmt_x = |x: Option<f64>| x.map_or("n/a".to_string(), |x| format!("{x:.4}"));
-    println!(
-        "walked {walked_s:.2} s of {:.2} s at {} Hz ({} cycles in all, {} on the {protocol} {})",
-        args.duration,
-        args.rate,
-        summary.cycles,
-        if simulated { "simulated" } else { "real" },
-        if simulated { "mock bench" } else { "device" },
-    );
-    println!(
-        "body x (IR): {} m at the start of the walk, {} m at the end",
-        fmt_x(summary.x_walk_start),
-        fmt_x(summary.x_end)
-    );
-    println!(
-        "missed deadlines: {}; wake-up latency p50 {:.0} us, p99 {:.0} us, max {:.0} us; \
-         period jitter p50 {:.0} us, p99 {:.0} us, max {:.0} us; longest cycle {:.0} us",
-        summary.missed,
-        lat.p50_us,
-        lat.p99_us,
-        lat.max_us,
-        per.p50_us,
-        per.p99_us,
-        per.max_us,
-        stats.work_ns_max as f64 / 1e3
-    );
-
-    if let Some(l) = log {
-        let t_end = summary.cycles.saturating_mul(config.period_ns());
-        let outcome = match &summary.fault {
-            None => "completed",
-            Some(Fault::Interrupted) => "interrupted",
-            Some(_) => "fault",
-        };
-        finish_log(l, t_end, message.as_deref(), outcome, ctrl, stats)?;
-    }
-
-    match (summary.fault, message) {
-        (None, _) => Ok(()),
-        (Some(Fault::Interrupted), Some(m)) => Err(anyhow::Error::new(Interrupted(m))),
-        (Some(_), Some(m)) => Err(anyhow!(m)),
-        (Some(_), None) => Err(anyhow!("the run stopped on a fault")),
-    }
-}
-
-/// Writes the last event and the result metadata, and closes the log.
-fn finish_log(
-    mut log: BenchLog,
-    t_end: u64,
-    message: Option<&str>,
-    outcome: &str,
-    ctrl: &Controller,
-    stats: &LoopStats,
-) -> Result<()> {
-    let summary = ctrl.summary();
-    let lat = stats.latencies.jitter();
-    let per = stats.period_deviations.jitter();
-    let fmt_x = |x: Option<f64>| x.map_or("n/a".to_string(), |x| format!("{x:.4}"));
-    match message {
-        Some(m) => log.event(t_end, level::ERROR, m),
-        None => log.event(
-            t_end,
-            level::INFO,
-            "done: the walk is over, the leg is at the safe pose",
-        ),
-    }
-    let mut result = BTreeMap::new();
-    result.insert("outcome".to_string(), outcome.to_string());
-    result.insert("message".into(), message.unwrap_or_default().to_string());
-    result.insert("cycles".into(), summary.cycles.to_string());
-    result.insert("walk_cycles".into(), summary.walk_cycles.to_string());
-    result.insert("missed_deadlines".into(), summary.missed.to_string());
-    result.insert("latency_p50_us".into(), format!("{:.1}", lat.p50_us));
-    result.insert("latency_p99_us".into(), format!("{:.1}", lat.p99_us));
-    result.insert("latency_max_us".into(), format!("{:.1}", lat.max_us));
-    result.insert("period_jitter_p50_us".into(), format!("{:.1}", per.p50_us));
-    result.insert("period_jitter_p99_us".into(), format!("{:.1}", per.p99_us));
-    result.insert("period_jitter_max_us".into(), format!("{:.1}", per.max_us));
-    result.insert("x_walk_start_m".into(), fmt_x(summary.x_walk_start));
-    result.insert("x_end_m".into(), fmt_x(summary.x_end));
-    let dropped = log.dropped();
-    let counts = log.finish(result)?;
-    println!(
-        "log: {} samples, {} events{}",
-        counts.samples,
-        counts.events,
-        if dropped > 0 {
-            format!(", {dropped} samples dropped (the writer fell behind)")
-        } else {
-            String::new()
-        }
-    );
-    Ok(())
 }
