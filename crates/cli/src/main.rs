@@ -3,6 +3,7 @@
 
 mod args;
 mod bench_log;
+mod bench_report;
 mod config;
 mod emulate;
 mod evolve;
@@ -11,6 +12,7 @@ mod inspect;
 mod jitter;
 mod mcap_log;
 mod output;
+mod realtime;
 mod run;
 mod simulate;
 
