@@ -8,8 +8,10 @@ re-exports them and adds the Python-side pieces:
   columns with its :class:`Costs` and :class:`Metrics`;
 - :func:`load_gait` / :func:`save_gait`: the CLI's JSON gait file (a :class:`Gait`);
 - :class:`Evaluator`: batches of genomes scored in parallel in Rust, for pymoo, pycma, DEAP;
-- :func:`evolve` and the ask/tell :class:`Optimizer` (GA or CMA-ES), in-process or over any
-  ``concurrent.futures.Executor`` (dask, process pools);
+- :func:`evolve` and the ask/tell :class:`Optimizer` (GA, CMA-ES or NSGA-II), in-process or
+  over any ``concurrent.futures.Executor`` (dask, process pools);
+- :func:`read_pareto`: an NSGA-II run's ``pareto.csv`` as a :class:`Front` (J1 against
+  energy);
 - :func:`read_mcap`: a recorded log back into numpy arrays;
 - :mod:`cpgwalk.plot` (needs the ``plot`` extra): stick figures, animations, displacement,
   CPG outputs, convergence.
@@ -49,6 +51,7 @@ from ._cpgwalk import (
 from ._distributed import evaluate_chunk
 from ._evolve import Result, evolve
 from ._mcap import read_mcap
+from ._pareto import PARETO_REFERENCE, Front, read_pareto
 
 __all__ = [
     "COLUMNS",
@@ -60,6 +63,7 @@ __all__ = [
     "CpgwalkError",
     "DivergedError",
     "Evaluator",
+    "Front",
     "Gait",
     "GaitFileError",
     "GaitIOError",
@@ -69,6 +73,7 @@ __all__ = [
     "Metrics",
     "Optimizer",
     "OptimizerStateError",
+    "PARETO_REFERENCE",
     "Result",
     "Settings",
     "Trace",
@@ -77,6 +82,7 @@ __all__ = [
     "evolve",
     "load_gait",
     "read_mcap",
+    "read_pareto",
     "save_gait",
     "simulate",
 ]

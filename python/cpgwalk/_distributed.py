@@ -23,6 +23,8 @@ def _evaluator(config_json: str) -> Evaluator:
 def evaluate_chunk(
     config_json: str, genomes: npt.ArrayLike
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
-    """Costs and violations of ``genomes`` (shape ``(n, 12)``) for the job ``config_json``
-    (``Optimizer.config_json()``), exactly as the in-process optimiser scores them."""
-    return _evaluator(config_json).evaluate(genomes)
+    """Objectives and violations of ``genomes`` (shape ``(n, 12)``) for the job
+    ``config_json`` (``Optimizer.config_json()``), exactly as the in-process optimiser scores
+    them: ``(objectives (n, k), violations (n,))``, ``k = 1`` (J1 or J2) or, for NSGA-II,
+    ``k = 2`` (J1, energy); see ``Evaluator.evaluate_objectives``."""
+    return _evaluator(config_json).evaluate_objectives(genomes)

@@ -11,8 +11,17 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from ._cpgwalk import LIMITS, Gait, Individual, InvalidParameterError, Optimizer, Settings
+from ._cpgwalk import (
+    LIMITS,
+    Evaluator,
+    Gait,
+    Individual,
+    InvalidParameterError,
+    Optimizer,
+    Settings,
+)
 from ._distributed import evaluate_chunk
+from ._pareto import Front
 
 #: A callback gets each generation's statistics (a dict of the ``STATS_FIELDS``); a true
 #: return value stops the run.
@@ -28,7 +37,10 @@ class Result:
     ``GenerationStats`` field (``STATS_FIELDS``), one entry per generation; ``population`` is
     the final population's genes ``(n, 12)`` with ``population_costs`` and
     ``population_violations``; ``optimizer`` is the optimiser's final state (to continue or
-    checkpoint it).
+    checkpoint it). For NSGA-II, ``front`` is the :class:`Front` of every feasible
+    non-dominated gait found (J1 against energy, distances simulated again, as the CLI writes
+    ``pareto.csv``) and ``best`` its gait with the lowest J2 at the settings' energy weight;
+    ``front`` is ``None`` for the other optimisers.
     """
 
     best: Gait
@@ -42,6 +54,7 @@ class Result:
     evaluations: int
     stop_reason: str
     optimizer: Optimizer
+    front: Front | None = None
 
     def save(self, path: str | os.PathLike[str]) -> None:
         """Writes the best gait as a gait file (the CLI's ``best.json``)."""
@@ -55,6 +68,7 @@ class Result:
             raise InvalidParameterError("the run made no generation: ask for generations >= 1")
         genes, costs, violations = optimizer.population()
         return cls(
+            front=front_of(optimizer),
             best=optimizer.best_gait(),
             best_individual=best,
             history=optimizer.history(),
@@ -67,6 +81,28 @@ class Result:
             stop_reason=stop_reason,
             optimizer=optimizer,
         )
+
+
+def front_of(optimizer: Optimizer) -> Front | None:
+    """The optimiser's front with each gait's distance simulated (``None`` unless it is
+    NSGA-II)."""
+    front = optimizer.front
+    if front is None:
+        return None
+    genes = np.asarray(front["genes"], dtype=np.float64)
+    distance = (
+        Evaluator(settings=optimizer.settings, constraints=optimizer.constraints)
+        .costs(genes)["distance"]
+        if len(genes)
+        else np.empty(0)
+    )
+    return Front(
+        genes=genes,
+        j1=np.asarray(front["j1"], dtype=np.float64),
+        energy=np.asarray(front["energy"], dtype=np.float64),
+        distance=np.asarray(distance, dtype=np.float64),
+        violation=np.asarray(front["violation"], dtype=np.float64),
+    )
 
 
 def _run_on_executor(
@@ -85,9 +121,12 @@ def _run_on_executor(
             for i in range(0, len(genomes), chunk_size)
         ]
         parts = [f.result() for f in futures]
-        costs = np.concatenate([p[0] for p in parts]) if parts else np.empty(0)
+        objectives = np.concatenate([p[0] for p in parts]) if parts else np.empty((0, 1))
         violations = np.concatenate([p[1] for p in parts]) if parts else np.empty(0)
-        stats = optimizer.tell(costs, violations)
+        if objectives.shape[1] == 2:
+            stats = optimizer.tell(objectives[:, 0], violations, energies=objectives[:, 1])
+        else:
+            stats = optimizer.tell(objectives[:, 0], violations)
         if callback is not None and callback(stats):
             return "observer"
     return "generations"
@@ -104,7 +143,7 @@ def evolve(
     callback: Callback | None = None,
     *,
     settings: Settings | None = None,
-    strategy: str = "ga",
+    strategy: str | None = None,
     chunk_size: int | None = None,
 ) -> Result:
     """Evolves a gait exactly as ``cpgwalk evolve`` does: the same configuration, optimiser
@@ -119,7 +158,10 @@ def evolve(
       executor: a dask ``client.get_executor()``, a ``ProcessPoolExecutor``, ...
     - ``callback(stats)`` is called after every generation with its statistics; return a
       true value to stop.
-    - ``settings`` (default: the spec's) and ``strategy`` (``"ga"`` or ``"cma_es"``).
+    - ``settings`` (default: the spec's) and ``strategy``: ``"ga"``, ``"cma_es"`` or
+      ``"nsga2"`` (J1 against energy: ``Result.front``, and ``best`` is the front's gait with
+      the lowest J2 at ``settings.energy_weight``); by default, as in the CLI, NSGA-II for
+      ``cost="j2"`` and the GA for ``"j1"``.
     """
     if threads < 1:
         raise InvalidParameterError(f"threads = {threads} is invalid: expected at least 1 thread")

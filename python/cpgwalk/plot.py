@@ -6,7 +6,9 @@
 - :func:`displacement`: body displacement against time, one or several gaits (Figs. 9, 11);
 - :func:`cpg_outputs`: the neurons' ``V`` (the commanded angles) and ``q``;
 - :func:`joint_angles`: actual and commanded joint angles, stance shaded;
-- :func:`convergence`: the optimiser's best and mean cost per generation.
+- :func:`convergence`: the optimiser's best and mean cost per generation;
+- :func:`pareto`: an NSGA-II front of J1 against energy with the ``J2 = const`` lines of
+  chosen energy weights.
 
 Each function takes a :class:`~cpgwalk.Trace` (or a mapping of its columns, e.g. a topic of
 :func:`~cpgwalk.read_mcap` merged into one dict, with ``settings``) and returns the
@@ -256,6 +258,58 @@ def convergence(history: Mapping[str, npt.ArrayLike] | Any, ax: Axes | None = No
     lines = ax.get_legend_handles_labels()
     more = share.get_legend_handles_labels()
     ax.legend(lines[0] + more[0], lines[1] + more[1], loc="upper right", fontsize="small")
+    return fig
+
+
+def pareto(
+    front: Any,
+    weights: Sequence[float] = (1.0,),
+    ax: Axes | None = None,
+    distance: bool = True,
+) -> Figure:
+    """An NSGA-II front: energy against J1 for each gait (coloured by distance when known),
+    and for each energy weight ``w_E`` in ``weights`` the line ``J2 = J1 + w_E * energy =
+    const`` through the front's lowest-J2 gait, which is marked. ``front`` is a
+    :class:`cpgwalk.Front` (``read_pareto``, ``Result.front``), a ``Result``, or a mapping
+    with ``j1`` and ``energy`` arrays (``Optimizer.front``)."""
+    f = getattr(front, "front", front)
+    if f is None:
+        raise InvalidParameterError("no front: the run was not NSGA-II")
+    get = (lambda k: f[k]) if isinstance(f, Mapping) else (lambda k: getattr(f, k))
+    j1 = np.asarray(get("j1"), dtype=np.float64)
+    energy = np.asarray(get("energy"), dtype=np.float64)
+    dist = None
+    if distance:
+        try:
+            dist = np.asarray(get("distance"), dtype=np.float64)
+        except (KeyError, AttributeError):
+            dist = None
+    fig, ax = _figure(ax, (6.4, 4.6))
+    if dist is not None and len(dist) and np.isfinite(dist).all():
+        points = ax.scatter(j1, energy, c=dist, s=14, cmap="viridis", zorder=3)
+        fig.colorbar(points, ax=ax, label="distance (m)")
+    else:
+        ax.scatter(j1, energy, s=14, color="tab:blue", zorder=3, label="front")
+    ax.set_xlabel("J1 = -sum x_b")
+    ax.set_ylabel("energy = sum(theta2^2 + theta3^2)")
+    ax.grid(alpha=0.3)
+    if len(j1):
+        span = np.array([j1.min(), j1.max()], dtype=np.float64)
+        pad = 0.05 * max(span[1] - span[0], 1.0)
+        xs = np.array([span[0] - pad, span[1] + pad])
+        top = float(energy.max()) * 1.1 + 1.0
+        for k, w in enumerate(weights):
+            if not np.isfinite(w) or w <= 0:
+                raise InvalidParameterError(f"weights[{k}] = {w}: an energy weight must be > 0")
+            j2 = j1 + w * energy
+            i = int(np.nanargmin(j2))
+            colour = f"C{(k + 1) % 10}"
+            ax.plot(xs, (j2[i] - xs) / w, color=colour, lw=1.0, ls="--",
+                    label=f"J2 = {j2[i]:.4g} at w_E = {w:g}")
+            ax.plot([j1[i]], [energy[i]], marker="o", ms=9, mfc="none", color=colour, zorder=4)
+        ax.set_xlim(xs[0], xs[1])
+        ax.set_ylim(0.0, top)
+    ax.legend(loc="upper right", fontsize="small")
     return fig
 
 

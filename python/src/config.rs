@@ -22,32 +22,40 @@ pub fn objective(name: &str) -> PyResult<Objective> {
     }
 }
 
-/// The optimiser named `name` (`"ga"` or `"cma_es"`) with its defaults.
-pub fn strategy_config(name: &str) -> PyResult<ga::StrategyConfig> {
+/// The optimiser named `name` (`"ga"`, `"cma_es"` or `"nsga2"`) with the CLI's defaults
+/// (for NSGA-II the gait's, [`gait::nsga2_config`]). `None`: the cost picks it, as in the CLI
+/// (NSGA-II for J2, the GA for J1).
+pub fn strategy_config(name: Option<&str>, cost: Objective) -> PyResult<ga::StrategyConfig> {
     match name {
-        "ga" => Ok(ga::StrategyConfig::Ga(ga::GaConfig::default())),
-        "cma_es" | "cmaes" => Ok(ga::StrategyConfig::CmaEs(ga::CmaEsConfig::default())),
-        _ => Err(invalid(
-            format!("strategy = {name:?} is not an optimiser: use \"ga\" or \"cma_es\""),
+        Some("ga") => Ok(ga::StrategyConfig::Ga(ga::GaConfig::default())),
+        Some("cma_es" | "cmaes") => Ok(ga::StrategyConfig::CmaEs(ga::CmaEsConfig::default())),
+        Some("nsga2") => Ok(ga::StrategyConfig::Nsga2(gait::nsga2_config())),
+        None => strategy_config(
+            Some(if cost == Objective::J2 { "nsga2" } else { "ga" }),
+            cost,
+        ),
+        Some(name) => Err(invalid(
+            format!("strategy = {name:?} is not an optimiser: use \"ga\", \"cma_es\" or \"nsga2\""),
             Some("strategy"),
         )),
     }
 }
 
 /// The configuration the CLI would run: the defaults, with the cost, constraints, settings,
-/// optimiser and population given.
+/// optimiser (`None`: the cost's default) and population given.
 pub fn evolve_config(
     pop: usize,
     cost: &str,
     constraints: bool,
     settings: Settings,
-    strategy: &str,
+    strategy: Option<&str>,
 ) -> PyResult<EvolveConfig> {
+    let cost = objective(cost)?;
     let mut cfg = EvolveConfig {
-        cost: objective(cost)?,
+        cost,
         constraints,
         settings,
-        strategy: strategy_config(strategy)?,
+        strategy: strategy_config(strategy, cost)?,
         ..EvolveConfig::default()
     };
     cfg.set_population(pop);
@@ -65,7 +73,7 @@ pub fn config_from_json(text: &str) -> PyResult<EvolveConfig> {
 }
 
 /// The names of the `GenerationStats` fields, in declaration order.
-pub const STATS_FIELDS: [&str; 11] = [
+pub const STATS_FIELDS: [&str; 13] = [
     "generation",
     "best_cost",
     "best_violation",
@@ -77,6 +85,8 @@ pub const STATS_FIELDS: [&str; 11] = [
     "diversity",
     "evaluations",
     "wall_time_s",
+    "front_size",
+    "hypervolume",
 ];
 
 /// The float fields of `GenerationStats`, in declaration order.
@@ -116,11 +126,15 @@ pub fn stats_dict<'py>(py: Python<'py>, s: &ga::GenerationStats) -> PyResult<Bou
     d.set_item("invalid", s.invalid)?;
     d.set_item("evaluations", s.evaluations)?;
     d.set_item("wall_time_s", s.wall_time_s)?;
+    d.set_item("front_size", s.front_size)?;
+    d.set_item("hypervolume", s.hypervolume)?;
     Ok(d)
 }
 
 /// Every generation's statistics as one numpy array per `GenerationStats` field (int64 for
-/// the counts, float64 for the rest), in the order of [`STATS_FIELDS`].
+/// the counts, float64 for the rest), in the order of [`STATS_FIELDS`]. NSGA-II's
+/// `front_size` and `hypervolume` are float64, NaN where a generation has none (the other
+/// optimisers', or no reference point).
 pub fn history_dict<'py>(
     py: Python<'py>,
     stats: &[ga::GenerationStats],
@@ -138,6 +152,16 @@ pub fn history_dict<'py>(
     d.set_item("evaluations", ints(|s| s.evaluations))?;
     let wall: Vec<f64> = stats.iter().map(|s| s.wall_time_s).collect();
     d.set_item("wall_time_s", PyArray1::from_vec(py, wall))?;
+    let front: Vec<f64> = stats
+        .iter()
+        .map(|s| s.front_size.map_or(f64::NAN, |n| n as f64))
+        .collect();
+    d.set_item("front_size", PyArray1::from_vec(py, front))?;
+    let hv: Vec<f64> = stats
+        .iter()
+        .map(|s| s.hypervolume.unwrap_or(f64::NAN))
+        .collect();
+    d.set_item("hypervolume", PyArray1::from_vec(py, hv))?;
     Ok(d)
 }
 

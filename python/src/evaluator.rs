@@ -111,7 +111,7 @@ impl PyEvaluator {
         let settings = settings_or_default(settings.as_deref());
         let pop = ga::GaConfig::default().population;
         Self::build(
-            evolve_config(pop, cost, constraints, settings, "ga")?,
+            evolve_config(pop, cost, constraints, settings, Some("ga"))?,
             threads,
             kernel,
         )
@@ -149,6 +149,40 @@ impl PyEvaluator {
         let violation: Vec<f64> = out.iter().map(|e| e.violation).collect();
         Ok((
             PyArray1::from_vec(py, cost),
+            PyArray1::from_vec(py, violation),
+        ))
+    }
+
+    /// The objectives and constraint violation of each row of `genomes` (shape `(n, 12)`),
+    /// as the optimiser sees them: `objectives` has shape `(n, 1)` (J1 or J2) or, for an
+    /// NSGA-II configuration, `(n, 2)` (J1, energy); NaN rows (and violations) where the
+    /// simulator cannot run the genome. What `cpgwalk.evaluate_chunk` returns to an executor.
+    fn evaluate_objectives<'py>(
+        &self,
+        py: Python<'py>,
+        genomes: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+    ) -> PyResult<(Bound<'py, numpy::PyArray2<f64>>, Floats<'py>)> {
+        let rows = genome_rows(&genomes)?;
+        drop(genomes);
+        let mut out = vec![ga::Evaluation::INVALID; rows.len()];
+        let (evaluator, problem) = (&self.evaluator, &self.problem);
+        py.detach(|| evaluator.evaluate(problem, &rows, &mut out))
+            .map_err(|e| ga_error(&e))?;
+        let width = if problem.has_energy_objective() { 2 } else { 1 };
+        let mut flat = Vec::with_capacity(out.len() * width);
+        for e in &out {
+            let values = e.objective_values();
+            if values.len() == width {
+                flat.extend_from_slice(values);
+            } else {
+                flat.extend(std::iter::repeat_n(f64::NAN, width));
+            }
+        }
+        let objectives = numpy::ndarray::Array2::from_shape_vec((out.len(), width), flat)
+            .map_err(|e| invalid(e.to_string(), None))?;
+        let violation: Vec<f64> = out.iter().map(|e| e.violation).collect();
+        Ok((
+            numpy::PyArray2::from_owned_array(py, objectives),
             PyArray1::from_vec(py, violation),
         ))
     }

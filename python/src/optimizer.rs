@@ -1,5 +1,6 @@
-//! `Optimizer`: the CLI's optimiser (GA or CMA-ES over the default search box) driven by
-//! ask/tell from Python, run in-process like `cpgwalk evolve`, and checkpointed to JSON.
+//! `Optimizer`: the CLI's optimiser (GA, CMA-ES or NSGA-II over the default search box)
+//! driven by ask/tell from Python, run in-process like `cpgwalk evolve`, and checkpointed to
+//! JSON.
 
 use std::ops::ControlFlow;
 
@@ -80,12 +81,15 @@ impl PyOptimizer {
 
 #[pymethods]
 impl PyOptimizer {
-    /// An optimiser (`strategy` `"ga"` or `"cma_es"`, with their defaults) of `pop`
+    /// An optimiser (`strategy` `"ga"`, `"cma_es"` or `"nsga2"`, with the CLI's defaults;
+    /// `None`: NSGA-II for `cost="j2"`, the GA for `"j1"`, as the CLI picks) of `pop`
     /// individuals per generation over the default search box, seeded with `seed`, for
-    /// `cost` with or without constraints at `settings`.
+    /// `cost` with or without constraints at `settings`. NSGA-II searches J1 against the
+    /// energy sum and keeps the front (`front`); its `best` is the front's gait with the
+    /// lowest J2 at `settings.energy_weight`.
     #[new]
     #[pyo3(signature = (
-        pop = 50, seed = 0, cost = "j1", constraints = true, settings = None, strategy = "ga",
+        pop = 50, seed = 0, cost = "j1", constraints = true, settings = None, strategy = None,
     ))]
     fn new(
         pop: usize,
@@ -93,7 +97,7 @@ impl PyOptimizer {
         cost: &str,
         constraints: bool,
         settings: Option<PyRef<'_, PySettings>>,
-        strategy: &str,
+        strategy: Option<&str>,
     ) -> PyResult<Self> {
         let settings = settings_or_default(settings.as_deref());
         let config = evolve_config(pop, cost, constraints, settings, strategy)?;
@@ -119,13 +123,16 @@ impl PyOptimizer {
 
     /// Takes the costs (and constraint violations, default 0) of the batch from `ask`, in
     /// order, and closes the generation; returns its statistics. NaN marks a genome that
-    /// could not be evaluated.
-    #[pyo3(signature = (costs, violations = None))]
+    /// could not be evaluated. NSGA-II needs the second objective too: `costs` are then the
+    /// J1 values and `energies` the energy sums (`Evaluator.evaluate_objectives` gives
+    /// both); the other optimisers take no `energies`.
+    #[pyo3(signature = (costs, violations = None, energies = None))]
     fn tell<'py>(
         &mut self,
         py: Python<'py>,
         costs: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
         violations: Option<PyArrayLikeDyn<'py, f64, AllowTypeChange>>,
+        energies: Option<PyArrayLikeDyn<'py, f64, AllowTypeChange>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         if costs.ndim() != 1 {
             return Err(invalid(
@@ -148,11 +155,58 @@ impl PyOptimizer {
             Some(v) => v.as_array().iter().copied().collect(),
             None => vec![0.0; costs.len()],
         };
-        let evaluations: Vec<ga::Evaluation> = costs
-            .iter()
-            .zip(&violations)
-            .map(|(&c, &v)| ga::Evaluation::constrained(c, v))
-            .collect();
+        let energies: Option<Vec<f64>> = match (&energies, self.config.is_pareto()) {
+            (Some(e), true) if e.shape() == [costs.len()] => {
+                Some(e.as_array().iter().copied().collect())
+            }
+            (Some(e), true) => {
+                return Err(invalid(
+                    format!(
+                        "energies must have the shape of costs ({},), got {:?}",
+                        costs.len(),
+                        e.shape()
+                    ),
+                    Some("energies"),
+                ));
+            }
+            (None, true) => {
+                return Err(invalid(
+                    "NSGA-II needs both objectives: tell(j1, violations, energies=...)",
+                    Some("energies"),
+                ));
+            }
+            (Some(_), false) => {
+                return Err(invalid(
+                    format!(
+                        "energies are NSGA-II's second objective; {} takes costs only",
+                        self.config.strategy_name()
+                    ),
+                    Some("energies"),
+                ));
+            }
+            (None, false) => None,
+        };
+        let evaluations: Vec<ga::Evaluation> = match &energies {
+            // As `GaitProblem` scores: a genome that could not run is INVALID (NaN
+            // everywhere), every other one carries (J1, energy).
+            Some(energies) => costs
+                .iter()
+                .zip(&violations)
+                .zip(energies)
+                .map(|((&c, &v), &e)| {
+                    if c.is_nan() && v.is_nan() && e.is_nan() {
+                        ga::Evaluation::INVALID
+                    } else {
+                        ga::Evaluation::multi([c, e], v)
+                    }
+                })
+                .collect(),
+            None => costs
+                .iter()
+                .zip(&violations)
+                .map(|(&c, &v)| ga::Evaluation::constrained(c, v))
+                .collect(),
+        };
         let stats = self.strategy.tell(&evaluations).map_err(|e| ga_error(&e))?;
         stats_dict(py, stats)
     }
@@ -217,19 +271,50 @@ impl PyOptimizer {
         Ok(reason)
     }
 
-    /// The best individual so far (`None` before the first `tell`).
+    /// The best individual so far (`None` before the first `tell`); for NSGA-II the front's
+    /// member with the lowest J2 at `settings.energy_weight` (its `cost` is J1).
     #[getter]
     fn best(&self, py: Python<'_>) -> Option<PyIndividual> {
-        self.strategy.best().map(|b| individual(py, b))
+        self.config.pick(&self.strategy).map(|b| individual(py, b))
+    }
+
+    /// NSGA-II's front: every feasible non-dominated gait told so far, sorted by J1, as a
+    /// dict of arrays `genes` `(n, 12)`, `j1`, `energy` and `violation`; `None` for the
+    /// other optimisers.
+    #[getter]
+    fn front<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let Some(front) = self.strategy.front() else {
+            return Ok(None);
+        };
+        let (genes, j1, violation) = individuals(py, front)?;
+        let energy: Vec<f64> = front
+            .iter()
+            .map(|i| {
+                i.evaluation
+                    .objective_values()
+                    .get(1)
+                    .copied()
+                    .unwrap_or(f64::NAN)
+            })
+            .collect();
+        let d = PyDict::new(py);
+        d.set_item("genes", genes)?;
+        d.set_item("j1", j1)?;
+        d.set_item("energy", PyArray1::from_vec(py, energy))?;
+        d.set_item("violation", violation)?;
+        Ok(Some(d))
     }
 
     /// The best genome so far as a `Gait` with its settings, its costs (simulated again, as
     /// the CLI writes `best.json`) and the provenance of the run.
     fn best_gait(&self, py: Python<'_>) -> PyResult<PyGait> {
-        let best = self
-            .strategy
-            .best()
-            .ok_or_else(|| raise(Kind::State, "no generation has been told yet", &[]))?;
+        let best = self.config.pick(&self.strategy).ok_or_else(|| {
+            raise(
+                Kind::State,
+                "no generation has been told yet (or no feasible gait is on the front)",
+                &[],
+            )
+        })?;
         let genome = Genome::from_slice(&best.genome)
             .ok_or_else(|| invalid("the best individual does not have 12 genes", None))?;
         let problem = self.problem()?;
@@ -280,7 +365,7 @@ impl PyOptimizer {
         self.seed
     }
 
-    /// The optimiser's name (`"ga"` or `"cma_es"`).
+    /// The optimiser's name (`"ga"`, `"cma_es"` or `"nsga2"`).
     #[getter]
     fn strategy(&self) -> &'static str {
         self.config.strategy_name()
@@ -308,7 +393,8 @@ impl PyOptimizer {
 
     /// Every completed generation's statistics: one array per `GenerationStats` field
     /// (`generation`, `best_cost`, `best_violation`, `mean_cost`, `worst_cost`, `std_cost`,
-    /// `feasible_fraction`, `invalid`, `diversity`, `evaluations`, `wall_time_s`).
+    /// `feasible_fraction`, `invalid`, `diversity`, `evaluations`, `wall_time_s`, and
+    /// NSGA-II's `front_size`, `hypervolume`: NaN for the others).
     fn history<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         history_dict(py, self.strategy.stats())
     }

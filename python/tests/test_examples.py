@@ -44,3 +44,34 @@ def test_bench_script_runs() -> None:
                          capture_output=True, text=True, timeout=600, check=False)
     assert out.returncode == 0, out.stderr
     assert re.search(r"^cpgwalk Evaluator: \d+ genomes/s", out.stdout, flags=re.M), out.stdout
+
+
+@pytest.mark.slow
+def test_dask_cluster_example(tmp_path: Path) -> None:
+    """The cluster example on a local cluster of worker processes, and the batch scripts it
+    would submit through dask-jobqueue."""
+    if importlib.util.find_spec("distributed") is None:
+        pytest.skip("distributed is not installed")
+    script = EXAMPLES / "dask_cluster.py"
+    config = tmp_path / "local.toml"
+    config.write_text('[cluster]\nkind = "local"\nworkers = 2\n'
+                      '[run]\npop = 12\ngenerations = 3\nseed = 2\nduration = 1.0\n')
+    out = subprocess.run([sys.executable, str(script), "--config", str(config)],
+                         capture_output=True, text=True, timeout=600, check=False)
+    assert out.returncode == 0, out.stderr
+    last = out.stdout.strip().splitlines()[-1]
+    assert re.fullmatch(r"dask cluster: 2 worker\(s\), best J1 = \S+, J2 = \S+, "
+                        r"distance = \S+ m, 34 evaluations", last), last
+    import cpgwalk
+
+    r = cpgwalk.evolve(pop=12, generations=3, seed=2, settings=cpgwalk.Settings(duration=1.0))
+    assert r.best.costs is not None and f"best J1 = {r.best.costs.j1:.3f}," in last
+    if importlib.util.find_spec("dask_jobqueue") is None:
+        return
+    for kind, directive in [("slurm", "#SBATCH"), ("pbs", "#PBS")]:
+        config.write_text(f'[cluster]\nkind = "{kind}"\ncores = 4\nmemory = "2GB"\n'
+                          'queue = "batch"\n')
+        out = subprocess.run([sys.executable, str(script), "--config", str(config), "--dry-run"],
+                             capture_output=True, text=True, timeout=600, check=False)
+        assert out.returncode == 0, out.stderr
+        assert directive in out.stdout and "distributed.cli.dask_worker" in out.stdout, out.stdout

@@ -17,11 +17,11 @@ pub struct Cli {
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Evolve CPG parameters with a genetic algorithm (or CMA-ES) on the leg model.
+    /// Evolve CPG parameters with a genetic algorithm (or CMA-ES, or NSGA-II) on the leg model.
     Evolve(EvolveArgs),
     /// Simulate a gait file and write its rollout as CSV and/or MCAP.
     Simulate(SimulateArgs),
-    /// Print costs and gait metrics of a gait file or an MCAP log.
+    /// Print costs and gait metrics of a gait file or an MCAP log, or summarise a Pareto front.
     Inspect(InspectArgs),
     /// Print the full default evolve configuration (TOML), to start a `--config` file from.
     Config(ConfigArgs),
@@ -47,12 +47,15 @@ pub enum StrategyArg {
     Ga,
     /// CMA-ES with IPOP restarts.
     CmaEs,
+    /// NSGA-II on J1 against energy: writes the Pareto front (pareto.csv); best.json is the
+    /// front's gait with the lowest J2 at the configured energy weight.
+    Nsga2,
 }
 
 /// `cpgwalk evolve`.
 #[derive(Debug, Args)]
 pub struct EvolveArgs {
-    /// Population size (GA) or offspring per generation (CMA-ES) [config default: 50].
+    /// Population size (GA, NSGA-II) or offspring per generation (CMA-ES) [config default: 50].
     #[arg(long)]
     pub pop: Option<usize>,
     /// Evaluation threads [default: all cores]. Results do not depend on it.
@@ -67,7 +70,7 @@ pub struct EvolveArgs {
     /// Drop the constraints theta2 > 0, theta3 > 0 (on by default).
     #[arg(long)]
     pub no_constraints: bool,
-    /// The optimiser [config default: ga].
+    /// The optimiser [config default: ga for `--cost j1`, nsga2 for `--cost j2`].
     #[arg(long, value_enum)]
     pub strategy: Option<StrategyArg>,
     /// RNG seed; when absent one is drawn, printed and recorded.
@@ -115,8 +118,13 @@ pub struct SimulateArgs {
 /// `cpgwalk inspect`.
 #[derive(Debug, Args)]
 pub struct InspectArgs {
-    /// A gait file (.json) or an MCAP log (.mcap).
+    /// A gait file (.json), an MCAP log (.mcap), a Pareto front (pareto.csv) or an NSGA-II
+    /// run's directory (its pareto.csv).
     pub file: PathBuf,
+    /// For a front: the energy weight w_E whose lowest-J2 member to show [default: the run
+    /// directory's config.toml, else 1].
+    #[arg(long, value_name = "W")]
+    pub energy_weight: Option<f64>,
 }
 
 /// `cpgwalk config`.

@@ -32,8 +32,9 @@ pub fn to_toml(config: &EvolveConfig) -> Result<String> {
     Ok(toml::to_string_pretty(config)?)
 }
 
-/// Reads and validates a configuration file.
-pub fn load(path: &Path) -> Result<EvolveConfig> {
+/// Reads and validates a configuration file; also says whether the file names an optimiser
+/// (a `[strategy]` table), so that the cost may pick it when it does not.
+pub fn load(path: &Path) -> Result<(EvolveConfig, bool)> {
     let text = crate::output::read_capped(path, crate::output::MAX_INPUT_BYTES)
         .map_err(|e| bad_input(format!("cannot read config file {}: {e}", path.display())))?;
     let config: EvolveConfig = toml::from_str(&text).map_err(|e| {
@@ -44,7 +45,10 @@ pub fn load(path: &Path) -> Result<EvolveConfig> {
         ))
     })?;
     validate(&config).map_err(|e| bad_input(format!("config file {}: {e}", path.display())))?;
-    Ok(config)
+    let names_strategy = text
+        .parse::<toml::Table>()
+        .is_ok_and(|t| t.contains_key("strategy"));
+    Ok((config, names_strategy))
 }
 
 /// Checks that a configuration can run within every limit (see `gait::limits`): settings,

@@ -5,8 +5,10 @@
 //! - `config.toml`: the resolved configuration (rerun it with `--config`);
 //! - `checkpoint.json`: everything `--resume` needs (seed, configuration, optimiser state);
 //! - `history.csv`: one row of statistics per generation;
-//! - `best.json`: the best gait (genome, settings, costs, provenance);
-//! - `best.mcap`: the best gait's rollout.
+//! - `best.json`: the best gait (genome, settings, costs, provenance); for NSGA-II the
+//!   front's gait with the lowest J2 at the configured energy weight;
+//! - `best.mcap`: the best gait's rollout;
+//! - `pareto.csv` (NSGA-II only): every feasible non-dominated gait found, sorted by J1.
 //!
 //! Ctrl-C finishes the current generation, writes all of these, and exits with 130.
 
@@ -26,7 +28,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use crate::args::{CostArg, EvolveArgs, StrategyArg};
 use crate::config::{self, describe_ga_error};
 use crate::failure::{Interrupted, bad_input};
-use crate::{output, simulate};
+use crate::{output, pareto, simulate};
 
 /// Generations between checkpoints.
 const CHECKPOINT_EVERY: u64 = 10;
@@ -82,14 +84,28 @@ fn resolve(args: EvolveArgs) -> Result<Job> {
             quiet: args.quiet,
         });
     }
-    let mut config = match &args.config {
+    let (mut config, file_names_strategy) = match &args.config {
         Some(path) => config::load(path)?,
-        None => EvolveConfig::default(),
+        None => (EvolveConfig::default(), false),
     };
-    if let Some(s) = args.strategy {
+    if let Some(c) = args.cost {
+        config.cost = match c {
+            CostArg::J1 => Objective::J1,
+            CostArg::J2 => Objective::J2,
+        };
+    }
+    let strategy = match args.strategy {
+        Some(s) => Some(s),
+        // Unless an optimiser is named, J2 runs NSGA-II: the weighted cost's GA search ends
+        // on the standing pose, the front's lowest-J2 gait walks (docs/reproduction.md).
+        None if !file_names_strategy && config.cost == Objective::J2 => Some(StrategyArg::Nsga2),
+        None => None,
+    };
+    if let Some(s) = strategy {
         config.strategy = match s {
             StrategyArg::Ga => ga::StrategyConfig::Ga(ga::GaConfig::default()),
             StrategyArg::CmaEs => ga::StrategyConfig::CmaEs(ga::CmaEsConfig::default()),
+            StrategyArg::Nsga2 => ga::StrategyConfig::Nsga2(gait::nsga2_config()),
         };
     }
     if let Some(p) = args.pop {
@@ -97,12 +113,6 @@ fn resolve(args: EvolveArgs) -> Result<Job> {
     }
     if let Some(g) = args.generations {
         config.stop.max_generations = Some(g);
-    }
-    if let Some(c) = args.cost {
-        config.cost = match c {
-            CostArg::J1 => Objective::J1,
-            CostArg::J2 => Objective::J2,
-        };
     }
     if args.no_constraints {
         config.constraints = false;
@@ -212,8 +222,13 @@ impl Observer for Progress {
             ));
         } else if self.lines {
             let total = self.total.map_or_else(|| "?".into(), |t| t.to_string());
+            let front = match (s.front_size, s.hypervolume) {
+                (Some(n), Some(hv)) => format!(" front {n} hypervolume {hv:.6e}"),
+                (Some(n), None) => format!(" front {n}"),
+                _ => String::new(),
+            };
             println!(
-                "gen {}/{total} best {:.6} viol {:.6} mean {:.6} feasible {:.2} diversity {:.4} evals {} ({:.0}/s)",
+                "gen {}/{total} best {:.6} viol {:.6} mean {:.6} feasible {:.2} diversity {:.4}{front} evals {} ({:.0}/s)",
                 s.generation + 1,
                 s.best_cost,
                 s.best_violation,
@@ -232,16 +247,19 @@ impl Observer for Progress {
     }
 }
 
-/// The columns of `history.csv`.
-const HISTORY_HEADER: &str = "generation,best_cost,best_violation,mean_cost,worst_cost,std_cost,feasible_fraction,invalid,diversity,evaluations,wall_time_s";
+/// The columns of `history.csv`. The last two are NSGA-II's (its front's size and
+/// hypervolume), empty for the other optimisers.
+const HISTORY_HEADER: &str = "generation,best_cost,best_violation,mean_cost,worst_cost,std_cost,feasible_fraction,invalid,diversity,evaluations,wall_time_s,front_size,hypervolume";
 
 fn write_history(path: &Path, stats: &[GenerationStats]) -> Result<()> {
     output::write_atomic(path, |w| {
         writeln!(w, "{HISTORY_HEADER}")?;
         for s in stats {
+            let front = s.front_size.map_or_else(String::new, |n| n.to_string());
+            let hv = s.hypervolume.map_or_else(String::new, |v| v.to_string());
             writeln!(
                 w,
-                "{},{},{},{},{},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{},{},{},{},{},{front},{hv}",
                 s.generation,
                 s.best_cost,
                 s.best_violation,
@@ -271,10 +289,14 @@ fn write_checkpoint(job: &Job) -> Result<()> {
     write_history(&job.out.join("history.csv"), job.strategy.as_dyn().stats())
 }
 
-/// Writes `best.json` and `best.mcap`; returns the best gait file.
+/// Writes `best.json` and `best.mcap` (and, for NSGA-II, `pareto.csv`); returns the best
+/// gait file.
 fn write_best(job: &Job, problem: &gait::GaitProblem) -> Result<Option<GaitFile>> {
+    if let Some(front) = job.strategy.front() {
+        pareto::write(&job.out.join("pareto.csv"), front, problem)?;
+    }
     let strategy = job.strategy.as_dyn();
-    let Some(best) = strategy.best() else {
+    let Some(best) = job.config.pick(&job.strategy) else {
         return Ok(None);
     };
     let genome = Genome::from_slice(&best.genome)
@@ -426,6 +448,16 @@ fn summary(
             }
         );
     }
+    if let Some(front) = job.strategy.front() {
+        let hv = ga::pareto::hypervolume_2d(&pareto::points(front), gait::PARETO_REFERENCE);
+        println!(
+            "front: {} feasible non-dominated gaits, hypervolume {hv:.6e} against (J1, energy) = ({}, {}); best = lowest J2 at w_E = {}",
+            front.len(),
+            gait::PARETO_REFERENCE[0],
+            gait::PARETO_REFERENCE[1],
+            job.config.settings.energy_weight
+        );
+    }
     println!(
         "speed: {evaluations} evaluations in {wall:.3} s ({:.0} evaluations/s, {} thread(s), \
          kernel {}); rollouts {:.1} % of the threads' time, {:.3} ms of thread time each",
@@ -438,6 +470,7 @@ fn summary(
     let files: Vec<String> = [
         "best.json",
         "best.mcap",
+        "pareto.csv",
         "history.csv",
         "checkpoint.json",
         "config.toml",

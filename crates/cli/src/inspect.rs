@@ -1,4 +1,5 @@
-//! `cpgwalk inspect`: costs and gait metrics of a gait file or of an MCAP rollout log.
+//! `cpgwalk inspect`: costs and gait metrics of a gait file or of an MCAP rollout log, or a
+//! summary of an NSGA-II run's Pareto front (`pareto.csv`, or the run's directory).
 
 use std::path::Path;
 
@@ -13,6 +14,20 @@ use crate::simulate::load_gait;
 /// `cpgwalk inspect`.
 pub fn run(args: InspectArgs) -> Result<()> {
     let path = args.file.as_path();
+    if let Some(w) = args.energy_weight
+        && !(w.is_finite() && w.abs() <= gait::limits::MAX_ENERGY_WEIGHT)
+    {
+        return Err(bad_input(format!(
+            "--energy-weight {w}: expected a finite weight of at most {} in magnitude",
+            gait::limits::MAX_ENERGY_WEIGHT
+        )));
+    }
+    let is_csv = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
+    if path.is_dir() || is_csv {
+        return front(path, args.energy_weight);
+    }
     let is_mcap = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("mcap"));
@@ -31,6 +46,78 @@ pub fn run(args: InspectArgs) -> Result<()> {
         (costs, sink.metrics(), "gait file, simulated")
     };
     print(path, source, &costs, &metrics);
+    Ok(())
+}
+
+/// The summary of a front: `path` is a `pareto.csv` or a run directory holding one (whose
+/// `config.toml` gives the energy weight unless `energy_weight` does).
+fn front(path: &Path, energy_weight: Option<f64>) -> Result<()> {
+    let (file, dir) = if path.is_dir() {
+        (path.join("pareto.csv"), Some(path))
+    } else {
+        (path.to_path_buf(), None)
+    };
+    let text = crate::output::read_capped(&file, crate::output::MAX_CHECKPOINT_BYTES)
+        .map_err(|e| bad_input(format!("cannot read {}: {e}", file.display())))?;
+    let members = crate::pareto::parse(&text)
+        .map_err(|e| bad_input(format!("Pareto front {}: {e:#}", file.display())))?;
+    let configured = dir
+        .map(|d| d.join("config.toml"))
+        .filter(|c| c.exists())
+        .map(|c| crate::config::load(&c).map(|(cfg, _)| cfg.settings.energy_weight))
+        .transpose()?;
+    let (w_e, source) = match (energy_weight, configured) {
+        (Some(w), _) => (w, "--energy-weight"),
+        (None, Some(w)) => (w, "the run's config.toml"),
+        (None, None) => (1.0, "default"),
+    };
+    println!("{} (Pareto front of J1 against energy)", file.display());
+    println!("  gaits             {}", members.len());
+    let Some(first) = members.first() else {
+        println!("  (no feasible gait was found)");
+        return Ok(());
+    };
+    let range = |f: fn(&crate::pareto::Member) -> f64| {
+        members
+            .iter()
+            .map(f)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(v), hi.max(v))
+            })
+    };
+    let (j1_lo, j1_hi) = range(|m| m.j1);
+    let (e_lo, e_hi) = range(|m| m.energy);
+    let (d_lo, d_hi) = range(|m| m.distance);
+    println!("  J1                [{j1_lo:.6}, {j1_hi:.6}]");
+    println!("  energy term       [{e_lo:.6}, {e_hi:.6}]");
+    println!("  distance          [{d_lo:.6}, {d_hi:.6}] m");
+    let points: Vec<[f64; 2]> = members.iter().map(|m| [m.j1, m.energy]).collect();
+    let reference = gait::PARETO_REFERENCE;
+    println!(
+        "  hypervolume       {:.6e} against (J1, energy) = ({}, {})",
+        ga::pareto::hypervolume_2d(&points, reference),
+        reference[0],
+        reference[1]
+    );
+    let j2 = |m: &crate::pareto::Member| m.j1 + w_e * m.energy;
+    let best = members
+        .iter()
+        .filter(|m| !j2(m).is_nan())
+        .fold(first, |b, m| if j2(m) < j2(b) { m } else { b });
+    println!("  lowest J2 at w_E = {w_e} ({source}):");
+    println!(
+        "    J2 = {:.6}  J1 = {:.6}  energy = {:.6}  distance = {:.6} m",
+        j2(best),
+        best.j1,
+        best.energy,
+        best.distance
+    );
+    let genes: Vec<String> = gait::GENE_NAMES
+        .iter()
+        .zip(&best.genes)
+        .map(|(n, g)| format!("{n}={g}"))
+        .collect();
+    println!("    genes: {}", genes.join(" "));
     Ok(())
 }
 

@@ -11,6 +11,7 @@ mod inspect;
 mod jitter;
 mod mcap_log;
 mod output;
+mod pareto;
 mod run;
 mod simulate;
 

@@ -117,3 +117,30 @@ fn unusable_options_exit_2() {
     let e = bad(&["evolve", "--cost", "j3"]);
     assert!(e.contains("j3"), "{e}");
 }
+
+#[test]
+fn pareto_front_errors_name_the_file_and_the_line() {
+    let dir = temp_dir("bad-pareto");
+    let e = bad(&["inspect", s(&dir.join("missing.csv"))]);
+    assert!(
+        e.contains("cannot read") && e.contains("missing.csv"),
+        "{e}"
+    );
+    let p = write(&dir, "header.csv", "a,b\n1,2\n");
+    let e = bad(&["inspect", &p]);
+    assert!(e.contains("header.csv") && e.contains("line 1"), "{e}");
+    let mut header = vec!["j1", "energy", "distance", "violation"];
+    header.extend(gait::GENE_NAMES);
+    let p = write(&dir, "short.csv", &format!("{}\n1,2,3\n", header.join(",")));
+    let e = bad(&["inspect", &p]);
+    assert!(e.contains("line 2: 3 fields, expected 16"), "{e}");
+    let row = vec!["1"; 16].join(",").replacen('1', "x", 1);
+    let p = write(&dir, "nan.csv", &format!("{}\n{row}\n", header.join(",")));
+    let e = bad(&["inspect", &p]);
+    assert!(e.contains("line 2: j1 = \"x\" is not a number"), "{e}");
+    // A directory without a front.
+    let e = bad(&["inspect", s(&dir)]);
+    assert!(e.contains("pareto.csv"), "{e}");
+    let e = bad(&["inspect", &p, "--energy-weight", "inf"]);
+    assert!(e.contains("--energy-weight"), "{e}");
+}

@@ -33,6 +33,7 @@ use crate::{
 /// | `mutation` | polynomial, `eta = 20` | Deb et al.'s setting: small steps |
 /// | `mutation_probability` | `None` = `1 / n` | one gene per child on average, Deb et al.'s setting |
 /// | `reference_point` | none | no per-generation hypervolume unless asked for (it depends on the problem's scale) |
+/// | `warmup_generations` | 0 | none: NSGA-II from the start |
 ///
 /// With these, population 100 and 250 generations reach the ZDT1–ZDT3 fronts
 /// with an IGD of a few `1e-3` (see the crate README). For a problem with a
@@ -56,6 +57,20 @@ pub struct Nsga2Config {
     /// coordinates, worse than every solution of interest in both objectives
     /// (for the gait's (J1, energy), `[0, 10000]`). `None`: not recorded.
     pub reference_point: Option<Vec<f64>>,
+    /// The first `warmup_generations` generations rank by the first objective alone,
+    /// under Deb's feasibility rules (tournaments and survivors as a single-objective
+    /// `(μ + λ)` search), before NSGA-II's ranking takes over. Every evaluation still goes
+    /// to the front archive. For a problem whose first objective is hard and whose
+    /// trade-off has a trap at its other end (the gait: walking far is hard, standing
+    /// still costs the least energy), it first finds good solutions of the hard
+    /// objective, whose trade-off NSGA-II then spreads. Left out of the JSON when 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub warmup_generations: u64,
+}
+
+#[allow(clippy::trivially_copy_pass_by_ref)] // serde's skip_serializing_if passes a reference
+fn is_zero(n: &u64) -> bool {
+    *n == 0
 }
 
 impl Default for Nsga2Config {
@@ -67,6 +82,7 @@ impl Default for Nsga2Config {
             mutation: Mutation::Polynomial { eta: 20.0 },
             mutation_probability: None,
             reference_point: None,
+            warmup_generations: 0,
         }
     }
 }
@@ -326,7 +342,13 @@ impl Nsga2 {
     /// (rank, crowding distance).
     fn offspring_batch(&mut self) {
         let evaluations: Vec<Evaluation> = self.population.iter().map(|i| i.evaluation).collect();
-        let (rank, crowding) = rank_and_crowding(&evaluations);
+        // The parents were chosen by generation `generation - 1`'s ranking: rank them alike.
+        let warm = self.record.generation <= self.config.warmup_generations;
+        let (rank, crowding) = if warm {
+            warmup_rank(&evaluations)
+        } else {
+            rank_and_crowding(&evaluations)
+        };
         let size = self.population.len();
         let wanted = self.config.population;
         let rate = self.mutation_rate();
@@ -431,6 +453,16 @@ fn rank_and_crowding(evaluations: &[Evaluation]) -> (Vec<usize>, Vec<f64>) {
     (rank, crowding)
 }
 
+/// The warm-up's ranking: each member's place under Deb's rules on the first objective
+/// (`cost`), and no crowding.
+fn warmup_rank(evaluations: &[Evaluation]) -> (Vec<usize>, Vec<f64>) {
+    let mut rank = vec![0; evaluations.len()];
+    for (r, i) in HANDLING.ranking(evaluations).into_iter().enumerate() {
+        rank[i] = r;
+    }
+    (rank, vec![0.0; evaluations.len()])
+}
+
 /// The indices of the `keep` survivors of `evaluations`, best first: whole
 /// fronts while they fit, then the last front's most isolated members.
 fn survivors(evaluations: &[Evaluation], keep: usize) -> Vec<usize> {
@@ -496,7 +528,13 @@ impl Strategy for Nsga2 {
             )
         });
         let merged_evaluations: Vec<Evaluation> = merged.iter().map(|i| i.evaluation).collect();
-        let order = survivors(&merged_evaluations, self.config.population);
+        let order = if self.record.generation < self.config.warmup_generations {
+            let mut order = HANDLING.ranking(&merged_evaluations);
+            order.truncate(self.config.population);
+            order
+        } else {
+            survivors(&merged_evaluations, self.config.population)
+        };
         let mut slots: Vec<Option<Individual>> = merged.into_iter().map(Some).collect();
         self.population = order.into_iter().filter_map(|i| slots[i].take()).collect();
         self.asked = false;

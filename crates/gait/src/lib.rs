@@ -34,7 +34,10 @@ pub use error::GaitError;
 pub use genome::{GENE_NAMES, Genome, Joint, JointGenes};
 pub use metrics::{GaitMetrics, MetricsSink};
 #[cfg(feature = "ga")]
-pub use problem::{ConfigError, EvolveConfig, GaitProblem, Objective, describe_ga_error};
+pub use problem::{
+    ConfigError, EvolveConfig, GaitProblem, Objective, PARETO_REFERENCE, describe_ga_error,
+    nsga2_config,
+};
 pub use rollout::{SampleSink, Simulator};
 pub use search_box::{GeneRange, JointBox, SearchBox};
 pub use settings::Settings;

@@ -1,5 +1,6 @@
-//! The gait as an optimisation problem for `ga`: 12 bounded genes, J1 or J2, and the
-//! constraints `theta2 > 0`, `theta3 > 0` as a violation.
+//! The gait as an optimisation problem for `ga`: 12 bounded genes, J1 or J2 (or the two
+//! objectives J1 and energy, for NSGA-II), and the constraints `theta2 > 0`, `theta3 > 0` as
+//! a violation.
 
 use std::format;
 use std::string::{String, ToString};
@@ -53,6 +54,31 @@ pub struct GaitProblem {
     constraints: bool,
     bounds: Vec<ga::Bound>,
     kernel: Option<Kernel>,
+    two_objectives: bool,
+}
+
+/// The reference point of the gait front's hypervolume in (J1, energy): `J1 = 0` (a gait
+/// that does not move) and an energy sum of `10 000` (far above the standing pose's 2 034 at
+/// the default settings). [`nsga2_config`] records the hypervolume against it.
+pub const PARETO_REFERENCE: [f64; 2] = [0.0, 1e4];
+
+/// NSGA-II set up for the gait: population 50 (the standard budget, 50 × 100 generations),
+/// the GA's gait-tuned operators (SBX `eta = 3`, polynomial mutation `eta = 5`, `0.25` per
+/// gene), a warm-up of 40 generations on J1 alone (walkers first: without it the front's
+/// far end stays short and its lowest-J2 gait is often the standing pose) and the
+/// hypervolume recorded against [`PARETO_REFERENCE`]. What `cpgwalk evolve --strategy nsga2`,
+/// `--cost j2` and Python's `strategy="nsga2"` run; measured against the literature settings
+/// and other warm-ups in `crates/ga/README.md`.
+pub fn nsga2_config() -> ga::Nsga2Config {
+    ga::Nsga2Config {
+        population: 50,
+        crossover: ga::Crossover::Sbx { eta: 3.0 },
+        crossover_probability: 0.9,
+        mutation: ga::Mutation::Polynomial { eta: 5.0 },
+        mutation_probability: Some(0.25),
+        reference_point: Some(PARETO_REFERENCE.to_vec()),
+        warmup_generations: 40,
+    }
 }
 
 impl GaitProblem {
@@ -72,7 +98,24 @@ impl GaitProblem {
             constraints,
             bounds: Self::bounds_of(search_box),
             kernel: Some(Kernel::detect()),
+            two_objectives: false,
         })
+    }
+
+    /// With `true`, every evaluation carries the two objectives (J1, energy)
+    /// ([`ga::Evaluation::multi`], the energy the unweighted sum
+    /// `sum (theta2^2 + theta3^2)`), with the same violation, for NSGA-II: the trade-off of
+    /// distance against energy instead of one weighted cost. Its `cost` is then J1, whatever
+    /// the [`Objective`]. The default is `false`: one objective, J1 or J2.
+    #[must_use]
+    pub fn with_energy_objective(mut self, two_objectives: bool) -> Self {
+        self.two_objectives = two_objectives;
+        self
+    }
+
+    /// Whether evaluations carry the two objectives (J1, energy).
+    pub fn has_energy_objective(&self) -> bool {
+        self.two_objectives
     }
 
     /// Scores batches with `kernel` ([`Simulator::score_batch`]), or genome by genome with
@@ -154,6 +197,10 @@ impl GaitProblem {
     /// The evaluation of a rollout's costs (`None`: it could not run).
     fn evaluation_of(&self, costs: Option<&Costs>) -> ga::Evaluation {
         match costs {
+            Some(c) if self.two_objectives => {
+                let violation = if self.constraints { c.violation } else { 0.0 };
+                ga::Evaluation::multi([c.j1, c.energy], violation)
+            }
             Some(c) => {
                 let cost = match self.objective {
                     Objective::J1 => c.j1,
@@ -325,7 +372,32 @@ impl EvolveConfig {
     /// # Errors
     /// Invalid settings.
     pub fn problem(&self) -> Result<GaitProblem, GaitError> {
-        GaitProblem::new(self.settings, &self.search_box, self.cost, self.constraints)
+        Ok(
+            GaitProblem::new(self.settings, &self.search_box, self.cost, self.constraints)?
+                .with_energy_objective(self.is_pareto()),
+        )
+    }
+
+    /// Whether the run searches the trade-off of J1 against energy (NSGA-II): its problem
+    /// has the two objectives ([`GaitProblem::with_energy_objective`]) and its result is a
+    /// front.
+    pub fn is_pareto(&self) -> bool {
+        matches!(self.strategy, ga::StrategyConfig::Nsga2(_))
+    }
+
+    /// The gait a run picks from `strategy`: for NSGA-II the front member with the lowest
+    /// `J2 = J1 + w_E energy` at the configured `settings.energy_weight`
+    /// ([`ga::pareto::lowest_weighted_sum`]); otherwise, or while NSGA-II's front is empty
+    /// (no feasible gait found yet), the optimiser's best ([`ga::Strategy::best`]: for
+    /// NSGA-II the least infeasible). `None` before the first generation.
+    pub fn pick<'a>(&self, strategy: &'a ga::AnyStrategy) -> Option<&'a ga::Individual> {
+        use ga::Strategy;
+        strategy
+            .front()
+            .and_then(|front| {
+                ga::pareto::lowest_weighted_sum(front, &[1.0, self.settings.energy_weight])
+            })
+            .or_else(|| strategy.best())
     }
 
     /// A fresh optimiser over the search box, seeded with `seed`.

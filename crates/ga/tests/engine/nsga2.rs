@@ -614,3 +614,51 @@ fn nsga2_golden_run() {
 /// (front size, hypervolume bits, front fingerprint) of the golden run:
 /// 21 solutions, hypervolume 4.991062250474871 against (1.1, 10).
 const NSGA2_GOLDEN: (usize, u64, u64) = (21, 0x4013_f6d9_05c8_5be3, 0x7636_a30d_7a9c_26f2);
+
+/// The warm-up: its generations keep the best members by the first objective (Deb's
+/// rules), NSGA-II's ranking takes over after it, the front archive collects throughout,
+/// a resume across the switch gives the same bits, and a warm-up of 0 is plain NSGA-II.
+#[test]
+fn warmup_ranks_by_the_first_objective_then_nsga2_takes_over() {
+    let problem = Constr;
+    let config = |warmup: u64| {
+        StrategyConfig::Nsga2(Nsga2Config {
+            population: 20,
+            reference_point: Some(vec![1.1, 10.0]),
+            warmup_generations: warmup,
+            ..Nsga2Config::default()
+        })
+    };
+    let mut s = config(5)
+        .build(problem.bounds().to_vec(), 3)
+        .expect("build");
+    for generation in 0..12 {
+        let batch = s.ask().to_vec();
+        let parents: Vec<Individual> = s.as_dyn().population().to_vec();
+        let evals: Vec<Evaluation> = batch.iter().map(|g| problem.evaluate(g)).collect();
+        s.tell(&evals).expect("tell");
+        if generation < 5 {
+            // Survivors: the 20 best of parents + offspring by Deb's rules on objective 0.
+            let mut merged: Vec<Evaluation> = parents.iter().map(|i| i.evaluation).collect();
+            merged.extend(&evals);
+            let order = ga::ConstraintHandling::Feasibility.ranking(&merged);
+            let expected: Vec<u64> = order[..20].iter().map(|&i| merged[i].cost.to_bits()).collect();
+            let got: Vec<u64> = s.as_dyn().population().iter().map(|i| i.evaluation.cost.to_bits()).collect();
+            assert_eq!(got, expected, "generation {generation}");
+        }
+    }
+    assert!(!front_of(&s).is_empty());
+    // A checkpoint inside the warm-up resumes to the same bits past it.
+    let straight = solve(config(5), &problem, 8, &generations(12, 1)).expect("straight").0;
+    let first = solve(config(5), &problem, 8, &generations(3, 2)).expect("first").0;
+    let mut resumed = AnyStrategy::from_json(&first.to_json().expect("json")).expect("resume");
+    resumed.run(&problem, &generations(12, 2), &mut ()).expect("resumed");
+    let diff = first_divergence(straight.as_dyn(), resumed.as_dyn())
+        .or_else(|| front_divergence(front_of(&straight), front_of(&resumed)));
+    assert!(diff.is_none(), "{diff:?}");
+    // The warm-up changes the run; 0 is NSGA-II from the start (and stays out of the JSON).
+    let plain = solve(config(0), &problem, 8, &generations(12, 1)).expect("plain").0;
+    assert!(first_divergence(straight.as_dyn(), plain.as_dyn()).is_some());
+    assert!(!plain.to_json().expect("json").contains("warmup"));
+    assert!(straight.to_json().expect("json").contains("\"warmup_generations\":5"));
+}
