@@ -3,7 +3,8 @@ generations, constraints on), seeds 0..N-1, in one run:
 
 1. The hypervolume of the feasible front in (J1, energy) against the reference point
    (0, 10 000): `cpgwalk evolve --strategy nsga2` (its pareto.csv) beside pymoo's NSGA-II with
-   its defaults (SBX eta 15, polynomial mutation eta 20) on the same problem, scored by
+   its defaults (SBX eta 15, polynomial mutation eta 20; population 50 x 100 generations, and
+   also its default population 100 x 50 generations) on the same problem, scored by
    cpgwalk's Evaluator. pymoo's front is taken two ways: its result (the final population's
    non-dominated feasible members) and, more generously, every feasible non-dominated gait
    it evaluated (the archive our pareto.csv is).
@@ -93,7 +94,7 @@ def cpgwalk_run(binary: str, seed: int, extra: list[str], config: str | None = N
     return row
 
 
-def pymoo_run(seed: int) -> dict[str, Any]:
+def pymoo_run(seed: int, pop: int = POP) -> dict[str, Any]:
     from pymoo.algorithms.moo.nsga2 import NSGA2
     from pymoo.config import Config
     from pymoo.core.callback import Callback
@@ -119,7 +120,8 @@ def pymoo_run(seed: int) -> dict[str, Any]:
             out["G"] = np.nan_to_num(g, nan=WORST)
 
     start = time.perf_counter()
-    res = minimize(Gait(), NSGA2(pop_size=POP), ("n_gen", GENERATIONS), seed=seed, verbose=False)
+    generations = POP * GENERATIONS // pop  # the same 5 000 evaluations
+    res = minimize(Gait(), NSGA2(pop_size=pop), ("n_gen", generations), seed=seed, verbose=False)
     wall = time.perf_counter() - start
     result_front = np.empty((0, 2))
     if res.F is not None and res.G is not None:
@@ -151,11 +153,13 @@ def main() -> None:
     ours = [cpgwalk_run(a.cpgwalk, s, ["--strategy", "nsga2"]) for s in seeds]
     literature = [cpgwalk_run(a.cpgwalk, s, [], LITERATURE_NSGA2) for s in seeds]
     pymoo = [pymoo_run(s) for s in seeds]
+    pymoo_100 = [pymoo_run(s, pop=100) for s in seeds]
     hv = {
         "cpgwalk nsga2 (gait defaults)": [r["hypervolume"] for r in ours],
         "cpgwalk nsga2 (eta 15/20, 1/n)": [r["hypervolume"] for r in literature],
         "pymoo NSGA2 defaults, result": [r["hypervolume_result"] for r in pymoo],
         "pymoo NSGA2 defaults, every evaluation": [r["hypervolume_archive"] for r in pymoo],
+        "pymoo NSGA2 pop 100 x 50, result": [r["hypervolume_result"] for r in pymoo_100],
     }
     print(f"hypervolume of the feasible front in (J1, energy) vs {REFERENCE}, "
           f"pop {POP} x {GENERATIONS} generations, seeds {seeds}")
@@ -189,7 +193,7 @@ def main() -> None:
         a.json.write_text(json.dumps({
             "budget": {"population": POP, "generations": GENERATIONS}, "reference": REFERENCE,
             "seeds": seeds, "cpgwalk_nsga2": ours, "cpgwalk_nsga2_literature": literature,
-            "pymoo_nsga2": pymoo,
+            "pymoo_nsga2": pymoo, "pymoo_nsga2_pop100": pymoo_100,
             "hypervolume": {k: summary(v) for k, v in hv.items()},
             "ratio_median_result": ratio, "ratio_median_every_evaluation": ratio_archive,
             "j2": j2,

@@ -197,9 +197,10 @@ def run_one(experiment: Experiment, pop: int, seed: int, plan: Plan) -> Run:
     """Evolves one gait and measures it."""
     settings = Settings(energy_weight=experiment.energy_weight)
     start = time.perf_counter()
+    # The paper's GA in every experiment (J2's own default, NSGA-II, is not the paper's).
     result = evolve(pop=pop, generations=plan.generations, threads=plan.threads,
                     cost=experiment.cost, constraints=experiment.constraints, seed=seed,
-                    settings=settings)
+                    settings=settings, strategy="ga")
     wall = time.perf_counter() - start
     trace = result.best.simulate()
     m = trace.metrics

@@ -5,6 +5,7 @@ from __future__ import annotations
 import concurrent.futures
 import json
 import multiprocessing
+import os
 import subprocess
 from typing import Any
 
@@ -136,13 +137,20 @@ def test_process_pool_executor_equals_in_process(reference: cpgwalk.Result) -> N
 
 
 @pytest.mark.slow
-def test_dask_executor_equals_in_process(reference: cpgwalk.Result) -> None:
+@pytest.mark.parametrize("processes", [False, True], ids=["threads", "processes"])
+def test_dask_executor_equals_in_process(reference: cpgwalk.Result, processes: bool) -> None:
+    """A LocalCluster of two workers, in this process (nothing pickled) or as two worker
+    processes (every chunk and result pickled, each worker rebuilding the evaluator)."""
     distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=processes,
                                   dashboard_address=None) as cluster, \
             distributed.Client(cluster) as client:
         r = cpgwalk.evolve(pop=12, generations=4, threads=2, seed=11,
                            executor=client.get_executor(), settings=cpgwalk.Settings(duration=2.0))
+        if processes:
+            # The chunks really ran in two other processes.
+            pids = client.run(os.getpid)
+            assert len(set(pids.values())) == 2 and os.getpid() not in pids.values()
     assert_same(reference, r)
 
 

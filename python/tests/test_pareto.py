@@ -4,7 +4,9 @@ executors, `read_pareto` against the CLI's `pareto.csv`, and `plot.pareto`."""
 from __future__ import annotations
 
 import concurrent.futures
+import multiprocessing
 import subprocess
+from typing import Any
 
 import numpy as np
 import pytest
@@ -88,6 +90,26 @@ def test_thread_executor_equals_in_process(nsga2: cpgwalk.Result) -> None:
     with concurrent.futures.ThreadPoolExecutor(2) as pool:
         r = cpgwalk.evolve(pop=12, generations=5, threads=3, seed=5, strategy="nsga2",
                            settings=SHORT, executor=pool)
+    assert_same(nsga2, r)
+    assert_same_front(nsga2, r)
+
+
+@pytest.mark.slow
+def test_worker_processes_equal_in_process(nsga2: cpgwalk.Result) -> None:
+    """NSGA-II's two objectives survive pickling: a process pool and a Dask cluster of
+    worker processes give the in-process bits."""
+    ctx = multiprocessing.get_context("spawn")
+    kw: dict[str, Any] = dict(pop=12, generations=5, threads=3, seed=5, strategy="nsga2",
+                              settings=SHORT)
+    with concurrent.futures.ProcessPoolExecutor(max_workers=2, mp_context=ctx) as pool:
+        r = cpgwalk.evolve(executor=pool, **kw)
+    assert_same(nsga2, r)
+    assert_same_front(nsga2, r)
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        r = cpgwalk.evolve(executor=client.get_executor(), **kw)
     assert_same(nsga2, r)
     assert_same_front(nsga2, r)
 
