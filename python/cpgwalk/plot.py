@@ -275,7 +275,10 @@ def pareto(
     f = getattr(front, "front", front)
     if f is None:
         raise InvalidParameterError("no front: the run was not NSGA-II")
-    get = (lambda k: f[k]) if isinstance(f, Mapping) else (lambda k: getattr(f, k))
+
+    def get(key: str) -> Any:
+        return f[key] if isinstance(f, Mapping) else getattr(f, key)
+
     j1 = np.asarray(get("j1"), dtype=np.float64)
     energy = np.asarray(get("energy"), dtype=np.float64)
     dist = None

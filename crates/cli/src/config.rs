@@ -15,6 +15,7 @@ const HEADER: &str = "\
 # cpgwalk evolve configuration: every setting with its default.
 # Use it with `cpgwalk evolve --config FILE`; command-line flags override it.
 # Delete what you do not change: missing keys take these defaults, unknown keys are errors.
+# Without a [strategy] table the cost picks the optimiser: the GA for j1, NSGA-II for j2.
 ";
 
 /// `cpgwalk config`: prints the default configuration.
