@@ -642,23 +642,44 @@ fn warmup_ranks_by_the_first_objective_then_nsga2_takes_over() {
             let mut merged: Vec<Evaluation> = parents.iter().map(|i| i.evaluation).collect();
             merged.extend(&evals);
             let order = ga::ConstraintHandling::Feasibility.ranking(&merged);
-            let expected: Vec<u64> = order[..20].iter().map(|&i| merged[i].cost.to_bits()).collect();
-            let got: Vec<u64> = s.as_dyn().population().iter().map(|i| i.evaluation.cost.to_bits()).collect();
+            let expected: Vec<u64> = order[..20]
+                .iter()
+                .map(|&i| merged[i].cost.to_bits())
+                .collect();
+            let got: Vec<u64> = s
+                .as_dyn()
+                .population()
+                .iter()
+                .map(|i| i.evaluation.cost.to_bits())
+                .collect();
             assert_eq!(got, expected, "generation {generation}");
         }
     }
     assert!(!front_of(&s).is_empty());
     // A checkpoint inside the warm-up resumes to the same bits past it.
-    let straight = solve(config(5), &problem, 8, &generations(12, 1)).expect("straight").0;
-    let first = solve(config(5), &problem, 8, &generations(3, 2)).expect("first").0;
+    let straight = solve(config(5), &problem, 8, &generations(12, 1))
+        .expect("straight")
+        .0;
+    let first = solve(config(5), &problem, 8, &generations(3, 2))
+        .expect("first")
+        .0;
     let mut resumed = AnyStrategy::from_json(&first.to_json().expect("json")).expect("resume");
-    resumed.run(&problem, &generations(12, 2), &mut ()).expect("resumed");
+    resumed
+        .run(&problem, &generations(12, 2), &mut ())
+        .expect("resumed");
     let diff = first_divergence(straight.as_dyn(), resumed.as_dyn())
         .or_else(|| front_divergence(front_of(&straight), front_of(&resumed)));
     assert!(diff.is_none(), "{diff:?}");
     // The warm-up changes the run; 0 is NSGA-II from the start (and stays out of the JSON).
-    let plain = solve(config(0), &problem, 8, &generations(12, 1)).expect("plain").0;
+    let plain = solve(config(0), &problem, 8, &generations(12, 1))
+        .expect("plain")
+        .0;
     assert!(first_divergence(straight.as_dyn(), plain.as_dyn()).is_some());
     assert!(!plain.to_json().expect("json").contains("warmup"));
-    assert!(straight.to_json().expect("json").contains("\"warmup_generations\":5"));
+    assert!(
+        straight
+            .to_json()
+            .expect("json")
+            .contains("\"warmup_generations\":5")
+    );
 }
