@@ -15,6 +15,8 @@ worker processes. The result is the in-process run's, bit for bit.
     walltime = "01:00:00"
     queue = "batch"           # partition (SLURM) or queue (PBS); optional
     account = "myproject"     # optional
+    scheduler_host = "10.1.2.3"   # optional: the interface the scheduler listens on, one the
+                                  # compute nodes reach (default: dask-jobqueue's choice)
     workers = 2               # kind = "local": worker processes
 
     [run]
@@ -68,6 +70,8 @@ def cluster_from(spec: dict[str, Any]) -> Iterator[tuple[Any, str]]:
         for key in ("queue", "account"):
             if key in spec:
                 options[key] = str(spec[key])
+        if "scheduler_host" in spec:
+            options["scheduler_options"] = {"host": str(spec["scheduler_host"])}
         with getattr(dask_jobqueue, JOBQUEUE[kind])(**options) as cluster:
             yield cluster, cluster.job_script()
     else:

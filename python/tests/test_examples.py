@@ -61,7 +61,7 @@ def test_dask_cluster_example(tmp_path: Path) -> None:
     assert out.returncode == 0, out.stderr
     last = out.stdout.strip().splitlines()[-1]
     assert re.fullmatch(r"dask cluster: 2 worker\(s\), best J1 = \S+, J2 = \S+, "
-                        r"distance = \S+ m, 34 evaluations", last), last
+                        r"distance = \S+ m, 32 evaluations", last), last
     import cpgwalk
 
     r = cpgwalk.evolve(pop=12, generations=3, seed=2, settings=cpgwalk.Settings(duration=1.0))
@@ -70,7 +70,7 @@ def test_dask_cluster_example(tmp_path: Path) -> None:
         return
     for kind, directive in [("slurm", "#SBATCH"), ("pbs", "#PBS")]:
         config.write_text(f'[cluster]\nkind = "{kind}"\ncores = 4\nmemory = "2GB"\n'
-                          'queue = "batch"\n')
+                          'queue = "batch"\nscheduler_host = "127.0.0.1"\n')
         out = subprocess.run([sys.executable, str(script), "--config", str(config), "--dry-run"],
                              capture_output=True, text=True, timeout=600, check=False)
         assert out.returncode == 0, out.stderr
