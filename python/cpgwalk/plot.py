@@ -312,7 +312,10 @@ def pareto(
             ax.plot([j1[i]], [energy[i]], marker="o", ms=9, mfc="none", color=colour, zorder=4)
         ax.set_xlim(xs[0], xs[1])
         ax.set_ylim(0.0, top)
-    ax.legend(loc="upper right", fontsize="small")
+        ax.legend(loc="upper right", fontsize="small")
+    else:
+        ax.text(0.5, 0.5, "no feasible gait on the front", transform=ax.transAxes,
+                ha="center", va="center")
     return fig
 
 

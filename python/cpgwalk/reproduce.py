@@ -8,6 +8,11 @@ CPG gaits for one leg, 10 s at 1 ms, with populations of 20, 30 and 50, in three
 3. J2 with the constraints (Figs. 10 and 11), at the paper's ``w_E = 1``, and here also a
    sweep of the energy weight ``w_E``, whose units the paper does not give.
 
+Beside the paper's GA, experiment 3 is also run the way ``cpgwalk evolve --cost j2`` runs it
+by default: NSGA-II on J1 against the energy sum, one run per seed at the sweep's population,
+whose front gives the lowest-J2 gait at ``w_E = 1`` and, read off the same fronts, at every
+weight of the sweep.
+
 Each experiment runs every population size with the seeds ``1..N``, 100 generations, on the
 reference model (``Settings()``), one run after another, the GA's evaluations on 2 threads.
 The report has, per experiment, the stick figure and displacement of the best gait, the GA's
@@ -48,15 +53,18 @@ from matplotlib.figure import Figure
 from . import plot
 from ._cpgwalk import Costs, Gait, Settings, __version__
 from ._evolve import evolve
+from ._pareto import Front
 
 __all__ = [
     "SWEEP",
     "TABLE_COLUMNS",
     "Experiment",
+    "FrontRun",
     "Plan",
     "Run",
     "discussion",
     "main",
+    "run_fronts",
     "run_plan",
     "write_report",
 ]
@@ -223,6 +231,48 @@ def run_plan(plan: Plan, log: Callable[[str], object] = print) -> list[Run]:
             f"distance {run.costs.distance:.3f} m, violation {run.costs.violation:.3g}, "
             f"{run.wall_time:.1f} s")
     return runs
+
+
+@dataclass(frozen=True)
+class FrontRun:
+    """One NSGA-II run on (J1, energy) with the constraints: its front, and its lowest-J2 gait
+    at ``w_E = 1`` (what ``cpgwalk evolve --cost j2`` reports) with that gait's metrics."""
+
+    seed: int
+    front: Front
+    gait: Gait
+    costs: Costs
+    steps: int
+    evaluations: int
+    wall_time: float
+
+    @property
+    def walks(self) -> bool:
+        return self.steps >= WALKING_STEPS
+
+    def pick(self, weight: float) -> int | None:
+        """The front's gait with the lowest J2 at ``weight`` (``None``: an empty front)."""
+        return self.front.best_index(weight) if len(self.front) else None
+
+
+def run_fronts(plan: Plan, log: Callable[[str], object] = print) -> list[FrontRun]:
+    """NSGA-II (the default search of ``cost="j2"``) once per sweep seed."""
+    out = []
+    for seed in plan.sweep_seeds:
+        start = time.perf_counter()
+        result = evolve(pop=plan.sweep_pop, generations=plan.generations, threads=plan.threads,
+                        cost="j2", constraints=True, seed=seed, settings=Settings(),
+                        strategy="nsga2")
+        wall = time.perf_counter() - start
+        assert result.front is not None
+        trace = result.best.simulate()
+        run = FrontRun(seed=seed, front=result.front, gait=result.best, costs=trace.costs,
+                       steps=trace.metrics.steps, evaluations=result.evaluations,
+                       wall_time=wall)
+        out.append(run)
+        log(f"[nsga2 seed {seed}] front of {len(run.front)}, lowest J2 = {run.costs.j2:.1f}, "
+            f"distance {run.costs.distance:.3f} m, {wall:.1f} s")
+    return out
 
 
 # Statistics -----------------------------------------------------------------------------
@@ -694,6 +744,62 @@ def discussion(runs: Sequence[Run], plan: Plan) -> dict[str, list[str]]:
     }
 
 
+def front_sections(fronts: Sequence[FrontRun], runs: Sequence[Run], plan: Plan,
+                   fig_dir: Path) -> list[str]:
+    """The report's NSGA-II section: the lowest-J2 gait of each seed's front against the GA's
+    experiment 3, the sweep read off the fronts, and the Pareto figure."""
+    rel = fig_dir.name
+    ga = {r.seed: r for r in select(runs, EXP3, plan.sweep_pop)}
+    walkers = [f for f in fronts if f.walks]
+    lines = ["## J2 by NSGA-II: the front of distance against energy", "",
+             (f"`cpgwalk evolve --cost j2` runs NSGA-II by default (population {plan.sweep_pop}, "
+              f"{plan.generations} generations, `gait::nsga2_config`: the GA's operators and a "
+              "warm-up of 40 generations on J1), not the paper's GA: it keeps every feasible "
+              "non-dominated gait of J1 against the energy sum and reports the one with the "
+              "lowest J2. One run per seed. Its lowest-J2 gait at w_E = 1 walks in "
+              f"{len(walkers)} of {len(fronts)} seeds, where the GA on J2 (experiment 3, same "
+              f"population and seeds) walks in {sum(r.walks for r in ga.values())} of "
+              f"{len(ga)}: the standing pose the GA ends on is the front's low-energy end, and "
+              "NSGA-II keeps the walkers at the other end whatever their energy, so J2 can "
+              "pick a walker once one beats standing. Walking J2 gaits cover less ground than "
+              "the J1 gaits, as the paper's Figs. 10 and 11 show; the comparison with the GA "
+              "is of two searches, not of the model."), "",
+             _row(["seed", "front size", "hypervolume", "lowest J2 (w_E = 1)", "distance (m)",
+                   "energy", "steps", "GA's J2 (exp3)", "GA's distance (m)"]),
+             _row(["---"] * 9)]
+    for f in fronts:
+        g = ga.get(f.seed)
+        lines.append(_row([str(f.seed), str(len(f.front)), f"{f.front.hypervolume():.3g}",
+                           f"{f.costs.j2:.1f}", f"{f.costs.distance:.3f}",
+                           f"{f.costs.energy:.0f}", str(f.steps),
+                           f"{g.costs.j2:.1f}" if g else "n/a",
+                           f"{g.costs.distance:.3f}" if g else "n/a"]))
+    lines += ["", ("The sweep read off the same fronts: at each weight, every seed's front "
+                   "member with the lowest J1 + w_E · energy (no new search)."), "",
+              _row(["w_E", "distance (m), mean ± sd", "energy, mean ± sd",
+                    "seeds whose pick moves > 0.1 m", "GA runs of the sweep that walk"]),
+              _row(["---"] * 5)]
+    for w in plan.weights:
+        picks = [(f, f.pick(w)) for f in fronts]
+        dist = [float(f.front.distance[i]) for f, i in picks if i is not None]
+        energy = [float(f.front.energy[i]) for f, i in picks if i is not None]
+        sweep = select(runs, sweep_experiment(w), plan.sweep_pop)
+        lines.append(_row([f"{w:g}", _pm(dist, 3) if dist else "n/a",
+                           _pm(energy, 0) if energy else "n/a",
+                           f"{sum(d > 0.1 for d in dist)} of {len(fronts)}",
+                           f"{sum(r.walks for r in sweep)} of {len(sweep)}"]))
+    best = min(fronts, key=lambda f: (len(f.front) == 0, f.costs.j2))
+    fig = plot.pareto(best.front, weights=[w for w in plan.weights if w >= 0.1])
+    fig.axes[0].set_title(f"NSGA-II seed {best.seed}: the feasible front, and the J2 = const "
+                          "line of each weight through its lowest-J2 gait")
+    png = _save(fig, fig_dir / "pareto.png")
+    best.gait.save(fig_dir / "nsga2_best.json")
+    lines += ["", (f"Best of them: seed {best.seed}, J2 = {best.costs.j2:.1f}, "
+                   f"{best.costs.distance:.3f} m in 10 s, {_steps(best.steps)} "
+                   f"(`{rel}/nsga2_best.json`)."), "", f"![Pareto front]({rel}/{png})", ""]
+    return lines
+
+
 def write_csv(runs: Sequence[Run], path: Path) -> None:
     """One row per run: configuration, costs, metrics, evaluations, wall time."""
     with path.open("w", newline="") as f:
@@ -721,9 +827,10 @@ def _git_commit() -> str:
 
 
 def write_report(runs: Sequence[Run], plan: Plan, out: Path, command: str,
-                 started: float) -> Path:
+                 started: float, fronts: Sequence[FrontRun] = ()) -> Path:
     """Writes ``out/reproduction.md`` and its figures and data in ``out/reproduction/``;
-    ``started`` is the command's start (``time.perf_counter()``), for its wall time."""
+    ``started`` is the command's start (``time.perf_counter()``), for its wall time;
+    ``fronts`` are the NSGA-II runs (:func:`run_fronts`), their section left out if none."""
     fig_dir = out / "reproduction"
     fig_dir.mkdir(parents=True, exist_ok=True)
     rel = fig_dir.name
@@ -787,6 +894,8 @@ def write_report(runs: Sequence[Run], plan: Plan, out: Path, command: str,
                   (f"![displacement per cost]({rel}/"
                   f"{sweep_displacement_figure(runs, plan, fig_dir / 'sweep_displacement.png')})"),
                   ""]
+    if fronts:
+        lines += front_sections(fronts, runs, plan, fig_dir)
     lines += ["## Files", "",
               (f"`{rel}/runs.csv` has one row per run (costs, metrics, evaluations, wall time; "
               f"floats round-trip); `{rel}/*_best.json` are the best gaits, for "
@@ -821,8 +930,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     plan = Plan.quick_plan() if args.quick else Plan.full(args.seeds, args.sweep_seeds)
     words = ["python -m cpgwalk.reproduce", *(sys.argv[1:] if argv is None else argv)]
     start = time.perf_counter()
-    runs = run_plan(plan, log=lambda line: print(line, file=sys.stderr, flush=True))
-    report = write_report(runs, plan, args.out, " ".join(words), start)
+    log = lambda line: print(line, file=sys.stderr, flush=True)  # noqa: E731
+    runs = run_plan(plan, log=log)
+    fronts = run_fronts(plan, log=log)
+    report = write_report(runs, plan, args.out, " ".join(words), start, fronts)
     print(report)
     return 0
 

@@ -34,7 +34,7 @@ def check_report(out: Path) -> tuple[str, list[dict[str, str]]]:
     """Checks the report's files and tables; returns its text and runs.csv."""
     report = (out / "reproduction.md").read_text()
     images = IMAGE.findall(report)
-    assert len(images) == 8, images
+    assert len(images) == 9, images
     for image in images:
         path = out / image
         assert path.is_file(), image
@@ -44,7 +44,8 @@ def check_report(out: Path) -> tuple[str, list[dict[str, str]]]:
     heads = tables(report)
     assert heads[:3] == [list(reproduce.TABLE_COLUMNS)] * 3
     assert heads[3][0] == "w_E"
-    for key in ("exp1", "exp2", "exp3"):
+    assert heads[4][:2] == ["seed", "front size"] and heads[5][0] == "w_E"
+    for key in ("exp1", "exp2", "exp3", "nsga2"):
         gait = cpgwalk.load_gait(out / "reproduction" / f"{key}_best.json")
         assert gait.settings == cpgwalk.Settings()
     with (out / "reproduction" / "runs.csv").open() as f:
