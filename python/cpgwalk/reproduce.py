@@ -790,8 +790,8 @@ def front_sections(fronts: Sequence[FrontRun], runs: Sequence[Run], plan: Plan,
                            f"{sum(r.walks for r in sweep)} of {len(sweep)}"]))
     best = min(fronts, key=lambda f: (len(f.front) == 0, f.costs.j2))
     fig = plot.pareto(best.front, weights=[w for w in plan.weights if w >= 0.1])
-    fig.axes[0].set_title(f"NSGA-II seed {best.seed}: the feasible front, and the J2 = const "
-                          "line of each weight through its lowest-J2 gait")
+    fig.axes[0].set_title(f"NSGA-II seed {best.seed}: the feasible front, and for each w_E\n"
+                          "the J2 = const line through its lowest-J2 gait", fontsize="medium")
     png = _save(fig, fig_dir / "pareto.png")
     best.gait.save(fig_dir / "nsga2_best.json")
     lines += ["", (f"Best of them: seed {best.seed}, J2 = {best.costs.j2:.1f}, "
