@@ -118,3 +118,54 @@ fn kernels_parse_and_refuse_what_cannot_run() {
         assert_eq!(k.to_string().parse::<Kernel>().unwrap(), k);
     }
 }
+
+/// The gait problem's two objectives (J1, energy) for NSGA-II: the batched path gives the
+/// genome-by-genome evaluations to the bit, each carrying the rollout's J1 and energy sum
+/// with the constraint violation; a failed rollout is `Evaluation::INVALID`; without the
+/// flag the problem still scores J1 or J2 alone.
+#[test]
+fn the_energy_objective_is_the_same_on_the_batched_and_scalar_paths() {
+    use ga::Problem;
+    let settings = gait::Settings {
+        duration: 1.0,
+        ..gait::Settings::default()
+    };
+    let search_box = gait::SearchBox::default();
+    let problem = gait::GaitProblem::new(settings, &search_box, gait::Objective::J2, true)
+        .unwrap()
+        .with_energy_objective(true);
+    assert!(problem.has_energy_objective());
+    let mut rows: Vec<Vec<f64>> = (0..19)
+        .map(|i| {
+            let mut g = Genome::EXAMPLE.to_array().to_vec();
+            g[0] *= 0.5 + 0.05 * i as f64;
+            g[7] *= 1.5 - 0.04 * i as f64;
+            g
+        })
+        .collect();
+    rows[5][3] = -1.0; // a negative time constant cannot be simulated
+    let mut batched = vec![ga::Evaluation::INVALID; rows.len()];
+    problem.evaluate_batch(&rows, &mut batched);
+    let scalar = problem.clone().with_kernel(None);
+    let sim = problem.simulator();
+    for (i, (row, e)) in rows.iter().zip(&batched).enumerate() {
+        let one = scalar.evaluate(row);
+        assert_eq!(format!("{e:?}"), format!("{one:?}"), "row {i}");
+        if i == 5 {
+            assert!(!e.is_valid());
+            continue;
+        }
+        let c = sim.score(&Genome::from_slice(row).unwrap()).unwrap();
+        assert_eq!(e.objective_values(), &[c.j1, c.energy][..], "row {i}");
+        assert_eq!(e.violation.to_bits(), c.violation.to_bits());
+        assert_eq!(e.cost.to_bits(), c.j1.to_bits());
+    }
+    let single = gait::GaitProblem::new(settings, &search_box, gait::Objective::J2, true).unwrap();
+    let e = single.evaluate(&rows[0]);
+    assert!(e.objectives.is_empty());
+    let j2 = sim
+        .score(&Genome::from_slice(&rows[0]).unwrap())
+        .unwrap()
+        .j2;
+    assert_eq!(e.cost.to_bits(), j2.to_bits());
+}

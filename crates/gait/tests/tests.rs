@@ -1,6 +1,7 @@
 //! Integration tests of the gait simulator (one test binary; see each module).
 
-/// Batched rollouts give the scalar rollout's bits, at every lane count.
+/// Batched rollouts give the scalar rollout's bits, at every lane count, and the gait
+/// problem's (J1, energy) evaluations too.
 mod batch;
 /// Costs against the trace, determinism and a pinned reference rollout.
 mod costs;
