@@ -15,6 +15,7 @@ const HEADER: &str = "\
 # cpgwalk evolve configuration: every setting with its default.
 # Use it with `cpgwalk evolve --config FILE`; command-line flags override it.
 # Delete what you do not change: missing keys take these defaults, unknown keys are errors.
+# Without a [strategy] table the cost picks the optimiser: the GA for j1, NSGA-II for j2.
 ";
 
 /// `cpgwalk config`: prints the default configuration.
@@ -32,8 +33,9 @@ pub fn to_toml(config: &EvolveConfig) -> Result<String> {
     Ok(toml::to_string_pretty(config)?)
 }
 
-/// Reads and validates a configuration file.
-pub fn load(path: &Path) -> Result<EvolveConfig> {
+/// Reads and validates a configuration file; also says whether the file names an optimiser
+/// (a `[strategy]` table), so that the cost may pick it when it does not.
+pub fn load(path: &Path) -> Result<(EvolveConfig, bool)> {
     let text = crate::output::read_capped(path, crate::output::MAX_INPUT_BYTES)
         .map_err(|e| bad_input(format!("cannot read config file {}: {e}", path.display())))?;
     let config: EvolveConfig = toml::from_str(&text).map_err(|e| {
@@ -44,7 +46,10 @@ pub fn load(path: &Path) -> Result<EvolveConfig> {
         ))
     })?;
     validate(&config).map_err(|e| bad_input(format!("config file {}: {e}", path.display())))?;
-    Ok(config)
+    let names_strategy = text
+        .parse::<toml::Table>()
+        .is_ok_and(|t| t.contains_key("strategy"));
+    Ok((config, names_strategy))
 }
 
 /// Checks that a configuration can run within every limit (see `gait::limits`): settings,

@@ -12,6 +12,7 @@ mod inspect;
 mod jitter;
 mod mcap_log;
 mod output;
+mod pareto;
 mod realtime;
 mod run;
 mod simulate;
