@@ -55,7 +55,7 @@ impl LegCpg {
     }
 
     /// Advances both neurons by one RK4 step, each with its pulse level at the step's start.
-    #[inline]
+    #[inline(always)]
     pub fn step(&mut self) {
         let k = self.steps;
         self.state.hip = self
@@ -70,7 +70,7 @@ impl LegCpg {
     }
 
     /// The commanded angles `V` (rad).
-    #[inline]
+    #[inline(always)]
     pub fn output(&self) -> HipKnee<f64> {
         HipKnee {
             hip: self.state.hip.v,
@@ -79,17 +79,19 @@ impl LegCpg {
     }
 
     /// Both neuron states.
-    #[inline]
+    #[inline(always)]
     pub fn state(&self) -> HipKnee<NeuronState> {
         self.state
     }
 
     /// Steps taken since rest.
+    #[inline]
     pub fn steps(&self) -> u64 {
         self.steps
     }
 
     /// The time step (s).
+    #[inline]
     pub fn dt(&self) -> f64 {
         self.dt
     }

@@ -139,14 +139,14 @@ impl RowatSelverston {
     /// Advances `state` by one classic RK4 step of `dt` seconds, with `i_inj` held constant
     /// over the step. This is [`NeuronLanes::step`] at one lane (`f64`), so it gives the
     /// same bits as a batched rollout.
-    #[inline]
+    #[inline(always)]
     pub fn step(&self, state: NeuronState, i_inj: f64, dt: f64) -> NeuronState {
         let (v, q) = self.lanes().step(state.v, state.q, i_inj, dt);
         NeuronState { v, q }
     }
 
     /// This neuron as one lane.
-    #[inline]
+    #[inline(always)]
     fn lanes(&self) -> NeuronLanes<f64> {
         NeuronLanes::from_neurons((), &[*self])
     }
@@ -185,14 +185,14 @@ impl<L: Lane> NeuronLanes<L> {
     ///
     /// # Panics
     /// If `cells` is empty.
-    #[inline]
+    #[inline(always)]
     pub fn from_neurons(token: L::Token, cells: &[RowatSelverston]) -> Self {
         let last = cells.len() - 1;
         Self::from_fn(token, |i| cells[i.min(last)])
     }
 
     /// Lane `i` is `cell(i)`.
-    #[inline]
+    #[inline(always)]
     pub fn from_fn(token: L::Token, cell: impl Fn(usize) -> RowatSelverston) -> Self {
         let field = |f: fn(&RowatSelverston) -> f64| L::from_fn(token, |i| f(&cell(i)));
         Self {

@@ -128,13 +128,13 @@ impl PulseTrain {
     }
 
     /// Whether the pulse is high during step `step` (the step from `t = step dt`).
-    #[inline]
+    #[inline(always)]
     pub fn is_high(&self, step: u64) -> bool {
         step % self.period_steps < self.width_steps
     }
 
     /// The injected current during step `step`: the amplitude while high, else 0.
-    #[inline]
+    #[inline(always)]
     pub fn level(&self, step: u64) -> f64 {
         if self.is_high(step) {
             self.amplitude

@@ -349,11 +349,40 @@ fn run(kernel: Kernel, sim: &Simulator, cpgs: &[LegCpg], out: &mut Out) {
     }
 }
 
-/// [`rollout`] compiled with AVX2 or AVX-512F enabled, so the intrinsics inline.
+/// The scalar rollout ([`Simulator::rollout`]'s loop) compiled with FMA, so that `f64`'s
+/// fused multiply-adds are `vfmadd` instructions instead of calls to the C library's `fma`
+/// (the same, correctly rounded bits).
+#[cfg(all(target_arch = "x86_64", feature = "std"))]
+#[allow(unsafe_code)]
+#[inline]
+pub(crate) fn rollout_fma<S: crate::rollout::SampleSink>(
+    token: lanes::FmaToken,
+    sim: &Simulator,
+    cpg: LegCpg,
+    sink: S,
+) -> Result<Costs, GaitError> {
+    // SAFETY: the token proves this machine has FMA, what the function is compiled for.
+    unsafe { x86::scalar_fma(token, sim, cpg, sink) }
+}
+
+/// [`rollout`] compiled with AVX2 or AVX-512F enabled, so the intrinsics inline; the scalar
+/// rollout compiled with FMA.
 #[cfg(target_arch = "x86_64")]
 mod x86 {
     use super::{LegCpg, Out, Simulator, rollout};
     use lanes::{Avx2Token, Avx512Token, Lane};
+
+    /// [`Simulator::rollout_loop`] with FMA enabled (`f64::mul_add` becomes `vfmadd…sd`).
+    #[cfg(feature = "std")]
+    #[target_feature(enable = "fma")]
+    pub(super) fn scalar_fma<S: crate::rollout::SampleSink>(
+        _: lanes::FmaToken,
+        sim: &Simulator,
+        cpg: LegCpg,
+        sink: S,
+    ) -> Result<crate::costs::Costs, crate::error::GaitError> {
+        sim.rollout_loop(cpg, sink)
+    }
 
     #[target_feature(enable = "avx2,fma")]
     pub(super) fn avx2<L: Lane<Token = Avx2Token>>(

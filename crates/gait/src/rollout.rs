@@ -139,7 +139,39 @@ impl Simulator {
         self.rollout_cpg(cpg, ())
     }
 
-    fn rollout_cpg<S: SampleSink>(&self, cpg: LegCpg, mut sink: S) -> Result<Costs, GaitError> {
+    /// The rollout, on the FMA copy of its loop where the machine has FMA (detected at run
+    /// time, once per rollout), else on the portable one: the same bits either way.
+    fn rollout_cpg<S: SampleSink>(&self, cpg: LegCpg, sink: S) -> Result<Costs, GaitError> {
+        #[cfg(all(target_arch = "x86_64", feature = "std"))]
+        if let Some(token) = lanes::FmaToken::detect() {
+            return crate::batch::rollout_fma(token, self, cpg, sink);
+        }
+        self.rollout_loop(cpg, sink)
+    }
+
+    /// [`Simulator::rollout`] on the portable scalar path only (its fused multiply-adds
+    /// through the C library's or libm's `fma`), never the FMA copy. For the tests that show
+    /// the two give the same bits.
+    ///
+    /// # Errors
+    /// As [`Simulator::rollout`].
+    #[doc(hidden)]
+    pub fn rollout_portable<S: SampleSink>(
+        &self,
+        genome: &Genome,
+        sink: S,
+    ) -> Result<Costs, GaitError> {
+        self.rollout_loop(self.cpg(genome)?, sink)
+    }
+
+    /// The rollout loop, inlined into its callers so that the FMA copy
+    /// (`batch::rollout_fma`) compiles it, and the model code under it, with FMA.
+    #[inline(always)]
+    pub(crate) fn rollout_loop<S: SampleSink>(
+        &self,
+        cpg: LegCpg,
+        mut sink: S,
+    ) -> Result<Costs, GaitError> {
         let mut walker = Walker::new(cpg, Leg::new(self.settings.leg));
         if S::KEEPS_SAMPLES {
             sink.push(&walker.sample());

@@ -44,7 +44,7 @@ impl Walker {
     }
 
     /// Advances the CPGs by one RK4 step and applies the contact rule to their new outputs.
-    #[inline]
+    #[inline(always)]
     pub fn step(&mut self) -> LegPose {
         self.cpg.step();
         self.pose = self.leg.step(commanded(&self.cpg));
@@ -64,6 +64,7 @@ impl Walker {
     }
 
     /// The CPGs.
+    #[inline]
     pub fn cpg(&self) -> &LegCpg {
         &self.cpg
     }
@@ -74,6 +75,7 @@ impl Walker {
     }
 
     /// The full current sample, foot position included.
+    #[inline(always)]
     pub fn sample(&self) -> Sample {
         let k = self.cpg.steps();
         Sample {
@@ -89,7 +91,7 @@ impl Walker {
     }
 }
 
-#[inline]
+#[inline(always)]
 fn commanded(cpg: &LegCpg) -> JointAngles {
     let v = cpg.output();
     JointAngles {

@@ -118,3 +118,41 @@ fn kernels_parse_and_refuse_what_cannot_run() {
         assert_eq!(k.to_string().parse::<Kernel>().unwrap(), k);
     }
 }
+
+/// The bits of every float column of a trace, and its stance flags.
+fn trace_bits(t: &gait::Trace) -> (Vec<Vec<u64>>, Vec<bool>) {
+    let floats = t
+        .float_columns()
+        .iter()
+        .map(|c| c.iter().map(|x| x.to_bits()).collect())
+        .collect();
+    let stance = (0..t.len())
+        .map(|i| t.sample(i).expect("in range").stance)
+        .collect();
+    (floats, stance)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 8, ..ProptestConfig::default() })]
+
+    /// The scalar rollout's FMA copy (which `rollout` and `score` take where the machine has
+    /// FMA) and its portable path give the same bits: the costs, errors included, and every
+    /// sample of the trace.
+    #[test]
+    fn the_fma_scalar_path_gives_the_portable_bits(gs in genomes(4)) {
+        let sim = Simulator::new(Settings { duration: 3.0, ..Settings::default() }).unwrap();
+        for (i, g) in gs.iter().chain([&Genome::EXAMPLE]).enumerate() {
+            let (mut fast, mut portable) = (gait::Trace::with_capacity(3_001), gait::Trace::with_capacity(3_001));
+            let (a, b) = (sim.rollout(g, &mut fast), sim.rollout_portable(g, &mut portable));
+            match (&a, &b) {
+                (Ok(a), Ok(b)) => prop_assert_eq!(bits(a), bits(b), "genome {}", i),
+                (a, b) => prop_assert_eq!(a, b, "genome {}", i),
+            }
+            prop_assert_eq!(trace_bits(&fast), trace_bits(&portable), "genome {}", i);
+            match (sim.score(g), sim.rollout_portable(g, ())) {
+                (Ok(a), Ok(b)) => prop_assert_eq!(bits(&a), bits(&b), "genome {}", i),
+                (a, b) => prop_assert_eq!(a, b, "genome {}", i),
+            }
+        }
+    }
+}

@@ -81,6 +81,7 @@ impl Leg {
     }
 
     /// The geometry.
+    #[inline]
     pub fn geometry(&self) -> &LegGeometry {
         &self.geometry
     }
@@ -105,7 +106,7 @@ impl Leg {
     ///
     /// This is [`LegLanes::step`] at one lane (`f64`), so it gives the same bits as a batched
     /// rollout.
-    #[inline]
+    #[inline(always)]
     pub fn step(&mut self, cmd: JointAngles) -> LegPose {
         let (stance, foot_x, side) = match self.contact {
             Contact::Stance(s) => (true, s.foot_x, s.side),

@@ -78,7 +78,7 @@ impl LegGeometry {
 
     /// The foot's position relative to the hip: `(L1 sin θ2 + L2 sin(θ2 − θ3),
     /// −L1 cos θ2 − L2 cos(θ2 − θ3))`.
-    #[inline]
+    #[inline(always)]
     pub fn foot_offset(&self, angles: JointAngles) -> Point {
         let (x, y) =
             self.foot_offset_lanes(lanes::sin_cos(angles.hip), lanes::sin_cos(angles.knee));
@@ -106,7 +106,7 @@ impl LegGeometry {
     /// let foot = leg.foot(0.0, JointAngles { hip: 0.0, knee: 0.0 });
     /// assert!((foot.y - (0.18 - 0.20)).abs() < 1e-15); // a straight leg reaches below ground
     /// ```
-    #[inline]
+    #[inline(always)]
     pub fn foot(&self, x_b: f64, angles: JointAngles) -> Point {
         let offset = self.foot_offset(angles);
         Point {

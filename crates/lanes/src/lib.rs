@@ -52,7 +52,7 @@ mod x86;
 pub use math::{atan2, sin_cos, sqrt, tanh};
 pub use portable::{Lanes, Mask};
 #[cfg(target_arch = "x86_64")]
-pub use x86::{Avx2, Avx2Mask, Avx2Token, Avx512, Avx512Mask, Avx512Token};
+pub use x86::{Avx2, Avx2Mask, Avx2Token, Avx512, Avx512Mask, Avx512Token, FmaToken};
 
 /// A per-lane condition, the result of comparing [`Lane`]s.
 pub trait LaneMask:

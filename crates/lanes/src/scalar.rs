@@ -74,8 +74,19 @@ impl Lane for f64 {
     }
     #[inline(always)]
     fn mul_add(self, b: Self, c: Self) -> Self {
-        // The FMA instruction where the machine has it (detected once), else software.
-        libm::fma(self, b, c)
+        // With `std`: LLVM's `llvm.fma.f64`, correctly rounded like libm's `fma`, so the same
+        // bits. In code compiled for FMA (a `#[target_feature(enable = "fma")]` function, see
+        // `FmaToken`) it is one `vfmadd` instruction; elsewhere a call to the C library's
+        // `fma`. Without `std` (no_std builds): libm's `fma`, which picks the instruction at
+        // run time behind a function pointer.
+        #[cfg(feature = "std")]
+        {
+            f64::mul_add(self, b, c)
+        }
+        #[cfg(not(feature = "std"))]
+        {
+            libm::fma(self, b, c)
+        }
     }
     #[inline(always)]
     fn sqrt(self) -> Self {

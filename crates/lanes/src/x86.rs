@@ -16,6 +16,42 @@ use crate::{Lane, LaneMask, ROUNDER};
 /// The bits subtracted from `k + ROUNDER` to leave `k + 1023`.
 const EXP2_OFFSET: i64 = (ROUNDER.to_bits() - 1023) as i64;
 
+/// Proof that this machine runs the FMA instructions (the scalar `vfmadd…sd` included).
+/// Build it with [`FmaToken::detect`].
+///
+/// It builds no lane type: it is for a `#[target_feature(enable = "fma")]` copy of scalar
+/// (`f64`) code, in which [`Lane::mul_add`] on `f64` (with the `std` feature) compiles to the
+/// instruction instead of a call to the C library's `fma` (the same, correctly rounded bits).
+///
+/// ```
+/// if let Some(token) = lanes::FmaToken::detect() {
+///     // Calling a `#[target_feature(enable = "fma")]` function is sound with it in hand.
+///     let _ = token;
+/// }
+/// ```
+#[derive(Debug, Clone, Copy)]
+pub struct FmaToken(());
+
+impl FmaToken {
+    /// The token, if this machine has FMA (detected at run time with the `std` feature, else
+    /// from the compile-time target features).
+    #[inline]
+    pub fn detect() -> Option<Self> {
+        #[cfg(feature = "std")]
+        let found = std::is_x86_feature_detected!("fma");
+        #[cfg(not(feature = "std"))]
+        let found = cfg!(target_feature = "fma");
+        found.then_some(Self(()))
+    }
+}
+
+impl From<Avx2Token> for FmaToken {
+    /// AVX2 tokens prove FMA too.
+    fn from(_: Avx2Token) -> Self {
+        Self(())
+    }
+}
+
 /// Proof that this machine runs AVX2 and FMA. Build it with [`Avx2Token::detect`].
 #[derive(Debug, Clone, Copy)]
 pub struct Avx2Token(());
