@@ -5,7 +5,10 @@
 //! comparisons giving a [`LaneMask`], a branch-free [`Lane::select`], and the few bit-level
 //! operations the math needs. Its implementations are
 //!
-//! - `f64` itself: one lane, the scalar model (traces, `simulate`, the bench loop);
+//! - `f64` itself: one lane, the scalar model (traces, `simulate`, the bench loop); with the
+//!   `std` feature its [`Lane::mul_add`] is `f64::mul_add`, one FMA instruction inside a
+//!   `#[target_feature(enable = "fma")]` function (prove FMA with an [`FmaToken`]), libm's
+//!   `fma` without `std`;
 //! - [`Lanes<N>`]: `N` lanes in a plain array, portable (LLVM vectorises what it can);
 //! - [`Avx2<K>`] and [`Avx512<K>`] (x86_64): `K` native vectors of 4 or 8 lanes, built only
 //!   from an [`Avx2Token`] (AVX2 and FMA) or [`Avx512Token`] (AVX-512F), which exist only once
