@@ -1,6 +1,6 @@
 """Numba reference implementation of the cpgwalk kinematic model.
 
-This follows ``shared/spec/kinematic-model.md`` exactly:
+This follows the model of ``docs/model.md`` exactly:
 
 * two Rowat-Selverston neurons (hip = joint 2, knee = joint 3), state ``V = q = 0``
   at ``t = 0``, integrated by classic RK4 with step ``dt``;

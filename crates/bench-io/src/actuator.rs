@@ -1,6 +1,6 @@
 //! Joint actuation: the [`JointActuator`] trait and the [`JointAngles`] it takes.
 //!
-//! Angles are in radians in the model's convention (`../shared/spec/kinematic-model.md`):
+//! Angles are in radians in the model's convention (`docs/model.md`):
 //! the hip angle `theta2` is the thigh's angle from the downward vertical, positive forward;
 //! the knee angle `theta3` is the flexion, `0` for a straight leg. Turning those into servo
 //! pulses or Dynamixel ticks is the back-end's job, through the [`Calibration`](crate::Calibration).
