@@ -17,7 +17,7 @@ cargo clippy --workspace --all-targets --all-features --profile ci -- -D warning
 step "rustdoc (-D warnings)"
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --all-features --profile ci
 
-step "no_std canary: cpg, kinematics, dynamics and gait link without std and without an allocator"
+step "no_std canary: cpg, kinematics, dynamics, gait and bench-io link without std and without an allocator"
 (cd canary && cargo build --release --quiet)
 
 step "Rust tests"
