@@ -28,6 +28,21 @@ pub struct PyEvaluator {
 }
 
 impl PyEvaluator {
+    /// Every row of `genomes` evaluated on the pool, without the GIL.
+    fn evaluations(
+        &self,
+        py: Python<'_>,
+        genomes: PyArrayLikeDyn<'_, f64, AllowTypeChange>,
+    ) -> PyResult<Vec<ga::Evaluation>> {
+        let rows = genome_rows(&genomes)?;
+        drop(genomes);
+        let mut out = vec![ga::Evaluation::INVALID; rows.len()];
+        let (evaluator, problem) = (&self.evaluator, &self.problem);
+        py.detach(|| evaluator.evaluate(problem, &rows, &mut out))
+            .map_err(|e| ga_error(&e))?;
+        Ok(out)
+    }
+
     /// An evaluator for the problem `config` describes, on `threads` threads, scoring with
     /// `kernel` (`"auto"`, `"scalar"` or a name like `"avx2-x8"`).
     pub fn build(config: EvolveConfig, threads: usize, kernel: &str) -> PyResult<Self> {
@@ -139,12 +154,7 @@ impl PyEvaluator {
         py: Python<'py>,
         genomes: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
     ) -> PyResult<(Floats<'py>, Floats<'py>)> {
-        let rows = genome_rows(&genomes)?;
-        drop(genomes);
-        let mut out = vec![ga::Evaluation::INVALID; rows.len()];
-        let (evaluator, problem) = (&self.evaluator, &self.problem);
-        py.detach(|| evaluator.evaluate(problem, &rows, &mut out))
-            .map_err(|e| ga_error(&e))?;
+        let out = self.evaluations(py, genomes)?;
         let cost: Vec<f64> = out.iter().map(|e| e.cost).collect();
         let violation: Vec<f64> = out.iter().map(|e| e.violation).collect();
         Ok((
@@ -162,13 +172,12 @@ impl PyEvaluator {
         py: Python<'py>,
         genomes: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
     ) -> PyResult<(Bound<'py, numpy::PyArray2<f64>>, Floats<'py>)> {
-        let rows = genome_rows(&genomes)?;
-        drop(genomes);
-        let mut out = vec![ga::Evaluation::INVALID; rows.len()];
-        let (evaluator, problem) = (&self.evaluator, &self.problem);
-        py.detach(|| evaluator.evaluate(problem, &rows, &mut out))
-            .map_err(|e| ga_error(&e))?;
-        let width = if problem.has_energy_objective() { 2 } else { 1 };
+        let out = self.evaluations(py, genomes)?;
+        let width = if self.problem.has_energy_objective() {
+            2
+        } else {
+            1
+        };
         let mut flat = Vec::with_capacity(out.len() * width);
         for e in &out {
             let values = e.objective_values();
