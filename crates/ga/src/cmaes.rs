@@ -501,15 +501,7 @@ impl Strategy for CmaEs {
     }
 
     fn tell(&mut self, evaluations: &[Evaluation]) -> Result<&GenerationStats, GaError> {
-        if !self.asked {
-            return Err(GaError::NothingAsked);
-        }
-        if evaluations.len() != self.pending.len() {
-            return Err(GaError::WrongEvaluationCount {
-                expected: self.pending.len(),
-                got: evaluations.len(),
-            });
-        }
+        crate::strategy::check_told(self.asked, self.pending.len(), evaluations)?;
         let handling = self.config.constraints;
         let order = handling.ranking(evaluations);
         self.update(&order, evaluations);

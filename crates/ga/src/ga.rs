@@ -270,15 +270,7 @@ impl Strategy for Ga {
     }
 
     fn tell(&mut self, evaluations: &[Evaluation]) -> Result<&GenerationStats, GaError> {
-        if !self.asked {
-            return Err(GaError::NothingAsked);
-        }
-        if evaluations.len() != self.pending.len() {
-            return Err(GaError::WrongEvaluationCount {
-                expected: self.pending.len(),
-                got: evaluations.len(),
-            });
-        }
+        crate::strategy::check_told(self.asked, self.pending.len(), evaluations)?;
         let handling = self.config.constraints;
         let mut next = self.elites();
         for (genome, &evaluation) in self.pending.drain(..).zip(evaluations) {

@@ -504,15 +504,7 @@ impl Strategy for Nsga2 {
     /// evaluation's number of objectives differs from the others' (or from 2
     /// when a reference point is set). The batch then stays pending.
     fn tell(&mut self, evaluations: &[Evaluation]) -> Result<&GenerationStats, GaError> {
-        if !self.asked {
-            return Err(GaError::NothingAsked);
-        }
-        if evaluations.len() != self.pending.len() {
-            return Err(GaError::WrongEvaluationCount {
-                expected: self.pending.len(),
-                got: evaluations.len(),
-            });
-        }
+        crate::strategy::check_told(self.asked, self.pending.len(), evaluations)?;
         self.objectives = self.check_objectives(evaluations)?;
         let mut merged = core::mem::take(&mut self.population);
         let pending = core::mem::take(&mut self.pending);

@@ -287,3 +287,25 @@ impl Strategy for AnyStrategy {
         delegate!(self, s => s.generations_since_improvement())
     }
 }
+
+/// What every [`Strategy::tell`] checks first: a batch is pending (`asked`) and `evaluations`
+/// has one entry per genome of it (`pending`).
+///
+/// # Errors
+/// [`GaError::NothingAsked`] or [`GaError::WrongEvaluationCount`].
+pub(crate) fn check_told(
+    asked: bool,
+    pending: usize,
+    evaluations: &[Evaluation],
+) -> Result<(), GaError> {
+    if !asked {
+        return Err(GaError::NothingAsked);
+    }
+    if evaluations.len() != pending {
+        return Err(GaError::WrongEvaluationCount {
+            expected: pending,
+            got: evaluations.len(),
+        });
+    }
+    Ok(())
+}
