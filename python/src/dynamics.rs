@@ -7,7 +7,8 @@ use pyo3::types::PyDict;
 
 use crate::errors::invalid;
 
-fn bench(toml: Option<&str>) -> PyResult<::dynamics::Bench> {
+/// A bench file's text (TOML), or the nominal bench.
+pub fn bench(toml: Option<&str>) -> PyResult<::dynamics::Bench> {
     match toml {
         None => Ok(::dynamics::Bench::NOMINAL),
         Some(text) => ::dynamics::Bench::from_toml(text).map_err(|e| {

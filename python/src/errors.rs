@@ -165,6 +165,7 @@ fn gait_field(e: &GaitError) -> Option<String> {
         }
         GaitError::Setting { field, .. } => Some(format!("settings.{field}")),
         GaitError::TooManySteps { .. } => Some("settings.duration".into()),
+        GaitError::Bench(e) => Some(format!("settings.bench.{}", e.field)),
         GaitError::Diverged { .. } => None,
     }
 }

@@ -28,7 +28,11 @@ fn _cpgwalk(m: &Bound<'_, PyModule>) -> PyResult<()> {
     dynamics::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("GENE_NAMES", PyTuple::new(py, gait::GENE_NAMES)?)?;
-    m.add("COLUMNS", PyTuple::new(py, trace::COLUMNS)?)?;
+    m.add("COLUMNS", PyTuple::new(py, trace::columns())?)?;
+    m.add(
+        "DYNAMIC_COLUMNS",
+        PyTuple::new(py, trace::dynamic_columns())?,
+    )?;
     m.add("STATS_FIELDS", PyTuple::new(py, config::STATS_FIELDS)?)?;
     m.add("LIMITS", config::limits(py)?)?;
     m.add_class::<model::PyGenome>()?;

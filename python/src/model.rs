@@ -1,6 +1,8 @@
 //! `Genome`, `Settings`, `Costs` and `Metrics`: thin, immutable wrappers of the `gait` types.
 
-use gait::{Costs, GENE_NAMES, GaitMetrics, Genome, JointGenes, LegGeometry, Settings, Simulator};
+use gait::{
+    Costs, GENE_NAMES, GaitMetrics, Genome, JointGenes, LegGeometry, Model, Settings, Simulator,
+};
 use numpy::{AllowTypeChange, PyArray1, PyArrayLikeDyn, PyUntypedArrayMethods};
 use pyo3::exceptions::PyKeyError;
 use pyo3::prelude::*;
@@ -208,7 +210,8 @@ impl PySettings {
     #[new]
     #[pyo3(signature = (
         duration = 10.0, dt = 0.001, pulse_period = 1.0, pulse_width = 0.1,
-        l1 = 0.1, l2 = 0.1, hip_height = 0.18, energy_weight = 1.0,
+        l1 = None, l2 = None, hip_height = None, energy_weight = 1.0,
+        model = "kinematic", bench_toml = None,
     ))]
     #[allow(
         clippy::too_many_arguments,
@@ -219,19 +222,56 @@ impl PySettings {
         dt: f64,
         pulse_period: f64,
         pulse_width: f64,
-        l1: f64,
-        l2: f64,
-        hip_height: f64,
+        l1: Option<f64>,
+        l2: Option<f64>,
+        hip_height: Option<f64>,
         energy_weight: f64,
+        model: &str,
+        bench_toml: Option<&str>,
     ) -> PyResult<Self> {
-        Self::checked(Settings {
+        let model: Model = model.parse().map_err(|e: gait::UnknownModel| {
+            invalid(format!("model = {model:?}: {e}"), Some("settings.model"))
+        })?;
+        let mut s = Settings {
+            model,
             duration,
             dt,
             pulse_period,
             pulse_width,
-            leg: LegGeometry { l1, l2, hip_height },
             energy_weight,
-        })
+            ..Settings::default()
+        };
+        if let Some(text) = bench_toml {
+            if model != Model::Dynamic {
+                return Err(invalid(
+                    "bench_toml describes the dynamic model's bench; pass model=\"dynamic\" too"
+                        .to_string(),
+                    Some("settings.bench"),
+                ));
+            }
+            s = s.with_bench(crate::dynamics::bench(Some(text))?);
+        }
+        // Lengths not given come from the bench (or the spec's defaults).
+        let leg = s.leg;
+        s.leg = LegGeometry {
+            l1: l1.unwrap_or(leg.l1),
+            l2: l2.unwrap_or(leg.l2),
+            hip_height: hip_height.unwrap_or(leg.hip_height),
+        };
+        Self::checked(s)
+    }
+
+    /// The leg model: `"kinematic"` (the paper's) or `"dynamic"` (the kinetic model).
+    #[getter]
+    fn model(&self) -> &'static str {
+        self.inner.model.name()
+    }
+
+    /// The dynamic model's bench as a TOML bench file (the nominal bench unless one was
+    /// given); `None` with the kinematic model.
+    #[getter]
+    fn bench_toml(&self) -> Option<String> {
+        (self.inner.model == Model::Dynamic).then(|| self.inner.bench().to_toml())
     }
 
     /// Simulated time (s).
@@ -287,6 +327,13 @@ impl PySettings {
         if let Some(changes) = changes {
             for (k, v) in changes.iter() {
                 let key: String = k.extract()?;
+                if key == "model" {
+                    let name: String = v.extract()?;
+                    s.model = name.parse().map_err(|e: gait::UnknownModel| {
+                        invalid(format!("model = {name:?}: {e}"), Some("settings.model"))
+                    })?;
+                    continue;
+                }
                 let value: f64 = v.extract().map_err(|_| {
                     invalid(
                         format!("settings.{key} = {v} is not a number"),
@@ -329,14 +376,22 @@ impl PySettings {
         leg.set_item("hip_height", s.leg.hip_height)?;
         d.set_item("leg", leg)?;
         d.set_item("energy_weight", s.energy_weight)?;
+        d.set_item("model", s.model.name())?;
+        if let Some(bench) = &s.bench {
+            let json = serde_json::to_string(bench)
+                .map_err(|e| invalid(e.to_string(), Some("settings.bench")))?;
+            let loads = py.import("json")?.getattr("loads")?;
+            d.set_item("bench", loads.call1((json,))?)?;
+        }
         Ok(d)
     }
 
     fn __repr__(&self) -> String {
         let s = &self.inner;
         format!(
-            "Settings(duration={:?}, dt={:?}, pulse_period={:?}, pulse_width={:?}, l1={:?}, \
-             l2={:?}, hip_height={:?}, energy_weight={:?})",
+            "Settings(model={:?}, duration={:?}, dt={:?}, pulse_period={:?}, pulse_width={:?}, \
+             l1={:?}, l2={:?}, hip_height={:?}, energy_weight={:?})",
+            s.model.name(),
             s.duration,
             s.dt,
             s.pulse_period,

@@ -10,22 +10,18 @@ use pyo3::types::{PyDict, PyTuple};
 use crate::errors::gait_error;
 use crate::model::{PyCosts, PyGenome, PyMetrics, PySettings, check_genome, genes_from_array};
 
-/// The columns of a trace, in the CSV format's order.
-pub const COLUMNS: [&str; 13] = [
-    "t",
-    "theta2",
-    "theta3",
-    "theta2_cmd",
-    "theta3_cmd",
-    "V2",
-    "q2",
-    "V3",
-    "q3",
-    "x_b",
-    "x_foot",
-    "y_foot",
-    "stance",
-];
+/// The kinematic model's columns of a trace, in the CSV format's order (`gait::columns`).
+pub fn columns() -> Vec<&'static str> {
+    gait::columns::names(false).collect()
+}
+
+/// The dynamic model's extra columns, after `stance`.
+pub fn dynamic_columns() -> Vec<&'static str> {
+    gait::columns::DYNAMIC_COLUMNS
+        .iter()
+        .map(|c| c.name)
+        .collect()
+}
 
 /// A genome argument: a `Genome`, or 12 genes in genome order.
 pub fn genome_arg(obj: &Bound<'_, PyAny>) -> PyResult<Genome> {
@@ -61,11 +57,13 @@ fn column<'py, T: numpy::Element>(py: Python<'py>, v: &[T]) -> PyResult<Py<PyArr
 }
 
 /// Every sample of a rollout (`k = 0..N`) as read-only numpy arrays, one per CSV column
-/// (`t, theta2, theta3, theta2_cmd, theta3_cmd, V2, q2, V3, q3, x_b, x_foot, y_foot, stance`),
+/// (`t, theta2, theta3, theta2_cmd, theta3_cmd, V2, q2, V3, q3, x_b, x_foot, y_foot, stance`,
+/// and with the dynamic model `dx_b, dtheta2, dtheta3, f_normal, f_tangential, tau2, tau3`),
 /// with the costs and gait metrics.
 #[pyclass(name = "Trace", module = "cpgwalk._cpgwalk", frozen)]
 pub struct PyTrace {
     rust: Trace,
+    names: Vec<&'static str>,
     float_columns: Vec<Py<PyArray1<f64>>>,
     stance: Py<PyArray1<bool>>,
     costs: PyCosts,
@@ -82,10 +80,16 @@ impl PyTrace {
 
 #[pymethods]
 impl PyTrace {
-    /// The column names, in CSV order.
-    #[classattr]
-    fn columns(py: Python<'_>) -> PyResult<Py<PyTuple>> {
-        Ok(PyTuple::new(py, COLUMNS)?.unbind())
+    /// The column names, in CSV order (the dynamic model's after `stance`).
+    #[getter]
+    fn columns(&self, py: Python<'_>) -> PyResult<Py<PyTuple>> {
+        Ok(PyTuple::new(py, &self.names)?.unbind())
+    }
+
+    /// The model simulated (`"kinematic"` or `"dynamic"`).
+    #[getter]
+    fn model(&self) -> &'static str {
+        self.settings.model.name()
     }
 
     /// Time `k dt` (s).
@@ -178,11 +182,15 @@ impl PyTrace {
 
     /// A column by name (`trace["x_b"]`).
     fn __getitem__(&self, py: Python<'_>, name: &str) -> PyResult<Py<PyAny>> {
-        match COLUMNS.iter().position(|c| *c == name) {
-            Some(12) => Ok(self.stance.clone_ref(py).into_any()),
+        if name == gait::columns::STANCE {
+            return Ok(self.stance.clone_ref(py).into_any());
+        }
+        let floats = self.names.iter().filter(|c| **c != gait::columns::STANCE);
+        match floats.clone().position(|c| *c == name) {
             Some(i) => Ok(self.float(py, i).into_any()),
             None => Err(PyKeyError::new_err(format!(
-                "{name:?} is not a trace column; the columns are {COLUMNS:?}"
+                "{name:?} is not a column of this trace; its columns are {:?}",
+                self.names
             ))),
         }
     }
@@ -195,7 +203,7 @@ impl PyTrace {
     /// `{column: array}` for every column.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
-        for name in COLUMNS {
+        for name in &self.names {
             d.set_item(name, self.__getitem__(py, name)?)?;
         }
         Ok(d)
@@ -236,7 +244,7 @@ pub fn simulate(
     let capacity = usize::try_from(sim.steps()).unwrap_or(0).saturating_add(1);
     let (result, sink) = py.detach(move || {
         let mut sink = TraceAndMetrics {
-            trace: Trace::with_capacity(capacity),
+            trace: Trace::with_capacity(capacity, sim.is_dynamic()),
             metrics: MetricsSink::default(),
         };
         let result = sim.rollout(&genome, &mut sink);
@@ -246,11 +254,11 @@ pub fn simulate(
     let t = &sink.trace;
     let float_columns = t
         .float_columns()
-        .iter()
-        .map(|c| column(py, c))
+        .map(|(_, c)| column(py, c))
         .collect::<PyResult<Vec<_>>>()?;
-    let stance = column(py, &t.stance)?;
+    let stance = column(py, t.stance())?;
     Ok(PyTrace {
+        names: gait::columns::names(t.is_dynamic()).collect(),
         float_columns,
         stance,
         costs: costs.into(),

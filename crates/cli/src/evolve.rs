@@ -22,7 +22,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use ga::{AnyStrategy, GenerationStats, Individual, Observer, RunOptions, StopReason};
 use gait::file::{GaitFile, Provenance};
-use gait::{EvolveConfig, Genome, Objective, RunCheckpoint, Trace};
+use gait::{EvolveConfig, Genome, Objective, RunCheckpoint};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::args::{CostArg, EvolveArgs, StrategyArg};
@@ -309,7 +309,7 @@ fn write_best(job: &Job, problem: &gait::GaitProblem) -> Result<Option<GaitFile>
     let genome = Genome::from_slice(&best.genome)
         .context("the optimiser returned a genome of the wrong length")?;
     let sim = problem.simulator();
-    let mut trace = Trace::with_capacity(sim.steps() as usize + 1);
+    let mut trace = sim.trace_buffer();
     let costs = sim.rollout(&genome, &mut trace)?;
     let gait = GaitFile {
         genome,

@@ -10,7 +10,9 @@
 //! | `/cpg` | `cpgwalk.Cpg` | `V2`, `q2`, `V3`, `q3` |
 //! | `/body` | `cpgwalk.Body` | `x_b`, `x_foot`, `y_foot` (m) |
 //! | `/contact` | `cpgwalk.Contact` | `stance` (bool) |
+//! | `/dynamics` | `cpgwalk.Dynamics` | `dx_b` (m/s), `dtheta2`, `dtheta3` (rad/s), `f_normal`, `f_tangential` (N), `tau2`, `tau3` (N·m); dynamic model only |
 //!
+//! The fields are the trace's columns (`gait::columns`).
 //! Every message also carries `timestamp: {sec, nsec}` (Foxglove's time) and the sample
 //! index `k`. The metadata record `cpgwalk.gait` holds the gait file (genome, settings,
 //! costs) as JSON under the key `gait`.
@@ -23,8 +25,9 @@ use gait::Trace;
 use gait::file::GaitFile;
 use serde_json::{Map, Value, json};
 
-/// The channels: topic, schema name, and the numeric fields after `timestamp` and `k`.
-const CHANNELS: [(&str, &str, &[&str]); 4] = [
+/// The channels: topic, schema name, and the fields after `timestamp` and `k`; the last one
+/// only with the dynamic model.
+const CHANNELS: [(&str, &str, &[&str]); 5] = [
     (
         "/joints",
         "cpgwalk.Joints",
@@ -33,7 +36,25 @@ const CHANNELS: [(&str, &str, &[&str]); 4] = [
     ("/cpg", "cpgwalk.Cpg", &["V2", "q2", "V3", "q3"]),
     ("/body", "cpgwalk.Body", &["x_b", "x_foot", "y_foot"]),
     ("/contact", "cpgwalk.Contact", &["stance"]),
+    (
+        "/dynamics",
+        "cpgwalk.Dynamics",
+        &[
+            "dx_b",
+            "dtheta2",
+            "dtheta3",
+            "f_normal",
+            "f_tangential",
+            "tau2",
+            "tau3",
+        ],
+    ),
 ];
+
+/// The channels a trace has: all but `/dynamics` for a kinematic one.
+fn channels(dynamic: bool) -> &'static [(&'static str, &'static str, &'static [&'static str])] {
+    if dynamic { &CHANNELS } else { &CHANNELS[..4] }
+}
 
 /// The JSON schema of a channel's messages.
 fn schema(name: &str, fields: &[&str]) -> Value {
@@ -51,7 +72,11 @@ fn schema(name: &str, fields: &[&str]) -> Value {
         json!({"type": "integer", "minimum": 0, "description": "sample index"}),
     );
     for f in fields {
-        let kind = if *f == "stance" { "boolean" } else { "number" };
+        let kind = if *f == gait::columns::STANCE {
+            "boolean"
+        } else {
+            "number"
+        };
         props.insert((*f).into(), json!({ "type": kind }));
     }
     let mut required = vec!["timestamp".to_string(), "k".to_string()];
@@ -67,15 +92,6 @@ fn nanos(t: f64) -> u64 {
 /// A message field: its name and its column (`None` for the boolean `stance`).
 type Field<'a> = (&'static str, Option<&'a [f64]>);
 
-/// The column of a numeric field (`None` for the boolean `stance`): the trace's float column
-/// of that name in the CSV header.
-fn column<'a>(trace: &'a Trace, name: &str) -> Option<&'a [f64]> {
-    gait::csv::HEADER
-        .split(',')
-        .zip(trace.float_columns())
-        .find_map(|(n, c)| (n == name).then_some(c))
-}
-
 /// Writes `trace` (the rollout of `gait`) as an MCAP log to `w`.
 pub fn write_rollout<W: Write + Seek>(w: W, trace: &Trace, gait: &GaitFile) -> Result<()> {
     let mut writer = mcap::WriteOptions::new()
@@ -84,7 +100,8 @@ pub fn write_rollout<W: Write + Seek>(w: W, trace: &Trace, gait: &GaitFile) -> R
         .profile("")
         .create(w)?;
     let mut ids = Vec::new();
-    for (topic, name, fields) in CHANNELS {
+    let channels = channels(trace.is_dynamic());
+    for (topic, name, fields) in channels {
         let schema_id = writer.add_schema(
             name,
             "jsonschema",
@@ -94,13 +111,13 @@ pub fn write_rollout<W: Write + Seek>(w: W, trace: &Trace, gait: &GaitFile) -> R
     }
     // Each message is written straight into one buffer (no JSON tree per sample); numbers go
     // through serde_json, so they print as shortest round-trip floats and NaN as null.
-    let channels: Vec<Vec<Field<'_>>> = CHANNELS
+    let channels: Vec<Vec<Field<'_>>> = channels
         .iter()
-        .map(|(_, _, fields)| fields.iter().map(|f| (*f, column(trace, f))).collect())
+        .map(|(_, _, fields)| fields.iter().map(|f| (*f, trace.column(f))).collect())
         .collect();
     let mut buf = Vec::with_capacity(256);
     for i in 0..trace.len() {
-        let ns = nanos(trace.t[i]);
+        let ns = nanos(trace.t()[i]);
         for (c, fields) in channels.iter().enumerate() {
             buf.clear();
             write!(
@@ -113,7 +130,9 @@ pub fn write_rollout<W: Write + Seek>(w: W, trace: &Trace, gait: &GaitFile) -> R
                 write!(buf, ",\"{name}\":")?;
                 match values {
                     Some(values) => serde_json::to_writer(&mut buf, &values[i])?,
-                    None => buf.extend_from_slice(if trace.stance[i] { b"true" } else { b"false" }),
+                    None => {
+                        buf.extend_from_slice(if trace.stance()[i] { b"true" } else { b"false" })
+                    }
                 }
             }
             buf.push(b'}');
@@ -163,7 +182,7 @@ pub fn read_rollout(bytes: &[u8]) -> Result<RolloutLog> {
             let v = value
                 .get(f)
                 .with_context(|| format!("message on {topic} lacks `{f}`"))?;
-            if *f == "stance" {
+            if *f == gait::columns::STANCE {
                 stance.push(v.as_bool().context("`stance` is not a boolean")?);
             } else {
                 let x = v
@@ -181,29 +200,10 @@ pub fn read_rollout(bytes: &[u8]) -> Result<RolloutLog> {
             "the log has no /joints, /cpg, /body or /contact messages: it is not a cpgwalk rollout log"
         );
     }
-    let mut take = |name: &str| columns.remove(name).unwrap_or_default();
-    let trace = Trace {
-        t: times,
-        theta2: take("theta2"),
-        theta3: take("theta3"),
-        theta2_cmd: take("theta2_cmd"),
-        theta3_cmd: take("theta3_cmd"),
-        v2: take("V2"),
-        q2: take("q2"),
-        v3: take("V3"),
-        q3: take("q3"),
-        x_b: take("x_b"),
-        x_foot: take("x_foot"),
-        y_foot: take("y_foot"),
-        stance,
-    };
-    let n = trace.len();
-    let lengths = [trace.x_b.len(), trace.v2.len(), trace.stance.len()];
-    if lengths.iter().any(|&l| l != n) {
-        bail!(
-            "the log's channels hold different sample counts ({n} joints, {lengths:?} body/cpg/contact)"
-        );
-    }
+    let dynamic = columns.contains_key("f_normal");
+    columns.insert("t", times);
+    let trace = Trace::from_columns(|name| columns.remove(name), stance, dynamic)
+        .context("the log's channels do not make a trace")?;
     let summary = mcap::Summary::read(bytes).context("cannot read the MCAP summary")?;
     let gait = match summary {
         Some(s) => s

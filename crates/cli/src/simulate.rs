@@ -43,13 +43,13 @@ pub fn run(args: SimulateArgs) -> Result<()> {
 
     let costs = if args.mcap.is_none() && csv_file.is_none() {
         // CSV to stdout only: stream the rows, keep nothing.
-        let mut sink = CsvSink::new(BufWriter::new(io::stdout().lock()))?;
+        let mut sink = CsvSink::new(BufWriter::new(io::stdout().lock()), sim.is_dynamic())?;
         let costs = sim.rollout(&gait.genome, &mut sink)?;
         sink.finish()?;
         costs
     } else {
         // One rollout kept in memory serves every output.
-        let mut trace = Trace::with_capacity(sim.steps() as usize + 1);
+        let mut trace = sim.trace_buffer();
         let costs = sim.rollout(&gait.genome, &mut trace)?;
         if to_stdout && args.csv.is_some() {
             let mut out = BufWriter::new(io::stdout().lock());

@@ -42,10 +42,10 @@ fn rollout(c: &mut Criterion) {
     group.bench_function("cost only", |b| {
         b.iter(|| sim.score(black_box(&Genome::EXAMPLE)))
     });
-    let mut trace = Trace::with_capacity(10_001);
+    let mut trace = Trace::with_capacity(10_001, false);
     group.bench_function("with trace", |b| {
         b.iter(|| {
-            trace = Trace::with_capacity(10_001);
+            trace = Trace::with_capacity(10_001, false);
             sim.rollout(black_box(&Genome::EXAMPLE), &mut trace)
         })
     });

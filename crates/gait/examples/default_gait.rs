@@ -9,7 +9,7 @@ use gait::{Genome, Settings, Simulator};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let sim = Simulator::new(Settings::default())?;
-    let mut sink = CsvSink::new(BufWriter::new(io::stdout().lock()))?;
+    let mut sink = CsvSink::new(BufWriter::new(io::stdout().lock()), false)?;
     let costs = sim.rollout(&Genome::EXAMPLE, &mut sink)?;
     sink.finish()?;
     eprintln!(

@@ -2,14 +2,15 @@
 //! with every batched kernel this machine has, one thread:
 //! `cargo run --release -p cpgwalk-gait --features std --example kernels`.
 //! With a kernel name (`... --example kernels avx512-x32`) it only runs that kernel, 20 times
-//! over (a fixed workload for a profiler).
+//! over (a fixed workload for a profiler). `MODEL=dynamic` times the dynamic model.
 
 use std::time::Instant;
 
 use gait::{Costs, Genome, Kernel, SearchBox, Settings, Simulator};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let sim = Simulator::new(Settings::default())?;
+    let model = std::env::var("MODEL").unwrap_or_else(|_| "kinematic".into());
+    let sim = Simulator::new(Settings::for_model(model.parse()?))?;
     let mut state = 0x2545_F491_4F6C_DD1D_u64;
     let genomes: Vec<Genome> = (0..64)
         .map(|_| {

@@ -11,13 +11,14 @@ use core::fmt;
 use core::str::FromStr;
 
 use cpg::{LegCpg, LegCpgLanes};
+use dynamics::{Bench, DynamicsLanes};
 use kinematics::LegLanes;
 use lanes::{Lane, LaneMask, Lanes};
 
 use crate::costs::{CostLanes, Costs};
 use crate::error::GaitError;
 use crate::genome::Genome;
-use crate::rollout::Simulator;
+use crate::rollout::{Plant, Simulator};
 
 /// The instruction set a batched kernel is compiled for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -409,22 +410,43 @@ mod x86 {
 const BLOCK: usize = 32;
 
 /// [`Simulator::rollout`] without samples, for the CPG pairs of one simulator at once (lane
-/// `i` is `cpgs[i]`, its result `out[i]`).
+/// `i` is `cpgs[i]`, its result `out[i]`), on the simulator's plant.
 #[inline(always)]
 fn rollout<L: Lane>(token: L::Token, sim: &Simulator, cpgs: &[LegCpg], out: &mut Out) {
-    let Some(mut cpg) = LegCpgLanes::<L>::new(token, cpgs) else {
-        // Cannot happen (one simulator's CPGs share dt and timing); score them one by one.
-        for (slot, c) in out.iter_mut().zip(cpgs) {
-            *slot = sim.score_cpg(*c);
+    let batch = LegCpgLanes::<L>::new(token, cpgs);
+    let cpg = match (batch, sim.plant()) {
+        (Some(cpg), Plant::Kinematic) => cpg,
+        (Some(cpg), Plant::Dynamic { bench, substeps }) => {
+            return rollout_dynamic::<L>(token, sim, cpg, cpgs, out, bench, *substeps);
         }
-        return;
+        // Cannot happen (one simulator's CPGs share dt and timing); score them one by one.
+        (None, _) => return score_one_by_one(sim, cpgs, out),
     };
+    rollout_kinematic(token, sim, cpg, cpgs.len(), out);
+}
+
+/// Each CPG pair through the scalar rollout.
+fn score_one_by_one(sim: &Simulator, cpgs: &[LegCpg], out: &mut Out) {
+    for (slot, c) in out.iter_mut().zip(cpgs) {
+        *slot = sim.score_cpg(*c);
+    }
+}
+
+/// The kinematic leg's batched rollout.
+#[inline(always)]
+fn rollout_kinematic<L: Lane>(
+    token: L::Token,
+    sim: &Simulator,
+    mut cpg: LegCpgLanes<L>,
+    count: usize,
+    out: &mut Out,
+) {
     let mut leg = LegLanes::<L>::new(token, sim.settings().leg);
     let v = cpg.output();
     let mut costs = CostLanes::new(leg.step(v.hip, v.knee).x_b);
     // The first step at which each lane's state stopped being finite (0: never).
     let mut diverged = [0_u64; MAX_LANES];
-    let lanes = L::LANES.min(cpgs.len());
+    let lanes = L::LANES.min(count);
     // The CPGs run a block of steps ahead of the leg: the two are independent chains of
     // dependent operations, and stepping them in separate loops lets the processor overlap
     // the leg's steps with each other instead of waiting on each CPG step's latency.
@@ -454,11 +476,56 @@ fn rollout<L: Lane>(token: L::Token, sim: &Simulator, cpgs: &[LegCpg], out: &mut
         }
         left -= n as u64;
     }
+    finish(sim, &costs, &diverged[..lanes], out);
+}
+
+/// Each lane's costs, or its divergence.
+fn finish<L: Lane>(sim: &Simulator, costs: &CostLanes<L>, diverged: &[u64], out: &mut Out) {
     let weight = sim.settings().energy_weight;
-    for (i, slot) in out[..lanes].iter_mut().enumerate() {
-        *slot = match diverged[i] {
+    for (i, (slot, &at)) in out.iter_mut().zip(diverged).enumerate() {
+        *slot = match at {
             0 => Ok(costs.costs(i, weight)),
             step => Err(GaitError::Diverged { step }),
         };
     }
+}
+
+/// The dynamic model's batched rollout: step by step, as [`Simulator::rollout`] with the
+/// dynamic plant (each dynamic step is 8 internal steps at 1 ms, so the CPGs need not run
+/// ahead).
+#[inline(always)]
+fn rollout_dynamic<L: Lane>(
+    token: L::Token,
+    sim: &Simulator,
+    mut cpg: LegCpgLanes<L>,
+    cpgs: &[LegCpg],
+    out: &mut Out,
+    bench: &Bench,
+    substeps: u32,
+) {
+    let Ok(mut leg) = DynamicsLanes::<L>::new(token, bench, sim.settings().dt, substeps) else {
+        // Cannot happen (the simulator validated the bench at this dt).
+        return score_one_by_one(sim, cpgs, out);
+    };
+    let mut costs = CostLanes::new(leg.q()[0]);
+    let mut diverged = [0_u64; MAX_LANES];
+    let lanes = L::LANES.min(cpgs.len());
+    for _ in 0..sim.steps() {
+        cpg.step();
+        let (v, q) = (cpg.output(), cpg.slow_current());
+        let step = leg.step(v.hip, v.knee);
+        let finite = (v.hip + q.hip + v.knee + q.knee).is_finite() & leg.is_finite();
+        if !finite.all() {
+            for (i, at) in diverged[..lanes].iter_mut().enumerate() {
+                if !finite.lane(i) && *at == 0 {
+                    *at = cpg.steps();
+                }
+            }
+            if diverged[..lanes].iter().all(|&at| at != 0) {
+                break;
+            }
+        }
+        costs.add(step.q[1], step.q[2], step.q[0]);
+    }
+    finish(sim, &costs, &diverged[..lanes], out);
 }

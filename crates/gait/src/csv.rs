@@ -1,40 +1,43 @@
-//! The rollout as CSV: header `t,theta2,theta3,theta2_cmd,theta3_cmd,V2,q2,V3,q3,x_b,x_foot,
-//! y_foot,stance`, one row per sample `k = 0..N`, floats in the shortest form that parses back
-//! to the same bits, stance as 0/1.
+//! The rollout as CSV: the columns of [`crate::columns`] (header
+//! `t,theta2,theta3,theta2_cmd,theta3_cmd,V2,q2,V3,q3,x_b,x_foot,y_foot,stance`, then with the
+//! dynamic model `dx_b,dtheta2,dtheta3,f_normal,f_tangential,tau2,tau3`), one row per sample
+//! `k = 0..N`, floats in the shortest form that parses back to the same bits, stance as 0/1.
 
 use std::io::{self, Write};
+use std::string::String;
+use std::vec::Vec;
 
+use crate::columns::{DYNAMIC_COLUMNS, FLOAT_COLUMNS};
 use crate::rollout::SampleSink;
 use crate::trace::Trace;
 use crate::walker::Sample;
 
-/// The CSV header line (without the newline).
+/// The kinematic model's CSV header line (without the newline): [`header`]`(false)`.
 pub const HEADER: &str =
     "t,theta2,theta3,theta2_cmd,theta3_cmd,V2,q2,V3,q3,x_b,x_foot,y_foot,stance";
 
-/// Writes one sample as a CSV row (with its newline).
+/// The header line (without the newline), with the dynamic model's columns if `dynamic`.
+pub fn header(dynamic: bool) -> String {
+    crate::columns::names(dynamic).collect::<Vec<_>>().join(",")
+}
+
+/// Writes one sample as a CSV row (with its newline); the dynamic columns if the sample has
+/// the dynamic state.
 ///
 /// # Errors
 /// Whatever the writer returns.
 pub fn write_row<W: Write>(w: &mut W, s: &Sample) -> io::Result<()> {
     // `{}` on f64 prints the shortest decimal that round-trips to the same bits.
-    writeln!(
-        w,
-        "{},{},{},{},{},{},{},{},{},{},{},{},{}",
-        s.t,
-        s.angles.hip,
-        s.angles.knee,
-        s.commanded.hip,
-        s.commanded.knee,
-        s.neurons.hip.v,
-        s.neurons.hip.q,
-        s.neurons.knee.v,
-        s.neurons.knee.q,
-        s.x_b,
-        s.foot.x,
-        s.foot.y,
-        u8::from(s.stance)
-    )
+    for c in &FLOAT_COLUMNS {
+        write!(w, "{},", (c.get)(s))?;
+    }
+    write!(w, "{}", u8::from(s.stance))?;
+    if s.dynamic.is_some() {
+        for c in &DYNAMIC_COLUMNS {
+            write!(w, ",{}", (c.get)(s))?;
+        }
+    }
+    writeln!(w)
 }
 
 /// Writes a whole [`Trace`] as CSV: the header, then one row per sample.
@@ -42,7 +45,7 @@ pub fn write_row<W: Write>(w: &mut W, s: &Sample) -> io::Result<()> {
 /// # Errors
 /// Whatever the writer returns.
 pub fn write_trace<W: Write>(w: &mut W, trace: &Trace) -> io::Result<()> {
-    writeln!(w, "{HEADER}")?;
+    writeln!(w, "{}", header(trace.is_dynamic()))?;
     for s in (0..trace.len()).map_while(|i| trace.sample(i)) {
         write_row(w, &s)?;
     }
@@ -57,12 +60,13 @@ pub struct CsvSink<W: Write> {
 }
 
 impl<W: Write> CsvSink<W> {
-    /// Writes the header and returns the sink.
+    /// Writes the header (with the dynamic model's columns if `dynamic`) and returns the
+    /// sink.
     ///
     /// # Errors
     /// When the header cannot be written.
-    pub fn new(mut out: W) -> io::Result<Self> {
-        writeln!(out, "{HEADER}")?;
+    pub fn new(mut out: W, dynamic: bool) -> io::Result<Self> {
+        writeln!(out, "{}", header(dynamic))?;
         Ok(Self { out, error: None })
     }
 

@@ -78,11 +78,14 @@ pub enum GaitError {
         /// What would be valid.
         expected: &'static str,
     },
+    /// A bench parameter of the dynamic model is out of range.
+    #[error("settings.{0}")]
+    Bench(dynamics::BenchError),
     /// The state became NaN or infinite during the rollout (parameters far outside the
     /// search box, e.g. a tiny `tau_m` that RK4 at this `dt` cannot follow).
     #[error(
-        "the simulation diverged (non-finite CPG state) at step {step}; use larger time \
-         constants or a smaller dt"
+        "the simulation diverged (non-finite CPG or leg state) at step {step}; use larger \
+         time constants or a smaller dt"
     )]
     Diverged {
         /// The first step with a non-finite state.

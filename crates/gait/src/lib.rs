@@ -5,6 +5,7 @@
 extern crate std;
 
 mod batch;
+pub mod columns;
 mod costs;
 mod error;
 mod genome;
@@ -40,10 +41,11 @@ pub use problem::{
 };
 pub use rollout::{SampleSink, Simulator};
 pub use search_box::{GeneRange, JointBox, SearchBox};
-pub use settings::Settings;
+pub use settings::{Model, Settings, UnknownModel};
 #[cfg(feature = "std")]
-pub use trace::Trace;
-pub use walker::{Sample, Walker};
+pub use trace::{Trace, TraceError};
+pub use walker::{DynamicState, Sample, Walker};
 
 pub use cpg::{HipKnee, NeuronState};
+pub use dynamics::Bench;
 pub use kinematics::{JointAngles, LegGeometry, Point};

@@ -2,13 +2,14 @@
 //! sink and accumulates the costs.
 
 use cpg::{HipKnee, LegCpg, PulseTrain, RowatSelverston};
+use dynamics::{Bench, DynamicLeg, DynamicsError};
 use kinematics::Leg;
 
 use crate::costs::{CostAccumulator, Costs};
 use crate::error::GaitError;
 use crate::genome::{Genome, Joint, JointGenes};
 use crate::limits;
-use crate::settings::Settings;
+use crate::settings::{Model, Settings};
 use crate::walker::{Sample, Walker};
 
 /// Where a rollout sends its samples. Implement it to keep a trace; `()` keeps nothing.
@@ -51,6 +52,18 @@ pub struct Simulator {
     settings: Settings,
     steps: u64,
     timing: PulseTrain,
+    plant: Plant,
+}
+
+/// The plant a simulator steps, resolved and validated from the settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+// Copy and held by value: one simulator, one walker per rollout; boxing would allocate.
+#[allow(clippy::large_enum_variant)]
+pub(crate) enum Plant {
+    /// The kinematic leg.
+    Kinematic,
+    /// The dynamic model of `bench`, `substeps` internal steps per `dt`.
+    Dynamic { bench: Bench, substeps: u32 },
 }
 
 impl Simulator {
@@ -71,11 +84,61 @@ impl Simulator {
             value: settings.pulse_period,
             expected: "must be a positive whole number of dt steps",
         })?;
+        let plant = match settings.model {
+            Model::Kinematic => Plant::Kinematic,
+            Model::Dynamic => {
+                let bench = settings.bench();
+                let substeps = dynamics::substeps_for(settings.dt);
+                DynamicLeg::new((), &bench, settings.dt, substeps).map_err(|e| match e {
+                    DynamicsError::Bench(e) => GaitError::Bench(e),
+                    DynamicsError::Step { dt, .. } => GaitError::Setting {
+                        field: "dt",
+                        value: dt,
+                        expected: "must be a positive finite number of seconds",
+                    },
+                    DynamicsError::Frame { frame, .. } => GaitError::Setting {
+                        field: "bench.servo.frame",
+                        value: frame,
+                        expected: "must be a whole number of the dynamic model's internal \
+                                   steps (dt / substeps, 1/8 ms at dt = 1 ms)",
+                    },
+                })?;
+                Plant::Dynamic { bench, substeps }
+            }
+        };
         Ok(Self {
             settings,
             steps,
             timing,
+            plant,
         })
+    }
+
+    /// The plant, for the batched kernels.
+    pub(crate) fn plant(&self) -> &Plant {
+        &self.plant
+    }
+
+    /// Whether the plant is the dynamic model (its samples carry [`crate::DynamicState`],
+    /// its traces and CSVs the dynamic columns).
+    pub fn is_dynamic(&self) -> bool {
+        matches!(self.plant, Plant::Dynamic { .. })
+    }
+
+    /// An empty trace with room for every sample of a rollout, with the columns of this
+    /// simulator's model.
+    #[cfg(feature = "std")]
+    pub fn trace_buffer(&self) -> crate::Trace {
+        let n = usize::try_from(self.steps).unwrap_or(0).saturating_add(1);
+        crate::Trace::with_capacity(n, self.is_dynamic())
+    }
+
+    /// The internal steps the dynamic model takes per `dt` (`None` for the kinematic model).
+    pub fn substeps(&self) -> Option<u32> {
+        match self.plant {
+            Plant::Kinematic => None,
+            Plant::Dynamic { substeps, .. } => Some(substeps),
+        }
     }
 
     /// The settings.
@@ -121,7 +184,22 @@ impl Simulator {
     /// # Errors
     /// As [`Simulator::cpg`].
     pub fn walker(&self, genome: &Genome) -> Result<Walker, GaitError> {
-        Ok(Walker::new(self.cpg(genome)?, Leg::new(self.settings.leg)))
+        Ok(self.start(self.cpg(genome)?))
+    }
+
+    /// The walker of a CPG pair at sample 0, on this simulator's plant.
+    #[inline(always)]
+    fn start(&self, cpg: LegCpg) -> Walker {
+        match self.plant {
+            Plant::Kinematic => Walker::new(cpg, Leg::new(self.settings.leg)),
+            Plant::Dynamic { bench, substeps } => {
+                match DynamicLeg::new((), &bench, self.settings.dt, substeps) {
+                    Ok(leg) => Walker::dynamic(cpg, leg, self.settings.leg),
+                    // Validated in `Simulator::new`; a kinematic leg rather than a panic.
+                    Err(_) => Walker::new(cpg, Leg::new(self.settings.leg)),
+                }
+            }
+        }
     }
 
     /// Simulates `genome` for the settings' duration, sending samples `k = 0..=N` to `sink`,
@@ -172,15 +250,14 @@ impl Simulator {
         cpg: LegCpg,
         mut sink: S,
     ) -> Result<Costs, GaitError> {
-        let mut walker = Walker::new(cpg, Leg::new(self.settings.leg));
+        let mut walker = self.start(cpg);
         if S::KEEPS_SAMPLES {
             sink.push(&walker.sample());
         }
         let mut costs = CostAccumulator::new(walker.pose().x_b, self.settings.energy_weight);
         for _ in 0..self.steps {
             let pose = walker.step();
-            let s = walker.cpg().state();
-            if !(s.hip.v + s.hip.q + s.knee.v + s.knee.q).is_finite() {
+            if !walker.is_finite() {
                 return Err(GaitError::Diverged { step: walker.k() });
             }
             costs.add(&pose);

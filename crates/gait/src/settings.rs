@@ -1,6 +1,11 @@
-//! What a rollout simulates: duration, step, pulse timing, leg geometry and the J2 weight.
+//! What a rollout simulates: the model, duration, step, pulse timing, leg geometry, the
+//! bench (for the dynamic model) and the J2 weight.
+
+use core::fmt;
+use core::str::FromStr;
 
 use cpg::whole_steps;
+use dynamics::Bench;
 use kinematics::LegGeometry;
 
 use crate::error::GaitError;
@@ -15,6 +20,61 @@ fn leg_field(field: &str) -> &'static str {
     }
 }
 
+/// Which model of the leg a rollout steps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "lowercase"))]
+pub enum Model {
+    /// The paper's hybrid kinematic leg (`kinematics::Leg`): the commanded angles are the
+    /// actual ones in flight, stance pins the foot, the body stops dead at lift-off.
+    #[default]
+    Kinematic,
+    /// The kinetic model (`dynamics::DynamicLeg`): carriage, torque- and speed-limited
+    /// servos, a compliant foot contact with Coulomb friction (`docs/dynamics.md`).
+    Dynamic,
+}
+
+impl Model {
+    /// Every model, in the order of [`Model::NAMES`].
+    pub const ALL: [Model; 2] = [Model::Kinematic, Model::Dynamic];
+    /// Their names in flags, files and Python (`kinematic`, `dynamic`).
+    pub const NAMES: [&'static str; 2] = ["kinematic", "dynamic"];
+
+    /// Its name (`kinematic` or `dynamic`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Model::Kinematic => Self::NAMES[0],
+            Model::Dynamic => Self::NAMES[1],
+        }
+    }
+
+    /// Whether this is the kinematic model (the gait file then omits `model`).
+    pub fn is_kinematic(&self) -> bool {
+        *self == Model::Kinematic
+    }
+}
+
+impl fmt::Display for Model {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A model name that is not `kinematic` or `dynamic`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("unknown model; give `kinematic` (the paper's) or `dynamic` (the kinetic model)")]
+pub struct UnknownModel;
+
+impl FromStr for Model {
+    type Err = UnknownModel;
+    fn from_str(s: &str) -> Result<Self, UnknownModel> {
+        Self::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or(UnknownModel)
+    }
+}
+
 /// The simulation settings, with the spec's defaults (10 s at 1 ms, pulses of 1 s / 0.1 s,
 /// `L1 = L2 = 0.10 m`, `h = 0.18 m`, `w_E = 1`).
 ///
@@ -24,6 +84,9 @@ fn leg_field(field: &str) -> &'static str {
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct Settings {
+    /// The leg model (default kinematic, the paper's).
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Model::is_kinematic"))]
+    pub model: Model,
     /// Simulated time (s); `N = duration / dt` steps.
     pub duration: f64,
     /// Integration step (s).
@@ -36,22 +99,53 @@ pub struct Settings {
     pub leg: LegGeometry,
     /// The energy weight `w_E` of J2.
     pub energy_weight: f64,
+    /// The bench the dynamic model simulates (`None`: [`Bench::NOMINAL`]); its link lengths
+    /// must equal `leg`'s. Ignored by the kinematic model.
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
+    pub bench: Option<Bench>,
 }
 
 impl Default for Settings {
     fn default() -> Self {
         Self {
+            model: Model::Kinematic,
             duration: 10.0,
             dt: 1e-3,
             pulse_period: 1.0,
             pulse_width: 0.1,
             leg: LegGeometry::default(),
             energy_weight: 1.0,
+            bench: None,
         }
     }
 }
 
 impl Settings {
+    /// The spec's defaults on `model` (with the nominal bench for the dynamic one).
+    pub fn for_model(model: Model) -> Self {
+        Self {
+            model,
+            ..Self::default()
+        }
+    }
+
+    /// The bench the dynamic model simulates: `bench`, or [`Bench::NOMINAL`].
+    pub fn bench(&self) -> Bench {
+        self.bench.unwrap_or(Bench::NOMINAL)
+    }
+
+    /// Uses `bench` for the dynamic model and its link lengths as the leg geometry (so the
+    /// two agree, as [`Settings::validate`] requires).
+    pub fn with_bench(mut self, bench: Bench) -> Self {
+        self.leg = LegGeometry {
+            l1: bench.links.l1,
+            l2: bench.links.l2,
+            hip_height: bench.links.hip_height,
+        };
+        self.bench = Some(bench);
+        self
+    }
+
     /// Checks every field and returns the number of steps `N`.
     ///
     /// # Errors
@@ -137,6 +231,27 @@ impl Settings {
                     value,
                     "must be at most 1000 m (lengths are squared and summed)",
                 );
+            }
+        }
+        if self.model == Model::Dynamic {
+            let bench = self.bench();
+            if let Err(e) = bench.validate() {
+                return Err(GaitError::Bench(e));
+            }
+            let links = &bench.links;
+            for (field, leg, links) in [
+                ("leg.l1", self.leg.l1, links.l1),
+                ("leg.l2", self.leg.l2, links.l2),
+                ("leg.hip_height", self.leg.hip_height, links.hip_height),
+            ] {
+                if leg.to_bits() != links.to_bits() {
+                    return bad(
+                        field,
+                        leg,
+                        "must equal the bench's link length (bench.links.l1, l2, hip_height) \
+                         with the dynamic model: give the bench file and leave `leg` out, or set both",
+                    );
+                }
             }
         }
         Ok(steps)

@@ -2,134 +2,240 @@
 
 use std::vec::Vec;
 
+use crate::columns::{Column, DYNAMIC_COLUMNS, FLOAT_COLUMNS};
 use crate::costs::{CostAccumulator, Costs};
 use crate::metrics::{GaitMetrics, MetricsSink};
 use crate::rollout::SampleSink;
-use crate::walker::Sample;
+use crate::walker::{DynamicState, Sample};
 
-/// Every sample of a rollout as columns (the CSV format's columns, in its order). Used by the
-/// MCAP writer, `inspect` and the Python bindings.
-#[derive(Debug, Clone, PartialEq, Default)]
+/// Every sample of a rollout as columns ([`crate::columns`]: the CSV format's columns, in
+/// its order). Used by the CSV and MCAP writers, `inspect` and the Python bindings.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Trace {
-    /// Time (s).
-    pub t: Vec<f64>,
-    /// Actual hip angle `theta2` (rad).
-    pub theta2: Vec<f64>,
-    /// Actual knee angle `theta3` (rad).
-    pub theta3: Vec<f64>,
-    /// Commanded hip angle (rad).
-    pub theta2_cmd: Vec<f64>,
-    /// Commanded knee angle (rad).
-    pub theta3_cmd: Vec<f64>,
-    /// Hip neuron `V`.
-    pub v2: Vec<f64>,
-    /// Hip neuron `q`.
-    pub q2: Vec<f64>,
-    /// Knee neuron `V`.
-    pub v3: Vec<f64>,
-    /// Knee neuron `q`.
-    pub q3: Vec<f64>,
-    /// Body position (m).
-    pub x_b: Vec<f64>,
-    /// Foot x (m).
-    pub x_foot: Vec<f64>,
-    /// Foot y (m).
-    pub y_foot: Vec<f64>,
-    /// Foot on the ground.
-    pub stance: Vec<bool>,
+    floats: Vec<Vec<f64>>,
+    stance: Vec<bool>,
+    dynamic: Vec<Vec<f64>>,
+}
+
+/// The columns a [`Trace::from_columns`] was given disagree.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum TraceError {
+    /// A column is missing.
+    #[error("the trace has no `{0}` column")]
+    Missing(&'static str),
+    /// Columns of different lengths.
+    #[error("the trace's columns hold different sample counts ({0} `t`, {1} `{2}`)")]
+    Length(usize, usize, &'static str),
+}
+
+impl Default for Trace {
+    /// An empty kinematic trace.
+    fn default() -> Self {
+        Self::with_capacity(0, false)
+    }
 }
 
 impl Trace {
-    /// An empty trace with room for `n` samples.
-    pub fn with_capacity(n: usize) -> Self {
-        let c = || Vec::with_capacity(n);
+    /// An empty trace with room for `n` samples; with `dynamic` the dynamic model's columns
+    /// too.
+    pub fn with_capacity(n: usize, dynamic: bool) -> Self {
+        let c = |k: usize| (0..k).map(|_| Vec::with_capacity(n)).collect();
         Self {
-            t: c(),
-            theta2: c(),
-            theta3: c(),
-            theta2_cmd: c(),
-            theta3_cmd: c(),
-            v2: c(),
-            q2: c(),
-            v3: c(),
-            q3: c(),
-            x_b: c(),
-            x_foot: c(),
-            y_foot: c(),
+            floats: c(FLOAT_COLUMNS.len()),
             stance: Vec::with_capacity(n),
+            dynamic: c(if dynamic { DYNAMIC_COLUMNS.len() } else { 0 }),
         }
     }
 
-    /// Every float column, in the CSV's order (`t`, `theta2`, `theta3`, `theta2_cmd`,
-    /// `theta3_cmd`, `V2`, `q2`, `V3`, `q3`, `x_b`, `x_foot`, `y_foot`); `stance` is the rest.
-    pub fn float_columns(&self) -> [&[f64]; 12] {
-        [
-            &self.t,
-            &self.theta2,
-            &self.theta3,
-            &self.theta2_cmd,
-            &self.theta3_cmd,
-            &self.v2,
-            &self.q2,
-            &self.v3,
-            &self.q3,
-            &self.x_b,
-            &self.x_foot,
-            &self.y_foot,
-        ]
+    /// A trace from its columns by name (`column(name)` gives each of
+    /// [`crate::columns::names`]`(dynamic)` but `stance`).
+    ///
+    /// # Errors
+    /// A missing column, or columns of different lengths.
+    pub fn from_columns(
+        mut column: impl FnMut(&'static str) -> Option<Vec<f64>>,
+        stance: Vec<bool>,
+        dynamic: bool,
+    ) -> Result<Self, TraceError> {
+        let mut take = |cols: &[Column]| {
+            cols.iter()
+                .map(|c| column(c.name).ok_or(TraceError::Missing(c.name)))
+                .collect::<Result<Vec<_>, _>>()
+        };
+        let floats = take(&FLOAT_COLUMNS)?;
+        let dynamic = if dynamic {
+            take(&DYNAMIC_COLUMNS)?
+        } else {
+            Vec::new()
+        };
+        let n = floats[0].len();
+        let named = FLOAT_COLUMNS.iter().zip(&floats);
+        for (c, values) in named.chain(DYNAMIC_COLUMNS.iter().zip(&dynamic)) {
+            if values.len() != n {
+                return Err(TraceError::Length(n, values.len(), c.name));
+            }
+        }
+        if stance.len() != n {
+            return Err(TraceError::Length(n, stance.len(), crate::columns::STANCE));
+        }
+        Ok(Self {
+            floats,
+            stance,
+            dynamic,
+        })
+    }
+
+    /// Whether the trace has the dynamic model's columns.
+    pub fn is_dynamic(&self) -> bool {
+        !self.dynamic.is_empty()
+    }
+
+    /// Every float column with its definition, in the CSV's order (`stance` left out: see
+    /// [`Trace::stance`]).
+    pub fn float_columns(&self) -> impl Iterator<Item = (&'static Column, &[f64])> {
+        FLOAT_COLUMNS
+            .iter()
+            .zip(&self.floats)
+            .chain(DYNAMIC_COLUMNS.iter().zip(&self.dynamic))
+            .map(|(c, v)| (c, v.as_slice()))
+    }
+
+    /// A float column by name.
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        self.float_columns()
+            .find_map(|(c, v)| (c.name == name).then_some(v))
+    }
+
+    /// Time (s).
+    pub fn t(&self) -> &[f64] {
+        &self.floats[0]
+    }
+
+    /// Actual hip angle `theta2` (rad).
+    pub fn theta2(&self) -> &[f64] {
+        &self.floats[1]
+    }
+
+    /// Actual knee angle `theta3` (rad).
+    pub fn theta3(&self) -> &[f64] {
+        &self.floats[2]
+    }
+
+    /// Commanded hip angle (rad).
+    pub fn theta2_cmd(&self) -> &[f64] {
+        &self.floats[3]
+    }
+
+    /// Commanded knee angle (rad).
+    pub fn theta3_cmd(&self) -> &[f64] {
+        &self.floats[4]
+    }
+
+    /// Hip neuron `V`.
+    pub fn v2(&self) -> &[f64] {
+        &self.floats[5]
+    }
+
+    /// Hip neuron `q`.
+    pub fn q2(&self) -> &[f64] {
+        &self.floats[6]
+    }
+
+    /// Knee neuron `V`.
+    pub fn v3(&self) -> &[f64] {
+        &self.floats[7]
+    }
+
+    /// Knee neuron `q`.
+    pub fn q3(&self) -> &[f64] {
+        &self.floats[8]
+    }
+
+    /// Body position (m).
+    pub fn x_b(&self) -> &[f64] {
+        &self.floats[9]
+    }
+
+    /// Foot x (m).
+    pub fn x_foot(&self) -> &[f64] {
+        &self.floats[10]
+    }
+
+    /// Foot y (m).
+    pub fn y_foot(&self) -> &[f64] {
+        &self.floats[11]
+    }
+
+    /// Foot on the ground.
+    pub fn stance(&self) -> &[bool] {
+        &self.stance
     }
 
     /// The number of samples.
     pub fn len(&self) -> usize {
-        self.t.len()
+        self.stance.len()
     }
 
     /// Whether there are no samples.
     pub fn is_empty(&self) -> bool {
-        self.t.is_empty()
+        self.stance.is_empty()
     }
 
-    /// Sample `i` of the trace, or `None` past the end of any column.
+    /// Sample `i` of the trace, or `None` past the end.
     pub fn sample(&self, i: usize) -> Option<Sample> {
         use cpg::{HipKnee, NeuronState};
         use kinematics::{JointAngles, Point};
-        let at = |c: &Vec<f64>| c.get(i).copied();
+        let f = |c: usize| self.floats.get(c).and_then(|v| v.get(i)).copied();
+        let d = |c: usize| {
+            self.dynamic
+                .get(c)
+                .and_then(|v| v.get(i))
+                .copied()
+                .unwrap_or(f64::NAN)
+        };
+        let dynamic = (self.is_dynamic() && i < self.len()).then(|| DynamicState {
+            dx_b: d(0),
+            joint_speed: JointAngles {
+                hip: d(1),
+                knee: d(2),
+            },
+            normal: d(3),
+            tangential: d(4),
+            torque: JointAngles {
+                hip: d(5),
+                knee: d(6),
+            },
+        });
         Some(Sample {
             k: i as u64,
-            t: at(&self.t)?,
+            t: f(0)?,
             angles: JointAngles {
-                hip: at(&self.theta2)?,
-                knee: at(&self.theta3)?,
+                hip: f(1)?,
+                knee: f(2)?,
             },
             commanded: JointAngles {
-                hip: at(&self.theta2_cmd)?,
-                knee: at(&self.theta3_cmd)?,
+                hip: f(3)?,
+                knee: f(4)?,
             },
             neurons: HipKnee {
-                hip: NeuronState {
-                    v: at(&self.v2)?,
-                    q: at(&self.q2)?,
-                },
-                knee: NeuronState {
-                    v: at(&self.v3)?,
-                    q: at(&self.q3)?,
-                },
+                hip: NeuronState { v: f(5)?, q: f(6)? },
+                knee: NeuronState { v: f(7)?, q: f(8)? },
             },
-            x_b: at(&self.x_b)?,
+            x_b: f(9)?,
             foot: Point {
-                x: at(&self.x_foot)?,
-                y: at(&self.y_foot)?,
+                x: f(10)?,
+                y: f(11)?,
             },
             stance: *self.stance.get(i)?,
+            dynamic,
         })
     }
-}
 
-impl Trace {
     /// The costs of the recorded samples (`k = 1..N`), summed as the simulator does: a trace
     /// read back from a log reproduces the rollout's costs exactly.
     pub fn costs(&self, energy_weight: f64) -> Costs {
-        let mut acc = CostAccumulator::new(self.x_b.first().copied().unwrap_or(0.0), energy_weight);
+        let mut acc =
+            CostAccumulator::new(self.x_b().first().copied().unwrap_or(0.0), energy_weight);
         for i in 1..self.len() {
             if let Some(s) = self.sample(i) {
                 acc.add(&kinematics::LegPose {
@@ -156,18 +262,12 @@ impl Trace {
 
 impl SampleSink for Trace {
     fn push(&mut self, s: &Sample) {
-        self.t.push(s.t);
-        self.theta2.push(s.angles.hip);
-        self.theta3.push(s.angles.knee);
-        self.theta2_cmd.push(s.commanded.hip);
-        self.theta3_cmd.push(s.commanded.knee);
-        self.v2.push(s.neurons.hip.v);
-        self.q2.push(s.neurons.hip.q);
-        self.v3.push(s.neurons.knee.v);
-        self.q3.push(s.neurons.knee.q);
-        self.x_b.push(s.x_b);
-        self.x_foot.push(s.foot.x);
-        self.y_foot.push(s.foot.y);
+        for (c, values) in FLOAT_COLUMNS.iter().zip(&mut self.floats) {
+            values.push((c.get)(s));
+        }
         self.stance.push(s.stance);
+        for (c, values) in DYNAMIC_COLUMNS.iter().zip(&mut self.dynamic) {
+            values.push((c.get)(s));
+        }
     }
 }

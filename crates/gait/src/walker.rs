@@ -1,7 +1,42 @@
-//! The leg stepped in time: two CPGs commanding the hybrid kinematic leg.
+//! The leg stepped in time: two CPGs commanding a plant, the hybrid kinematic leg or the
+//! kinetic model.
 
 use cpg::{HipKnee, LegCpg, NeuronState};
+use dynamics::{DynamicLeg, StepLanes};
 use kinematics::{JointAngles, Leg, LegPose, Point};
+
+/// The dynamic model's state at a sample (zero at sample 0 but for the pose).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DynamicState {
+    /// Body speed `ẋ_b` (m/s).
+    pub dx_b: f64,
+    /// Joint speeds `θ̇2`, `θ̇3` (rad/s).
+    pub joint_speed: JointAngles,
+    /// Foot contact normal force `F_n ≥ 0` (N).
+    pub normal: f64,
+    /// Foot contact tangential (friction) force on the foot along +x (N).
+    pub tangential: f64,
+    /// Servo torques on `θ2`, `θ3`, back-EMF damping included (N·m).
+    pub torque: JointAngles,
+}
+
+impl DynamicState {
+    fn of(step: &StepLanes<f64>) -> Self {
+        Self {
+            dx_b: step.v[0],
+            joint_speed: JointAngles {
+                hip: step.v[1],
+                knee: step.v[2],
+            },
+            normal: step.normal,
+            tangential: step.tangential,
+            torque: JointAngles {
+                hip: step.torque[0],
+                knee: step.torque[1],
+            },
+        }
+    }
+}
 
 /// Everything the simulator knows at one sample `k` (the state after step `k`; `k = 0` is
 /// the initial state).
@@ -19,36 +54,92 @@ pub struct Sample {
     pub neurons: HipKnee<NeuronState>,
     /// Body position `x_b` (m).
     pub x_b: f64,
-    /// Foot position (m).
+    /// Foot position (m): the foot point of the spec's formula (the foot sphere's centre in
+    /// the dynamic model; `y < 0` there is penetration).
     pub foot: Point,
-    /// Whether the foot is on the ground.
+    /// Whether the foot is on the ground (the dynamic model: the normal force is above
+    /// `contact.stance_force`).
     pub stance: bool,
+    /// The dynamic model's velocities and forces; `None` with the kinematic model.
+    pub dynamic: Option<DynamicState>,
 }
 
-/// The CPGs driving the leg, one step at a time. The rollout, the bench's real-time loop and
-/// the mock bench all step this same type.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// What the CPGs drive.
+#[derive(Debug, Clone, Copy)]
+// Copy and held by value: one simulator, one walker per rollout; boxing would allocate.
+#[allow(clippy::large_enum_variant)]
+enum Plant {
+    Kinematic(Leg),
+    Dynamic {
+        leg: DynamicLeg,
+        state: DynamicState,
+    },
+}
+
+/// The CPGs driving the leg, one step at a time: what every rollout steps.
+#[derive(Debug, Clone, Copy)]
 pub struct Walker {
     cpg: LegCpg,
-    leg: Leg,
+    plant: Plant,
     pose: LegPose,
+    geometry: kinematics::LegGeometry,
 }
 
 impl Walker {
-    /// Starts from rest (`V = q = 0`, body at 0, flight) and applies the contact rule to the
-    /// initial commands, giving sample 0 (at the defaults a touchdown).
+    /// The kinematic leg: starts from rest (`V = q = 0`, body at 0, flight) and applies the
+    /// contact rule to the initial commands, giving sample 0 (at the defaults a touchdown).
     pub fn new(cpg: LegCpg, leg: Leg) -> Self {
         let mut leg = leg;
         let pose = leg.step(commanded(&cpg));
-        Self { cpg, leg, pose }
+        Self {
+            cpg,
+            geometry: *leg.geometry(),
+            plant: Plant::Kinematic(leg),
+            pose,
+        }
     }
 
-    /// Advances the CPGs by one RK4 step and applies the contact rule to their new outputs.
+    /// The dynamic leg, in its start pose at rest (`dynamics::DynamicsLanes::new`): sample 0
+    /// is that pose, with no contact force yet.
+    pub fn dynamic(cpg: LegCpg, leg: DynamicLeg, geometry: kinematics::LegGeometry) -> Self {
+        let pose = dynamic_pose(&leg, false);
+        Self {
+            cpg,
+            plant: Plant::Dynamic {
+                leg,
+                state: DynamicState::default(),
+            },
+            pose,
+            geometry,
+        }
+    }
+
+    /// Advances the CPGs by one RK4 step and the leg by one step on their new outputs.
     #[inline(always)]
     pub fn step(&mut self) -> LegPose {
         self.cpg.step();
-        self.pose = self.leg.step(commanded(&self.cpg));
+        let command = commanded(&self.cpg);
+        self.pose = match &mut self.plant {
+            Plant::Kinematic(leg) => leg.step(command),
+            Plant::Dynamic { leg, state } => {
+                let step = leg.step(command.hip, command.knee);
+                *state = DynamicState::of(&step);
+                dynamic_pose(leg, step.stance)
+            }
+        };
         self.pose
+    }
+
+    /// Whether the CPG and leg state are finite (the rollout stops at the first step where
+    /// they are not).
+    #[inline(always)]
+    pub fn is_finite(&self) -> bool {
+        let s = self.cpg.state();
+        let cpg = (s.hip.v + s.hip.q + s.knee.v + s.knee.q).is_finite();
+        match &self.plant {
+            Plant::Kinematic(_) => cpg,
+            Plant::Dynamic { leg, .. } => cpg & leg.is_finite(),
+        }
     }
 
     /// The actual pose at the current sample.
@@ -69,15 +160,22 @@ impl Walker {
         &self.cpg
     }
 
-    /// The leg.
-    pub fn leg(&self) -> &Leg {
-        &self.leg
+    /// The leg geometry.
+    pub fn geometry(&self) -> &kinematics::LegGeometry {
+        &self.geometry
     }
 
     /// The full current sample, foot position included.
     #[inline(always)]
     pub fn sample(&self) -> Sample {
         let k = self.cpg.steps();
+        let (foot, dynamic) = match &self.plant {
+            Plant::Kinematic(leg) => (leg.geometry().foot(self.pose.x_b, self.pose.angles), None),
+            Plant::Dynamic { leg, state } => {
+                let (x, y) = leg.foot();
+                (Point { x, y }, Some(*state))
+            }
+        };
         Sample {
             k,
             t: k as f64 * self.cpg.dt(),
@@ -85,9 +183,21 @@ impl Walker {
             commanded: commanded(&self.cpg),
             neurons: self.cpg.state(),
             x_b: self.pose.x_b,
-            foot: self.leg.geometry().foot(self.pose.x_b, self.pose.angles),
+            foot,
             stance: self.pose.stance,
+            dynamic,
         }
+    }
+}
+
+/// The dynamic leg's state as a pose.
+#[inline(always)]
+fn dynamic_pose(leg: &DynamicLeg, stance: bool) -> LegPose {
+    let [x_b, hip, knee] = leg.q();
+    LegPose {
+        angles: JointAngles { hip, knee },
+        x_b,
+        stance,
     }
 }
 

@@ -174,8 +174,7 @@ fn the_energy_objective_is_the_same_on_the_batched_and_scalar_paths() {
 fn trace_bits(t: &gait::Trace) -> (Vec<Vec<u64>>, Vec<bool>) {
     let floats = t
         .float_columns()
-        .iter()
-        .map(|c| c.iter().map(|x| x.to_bits()).collect())
+        .map(|(_, c)| c.iter().map(|x| x.to_bits()).collect())
         .collect();
     let stance = (0..t.len())
         .map(|i| t.sample(i).expect("in range").stance)
@@ -193,7 +192,7 @@ proptest! {
     fn the_fma_scalar_path_gives_the_portable_bits(gs in genomes(4)) {
         let sim = Simulator::new(Settings { duration: 3.0, ..Settings::default() }).unwrap();
         for (i, g) in gs.iter().chain([&Genome::EXAMPLE]).enumerate() {
-            let (mut fast, mut portable) = (gait::Trace::with_capacity(3_001), gait::Trace::with_capacity(3_001));
+            let (mut fast, mut portable) = (gait::Trace::with_capacity(3_001, false), gait::Trace::with_capacity(3_001, false));
             let (a, b) = (sim.rollout(g, &mut fast), sim.rollout_portable(g, &mut portable));
             match (&a, &b) {
                 (Ok(a), Ok(b)) => prop_assert_eq!(bits(a), bits(b), "genome {}", i),

@@ -99,7 +99,7 @@ const GOLDEN_J1: u64 = 0xc0a9_b37c_a94a_fda1;
 /// FNV-1a over the bits of every sample of every float column of a trace (time included).
 fn fingerprint(t: &gait::Trace) -> u64 {
     let mut h = 0xcbf2_9ce4_8422_2325_u64;
-    for x in t.float_columns().iter().flat_map(|c| c.iter()) {
+    for x in t.float_columns().flat_map(|(_, c)| c.iter()) {
         for byte in x.to_bits().to_le_bytes() {
             h = (h ^ u64::from(byte)).wrapping_mul(0x0100_0000_01b3);
         }
@@ -114,7 +114,7 @@ fn fingerprint(t: &gait::Trace) -> u64 {
 #[test]
 fn the_example_trace_is_pinned_to_the_bit() {
     let sim = Simulator::new(Settings::default()).unwrap();
-    let mut trace = gait::Trace::with_capacity(10_001);
+    let mut trace = gait::Trace::with_capacity(10_001, false);
     sim.rollout(&Genome::EXAMPLE, &mut trace).unwrap();
     let f = fingerprint(&trace);
     eprintln!("trace fingerprint {f:#x}");

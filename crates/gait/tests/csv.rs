@@ -4,7 +4,7 @@ use gait::{Genome, Settings, Simulator, Trace};
 #[test]
 fn the_csv_has_the_header_one_row_per_sample_and_exact_floats() {
     let sim = Simulator::new(Settings::default()).unwrap();
-    let mut sink = CsvSink::new(Vec::new()).unwrap();
+    let mut sink = CsvSink::new(Vec::new(), false).unwrap();
     let costs = sim.rollout(&Genome::EXAMPLE, &mut sink).unwrap();
     let text = String::from_utf8(sink.finish().unwrap()).unwrap();
     let mut lines = text.lines();

@@ -5,7 +5,7 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use gait::{Genome, Sample, SampleSink, Settings, Simulator};
+use gait::{Genome, Model, Sample, SampleSink, Settings, Simulator};
 
 struct Counting;
 
@@ -48,7 +48,14 @@ impl SampleSink for Extremes {
 }
 
 fn main() {
-    let sim = Simulator::new(Settings::default()).expect("default settings are valid");
+    for model in Model::ALL {
+        check(model);
+    }
+    println!("1 passed, 0 failed");
+}
+
+fn check(model: Model) {
+    let sim = Simulator::new(Settings::for_model(model)).expect("default settings are valid");
     let kernel = gait::Kernel::detect();
     let genomes = [Genome::EXAMPLE; 5];
     let mut batch = [Ok(gait::Costs::default()); 5];
@@ -65,8 +72,7 @@ fn main() {
     assert_eq!(sink.samples, sim.steps() + 1);
     assert_eq!(allocations, 0, "the rollout allocated {allocations} times");
     println!(
-        "no_alloc: 2 rollouts and a {kernel} batch of 5, {} steps each, 0 allocations",
+        "no_alloc: {model} model, 2 rollouts and a {kernel} batch of 5, {} steps each, 0 allocations",
         sim.steps()
     );
-    println!("1 passed, 0 failed");
 }

@@ -7,6 +7,9 @@ mod batch;
 mod costs;
 /// The CSV trace: header, row count, floats that parse back to the same bits.
 mod csv;
+/// The dynamic model through the simulator: scalar and batched bits, its trace columns,
+/// the bench in the settings.
+mod dynamic;
 /// The gait file: round trips and errors that name the field.
 mod file;
 /// Spec invariants as property tests over random genomes of the default search box.
