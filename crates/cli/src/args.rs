@@ -162,6 +162,16 @@ pub struct RunArgs {
     /// Write every cycle (references, sensors raw and converted, mode, timing) to an MCAP log.
     #[arg(long, value_name = "FILE")]
     pub log: Option<PathBuf>,
+    /// Serve the log's channels live over the Foxglove WebSocket protocol on HOST:PORT
+    /// [`--live` alone: 127.0.0.1:8765]; in Foxglove, "Open connection" to ws://HOST:PORT.
+    #[arg(
+        long,
+        value_name = "HOST:PORT",
+        num_args = 0..=1,
+        default_missing_value = crate::live::DEFAULT_ADDR,
+        value_parser = crate::live::parse_addr,
+    )]
+    pub live: Option<std::net::SocketAddr>,
     /// The bench calibration (TOML; see `crates/bench-io/README.md`) [default: the stock bench].
     #[arg(long, value_name = "FILE")]
     pub calibration: Option<PathBuf>,

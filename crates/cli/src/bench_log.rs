@@ -1,6 +1,8 @@
 //! The MCAP log of a bench run, written by its own thread so the control loop never waits on
 //! the disk: the loop hands each cycle's [`CycleRecord`] (plain numbers, `Copy`) to a bounded
-//! channel allocated up front, and the writer turns them into JSON messages.
+//! channel allocated up front, and the writer turns them into JSON messages. With `--live` the
+//! writer also hands each message, the same bytes, to the live view (`live.rs`), whose channels
+//! are the ones listed here ([`channels`]); a run may have either or both.
 //!
 //! Same conventions as the rollout logs (`mcap_log.rs`): `log_time = publish_time =` ns since
 //! the run started, a JSON schema on every channel, flat numeric fields (`null` where a value
@@ -25,6 +27,8 @@ use std::thread::JoinHandle;
 use anyhow::{Context, Result};
 pub use bench_io::controller::CycleRecord;
 use serde_json::{Value, json};
+
+use crate::live::LiveServer;
 
 /// What the loop sends to the writer.
 enum Item {
@@ -52,11 +56,52 @@ pub struct LogCounts {
     pub events: u64,
 }
 
+/// One channel of the log: the same in the MCAP file and in the live view.
+pub struct ChannelSpec {
+    /// The topic.
+    pub topic: &'static str,
+    /// The schema's name.
+    pub schema_name: &'static str,
+    /// The schema's encoding.
+    pub schema_encoding: &'static str,
+    /// The schema.
+    pub schema: Vec<u8>,
+    /// The messages' encoding.
+    pub message_encoding: &'static str,
+}
+
+/// Index of `/bench/sample` in [`channels`].
+const SAMPLES: usize = 0;
+/// Index of `/log` in [`channels`].
+const LOG: usize = 1;
+
+/// The log's channels, the one list: `/bench/sample` ([`SAMPLES`]) and `/log` ([`LOG`]).
+pub fn channels() -> [ChannelSpec; 2] {
+    let json = |value: Value| serde_json::to_vec(&value).unwrap_or_default();
+    [
+        ChannelSpec {
+            topic: "/bench/sample",
+            schema_name: "cpgwalk.BenchSample",
+            schema_encoding: "jsonschema",
+            schema: json(sample_schema()),
+            message_encoding: "json",
+        },
+        ChannelSpec {
+            topic: "/log",
+            schema_name: "foxglove.Log",
+            schema_encoding: "jsonschema",
+            schema: json(log_schema()),
+            message_encoding: "json",
+        },
+    ]
+}
+
 /// The log of a run: the sending end, and the writer thread.
 pub struct BenchLog {
     tx: Option<SyncSender<Item>>,
     writer: Option<JoinHandle<Result<LogCounts>>>,
     dropped: u64,
+    has_file: bool,
 }
 
 const SAMPLE_FIELDS: [&str; 25] = [
@@ -172,28 +217,94 @@ fn sample_json(r: &CycleRecord) -> Value {
     })
 }
 
-fn write_all(file: File, start: BTreeMap<String, String>, rx: Receiver<Item>) -> Result<LogCounts> {
-    let mut writer = mcap::WriteOptions::new()
-        .compression(Some(mcap::Compression::Zstd))
-        .chunk_size(Some(64 * 1024))
-        .profile("")
-        .create(BufWriter::new(file))?;
-    let sample_schema = writer.add_schema(
-        "cpgwalk.BenchSample",
-        "jsonschema",
-        &serde_json::to_vec(&sample_schema())?,
-    )?;
-    let samples = writer.add_channel(sample_schema, "/bench/sample", "json", &BTreeMap::new())?;
-    let log_schema = writer.add_schema(
-        "foxglove.Log",
-        "jsonschema",
-        &serde_json::to_vec(&log_schema())?,
-    )?;
-    let log = writer.add_channel(log_schema, "/log", "json", &BTreeMap::new())?;
-    writer.write_metadata(&mcap::records::Metadata {
-        name: "cpgwalk.bench".into(),
-        metadata: start,
-    })?;
+/// Where the writer puts each message: the MCAP file, the live view, or both.
+struct Sinks {
+    mcap: Option<(mcap::Writer<BufWriter<File>>, [u16; 2])>,
+    live: Option<LiveServer>,
+}
+
+impl Sinks {
+    fn open(file: Option<File>, live: Option<LiveServer>) -> Result<Self> {
+        let mcap = match file {
+            None => None,
+            Some(file) => {
+                let mut writer = mcap::WriteOptions::new()
+                    .compression(Some(mcap::Compression::Zstd))
+                    .chunk_size(Some(64 * 1024))
+                    .profile("")
+                    .create(BufWriter::new(file))?;
+                let mut ids = [0; 2];
+                for (id, spec) in ids.iter_mut().zip(channels()) {
+                    let schema =
+                        writer.add_schema(spec.schema_name, spec.schema_encoding, &spec.schema)?;
+                    *id = writer.add_channel(
+                        schema,
+                        spec.topic,
+                        spec.message_encoding,
+                        &BTreeMap::new(),
+                    )?;
+                }
+                Some((writer, ids))
+            }
+        };
+        Ok(Self { mcap, live })
+    }
+
+    /// Whether a message of channel `index` goes anywhere (the file, or a subscribed viewer).
+    fn wanted(&self, index: usize) -> bool {
+        self.mcap.is_some() || self.live.as_ref().is_some_and(|l| l.wanted(index))
+    }
+
+    fn write(&mut self, index: usize, sequence: u64, ns: u64, data: &[u8]) -> Result<()> {
+        if let Some((writer, ids)) = &mut self.mcap {
+            writer.write_to_known_channel(
+                &mcap::records::MessageHeader {
+                    channel_id: ids[index],
+                    sequence: sequence as u32,
+                    log_time: ns,
+                    publish_time: ns,
+                },
+                data,
+            )?;
+        }
+        if let Some(live) = &self.live {
+            live.publish(index, ns, data);
+        }
+        Ok(())
+    }
+
+    fn metadata(&mut self, name: &str, metadata: BTreeMap<String, String>) -> Result<()> {
+        if let Some((writer, _)) = &mut self.mcap {
+            writer.write_metadata(&mcap::records::Metadata {
+                name: name.into(),
+                metadata,
+            })?;
+        }
+        Ok(())
+    }
+
+    /// Writes the summary and closes the file, and closes the live view.
+    fn finish(self) -> Result<()> {
+        if let Some(live) = self.live {
+            live.stop();
+        }
+        if let Some((mut writer, _)) = self.mcap {
+            writer.finish()?;
+            let mut inner = writer.into_inner();
+            inner.flush()?;
+        }
+        Ok(())
+    }
+}
+
+fn write_all(
+    file: Option<File>,
+    live: Option<LiveServer>,
+    start: BTreeMap<String, String>,
+    rx: Receiver<Item>,
+) -> Result<LogCounts> {
+    let mut sinks = Sinks::open(file, live)?;
+    sinks.metadata("cpgwalk.bench", start)?;
     let mut counts = LogCounts::default();
     let mut buf = Vec::with_capacity(1024);
     let mut result = BTreeMap::new();
@@ -202,7 +313,10 @@ fn write_all(file: File, start: BTreeMap<String, String>, rx: Receiver<Item>) ->
         let (channel, sequence, ns, value) = match item {
             Item::Sample(r) => {
                 counts.samples += 1;
-                (samples, counts.samples, r.t_ns, sample_json(&r))
+                if !sinks.wanted(SAMPLES) {
+                    continue;
+                }
+                (SAMPLES, counts.samples, r.t_ns, sample_json(&r))
             }
             Item::Event { t_ns, level, text } => {
                 counts.events += 1;
@@ -210,7 +324,7 @@ fn write_all(file: File, start: BTreeMap<String, String>, rx: Receiver<Item>) ->
                     "timestamp": stamp(t_ns), "level": level, "message": text,
                     "name": "cpgwalk run", "file": "", "line": 0
                 });
-                (log, counts.events, t_ns, value)
+                (LOG, counts.events, t_ns, value)
             }
             Item::Finish(meta) => {
                 result = meta;
@@ -219,42 +333,42 @@ fn write_all(file: File, start: BTreeMap<String, String>, rx: Receiver<Item>) ->
         };
         buf.clear();
         serde_json::to_writer(&mut buf, &value)?;
-        writer.write_to_known_channel(
-            &mcap::records::MessageHeader {
-                channel_id: channel,
-                sequence: sequence as u32,
-                log_time: ns,
-                publish_time: ns,
-            },
-            &buf,
-        )?;
+        sinks.write(channel, sequence, ns, &buf)?;
     }
     result.insert("samples".into(), counts.samples.to_string());
-    writer.write_metadata(&mcap::records::Metadata {
-        name: "cpgwalk.bench_result".into(),
-        metadata: result,
-    })?;
-    writer.finish()?;
-    let mut inner = writer.into_inner();
-    inner.flush()?;
+    sinks.metadata("cpgwalk.bench_result", result)?;
+    sinks.finish()?;
     Ok(counts)
 }
 
 impl BenchLog {
-    /// Creates the log file and starts its writer; `capacity` records can wait in the
-    /// channel (allocated now) before the loop starts dropping them.
-    pub fn create(path: &Path, start: BTreeMap<String, String>, capacity: usize) -> Result<Self> {
-        let file = File::create(path)
-            .with_context(|| format!("cannot create the log {}", path.display()))?;
+    /// Creates the log file (when there is a `path`) and starts its writer, which also feeds
+    /// the `live` view (when there is one, serving [`channels`]); `capacity` records can wait
+    /// in the channel (allocated now) before the loop starts dropping them.
+    pub fn create(
+        path: Option<&Path>,
+        live: Option<LiveServer>,
+        start: BTreeMap<String, String>,
+        capacity: usize,
+    ) -> Result<Self> {
+        let file = match path {
+            Some(path) => Some(
+                File::create(path)
+                    .with_context(|| format!("cannot create the log {}", path.display()))?,
+            ),
+            None => None,
+        };
+        let has_file = file.is_some();
         let (tx, rx) = sync_channel(capacity.max(16));
         let writer = std::thread::Builder::new()
             .name("bench-log".into())
-            .spawn(move || write_all(file, start, rx))
+            .spawn(move || write_all(file, live, start, rx))
             .context("cannot start the log writer thread")?;
         Ok(Self {
             tx: Some(tx),
             writer: Some(writer),
             dropped: 0,
+            has_file,
         })
     }
 
@@ -277,6 +391,11 @@ impl BenchLog {
                 text: text.into(),
             });
         }
+    }
+
+    /// Whether it writes a file (else it only feeds the live view).
+    pub fn has_file(&self) -> bool {
+        self.has_file
     }
 
     /// Records dropped because the writer fell behind.

@@ -201,9 +201,11 @@ pub fn finish_log(
     result.insert("x_walk_start_m".into(), fmt_x(summary.x_walk_start));
     result.insert("x_end_m".into(), fmt_x(summary.x_end));
     let dropped = log.dropped();
+    let has_file = log.has_file();
     let counts = log.finish(result)?;
     println!(
-        "log: {} samples, {} events{}",
+        "{}: {} samples, {} events{}",
+        if has_file { "log" } else { "live view" },
         counts.samples,
         counts.events,
         if dropped > 0 {

@@ -10,6 +10,7 @@ mod evolve;
 mod failure;
 mod inspect;
 mod jitter;
+mod live;
 mod mcap_log;
 mod output;
 mod pareto;

@@ -6,7 +6,8 @@
 //!
 //! 1. **Set-up** (may allocate and block): read the gait and the calibration (validated for
 //!    the chosen protocol), install the Ctrl-C handler, create the log (its writer thread),
-//!    open the port and bring the bench up (`bench_io::host::HostBench::open`: the Firmata
+//!    start the live view when asked (`--live`, `live.rs`: it binds its port first, so a
+//!    taken port stops the run before anything exists), open the port and bring the bench up (`bench_io::host::HostBench::open`: the Firmata
 //!    handshake, or Dynamixel pings; a Ctrl-C makes them give up at once), warn about an FTDI `latency_timer` above 1 ms, then lock memory (`mlockall`) and
 //!    switch to `SCHED_FIFO` where permitted (a note says when not).
 //! 2. **The loop**, one cycle per period `T = 1/rate`, woken by `clock_nanosleep` on the
@@ -15,7 +16,7 @@
 //!    of catching up with a burst. Each cycle: read the sensors, step the controller, do
 //!    what it says (write the references, or release the joints, or stop), hand the cycle's
 //!    record to the log (a `Copy` record into a bounded channel allocated up front; a full
-//!    channel drops and counts it). Nothing in the cycle allocates or blocks but the port's
+//!    channel drops and counts it). The log's writer thread, not the loop, feeds the live view. Nothing in the cycle allocates or blocks but the port's
 //!    own I/O; a phase change or a fault queues one text event.
 //! 3. **The end** (`bench_report.rs`): the log is closed with every cycle up to the last
 //!    (summary included), and missed deadlines and the wake-up latency and period jitter
@@ -46,10 +47,11 @@ use gait::file::GaitFile;
 use serialport::TTYPort;
 
 use crate::args::RunArgs;
-use crate::bench_log::{BenchLog, level};
+use crate::bench_log::{self, BenchLog, level};
 use crate::bench_report::{event_text, finish_log, report};
 use crate::failure::bad_input;
 use crate::jitter::Histogram;
+use crate::live::{self, LiveServer};
 use crate::realtime::{WallClock, ftdi_latency_warning, realtime_setup};
 
 /// The longest bench run `--duration` accepts (s): a day. Nothing is allocated per cycle
@@ -396,16 +398,29 @@ pub fn run(args: RunArgs) -> Result<()> {
     let config = loop_config(&args, gait.settings.dt)?;
     let mut ctrl = Controller::new(cal, config, cpg, &gait.settings.leg);
 
-    let mut log = match &args.log {
-        Some(path) => {
-            let capacity = (config.walk_cycles as usize + 4096).min(1 << 20);
-            Some(BenchLog::create(
-                path,
-                start_metadata(&args, &gait, &cal),
-                capacity,
-            )?)
+    // The live view binds its port before anything else is created: a taken port is bad
+    // input, found before a log file exists or the device is opened.
+    let live = match args.live {
+        Some(addr) => {
+            let server = LiveServer::start(addr, &bench_log::channels(), live::BACKLOG)?;
+            eprintln!(
+                "live view: ws://{} (in Foxglove: Open connection, Foxglove WebSocket)",
+                server.addr()
+            );
+            Some(server)
         }
         None => None,
+    };
+    let mut log = if args.log.is_some() || live.is_some() {
+        let capacity = (config.walk_cycles as usize + 4096).min(1 << 20);
+        Some(BenchLog::create(
+            args.log.as_deref(),
+            live,
+            start_metadata(&args, &gait, &cal),
+            capacity,
+        )?)
+    } else {
+        None
     };
 
     if args.device != "mock"

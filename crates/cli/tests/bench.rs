@@ -15,7 +15,7 @@ use serde_json::Value;
 use crate::util::{cpgwalk, s, temp_dir};
 
 /// A gait file of `Genome::EXAMPLE`, a feasible walker (0.55 m in 10 s at one step a second).
-fn example_gait(dir: &Path) -> PathBuf {
+pub(crate) fn example_gait(dir: &Path) -> PathBuf {
     let path = dir.join("example.json");
     let file = GaitFile::new(Genome::EXAMPLE, Settings::default());
     std::fs::write(&path, file.to_json()).unwrap();
@@ -35,20 +35,20 @@ fn near_ir(dir: &Path) -> PathBuf {
 
 /// A calibration with the Dynamixel bus at 1 Mbps (57600 baud cannot carry 100 Hz) and the
 /// IR sensor near.
-fn fast_bus(dir: &Path) -> PathBuf {
+pub(crate) fn fast_bus(dir: &Path) -> PathBuf {
     let path = dir.join("dx.toml");
     std::fs::write(&path, format!("{NEAR_IR}[dynamixel]\nbaud = 1000000\n")).unwrap();
     path
 }
 
 /// A running `cpgwalk emulate` and the pty it serves.
-struct Emulator {
+pub(crate) struct Emulator {
     child: Child,
-    path: String,
+    pub(crate) path: String,
 }
 
 impl Emulator {
-    fn start(args: &[&str]) -> Self {
+    pub(crate) fn start(args: &[&str]) -> Self {
         let mut child = cpgwalk()
             .arg("emulate")
             .args(args)
@@ -82,15 +82,15 @@ fn run_bench(args: &[&str]) -> Output {
 }
 
 /// A bench log read back: its samples (JSON), its `/log` texts and its result metadata.
-struct BenchLog {
-    samples: Vec<Value>,
-    events: Vec<String>,
-    result: std::collections::BTreeMap<String, String>,
+pub(crate) struct BenchLog {
+    pub(crate) samples: Vec<Value>,
+    pub(crate) events: Vec<String>,
+    pub(crate) result: std::collections::BTreeMap<String, String>,
 }
 
 /// Reads a bench log and checks its structure: a summary, a schema on every channel, and
 /// message counts that agree with the statistics.
-fn read_log(path: &Path) -> BenchLog {
+pub(crate) fn read_log(path: &Path) -> BenchLog {
     let bytes = std::fs::read(path).unwrap();
     let summary = mcap::Summary::read(&bytes)
         .expect("readable summary")
@@ -209,7 +209,7 @@ fn assert_walks_like_the_simulation(log: &BenchLog) {
 
 /// Whether the run's own timing shows a starved machine: more than 1 % of the walk's deadlines
 /// missed, or a walk cycle that woke more than 5 ms late.
-fn machine_too_loaded(log: &BenchLog) -> bool {
+pub(crate) fn machine_too_loaded(log: &BenchLog) -> bool {
     let walk: Vec<&Value> = log.samples.iter().filter(|v| v["mode"] == "walk").collect();
     let (Some(first), Some(last)) = (walk.first(), walk.last()) else {
         return true;
@@ -221,7 +221,7 @@ fn machine_too_loaded(log: &BenchLog) -> bool {
     missed as f64 > 0.01 * walk.len() as f64 || late
 }
 
-fn assert_completed(out: &Output, log: &BenchLog, walk_s: f64, rate: f64) {
+pub(crate) fn assert_completed(out: &Output, log: &BenchLog, walk_s: f64, rate: f64) {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "run failed: {stderr}");
     assert_eq!(log.result["outcome"], "completed");

@@ -9,6 +9,9 @@ mod bench;
 mod evolve;
 /// The limits on sizes and values (issue 18): each refused as bad input, nothing written.
 mod limits;
+/// `run --live`: a Foxglove WebSocket client sees the log's channels and their messages, and a
+/// stalled or vanished viewer does not delay the loop.
+mod live;
 /// `simulate` and `inspect`: CSV and MCAP, reproducing recorded costs.
 mod simulate;
 /// Repository hygiene: module docs on every source file.
