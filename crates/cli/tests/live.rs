@@ -467,3 +467,35 @@ fn a_stalled_or_vanished_viewer_does_not_delay_the_loop() {
         read.samples.len()
     );
 }
+
+/// A taken port or an address that does not parse: exit 2 naming `--live`, before the log is
+/// created or the device opened (the device here does not exist, which would be exit 1).
+#[test]
+fn a_taken_port_or_a_bad_address_exits_2_before_anything() {
+    let dir = temp_dir("live-view-bad");
+    let gait = example_gait(&dir);
+    let log = dir.join("run.mcap");
+    let taken = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let taken = taken.local_addr().unwrap().to_string();
+    for addr in [taken.as_str(), "nowhere", "127.0.0.1:99999"] {
+        let out = cpgwalk()
+            .args([
+                "run",
+                "--device",
+                "/dev/nonexistent-bench",
+                "--params",
+                s(&gait),
+            ])
+            .args(["--log", s(&log), "--live", addr])
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{addr}: {stderr}");
+        assert!(
+            stderr.starts_with("error: ") && stderr.contains("--live"),
+            "{stderr}"
+        );
+        assert!(!stderr.contains("panicked"), "{stderr}");
+        assert!(!log.exists(), "{addr}: the log was created");
+    }
+}
