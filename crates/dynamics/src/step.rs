@@ -116,6 +116,8 @@ pub struct DynamicsLanes<L: Lane> {
     lift: [L; 2],
     reference: [L; 2],
     steps: u64,
+    /// Per servo (hip, knee): whether it drives (see [`set_torque_enabled`](Self::set_torque_enabled)).
+    torque_enabled: [bool; 2],
 }
 
 /// The scalar dynamic leg: traces, `simulate`, the bench loop.
@@ -241,6 +243,7 @@ impl<L: Lane> DynamicsLanes<L> {
             lift: [zero; 2],
             reference: [hip, zero],
             steps: 0,
+            torque_enabled: [true; 2],
         })
     }
 
@@ -248,6 +251,19 @@ impl<L: Lane> DynamicsLanes<L> {
     pub fn set_state(&mut self, q: [L; 3], v: [L; 3]) {
         self.q = q;
         self.v = v;
+    }
+
+    /// Turns each servo's drive (hip, knee) on or off, for every lane (on at construction).
+    /// A servo that is off exerts no P torque (a released servo: Firmata detach, Dynamixel
+    /// Torque Enable 0); its back-EMF damping `(τ_max/ω0) θ̇` stays, standing for the
+    /// gearbox a limp servo is still turned through. Its reference keeps latching.
+    pub fn set_torque_enabled(&mut self, enabled: [bool; 2]) {
+        self.torque_enabled = enabled;
+    }
+
+    /// Which servos drive (hip, knee).
+    pub fn torque_enabled(&self) -> [bool; 2] {
+        self.torque_enabled
     }
 
     /// One-sided rail: sets the carriage's height above its rest height and its rate
@@ -354,10 +370,16 @@ impl<L: Lane> DynamicsLanes<L> {
         // Servos: clipped P control, back-EMF damping (implicit, like MuJoCo's joint damping).
         let tmax = z + p.torque_limit;
         let clip = |x: L| L::select(x.gt(tmax), tmax, L::select(x.lt(-tmax), -tmax, x));
-        let drive = [
+        let mut drive = [
             clip((self.reference[0] - q[1]) * p.kp),
             clip((self.reference[1] - q[2]) * p.kp),
         ];
+        // A released servo: no drive (a scalar flag, the same for every lane).
+        for (d, on) in drive.iter_mut().zip(self.torque_enabled) {
+            if !on {
+                *d = z;
+            }
+        }
         let torque = [
             drive[0] - v[1] * p.servo_damping,
             drive[1] - v[2] * p.servo_damping,
