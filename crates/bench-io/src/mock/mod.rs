@@ -1,15 +1,34 @@
-//! The mock bench: the model's leg driven by modelled servos, read through modelled sensors,
-//! in simulated time.
+//! The mock bench: the leg driven by modelled servos, read through modelled sensors, in
+//! simulated time.
 //!
 //! [`MockBench`] implements [`JointActuator`] and [`Sensors`] like the hardware back-ends. A
 //! written angle goes through the calibration's quantisation (a hobby servo's whole µs, a
-//! Dynamixel's ticks) into a [`ServoModel`] per joint; the servos' output angles are the
-//! *commands* of the model's hybrid leg ([`kinematics::Leg`]), so the body moves by the same
-//! flight/touchdown/stance/lift-off rule as in `gait`, only with the servos' lag in between.
-//! The sensors are computed from the leg ([`SensorModel`]).
+//! Dynamixel's ticks) to the plant ([`Plant`], [`MockConfig::plant`]):
+//!
+//! - **Dynamic** (the default): the kinetic model of `docs/dynamics.md`
+//!   ([`dynamics::DynamicLeg`]). The quantised command is the reference of its servos, which
+//!   *are* the servos: latched once per frame (20 ms for hobby servos, at every physics step
+//!   for Dynamixels), torque-limited P control with back-EMF damping, so a step command is
+//!   followed at no more than the no-load speed. The carriage has mass and rail friction, so
+//!   it coasts after lift-off; the foot presses on and slides over a compliant ground, so it
+//!   slips. A released servo exerts no torque but its damping, and the leg sinks under
+//!   gravity. The measured angles, `x_b` and stance (contact force above
+//!   `contact.stance_force`) are the model's; the FSRs feel its contact normal force.
+//! - **Kinematic**: a [`ServoModel`] per joint (frame latch, deadband, slew, lag) whose
+//!   output angles are the *commands* of the model's hybrid leg ([`kinematics::Leg`]), so the
+//!   body moves by the same flight/touchdown/stance/lift-off rule as in `gait`, only with
+//!   the servos' lag in between; no gravity, a released servo holds still; the FSRs feel the
+//!   body's weight in stance ([`SensorParams::stance_force_n`]).
+//!
+//! The sensors are computed from the plant ([`SensorModel`]).
+//!
+//! The leg starts at rest, torque off, at `initial_angles` (or the calibration's safe pose);
+//! on the dynamic plant, where those angles would put the foot into the ground, the hip
+//! swings back (or forward) until the foot rests on it, at the same knee angle.
 //!
 //! Time does not pass by itself: the caller moves it with [`MockBench::advance`], and the
-//! physics steps at a fixed `physics_dt_s` (1 ms, the CPG's step) inside. So tests, and
+//! physics steps at a fixed `physics_dt_s` (1 ms, the CPG's step; the dynamic model in
+//! substeps of at most [`dynamics::CONVERGED_STEP`]) inside. So tests, and
 //! `cpgwalk run --device mock`, run faster than real time and give the same numbers every
 //! time; the board emulators advance it by the wall clock.
 //!
@@ -20,7 +39,7 @@
 //!
 //! let mut bench = MockBench::new(Calibration::default(), MockConfig::hobby(7))?;
 //! bench.enable_torque()?;
-//! bench.write_angles(JointAngles::new(0.3, 0.8))?;
+//! bench.write_angles(JointAngles::new(0.3, 1.0))?; // the foot stays in the air
 //! bench.advance(Duration::from_millis(500));
 //! assert!((bench.servo_angles().hip - 0.3).abs() < 0.01);
 //! let sample = bench.read_sample()?;
@@ -35,6 +54,7 @@ mod servo_model;
 
 use core::time::Duration;
 
+use dynamics::{DynamicLeg, StepLanes};
 use kinematics::{LegGeometry, LegPose};
 
 pub use sensor_model::{SensorModel, SensorParams};
@@ -55,16 +75,57 @@ pub enum ServoKind {
     Dynamixel,
 }
 
+/// What the servos drive: the kinetic model or the kinematic rule.
+// A configuration value, built once per bench: `Copy` matters more than its size.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Plant {
+    /// The kinetic model of this bench (`docs/dynamics.md`): its servos, carriage, links and
+    /// foot contact. Slip, servo lag and coasting show.
+    Dynamic(dynamics::Bench),
+    /// The kinematic hybrid leg (`docs/model.md`) behind these servo models (both joints).
+    Kinematic(ServoParams),
+}
+
+impl Plant {
+    /// The dynamic plant of `kind`'s servos: [`dynamics::Bench::NOMINAL`], whose servos latch
+    /// a 50 Hz hobby-servo frame; for Dynamixels (goal positions apply at once) the frame is
+    /// 1 ms, the mock's physics step, and the rest as nominal (its 6 rad/s no-load speed is
+    /// the XL430's 57 rpm).
+    pub fn dynamic(kind: ServoKind) -> Self {
+        let mut bench = dynamics::Bench::NOMINAL;
+        if kind == ServoKind::Dynamixel {
+            bench.servo.frame = 1e-3;
+        }
+        Self::Dynamic(bench)
+    }
+
+    /// The kinematic plant with `kind`'s servo model ([`ServoParams::HOBBY`],
+    /// [`ServoParams::DYNAMIXEL`]).
+    pub fn kinematic(kind: ServoKind) -> Self {
+        Self::Kinematic(match kind {
+            ServoKind::Hobby => ServoParams::HOBBY,
+            ServoKind::Dynamixel => ServoParams::DYNAMIXEL,
+        })
+    }
+
+    /// Whether this is the dynamic plant.
+    pub fn is_dynamic(&self) -> bool {
+        matches!(self, Self::Dynamic(_))
+    }
+}
+
 /// How the mock bench is built.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MockConfig {
     /// The servos' kind.
     pub kind: ServoKind,
-    /// The servo model (both joints).
-    pub servo: ServoParams,
+    /// The plant the servos drive. Default [`Plant::dynamic`] of the kind.
+    pub plant: Plant,
     /// The sensor models.
     pub sensors: SensorParams,
-    /// The leg's geometry (the model's defaults: L1 = L2 = 0.10 m, h = 0.18 m).
+    /// The kinematic plant's leg geometry (the model's defaults: L1 = L2 = 0.10 m,
+    /// h = 0.18 m); the dynamic plant's is its bench's `links`.
     pub leg: LegGeometry,
     /// The physics step (s). Default 0.001.
     pub physics_dt_s: f64,
@@ -72,16 +133,16 @@ pub struct MockConfig {
     pub initial_angles: Option<JointAngles>,
     /// The body's position at power-on (m). Default 0.
     pub initial_x_b_m: f64,
-    /// The seed of every random number (frame phases, sensor noise).
+    /// The seed of every random number (the kinematic servos' frame phases, sensor noise).
     pub seed: u64,
 }
 
 impl MockConfig {
-    /// Hobby servos ([`ServoParams::HOBBY`]) and the default sensors.
+    /// Hobby servos on the dynamic plant ([`Plant::dynamic`]) and the default sensors.
     pub fn hobby(seed: u64) -> Self {
         Self {
             kind: ServoKind::Hobby,
-            servo: ServoParams::HOBBY,
+            plant: Plant::dynamic(ServoKind::Hobby),
             sensors: SensorParams::default(),
             leg: LegGeometry::default(),
             physics_dt_s: 0.001,
@@ -91,11 +152,11 @@ impl MockConfig {
         }
     }
 
-    /// Dynamixel servos ([`ServoParams::DYNAMIXEL`]) and the default sensors.
+    /// Dynamixel servos on the dynamic plant ([`Plant::dynamic`]) and the default sensors.
     pub fn dynamixel(seed: u64) -> Self {
         Self {
             kind: ServoKind::Dynamixel,
-            servo: ServoParams::DYNAMIXEL,
+            plant: Plant::dynamic(ServoKind::Dynamixel),
             ..Self::hobby(seed)
         }
     }
@@ -106,6 +167,23 @@ impl MockConfig {
         match protocol {
             crate::Protocol::Firmata => Self::hobby(seed),
             crate::Protocol::Dynamixel => Self::dynamixel(seed),
+        }
+    }
+
+    /// The same bench on the kinematic plant, with the servo model of its kind
+    /// ([`Plant::kinematic`]).
+    pub fn kinematic(self) -> Self {
+        Self {
+            plant: Plant::kinematic(self.kind),
+            ..self
+        }
+    }
+
+    /// The same bench on the dynamic plant of `bench`.
+    pub fn with_dynamics(self, bench: dynamics::Bench) -> Self {
+        Self {
+            plant: Plant::Dynamic(bench),
+            ..self
         }
     }
 }
@@ -127,13 +205,16 @@ pub enum MockError {
         /// What is wrong with it.
         problem: &'static str,
     },
+    /// The dynamic plant cannot be built from its bench and the physics step.
+    #[error("mock bench: the dynamic plant: {0}")]
+    Dynamics(#[from] dynamics::DynamicsError),
 }
 
 impl crate::error::Error for MockError {
     fn kind(&self) -> ErrorKind {
         match self {
             Self::Angle(_) => ErrorKind::OutOfRange,
-            Self::Config { .. } => ErrorKind::Other,
+            Self::Config { .. } | Self::Dynamics(_) => ErrorKind::Other,
         }
     }
 }
@@ -143,14 +224,37 @@ impl crate::error::Error for MockError {
 pub struct MockBench {
     calibration: Calibration,
     config: MockConfig,
-    servos: [ServoModel; 2],
-    leg: kinematics::Leg,
+    body: Body,
     pose: LegPose,
     sensors: SensorModel,
     /// Simulated time stepped so far (physics steps).
     steps: u64,
     /// Time handed to `advance` but not yet stepped (s).
     carry: f64,
+}
+
+/// The plant's state.
+// One per bench, never moved in a loop: both variants inline.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone)]
+enum Body {
+    Kinematic {
+        servos: [ServoModel; 2],
+        leg: kinematics::Leg,
+    },
+    Dynamic(DynamicBody),
+}
+
+/// The dynamic plant: the model, what its servos are told, and its last step.
+#[derive(Debug, Clone)]
+struct DynamicBody {
+    leg: DynamicLeg,
+    bench: dynamics::Bench,
+    /// The commands (rad, clamped to the calibrated limits), hip and knee.
+    command: [f64; 2],
+    torque: [bool; 2],
+    /// The last step's output (`None` before the first).
+    last: Option<StepLanes<f64>>,
 }
 
 fn leg_angles(a: JointAngles) -> kinematics::JointAngles {
@@ -160,9 +264,35 @@ fn leg_angles(a: JointAngles) -> kinematics::JointAngles {
     }
 }
 
+/// `a`, or where the foot would be in the ground, the same knee with the hip swung until the
+/// foot centre is at the ground's height (toward the side the foot points, forward if
+/// straight down): a leg at power-on rests on its foot, it does not start inside the ground.
+fn resting_angles(bench: &dynamics::Bench, a: JointAngles) -> JointAngles {
+    let l = &bench.links;
+    let y_f = l.hip_height - l.l1 * libm::cos(a.hip) - l.l2 * libm::cos(a.hip - a.knee);
+    if y_f >= 0.0 || y_f.is_nan() {
+        return a;
+    }
+    // Hip to foot: L1 e^{iθ2} + L2 e^{i(θ2 − θ3)} = e^{iθ2} (L1 + L2 e^{−iθ3}), so its
+    // length d and its angle from the vertical ψ = θ2 − β.
+    let (s3, c3) = (libm::sin(a.knee), libm::cos(a.knee));
+    let beta = libm::atan2(l.l2 * s3, l.l1 + l.l2 * c3);
+    let d = libm::sqrt(l.l1 * l.l1 + l.l2 * l.l2 + 2.0 * l.l1 * l.l2 * c3);
+    // y_f < 0 means d cos ψ > h, so h/d < 1.
+    let psi = libm::acos((l.hip_height / d).min(1.0));
+    let psi = if a.hip - beta < 0.0 { -psi } else { psi };
+    JointAngles::new(psi + beta, a.knee)
+}
+
 impl MockBench {
-    /// A bench at rest: servos released at `config.initial_angles` (or the safe pose), the
-    /// body at `x_b = 0`.
+    /// A bench at rest: servos released at `config.initial_angles` (or the safe pose; on the
+    /// dynamic plant with the foot on the ground if those angles reach below it), the body at
+    /// `config.initial_x_b_m`.
+    ///
+    /// # Errors
+    /// [`MockError::Config`] for a physics step, leg or start position that cannot be
+    /// simulated, [`MockError::Dynamics`] for a dynamic bench that cannot (its validation,
+    /// or a servo frame that is not a whole number of internal steps).
     pub fn new(calibration: Calibration, config: MockConfig) -> Result<Self, MockError> {
         if !(config.physics_dt_s.is_finite() && config.physics_dt_s > 0.0) {
             return Err(MockError::Config {
@@ -178,28 +308,6 @@ impl MockBench {
                 problem: "is not a usable leg dimension",
             });
         }
-        let start = config
-            .initial_angles
-            .unwrap_or(calibration.safe_pose.angles());
-        // Frame phases: one number per servo from the seed (the sensors use seed + 1).
-        let phase = |salt: u64| {
-            let mixed = config
-                .seed
-                .wrapping_mul(0x9E37_79B9_7F4A_7C15)
-                .wrapping_add(salt);
-            (mixed >> 11) as f64 / (1u64 << 53) as f64 * config.servo.frame_s
-        };
-        let servo = |joint: Joint, salt| {
-            let j = calibration.joint(joint);
-            ServoModel::new(
-                config.servo,
-                start.get(joint),
-                j.min_rad,
-                j.max_rad,
-                phase(salt),
-            )
-        };
-        let servos = [servo(Joint::Hip, 1), servo(Joint::Knee, 2)];
         if !config.initial_x_b_m.is_finite() {
             return Err(MockError::Config {
                 field: "initial_x_b_m",
@@ -207,13 +315,62 @@ impl MockBench {
                 problem: "must be a finite position",
             });
         }
-        let mut leg = kinematics::Leg::at(config.leg, config.initial_x_b_m);
-        let pose = leg.step(leg_angles(start));
+        let start = config
+            .initial_angles
+            .unwrap_or(calibration.safe_pose.angles());
+        let (body, pose) = match config.plant {
+            Plant::Kinematic(params) => {
+                // Frame phases: one number per servo from the seed (the sensors use seed + 1).
+                let phase = |salt: u64| {
+                    let mixed = config
+                        .seed
+                        .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+                        .wrapping_add(salt);
+                    (mixed >> 11) as f64 / (1u64 << 53) as f64 * params.frame_s
+                };
+                let servo = |joint: Joint, salt| {
+                    let j = calibration.joint(joint);
+                    ServoModel::new(params, start.get(joint), j.min_rad, j.max_rad, phase(salt))
+                };
+                let servos = [servo(Joint::Hip, 1), servo(Joint::Knee, 2)];
+                let mut leg = kinematics::Leg::at(config.leg, config.initial_x_b_m);
+                let pose = leg.step(leg_angles(start));
+                (Body::Kinematic { servos, leg }, pose)
+            }
+            Plant::Dynamic(bench) => {
+                let dt = config.physics_dt_s;
+                let mut leg = DynamicLeg::new((), &bench, dt, dynamics::substeps_for(dt))?;
+                let rest = if start.hip.is_finite() && start.knee.is_finite() {
+                    resting_angles(&bench, start)
+                } else {
+                    calibration.safe_pose.angles()
+                };
+                leg.set_state([config.initial_x_b_m, rest.hip, rest.knee], [0.0; 3]);
+                leg.set_torque_enabled([false; 2]);
+                let clamp = |joint: Joint| {
+                    let j = calibration.joint(joint);
+                    rest.get(joint).clamp(j.min_rad, j.max_rad)
+                };
+                let body = DynamicBody {
+                    leg,
+                    bench,
+                    command: [clamp(Joint::Hip), clamp(Joint::Knee)],
+                    torque: [false; 2],
+                    last: None,
+                };
+                let pose = LegPose {
+                    angles: leg_angles(rest),
+                    x_b: config.initial_x_b_m,
+                    // At rest on the ground the contact force is still zero.
+                    stance: false,
+                };
+                (Body::Dynamic(body), pose)
+            }
+        };
         Ok(Self {
             calibration,
             config,
-            servos,
-            leg,
+            body,
             pose,
             sensors: SensorModel::new(config.sensors, config.seed.wrapping_add(1)),
             steps: 0,
@@ -254,22 +411,61 @@ impl MockBench {
     }
 
     fn step(&mut self, h: f64) {
-        for servo in &mut self.servos {
-            servo.step(h);
+        match &mut self.body {
+            Body::Kinematic { servos, leg } => {
+                for servo in servos.iter_mut() {
+                    servo.step(h);
+                }
+                let [hip, knee] = &*servos;
+                self.pose = leg.step(kinematics::JointAngles {
+                    hip: hip.angle(),
+                    knee: knee.angle(),
+                });
+            }
+            Body::Dynamic(body) => {
+                let [hip, knee] = body.command;
+                let out = body.leg.step(hip, knee);
+                self.pose = LegPose {
+                    angles: kinematics::JointAngles {
+                        hip: out.q[1],
+                        knee: out.q[2],
+                    },
+                    x_b: out.q[0],
+                    stance: out.stance,
+                };
+                body.last = Some(out);
+            }
         }
-        self.pose = self.leg.step(leg_angles(self.servo_angles()));
         self.sensors.step(h, &self.calibration, self.pose.x_b);
         self.steps = self.steps.saturating_add(1);
     }
 
-    /// The servos' output angles (rad), the leg's commands.
+    /// The servos' output angles (rad): on the kinematic plant the servo models' outputs
+    /// (the leg's commands), on the dynamic plant the joints' angles (the servo shaft is the
+    /// joint).
     pub fn servo_angles(&self) -> JointAngles {
-        let [hip, knee] = &self.servos;
-        JointAngles::new(hip.angle(), knee.angle())
+        match &self.body {
+            Body::Kinematic {
+                servos: [hip, knee],
+                ..
+            } => JointAngles::new(hip.angle(), knee.angle()),
+            Body::Dynamic(_) => self.measured_angles(),
+        }
     }
 
-    /// The leg's actual pose: joint angles (the hip follows the geometry in stance), body
-    /// position, contact.
+    /// The last angles the servos were commanded (rad, clamped to the calibrated limits).
+    pub fn commanded(&self) -> JointAngles {
+        match &self.body {
+            Body::Kinematic {
+                servos: [hip, knee],
+                ..
+            } => JointAngles::new(hip.commanded(), knee.commanded()),
+            Body::Dynamic(body) => JointAngles::new(body.command[0], body.command[1]),
+        }
+    }
+
+    /// The leg's actual pose: joint angles (on the kinematic plant the hip follows the
+    /// geometry in stance), body position, contact.
     pub fn pose(&self) -> LegPose {
         self.pose
     }
@@ -284,30 +480,87 @@ impl MockBench {
         JointAngles::new(self.pose.angles.hip, self.pose.angles.knee)
     }
 
-    /// One servo's model.
-    pub fn servo(&self, joint: Joint) -> &ServoModel {
-        match joint {
-            Joint::Hip => &self.servos[0],
-            Joint::Knee => &self.servos[1],
+    /// One servo's model on the kinematic plant (`None` on the dynamic one, whose servos are
+    /// part of [`dynamic_leg`](Self::dynamic_leg)).
+    pub fn servo(&self, joint: Joint) -> Option<&ServoModel> {
+        match &self.body {
+            Body::Kinematic { servos, .. } => Some(&servos[joint_index(joint)]),
+            Body::Dynamic(_) => None,
         }
     }
 
-    fn servo_mut(&mut self, joint: Joint) -> &mut ServoModel {
-        match joint {
-            Joint::Hip => &mut self.servos[0],
-            Joint::Knee => &mut self.servos[1],
+    /// The dynamic plant's model (`None` on the kinematic plant).
+    pub fn dynamic_leg(&self) -> Option<&DynamicLeg> {
+        match &self.body {
+            Body::Kinematic { .. } => None,
+            Body::Dynamic(body) => Some(&body.leg),
         }
     }
 
-    /// Commands one joint directly (rad, clamped to its end stops), as an emulator does after
-    /// decoding a pulse or a goal position. No limit check and no quantisation.
+    /// The dynamic plant's last step: state, contact forces, servo torques and references
+    /// (`None` on the kinematic plant and before the first step).
+    pub fn dynamic_step(&self) -> Option<&StepLanes<f64>> {
+        match &self.body {
+            Body::Kinematic { .. } => None,
+            Body::Dynamic(body) => body.last.as_ref(),
+        }
+    }
+
+    /// The dynamic plant's foot contact normal force (N; 0 before the first step), what the
+    /// FSRs feel; `None` on the kinematic plant.
+    pub fn contact_normal_n(&self) -> Option<f64> {
+        match &self.body {
+            Body::Kinematic { .. } => None,
+            Body::Dynamic(body) => Some(body.last.map_or(0.0, |s| s.normal)),
+        }
+    }
+
+    /// The dynamic plant's foot slip: the speed along the rail of the foot sphere's lowest
+    /// point (m/s, `J_t q̇` of `docs/dynamics.md`), zero when the foot sticks; `None` on the
+    /// kinematic plant, whose stance foot is pinned.
+    pub fn foot_slip_m_s(&self) -> Option<f64> {
+        let Body::Dynamic(body) = &self.body else {
+            return None;
+        };
+        let l = &body.bench.links;
+        let [_, th2, th3] = body.leg.q();
+        let [vx, v2, v3] = body.leg.v();
+        let shank = l.l2 * libm::cos(th2 - th3) + l.foot_radius;
+        Some(vx + (l.l1 * libm::cos(th2) + shank) * v2 - shank * v3)
+    }
+
+    /// Commands one joint directly (rad, clamped to its end stops; non-finite angles are
+    /// ignored), as an emulator does after decoding a pulse or a goal position. No limit
+    /// check and no quantisation.
     pub fn command_joint(&mut self, joint: Joint, angle: f64) {
-        self.servo_mut(joint).command(angle);
+        match &mut self.body {
+            Body::Kinematic { servos, .. } => servos[joint_index(joint)].command(angle),
+            Body::Dynamic(body) => {
+                if angle.is_finite() {
+                    let j = self.calibration.joint(joint);
+                    body.command[joint_index(joint)] = angle.clamp(j.min_rad, j.max_rad);
+                }
+            }
+        }
     }
 
     /// Turns one joint's torque on or off (a Firmata attach/detach, Torque Enable).
     pub fn set_joint_torque(&mut self, joint: Joint, on: bool) {
-        self.servo_mut(joint).set_torque(on);
+        match &mut self.body {
+            Body::Kinematic { servos, .. } => servos[joint_index(joint)].set_torque(on),
+            Body::Dynamic(body) => {
+                body.torque[joint_index(joint)] = on;
+                body.leg.set_torque_enabled(body.torque);
+            }
+        }
+    }
+
+    /// Whether one joint's torque is on.
+    pub fn joint_torque(&self, joint: Joint) -> bool {
+        match &self.body {
+            Body::Kinematic { servos, .. } => servos[joint_index(joint)].torque(),
+            Body::Dynamic(body) => body.torque[joint_index(joint)],
+        }
     }
 
     /// Freezes (or releases) the IR reading.
@@ -320,9 +573,13 @@ impl MockBench {
         &self.sensors
     }
 
-    /// The ADC counts of every sensor now (fresh FSR noise on each call).
+    /// The ADC counts of every sensor now (fresh FSR noise on each call). On the dynamic plant the FSRs feel the contact normal force, on the kinematic one
+    /// the body's weight in stance.
     pub fn raw_sensors(&mut self) -> RawSensors {
-        self.sensors.read(&self.calibration, self.pose.stance)
+        match self.contact_normal_n() {
+            Some(load) => self.sensors.read_load(&self.calibration, load),
+            None => self.sensors.read(&self.calibration, self.pose.stance),
+        }
     }
 
     /// The angles a written command becomes on the wire: whole µs for hobby servos, whole
@@ -333,6 +590,13 @@ impl MockBench {
             ServoKind::Hobby => cal.angle_from_pulse(joint, cal.pulse_us(joint, angle)?),
             ServoKind::Dynamixel => cal.angle_from_ticks(joint, cal.ticks(joint, angle)?),
         })
+    }
+}
+
+fn joint_index(joint: Joint) -> usize {
+    match joint {
+        Joint::Hip => 0,
+        Joint::Knee => 1,
     }
 }
 

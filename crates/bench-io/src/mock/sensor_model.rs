@@ -6,10 +6,12 @@
 //!   fit at the true distance (also outside 10–80 cm, where the host will refuse it), plus
 //!   Gaussian noise (σ = 15 mV by default) and, with a small probability, a high outlier (a
 //!   read taken during the LED pulse), then quantised by the ADC.
-//! - **FSR** (section 3.2): in stance the body's weight rests on the foot, split between the
-//!   two FSRs; each part has a fixed gain error (±6 % part to part, drawn once from the seed)
-//!   and ±2 % noise per reading; below the actuation force the divider reads 0 V. In flight
-//!   the load is 0.
+//! - **FSR** (section 3.2): the load on the foot is split between the two FSRs; each part
+//!   has a fixed gain error (±6 % part to part, drawn once from the seed) and ±2 % noise per
+//!   reading, then the calibration's FSR curve; below the actuation force the divider reads
+//!   0 V. The load is the dynamic plant's contact normal force ([`SensorModel::read_load`]),
+//!   or with the kinematic plant the body's weight in stance and 0 in flight
+//!   ([`SensorModel::read`]).
 //!
 //! Every random number comes from one ChaCha8 stream seeded by the caller, so a seed and a
 //! sequence of calls give the same readings on every machine.
@@ -31,7 +33,8 @@ pub struct SensorParams {
     pub ir_outlier_probability: f64,
     /// The largest outlier (V, added; uniform from 0). Default 0.3.
     pub ir_outlier_v: f64,
-    /// The load on the foot in stance (N), the body's weight on the rail. Default 4.0.
+    /// The load on the foot in stance (N) with the kinematic plant, the body's weight on the
+    /// rail. Default 4.0. (The dynamic plant reads its contact force instead.)
     pub stance_force_n: f64,
     /// The FSRs' part-to-part gain spread (fraction, uniform ±). Default 0.06.
     pub fsr_gain_spread: f64,
@@ -167,14 +170,31 @@ impl SensorModel {
         }
     }
 
-    /// The ADC counts of every sensor now, with the foot `stance` or not. The FSRs are read
-    /// afresh (with fresh noise) each call; the IR gives its held measurement.
+    /// The ADC counts of every sensor now, with the foot `stance` or not: in stance the
+    /// foot carries `stance_force_n` ([`read_load`](Self::read_load) with that load, or 0).
     pub fn read(&mut self, cal: &Calibration, stance: bool) -> RawSensors {
+        let load = if stance {
+            self.params.stance_force_n
+        } else {
+            0.0
+        };
+        self.read_load(cal, load)
+    }
+
+    /// The ADC counts of every sensor now, with `load_n` newtons pressing the foot on the
+    /// ground (split between the FSRs, each with its gain error and fresh noise, through the
+    /// calibration's FSR curve; a load that is not positive and finite reads 0 V). The IR
+    /// gives its held measurement.
+    pub fn read_load(&mut self, cal: &Calibration, load_n: f64) -> RawSensors {
         let mut foot_counts = [0u16; FOOT_SENSORS];
-        let share = self.params.stance_force_n / FOOT_SENSORS as f64;
+        let share = if load_n.is_finite() && load_n > 0.0 {
+            load_n / FOOT_SENSORS as f64
+        } else {
+            0.0
+        };
         for (counts, gain) in foot_counts.iter_mut().zip(self.fsr_gain) {
             let noise = 1.0 + self.params.fsr_noise * normal(&mut self.rng);
-            let force = if stance {
+            let force = if share > 0.0 {
                 (share * gain * noise).max(0.0)
             } else {
                 0.0
