@@ -7,9 +7,10 @@
 //!   analog reports (the host's protocol work per cycle);
 //! - `controller`: one `Controller::step` (sensor filter, stance, watchdogs, CPG steps,
 //!   limits) on a reading that changes every cycle, the whole control logic of a cycle;
-//! - `mock bench cycle`: write both angles to the mock bench, advance it by the period
-//!   (servo models, hybrid leg, sensor models at 1 ms) and read a sample — the whole cycle of
-//!   `cpgwalk run --device mock`.
+//! - `mock bench cycle … dynamic` / `… kinematic`: write both angles to the mock bench,
+//!   advance it by the period (the kinetic model at 1/8 ms, or the servo models and hybrid
+//!   leg at 1 ms; the sensor models at 1 ms) and read a sample — the whole cycle of
+//!   `cpgwalk run --device mock` on either plant.
 //!
 //! The wall-clock jitter of the loop against `cpgwalk emulate` is measured by
 //! `benches/loop_jitter.sh`, not here.
@@ -115,20 +116,25 @@ fn bench(c: &mut Criterion) {
                 black_box(step.action)
             })
         });
-        c.bench_function(&format!("mock bench cycle {rate}"), |b| {
-            let mut bench = MockBench::new(cal, MockConfig::hobby(1)).unwrap();
-            bench.enable_torque().unwrap();
-            let mut k = 0u64;
-            let dt = Duration::from_millis(u64::from(steps));
-            b.iter(|| {
-                k += 1;
-                let t = k as f64 * period;
-                let cmd = JointAngles::new(0.3 * (6.0 * t).sin(), 0.5 + 0.3 * (6.0 * t).cos());
-                bench.write_angles(cmd).unwrap();
-                bench.advance(dt);
-                black_box(bench.read_sample().unwrap())
-            })
-        });
+        for (plant, config) in [
+            ("dynamic", MockConfig::hobby(1)),
+            ("kinematic", MockConfig::hobby(1).kinematic()),
+        ] {
+            c.bench_function(&format!("mock bench cycle {rate} {plant}"), |b| {
+                let mut bench = MockBench::new(cal, config).unwrap();
+                bench.enable_torque().unwrap();
+                let mut k = 0u64;
+                let dt = Duration::from_millis(u64::from(steps));
+                b.iter(|| {
+                    k += 1;
+                    let t = k as f64 * period;
+                    let cmd = JointAngles::new(0.3 * (6.0 * t).sin(), 0.5 + 0.3 * (6.0 * t).cos());
+                    bench.write_angles(cmd).unwrap();
+                    bench.advance(dt);
+                    black_box(bench.read_sample().unwrap())
+                })
+            });
+        }
     }
 }
 

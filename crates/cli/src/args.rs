@@ -140,6 +140,29 @@ fn protocol_parser() -> impl clap::builder::TypedValueParser<Value = bench_io::P
     .map(|name| bench_io::Protocol::from_name(&name).unwrap_or(bench_io::Protocol::Firmata))
 }
 
+/// What the mock bench's servos drive.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PlantArg {
+    /// The kinetic model (docs/dynamics.md): servo torque and speed limits, the carriage's
+    /// mass and friction, a foot that slips; a rehearsal shows servo lag, slip and coasting.
+    Dynamic,
+    /// The kinematic hybrid leg (docs/model.md, what `simulate` runs) behind lagging servo
+    /// models: no gravity, no slip, no coasting.
+    Kinematic,
+}
+
+/// The mock bench's plant (`cpgwalk emulate`, `cpgwalk run --device mock`).
+#[derive(Debug, Args)]
+pub struct PlantArgs {
+    /// What the mock bench's servos drive [default: dynamic].
+    #[arg(long, value_enum)]
+    pub plant: Option<PlantArg>,
+    /// A dynamics bench file (TOML, see docs/dynamics.md) for the dynamic plant [default:
+    /// the nominal bench].
+    #[arg(long, value_name = "FILE")]
+    pub bench: Option<PathBuf>,
+}
+
 /// `cpgwalk run`.
 #[derive(Debug, Args)]
 pub struct RunArgs {
@@ -168,6 +191,9 @@ pub struct RunArgs {
     /// Seed of the mock bench's noise (with `--device mock`).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// With `--device mock`: the mock's plant.
+    #[command(flatten)]
+    pub plant: PlantArgs,
     /// Stop when no new sensor data has come for this many periods [default: 0.25 s worth].
     #[arg(long, value_name = "PERIODS")]
     pub watchdog: Option<u32>,
@@ -182,9 +208,12 @@ pub struct EmulateArgs {
     /// Which device to emulate.
     #[arg(long, value_parser = protocol_parser())]
     pub protocol: bench_io::Protocol,
-    /// Seed of the emulated bench's noise and servo phases.
+    /// Seed of the emulated bench's noise (and the kinematic plant's servo phases).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// The emulated bench's plant.
+    #[command(flatten)]
+    pub plant: PlantArgs,
     /// The bench calibration (TOML) the emulated bench is wired and scaled by.
     #[arg(long, value_name = "FILE")]
     pub calibration: Option<PathBuf>,

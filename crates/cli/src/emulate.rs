@@ -1,7 +1,8 @@
 //! `cpgwalk emulate`: a StandardFirmata board or a Dynamixel bus on a pseudo-terminal, attached
-//! to the mock bench (the same servo, leg and sensor models as `cpgwalk run --device mock`),
-//! paced by the wall clock — to rehearse `cpgwalk run` without hardware, and for the
-//! end-to-end tests.
+//! to the mock bench (the same plant and sensor models as `cpgwalk run --device mock`: by
+//! default the kinetic model, `--plant kinematic` for the kinematic leg behind servo models,
+//! `--bench FILE` for another dynamics bench), paced by the wall clock — to rehearse
+//! `cpgwalk run` without hardware, and for the end-to-end tests.
 //!
 //! It opens a pty pair, prints the device path (e.g. `/dev/pts/3`) as the first line on stdout,
 //! and then loops: wait for host bytes (at most until the next millisecond), hand them to the
@@ -23,8 +24,46 @@ use bench_io::Calibration;
 use bench_io::mock::{MockBench, MockConfig};
 use serialport::{SerialPort, TTYPort};
 
-use crate::args::EmulateArgs;
+use crate::args::{EmulateArgs, PlantArg, PlantArgs};
 use crate::failure::bad_input;
+
+/// The mock bench of `protocol`'s servos on the plant the flags choose: the dynamic plant by
+/// default (the nominal bench, or `--bench FILE`), or `--plant kinematic`.
+pub(crate) fn mock_config(
+    protocol: bench_io::Protocol,
+    seed: u64,
+    flags: &PlantArgs,
+) -> Result<MockConfig> {
+    let config = MockConfig::for_protocol(protocol, seed);
+    match (flags.plant.unwrap_or(PlantArg::Dynamic), &flags.bench) {
+        (PlantArg::Kinematic, Some(_)) => Err(bad_input(
+            "--bench describes the dynamic plant; drop it or drop --plant kinematic",
+        )),
+        (PlantArg::Kinematic, None) => Ok(config.kinematic()),
+        (PlantArg::Dynamic, None) => Ok(config),
+        (PlantArg::Dynamic, Some(path)) => {
+            let text =
+                crate::output::read_capped(path, crate::output::MAX_INPUT_BYTES).map_err(|e| {
+                    bad_input(format!(
+                        "cannot read the bench file {}: {e}",
+                        path.display()
+                    ))
+                })?;
+            let bench = dynamics::Bench::from_toml(&text)
+                .map_err(|e| bad_input(format!("{}: {e}", path.display())))?;
+            Ok(config.with_dynamics(bench))
+        }
+    }
+}
+
+/// The mock bench on `cal`; a dynamic bench that cannot be stepped at the mock's 1 ms (its
+/// servo frame not a whole number of internal steps) is bad input.
+pub(crate) fn mock_bench(cal: Calibration, config: MockConfig) -> Result<MockBench> {
+    MockBench::new(cal, config).map_err(|e| match e {
+        bench_io::mock::MockError::Dynamics(_) => bad_input(format!("--bench: {e}")),
+        e => anyhow::anyhow!("{e}"),
+    })
+}
 
 /// The fault switches.
 #[derive(Debug, Default, Clone, Copy, PartialEq)]
@@ -93,8 +132,7 @@ pub fn run(args: EmulateArgs) -> Result<()> {
         )));
     }
     let protocol = args.protocol;
-    let bench = MockBench::new(cal, MockConfig::for_protocol(protocol, args.seed))
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let bench = mock_bench(cal, mock_config(protocol, args.seed, &args.plant)?)?;
     let mut emulator = bench_io::emulator::for_protocol(protocol, bench);
     let baud = cal.baud(protocol);
 

@@ -26,7 +26,9 @@
 //! what happened and what to do, and an exit code (0, 130 for Ctrl-C, 1 otherwise).
 //!
 //! With `--device mock` the loop runs the in-process [`MockBench`] in simulated time: no
-//! sleeping, the same numbers on every run.
+//! sleeping, the same numbers on every run; by default on the kinetic model (`--plant
+//! kinematic` for the kinematic leg behind servo models, `--bench FILE` for another dynamics
+//! bench).
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -34,13 +36,13 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 use std::time::{Duration, Instant};
 
-use anyhow::{Context, Result, anyhow};
+use anyhow::{Context, Result};
 use bench_io::controller::{
     Action, ConfigError, Controller, ControllerConfig, DeviceOp, Event, Fault, Inputs,
     ReleaseReason,
 };
 use bench_io::host::{HostBench, Port};
-use bench_io::mock::{MockBench, MockConfig};
+use bench_io::mock::{MockBench, MockConfig, Plant};
 use bench_io::{Bench, Calibration, Clock, ErrorKind, Protocol};
 use gait::file::GaitFile;
 use serialport::TTYPort;
@@ -113,13 +115,13 @@ impl Port for Serial {
 fn open_device(
     args: &RunArgs,
     cal: &Calibration,
+    mock: Option<MockConfig>,
     period: Duration,
     clock: SetupClock,
 ) -> Result<Device> {
     let protocol = args.protocol;
-    if args.device == "mock" {
-        let bench = MockBench::new(*cal, MockConfig::for_protocol(protocol, args.seed))
-            .map_err(|e| anyhow!("{e}"))?;
+    if let Some(config) = mock {
+        let bench = crate::emulate::mock_bench(*cal, config)?;
         return Ok(Device::Mock(Box::new(bench)));
     }
     let path = args.device.as_str();
@@ -359,8 +361,24 @@ fn loop_config(args: &RunArgs, dt: f64) -> Result<ControllerConfig> {
     Ok(config)
 }
 
-fn start_metadata(args: &RunArgs, gait: &GaitFile, cal: &Calibration) -> BTreeMap<String, String> {
+fn start_metadata(
+    args: &RunArgs,
+    gait: &GaitFile,
+    cal: &Calibration,
+    mock: Option<&MockConfig>,
+) -> BTreeMap<String, String> {
     let mut meta = BTreeMap::new();
+    // The mock's plant: which, and the dynamic bench in full.
+    match mock.map(|m| m.plant) {
+        Some(Plant::Dynamic(bench)) => {
+            meta.insert("plant".to_string(), "dynamic".to_string());
+            meta.insert("bench".to_string(), bench.to_toml());
+        }
+        Some(Plant::Kinematic(_)) => {
+            meta.insert("plant".to_string(), "kinematic".to_string());
+        }
+        None => {}
+    }
     meta.insert("device".to_string(), args.device.clone());
     meta.insert("protocol".into(), args.protocol.name().into());
     meta.insert("rate_hz".into(), args.rate.to_string());
@@ -386,6 +404,20 @@ pub fn run(args: RunArgs) -> Result<()> {
         });
     }
     let protocol = args.protocol;
+    let mock = if args.device == "mock" {
+        Some(crate::emulate::mock_config(
+            protocol,
+            args.seed,
+            &args.plant,
+        )?)
+    } else if args.plant.plant.is_some() || args.plant.bench.is_some() {
+        return Err(bad_input(
+            "--plant and --bench choose the mock bench's plant: they apply to --device mock \
+             only (to rehearse over a port, give them to `cpgwalk emulate`)",
+        ));
+    } else {
+        None
+    };
     let gait = read_gait(&args.params)?;
     let cal = read_calibration(args.calibration.as_deref(), protocol)?;
     let sim = gait::Simulator::new(gait.settings)
@@ -401,7 +433,7 @@ pub fn run(args: RunArgs) -> Result<()> {
             let capacity = (config.walk_cycles as usize + 4096).min(1 << 20);
             Some(BenchLog::create(
                 path,
-                start_metadata(&args, &gait, &cal),
+                start_metadata(&args, &gait, &cal, mock.as_ref()),
                 capacity,
             )?)
         }
@@ -419,7 +451,13 @@ pub fn run(args: RunArgs) -> Result<()> {
         interrupts: Arc::clone(&interrupts),
         armed: Arc::clone(&armed),
     };
-    let opened = open_device(&args, &cal, Duration::from_nanos(config.period_ns()), clock);
+    let opened = open_device(
+        &args,
+        &cal,
+        mock,
+        Duration::from_nanos(config.period_ns()),
+        clock,
+    );
     armed.store(false, Ordering::Relaxed);
     let device = match opened {
         Ok(d) => Some(d),

@@ -81,10 +81,12 @@ fn run_bench(args: &[&str]) -> Output {
     cpgwalk().arg("run").args(args).output().unwrap()
 }
 
-/// A bench log read back: its samples (JSON), its `/log` texts and its result metadata.
+/// A bench log read back: its samples (JSON), its `/log` texts, its start and result
+/// metadata.
 struct BenchLog {
     samples: Vec<Value>,
     events: Vec<String>,
+    start: std::collections::BTreeMap<String, String>,
     result: std::collections::BTreeMap<String, String>,
 }
 
@@ -129,16 +131,16 @@ fn read_log(path: &Path) -> BenchLog {
         .expect("result metadata");
     let result = mcap::read::metadata(&bytes, index).unwrap().metadata;
     assert_eq!(result["samples"], samples.len().to_string());
-    assert!(
-        summary
-            .metadata_indexes
-            .iter()
-            .any(|m| m.name == "cpgwalk.bench"),
-        "start metadata"
-    );
+    let index = summary
+        .metadata_indexes
+        .iter()
+        .find(|m| m.name == "cpgwalk.bench")
+        .expect("start metadata");
+    let start = mcap::read::metadata(&bytes, index).unwrap().metadata;
     BenchLog {
         samples,
         events,
+        start,
         result,
     }
 }
@@ -178,8 +180,11 @@ fn logged_x(log: &BenchLog, t: f64) -> f64 {
 /// step is left out: the CPG flexes the knee at 12 rad/s, above the joints' 8 rad/s rate
 /// limit, so the bench's first stride is shorter by design. Tolerance: 1.5 cm for the IR (two
 /// ends, each a median of 15 readings with σ ≈ 0.9 cm at 40 cm and 0.3–0.4 cm per LSB) plus
-/// 20 % of the distance for the step-length change the servo model makes (the deadband and
-/// lag change the knee's excursions; 2–16 % in the runs seen so far, both ways).
+/// 20 % of the distance for the plant's difference from the simulation's kinematic rule:
+/// on the kinematic plant the servo model's deadband and lag change the knee's excursions
+/// (2–16 % in the runs seen so far, both ways); on the dynamic plant (the default) the
+/// kinetic model's servo lag, slip and coasting change the step (−1 % to +12 % in the runs
+/// seen so far: 0.093–0.105 m against 0.094 m simulated).
 fn assert_walks_like_the_simulation(log: &BenchLog) {
     let sim = simulated_x(2.9) - simulated_x(0.9);
     let bench = logged_x(log, 2.9) - logged_x(log, 0.9);
@@ -254,9 +259,10 @@ fn mock_bench_walks_reproducibly_in_simulated_time() {
     let gait = example_gait(&dir);
     let cal = near_ir(&dir);
     let mut logs = Vec::new();
-    for name in ["a.mcap", "b.mcap"] {
-        let log = dir.join(name);
-        let args = [
+    // The default (dynamic) plant twice, then the kinematic one.
+    for (name, plant) in [("a", None), ("b", None), ("k", Some("kinematic"))] {
+        let log = dir.join(format!("{name}.mcap"));
+        let mut args = vec![
             "--device",
             "mock",
             "--params",
@@ -270,13 +276,29 @@ fn mock_bench_walks_reproducibly_in_simulated_time() {
             "--log",
             s(&log),
         ];
+        if let Some(plant) = plant {
+            args.extend(["--plant", plant]);
+        }
         let out = run_bench(&args);
         let read = read_log(&log);
         assert_completed(&out, &read, 3.0, 100.0);
+        assert_eq!(read.start["plant"], plant.unwrap_or("dynamic"));
         logs.push(read);
     }
     assert_eq!(logs[0].samples, logs[1].samples, "same seed, same run");
-    assert_walks_like_the_simulation(&logs[0]);
+    assert!(
+        logs[0].start["bench"].contains("no_load_speed"),
+        "the dynamic bench is logged"
+    );
+    for log in &logs {
+        assert_walks_like_the_simulation(log);
+    }
+    // Another plant, another walk.
+    let (dynamic, kinematic) = (logged_x(&logs[0], 2.9), logged_x(&logs[2], 2.9));
+    assert!(
+        (dynamic - kinematic).abs() > 0.005,
+        "dynamic {dynamic}, kinematic {kinematic}"
+    );
     // The references respect the rate limit: at most 8 rad/s × 10 ms per cycle.
     for pair in logs[0].samples.windows(2) {
         for key in ["hip_cmd_rad", "knee_cmd_rad"] {
@@ -286,8 +308,9 @@ fn mock_bench_walks_reproducibly_in_simulated_time() {
     }
 }
 
-/// With the stock calibration a whole 10 s run of the example gait (0.55 m) stays inside the IR
-/// sensor's range and completes.
+/// With the stock calibration a whole 10 s run of the example gait stays inside the IR
+/// sensor's range (x_b up to 0.60 m) and completes: 0.59 m on the dynamic plant (0.55 m in the
+/// kinematic simulation).
 #[test]
 fn a_whole_ten_second_walk_fits_the_default_rail() {
     let dir = temp_dir("bench-mock-10s");
@@ -298,6 +321,45 @@ fn a_whole_ten_second_walk_fits_the_default_rail() {
     assert_completed(&out, &read, 10.0, 100.0);
     let whole = logged_x(&read, 9.9) - logged_x(&read, 0.0);
     assert!(whole > 0.25, "walked {whole} m");
+}
+
+/// `--bench FILE` puts the mock on another dynamics bench: with a 3 kg carriage instead of
+/// 0.6 kg the example gait walks a different distance (0.34 m against 0.24 m in 3 s), and the
+/// log records the bench.
+#[test]
+fn a_bench_file_changes_the_dynamic_plant() {
+    let dir = temp_dir("bench-mock-file");
+    let gait = example_gait(&dir);
+    let bench = dir.join("heavy.toml");
+    std::fs::write(&bench, "[carriage]\nmass = 3.0\n").unwrap();
+    let mut walked = Vec::new();
+    for file in [None, Some(&bench)] {
+        let log = dir.join("run.mcap");
+        let mut args = vec![
+            "--device",
+            "mock",
+            "--params",
+            s(&gait),
+            "--duration",
+            "3",
+            "--log",
+            s(&log),
+        ];
+        if let Some(file) = file {
+            args.extend(["--bench", s(file)]);
+        }
+        let out = run_bench(&args);
+        let read = read_log(&log);
+        assert_completed(&out, &read, 3.0, 100.0);
+        assert_eq!(
+            read.start["bench"].contains("mass = 3.0"),
+            file.is_some(),
+            "{}",
+            read.start["bench"]
+        );
+        walked.push(logged_x(&read, 2.9) - logged_x(&read, 0.0));
+    }
+    assert!((walked[1] - walked[0]).abs() > 0.03, "{walked:?}");
 }
 
 #[test]
@@ -746,6 +808,13 @@ fn the_calibration_is_checked_against_the_chosen_protocol() {
 fn bad_run_and_emulate_arguments_exit_2() {
     let dir = temp_dir("bench-bad");
     let gait = example_gait(&dir);
+    let bench = dir.join("bench.toml");
+    std::fs::write(&bench, "[carriage]\nmass = 0.8\n").unwrap();
+    let bad_bench = dir.join("bad-bench.toml");
+    std::fs::write(&bad_bench, "[carriage]\nmass = -1.0\n").unwrap();
+    // A 1.1 ms servo frame is not a whole number of the 1/8 ms internal steps.
+    let odd_frame = dir.join("odd-frame.toml");
+    std::fs::write(&odd_frame, "[servo]\nframe = 0.0011\n").unwrap();
     for args in [
         vec![
             "run",
@@ -767,6 +836,43 @@ fn bad_run_and_emulate_arguments_exit_2() {
         ],
         vec!["run", "--device", "mock", "--params", "/nonexistent.json"],
         vec!["emulate", "--protocol", "firmata", "--fault", "boom=1"],
+        vec!["emulate", "--protocol", "firmata", "--plant", "rigid"],
+        vec![
+            "emulate",
+            "--protocol",
+            "firmata",
+            "--plant",
+            "kinematic",
+            "--bench",
+            s(&bench),
+        ],
+        vec![
+            "emulate",
+            "--protocol",
+            "firmata",
+            "--bench",
+            "/nonexistent.toml",
+        ],
+        vec!["emulate", "--protocol", "firmata", "--bench", s(&bad_bench)],
+        vec!["emulate", "--protocol", "firmata", "--bench", s(&odd_frame)],
+        vec![
+            "run",
+            "--device",
+            "/dev/null",
+            "--params",
+            s(&gait),
+            "--plant",
+            "dynamic",
+        ],
+        vec![
+            "run",
+            "--device",
+            "mock",
+            "--params",
+            s(&gait),
+            "--bench",
+            s(&bad_bench),
+        ],
     ] {
         let out = cpgwalk().args(&args).output().unwrap();
         let stderr = String::from_utf8_lossy(&out.stderr);
