@@ -7,8 +7,9 @@
 //! ```
 //!
 //! The model works on the joint's model angle (rad) and is stepped with a fixed `h` by
-//! [`MockBench`](super::MockBench). A released servo (torque off) holds its angle: the mock
-//! has no gravity, so a limp leg stays where it was.
+//! [`MockBench`](super::MockBench) on its kinematic plant ([`Plant::Kinematic`](super::Plant));
+//! the dynamic plant's servos are the kinetic model's own. A released servo (torque off) holds
+//! its angle: the kinematic plant has no gravity, so a limp leg stays where it was.
 
 /// The parameters of one servo.
 #[derive(Debug, Clone, Copy, PartialEq)]
