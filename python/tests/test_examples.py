@@ -39,7 +39,7 @@ def test_example(script: str, library: str, prefix: str, evaluations: int | None
 
 
 def test_bench_script_runs() -> None:
-    bench = EXAMPLES.parent / "bench" / "bench_evaluator.py"
+    bench = EXAMPLES.parent / "benchmarks" / "bench_evaluator.py"
     out = subprocess.run([sys.executable, str(bench), "--n", "8", "--repeat", "1"],
                          capture_output=True, text=True, timeout=600, check=False)
     assert out.returncode == 0, out.stderr

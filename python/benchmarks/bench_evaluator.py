@@ -1,9 +1,9 @@
 """Genomes per second through ``cpgwalk.Evaluator`` (the Rust simulator, rayon, GIL released)
 for a batch of genomes from the default search box, and -- if the reference numba model of
-``python/benchmarks/model_numba.py`` and numba are there -- its ``evaluate_batch`` side by
+``model_numba.py`` (beside this script) and numba are there -- its ``evaluate_batch`` side by
 side on the same genomes and thread count.
 
-    python bench/bench_evaluator.py [--n 1000] [--threads 2] [--repeat 3]
+    python bench_evaluator.py [--n 1000] [--threads 2] [--repeat 3]
 
 Reports the best of ``--repeat`` timings (the machine is shared); numba is timed after a
 warm-up call that compiles it.
@@ -23,7 +23,7 @@ import numpy as np
 
 import cpgwalk
 
-NUMBA_MODEL = Path(__file__).resolve().parent.parent / "benchmarks" / "model_numba.py"
+NUMBA_MODEL = Path(__file__).resolve().parent / "model_numba.py"
 
 
 def best_time(f: Callable[[], object], repeat: int) -> float:
