@@ -14,9 +14,7 @@ import numpy as np
 import pytest
 
 import cpgwalk
-
-pytest.importorskip("matplotlib")
-from cpgwalk import reproduce  # noqa: E402
+from cpgwalk import reproduce
 
 DOCS = Path(__file__).resolve().parents[2] / "docs"
 IMAGE = re.compile(r"!\[[^\]]*\]\(([^)]+)\)")
@@ -54,6 +52,7 @@ def check_report(out: Path) -> tuple[str, list[dict[str, str]]]:
 
 
 def test_quick_run_end_to_end(tmp_path: Path) -> None:
+    pytest.importorskip("matplotlib")
     env = dict(os.environ, MPLBACKEND="Agg")
     cmd = [sys.executable, "-m", "cpgwalk.reproduce", "--out", str(tmp_path), "--quick"]
     done = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300, check=False)
@@ -76,6 +75,36 @@ def test_quick_run_end_to_end(tmp_path: Path) -> None:
         rows2 = list(csv.DictReader(f))
     strip = [{k: v for k, v in r.items() if k != "wall_time_s"} for r in rows]
     assert strip == [{k: v for k, v in r.items() if k != "wall_time_s"} for r in rows2]
+
+
+NO_MATPLOTLIB = """
+import sys
+from pathlib import Path
+
+from cpgwalk import reproduce
+
+plan = reproduce.Plan(pops=(8,), seeds=(1,), generations=10, weights=(0.01, 1.0), sweep_pop=8,
+                      sweep_seeds=(1,), quick=True)
+runs = reproduce.run_plan(plan, log=lambda line: None)
+fronts = reproduce.run_fronts(plan, log=lambda line: None)
+for e in (reproduce.EXP1, reproduce.EXP2, reproduce.EXP3):
+    reproduce.experiment_table(runs, e, reproduce.best_known(runs, e), plan.pops)
+reproduce.sweep_table(runs, plan)
+reproduce.discussion(runs, plan)
+reproduce.write_csv(runs, Path(sys.argv[1]) / "runs.csv")
+print(len(runs), len(fronts), sorted(m for m in sys.modules if m.split(".")[0] == "matplotlib"))
+"""
+
+
+def test_running_and_the_text_import_no_matplotlib(tmp_path: Path) -> None:
+    """Running the experiments and writing the tables, the discussion and runs.csv work
+    without matplotlib: only the figures import it."""
+    done = subprocess.run([sys.executable, "-c", NO_MATPLOTLIB, str(tmp_path)],
+                          capture_output=True, text=True, timeout=300, check=False)
+    assert done.returncode == 0, done.stderr
+    plan_jobs = 3 + 1  # exp1..3 at pop 8, and the sweep's w_E = 0.01 (its 1.0 is exp3's)
+    assert done.stdout.split() == [str(plan_jobs), "1", "[]"], done.stdout
+    assert (tmp_path / "runs.csv").is_file()
 
 
 def test_bad_arguments() -> None:

@@ -1,73 +1,36 @@
-"""Reproduce the seed paper's experiments and write a report (``docs/reproduction.md``).
-
-The paper (*A Test Bench to Study Bioinspired Control for Robot Walking*, section 5) evolves
-CPG gaits for one leg, 10 s at 1 ms, with populations of 20, 30 and 50, in three settings:
-
-1. J1 without constraints (its Fig. 7);
-2. J1 with ``theta2 > 0``, ``theta3 > 0`` (Figs. 8 and 9);
-3. J2 with the constraints (Figs. 10 and 11), at the paper's ``w_E = 1``, and here also a
-   sweep of the energy weight ``w_E``, whose units the paper does not give.
-
-Beside the paper's GA, experiment 3 is also run the way ``cpgwalk evolve --cost j2`` runs it
-by default: NSGA-II on J1 against the energy sum, one run per seed at the sweep's population,
-whose front gives the lowest-J2 gait at ``w_E = 1`` and, read off the same fronts, at every
-weight of the sweep.
-
-Each experiment runs every population size with the seeds ``1..N``, 100 generations, on the
-reference model (``Settings()``), one run after another, the GA's evaluations on 2 threads.
-The report has, per experiment, the stick figure and displacement of the best gait, the GA's
-convergence per population size and a table (mean ± standard deviation over seeds), and a
-discussion of each claim of the paper whose sentences are chosen from the measured numbers.
-
-Usage (the ``plot`` extra is needed)::
-
-    python -m cpgwalk.reproduce --out docs              # the full run (about 12 min on 2 cores)
-    python -m cpgwalk.reproduce --out /tmp/r --quick    # a smoke test: tiny runs, < 1 min
-    python -m cpgwalk.reproduce --out docs --seeds 3 --sweep-seeds 2   # less time
-
-It writes ``OUT/reproduction.md`` and, in ``OUT/reproduction/``, the figures (PNG), the
-per-run numbers (``runs.csv``) and the best gait of each experiment (``*_best.json``, a gait
-file for ``cpgwalk inspect`` or :func:`cpgwalk.load_gait`). Every number except the wall
-times is the same bit for bit on every rerun.
-"""
+"""The report of :mod:`cpgwalk.reproduce`: its tables, the discussion of the paper's claims,
+``runs.csv`` and ``reproduction.md``. Its figures come from :mod:`._figures`, imported only
+when :func:`write_report` draws them."""
 
 from __future__ import annotations
 
-import argparse
 import csv
 import itertools
 import platform
-import statistics
 import subprocess
-import sys
 import time
-from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 
-import numpy as np
-import numpy.typing as npt
-from matplotlib.axes import Axes
-from matplotlib.figure import Figure
-
-from . import plot
-from ._cpgwalk import Costs, Gait, Settings, __version__
-from ._evolve import evolve
-from ._pareto import Front
-
-__all__ = [
-    "SWEEP",
-    "TABLE_COLUMNS",
-    "Experiment",
-    "FrontRun",
-    "Plan",
-    "Run",
-    "discussion",
-    "main",
-    "run_fronts",
-    "run_plan",
-    "write_report",
-]
+from .._cpgwalk import Settings, __version__
+from ._run import (
+    EXP1,
+    EXP2,
+    EXP3,
+    WALKING_STEPS,
+    Experiment,
+    FrontRun,
+    Plan,
+    Run,
+    _mean,
+    _pm,
+    _sd,
+    best_known,
+    best_of,
+    gap,
+    select,
+    sweep_experiment,
+)
 
 #: The columns of each experiment's table in the report, in order.
 TABLE_COLUMNS = (
@@ -84,237 +47,6 @@ TABLE_COLUMNS = (
     "gap to best",
 )
 
-#: The energy weights of the J2 sweep (the paper's w_E = 1 last).
-SWEEP = (0.003, 0.01, 0.03, 0.1, 0.3, 1.0)
-
-#: A gait "walks" if it makes at least this many steps: it lifts the foot and sets it down
-#: again at least once (a step is a stance phase that moves the body forward > 0.1 mm).
-WALKING_STEPS = 2
-
-_DPI = 90
-
-
-@dataclass(frozen=True)
-class Experiment:
-    """One of the paper's settings: a cost, with or without the angle constraints."""
-
-    key: str
-    title: str
-    figures: str
-    cost: str
-    constraints: bool
-    energy_weight: float = 1.0
-
-    def objective(self, costs: Costs) -> float:
-        """The cost this experiment minimises, for any gait's costs (J2 re-weighted)."""
-        if self.cost == "j1":
-            return costs.j1
-        return costs.j1 + self.energy_weight * costs.energy
-
-    def admits(self, costs: Costs) -> bool:
-        """Whether a gait competes in this experiment (feasible, if constrained)."""
-        return not self.constraints or costs.violation == 0.0
-
-    @property
-    def cost_label(self) -> str:
-        return "J1" if self.cost == "j1" else f"J2 (w_E = {self.energy_weight:g})"
-
-
-EXP1 = Experiment("exp1", "J1 without constraints", "Fig. 7", "j1", False)
-EXP2 = Experiment("exp2", "J1 with θ2 > 0, θ3 > 0", "Figs. 8 and 9", "j1", True)
-EXP3 = Experiment("exp3", "J2 with the constraints, w_E = 1", "Figs. 10 and 11", "j2", True)
-
-
-def sweep_experiment(weight: float) -> Experiment:
-    """J2 with the constraints at energy weight ``weight`` (``w_E = 1`` is experiment 3)."""
-    if weight == 1.0:
-        return EXP3
-    return Experiment(f"w{weight:g}", f"J2 with the constraints, w_E = {weight:g}",
-                      "Figs. 10 and 11", "j2", True, weight)
-
-
-@dataclass(frozen=True)
-class Plan:
-    """What to run: population sizes, seeds, generations and the J2 sweep."""
-
-    pops: tuple[int, ...]
-    seeds: tuple[int, ...]
-    generations: int
-    weights: tuple[float, ...]
-    sweep_pop: int
-    sweep_seeds: tuple[int, ...]
-    quick: bool = False
-    threads: int = 2
-
-    @staticmethod
-    def full(seeds: int = 5, sweep_seeds: int | None = None) -> Plan:
-        return Plan(pops=(20, 30, 50), seeds=tuple(range(1, seeds + 1)), generations=100,
-                    weights=SWEEP, sweep_pop=50,
-                    sweep_seeds=tuple(range(1, (sweep_seeds or seeds) + 1)))
-
-    @staticmethod
-    def quick_plan() -> Plan:
-        return Plan(pops=(10, 16), seeds=(1,), generations=10, weights=(0.01, 1.0),
-                    sweep_pop=16, sweep_seeds=(1,), quick=True)
-
-    def jobs(self) -> list[tuple[Experiment, int, int]]:
-        """Every (experiment, population, seed) to run, in order, without repeats."""
-        jobs = [(e, p, s) for e in (EXP1, EXP2, EXP3) for p in self.pops for s in self.seeds]
-        for w in self.weights:
-            for s in self.sweep_seeds:
-                job = (sweep_experiment(w), self.sweep_pop, s)
-                if job not in jobs:
-                    jobs.append(job)
-        return jobs
-
-
-@dataclass(frozen=True)
-class Run:
-    """One GA run's outcome: its best gait, that gait's costs and metrics, and its cost."""
-
-    experiment: Experiment
-    pop: int
-    seed: int
-    gait: Gait
-    costs: Costs
-    steps: int
-    stride_frequency: float
-    duty_factor: float
-    theta2_min: float
-    theta3_min: float
-    evaluations: int
-    generations: int
-    wall_time: float
-    history_evaluations: npt.NDArray[np.float64] = field(repr=False)
-    history_best: npt.NDArray[np.float64] = field(repr=False)
-
-    @property
-    def cost(self) -> float:
-        return self.experiment.objective(self.costs)
-
-    @property
-    def walks(self) -> bool:
-        return self.steps >= WALKING_STEPS
-
-    @property
-    def name(self) -> str:
-        return f"{self.experiment.key} pop {self.pop} seed {self.seed}"
-
-
-def run_one(experiment: Experiment, pop: int, seed: int, plan: Plan) -> Run:
-    """Evolves one gait and measures it."""
-    settings = Settings(energy_weight=experiment.energy_weight)
-    start = time.perf_counter()
-    # The paper's GA in every experiment (J2's own default, NSGA-II, is not the paper's).
-    result = evolve(pop=pop, generations=plan.generations, threads=plan.threads,
-                    cost=experiment.cost, constraints=experiment.constraints, seed=seed,
-                    settings=settings, strategy="ga")
-    wall = time.perf_counter() - start
-    trace = result.best.simulate()
-    m = trace.metrics
-    return Run(experiment=experiment, pop=pop, seed=seed, gait=result.best, costs=trace.costs,
-               steps=m.steps, stride_frequency=m.stride_frequency, duty_factor=m.duty_factor,
-               theta2_min=m.theta2_range[0], theta3_min=m.theta3_range[0],
-               evaluations=result.evaluations, generations=result.generations, wall_time=wall,
-               history_evaluations=np.asarray(result.history["evaluations"], dtype=np.float64),
-               history_best=np.asarray(result.history["best_cost"], dtype=np.float64))
-
-
-def run_plan(plan: Plan, log: Callable[[str], object] = print) -> list[Run]:
-    """Runs every job of ``plan`` sequentially, logging one line per run."""
-    jobs = plan.jobs()
-    runs = []
-    for i, (experiment, pop, seed) in enumerate(jobs, 1):
-        run = run_one(experiment, pop, seed, plan)
-        runs.append(run)
-        log(f"[{i}/{len(jobs)}] {run.name}: {experiment.cost_label} = {run.cost:.1f}, "
-            f"distance {run.costs.distance:.3f} m, violation {run.costs.violation:.3g}, "
-            f"{run.wall_time:.1f} s")
-    return runs
-
-
-@dataclass(frozen=True)
-class FrontRun:
-    """One NSGA-II run on (J1, energy) with the constraints: its front, and its lowest-J2 gait
-    at ``w_E = 1`` (what ``cpgwalk evolve --cost j2`` reports) with that gait's metrics."""
-
-    seed: int
-    front: Front
-    gait: Gait
-    costs: Costs
-    steps: int
-    evaluations: int
-    wall_time: float
-
-    @property
-    def walks(self) -> bool:
-        return self.steps >= WALKING_STEPS
-
-    def pick(self, weight: float) -> int | None:
-        """The front's gait with the lowest J2 at ``weight`` (``None``: an empty front)."""
-        return self.front.best_index(weight) if len(self.front) else None
-
-
-def run_fronts(plan: Plan, log: Callable[[str], object] = print) -> list[FrontRun]:
-    """NSGA-II (the default search of ``cost="j2"``) once per sweep seed."""
-    out = []
-    for seed in plan.sweep_seeds:
-        start = time.perf_counter()
-        result = evolve(pop=plan.sweep_pop, generations=plan.generations, threads=plan.threads,
-                        cost="j2", constraints=True, seed=seed, settings=Settings(),
-                        strategy="nsga2")
-        wall = time.perf_counter() - start
-        assert result.front is not None
-        trace = result.best.simulate()
-        run = FrontRun(seed=seed, front=result.front, gait=result.best, costs=trace.costs,
-                       steps=trace.metrics.steps, evaluations=result.evaluations,
-                       wall_time=wall)
-        out.append(run)
-        log(f"[nsga2 seed {seed}] front of {len(run.front)}, lowest J2 = {run.costs.j2:.1f}, "
-            f"distance {run.costs.distance:.3f} m, {wall:.1f} s")
-    return out
-
-
-# Statistics -----------------------------------------------------------------------------
-
-
-def _mean(xs: Iterable[float]) -> float:
-    return statistics.fmean(xs)
-
-
-def _sd(xs: Sequence[float]) -> float:
-    return statistics.stdev(xs) if len(xs) > 1 else 0.0
-
-
-def _pm(xs: Sequence[float], digits: int) -> str:
-    return f"{_mean(xs):.{digits}f} ± {_sd(xs):.{digits}f}"
-
-
-def select(runs: Iterable[Run], experiment: Experiment, pop: int | None = None) -> list[Run]:
-    """The runs of ``experiment`` (at population ``pop``), in seed order."""
-    return [r for r in runs if r.experiment == experiment and (pop is None or r.pop == pop)]
-
-
-def best_of(runs: Sequence[Run]) -> Run:
-    """The best of runs of one experiment by Deb's rules: least violation if constrained,
-    then least cost."""
-    def rank(r: Run) -> tuple[float, float]:
-        return (r.costs.violation if r.experiment.constraints else 0.0, r.cost)
-    return min(runs, key=rank)
-
-
-def best_known(runs: Sequence[Run], experiment: Experiment) -> Run | None:
-    """The run whose gait scores best on ``experiment``'s cost among every gait any run found
-    (J2 re-weighted; infeasible gaits excluded if the experiment is constrained)."""
-    eligible = [r for r in runs if experiment.admits(r.costs)]
-    return min(eligible, key=lambda r: experiment.objective(r.costs), default=None)
-
-
-def gap(run: Run, best: Run | None) -> float:
-    """How much worse ``run``'s cost is than the best known gait's, on its experiment's cost."""
-    if best is None:
-        return float("nan")
-    return run.cost - run.experiment.objective(best.costs)
 
 
 def _gaps(group: Sequence[Run], best: Run | None) -> str:
@@ -335,133 +67,6 @@ def _gaps(group: Sequence[Run], best: Run | None) -> str:
 def _steps(n: int) -> str:
     return f"{n} step{'s' if n != 1 else ''}"
 
-
-# Figures --------------------------------------------------------------------------------
-
-
-def _save(fig: Figure, path: Path) -> str:
-    fig.savefig(path, dpi=_DPI)
-    return path.name
-
-
-def gait_figure(best: Run, runs: Sequence[Run], path: Path) -> str:
-    """Stick figure of the best gait (first 3 s) over the displacement of each seed's best."""
-    fig = Figure(figsize=(9.0, 6.0), layout="constrained")
-    top, bottom = fig.subplots(2, 1, height_ratios=(1.0, 1.2))
-    trace = best.gait.simulate()
-    plot.stick_figure(trace, every=0.05, end=3.0, ax=top)
-    top.set_title(f"{best.experiment.key}: best gait ({best.name}), first 3 s, every 0.05 s")
-    largest = max(r.pop for r in runs)
-    others = [r for r in runs if r.pop == largest and r is not best]
-    traces = [trace] + [r.gait.simulate() for r in others]
-    labels = [f"best ({best.name})"] + [f"pop {r.pop} seed {r.seed}" for r in others]
-    plot.displacement(traces, labels=labels, ax=bottom)
-    for line in bottom.get_lines()[1:]:
-        line.set_linewidth(0.8)
-        line.set_alpha(0.6)
-    bottom.set_title("body displacement: the best gait, and each seed's best at the largest "
-                     "population")
-    bottom.legend(fontsize="x-small", loc="upper left")
-    return _save(fig, path)
-
-
-def _band(ax: Axes, x: npt.NDArray[np.float64], ys: npt.NDArray[np.float64], label: str) -> None:
-    (line,) = ax.plot(x, np.median(ys, axis=0), lw=1.5, label=label)
-    if len(ys) > 1:
-        ax.fill_between(x, ys.min(axis=0), ys.max(axis=0), color=line.get_color(), alpha=0.2)
-
-
-def convergence_figure(experiment: Experiment, runs: Sequence[Run], best: Run | None,
-                       path: Path) -> str:
-    """Best cost per generation and per evaluation, median over seeds with the min–max band,
-    one colour per population size; the best known cost dashed."""
-    fig = Figure(figsize=(9.0, 3.6), layout="constrained")
-    by_gen, by_eval = fig.subplots(1, 2, sharey=True)
-    for pop in sorted({r.pop for r in runs}):
-        group = select(runs, experiment, pop)
-        ys = np.vstack([r.history_best for r in group])
-        gens = np.arange(1, ys.shape[1] + 1, dtype=np.float64)
-        _band(by_gen, gens, ys, f"pop {pop} ({len(group)} seed{'s' if len(group) != 1 else ''})")
-        _band(by_eval, np.median(np.vstack([r.history_evaluations for r in group]), axis=0),
-              ys, f"pop {pop}")
-    for ax in (by_gen, by_eval):
-        if best is not None:
-            ax.axhline(experiment.objective(best.costs), color="0.3", ls="--", lw=0.8,
-                       label="best any run found")
-        ax.grid(alpha=0.3)
-    by_gen.set_xlabel("generation")
-    by_eval.set_xlabel("evaluations")
-    by_gen.set_ylabel(f"best {experiment.cost_label}")
-    by_gen.legend(fontsize="small")
-    fig.suptitle(f"{experiment.key}: GA convergence (median over seeds, band = min to max)")
-    return _save(fig, path)
-
-
-def _distance(r: Run) -> float:
-    return r.costs.distance
-
-
-def _energy(r: Run) -> float:
-    return r.costs.energy
-
-
-def sweep_figure(runs: Sequence[Run], plan: Plan, path: Path) -> str:
-    """Distance and energy of the J2 runs against w_E, with the J1 (constrained) runs'."""
-    fig = Figure(figsize=(9.0, 3.6), layout="constrained")
-    dist_ax, energy_ax = fig.subplots(1, 2)
-    ws = np.asarray(plan.weights)
-    groups = [select(runs, sweep_experiment(w), plan.sweep_pop) for w in plan.weights]
-    j1 = select(runs, EXP2, plan.sweep_pop)
-    panels: list[tuple[Axes, Callable[[Run], float], str]] = [
-        (dist_ax, _distance, "distance in 10 s (m)"),
-        (energy_ax, _energy, "energy Σ(θ2²+θ3²)"),
-    ]
-    for ax, value, label in panels:
-        for w, group in zip(ws, groups, strict=True):
-            ax.scatter([w] * len(group), [value(r) for r in group], s=14, color="tab:blue",
-                       alpha=0.6)
-        ax.plot(ws, [_mean(value(r) for r in g) for g in groups], color="tab:blue",
-                label=f"J2 runs (pop {plan.sweep_pop}), mean")
-        best = [best_known(runs, sweep_experiment(w)) for w in plan.weights]
-        ax.plot(ws, [value(b) if b else np.nan for b in best], "k--", lw=0.9,
-                label="best J2 gait any run found")
-        if j1:
-            ax.axhline(_mean(value(r) for r in j1), color="tab:orange", lw=1.0,
-                       label=f"experiment 2 (J1), pop {plan.sweep_pop}, mean")
-        ax.set_xscale("log")
-        ax.set_xlabel("energy weight w_E")
-        ax.set_ylabel(label)
-        ax.grid(alpha=0.3)
-    dist_ax.legend(fontsize="x-small")
-    fig.suptitle("J2 with the constraints: what the energy weight does (dots: one seed each)")
-    return _save(fig, path)
-
-
-def sweep_displacement_figure(runs: Sequence[Run], plan: Plan, path: Path) -> str:
-    """Displacement of the best gait each w_E's runs found, beside experiment 2's best."""
-    traces, labels = [], []
-    exp2_best = best_known(select(runs, EXP2), EXP2)
-    if exp2_best is not None:
-        traces.append(exp2_best.gait.simulate())
-        labels.append(f"J1, constrained ({exp2_best.name})")
-    for w in plan.weights:
-        b = best_known(select(runs, sweep_experiment(w)), sweep_experiment(w))
-        if b is not None:
-            traces.append(b.gait.simulate())
-            labels.append(f"J2, w_E = {w:g} ({b.name})")
-    if traces:
-        fig = plot.displacement(traces, labels=labels)
-        ax = fig.axes[0]
-        ax.legend(fontsize="x-small")
-    else:
-        fig = Figure(figsize=(7.0, 3.5), layout="constrained")
-        ax = fig.add_subplot()
-        ax.text(0.5, 0.5, "no feasible gait", ha="center", transform=ax.transAxes)
-    ax.set_title("body displacement of the best feasible gait found per cost")
-    return _save(fig, path)
-
-
-# Report ---------------------------------------------------------------------------------
 
 
 def _row(cells: Iterable[str]) -> str:
@@ -789,10 +394,9 @@ def front_sections(fronts: Sequence[FrontRun], runs: Sequence[Run], plan: Plan,
                            f"{sum(d > 0.1 for d in dist)} of {len(fronts)}",
                            f"{sum(r.walks for r in sweep)} of {len(sweep)}"]))
     best = min(fronts, key=lambda f: (len(f.front) == 0, f.costs.j2))
-    fig = plot.pareto(best.front, weights=[w for w in plan.weights if w >= 0.1])
-    fig.axes[0].set_title(f"NSGA-II seed {best.seed}: the feasible front, and for each w_E\n"
-                          "the J2 = const line through its lowest-J2 gait", fontsize="medium")
-    png = _save(fig, fig_dir / "pareto.png")
+    from . import _figures  # matplotlib, only now that it draws
+
+    png = _figures.pareto_figure(best, plan, fig_dir / "pareto.png")
     best.gait.save(fig_dir / "nsga2_best.json")
     lines += ["", (f"Best of them: seed {best.seed}, J2 = {best.costs.j2:.1f}, "
                    f"{best.costs.distance:.3f} m in 10 s, {_steps(best.steps)} "
@@ -831,6 +435,8 @@ def write_report(runs: Sequence[Run], plan: Plan, out: Path, command: str,
     """Writes ``out/reproduction.md`` and its figures and data in ``out/reproduction/``;
     ``started`` is the command's start (``time.perf_counter()``), for its wall time;
     ``fronts`` are the NSGA-II runs (:func:`run_fronts`), their section left out if none."""
+    from . import _figures  # matplotlib, only now that it draws
+
     fig_dir = out / "reproduction"
     fig_dir.mkdir(parents=True, exist_ok=True)
     rel = fig_dir.name
@@ -875,8 +481,8 @@ def write_report(runs: Sequence[Run], plan: Plan, out: Path, command: str,
         mine = best_of(group)
         lines += [f"## Experiment {n} — {heading}", ""]
         lines += [*experiment_table(runs, e, best, plan.pops), ""]
-        gait_png = gait_figure(mine, group, fig_dir / f"{e.key}_gait.png")
-        conv_png = convergence_figure(e, group, best, fig_dir / f"{e.key}_convergence.png")
+        gait_png = _figures.gait_figure(mine, group, fig_dir / f"{e.key}_gait.png")
+        conv_png = _figures.convergence_figure(e, group, best, fig_dir / f"{e.key}_convergence.png")
         mine.gait.save(fig_dir / f"{e.key}_best.json")
         lines += [(f"Best gait of the experiment: {mine.name}, {e.cost_label} = {mine.cost:.1f}, "
                   f"{mine.costs.distance:.3f} m in 10 s, {_steps(mine.steps)}, violation "
@@ -890,9 +496,9 @@ def write_report(runs: Sequence[Run], plan: Plan, out: Path, command: str,
                   f"Population {plan.sweep_pop}, {plan.generations} generations, one run per "
                   "seed and weight."), ""]
         lines += [*sweep_table(runs, plan), ""]
-        lines += [f"![w_E sweep]({rel}/{sweep_figure(runs, plan, fig_dir / 'sweep.png')})", "",
+        lines += [f"![w_E sweep]({rel}/{_figures.sweep_figure(runs, plan, fig_dir / 'sweep.png')})", "",
                   (f"![displacement per cost]({rel}/"
-                  f"{sweep_displacement_figure(runs, plan, fig_dir / 'sweep_displacement.png')})"),
+                  f"{_figures.sweep_displacement_figure(runs, plan, fig_dir / 'sweep_displacement.png')})"),
                   ""]
     if fronts:
         lines += front_sections(fronts, runs, plan, fig_dir)
@@ -911,32 +517,3 @@ def write_report(runs: Sequence[Run], plan: Plan, out: Path, command: str,
     report = out / "reproduction.md"
     report.write_text("\n".join(head + lines))
     return report
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        prog="python -m cpgwalk.reproduce",
-        description="Run the seed paper's experiments and write OUT/reproduction.md.")
-    parser.add_argument("--out", type=Path, required=True,
-                        help="directory for reproduction.md and reproduction/")
-    parser.add_argument("--seeds", type=int, default=5, help="seeds 1..N (default 5)")
-    parser.add_argument("--sweep-seeds", type=int, default=None,
-                        help="seeds 1..N for the w_E sweep (default: --seeds)")
-    parser.add_argument("--quick", action="store_true",
-                        help="tiny populations, 4 generations, one seed: tests the pipeline")
-    args = parser.parse_args(argv)
-    if args.seeds < 1 or (args.sweep_seeds is not None and args.sweep_seeds < 1):
-        parser.error("--seeds and --sweep-seeds need at least 1")
-    plan = Plan.quick_plan() if args.quick else Plan.full(args.seeds, args.sweep_seeds)
-    words = ["python -m cpgwalk.reproduce", *(sys.argv[1:] if argv is None else argv)]
-    start = time.perf_counter()
-    log = lambda line: print(line, file=sys.stderr, flush=True)  # noqa: E731
-    runs = run_plan(plan, log=log)
-    fronts = run_fronts(plan, log=log)
-    report = write_report(runs, plan, args.out, " ".join(words), start, fronts)
-    print(report)
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

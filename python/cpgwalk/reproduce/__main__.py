@@ -1,0 +1,5 @@
+"""``python -m cpgwalk.reproduce``."""
+
+from . import main
+
+raise SystemExit(main())
