@@ -24,9 +24,12 @@ from __future__ import annotations
 
 from ._cpgwalk import (
     COLUMNS,
+    COST_NAMES,
     GENE_NAMES,
+    HISTORY_COLUMNS,
     LIMITS,
     STATS_FIELDS,
+    STRATEGY_NAMES,
     CheckpointError,
     Costs,
     CpgwalkError,
@@ -55,9 +58,12 @@ from ._pareto import PARETO_REFERENCE, Front, read_pareto
 
 __all__ = [
     "COLUMNS",
+    "COST_NAMES",
     "GENE_NAMES",
+    "HISTORY_COLUMNS",
     "LIMITS",
     "STATS_FIELDS",
+    "STRATEGY_NAMES",
     "CheckpointError",
     "Costs",
     "CpgwalkError",

@@ -9,9 +9,12 @@ import numpy.typing as npt
 
 __all__ = [
     "COLUMNS",
+    "COST_NAMES",
     "GENE_NAMES",
+    "HISTORY_COLUMNS",
     "LIMITS",
     "STATS_FIELDS",
+    "STRATEGY_NAMES",
     "CheckpointError",
     "Costs",
     "CpgwalkError",
@@ -43,7 +46,10 @@ __version__: Final[str]
 GENE_NAMES: Final[tuple[str, ...]]
 COLUMNS: Final[tuple[str, ...]]
 LIMITS: Final[dict[str, int | float]]
+HISTORY_COLUMNS: Final[tuple[str, ...]]
 STATS_FIELDS: Final[tuple[str, ...]]
+COST_NAMES: Final[tuple[str, ...]]
+STRATEGY_NAMES: Final[tuple[str, ...]]
 
 _Floats = npt.NDArray[np.float64]
 _Path = str | os.PathLike[str]

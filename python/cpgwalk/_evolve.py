@@ -23,7 +23,7 @@ from ._cpgwalk import (
 from ._distributed import evaluate_chunk
 from ._pareto import Front
 
-#: A callback gets each generation's statistics (a dict of the ``STATS_FIELDS``); a true
+#: A callback gets each generation's statistics (a dict of the ``HISTORY_COLUMNS``); a true
 #: return value stops the run.
 Callback = Callable[[dict[str, Any]], object]
 
@@ -33,8 +33,8 @@ class Result:
     """What :func:`evolve` found.
 
     ``best`` is the best gait with its settings, its costs (simulated again) and the run's
-    provenance, as the CLI writes ``best.json``; ``history`` has one array per
-    ``GenerationStats`` field (``STATS_FIELDS``), one entry per generation; ``population`` is
+    provenance, as the CLI writes ``best.json``; ``history`` has one array per column of the
+    CLI's ``history.csv`` (``HISTORY_COLUMNS``), one entry per generation; ``population`` is
     the final population's genes ``(n, 12)`` with ``population_costs`` and
     ``population_violations``; ``optimizer`` is the optimiser's final state (to continue or
     checkpoint it). For NSGA-II, ``front`` is the :class:`Front` of every feasible
@@ -150,8 +150,8 @@ def evolve(
     and seed give the same result, bit for bit, whatever ``threads`` or ``executor``.
 
     - ``pop``: individuals per generation (CMA-ES: offspring λ); ``generations``: how many.
-    - ``cost``: ``"j1"`` (distance) or ``"j2"`` (distance and energy); ``constraints``:
-      impose ``theta2 >= 0``, ``theta3 >= 0`` (Deb's feasibility rules).
+    - ``cost``: ``"j1"`` (distance) or ``"j2"`` (distance and energy), ``COST_NAMES``;
+      ``constraints``: impose ``theta2 >= 0``, ``theta3 >= 0`` (Deb's feasibility rules).
     - ``threads``: evaluation threads in-process (the GIL is released); with an
       ``executor``, each generation is cut into ``threads`` chunks (or chunks of
       ``chunk_size`` genomes), each evaluated by :func:`cpgwalk.evaluate_chunk` on the
@@ -159,9 +159,10 @@ def evolve(
     - ``callback(stats)`` is called after every generation with its statistics; return a
       true value to stop.
     - ``settings`` (default: the spec's) and ``strategy``: ``"ga"``, ``"cma_es"`` or
-      ``"nsga2"`` (J1 against energy: ``Result.front``, and ``best`` is the front's gait with
-      the lowest J2 at ``settings.energy_weight``); by default, as in the CLI, NSGA-II for
-      ``cost="j2"`` and the GA for ``"j1"``.
+      ``"nsga2"`` (``STRATEGY_NAMES``, as the CLI's ``--strategy``; NSGA-II runs J1 against
+      energy: ``Result.front``, and ``best`` is the front's gait with the lowest J2 at
+      ``settings.energy_weight``); by default, as in the CLI, NSGA-II for ``cost="j2"`` and
+      the GA for ``"j1"``.
     """
     if threads < 1:
         raise InvalidParameterError(f"threads = {threads} is invalid: expected at least 1 thread")

@@ -8,37 +8,44 @@ use pyo3::types::PyDict;
 
 use crate::errors::invalid;
 
-/// The cost named `name` (`"j1"` or `"j2"`).
-pub fn objective(name: &str) -> PyResult<Objective> {
-    match name {
-        "j1" | "J1" => Ok(Objective::J1),
-        "j2" | "J2" => Ok(Objective::J2),
-        _ => Err(invalid(
-            format!(
-                "cost = {name:?} is not a cost: use \"j1\" (distance) or \"j2\" (distance and energy)"
-            ),
-            Some("cost"),
-        )),
+/// `names` as `"a", "b" or "c"`, for messages.
+fn listed(names: &[&str]) -> String {
+    let quoted: Vec<String> = names.iter().map(|n| format!("{n:?}")).collect();
+    match quoted.split_last() {
+        Some((last, rest)) if !rest.is_empty() => format!("{} or {last}", rest.join(", ")),
+        _ => quoted.concat(),
     }
 }
 
-/// The optimiser named `name` (`"ga"`, `"cma_es"` or `"nsga2"`) with the CLI's defaults
-/// (for NSGA-II the gait's, [`gait::nsga2_config`]). `None`: the cost picks it, as in the CLI
-/// (NSGA-II for J2, the GA for J1).
+/// The cost named `name` (`gait::Objective`'s names and aliases, as the CLI's `--cost`).
+pub fn objective(name: &str) -> PyResult<Objective> {
+    Objective::from_name(name).ok_or_else(|| {
+        let names = Objective::ALL.map(Objective::name);
+        invalid(
+            format!("cost = {name:?} is not a cost: use {}", listed(&names)),
+            Some("cost"),
+        )
+    })
+}
+
+/// The optimiser named `name` (`ga::StrategyKind`'s names and aliases, as the CLI's
+/// `--strategy`) with the CLI's defaults ([`gait::strategy_config`]). `None`: the cost picks
+/// it, as in the CLI ([`Objective::default_strategy`]: NSGA-II for J2, the GA for J1).
 pub fn strategy_config(name: Option<&str>, cost: Objective) -> PyResult<ga::StrategyConfig> {
-    match name {
-        Some("ga") => Ok(ga::StrategyConfig::Ga(ga::GaConfig::default())),
-        Some("cma_es" | "cmaes") => Ok(ga::StrategyConfig::CmaEs(ga::CmaEsConfig::default())),
-        Some("nsga2") => Ok(ga::StrategyConfig::Nsga2(gait::nsga2_config())),
-        None => strategy_config(
-            Some(if cost == Objective::J2 { "nsga2" } else { "ga" }),
-            cost,
-        ),
-        Some(name) => Err(invalid(
-            format!("strategy = {name:?} is not an optimiser: use \"ga\", \"cma_es\" or \"nsga2\""),
-            Some("strategy"),
-        )),
-    }
+    let kind = match name {
+        None => cost.default_strategy(),
+        Some(name) => ga::StrategyKind::from_name(name).ok_or_else(|| {
+            let names = ga::StrategyKind::ALL.map(ga::StrategyKind::name);
+            invalid(
+                format!(
+                    "strategy = {name:?} is not an optimiser: use {}",
+                    listed(&names)
+                ),
+                Some("strategy"),
+            )
+        })?,
+    };
+    Ok(gait::strategy_config(kind))
 }
 
 /// The configuration the CLI would run: the defaults, with the cost, constraints, settings,
@@ -72,96 +79,68 @@ pub fn config_from_json(text: &str) -> PyResult<EvolveConfig> {
     serde_json::from_str(text).map_err(|e| invalid(format!("configuration: {e}"), None))
 }
 
-/// The names of the `GenerationStats` fields, in declaration order.
-pub const STATS_FIELDS: [&str; 13] = [
-    "generation",
-    "best_cost",
-    "best_violation",
-    "mean_cost",
-    "worst_cost",
-    "std_cost",
-    "feasible_fraction",
-    "invalid",
-    "diversity",
-    "evaluations",
-    "wall_time_s",
-    "front_size",
-    "hypervolume",
-];
-
-/// The float fields of `GenerationStats`, in declaration order.
-const FLOAT_FIELDS: [&str; 7] = [
-    "best_cost",
-    "best_violation",
-    "mean_cost",
-    "worst_cost",
-    "std_cost",
-    "feasible_fraction",
-    "diversity",
-];
-
-fn float_values(s: &ga::GenerationStats) -> [f64; 7] {
-    [
-        s.best_cost,
-        s.best_violation,
-        s.mean_cost,
-        s.worst_cost,
-        s.std_cost,
-        s.feasible_fraction,
-        s.diversity,
-    ]
+/// A float column of `gait::HISTORY_COLUMNS` (NaN for a name that is not one).
+fn float_value(s: &ga::GenerationStats, name: &str) -> f64 {
+    match name {
+        "best_cost" => s.best_cost,
+        "best_violation" => s.best_violation,
+        "mean_cost" => s.mean_cost,
+        "worst_cost" => s.worst_cost,
+        "std_cost" => s.std_cost,
+        "feasible_fraction" => s.feasible_fraction,
+        "diversity" => s.diversity,
+        "wall_time_s" => s.wall_time_s,
+        _ => f64::NAN,
+    }
 }
 
 fn saturating_i64(x: u64) -> i64 {
     i64::try_from(x).unwrap_or(i64::MAX)
 }
 
-/// One generation's statistics as a dict (every `GenerationStats` field).
+/// One generation's statistics as a dict keyed by `gait::HISTORY_COLUMNS`, in its order
+/// (NSGA-II's `front_size` and `hypervolume` are `None` for the other optimisers).
 pub fn stats_dict<'py>(py: Python<'py>, s: &ga::GenerationStats) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    d.set_item("generation", s.generation)?;
-    for (k, v) in FLOAT_FIELDS.iter().zip(float_values(s)) {
-        d.set_item(k, v)?;
+    for name in gait::HISTORY_COLUMNS {
+        match name {
+            "generation" => d.set_item(name, s.generation)?,
+            "invalid" => d.set_item(name, s.invalid)?,
+            "evaluations" => d.set_item(name, s.evaluations)?,
+            "front_size" => d.set_item(name, s.front_size)?,
+            "hypervolume" => d.set_item(name, s.hypervolume)?,
+            _ => d.set_item(name, float_value(s, name))?,
+        }
     }
-    d.set_item("invalid", s.invalid)?;
-    d.set_item("evaluations", s.evaluations)?;
-    d.set_item("wall_time_s", s.wall_time_s)?;
-    d.set_item("front_size", s.front_size)?;
-    d.set_item("hypervolume", s.hypervolume)?;
     Ok(d)
 }
 
-/// Every generation's statistics as one numpy array per `GenerationStats` field (int64 for
-/// the counts, float64 for the rest), in the order of [`STATS_FIELDS`]. NSGA-II's
-/// `front_size` and `hypervolume` are float64, NaN where a generation has none (the other
-/// optimisers', or no reference point).
+/// Every generation's statistics as one numpy array per column of `gait::HISTORY_COLUMNS`,
+/// in its order (int64 for the counts, float64 for the rest). NSGA-II's `front_size` and
+/// `hypervolume` are float64, NaN where a generation has none (the other optimisers', or no
+/// reference point).
 pub fn history_dict<'py>(
     py: Python<'py>,
     stats: &[ga::GenerationStats],
 ) -> PyResult<Bound<'py, PyDict>> {
-    let ints = |f: fn(&ga::GenerationStats) -> u64| -> Bound<'py, PyArray1<i64>> {
-        PyArray1::from_vec(py, stats.iter().map(|s| saturating_i64(f(s))).collect())
+    let ints = |f: fn(&ga::GenerationStats) -> u64| {
+        PyArray1::from_vec(py, stats.iter().map(|s| saturating_i64(f(s))).collect()).into_any()
+    };
+    let floats = |f: &dyn Fn(&ga::GenerationStats) -> f64| {
+        PyArray1::from_vec(py, stats.iter().map(f).collect()).into_any()
     };
     let d = PyDict::new(py);
-    d.set_item("generation", ints(|s| s.generation))?;
-    for (i, k) in FLOAT_FIELDS.iter().enumerate() {
-        let v: Vec<f64> = stats.iter().map(|s| float_values(s)[i]).collect();
-        d.set_item(k, PyArray1::from_vec(py, v))?;
+    for name in gait::HISTORY_COLUMNS {
+        let column = match name {
+            "generation" => ints(|s| s.generation),
+            "invalid" => ints(|s| s.invalid as u64),
+            "evaluations" => ints(|s| s.evaluations),
+            "front_size" => floats(&|s| s.front_size.map_or(f64::NAN, |n| n as f64)),
+            "hypervolume" => floats(&|s| s.hypervolume.unwrap_or(f64::NAN)),
+            _ => floats(&|s| float_value(s, name)),
+        };
+        d.set_item(name, column)?;
     }
-    d.set_item("invalid", ints(|s| s.invalid as u64))?;
-    d.set_item("evaluations", ints(|s| s.evaluations))?;
-    let wall: Vec<f64> = stats.iter().map(|s| s.wall_time_s).collect();
-    d.set_item("wall_time_s", PyArray1::from_vec(py, wall))?;
-    let front: Vec<f64> = stats
-        .iter()
-        .map(|s| s.front_size.map_or(f64::NAN, |n| n as f64))
-        .collect();
-    d.set_item("front_size", PyArray1::from_vec(py, front))?;
-    let hv: Vec<f64> = stats
-        .iter()
-        .map(|s| s.hypervolume.unwrap_or(f64::NAN))
-        .collect();
-    d.set_item("hypervolume", PyArray1::from_vec(py, hv))?;
     Ok(d)
 }
 

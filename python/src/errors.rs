@@ -229,14 +229,17 @@ pub fn file_error(e: &FileError, path: Option<&str>) -> PyErr {
 }
 
 /// A `ga` error: configuration errors are `InvalidParameterError`, checkpoint errors
-/// `CheckpointError`, protocol misuse and thread pools `OptimizerStateError`.
+/// `CheckpointError`, protocol misuse and thread pools `OptimizerStateError`. A gene is
+/// named as the CLI names it, by its field (`gait::describe_ga_error`,
+/// `gait::ga_error_field`: `search_box.hip.tau_m`, not `gene 3`).
 pub fn ga_error(e: &ga::GaError) -> PyErr {
     use ga::GaError as E;
+    let message = gait::describe_ga_error(e);
     match e {
-        E::Checkpoint(_) => raise(Kind::Checkpoint, e.to_string(), &[]),
-        E::NothingAsked | E::ThreadPool { .. } => raise(Kind::State, e.to_string(), &[]),
-        E::InvalidParameter { name, .. } => invalid(e.to_string(), Some(name)),
-        _ => invalid(e.to_string(), None),
+        E::Checkpoint(_) => raise(Kind::Checkpoint, message, &[]),
+        E::NothingAsked | E::ThreadPool { .. } => raise(Kind::State, message, &[]),
+        E::InvalidParameter { name, .. } => invalid(message, Some(name)),
+        _ => invalid(message, gait::ga_error_field(e).as_deref()),
     }
 }
 

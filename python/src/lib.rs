@@ -29,7 +29,16 @@ fn _cpgwalk(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("GENE_NAMES", PyTuple::new(py, gait::GENE_NAMES)?)?;
     m.add("COLUMNS", PyTuple::new(py, trace::COLUMNS)?)?;
-    m.add("STATS_FIELDS", PyTuple::new(py, config::STATS_FIELDS)?)?;
+    m.add("HISTORY_COLUMNS", PyTuple::new(py, gait::HISTORY_COLUMNS)?)?;
+    m.add("STATS_FIELDS", PyTuple::new(py, gait::HISTORY_COLUMNS)?)?;
+    m.add(
+        "COST_NAMES",
+        PyTuple::new(py, gait::Objective::ALL.map(gait::Objective::name))?,
+    )?;
+    m.add(
+        "STRATEGY_NAMES",
+        PyTuple::new(py, ga::StrategyKind::ALL.map(ga::StrategyKind::name))?,
+    )?;
     m.add("LIMITS", config::limits(py)?)?;
     m.add_class::<model::PyGenome>()?;
     m.add_class::<model::PySettings>()?;

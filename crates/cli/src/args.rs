@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use clap::{Args, Parser, Subcommand, ValueEnum};
+use clap::{Args, Parser, Subcommand};
 
 /// Evolve, simulate and inspect Central Pattern Generator gaits of a one-leg test bench.
 #[derive(Debug, Parser)]
@@ -31,27 +31,6 @@ pub enum Command {
     Emulate(EmulateArgs),
 }
 
-/// The cost to minimise.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum CostArg {
-    /// Distance only: J1 = -sum x_b.
-    J1,
-    /// Distance and energy: J2 = J1 + w_E sum(theta2^2 + theta3^2).
-    J2,
-}
-
-/// The optimiser.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum StrategyArg {
-    /// The real-coded genetic algorithm (default).
-    Ga,
-    /// CMA-ES with IPOP restarts.
-    CmaEs,
-    /// NSGA-II on J1 against energy: writes the Pareto front (pareto.csv); best.json is the
-    /// front's gait with the lowest J2 at the configured energy weight.
-    Nsga2,
-}
-
 /// `cpgwalk evolve`.
 #[derive(Debug, Args)]
 pub struct EvolveArgs {
@@ -65,14 +44,16 @@ pub struct EvolveArgs {
     #[arg(long)]
     pub generations: Option<u64>,
     /// The cost to minimise [config default: j1].
-    #[arg(long, value_enum)]
-    pub cost: Option<CostArg>,
+    #[arg(long, value_parser = cost_parser())]
+    pub cost: Option<gait::Objective>,
     /// Drop the constraints theta2 > 0, theta3 > 0 (on by default).
     #[arg(long)]
     pub no_constraints: bool,
-    /// The optimiser [config default: ga for `--cost j1`, nsga2 for `--cost j2`].
-    #[arg(long, value_enum)]
-    pub strategy: Option<StrategyArg>,
+    /// The optimiser [config default: ga for `--cost j1`, nsga2 for `--cost j2`]. NSGA-II
+    /// runs on J1 against energy: it writes the Pareto front (pareto.csv), and best.json is
+    /// the front's gait with the lowest J2 at the configured energy weight.
+    #[arg(long, value_parser = strategy_parser())]
+    pub strategy: Option<ga::StrategyKind>,
     /// RNG seed; when absent one is drawn, printed and recorded.
     #[arg(long)]
     pub seed: Option<u64>,
@@ -130,6 +111,28 @@ pub struct InspectArgs {
 /// `cpgwalk config`.
 #[derive(Debug, Args)]
 pub struct ConfigArgs {}
+
+/// `--cost`: one of `gait::Objective`'s names (or aliases), each with its description.
+fn cost_parser() -> impl clap::builder::TypedValueParser<Value = gait::Objective> {
+    use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser as _};
+    PossibleValuesParser::new(gait::Objective::ALL.map(|c| {
+        PossibleValue::new(c.name())
+            .help(c.description())
+            .aliases(c.aliases())
+    }))
+    .map(|name| gait::Objective::from_name(&name).unwrap_or_default())
+}
+
+/// `--strategy`: one of `ga::StrategyKind`'s names (or aliases), each with its description.
+fn strategy_parser() -> impl clap::builder::TypedValueParser<Value = ga::StrategyKind> {
+    use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser as _};
+    PossibleValuesParser::new(ga::StrategyKind::ALL.map(|k| {
+        PossibleValue::new(k.name())
+            .help(k.description())
+            .aliases(k.aliases())
+    }))
+    .map(|name| ga::StrategyKind::from_name(&name).unwrap_or(ga::StrategyKind::Ga))
+}
 
 /// `--protocol`: one of `bench_io::Protocol`'s names, each with its description as help.
 fn protocol_parser() -> impl clap::builder::TypedValueParser<Value = bench_io::Protocol> {

@@ -22,10 +22,10 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use ga::{AnyStrategy, GenerationStats, Individual, Observer, RunOptions, StopReason};
 use gait::file::{GaitFile, Provenance};
-use gait::{EvolveConfig, Genome, Objective, RunCheckpoint, Trace};
+use gait::{EvolveConfig, Genome, RunCheckpoint, Trace};
 use indicatif::{ProgressBar, ProgressStyle};
 
-use crate::args::{CostArg, EvolveArgs, StrategyArg};
+use crate::args::EvolveArgs;
 use crate::config::{self, describe_ga_error};
 use crate::failure::{Interrupted, bad_input};
 use crate::{output, pareto, simulate};
@@ -96,24 +96,17 @@ fn resolve(args: EvolveArgs) -> Result<Job> {
         None => (EvolveConfig::default(), false),
     };
     if let Some(c) = args.cost {
-        config.cost = match c {
-            CostArg::J1 => Objective::J1,
-            CostArg::J2 => Objective::J2,
-        };
+        config.cost = c;
     }
     let strategy = match args.strategy {
         Some(s) => Some(s),
-        // Unless an optimiser is named, J2 runs NSGA-II: the weighted cost's GA search ends
-        // on the standing pose, the front's lowest-J2 gait walks (docs/reproduction.md).
-        None if !file_names_strategy && config.cost == Objective::J2 => Some(StrategyArg::Nsga2),
+        // Unless an optimiser is named (here or in the file), the cost picks it: NSGA-II for
+        // J2 (`Objective::default_strategy`).
+        None if !file_names_strategy => Some(config.cost.default_strategy()),
         None => None,
     };
     if let Some(s) = strategy {
-        config.strategy = match s {
-            StrategyArg::Ga => ga::StrategyConfig::Ga(ga::GaConfig::default()),
-            StrategyArg::CmaEs => ga::StrategyConfig::CmaEs(ga::CmaEsConfig::default()),
-            StrategyArg::Nsga2 => ga::StrategyConfig::Nsga2(gait::nsga2_config()),
-        };
+        config.strategy = gait::strategy_config(s);
     }
     if let Some(p) = args.pop {
         config.set_population(p);
@@ -254,31 +247,12 @@ impl Observer for Progress {
     }
 }
 
-/// The columns of `history.csv`. The last two are NSGA-II's (its front's size and
-/// hypervolume), empty for the other optimisers.
-const HISTORY_HEADER: &str = "generation,best_cost,best_violation,mean_cost,worst_cost,std_cost,feasible_fraction,invalid,diversity,evaluations,wall_time_s,front_size,hypervolume";
-
+/// `history.csv`: the columns and rows of `gait::HISTORY_COLUMNS`.
 fn write_history(path: &Path, stats: &[GenerationStats]) -> Result<()> {
     output::write_atomic(path, |w| {
-        writeln!(w, "{HISTORY_HEADER}")?;
+        writeln!(w, "{}", gait::history_header())?;
         for s in stats {
-            let front = s.front_size.map_or_else(String::new, |n| n.to_string());
-            let hv = s.hypervolume.map_or_else(String::new, |v| v.to_string());
-            writeln!(
-                w,
-                "{},{},{},{},{},{},{},{},{},{},{},{front},{hv}",
-                s.generation,
-                s.best_cost,
-                s.best_violation,
-                s.mean_cost,
-                s.worst_cost,
-                s.std_cost,
-                s.feasible_fraction,
-                s.invalid,
-                s.diversity,
-                s.evaluations,
-                s.wall_time_s
-            )?;
+            writeln!(w, "{}", gait::history_row(s))?;
         }
         Ok(())
     })

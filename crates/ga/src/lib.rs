@@ -102,7 +102,9 @@ pub use run::{RunOptions, RunReport, run, run_with};
 pub use selection::{Selection, default_tournament_size};
 pub use stats::GenerationStats;
 pub use stop::{StopCriteria, StopReason};
-pub use strategy::{AnyStrategy, CHECKPOINT_FORMAT, Checkpoint, Strategy, StrategyConfig};
+pub use strategy::{
+    AnyStrategy, CHECKPOINT_FORMAT, Checkpoint, Strategy, StrategyConfig, StrategyKind,
+};
 
 /// The largest population (GA) or offspring count λ (CMA-ES, restarts included) a
 /// configuration or a checkpoint may ask for: 100 000.

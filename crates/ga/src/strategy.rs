@@ -101,7 +101,71 @@ impl Default for StrategyConfig {
     }
 }
 
+/// The optimisers by name: the `kind` of a [`StrategyConfig`] (TOML, checkpoints), the
+/// CLI's `--strategy` and Python's `strategy=`, all from this one list.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum StrategyKind {
+    /// The real-coded genetic algorithm.
+    Ga,
+    /// CMA-ES with IPOP restarts.
+    CmaEs,
+    /// NSGA-II, for several objectives.
+    Nsga2,
+}
+
+impl StrategyKind {
+    /// Every optimiser, in the order they are listed to users.
+    pub const ALL: [Self; 3] = [Self::Ga, Self::CmaEs, Self::Nsga2];
+
+    /// Its name: `"ga"`, `"cma_es"`, `"nsga2"` (the `kind` tag of [`StrategyConfig`]).
+    #[must_use]
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Ga => "ga",
+            Self::CmaEs => "cma_es",
+            Self::Nsga2 => "nsga2",
+        }
+    }
+
+    /// Other spellings accepted for it (`"cma-es"`, `"cmaes"`).
+    #[must_use]
+    pub const fn aliases(self) -> &'static [&'static str] {
+        match self {
+            Self::CmaEs => &["cma-es", "cmaes"],
+            Self::Ga | Self::Nsga2 => &[],
+        }
+    }
+
+    /// One line on what it is.
+    #[must_use]
+    pub const fn description(self) -> &'static str {
+        match self {
+            Self::Ga => "the real-coded genetic algorithm",
+            Self::CmaEs => "CMA-ES with IPOP restarts",
+            Self::Nsga2 => "NSGA-II, for several objectives",
+        }
+    }
+
+    /// The optimiser called `name` (its [`name`](Self::name) or an [alias](Self::aliases)).
+    #[must_use]
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL
+            .into_iter()
+            .find(|k| k.name() == name || k.aliases().contains(&name))
+    }
+}
+
 impl StrategyConfig {
+    /// Which optimiser it configures.
+    #[must_use]
+    pub const fn kind(&self) -> StrategyKind {
+        match self {
+            Self::Ga(_) => StrategyKind::Ga,
+            Self::CmaEs(_) => StrategyKind::CmaEs,
+            Self::Nsga2(_) => StrategyKind::Nsga2,
+        }
+    }
+
     /// Checks the settings (without bounds).
     ///
     /// # Errors

@@ -22,6 +22,8 @@ pub mod csv;
 #[cfg(feature = "std")]
 pub mod file;
 #[cfg(feature = "ga")]
+mod history;
+#[cfg(feature = "ga")]
 mod problem;
 #[cfg(feature = "std")]
 mod trace;
@@ -32,11 +34,13 @@ pub use checkpoint::{ResumedRun, RunCheckpoint};
 pub use costs::{CostAccumulator, CostLanes, Costs};
 pub use error::GaitError;
 pub use genome::{GENE_NAMES, Genome, Joint, JointGenes};
+#[cfg(feature = "ga")]
+pub use history::{HISTORY_COLUMNS, history_header, history_row};
 pub use metrics::{GaitMetrics, MetricsSink};
 #[cfg(feature = "ga")]
 pub use problem::{
     ConfigError, EvolveConfig, GaitProblem, Objective, PARETO_REFERENCE, describe_ga_error,
-    nsga2_config,
+    ga_error_field, nsga2_config, strategy_config,
 };
 pub use rollout::{SampleSink, Simulator};
 pub use search_box::{GeneRange, JointBox, SearchBox};

@@ -27,12 +27,58 @@ pub enum Objective {
 }
 
 impl Objective {
-    /// Its name in files and on the command line (`"j1"`, `"j2"`).
-    pub fn name(self) -> &'static str {
+    /// Every cost, in the order they are listed to users.
+    pub const ALL: [Self; 2] = [Self::J1, Self::J2];
+
+    /// Its name in files, on the command line and in Python (`"j1"`, `"j2"`).
+    pub const fn name(self) -> &'static str {
         match self {
             Self::J1 => "j1",
             Self::J2 => "j2",
         }
+    }
+
+    /// Other spellings accepted for it (`"J1"`, `"J2"`).
+    pub const fn aliases(self) -> &'static [&'static str] {
+        match self {
+            Self::J1 => &["J1"],
+            Self::J2 => &["J2"],
+        }
+    }
+
+    /// One line on what it is.
+    pub const fn description(self) -> &'static str {
+        match self {
+            Self::J1 => "distance only: J1 = -sum x_b",
+            Self::J2 => "distance and energy: J2 = J1 + w_E sum(theta2^2 + theta3^2)",
+        }
+    }
+
+    /// The cost called `name` (its [`name`](Self::name) or an [alias](Self::aliases)).
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL
+            .into_iter()
+            .find(|c| c.name() == name || c.aliases().contains(&name))
+    }
+
+    /// The optimiser a run of this cost uses when none is named, in the CLI and in Python:
+    /// NSGA-II for J2 (the weighted cost's GA search ends on the standing pose, the front's
+    /// lowest-J2 gait walks: `docs/reproduction.md`), the GA for J1.
+    pub const fn default_strategy(self) -> ga::StrategyKind {
+        match self {
+            Self::J1 => ga::StrategyKind::Ga,
+            Self::J2 => ga::StrategyKind::Nsga2,
+        }
+    }
+}
+
+/// The optimiser `kind` with the defaults the CLI and Python run: `ga`'s, and for NSGA-II
+/// the gait's ([`nsga2_config`]).
+pub fn strategy_config(kind: ga::StrategyKind) -> ga::StrategyConfig {
+    match kind {
+        ga::StrategyKind::Ga => ga::StrategyConfig::Ga(ga::GaConfig::default()),
+        ga::StrategyKind::CmaEs => ga::StrategyConfig::CmaEs(ga::CmaEsConfig::default()),
+        ga::StrategyKind::Nsga2 => ga::StrategyConfig::Nsga2(nsga2_config()),
     }
 }
 
@@ -275,13 +321,9 @@ impl EvolveConfig {
         }
     }
 
-    /// The strategy's name (`"ga"`, `"cma_es"` or `"nsga2"`).
+    /// The strategy's name (`"ga"`, `"cma_es"` or `"nsga2"`: [`ga::StrategyKind::name`]).
     pub fn strategy_name(&self) -> &'static str {
-        match self.strategy {
-            ga::StrategyConfig::Ga(_) => "ga",
-            ga::StrategyConfig::CmaEs(_) => "cma_es",
-            ga::StrategyConfig::Nsga2(_) => "nsga2",
-        }
+        self.strategy.kind().name()
     }
 
     /// Checks that the configuration can run, within every limit of [`crate::limits`]:
@@ -456,18 +498,30 @@ pub enum ConfigError {
     Checkpoint(String),
 }
 
-/// A `ga` error with gene indices turned into gene names (`gene 3` → `search_box.hip.tau_m`).
+/// The gene a `ga` error names by its index (a bound's).
+fn ga_error_gene(e: &ga::GaError) -> Option<usize> {
+    use ga::GaError as E;
+    match e {
+        E::NonFiniteBound { gene, .. }
+        | E::InvertedBound { gene, .. }
+        | E::NonPositiveLogBound { gene, .. } => Some(*gene),
+        _ => None,
+    }
+}
+
+/// The search-box field a `ga` error is about, if it names a gene by its index: `gene 3` is
+/// `search_box.hip.tau_m`. The CLI and Python name it so (Python in the error's `field`).
+pub fn ga_error_field(e: &ga::GaError) -> Option<String> {
+    let name = crate::GENE_NAMES.get(ga_error_gene(e)?)?;
+    Some(std::format!("search_box.{name}"))
+}
+
+/// A `ga` error's message with its gene index turned into the gene's field
+/// ([`ga_error_field`]: `gene 3` → `search_box.hip.tau_m`), as the CLI and Python say it.
 pub fn describe_ga_error(e: &ga::GaError) -> String {
     let text = e.to_string();
-    for (i, name) in crate::GENE_NAMES.iter().enumerate().rev() {
-        let needle = std::format!("gene {i}");
-        if let Some(pos) = text.find(&needle) {
-            let end = pos + needle.len();
-            // Only a whole number: "gene 1" must not match inside "gene 10".
-            if !text[end..].starts_with(|c: char| c.is_ascii_digit()) {
-                return std::format!("{}search_box.{name}{}", &text[..pos], &text[end..]);
-            }
-        }
+    match (ga_error_gene(e), ga_error_field(e)) {
+        (Some(gene), Some(field)) => text.replacen(&std::format!("gene {gene}"), &field, 1),
+        _ => text,
     }
-    text
 }

@@ -159,6 +159,52 @@ fn each_limit_names_its_field() {
     config.search_box.hip.A.max = 1e308;
     let e = config.validate().unwrap_err().to_string();
     assert!(e.starts_with("search_box.hip.A.max = "), "{e}");
+    // A bound the optimiser refuses names its gene by field, not by index (CLI and Python).
+    let mut config = EvolveConfig::default();
+    config.search_box.hip.tau_m.min = 0.5;
+    config.search_box.hip.tau_m.max = 0.2;
+    let err = config.validate().unwrap_err();
+    let e = err.to_string();
+    assert!(
+        e.starts_with("bound of search_box.hip.tau_m has min = 0.5 > max = 0.2"),
+        "{e}"
+    );
+    let ConfigError::Strategy(ga) = err else {
+        panic!("{e}")
+    };
+    assert_eq!(
+        gait::ga_error_field(&ga).as_deref(),
+        Some("search_box.hip.tau_m")
+    );
+}
+
+#[test]
+fn costs_and_strategies_are_named_once() {
+    use gait::Objective;
+    for cost in Objective::ALL {
+        assert_eq!(Objective::from_name(cost.name()), Some(cost));
+        // the name is the configuration's (TOML, JSON)
+        let json = serde_json::to_string(&EvolveConfig {
+            cost,
+            ..EvolveConfig::default()
+        })
+        .unwrap();
+        assert!(
+            json.starts_with(&format!("{{\"cost\":\"{}\",", cost.name())),
+            "{json}"
+        );
+        let config = EvolveConfig {
+            strategy: gait::strategy_config(cost.default_strategy()),
+            ..EvolveConfig::default()
+        };
+        assert_eq!(config.strategy_name(), cost.default_strategy().name());
+    }
+    assert_eq!(Objective::from_name("J2"), Some(Objective::J2));
+    assert_eq!(Objective::from_name("j3"), None);
+    assert_eq!(
+        gait::strategy_config(ga::StrategyKind::Nsga2),
+        ga::StrategyConfig::Nsga2(gait::nsga2_config())
+    );
 }
 
 #[test]

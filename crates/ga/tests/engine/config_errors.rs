@@ -8,7 +8,7 @@ use ga::test_problems::Sphere;
 use ga::{
     AnyStrategy, Bound, CmaEs, CmaEsConfig, ConstraintHandling, Crossover, Evaluation, Ga,
     GaConfig, GaError, GenerationStats, Individual, Mutation, Problem, RunOptions, Selection,
-    StopCriteria, StopReason, Strategy, StrategyConfig,
+    StopCriteria, StopReason, Strategy, StrategyConfig, StrategyKind,
 };
 
 fn ga_err(config: GaConfig) -> GaError {
@@ -515,4 +515,27 @@ fn strategy_config_from_toml() {
     assert!(bad_op.is_err());
     let bound: Bound = toml::from_str("min = 0.01\nmax = 2.0\nscale = \"log\"").expect("bound");
     assert_eq!(bound, Bound::log(0.01, 2.0));
+}
+
+/// Each `StrategyKind`'s name is its config's `kind` tag, and every name and alias reads back.
+#[test]
+fn strategy_kind_names_are_the_kind_tags() {
+    let configs = [
+        StrategyConfig::Ga(GaConfig::default()),
+        StrategyConfig::CmaEs(CmaEsConfig::default()),
+        StrategyConfig::Nsga2(ga::Nsga2Config::default()),
+    ];
+    for (kind, config) in StrategyKind::ALL.into_iter().zip(configs) {
+        assert_eq!(config.kind(), kind);
+        let toml = toml::to_string(&config).expect("toml");
+        assert!(
+            toml.starts_with(&format!("kind = \"{}\"\n", kind.name())),
+            "{toml}"
+        );
+        assert_eq!(StrategyKind::from_name(kind.name()), Some(kind));
+        for alias in kind.aliases() {
+            assert_eq!(StrategyKind::from_name(alias), Some(kind));
+        }
+    }
+    assert_eq!(StrategyKind::from_name("CMA-ES"), None);
 }
