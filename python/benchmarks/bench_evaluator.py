@@ -65,8 +65,10 @@ def main() -> None:
     lo, hi = evaluator.bounds()
     genomes = np.random.default_rng(a.seed).uniform(lo, hi, size=(a.n, 12))
     t = best_time(lambda: evaluator.evaluate(genomes), a.repeat)
-    print(f"cpgwalk Evaluator: {a.n / t:.0f} genomes/s "
-          f"({a.n} genomes, {a.threads} threads, best of {a.repeat}: {t:.3f} s)")
+    print(
+        f"cpgwalk Evaluator: {a.n / t:.0f} genomes/s "
+        f"({a.n} genomes, {a.threads} threads, best of {a.repeat}: {t:.3f} s)"
+    )
 
     batch = numba_batch(a.threads)
     if batch is None:
@@ -74,8 +76,10 @@ def main() -> None:
         return
     batch(genomes[:2])  # compile
     t = best_time(lambda: batch(genomes), a.repeat)
-    print(f"numba model: {a.n / t:.0f} genomes/s "
-          f"({a.n} genomes, {a.threads} threads, best of {a.repeat}: {t:.3f} s)")
+    print(
+        f"numba model: {a.n / t:.0f} genomes/s "
+        f"({a.n} genomes, {a.threads} threads, best of {a.repeat}: {t:.3f} s)"
+    )
     ours = evaluator.costs(genomes)
     theirs = batch(genomes)
     ok = np.isfinite(ours["j1"]) & np.isfinite(theirs[:, 0])

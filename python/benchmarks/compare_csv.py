@@ -38,8 +38,10 @@ def compare(a_path, b_path):
     hb, db = load(b_path)
     notes = []
     if da.shape[0] != db.shape[0]:
-        notes.append(f"row counts differ: {da.shape[0]} vs {db.shape[0]}; "
-                     f"comparing the first {min(da.shape[0], db.shape[0])}")
+        notes.append(
+            f"row counts differ: {da.shape[0]} vs {db.shape[0]}; "
+            f"comparing the first {min(da.shape[0], db.shape[0])}"
+        )
     n = min(da.shape[0], db.shape[0])
     only_a = [c for c in ha if c not in hb]
     only_b = [c for c in hb if c not in ha]
@@ -56,8 +58,7 @@ def compare(a_path, b_path):
                 diffs[c] = (float(d.max()), int(d.argmax()))
     mismatch = None
     if "stance" in ha and "stance" in hb:
-        mismatch = int(np.count_nonzero(da[:n, ha.index("stance")]
-                                        != db[:n, hb.index("stance")]))
+        mismatch = int(np.count_nonzero(da[:n, ha.index("stance")] != db[:n, hb.index("stance")]))
     return n, diffs, mismatch, notes, da.shape[0] == db.shape[0]
 
 

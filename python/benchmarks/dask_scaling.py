@@ -26,8 +26,9 @@ POP, GENERATIONS = 500, 100
 
 def same(a: cpgwalk.Result, b: cpgwalk.Result) -> bool:
     x, y = np.ascontiguousarray(a.population), np.ascontiguousarray(b.population)
-    return a.best.genome == b.best.genome and bool(np.array_equal(x.view(np.uint64),
-                                                                  y.view(np.uint64)))
+    return a.best.genome == b.best.genome and bool(
+        np.array_equal(x.view(np.uint64), y.view(np.uint64))
+    )
 
 
 def timed(**kw: Any) -> tuple[float, cpgwalk.Result]:
@@ -55,11 +56,19 @@ def main() -> None:
             identical &= same(reference, r)
     assert reference is not None
     for workers in (1, 2):
-        with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                          dashboard_address=None) as cluster, Client(cluster) as client:
+        with (
+            LocalCluster(
+                n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+            ) as cluster,
+            Client(cluster) as client,
+        ):
             # Warm the workers (import, evaluator) outside the timing.
-            cpgwalk.evolve(pop=8, generations=1, executor=client.get_executor(),
-                           settings=cpgwalk.Settings(duration=1.0))
+            cpgwalk.evolve(
+                pop=8,
+                generations=1,
+                executor=client.get_executor(),
+                settings=cpgwalk.Settings(duration=1.0),
+            )
             for _ in range(a.repeats):
                 t, r = timed(threads=workers, executor=client.get_executor())
                 rows.setdefault(f"dask, {workers} worker process(es)", []).append(t)
@@ -70,15 +79,28 @@ def main() -> None:
     eff_dask = medians["dask, 1 worker process(es)"] / (2 * medians["dask, 2 worker process(es)"])
     eff_threads = medians["in-process, 1 thread(s)"] / (2 * medians["in-process, 2 thread(s)"])
     overhead = medians["dask, 1 worker process(es)"] / medians["in-process, 1 thread(s)"]
-    print(f"efficiency at 2 workers: dask {eff_dask:.2f}, in-process threads {eff_threads:.2f}; "
-          f"dask 1 worker / in-process 1 thread: {overhead:.2f}x; identical bits: {identical}")
+    print(
+        f"efficiency at 2 workers: dask {eff_dask:.2f}, in-process threads {eff_threads:.2f}; "
+        f"dask 1 worker / in-process 1 thread: {overhead:.2f}x; identical bits: {identical}"
+    )
     if a.json:
-        a.json.write_text(json.dumps({
-            "population": POP, "generations": GENERATIONS, "runs_s": rows, "median_s": medians,
-            "efficiency_dask_2_workers": eff_dask, "efficiency_threads_2": eff_threads,
-            "dask_1_worker_over_in_process": overhead, "identical": identical,
-            "load_average": os.getloadavg(),
-        }, indent=1) + "\n")
+        a.json.write_text(
+            json.dumps(
+                {
+                    "population": POP,
+                    "generations": GENERATIONS,
+                    "runs_s": rows,
+                    "median_s": medians,
+                    "efficiency_dask_2_workers": eff_dask,
+                    "efficiency_threads_2": eff_threads,
+                    "dask_1_worker_over_in_process": overhead,
+                    "identical": identical,
+                    "load_average": os.getloadavg(),
+                },
+                indent=1,
+            )
+            + "\n"
+        )
 
 
 if __name__ == "__main__":

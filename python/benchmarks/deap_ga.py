@@ -56,18 +56,18 @@ def _counting_map(pool, counter):
         counter[0] += len(items)
         # chunksize 1 balances the two workers (one rollout is ~3 ms, IPC ~0.1 ms)
         return pool.map(func, items, chunksize=1) if pool is not None else list(map(func, items))
+
     return mapper
 
 
 def make_toolbox(pool, counter, cx_eta=15.0, mut_eta=20.0, indpb=1.0 / 12, tournsize=3):
     tb = base.Toolbox()
-    tb.register("attr", lambda: [random.uniform(lo, hi) for lo, hi in zip(LOW, UP)])
+    tb.register("attr", lambda: [random.uniform(lo, hi) for lo, hi in zip(LOW, UP, strict=True)])
     tb.register("individual", tools.initIterate, creator.Individual, tb.attr)
     tb.register("population", tools.initRepeat, list, tb.individual)
     tb.register("evaluate", _evaluate)
     tb.register("mate", tools.cxSimulatedBinaryBounded, eta=cx_eta, low=LOW, up=UP)
-    tb.register("mutate", tools.mutPolynomialBounded, eta=mut_eta, low=LOW, up=UP,
-                indpb=indpb)
+    tb.register("mutate", tools.mutPolynomialBounded, eta=mut_eta, low=LOW, up=UP, indpb=indpb)
     tb.register("select", tools.selTournament, tournsize=tournsize)
     tb.register("map", _counting_map(pool, counter))
     return tb
@@ -85,8 +85,9 @@ def run_seed(seed, pop_size, generations, pool, cxpb=0.9, mutpb=1.0, **ops):
     hof = tools.HallOfFame(1)
     t0 = time.perf_counter()
     pop = tb.population(n=pop_size)
-    algorithms.eaSimple(pop, tb, cxpb=cxpb, mutpb=mutpb, ngen=generations - 1,
-                        halloffame=hof, verbose=False)
+    algorithms.eaSimple(
+        pop, tb, cxpb=cxpb, mutpb=mutpb, ngen=generations - 1, halloffame=hof, verbose=False
+    )
     wall = time.perf_counter() - t0
     return gp.describe(hof[0], seed, wall, counter[0])
 
@@ -96,8 +97,9 @@ def main(argv=None):
     ap.add_argument("--seeds", type=int, default=10, help="number of seeds (0..n-1)")
     ap.add_argument("--first-seed", type=int, default=0)
     ap.add_argument("--pop", type=int, default=50)
-    ap.add_argument("--generations", type=int, default=100,
-                    help="evaluated populations incl. the initial one")
+    ap.add_argument(
+        "--generations", type=int, default=100, help="evaluated populations incl. the initial one"
+    )
     ap.add_argument("--processes", type=int, default=2, help="0 = evaluate in-process")
     ap.add_argument("--cxpb", type=float, default=0.9)
     ap.add_argument("--mutpb", type=float, default=1.0)
@@ -115,9 +117,18 @@ def main(argv=None):
     runs = []
     try:
         for seed in range(a.first_seed, a.first_seed + a.seeds):
-            r = run_seed(seed, a.pop, a.generations, pool, cxpb=a.cxpb, mutpb=a.mutpb,
-                         cx_eta=a.cx_eta, mut_eta=a.mut_eta, indpb=a.indpb,
-                         tournsize=a.tournsize)
+            r = run_seed(
+                seed,
+                a.pop,
+                a.generations,
+                pool,
+                cxpb=a.cxpb,
+                mutpb=a.mutpb,
+                cx_eta=a.cx_eta,
+                mut_eta=a.mut_eta,
+                indpb=a.indpb,
+                tournsize=a.tournsize,
+            )
             gp.print_run(r)
             runs.append(r)
     finally:
@@ -127,11 +138,21 @@ def main(argv=None):
     summary = gp.summarise(runs)
     gp.print_summary(summary)
     if a.json:
-        cfg = dict(script="deap_ga.py", pop=a.pop, generations=a.generations,
-                   processes=a.processes, cxpb=a.cxpb, mutpb=a.mutpb, cx_eta=a.cx_eta,
-                   mut_eta=a.mut_eta, indpb=a.indpb, tournsize=a.tournsize, elitism=False,
-                   constraints="Deb feasibility rules via penalty 1e9 + violation",
-                   pool_startup_s=startup)
+        cfg = dict(
+            script="deap_ga.py",
+            pop=a.pop,
+            generations=a.generations,
+            processes=a.processes,
+            cxpb=a.cxpb,
+            mutpb=a.mutpb,
+            cx_eta=a.cx_eta,
+            mut_eta=a.mut_eta,
+            indpb=a.indpb,
+            tournsize=a.tournsize,
+            elitism=False,
+            constraints="Deb feasibility rules via penalty 1e9 + violation",
+            pool_startup_s=startup,
+        )
         gp.save_json(a.json, cfg, runs, summary)
 
 

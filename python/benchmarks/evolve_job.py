@@ -28,9 +28,23 @@ def cpgwalk_job(binary: str, threads: int, seed: int) -> tuple[float, float]:
     with tempfile.TemporaryDirectory() as out:
         start = time.perf_counter()
         done = subprocess.run(
-            [binary, "evolve", "--pop", "50", "--generations", "100", "--threads", str(threads),
-             "--seed", str(seed), "--out", out],
-            check=True, capture_output=True, text=True,
+            [
+                binary,
+                "evolve",
+                "--pop",
+                "50",
+                "--generations",
+                "100",
+                "--threads",
+                str(threads),
+                "--seed",
+                str(seed),
+                "--out",
+                out,
+            ],
+            check=True,
+            capture_output=True,
+            text=True,
         )
         wall = time.perf_counter() - start
     share = re.search(r"rollouts ([0-9.]+) %", done.stdout)
@@ -41,9 +55,25 @@ def deap_job(seed: int) -> float:
     with tempfile.TemporaryDirectory() as out:
         path = Path(out) / "deap.json"
         subprocess.run(
-            [sys.executable, str(HERE / "deap_ga.py"), "--seeds", "1", "--first-seed", str(seed),
-             "--pop", "50", "--generations", "100", "--processes", "2", "--json", str(path)],
-            check=True, capture_output=True, text=True,
+            [
+                sys.executable,
+                str(HERE / "deap_ga.py"),
+                "--seeds",
+                "1",
+                "--first-seed",
+                str(seed),
+                "--pop",
+                "50",
+                "--generations",
+                "100",
+                "--processes",
+                "2",
+                "--json",
+                str(path),
+            ],
+            check=True,
+            capture_output=True,
+            text=True,
         )
         return float(json.loads(path.read_text())["runs"][0]["wall_s"])
 
@@ -67,8 +97,11 @@ def main() -> None:
     result["speedup_2_over_1"] = result["cpgwalk_1_thread_s"] / result["cpgwalk_2_threads_s"]
     if not args.no_deap:
         result["numba_deap_2_processes_s"] = statistics.median(
-            deap_job(seed) for seed in range(args.repeats))
-        result["deap_over_cpgwalk"] = result["numba_deap_2_processes_s"] / result["cpgwalk_2_threads_s"]
+            deap_job(seed) for seed in range(args.repeats)
+        )
+        result["deap_over_cpgwalk"] = (
+            result["numba_deap_2_processes_s"] / result["cpgwalk_2_threads_s"]
+        )
     for k, v in result.items():
         print(f"{k:28} {v:.3f}")
     if args.json:

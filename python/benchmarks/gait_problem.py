@@ -84,9 +84,17 @@ def make_pool(processes: int):
 def describe(genome, seed: int, wall: float, n_evals: int) -> dict:
     """Per-seed record of the best genome found."""
     j1, j2, viol, xbn = m.evaluate_one(np.asarray(genome, dtype=np.float64))
-    return dict(seed=seed, best_J1=j1, distance=xbn, violation=viol,
-                feasible=viol == 0.0, J2=j2, wall_s=wall, evaluations=n_evals,
-                genome=[float(x) for x in genome])
+    return dict(
+        seed=seed,
+        best_J1=j1,
+        distance=xbn,
+        violation=viol,
+        feasible=viol == 0.0,
+        J2=j2,
+        wall_s=wall,
+        evaluations=n_evals,
+        genome=[float(x) for x in genome],
+    )
 
 
 def summarise(runs: list[dict]) -> dict:
@@ -94,33 +102,44 @@ def summarise(runs: list[dict]) -> dict:
     out = {}
     for key in ("best_J1", "distance", "wall_s"):
         v = np.array([r[key] for r in runs], dtype=float)
-        out[key] = dict(median=float(np.median(v)), min=float(v.min()),
-                        max=float(v.max()), q1=float(np.percentile(v, 25)),
-                        q3=float(np.percentile(v, 75)))
+        out[key] = dict(
+            median=float(np.median(v)),
+            min=float(v.min()),
+            max=float(v.max()),
+            q1=float(np.percentile(v, 25)),
+            q3=float(np.percentile(v, 75)),
+        )
     out["n_feasible"] = int(sum(r["feasible"] for r in runs))
     out["n_seeds"] = len(runs)
     return out
 
 
 def print_run(r: dict) -> None:
-    print(f"seed {r['seed']:3d}  best J1 {r['best_J1']:10.2f}  "
-          f"x_b(N) {r['distance']:7.4f} m  violation {r['violation']:.3g}  "
-          f"evals {r['evaluations']}  wall {r['wall_s']:6.2f} s", flush=True)
+    print(
+        f"seed {r['seed']:3d}  best J1 {r['best_J1']:10.2f}  "
+        f"x_b(N) {r['distance']:7.4f} m  violation {r['violation']:.3g}  "
+        f"evals {r['evaluations']}  wall {r['wall_s']:6.2f} s",
+        flush=True,
+    )
 
 
 def print_summary(s: dict) -> None:
     for key, unit in (("best_J1", ""), ("distance", " m"), ("wall_s", " s")):
         d = s[key]
-        print(f"{key:9s} median {d['median']:10.4f}{unit}  "
-              f"range [{d['min']:.4f}, {d['max']:.4f}]  "
-              f"IQR [{d['q1']:.4f}, {d['q3']:.4f}]")
+        print(
+            f"{key:9s} median {d['median']:10.4f}{unit}  "
+            f"range [{d['min']:.4f}, {d['max']:.4f}]  "
+            f"IQR [{d['q1']:.4f}, {d['q3']:.4f}]"
+        )
     print(f"feasible: {s['n_feasible']}/{s['n_seeds']}")
 
 
 def save_json(path: str, config: dict, runs: list[dict], summary: dict) -> None:
-    env = dict(python=platform.python_version(), machine=platform.machine(),
-               loadavg_at_end=os.getloadavg(),  # wall times suffer from other load
-               timestamp=time.strftime("%Y-%m-%dT%H:%M:%S"))
+    env = dict(
+        python=platform.python_version(),
+        machine=platform.machine(),
+        loadavg_at_end=os.getloadavg(),  # wall times suffer from other load
+        timestamp=time.strftime("%Y-%m-%dT%H:%M:%S"),
+    )
     with open(path, "w") as f:
-        json.dump(dict(config=config, env=env, summary=summary, runs=runs), f,
-                  indent=1)
+        json.dump(dict(config=config, env=env, summary=summary, runs=runs), f, indent=1)

@@ -40,13 +40,25 @@ from numba import njit, prange
 
 #: Order of the columns of a trace (and of the CSV written by ``write_trace_csv``).
 TRACE_COLUMNS = (
-    "t", "theta2", "theta3", "theta2_cmd", "theta3_cmd",
-    "V2", "q2", "V3", "q3", "x_b", "x_foot", "y_foot", "stance",
+    "t",
+    "theta2",
+    "theta3",
+    "theta2_cmd",
+    "theta3_cmd",
+    "V2",
+    "q2",
+    "V3",
+    "q3",
+    "x_b",
+    "x_foot",
+    "y_foot",
+    "stance",
 )
 
 #: Names of the 12 genes, hip first.
 GENE_NAMES = tuple(
-    f"{g}_{j}" for j in ("hip", "knee")
+    f"{g}_{j}"
+    for j in ("hip", "knee")
     for g in ("A", "A_f", "tau_s", "tau_m", "sigma_f", "sigma_s")
 )
 
@@ -54,13 +66,15 @@ GENE_NAMES = tuple(
 BOX_LO = np.array([0.0, 0.1, 0.1, 0.05, 0.0, 0.0] * 2)
 BOX_HI = np.array([1.5, 0.8, 5.0, 1.0, 5.0, 20.0] * 2)
 
-DEFAULTS = dict(L1=0.10, L2=0.10, h=0.18, dt=1e-3, duration=10.0,
-                pulse_period=1.0, pulse_width=0.1, w_E=1.0)
+DEFAULTS = dict(
+    L1=0.10, L2=0.10, h=0.18, dt=1e-3, duration=10.0, pulse_period=1.0, pulse_width=0.1, w_E=1.0
+)
 
 
 # --------------------------------------------------------------------------
 # numba kernels
 # --------------------------------------------------------------------------
+
 
 @njit(cache=True, fastmath=False, inline="always")
 def _deriv(v, q, inj, a_f, tau_s, tau_m, sigma_f, sigma_s):
@@ -73,12 +87,13 @@ def _deriv(v, q, inj, a_f, tau_s, tau_m, sigma_f, sigma_s):
 def _rk4(v, q, inj, dt, a_f, tau_s, tau_m, sigma_f, sigma_s):
     """One classic RK4 step of one neuron with the injected current held."""
     k1v, k1q = _deriv(v, q, inj, a_f, tau_s, tau_m, sigma_f, sigma_s)
-    k2v, k2q = _deriv(v + 0.5 * dt * k1v, q + 0.5 * dt * k1q, inj,
-                      a_f, tau_s, tau_m, sigma_f, sigma_s)
-    k3v, k3q = _deriv(v + 0.5 * dt * k2v, q + 0.5 * dt * k2q, inj,
-                      a_f, tau_s, tau_m, sigma_f, sigma_s)
-    k4v, k4q = _deriv(v + dt * k3v, q + dt * k3q, inj,
-                      a_f, tau_s, tau_m, sigma_f, sigma_s)
+    k2v, k2q = _deriv(
+        v + 0.5 * dt * k1v, q + 0.5 * dt * k1q, inj, a_f, tau_s, tau_m, sigma_f, sigma_s
+    )
+    k3v, k3q = _deriv(
+        v + 0.5 * dt * k2v, q + 0.5 * dt * k2q, inj, a_f, tau_s, tau_m, sigma_f, sigma_s
+    )
+    k4v, k4q = _deriv(v + dt * k3v, q + dt * k3q, inj, a_f, tau_s, tau_m, sigma_f, sigma_s)
     v_new = v + dt / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
     q_new = q + dt / 6.0 * (k1q + 2.0 * k2q + 2.0 * k3q + k4q)
     return v_new, q_new
@@ -103,16 +118,14 @@ def _contact(th2c, th3c, stance, x_b, x_c, s, L1, L2, h):
             stance = True
         th3 = th3c
         x_b = x_c - s * half
-        th2 = (math.atan2(x_c - x_b, h)
-               + math.atan2(L2 * math.sin(th3), L1 + L2 * math.cos(th3)))
+        th2 = math.atan2(x_c - x_b, h) + math.atan2(L2 * math.sin(th3), L1 + L2 * math.cos(th3))
         return th2, th3, stance, x_b, x_c, s
     # flight (or lift-off): body still, actual = commanded
     return th2c, th3c, False, x_b, x_c, s
 
 
 @njit(cache=True, fastmath=False)
-def _simulate(g, L1, L2, h, dt, n_steps, period_steps, width_steps, w_e,
-              record, out):
+def _simulate(g, L1, L2, h, dt, n_steps, period_steps, width_steps, w_e, record, out):
     """Run one rollout.
 
     Returns ``(J1, J2, violation, x_b(N))``.  If ``record`` is true, ``out``
@@ -139,8 +152,7 @@ def _simulate(g, L1, L2, h, dt, n_steps, period_steps, width_steps, w_e,
             i3 = a3 if high else 0.0
             v2, q2 = _rk4(v2, q2, i2, dt, af2, ts2, tm2, sf2, ss2)
             v3, q3 = _rk4(v3, q3, i3, dt, af3, ts3, tm3, sf3, ss3)
-        th2, th3, stance, x_b, x_c, s = _contact(v2, v3, stance, x_b, x_c, s,
-                                                 L1, L2, h)
+        th2, th3, stance, x_b, x_c, s = _contact(v2, v3, stance, x_b, x_c, s, L1, L2, h)
         if k > 0:
             sum_xb += x_b
             sum_e += th2 * th2 + th3 * th3
@@ -166,20 +178,18 @@ def _simulate(g, L1, L2, h, dt, n_steps, period_steps, width_steps, w_e,
 @njit(cache=True, fastmath=False)
 def _costs_kernel(g, L1, L2, h, dt, n_steps, period_steps, width_steps, w_e):
     dummy = np.empty((0, 13))
-    return _simulate(g, L1, L2, h, dt, n_steps, period_steps, width_steps,
-                     w_e, False, dummy)
+    return _simulate(g, L1, L2, h, dt, n_steps, period_steps, width_steps, w_e, False, dummy)
 
 
 @njit(cache=True, fastmath=False, parallel=True)
-def _batch_kernel(genomes, L1, L2, h, dt, n_steps, period_steps, width_steps,
-                  w_e):
+def _batch_kernel(genomes, L1, L2, h, dt, n_steps, period_steps, width_steps, w_e):
     n = genomes.shape[0]
     res = np.empty((n, 4))
     dummy = np.empty((0, 13))
     for i in prange(n):
-        j1, j2, viol, xbn = _simulate(genomes[i], L1, L2, h, dt, n_steps,
-                                      period_steps, width_steps, w_e, False,
-                                      dummy)
+        j1, j2, viol, xbn = _simulate(
+            genomes[i], L1, L2, h, dt, n_steps, period_steps, width_steps, w_e, False, dummy
+        )
         res[i, 0] = j1
         res[i, 1] = j2
         res[i, 2] = viol
@@ -190,6 +200,7 @@ def _batch_kernel(genomes, L1, L2, h, dt, n_steps, period_steps, width_steps,
 # --------------------------------------------------------------------------
 # Python wrappers
 # --------------------------------------------------------------------------
+
 
 def _settings(**kw):
     """Merge keyword settings with the defaults; return the kernel arguments."""
@@ -203,8 +214,16 @@ def _settings(**kw):
     width = int(round(p["pulse_width"] / dt))
     if n_steps < 1 or period < 1 or width < 0:
         raise ValueError("duration, pulse_period must be >= dt; width >= 0")
-    return (float(p["L1"]), float(p["L2"]), float(p["h"]), dt, n_steps,
-            period, width, float(p["w_E"]))
+    return (
+        float(p["L1"]),
+        float(p["L2"]),
+        float(p["h"]),
+        dt,
+        n_steps,
+        period,
+        width,
+        float(p["w_E"]),
+    )
 
 
 def _genome(genome):
@@ -257,23 +276,21 @@ def evaluate_one(genome):
 def write_trace_csv(path, trace):
     """Write a trace (dict of columns) as CSV with a header line."""
     cols = np.column_stack([trace[c] for c in TRACE_COLUMNS])
-    np.savetxt(path, cols, delimiter=",", header=",".join(TRACE_COLUMNS),
-               comments="", fmt="%.17g")
+    np.savetxt(path, cols, delimiter=",", header=",".join(TRACE_COLUMNS), comments="", fmt="%.17g")
 
 
 def _main():
     import argparse
     import sys
 
-    ap = argparse.ArgumentParser(
-        description="Write the numba trace of one genome as CSV.")
+    ap = argparse.ArgumentParser(description="Write the numba trace of one genome as CSV.")
     ap.add_argument("genes", nargs=12, type=float, help="12 genes, hip then knee")
     ap.add_argument("--out", default="-", help="CSV path (default: stdout)")
     a = ap.parse_args()
     genome = np.array(a.genes)
     write_trace_csv(sys.stdout if a.out == "-" else a.out, rollout_trace(genome))
-    print("J1=%.6f J2=%.6f violation=%.6f x_b(N)=%.6f" % rollout_summary(genome),
-          file=sys.stderr)
+    j1, j2, violation, x_b = rollout_summary(genome)
+    print(f"J1={j1:.6f} J2={j2:.6f} violation={violation:.6f} x_b(N)={x_b:.6f}", file=sys.stderr)
 
 
 if __name__ == "__main__":

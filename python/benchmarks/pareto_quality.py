@@ -65,10 +65,26 @@ def non_dominated(points: np.ndarray) -> np.ndarray:
     return points[keep]
 
 
-def cpgwalk_run(binary: str, seed: int, extra: list[str], config: str | None = None) -> dict[str, Any]:
+def cpgwalk_run(
+    binary: str, seed: int, extra: list[str], config: str | None = None
+) -> dict[str, Any]:
     with tempfile.TemporaryDirectory() as out:
-        args = [binary, "evolve", "--pop", str(POP), "--generations", str(GENERATIONS),
-                "--threads", "2", "--seed", str(seed), "--out", out, "--quiet", *extra]
+        args = [
+            binary,
+            "evolve",
+            "--pop",
+            str(POP),
+            "--generations",
+            str(GENERATIONS),
+            "--threads",
+            "2",
+            "--seed",
+            str(seed),
+            "--out",
+            out,
+            "--quiet",
+            *extra,
+        ]
         if config is not None:
             path = Path(out) / "extra.toml"
             path.write_text(config)
@@ -81,9 +97,14 @@ def cpgwalk_run(binary: str, seed: int, extra: list[str], config: str | None = N
         front = cpgwalk.read_pareto(pareto) if pareto.exists() else None
     costs = best["costs"]
     row: dict[str, Any] = {
-        "seed": seed, "j1": costs["j1"], "j2": costs["j2"], "energy": costs["energy"],
-        "distance": costs["distance"], "violation": costs["violation"],
-        "strategy": best["provenance"]["strategy"], "evaluations": best["provenance"]["evaluations"],
+        "seed": seed,
+        "j1": costs["j1"],
+        "j2": costs["j2"],
+        "energy": costs["energy"],
+        "distance": costs["distance"],
+        "violation": costs["violation"],
+        "strategy": best["provenance"]["strategy"],
+        "evaluations": best["provenance"]["evaluations"],
         "wall_s": wall,
     }
     row["walks"] = costs["distance"] > 0.1 and costs["j2"] < 1000.0 and costs["violation"] <= 0.0
@@ -97,7 +118,6 @@ def cpgwalk_run(binary: str, seed: int, extra: list[str], config: str | None = N
 def pymoo_run(seed: int, pop: int = POP) -> dict[str, Any]:
     from pymoo.algorithms.moo.nsga2 import NSGA2
     from pymoo.config import Config
-    from pymoo.core.callback import Callback
     from pymoo.core.problem import Problem
     from pymoo.optimize import minimize
 
@@ -131,10 +151,15 @@ def pymoo_run(seed: int, pop: int = POP) -> dict[str, Any]:
     every = non_dominated(np.concatenate(archive)) if archive else np.empty((0, 2))
     lowest_j2 = float((every[:, 0] + every[:, 1]).min()) if len(every) else None
     return {
-        "seed": seed, "evaluations": int(res.algorithm.evaluator.n_eval), "wall_s": wall,
-        "hypervolume_result": hypervolume(result_front), "result_front_size": len(result_front),
-        "hypervolume_archive": hypervolume(every), "archive_front_size": len(every),
-        "best_j1": float(every[:, 0].min()) if len(every) else None, "lowest_j2": lowest_j2,
+        "seed": seed,
+        "evaluations": int(res.algorithm.evaluator.n_eval),
+        "wall_s": wall,
+        "hypervolume_result": hypervolume(result_front),
+        "result_front_size": len(result_front),
+        "hypervolume_archive": hypervolume(every),
+        "archive_front_size": len(every),
+        "best_j1": float(every[:, 0].min()) if len(every) else None,
+        "lowest_j2": lowest_j2,
     }
 
 
@@ -161,43 +186,67 @@ def main() -> None:
         "pymoo NSGA2 defaults, every evaluation": [r["hypervolume_archive"] for r in pymoo],
         "pymoo NSGA2 pop 100 x 50, result": [r["hypervolume_result"] for r in pymoo_100],
     }
-    print(f"hypervolume of the feasible front in (J1, energy) vs {REFERENCE}, "
-          f"pop {POP} x {GENERATIONS} generations, seeds {seeds}")
+    print(
+        f"hypervolume of the feasible front in (J1, energy) vs {REFERENCE}, "
+        f"pop {POP} x {GENERATIONS} generations, seeds {seeds}"
+    )
     for name, values in hv.items():
         s = summary(values)
-        print(f"  {name:42s} median {s['median']:.3e}  min {s['min']:.3e}  max {s['max']:.3e}  "
-              + " ".join(f"{v:.3e}" for v in values))
+        print(
+            f"  {name:42s} median {s['median']:.3e}  min {s['min']:.3e}  max {s['max']:.3e}  "
+            + " ".join(f"{v:.3e}" for v in values)
+        )
     ratio = statistics.median(hv["cpgwalk nsga2 (gait defaults)"]) / max(
-        statistics.median(hv["pymoo NSGA2 defaults, result"]), 1e-300)
+        statistics.median(hv["pymoo NSGA2 defaults, result"]), 1e-300
+    )
     ratio_archive = statistics.median(hv["cpgwalk nsga2 (gait defaults)"]) / max(
-        statistics.median(hv["pymoo NSGA2 defaults, every evaluation"]), 1e-300)
+        statistics.median(hv["pymoo NSGA2 defaults, every evaluation"]), 1e-300
+    )
     print(f"  ours / pymoo median: {ratio:.2f}x (result), {ratio_archive:.2f}x (every evaluation)")
 
     j2 = {
-        "cpgwalk evolve --cost j2 (default: nsga2)": [cpgwalk_run(a.cpgwalk, s, ["--cost", "j2"])
-                                                      for s in seeds],
-        "--cost j2 --strategy ga": [cpgwalk_run(a.cpgwalk, s, ["--cost", "j2", "--strategy", "ga"])
-                                    for s in seeds],
-        "--cost j2 --strategy cma-es": [cpgwalk_run(a.cpgwalk, s, ["--cost", "j2", "--strategy",
-                                                                   "cma-es"]) for s in seeds],
-        "--cost j2, nsga2 eta 15/20, 1/n": [cpgwalk_run(a.cpgwalk, s, ["--cost", "j2"],
-                                                        LITERATURE_NSGA2) for s in seeds],
+        "cpgwalk evolve --cost j2 (default: nsga2)": [
+            cpgwalk_run(a.cpgwalk, s, ["--cost", "j2"]) for s in seeds
+        ],
+        "--cost j2 --strategy ga": [
+            cpgwalk_run(a.cpgwalk, s, ["--cost", "j2", "--strategy", "ga"]) for s in seeds
+        ],
+        "--cost j2 --strategy cma-es": [
+            cpgwalk_run(a.cpgwalk, s, ["--cost", "j2", "--strategy", "cma-es"]) for s in seeds
+        ],
+        "--cost j2, nsga2 eta 15/20, 1/n": [
+            cpgwalk_run(a.cpgwalk, s, ["--cost", "j2"], LITERATURE_NSGA2) for s in seeds
+        ],
     }
     print("\nJ2 at w_E = 1: best.json per seed (walks: distance > 0.1 m and J2 < 1000)")
     for name, runs in j2.items():
         walks = sum(r["walks"] for r in runs)
-        print(f"  {name:42s} walks {walks}/{len(runs)}  J2 "
-              + " ".join(f"{r['j2']:.1f}" for r in runs) + "  distance "
-              + " ".join(f"{r['distance']:.3f}" for r in runs))
+        print(
+            f"  {name:42s} walks {walks}/{len(runs)}  J2 "
+            + " ".join(f"{r['j2']:.1f}" for r in runs)
+            + "  distance "
+            + " ".join(f"{r['distance']:.3f}" for r in runs)
+        )
     if a.json:
-        a.json.write_text(json.dumps({
-            "budget": {"population": POP, "generations": GENERATIONS}, "reference": REFERENCE,
-            "seeds": seeds, "cpgwalk_nsga2": ours, "cpgwalk_nsga2_literature": literature,
-            "pymoo_nsga2": pymoo, "pymoo_nsga2_pop100": pymoo_100,
-            "hypervolume": {k: summary(v) for k, v in hv.items()},
-            "ratio_median_result": ratio, "ratio_median_every_evaluation": ratio_archive,
-            "j2": j2,
-        }, indent=1) + "\n")
+        a.json.write_text(
+            json.dumps(
+                {
+                    "budget": {"population": POP, "generations": GENERATIONS},
+                    "reference": REFERENCE,
+                    "seeds": seeds,
+                    "cpgwalk_nsga2": ours,
+                    "cpgwalk_nsga2_literature": literature,
+                    "pymoo_nsga2": pymoo,
+                    "pymoo_nsga2_pop100": pymoo_100,
+                    "hypervolume": {k: summary(v) for k, v in hv.items()},
+                    "ratio_median_result": ratio,
+                    "ratio_median_every_evaluation": ratio_archive,
+                    "j2": j2,
+                },
+                indent=1,
+            )
+            + "\n"
+        )
 
 
 if __name__ == "__main__":

@@ -35,8 +35,14 @@ import gait_problem as gp
 def run_seed(seed, budget, sigma0, popsize, pool):
     rng = np.random.default_rng(seed)
     x0 = rng.random(12)
-    opts = {"bounds": [0.0, 1.0], "maxfevals": budget, "seed": seed + 1,
-            "verbose": -9, "verb_log": 0, "verb_disp": 0}
+    opts = {
+        "bounds": [0.0, 1.0],
+        "maxfevals": budget,
+        "seed": seed + 1,
+        "verbose": -9,
+        "verb_log": 0,
+        "verb_disp": 0,
+    }
     if popsize:
         opts["popsize"] = popsize
     t0 = time.perf_counter()
@@ -46,7 +52,11 @@ def run_seed(seed, budget, sigma0, popsize, pool):
     # `budget` evaluations are used (pycma's maxfevals alone overshoots)
     while not es.stop() and n_evals + es.popsize <= budget:
         xs = es.ask()
-        fs = pool.map(gp.fitness_unit, xs, chunksize=1) if pool is not None else [gp.fitness_unit(x) for x in xs]
+        fs = (
+            pool.map(gp.fitness_unit, xs, chunksize=1)
+            if pool is not None
+            else [gp.fitness_unit(x) for x in xs]
+        )
         es.tell(xs, fs)
         n_evals += len(xs)
         i = int(np.argmin(fs))
@@ -54,8 +64,7 @@ def run_seed(seed, budget, sigma0, popsize, pool):
             best_f, best_u = fs[i], np.array(xs[i])
     wall = time.perf_counter() - t0
     r = gp.describe(gp.decode(best_u), seed, wall, n_evals)
-    stop = {k: (v if isinstance(v, (int, float, str)) else str(v))
-            for k, v in es.stop().items()}
+    stop = {k: (v if isinstance(v, (int, float, str)) else str(v)) for k, v in es.stop().items()}
     r["stop"] = stop or {"budget": budget}
     return r
 
@@ -88,13 +97,18 @@ def main(argv=None):
     summary = gp.summarise(runs)
     gp.print_summary(summary)
     if a.json:
-        cfg = dict(script="pycma_run.py", cma_version=cma.__version__,
-                   budget=a.budget, sigma0=a.sigma0,
-                   popsize=a.popsize or "default (11)", processes=a.processes,
-                   space="[0,1]^12, tau_s and tau_m log-scaled, bounds=[0,1]",
-                   x0="uniform random in [0,1]^12 from the seed",
-                   constraints="Deb feasibility rules via penalty 1e9 + violation",
-                   pool_startup_s=startup)
+        cfg = dict(
+            script="pycma_run.py",
+            cma_version=cma.__version__,
+            budget=a.budget,
+            sigma0=a.sigma0,
+            popsize=a.popsize or "default (11)",
+            processes=a.processes,
+            space="[0,1]^12, tau_s and tau_m log-scaled, bounds=[0,1]",
+            x0="uniform random in [0,1]^12 from the seed",
+            constraints="Deb feasibility rules via penalty 1e9 + violation",
+            pool_startup_s=startup,
+        )
         gp.save_json(a.json, cfg, runs, summary)
 
 

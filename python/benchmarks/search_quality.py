@@ -25,8 +25,23 @@ def run_cpgwalk(binary: str, strategy: str, seed: int, threads: int) -> dict[str
     with tempfile.TemporaryDirectory() as out:
         start = time.perf_counter()
         subprocess.run(
-            [binary, "evolve", "--pop", "50", "--generations", "100", "--threads", str(threads),
-             "--seed", str(seed), "--strategy", strategy, "--out", out, "--quiet"],
+            [
+                binary,
+                "evolve",
+                "--pop",
+                "50",
+                "--generations",
+                "100",
+                "--threads",
+                str(threads),
+                "--seed",
+                str(seed),
+                "--strategy",
+                strategy,
+                "--out",
+                out,
+                "--quiet",
+            ],
             check=True,
         )
         wall = time.perf_counter() - start
@@ -44,8 +59,13 @@ def run_cpgwalk(binary: str, strategy: str, seed: int, threads: int) -> dict[str
 
 def summary(values: list[float]) -> dict[str, float]:
     q = statistics.quantiles(values, n=4) if len(values) > 1 else [values[0]] * 3
-    return {"median": statistics.median(values), "min": min(values), "max": max(values),
-            "q1": q[0], "q3": q[2]}
+    return {
+        "median": statistics.median(values),
+        "min": min(values),
+        "max": max(values),
+        "q1": q[0],
+        "q3": q[2],
+    }
 
 
 def row(name: str, runs: list[dict[str, float]]) -> dict[str, object]:
@@ -67,23 +87,33 @@ def main() -> None:
     args = ap.parse_args()
 
     rows = []
-    for strategy, name in [("ga", "cpgwalk GA (defaults)"), ("cma-es", "cpgwalk CMA-ES (defaults)")]:
+    for strategy, name in [
+        ("ga", "cpgwalk GA (defaults)"),
+        ("cma-es", "cpgwalk CMA-ES (defaults)"),
+    ]:
         runs = [run_cpgwalk(args.cpgwalk, strategy, s, args.threads) for s in range(args.seeds)]
         rows.append(row(name, runs) | {"per_seed": runs})
-    for file, name in [("deap_ga.json", "DEAP GA (SBX + polynomial + tournament)"),
-                       ("pycma.json", "pycma (popsize 11)"),
-                       ("pycma_pop50.json", "pycma (popsize 50)")]:
+    for file, name in [
+        ("deap_ga.json", "DEAP GA (SBX + polynomial + tournament)"),
+        ("pycma.json", "pycma (popsize 11)"),
+        ("pycma_pop50.json", "pycma (popsize 50)"),
+    ]:
         path = HERE / "results" / file
         if path.exists():
             rows.append(row(name, json.loads(path.read_text())["runs"]))
 
-    print(f"{'optimizer':42} {'median J1':>10} {'J1 q1..q3':>20} {'min..max':>20} {'median m':>9} feasible")
+    print(
+        f"{'optimizer':42} {'median J1':>10} {'J1 q1..q3':>20} {'min..max':>20} "
+        f"{'median m':>9} feasible"
+    )
     for r in rows:
         j = r["best_J1"]
         d = r["distance"]
         assert isinstance(j, dict) and isinstance(d, dict)
-        print(f"{r['optimizer']:42} {j['median']:10.1f} {j['q1']:9.1f}..{j['q3']:<9.1f} "
-              f"{j['min']:9.1f}..{j['max']:<9.1f} {d['median']:9.3f} {r['feasible']}/{r['runs']}")
+        print(
+            f"{r['optimizer']:42} {j['median']:10.1f} {j['q1']:9.1f}..{j['q3']:<9.1f} "
+            f"{j['min']:9.1f}..{j['max']:<9.1f} {d['median']:9.3f} {r['feasible']}/{r['runs']}"
+        )
     if args.json:
         args.json.write_text(json.dumps(rows, indent=1))
 

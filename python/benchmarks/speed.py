@@ -28,13 +28,33 @@ from evolve_job import deap_job
 HERE = Path(__file__).resolve().parent
 
 
-def cpgwalk_job(binary: str, *, kernel: str, threads: int = 2, pop: int = 50,
-                duration: float = 10.0, seed: int = 0) -> dict[str, float | str]:
+def cpgwalk_job(
+    binary: str,
+    *,
+    kernel: str,
+    threads: int = 2,
+    pop: int = 50,
+    duration: float = 10.0,
+    seed: int = 0,
+) -> dict[str, float | str]:
     """One `cpgwalk evolve` run of 100 generations: wall time and its summary's figures."""
     with tempfile.TemporaryDirectory() as out:
-        cmd = [binary, "evolve", "--pop", str(pop), "--generations", "100",
-               "--threads", str(threads), "--seed", str(seed), "--kernel", kernel,
-               "--out", str(Path(out) / "run")]
+        cmd = [
+            binary,
+            "evolve",
+            "--pop",
+            str(pop),
+            "--generations",
+            "100",
+            "--threads",
+            str(threads),
+            "--seed",
+            str(seed),
+            "--kernel",
+            kernel,
+            "--out",
+            str(Path(out) / "run"),
+        ]
         if duration != 10.0:
             config = Path(out) / "config.toml"
             config.write_text(f"[settings]\nduration = {duration}\n")
@@ -44,7 +64,9 @@ def cpgwalk_job(binary: str, *, kernel: str, threads: int = 2, pop: int = 50,
         wall = time.perf_counter() - start
     speed = re.search(
         r"speed: (\d+) evaluations in ([0-9.]+) s .*kernel ([\w-]+)\); rollouts ([0-9.]+) % "
-        r"of the threads' time, ([0-9.]+) ms of thread time each", done.stdout)
+        r"of the threads' time, ([0-9.]+) ms of thread time each",
+        done.stdout,
+    )
     if speed is None:
         raise RuntimeError(f"no speed line in cpgwalk's output:\n{done.stdout}")
     ms_each = float(speed.group(5))
@@ -63,8 +85,9 @@ def cpgwalk_job(binary: str, *, kernel: str, threads: int = 2, pop: int = 50,
 
 def median_job(repeats: int, binary: str, **kw) -> dict[str, float | str]:
     """The run with the median wall time of `repeats` (seeds 0, 1, ...)."""
-    runs = sorted((cpgwalk_job(binary, seed=s, **kw) for s in range(repeats)),
-                  key=lambda r: r["wall_s"])
+    runs = sorted(
+        (cpgwalk_job(binary, seed=s, **kw) for s in range(repeats)), key=lambda r: r["wall_s"]
+    )
     return runs[len(runs) // 2]
 
 
@@ -117,15 +140,22 @@ def main() -> None:
         result["numba_ms_per_rollout_1_thread"] = numba_ms_per_rollout()
         ratios["numba_deap_over_batched"] = deap / batched
     result["ratios"] = ratios
-    result["env"] = {"machine": platform.machine(), "processor": platform.processor(),
-                     "timestamp": time.strftime("%Y-%m-%dT%H:%M:%S")}
+    result["env"] = {
+        "machine": platform.machine(),
+        "processor": platform.processor(),
+        "timestamp": time.strftime("%Y-%m-%dT%H:%M:%S"),
+    }
 
-    print(f"{'job':24} {'kernel':12} {'wall s':>8} {'evals':>7} {'ms/rollout':>10} "
-          f"{'us/sim s':>9} {'rollouts %':>10}")
+    print(
+        f"{'job':24} {'kernel':12} {'wall s':>8} {'evals':>7} {'ms/rollout':>10} "
+        f"{'us/sim s':>9} {'rollouts %':>10}"
+    )
     for name, j in jobs.items():
-        print(f"{name:24} {j['kernel']:12} {j['wall_s']:8.3f} {j['evaluations']:7d} "
-              f"{j['ms_per_rollout']:10.3f} {j['us_per_rollout_second']:9.1f} "
-              f"{100 * float(j['rollout_share']):10.1f}")
+        print(
+            f"{name:24} {j['kernel']:12} {j['wall_s']:8.3f} {j['evaluations']:7d} "
+            f"{j['ms_per_rollout']:10.3f} {j['us_per_rollout_second']:9.1f} "
+            f"{100 * float(j['rollout_share']):10.1f}"
+        )
     for k in ("numba_deap_2_processes_s", "numba_ms_per_rollout_1_thread"):
         if k in result:
             print(f"{k:36} {result[k]:.3f}")

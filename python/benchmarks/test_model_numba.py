@@ -30,8 +30,7 @@ def _phases(stance):
     """Yield (start, stop) index ranges of runs of equal ``stance`` values."""
     edges = np.flatnonzero(np.diff(stance)) + 1
     bounds = np.concatenate(([0], edges, [len(stance)]))
-    for a, b in zip(bounds[:-1], bounds[1:]):
-        yield a, b
+    yield from zip(bounds[:-1], bounds[1:], strict=True)
 
 
 @pytest.fixture(scope="module", params=range(len(GENOMES) + 1))
@@ -146,7 +145,7 @@ def test_pulse_by_step_counting():
 
 def test_batch_matches_single():
     res = m.evaluate_batch(GENOMES, with_distance=True)
-    for g, row in zip(GENOMES, res):
+    for g, row in zip(GENOMES, res, strict=True):
         assert np.array_equal(row, np.array(m.rollout_summary(g)))
     assert m.evaluate_batch(GENOMES).shape == (len(GENOMES), 3)
 

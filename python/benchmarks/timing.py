@@ -63,18 +63,22 @@ def main(argv=None):
     for g in single:
         m.rollout_costs(g)
     cpu = time.process_time() - c0
-    res["ms_per_rollout_single_thread"] = dict(best=best / len(single) * 1e3,
-                                               median=med / len(single) * 1e3,
-                                               cpu_ms=cpu / len(single) * 1e3,
-                                               genomes=len(single))
+    res["ms_per_rollout_single_thread"] = dict(
+        best=best / len(single) * 1e3,
+        median=med / len(single) * 1e3,
+        cpu_ms=cpu / len(single) * 1e3,
+        genomes=len(single),
+    )
 
     threads = numba.config.NUMBA_NUM_THREADS
     for n_thr in sorted({1, threads}):
         numba.set_num_threads(n_thr)
         best, med = _best_and_median(lambda: m.evaluate_batch(genomes), a.repeats)
         res[f"batch_{a.batch}_threads_{n_thr}"] = dict(
-            genomes_per_s_best=a.batch / best, genomes_per_s_median=a.batch / med,
-            ms_per_rollout_best=best / a.batch * 1e3)
+            genomes_per_s_best=a.batch / best,
+            genomes_per_s_median=a.batch / med,
+            ms_per_rollout_best=best / a.batch * 1e3,
+        )
     numba.set_num_threads(threads)
 
     if not a.no_deap:
@@ -87,13 +91,20 @@ def main(argv=None):
         finally:
             pool.close()
             pool.join()
-        res["deap_pop50_gen100_2proc"] = dict(wall_s=r["wall_s"], evaluations=r["evaluations"],
-                                              best_J1=r["best_J1"], seed=0)
+        res["deap_pop50_gen100_2proc"] = dict(
+            wall_s=r["wall_s"], evaluations=r["evaluations"], best_J1=r["best_J1"], seed=0
+        )
 
-    env = dict(python=platform.python_version(), numba=numba.__version__,
-               numpy=np.__version__, threading_layer=numba.threading_layer(),
-               numba_num_threads=threads, cpu_count=os.cpu_count(),
-               loadavg_at_end=os.getloadavg(), timestamp=time.strftime("%Y-%m-%dT%H:%M:%S"))
+    env = dict(
+        python=platform.python_version(),
+        numba=numba.__version__,
+        numpy=np.__version__,
+        threading_layer=numba.threading_layer(),
+        numba_num_threads=threads,
+        cpu_count=os.cpu_count(),
+        loadavg_at_end=os.getloadavg(),
+        timestamp=time.strftime("%Y-%m-%dT%H:%M:%S"),
+    )
     out = dict(results=res, env=env)
     print(json.dumps(out, indent=1))
     if a.json:

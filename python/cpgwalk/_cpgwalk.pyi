@@ -351,7 +351,9 @@ class Optimizer:
 # Kinetic model (crates/dynamics) --------------------------------------------------------
 
 def dynamics_mass_matrix(q: npt.ArrayLike, bench_toml: str | None = None) -> _Floats: ...
-def dynamics_bias(q: npt.ArrayLike, qdot: npt.ArrayLike, bench_toml: str | None = None) -> _Floats: ...
+def dynamics_bias(
+    q: npt.ArrayLike, qdot: npt.ArrayLike, bench_toml: str | None = None
+) -> _Floats: ...
 def dynamics_rollout(
     commands: npt.ArrayLike,
     dt: float = 0.001,

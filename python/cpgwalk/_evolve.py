@@ -91,8 +91,9 @@ def front_of(optimizer: Optimizer) -> Front | None:
         return None
     genes = np.asarray(front["genes"], dtype=np.float64)
     distance = (
-        Evaluator(settings=optimizer.settings, constraints=optimizer.constraints)
-        .costs(genes)["distance"]
+        Evaluator(settings=optimizer.settings, constraints=optimizer.constraints).costs(genes)[
+            "distance"
+        ]
         if len(genes)
         else np.empty(0)
     )

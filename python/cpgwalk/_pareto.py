@@ -55,7 +55,7 @@ class Front:
         """The area dominated by the front and bounded by ``reference`` (both minimised)."""
         r1, r2 = float(reference[0]), float(reference[1])
         inside = (self.j1 < r1) & (self.energy < r2)
-        points = sorted(zip(self.j1[inside].tolist(), self.energy[inside].tolist()))
+        points = sorted(zip(self.j1[inside].tolist(), self.energy[inside].tolist(), strict=True))
         area, ceiling = 0.0, r2
         for a, b in points:
             if b < ceiling:
@@ -99,7 +99,7 @@ def read_pareto(path: str | os.PathLike[str]) -> Front:
             raise error(number, str(e)) from e
     table = np.asarray(rows, dtype=np.float64).reshape(len(rows), width)
     return Front(
-        genes=np.ascontiguousarray(table[:, len(PARETO_COLUMNS):]),
+        genes=np.ascontiguousarray(table[:, len(PARETO_COLUMNS) :]),
         j1=table[:, 0].copy(),
         energy=table[:, 1].copy(),
         distance=table[:, 2].copy(),

@@ -126,8 +126,15 @@ def stick_figure(
     ax.add_collection(LineCollection(segments, colors=colours, linewidths=1.4))
     ax.scatter(pts.hip[idx, 0], pts.hip[idx, 1], s=10, c=colours, zorder=3)
     stance = _column(trace, "stance")[idx] > 0.5
-    ax.scatter(pts.foot[idx][stance, 0], pts.foot[idx][stance, 1], s=14, marker="^",
-               color="tab:red", zorder=3, label="foot in stance")
+    ax.scatter(
+        pts.foot[idx][stance, 0],
+        pts.foot[idx][stance, 1],
+        s=14,
+        marker="^",
+        color="tab:red",
+        zorder=3,
+        label="foot in stance",
+    )
     xs = np.concatenate([pts.hip[idx, 0], pts.foot[idx, 0], pts.knee[idx, 0]])
     _ground(ax, float(xs.min()), float(xs.max()), s)
     ax.set_title(f"leg every {every:g} s, t = {t[idx[0]]:g} to {t[idx[-1]]:g} s")
@@ -156,7 +163,9 @@ def animate(
             raise InvalidParameterError(f"{path}: writing MP4 needs ffmpeg on PATH; use .gif")
         writer = animation.FFMpegWriter(fps=fps)
     else:
-        raise InvalidParameterError(f"{path}: the animation format is chosen by suffix, .gif or .mp4")
+        raise InvalidParameterError(
+            f"{path}: the animation format is chosen by suffix, .gif or .mp4"
+        )
     s = _settings(trace, settings)
     t = _column(trace, "t")
     pts = leg_points(trace, s)
@@ -170,8 +179,10 @@ def animate(
 
     def draw(frame: int) -> tuple[Any, ...]:
         i = idx[frame]
-        leg.set_data([pts.hip[i, 0], pts.knee[i, 0], pts.foot[i, 0]],
-                     [pts.hip[i, 1], pts.knee[i, 1], pts.foot[i, 1]])
+        leg.set_data(
+            [pts.hip[i, 0], pts.knee[i, 0], pts.foot[i, 0]],
+            [pts.hip[i, 1], pts.knee[i, 1], pts.foot[i, 1]],
+        )
         trail.set_data(pts.foot[: i + 1, 0], pts.foot[: i + 1, 1])
         label.set_text(f"t = {t[i]:.2f} s")
         return leg, trail, label
@@ -229,8 +240,9 @@ def joint_angles(trace: TraceLike, end: float | None = None) -> Figure:
         ax.plot(t[keep], _column(trace, name)[keep], label=f"{name} (actual)", lw=1.3)
         ax.plot(t[keep], _column(trace, name + "_cmd")[keep], "--", label="commanded", lw=1.0)
         lo, hi = ax.get_ylim()
-        ax.fill_between(t[keep], lo, hi, where=stance, color="tab:green", alpha=0.12,
-                        label="stance", step="mid")
+        ax.fill_between(
+            t[keep], lo, hi, where=stance, color="tab:green", alpha=0.12, label="stance", step="mid"
+        )
         ax.set_ylim(lo, hi)
         ax.set_ylabel(f"{name} (rad)")
         ax.grid(alpha=0.3)
@@ -251,8 +263,14 @@ def convergence(history: Mapping[str, npt.ArrayLike] | Any, ax: Axes | None = No
     ax.set_ylabel("cost")
     ax.grid(alpha=0.3)
     share = ax.twinx()
-    share.plot(gen, np.asarray(h["feasible_fraction"], dtype=np.float64), color="tab:green",
-               lw=0.8, ls=":", label="feasible fraction")
+    share.plot(
+        gen,
+        np.asarray(h["feasible_fraction"], dtype=np.float64),
+        color="tab:green",
+        lw=0.8,
+        ls=":",
+        label="feasible fraction",
+    )
     share.set_ylim(0.0, 1.05)
     share.set_ylabel("feasible fraction")
     lines = ax.get_legend_handles_labels()
@@ -307,15 +325,27 @@ def pareto(
             j2 = j1 + w * energy
             i = int(np.nanargmin(j2))
             colour = f"C{(k + 1) % 10}"
-            ax.plot(xs, (j2[i] - xs) / w, color=colour, lw=1.0, ls="--",
-                    label=f"J2 = {j2[i]:.4g} at w_E = {w:g}")
+            ax.plot(
+                xs,
+                (j2[i] - xs) / w,
+                color=colour,
+                lw=1.0,
+                ls="--",
+                label=f"J2 = {j2[i]:.4g} at w_E = {w:g}",
+            )
             ax.plot([j1[i]], [energy[i]], marker="o", ms=9, mfc="none", color=colour, zorder=4)
         ax.set_xlim(xs[0], xs[1])
         ax.set_ylim(0.0, top)
         ax.legend(loc="upper right", fontsize="small")
     else:
-        ax.text(0.5, 0.5, "no feasible gait on the front", transform=ax.transAxes,
-                ha="center", va="center")
+        ax.text(
+            0.5,
+            0.5,
+            "no feasible gait on the front",
+            transform=ax.transAxes,
+            ha="center",
+            va="center",
+        )
     return fig
 
 

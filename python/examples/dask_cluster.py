@@ -55,8 +55,12 @@ def cluster_from(spec: dict[str, Any]) -> Iterator[tuple[Any, str]]:
     elif kind == "local":
         from distributed import LocalCluster
 
-        with LocalCluster(n_workers=int(spec.get("workers", 2)), threads_per_worker=1,
-                          processes=True, dashboard_address=None) as cluster:
+        with LocalCluster(
+            n_workers=int(spec.get("workers", 2)),
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+        ) as cluster:
             yield cluster, f"local cluster at {cluster.scheduler_address}"
     elif kind in JOBQUEUE:
         import dask_jobqueue
@@ -110,8 +114,10 @@ def main() -> None:
             )
     c = result.best.costs
     assert c is not None
-    print(f"dask cluster: {workers} worker(s), best J1 = {c.j1:.3f}, J2 = {c.j2:.3f}, "
-          f"distance = {c.distance:.4f} m, {result.evaluations} evaluations")
+    print(
+        f"dask cluster: {workers} worker(s), best J1 = {c.j1:.3f}, J2 = {c.j2:.3f}, "
+        f"distance = {c.distance:.4f} m, {result.evaluations} evaluations"
+    )
 
 
 if __name__ == "__main__":

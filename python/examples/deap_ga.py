@@ -35,7 +35,10 @@ def main() -> None:
     creator.create("FitnessMin", base.Fitness, weights=(-1.0,))
     creator.create("Individual", list, fitness=creator.FitnessMin)
     tb = base.Toolbox()
-    tb.register("individual", lambda: creator.Individual(random.uniform(l, h) for l, h in zip(lo, hi)))
+    tb.register(
+        "individual",
+        lambda: creator.Individual(random.uniform(a, b) for a, b in zip(lo, hi, strict=True)),
+    )
     tb.register("population", tools.initRepeat, list, tb.individual)
     tb.register("mate", tools.cxSimulatedBinaryBounded, eta=15.0, low=lo, up=hi)
     tb.register("mutate", tools.mutPolynomialBounded, eta=20.0, low=lo, up=hi, indpb=1 / 12)
@@ -51,7 +54,7 @@ def main() -> None:
             return
         cost, violation = evaluator.evaluate(np.array(todo, dtype=np.float64))
         evaluations += len(todo)
-        for ind, f in zip(todo, np.nan_to_num(cost + PENALTY * violation, nan=WORST)):
+        for ind, f in zip(todo, np.nan_to_num(cost + PENALTY * violation, nan=WORST), strict=True):
             ind.fitness.values = (float(f),)
 
     pop = tb.population(n=a.pop)
@@ -64,8 +67,10 @@ def main() -> None:
         hof.update(offspring)
         pop = tools.selBest(pop, 2) + tools.selBest(offspring, len(pop) - 2)
     costs = cpgwalk.simulate(np.array(hof[0], dtype=np.float64)).costs
-    print(f"DEAP GA: best J1 = {costs.j1:.3f}, violation = {costs.violation:.3g}, "
-          f"distance = {costs.distance:.4f} m, {evaluations} evaluations")
+    print(
+        f"DEAP GA: best J1 = {costs.j1:.3f}, violation = {costs.violation:.3g}, "
+        f"distance = {costs.distance:.4f} m, {evaluations} evaluations"
+    )
 
 
 if __name__ == "__main__":

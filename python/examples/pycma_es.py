@@ -30,10 +30,17 @@ def main() -> None:
 
     evaluator = cpgwalk.Evaluator(cost="j1", constraints=True, threads=a.threads)
     lo, hi = evaluator.bounds()
-    es = cma.CMAEvolutionStrategy(12 * [0.5], 0.25, {
-        "bounds": [0.0, 1.0], "popsize": a.pop, "maxiter": a.iterations,
-        "seed": a.seed, "verbose": -9,
-    })
+    es = cma.CMAEvolutionStrategy(
+        12 * [0.5],
+        0.25,
+        {
+            "bounds": [0.0, 1.0],
+            "popsize": a.pop,
+            "maxiter": a.iterations,
+            "seed": a.seed,
+            "verbose": -9,
+        },
+    )
     evaluations = 0
     while not es.stop():
         unit = np.asarray(es.ask(), dtype=np.float64)
@@ -43,8 +50,10 @@ def main() -> None:
         es.tell(list(unit), fitness.tolist())
     best = lo + np.asarray(es.result.xbest, dtype=np.float64) * (hi - lo)
     costs = cpgwalk.simulate(best).costs
-    print(f"pycma CMA-ES: best J1 = {costs.j1:.3f}, violation = {costs.violation:.3g}, "
-          f"distance = {costs.distance:.4f} m, {evaluations} evaluations")
+    print(
+        f"pycma CMA-ES: best J1 = {costs.j1:.3f}, violation = {costs.violation:.3g}, "
+        f"distance = {costs.distance:.4f} m, {evaluations} evaluations"
+    )
 
 
 if __name__ == "__main__":

@@ -46,14 +46,21 @@ def main() -> None:
     a = p.parse_args()
 
     evaluator = cpgwalk.Evaluator(cost="j1", constraints=True, threads=a.threads)
-    res = minimize(GaitProblem(evaluator), GA(pop_size=a.pop), ("n_gen", a.generations),
-                   seed=a.seed, verbose=False)
+    res = minimize(
+        GaitProblem(evaluator),
+        GA(pop_size=a.pop),
+        ("n_gen", a.generations),
+        seed=a.seed,
+        verbose=False,
+    )
     if res.X is None:
         print(f"pymoo GA: no feasible gait in {res.algorithm.evaluator.n_eval} evaluations")
         return
     costs = cpgwalk.simulate(np.asarray(res.X, dtype=np.float64)).costs
-    print(f"pymoo GA: best J1 = {costs.j1:.3f}, violation = {costs.violation:.3g}, "
-          f"distance = {costs.distance:.4f} m, {res.algorithm.evaluator.n_eval} evaluations")
+    print(
+        f"pymoo GA: best J1 = {costs.j1:.3f}, violation = {costs.violation:.3g}, "
+        f"distance = {costs.distance:.4f} m, {res.algorithm.evaluator.n_eval} evaluations"
+    )
 
 
 if __name__ == "__main__":

@@ -62,8 +62,19 @@ def example_run() -> subprocess.CompletedProcess[str]:
     """The Rust example `default_gait`: the CSV of `Genome::EXAMPLE` at default settings."""
     if shutil.which("cargo") is None:
         pytest.fail("cargo is needed to run the Rust example default_gait")
-    cmd = ["cargo", "run", "--quiet", "--profile", "ci", "-p", "cpgwalk-gait",
-           "--features", "std", "--example", "default_gait"]
+    cmd = [
+        "cargo",
+        "run",
+        "--quiet",
+        "--profile",
+        "ci",
+        "-p",
+        "cpgwalk-gait",
+        "--features",
+        "std",
+        "--example",
+        "default_gait",
+    ]
     return subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, check=True, timeout=900)
 
 

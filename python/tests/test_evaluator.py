@@ -55,7 +55,9 @@ def test_unknown_kernels_are_refused(kernel: str) -> None:
 def test_cost_and_constraints_options(quick) -> None:
     genomes = batch(5)
     full = cpgwalk.Evaluator(settings=quick).costs(genomes)
-    cost, violation = cpgwalk.Evaluator(settings=quick, cost="j2", constraints=False).evaluate(genomes)
+    cost, violation = cpgwalk.Evaluator(settings=quick, cost="j2", constraints=False).evaluate(
+        genomes
+    )
     assert same_bits(cost, full["j2"]) and same_bits(violation, np.zeros(5))
 
 
@@ -84,7 +86,9 @@ def test_empty_batch_and_lists(quick) -> None:
     cost, violation = cpgwalk.Evaluator().evaluate(np.zeros((0, 12)))
     assert cost.shape == violation.shape == (0,)
     g = cpgwalk.Genome.example().to_array().tolist()
-    assert cpgwalk.Evaluator(settings=quick).evaluate([g])[0][0] == cpgwalk.simulate(g, quick).costs.j1
+    assert (
+        cpgwalk.Evaluator(settings=quick).evaluate([g])[0][0] == cpgwalk.simulate(g, quick).costs.j1
+    )
 
 
 def test_bad_options() -> None:

@@ -9,7 +9,6 @@ import os
 import subprocess
 from typing import Any
 
-import numpy as np
 import pytest
 
 import cpgwalk
@@ -30,8 +29,9 @@ def assert_same(a: cpgwalk.Result, b: cpgwalk.Result) -> None:
 
 @pytest.fixture(scope="module")
 def reference() -> cpgwalk.Result:
-    return cpgwalk.evolve(pop=12, generations=4, threads=2, seed=11,
-                          settings=cpgwalk.Settings(duration=2.0))
+    return cpgwalk.evolve(
+        pop=12, generations=4, threads=2, seed=11, settings=cpgwalk.Settings(duration=2.0)
+    )
 
 
 def test_result_shape(reference: cpgwalk.Result) -> None:
@@ -43,20 +43,34 @@ def test_result_shape(reference: cpgwalk.Result) -> None:
     assert r.population.shape == (12, 12)
     assert r.best.costs is not None and r.best.settings.duration == 2.0
     best = r.best_individual
-    assert best.cost == pytest.approx(r.history["best_cost"][-1]) or best.cost <= r.history["best_cost"].min()
+    assert (
+        best.cost == pytest.approx(r.history["best_cost"][-1])
+        or best.cost <= r.history["best_cost"].min()
+    )
     assert r.best.costs.j1 == best.cost or not best.feasible
     prov = r.best.provenance
     assert prov is not None
-    assert {k: prov[k] for k in ("seed", "generations", "evaluations", "cost", "constraints", "strategy")} == {
-        "seed": 11, "generations": 4, "evaluations": 42, "cost": "j1", "constraints": True, "strategy": "ga"}
+    assert {
+        k: prov[k]
+        for k in ("seed", "generations", "evaluations", "cost", "constraints", "strategy")
+    } == {
+        "seed": 11,
+        "generations": 4,
+        "evaluations": 42,
+        "cost": "j1",
+        "constraints": True,
+        "strategy": "ga",
+    }
 
 
 def test_reproducible_and_thread_independent(reference: cpgwalk.Result) -> None:
-    again = cpgwalk.evolve(pop=12, generations=4, threads=1, seed=11,
-                           settings=cpgwalk.Settings(duration=2.0))
+    again = cpgwalk.evolve(
+        pop=12, generations=4, threads=1, seed=11, settings=cpgwalk.Settings(duration=2.0)
+    )
     assert_same(reference, again)
-    other = cpgwalk.evolve(pop=12, generations=4, threads=1, seed=12,
-                           settings=cpgwalk.Settings(duration=2.0))
+    other = cpgwalk.evolve(
+        pop=12, generations=4, threads=1, seed=12, settings=cpgwalk.Settings(duration=2.0)
+    )
     assert not same_bits(other.population, reference.population)
 
 
@@ -85,8 +99,14 @@ def test_checkpoint_continues_exactly(reference: cpgwalk.Result) -> None:
 
 def test_callback_sees_every_generation_and_can_stop() -> None:
     seen: list[dict[str, Any]] = []
-    r = cpgwalk.evolve(pop=8, generations=10, threads=1, seed=2, settings=cpgwalk.Settings(duration=1.0),
-                       callback=lambda s: seen.append(s) or len(seen) == 3)
+    r = cpgwalk.evolve(
+        pop=8,
+        generations=10,
+        threads=1,
+        seed=2,
+        settings=cpgwalk.Settings(duration=1.0),
+        callback=lambda s: seen.append(s) or len(seen) == 3,
+    )
     assert r.stop_reason == "observer" and r.generations == 3
     assert [s["generation"] for s in seen] == [0, 1, 2]
     assert set(seen[0]) == set(cpgwalk.STATS_FIELDS)
@@ -97,13 +117,15 @@ def test_callback_errors_propagate() -> None:
         raise KeyError("from the callback")
 
     with pytest.raises(KeyError, match="from the callback"):
-        cpgwalk.evolve(pop=6, generations=3, threads=2, settings=cpgwalk.Settings(duration=1.0),
-                       callback=boom)
+        cpgwalk.evolve(
+            pop=6, generations=3, threads=2, settings=cpgwalk.Settings(duration=1.0), callback=boom
+        )
 
 
 def test_cma_es() -> None:
-    kw: dict[str, Any] = dict(pop=8, generations=3, seed=4, strategy="cma_es",
-                              settings=cpgwalk.Settings(duration=1.0))
+    kw: dict[str, Any] = dict(
+        pop=8, generations=3, seed=4, strategy="cma_es", settings=cpgwalk.Settings(duration=1.0)
+    )
     a = cpgwalk.evolve(threads=2, **kw)
     b = cpgwalk.evolve(threads=1, executor=concurrent.futures.ThreadPoolExecutor(2), **kw)
     assert a.best.provenance and a.best.provenance["strategy"] == "cma_es"
@@ -131,8 +153,14 @@ def test_bad_arguments() -> None:
 def test_process_pool_executor_equals_in_process(reference: cpgwalk.Result) -> None:
     ctx = multiprocessing.get_context("spawn")
     with concurrent.futures.ProcessPoolExecutor(max_workers=2, mp_context=ctx) as pool:
-        r = cpgwalk.evolve(pop=12, generations=4, threads=3, seed=11, executor=pool,
-                           settings=cpgwalk.Settings(duration=2.0))
+        r = cpgwalk.evolve(
+            pop=12,
+            generations=4,
+            threads=3,
+            seed=11,
+            executor=pool,
+            settings=cpgwalk.Settings(duration=2.0),
+        )
     assert_same(reference, r)
 
 
@@ -142,11 +170,20 @@ def test_dask_executor_equals_in_process(reference: cpgwalk.Result, processes: b
     """A LocalCluster of two workers, in this process (nothing pickled) or as two worker
     processes (every chunk and result pickled, each worker rebuilding the evaluator)."""
     distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=processes,
-                                  dashboard_address=None) as cluster, \
-            distributed.Client(cluster) as client:
-        r = cpgwalk.evolve(pop=12, generations=4, threads=2, seed=11,
-                           executor=client.get_executor(), settings=cpgwalk.Settings(duration=2.0))
+    with (
+        distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=processes, dashboard_address=None
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        r = cpgwalk.evolve(
+            pop=12,
+            generations=4,
+            threads=2,
+            seed=11,
+            executor=client.get_executor(),
+            settings=cpgwalk.Settings(duration=2.0),
+        )
         if processes:
             # The chunks really ran in two other processes.
             pids = client.run(os.getpid)
@@ -160,9 +197,28 @@ def test_equals_the_cli(tmp_path) -> None:
     if exe is None or not cli_has("evolve"):
         pytest.skip("the cpgwalk CLI binary with `evolve` is not built")
     out = tmp_path / "run"
-    subprocess.run([exe, "evolve", "--pop", "8", "--generations", "3", "--seed", "5",
-                    "--threads", "1", "--cost", "j2", "--out", out, "--quiet"],
-                   check=True, timeout=600, capture_output=True)
+    subprocess.run(
+        [
+            exe,
+            "evolve",
+            "--pop",
+            "8",
+            "--generations",
+            "3",
+            "--seed",
+            "5",
+            "--threads",
+            "1",
+            "--cost",
+            "j2",
+            "--out",
+            out,
+            "--quiet",
+        ],
+        check=True,
+        timeout=600,
+        capture_output=True,
+    )
     cli = cpgwalk.load_gait(out / "best.json")
     py = cpgwalk.evolve(pop=8, generations=3, threads=2, seed=5, cost="j2")
     assert cli.genome == py.best.genome and cli.costs == py.best.costs

@@ -44,7 +44,9 @@ def test_missing_file_is_an_os_error(tmp_path) -> None:
 def test_malformed_json_names_line_and_column(tmp_path) -> None:
     path = tmp_path / "bad.json"
     path.write_text('{\n  "genome": {\n    "hip": {"A": 0.9,,}\n')
-    with pytest.raises(ValueError, match=r"bad\.json: line 3, column 22: key must be a string") as e:
+    with pytest.raises(
+        ValueError, match=r"bad\.json: line 3, column 22: key must be a string"
+    ) as e:
         cpgwalk.load_gait(path)
     assert isinstance(e.value, cpgwalk.GaitFileError)
     assert (e.value.line, e.value.column) == (3, 22)

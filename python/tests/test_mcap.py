@@ -30,17 +30,28 @@ def write_log(path: Path, trace: cpgwalk.Trace) -> None:
         ids = {}
         for topic, (name, fields) in CHANNELS.items():
             props = {k: {"type": "boolean" if k == "stance" else "number"} for k in fields}
-            schema = w.register_schema(name=name, encoding="jsonschema",
-                                       data=json.dumps({"type": "object", "properties": props}).encode())
+            schema = w.register_schema(
+                name=name,
+                encoding="jsonschema",
+                data=json.dumps({"type": "object", "properties": props}).encode(),
+            )
             ids[topic] = w.register_channel(topic=topic, message_encoding="json", schema_id=schema)
         for k in range(len(trace)):
             ns = round(float(trace.t[k]) * 1e9)
             for topic, (_, fields) in CHANNELS.items():
                 msg = {"timestamp": {"sec": ns // 10**9, "nsec": ns % 10**9}, "k": k}
-                msg.update({f: (bool(trace[f][k]) if f == "stance" else float(trace[f][k]))
-                            for f in fields})
-                w.add_message(channel_id=ids[topic], log_time=ns, publish_time=ns,
-                              data=json.dumps(msg).encode())
+                msg.update(
+                    {
+                        f: (bool(trace[f][k]) if f == "stance" else float(trace[f][k]))
+                        for f in fields
+                    }
+                )
+                w.add_message(
+                    channel_id=ids[topic],
+                    log_time=ns,
+                    publish_time=ns,
+                    data=json.dumps(msg).encode(),
+                )
         w.finish()
 
 
@@ -73,8 +84,12 @@ def test_reads_the_cli_log(tmp_path: Path, trace: cpgwalk.Trace) -> None:
         pytest.skip("the cpgwalk CLI binary with `simulate` is not built")
     gait = tmp_path / "gait.json"
     cpgwalk.save_gait(gait, trace.genome, trace.settings)
-    out = subprocess.run([exe, "simulate", "--params", gait, "--mcap", tmp_path / "run.mcap"],
-                         capture_output=True, text=True, timeout=120)
+    out = subprocess.run(
+        [exe, "simulate", "--params", gait, "--mcap", tmp_path / "run.mcap"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     if out.returncode != 0:
         pytest.skip(f"this CLI build cannot write MCAP: {out.stderr.strip()}")
     check(cpgwalk.read_mcap(tmp_path / "run.mcap"), trace)

@@ -89,7 +89,8 @@ def test_settings_defaults_are_the_spec() -> None:
     # The defaults of the Rust Settings: a gait file without settings reads as Settings().
     text = cpgwalk.Gait(cpgwalk.Genome.example()).to_json()
     assert cpgwalk.Gait.from_json(text).settings == s
-    bare = '{"genome": %s}' % text.split('"genome": ', 1)[1].split(',\n  "settings"')[0]
+    genome = text.split('"genome": ', 1)[1].split(',\n  "settings"')[0]
+    bare = f'{{"genome": {genome}}}'
     assert cpgwalk.Gait.from_json(bare).settings == s
 
 

@@ -34,8 +34,14 @@ def test_the_names_are_published() -> None:
 def test_history_has_the_columns_in_order(strategy: str | None) -> None:
     """Every optimiser's history and each generation's statistics, keyed by the columns."""
     seen: list[list[str]] = []
-    r = cpgwalk.evolve(pop=6, generations=2, seed=1, settings=SHORT, strategy=strategy,
-                       callback=lambda s: seen.append(list(s)))
+    r = cpgwalk.evolve(
+        pop=6,
+        generations=2,
+        seed=1,
+        settings=SHORT,
+        strategy=strategy,
+        callback=lambda s: seen.append(list(s)),
+    )
     assert list(r.history) == list(cpgwalk.HISTORY_COLUMNS)
     assert seen and all(keys == list(cpgwalk.HISTORY_COLUMNS) for keys in seen)
 
@@ -59,34 +65,59 @@ def test_every_cost_and_strategy_name_is_accepted() -> None:
 
 
 def test_the_cli_takes_the_same_cost_and_strategy_names() -> None:
-    help_text = subprocess.run([cli(), "evolve", "--help"], capture_output=True, text=True,
-                               check=True, timeout=60).stdout
+    help_text = subprocess.run(
+        [cli(), "evolve", "--help"], capture_output=True, text=True, check=True, timeout=60
+    ).stdout
     # clap's long help: "--cost <COST>", its text, then "Possible values:" and "- name: help"
     possible = {
         flag: re.findall(r"^\s+- (\S+):", block, flags=re.M)
-        for flag, block in re.findall(r"--(cost|strategy) <\w+>\n(.*?)\n\n\s+--", help_text,
-                                      flags=re.S)
+        for flag, block in re.findall(
+            r"--(cost|strategy) <\w+>\n(.*?)\n\n\s+--", help_text, flags=re.S
+        )
     }
-    assert possible == {"cost": list(cpgwalk.COST_NAMES),
-                        "strategy": list(cpgwalk.STRATEGY_NAMES)}, help_text
+    assert possible == {
+        "cost": list(cpgwalk.COST_NAMES),
+        "strategy": list(cpgwalk.STRATEGY_NAMES),
+    }, help_text
 
 
 def test_the_cli_writes_history_csv_with_the_columns(tmp_path: Path) -> None:
     (tmp_path / "short.toml").write_text("[settings]\nduration = 1.0\n")
     for strategy in cpgwalk.STRATEGY_NAMES:
         out = tmp_path / strategy
-        subprocess.run([cli(), "evolve", "--strategy", strategy, "--pop", "6",
-                        "--generations", "2", "--seed", "1", "--threads", "1",
-                        "--config", tmp_path / "short.toml", "--out", out, "--quiet"],
-                       check=True, timeout=600, capture_output=True)
+        subprocess.run(
+            [
+                cli(),
+                "evolve",
+                "--strategy",
+                strategy,
+                "--pop",
+                "6",
+                "--generations",
+                "2",
+                "--seed",
+                "1",
+                "--threads",
+                "1",
+                "--config",
+                tmp_path / "short.toml",
+                "--out",
+                out,
+                "--quiet",
+            ],
+            check=True,
+            timeout=600,
+            capture_output=True,
+        )
         lines = (out / "history.csv").read_text().splitlines()
         assert tuple(lines[0].split(",")) == cpgwalk.HISTORY_COLUMNS
         assert len(lines) == 3 and all(
             len(line.split(",")) == len(cpgwalk.HISTORY_COLUMNS) for line in lines
         )
         # the values are Python's history's, column by column (but the wall time)
-        py = cpgwalk.evolve(pop=6, generations=2, seed=1, threads=1, settings=SHORT,
-                            strategy=strategy).history
+        py = cpgwalk.evolve(
+            pop=6, generations=2, seed=1, threads=1, settings=SHORT, strategy=strategy
+        ).history
         for row, i in zip(lines[1:], range(2), strict=True):
             for name, text in zip(cpgwalk.HISTORY_COLUMNS, row.split(","), strict=True):
                 if name != "wall_time_s":
@@ -112,8 +143,22 @@ def test_a_bound_error_names_the_gene_as_the_cli_does(tmp_path: Path) -> None:
 
     toml = "[search_box.hip.tau_m]\nmin = 0.5\nmax = 0.2\nlog = true\n"
     (tmp_path / "bad.toml").write_text(toml)
-    done = subprocess.run([cli(), "evolve", "--config", tmp_path / "bad.toml", "--out",
-                           tmp_path / "run", "--generations", "1", "--quiet"],
-                          capture_output=True, text=True, timeout=60, check=False)
+    done = subprocess.run(
+        [
+            cli(),
+            "evolve",
+            "--config",
+            tmp_path / "bad.toml",
+            "--out",
+            tmp_path / "run",
+            "--generations",
+            "1",
+            "--quiet",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+    )
     assert done.returncode == 2, done.stderr
     assert message in done.stderr, (message, done.stderr)

@@ -26,8 +26,9 @@ def assert_same_front(a: cpgwalk.Result, b: cpgwalk.Result) -> None:
 
 @pytest.fixture(scope="module")
 def nsga2() -> cpgwalk.Result:
-    return cpgwalk.evolve(pop=12, generations=5, threads=2, seed=5, strategy="nsga2",
-                          settings=SHORT)
+    return cpgwalk.evolve(
+        pop=12, generations=5, threads=2, seed=5, strategy="nsga2", settings=SHORT
+    )
 
 
 def test_front_and_best(nsga2: cpgwalk.Result) -> None:
@@ -41,8 +42,11 @@ def test_front_and_best(nsga2: cpgwalk.Result) -> None:
     assert nsga2.best.genome == cpgwalk.Genome.from_array(front.genes[i])
     costs = nsga2.best.costs
     assert costs is not None
-    assert (costs.j1, costs.energy, costs.distance) == (front.j1[i], front.energy[i],
-                                                        front.distance[i])
+    assert (costs.j1, costs.energy, costs.distance) == (
+        front.j1[i],
+        front.energy[i],
+        front.distance[i],
+    )
     assert nsga2.best.provenance is not None and nsga2.best.provenance["strategy"] == "nsga2"
     h = nsga2.history
     assert h["front_size"][-1] == len(front)
@@ -88,8 +92,15 @@ def test_checkpoint_continues_exactly(nsga2: cpgwalk.Result) -> None:
 
 def test_thread_executor_equals_in_process(nsga2: cpgwalk.Result) -> None:
     with concurrent.futures.ThreadPoolExecutor(2) as pool:
-        r = cpgwalk.evolve(pop=12, generations=5, threads=3, seed=5, strategy="nsga2",
-                           settings=SHORT, executor=pool)
+        r = cpgwalk.evolve(
+            pop=12,
+            generations=5,
+            threads=3,
+            seed=5,
+            strategy="nsga2",
+            settings=SHORT,
+            executor=pool,
+        )
     assert_same(nsga2, r)
     assert_same_front(nsga2, r)
 
@@ -99,16 +110,20 @@ def test_worker_processes_equal_in_process(nsga2: cpgwalk.Result) -> None:
     """NSGA-II's two objectives survive pickling: a process pool and a Dask cluster of
     worker processes give the in-process bits."""
     ctx = multiprocessing.get_context("spawn")
-    kw: dict[str, Any] = dict(pop=12, generations=5, threads=3, seed=5, strategy="nsga2",
-                              settings=SHORT)
+    kw: dict[str, Any] = dict(
+        pop=12, generations=5, threads=3, seed=5, strategy="nsga2", settings=SHORT
+    )
     with concurrent.futures.ProcessPoolExecutor(max_workers=2, mp_context=ctx) as pool:
         r = cpgwalk.evolve(executor=pool, **kw)
     assert_same(nsga2, r)
     assert_same_front(nsga2, r)
     distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster, \
-            distributed.Client(cluster) as client:
+    with (
+        distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
         r = cpgwalk.evolve(executor=client.get_executor(), **kw)
     assert_same(nsga2, r)
     assert_same_front(nsga2, r)
@@ -120,9 +135,30 @@ def test_read_pareto_and_the_cli(tmp_path, nsga2: cpgwalk.Result) -> None:
         pytest.skip("the cpgwalk CLI binary with `evolve` is not built")
     (tmp_path / "short.toml").write_text("[settings]\nduration = 2.0\n")
     out = tmp_path / "run"
-    subprocess.run([exe, "evolve", "--strategy", "nsga2", "--pop", "12", "--generations", "5",
-                    "--seed", "5", "--threads", "1", "--config", tmp_path / "short.toml",
-                    "--out", out, "--quiet"], check=True, timeout=600, capture_output=True)
+    subprocess.run(
+        [
+            exe,
+            "evolve",
+            "--strategy",
+            "nsga2",
+            "--pop",
+            "12",
+            "--generations",
+            "5",
+            "--seed",
+            "5",
+            "--threads",
+            "1",
+            "--config",
+            tmp_path / "short.toml",
+            "--out",
+            out,
+            "--quiet",
+        ],
+        check=True,
+        timeout=600,
+        capture_output=True,
+    )
     front = cpgwalk.read_pareto(out / "pareto.csv")
     assert_same_front(nsga2, nsga2)  # the fixture is self-consistent
     for field in ("genes", "j1", "energy", "distance", "violation"):

@@ -43,8 +43,14 @@ def test_leg_points_match_the_simulated_foot(trace: cpgwalk.Trace) -> None:
         lambda tr: plot.joint_angles(tr, end=2.0),
         lambda tr: plot.stick_figure(tr.to_dict(), every=0.5, settings=tr.settings),
     ],
-    ids=["stick_figure", "displacement_two", "displacement", "cpg_outputs", "joint_angles",
-         "stick_figure_from_columns"],
+    ids=[
+        "stick_figure",
+        "displacement_two",
+        "displacement",
+        "cpg_outputs",
+        "joint_angles",
+        "stick_figure_from_columns",
+    ],
 )
 def test_plots_render(tmp_path: Path, trace: cpgwalk.Trace, draw) -> None:
     fig = draw(trace)
@@ -54,8 +60,9 @@ def test_plots_render(tmp_path: Path, trace: cpgwalk.Trace, draw) -> None:
 
 
 def test_convergence(tmp_path: Path) -> None:
-    result = cpgwalk.evolve(pop=8, generations=4, threads=2, seed=1,
-                            settings=cpgwalk.Settings(duration=1.0))
+    result = cpgwalk.evolve(
+        pop=8, generations=4, threads=2, seed=1, settings=cpgwalk.Settings(duration=1.0)
+    )
     for source in (result, result.history, result.optimizer.history()):
         path = tmp_path / "conv.png"
         plot.convergence(source).savefig(path, dpi=60)

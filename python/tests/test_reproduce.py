@@ -23,9 +23,11 @@ IMAGE = re.compile(r"!\[[^\]]*\]\(([^)]+)\)")
 def tables(report: str) -> list[list[str]]:
     """The header cells of every markdown table in ``report``."""
     lines = report.splitlines()
-    return [[c.strip() for c in line.strip("|").split("|")]
-            for line, nxt in zip(lines, lines[1:], strict=False)
-            if line.startswith("|") and nxt.startswith("| ---")]
+    return [
+        [c.strip() for c in line.strip("|").split("|")]
+        for line, nxt in zip(lines, lines[1:], strict=False)
+        if line.startswith("|") and nxt.startswith("| ---")
+    ]
 
 
 def check_report(out: Path) -> tuple[str, list[dict[str, str]]]:
@@ -64,13 +66,18 @@ def test_quick_run_end_to_end(tmp_path: Path) -> None:
     assert f"`python -m cpgwalk.reproduce --out {tmp_path} --quick`" in report
     assert "Quick mode" in report
     assert re.search(r"It took [\d.]+ min \(\d+ s\) of wall time", report)
-    for claim in ("keep both angles positive", "cover less ground", "larger population",
-                  "best gait any run found"):
+    for claim in (
+        "keep both angles positive",
+        "cover less ground",
+        "larger population",
+        "best gait any run found",
+    ):
         assert claim in report
     # the numbers are reproducible: a second run's CSV differs only in wall time
     again = tmp_path / "again"
-    subprocess.run([*cmd[:-2], str(again), "--quick"], capture_output=True, env=env,
-                   timeout=300, check=True)
+    subprocess.run(
+        [*cmd[:-2], str(again), "--quick"], capture_output=True, env=env, timeout=300, check=True
+    )
     with (again / "reproduction" / "runs.csv").open() as f:
         rows2 = list(csv.DictReader(f))
     strip = [{k: v for k, v in r.items() if k != "wall_time_s"} for r in rows]
@@ -99,8 +106,13 @@ print(len(runs), len(fronts), sorted(m for m in sys.modules if m.split(".")[0] =
 def test_running_and_the_text_import_no_matplotlib(tmp_path: Path) -> None:
     """Running the experiments and writing the tables, the discussion and runs.csv work
     without matplotlib: only the figures import it."""
-    done = subprocess.run([sys.executable, "-c", NO_MATPLOTLIB, str(tmp_path)],
-                          capture_output=True, text=True, timeout=300, check=False)
+    done = subprocess.run(
+        [sys.executable, "-c", NO_MATPLOTLIB, str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
     assert done.returncode == 0, done.stderr
     plan_jobs = 3 + 1  # exp1..3 at pop 8, and the sweep's w_E = 0.01 (its 1.0 is exp3's)
     assert done.stdout.split() == [str(plan_jobs), "1", "[]"], done.stdout
@@ -139,8 +151,9 @@ def test_committed_report_is_the_full_run(committed: tuple[str, list[dict[str, s
     assert "--quick" not in command.group(1)
     seeds = re.search(r"--seeds (\d+)", command.group(1))
     sweep = re.search(r"--sweep-seeds (\d+)", command.group(1))
-    plan = reproduce.Plan.full(int(seeds.group(1)) if seeds else 5,
-                               int(sweep.group(1)) if sweep else None)
+    plan = reproduce.Plan.full(
+        int(seeds.group(1)) if seeds else 5, int(sweep.group(1)) if sweep else None
+    )
     assert len(rows) == len(plan.jobs())
     assert "Quick mode" not in report
     size = sum(p.stat().st_size for p in (DOCS / "reproduction").glob("*.png"))
@@ -162,22 +175,44 @@ def test_committed_discussion_follows_its_data(
 # The discussion's wording follows the numbers ----------------------------------------
 
 
-def fake_run(experiment: reproduce.Experiment, seed: int, distance: float,
-             violation: float = 0.0, steps: int = 10, pop: int = 20) -> reproduce.Run:
+def fake_run(
+    experiment: reproduce.Experiment,
+    seed: int,
+    distance: float,
+    violation: float = 0.0,
+    steps: int = 10,
+    pop: int = 20,
+) -> reproduce.Run:
     energy = 5000.0
     j1 = -2000.0 * distance
-    costs = cpgwalk.Costs(j1, j1 + experiment.energy_weight * energy, energy, violation,
-                          distance)
+    costs = cpgwalk.Costs(j1, j1 + experiment.energy_weight * energy, energy, violation, distance)
     return reproduce.Run(
-        experiment=experiment, pop=pop, seed=seed, gait=cpgwalk.Gait(cpgwalk.Genome.example()),
-        costs=costs, steps=steps, stride_frequency=steps / 10, duty_factor=0.8,
-        theta2_min=0.1, theta3_min=0.0 if violation == 0 else -0.1, evaluations=100,
-        generations=10, wall_time=1.0 * pop,
-        history_evaluations=np.array([50.0, 100.0]), history_best=np.array([j1 / 2, j1]))
+        experiment=experiment,
+        pop=pop,
+        seed=seed,
+        gait=cpgwalk.Gait(cpgwalk.Genome.example()),
+        costs=costs,
+        steps=steps,
+        stride_frequency=steps / 10,
+        duty_factor=0.8,
+        theta2_min=0.1,
+        theta3_min=0.0 if violation == 0 else -0.1,
+        evaluations=100,
+        generations=10,
+        wall_time=1.0 * pop,
+        history_evaluations=np.array([50.0, 100.0]),
+        history_best=np.array([j1 / 2, j1]),
+    )
 
 
-PLAN = reproduce.Plan(pops=(20, 50), seeds=(1, 2), generations=10, weights=(0.01, 1.0),
-                      sweep_pop=50, sweep_seeds=(1, 2))
+PLAN = reproduce.Plan(
+    pops=(20, 50),
+    seeds=(1, 2),
+    generations=10,
+    weights=(0.01, 1.0),
+    sweep_pop=50,
+    sweep_seeds=(1, 2),
+)
 
 
 def test_constraint_sentence_counts_the_feasible_runs() -> None:
@@ -192,13 +227,16 @@ def test_constraint_sentence_counts_the_feasible_runs() -> None:
 
 def test_energy_sentences_say_when_j2_walks_further() -> None:
     w = reproduce.sweep_experiment(0.01)
-    runs = [fake_run(reproduce.EXP2, 1, 0.5, pop=50), fake_run(reproduce.EXP2, 2, 0.2, pop=50),
-            fake_run(reproduce.EXP3, 1, 0.0, steps=0, pop=50),
-            fake_run(reproduce.EXP3, 2, 0.0, steps=0, pop=50),
-            fake_run(w, 1, 0.3, pop=50), fake_run(w, 2, 0.4, pop=50)]
+    runs = [
+        fake_run(reproduce.EXP2, 1, 0.5, pop=50),
+        fake_run(reproduce.EXP2, 2, 0.2, pop=50),
+        fake_run(reproduce.EXP3, 1, 0.0, steps=0, pop=50),
+        fake_run(reproduce.EXP3, 2, 0.0, steps=0, pop=50),
+        fake_run(w, 1, 0.3, pop=50),
+        fake_run(w, 2, 0.4, pop=50),
+    ]
     text = " ".join(reproduce.claim_energy(runs, PLAN))
-    assert "travelled less than experiment 2 (J1) of the same population and seed in 2 of 2" \
-        in text
+    assert "travelled less than experiment 2 (J1) of the same population and seed in 2 of 2" in text
     assert "none of the 2 J2 runs walks" in text and "This differs from the paper" in text
     assert "walked further than the J1 gait of the same seed (w0.01 pop 50 seed 2)" in text
     assert "appear in 1 run at w_E = 0.01" in text
@@ -220,5 +258,7 @@ def test_committed_report_is_current(committed: tuple[str, list[dict[str, str]]]
     row = next(r for r in rows if (r["experiment"], r["pop"], r["seed"]) == ("exp1", "20", "1"))
     run = reproduce.run_one(reproduce.EXP1, 20, 1, reproduce.Plan.full())
     assert (repr(run.cost), repr(run.costs.distance), str(run.evaluations)) == (
-        row["objective"], row["distance"], row["evaluations"]
+        row["objective"],
+        row["distance"],
+        row["evaluations"],
     ), "docs/reproduction.md is stale: rerun python -m cpgwalk.reproduce --out docs"

@@ -40,14 +40,21 @@ def test_costs_equal_the_rust_example(example_run: subprocess.CompletedProcess[s
 def test_equals_cli_simulate_csv(tmp_path, example_csv: str) -> None:
     exe = cli_binary()
     if exe is None or not cli_has("simulate"):
-        pytest.skip("the cpgwalk CLI binary with `simulate` is not built (cargo build -p cpgwalk); "
-                    "the comparison with the Rust example above still ran")
+        pytest.skip(
+            "the cpgwalk CLI binary with `simulate` is not built (cargo build -p cpgwalk); "
+            "the comparison with the Rust example above still ran"
+        )
     path = tmp_path / "gait.json"
     settings = cpgwalk.Settings(duration=3.0, pulse_period=0.8)
     genome = cpgwalk.Genome.example()
     cpgwalk.save_gait(path, genome, settings)
-    out = subprocess.run([exe, "simulate", "--params", path, "--csv", "-"],
-                         capture_output=True, text=True, check=True, timeout=120)
+    out = subprocess.run(
+        [exe, "simulate", "--params", path, "--csv", "-"],
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=120,
+    )
     cli = parse_csv(out.stdout)
     trace = cpgwalk.simulate(genome, settings)
     for name in cpgwalk.COLUMNS:

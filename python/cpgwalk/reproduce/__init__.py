@@ -108,14 +108,23 @@ __all__ = [
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m cpgwalk.reproduce",
-        description="Run the seed paper's experiments and write OUT/reproduction.md.")
-    parser.add_argument("--out", type=Path, required=True,
-                        help="directory for reproduction.md and reproduction/")
+        description="Run the seed paper's experiments and write OUT/reproduction.md.",
+    )
+    parser.add_argument(
+        "--out", type=Path, required=True, help="directory for reproduction.md and reproduction/"
+    )
     parser.add_argument("--seeds", type=int, default=5, help="seeds 1..N (default 5)")
-    parser.add_argument("--sweep-seeds", type=int, default=None,
-                        help="seeds 1..N for the w_E sweep (default: --seeds)")
-    parser.add_argument("--quick", action="store_true",
-                        help="tiny populations, 4 generations, one seed: tests the pipeline")
+    parser.add_argument(
+        "--sweep-seeds",
+        type=int,
+        default=None,
+        help="seeds 1..N for the w_E sweep (default: --seeds)",
+    )
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="tiny populations, 4 generations, one seed: tests the pipeline",
+    )
     args = parser.parse_args(argv)
     if args.seeds < 1 or (args.sweep_seeds is not None and args.sweep_seeds < 1):
         parser.error("--seeds and --sweep-seeds need at least 1")
@@ -128,4 +137,3 @@ def main(argv: Sequence[str] | None = None) -> int:
     report = write_report(runs, plan, args.out, " ".join(words), start, fronts)
     print(report)
     return 0
-

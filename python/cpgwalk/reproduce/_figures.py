@@ -12,7 +12,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from .. import plot
-from ._run import EXP2, FrontRun, Experiment, Plan, Run, _mean, best_known, select, sweep_experiment
+from ._run import EXP2, Experiment, FrontRun, Plan, Run, _mean, best_known, select, sweep_experiment
 
 _DPI = 90
 
@@ -37,8 +37,9 @@ def gait_figure(best: Run, runs: Sequence[Run], path: Path) -> str:
     for line in bottom.get_lines()[1:]:
         line.set_linewidth(0.8)
         line.set_alpha(0.6)
-    bottom.set_title("body displacement: the best gait, and each seed's best at the largest "
-                     "population")
+    bottom.set_title(
+        "body displacement: the best gait, and each seed's best at the largest population"
+    )
     bottom.legend(fontsize="x-small", loc="upper left")
     return _save(fig, path)
 
@@ -49,8 +50,9 @@ def _band(ax: Axes, x: npt.NDArray[np.float64], ys: npt.NDArray[np.float64], lab
         ax.fill_between(x, ys.min(axis=0), ys.max(axis=0), color=line.get_color(), alpha=0.2)
 
 
-def convergence_figure(experiment: Experiment, runs: Sequence[Run], best: Run | None,
-                       path: Path) -> str:
+def convergence_figure(
+    experiment: Experiment, runs: Sequence[Run], best: Run | None, path: Path
+) -> str:
     """Best cost per generation and per evaluation, median over seeds with the min–max band,
     one colour per population size; the best known cost dashed."""
     fig = Figure(figsize=(9.0, 3.6), layout="constrained")
@@ -60,12 +62,21 @@ def convergence_figure(experiment: Experiment, runs: Sequence[Run], best: Run | 
         ys = np.vstack([r.history_best for r in group])
         gens = np.arange(1, ys.shape[1] + 1, dtype=np.float64)
         _band(by_gen, gens, ys, f"pop {pop} ({len(group)} seed{'s' if len(group) != 1 else ''})")
-        _band(by_eval, np.median(np.vstack([r.history_evaluations for r in group]), axis=0),
-              ys, f"pop {pop}")
+        _band(
+            by_eval,
+            np.median(np.vstack([r.history_evaluations for r in group]), axis=0),
+            ys,
+            f"pop {pop}",
+        )
     for ax in (by_gen, by_eval):
         if best is not None:
-            ax.axhline(experiment.objective(best.costs), color="0.3", ls="--", lw=0.8,
-                       label="best any run found")
+            ax.axhline(
+                experiment.objective(best.costs),
+                color="0.3",
+                ls="--",
+                lw=0.8,
+                label="best any run found",
+            )
         ax.grid(alpha=0.3)
     by_gen.set_xlabel("generation")
     by_eval.set_xlabel("evaluations")
@@ -96,16 +107,30 @@ def sweep_figure(runs: Sequence[Run], plan: Plan, path: Path) -> str:
     ]
     for ax, value, label in panels:
         for w, group in zip(ws, groups, strict=True):
-            ax.scatter([w] * len(group), [value(r) for r in group], s=14, color="tab:blue",
-                       alpha=0.6)
-        ax.plot(ws, [_mean(value(r) for r in g) for g in groups], color="tab:blue",
-                label=f"J2 runs (pop {plan.sweep_pop}), mean")
+            ax.scatter(
+                [w] * len(group), [value(r) for r in group], s=14, color="tab:blue", alpha=0.6
+            )
+        ax.plot(
+            ws,
+            [_mean(value(r) for r in g) for g in groups],
+            color="tab:blue",
+            label=f"J2 runs (pop {plan.sweep_pop}), mean",
+        )
         best = [best_known(runs, sweep_experiment(w)) for w in plan.weights]
-        ax.plot(ws, [value(b) if b else np.nan for b in best], "k--", lw=0.9,
-                label="best J2 gait any run found")
+        ax.plot(
+            ws,
+            [value(b) if b else np.nan for b in best],
+            "k--",
+            lw=0.9,
+            label="best J2 gait any run found",
+        )
         if j1:
-            ax.axhline(_mean(value(r) for r in j1), color="tab:orange", lw=1.0,
-                       label=f"experiment 2 (J1), pop {plan.sweep_pop}, mean")
+            ax.axhline(
+                _mean(value(r) for r in j1),
+                color="tab:orange",
+                lw=1.0,
+                label=f"experiment 2 (J1), pop {plan.sweep_pop}, mean",
+            )
         ax.set_xscale("log")
         ax.set_xlabel("energy weight w_E")
         ax.set_ylabel(label)
@@ -142,6 +167,9 @@ def sweep_displacement_figure(runs: Sequence[Run], plan: Plan, path: Path) -> st
 def pareto_figure(best: FrontRun, plan: Plan, path: Path) -> str:
     """The front of the best NSGA-II run, with the ``J2 = const`` line of each weight >= 0.1."""
     fig = plot.pareto(best.front, weights=[w for w in plan.weights if w >= 0.1])
-    fig.axes[0].set_title(f"NSGA-II seed {best.seed}: the feasible front, and for each w_E\n"
-                          "the J2 = const line through its lowest-J2 gait", fontsize="medium")
+    fig.axes[0].set_title(
+        f"NSGA-II seed {best.seed}: the feasible front, and for each w_E\n"
+        "the J2 = const line through its lowest-J2 gait",
+        fontsize="medium",
+    )
     return _save(fig, path)

@@ -58,8 +58,14 @@ def sweep_experiment(weight: float) -> Experiment:
     """J2 with the constraints at energy weight ``weight`` (``w_E = 1`` is experiment 3)."""
     if weight == 1.0:
         return EXP3
-    return Experiment(f"w{weight:g}", f"J2 with the constraints, w_E = {weight:g}",
-                      "Figs. 10 and 11", "j2", True, weight)
+    return Experiment(
+        f"w{weight:g}",
+        f"J2 with the constraints, w_E = {weight:g}",
+        "Figs. 10 and 11",
+        "j2",
+        True,
+        weight,
+    )
 
 
 @dataclass(frozen=True)
@@ -77,14 +83,26 @@ class Plan:
 
     @staticmethod
     def full(seeds: int = 5, sweep_seeds: int | None = None) -> Plan:
-        return Plan(pops=(20, 30, 50), seeds=tuple(range(1, seeds + 1)), generations=100,
-                    weights=SWEEP, sweep_pop=50,
-                    sweep_seeds=tuple(range(1, (sweep_seeds or seeds) + 1)))
+        return Plan(
+            pops=(20, 30, 50),
+            seeds=tuple(range(1, seeds + 1)),
+            generations=100,
+            weights=SWEEP,
+            sweep_pop=50,
+            sweep_seeds=tuple(range(1, (sweep_seeds or seeds) + 1)),
+        )
 
     @staticmethod
     def quick_plan() -> Plan:
-        return Plan(pops=(10, 16), seeds=(1,), generations=10, weights=(0.01, 1.0),
-                    sweep_pop=16, sweep_seeds=(1,), quick=True)
+        return Plan(
+            pops=(10, 16),
+            seeds=(1,),
+            generations=10,
+            weights=(0.01, 1.0),
+            sweep_pop=16,
+            sweep_seeds=(1,),
+            quick=True,
+        )
 
     def jobs(self) -> list[tuple[Experiment, int, int]]:
         """Every (experiment, population, seed) to run, in order, without repeats."""
@@ -135,18 +153,36 @@ def run_one(experiment: Experiment, pop: int, seed: int, plan: Plan) -> Run:
     settings = Settings(energy_weight=experiment.energy_weight)
     start = time.perf_counter()
     # The paper's GA in every experiment (J2's own default, NSGA-II, is not the paper's).
-    result = evolve(pop=pop, generations=plan.generations, threads=plan.threads,
-                    cost=experiment.cost, constraints=experiment.constraints, seed=seed,
-                    settings=settings, strategy="ga")
+    result = evolve(
+        pop=pop,
+        generations=plan.generations,
+        threads=plan.threads,
+        cost=experiment.cost,
+        constraints=experiment.constraints,
+        seed=seed,
+        settings=settings,
+        strategy="ga",
+    )
     wall = time.perf_counter() - start
     trace = result.best.simulate()
     m = trace.metrics
-    return Run(experiment=experiment, pop=pop, seed=seed, gait=result.best, costs=trace.costs,
-               steps=m.steps, stride_frequency=m.stride_frequency, duty_factor=m.duty_factor,
-               theta2_min=m.theta2_range[0], theta3_min=m.theta3_range[0],
-               evaluations=result.evaluations, generations=result.generations, wall_time=wall,
-               history_evaluations=np.asarray(result.history["evaluations"], dtype=np.float64),
-               history_best=np.asarray(result.history["best_cost"], dtype=np.float64))
+    return Run(
+        experiment=experiment,
+        pop=pop,
+        seed=seed,
+        gait=result.best,
+        costs=trace.costs,
+        steps=m.steps,
+        stride_frequency=m.stride_frequency,
+        duty_factor=m.duty_factor,
+        theta2_min=m.theta2_range[0],
+        theta3_min=m.theta3_range[0],
+        evaluations=result.evaluations,
+        generations=result.generations,
+        wall_time=wall,
+        history_evaluations=np.asarray(result.history["evaluations"], dtype=np.float64),
+        history_best=np.asarray(result.history["best_cost"], dtype=np.float64),
+    )
 
 
 def run_plan(plan: Plan, log: Callable[[str], object] = print) -> list[Run]:
@@ -156,9 +192,11 @@ def run_plan(plan: Plan, log: Callable[[str], object] = print) -> list[Run]:
     for i, (experiment, pop, seed) in enumerate(jobs, 1):
         run = run_one(experiment, pop, seed, plan)
         runs.append(run)
-        log(f"[{i}/{len(jobs)}] {run.name}: {experiment.cost_label} = {run.cost:.1f}, "
+        log(
+            f"[{i}/{len(jobs)}] {run.name}: {experiment.cost_label} = {run.cost:.1f}, "
             f"distance {run.costs.distance:.3f} m, violation {run.costs.violation:.3g}, "
-            f"{run.wall_time:.1f} s")
+            f"{run.wall_time:.1f} s"
+        )
     return runs
 
 
@@ -189,18 +227,33 @@ def run_fronts(plan: Plan, log: Callable[[str], object] = print) -> list[FrontRu
     out = []
     for seed in plan.sweep_seeds:
         start = time.perf_counter()
-        result = evolve(pop=plan.sweep_pop, generations=plan.generations, threads=plan.threads,
-                        cost="j2", constraints=True, seed=seed, settings=Settings(),
-                        strategy="nsga2")
+        result = evolve(
+            pop=plan.sweep_pop,
+            generations=plan.generations,
+            threads=plan.threads,
+            cost="j2",
+            constraints=True,
+            seed=seed,
+            settings=Settings(),
+            strategy="nsga2",
+        )
         wall = time.perf_counter() - start
         assert result.front is not None
         trace = result.best.simulate()
-        run = FrontRun(seed=seed, front=result.front, gait=result.best, costs=trace.costs,
-                       steps=trace.metrics.steps, evaluations=result.evaluations,
-                       wall_time=wall)
+        run = FrontRun(
+            seed=seed,
+            front=result.front,
+            gait=result.best,
+            costs=trace.costs,
+            steps=trace.metrics.steps,
+            evaluations=result.evaluations,
+            wall_time=wall,
+        )
         out.append(run)
-        log(f"[nsga2 seed {seed}] front of {len(run.front)}, lowest J2 = {run.costs.j2:.1f}, "
-            f"distance {run.costs.distance:.3f} m, {wall:.1f} s")
+        log(
+            f"[nsga2 seed {seed}] front of {len(run.front)}, lowest J2 = {run.costs.j2:.1f}, "
+            f"distance {run.costs.distance:.3f} m, {wall:.1f} s"
+        )
     return out
 
 
@@ -227,8 +280,10 @@ def select(runs: Iterable[Run], experiment: Experiment, pop: int | None = None) 
 def best_of(runs: Sequence[Run]) -> Run:
     """The best of runs of one experiment by Deb's rules: least violation if constrained,
     then least cost."""
+
     def rank(r: Run) -> tuple[float, float]:
         return (r.costs.violation if r.experiment.constraints else 0.0, r.cost)
+
     return min(runs, key=rank)
 
 
