@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Builds the Python package and runs its tests on a fresh machine: creates python/.venv,
 # installs the build and test requirements, builds the extension into the venv with maturin
-# (cargo profile `ci`), then runs pytest and the stub check (mypy.stubtest).
+# (cargo profile `ci`), then runs pytest, ruff (lint and format check over the package, the
+# tests, the examples and the benchmarks), the stub check (mypy.stubtest) and mypy.
 #
 #   bash python/run-tests.sh [pytest args...]
 #
@@ -27,6 +28,10 @@ maturin develop --profile ci
 export MPLBACKEND=Agg PYTHONDONTWRITEBYTECODE=1
 
 python -m pytest "$@"
+
+# Lint and format (python/pyproject.toml's [tool.ruff]): `ruff format .` fixes the format.
+python -m ruff check .
+python -m ruff format --check .
 
 # The stubs must agree with the compiled module.
 python -m mypy.stubtest cpgwalk._cpgwalk --allowlist stubtest-allowlist.txt

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Runs every check and test of cpgwalk, installing what it needs: formatting, clippy with
 # -D warnings, rustdoc with -D warnings, the no_std canary, the Rust tests, the fuzz corpus
-# replay, and the Python package's pytest suite. `.ci/run` calls exactly this.
+# replay, and the Python package's checks (pytest, ruff, the stub check, mypy). `.ci/run` calls
+# exactly this.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
