@@ -33,7 +33,16 @@ fn _cpgwalk(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "DYNAMIC_COLUMNS",
         PyTuple::new(py, trace::dynamic_columns())?,
     )?;
-    m.add("STATS_FIELDS", PyTuple::new(py, config::STATS_FIELDS)?)?;
+    m.add("HISTORY_COLUMNS", PyTuple::new(py, gait::HISTORY_COLUMNS)?)?;
+    m.add("STATS_FIELDS", PyTuple::new(py, gait::HISTORY_COLUMNS)?)?;
+    m.add(
+        "COST_NAMES",
+        PyTuple::new(py, gait::Objective::ALL.map(gait::Objective::name))?,
+    )?;
+    m.add(
+        "STRATEGY_NAMES",
+        PyTuple::new(py, ga::StrategyKind::ALL.map(ga::StrategyKind::name))?,
+    )?;
     m.add("LIMITS", config::limits(py)?)?;
     m.add_class::<model::PyGenome>()?;
     m.add_class::<model::PySettings>()?;

@@ -24,8 +24,9 @@ use bench_io::Calibration;
 use bench_io::mock::{MockBench, MockConfig};
 use serialport::{SerialPort, TTYPort};
 
-use crate::args::{EmulateArgs, PlantArg, PlantArgs};
+use crate::args::{EmulateArgs, PlantArgs};
 use crate::failure::bad_input;
+use gait::Model;
 
 /// The mock bench of `protocol`'s servos on the plant the flags choose: the dynamic plant by
 /// default (the nominal bench, or `--bench FILE`), or `--plant kinematic`.
@@ -35,13 +36,13 @@ pub(crate) fn mock_config(
     flags: &PlantArgs,
 ) -> Result<MockConfig> {
     let config = MockConfig::for_protocol(protocol, seed);
-    match (flags.plant.unwrap_or(PlantArg::Dynamic), &flags.bench) {
-        (PlantArg::Kinematic, Some(_)) => Err(bad_input(
+    match (flags.plant.unwrap_or(Model::Dynamic), &flags.bench) {
+        (Model::Kinematic, Some(_)) => Err(bad_input(
             "--bench describes the dynamic plant; drop it or drop --plant kinematic",
         )),
-        (PlantArg::Kinematic, None) => Ok(config.kinematic()),
-        (PlantArg::Dynamic, None) => Ok(config),
-        (PlantArg::Dynamic, Some(path)) => {
+        (Model::Kinematic, None) => Ok(config.kinematic()),
+        (Model::Dynamic, None) => Ok(config),
+        (Model::Dynamic, Some(path)) => {
             let text =
                 crate::output::read_capped(path, crate::output::MAX_INPUT_BYTES).map_err(|e| {
                     bad_input(format!(

@@ -48,6 +48,20 @@ impl Model {
         }
     }
 
+    /// What it is, in a sentence (for `--help`).
+    pub fn description(self) -> &'static str {
+        match self {
+            Model::Kinematic => {
+                "the paper's hybrid kinematic leg (docs/model.md): the commanded angles are \
+                 the actual ones, no gravity, no slip, no coasting"
+            }
+            Model::Dynamic => {
+                "the kinetic model (docs/dynamics.md): servo torque and speed limits, the \
+                 carriage's mass and friction, a foot that slips"
+            }
+        }
+    }
+
     /// Whether this is the kinematic model (the gait file then omits `model`).
     pub fn is_kinematic(&self) -> bool {
         *self == Model::Kinematic

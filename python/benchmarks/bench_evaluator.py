@@ -1,9 +1,9 @@
 """Genomes per second through ``cpgwalk.Evaluator`` (the Rust simulator, rayon, GIL released)
 for a batch of genomes from the default search box, and -- if the reference numba model of
-``python/benchmarks/model_numba.py`` and numba are there -- its ``evaluate_batch`` side by
+``model_numba.py`` (beside this script) and numba are there -- its ``evaluate_batch`` side by
 side on the same genomes and thread count.
 
-    python bench/bench_evaluator.py [--n 1000] [--threads 2] [--repeat 3]
+    python bench_evaluator.py [--n 1000] [--threads 2] [--repeat 3]
 
 Reports the best of ``--repeat`` timings (the machine is shared); numba is timed after a
 warm-up call that compiles it.
@@ -23,7 +23,7 @@ import numpy as np
 
 import cpgwalk
 
-NUMBA_MODEL = Path(__file__).resolve().parent.parent / "benchmarks" / "model_numba.py"
+NUMBA_MODEL = Path(__file__).resolve().parent / "model_numba.py"
 
 
 def best_time(f: Callable[[], object], repeat: int) -> float:
@@ -65,8 +65,10 @@ def main() -> None:
     lo, hi = evaluator.bounds()
     genomes = np.random.default_rng(a.seed).uniform(lo, hi, size=(a.n, 12))
     t = best_time(lambda: evaluator.evaluate(genomes), a.repeat)
-    print(f"cpgwalk Evaluator: {a.n / t:.0f} genomes/s "
-          f"({a.n} genomes, {a.threads} threads, best of {a.repeat}: {t:.3f} s)")
+    print(
+        f"cpgwalk Evaluator: {a.n / t:.0f} genomes/s "
+        f"({a.n} genomes, {a.threads} threads, best of {a.repeat}: {t:.3f} s)"
+    )
 
     batch = numba_batch(a.threads)
     if batch is None:
@@ -74,8 +76,10 @@ def main() -> None:
         return
     batch(genomes[:2])  # compile
     t = best_time(lambda: batch(genomes), a.repeat)
-    print(f"numba model: {a.n / t:.0f} genomes/s "
-          f"({a.n} genomes, {a.threads} threads, best of {a.repeat}: {t:.3f} s)")
+    print(
+        f"numba model: {a.n / t:.0f} genomes/s "
+        f"({a.n} genomes, {a.threads} threads, best of {a.repeat}: {t:.3f} s)"
+    )
     ours = evaluator.costs(genomes)
     theirs = batch(genomes)
     ok = np.isfinite(ours["j1"]) & np.isfinite(theirs[:, 0])
