@@ -29,6 +29,41 @@ pub enum Command {
     Run(RunArgs),
     /// Emulate the bench's board (Firmata) or servo bus (Dynamixel) on a pseudo-terminal.
     Emulate(EmulateArgs),
+    /// Export the bench to another tool: `mjcf`, the dynamic model's bench as a MuJoCo model.
+    Export(ExportArgs),
+}
+
+/// `--model` and `--bench`: which leg model a command simulates.
+#[derive(Debug, Args)]
+pub struct ModelArgs {
+    /// The leg model [default: the file's, else kinematic, the paper's].
+    #[arg(long, value_parser = model_parser())]
+    pub model: Option<gait::Model>,
+    /// A bench file (TOML, docs/dynamics.md) for `--model dynamic`: masses, servos, contact,
+    /// rail [default: the nominal bench]. Its link lengths become the leg's.
+    #[arg(long, value_name = "FILE")]
+    pub bench: Option<PathBuf>,
+}
+
+/// `cpgwalk export`.
+#[derive(Debug, Args)]
+pub struct ExportArgs {
+    /// The format.
+    #[arg(value_enum)]
+    pub format: ExportFormat,
+    /// The bench file (TOML) to export [default: the nominal bench].
+    #[arg(long, value_name = "FILE")]
+    pub bench: Option<PathBuf>,
+    /// Write to FILE instead of stdout.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+}
+
+/// What `cpgwalk export` writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ExportFormat {
+    /// MuJoCo's MJCF (XML): the same bodies, joints, servos and contact as the dynamic model.
+    Mjcf,
 }
 
 /// `cpgwalk evolve`.
@@ -65,8 +100,11 @@ pub struct EvolveArgs {
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Continue the run saved in DIR (its checkpoint.json); `--generations` may extend it.
-    #[arg(long, value_name = "DIR", conflicts_with_all = ["pop", "cost", "no_constraints", "strategy", "seed", "config", "out"])]
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["pop", "cost", "no_constraints", "strategy", "seed", "config", "out", "model", "bench"])]
     pub resume: Option<PathBuf>,
+    /// The leg model and its bench.
+    #[command(flatten)]
+    pub model: ModelArgs,
     /// How rollouts run: `auto` (the fastest batched SIMD kernel this machine has),
     /// `scalar` (one genome at a time, the path `simulate` uses), or ISA-xLANES
     /// (portable-x1|2|4|8|16, avx2-x4|8|16, avx512-x8|16|32). Every choice gives the same
@@ -94,6 +132,9 @@ pub struct SimulateArgs {
     /// Simulated time in seconds, instead of the file's.
     #[arg(long, value_name = "S")]
     pub duration: Option<f64>,
+    /// The leg model and its bench, instead of the file's.
+    #[command(flatten)]
+    pub model: ModelArgs,
 }
 
 /// `cpgwalk inspect`.
@@ -106,6 +147,9 @@ pub struct InspectArgs {
     /// directory's config.toml, else 1].
     #[arg(long, value_name = "W")]
     pub energy_weight: Option<f64>,
+    /// For a gait file: the leg model and its bench to simulate it on, instead of the file's.
+    #[command(flatten)]
+    pub model: ModelArgs,
 }
 
 /// `cpgwalk config`.

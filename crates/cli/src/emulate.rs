@@ -42,18 +42,7 @@ pub(crate) fn mock_config(
         )),
         (Model::Kinematic, None) => Ok(config.kinematic()),
         (Model::Dynamic, None) => Ok(config),
-        (Model::Dynamic, Some(path)) => {
-            let text =
-                crate::output::read_capped(path, crate::output::MAX_INPUT_BYTES).map_err(|e| {
-                    bad_input(format!(
-                        "cannot read the bench file {}: {e}",
-                        path.display()
-                    ))
-                })?;
-            let bench = dynamics::Bench::from_toml(&text)
-                .map_err(|e| bad_input(format!("{}: {e}", path.display())))?;
-            Ok(config.with_dynamics(bench))
-        }
+        (Model::Dynamic, Some(path)) => Ok(config.with_dynamics(crate::model::load_bench(path)?)),
     }
 }
 

@@ -117,6 +117,7 @@ fn resolve(args: EvolveArgs) -> Result<Job> {
     if args.no_constraints {
         config.constraints = false;
     }
+    crate::model::apply(&args.model, &mut config.settings)?;
     config::validate(&config).map_err(bad_input)?;
     let seed = args.seed.unwrap_or_else(draw_seed);
     let strategy = config

@@ -39,8 +39,11 @@ pub fn run(args: InspectArgs) -> Result<()> {
         let w_e = log.gait.as_ref().map_or(1.0, |g| g.settings.energy_weight);
         (log.trace.costs(w_e), log.trace.metrics(), "MCAP log")
     } else {
-        let gait = load_gait(path)?;
-        let sim = gait.simulator()?;
+        let mut gait = load_gait(path)?;
+        crate::model::apply(&args.model, &mut gait.settings)?;
+        let sim = gait
+            .simulator()
+            .map_err(|e| bad_input(format!("{}: {e}", path.display())))?;
         let mut sink = MetricsSink::default();
         let costs = sim.rollout(&gait.genome, &mut sink)?;
         (costs, sink.metrics(), "gait file, simulated")

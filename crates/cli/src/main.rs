@@ -12,6 +12,7 @@ mod inspect;
 mod jitter;
 mod live;
 mod mcap_log;
+mod model;
 mod output;
 mod pareto;
 mod realtime;
@@ -34,6 +35,7 @@ fn main() -> ExitCode {
         Command::Config(a) => config::print_default(a),
         Command::Run(a) => run::run(a),
         Command::Emulate(a) => emulate::run(a),
+        Command::Export(a) => model::export(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -31,11 +31,13 @@ pub fn run(args: SimulateArgs) -> Result<()> {
     if let Some(d) = args.duration {
         gait.settings.duration = d;
     }
-    let sim = gait.simulator().map_err(|e| {
-        bad_input(format!(
-            "--duration {}: {e}",
-            args.duration.unwrap_or(f64::NAN)
-        ))
+    let file_settings = gait.settings;
+    crate::model::apply(&args.model, &mut gait.settings)?;
+    let simulated = |s: &gait::Settings| (s.model, s.bench(), s.leg);
+    let model_changed = simulated(&gait.settings) != simulated(&file_settings);
+    let sim = gait.simulator().map_err(|e| match args.duration {
+        Some(d) => bad_input(format!("--duration {d}: {e}")),
+        None => bad_input(format!("{}: {e}", args.params.display())),
     })?;
     let to_stdout =
         args.csv.as_deref() == Some(Path::new("-")) || (args.csv.is_none() && args.mcap.is_none());
@@ -68,7 +70,11 @@ pub fn run(args: SimulateArgs) -> Result<()> {
         }
         costs
     };
-    report(&costs, recorded.as_ref(), args.duration.is_some())?;
+    report(
+        &costs,
+        recorded.as_ref(),
+        args.duration.is_some() || model_changed,
+    )?;
     Ok(())
 }
 

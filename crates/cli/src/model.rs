@@ -1,0 +1,61 @@
+//! The leg model a command simulates: `--model kinematic|dynamic` and `--bench FILE` onto the
+//! settings (evolve, simulate, inspect), the bench file reader they share with the mock
+//! bench's `--plant`, and `cpgwalk export mjcf`.
+
+use std::io::Write;
+use std::path::Path;
+
+use anyhow::Result;
+use gait::{Model, Settings};
+
+use crate::args::{ExportArgs, ExportFormat, ModelArgs};
+use crate::failure::bad_input;
+
+/// Reads and validates a bench file (TOML, `dynamics::Bench`); every problem is bad input
+/// naming the file and the field.
+pub fn load_bench(path: &Path) -> Result<dynamics::Bench> {
+    let text = crate::output::read_capped(path, crate::output::MAX_INPUT_BYTES).map_err(|e| {
+        bad_input(format!(
+            "cannot read the bench file {}: {e}",
+            path.display()
+        ))
+    })?;
+    dynamics::Bench::from_toml(&text)
+        .map_err(|e| bad_input(format!("bench file {}: {e}", path.display())))
+}
+
+/// Applies `--model` and `--bench` to `settings`. A dynamic model always records its bench
+/// (the nominal one unless `--bench` or the file gives one), so that every file it writes
+/// says what it simulated.
+pub fn apply(flags: &ModelArgs, settings: &mut Settings) -> Result<()> {
+    if let Some(model) = flags.model {
+        settings.model = model;
+    }
+    if let Some(path) = &flags.bench {
+        if settings.model != Model::Dynamic {
+            return Err(bad_input(
+                "--bench describes the dynamic model's bench; add --model dynamic",
+            ));
+        }
+        *settings = settings.with_bench(load_bench(path)?);
+    } else if settings.model == Model::Dynamic && settings.bench.is_none() {
+        settings.bench = Some(dynamics::Bench::NOMINAL);
+    }
+    Ok(())
+}
+
+/// `cpgwalk export mjcf`: the bench as a MuJoCo model, to stdout or `--out FILE`.
+pub fn export(args: ExportArgs) -> Result<()> {
+    let bench = match &args.bench {
+        Some(path) => load_bench(path)?,
+        None => dynamics::Bench::NOMINAL,
+    };
+    let text = match args.format {
+        ExportFormat::Mjcf => dynamics::mjcf(&bench),
+    };
+    match &args.out {
+        Some(path) => crate::output::write_bytes_atomic(path, text.as_bytes())?,
+        None => std::io::stdout().lock().write_all(text.as_bytes())?,
+    }
+    Ok(())
+}
