@@ -188,27 +188,32 @@ impl Inertia {
 }
 
 /// Solves `m·x = rhs` for a symmetric positive definite 4×4 `m` by its `L·D·Lᵀ`
-/// factorisation in closed form, as [`sym_solve`].
+/// factorisation in closed form (no square root, no branch).
 #[inline(always)]
 pub fn sym_solve4<L: Lane>(m: &Sym4<L>, rhs: &[L; 4]) -> [L; 4] {
+    // Each pivot's reciprocal once, reused (four divisions rather than ten).
+    let one = m[0].splat(1.0);
     let d0 = m[0];
-    let l10 = m[1] / d0;
-    let l20 = m[2] / d0;
-    let l30 = m[3] / d0;
+    let r0 = one / d0;
+    let l10 = m[1] * r0;
+    let l20 = m[2] * r0;
+    let l30 = m[3] * r0;
     let d1 = m[4] - l10 * m[1];
-    let l21 = (m[5] - l20 * m[1]) / d1;
-    let l31 = (m[6] - l30 * m[1]) / d1;
+    let r1 = one / d1;
+    let l21 = (m[5] - l20 * m[1]) * r1;
+    let l31 = (m[6] - l30 * m[1]) * r1;
     let d2 = m[7] - l20 * m[2] - l21 * l21 * d1;
-    let l32 = (m[8] - l30 * m[2] - l31 * l21 * d1) / d2;
+    let r2 = one / d2;
+    let l32 = (m[8] - l30 * m[2] - l31 * l21 * d1) * r2;
     let d3 = m[9] - l30 * m[3] - l31 * l31 * d1 - l32 * l32 * d2;
     let y0 = rhs[0];
     let y1 = rhs[1] - l10 * y0;
     let y2 = rhs[2] - l20 * y0 - l21 * y1;
     let y3 = rhs[3] - l30 * y0 - l31 * y1 - l32 * y2;
     let x3 = y3 / d3;
-    let x2 = y2 / d2 - l32 * x3;
-    let x1 = y1 / d1 - l21 * x2 - l31 * x3;
-    let x0 = y0 / d0 - l10 * x1 - l20 * x2 - l30 * x3;
+    let x2 = y2 * r2 - l32 * x3;
+    let x1 = y1 * r1 - l21 * x2 - l31 * x3;
+    let x0 = y0 * r0 - l10 * x1 - l20 * x2 - l30 * x3;
     [x0, x1, x2, x3]
 }
 
@@ -222,34 +227,30 @@ pub fn sym_mul<L: Lane>(m: &Sym3<L>, x: &[L; 3]) -> [L; 3] {
     ]
 }
 
-/// Solves `m·x = rhs` for a symmetric positive definite `m` by its `L·D·Lᵀ` factorisation in
-/// closed form (no square root, no branch). A matrix that is not positive definite gives
-/// non-finite or meaningless lanes, never a panic.
+/// Solves `m·x = rhs` for a symmetric positive definite `m` in closed form by its adjugate
+/// (Cramer's rule): `x = adj(m)·rhs / det m`, one division and no square root, no branch. A
+/// matrix that is not positive definite gives non-finite or meaningless lanes, never a panic.
 #[inline(always)]
 pub fn sym_solve<L: Lane>(m: &Sym3<L>, rhs: &[L; 3]) -> [L; 3] {
-    let d0 = m[0];
-    let l10 = m[1] / d0;
-    let l20 = m[2] / d0;
-    let d1 = m[3] - l10 * m[1];
-    let l21 = (m[4] - l20 * m[1]) / d1;
-    let d2 = m[5] - l20 * m[2] - l21 * l21 * d1;
-    let y0 = rhs[0];
-    let y1 = rhs[1] - l10 * y0;
-    let y2 = rhs[2] - l20 * y0 - l21 * y1;
-    let x2 = y2 / d2;
-    let x1 = y1 / d1 - l21 * x2;
-    let x0 = y0 / d0 - l10 * x1 - l20 * x2;
-    [x0, x1, x2]
+    sym_solve_scaled(m, rhs, 1.0)
 }
 
-/// Adds `w·jᵀj` (a rank-one symmetric term) to `m`.
+/// `c·m⁻¹·rhs`, as [`sym_solve`], the constant `c` folded into its one division (`c/det m`).
 #[inline(always)]
-pub(crate) fn add_outer<L: Lane>(m: &mut Sym3<L>, j: &[L; 3], w: L) {
-    let wj = [j[0] * w, j[1] * w, j[2] * w];
-    m[0] = m[0] + wj[0] * j[0];
-    m[1] = m[1] + wj[0] * j[1];
-    m[2] = m[2] + wj[0] * j[2];
-    m[3] = m[3] + wj[1] * j[1];
-    m[4] = m[4] + wj[1] * j[2];
-    m[5] = m[5] + wj[2] * j[2];
+pub(crate) fn sym_solve_scaled<L: Lane>(m: &Sym3<L>, rhs: &[L; 3], c: f64) -> [L; 3] {
+    // The cofactors, each `a·b − c·d` with one fused rounding.
+    let c00 = m[3].mul_add(m[5], -(m[4] * m[4]));
+    let c01 = m[2].mul_add(m[4], -(m[1] * m[5]));
+    let c02 = m[1].mul_add(m[4], -(m[2] * m[3]));
+    let c11 = m[0].mul_add(m[5], -(m[2] * m[2]));
+    let c12 = m[1].mul_add(m[2], -(m[0] * m[4]));
+    let c22 = m[0].mul_add(m[3], -(m[1] * m[1]));
+    let det = m[2].mul_add(c02, m[0].mul_add(c00, m[1] * c01));
+    let scale = (det.splat(c)) / det;
+    let [r0, r1, r2] = *rhs;
+    [
+        r2.mul_add(c02, r0.mul_add(c00, r1 * c01)) * scale,
+        r2.mul_add(c12, r0.mul_add(c01, r1 * c11)) * scale,
+        r2.mul_add(c22, r0.mul_add(c02, r1 * c12)) * scale,
+    ]
 }

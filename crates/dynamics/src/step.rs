@@ -5,7 +5,7 @@
 use lanes::Lane;
 
 use crate::bench::{Bench, BenchError};
-use crate::model::{Inertia, Sym3, Sym4, Trig, add_outer, sym_mul, sym_solve, sym_solve4};
+use crate::model::{Inertia, Sym3, Sym4, Trig, sym_solve_scaled, sym_solve4};
 
 /// Why a dynamic model cannot be built.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
@@ -116,6 +116,9 @@ pub struct DynamicsLanes<L: Lane> {
     lift: [L; 2],
     reference: [L; 2],
     steps: u64,
+    /// Internal steps until the servos next latch the commanded angles (0: at this one);
+    /// counts `steps mod frame_steps` down without a division per step.
+    until_frame: u64,
 }
 
 /// The scalar dynamic leg: traces, `simulate`, the bench loop.
@@ -174,6 +177,13 @@ fn penalty<L: Lane>(p: L, pd: L, k: f64, d: f64) -> (L, L, L) {
         L::select(active, grow * k, z),
         L::select(active, p * (k * d), z),
     )
+}
+
+/// `x` clipped to `[-limit, limit]` (a function rather than a closure, so that it always
+/// inlines into the `#[target_feature]` callers with the vector operations it calls).
+#[inline(always)]
+fn clip<L: Lane>(x: L, limit: L) -> L {
+    L::select(x.gt(limit), limit, L::select(x.lt(-limit), -limit, x))
 }
 
 impl<L: Lane> DynamicsLanes<L> {
@@ -241,6 +251,7 @@ impl<L: Lane> DynamicsLanes<L> {
             lift: [zero; 2],
             reference: [hip, zero],
             steps: 0,
+            until_frame: 0,
         })
     }
 
@@ -342,9 +353,11 @@ impl<L: Lane> DynamicsLanes<L> {
     #[inline(always)]
     fn substep(&mut self, hip: L, knee: L) -> StepLanes<L> {
         let p = self.params;
-        if self.steps.is_multiple_of(p.frame_steps) {
+        if self.until_frame == 0 {
             self.reference = [hip, knee];
+            self.until_frame = p.frame_steps;
         }
+        self.until_frame -= 1;
         let (q, v) = (self.q, self.v);
         let z = hip.splat(0.0);
         let t = Trig::new(q[1], q[2]);
@@ -353,38 +366,42 @@ impl<L: Lane> DynamicsLanes<L> {
 
         // Servos: clipped P control, back-EMF damping (implicit, like MuJoCo's joint damping).
         let tmax = z + p.torque_limit;
-        let clip = |x: L| L::select(x.gt(tmax), tmax, L::select(x.lt(-tmax), -tmax, x));
         let drive = [
-            clip((self.reference[0] - q[1]) * p.kp),
-            clip((self.reference[1] - q[2]) * p.kp),
+            clip((self.reference[0] - q[1]) * p.kp, tmax),
+            clip((self.reference[1] - q[2]) * p.kp, tmax),
         ];
         let torque = [
             drive[0] - v[1] * p.servo_damping,
             drive[1] - v[2] * p.servo_damping,
         ];
 
-        // Rail: viscous + regularised Coulomb, and its slope for the implicit update.
-        let root = lanes::sqrt(v[0].mul_add(v[0], z + p.rail_slip2));
-        let rail = -(v[0] * p.rail_viscous) - v[0] * p.rail_coulomb / root;
-        let rail_slope =
-            (z + p.rail_coulomb * p.rail_slip2) / (root * root * root) + p.rail_viscous;
-
-        // Foot contact at the sphere's lowest point.
+        // Foot contact at the sphere's lowest point. `J_n = (0, jn[1], jn[2])`: the rail is
+        // level, so `x_b` does not move the foot up; `J_t[0] = 1`.
         let (sa, ca) = t.hip;
         let (sf, cf) = t.shank;
         let (_, y_f) = self.foot_of(&t);
         let jn = [z, sa * p.l1 + sf * p.l2, -(sf * p.l2)];
         let shank_t = cf * p.l2 + p.radius;
-        let jt = [z + 1.0, ca * p.l1 + shank_t, -shank_t];
+        let jt = [ca * p.l1 + shank_t, -shank_t];
         let vn3 = jn[1] * v[1] + jn[2] * v[2];
         // With the one-sided rail the foot also rises with the carriage (∂y_f/∂y_b = 1).
         let vn = if p.one_sided { vn3 + self.lift[1] } else { vn3 };
-        let vt = v[0] + jt[1] * v[1] + jt[2] * v[2];
+        let vt = v[0] + jt[0] * v[1] + jt[1] * v[2];
         let (normal, kn, cn) = penalty(-y_f, -vn, p.k_contact, p.d_contact);
+
+        // The two regularised Coulomb terms, the rail's in ẋ and the foot's in v_t, and their
+        // slopes for the implicit update: `1/√(ẋ² + v_r²)` and `1/√(v_t² + v_s²)` from one
+        // division.
+        let root = lanes::sqrt(v[0].mul_add(v[0], z + p.rail_slip2));
         let rt = lanes::sqrt(vt.mul_add(vt, z + p.slip2));
+        let both = (z + 1.0) / (root * rt);
+        let (inv_root, inv_rt) = (rt * both, root * both);
+        let rail = -(v[0] * p.rail_viscous) - v[0] * p.rail_coulomb * inv_root;
+        let rail_slope = (inv_root * inv_root * inv_root)
+            .mul_add_c(p.rail_coulomb * p.rail_slip2, p.rail_viscous);
         let mu_n = normal * p.friction;
-        let tangential = -(mu_n * vt) / rt;
-        let ct = mu_n * p.slip2 / (rt * rt * rt);
+        let tangential = -(mu_n * vt) * inv_rt;
+        let ct = mu_n * p.slip2 * (inv_rt * inv_rt * inv_rt);
 
         // Joint stops at both ends of both ranges.
         let mut stop = [z; 2];
@@ -401,28 +418,43 @@ impl<L: Lane> DynamicsLanes<L> {
 
         let f = [
             rail + tangential - bias[0],
-            torque[0] + jn[1] * normal + jt[1] * tangential + stop[0] - bias[1],
-            torque[1] + jn[2] * normal + jt[2] * tangential + stop[1] - bias[2],
+            torque[0] + jn[1] * normal + jt[0] * tangential + stop[0] - bias[1],
+            torque[1] + jn[2] * normal + jt[1] * tangential + stop[1] - bias[2],
         ];
 
-        // (M + h C + h² K) Δv = h (f − h K v).
-        a[0] = a[0] + rail_slope * p.h;
-        a[3] = a[3] + (stop_c[0] + p.servo_damping) * p.h + stop_k[0] * p.h2;
-        a[5] = a[5] + (stop_c[1] + p.servo_damping) * p.h + stop_k[1] * p.h2;
-        add_outer(&mut a, &jn, cn * p.h + kn * p.h2);
-        add_outer(&mut a, &jt, ct * p.h);
-        let mut stiff: Sym3<L> = [z; 6];
-        stiff[3] = stop_k[0];
-        stiff[5] = stop_k[1];
-        add_outer(&mut stiff, &jn, kn);
-        let kv = sym_mul(&stiff, &v);
+        // (M + h C + h² K) Δv = h (f − h K v), with C and K's rank-one contact terms
+        // `w_n J_nᵀ J_n` and `w_t J_tᵀ J_t` written out (J_n's first entry is zero).
+        let w_n = cn * p.h + kn * p.h2;
+        let w_t = ct * p.h;
+        let wt = [jt[0] * w_t, jt[1] * w_t];
+        let wn = [jn[1] * w_n, jn[2] * w_n];
+        a[0] = a[0] + rail_slope * p.h + w_t;
+        a[1] = a[1] + wt[0];
+        a[2] = a[2] + wt[1];
+        a[3] = a[3]
+            + (stop_c[0] + p.servo_damping) * p.h
+            + stop_k[0] * p.h2
+            + wn[0] * jn[1]
+            + wt[0] * jt[0];
+        a[4] = a[4] + wn[0] * jn[2] + wt[0] * jt[1];
+        a[5] = a[5]
+            + (stop_c[1] + p.servo_damping) * p.h
+            + stop_k[1] * p.h2
+            + wn[1] * jn[2]
+            + wt[1] * jt[1];
+        // K v: the stops' diagonal and the contact's `k_n J_nᵀ (J_n v)`.
+        let kn_vn = kn * vn3;
+        let kv = [
+            z,
+            stop_k[0] * v[1] + kn_vn * jn[1],
+            stop_k[1] * v[2] + kn_vn * jn[2],
+        ];
         let dv = if p.one_sided {
             // The carriage height as a fourth coordinate: its column of M, the foot's normal
             // Jacobian (J_n, 1), gravity and the rails' penalty.
             let [y, vy] = self.lift;
             let col = p.inertia.lift_column(&t);
             let (rail_up, k_up, c_up) = penalty(-y, -vy, p.k_rail, p.d_rail);
-            let w_n = cn * p.h + kn * p.h2;
             let a4: Sym4<L> = [
                 a[0],
                 a[1],
@@ -452,12 +484,9 @@ impl<L: Lane> DynamicsLanes<L> {
             self.lift[0] = y + self.lift[1] * p.h;
             [dv4[0], dv4[1], dv4[2]]
         } else {
-            let rhs = [
-                (f[0] - kv[0] * p.h) * p.h,
-                (f[1] - kv[1] * p.h) * p.h,
-                (f[2] - kv[2] * p.h) * p.h,
-            ];
-            sym_solve(&a, &rhs)
+            // Δv = h A⁻¹ (f − h K v), the factor h folded into the solve's one division.
+            let rhs = [f[0], f[1] - kv[1] * p.h, f[2] - kv[2] * p.h];
+            sym_solve_scaled(&a, &rhs, p.h)
         };
         for i in 0..3 {
             self.v[i] = v[i] + dv[i];
