@@ -403,17 +403,21 @@ impl<L: Lane> DynamicsLanes<L> {
         let tangential = -(mu_n * vt) * inv_rt;
         let ct = mu_n * p.slip2 * (inv_rt * inv_rt * inv_rt);
 
-        // Joint stops at both ends of both ranges.
+        // Joint stops at both ends of both ranges. A joint is past at most one end of its
+        // range (lo < hi), so one penalty per joint on the overtravel past the nearer end:
+        // below `lo` it pushes up, else (past `hi`, or inactive and zero) down.
         let mut stop = [z; 2];
         let mut stop_k = [z; 2];
         let mut stop_c = [z; 2];
         for j in 0..2 {
             let [lo, hi] = p.ranges[j];
-            let (f_lo, k_lo, c_lo) = penalty(-q[j + 1] + lo, -v[j + 1], p.k_stop, p.d_stop);
-            let (f_hi, k_hi, c_hi) = penalty(q[j + 1] - hi, v[j + 1], p.k_stop, p.d_stop);
-            stop[j] = f_lo - f_hi;
-            stop_k[j] = k_lo + k_hi;
-            stop_c[j] = c_lo + c_hi;
+            let below = q[j + 1].lt(z + lo);
+            let over = L::select(below, -q[j + 1] + lo, q[j + 1] - hi);
+            let rate = L::select(below, -v[j + 1], v[j + 1]);
+            let (f, k, c) = penalty(over, rate, p.k_stop, p.d_stop);
+            stop[j] = L::select(below, f, z - f);
+            stop_k[j] = k;
+            stop_c[j] = c;
         }
 
         let f = [
