@@ -1,7 +1,12 @@
 //! Throughput of the dynamic step: one scalar 10 s rollout and batched ones on every lane
-//! type this machine has, at the converged internal step (1 ms × `substeps_for(1 ms)`).
+//! type this machine has, at the converged internal step (1 ms × `substeps_for(1 ms)`), one
+//! thread.
 //!
-//! `cargo run -p cpgwalk-dynamics --profile ci --example throughput`
+//! `cargo run -p cpgwalk-dynamics --profile ci --example throughput [REPEATS] [KERNEL ...]`
+//!
+//! Each figure is the best of `REPEATS` rollouts (default 3), in ms of wall time per 10 s
+//! rollout per lane; `KERNEL`s (`f64`, `f64-fma`, `portable-x4`, `avx512-x8`, ...) pick which
+//! to run (default: all). One line per kernel: its name, then the figure.
 
 use std::time::Instant;
 
@@ -10,13 +15,13 @@ use lanes::Lane;
 
 const STEPS: u32 = 10_000;
 
-/// Seconds per 10 s rollout (per lane), the best of three runs. Inlined into the
+/// Seconds per 10 s rollout (per lane), the best of `repeats` runs. Inlined into the
 /// `#[target_feature]` callers so that the vector operations compile to their instructions.
 #[inline(always)]
-fn per_rollout<L: Lane>(token: L::Token) -> f64 {
+fn per_rollout<L: Lane>(token: L::Token, repeats: u32) -> f64 {
     let substeps = substeps_for(1e-3);
     let mut best = f64::INFINITY;
-    for _ in 0..3 {
+    for _ in 0..repeats {
         let mut legs =
             DynamicsLanes::<L>::new(token, &Bench::NOMINAL, 1e-3, substeps).expect("nominal bench");
         let phase = L::from_fn(token, |i| 0.1 * i as f64);
@@ -33,49 +38,81 @@ fn per_rollout<L: Lane>(token: L::Token) -> f64 {
     best
 }
 
+/// `per_rollout` compiled with FMA enabled, so that the scalar `f64::mul_add` is the FMA
+/// instruction rather than a call to the C library's `fma` (the same bits).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "fma")]
+fn fma<L: Lane>(token: L::Token, repeats: u32) -> f64 {
+    per_rollout::<L>(token, repeats)
+}
+
 /// `per_rollout` compiled with AVX2 and FMA enabled, so the vector operations inline.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn avx2<L: Lane>(token: L::Token) -> f64 {
-    per_rollout::<L>(token)
+fn avx2<L: Lane>(token: L::Token, repeats: u32) -> f64 {
+    per_rollout::<L>(token, repeats)
 }
 
 /// `per_rollout` compiled with AVX-512F enabled.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-fn avx512<L: Lane>(token: L::Token) -> f64 {
-    per_rollout::<L>(token)
+fn avx512<L: Lane>(token: L::Token, repeats: u32) -> f64 {
+    per_rollout::<L>(token, repeats)
 }
 
 #[allow(unsafe_code, reason = "calling #[target_feature] functions")]
 fn main() {
-    println!("internal step 1/{} ms", substeps_for(1e-3));
+    let mut args = std::env::args().skip(1).peekable();
+    let repeats = match args.peek().map(|a| a.parse::<u32>()) {
+        Some(Ok(n)) if n > 0 => {
+            args.next();
+            n
+        }
+        _ => 3,
+    };
+    let only: Vec<String> = args.collect();
+    let wanted = |name: &str| only.is_empty() || only.iter().any(|o| o == name);
+    let report = |name: &str, seconds: f64| println!("{name:<12} {:7.3} ms", 1e3 * seconds);
     println!(
-        "f64          {:7.3} ms per 10 s rollout",
-        1e3 * per_rollout::<f64>(())
+        "internal step 1/{} ms; ms per 10 s rollout per lane, best of {repeats}",
+        substeps_for(1e-3)
     );
-    println!(
-        "portable-x4  {:7.3} ms",
-        1e3 * per_rollout::<lanes::Lanes<4>>(())
-    );
-    println!(
-        "portable-x8  {:7.3} ms",
-        1e3 * per_rollout::<lanes::Lanes<8>>(())
-    );
+    if wanted("f64") {
+        report("f64", per_rollout::<f64>((), repeats));
+    }
+    if wanted("portable-x4") {
+        report("portable-x4", per_rollout::<lanes::Lanes<4>>((), repeats));
+    }
+    if wanted("portable-x8") {
+        report("portable-x8", per_rollout::<lanes::Lanes<8>>((), repeats));
+    }
     #[cfg(target_arch = "x86_64")]
     {
+        if lanes::FmaToken::detect().is_some() && wanted("f64-fma") {
+            // SAFETY: the token proves this machine has FMA.
+            report("f64-fma", unsafe { fma::<f64>((), repeats) });
+        }
         if let Some(t) = lanes::Avx2Token::detect() {
-            // SAFETY: the token proves this machine has AVX2 and FMA.
-            let (x4, x8) = unsafe { (avx2::<lanes::Avx2<1>>(t), avx2::<lanes::Avx2<2>>(t)) };
-            println!("avx2-x4      {:7.3} ms", 1e3 * x4);
-            println!("avx2-x8      {:7.3} ms", 1e3 * x8);
+            // SAFETY (each call): the token proves this machine has AVX2 and FMA.
+            if wanted("avx2-x4") {
+                report("avx2-x4", unsafe { avx2::<lanes::Avx2<1>>(t, repeats) });
+            }
+            if wanted("avx2-x8") {
+                report("avx2-x8", unsafe { avx2::<lanes::Avx2<2>>(t, repeats) });
+            }
         }
         if let Some(t) = lanes::Avx512Token::detect() {
-            // SAFETY: the token proves this machine has AVX-512F.
-            let (x8, x16) =
-                unsafe { (avx512::<lanes::Avx512<1>>(t), avx512::<lanes::Avx512<2>>(t)) };
-            println!("avx512-x8    {:7.3} ms", 1e3 * x8);
-            println!("avx512-x16   {:7.3} ms", 1e3 * x16);
+            // SAFETY (each call): the token proves this machine has AVX-512F.
+            if wanted("avx512-x8") {
+                report("avx512-x8", unsafe {
+                    avx512::<lanes::Avx512<1>>(t, repeats)
+                });
+            }
+            if wanted("avx512-x16") {
+                report("avx512-x16", unsafe {
+                    avx512::<lanes::Avx512<2>>(t, repeats)
+                });
+            }
         }
     }
 }
