@@ -48,6 +48,7 @@ struct Params {
     kp: f64,
     torque_limit: f64,
     servo_damping: f64,
+    servo_damping_h: f64,
     rail_viscous: f64,
     rail_coulomb: f64,
     rail_slip2: f64,
@@ -227,6 +228,7 @@ impl<L: Lane> DynamicsLanes<L> {
             kp: bench.servo.kp,
             torque_limit: bench.servo.torque_limit,
             servo_damping: bench.servo_damping(),
+            servo_damping_h: bench.servo_damping() * h,
             rail_viscous: bench.carriage.viscous,
             rail_coulomb: bench.carriage.coulomb,
             rail_slip2: bench.carriage.slip_speed * bench.carriage.slip_speed,
@@ -422,36 +424,33 @@ impl<L: Lane> DynamicsLanes<L> {
 
         let f = [
             rail + tangential - bias[0],
-            torque[0] + jn[1] * normal + jt[0] * tangential + stop[0] - bias[1],
-            torque[1] + jn[2] * normal + jt[1] * tangential + stop[1] - bias[2],
+            jt[0].mul_add(tangential, jn[1].mul_add(normal, torque[0])) + stop[0] - bias[1],
+            jt[1].mul_add(tangential, jn[2].mul_add(normal, torque[1])) + stop[1] - bias[2],
         ];
 
         // (M + h C + h² K) Δv = h (f − h K v), with C and K's rank-one contact terms
         // `w_n J_nᵀ J_n` and `w_t J_tᵀ J_t` written out (J_n's first entry is zero).
-        let w_n = cn * p.h + kn * p.h2;
+        let (hh, hh2) = (z + p.h, z + p.h2);
+        let w_n = cn.mul_add(hh, kn * p.h2);
         let w_t = ct * p.h;
         let wt = [jt[0] * w_t, jt[1] * w_t];
         let wn = [jn[1] * w_n, jn[2] * w_n];
-        a[0] = a[0] + rail_slope * p.h + w_t;
+        let servo = [
+            stop_c[0].mul_add(hh, stop_k[0].mul_add(hh2, z + p.servo_damping_h)),
+            stop_c[1].mul_add(hh, stop_k[1].mul_add(hh2, z + p.servo_damping_h)),
+        ];
+        a[0] = rail_slope.mul_add(hh, a[0]) + w_t;
         a[1] = a[1] + wt[0];
         a[2] = a[2] + wt[1];
-        a[3] = a[3]
-            + (stop_c[0] + p.servo_damping) * p.h
-            + stop_k[0] * p.h2
-            + wn[0] * jn[1]
-            + wt[0] * jt[0];
-        a[4] = a[4] + wn[0] * jn[2] + wt[0] * jt[1];
-        a[5] = a[5]
-            + (stop_c[1] + p.servo_damping) * p.h
-            + stop_k[1] * p.h2
-            + wn[1] * jn[2]
-            + wt[1] * jt[1];
+        a[3] = wt[0].mul_add(jt[0], wn[0].mul_add(jn[1], a[3] + servo[0]));
+        a[4] = wt[0].mul_add(jt[1], wn[0].mul_add(jn[2], a[4]));
+        a[5] = wt[1].mul_add(jt[1], wn[1].mul_add(jn[2], a[5] + servo[1]));
         // K v: the stops' diagonal and the contact's `k_n J_nᵀ (J_n v)`.
         let kn_vn = kn * vn3;
         let kv = [
             z,
-            stop_k[0] * v[1] + kn_vn * jn[1],
-            stop_k[1] * v[2] + kn_vn * jn[2],
+            stop_k[0].mul_add(v[1], kn_vn * jn[1]),
+            stop_k[1].mul_add(v[2], kn_vn * jn[2]),
         ];
         let dv = if p.one_sided {
             // The carriage height as a fourth coordinate: its column of M, the foot's normal
@@ -489,7 +488,7 @@ impl<L: Lane> DynamicsLanes<L> {
             [dv4[0], dv4[1], dv4[2]]
         } else {
             // Δv = h A⁻¹ (f − h K v), the factor h folded into the solve's one division.
-            let rhs = [f[0], f[1] - kv[1] * p.h, f[2] - kv[2] * p.h];
+            let rhs = [f[0], kv[1].mul_add(-hh, f[1]), kv[2].mul_add(-hh, f[2])];
             sym_solve_scaled(&a, &rhs, p.h)
         };
         for i in 0..3 {
