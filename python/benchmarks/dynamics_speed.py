@@ -110,7 +110,7 @@ def ours(binary: Path, repeats: int) -> dict[str, float]:
     ).stdout
     figures = {}
     for line in out.splitlines()[1:]:
-        name, value, unit = line.split()
+        name, value, unit, *_ = line.split()  # "avx512-x8     0.850 ms"
         assert unit == "ms", line
         figures[name] = float(value)
     return figures
