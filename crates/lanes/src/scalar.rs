@@ -90,7 +90,18 @@ impl Lane for f64 {
     }
     #[inline(always)]
     fn sqrt(self) -> Self {
-        libm::sqrt(self)
+        // With `std`: `f64::sqrt` (LLVM's `llvm.sqrt.f64`, correctly rounded like libm's, so
+        // the same bits), which compiles to `vsqrtsd` in code built for AVX or FMA. libm's
+        // `sqrt` is the legacy-SSE `sqrtsd` as inline assembly, which in such code pays the
+        // SSE/AVX transition penalty once the upper register halves are in use.
+        #[cfg(feature = "std")]
+        {
+            f64::sqrt(self)
+        }
+        #[cfg(not(feature = "std"))]
+        {
+            libm::sqrt(self)
+        }
     }
     #[inline(always)]
     fn exp2_int(self) -> Self {
