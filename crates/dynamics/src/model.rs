@@ -83,6 +83,45 @@ impl<L: Lane> Trig<L> {
     }
 }
 
+/// `(sin(a + d), cos(a + d))` from `(sin a, cos a)` for a small `d` (see [`Trig::rotated`]).
+#[inline(always)]
+fn turn<L: Lane>((s, c): (L, L), d: L) -> (L, L) {
+    let d2 = d * d;
+    // sin d = d + d³ (−1/6 + d² (1/120 + d² (−1/5040 + d²/362880)))
+    let sp = d2
+        .mul_add_c(1.0 / 362_880.0, -1.0 / 5_040.0)
+        .mul_add(d2, d.splat(1.0 / 120.0))
+        .mul_add(d2, d.splat(-1.0 / 6.0));
+    let sd = (d * d2).mul_add(sp, d);
+    // cos d − 1 = d² (−1/2 + d² (1/24 + d² (−1/720 + d²/40320)))
+    let cp = d2
+        .mul_add_c(1.0 / 40_320.0, -1.0 / 720.0)
+        .mul_add(d2, d.splat(1.0 / 24.0))
+        .mul_add(d2, d.splat(-0.5));
+    let cm1 = d2 * cp;
+    // sin(a + d) = s + (s (cos d − 1) + c sin d), cos(a + d) = c + (c (cos d − 1) − s sin d)
+    (s + c.mul_add(sd, s * cm1), c + (-s).mul_add(sd, c * cm1))
+}
+
+impl<L: Lane> Trig<L> {
+    /// The sines and cosines at the angles `to`, from these at the angles `from` by the
+    /// angle-addition identities, for a small change `Δ = to − from` (an internal step's
+    /// `h·θ̇`): `sin Δ` and `cos Δ` by their Taylor series to `Δ⁹` and `Δ⁸`, whose next
+    /// terms are below `2^-53` relative for `|Δ| ≤ 0.1` rad (800 rad/s at the 1/8 ms step).
+    /// Each call adds a rounding or two to the sines and cosines, so the caller starts again
+    /// from [`Trig::new`] regularly (`DynamicsLanes`: at every servo frame).
+    #[inline(always)]
+    pub fn rotated(&self, from: [L; 2], to: [L; 2]) -> Self {
+        let (sa, ca) = turn(self.hip, to[0] - from[0]);
+        let (sb, cb) = turn(self.knee, to[1] - from[1]);
+        Self {
+            hip: (sa, ca),
+            knee: (sb, cb),
+            shank: (sa * cb - ca * sb, ca * cb + sa * sb),
+        }
+    }
+}
+
 impl Inertia {
     /// The mass matrix `M(q)` with the armature on the two servo joints' diagonal.
     ///

@@ -120,6 +120,13 @@ pub struct DynamicsLanes<L: Lane> {
     /// Internal steps until the servos next latch the commanded angles (0: at this one);
     /// counts `steps mod frame_steps` down without a division per step.
     until_frame: u64,
+    /// The sines and cosines of the last internal step and the angles they are of: the next
+    /// step rotates them by the small change of the angles (`Trig::rotated`) instead of
+    /// evaluating `sin_cos` anew, except at each servo frame boundary and after
+    /// [`set_state`](Self::set_state), where they are computed from the angles.
+    trig: Trig<L>,
+    trig_at: [L; 2],
+    resync: bool,
 }
 
 /// The scalar dynamic leg: traces, `simulate`, the bench loop.
@@ -254,6 +261,9 @@ impl<L: Lane> DynamicsLanes<L> {
             reference: [hip, zero],
             steps: 0,
             until_frame: 0,
+            trig: Trig::new(hip, zero),
+            trig_at: [hip, zero],
+            resync: true,
         })
     }
 
@@ -261,6 +271,7 @@ impl<L: Lane> DynamicsLanes<L> {
     pub fn set_state(&mut self, q: [L; 3], v: [L; 3]) {
         self.q = q;
         self.v = v;
+        self.resync = true;
     }
 
     /// One-sided rail: sets the carriage's height above its rest height and its rate
@@ -355,14 +366,24 @@ impl<L: Lane> DynamicsLanes<L> {
     #[inline(always)]
     fn substep(&mut self, hip: L, knee: L) -> StepLanes<L> {
         let p = self.params;
-        if self.until_frame == 0 {
+        let latch = self.until_frame == 0;
+        if latch {
             self.reference = [hip, knee];
             self.until_frame = p.frame_steps;
         }
         self.until_frame -= 1;
         let (q, v) = (self.q, self.v);
         let z = hip.splat(0.0);
-        let t = Trig::new(q[1], q[2]);
+        // The same choice for every lane (step counting), so every lane width gives the
+        // scalar bits.
+        let t = if latch || self.resync {
+            self.resync = false;
+            Trig::new(q[1], q[2])
+        } else {
+            self.trig.rotated(self.trig_at, [q[1], q[2]])
+        };
+        self.trig = t;
+        self.trig_at = [q[1], q[2]];
         let mut a: Sym3<L> = p.inertia.mass_matrix(&t);
         let bias = p.inertia.bias(&t, &v);
 
