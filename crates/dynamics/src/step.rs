@@ -267,7 +267,8 @@ impl<L: Lane> DynamicsLanes<L> {
         })
     }
 
-    /// Replaces the state (each lane's `q` and `q̇`); the step count and references stay.
+    /// Replaces the state (each lane's `q` and `q̇`); the step count and references stay,
+    /// and the next internal step computes its sines and cosines from the new angles.
     pub fn set_state(&mut self, q: [L; 3], v: [L; 3]) {
         self.q = q;
         self.v = v;
