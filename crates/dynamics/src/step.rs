@@ -5,7 +5,7 @@
 use lanes::Lane;
 
 use crate::bench::{Bench, BenchError};
-use crate::model::{Inertia, Sym3, Sym4, Trig, add_outer, sym_mul, sym_solve, sym_solve4};
+use crate::model::{Inertia, Sym3, Sym4, Trig, sym_solve_scaled, sym_solve4};
 
 /// Why a dynamic model cannot be built.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
@@ -48,6 +48,7 @@ struct Params {
     kp: f64,
     torque_limit: f64,
     servo_damping: f64,
+    servo_damping_h: f64,
     rail_viscous: f64,
     rail_coulomb: f64,
     rail_slip2: f64,
@@ -118,6 +119,16 @@ pub struct DynamicsLanes<L: Lane> {
     steps: u64,
     /// Per servo (hip, knee): whether it drives (see [`set_torque_enabled`](Self::set_torque_enabled)).
     torque_enabled: [bool; 2],
+    /// Internal steps until the servos next latch the commanded angles (0: at this one);
+    /// counts `steps mod frame_steps` down without a division per step.
+    until_frame: u64,
+    /// The sines and cosines of the last internal step and the angles they are of: the next
+    /// step rotates them by the small change of the angles (`Trig::rotated`) instead of
+    /// evaluating `sin_cos` anew, except at each servo frame boundary and after
+    /// [`set_state`](Self::set_state), where they are computed from the angles.
+    trig: Trig<L>,
+    trig_at: [L; 2],
+    resync: bool,
 }
 
 /// The scalar dynamic leg: traces, `simulate`, the bench loop.
@@ -178,6 +189,13 @@ fn penalty<L: Lane>(p: L, pd: L, k: f64, d: f64) -> (L, L, L) {
     )
 }
 
+/// `x` clipped to `[-limit, limit]` (a function rather than a closure, so that it always
+/// inlines into the `#[target_feature]` callers with the vector operations it calls).
+#[inline(always)]
+fn clip<L: Lane>(x: L, limit: L) -> L {
+    L::select(x.gt(limit), limit, L::select(x.lt(-limit), -limit, x))
+}
+
 impl<L: Lane> DynamicsLanes<L> {
     /// Legs at rest in the start pose (`x_b = 0`, `θ2 =` [`start_hip_angle`], `θ3 = 0`, the
     /// foot on the ground), the servo references at that pose.
@@ -219,6 +237,7 @@ impl<L: Lane> DynamicsLanes<L> {
             kp: bench.servo.kp,
             torque_limit: bench.servo.torque_limit,
             servo_damping: bench.servo_damping(),
+            servo_damping_h: bench.servo_damping() * h,
             rail_viscous: bench.carriage.viscous,
             rail_coulomb: bench.carriage.coulomb,
             rail_slip2: bench.carriage.slip_speed * bench.carriage.slip_speed,
@@ -244,13 +263,19 @@ impl<L: Lane> DynamicsLanes<L> {
             reference: [hip, zero],
             steps: 0,
             torque_enabled: [true; 2],
+            until_frame: 0,
+            trig: Trig::new(hip, zero),
+            trig_at: [hip, zero],
+            resync: true,
         })
     }
 
-    /// Replaces the state (each lane's `q` and `q̇`); the step count and references stay.
+    /// Replaces the state (each lane's `q` and `q̇`); the step count and references stay,
+    /// and the next internal step computes its sines and cosines from the new angles.
     pub fn set_state(&mut self, q: [L; 3], v: [L; 3]) {
         self.q = q;
         self.v = v;
+        self.resync = true;
     }
 
     /// Turns each servo's drive (hip, knee) on or off, for every lane (on at construction).
@@ -358,21 +383,32 @@ impl<L: Lane> DynamicsLanes<L> {
     #[inline(always)]
     fn substep(&mut self, hip: L, knee: L) -> StepLanes<L> {
         let p = self.params;
-        if self.steps.is_multiple_of(p.frame_steps) {
+        let latch = self.until_frame == 0;
+        if latch {
             self.reference = [hip, knee];
+            self.until_frame = p.frame_steps;
         }
+        self.until_frame -= 1;
         let (q, v) = (self.q, self.v);
         let z = hip.splat(0.0);
-        let t = Trig::new(q[1], q[2]);
+        // The same choice for every lane (step counting), so every lane width gives the
+        // scalar bits.
+        let t = if latch || self.resync {
+            self.resync = false;
+            Trig::new(q[1], q[2])
+        } else {
+            self.trig.rotated(self.trig_at, [q[1], q[2]])
+        };
+        self.trig = t;
+        self.trig_at = [q[1], q[2]];
         let mut a: Sym3<L> = p.inertia.mass_matrix(&t);
         let bias = p.inertia.bias(&t, &v);
 
         // Servos: clipped P control, back-EMF damping (implicit, like MuJoCo's joint damping).
         let tmax = z + p.torque_limit;
-        let clip = |x: L| L::select(x.gt(tmax), tmax, L::select(x.lt(-tmax), -tmax, x));
         let mut drive = [
-            clip((self.reference[0] - q[1]) * p.kp),
-            clip((self.reference[1] - q[2]) * p.kp),
+            clip((self.reference[0] - q[1]) * p.kp, tmax),
+            clip((self.reference[1] - q[2]) * p.kp, tmax),
         ];
         // A released servo: no drive (a scalar flag, the same for every lane).
         for (d, on) in drive.iter_mut().zip(self.torque_enabled) {
@@ -385,66 +421,87 @@ impl<L: Lane> DynamicsLanes<L> {
             drive[1] - v[2] * p.servo_damping,
         ];
 
-        // Rail: viscous + regularised Coulomb, and its slope for the implicit update.
-        let root = lanes::sqrt(v[0].mul_add(v[0], z + p.rail_slip2));
-        let rail = -(v[0] * p.rail_viscous) - v[0] * p.rail_coulomb / root;
-        let rail_slope =
-            (z + p.rail_coulomb * p.rail_slip2) / (root * root * root) + p.rail_viscous;
-
-        // Foot contact at the sphere's lowest point.
+        // Foot contact at the sphere's lowest point. `J_n = (0, jn[1], jn[2])`: the rail is
+        // level, so `x_b` does not move the foot up; `J_t[0] = 1`.
         let (sa, ca) = t.hip;
         let (sf, cf) = t.shank;
         let (_, y_f) = self.foot_of(&t);
         let jn = [z, sa * p.l1 + sf * p.l2, -(sf * p.l2)];
         let shank_t = cf * p.l2 + p.radius;
-        let jt = [z + 1.0, ca * p.l1 + shank_t, -shank_t];
+        let jt = [ca * p.l1 + shank_t, -shank_t];
         let vn3 = jn[1] * v[1] + jn[2] * v[2];
         // With the one-sided rail the foot also rises with the carriage (∂y_f/∂y_b = 1).
         let vn = if p.one_sided { vn3 + self.lift[1] } else { vn3 };
-        let vt = v[0] + jt[1] * v[1] + jt[2] * v[2];
+        let vt = v[0] + jt[0] * v[1] + jt[1] * v[2];
         let (normal, kn, cn) = penalty(-y_f, -vn, p.k_contact, p.d_contact);
-        let rt = lanes::sqrt(vt.mul_add(vt, z + p.slip2));
-        let mu_n = normal * p.friction;
-        let tangential = -(mu_n * vt) / rt;
-        let ct = mu_n * p.slip2 / (rt * rt * rt);
 
-        // Joint stops at both ends of both ranges.
+        // The two regularised Coulomb terms, the rail's in ẋ and the foot's in v_t, and their
+        // slopes for the implicit update: `1/√(ẋ² + v_r²)` and `1/√(v_t² + v_s²)` from one
+        // division.
+        let root = lanes::sqrt(v[0].mul_add(v[0], z + p.rail_slip2));
+        let rt = lanes::sqrt(vt.mul_add(vt, z + p.slip2));
+        let both = (z + 1.0) / (root * rt);
+        let (inv_root, inv_rt) = (rt * both, root * both);
+        let rail = -(v[0] * p.rail_viscous) - v[0] * p.rail_coulomb * inv_root;
+        let rail_slope = (inv_root * inv_root * inv_root)
+            .mul_add_c(p.rail_coulomb * p.rail_slip2, p.rail_viscous);
+        let mu_n = normal * p.friction;
+        let tangential = -(mu_n * vt) * inv_rt;
+        let ct = mu_n * p.slip2 * (inv_rt * inv_rt * inv_rt);
+
+        // Joint stops at both ends of both ranges. A joint is past at most one end of its
+        // range (lo < hi), so one penalty per joint on the overtravel past the nearer end:
+        // below `lo` it pushes up, else (past `hi`, or inactive and zero) down.
         let mut stop = [z; 2];
         let mut stop_k = [z; 2];
         let mut stop_c = [z; 2];
         for j in 0..2 {
             let [lo, hi] = p.ranges[j];
-            let (f_lo, k_lo, c_lo) = penalty(-q[j + 1] + lo, -v[j + 1], p.k_stop, p.d_stop);
-            let (f_hi, k_hi, c_hi) = penalty(q[j + 1] - hi, v[j + 1], p.k_stop, p.d_stop);
-            stop[j] = f_lo - f_hi;
-            stop_k[j] = k_lo + k_hi;
-            stop_c[j] = c_lo + c_hi;
+            let below = q[j + 1].lt(z + lo);
+            let over = L::select(below, -q[j + 1] + lo, q[j + 1] - hi);
+            let rate = L::select(below, -v[j + 1], v[j + 1]);
+            let (f, k, c) = penalty(over, rate, p.k_stop, p.d_stop);
+            stop[j] = L::select(below, f, z - f);
+            stop_k[j] = k;
+            stop_c[j] = c;
         }
 
         let f = [
             rail + tangential - bias[0],
-            torque[0] + jn[1] * normal + jt[1] * tangential + stop[0] - bias[1],
-            torque[1] + jn[2] * normal + jt[2] * tangential + stop[1] - bias[2],
+            jt[0].mul_add(tangential, jn[1].mul_add(normal, torque[0])) + stop[0] - bias[1],
+            jt[1].mul_add(tangential, jn[2].mul_add(normal, torque[1])) + stop[1] - bias[2],
         ];
 
-        // (M + h C + h² K) Δv = h (f − h K v).
-        a[0] = a[0] + rail_slope * p.h;
-        a[3] = a[3] + (stop_c[0] + p.servo_damping) * p.h + stop_k[0] * p.h2;
-        a[5] = a[5] + (stop_c[1] + p.servo_damping) * p.h + stop_k[1] * p.h2;
-        add_outer(&mut a, &jn, cn * p.h + kn * p.h2);
-        add_outer(&mut a, &jt, ct * p.h);
-        let mut stiff: Sym3<L> = [z; 6];
-        stiff[3] = stop_k[0];
-        stiff[5] = stop_k[1];
-        add_outer(&mut stiff, &jn, kn);
-        let kv = sym_mul(&stiff, &v);
+        // (M + h C + h² K) Δv = h (f − h K v), with C and K's rank-one contact terms
+        // `w_n J_nᵀ J_n` and `w_t J_tᵀ J_t` written out (J_n's first entry is zero).
+        let (hh, hh2) = (z + p.h, z + p.h2);
+        let w_n = cn.mul_add(hh, kn * p.h2);
+        let w_t = ct * p.h;
+        let wt = [jt[0] * w_t, jt[1] * w_t];
+        let wn = [jn[1] * w_n, jn[2] * w_n];
+        let servo = [
+            stop_c[0].mul_add(hh, stop_k[0].mul_add(hh2, z + p.servo_damping_h)),
+            stop_c[1].mul_add(hh, stop_k[1].mul_add(hh2, z + p.servo_damping_h)),
+        ];
+        a[0] = rail_slope.mul_add(hh, a[0]) + w_t;
+        a[1] = a[1] + wt[0];
+        a[2] = a[2] + wt[1];
+        a[3] = wt[0].mul_add(jt[0], wn[0].mul_add(jn[1], a[3] + servo[0]));
+        a[4] = wt[0].mul_add(jt[1], wn[0].mul_add(jn[2], a[4]));
+        a[5] = wt[1].mul_add(jt[1], wn[1].mul_add(jn[2], a[5] + servo[1]));
+        // K v: the stops' diagonal and the contact's `k_n J_nᵀ (J_n v)`.
+        let kn_vn = kn * vn3;
+        let kv = [
+            z,
+            stop_k[0].mul_add(v[1], kn_vn * jn[1]),
+            stop_k[1].mul_add(v[2], kn_vn * jn[2]),
+        ];
         let dv = if p.one_sided {
             // The carriage height as a fourth coordinate: its column of M, the foot's normal
             // Jacobian (J_n, 1), gravity and the rails' penalty.
             let [y, vy] = self.lift;
             let col = p.inertia.lift_column(&t);
             let (rail_up, k_up, c_up) = penalty(-y, -vy, p.k_rail, p.d_rail);
-            let w_n = cn * p.h + kn * p.h2;
             let a4: Sym4<L> = [
                 a[0],
                 a[1],
@@ -474,12 +531,9 @@ impl<L: Lane> DynamicsLanes<L> {
             self.lift[0] = y + self.lift[1] * p.h;
             [dv4[0], dv4[1], dv4[2]]
         } else {
-            let rhs = [
-                (f[0] - kv[0] * p.h) * p.h,
-                (f[1] - kv[1] * p.h) * p.h,
-                (f[2] - kv[2] * p.h) * p.h,
-            ];
-            sym_solve(&a, &rhs)
+            // Δv = h A⁻¹ (f − h K v), the factor h folded into the solve's one division.
+            let rhs = [f[0], kv[1].mul_add(-hh, f[1]), kv[2].mul_add(-hh, f[2])];
+            sym_solve_scaled(&a, &rhs, p.h)
         };
         for i in 0..3 {
             self.v[i] = v[i] + dv[i];
