@@ -17,6 +17,6 @@ pub use bench::{Bench, BenchError, Carriage, FootContact, Links, Servo, Stops};
 pub use mjcf::{MJCF_TIMESTEP, mjcf};
 pub use model::{Inertia, Sym3, Sym4, Trig, sym_mul, sym_solve, sym_solve4};
 pub use step::{
-    CONVERGED_STEP, DynamicLeg, DynamicsError, DynamicsLanes, StepLanes, start_hip_angle,
-    substeps_for,
+    CONVERGED_STEP, DynamicLeg, DynamicsError, DynamicsLanes, MAX_STOP_OVERTRAVEL, StepLanes,
+    start_hip_angle, substeps_for,
 };

@@ -134,6 +134,11 @@ pub struct DynamicsLanes<L: Lane> {
 /// The scalar dynamic leg: traces, `simulate`, the bench loop.
 pub type DynamicLeg = DynamicsLanes<f64>;
 
+/// How far past its stop a joint may go (rad): the compliance of the stops' penalty, bounded
+/// by `tests/invariants.rs` over random references at the nominal bench. A constraint on the
+/// actual angles at a stop (the knee's `θ3 ≥ 0`) holds within it.
+pub const MAX_STOP_OVERTRAVEL: f64 = 0.01;
+
 /// The largest internal step (s) at which halving the step moves the 10 s distance of every
 /// gait of the convergence study (`examples/convergence.rs`, `docs/dynamics.md`) by less
 /// than 1 %: 1/8 ms.

@@ -9,7 +9,7 @@ use proptest::prelude::*;
 /// The deepest the foot may sink (m): the documented bound (`docs/dynamics.md`).
 const PENETRATION: f64 = 0.006;
 /// The furthest a joint may pass its stop (rad).
-const OVERTRAVEL: f64 = 0.01;
+const OVERTRAVEL: f64 = dynamics::MAX_STOP_OVERTRAVEL;
 
 fn references() -> impl Strategy<Value = Vec<(f64, f64)>> {
     proptest::collection::vec((-2.0..2.0f64, -0.8..2.8f64), 100)

@@ -443,7 +443,7 @@ fn rollout_kinematic<L: Lane>(
 ) {
     let mut leg = LegLanes::<L>::new(token, sim.settings().leg);
     let v = cpg.output();
-    let mut costs = CostLanes::new(leg.step(v.hip, v.knee).x_b);
+    let mut costs = CostLanes::new(leg.step(v.hip, v.knee).x_b, 0.0);
     // The first step at which each lane's state stopped being finite (0: never).
     let mut diverged = [0_u64; MAX_LANES];
     let lanes = L::LANES.min(count);
@@ -507,7 +507,7 @@ fn rollout_dynamic<L: Lane>(
         // Cannot happen (the simulator validated the bench at this dt).
         return score_one_by_one(sim, cpgs, out);
     };
-    let mut costs = CostLanes::new(leg.q()[0]);
+    let mut costs = CostLanes::new(leg.q()[0], dynamics::MAX_STOP_OVERTRAVEL);
     let mut diverged = [0_u64; MAX_LANES];
     let lanes = L::LANES.min(cpgs.len());
     for _ in 0..sim.steps() {

@@ -14,7 +14,9 @@ pub struct Costs {
     pub j2: f64,
     /// The energy term `sum_k (theta2(k)^2 + theta3(k)^2)` (unweighted).
     pub energy: f64,
-    /// `sum_k (max(0, -theta2(k)) + max(0, -theta3(k)))`: 0 iff both angles stay >= 0.
+    /// `sum_k (max(0, -theta2(k) - tol) + max(0, -theta3(k) - tol))`: 0 iff both angles stay
+    /// >= `-tol`, where the tolerance `tol` is 0 in the kinematic model and the stops'
+    /// compliance ([`dynamics::MAX_STOP_OVERTRAVEL`], 0.01 rad) in the dynamic one.
     pub violation: f64,
     /// Distance travelled, `x_b(N) - x_b(0)` (m).
     pub distance: f64,
@@ -38,10 +40,11 @@ pub struct CostAccumulator {
 }
 
 impl CostAccumulator {
-    /// Empty sums, with the body's start `x_b0` and the J2 weight `w_E`.
-    pub fn new(x_b0: f64, energy_weight: f64) -> Self {
+    /// Empty sums, with the body's start `x_b0`, the J2 weight `w_E` and the constraints'
+    /// tolerance (rad, see [`Costs::violation`]).
+    pub fn new(x_b0: f64, energy_weight: f64, tolerance: f64) -> Self {
         Self {
-            sums: CostLanes::new(x_b0),
+            sums: CostLanes::new(x_b0, tolerance),
             energy_weight,
         }
     }
@@ -66,11 +69,12 @@ pub struct CostLanes<L> {
     sum_x_b: L,
     energy: L,
     violation: L,
+    tolerance: f64,
 }
 
 impl<L: Lane> CostLanes<L> {
-    /// Empty sums, with the bodies' starts `x_b0`.
-    pub fn new(x_b0: L) -> Self {
+    /// Empty sums, with the bodies' starts `x_b0` and the constraints' tolerance (rad).
+    pub fn new(x_b0: L, tolerance: f64) -> Self {
         let zero = x_b0.splat(0.0);
         Self {
             x_b0,
@@ -78,6 +82,7 @@ impl<L: Lane> CostLanes<L> {
             sum_x_b: zero,
             energy: zero,
             violation: zero,
+            tolerance,
         }
     }
 
@@ -87,7 +92,9 @@ impl<L: Lane> CostLanes<L> {
         self.x_b = x_b;
         self.sum_x_b = self.sum_x_b + x_b;
         self.energy = self.energy + (hip * hip + knee * knee);
-        self.violation = self.violation + (positive_part(-hip) + positive_part(-knee));
+        // `-x - 0.0` is `-x` to the bit: the kinematic model's sums are unchanged.
+        let tol = self.tolerance;
+        self.violation = self.violation + (positive_part(-hip - tol) + positive_part(-knee - tol));
     }
 
     /// The costs of lane `i` so far, with the J2 weight `w_E`.

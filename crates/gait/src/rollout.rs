@@ -133,6 +133,12 @@ impl Simulator {
         crate::Trace::with_capacity(n, self.is_dynamic())
     }
 
+    /// The tolerance (rad) of the constraints `theta2, theta3 >= 0` on the actual angles: 0
+    /// in the kinematic model, the stops' compliance in the dynamic one.
+    pub fn constraint_tolerance(&self) -> f64 {
+        constraint_tolerance(self.is_dynamic())
+    }
+
     /// The internal steps the dynamic model takes per `dt` (`None` for the kinematic model).
     pub fn substeps(&self) -> Option<u32> {
         match self.plant {
@@ -254,7 +260,11 @@ impl Simulator {
         if S::KEEPS_SAMPLES {
             sink.push(&walker.sample());
         }
-        let mut costs = CostAccumulator::new(walker.pose().x_b, self.settings.energy_weight);
+        let mut costs = CostAccumulator::new(
+            walker.pose().x_b,
+            self.settings.energy_weight,
+            self.constraint_tolerance(),
+        );
         for _ in 0..self.steps {
             let pose = walker.step();
             if !walker.is_finite() {
@@ -275,6 +285,15 @@ impl Simulator {
     #[inline]
     pub fn score(&self, genome: &Genome) -> Result<Costs, GaitError> {
         self.rollout(genome, ())
+    }
+}
+
+/// [`Simulator::constraint_tolerance`] of a model.
+pub(crate) fn constraint_tolerance(dynamic: bool) -> f64 {
+    if dynamic {
+        dynamics::MAX_STOP_OVERTRAVEL
+    } else {
+        0.0
     }
 }
 

@@ -234,8 +234,11 @@ impl Trace {
     /// The costs of the recorded samples (`k = 1..N`), summed as the simulator does: a trace
     /// read back from a log reproduces the rollout's costs exactly.
     pub fn costs(&self, energy_weight: f64) -> Costs {
-        let mut acc =
-            CostAccumulator::new(self.x_b().first().copied().unwrap_or(0.0), energy_weight);
+        let mut acc = CostAccumulator::new(
+            self.x_b().first().copied().unwrap_or(0.0),
+            energy_weight,
+            crate::rollout::constraint_tolerance(self.is_dynamic()),
+        );
         for i in 1..self.len() {
             if let Some(s) = self.sample(i) {
                 acc.add(&kinematics::LegPose {
