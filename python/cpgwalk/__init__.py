@@ -24,6 +24,7 @@ from __future__ import annotations
 
 from ._cpgwalk import (
     COLUMNS,
+    DYNAMIC_COLUMNS,
     COST_NAMES,
     GENE_NAMES,
     HISTORY_COLUMNS,
@@ -58,6 +59,7 @@ from ._pareto import PARETO_REFERENCE, Front, read_pareto
 
 __all__ = [
     "COLUMNS",
+    "DYNAMIC_COLUMNS",
     "COST_NAMES",
     "GENE_NAMES",
     "HISTORY_COLUMNS",

@@ -9,6 +9,7 @@ import numpy.typing as npt
 
 __all__ = [
     "COLUMNS",
+    "DYNAMIC_COLUMNS",
     "COST_NAMES",
     "GENE_NAMES",
     "HISTORY_COLUMNS",
@@ -45,6 +46,7 @@ __all__ = [
 __version__: Final[str]
 GENE_NAMES: Final[tuple[str, ...]]
 COLUMNS: Final[tuple[str, ...]]
+DYNAMIC_COLUMNS: Final[tuple[str, ...]]
 LIMITS: Final[dict[str, int | float]]
 HISTORY_COLUMNS: Final[tuple[str, ...]]
 STATS_FIELDS: Final[tuple[str, ...]]
@@ -101,11 +103,17 @@ class Settings:
         dt: float = 0.001,
         pulse_period: float = 1.0,
         pulse_width: float = 0.1,
-        l1: float = 0.1,
-        l2: float = 0.1,
-        hip_height: float = 0.18,
+        l1: float | None = None,
+        l2: float | None = None,
+        hip_height: float | None = None,
         energy_weight: float = 1.0,
+        model: str = "kinematic",
+        bench_toml: str | None = None,
     ) -> Settings: ...
+    @property
+    def model(self) -> str: ...
+    @property
+    def bench_toml(self) -> str | None: ...
     @property
     def duration(self) -> float: ...
     @property
@@ -124,7 +132,7 @@ class Settings:
     def energy_weight(self) -> float: ...
     @property
     def steps(self) -> int: ...
-    def replace(self, **changes: float) -> Settings: ...
+    def replace(self, **changes: float | str) -> Settings: ...
     def to_dict(self) -> dict[str, Any]: ...
     def __eq__(self, value: object, /) -> bool: ...
     def __reduce__(self) -> tuple[Any, ...]: ...
@@ -175,7 +183,10 @@ class Metrics:
 
 @final
 class Trace:
-    columns: ClassVar[tuple[str, ...]]
+    @property
+    def columns(self) -> tuple[str, ...]: ...
+    @property
+    def model(self) -> str: ...
     @property
     def t(self) -> _Floats: ...
     @property

@@ -405,19 +405,23 @@ impl PySettings {
 
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
         let s = &self.inner;
-        let args = PyTuple::new(
-            py,
-            [
-                s.duration,
-                s.dt,
-                s.pulse_period,
-                s.pulse_width,
-                s.leg.l1,
-                s.leg.l2,
-                s.leg.hip_height,
-                s.energy_weight,
-            ],
-        )?;
+        let bench = match s.model {
+            Model::Dynamic => s.bench.map(|b| b.to_toml()),
+            Model::Kinematic => None,
+        };
+        let args = (
+            s.duration,
+            s.dt,
+            s.pulse_period,
+            s.pulse_width,
+            s.leg.l1,
+            s.leg.l2,
+            s.leg.hip_height,
+            s.energy_weight,
+            s.model.name(),
+            bench,
+        )
+            .into_pyobject(py)?;
         PyTuple::new(py, [py.get_type::<Self>().into_any(), args.into_any()])
     }
 }
