@@ -24,8 +24,8 @@ from __future__ import annotations
 
 from ._cpgwalk import (
     COLUMNS,
-    DYNAMIC_COLUMNS,
     COST_NAMES,
+    DYNAMIC_COLUMNS,
     GENE_NAMES,
     HISTORY_COLUMNS,
     LIMITS,

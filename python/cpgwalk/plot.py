@@ -7,6 +7,8 @@
 - :func:`cpg_outputs`: the neurons' ``V`` (the commanded angles) and ``q``;
 - :func:`joint_angles`: actual and commanded joint angles, stance shaded;
 - :func:`convergence`: the optimiser's best and mean cost per generation;
+- :func:`dynamics`: a dynamic-model run: the stick figure with the foot's contact force,
+  the carriage speed, and the foot's slip in stance;
 - :func:`pareto`: an NSGA-II front of J1 against energy with the ``J2 = const`` lines of
   chosen energy weights.
 
@@ -39,6 +41,7 @@ __all__ = [
     "convergence",
     "cpg_outputs",
     "displacement",
+    "dynamics",
     "joint_angles",
     "leg_points",
     "stick_figure",
@@ -248,6 +251,96 @@ def joint_angles(trace: TraceLike, end: float | None = None) -> Figure:
         ax.grid(alpha=0.3)
         ax.legend(loc="upper right", fontsize="small")
     axes[-1].set_xlabel("t (s)")
+    return fig
+
+
+def dynamics(
+    trace: TraceLike,
+    every: float = 0.05,
+    start: float = 0.0,
+    end: float | None = 2.0,
+    settings: Settings | None = None,
+) -> Figure:
+    """A run of the dynamic model (a trace with ``f_normal``, ``f_tangential`` and ``dx_b``):
+
+    - top: the leg every ``every`` s from ``start`` to ``end`` with the ground's force on the
+      foot as an arrow (normal plus friction; 1 cm per 5 N);
+    - middle: the carriage speed ``ẋ_b``, stance shaded (its coasting after lift-off is what
+      the kinematic model forbids);
+    - bottom: the normal force and the foot's slip speed in stance (the contact point's
+      speed along the ground, from the foot centre's speed and the shank's rotation).
+    """
+    s = _settings(trace, settings)
+    t = _column(trace, "t")
+    for name in ("f_normal", "f_tangential", "dx_b", "dtheta2", "dtheta3"):
+        _column(trace, name)
+    fig = Figure(figsize=(9.0, 8.0), layout="constrained")
+    top, mid, low = fig.subplots(3, 1, height_ratios=[1.3, 1.0, 1.0])
+    stick_figure(trace, every=every, start=start, end=end, settings=s, ax=top)
+    pts = leg_points(trace, s)
+    idx = _frames(t, every, start, end)
+    normal, tangential = _column(trace, "f_normal"), _column(trace, "f_tangential")
+    scale = 0.01 / 5.0
+    touching = idx[normal[idx] > 0.0]
+    top.quiver(
+        pts.foot[touching, 0],
+        pts.foot[touching, 1],
+        tangential[touching] * scale,
+        normal[touching] * scale,
+        angles="xy",
+        scale_units="xy",
+        scale=1.0,
+        color="tab:orange",
+        width=0.003,
+        label="ground force (1 cm : 5 N)",
+    )
+    top.legend(loc="upper right", fontsize="small")
+    keep = (t >= start) & (t <= (t[-1] if end is None else end))
+    stance = _column(trace, "stance") > 0.5
+    mid.plot(t[keep], _column(trace, "dx_b")[keep], lw=1.1, color="tab:blue")
+    mid.fill_between(
+        t[keep],
+        0,
+        1,
+        where=stance[keep],
+        transform=mid.get_xaxis_transform(),
+        color="tab:red",
+        alpha=0.12,
+        label="stance",
+    )
+    mid.set_ylabel("carriage speed (m/s)")
+    mid.grid(alpha=0.3)
+    mid.legend(loc="upper right", fontsize="small")
+    th2, th3 = _column(trace, "theta2"), _column(trace, "theta3")
+    w2, w3 = _column(trace, "dtheta2"), _column(trace, "dtheta3")
+    # The contact point (below the foot centre by the radius) moves along x at
+    # ẋ_b + L1 cos θ2 θ̇2 + (L2 cos(θ2−θ3) + r)(θ̇2 − θ̇3); r from the bench file if known.
+    radius = 0.01
+    if s.bench_toml:
+        import tomllib
+
+        radius = float(tomllib.loads(s.bench_toml).get("links", {}).get("foot_radius", radius))
+    slip = (
+        _column(trace, "dx_b")
+        + s.l1 * np.cos(th2) * w2
+        + (s.l2 * np.cos(th2 - th3) + radius) * (w2 - w3)
+    )
+    low.plot(t[keep], normal[keep], lw=1.0, color="tab:orange", label="normal force (N)")
+    low.set_ylabel("normal force (N)")
+    low.grid(alpha=0.3)
+    twin = low.twinx()
+    twin.plot(
+        t[keep & stance],
+        slip[keep & stance],
+        ".",
+        ms=1.5,
+        color="tab:purple",
+        label="slip in stance (m/s)",
+    )
+    twin.set_ylabel("slip speed in stance (m/s)")
+    low.set_xlabel("t (s)")
+    low.legend(loc="upper left", fontsize="small")
+    twin.legend(loc="upper right", fontsize="small")
     return fig
 
 

@@ -97,3 +97,18 @@ def test_animation_formats(tmp_path: Path) -> None:
 def test_bad_interval(trace: cpgwalk.Trace) -> None:
     with pytest.raises(ValueError, match="every = 0"):
         plot.stick_figure(trace, every=0.0)
+
+
+def test_dynamics_figure_renders_and_its_geometry_is_the_model_s(tmp_path: Path) -> None:
+    dynamic = cpgwalk.simulate(
+        cpgwalk.Genome.example(), cpgwalk.Settings(model="dynamic", duration=2.0)
+    )
+    pts = plot.leg_points(dynamic)
+    assert np.allclose(pts.foot[:, 0], dynamic["x_foot"], atol=1e-12)
+    assert np.allclose(pts.foot[:, 1], dynamic["y_foot"], atol=1e-12)
+    fig = plot.dynamics(dynamic, every=0.1)
+    path = tmp_path / "dynamics.png"
+    fig.savefig(path, dpi=60)
+    assert_not_blank(path)
+    with pytest.raises(cpgwalk.InvalidParameterError, match="f_normal"):
+        plot.dynamics(cpgwalk.simulate(cpgwalk.Genome.example(), cpgwalk.Settings(duration=1.0)))
