@@ -16,6 +16,9 @@ const HEADER: &str = "\
 # Use it with `cpgwalk evolve --config FILE`; command-line flags override it.
 # Delete what you do not change: missing keys take these defaults, unknown keys are errors.
 # Without a [strategy] table the cost picks the optimiser: the GA for j1, NSGA-II for j2.
+# The leg model: add `model = \"dynamic\"` under [settings] for the kinetic model
+# (docs/dynamics.md), its bench in [settings.bench] (the bench file's tables, e.g.
+# [settings.bench.carriage]; missing fields take the nominal bench).
 ";
 
 /// `cpgwalk config`: prints the default configuration.

@@ -12,6 +12,8 @@ mod limits;
 /// `run --live`: a Foxglove WebSocket client sees the log's channels and their messages, and a
 /// stalled or vanished viewer does not delay the loop.
 mod live;
+/// `--model`, `--bench` and `export mjcf`: the dynamic model through the CLI.
+mod model;
 /// `simulate` and `inspect`: CSV and MCAP, reproducing recorded costs.
 mod simulate;
 /// Repository hygiene: module docs on every source file.
