@@ -1,63 +1,14 @@
-//! Joint actuation: the [`JointActuator`] trait and the [`JointAngles`] it takes.
+//! Joint actuation: the [`JointActuator`] trait and the [`JointAngles`] it takes (the
+//! `joints` crate's `Joints<f64>`, the type the model's angles have).
 //!
 //! Angles are in radians in the model's convention (`docs/model.md`):
 //! the hip angle `theta2` is the thigh's angle from the downward vertical, positive forward;
 //! the knee angle `theta3` is the flexion, `0` for a straight leg. Turning those into servo
 //! pulses or Dynamixel ticks is the back-end's job, through the [`Calibration`](crate::Calibration).
 
+use joints::JointAngles;
+
 use crate::error::ErrorType;
-
-/// One of the leg's two joints.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Joint {
-    /// The hip (`theta2`), joint index 2 in the model.
-    Hip,
-    /// The knee (`theta3`), joint index 3 in the model.
-    Knee,
-}
-
-impl Joint {
-    /// Both joints, hip first.
-    pub const ALL: [Joint; 2] = [Joint::Hip, Joint::Knee];
-
-    /// The joint's lower-case name, as used in calibration files.
-    pub const fn name(self) -> &'static str {
-        match self {
-            Self::Hip => "hip",
-            Self::Knee => "knee",
-        }
-    }
-}
-
-impl core::fmt::Display for Joint {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-/// A hip and a knee angle, in radians (model convention).
-#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
-pub struct JointAngles {
-    /// Hip angle `theta2` (rad), from the downward vertical, positive forward.
-    pub hip: f64,
-    /// Knee angle `theta3` (rad), flexion, `0` = straight leg.
-    pub knee: f64,
-}
-
-impl JointAngles {
-    /// Both angles.
-    pub const fn new(hip: f64, knee: f64) -> Self {
-        Self { hip, knee }
-    }
-
-    /// The angle of one joint.
-    pub const fn get(&self, joint: Joint) -> f64 {
-        match joint {
-            Joint::Hip => self.hip,
-            Joint::Knee => self.knee,
-        }
-    }
-}
 
 /// Something that moves the hip and knee: hobby servos on a Firmata board, Dynamixel servos,
 /// or the in-process mock bench.

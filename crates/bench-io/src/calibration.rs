@@ -23,7 +23,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::actuator::{Joint, JointAngles};
+use joints::{Joint, JointAngles};
+
 use crate::curves::{Adc, CurveError, FsrCurve, SharpCurve};
 use crate::dynamixel;
 use crate::firmata;

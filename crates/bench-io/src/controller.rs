@@ -34,7 +34,8 @@
 use cpg::LegCpg;
 use kinematics::LegGeometry;
 
-use crate::actuator::JointAngles;
+use joints::{Joint, JointAngles};
+
 use crate::calibration::Calibration;
 use crate::curves::CurveError;
 use crate::error::ErrorKind;
@@ -471,7 +472,9 @@ impl Median {
 // ---- The controller --------------------------------------------------------------------------
 
 fn close(a: JointAngles, b: JointAngles) -> bool {
-    libm::fabs(a.hip - b.hip) < 1e-9 && libm::fabs(a.knee - b.knee) < 1e-9
+    Joint::ALL
+        .into_iter()
+        .all(|j| libm::fabs(a[j] - b[j]) < 1e-9)
 }
 
 /// The approach waypoints: from the safe pose swing the hip forward in the air, straighten
@@ -490,17 +493,11 @@ pub fn approach_waypoints(
         0.5
     };
     let clamp = |x: JointAngles| {
-        let (h, k) = (&calibration.hip, &calibration.knee);
-        let hip = if x.hip.is_finite() { x.hip } else { safe.hip };
-        let knee = if x.knee.is_finite() {
-            x.knee
-        } else {
-            safe.knee
-        };
-        JointAngles::new(
-            hip.clamp(h.min_rad, h.max_rad),
-            knee.clamp(k.min_rad, k.max_rad),
-        )
+        JointAngles::from_fn(|j| {
+            let limits = calibration.joint(j);
+            let angle = if x[j].is_finite() { x[j] } else { safe[j] };
+            angle.clamp(limits.min_rad, limits.max_rad)
+        })
     };
     [
         clamp(safe),
@@ -554,11 +551,7 @@ impl Controller {
         let v0 = cpg.output();
         let safe = calibration.safe_pose.angles();
         Self {
-            waypoints: approach_waypoints(
-                &calibration,
-                geometry,
-                JointAngles::new(v0.hip, v0.knee),
-            ),
+            waypoints: approach_waypoints(&calibration, geometry, v0),
             cal: calibration,
             median: Median::new(config.median_window),
             config,
@@ -836,20 +829,17 @@ impl Controller {
                     self.cpg.step();
                 }
                 self.walk_cycle += 1;
-                target = JointAngles::new(v.hip, v.knee);
+                target = v;
             }
         }
         record.mode = self.phase;
 
         // 5. References within the joint and rate limits.
-        self.refs = JointAngles::new(
+        self.refs = JointAngles::from_fn(|j| {
             self.cal
-                .hip
-                .limit(self.refs.hip, target.hip, config.period_s),
-            self.cal
-                .knee
-                .limit(self.refs.knee, target.knee, config.period_s),
-        );
+                .joint(j)
+                .limit(self.refs[j], target[j], config.period_s)
+        });
         record.hip_cmd_rad = self.refs.hip;
         record.knee_cmd_rad = self.refs.knee;
         if self.phase == Phase::Safe {

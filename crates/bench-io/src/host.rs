@@ -11,7 +11,9 @@ use std::string::String;
 use std::time::Duration;
 use std::vec::Vec;
 
-use crate::actuator::{JointActuator, JointAngles};
+use joints::JointAngles;
+
+use crate::actuator::JointActuator;
 use crate::calibration::{Calibration, Protocol};
 use crate::clock::Clock;
 use crate::device::LinkHealth;

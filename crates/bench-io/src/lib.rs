@@ -27,7 +27,7 @@ mod wire;
 pub mod dynamixel;
 pub mod firmata;
 
-pub use actuator::{Joint, JointActuator, JointAngles};
+pub use actuator::JointActuator;
 pub use calibration::{
     AngleError, Calibration, CalibrationError, Direction, DynamixelCalibration, FirmataCalibration,
     JointCalibration, Protocol, ProtocolSection, RailCalibration, SafePose, ServoPulse,
@@ -38,6 +38,7 @@ pub use clock::{Clock, ManualClock};
 pub use curves::{Adc, CurveError, FsrCurve, SharpCurve};
 pub use device::{Bench, LinkHealth};
 pub use error::{Error, ErrorKind, ErrorType};
+pub use joints::{Joint, JointAngles, Joints};
 #[cfg(feature = "std")]
 pub use scripted::{ScriptError, ScriptedStream, Transaction};
 pub use sensors::{FOOT_SENSORS, RawSensors, SensorSample, Sensors};

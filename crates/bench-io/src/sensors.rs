@@ -6,7 +6,8 @@
 //! the whole sample: it is kept as a typed [`CurveError`] in that field, so the control loop
 //! can decide what to do with it while the other readings stay usable.
 
-use crate::actuator::JointAngles;
+use joints::JointAngles;
+
 use crate::curves::CurveError;
 use crate::error::ErrorType;
 

@@ -1,30 +1,23 @@
-//! The two oscillators of one leg: a hip CPG and a knee CPG sharing one pulse timing.
+//! The oscillators of one leg, one per [`Joint`] (a hip CPG and a knee CPG) sharing one
+//! pulse timing.
 
 use lanes::Lane;
+
+use joints::{Joint, Joints};
 
 use crate::neuron::{NeuronLanes, NeuronState, RowatSelverston};
 use crate::pulse::PulseTrain;
 
-/// A pair of values, one for the hip (joint 2) and one for the knee (joint 3).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct HipKnee<T> {
-    /// Hip (joint 2).
-    pub hip: T,
-    /// Knee (joint 3).
-    pub knee: T,
-}
-
-/// The hip and knee CPGs of one leg, each driven by its own pulse train; both trains share
+/// The CPGs of one leg, one per joint (hip and knee), each driven by its own pulse train; both trains share
 /// one timing. Its outputs `V` are the commanded joint angles (rad).
 ///
 /// ```
-/// use cpg::{HipKnee, LegCpg, PulseTrain, RowatSelverston};
+/// use cpg::{Joints, LegCpg, PulseTrain, RowatSelverston};
 /// let cell = RowatSelverston::new(0.5, 1.0, 0.1, 2.0, 5.0)?;
 /// let timing = PulseTrain::from_seconds(0.0, 1.0, 0.1, 1e-3)?;
 /// let mut cpg = LegCpg::new(
-///     HipKnee { hip: cell, knee: cell },
-///     HipKnee { hip: timing.with_amplitude(0.4), knee: timing.with_amplitude(0.9) },
+///     Joints { hip: cell, knee: cell },
+///     Joints { hip: timing.with_amplitude(0.4), knee: timing.with_amplitude(0.9) },
 ///     1e-3,
 /// );
 /// let before = cpg.output();
@@ -35,20 +28,20 @@ pub struct HipKnee<T> {
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LegCpg {
-    neurons: HipKnee<RowatSelverston>,
-    pulses: HipKnee<PulseTrain>,
-    state: HipKnee<NeuronState>,
+    neurons: Joints<RowatSelverston>,
+    pulses: Joints<PulseTrain>,
+    state: Joints<NeuronState>,
     dt: f64,
     steps: u64,
 }
 
 impl LegCpg {
     /// Two CPGs at rest (`V = q = 0`) stepping by `dt` seconds.
-    pub fn new(neurons: HipKnee<RowatSelverston>, pulses: HipKnee<PulseTrain>, dt: f64) -> Self {
+    pub fn new(neurons: Joints<RowatSelverston>, pulses: Joints<PulseTrain>, dt: f64) -> Self {
         Self {
             neurons,
             pulses,
-            state: HipKnee::default(),
+            state: Joints::default(),
             dt,
             steps: 0,
         }
@@ -58,29 +51,21 @@ impl LegCpg {
     #[inline(always)]
     pub fn step(&mut self) {
         let k = self.steps;
-        self.state.hip = self
-            .neurons
-            .hip
-            .step(self.state.hip, self.pulses.hip.level(k), self.dt);
-        self.state.knee =
-            self.neurons
-                .knee
-                .step(self.state.knee, self.pulses.knee.level(k), self.dt);
+        for j in Joint::ALL {
+            self.state[j] = self.neurons[j].step(self.state[j], self.pulses[j].level(k), self.dt);
+        }
         self.steps += 1;
     }
 
     /// The commanded angles `V` (rad).
     #[inline(always)]
-    pub fn output(&self) -> HipKnee<f64> {
-        HipKnee {
-            hip: self.state.hip.v,
-            knee: self.state.knee.v,
-        }
+    pub fn output(&self) -> Joints<f64> {
+        self.state.map(|s| s.v)
     }
 
     /// Both neuron states.
     #[inline(always)]
-    pub fn state(&self) -> HipKnee<NeuronState> {
+    pub fn state(&self) -> Joints<NeuronState> {
         self.state
     }
 
@@ -97,12 +82,12 @@ impl LegCpg {
     }
 
     /// The neurons.
-    pub fn neurons(&self) -> &HipKnee<RowatSelverston> {
+    pub fn neurons(&self) -> &Joints<RowatSelverston> {
         &self.neurons
     }
 
     /// The pulse trains.
-    pub fn pulses(&self) -> &HipKnee<PulseTrain> {
+    pub fn pulses(&self) -> &Joints<PulseTrain> {
         &self.pulses
     }
 }
@@ -113,13 +98,13 @@ impl LegCpg {
 /// Stepping it gives lane by lane the same bits as stepping each [`LegCpg`] alone.
 ///
 /// ```
-/// use cpg::{HipKnee, LegCpg, LegCpgLanes, PulseTrain, RowatSelverston};
+/// use cpg::{Joints, LegCpg, LegCpgLanes, PulseTrain, RowatSelverston};
 /// use lanes::{Lane, Lanes};
 /// let timing = PulseTrain::from_seconds(0.0, 1.0, 0.1, 1e-3)?;
 /// let leg = |a: f64, tau_m: f64| -> Result<LegCpg, cpg::ParamError> {
 ///     let cell = RowatSelverston::new(0.5, 1.0, tau_m, 2.0, 5.0)?;
 ///     let pulse = timing.with_amplitude(a);
-///     Ok(LegCpg::new(HipKnee { hip: cell, knee: cell }, HipKnee { hip: pulse, knee: pulse }, 1e-3))
+///     Ok(LegCpg::new(Joints { hip: cell, knee: cell }, Joints { hip: pulse, knee: pulse }, 1e-3))
 /// };
 /// let mut one = [leg(0.4, 0.1)?, leg(0.9, 0.05)?];
 /// let mut both = LegCpgLanes::<Lanes<2>>::new((), &one).expect("one timing and dt");
@@ -132,11 +117,11 @@ impl LegCpg {
 /// ```
 #[derive(Debug, Clone, Copy)]
 pub struct LegCpgLanes<L> {
-    neurons: HipKnee<NeuronLanes<L>>,
-    amplitude: HipKnee<L>,
+    neurons: Joints<NeuronLanes<L>>,
+    amplitude: Joints<L>,
     timing: PulseTrain,
-    v: HipKnee<L>,
-    q: HipKnee<L>,
+    v: Joints<L>,
+    q: Joints<L>,
     dt: f64,
     steps: u64,
 }
@@ -154,32 +139,22 @@ impl<L: Lane> LegCpgLanes<L> {
         let shared = cpgs.iter().all(|c| {
             c.dt.to_bits() == first.dt.to_bits()
                 && c.steps == first.steps
-                && same_timing(&c.pulses.hip)
-                && same_timing(&c.pulses.knee)
+                && c.pulses.iter().all(|(_, p)| same_timing(p))
         });
         if !shared {
             return None;
         }
         let last = cpgs.len() - 1;
-        let lanes = |f: &dyn Fn(&LegCpg) -> f64| L::from_fn(token, |i| f(&cpgs[i.min(last)]));
+        let cpg = |i: usize| &cpgs[i.min(last)];
+        let lanes = |f: &dyn Fn(&LegCpg, Joint) -> f64| {
+            Joints::from_fn(|j| L::from_fn(token, |i| f(cpg(i), j)))
+        };
         Some(Self {
-            neurons: HipKnee {
-                hip: NeuronLanes::from_fn(token, |i| cpgs[i.min(last)].neurons.hip),
-                knee: NeuronLanes::from_fn(token, |i| cpgs[i.min(last)].neurons.knee),
-            },
-            amplitude: HipKnee {
-                hip: lanes(&|c| c.pulses.hip.amplitude()),
-                knee: lanes(&|c| c.pulses.knee.amplitude()),
-            },
+            neurons: Joints::from_fn(|j| NeuronLanes::from_fn(token, |i| cpg(i).neurons[j])),
+            amplitude: lanes(&|c, j| c.pulses[j].amplitude()),
             timing,
-            v: HipKnee {
-                hip: lanes(&|c| c.state.hip.v),
-                knee: lanes(&|c| c.state.knee.v),
-            },
-            q: HipKnee {
-                hip: lanes(&|c| c.state.hip.q),
-                knee: lanes(&|c| c.state.knee.q),
-            },
+            v: lanes(&|c, j| c.state[j].v),
+            q: lanes(&|c, j| c.state[j].q),
             dt: first.dt,
             steps: first.steps,
         })
@@ -190,30 +165,23 @@ impl<L: Lane> LegCpgLanes<L> {
     pub fn step(&mut self) {
         let high = self.timing.is_high(self.steps);
         let level = |a: L| if high { a } else { a.splat(0.0) };
-        let (v, q) =
-            self.neurons
-                .hip
-                .step(self.v.hip, self.q.hip, level(self.amplitude.hip), self.dt);
-        (self.v.hip, self.q.hip) = (v, q);
-        let (v, q) = self.neurons.knee.step(
-            self.v.knee,
-            self.q.knee,
-            level(self.amplitude.knee),
-            self.dt,
-        );
-        (self.v.knee, self.q.knee) = (v, q);
+        for j in Joint::ALL {
+            let (v, q) =
+                self.neurons[j].step(self.v[j], self.q[j], level(self.amplitude[j]), self.dt);
+            (self.v[j], self.q[j]) = (v, q);
+        }
         self.steps += 1;
     }
 
     /// The commanded angles `V` (rad) per lane.
     #[inline(always)]
-    pub fn output(&self) -> HipKnee<L> {
+    pub fn output(&self) -> Joints<L> {
         self.v
     }
 
     /// The slow currents `q` per lane.
     #[inline(always)]
-    pub fn slow_current(&self) -> HipKnee<L> {
+    pub fn slow_current(&self) -> Joints<L> {
         self.q
     }
 

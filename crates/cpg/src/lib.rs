@@ -11,7 +11,8 @@ mod pulse;
 mod rk4;
 
 pub use error::{NeuronParam, ParamError};
-pub use leg::{HipKnee, LegCpg, LegCpgLanes};
+pub use joints::{Joint, JointAngles, Joints};
+pub use leg::{LegCpg, LegCpgLanes};
 pub use neuron::{NeuronLanes, NeuronState, RowatSelverston};
 pub use pulse::{PulseError, PulseTrain, whole_steps};
 pub use rk4::rk4_step;

@@ -1,6 +1,6 @@
 //! Why a genome or settings cannot be simulated.
 
-use crate::genome::Joint;
+use joints::Joint;
 
 /// A genome or settings the simulator cannot run, naming the field at fault.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]

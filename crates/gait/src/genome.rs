@@ -1,25 +1,5 @@
 //! The 12-gene genome: `{A, A_f, tau_s, tau_m, sigma_f, sigma_s}` for the hip and the knee.
 
-use core::fmt;
-
-/// One joint of the leg.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Joint {
-    /// Joint 2, the hip (`theta2`).
-    Hip,
-    /// Joint 3, the knee (`theta3`).
-    Knee,
-}
-
-impl fmt::Display for Joint {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Self::Hip => "hip",
-            Self::Knee => "knee",
-        })
-    }
-}
-
 /// The six genes of one joint's CPG. Serialised with the paper's names
 /// (`A`, `A_f`, `tau_s`, `tau_m`, `sigma_f`, `sigma_s`).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -34,7 +34,7 @@ pub use batch::{Isa, Kernel, KernelError};
 pub use checkpoint::{ResumedRun, RunCheckpoint};
 pub use costs::{CostAccumulator, CostLanes, Costs};
 pub use error::GaitError;
-pub use genome::{GENE_NAMES, Genome, Joint, JointGenes};
+pub use genome::{GENE_NAMES, Genome, JointGenes};
 #[cfg(feature = "ga")]
 pub use history::{HISTORY_COLUMNS, history_header, history_row};
 pub use metrics::{GaitMetrics, MetricsSink};
@@ -50,6 +50,7 @@ pub use settings::{Model, Settings, UnknownModel};
 pub use trace::{Trace, TraceError};
 pub use walker::{DynamicState, Sample, Walker};
 
-pub use cpg::{HipKnee, NeuronState};
+pub use cpg::NeuronState;
 pub use dynamics::Bench;
-pub use kinematics::{JointAngles, LegGeometry, Point};
+pub use joints::{Joint, JointAngles, Joints};
+pub use kinematics::{LegGeometry, Point};

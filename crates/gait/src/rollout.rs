@@ -1,13 +1,14 @@
 //! The simulator: validated settings, and the rollout of a genome that streams samples to a
 //! sink and accumulates the costs.
 
-use cpg::{HipKnee, LegCpg, PulseTrain, RowatSelverston};
+use cpg::{LegCpg, PulseTrain, RowatSelverston};
 use dynamics::{Bench, DynamicLeg, DynamicsError};
+use joints::{Joint, Joints};
 use kinematics::Leg;
 
 use crate::costs::{CostAccumulator, Costs};
 use crate::error::GaitError;
-use crate::genome::{Genome, Joint, JointGenes};
+use crate::genome::{Genome, JointGenes};
 use crate::limits;
 use crate::settings::{Model, Settings};
 use crate::walker::{Sample, Walker};
@@ -174,11 +175,11 @@ impl Simulator {
             check_limits(joint, g, dt)?;
             Ok(neuron)
         };
-        let neurons = HipKnee {
+        let neurons = Joints {
             hip: neuron(Joint::Hip, &genome.hip)?,
             knee: neuron(Joint::Knee, &genome.knee)?,
         };
-        let pulses = HipKnee {
+        let pulses = Joints {
             hip: self.timing.with_amplitude(genome.hip.a),
             knee: self.timing.with_amplitude(genome.knee.a),
         };

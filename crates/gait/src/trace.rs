@@ -183,8 +183,9 @@ impl Trace {
 
     /// Sample `i` of the trace, or `None` past the end.
     pub fn sample(&self, i: usize) -> Option<Sample> {
-        use cpg::{HipKnee, NeuronState};
-        use kinematics::{JointAngles, Point};
+        use cpg::NeuronState;
+        use joints::{JointAngles, Joints};
+        use kinematics::Point;
         let f = |c: usize| self.floats.get(c).and_then(|v| v.get(i)).copied();
         let d = |c: usize| {
             self.dynamic
@@ -217,7 +218,7 @@ impl Trace {
                 hip: f(3)?,
                 knee: f(4)?,
             },
-            neurons: HipKnee {
+            neurons: Joints {
                 hip: NeuronState { v: f(5)?, q: f(6)? },
                 knee: NeuronState { v: f(7)?, q: f(8)? },
             },

@@ -1,9 +1,10 @@
 //! The leg stepped in time: two CPGs commanding a plant, the hybrid kinematic leg or the
 //! kinetic model.
 
-use cpg::{HipKnee, LegCpg, NeuronState};
+use cpg::{LegCpg, NeuronState};
 use dynamics::{DynamicLeg, StepLanes};
-use kinematics::{JointAngles, Leg, LegPose, Point};
+use joints::{JointAngles, Joints};
+use kinematics::{Leg, LegPose, Point};
 
 /// The dynamic model's state at a sample (zero at sample 0 but for the pose).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -51,7 +52,7 @@ pub struct Sample {
     /// Commanded joint angles, the CPG outputs `V2`, `V3` (rad).
     pub commanded: JointAngles,
     /// Hip and knee neuron states (`V`, `q`).
-    pub neurons: HipKnee<NeuronState>,
+    pub neurons: Joints<NeuronState>,
     /// Body position `x_b` (m).
     pub x_b: f64,
     /// Foot position (m): the foot point of the spec's formula (the foot sphere's centre in

@@ -6,9 +6,10 @@
 //! in stance the knee follows its command, the body slides so the foot stays pinned, and the
 //! hip angle is solved from the geometry.
 
+use joints::JointAngles;
 use lanes::Lane;
 
-use crate::geometry::{JointAngles, LegGeometry};
+use crate::geometry::LegGeometry;
 
 /// A stance phase: the foot pinned on the ground at `foot_x`, on the `side` of the hip it
 /// touched down on (`+1.0` ahead, `-1.0` behind).

@@ -1,18 +1,7 @@
 //! Leg geometry and forward kinematics.
 
+use joints::JointAngles;
 use lanes::Lane;
-
-/// The joint angles of the leg (rad): `hip` is `theta2`, the thigh's angle from the downward
-/// vertical, positive toward +x; `knee` is `theta3`, the knee flexion (0 = straight,
-/// positive bends the shank backward).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct JointAngles {
-    /// `theta2` (rad).
-    pub hip: f64,
-    /// `theta3` (rad).
-    pub knee: f64,
-}
 
 /// A point in the leg's plane (m): `x` along the rail, `y` up from the ground.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

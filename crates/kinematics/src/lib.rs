@@ -8,4 +8,5 @@ mod contact;
 mod geometry;
 
 pub use contact::{Contact, Leg, LegLanes, LegPose, PoseLanes, Stance};
-pub use geometry::{GeometryError, JointAngles, LegGeometry, Point};
+pub use geometry::{GeometryError, LegGeometry, Point};
+pub use joints::{Joint, JointAngles, Joints};

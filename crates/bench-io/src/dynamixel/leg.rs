@@ -12,7 +12,9 @@ use super::bus::{DynamixelBus, DynamixelError};
 use super::sensor_node::{SENSORS, SensorBlock};
 use super::{GOAL_POSITION, PRESENT_POSITION, TORQUE_ENABLE};
 use crate::ErrorType;
-use crate::actuator::{Joint, JointActuator, JointAngles};
+use joints::{Joint, JointAngles};
+
+use crate::actuator::JointActuator;
 use crate::calibration::Calibration;
 use crate::clock::Clock;
 use crate::sensors::{RawSensors, SensorSample, Sensors};

@@ -17,7 +17,8 @@ use core::time::Duration;
 use std::vec::Vec;
 
 use super::Emulator;
-use crate::actuator::Joint;
+use joints::Joint;
+
 use crate::dynamixel::sensor_node::{self, SensorBlock};
 use crate::dynamixel::{
     BAUD_RATE, BROADCAST_ID, FIRMWARE_VERSION, GOAL_POSITION, ID, Instruction, InstructionParser,
@@ -158,7 +159,7 @@ impl Bus {
         let cal = self.bench.calibration();
         let angles = self.bench.measured_angles();
         Joint::ALL.map(|joint| {
-            let servo = cal.joint(joint).servo_angle(angles.get(joint));
+            let servo = cal.joint(joint).servo_angle(angles[joint]);
             radians_to_ticks(servo).saturating_add(cal.dynamixel.tick_offset(joint))
         })
     }

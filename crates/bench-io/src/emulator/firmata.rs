@@ -25,7 +25,8 @@ use core::time::Duration;
 use std::vec::Vec;
 
 use super::Emulator;
-use crate::actuator::Joint;
+use joints::Joint;
+
 use crate::firmata::{
     Command, CommandParser, DEFAULT_SAMPLING_INTERVAL_MS, PROTOCOL_VERSION, PinCapability, PinMode,
     SERVO_DEFAULT_MAX_US, SERVO_DEFAULT_MIN_US, SERVO_MICROSECONDS_THRESHOLD,

@@ -6,7 +6,9 @@ use std::io::{Read, Write};
 
 use super::board::{FirmataBoard, FirmataError};
 use crate::ErrorType;
-use crate::actuator::{Joint, JointActuator, JointAngles};
+use joints::{Joint, JointAngles};
+
+use crate::actuator::JointActuator;
 use crate::calibration::Calibration;
 use crate::clock::Clock;
 use crate::sensors::{RawSensors, SensorSample, Sensors};

@@ -60,7 +60,9 @@ use kinematics::{LegGeometry, LegPose};
 pub use sensor_model::{SensorModel, SensorParams};
 pub use servo_model::{ServoModel, ServoParams};
 
-use crate::actuator::{Joint, JointActuator, JointAngles};
+use joints::{Joint, JointAngles, Joints};
+
+use crate::actuator::JointActuator;
 use crate::calibration::{AngleError, Calibration};
 use crate::error::{ErrorKind, ErrorType};
 use crate::sensors::{RawSensors, SensorSample, Sensors};
@@ -239,7 +241,7 @@ pub struct MockBench {
 #[derive(Debug, Clone)]
 enum Body {
     Kinematic {
-        servos: [ServoModel; 2],
+        servos: Joints<ServoModel>,
         leg: kinematics::Leg,
     },
     Dynamic(DynamicBody),
@@ -250,18 +252,11 @@ enum Body {
 struct DynamicBody {
     leg: DynamicLeg,
     bench: dynamics::Bench,
-    /// The commands (rad, clamped to the calibrated limits), hip and knee.
-    command: [f64; 2],
-    torque: [bool; 2],
+    /// The commands (rad, clamped to the calibrated limits).
+    command: JointAngles,
+    torque: Joints<bool>,
     /// The last step's output (`None` before the first).
     last: Option<StepLanes<f64>>,
-}
-
-fn leg_angles(a: JointAngles) -> kinematics::JointAngles {
-    kinematics::JointAngles {
-        hip: a.hip,
-        knee: a.knee,
-    }
 }
 
 /// `a`, or where the foot would be in the ground, the same knee with the hip swung until the
@@ -328,13 +323,14 @@ impl MockBench {
                         .wrapping_add(salt);
                     (mixed >> 11) as f64 / (1u64 << 53) as f64 * params.frame_s
                 };
-                let servo = |joint: Joint, salt| {
+                // Salts 1, 2, … in joint order.
+                let servos = Joints::from_fn(|joint| {
                     let j = calibration.joint(joint);
-                    ServoModel::new(params, start.get(joint), j.min_rad, j.max_rad, phase(salt))
-                };
-                let servos = [servo(Joint::Hip, 1), servo(Joint::Knee, 2)];
+                    let salt = joint as u64 + 1;
+                    ServoModel::new(params, start[joint], j.min_rad, j.max_rad, phase(salt))
+                });
                 let mut leg = kinematics::Leg::at(config.leg, config.initial_x_b_m);
-                let pose = leg.step(leg_angles(start));
+                let pose = leg.step(start);
                 (Body::Kinematic { servos, leg }, pose)
             }
             Plant::Dynamic(bench) => {
@@ -346,20 +342,20 @@ impl MockBench {
                     calibration.safe_pose.angles()
                 };
                 leg.set_state([config.initial_x_b_m, rest.hip, rest.knee], [0.0; 3]);
-                leg.set_torque_enabled([false; 2]);
-                let clamp = |joint: Joint| {
-                    let j = calibration.joint(joint);
-                    rest.get(joint).clamp(j.min_rad, j.max_rad)
-                };
+                let torque = Joints::from_fn(|_| false);
+                leg.set_torque_enabled(torque.into_array());
                 let body = DynamicBody {
                     leg,
                     bench,
-                    command: [clamp(Joint::Hip), clamp(Joint::Knee)],
-                    torque: [false; 2],
+                    command: Joints::from_fn(|joint| {
+                        let j = calibration.joint(joint);
+                        rest[joint].clamp(j.min_rad, j.max_rad)
+                    }),
+                    torque,
                     last: None,
                 };
                 let pose = LegPose {
-                    angles: leg_angles(rest),
+                    angles: rest,
                     x_b: config.initial_x_b_m,
                     // At rest on the ground the contact force is still zero.
                     stance: false,
@@ -413,20 +409,15 @@ impl MockBench {
     fn step(&mut self, h: f64) {
         match &mut self.body {
             Body::Kinematic { servos, leg } => {
-                for servo in servos.iter_mut() {
-                    servo.step(h);
+                for joint in Joint::ALL {
+                    servos[joint].step(h);
                 }
-                let [hip, knee] = &*servos;
-                self.pose = leg.step(kinematics::JointAngles {
-                    hip: hip.angle(),
-                    knee: knee.angle(),
-                });
+                self.pose = leg.step(servos.as_ref().map(ServoModel::angle));
             }
             Body::Dynamic(body) => {
-                let [hip, knee] = body.command;
-                let out = body.leg.step(hip, knee);
+                let out = body.leg.step(body.command.hip, body.command.knee);
                 self.pose = LegPose {
-                    angles: kinematics::JointAngles {
+                    angles: JointAngles {
                         hip: out.q[1],
                         knee: out.q[2],
                     },
@@ -445,10 +436,7 @@ impl MockBench {
     /// joint).
     pub fn servo_angles(&self) -> JointAngles {
         match &self.body {
-            Body::Kinematic {
-                servos: [hip, knee],
-                ..
-            } => JointAngles::new(hip.angle(), knee.angle()),
+            Body::Kinematic { servos, .. } => servos.as_ref().map(ServoModel::angle),
             Body::Dynamic(_) => self.measured_angles(),
         }
     }
@@ -456,11 +444,8 @@ impl MockBench {
     /// The last angles the servos were commanded (rad, clamped to the calibrated limits).
     pub fn commanded(&self) -> JointAngles {
         match &self.body {
-            Body::Kinematic {
-                servos: [hip, knee],
-                ..
-            } => JointAngles::new(hip.commanded(), knee.commanded()),
-            Body::Dynamic(body) => JointAngles::new(body.command[0], body.command[1]),
+            Body::Kinematic { servos, .. } => servos.as_ref().map(ServoModel::commanded),
+            Body::Dynamic(body) => body.command,
         }
     }
 
@@ -477,14 +462,14 @@ impl MockBench {
 
     /// The leg's actual angles, as a position sensor would report them.
     pub fn measured_angles(&self) -> JointAngles {
-        JointAngles::new(self.pose.angles.hip, self.pose.angles.knee)
+        self.pose.angles
     }
 
     /// One servo's model on the kinematic plant (`None` on the dynamic one, whose servos are
     /// part of [`dynamic_leg`](Self::dynamic_leg)).
     pub fn servo(&self, joint: Joint) -> Option<&ServoModel> {
         match &self.body {
-            Body::Kinematic { servos, .. } => Some(&servos[joint_index(joint)]),
+            Body::Kinematic { servos, .. } => Some(&servos[joint]),
             Body::Dynamic(_) => None,
         }
     }
@@ -534,11 +519,11 @@ impl MockBench {
     /// check and no quantisation.
     pub fn command_joint(&mut self, joint: Joint, angle: f64) {
         match &mut self.body {
-            Body::Kinematic { servos, .. } => servos[joint_index(joint)].command(angle),
+            Body::Kinematic { servos, .. } => servos[joint].command(angle),
             Body::Dynamic(body) => {
                 if angle.is_finite() {
                     let j = self.calibration.joint(joint);
-                    body.command[joint_index(joint)] = angle.clamp(j.min_rad, j.max_rad);
+                    body.command[joint] = angle.clamp(j.min_rad, j.max_rad);
                 }
             }
         }
@@ -547,10 +532,10 @@ impl MockBench {
     /// Turns one joint's torque on or off (a Firmata attach/detach, Torque Enable).
     pub fn set_joint_torque(&mut self, joint: Joint, on: bool) {
         match &mut self.body {
-            Body::Kinematic { servos, .. } => servos[joint_index(joint)].set_torque(on),
+            Body::Kinematic { servos, .. } => servos[joint].set_torque(on),
             Body::Dynamic(body) => {
-                body.torque[joint_index(joint)] = on;
-                body.leg.set_torque_enabled(body.torque);
+                body.torque[joint] = on;
+                body.leg.set_torque_enabled(body.torque.into_array());
             }
         }
     }
@@ -558,8 +543,8 @@ impl MockBench {
     /// Whether one joint's torque is on.
     pub fn joint_torque(&self, joint: Joint) -> bool {
         match &self.body {
-            Body::Kinematic { servos, .. } => servos[joint_index(joint)].torque(),
-            Body::Dynamic(body) => body.torque[joint_index(joint)],
+            Body::Kinematic { servos, .. } => servos[joint].torque(),
+            Body::Dynamic(body) => body.torque[joint],
         }
     }
 
@@ -593,13 +578,6 @@ impl MockBench {
     }
 }
 
-fn joint_index(joint: Joint) -> usize {
-    match joint {
-        Joint::Hip => 0,
-        Joint::Knee => 1,
-    }
-}
-
 impl ErrorType for MockBench {
     type Error = MockError;
 }
@@ -608,10 +586,13 @@ impl JointActuator for MockBench {
     /// Checks both angles against the calibrated limits (nothing is sent if either fails),
     /// quantises them as the wire would, and hands them to the servos.
     fn write_angles(&mut self, angles: JointAngles) -> Result<(), MockError> {
-        let hip = self.quantise(Joint::Hip, angles.hip)?;
-        let knee = self.quantise(Joint::Knee, angles.knee)?;
-        self.command_joint(Joint::Hip, hip);
-        self.command_joint(Joint::Knee, knee);
+        let mut wire = angles;
+        for joint in Joint::ALL {
+            wire[joint] = self.quantise(joint, angles[joint])?;
+        }
+        for (joint, &angle) in wire.iter() {
+            self.command_joint(joint, angle);
+        }
         Ok(())
     }
 
