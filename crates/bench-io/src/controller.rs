@@ -341,18 +341,12 @@ pub struct CycleRecord {
     pub cycle: u64,
     /// The phase.
     pub mode: Phase,
-    /// CPG hip output (rad): what the gait asks for; NaN outside the walk.
-    pub hip_cpg_rad: f64,
-    /// CPG knee output (rad).
-    pub knee_cpg_rad: f64,
-    /// The hip reference, after the joint and rate limits (rad).
-    pub hip_cmd_rad: f64,
-    /// The knee reference (rad).
-    pub knee_cmd_rad: f64,
-    /// Measured hip angle (rad), where the hardware measures it.
-    pub hip_rad: f64,
-    /// Measured knee angle (rad).
-    pub knee_rad: f64,
+    /// The CPGs' outputs (rad): what the gait asks for; NaN outside the walk.
+    pub cpg_rad: JointAngles,
+    /// The references, after the joint and rate limits (rad).
+    pub cmd_rad: JointAngles,
+    /// The measured angles (rad), where the hardware measures them; NaN elsewhere.
+    pub measured_rad: JointAngles,
     /// IR counts.
     pub ir_counts: u16,
     /// IR volts.
@@ -692,12 +686,9 @@ impl Controller {
             t_ns: input.t_ns,
             cycle: self.cycle,
             mode: self.phase,
-            hip_cpg_rad: f64::NAN,
-            knee_cpg_rad: f64::NAN,
-            hip_cmd_rad: self.refs.hip,
-            knee_cmd_rad: self.refs.knee,
-            hip_rad: f64::NAN,
-            knee_rad: f64::NAN,
+            cpg_rad: JointAngles::from_fn(|_| f64::NAN),
+            cmd_rad: self.refs,
+            measured_rad: JointAngles::from_fn(|_| f64::NAN),
             ir_counts: 0,
             ir_v: f64::NAN,
             ir_m: f64::NAN,
@@ -823,8 +814,7 @@ impl Controller {
                 // Sensory feedback into the CPGs goes here: `self.stance` and the body
                 // estimate are this cycle's.
                 let v = self.cpg.output();
-                record.hip_cpg_rad = v.hip;
-                record.knee_cpg_rad = v.knee;
+                record.cpg_rad = v;
                 for _ in 0..config.steps_per_cycle {
                     self.cpg.step();
                 }
@@ -840,8 +830,7 @@ impl Controller {
                 .joint(j)
                 .limit(self.refs[j], target[j], config.period_s)
         });
-        record.hip_cmd_rad = self.refs.hip;
-        record.knee_cmd_rad = self.refs.knee;
+        record.cmd_rad = self.refs;
         if self.phase == Phase::Safe {
             self.safe_cycles += 1;
             if close(self.refs, safe) {
@@ -864,8 +853,7 @@ impl Controller {
             Ok(s) => {
                 record.sensors_ok = true;
                 if let Some(a) = s.joint_angles {
-                    record.hip_rad = a.hip;
-                    record.knee_rad = a.knee;
+                    record.measured_rad = a;
                 }
                 record.ir_counts = s.raw.proximity_counts;
                 record.ir_v = s.proximity_volts;

@@ -186,7 +186,7 @@ fn a_run_goes_through_approach_walk_and_safe_and_ends_at_the_safe_pose() {
     for s in &walk {
         let total: f64 = s.record.fsr_n.iter().filter(|f| f.is_finite()).sum();
         assert_eq!(s.record.stance, total >= stance_threshold_n(&cal));
-        assert!(s.record.hip_cpg_rad.is_finite() && s.record.sensors_ok);
+        assert!(s.record.cpg_rad.hip.is_finite() && s.record.sensors_ok);
     }
     // After the end the controller only says stop.
     let again = ctrl.step(&Inputs {
@@ -241,7 +241,7 @@ fn the_walk_starts_from_the_cpgs_first_command() {
         .iter()
         .find(|s| s.record.mode == Phase::Walk)
         .unwrap();
-    assert_eq!(first_walk.record.hip_cpg_rad, v0.hip);
+    assert_eq!(first_walk.record.cpg_rad.hip, v0.hip);
     // The approach held the first pose for the settle time before the walk.
     let held = r
         .steps
@@ -253,8 +253,8 @@ fn the_walk_starts_from_the_cpgs_first_command() {
 }
 
 fn at(step: &Step, pose: JointAngles) -> bool {
-    (step.record.hip_cmd_rad - pose.hip).abs() < 1e-9
-        && (step.record.knee_cmd_rad - pose.knee).abs() < 1e-9
+    (step.record.cmd_rad.hip - pose.hip).abs() < 1e-9
+        && (step.record.cmd_rad.knee - pose.knee).abs() < 1e-9
 }
 
 #[test]
@@ -788,7 +788,7 @@ proptest! {
                     over = true;
                 }
                 Action::Write(a) => {
-                    prop_assert_eq!(a.hip, step.record.hip_cmd_rad);
+                    prop_assert_eq!(a.hip, step.record.cmd_rad.hip);
                     written.push(a);
                 }
                 Action::Release => {
