@@ -34,7 +34,8 @@
 use cpg::LegCpg;
 use kinematics::LegGeometry;
 
-use crate::actuator::JointAngles;
+use joints::{Joint, JointAngles};
+
 use crate::calibration::Calibration;
 use crate::curves::CurveError;
 use crate::error::ErrorKind;
@@ -340,18 +341,12 @@ pub struct CycleRecord {
     pub cycle: u64,
     /// The phase.
     pub mode: Phase,
-    /// CPG hip output (rad): what the gait asks for; NaN outside the walk.
-    pub hip_cpg_rad: f64,
-    /// CPG knee output (rad).
-    pub knee_cpg_rad: f64,
-    /// The hip reference, after the joint and rate limits (rad).
-    pub hip_cmd_rad: f64,
-    /// The knee reference (rad).
-    pub knee_cmd_rad: f64,
-    /// Measured hip angle (rad), where the hardware measures it.
-    pub hip_rad: f64,
-    /// Measured knee angle (rad).
-    pub knee_rad: f64,
+    /// The CPGs' outputs (rad): what the gait asks for; NaN outside the walk.
+    pub cpg_rad: JointAngles,
+    /// The references, after the joint and rate limits (rad).
+    pub cmd_rad: JointAngles,
+    /// The measured angles (rad), where the hardware measures them; NaN elsewhere.
+    pub measured_rad: JointAngles,
     /// IR counts.
     pub ir_counts: u16,
     /// IR volts.
@@ -471,7 +466,9 @@ impl Median {
 // ---- The controller --------------------------------------------------------------------------
 
 fn close(a: JointAngles, b: JointAngles) -> bool {
-    libm::fabs(a.hip - b.hip) < 1e-9 && libm::fabs(a.knee - b.knee) < 1e-9
+    Joint::ALL
+        .into_iter()
+        .all(|j| libm::fabs(a[j] - b[j]) < 1e-9)
 }
 
 /// The approach waypoints: from the safe pose swing the hip forward in the air, straighten
@@ -490,17 +487,11 @@ pub fn approach_waypoints(
         0.5
     };
     let clamp = |x: JointAngles| {
-        let (h, k) = (&calibration.hip, &calibration.knee);
-        let hip = if x.hip.is_finite() { x.hip } else { safe.hip };
-        let knee = if x.knee.is_finite() {
-            x.knee
-        } else {
-            safe.knee
-        };
-        JointAngles::new(
-            hip.clamp(h.min_rad, h.max_rad),
-            knee.clamp(k.min_rad, k.max_rad),
-        )
+        JointAngles::from_fn(|j| {
+            let limits = calibration.joint(j);
+            let angle = if x[j].is_finite() { x[j] } else { safe[j] };
+            angle.clamp(limits.min_rad, limits.max_rad)
+        })
     };
     [
         clamp(safe),
@@ -554,11 +545,7 @@ impl Controller {
         let v0 = cpg.output();
         let safe = calibration.safe_pose.angles();
         Self {
-            waypoints: approach_waypoints(
-                &calibration,
-                geometry,
-                JointAngles::new(v0.hip, v0.knee),
-            ),
+            waypoints: approach_waypoints(&calibration, geometry, v0),
             cal: calibration,
             median: Median::new(config.median_window),
             config,
@@ -699,12 +686,9 @@ impl Controller {
             t_ns: input.t_ns,
             cycle: self.cycle,
             mode: self.phase,
-            hip_cpg_rad: f64::NAN,
-            knee_cpg_rad: f64::NAN,
-            hip_cmd_rad: self.refs.hip,
-            knee_cmd_rad: self.refs.knee,
-            hip_rad: f64::NAN,
-            knee_rad: f64::NAN,
+            cpg_rad: JointAngles::from_fn(|_| f64::NAN),
+            cmd_rad: self.refs,
+            measured_rad: JointAngles::from_fn(|_| f64::NAN),
             ir_counts: 0,
             ir_v: f64::NAN,
             ir_m: f64::NAN,
@@ -830,28 +814,23 @@ impl Controller {
                 // Sensory feedback into the CPGs goes here: `self.stance` and the body
                 // estimate are this cycle's.
                 let v = self.cpg.output();
-                record.hip_cpg_rad = v.hip;
-                record.knee_cpg_rad = v.knee;
+                record.cpg_rad = v;
                 for _ in 0..config.steps_per_cycle {
                     self.cpg.step();
                 }
                 self.walk_cycle += 1;
-                target = JointAngles::new(v.hip, v.knee);
+                target = v;
             }
         }
         record.mode = self.phase;
 
         // 5. References within the joint and rate limits.
-        self.refs = JointAngles::new(
+        self.refs = JointAngles::from_fn(|j| {
             self.cal
-                .hip
-                .limit(self.refs.hip, target.hip, config.period_s),
-            self.cal
-                .knee
-                .limit(self.refs.knee, target.knee, config.period_s),
-        );
-        record.hip_cmd_rad = self.refs.hip;
-        record.knee_cmd_rad = self.refs.knee;
+                .joint(j)
+                .limit(self.refs[j], target[j], config.period_s)
+        });
+        record.cmd_rad = self.refs;
         if self.phase == Phase::Safe {
             self.safe_cycles += 1;
             if close(self.refs, safe) {
@@ -874,8 +853,7 @@ impl Controller {
             Ok(s) => {
                 record.sensors_ok = true;
                 if let Some(a) = s.joint_angles {
-                    record.hip_rad = a.hip;
-                    record.knee_rad = a.knee;
+                    record.measured_rad = a;
                 }
                 record.ir_counts = s.raw.proximity_counts;
                 record.ir_v = s.proximity_volts;
