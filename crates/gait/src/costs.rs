@@ -14,8 +14,8 @@ pub struct Costs {
     pub j2: f64,
     /// The energy term `sum_k (theta2(k)^2 + theta3(k)^2)` (unweighted).
     pub energy: f64,
-    /// `sum_k (max(0, -theta2(k) - tol) + max(0, -theta3(k) - tol))`: 0 iff both angles stay
-    /// >= `-tol`, where the tolerance `tol` is 0 in the kinematic model and the stops'
+    /// `sum_k (max(0, -theta2(k) - tol) + max(0, -theta3(k) - tol))`: 0 iff both angles stay at
+    /// or above `-tol`, where the tolerance `tol` is 0 in the kinematic model and the stops'
     /// compliance ([`dynamics::MAX_STOP_OVERTRAVEL`], 0.01 rad) in the dynamic one.
     pub violation: f64,
     /// Distance travelled, `x_b(N) - x_b(0)` (m).
