@@ -331,14 +331,97 @@ impl Bench {
     /// assert_eq!(bench.carriage, dynamics::Bench::NOMINAL.carriage);
     /// ```
     pub fn from_toml(text: &str) -> Result<Bench, BenchFileError> {
-        let bench: Bench = toml::from_str(text)?;
+        Ok(Self::from_toml_with_ranges(text)?.0)
+    }
+
+    /// [`from_toml`](Self::from_toml), and the file's `[randomize]` table, validated
+    /// ([`BenchRanges::validate`]; `None` without one). A bench file may carry that table
+    /// wherever it is read: it describes how uncertain the bench is, which only
+    /// `cpgwalk evaluate` uses.
+    ///
+    /// # Errors
+    /// As [`from_toml`](Self::from_toml), for the table too.
+    ///
+    /// ```
+    /// let (bench, ranges) =
+    ///     dynamics::Bench::from_toml_with_ranges("[randomize]\nservo_kp = [5.0, 20.0]\n").unwrap();
+    /// assert_eq!(bench, dynamics::Bench::NOMINAL);
+    /// let ranges = ranges.unwrap();
+    /// assert_eq!(ranges.servo_kp, [5.0, 20.0]);
+    /// assert_eq!(ranges.servo_frame, dynamics::BenchRanges::DEFAULT.servo_frame);
+    /// ```
+    pub fn from_toml_with_ranges(
+        text: &str,
+    ) -> Result<(Bench, Option<crate::BenchRanges>), BenchFileError> {
+        let file: BenchFileToml = toml::from_str(text)?;
+        let n = Bench::NOMINAL;
+        let bench = Bench {
+            gravity: file.gravity.unwrap_or(n.gravity),
+            carriage: file.carriage.unwrap_or(n.carriage),
+            links: file.links.unwrap_or(n.links),
+            servo: file.servo.unwrap_or(n.servo),
+            contact: file.contact.unwrap_or(n.contact),
+            stops: file.stops.unwrap_or(n.stops),
+        };
         bench.validate()?;
-        Ok(bench)
+        if let Some(ranges) = &file.randomize {
+            ranges.validate()?;
+        }
+        Ok((bench, file.randomize))
     }
 
     /// The bench as a TOML file (every field; it parses back to the same bits).
     pub fn to_toml(&self) -> std::string::String {
         // A struct of floats and arrays always serialises.
         toml::to_string(self).unwrap_or_default()
+    }
+}
+
+/// A bench file as TOML has it: [`Bench`]'s tables and the optional `[randomize]`. Read
+/// straight from the text (not through a `toml::Table`), so that an error keeps its line.
+/// `bench_file_has_every_bench_field` checks it against [`Bench`].
+#[cfg(feature = "std")]
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct BenchFileToml {
+    gravity: Option<f64>,
+    carriage: Option<Carriage>,
+    links: Option<Links>,
+    servo: Option<Servo>,
+    contact: Option<FootContact>,
+    stops: Option<Stops>,
+    randomize: Option<crate::BenchRanges>,
+}
+
+#[cfg(all(test, feature = "std"))]
+mod tests {
+    use super::*;
+    use std::string::ToString;
+
+    #[test]
+    fn bench_file_has_every_bench_field() {
+        let mut bench = Bench::NOMINAL;
+        bench.gravity = 9.0;
+        bench.carriage.mass = 0.7;
+        bench.links.l1 = 0.11;
+        bench.servo.kp = 4.0;
+        bench.contact.friction = 0.5;
+        bench.stops.damping = 2.0;
+        assert_eq!(Bench::from_toml(&bench.to_toml()).unwrap(), bench);
+        let (_, ranges) = Bench::from_toml_with_ranges(&bench.to_toml()).unwrap();
+        assert_eq!(ranges, None);
+    }
+
+    #[test]
+    fn randomize_table_is_validated_and_unknown_fields_refused() {
+        let e = Bench::from_toml("[randomize]\nservo_kp = [0.0, 3.0]\n").unwrap_err();
+        assert!(e.to_string().contains("randomize.servo_kp"), "{e}");
+        let e = Bench::from_toml("[randomize]\nkp = [1.0, 3.0]\n").unwrap_err();
+        assert!(e.to_string().contains("unknown field `kp`"), "{e}");
+        let e = Bench::from_toml("[randomise]\n").unwrap_err();
+        assert!(e.to_string().contains("unknown field `randomise`"), "{e}");
+        // The line of a bad bench field is still reported.
+        let e = Bench::from_toml("[servo]\n\nkp = \"x\"\n").unwrap_err();
+        assert!(e.to_string().contains("line 3"), "{e}");
     }
 }

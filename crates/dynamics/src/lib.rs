@@ -8,6 +8,7 @@ mod bench;
 #[cfg(feature = "std")]
 mod mjcf;
 mod model;
+mod randomize;
 mod step;
 
 #[cfg(feature = "std")]
@@ -16,6 +17,7 @@ pub use bench::{Bench, BenchError, Carriage, FootContact, Links, Servo, Stops};
 #[cfg(feature = "std")]
 pub use mjcf::{MJCF_TIMESTEP, mjcf};
 pub use model::{Inertia, Sym3, Sym4, Trig, sym_mul, sym_solve, sym_solve4};
+pub use randomize::{BenchRanges, DRAWS};
 pub use step::{
     CONVERGED_STEP, DynamicLeg, DynamicsError, DynamicsLanes, MAX_STOP_OVERTRAVEL, StepLanes,
     start_hip_angle, substeps_for,

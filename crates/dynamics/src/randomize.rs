@@ -1,0 +1,271 @@
+//! Randomised benches: ranges for the kinetic model's uncertain parameters and the map from
+//! uniform numbers to a bench ([`BenchRanges::sample`]).
+//!
+//! The random numbers come from the caller, so this stays `no_std` and allocation-free and a
+//! seeded generator outside (the CLI's ChaCha) makes the draws reproducible.
+
+use crate::bench::{Bench, BenchError};
+
+/// How many uniform numbers one draw takes ([`BenchRanges::sample`]'s `u`), in this order:
+/// servo gain, foot friction, rail viscous damping, carriage mass, servo frame.
+pub const DRAWS: usize = 5;
+
+/// The ranges a randomised bench's parameters are drawn from; every other parameter is the
+/// nominal bench's. In a bench file it is the `[randomize]` table (every field optional, a
+/// missing one takes its default, an unknown one is an error). A range `[lo, hi]` with
+/// `lo == hi` fixes the parameter.
+///
+/// The defaults span issue 15's grid of plausible benches: servo gain 3–30 N·m/rad, foot
+/// friction 0.6–1.0, rail viscous damping 0.2–2.0 N·s/m, carriage 0.5–1.0 kg, 1 or 20 ms
+/// servo frames.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+pub struct BenchRanges {
+    /// `servo.kp` (N·m/rad), log-uniform in `[lo, hi]` (a gain is a scale: 3–10 is as
+    /// likely as 10–30); `lo > 0`.
+    pub servo_kp: [f64; 2],
+    /// `contact.friction` (μ), uniform.
+    pub contact_friction: [f64; 2],
+    /// `carriage.viscous` (N·s/m), uniform.
+    pub carriage_viscous: [f64; 2],
+    /// `carriage.mass` (kg), uniform.
+    pub carriage_mass: [f64; 2],
+    /// `servo.frame` (s): one of the two, each with probability ½ (the same value twice fixes
+    /// it). Each must be a whole number of the model's internal steps (1/8 ms at `dt` = 1 ms).
+    pub servo_frame: [f64; 2],
+}
+
+impl Default for BenchRanges {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+/// How a range is sampled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Spread {
+    Uniform,
+    LogUniform,
+    Choice,
+}
+
+impl BenchRanges {
+    /// The default ranges (issue 15's grid).
+    pub const DEFAULT: BenchRanges = BenchRanges {
+        servo_kp: [3.0, 30.0],
+        contact_friction: [0.6, 1.0],
+        carriage_viscous: [0.2, 2.0],
+        carriage_mass: [0.5, 1.0],
+        servo_frame: [0.001, 0.020],
+    };
+
+    /// Each range with its field in a bench file and how it is sampled, in the order of the
+    /// draws.
+    fn ranges(&self) -> [(&'static str, [f64; 2], Spread); DRAWS] {
+        [
+            ("randomize.servo_kp", self.servo_kp, Spread::LogUniform),
+            (
+                "randomize.contact_friction",
+                self.contact_friction,
+                Spread::Uniform,
+            ),
+            (
+                "randomize.carriage_viscous",
+                self.carriage_viscous,
+                Spread::Uniform,
+            ),
+            (
+                "randomize.carriage_mass",
+                self.carriage_mass,
+                Spread::Uniform,
+            ),
+            ("randomize.servo_frame", self.servo_frame, Spread::Choice),
+        ]
+    }
+
+    /// Checks every range: finite ends, `lo <= hi` (a choice's two values in any order),
+    /// positive for the gain (log-uniform), the mass and the frame, non-negative otherwise.
+    /// That every drawn bench is valid is [`sample`](Self::sample)'s check on the bench.
+    ///
+    /// # Errors
+    /// A [`BenchError`] naming the range (`randomize.servo_kp`, ...).
+    pub fn validate(&self) -> Result<(), BenchError> {
+        for (field, [lo, hi], spread) in self.ranges() {
+            for value in [lo, hi] {
+                if !value.is_finite() {
+                    return Err(BenchError {
+                        field,
+                        value,
+                        expected: "must be finite",
+                    });
+                }
+                let positive = spread != Spread::Uniform || field == "randomize.carriage_mass";
+                if positive && value <= 0.0 {
+                    return Err(BenchError {
+                        field,
+                        value,
+                        expected: "must be positive",
+                    });
+                }
+                if value < 0.0 {
+                    return Err(BenchError {
+                        field,
+                        value,
+                        expected: "must be non-negative",
+                    });
+                }
+            }
+            if spread != Spread::Choice && lo > hi {
+                return Err(BenchError {
+                    field,
+                    value: hi,
+                    expected: "must be at least the range's lower end",
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The nominal bench with the ranged parameters drawn from uniform numbers `u` in
+    /// `[0, 1)` (one per range, in [`DRAWS`]' order): `u = 0` gives each range's `lo` and
+    /// `u = 1` its `hi` exactly (for the frame: below ½ the first value, else the second).
+    /// The same `u` always give the same bench.
+    ///
+    /// # Errors
+    /// A [`BenchError`] naming the range whose `u` is not in `[0, 1]`, or the first invalid
+    /// field of the drawn bench ([`Bench::validate`]).
+    pub fn sample(&self, nominal: &Bench, u: [f64; DRAWS]) -> Result<Bench, BenchError> {
+        let mut value = [0.0; DRAWS];
+        for (i, (field, [lo, hi], spread)) in self.ranges().into_iter().enumerate() {
+            let ui = u[i];
+            if !(0.0..=1.0).contains(&ui) {
+                return Err(BenchError {
+                    field,
+                    value: ui,
+                    expected: "needs a uniform number in [0, 1]",
+                });
+            }
+            value[i] = match spread {
+                Spread::Choice if ui < 0.5 => lo,
+                Spread::Choice => hi,
+                _ if ui == 0.0 || lo == hi => lo,
+                _ if ui == 1.0 => hi,
+                Spread::Uniform => ((1.0 - ui) * lo + ui * hi).clamp(lo, hi),
+                Spread::LogUniform => (lo * libm::pow(hi / lo, ui)).clamp(lo, hi),
+            };
+        }
+        let mut bench = *nominal;
+        bench.servo.kp = value[0];
+        bench.contact.friction = value[1];
+        bench.carriage.viscous = value[2];
+        bench.carriage.mass = value[3];
+        bench.servo.frame = value[4];
+        bench.validate()?;
+        Ok(bench)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ends_and_nominal_rest() {
+        let r = BenchRanges::DEFAULT;
+        let n = Bench::NOMINAL;
+        let lo = r.sample(&n, [0.0; DRAWS]).unwrap();
+        let hi = r.sample(&n, [1.0; DRAWS]).unwrap();
+        assert_eq!(
+            [
+                lo.servo.kp,
+                lo.contact.friction,
+                lo.carriage.viscous,
+                lo.carriage.mass,
+                lo.servo.frame
+            ],
+            [3.0, 0.6, 0.2, 0.5, 0.001]
+        );
+        assert_eq!(
+            [
+                hi.servo.kp,
+                hi.contact.friction,
+                hi.carriage.viscous,
+                hi.carriage.mass,
+                hi.servo.frame
+            ],
+            [30.0, 1.0, 2.0, 1.0, 0.020]
+        );
+        // Everything else is the nominal bench's.
+        let mut back = lo;
+        back.servo.kp = n.servo.kp;
+        back.contact.friction = n.contact.friction;
+        back.carriage.viscous = n.carriage.viscous;
+        back.carriage.mass = n.carriage.mass;
+        back.servo.frame = n.servo.frame;
+        assert_eq!(back, n);
+    }
+
+    #[test]
+    fn log_uniform_gain_has_its_geometric_midpoint_at_one_half() {
+        let b = BenchRanges::DEFAULT
+            .sample(&Bench::NOMINAL, [0.5; DRAWS])
+            .unwrap();
+        assert!((b.servo.kp - libm::sqrt(90.0)).abs() < 1e-12);
+        assert!((b.contact.friction - 0.8).abs() < 1e-15);
+        assert_eq!(b.servo.frame, 0.020);
+    }
+
+    #[test]
+    fn bad_draws_and_ranges_name_the_field() {
+        let r = BenchRanges::DEFAULT;
+        let e = r
+            .sample(&Bench::NOMINAL, [0.5, f64::NAN, 0.5, 0.5, 0.5])
+            .unwrap_err();
+        assert_eq!(e.field, "randomize.contact_friction");
+        let e = r
+            .sample(&Bench::NOMINAL, [0.5, 0.5, 0.5, 0.5, 1.5])
+            .unwrap_err();
+        assert_eq!(e.field, "randomize.servo_frame");
+        let bad = BenchRanges {
+            servo_kp: [0.0, 30.0],
+            ..r
+        };
+        assert_eq!(bad.validate().unwrap_err().field, "randomize.servo_kp");
+        let bad = BenchRanges {
+            contact_friction: [1.0, 0.6],
+            ..r
+        };
+        assert_eq!(
+            bad.validate().unwrap_err().field,
+            "randomize.contact_friction"
+        );
+        let bad = BenchRanges {
+            carriage_mass: [0.0, 1.0],
+            ..r
+        };
+        assert_eq!(bad.validate().unwrap_err().field, "randomize.carriage_mass");
+        let bad = BenchRanges {
+            carriage_viscous: [-0.1, 1.0],
+            ..r
+        };
+        assert_eq!(
+            bad.validate().unwrap_err().field,
+            "randomize.carriage_viscous"
+        );
+        let bad = BenchRanges {
+            servo_frame: [f64::INFINITY, 0.02],
+            ..r
+        };
+        assert_eq!(bad.validate().unwrap_err().field, "randomize.servo_frame");
+        // A choice's values may come in either order; a fixed range is fine.
+        let ok = BenchRanges {
+            servo_frame: [0.02, 0.001],
+            carriage_mass: [0.7, 0.7],
+            ..r
+        };
+        ok.validate().unwrap();
+        let b = ok.sample(&Bench::NOMINAL, [0.3; DRAWS]).unwrap();
+        assert_eq!((b.servo.frame, b.carriage.mass), (0.02, 0.7));
+    }
+}

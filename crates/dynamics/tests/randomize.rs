@@ -1,0 +1,103 @@
+//! Randomised benches (`BenchRanges::sample`): every draw lies within its ranges, is a valid
+//! bench the model steps at the gait's 1 ms (the frames are whole internal steps), changes
+//! only the ranged parameters, grows with its uniform number, and is the same for the same
+//! numbers.
+
+use dynamics::{Bench, BenchRanges, DRAWS, DynamicLeg, substeps_for};
+use proptest::prelude::*;
+
+fn draws() -> impl Strategy<Value = [f64; DRAWS]> {
+    proptest::array::uniform5(0.0..1.0f64)
+}
+
+fn ranged(b: &Bench) -> [f64; DRAWS] {
+    [
+        b.servo.kp,
+        b.contact.friction,
+        b.carriage.viscous,
+        b.carriage.mass,
+        b.servo.frame,
+    ]
+}
+
+fn within(value: f64, [lo, hi]: [f64; 2]) -> bool {
+    lo.min(hi) <= value && value <= lo.max(hi)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+    #[test]
+    fn a_draw_is_within_its_ranges_and_valid(u in draws()) {
+        let r = BenchRanges::DEFAULT;
+        let b = r.sample(&Bench::NOMINAL, u).unwrap();
+        let v = ranged(&b);
+        let ranges = [r.servo_kp, r.contact_friction, r.carriage_viscous, r.carriage_mass];
+        for (value, range) in v.iter().zip(ranges) {
+            prop_assert!(within(*value, range), "{value} outside {range:?}");
+        }
+        prop_assert!(r.servo_frame.contains(&b.servo.frame));
+        prop_assert!(b.validate().is_ok());
+        // The model takes it at the gait's step: the frame is a whole number of internal steps.
+        prop_assert!(DynamicLeg::new((), &b, 1e-3, substeps_for(1e-3)).is_ok());
+        // The same numbers, the same bench, to the bit.
+        prop_assert_eq!(r.sample(&Bench::NOMINAL, u).unwrap(), b);
+        // Only the ranged parameters differ from the nominal bench.
+        let mut back = b;
+        back.servo.kp = Bench::NOMINAL.servo.kp;
+        back.contact.friction = Bench::NOMINAL.contact.friction;
+        back.carriage.viscous = Bench::NOMINAL.carriage.viscous;
+        back.carriage.mass = Bench::NOMINAL.carriage.mass;
+        back.servo.frame = Bench::NOMINAL.servo.frame;
+        prop_assert_eq!(back, Bench::NOMINAL);
+    }
+
+    #[test]
+    fn each_parameter_grows_with_its_draw(u in draws(), v in draws()) {
+        let r = BenchRanges::DEFAULT;
+        let a = ranged(&r.sample(&Bench::NOMINAL, u).unwrap());
+        let b = ranged(&r.sample(&Bench::NOMINAL, v).unwrap());
+        for i in 0..DRAWS {
+            if u[i] <= v[i] {
+                prop_assert!(a[i] <= b[i], "parameter {i}: {} > {}", a[i], b[i]);
+            }
+        }
+    }
+
+    #[test]
+    fn any_valid_ranges_sample_within_themselves(
+        lo in proptest::array::uniform4(0.01..5.0f64),
+        width in proptest::array::uniform4(0.0..5.0f64),
+        u in draws(),
+    ) {
+        let r = BenchRanges {
+            servo_kp: [lo[0], lo[0] + width[0]],
+            contact_friction: [lo[1], lo[1] + width[1]],
+            carriage_viscous: [lo[2], lo[2] + width[2]],
+            carriage_mass: [lo[3], lo[3] + width[3]],
+            servo_frame: [0.002, 0.010],
+        };
+        prop_assert!(r.validate().is_ok());
+        let b = r.sample(&Bench::NOMINAL, u).unwrap();
+        let v = ranged(&b);
+        let ranges = [r.servo_kp, r.contact_friction, r.carriage_viscous, r.carriage_mass];
+        for (value, range) in v.iter().zip(ranges) {
+            prop_assert!(within(*value, range), "{value} outside {range:?}");
+        }
+    }
+}
+
+#[test]
+fn both_ends_are_exact_for_the_default_ranges() {
+    let r = BenchRanges::DEFAULT;
+    let lo = ranged(&r.sample(&Bench::NOMINAL, [0.0; DRAWS]).unwrap());
+    let hi = ranged(&r.sample(&Bench::NOMINAL, [1.0; DRAWS]).unwrap());
+    assert_eq!(lo, [3.0, 0.6, 0.2, 0.5, 0.001]);
+    assert_eq!(hi, [30.0, 1.0, 2.0, 1.0, 0.020]);
+    // Just below 1 is within a rounding of the top.
+    let below = ranged(
+        &r.sample(&Bench::NOMINAL, [1.0 - f64::EPSILON; DRAWS])
+            .unwrap(),
+    );
+    assert!((below[0] - 30.0).abs() < 1e-12 && below[0] <= 30.0);
+}
