@@ -21,6 +21,9 @@ pub enum Command {
     Evolve(EvolveArgs),
     /// Simulate a gait file and write its rollout as CSV and/or MCAP.
     Simulate(SimulateArgs),
+    /// Score a gait on the dynamic model over its nominal bench and N randomised benches
+    /// (the bench file's `[randomize]` ranges): distance, energy, violation, their spread.
+    Evaluate(EvaluateArgs),
     /// Print costs and gait metrics of a gait file or an MCAP log, or summarise a Pareto front.
     Inspect(InspectArgs),
     /// Print the full default evolve configuration (TOML), to start a `--config` file from.
@@ -135,6 +138,36 @@ pub struct SimulateArgs {
     /// The leg model and its bench, instead of the file's.
     #[command(flatten)]
     pub model: ModelArgs,
+}
+
+/// `cpgwalk evaluate`.
+#[derive(Debug, Args)]
+pub struct EvaluateArgs {
+    /// The gait file (e.g. a run's best.json); it runs on the dynamic model whatever its
+    /// settings say, with its duration, step and pulses.
+    #[arg(long, value_name = "FILE")]
+    pub params: PathBuf,
+    /// How many randomised benches, besides the nominal one (at most 100 000).
+    #[arg(long, value_name = "N", default_value_t = 100)]
+    pub benches: usize,
+    /// The seed of the benches' draws: the same seed, ranges and nominal bench give the same
+    /// benches, whatever the gait [default: 1].
+    #[arg(long, value_name = "S")]
+    pub seed: Option<u64>,
+    /// The nominal bench (TOML, docs/dynamics.md) and, in its `[randomize]` table, the ranges
+    /// of the randomised ones [default: Bench::NOMINAL and the default ranges; a gait file's
+    /// own bench is not used, so that every gait meets the same benches].
+    #[arg(long, value_name = "FILE")]
+    pub bench: Option<PathBuf>,
+    /// Also write every bench's parameters and costs, and the summary, as JSON to FILE.
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+    /// Rollout threads [default: all cores]. Results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// No timing line on stderr.
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 /// `cpgwalk inspect`.

@@ -48,18 +48,7 @@ struct Job {
 
 fn resolve(args: EvolveArgs) -> Result<Job> {
     let command: Vec<String> = std::env::args().collect();
-    let threads = match args.threads {
-        Some(0) => return Err(bad_input("--threads 0: give at least 1 thread")),
-        Some(n) if n > ga::MAX_THREADS => {
-            return Err(bad_input(format!(
-                "--threads {n}: at most {} threads (each is an OS thread; more than the \
-                 machine's cores only adds switching)",
-                ga::MAX_THREADS
-            )));
-        }
-        Some(n) => n,
-        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-    };
+    let threads = crate::evaluate::threads_flag(args.threads)?;
     let kernel = gait::Kernel::choice(&args.kernel)
         .map_err(|e| bad_input(format!("--kernel {}: {e}", args.kernel)))?;
     if let Some(dir) = args.resume {

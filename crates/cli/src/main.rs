@@ -6,6 +6,7 @@ mod bench_log;
 mod bench_report;
 mod config;
 mod emulate;
+mod evaluate;
 mod evolve;
 mod failure;
 mod inspect;
@@ -31,6 +32,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Evolve(a) => evolve::run(a),
         Command::Simulate(a) => simulate::run(a),
+        Command::Evaluate(a) => evaluate::run(a),
         Command::Inspect(a) => inspect::run(a),
         Command::Config(a) => config::print_default(a),
         Command::Run(a) => run::run(a),

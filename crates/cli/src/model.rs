@@ -14,13 +14,20 @@ use crate::failure::bad_input;
 /// Reads and validates a bench file (TOML, `dynamics::Bench`); every problem is bad input
 /// naming the file and the field.
 pub fn load_bench(path: &Path) -> Result<dynamics::Bench> {
+    Ok(load_bench_with_ranges(path)?.0)
+}
+
+/// [`load_bench`], and the file's `[randomize]` table (`cpgwalk evaluate`'s ranges), if any.
+pub fn load_bench_with_ranges(
+    path: &Path,
+) -> Result<(dynamics::Bench, Option<dynamics::BenchRanges>)> {
     let text = crate::output::read_capped(path, crate::output::MAX_INPUT_BYTES).map_err(|e| {
         bad_input(format!(
             "cannot read the bench file {}: {e}",
             path.display()
         ))
     })?;
-    dynamics::Bench::from_toml(&text)
+    dynamics::Bench::from_toml_with_ranges(&text)
         .map_err(|e| bad_input(format!("bench file {}: {e}", path.display())))
 }
 

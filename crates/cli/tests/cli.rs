@@ -5,6 +5,8 @@
 mod bad_input;
 /// `run` and `emulate`: the mock bench, both protocols over a pty, faults, Ctrl-C.
 mod bench;
+/// `evaluate`: randomised benches, their JSON, reproducing `simulate`, seeds and threads.
+mod evaluate;
 /// `evolve`: the files it writes, determinism across threads, resume, Ctrl-C.
 mod evolve;
 /// The limits on sizes and values (issue 18): each refused as bad input, nothing written.
