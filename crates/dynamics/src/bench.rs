@@ -335,7 +335,7 @@ impl Bench {
     }
 
     /// [`from_toml`](Self::from_toml), and the file's `[randomize]` table, validated
-    /// ([`BenchRanges::validate`]; `None` without one). A bench file may carry that table
+    /// ([`BenchRanges::validate`](crate::BenchRanges::validate); `None` without one). A bench file may carry that table
     /// wherever it is read: it describes how uncertain the bench is, which only
     /// `cpgwalk evaluate` uses.
     ///
