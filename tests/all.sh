@@ -16,6 +16,10 @@ step "clippy (-D warnings)"
 cargo clippy --workspace --all-targets --all-features --profile ci -- -D warnings
 
 step "rustdoc (-D warnings)"
+# A from-scratch clippy build leaves a failed target-info probe in cargo's cache
+# (target/.rustc_info.json, under the key rustdoc's probe uses), which cargo doc then reports as
+# "failed to run rustc to learn about target-specific information"; a fresh probe succeeds.
+rm -f "${CARGO_TARGET_DIR:-target}/.rustc_info.json"
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --all-features --profile ci
 
 step "no_std canary: cpg, kinematics, dynamics, gait and bench-io link without std and without an allocator"
