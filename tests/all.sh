@@ -15,18 +15,23 @@ cargo fmt --all -- --check
 step "clippy (-D warnings)"
 cargo clippy --workspace --all-targets --all-features --profile ci -- -D warnings
 
-step "rustdoc (-D warnings)"
-# A from-scratch clippy build leaves a failed target-info probe in cargo's cache
-# (target/.rustc_info.json, under the key rustdoc's probe uses), which cargo doc then reports as
-# "failed to run rustc to learn about target-specific information"; a fresh probe succeeds.
-rm -f "${CARGO_TARGET_DIR:-target}/.rustc_info.json"
-RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --all-features --profile ci
-
 step "no_std canary: cpg, kinematics, dynamics, gait and bench-io link without std and without an allocator"
 (cd canary && cargo build --release --quiet)
 
 step "Rust tests"
 cargo test --workspace --exclude cpgwalk-python --all-features --profile ci
+
+step "rustdoc (-D warnings)"
+# On a from-scratch build, cargo's target-info probe for rustdoc has failed here once with
+# "failed to run rustc to learn about target-specific information" (and cached the failure in
+# target/.rustc_info.json), while the same command then succeeds; so a failed attempt is retried
+# once with a fresh probe. A real documentation error fails both attempts.
+doc() { RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --all-features --profile ci; }
+if ! doc; then
+    echo "rustdoc failed; retrying once with a fresh target-info probe" >&2
+    rm -f "${CARGO_TARGET_DIR:-target}/.rustc_info.json"
+    doc
+fi
 
 step "fuzz targets: the saved corpus replayed through every target's properties"
 # The fuzz crate is its own workspace (cargo-fuzz's layout); it shares the build directory.
