@@ -91,7 +91,7 @@ impl Walker {
     /// contact rule to the initial commands, giving sample 0 (at the defaults a touchdown).
     pub fn new(cpg: LegCpg, leg: Leg) -> Self {
         let mut leg = leg;
-        let pose = leg.step(commanded(&cpg));
+        let pose = leg.step(cpg.output());
         Self {
             cpg,
             geometry: *leg.geometry(),
@@ -119,7 +119,7 @@ impl Walker {
     #[inline(always)]
     pub fn step(&mut self) -> LegPose {
         self.cpg.step();
-        let command = commanded(&self.cpg);
+        let command = self.cpg.output();
         self.pose = match &mut self.plant {
             Plant::Kinematic(leg) => leg.step(command),
             Plant::Dynamic { leg, state } => {
@@ -181,7 +181,7 @@ impl Walker {
             k,
             t: k as f64 * self.cpg.dt(),
             angles: self.pose.angles,
-            commanded: commanded(&self.cpg),
+            commanded: self.cpg.output(),
             neurons: self.cpg.state(),
             x_b: self.pose.x_b,
             foot,
@@ -199,14 +199,5 @@ fn dynamic_pose(leg: &DynamicLeg, stance: bool) -> LegPose {
         angles: JointAngles { hip, knee },
         x_b,
         stance,
-    }
-}
-
-#[inline(always)]
-fn commanded(cpg: &LegCpg) -> JointAngles {
-    let v = cpg.output();
-    JointAngles {
-        hip: v.hip,
-        knee: v.knee,
     }
 }
