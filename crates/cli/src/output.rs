@@ -85,10 +85,28 @@ fn temp_path(path: &Path) -> PathBuf {
 }
 
 /// Writes `path` atomically with whatever `fill` writes into the buffered temp file.
+///
+/// A path that already names something other than a regular file (`/dev/null`, `/dev/stdout`,
+/// a FIFO, a terminal) is written in place instead: renaming a temp file over it would replace
+/// the device with a regular file (as root, `--csv /dev/null` turned the machine's `/dev/null`
+/// into a file that every later reader saw the written bytes in).
 pub fn write_atomic<F>(path: &Path, fill: F) -> Result<()>
 where
     F: FnOnce(&mut BufWriter<File>) -> Result<()>,
 {
+    if fs::metadata(path).is_ok_and(|m| !m.is_file() && !m.is_dir()) {
+        return (|| -> Result<()> {
+            let file = File::options()
+                .write(true)
+                .open(path)
+                .with_context(|| format!("cannot open {}", path.display()))?;
+            let mut w = BufWriter::new(file);
+            fill(&mut w)?;
+            w.flush()?;
+            Ok(())
+        })()
+        .with_context(|| format!("writing {}", path.display()));
+    }
     let tmp = temp_path(path);
     let result = (|| -> Result<()> {
         let mut w = BufWriter::new(

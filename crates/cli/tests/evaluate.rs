@@ -81,15 +81,7 @@ fn evaluate_reproduces_simulate_and_its_own_numbers() {
 
     // The nominal row is `simulate --model dynamic`, bit for bit.
     let nominal = costs_of(&report["nominal"]["costs"]);
-    let simulated = simulated_costs(&[
-        "simulate",
-        "--params",
-        s(&gait),
-        "--model",
-        "dynamic",
-        "--csv",
-        "/dev/null",
-    ]);
+    let simulated = simulated_costs(&["simulate", "--params", s(&gait), "--model", "dynamic"]);
     assert_eq!(nominal.map(f64::to_bits), simulated.map(f64::to_bits));
 
     // A randomised bench's parameters, as a bench file, give its costs in `simulate`.
@@ -117,8 +109,6 @@ fn evaluate_reproduces_simulate_and_its_own_numbers() {
         "dynamic",
         "--bench",
         s(&bench_file),
-        "--csv",
-        "/dev/null",
     ]);
     assert_eq!(
         costs_of(&third["costs"]).map(f64::to_bits),
@@ -200,8 +190,6 @@ fn evaluate_reads_the_ranges_from_the_bench_file() {
         "dynamic",
         "--bench",
         s(&bench),
-        "--csv",
-        "/dev/null",
     ]);
 }
 

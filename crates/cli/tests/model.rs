@@ -35,7 +35,8 @@ fn evolve_simulate_and_inspect_run_the_dynamic_model() {
     let csv = ok(&["simulate", "--params", s(&best), "--csv", "-"]);
     let header = csv.lines().next().unwrap();
     assert!(header.ends_with(",stance,dx_b,dtheta2,dtheta3,f_normal,f_tangential,tau2,tau3"));
-    let out = crate::util::run(&["simulate", "--params", s(&best), "--csv", "/dev/null"]);
+    let rows = best.with_file_name("rows.csv");
+    let out = crate::util::run(&["simulate", "--params", s(&best), "--csv", s(&rows)]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("reproduced bit for bit"), "{stderr}");
     let kinematic = ok(&[

@@ -108,3 +108,37 @@ fn a_duration_override_shortens_the_rollout() {
         1 + 501
     );
 }
+
+/// An output path that is not a regular file (a FIFO here; `/dev/null` and `/dev/stdout` alike)
+/// is written in place: the atomic write's rename must never replace it with a regular file.
+#[test]
+fn writing_to_a_fifo_writes_through_it_and_leaves_it_a_fifo() {
+    use std::os::unix::fs::FileTypeExt;
+    let dir = temp_dir("simulate-fifo");
+    let gait = crate::bench::example_gait(&dir);
+    let fifo = dir.join("rows.csv");
+    let made = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap();
+    assert!(made.success(), "mkfifo failed");
+    // The reader is a child process, so that a failure (the FIFO replaced, the reader blocked
+    // for ever opening it) can be cleaned up by killing it.
+    let mut reader = std::process::Command::new("cat")
+        .arg(&fifo)
+        .stdout(std::fs::File::create(dir.join("read.csv")).unwrap())
+        .spawn()
+        .unwrap();
+    ok(&["simulate", "--params", s(&gait), "--csv", s(&fifo)]);
+    let kind = std::fs::metadata(&fifo).unwrap().file_type();
+    if !kind.is_fifo() {
+        let _ = reader.kill();
+        panic!("the FIFO was replaced by {kind:?}");
+    }
+    assert!(reader.wait().unwrap().success());
+    let csv = std::fs::read_to_string(dir.join("read.csv")).unwrap();
+    assert!(csv.starts_with("t,theta2,theta3,"), "{}", &csv[..csv.len().min(200)]);
+    assert!(csv.lines().count() > 100);
+    let kind = std::fs::metadata(&fifo).unwrap().file_type();
+    assert!(kind.is_fifo(), "the FIFO was replaced by {kind:?}");
+}
