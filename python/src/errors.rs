@@ -166,6 +166,13 @@ fn gait_field(e: &GaitError) -> Option<String> {
         GaitError::Setting { field, .. } => Some(format!("settings.{field}")),
         GaitError::TooManySteps { .. } => Some("settings.duration".into()),
         GaitError::Bench(e) => Some(format!("settings.bench.{}", e.field)),
+        GaitError::Feedback(f) => Some(match f {
+            cpg::FeedbackError::NotFinite { joint, law, .. } => {
+                format!("genome.feedback.{joint}.{law}")
+            }
+            cpg::FeedbackError::Gate { joint, .. } => format!("genome.feedback.{joint}.gate"),
+            cpg::FeedbackError::Reset(_) => "genome.feedback.reset".into(),
+        }),
         GaitError::Diverged { .. } => None,
     }
 }
@@ -184,6 +191,7 @@ pub fn config_error(e: &gait::ConfigError) -> PyErr {
         ) => invalid(e.to_string(), Some("pop")),
         C::Strategy(g) | C::Stop(g) => ga_error(g),
         C::Generations { .. } => invalid(e.to_string(), Some("generations")),
+        C::Randomize(_) => invalid(e.to_string(), Some("randomize")),
         C::Checkpoint(_) | C::CheckpointJson(_) => {
             raise(Kind::Checkpoint, format!("checkpoint error: {e}"), &[])
         }

@@ -101,6 +101,7 @@ impl PyGenome {
         let inner = Genome {
             hip: joint_from_mapping("hip", hip)?,
             knee: joint_from_mapping("knee", knee)?,
+            feedback: gait::Feedback::NONE,
         };
         check_genome(&inner)?;
         Ok(Self { inner })

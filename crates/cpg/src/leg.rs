@@ -5,7 +5,8 @@ use lanes::Lane;
 
 use joints::{Joint, Joints};
 
-use crate::neuron::{NeuronLanes, NeuronState, RowatSelverston};
+use crate::feedback::{CONTACT_LOAD, Feedback, FeedbackError, GainLanes, Senses};
+use crate::neuron::{NeuronInput, NeuronLanes, NeuronState, RowatSelverston};
 use crate::pulse::PulseTrain;
 
 /// The CPGs of one leg, one per joint (hip and knee), each driven by its own pulse train; both trains share
@@ -33,6 +34,11 @@ pub struct LegCpg {
     state: Joints<NeuronState>,
     dt: f64,
     steps: u64,
+    feedback: Feedback,
+    /// The pulse trains' step: `steps` until a phase reset moves it.
+    pulse_step: u64,
+    /// Whether the foot was in contact at the last fed step.
+    contact: bool,
 }
 
 impl LegCpg {
@@ -44,17 +50,87 @@ impl LegCpg {
             state: Joints::default(),
             dt,
             steps: 0,
+            feedback: Feedback::NONE,
+            pulse_step: 0,
+            contact: false,
         }
     }
 
-    /// Advances both neurons by one RK4 step, each with its pulse level at the step's start.
+    /// The same CPGs with sensory feedback (see [`Feedback`]); step them with
+    /// [`step_fed`](Self::step_fed).
+    ///
+    /// # Errors
+    /// A gain that is not finite or out of range ([`Feedback::validate`]).
+    pub fn with_feedback(self, feedback: Feedback) -> Result<Self, FeedbackError> {
+        feedback.validate()?;
+        Ok(Self { feedback, ..self })
+    }
+
+    /// The feedback ([`Feedback::NONE`] for open-loop CPGs).
+    pub fn feedback(&self) -> &Feedback {
+        &self.feedback
+    }
+
+    /// Whether the CPGs have any feedback (else [`step`](Self::step) is all they need).
+    pub fn has_feedback(&self) -> bool {
+        !self.feedback.is_none()
+    }
+
+    /// Advances both neurons by one RK4 step, each with its pulse level at the step's start:
+    /// open loop, the feedback (if any) ignored.
     #[inline(always)]
     pub fn step(&mut self) {
-        let k = self.steps;
+        let k = self.pulse_step;
         for j in Joint::ALL {
             self.state[j] = self.neurons[j].step(self.state[j], self.pulses[j].level(k), self.dt);
         }
         self.steps += 1;
+        self.pulse_step += 1;
+    }
+
+    /// Advances both neurons by one RK4 step with the feedback of what the leg sensed before
+    /// it (see [`Feedback`]): at a touchdown the pulse phase resets first, then each joint's
+    /// current is its gated pulse, load and stretch terms. With no feedback it is
+    /// [`step`](Self::step), bit for bit.
+    ///
+    /// ```
+    /// use cpg::{Feedback, JointFeedback, Joints, LegCpg, PulseTrain, RowatSelverston, Senses};
+    /// let cell = RowatSelverston::new(0.5, 1.0, 0.1, 2.0, 5.0)?;
+    /// let timing = PulseTrain::from_seconds(0.8, 1.0, 0.1, 1e-3)?;
+    /// let open = LegCpg::new(Joints { hip: cell, knee: cell }, Joints { hip: timing, knee: timing }, 1e-3);
+    /// let gate = JointFeedback { gate: 1.0, ..JointFeedback::NONE };
+    /// let mut gated = open.with_feedback(Feedback { joints: Joints { hip: gate, knee: gate }, reset: None })?;
+    /// // In flight a fully gated pulse does not pass: the neurons stay at rest.
+    /// gated.step_fed(&Senses::NONE);
+    /// assert_eq!(gated.output().hip, 0.0);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    #[inline(always)]
+    pub fn step_fed(&mut self, senses: &Senses<f64>) {
+        let contact = senses.load > CONTACT_LOAD;
+        let period = self.pulses.hip.period_steps();
+        if let (true, false, Some(at)) = (contact, self.contact, self.feedback.reset_steps(period))
+        {
+            self.pulse_step = at;
+        }
+        self.contact = contact;
+        let sign = if contact { 1.0 } else { -1.0 };
+        let k = self.pulse_step;
+        for j in Joint::ALL {
+            let gains = GainLanes::<f64>::from_fn((), |_| self.feedback.joints[j]);
+            let input = NeuronInput {
+                i_inj: gains.current(self.pulses[j].level(k), sign, senses.load),
+                stretch: gains.stretch,
+                theta: senses.angles[j],
+                slow_in: gains.slow * senses.load,
+            };
+            let s = self.state[j];
+            let (v, q) = NeuronLanes::from_neurons((), &[self.neurons[j]])
+                .step_fed(s.v, s.q, &input, self.dt);
+            self.state[j] = NeuronState { v, q };
+        }
+        self.steps += 1;
+        self.pulse_step += 1;
     }
 
     /// The commanded angles `V` (rad).
@@ -73,6 +149,12 @@ impl LegCpg {
     #[inline]
     pub fn steps(&self) -> u64 {
         self.steps
+    }
+
+    /// The pulse trains' step count: [`steps`](Self::steps) until a phase reset sets it.
+    #[inline]
+    pub fn pulse_step(&self) -> u64 {
+        self.pulse_step
     }
 
     /// The time step (s).
@@ -116,7 +198,7 @@ impl LegCpg {
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 #[derive(Debug, Clone, Copy)]
-pub struct LegCpgLanes<L> {
+pub struct LegCpgLanes<L: Lane> {
     neurons: Joints<NeuronLanes<L>>,
     amplitude: Joints<L>,
     timing: PulseTrain,
@@ -124,12 +206,19 @@ pub struct LegCpgLanes<L> {
     q: Joints<L>,
     dt: f64,
     steps: u64,
+    gains: Joints<GainLanes<L>>,
+    /// The reset phase in steps, or −1: no reset.
+    reset: L,
+    /// The pulse trains' step within the period, per lane.
+    phase: L,
+    contact: L::Mask,
 }
 
 impl<L: Lane> LegCpgLanes<L> {
-    /// Lane `i` is `cpgs[i]`, in its current state; lanes past the end of `cpgs` repeat its
-    /// last one. `None` if `cpgs` is empty, or unless all of them share one `dt`, one step
-    /// count and one pulse timing (period and width, both joints); the amplitudes may differ.
+    /// Lane `i` is `cpgs[i]`, in its current state and with its feedback; lanes past the end
+    /// of `cpgs` repeat its last one. `None` if `cpgs` is empty, or unless all of them share
+    /// one `dt`, one step count and one pulse timing (period and width, both joints); the
+    /// amplitudes, the feedback and the pulse phases may differ.
     pub fn new(token: L::Token, cpgs: &[LegCpg]) -> Option<Self> {
         let first = cpgs.first()?;
         let timing = first.pulses.hip;
@@ -149,6 +238,10 @@ impl<L: Lane> LegCpgLanes<L> {
         let lanes = |f: &dyn Fn(&LegCpg, Joint) -> f64| {
             Joints::from_fn(|j| L::from_fn(token, |i| f(cpg(i), j)))
         };
+        let lane = |f: &dyn Fn(&LegCpg) -> f64| L::from_fn(token, |i| f(cpg(i)));
+        let period = timing.period_steps();
+        let reset = lane(&|c| c.feedback.reset_steps(period).map_or(-1.0, |s| s as f64));
+        let contact = lane(&|c| if c.contact { 1.0 } else { 0.0 });
         Some(Self {
             neurons: Joints::from_fn(|j| NeuronLanes::from_fn(token, |i| cpg(i).neurons[j])),
             amplitude: lanes(&|c, j| c.pulses[j].amplitude()),
@@ -157,12 +250,47 @@ impl<L: Lane> LegCpgLanes<L> {
             q: lanes(&|c, j| c.state[j].q),
             dt: first.dt,
             steps: first.steps,
+            gains: Joints::from_fn(|j| GainLanes::from_fn(token, |i| cpg(i).feedback.joints[j])),
+            reset,
+            phase: lane(&|c| (c.pulse_step % period) as f64),
+            contact: contact.gt(contact.splat(0.5)),
         })
+    }
+
+    /// Advances every lane by one RK4 step with the feedback of what it sensed: lane for lane
+    /// the same bits as [`LegCpg::step_fed`].
+    #[inline(always)]
+    pub fn step_fed(&mut self, senses: &Senses<L>) {
+        let load = senses.load;
+        let zero = load.splat(0.0);
+        let contact = load.gt(load.splat(CONTACT_LOAD));
+        let touchdown = contact & !self.contact & self.reset.ge(zero);
+        self.phase = L::select(touchdown, self.reset, self.phase);
+        self.contact = contact;
+        let sign = L::select(contact, load.splat(1.0), load.splat(-1.0));
+        let high = self.phase.lt(load.splat(self.timing.width_steps() as f64));
+        for j in Joint::ALL {
+            let gains = &self.gains[j];
+            let level = L::select(high, self.amplitude[j], zero);
+            let input = NeuronInput {
+                i_inj: gains.current(level, sign, load),
+                stretch: gains.stretch,
+                theta: senses.angles[j],
+                slow_in: gains.slow * load,
+            };
+            let (v, q) = self.neurons[j].step_fed(self.v[j], self.q[j], &input, self.dt);
+            (self.v[j], self.q[j]) = (v, q);
+        }
+        self.steps += 1;
+        let period = load.splat(self.timing.period_steps() as f64);
+        let next = self.phase + 1.0;
+        self.phase = L::select(next.ge(period), next - period, next);
     }
 
     /// Advances every lane by one RK4 step, each with its pulse level at the step's start.
     #[inline(always)]
     pub fn step(&mut self) {
+        // Open loop: every lane's pulse phase is the step count (no resets).
         let high = self.timing.is_high(self.steps);
         let level = |a: L| if high { a } else { a.splat(0.0) };
         for j in Joint::ALL {

@@ -5,14 +5,16 @@
 extern crate std;
 
 mod error;
+mod feedback;
 mod leg;
 mod neuron;
 mod pulse;
 mod rk4;
 
 pub use error::{NeuronParam, ParamError};
+pub use feedback::{CONTACT_LOAD, Feedback, FeedbackError, JointFeedback, LAW_NAMES, Senses};
 pub use joints::{Joint, JointAngles, Joints};
 pub use leg::{LegCpg, LegCpgLanes};
-pub use neuron::{NeuronLanes, NeuronState, RowatSelverston};
+pub use neuron::{NeuronInput, NeuronLanes, NeuronState, RowatSelverston};
 pub use pulse::{PulseError, PulseTrain, whole_steps};
 pub use rk4::rk4_step;

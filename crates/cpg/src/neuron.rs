@@ -237,6 +237,48 @@ impl<L: Lane> NeuronLanes<L> {
     }
 }
 
+impl<L: Lane> NeuronLanes<L> {
+    /// `(dV/dt, dq/dt)` per lane with feedback: the stretch reflex `stretch (θ − V)` in the
+    /// membrane equation, `slow_in` added to the slow current's.
+    #[inline(always)]
+    pub fn derivative_fed(&self, v: L, q: L, input: &NeuronInput<L>) -> (L, L) {
+        (
+            (-self.fast_current(v) - q + input.i_inj + input.stretch * (input.theta - v))
+                * self.inv_tau_m,
+            (-q + self.sigma_s * v + input.slow_in) * self.inv_tau_s,
+        )
+    }
+
+    /// One classic RK4 step with feedback, the inputs held over the step; with `stretch` and
+    /// `slow_in` 0 the same bits as [`step`](Self::step).
+    #[inline(always)]
+    pub fn step_fed(&self, v: L, q: L, input: &NeuronInput<L>, dt: f64) -> (L, L) {
+        let half = 0.5 * dt;
+        let (k1v, k1q) = self.derivative_fed(v, q, input);
+        let (k2v, k2q) = self.derivative_fed(v + k1v * half, q + k1q * half, input);
+        let (k3v, k3q) = self.derivative_fed(v + k2v * half, q + k2q * half, input);
+        let (k4v, k4q) = self.derivative_fed(v + k3v * dt, q + k3q * dt, input);
+        let sixth = dt / 6.0;
+        (
+            v + (k1v + k2v * 2.0 + k3v * 2.0 + k4v) * sixth,
+            q + (k1q + k2q * 2.0 + k3q * 2.0 + k4q) * sixth,
+        )
+    }
+}
+
+/// The inputs of one neuron step with feedback, held over the step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NeuronInput<L> {
+    /// The injected current (the pulse, gated, plus the load current).
+    pub i_inj: L,
+    /// The stretch reflex gain.
+    pub stretch: L,
+    /// The joint's measured angle θ (rad).
+    pub theta: L,
+    /// What is added to the slow current's equation (`slow · load`).
+    pub slow_in: L,
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -167,6 +167,14 @@ const POSITIVE: &str = "must be positive and finite";
 const NON_NEGATIVE: &str = "must be non-negative and finite";
 
 impl Bench {
+    /// The weight the rail carries (N): carriage, links and foot under gravity. The feedback's
+    /// foot load is the normal force as a fraction of it.
+    pub fn weight(&self) -> f64 {
+        let l = &self.links;
+        self.gravity
+            * (self.carriage.mass + l.thigh_mass + l.knee_mass + l.shank_mass + l.foot_mass)
+    }
+
     /// The nominal bench (see `docs/dynamics.md` for where each value comes from).
     pub const NOMINAL: Bench = Bench {
         gravity: 9.81,

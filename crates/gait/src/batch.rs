@@ -10,8 +10,9 @@
 use core::fmt;
 use core::str::FromStr;
 
-use cpg::{LegCpg, LegCpgLanes};
+use cpg::{LegCpg, LegCpgLanes, Senses};
 use dynamics::{Bench, DynamicsLanes};
+use joints::Joints;
 use kinematics::LegLanes;
 use lanes::{Lane, LaneMask, Lanes};
 
@@ -414,15 +415,22 @@ const BLOCK: usize = 32;
 #[inline(always)]
 fn rollout<L: Lane>(token: L::Token, sim: &Simulator, cpgs: &[LegCpg], out: &mut Out) {
     let batch = LegCpgLanes::<L>::new(token, cpgs);
+    // Closed loop when any lane has feedback (the others' zero gains give their open-loop
+    // bits); open loop on the fast paths.
+    let fed = cpgs.iter().any(LegCpg::has_feedback);
     let cpg = match (batch, sim.plant()) {
         (Some(cpg), Plant::Kinematic) => cpg,
         (Some(cpg), Plant::Dynamic { bench, substeps }) => {
-            return rollout_dynamic::<L>(token, sim, cpg, cpgs, out, bench, *substeps);
+            return rollout_dynamic::<L>(token, sim, cpg, cpgs, out, bench, *substeps, fed);
         }
         // Cannot happen (one simulator's CPGs share dt and timing); score them one by one.
         (None, _) => return score_one_by_one(sim, cpgs, out),
     };
-    rollout_kinematic(token, sim, cpg, cpgs.len(), out);
+    if fed {
+        rollout_kinematic_fed(token, sim, cpg, cpgs.len(), out);
+    } else {
+        rollout_kinematic(token, sim, cpg, cpgs.len(), out);
+    }
 }
 
 /// Each CPG pair through the scalar rollout.
@@ -479,6 +487,50 @@ fn rollout_kinematic<L: Lane>(
     finish(sim, &costs, &diverged[..lanes], out);
 }
 
+/// The kinematic leg's batched rollout with feedback: step by step, each CPG step fed what
+/// the leg sensed at the sample before (its stance as the load, its actual angles).
+#[inline(always)]
+fn rollout_kinematic_fed<L: Lane>(
+    token: L::Token,
+    sim: &Simulator,
+    mut cpg: LegCpgLanes<L>,
+    count: usize,
+    out: &mut Out,
+) {
+    let mut leg = LegLanes::<L>::new(token, sim.settings().leg);
+    let v = cpg.output();
+    let mut pose = leg.step(v.hip, v.knee);
+    let mut costs = CostLanes::new(pose.x_b, 0.0);
+    let mut diverged = [0_u64; MAX_LANES];
+    let lanes = L::LANES.min(count);
+    let (one, zero) = (pose.x_b.splat(1.0), pose.x_b.splat(0.0));
+    for _ in 0..sim.steps() {
+        let senses = Senses {
+            load: L::select(pose.stance, one, zero),
+            angles: Joints {
+                hip: pose.hip,
+                knee: pose.knee,
+            },
+        };
+        cpg.step_fed(&senses);
+        let (v, q) = (cpg.output(), cpg.slow_current());
+        let finite = (v.hip + q.hip + v.knee + q.knee).is_finite();
+        if !finite.all() {
+            for (i, at) in diverged[..lanes].iter_mut().enumerate() {
+                if !finite.lane(i) && *at == 0 {
+                    *at = cpg.steps();
+                }
+            }
+            if diverged[..lanes].iter().all(|&at| at != 0) {
+                break;
+            }
+        }
+        pose = leg.step(v.hip, v.knee);
+        costs.add(pose.hip, pose.knee, pose.x_b);
+    }
+    finish(sim, &costs, &diverged[..lanes], out);
+}
+
 /// Each lane's costs, or its divergence.
 fn finish<L: Lane>(sim: &Simulator, costs: &CostLanes<L>, diverged: &[u64], out: &mut Out) {
     let weight = sim.settings().energy_weight;
@@ -492,8 +544,10 @@ fn finish<L: Lane>(sim: &Simulator, costs: &CostLanes<L>, diverged: &[u64], out:
 
 /// The dynamic model's batched rollout: step by step, as [`Simulator::rollout`] with the
 /// dynamic plant (each dynamic step is 8 internal steps at 1 ms, so the CPGs need not run
-/// ahead).
+/// ahead); `fed`, each CPG step fed what the leg sensed at the sample before (the normal
+/// force over the weight, the actual angles).
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn rollout_dynamic<L: Lane>(
     token: L::Token,
     sim: &Simulator,
@@ -502,18 +556,41 @@ fn rollout_dynamic<L: Lane>(
     out: &mut Out,
     bench: &Bench,
     substeps: u32,
+    fed: bool,
 ) {
     let Ok(mut leg) = DynamicsLanes::<L>::new(token, bench, sim.settings().dt, substeps) else {
         // Cannot happen (the simulator validated the bench at this dt).
         return score_one_by_one(sim, cpgs, out);
     };
-    let mut costs = CostLanes::new(leg.q()[0], dynamics::MAX_STOP_OVERTRAVEL);
+    let start = leg.q();
+    let mut costs = CostLanes::new(start[0], dynamics::MAX_STOP_OVERTRAVEL);
     let mut diverged = [0_u64; MAX_LANES];
     let lanes = L::LANES.min(cpgs.len());
+    let inv_weight = 1.0 / bench.weight();
+    let mut senses = Senses {
+        load: start[0].splat(0.0),
+        angles: Joints {
+            hip: start[1],
+            knee: start[2],
+        },
+    };
     for _ in 0..sim.steps() {
-        cpg.step();
+        if fed {
+            cpg.step_fed(&senses);
+        } else {
+            cpg.step();
+        }
         let (v, q) = (cpg.output(), cpg.slow_current());
         let step = leg.step(v.hip, v.knee);
+        if fed {
+            senses = Senses {
+                load: step.normal * inv_weight,
+                angles: Joints {
+                    hip: step.q[1],
+                    knee: step.q[2],
+                },
+            };
+        }
         let finite = (v.hip + q.hip + v.knee + q.knee).is_finite() & leg.is_finite();
         if !finite.all() {
             for (i, at) in diverged[..lanes].iter_mut().enumerate() {

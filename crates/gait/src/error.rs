@@ -14,6 +14,9 @@ pub enum GaitError {
         #[source]
         source: cpg::ParamError,
     },
+    /// A feedback gain is not finite or out of its range.
+    #[error("genome.feedback: {0}")]
+    Feedback(#[from] cpg::FeedbackError),
     /// A pulse amplitude `A` is NaN or infinite.
     #[error("genome.{joint}.A = {value} is not a finite number; give a finite value")]
     Amplitude {

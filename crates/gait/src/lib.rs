@@ -26,6 +26,8 @@ pub mod file;
 mod history;
 #[cfg(feature = "ga")]
 mod problem;
+#[cfg(feature = "ga")]
+pub mod robust;
 #[cfg(feature = "std")]
 mod trace;
 
@@ -34,7 +36,9 @@ pub use batch::{Isa, Kernel, KernelError};
 pub use checkpoint::{ResumedRun, RunCheckpoint};
 pub use costs::{CostAccumulator, CostLanes, Costs};
 pub use error::GaitError;
-pub use genome::{GENE_NAMES, Genome, JointGenes};
+pub use genome::{
+    FEEDBACK_GENE_NAMES, Feedback, GENE_NAMES, GeneLayout, Genome, JointFeedback, JointGenes,
+};
 #[cfg(feature = "ga")]
 pub use history::{HISTORY_COLUMNS, history_header, history_row};
 pub use metrics::{GaitMetrics, MetricsSink};
@@ -44,13 +48,13 @@ pub use problem::{
     ga_error_field, nsga2_config, strategy_config,
 };
 pub use rollout::{SampleSink, Simulator};
-pub use search_box::{GeneRange, JointBox, SearchBox};
+pub use search_box::{FEEDBACK_LAWS, FeedbackBox, GeneRange, JointBox, LawBox, SearchBox};
 pub use settings::{Model, Settings, UnknownModel};
 #[cfg(feature = "std")]
 pub use trace::{Trace, TraceError};
 pub use walker::{DynamicState, Sample, Walker};
 
 pub use cpg::NeuronState;
-pub use dynamics::Bench;
+pub use dynamics::{Bench, BenchRanges};
 pub use joints::{Joint, JointAngles, Joints};
 pub use kinematics::{LegGeometry, Point};

@@ -1,6 +1,7 @@
-//! The gait as an optimisation problem for `ga`: 12 bounded genes, J1 or J2 (or the two
-//! objectives J1 and energy, for NSGA-II), and the constraints `theta2 > 0`, `theta3 > 0` as
-//! a violation.
+//! The gait as an optimisation problem for `ga`: 12 bounded genes and the feedback genes the
+//! search box lists (`GeneLayout`), J1 or J2 (or the two objectives J1 and energy, for
+//! NSGA-II), and the constraints `theta2 > 0`, `theta3 > 0` as a violation; optionally scored
+//! over randomised benches (`robust`), the costs aggregated.
 
 use std::format;
 use std::string::{String, ToString};
@@ -10,7 +11,8 @@ use std::vec::Vec;
 use crate::batch::Kernel;
 use crate::costs::Costs;
 use crate::error::GaitError;
-use crate::genome::Genome;
+use crate::genome::{GeneLayout, Genome};
+use crate::robust::{Aggregate, Randomize};
 use crate::rollout::Simulator;
 use crate::search_box::SearchBox;
 use crate::settings::Settings;
@@ -99,8 +101,12 @@ pub struct GaitProblem {
     objective: Objective,
     constraints: bool,
     bounds: Vec<ga::Bound>,
+    layout: GeneLayout,
     kernel: Option<Kernel>,
     two_objectives: bool,
+    /// The randomised benches' simulators (beside the nominal one), and their aggregate.
+    randomized: Vec<Simulator>,
+    aggregate: Aggregate,
 }
 
 /// The reference point of the gait front's hypervolume in (J1, energy): `J1 = 0` (a gait
@@ -143,9 +149,56 @@ impl GaitProblem {
             objective,
             constraints,
             bounds: Self::bounds_of(search_box),
+            layout: search_box.layout(),
             kernel: Some(Kernel::detect()),
             two_objectives: false,
+            randomized: Vec::new(),
+            aggregate: Aggregate::Mean,
         })
+    }
+
+    /// Scores every genome on the nominal bench and `randomize.benches` drawn ones
+    /// (`robust::draw_benches`), its costs their `randomize.aggregate`. The kinetic model
+    /// only (a kinematic problem has no bench: [`GaitError::Setting`] on `settings.model`).
+    ///
+    /// # Errors
+    /// The kinematic model, or a drawn bench the simulator refuses.
+    pub fn with_randomized_benches(mut self, randomize: &Randomize) -> Result<Self, GaitError> {
+        if randomize.benches == 0 {
+            return Ok(self);
+        }
+        let settings = *self.simulator.settings();
+        if !self.simulator.is_dynamic() {
+            return Err(GaitError::Setting {
+                field: "model",
+                value: 0.0,
+                expected: "must be dynamic to evolve over randomised benches (the kinematic \
+                           model has no bench to randomise)",
+            });
+        }
+        let benches = crate::robust::draw_benches(
+            &settings.bench(),
+            &randomize.ranges,
+            randomize.seed,
+            randomize.benches,
+        )
+        .map_err(|(_, e)| GaitError::Bench(e))?;
+        self.randomized = benches
+            .into_iter()
+            .map(|b| Simulator::new(settings.with_bench(b)))
+            .collect::<Result<_, _>>()?;
+        self.aggregate = randomize.aggregate;
+        Ok(self)
+    }
+
+    /// The genes a genome of this problem has.
+    pub fn layout(&self) -> &GeneLayout {
+        &self.layout
+    }
+
+    /// The genome of a row of genes (`None` for another number of genes).
+    pub fn genome(&self, genes: &[f64]) -> Option<Genome> {
+        Genome::from_genes(genes, &self.layout)
     }
 
     /// With `true`, every evaluation carries the two objectives (J1, energy)
@@ -178,11 +231,14 @@ impl GaitProblem {
         self.kernel
     }
 
-    /// The search box as `ga` bounds in genome order (log scale where the box says so).
+    /// The search box as `ga` bounds in genome order (log scale where the box says so): the
+    /// 12 CPG genes, then the feedback genes it searches.
     pub fn bounds_of(search_box: &SearchBox) -> Vec<ga::Bound> {
+        let feedback: Vec<_> = search_box.feedback.ranges().map(|(_, r)| r).collect();
         search_box
             .to_array()
             .iter()
+            .chain(&feedback)
             .map(|r| {
                 if r.log {
                     ga::Bound::log(r.min, r.max)
@@ -212,31 +268,50 @@ impl GaitProblem {
     /// 0). A genome that cannot be simulated (wrong length, invalid genes, divergence) is
     /// [`ga::Evaluation::INVALID`], which ranks below every valid one.
     pub fn evaluation(&self, genes: &[f64]) -> ga::Evaluation {
-        let Some(genome) = Genome::from_slice(genes) else {
+        let Some(genome) = self.genome(genes) else {
             return ga::Evaluation::INVALID;
         };
-        self.evaluation_of(self.simulator.score(&genome).ok().as_ref())
+        if self.randomized.is_empty() {
+            return self.evaluation_of(self.simulator.score(&genome).ok().as_ref());
+        }
+        let costs: Option<Vec<Costs>> = core::iter::once(&self.simulator)
+            .chain(&self.randomized)
+            .map(|sim| sim.score(&genome).ok())
+            .collect();
+        self.evaluation_of(costs.map(|c| self.aggregate.of(&c)).as_ref())
     }
 
     /// The costs of each row of genes (`None` where the row is not a genome of the right
     /// length or cannot be simulated), scored with the problem's kernel in one batched call
     /// ([`Simulator::score_batch`]), or genome by genome without one.
     pub fn costs_of(&self, rows: &[Vec<f64>]) -> Vec<Option<Costs>> {
-        let parsed: Vec<Option<Genome>> = rows.iter().map(|g| Genome::from_slice(g)).collect();
-        let Some(kernel) = self.kernel else {
-            return parsed
-                .iter()
-                .map(|g| g.and_then(|g| self.simulator.score(&g).ok()))
-                .collect();
-        };
-        // Rows of the wrong length stay None; the rest are scored together.
+        let parsed: Vec<Option<Genome>> = rows.iter().map(|g| self.genome(g)).collect();
+        let sims: Vec<&Simulator> = core::iter::once(&self.simulator)
+            .chain(&self.randomized)
+            .collect();
+        // Rows of the wrong length stay None; the rest are scored together, on each bench.
         let valid: Vec<Genome> = parsed.iter().flatten().copied().collect();
-        let mut costs = vec![Ok(Costs::default()); valid.len()];
-        self.simulator.score_batch(kernel, &valid, &mut costs);
-        let mut scored = costs.into_iter();
+        let per_bench: Vec<Vec<Option<Costs>>> = sims
+            .iter()
+            .map(|sim| match self.kernel {
+                None => valid.iter().map(|g| sim.score(g).ok()).collect(),
+                Some(kernel) => {
+                    let mut costs = vec![Ok(Costs::default()); valid.len()];
+                    sim.score_batch(kernel, &valid, &mut costs);
+                    costs.into_iter().map(Result::ok).collect()
+                }
+            })
+            .collect();
+        let mut scored = (0..valid.len()).map(|i| {
+            if per_bench.len() == 1 {
+                return per_bench[0][i];
+            }
+            let costs: Option<Vec<Costs>> = per_bench.iter().map(|b| b[i]).collect();
+            costs.map(|c| self.aggregate.of(&c))
+        });
         parsed
             .iter()
-            .map(|g| g.and_then(|_| scored.next()).and_then(Result::ok))
+            .map(|g| g.and_then(|_| scored.next().flatten()))
             .collect()
     }
 
@@ -296,6 +371,9 @@ pub struct EvolveConfig {
     pub strategy: ga::StrategyConfig,
     /// When to stop (default: 100 generations).
     pub stop: ga::StopCriteria,
+    /// Scoring over randomised benches (default none; the kinetic model only).
+    #[serde(skip_serializing_if = "Randomize::is_off")]
+    pub randomize: Randomize,
 }
 
 impl Default for EvolveConfig {
@@ -307,6 +385,7 @@ impl Default for EvolveConfig {
             search_box: SearchBox::default(),
             strategy: ga::StrategyConfig::default(),
             stop: ga::StopCriteria::default(),
+            randomize: Randomize::default(),
         }
     }
 }
@@ -357,12 +436,49 @@ impl EvolveConfig {
                 }
             }
         }
+        self.validate_feedback_box()?;
+        if self.randomize.benches > Randomize::MAX_BENCHES {
+            return Err(ConfigError::Randomize(format!(
+                "randomize.benches = {}: at most {} benches per genome (each is a full rollout)",
+                self.randomize.benches,
+                Randomize::MAX_BENCHES
+            )));
+        }
+        self.randomize
+            .ranges
+            .validate()
+            .map_err(|e| ConfigError::Randomize(format!("randomize.ranges: {e}")))?;
         self.strategy(0).map_err(ConfigError::Strategy)?;
         match self.stop.max_generations {
             Some(g) if g <= crate::limits::MAX_GENERATIONS => {}
             value => return Err(ConfigError::Generations { value }),
         }
         self.stop.validate().map_err(ConfigError::Stop)
+    }
+
+    /// The feedback ranges: finite, `min ≤ max`, the gates within `[-1, 1]` and the reset
+    /// phase within `[0, 1)`.
+    fn validate_feedback_box(&self) -> Result<(), ConfigError> {
+        for (i, r) in self.search_box.feedback.ranges() {
+            let gene = FEEDBACK_BOX_FIELDS[i as usize];
+            let (min, max) = match i {
+                0 | 4 => (-1.0, 1.0),
+                8 => (0.0, 0.999_999),
+                _ => (-1e6, 1e6),
+            };
+            for (end, value) in [("min", r.min), ("max", r.max)] {
+                if !(min..=max).contains(&value) || r.log {
+                    return Err(ConfigError::SearchBox {
+                        gene,
+                        end,
+                        value,
+                        min,
+                        max,
+                    });
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Checks that an optimiser restored from a checkpoint belongs to this configuration:
@@ -414,10 +530,9 @@ impl EvolveConfig {
     /// # Errors
     /// Invalid settings.
     pub fn problem(&self) -> Result<GaitProblem, GaitError> {
-        Ok(
-            GaitProblem::new(self.settings, &self.search_box, self.cost, self.constraints)?
-                .with_energy_objective(self.is_pareto()),
-        )
+        GaitProblem::new(self.settings, &self.search_box, self.cost, self.constraints)?
+            .with_energy_objective(self.is_pareto())
+            .with_randomized_benches(&self.randomize)
     }
 
     /// Whether the run searches the trade-off of J1 against energy (NSGA-II): its problem
@@ -490,6 +605,9 @@ pub enum ConfigError {
         /// The value given.
         value: Option<u64>,
     },
+    /// The randomised benches cannot be drawn.
+    #[error("{0}")]
+    Randomize(String),
     /// A checkpoint that is not JSON or not a checkpoint's shape.
     #[error("not a cpgwalk checkpoint: {0}")]
     CheckpointJson(String),
@@ -497,6 +615,19 @@ pub enum ConfigError {
     #[error("the checkpoint is inconsistent: {0}")]
     Checkpoint(String),
 }
+
+/// The feedback genes' fields in the search box, in `FEEDBACK_GENE_NAMES` order.
+const FEEDBACK_BOX_FIELDS: [&str; 9] = [
+    "feedback.hip.gate",
+    "feedback.hip.load",
+    "feedback.hip.slow",
+    "feedback.hip.stretch",
+    "feedback.knee.gate",
+    "feedback.knee.load",
+    "feedback.knee.slow",
+    "feedback.knee.stretch",
+    "feedback.reset",
+];
 
 /// The gene a `ga` error names by its index (a bound's).
 fn ga_error_gene(e: &ga::GaError) -> Option<usize> {

@@ -163,7 +163,8 @@ impl Simulator {
     /// # Errors
     /// [`GaitError::Gene`] or [`GaitError::Amplitude`] naming the invalid gene,
     /// [`GaitError::GeneOutOfRange`] outside [`GENE_LIMITS`](crate::limits::GENE_LIMITS), and
-    /// [`GaitError::Stiff`] for a neuron RK4 cannot follow at this `dt`.
+    /// [`GaitError::Stiff`] for a neuron RK4 cannot follow at this `dt`,
+    /// [`GaitError::Feedback`] for a feedback gain out of range.
     pub fn cpg(&self, genome: &Genome) -> Result<LegCpg, GaitError> {
         let dt = self.settings.dt;
         let neuron = |joint, g: &JointGenes| {
@@ -183,7 +184,7 @@ impl Simulator {
             hip: self.timing.with_amplitude(genome.hip.a),
             knee: self.timing.with_amplitude(genome.knee.a),
         };
-        Ok(LegCpg::new(neurons, pulses, self.settings.dt))
+        Ok(LegCpg::new(neurons, pulses, self.settings.dt).with_feedback(genome.feedback)?)
     }
 
     /// A walker for the genome at sample 0.
@@ -201,7 +202,7 @@ impl Simulator {
             Plant::Kinematic => Walker::new(cpg, Leg::new(self.settings.leg)),
             Plant::Dynamic { bench, substeps } => {
                 match DynamicLeg::new((), &bench, self.settings.dt, substeps) {
-                    Ok(leg) => Walker::dynamic(cpg, leg, self.settings.leg),
+                    Ok(leg) => Walker::dynamic(cpg, leg, self.settings.leg, bench.weight()),
                     // Validated in `Simulator::new`; a kinematic leg rather than a panic.
                     Err(_) => Walker::new(cpg, Leg::new(self.settings.leg)),
                 }

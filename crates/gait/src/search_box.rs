@@ -18,14 +18,16 @@ pub struct GeneRange {
 }
 
 impl GeneRange {
-    const fn linear(min: f64, max: f64) -> Self {
+    /// A range searched linearly.
+    pub const fn linear(min: f64, max: f64) -> Self {
         Self {
             min,
             max,
             log: false,
         }
     }
-    const fn log(min: f64, max: f64) -> Self {
+    /// A range searched on a log scale.
+    pub const fn log(min: f64, max: f64) -> Self {
         Self {
             min,
             max,
@@ -98,9 +100,126 @@ pub struct SearchBox {
     pub hip: JointBox,
     /// Knee ranges.
     pub knee: JointBox,
+    /// The feedback genes searched, with their ranges (none by default: the open loop).
+    #[cfg_attr(
+        feature = "serde",
+        serde(skip_serializing_if = "FeedbackBox::is_empty")
+    )]
+    pub feedback: FeedbackBox,
+}
+
+/// The ranges of one joint's feedback gains; a gain without a range is not searched (0).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+pub struct LawBox {
+    /// Contact gating, within `[-1, 1]`.
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
+    pub gate: Option<GeneRange>,
+    /// Load into the injected current.
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
+    pub load: Option<GeneRange>,
+    /// Load into the slow current.
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
+    pub slow: Option<GeneRange>,
+    /// The stretch reflex.
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
+    pub stretch: Option<GeneRange>,
+}
+
+/// Which feedback genes an evolution searches, and over what (`cpg::Feedback`).
+///
+/// ```
+/// use gait::{FeedbackBox, SearchBox};
+/// let b = SearchBox { feedback: FeedbackBox::with_laws(&["gate", "reset"]).unwrap(), ..SearchBox::default() };
+/// assert_eq!(b.layout().names().skip(12).collect::<Vec<_>>(), ["hip.gate", "knee.gate", "reset"]);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+pub struct FeedbackBox {
+    /// The hip's gains.
+    pub hip: LawBox,
+    /// The knee's gains.
+    pub knee: LawBox,
+    /// The phase reset at touchdown (a phase in `[0, 1)`); no range: no reset.
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
+    pub reset: Option<GeneRange>,
+}
+
+/// The names of the feedback laws `FeedbackBox::with_laws` takes.
+pub const FEEDBACK_LAWS: [&str; 5] = ["gate", "load", "slow", "stretch", "reset"];
+
+impl LawBox {
+    /// The ranges in gene order (`gate`, `load`, `slow`, `stretch`).
+    pub fn to_array(&self) -> [Option<GeneRange>; 4] {
+        [self.gate, self.load, self.slow, self.stretch]
+    }
+}
+
+impl FeedbackBox {
+    /// The default range of each law: gate `[-1, 1]`, load current `[-1.5, 1.5]` (the
+    /// pulse's scale), slow current `[-5, 5]`, stretch `[-10, 10]` per radian, reset phase
+    /// `[0, 0.999]`.
+    pub const DEFAULT_RANGES: [GeneRange; 5] = [
+        GeneRange::linear(-1.0, 1.0),
+        GeneRange::linear(-1.5, 1.5),
+        GeneRange::linear(-5.0, 5.0),
+        GeneRange::linear(-10.0, 10.0),
+        GeneRange::linear(0.0, 0.999),
+    ];
+
+    /// Both joints' `laws` (of [`FEEDBACK_LAWS`]) searched over their default ranges; `None`
+    /// for a name that is not a law.
+    pub fn with_laws(laws: &[&str]) -> Option<Self> {
+        let mut b = Self::default();
+        for law in laws {
+            let i = FEEDBACK_LAWS.iter().position(|n| n == law)?;
+            let r = Some(Self::DEFAULT_RANGES[i]);
+            for joint in [&mut b.hip, &mut b.knee] {
+                match i {
+                    0 => joint.gate = r,
+                    1 => joint.load = r,
+                    2 => joint.slow = r,
+                    3 => joint.stretch = r,
+                    _ => {}
+                }
+            }
+            if i == 4 {
+                b.reset = r;
+            }
+        }
+        Some(b)
+    }
+
+    /// Whether no feedback gene is searched.
+    pub fn is_empty(&self) -> bool {
+        self.ranges().next().is_none()
+    }
+
+    /// The searched genes: `(index into FEEDBACK_GENE_NAMES, range)` in gene order.
+    pub fn ranges(&self) -> impl Iterator<Item = (u8, GeneRange)> + '_ {
+        let all = [self.hip.to_array(), self.knee.to_array()];
+        let gains = all.into_iter().flatten();
+        gains
+            .chain(core::iter::once(self.reset))
+            .enumerate()
+            .filter_map(|(i, r)| r.map(|r| (i as u8, r)))
+    }
 }
 
 impl SearchBox {
+    /// The genes this box searches: the 12 CPG genes and its feedback genes.
+    pub fn layout(&self) -> crate::GeneLayout {
+        let mut indices = [0_u8; 9];
+        let mut n = 0;
+        for (i, _) in self.feedback.ranges() {
+            indices[n] = i;
+            n += 1;
+        }
+        crate::GeneLayout::from_feedback(&indices[..n]).unwrap_or_default()
+    }
+
     /// The 12 ranges in genome order.
     pub fn to_array(&self) -> [GeneRange; 12] {
         let (h, k) = (self.hip.to_array(), self.knee.to_array());

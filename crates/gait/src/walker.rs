@@ -1,7 +1,7 @@
 //! The leg stepped in time: two CPGs commanding a plant, the hybrid kinematic leg or the
 //! kinetic model.
 
-use cpg::{LegCpg, NeuronState};
+use cpg::{LegCpg, NeuronState, Senses};
 use dynamics::{DynamicLeg, StepLanes};
 use joints::{JointAngles, Joints};
 use kinematics::{Leg, LegPose, Point};
@@ -74,6 +74,8 @@ enum Plant {
     Dynamic {
         leg: DynamicLeg,
         state: DynamicState,
+        /// `1 / weight`: the normal force as the foot's load.
+        inv_weight: f64,
     },
 }
 
@@ -84,6 +86,7 @@ pub struct Walker {
     plant: Plant,
     pose: LegPose,
     geometry: kinematics::LegGeometry,
+    closed_loop: bool,
 }
 
 impl Walker {
@@ -93,6 +96,7 @@ impl Walker {
         let mut leg = leg;
         let pose = leg.step(cpg.output());
         Self {
+            closed_loop: cpg.has_feedback(),
             cpg,
             geometry: *leg.geometry(),
             plant: Plant::Kinematic(leg),
@@ -101,28 +105,64 @@ impl Walker {
     }
 
     /// The dynamic leg, in its start pose at rest (`dynamics::DynamicsLanes::new`): sample 0
-    /// is that pose, with no contact force yet.
-    pub fn dynamic(cpg: LegCpg, leg: DynamicLeg, geometry: kinematics::LegGeometry) -> Self {
+    /// is that pose, with no contact force yet. `weight` (N, `Bench::weight`) scales the
+    /// normal force into the feedback's foot load.
+    pub fn dynamic(
+        cpg: LegCpg,
+        leg: DynamicLeg,
+        geometry: kinematics::LegGeometry,
+        weight: f64,
+    ) -> Self {
         let pose = dynamic_pose(&leg, false);
         Self {
+            closed_loop: cpg.has_feedback(),
             cpg,
             plant: Plant::Dynamic {
                 leg,
                 state: DynamicState::default(),
+                inv_weight: 1.0 / weight,
             },
             pose,
             geometry,
         }
     }
 
-    /// Advances the CPGs by one RK4 step and the leg by one step on their new outputs.
+    /// What the CPGs sense at the current sample: the foot's load (the kinematic leg's
+    /// stance is 1, the dynamic leg's normal force over the weight) and the actual angles.
+    #[inline(always)]
+    pub fn senses(&self) -> Senses<f64> {
+        let load = match &self.plant {
+            Plant::Kinematic(_) => {
+                if self.pose.stance {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
+            Plant::Dynamic {
+                state, inv_weight, ..
+            } => state.normal * inv_weight,
+        };
+        Senses {
+            load,
+            angles: self.pose.angles,
+        }
+    }
+
+    /// Advances the CPGs by one RK4 step (with feedback, on what the leg sensed at the
+    /// current sample) and the leg by one step on their new outputs.
     #[inline(always)]
     pub fn step(&mut self) -> LegPose {
-        self.cpg.step();
+        if self.closed_loop {
+            let senses = self.senses();
+            self.cpg.step_fed(&senses);
+        } else {
+            self.cpg.step();
+        }
         let command = self.cpg.output();
         self.pose = match &mut self.plant {
             Plant::Kinematic(leg) => leg.step(command),
-            Plant::Dynamic { leg, state } => {
+            Plant::Dynamic { leg, state, .. } => {
                 let step = leg.step(command.hip, command.knee);
                 *state = DynamicState::of(&step);
                 dynamic_pose(leg, step.stance)
@@ -172,7 +212,7 @@ impl Walker {
         let k = self.cpg.steps();
         let (foot, dynamic) = match &self.plant {
             Plant::Kinematic(leg) => (leg.geometry().foot(self.pose.x_b, self.pose.angles), None),
-            Plant::Dynamic { leg, state } => {
+            Plant::Dynamic { leg, state, .. } => {
                 let (x, y) = leg.foot();
                 (Point { x, y }, Some(*state))
             }

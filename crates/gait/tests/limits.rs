@@ -39,7 +39,11 @@ proptest! {
     #[test]
     fn an_accepted_genome_never_diverges(hip in joint(), knee in joint()) {
         let sim = Simulator::new(Settings { duration: 2.0, ..Settings::default() }).unwrap();
-        let genome = Genome { hip, knee };
+        let genome = Genome {
+            hip,
+            knee,
+            feedback: gait::Feedback::NONE,
+        };
         match sim.cpg(&genome) {
             Ok(_) => {
                 let costs = sim.score(&genome);

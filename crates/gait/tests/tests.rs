@@ -10,6 +10,9 @@ mod csv;
 /// The dynamic model through the simulator: scalar and batched bits, its trace columns,
 /// the bench in the settings.
 mod dynamic;
+/// Sensory feedback through the simulator: zero gains give the pinned open-loop bits, the
+/// batched closed loop the scalar one's, and each law acts as it says.
+mod feedback;
 /// The gait file: round trips and errors that name the field.
 mod file;
 /// Spec invariants as property tests over random genomes of the default search box.

@@ -1,0 +1,207 @@
+//! Scoring a gait over randomised benches: the draws (`dynamics::BenchRanges`) and the
+//! aggregate that turns a gait's costs on each bench into one.
+//!
+//! `cpgwalk evaluate` and `cpgwalk evolve --randomize` draw their benches here, so a seed
+//! names the same benches in both; evolution and evaluation keep apart by their seeds
+//! ([`Randomize::DEFAULT_SEED`] differs from `evaluate`'s).
+
+use core::fmt;
+use core::str::FromStr;
+use std::string::String;
+use std::vec::Vec;
+
+use dynamics::{Bench, BenchError, BenchRanges, DRAWS};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::costs::Costs;
+
+/// `n` benches drawn from `ranges` around `nominal`, in order, from one ChaCha8 stream
+/// seeded with `seed` (each bench takes [`DRAWS`] uniform numbers).
+///
+/// # Errors
+/// The index of the first bench the ranges make invalid, and why.
+pub fn draw_benches(
+    nominal: &Bench,
+    ranges: &BenchRanges,
+    seed: u64,
+    n: usize,
+) -> Result<Vec<Bench>, (usize, BenchError)> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    (0..n)
+        .map(|i| {
+            let u: [f64; DRAWS] = core::array::from_fn(|_| rng.random::<f64>());
+            ranges.sample(nominal, u).map_err(|e| (i, e))
+        })
+        .collect()
+}
+
+/// How a gait's costs on several benches become one.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Aggregate {
+    /// The mean of each cost.
+    Mean,
+    /// The worst bench for each cost (the highest J1, J2, energy and violation, the
+    /// shortest distance).
+    Worst,
+    /// The `q` quantile towards the worst (`q = 0.9`: 90 % of the benches do at least as
+    /// well), linearly interpolated, per cost.
+    Quantile(f64),
+}
+
+impl Aggregate {
+    /// Each cost aggregated over `costs` (one per bench; empty gives the default costs).
+    pub fn of(self, costs: &[Costs]) -> Costs {
+        let pick = |f: fn(&Costs) -> f64, worst_high: bool| -> f64 {
+            let mut v: Vec<f64> = costs.iter().map(f).collect();
+            if v.is_empty() {
+                return 0.0;
+            }
+            match self {
+                Aggregate::Mean => v.iter().sum::<f64>() / v.len() as f64,
+                Aggregate::Worst | Aggregate::Quantile(_) => {
+                    v.sort_by(f64::total_cmp);
+                    if !worst_high {
+                        v.reverse();
+                    }
+                    let q = match self {
+                        Aggregate::Quantile(q) => q,
+                        _ => 1.0,
+                    };
+                    let at = q * (v.len() - 1) as f64;
+                    let (lo, hi) = (at.floor() as usize, at.ceil() as usize);
+                    v[lo] + (v[hi] - v[lo]) * (at - lo as f64)
+                }
+            }
+        };
+        Costs {
+            j1: pick(|c| c.j1, true),
+            j2: pick(|c| c.j2, true),
+            energy: pick(|c| c.energy, true),
+            violation: pick(|c| c.violation, true),
+            distance: pick(|c| c.distance, false),
+        }
+    }
+}
+
+impl fmt::Display for Aggregate {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Aggregate::Mean => f.write_str("mean"),
+            Aggregate::Worst => f.write_str("worst"),
+            Aggregate::Quantile(q) => write!(f, "q{}", q * 100.0),
+        }
+    }
+}
+
+/// An aggregate that is not `mean`, `worst` or `qNN`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error(
+    "aggregate {0:?} is not one of mean, worst or qNN (a quantile towards the worst, 0 < NN ≤ 100, e.g. q90)"
+)]
+pub struct AggregateError(pub String);
+
+impl FromStr for Aggregate {
+    type Err = AggregateError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "mean" => Ok(Self::Mean),
+            "worst" => Ok(Self::Worst),
+            _ => s
+                .strip_prefix('q')
+                .and_then(|p| p.parse::<f64>().ok())
+                .filter(|p| *p > 0.0 && *p <= 100.0)
+                .map(|p| Self::Quantile(p / 100.0))
+                .ok_or_else(|| AggregateError(s.into())),
+        }
+    }
+}
+
+impl serde::Serialize for Aggregate {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for Aggregate {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let s = String::deserialize(d)?;
+        s.parse().map_err(serde::de::Error::custom)
+    }
+}
+
+/// Evolution over randomised benches: each genome is scored on the nominal bench and
+/// `benches` drawn ones, and its cost is their `aggregate`. The kinetic model only.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Randomize {
+    /// The number of drawn benches (0: none, the nominal bench only).
+    pub benches: usize,
+    /// The draws' seed (default [`Randomize::DEFAULT_SEED`], apart from `evaluate`'s 1 so
+    /// that evaluation is on held-out benches).
+    pub seed: u64,
+    /// How the costs on the benches become one (default the mean).
+    pub aggregate: Aggregate,
+    /// The ranges drawn from (default `BenchRanges::DEFAULT`).
+    pub ranges: BenchRanges,
+}
+
+impl Randomize {
+    /// The default seed of the training benches.
+    pub const DEFAULT_SEED: u64 = 1001;
+    /// The most benches a genome is scored on (each is a full rollout per genome).
+    pub const MAX_BENCHES: usize = 64;
+
+    /// Whether no bench is drawn.
+    pub fn is_off(&self) -> bool {
+        self.benches == 0
+    }
+}
+
+impl Default for Randomize {
+    fn default() -> Self {
+        Self {
+            benches: 0,
+            seed: Self::DEFAULT_SEED,
+            aggregate: Aggregate::Mean,
+            ranges: BenchRanges::DEFAULT,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::string::ToString;
+
+    fn costs(distance: f64) -> Costs {
+        Costs {
+            j1: -distance,
+            j2: -distance,
+            energy: 1.0,
+            violation: 0.0,
+            distance,
+        }
+    }
+
+    #[test]
+    fn aggregates_take_the_worst_side() {
+        let c = [costs(1.0), costs(0.2), costs(0.6)];
+        assert_eq!(Aggregate::Worst.of(&c).distance, 0.2);
+        assert_eq!(Aggregate::Worst.of(&c).j1, -0.2);
+        assert!((Aggregate::Mean.of(&c).distance - 0.6).abs() < 1e-15);
+        // Towards the worst: q50 is the median, q100 the worst.
+        assert_eq!(Aggregate::Quantile(0.5).of(&c).distance, 0.6);
+        assert_eq!(Aggregate::Quantile(1.0).of(&c).distance, 0.2);
+        assert_eq!(Aggregate::Quantile(0.75).of(&c).distance, 0.4);
+    }
+
+    #[test]
+    fn names_round_trip() {
+        for a in [Aggregate::Mean, Aggregate::Worst, Aggregate::Quantile(0.9)] {
+            assert_eq!(a.to_string().parse::<Aggregate>(), Ok(a));
+        }
+        assert!("q0".parse::<Aggregate>().is_err());
+        assert!("median".parse::<Aggregate>().is_err());
+    }
+}
