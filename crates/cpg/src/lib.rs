@@ -5,14 +5,18 @@
 extern crate std;
 
 mod error;
+mod hopf;
 mod leg;
+mod matsuoka;
 mod neuron;
 mod pulse;
 mod rk4;
 
 pub use error::{NeuronParam, ParamError};
+pub use hopf::{Hopf, HopfError, HopfLanes, HopfParam, HopfState};
 pub use joints::{Joint, JointAngles, Joints};
 pub use leg::{LegCpg, LegCpgLanes};
+pub use matsuoka::{Matsuoka, MatsuokaError, MatsuokaLanes, MatsuokaParam, MatsuokaState};
 pub use neuron::{NeuronLanes, NeuronState, RowatSelverston};
 pub use pulse::{PulseError, PulseTrain, whole_steps};
 pub use rk4::rk4_step;
