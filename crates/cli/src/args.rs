@@ -103,11 +103,24 @@ pub struct EvolveArgs {
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Continue the run saved in DIR (its checkpoint.json); `--generations` may extend it.
-    #[arg(long, value_name = "DIR", conflicts_with_all = ["pop", "cost", "no_constraints", "strategy", "seed", "config", "out", "model", "bench"])]
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["pop", "cost", "no_constraints", "strategy", "seed", "config", "out", "model", "bench", "feedback", "randomize", "aggregate"])]
     pub resume: Option<PathBuf>,
     /// The leg model and its bench.
     #[command(flatten)]
     pub model: ModelArgs,
+    /// Evolve sensory feedback too: the laws (comma-separated, of gate, load, slow, stretch,
+    /// reset) whose gains are searched, for both joints, over their default ranges
+    /// (`docs/feedback.md`; the config's `[search_box.feedback]` sets other ranges).
+    #[arg(long, value_name = "LAWS", value_delimiter = ',', value_parser = clap::builder::PossibleValuesParser::new(gait::FEEDBACK_LAWS))]
+    pub feedback: Option<Vec<String>>,
+    /// Score each genome on the nominal bench and N randomised ones (the kinetic model; the
+    /// bench file's `[randomize]` ranges or the defaults), the cost their `--aggregate`.
+    #[arg(long, value_name = "N")]
+    pub randomize: Option<usize>,
+    /// How the costs over the randomised benches become one: mean, worst or qNN (the NN %
+    /// quantile towards the worst).
+    #[arg(long, value_name = "HOW", requires = "randomize")]
+    pub aggregate: Option<gait::robust::Aggregate>,
     /// How rollouts run: `auto` (the fastest batched SIMD kernel this machine has),
     /// `scalar` (one genome at a time, the path `simulate` uses), or ISA-xLANES
     /// (portable-x1|2|4|8|16, avx2-x4|8|16, avx512-x8|16|32). Every choice gives the same

@@ -8,10 +8,8 @@ use std::io::{self, Write};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use dynamics::{Bench, BenchRanges, DRAWS};
+use dynamics::{Bench, BenchRanges};
 use gait::{Costs, Model, Simulator};
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -191,19 +189,17 @@ pub fn run(args: EvaluateArgs) -> Result<()> {
     let simulator = |bench: Bench| Simulator::new(settings.with_bench(bench));
     let nominal_sim = simulator(nominal_bench)
         .map_err(|e| bad_input(format!("{}: {e}", args.params.display())))?;
-    // The draws come in bench order from one stream, before any thread runs.
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    // The draws come in bench order from one stream, before any thread runs (the same
+    // draws as `evolve --randomize` with the same seed: `gait::robust::draw_benches`).
+    let where_ = || match &args.bench {
+        Some(p) => format!("the [randomize] ranges of {}", p.display()),
+        None => "the default [randomize] ranges".to_owned(),
+    };
+    let benches = gait::robust::draw_benches(&nominal_bench, &ranges, seed, args.benches)
+        .map_err(|(i, e)| bad_input(format!("randomised bench {i} from {}: {e}", where_())))?;
     let mut sims = Vec::with_capacity(args.benches);
     let mut drawn = Vec::with_capacity(args.benches);
-    for i in 0..args.benches {
-        let u: [f64; DRAWS] = std::array::from_fn(|_| rng.random::<f64>());
-        let where_ = || match &args.bench {
-            Some(p) => format!("the [randomize] ranges of {}", p.display()),
-            None => "the default [randomize] ranges".to_owned(),
-        };
-        let bench = ranges
-            .sample(&nominal_bench, u)
-            .map_err(|e| bad_input(format!("randomised bench {i} from {}: {e}", where_())))?;
+    for (i, bench) in benches.into_iter().enumerate() {
         let sim = simulator(bench).map_err(|e| {
             bad_input(format!(
                 "randomised bench {i} from {}: {e} (a servo frame must be a whole number of \

@@ -22,7 +22,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use ga::{AnyStrategy, GenerationStats, Individual, Observer, RunOptions, StopReason};
 use gait::file::{GaitFile, Provenance};
-use gait::{EvolveConfig, Genome, RunCheckpoint};
+use gait::{EvolveConfig, RunCheckpoint};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::args::EvolveArgs;
@@ -107,6 +107,20 @@ fn resolve(args: EvolveArgs) -> Result<Job> {
         config.constraints = false;
     }
     crate::model::apply(&args.model, &mut config.settings)?;
+    if let Some(laws) = &args.feedback {
+        let laws: Vec<&str> = laws.iter().map(String::as_str).collect();
+        config.search_box.feedback = gait::FeedbackBox::with_laws(&laws)
+            .ok_or_else(|| bad_input(format!("--feedback {}: unknown law", laws.join(","))))?;
+    }
+    if let Some(n) = args.randomize {
+        config.randomize.benches = n;
+        if let Some(ranges) = crate::model::load_ranges(&args.model)? {
+            config.randomize.ranges = ranges;
+        }
+    }
+    if let Some(a) = args.aggregate {
+        config.randomize.aggregate = a;
+    }
     config::validate(&config).map_err(bad_input)?;
     let seed = args.seed.unwrap_or_else(draw_seed);
     let strategy = config
@@ -270,7 +284,8 @@ fn write_best(job: &Job, problem: &gait::GaitProblem) -> Result<Option<GaitFile>
     let Some(best) = job.config.pick(&job.strategy) else {
         return Ok(None);
     };
-    let genome = Genome::from_slice(&best.genome)
+    let genome = problem
+        .genome(&best.genome)
         .context("the optimiser returned a genome of the wrong length")?;
     let sim = problem.simulator();
     let mut trace = sim.trace_buffer();

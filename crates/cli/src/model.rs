@@ -31,6 +31,14 @@ pub fn load_bench_with_ranges(
         .map_err(|e| bad_input(format!("bench file {}: {e}", path.display())))
 }
 
+/// The `[randomize]` ranges of `--bench`'s file, if it has them.
+pub fn load_ranges(flags: &ModelArgs) -> Result<Option<dynamics::BenchRanges>> {
+    match &flags.bench {
+        Some(path) => Ok(load_bench_with_ranges(path)?.1),
+        None => Ok(None),
+    }
+}
+
 /// Applies `--model` and `--bench` to `settings`. A dynamic model always records its bench
 /// (the nominal one unless `--bench` or the file gives one), so that every file it writes
 /// says what it simulated.

@@ -9,6 +9,8 @@ mod bench;
 mod evaluate;
 /// `evolve`: the files it writes, determinism across threads, resume, Ctrl-C.
 mod evolve;
+/// Sensory feedback and randomised benches through evolve, simulate and evaluate.
+mod feedback;
 /// The limits on sizes and values (issue 18): each refused as bad input, nothing written.
 mod limits;
 /// `run --live`: a Foxglove WebSocket client sees the log's channels and their messages, and a

@@ -214,3 +214,23 @@ fn layouts_round_trip_and_bound_the_feedback_genes() {
     );
     assert_eq!(Genome::from_genes(&genes[..n - 1], &layout), None);
 }
+
+/// A gait file with feedback round-trips to the bit; one without stays without the field;
+/// a gain out of range is refused naming it.
+#[test]
+fn gait_files_carry_the_feedback() {
+    use gait::file::GaitFile;
+    let mut g = Genome::EXAMPLE;
+    g.feedback.joints.hip.gate = 0.5;
+    g.feedback.joints.knee.stretch = -2.25;
+    g.feedback.reset = Some(0.125);
+    let file = GaitFile::new(g, Settings::default());
+    let json = file.to_json();
+    assert!(json.contains("\"feedback\""), "{json}");
+    assert_eq!(GaitFile::from_json(&json).unwrap().genome, g);
+    let open = GaitFile::new(Genome::EXAMPLE, Settings::default()).to_json();
+    assert!(!open.contains("feedback"), "{open}");
+    let bad = json.replace("\"gate\": 0.5", "\"gate\": 5.0");
+    let e = GaitFile::from_json(&bad).unwrap_err().to_string();
+    assert!(e.contains("hip.gate = 5"), "{e}");
+}

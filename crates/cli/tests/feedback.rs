@@ -1,0 +1,110 @@
+use crate::util::{bad, ok, s, short_config, temp_dir};
+
+/// `evolve --feedback … --randomize N` searches the feedback genes and scores over N drawn
+/// benches: best.json carries the gains, config.toml the search box and the randomisation,
+/// `simulate` reproduces the nominal costs, a resume continues it, and `evaluate` runs the
+/// feedback gait; bad flags are refused naming them.
+#[test]
+fn evolve_searches_feedback_over_randomised_benches() {
+    let dir = temp_dir("feedback-evolve");
+    let cfg = short_config(&dir);
+    let out = dir.join("run");
+    let args = |seed: &'static str| {
+        vec![
+            "evolve",
+            "--model",
+            "dynamic",
+            "--pop",
+            "8",
+            "--generations",
+            "2",
+            "--seed",
+            seed,
+            "--threads",
+            "2",
+            "--feedback",
+            "gate,stretch,reset",
+            "--randomize",
+            "2",
+            "--aggregate",
+            "worst",
+            "--config",
+            s(&cfg),
+            "-q",
+        ]
+    };
+    let mut run = args("4");
+    run.extend(["--out", s(&out)]);
+    ok(&run);
+    let best: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("best.json")).unwrap()).unwrap();
+    let fb = &best["genome"]["feedback"];
+    assert!(
+        fb["hip"]["gate"].is_f64() && fb["knee"]["stretch"].is_f64(),
+        "{fb}"
+    );
+    assert!(fb["reset"].is_f64(), "{fb}");
+    assert_eq!(fb["hip"]["load"], 0.0);
+    let config = std::fs::read_to_string(out.join("config.toml")).unwrap();
+    assert!(config.contains("[randomize]"), "{config}");
+    assert!(config.contains("benches = 2"), "{config}");
+    assert!(config.contains("aggregate = \"worst\""), "{config}");
+    assert!(
+        config.contains("[search_box.feedback.hip.gate]"),
+        "{config}"
+    );
+    let simulated = crate::util::run(&["simulate", "--params", s(&out.join("best.json"))]);
+    let stderr = String::from_utf8_lossy(&simulated.stderr);
+    assert!(stderr.contains("reproduced bit for bit"), "{stderr}");
+    ok(&[
+        "evolve",
+        "--resume",
+        s(&out),
+        "--generations",
+        "3",
+        "--threads",
+        "1",
+        "-q",
+    ]);
+    ok(&[
+        "evaluate",
+        "--params",
+        s(&out.join("best.json")),
+        "--benches",
+        "3",
+    ]);
+
+    // The same run on the kinematic model cannot randomise a bench.
+    let e = bad(&[
+        "evolve",
+        "--randomize",
+        "2",
+        "--generations",
+        "1",
+        "--out",
+        s(&dir.join("kin")),
+    ]);
+    assert!(e.contains("dynamic"), "{e}");
+    let e = bad(&[
+        "evolve",
+        "--model",
+        "dynamic",
+        "--feedback",
+        "gait",
+        "--out",
+        s(&dir.join("x")),
+    ]);
+    assert!(e.contains("--feedback"), "{e}");
+    let e = bad(&[
+        "evolve",
+        "--model",
+        "dynamic",
+        "--randomize",
+        "2",
+        "--aggregate",
+        "median",
+        "--out",
+        s(&dir.join("y")),
+    ]);
+    assert!(e.contains("median"), "{e}");
+}
