@@ -7,7 +7,7 @@
 //! fields are rejected, so a typo is an error rather than a silently ignored setting.
 //!
 //! The file has what every bench shares (`[hip]`, `[knee]`, `[safe_pose]`, `[adc]`,
-//! `[proximity]`, `[fsr]`, `[rail]`) and one section per protocol (`[firmata]`,
+//! `[proximity]`, `[fsr]`, `[rail]`, `[feedback]`) and one section per protocol (`[firmata]`,
 //! `[dynamixel]`, each a [`ProtocolSection`]). [`Calibration::validate_for`] checks the shared
 //! part and the section of the bench's [`Protocol`] only, so a Dynamixel bench is never held
 //! to hobby-servo pulse ranges; [`Calibration::validate`] checks every section.
@@ -395,6 +395,43 @@ impl RailCalibration {
     }
 }
 
+/// The weight the rail carries on the nominal bench (N): gravity 9.81 m/s² times the
+/// carriage's 0.6 kg and the thigh's, knee's, shank's and foot's 0.030, 0.040, 0.020 and
+/// 0.010 kg — the same sum, in the same order, as `dynamics::Bench::NOMINAL.weight()`
+/// (6.867 N; a test checks the bits).
+pub const NOMINAL_BODY_WEIGHT_N: f64 = 9.81 * (0.6 + 0.030 + 0.040 + 0.020 + 0.010);
+
+/// What the sensory feedback into the CPGs needs of the bench: the foot's load is the FSRs'
+/// total force as a fraction of the body's weight.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FeedbackCalibration {
+    /// The weight the rail carries (N): carriage, links and foot under gravity; weigh the
+    /// bench's moving part. Default [`NOMINAL_BODY_WEIGHT_N`] (6.867 N, the nominal bench's
+    /// `dynamics::Bench::weight`). Must be positive and finite.
+    pub body_weight_n: f64,
+}
+
+impl Default for FeedbackCalibration {
+    fn default() -> Self {
+        Self {
+            body_weight_n: NOMINAL_BODY_WEIGHT_N,
+        }
+    }
+}
+
+impl FeedbackCalibration {
+    /// The foot's load as a fraction of the body's weight from the FSR forces (N): the finite
+    /// forces summed (NaN, a saturated or invalid FSR, is left out, as for stance) over
+    /// [`body_weight_n`](Self::body_weight_n); 0 when no force is finite, or when the result
+    /// is not finite (a weight that was not validated).
+    pub fn load(&self, forces_n: &[f64]) -> f64 {
+        let total: f64 = forces_n.iter().filter(|f| f.is_finite()).sum();
+        let load = total / self.body_weight_n;
+        if load.is_finite() { load } else { 0.0 }
+    }
+}
+
 /// The whole bench calibration.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -413,6 +450,8 @@ pub struct Calibration {
     pub fsr: FsrCurve,
     /// Where the IR sensor is mounted.
     pub rail: RailCalibration,
+    /// The body's weight, for the feedback's foot load.
+    pub feedback: FeedbackCalibration,
     /// The Firmata wiring.
     pub firmata: FirmataCalibration,
     /// The Dynamixel wiring.
@@ -624,7 +663,8 @@ impl Calibration {
     }
 
     /// Checks the fields every bench shares, whatever its protocol: joint offsets, limits
-    /// and rates, the safe pose, the ADC, the IR and FSR curves and the rail.
+    /// and rates, the safe pose, the ADC, the IR and FSR curves, the rail and the body's
+    /// weight.
     pub fn validate_shared(&self) -> Result<(), CalibrationError> {
         for joint in Joint::ALL {
             let f = fields(joint);
@@ -650,7 +690,8 @@ impl Calibration {
             )?;
         }
         self.validate_sensors()?;
-        finite("rail.ir_sensor_x_m", self.rail.ir_sensor_x_m)
+        finite("rail.ir_sensor_x_m", self.rail.ir_sensor_x_m)?;
+        positive("feedback.body_weight_n", self.feedback.body_weight_n)
     }
 
     /// Checks one protocol's section against the shared part (the one place that lists the

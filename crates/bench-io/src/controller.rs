@@ -8,16 +8,26 @@
 //! - the **phases** ([`Phase`]): *approach* (from the safe pose, foot lifted, the hip swings
 //!   forward in the air, the knee straightens until the foot touches down ahead of the hip,
 //!   then the leg goes to the CPGs' first command and settles), *walk* (the gait's
-//!   [`LegCpg`] integrates `steps_per_cycle` RK4 steps a cycle), *safe* (a ramp to the
-//!   calibration's safe pose, held until it settles);
+//!   [`LegCpg`] integrates `steps_per_cycle` RK4 steps a cycle, closed loop when it has
+//!   feedback: see *sensory feedback* below), *safe* (a ramp to the calibration's safe pose,
+//!   held until it settles);
 //! - the **joint and rate limits**: every reference goes through
 //!   [`JointCalibration::limit`](crate::JointCalibration::limit), in every phase, the safe
 //!   stop included — no path jumps;
 //! - the **body estimate**: `x_b` from the IR distance (`rail.ir_sensor_x_m − d`), median over
 //!   a window of about 150 ms, which rejects the Sharp's outliers;
 //! - **stance** from the FSRs: the finite forces summed against twice `fsr.actuation_n`
-//!   ([`stance_threshold_n`]), known before the CPGs step, so sensory feedback into the CPGs
-//!   belongs in [`Controller::step`] and nowhere else;
+//!   ([`stance_threshold_n`]), known before the CPGs step;
+//! - **sensory feedback** into the CPGs, here and nowhere else: when the gait's CPGs have
+//!   feedback ([`LegCpg::has_feedback`]) every CPG step of a walk cycle is
+//!   [`LegCpg::step_fed`] on this cycle's [`Senses`]: `load` is the finite FSR forces summed
+//!   over `feedback.body_weight_n` ([`FeedbackCalibration::load`](crate::FeedbackCalibration::load);
+//!   0 when every FSR is invalid), `angles` the measured joint angles where the bench reports
+//!   them (Dynamixel), else the references last written (the commanded angles: hobby servos
+//!   report nothing). The senses are read once a cycle and held over its `steps_per_cycle`
+//!   steps (the sensor's latency and rate are the cycle's); a failed reading and the steps of
+//!   missed deadlines keep the last senses. Without feedback the CPGs step open loop
+//!   ([`LegCpg::step`]), as before;
 //! - every **watchdog** and the **fault** classification ([`Fault`]): a stop request
 //!   (Ctrl-C), a device error ([`Controller::device_failed`]), no fresh sensor data for
 //!   `watchdog_periods`, an IR reading out of range for as long, an IR reading stuck for
@@ -31,7 +41,7 @@
 //! [`MAX_MEDIAN_WINDOW`]) and never panics, whatever the readings: NaN, garbage counts,
 //! errors.
 
-use cpg::LegCpg;
+use cpg::{LegCpg, Senses};
 use kinematics::LegGeometry;
 
 use joints::{Joint, JointAngles};
@@ -365,6 +375,14 @@ pub struct CycleRecord {
     pub x_body_m: f64,
     /// Foot loaded (FSR total at or above [`stance_threshold_n`]).
     pub stance: bool,
+    /// Whether this cycle's CPG steps were fed back the senses ([`LegCpg::step_fed`]): a walk
+    /// cycle of a gait with feedback.
+    pub feedback: bool,
+    /// The foot load fed to the CPGs (fraction of the body's weight); NaN when nothing was fed.
+    pub fed_load: f64,
+    /// The joint angles fed to the CPGs (rad): measured, or the references last written where
+    /// the bench measures nothing; NaN when nothing was fed.
+    pub fed_rad: JointAngles,
     /// How late the loop woke for this cycle (µs); filled in by the loop (NaN otherwise).
     pub wake_latency_us: f64,
     /// How long the previous cycle's work took (µs); filled in by the loop.
@@ -522,6 +540,7 @@ pub struct Controller {
     x_est: f64,
     x_walk_start: Option<f64>,
     stance: bool,
+    senses: Senses<f64>,
     last_fresh: u64,
     last_fresh_cycle: u64,
     bad_ir: u64,
@@ -563,6 +582,10 @@ impl Controller {
             x_est: f64::NAN,
             x_walk_start: None,
             stance: false,
+            senses: Senses {
+                load: 0.0,
+                angles: safe,
+            },
             last_fresh: 0,
             last_fresh_cycle: 0,
             bad_ir: 0,
@@ -603,6 +626,12 @@ impl Controller {
     /// Whether the foot was in stance at the last reading.
     pub fn stance(&self) -> bool {
         self.stance
+    }
+
+    /// What the CPGs are fed when they have feedback: the senses of the last successful
+    /// reading (before the first: no load, the safe pose).
+    pub fn senses(&self) -> Senses<f64> {
+        self.senses
     }
 
     /// The approach's waypoints.
@@ -698,6 +727,9 @@ impl Controller {
             x_body_raw_m: f64::NAN,
             x_body_m: self.x_est,
             stance: false,
+            feedback: false,
+            fed_load: f64::NAN,
+            fed_rad: JointAngles::from_fn(|_| f64::NAN),
             wake_latency_us: f64::NAN,
             work_us: f64::NAN,
             missed: self.missed,
@@ -749,7 +781,7 @@ impl Controller {
             }
         }
 
-        // 1. Deadlines missed entirely: the CPGs run through them.
+        // 1. Deadlines missed entirely: the CPGs run through them (fed the last senses).
         if input.skipped > 0 {
             self.missed = self.missed.saturating_add(input.skipped);
             record.missed = self.missed;
@@ -757,9 +789,7 @@ impl Controller {
                 let n = input
                     .skipped
                     .min(config.walk_cycles.saturating_sub(self.walk_cycle));
-                for _ in 0..n.saturating_mul(u64::from(config.steps_per_cycle)) {
-                    self.cpg.step();
-                }
+                self.step_cpg(n.saturating_mul(u64::from(config.steps_per_cycle)));
                 self.walk_cycle = self.walk_cycle.saturating_add(input.skipped);
             }
         }
@@ -811,13 +841,15 @@ impl Controller {
                 event = Some(Event::WalkOver);
                 target = safe;
             } else {
-                // Sensory feedback into the CPGs goes here: `self.stance` and the body
-                // estimate are this cycle's.
+                // Sensory feedback: the senses are this cycle's reading's.
                 let v = self.cpg.output();
                 record.cpg_rad = v;
-                for _ in 0..config.steps_per_cycle {
-                    self.cpg.step();
+                if self.cpg.has_feedback() {
+                    record.feedback = true;
+                    record.fed_load = self.senses.load;
+                    record.fed_rad = self.senses.angles;
                 }
+                self.step_cpg(u64::from(config.steps_per_cycle));
                 self.walk_cycle += 1;
                 target = v;
             }
@@ -845,6 +877,20 @@ impl Controller {
         }
     }
 
+    /// `n` CPG steps: fed the current senses when the CPGs have feedback, else open loop.
+    fn step_cpg(&mut self, n: u64) {
+        if self.cpg.has_feedback() {
+            let senses = self.senses;
+            for _ in 0..n {
+                self.cpg.step_fed(&senses);
+            }
+        } else {
+            for _ in 0..n {
+                self.cpg.step();
+            }
+        }
+    }
+
     /// The reading's part of a cycle.
     fn read(&mut self, input: &Inputs, record: &mut CycleRecord) {
         let config = self.config;
@@ -863,6 +909,17 @@ impl Controller {
                 let total: f64 = record.fsr_n.iter().filter(|f| f.is_finite()).sum();
                 self.stance = total >= stance_threshold_n(&self.cal);
                 record.stance = self.stance;
+                // The feedback's senses; an angle not measured (or not finite) is the
+                // reference last written.
+                let measured = s.joint_angles;
+                let refs = self.refs;
+                self.senses = Senses {
+                    load: self.cal.feedback.load(&record.fsr_n),
+                    angles: JointAngles::from_fn(|j| match measured {
+                        Some(a) if a[j].is_finite() => a[j],
+                        _ => refs[j],
+                    }),
+                };
                 match s.proximity_m {
                     Ok(d) if d.is_finite() => {
                         self.bad_ir = 0;

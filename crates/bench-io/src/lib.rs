@@ -29,8 +29,9 @@ pub mod firmata;
 
 pub use actuator::JointActuator;
 pub use calibration::{
-    AngleError, Calibration, CalibrationError, Direction, DynamixelCalibration, FirmataCalibration,
-    JointCalibration, Protocol, ProtocolSection, RailCalibration, SafePose, ServoPulse,
+    AngleError, Calibration, CalibrationError, Direction, DynamixelCalibration,
+    FeedbackCalibration, FirmataCalibration, JointCalibration, NOMINAL_BODY_WEIGHT_N, Protocol,
+    ProtocolSection, RailCalibration, SafePose, ServoPulse,
 };
 #[cfg(feature = "std")]
 pub use clock::SystemClock;

@@ -399,3 +399,17 @@ proptest! {
         prop_assert!((next - prev).abs() <= j.max_rate_rad_s * dt + 1e-12);
     }
 }
+
+#[test]
+fn the_body_weight_is_positive_and_finite() {
+    let cal = Calibration::from_toml_str("[feedback]\nbody_weight_n = 9.5\n").unwrap();
+    assert_eq!(cal.feedback.body_weight_n, 9.5);
+    for bad in ["0.0", "-1.0", "nan", "inf"] {
+        let e = err(&format!("[feedback]\nbody_weight_n = {bad}\n"));
+        assert!(e.to_string().contains("feedback.body_weight_n"), "{e}");
+    }
+    // The load: finite forces only, over the weight; nothing finite is no load.
+    let f = cal.feedback;
+    assert_eq!(f.load(&[1.9, f64::NAN]), 1.9 / 9.5);
+    assert_eq!(f.load(&[f64::NAN, f64::NAN]), 0.0);
+}

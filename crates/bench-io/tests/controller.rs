@@ -804,3 +804,232 @@ proptest! {
         }
     }
 }
+
+// ---- Sensory feedback ------------------------------------------------------------------------
+
+/// `Genome::EXAMPLE` with feedback: hip gating, knee load and stretch, a reset at touchdown.
+fn fed_genome() -> Genome {
+    use cpg::{Feedback, JointFeedback, Joints};
+    let mut genome = Genome::EXAMPLE;
+    genome.feedback = Feedback {
+        joints: Joints {
+            hip: JointFeedback {
+                gate: 0.5,
+                ..JointFeedback::NONE
+            },
+            knee: JointFeedback {
+                load: 0.3,
+                stretch: 2.0,
+                ..JointFeedback::NONE
+            },
+        },
+        reset: Some(0.0),
+    };
+    genome
+}
+
+fn controller_of(genome: &Genome, cal: Calibration, config: ControllerConfig) -> Controller {
+    let settings = Settings::default();
+    let cpg = Simulator::new(settings).unwrap().cpg(genome).unwrap();
+    Controller::new(cal, config, cpg, &settings.leg)
+}
+
+/// Replays a run's walk on a `LegCpg` stepped by hand — `step_fed` on the logged senses
+/// (each cycle's, and the cycle before's for missed deadlines), or `step` without feedback —
+/// and checks every cycle's output and the final state bit for bit.
+fn replay(genome: &Genome, r: &Run, ctrl: &Controller) -> usize {
+    let mut hand = Simulator::new(Settings::default())
+        .unwrap()
+        .cpg(genome)
+        .unwrap();
+    let fed = hand.has_feedback();
+    let steps = u64::from(ctrl.config().steps_per_cycle);
+    let mut last = None;
+    let mut missed = 0;
+    let mut walked = 0;
+    for s in &r.steps {
+        let rec = &s.record;
+        if rec.mode != Phase::Walk {
+            assert!(!rec.feedback && rec.fed_load.is_nan(), "{rec:?}");
+            missed = rec.missed;
+            continue;
+        }
+        // Missed deadlines: the last senses, held.
+        for _ in 0..(rec.missed - missed) * steps {
+            match last {
+                Some(senses) => hand.step_fed(&senses),
+                None => hand.step(),
+            }
+        }
+        missed = rec.missed;
+        assert_eq!(rec.cpg_rad, hand.output(), "cycle {}", rec.cycle);
+        assert_eq!(rec.feedback, fed);
+        if fed {
+            let senses = cpg::Senses {
+                load: rec.fed_load,
+                angles: rec.fed_rad,
+            };
+            for _ in 0..steps {
+                hand.step_fed(&senses);
+            }
+            last = Some(senses);
+        } else {
+            assert!(rec.fed_load.is_nan() && rec.fed_rad.hip.is_nan());
+            for _ in 0..steps {
+                hand.step();
+            }
+        }
+        walked += 1;
+    }
+    assert_eq!(ctrl.cpg(), &hand);
+    assert_eq!(format!("{:?}", ctrl.cpg()), format!("{hand:?}"));
+    walked
+}
+
+#[test]
+fn with_feedback_the_cpgs_are_fed_this_cycles_senses() {
+    let cal = Calibration::default();
+    let genome = fed_genome();
+    let mut ctrl = controller_of(&genome, cal, config(2.0));
+    assert!(ctrl.cpg().has_feedback());
+    let mut bench = mock(&cal);
+    // Two deadlines missed mid-walk: the CPGs run through them on the last senses.
+    let r = run(
+        &mut ctrl,
+        &mut bench,
+        1000,
+        |cycle, inputs, _| {
+            if cycle == 150 {
+                inputs.skipped = 2;
+            }
+        },
+        |_| None,
+    );
+    assert_eq!(r.summary.end, End::SafePose);
+    assert_eq!(r.summary.missed, 2);
+    assert_eq!(replay(&genome, &r, &ctrl), 198);
+    assert_eq!(ctrl.cpg().steps(), 2000);
+    let walk: Vec<&Step> = r
+        .steps
+        .iter()
+        .filter(|s| s.record.mode == Phase::Walk)
+        .collect();
+    let mut refs = None;
+    for s in &r.steps {
+        let rec = &s.record;
+        if rec.mode == Phase::Walk {
+            assert!(rec.feedback);
+            // The load is the finite FSR forces over the body's weight; the angles, as hobby
+            // servos measure nothing, the references last written.
+            let total: f64 = rec.fsr_n.iter().filter(|f| f.is_finite()).sum();
+            assert_eq!(rec.fed_load, total / cal.feedback.body_weight_n);
+            assert_eq!(Some(rec.fed_rad), refs);
+        }
+        refs = Some(rec.cmd_rad);
+    }
+    // Loaded in stance, unloaded in flight.
+    assert!(
+        walk.iter()
+            .any(|s| s.record.stance && s.record.fed_load > 0.2)
+    );
+    assert!(
+        walk.iter()
+            .any(|s| !s.record.stance && s.record.fed_load == 0.0)
+    );
+}
+
+#[test]
+fn with_feedback_measured_angles_are_fed_where_the_bench_has_them() {
+    let cal = Calibration::default();
+    let genome = fed_genome();
+    let mut ctrl = controller_of(&genome, cal, config(1.0));
+    let mut bench = MockBench::new(cal, MockConfig::dynamixel(3)).unwrap();
+    let r = plain(&mut ctrl, &mut bench, 1000);
+    assert_eq!(r.summary.end, End::SafePose);
+    assert_eq!(replay(&genome, &r, &ctrl), 100);
+    for s in r.steps.iter().filter(|s| s.record.mode == Phase::Walk) {
+        assert!(s.record.measured_rad.hip.is_finite());
+        assert_eq!(s.record.fed_rad, s.record.measured_rad);
+    }
+}
+
+#[test]
+fn without_feedback_the_cpgs_step_open_loop() {
+    let cal = Calibration::default();
+    let mut ctrl = controller(cal, config(1.0));
+    assert!(!ctrl.cpg().has_feedback());
+    let mut bench = mock(&cal);
+    let r = run(
+        &mut ctrl,
+        &mut bench,
+        1000,
+        |cycle, inputs, _| {
+            if cycle == 100 {
+                inputs.skipped = 3;
+            }
+        },
+        |_| None,
+    );
+    assert_eq!(r.summary.end, End::SafePose);
+    assert_eq!(replay(&Genome::EXAMPLE, &r, &ctrl), 97);
+}
+
+#[test]
+fn invalid_fsrs_feed_no_load_and_unmeasured_angles_the_references() {
+    let cal = Calibration::default();
+    let genome = fed_genome();
+    let mut ctrl = controller_of(&genome, cal, config(1.0));
+    let mut bench = MockBench::new(cal, MockConfig::dynamixel(3)).unwrap();
+    let bad = CurveError::NotFinite {
+        quantity: "FSR divider output (V)",
+        value: f64::NAN,
+    };
+    let r = run(
+        &mut ctrl,
+        &mut bench,
+        1000,
+        |cycle, inputs, _| {
+            if let Ok(s) = &mut inputs.sample {
+                if cycle % 2 == 0 {
+                    s.foot_force_n = [Err(bad); 2];
+                }
+                if cycle % 3 == 0
+                    && let Some(a) = &mut s.joint_angles
+                {
+                    a.knee = f64::NAN;
+                }
+            }
+        },
+        |_| None,
+    );
+    assert_eq!(r.summary.end, End::SafePose);
+    replay(&genome, &r, &ctrl);
+    let mut refs = JointAngles::new(f64::NAN, f64::NAN);
+    for s in &r.steps {
+        let rec = &s.record;
+        if rec.mode == Phase::Walk {
+            assert!(rec.fed_load.is_finite() && rec.fed_rad.knee.is_finite());
+            if rec.fsr_n.iter().all(|f| f.is_nan()) {
+                assert_eq!(rec.fed_load, 0.0);
+            }
+            if rec.measured_rad.knee.is_nan() {
+                assert_eq!(rec.fed_rad.knee, refs.knee);
+            } else {
+                assert_eq!(rec.fed_rad.knee, rec.measured_rad.knee);
+            }
+        }
+        refs = rec.cmd_rad;
+    }
+}
+
+#[test]
+fn the_default_body_weight_is_the_nominal_benchs() {
+    assert_eq!(
+        bench_io::NOMINAL_BODY_WEIGHT_N.to_bits(),
+        dynamics::Bench::NOMINAL.weight().to_bits()
+    );
+    assert_eq!(
+        Calibration::default().feedback.body_weight_n,
+        bench_io::NOMINAL_BODY_WEIGHT_N
+    );
+}

@@ -11,8 +11,14 @@
 //!
 //! | topic | schema | what |
 //! | --- | --- | --- |
-//! | `/bench/sample` | `cpgwalk.BenchSample` | one message per control cycle |
+//! | `/bench/sample` | `cpgwalk.BenchSample` | one message per control cycle, the sensory feedback's signals included |
 //! | `/log` | `foxglove.Log` | start, phase changes, warnings, the fault that stopped the run |
+//!
+//! The feedback's signals are fields of `/bench/sample` (added after the older ones, which are
+//! unchanged): `feedback` (whether the CPG steps of the cycle were fed the senses: a walk cycle
+//! of a gait with feedback), `fed_load` (the foot load fed, as a fraction of the body's weight)
+//! and `hip_fed_rad`, `knee_fed_rad` (the angles fed: measured, or the references last written
+//! where the servos measure nothing), `null` when nothing was fed.
 //!
 //! Metadata: `cpgwalk.bench` (device, protocol, rate, calibration TOML, gait JSON) at the
 //! start, `cpgwalk.bench_result` (outcome, message, counts, timing) at the end.
@@ -104,7 +110,7 @@ pub struct BenchLog {
     has_file: bool,
 }
 
-const SAMPLE_FIELDS: [&str; 25] = [
+const SAMPLE_FIELDS: [&str; 29] = [
     "cycle",
     "t_s",
     "mode_id",
@@ -130,6 +136,10 @@ const SAMPLE_FIELDS: [&str; 25] = [
     "wake_latency_us",
     "work_us",
     "missed",
+    "feedback",
+    "fed_load",
+    "hip_fed_rad",
+    "knee_fed_rad",
 ];
 
 fn time_schema() -> Value {
@@ -145,7 +155,7 @@ fn sample_schema() -> Value {
     props.insert("timestamp".into(), time_schema());
     for f in SAMPLE_FIELDS {
         let kind = match f {
-            "stance" | "sensors_ok" => json!("boolean"),
+            "stance" | "sensors_ok" | "feedback" => json!("boolean"),
             "cycle" | "mode_id" | "ir_counts" | "fsr0_counts" | "fsr1_counts" | "missed" => {
                 json!("integer")
             }
@@ -214,6 +224,10 @@ fn sample_json(r: &CycleRecord) -> Value {
         "wake_latency_us": num(r.wake_latency_us),
         "work_us": num(r.work_us),
         "missed": r.missed,
+        "feedback": r.feedback,
+        "fed_load": num(r.fed_load),
+        "hip_fed_rad": num(r.fed_rad.hip),
+        "knee_fed_rad": num(r.fed_rad.knee),
     })
 }
 
