@@ -20,8 +20,9 @@
 //! and `hip_fed_rad`, `knee_fed_rad` (the angles fed: measured, or the references last written
 //! where the servos measure nothing), `null` when nothing was fed.
 //!
-//! Metadata: `cpgwalk.bench` (device, protocol, rate, calibration TOML, gait JSON) at the
-//! start, `cpgwalk.bench_result` (outcome, message, counts, timing) at the end.
+//! Metadata: `cpgwalk.bench` (device, protocol, rate, calibration TOML, gait JSON, `feedback`
+//! `on` or `off`) at the start, `cpgwalk.bench_result` (outcome, message, counts, timing) at
+//! the end.
 
 use std::collections::BTreeMap;
 use std::fs::File;

@@ -387,6 +387,13 @@ fn start_metadata(
     meta.insert("duration_s".into(), args.duration.to_string());
     meta.insert("seed".into(), args.seed.to_string());
     meta.insert("gait".into(), gait.to_json());
+    // Whether the CPGs walk closed loop (each sample's `feedback` says which cycles were fed).
+    let feedback = if gait.genome.feedback.is_none() {
+        "off"
+    } else {
+        "on"
+    };
+    meta.insert("feedback".into(), feedback.into());
     meta.insert(
         "calibration".into(),
         cal.to_toml_string().unwrap_or_default(),

@@ -22,6 +22,81 @@ pub(crate) fn example_gait(dir: &Path) -> PathBuf {
     path
 }
 
+/// `Genome::EXAMPLE` with sensory feedback: hip contact gating 0.5, knee load 0.3 and
+/// stretch 2.0, the pulse reset to phase 0 at touchdown.
+fn fed_genome() -> Genome {
+    use cpg::{Feedback, JointFeedback, Joints};
+    Genome {
+        feedback: Feedback {
+            joints: Joints {
+                hip: JointFeedback {
+                    gate: 0.5,
+                    ..JointFeedback::NONE
+                },
+                knee: JointFeedback {
+                    load: 0.3,
+                    stretch: 2.0,
+                    ..JointFeedback::NONE
+                },
+            },
+            reset: Some(0.0),
+        },
+        ..Genome::EXAMPLE
+    }
+}
+
+/// A gait file of [`fed_genome`].
+fn fed_gait(dir: &Path) -> PathBuf {
+    let path = dir.join("fed.json");
+    let file = GaitFile::new(fed_genome(), Settings::default());
+    let json = file.to_json();
+    assert!(json.contains("\"feedback\""), "{json}");
+    std::fs::write(&path, json).unwrap();
+    path
+}
+
+/// The log's feedback signals: with `on`, every walk sample was fed (`feedback`, a finite
+/// `fed_load` and fed angles; the load non-zero in stance and zero in flight in some cycles),
+/// and nothing outside the walk; with `on` false, nothing anywhere. `measured`: the fed
+/// angles are the measured ones, else the references of the sample before.
+fn assert_feedback_logged(log: &BenchLog, on: bool, measured: bool) {
+    assert_eq!(log.start["feedback"], if on { "on" } else { "off" });
+    let mut loaded = 0;
+    let mut unloaded = 0;
+    for (i, v) in log.samples.iter().enumerate() {
+        let fed = on && v["mode"] == "walk";
+        assert_eq!(v["feedback"], fed, "{v}");
+        if !fed {
+            for key in ["fed_load", "hip_fed_rad", "knee_fed_rad"] {
+                assert!(v[key].is_null(), "{key}: {v}");
+            }
+            continue;
+        }
+        let load = v["fed_load"].as_f64().expect("a fed load");
+        assert!(load >= 0.0, "{v}");
+        match v["stance"].as_bool().unwrap() {
+            true if load > 0.0 => loaded += 1,
+            false if load == 0.0 => unloaded += 1,
+            _ => {}
+        }
+        for joint in ["hip", "knee"] {
+            let fed = v[format!("{joint}_fed_rad")].as_f64().expect("a fed angle");
+            let expected = if measured {
+                v[format!("{joint}_rad")].as_f64()
+            } else {
+                log.samples[i - 1][format!("{joint}_cmd_rad")].as_f64()
+            };
+            if let Some(expected) = expected {
+                assert_eq!(fed, expected, "{joint}: {v}");
+            }
+        }
+    }
+    if on {
+        assert!(loaded > 10, "{loaded} walk cycles loaded in stance");
+        assert!(unloaded > 10, "{unloaded} walk cycles unloaded in flight");
+    }
+}
+
 /// The walking-agreement tests measure 2 s of a walk with the IR sensor 0.40 m ahead, where it
 /// resolves 0.3 cm per ADC step (the default 0.70 m, for whole 10 s gaits, resolves 0.8 cm).
 const NEAR_IR: &str = "[rail]\nir_sensor_x_m = 0.40\n";
@@ -286,6 +361,9 @@ fn mock_bench_walks_reproducibly_in_simulated_time() {
         logs.push(read);
     }
     assert_eq!(logs[0].samples, logs[1].samples, "same seed, same run");
+    for log in &logs {
+        assert_feedback_logged(log, false, false);
+    }
     assert!(
         logs[0].start["bench"].contains("no_load_speed"),
         "the dynamic bench is logged"
@@ -384,6 +462,33 @@ fn mock_dynamixel_reports_measured_angles() {
     let read = read_log(&log);
     assert_completed(&out, &read, 1.0, 200.0);
     assert!(read.samples.iter().all(|v| v["hip_rad"].is_f64()));
+    assert_feedback_logged(&read, false, true);
+}
+
+/// A gait with feedback walks closed loop on the mock bench, with hobby servos (the angles fed
+/// are the references) and Dynamixels (the measured angles), and logs what it was fed.
+#[test]
+fn mock_bench_walks_a_gait_with_feedback() {
+    let dir = temp_dir("bench-mock-fed");
+    let gait = fed_gait(&dir);
+    for protocol in ["firmata", "dynamixel"] {
+        let log = dir.join(format!("{protocol}.mcap"));
+        let out = run_bench(&[
+            "--device",
+            "mock",
+            "--protocol",
+            protocol,
+            "--params",
+            s(&gait),
+            "--duration",
+            "2",
+            "--log",
+            s(&log),
+        ]);
+        let read = read_log(&log);
+        assert_completed(&out, &read, 2.0, 100.0);
+        assert_feedback_logged(&read, true, protocol == "dynamixel");
+    }
 }
 
 #[test]
@@ -418,7 +523,38 @@ fn firmata_over_a_pty_walks_like_the_simulation() {
         read.samples.iter().all(|v| v["hip_rad"].is_null()),
         "hobby servos report nothing"
     );
+    assert_feedback_logged(&read, false, false);
     assert_walks_like_the_simulation(&read);
+}
+
+/// A gait with feedback against `cpgwalk emulate`, both protocols: the walk completes closed
+/// loop and the log holds what the CPGs were fed.
+#[test]
+fn a_gait_with_feedback_walks_over_a_pty() {
+    let dir = temp_dir("bench-pty-fed");
+    let gait = fed_gait(&dir);
+    let cal = fast_bus(&dir);
+    for protocol in ["firmata", "dynamixel"] {
+        let log = dir.join(format!("{protocol}.mcap"));
+        let emulator = Emulator::start(&["--protocol", protocol, "--calibration", s(&cal)]);
+        let out = run_bench(&[
+            "--device",
+            &emulator.path,
+            "--protocol",
+            protocol,
+            "--calibration",
+            s(&cal),
+            "--params",
+            s(&gait),
+            "--duration",
+            "2",
+            "--log",
+            s(&log),
+        ]);
+        let read = read_log(&log);
+        assert_completed(&out, &read, 2.0, 100.0);
+        assert_feedback_logged(&read, true, protocol == "dynamixel");
+    }
 }
 
 #[test]
