@@ -1,6 +1,6 @@
 //! The controller's cycle allocates nothing: a counting global allocator sees zero
 //! allocations in `Controller::step` over a whole run against the mock bench, faults and the
-//! safe stop included. (No test harness, so no other thread allocates meanwhile.)
+//! safe stop included, open loop and with sensory feedback. (No test harness, so no other thread allocates meanwhile.)
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -37,10 +37,24 @@ unsafe impl GlobalAlloc for Counting {
 static GLOBAL: Counting = Counting;
 
 fn main() {
+    let mut fed = gait::Genome::EXAMPLE;
+    fed.feedback.joints.hip.gate = 0.5;
+    fed.feedback.joints.knee.load = 0.3;
+    fed.feedback.joints.knee.stretch = 2.0;
+    fed.feedback.reset = Some(0.0);
+    for (name, genome) in [("open loop", gait::Genome::EXAMPLE), ("feedback", fed)] {
+        let cycles = run(&genome);
+        println!("no_alloc ({name}): {cycles} controller cycles, 0 allocations");
+    }
+}
+
+/// Runs the controller of `genome` against the mock; returns the cycles stepped.
+fn run(genome: &gait::Genome) -> u64 {
     let settings = gait::Settings::default();
     let cpg = gait::Simulator::new(settings)
-        .and_then(|s| s.cpg(&gait::Genome::EXAMPLE))
-        .expect("the example gait is valid");
+        .and_then(|s| s.cpg(genome))
+        .expect("the gait is valid");
+    assert_eq!(cpg.has_feedback(), !genome.feedback.is_none());
     let cal = Calibration::default();
     let config = ControllerConfig::new(100.0, settings.dt, 2.0).expect("valid settings");
     let mut ctrl = Controller::new(cal, config, cpg, &settings.leg);
@@ -72,5 +86,5 @@ fn main() {
     }
     assert!(cycles > 200, "ran {cycles} cycles");
     assert_eq!(in_step, 0, "Controller::step allocated {in_step} times");
-    println!("no_alloc: {cycles} controller cycles, 0 allocations");
+    cycles
 }
