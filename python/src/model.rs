@@ -34,6 +34,63 @@ pub fn genes_from_array(genes: &PyArrayLikeDyn<'_, f64, AllowTypeChange>) -> PyR
 }
 
 /// The genes of one joint from a mapping `{"A": .., "A_f": .., ...}` with all six names.
+/// The feedback of `Genome(feedback=...)`: `{"hip": {law: gain}, "knee": {...}, "reset": x}`,
+/// every part optional (a missing gain is 0, no `reset` none), validated.
+fn feedback_from_mapping(m: &Bound<'_, PyAny>) -> PyResult<gait::Feedback> {
+    let m = m.cast::<PyMapping>().map_err(|_| {
+        invalid(
+            "genome.feedback must be a mapping {\"hip\": {...}, \"knee\": {...}, \"reset\": ...}",
+            Some("genome.feedback"),
+        )
+    })?;
+    let mut f = gait::Feedback::NONE;
+    for key in m.keys()?.iter() {
+        let key: String = key.extract()?;
+        let value = m.get_item(&key)?;
+        let field = format!("genome.feedback.{key}");
+        match key.as_str() {
+            "reset" => {
+                if !value.is_none() {
+                    f.reset = Some(value.extract::<f64>().map_err(|_| {
+                        invalid(format!("{field} = {value} is not a number"), Some(&field))
+                    })?);
+                }
+            }
+            "hip" | "knee" => {
+                let joint: gait::Joint = key.parse().map_err(|_| invalid(&field, Some(&field)))?;
+                let gains = value.cast::<PyMapping>().map_err(|_| {
+                    invalid(format!("{field} must be a mapping of gains"), Some(&field))
+                })?;
+                let mut g = [0.0; 4];
+                for law in gains.keys()?.iter() {
+                    let law: String = law.extract()?;
+                    let i = cpg::LAW_NAMES.iter().position(|n| *n == law).ok_or_else(|| {
+                        invalid(
+                            format!(
+                                "{field}.{law} is not a feedback law; the laws are {:?}",
+                                cpg::LAW_NAMES
+                            ),
+                            Some(&format!("{field}.{law}")),
+                        )
+                    })?;
+                    let v = gains.get_item(&law)?;
+                    g[i] = v.extract::<f64>().map_err(|_| {
+                        invalid(format!("{field}.{law} = {v} is not a number"), Some(&field))
+                    })?;
+                }
+                f.joints[joint] = gait::JointFeedback::from_array(g);
+            }
+            _ => {
+                return Err(invalid(
+                    format!("{field} is not part of the feedback (hip, knee, reset)"),
+                    Some(&field),
+                ));
+            }
+        }
+    }
+    Ok(f)
+}
+
 fn joint_from_mapping(joint: &str, m: &Bound<'_, PyAny>) -> PyResult<JointGenes> {
     let m = m.cast::<PyMapping>().map_err(|_| {
         invalid(
@@ -96,12 +153,19 @@ impl PyGenome {
     /// A genome from the genes of each joint, by name:
     /// `Genome(hip=dict(A=.., A_f=.., tau_s=.., tau_m=.., sigma_f=.., sigma_s=..), knee=...)`.
     #[new]
-    #[pyo3(signature = (hip, knee))]
-    fn new(hip: &Bound<'_, PyAny>, knee: &Bound<'_, PyAny>) -> PyResult<Self> {
+    #[pyo3(signature = (hip, knee, feedback=None))]
+    fn new(
+        hip: &Bound<'_, PyAny>,
+        knee: &Bound<'_, PyAny>,
+        feedback: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
         let inner = Genome {
             hip: joint_from_mapping("hip", hip)?,
             knee: joint_from_mapping("knee", knee)?,
-            feedback: gait::Feedback::NONE,
+            feedback: match feedback {
+                Some(f) if !f.is_none() => feedback_from_mapping(f)?,
+                _ => gait::Feedback::NONE,
+            },
         };
         check_genome(&inner)?;
         Ok(Self { inner })
@@ -140,11 +204,35 @@ impl PyGenome {
         joint_dict(py, &self.inner.knee)
     }
 
-    /// `{"hip": {...}, "knee": {...}}`, the gait file's shape.
+    /// The sensory feedback's gains, `{"hip": {"gate", "load", "slow", "stretch"}, "knee":
+    /// {...}, "reset": phase or None}` as in gait files; `None` for an open-loop genome.
+    #[getter]
+    fn feedback<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let f = &self.inner.feedback;
+        if f.is_none() {
+            return Ok(None);
+        }
+        let d = PyDict::new(py);
+        for (joint, gains) in f.joints.iter() {
+            let g = PyDict::new(py);
+            for (law, value) in cpg::LAW_NAMES.iter().zip(gains.to_array()) {
+                g.set_item(law, value)?;
+            }
+            d.set_item(joint.name(), g)?;
+        }
+        d.set_item("reset", f.reset)?;
+        Ok(Some(d))
+    }
+
+    /// `{"hip": {...}, "knee": {...}}` (and `"feedback"` when there is any), the gait file's
+    /// shape.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
         d.set_item("hip", joint_dict(py, &self.inner.hip)?)?;
         d.set_item("knee", joint_dict(py, &self.inner.knee)?)?;
+        if let Some(f) = self.feedback(py)? {
+            d.set_item("feedback", f)?;
+        }
         Ok(d)
     }
 
@@ -163,23 +251,31 @@ impl PyGenome {
     }
 
     fn __repr__(&self) -> String {
+        let f = &self.inner.feedback;
+        let feedback = if f.is_none() {
+            String::new()
+        } else {
+            format!(", feedback={f:?}")
+        };
         format!(
-            "Genome(hip={}, knee={})",
+            "Genome(hip={}, knee={}{feedback})",
             joint_repr(&self.inner.hip),
             joint_repr(&self.inner.knee)
         )
     }
 
+    /// Pickles as `Genome(hip, knee, feedback)`: every gene, the feedback's included.
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
-        let from_array = py.get_type::<Self>().getattr("from_array")?;
-        let genes: Vec<f64> = self.inner.to_array().to_vec();
-        PyTuple::new(
+        let class = py.get_type::<Self>().into_any();
+        let args = PyTuple::new(
             py,
             [
-                from_array,
-                PyTuple::new(py, [genes.into_pyobject(py)?])?.into_any(),
+                joint_dict(py, &self.inner.hip)?.into_any(),
+                joint_dict(py, &self.inner.knee)?.into_any(),
+                self.feedback(py)?.into_pyobject(py)?.into_any(),
             ],
-        )
+        )?;
+        PyTuple::new(py, [class, args.into_any()])
     }
 }
 
