@@ -64,15 +64,18 @@ fn feedback_from_mapping(m: &Bound<'_, PyAny>) -> PyResult<gait::Feedback> {
                 let mut g = [0.0; 4];
                 for law in gains.keys()?.iter() {
                     let law: String = law.extract()?;
-                    let i = cpg::LAW_NAMES.iter().position(|n| *n == law).ok_or_else(|| {
-                        invalid(
-                            format!(
-                                "{field}.{law} is not a feedback law; the laws are {:?}",
-                                cpg::LAW_NAMES
-                            ),
-                            Some(&format!("{field}.{law}")),
-                        )
-                    })?;
+                    let i = cpg::LAW_NAMES
+                        .iter()
+                        .position(|n| *n == law)
+                        .ok_or_else(|| {
+                            invalid(
+                                format!(
+                                    "{field}.{law} is not a feedback law; the laws are {:?}",
+                                    cpg::LAW_NAMES
+                                ),
+                                Some(&format!("{field}.{law}")),
+                            )
+                        })?;
                     let v = gains.get_item(&law)?;
                     g[i] = v.extract::<f64>().map_err(|_| {
                         invalid(format!("{field}.{law} = {v} is not a number"), Some(&field))
