@@ -467,11 +467,7 @@ fn rollout_kinematic<L: Lane>(
             let (v, q) = (cpg.output(), cpg.slow_current());
             let finite = (v.hip + q.hip + v.knee + q.knee).is_finite();
             if !finite.all() {
-                for (i, at) in diverged[..lanes].iter_mut().enumerate() {
-                    if !finite.lane(i) && *at == 0 {
-                        *at = cpg.steps();
-                    }
-                }
+                mark_diverged(finite, cpg.steps(), &mut diverged[..lanes]);
             }
             *command = (v.hip, v.knee);
         }
@@ -515,20 +511,25 @@ fn rollout_kinematic_fed<L: Lane>(
         cpg.step_fed(&senses);
         let (v, q) = (cpg.output(), cpg.slow_current());
         let finite = (v.hip + q.hip + v.knee + q.knee).is_finite();
-        if !finite.all() {
-            for (i, at) in diverged[..lanes].iter_mut().enumerate() {
-                if !finite.lane(i) && *at == 0 {
-                    *at = cpg.steps();
-                }
-            }
-            if diverged[..lanes].iter().all(|&at| at != 0) {
-                break;
-            }
+        if !finite.all() && mark_diverged(finite, cpg.steps(), &mut diverged[..lanes]) {
+            break;
         }
         pose = leg.step(v.hip, v.knee);
         costs.add(pose.hip, pose.knee, pose.x_b);
     }
     finish(sim, &costs, &diverged[..lanes], out);
+}
+
+/// Records `step` for each lane that is not finite and had not diverged before; whether
+/// every lane has now diverged.
+#[inline(always)]
+fn mark_diverged<M: LaneMask>(finite: M, step: u64, diverged: &mut [u64]) -> bool {
+    for (i, at) in diverged.iter_mut().enumerate() {
+        if !finite.lane(i) && *at == 0 {
+            *at = step;
+        }
+    }
+    diverged.iter().all(|&at| at != 0)
 }
 
 /// Each lane's costs, or its divergence.
@@ -592,15 +593,8 @@ fn rollout_dynamic<L: Lane>(
             };
         }
         let finite = (v.hip + q.hip + v.knee + q.knee).is_finite() & leg.is_finite();
-        if !finite.all() {
-            for (i, at) in diverged[..lanes].iter_mut().enumerate() {
-                if !finite.lane(i) && *at == 0 {
-                    *at = cpg.steps();
-                }
-            }
-            if diverged[..lanes].iter().all(|&at| at != 0) {
-                break;
-            }
+        if !finite.all() && mark_diverged(finite, cpg.steps(), &mut diverged[..lanes]) {
+            break;
         }
         costs.add(step.q[1], step.q[2], step.q[0]);
     }
