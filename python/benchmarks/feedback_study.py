@@ -44,9 +44,7 @@ def cli() -> Path:
 
 
 def run(*args: str) -> str:
-    return subprocess.run(
-        [str(cli()), *args], check=True, capture_output=True, text=True
-    ).stdout
+    return subprocess.run([str(cli()), *args], check=True, capture_output=True, text=True).stdout
 
 
 def evolve_and_evaluate(runs: Path, name: str, flags: list[str], seed: int) -> dict:
