@@ -102,15 +102,52 @@ impl JointFeedback {
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+#[cfg_attr(
+    feature = "serde",
+    serde(from = "FeedbackFields", into = "FeedbackFields")
+)]
 pub struct Feedback {
     /// The gains of each joint.
-    #[cfg_attr(feature = "serde", serde(flatten))]
     pub joints: Joints<JointFeedback>,
     /// The phase (fraction of the pulse period, `[0, 1)`) the pulse trains jump to at
     /// touchdown; `None`: no reset.
-    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
     pub reset: Option<f64>,
+}
+
+/// [`Feedback`] as files write it: `{"hip": {...}, "knee": {...}, "reset": phase}`, every
+/// part optional. (A `flatten`ed `Joints` would need `alloc`.)
+#[cfg(feature = "serde")]
+#[derive(Clone, Copy, Default, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+struct FeedbackFields {
+    hip: JointFeedback,
+    knee: JointFeedback,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    reset: Option<f64>,
+}
+
+#[cfg(feature = "serde")]
+impl From<FeedbackFields> for Feedback {
+    fn from(f: FeedbackFields) -> Self {
+        Self {
+            joints: Joints {
+                hip: f.hip,
+                knee: f.knee,
+            },
+            reset: f.reset,
+        }
+    }
+}
+
+#[cfg(feature = "serde")]
+impl From<Feedback> for FeedbackFields {
+    fn from(f: Feedback) -> Self {
+        Self {
+            hip: f.joints.hip,
+            knee: f.joints.knee,
+            reset: f.reset,
+        }
+    }
 }
 
 /// A feedback gain that cannot be used.

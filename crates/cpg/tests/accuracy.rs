@@ -5,6 +5,8 @@
 //! 1 ms sample interval so that the pulse, which only changes on step boundaries, is constant
 //! inside every piece.
 
+mod common;
+
 use cpg::{NeuronState, PulseTrain, RowatSelverston};
 
 #[derive(Clone, Copy, Debug)]
@@ -23,93 +25,6 @@ fn rhs(p: &Params, x: [f64; 2], i_inj: f64) -> [f64; 2] {
     [(-f - q + i_inj) / p.tau_m, (-q + p.sigma_s * v) / p.tau_s]
 }
 
-/// Dormand–Prince 5(4) from `x` over `[0, span]` with the input held; adaptive steps to an
-/// error per step of `atol + rtol |x|`.
-fn dopri(p: &Params, mut x: [f64; 2], i_inj: f64, span: f64) -> [f64; 2] {
-    // The input is held and the system is autonomous, so the nodes c_i are not needed.
-    const A: [[f64; 6]; 7] = [
-        [0.0; 6],
-        [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-        [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
-        [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
-        [
-            19372.0 / 6561.0,
-            -25360.0 / 2187.0,
-            64448.0 / 6561.0,
-            -212.0 / 729.0,
-            0.0,
-            0.0,
-        ],
-        [
-            9017.0 / 3168.0,
-            -355.0 / 33.0,
-            46732.0 / 5247.0,
-            49.0 / 176.0,
-            -5103.0 / 18656.0,
-            0.0,
-        ],
-        [
-            35.0 / 384.0,
-            0.0,
-            500.0 / 1113.0,
-            125.0 / 192.0,
-            -2187.0 / 6784.0,
-            11.0 / 84.0,
-        ],
-    ];
-    const B5: [f64; 7] = [
-        35.0 / 384.0,
-        0.0,
-        500.0 / 1113.0,
-        125.0 / 192.0,
-        -2187.0 / 6784.0,
-        11.0 / 84.0,
-        0.0,
-    ];
-    const B4: [f64; 7] = [
-        5179.0 / 57600.0,
-        0.0,
-        7571.0 / 16695.0,
-        393.0 / 640.0,
-        -92097.0 / 339200.0,
-        187.0 / 2100.0,
-        1.0 / 40.0,
-    ];
-    let (rtol, atol) = (1e-13, 1e-15);
-    let mut t = 0.0;
-    let mut h = span / 4.0;
-    while t < span {
-        h = h.min(span - t);
-        let mut k = [[0.0; 2]; 7];
-        for s in 0..7 {
-            let mut xs = x;
-            for (j, kj) in k.iter().enumerate().take(s) {
-                xs[0] += h * A[s][j] * kj[0];
-                xs[1] += h * A[s][j] * kj[1];
-            }
-            k[s] = rhs(p, xs, i_inj);
-        }
-        let mut x5 = x;
-        let mut err = 0.0f64;
-        for d in 0..2 {
-            let (mut s5, mut s4) = (0.0, 0.0);
-            for s in 0..7 {
-                s5 += B5[s] * k[s][d];
-                s4 += B4[s] * k[s][d];
-            }
-            x5[d] += h * s5;
-            let scale = atol + rtol * x[d].abs().max(x5[d].abs());
-            err = err.max((h * (s5 - s4)).abs() / scale);
-        }
-        if err <= 1.0 {
-            t += h;
-            x = x5;
-        }
-        h *= (0.9 * err.max(1e-10).powf(-0.2)).clamp(0.2, 5.0);
-    }
-    x
-}
-
 /// Integrates both ways for `steps` steps of `dt` and returns the max |ΔV| and |Δq| over the
 /// samples.
 fn max_error(p: &Params, dt: f64, seconds: f64) -> (f64, f64) {
@@ -122,7 +37,7 @@ fn max_error(p: &Params, dt: f64, seconds: f64) -> (f64, f64) {
     for k in 0..steps {
         let i_inj = pulse.level(k);
         rk = cell.step(rk, i_inj, dt);
-        reference = dopri(p, reference, i_inj, dt);
+        reference = common::dopri(|x| rhs(p, *x, i_inj), reference, dt, 1e-13, 1e-15);
         ev = ev.max((rk.v - reference[0]).abs());
         eq = eq.max((rk.q - reference[1]).abs());
     }

@@ -1,6 +1,6 @@
 //! The independent reference of the oscillator tests: an adaptive Dormand–Prince 5(4)
-//! integrator (the tableau of `tests/accuracy.rs`), over any fixed-size state, in plain `std`
-//! arithmetic.
+//! integrator, over any fixed-size state, in plain `std`
+//! arithmetic; `tests/accuracy.rs` checks the Rowat-Selverston neuron against it too.
 
 /// Dormand–Prince 5(4) for the autonomous `dx/dt = f(x)` from `x` over `[0, span]`, with
 /// adaptive steps to an error per step of `atol + rtol |x|` (component by component).
