@@ -108,8 +108,10 @@ impl LegCpg {
     #[inline(always)]
     pub fn step_fed(&mut self, senses: &Senses<f64>) {
         let contact = senses.load > CONTACT_LOAD;
-        let period = self.pulses.hip.period_steps();
-        if let (true, false, Some(at)) = (contact, self.contact, self.feedback.reset_steps(period))
+        // The reset phase in steps is worked out only at a touchdown.
+        if contact
+            && !self.contact
+            && let Some(at) = self.feedback.reset_steps(self.pulses.hip.period_steps())
         {
             self.pulse_step = at;
         }
@@ -124,10 +126,7 @@ impl LegCpg {
                 theta: senses.angles[j],
                 slow_in: gains.slow * senses.load,
             };
-            let s = self.state[j];
-            let (v, q) = NeuronLanes::from_neurons((), &[self.neurons[j]])
-                .step_fed(s.v, s.q, &input, self.dt);
-            self.state[j] = NeuronState { v, q };
+            self.state[j] = self.neurons[j].step_fed(self.state[j], &input, self.dt);
         }
         self.steps += 1;
         self.pulse_step += 1;

@@ -145,6 +145,13 @@ impl RowatSelverston {
         NeuronState { v, q }
     }
 
+    /// [`step`](Self::step) with feedback: [`NeuronLanes::step_fed`] at one lane.
+    #[inline(always)]
+    pub fn step_fed(&self, state: NeuronState, input: &NeuronInput<f64>, dt: f64) -> NeuronState {
+        let (v, q) = self.lanes().step_fed(state.v, state.q, input, dt);
+        NeuronState { v, q }
+    }
+
     /// This neuron as one lane.
     #[inline(always)]
     fn lanes(&self) -> NeuronLanes<f64> {
