@@ -166,6 +166,7 @@ fn gait_field(e: &GaitError) -> Option<String> {
         GaitError::Setting { field, .. } => Some(format!("settings.{field}")),
         GaitError::TooManySteps { .. } => Some("settings.duration".into()),
         GaitError::Bench(e) => Some(format!("settings.bench.{}", e.field)),
+        GaitError::RandomizeKinematic { .. } => Some("randomize.benches".into()),
         GaitError::Feedback(f) => Some(match f {
             cpg::FeedbackError::NotFinite { joint, law, .. } => {
                 format!("genome.feedback.{joint}.{law}")

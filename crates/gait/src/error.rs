@@ -14,6 +14,14 @@ pub enum GaitError {
         #[source]
         source: cpg::ParamError,
     },
+    /// Randomised benches asked of the kinematic model, which has no bench.
+    #[error(
+        "randomize.benches = {benches}: randomised benches need the dynamic model (settings.model = \"dynamic\", --model dynamic); the kinematic model has no bench to randomise"
+    )]
+    RandomizeKinematic {
+        /// The number of benches asked for.
+        benches: usize,
+    },
     /// A feedback gain is not finite or out of its range.
     #[error("genome.feedback: {0}")]
     Feedback(#[from] cpg::FeedbackError),

@@ -159,7 +159,7 @@ impl GaitProblem {
 
     /// Scores every genome on the nominal bench and `randomize.benches` drawn ones
     /// (`robust::draw_benches`), its costs their `randomize.aggregate`. The kinetic model
-    /// only (a kinematic problem has no bench: [`GaitError::Setting`] on `settings.model`).
+    /// only (a kinematic problem has no bench: [`GaitError::RandomizeKinematic`]).
     ///
     /// # Errors
     /// The kinematic model, or a drawn bench the simulator refuses.
@@ -169,11 +169,8 @@ impl GaitProblem {
         }
         let settings = *self.simulator.settings();
         if !self.simulator.is_dynamic() {
-            return Err(GaitError::Setting {
-                field: "model",
-                value: 0.0,
-                expected: "must be dynamic to evolve over randomised benches (the kinematic \
-                           model has no bench to randomise)",
+            return Err(GaitError::RandomizeKinematic {
+                benches: randomize.benches,
             });
         }
         let benches = crate::robust::draw_benches(
