@@ -268,14 +268,24 @@ impl GaitProblem {
         let Some(genome) = self.genome(genes) else {
             return ga::Evaluation::INVALID;
         };
+        let per_bench = self.simulators().map(|sim| sim.score(&genome).ok());
+        self.evaluation_of(self.combine(per_bench).as_ref())
+    }
+
+    /// The simulators a genome is scored on: the nominal bench's, then the randomised ones.
+    fn simulators(&self) -> impl Iterator<Item = &Simulator> {
+        core::iter::once(&self.simulator).chain(&self.randomized)
+    }
+
+    /// A genome's costs from its costs on each of [`simulators`](Self::simulators): the
+    /// nominal bench's alone, or their aggregate; `None` if a bench could not run it.
+    fn combine(&self, per_bench: impl IntoIterator<Item = Option<Costs>>) -> Option<Costs> {
+        let mut per_bench = per_bench.into_iter();
         if self.randomized.is_empty() {
-            return self.evaluation_of(self.simulator.score(&genome).ok().as_ref());
+            return per_bench.next().flatten();
         }
-        let costs: Option<Vec<Costs>> = core::iter::once(&self.simulator)
-            .chain(&self.randomized)
-            .map(|sim| sim.score(&genome).ok())
-            .collect();
-        self.evaluation_of(costs.map(|c| self.aggregate.of(&c)).as_ref())
+        let costs: Vec<Costs> = per_bench.collect::<Option<_>>()?;
+        Some(self.aggregate.of(&costs))
     }
 
     /// The costs of each row of genes (`None` where the row is not a genome of the right
@@ -283,13 +293,10 @@ impl GaitProblem {
     /// ([`Simulator::score_batch`]), or genome by genome without one.
     pub fn costs_of(&self, rows: &[Vec<f64>]) -> Vec<Option<Costs>> {
         let parsed: Vec<Option<Genome>> = rows.iter().map(|g| self.genome(g)).collect();
-        let sims: Vec<&Simulator> = core::iter::once(&self.simulator)
-            .chain(&self.randomized)
-            .collect();
         // Rows of the wrong length stay None; the rest are scored together, on each bench.
         let valid: Vec<Genome> = parsed.iter().flatten().copied().collect();
-        let per_bench: Vec<Vec<Option<Costs>>> = sims
-            .iter()
+        let per_bench: Vec<Vec<Option<Costs>>> = self
+            .simulators()
             .map(|sim| match self.kernel {
                 None => valid.iter().map(|g| sim.score(g).ok()).collect(),
                 Some(kernel) => {
@@ -299,13 +306,7 @@ impl GaitProblem {
                 }
             })
             .collect();
-        let mut scored = (0..valid.len()).map(|i| {
-            if per_bench.len() == 1 {
-                return per_bench[0][i];
-            }
-            let costs: Option<Vec<Costs>> = per_bench.iter().map(|b| b[i]).collect();
-            costs.map(|c| self.aggregate.of(&c))
-        });
+        let mut scored = (0..valid.len()).map(|i| self.combine(per_bench.iter().map(|b| b[i])));
         parsed
             .iter()
             .map(|g| g.and_then(|_| scored.next().flatten()))
