@@ -106,7 +106,7 @@ fn resolve(args: EvolveArgs) -> Result<Job> {
     if args.no_constraints {
         config.constraints = false;
     }
-    crate::model::apply(&args.model, &mut config.settings)?;
+    let file_ranges = crate::model::apply_with_ranges(&args.model, &mut config.settings)?;
     if let Some(laws) = &args.feedback {
         let laws: Vec<&str> = laws.iter().map(String::as_str).collect();
         config.search_box.feedback = gait::FeedbackBox::with_laws(&laws)
@@ -114,7 +114,7 @@ fn resolve(args: EvolveArgs) -> Result<Job> {
     }
     if let Some(n) = args.randomize {
         config.randomize.benches = n;
-        if let Some(ranges) = crate::model::load_ranges(&args.model)? {
+        if let Some(ranges) = file_ranges {
             config.randomize.ranges = ranges;
         }
     }

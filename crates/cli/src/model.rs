@@ -31,32 +31,36 @@ pub fn load_bench_with_ranges(
         .map_err(|e| bad_input(format!("bench file {}: {e}", path.display())))
 }
 
-/// The `[randomize]` ranges of `--bench`'s file, if it has them.
-pub fn load_ranges(flags: &ModelArgs) -> Result<Option<dynamics::BenchRanges>> {
-    match &flags.bench {
-        Some(path) => Ok(load_bench_with_ranges(path)?.1),
-        None => Ok(None),
-    }
-}
-
 /// Applies `--model` and `--bench` to `settings`. A dynamic model always records its bench
 /// (the nominal one unless `--bench` or the file gives one), so that every file it writes
 /// says what it simulated.
 pub fn apply(flags: &ModelArgs, settings: &mut Settings) -> Result<()> {
+    apply_with_ranges(flags, settings).map(|_| ())
+}
+
+/// [`apply`], returning the `[randomize]` ranges of `--bench`'s file if it has them (what
+/// `evolve --randomize` draws from), the file read once.
+pub fn apply_with_ranges(
+    flags: &ModelArgs,
+    settings: &mut Settings,
+) -> Result<Option<dynamics::BenchRanges>> {
     if let Some(model) = flags.model {
         settings.model = model;
     }
+    let mut ranges = None;
     if let Some(path) = &flags.bench {
         if settings.model != Model::Dynamic {
             return Err(bad_input(
                 "--bench describes the dynamic model's bench; add --model dynamic",
             ));
         }
-        *settings = settings.with_bench(load_bench(path)?);
+        let (bench, file_ranges) = load_bench_with_ranges(path)?;
+        *settings = settings.with_bench(bench);
+        ranges = file_ranges;
     } else if settings.model == Model::Dynamic && settings.bench.is_none() {
         settings.bench = Some(dynamics::Bench::NOMINAL);
     }
-    Ok(())
+    Ok(ranges)
 }
 
 /// `cpgwalk export mjcf`: the bench as a MuJoCo model, to stdout or `--out FILE`.
