@@ -6,7 +6,26 @@
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
-step() { printf '\n==> %s\n' "$*"; }
+# Cargo's target-info probe reads rustc's source from /dev/null. If anything has turned
+# /dev/null into a regular file (a program that, as root, renamed a file over it: one CI run
+# had a rustc error message there by the time rustdoc ran, after a clean start), every
+# later cargo command fails with "failed to run `rustc` to learn about target-specific
+# information". Each step first puts the device back, or at least empties the file.
+repair_dev_null() {
+    [ -c /dev/null ] && return 0
+    echo "warning: /dev/null is not a character device ($(stat -c '%F, %s bytes, modified %y' /dev/null 2>&1)); recreating it. It held:" >&2
+    head -c 400 /dev/null 2>&1 | cat -v >&2 || true
+    echo >&2
+    if ! { rm -f /dev/null && mknod -m 666 /dev/null c 1 3; } 2>/dev/null; then
+        echo "warning: could not recreate /dev/null; emptying the file instead" >&2
+        : >/dev/null || true
+    fi
+}
+
+step() {
+    repair_dev_null
+    printf '\n==> %s\n' "$*"
+}
 
 step "rustfmt"
 rustup component add rustfmt clippy >/dev/null 2>&1 || true
