@@ -1,16 +1,19 @@
 """Type stubs of the extension module ``cpgwalk._cpgwalk`` (built from ``python/src``)."""
 
 import os
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any, Final, final
 
 import numpy as np
 import numpy.typing as npt
 
 __all__ = [
+    "CPG_GENE_NAMES",
+    "CPG_KINDS",
     "COLUMNS",
     "DYNAMIC_COLUMNS",
     "COST_NAMES",
+    "FEEDBACK_LAWS",
     "GENE_NAMES",
     "HISTORY_COLUMNS",
     "LIMITS",
@@ -45,6 +48,9 @@ __all__ = [
 
 __version__: Final[str]
 GENE_NAMES: Final[tuple[str, ...]]
+CPG_KINDS: Final[tuple[str, ...]]
+CPG_GENE_NAMES: Final[dict[str, tuple[str, ...]]]
+FEEDBACK_LAWS: Final[tuple[str, ...]]
 COLUMNS: Final[tuple[str, ...]]
 DYNAMIC_COLUMNS: Final[tuple[str, ...]]
 LIMITS: Final[dict[str, int | float]]
@@ -84,12 +90,15 @@ class Genome:
         hip: Mapping[str, float],
         knee: Mapping[str, float],
         feedback: Mapping[str, Any] | None = None,
+        cpg: str = "rowat-selverston",
     ) -> Genome: ...
     @staticmethod
     def example() -> Genome: ...
     @staticmethod
-    def from_array(genes: npt.ArrayLike) -> Genome: ...
+    def from_array(genes: npt.ArrayLike, cpg: str = "rowat-selverston") -> Genome: ...
     def to_array(self) -> _Floats: ...
+    @property
+    def cpg(self) -> str: ...
     @property
     def hip(self) -> dict[str, float]: ...
     @property
@@ -281,6 +290,9 @@ class Evaluator:
         constraints: bool = True,
         threads: int = 1,
         kernel: str = "auto",
+        *,
+        cpg: str = "rowat-selverston",
+        feedback: Sequence[str] = (),
     ) -> Evaluator: ...
     @staticmethod
     def from_config_json(config: str, threads: int = 1, kernel: str = "auto") -> Evaluator: ...
@@ -323,6 +335,9 @@ class Optimizer:
         constraints: bool = True,
         settings: Settings | None = None,
         strategy: str | None = None,
+        *,
+        cpg: str = "rowat-selverston",
+        feedback: Sequence[str] = (),
     ) -> Optimizer: ...
     def ask(self) -> _Floats: ...
     def tell(

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import concurrent.futures
 import os
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -13,7 +13,6 @@ import numpy.typing as npt
 
 from ._cpgwalk import (
     LIMITS,
-    Evaluator,
     Gait,
     Individual,
     InvalidParameterError,
@@ -90,13 +89,7 @@ def front_of(optimizer: Optimizer) -> Front | None:
     if front is None:
         return None
     genes = np.asarray(front["genes"], dtype=np.float64)
-    distance = (
-        Evaluator(settings=optimizer.settings, constraints=optimizer.constraints).costs(genes)[
-            "distance"
-        ]
-        if len(genes)
-        else np.empty(0)
-    )
+    distance = optimizer.evaluator().costs(genes)["distance"] if len(genes) else np.empty(0)
     return Front(
         genes=genes,
         j1=np.asarray(front["j1"], dtype=np.float64),
@@ -146,6 +139,8 @@ def evolve(
     settings: Settings | None = None,
     strategy: str | None = None,
     chunk_size: int | None = None,
+    cpg: str = "rowat-selverston",
+    feedback: Sequence[str] = (),
 ) -> Result:
     """Evolves a gait exactly as ``cpgwalk evolve`` does: the same configuration, optimiser
     and seed give the same result, bit for bit, whatever ``threads`` or ``executor``.
@@ -164,6 +159,9 @@ def evolve(
       energy: ``Result.front``, and ``best`` is the front's gait with the lowest J2 at
       ``settings.energy_weight``); by default, as in the CLI, NSGA-II for ``cost="j2"`` and
       the GA for ``"j1"``.
+    - ``cpg``: the kind of CPG (``CPG_KINDS``, as the CLI's ``--cpg``) and ``feedback`` the
+      feedback laws whose gains are searched too (``FEEDBACK_LAWS``, as ``--feedback``),
+      each over its default ranges.
     """
     if threads < 1:
         raise InvalidParameterError(f"threads = {threads} is invalid: expected at least 1 thread")
@@ -181,6 +179,8 @@ def evolve(
         constraints=constraints,
         settings=settings,
         strategy=strategy,
+        cpg=cpg,
+        feedback=list(feedback),
     )
     if executor is None:
         reason = optimizer.run(generations, threads=threads, callback=callback)

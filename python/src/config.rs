@@ -48,14 +48,46 @@ pub fn strategy_config(name: Option<&str>, cost: Objective) -> PyResult<ga::Stra
     Ok(gait::strategy_config(kind))
 }
 
+/// What is searched: the kind of CPG (`cpgwalk evolve --cpg`) and the feedback laws whose
+/// gains are searched (`--feedback`), both over their default ranges.
+#[derive(Debug, Clone, Copy)]
+pub struct Search<'a> {
+    /// The kind of CPG's name.
+    pub cpg: &'a str,
+    /// The feedback laws (of `gait::FEEDBACK_LAWS`); none: open loop.
+    pub feedback: &'a [String],
+}
+
+impl Search<'_> {
+    /// The search box, as the CLI's `--cpg` and `--feedback` make it.
+    pub fn search_box(&self) -> PyResult<gait::SearchBox> {
+        let cpg = crate::model::cpg_kind(self.cpg)?;
+        let laws: Vec<&str> = self.feedback.iter().map(String::as_str).collect();
+        let feedback = gait::FeedbackBox::with_laws(&laws).ok_or_else(|| {
+            invalid(
+                format!(
+                    "feedback = {laws:?}: the laws are {}",
+                    listed(&gait::FEEDBACK_LAWS)
+                ),
+                Some("feedback"),
+            )
+        })?;
+        Ok(gait::SearchBox {
+            feedback,
+            ..gait::SearchBox::for_cpg(cpg)
+        })
+    }
+}
+
 /// The configuration the CLI would run: the defaults, with the cost, constraints, settings,
-/// optimiser (`None`: the cost's default) and population given.
+/// optimiser (`None`: the cost's default), population and search given.
 pub fn evolve_config(
     pop: usize,
     cost: &str,
     constraints: bool,
     settings: Settings,
     strategy: Option<&str>,
+    search: Search<'_>,
 ) -> PyResult<EvolveConfig> {
     let cost = objective(cost)?;
     let mut cfg = EvolveConfig {
@@ -63,6 +95,7 @@ pub fn evolve_config(
         constraints,
         settings,
         strategy: strategy_config(strategy, cost)?,
+        search_box: search.search_box()?,
         ..EvolveConfig::default()
     };
     cfg.set_population(pop);
@@ -147,14 +180,15 @@ pub fn history_dict<'py>(
 /// A 1-D float64 numpy array.
 pub type Floats<'py> = Bound<'py, PyArray1<f64>>;
 
-/// Individuals as `(genes (n, 12), costs (n,), violations (n,))`.
+/// Individuals of `n_genes` genes as `(genes (n, n_genes), costs (n,), violations (n,))`.
 pub fn individuals<'py>(
     py: Python<'py>,
     members: &[ga::Individual],
+    n_genes: usize,
 ) -> PyResult<(Bound<'py, PyArray2<f64>>, Floats<'py>, Floats<'py>)> {
     let genes: Vec<Vec<f64>> = members.iter().map(|m| m.genome.clone()).collect();
     let genes = if genes.is_empty() {
-        PyArray2::zeros(py, [0, gait::GENE_NAMES.len()], false)
+        PyArray2::zeros(py, [0, n_genes], false)
     } else {
         PyArray2::from_vec2(py, &genes).map_err(|e| invalid(e.to_string(), None))?
     };

@@ -5,7 +5,6 @@
 //! cannot be read or written, `RuntimeError` for misuse of the ask/tell protocol). The
 //! messages are the Rust errors' own, which name the field at fault.
 
-use cpg::ParamError;
 use gait::GaitError;
 use gait::file::FileError;
 use pyo3::IntoPyObjectExt;
@@ -155,9 +154,7 @@ pub fn invalid(message: impl Into<String>, field: Option<&str>) -> PyErr {
 fn gait_field(e: &GaitError) -> Option<String> {
     match e {
         GaitError::Gene { joint, source } => {
-            let (ParamError::NotFinite { param, .. } | ParamError::NotPositive { param, .. }) =
-                source;
-            Some(format!("genome.{joint}.{}", param.name()))
+            Some(format!("genome.{joint}.{}", source.param_name()))
         }
         GaitError::Amplitude { joint, .. } => Some(format!("genome.{joint}.A")),
         GaitError::GeneOutOfRange { joint, gene, .. } | GaitError::Stiff { joint, gene, .. } => {
@@ -186,6 +183,9 @@ pub fn config_error(e: &gait::ConfigError) -> PyErr {
         C::Gait(g) => gait_error(g),
         C::SearchBox { gene, end, .. } => {
             invalid(e.to_string(), Some(&format!("search_box.{gene}.{end}")))
+        }
+        C::SearchBoxRange { gene, .. } => {
+            invalid(e.to_string(), Some(&format!("search_box.{gene}")))
         }
         C::Strategy(
             ga::GaError::PopulationTooSmall { .. } | ga::GaError::PopulationTooLarge { .. },

@@ -11,7 +11,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rayon::prelude::*;
 
-use crate::config::{Floats, config_from_json, config_to_json, evolve_config};
+use crate::config::{Floats, Search, config_from_json, config_to_json, evolve_config};
 use crate::errors::{Kind, config_error, ga_error, gait_error, invalid, raise};
 use crate::model::{PySettings, settings_or_default};
 
@@ -34,7 +34,7 @@ impl PyEvaluator {
         py: Python<'_>,
         genomes: PyArrayLikeDyn<'_, f64, AllowTypeChange>,
     ) -> PyResult<Vec<ga::Evaluation>> {
-        let rows = genome_rows(&genomes)?;
+        let rows = genome_rows(&genomes, self.problem.layout().len())?;
         drop(genomes);
         let mut out = vec![ga::Evaluation::INVALID; rows.len()];
         let (evaluator, problem) = (&self.evaluator, &self.problem);
@@ -87,10 +87,12 @@ impl PyEvaluator {
     }
 }
 
-/// The rows of an `(n, 12)` array.
-pub fn genome_rows(genomes: &PyArrayLikeDyn<'_, f64, AllowTypeChange>) -> PyResult<Vec<Vec<f64>>> {
+/// The rows of an `(n, n_genes)` array.
+pub fn genome_rows(
+    genomes: &PyArrayLikeDyn<'_, f64, AllowTypeChange>,
+    n_genes: usize,
+) -> PyResult<Vec<Vec<f64>>> {
     let shape = genomes.shape();
-    let n_genes = gait::GENE_NAMES.len();
     if shape.len() != 2 || shape[1] != n_genes {
         return Err(invalid(
             format!("genomes must be an array of shape (n, {n_genes}), got {shape:?}"),
@@ -115,18 +117,27 @@ impl PyEvaluator {
     /// machine has), `"scalar"` (one genome at a time) or a name such as `"avx2-x8"`; every
     /// choice gives the same bits.
     #[new]
-    #[pyo3(signature = (settings = None, cost = "j1", constraints = true, threads = 1, kernel = "auto"))]
+    #[pyo3(signature = (
+        settings = None, cost = "j1", constraints = true, threads = 1, kernel = "auto",
+        *, cpg = "rowat-selverston", feedback = Vec::new(),
+    ))]
     fn new(
         settings: Option<PyRef<'_, PySettings>>,
         cost: &str,
         constraints: bool,
         threads: usize,
         kernel: &str,
+        cpg: &str,
+        feedback: Vec<String>,
     ) -> PyResult<Self> {
         let settings = settings_or_default(settings.as_deref());
         let pop = ga::GaConfig::default().population;
+        let search = Search {
+            cpg,
+            feedback: &feedback,
+        };
         Self::build(
-            evolve_config(pop, cost, constraints, settings, Some("ga"))?,
+            evolve_config(pop, cost, constraints, settings, Some("ga"), search)?,
             threads,
             kernel,
         )
@@ -204,7 +215,7 @@ impl PyEvaluator {
         py: Python<'py>,
         genomes: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let rows = genome_rows(&genomes)?;
+        let rows = genome_rows(&genomes, self.problem.layout().len())?;
         drop(genomes);
         let pool = self.pool()?;
         let problem = &self.problem;
@@ -268,10 +279,13 @@ impl PyEvaluator {
         }
     }
 
-    /// The default search box as `(lower, upper)` arrays of the 12 genes (for optimisers
-    /// that need bounds; the time constants are searched on a log scale by cpgwalk's own).
+    /// The search box as `(lower, upper)` arrays of the genes (the 12 CPG genes, then the
+    /// feedback genes searched; for optimisers that need bounds: the time constants are
+    /// searched on a log scale by cpgwalk's own).
     fn bounds<'py>(&self, py: Python<'py>) -> (Floats<'py>, Floats<'py>) {
-        let r = self.config.search_box.to_array();
+        let b = &self.config.search_box;
+        let feedback = b.feedback.ranges().map(|(_, r)| r);
+        let r: Vec<gait::GeneRange> = b.to_array().into_iter().chain(feedback).collect();
         (
             PyArray1::from_vec(py, r.iter().map(|g| g.min).collect()),
             PyArray1::from_vec(py, r.iter().map(|g| g.max).collect()),

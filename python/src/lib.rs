@@ -28,6 +28,13 @@ fn _cpgwalk(m: &Bound<'_, PyModule>) -> PyResult<()> {
     dynamics::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("GENE_NAMES", PyTuple::new(py, gait::GENE_NAMES)?)?;
+    m.add("CPG_KINDS", PyTuple::new(py, gait::CpgKind::NAMES)?)?;
+    let cpg_genes = pyo3::types::PyDict::new(py);
+    for kind in gait::CpgKind::ALL {
+        cpg_genes.set_item(kind.name(), PyTuple::new(py, gait::cpg_gene_names(kind))?)?;
+    }
+    m.add("CPG_GENE_NAMES", cpg_genes)?;
+    m.add("FEEDBACK_LAWS", PyTuple::new(py, gait::FEEDBACK_LAWS)?)?;
     m.add("COLUMNS", PyTuple::new(py, trace::columns())?)?;
     m.add(
         "DYNAMIC_COLUMNS",

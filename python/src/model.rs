@@ -1,7 +1,8 @@
 //! `Genome`, `Settings`, `Costs` and `Metrics`: thin, immutable wrappers of the `gait` types.
 
 use gait::{
-    Costs, GENE_NAMES, GaitMetrics, Genome, JointGenes, LegGeometry, Model, Settings, Simulator,
+    Costs, CpgKind, GENE_NAMES, GaitMetrics, Genome, JointGenes, LegGeometry, Model, Settings,
+    Simulator, cpg_gene_names,
 };
 use numpy::{AllowTypeChange, PyArray1, PyArrayLikeDyn, PyUntypedArrayMethods};
 use pyo3::exceptions::PyKeyError;
@@ -10,8 +11,21 @@ use pyo3::types::{PyDict, PyMapping, PyTuple};
 
 use crate::errors::{gait_error, invalid};
 
-/// The six gene names of one joint, in genome order.
-pub const JOINT_GENES: [&str; 6] = ["A", "A_f", "tau_s", "tau_m", "sigma_f", "sigma_s"];
+/// The six gene names of one joint of the Rowat-Selverston genome, in genome order.
+pub const JOINT_GENES: [&str; 6] = CpgKind::RowatSelverston.gene_names();
+
+/// The kind of CPG a Python argument names (`"rowat-selverston"`, `"matsuoka"`, `"hopf"`).
+pub fn cpg_kind(name: &str) -> PyResult<CpgKind> {
+    name.parse().map_err(|_| {
+        invalid(
+            format!(
+                "cpg = {name:?} is not a kind of CPG; the kinds are {:?}",
+                CpgKind::NAMES
+            ),
+            Some("genome.cpg"),
+        )
+    })
+}
 
 /// Checks that the simulator can run `genome` (every gene finite, `A_f`, `tau_s`, `tau_m` > 0).
 pub fn check_genome(genome: &Genome) -> PyResult<()> {
@@ -20,12 +34,15 @@ pub fn check_genome(genome: &Genome) -> PyResult<()> {
     Ok(())
 }
 
-/// Reads a flat array of genes, checking its shape is `(12,)`.
-pub fn genes_from_array(genes: &PyArrayLikeDyn<'_, f64, AllowTypeChange>) -> PyResult<Genome> {
+/// Reads a flat array of genes of a kind, checking its shape is `(12,)`.
+pub fn genes_from_array(
+    genes: &PyArrayLikeDyn<'_, f64, AllowTypeChange>,
+    cpg: CpgKind,
+) -> PyResult<Genome> {
     let shape = genes.shape();
     let values: Vec<f64> = genes.as_array().iter().copied().collect();
-    match (shape, Genome::from_slice(&values)) {
-        ([12], Some(g)) => Ok(g),
+    match (shape, <[f64; 12]>::try_from(values.as_slice())) {
+        ([12], Ok(g)) => Ok(Genome::of_kind(cpg, g)),
         _ => Err(invalid(
             format!("a genome array must have shape (12,), got {shape:?}"),
             None,
@@ -94,28 +111,31 @@ fn feedback_from_mapping(m: &Bound<'_, PyAny>) -> PyResult<gait::Feedback> {
     Ok(f)
 }
 
-fn joint_from_mapping(joint: &str, m: &Bound<'_, PyAny>) -> PyResult<JointGenes> {
+fn joint_from_mapping(joint: &str, m: &Bound<'_, PyAny>, cpg: CpgKind) -> PyResult<JointGenes> {
+    let names = cpg.gene_names();
     let m = m.cast::<PyMapping>().map_err(|_| {
         invalid(
-            format!("genome.{joint} must be a mapping of the genes {JOINT_GENES:?}"),
+            format!("genome.{joint} must be a mapping of the genes {names:?}"),
             Some(&format!("genome.{joint}")),
         )
     })?;
     for key in m.keys()?.iter() {
         let key: String = key.extract()?;
-        if !JOINT_GENES.contains(&key.as_str()) {
+        if !names.contains(&key.as_str()) {
             return Err(invalid(
-                format!("genome.{joint}.{key} is not a gene; the genes are {JOINT_GENES:?}"),
+                format!(
+                    "genome.{joint}.{key} is not a gene of a {cpg} CPG; its genes are {names:?}"
+                ),
                 Some(&format!("genome.{joint}.{key}")),
             ));
         }
     }
     let mut g = [0.0; 6];
-    for (slot, name) in g.iter_mut().zip(JOINT_GENES) {
+    for (slot, name) in g.iter_mut().zip(names) {
         let field = format!("genome.{joint}.{name}");
         let value = m.get_item(name).map_err(|_| {
             invalid(
-                format!("{field} is missing; give all six genes {JOINT_GENES:?}"),
+                format!("{field} is missing; give all six genes {names:?}"),
                 Some(&field),
             )
         })?;
@@ -126,16 +146,17 @@ fn joint_from_mapping(joint: &str, m: &Bound<'_, PyAny>) -> PyResult<JointGenes>
     Ok(JointGenes::from_array(g))
 }
 
-fn joint_dict<'py>(py: Python<'py>, g: &JointGenes) -> PyResult<Bound<'py, PyDict>> {
+fn joint_dict<'py>(py: Python<'py>, g: &JointGenes, cpg: CpgKind) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    for (name, value) in JOINT_GENES.iter().zip(g.to_array()) {
+    for (name, value) in cpg.gene_names().iter().zip(g.to_array()) {
         d.set_item(name, value)?;
     }
     Ok(d)
 }
 
-fn joint_repr(g: &JointGenes) -> String {
-    let parts: Vec<String> = JOINT_GENES
+fn joint_repr(g: &JointGenes, cpg: CpgKind) -> String {
+    let parts: Vec<String> = cpg
+        .gene_names()
         .iter()
         .zip(g.to_array())
         .map(|(n, v)| format!("{n}={v:?}"))
@@ -143,7 +164,8 @@ fn joint_repr(g: &JointGenes) -> String {
     format!("dict({})", parts.join(", "))
 }
 
-/// The 12 CPG parameters: six genes for the hip and six for the knee.
+/// The 12 CPG parameters (six genes for the hip and six for the knee) of a kind of CPG, and
+/// the CPGs' sensory feedback.
 #[pyclass(name = "Genome", module = "cpgwalk._cpgwalk", frozen, eq)]
 #[derive(Debug, Clone, PartialEq)]
 pub struct PyGenome {
@@ -154,17 +176,21 @@ pub struct PyGenome {
 #[pymethods]
 impl PyGenome {
     /// A genome from the genes of each joint, by name:
-    /// `Genome(hip=dict(A=.., A_f=.., tau_s=.., tau_m=.., sigma_f=.., sigma_s=..), knee=...)`.
+    /// `Genome(hip=dict(A=.., A_f=.., tau_s=.., tau_m=.., sigma_f=.., sigma_s=..), knee=...)`;
+    /// with `cpg="matsuoka"` or `"hopf"`, that kind's genes (`CPG_GENE_NAMES`).
     #[new]
-    #[pyo3(signature = (hip, knee, feedback=None))]
+    #[pyo3(signature = (hip, knee, feedback=None, cpg="rowat-selverston"))]
     fn new(
         hip: &Bound<'_, PyAny>,
         knee: &Bound<'_, PyAny>,
         feedback: Option<&Bound<'_, PyAny>>,
+        cpg: &str,
     ) -> PyResult<Self> {
+        let cpg = cpg_kind(cpg)?;
         let inner = Genome {
-            hip: joint_from_mapping("hip", hip)?,
-            knee: joint_from_mapping("knee", knee)?,
+            cpg,
+            hip: joint_from_mapping("hip", hip, cpg)?,
+            knee: joint_from_mapping("knee", knee, cpg)?,
             feedback: match feedback {
                 Some(f) if !f.is_none() => feedback_from_mapping(f)?,
                 _ => gait::Feedback::NONE,
@@ -182,10 +208,11 @@ impl PyGenome {
         }
     }
 
-    /// A genome from 12 genes in genome order (`GENE_NAMES`).
+    /// A genome from 12 genes in genome order (`GENE_NAMES`, or `CPG_GENE_NAMES[cpg]`).
     #[staticmethod]
-    fn from_array(genes: PyArrayLikeDyn<'_, f64, AllowTypeChange>) -> PyResult<Self> {
-        let inner = genes_from_array(&genes)?;
+    #[pyo3(signature = (genes, cpg="rowat-selverston"))]
+    fn from_array(genes: PyArrayLikeDyn<'_, f64, AllowTypeChange>, cpg: &str) -> PyResult<Self> {
+        let inner = genes_from_array(&genes, cpg_kind(cpg)?)?;
         check_genome(&inner)?;
         Ok(Self { inner })
     }
@@ -195,16 +222,22 @@ impl PyGenome {
         PyArray1::from_slice(py, &self.inner.to_array())
     }
 
+    /// The kind of CPG (`"rowat-selverston"`, `"matsuoka"` or `"hopf"`).
+    #[getter]
+    fn cpg(&self) -> &'static str {
+        self.inner.cpg.name()
+    }
+
     /// The hip genes by name.
     #[getter]
     fn hip<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        joint_dict(py, &self.inner.hip)
+        joint_dict(py, &self.inner.hip, self.inner.cpg)
     }
 
     /// The knee genes by name.
     #[getter]
     fn knee<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        joint_dict(py, &self.inner.knee)
+        joint_dict(py, &self.inner.knee, self.inner.cpg)
     }
 
     /// The sensory feedback's gains, `{"hip": {"gate", "load", "slow", "stretch"}, "knee":
@@ -227,12 +260,15 @@ impl PyGenome {
         Ok(Some(d))
     }
 
-    /// `{"hip": {...}, "knee": {...}}` (and `"feedback"` when there is any), the gait file's
-    /// shape.
+    /// `{"hip": {...}, "knee": {...}}` (and `"cpg"` for a kind other than Rowat-Selverston,
+    /// `"feedback"` when there is any), the gait file's shape.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
-        d.set_item("hip", joint_dict(py, &self.inner.hip)?)?;
-        d.set_item("knee", joint_dict(py, &self.inner.knee)?)?;
+        if self.inner.cpg != CpgKind::RowatSelverston {
+            d.set_item("cpg", self.inner.cpg.name())?;
+        }
+        d.set_item("hip", self.hip(py)?)?;
+        d.set_item("knee", self.knee(py)?)?;
         if let Some(f) = self.feedback(py)? {
             d.set_item("feedback", f)?;
         }
@@ -241,10 +277,12 @@ impl PyGenome {
 
     /// One gene by its full name (`"hip.tau_m"`).
     fn __getitem__(&self, name: &str) -> PyResult<f64> {
-        match GENE_NAMES.iter().position(|n| *n == name) {
+        let names = cpg_gene_names(self.inner.cpg);
+        match names.iter().position(|n| *n == name) {
             Some(i) => Ok(self.inner.to_array()[i]),
             None => Err(PyKeyError::new_err(format!(
-                "{name:?} is not a gene name; the names are {GENE_NAMES:?}"
+                "{name:?} is not a gene name of a {} genome; the names are {names:?}",
+                self.inner.cpg
             ))),
         }
     }
@@ -260,22 +298,28 @@ impl PyGenome {
         } else {
             format!(", feedback={f:?}")
         };
+        let cpg = if self.inner.cpg == CpgKind::RowatSelverston {
+            String::new()
+        } else {
+            format!(", cpg={:?}", self.inner.cpg.name())
+        };
         format!(
-            "Genome(hip={}, knee={}{feedback})",
-            joint_repr(&self.inner.hip),
-            joint_repr(&self.inner.knee)
+            "Genome(hip={}, knee={}{feedback}{cpg})",
+            joint_repr(&self.inner.hip, self.inner.cpg),
+            joint_repr(&self.inner.knee, self.inner.cpg)
         )
     }
 
-    /// Pickles as `Genome(hip, knee, feedback)`: every gene, the feedback's included.
+    /// Pickles as `Genome(hip, knee, feedback, cpg)`: every gene, the feedback's included.
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
         let class = py.get_type::<Self>().into_any();
         let args = PyTuple::new(
             py,
             [
-                joint_dict(py, &self.inner.hip)?.into_any(),
-                joint_dict(py, &self.inner.knee)?.into_any(),
+                self.hip(py)?.into_any(),
+                self.knee(py)?.into_any(),
                 self.feedback(py)?.into_pyobject(py)?.into_any(),
+                self.inner.cpg.name().into_pyobject(py)?.into_any(),
             ],
         )?;
         PyTuple::new(py, [class, args.into_any()])

@@ -13,21 +13,26 @@ use numpy::{
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
-use crate::config::{config_to_json, evolve_config, history_dict, individuals, stats_dict};
+use crate::config::{Search, config_to_json, evolve_config, history_dict, individuals, stats_dict};
 use crate::errors::{Kind, config_error, ga_error, gait_error, invalid, raise};
 use crate::evaluator::PyEvaluator;
 use crate::file::PyGait;
 use crate::model::{PyGenome, PySettings, settings_or_default};
 
 /// One genome and how it scored.
-#[pyclass(name = "Individual", module = "cpgwalk._cpgwalk", frozen, get_all)]
+#[pyclass(name = "Individual", module = "cpgwalk._cpgwalk", frozen)]
 pub struct PyIndividual {
-    /// The 12 genes.
+    /// The genes (the 12 CPG genes, then the feedback genes searched).
+    #[pyo3(get)]
     pub genes: Py<PyArray1<f64>>,
     /// Its cost (J1 or J2).
+    #[pyo3(get)]
     pub cost: f64,
     /// Its constraint violation (0 when feasible).
+    #[pyo3(get)]
     pub violation: f64,
+    /// What the genes are.
+    layout: gait::GeneLayout,
 }
 
 #[pymethods]
@@ -36,8 +41,10 @@ impl PyIndividual {
     #[getter]
     fn genome(&self, py: Python<'_>) -> PyResult<PyGenome> {
         let genes: Vec<f64> = self.genes.bind(py).readonly().as_array().to_vec();
-        let inner = Genome::from_slice(&genes)
-            .ok_or_else(|| invalid("an individual must have 12 genes", None))?;
+        let inner = Genome::from_genes(&genes, &self.layout).ok_or_else(|| {
+            let n = self.layout.len();
+            invalid(format!("an individual must have {n} genes"), None)
+        })?;
         Ok(PyGenome { inner })
     }
 
@@ -55,11 +62,12 @@ impl PyIndividual {
     }
 }
 
-fn individual(py: Python<'_>, ind: &ga::Individual) -> PyIndividual {
+fn individual(py: Python<'_>, ind: &ga::Individual, layout: gait::GeneLayout) -> PyIndividual {
     PyIndividual {
         genes: PyArray1::from_slice(py, &ind.genome).unbind(),
         cost: ind.evaluation.cost,
         violation: ind.evaluation.violation,
+        layout,
     }
 }
 
@@ -77,6 +85,11 @@ impl PyOptimizer {
     fn problem(&self) -> PyResult<gait::GaitProblem> {
         self.config.problem().map_err(|e| gait_error(&e))
     }
+
+    /// What a genome's genes are here.
+    fn layout(&self) -> gait::GeneLayout {
+        self.config.search_box.layout()
+    }
 }
 
 #[pymethods]
@@ -90,7 +103,9 @@ impl PyOptimizer {
     #[new]
     #[pyo3(signature = (
         pop = 50, seed = 0, cost = "j1", constraints = true, settings = None, strategy = None,
+        *, cpg = "rowat-selverston", feedback = Vec::new(),
     ))]
+    #[allow(clippy::too_many_arguments, reason = "Python's keyword arguments")]
     fn new(
         pop: usize,
         seed: u64,
@@ -98,9 +113,15 @@ impl PyOptimizer {
         constraints: bool,
         settings: Option<PyRef<'_, PySettings>>,
         strategy: Option<&str>,
+        cpg: &str,
+        feedback: Vec<String>,
     ) -> PyResult<Self> {
         let settings = settings_or_default(settings.as_deref());
-        let config = evolve_config(pop, cost, constraints, settings, strategy)?;
+        let search = Search {
+            cpg,
+            feedback: &feedback,
+        };
+        let config = evolve_config(pop, cost, constraints, settings, strategy, search)?;
         config.validate().map_err(|e| config_error(&e))?;
         let strategy = config.strategy(seed).map_err(|e| ga_error(&e))?;
         Ok(Self {
@@ -116,7 +137,7 @@ impl PyOptimizer {
     fn ask<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let batch = self.strategy.ask();
         if batch.is_empty() {
-            return Ok(PyArray2::zeros(py, [0, gait::GENE_NAMES.len()], false));
+            return Ok(PyArray2::zeros(py, [0, self.layout().len()], false));
         }
         PyArray2::from_vec2(py, batch).map_err(|e| invalid(e.to_string(), None))
     }
@@ -275,7 +296,9 @@ impl PyOptimizer {
     /// member with the lowest J2 at `settings.energy_weight` (its `cost` is J1).
     #[getter]
     fn best(&self, py: Python<'_>) -> Option<PyIndividual> {
-        self.config.pick(&self.strategy).map(|b| individual(py, b))
+        self.config
+            .pick(&self.strategy)
+            .map(|b| individual(py, b, self.layout()))
     }
 
     /// NSGA-II's front: every feasible non-dominated gait told so far, sorted by J1, as a
@@ -286,7 +309,7 @@ impl PyOptimizer {
         let Some(front) = self.strategy.front() else {
             return Ok(None);
         };
-        let (genes, j1, violation) = individuals(py, front)?;
+        let (genes, j1, violation) = individuals(py, front, self.layout().len())?;
         let energy: Vec<f64> = front
             .iter()
             .map(|i| {
@@ -315,9 +338,11 @@ impl PyOptimizer {
                 &[],
             )
         })?;
-        let genome = Genome::from_slice(&best.genome)
-            .ok_or_else(|| invalid("the best individual does not have 12 genes", None))?;
         let problem = self.problem()?;
+        let genome = problem.genome(&best.genome).ok_or_else(|| {
+            let n = problem.layout().len();
+            invalid(format!("the best individual does not have {n} genes"), None)
+        })?;
         let costs = py
             .detach(|| problem.simulator().score(&genome))
             .map_err(|e| gait_error(&e))?;
@@ -401,7 +426,7 @@ impl PyOptimizer {
 
     /// The current population as `(genes (n, 12), costs (n,), violations (n,))`.
     fn population<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
-        let (g, c, v) = individuals(py, self.strategy.population())?;
+        let (g, c, v) = individuals(py, self.strategy.population(), self.layout().len())?;
         PyTuple::new(py, [g.into_any(), c.into_any(), v.into_any()])
     }
 

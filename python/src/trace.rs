@@ -23,13 +23,14 @@ pub fn dynamic_columns() -> Vec<&'static str> {
         .collect()
 }
 
-/// A genome argument: a `Genome`, or 12 genes in genome order.
+/// A genome argument: a `Genome`, or 12 genes of the Rowat-Selverston genome in genome order
+/// (a genome of another kind is a `Genome(..., cpg=...)`).
 pub fn genome_arg(obj: &Bound<'_, PyAny>) -> PyResult<Genome> {
     if let Ok(g) = obj.cast::<PyGenome>() {
         return Ok(g.get().inner);
     }
     let genes: PyArrayLikeDyn<'_, f64, AllowTypeChange> = obj.extract()?;
-    let genome = genes_from_array(&genes)?;
+    let genome = genes_from_array(&genes, gait::CpgKind::RowatSelverston)?;
     check_genome(&genome)?;
     Ok(genome)
 }

@@ -103,11 +103,16 @@ pub struct EvolveArgs {
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Continue the run saved in DIR (its checkpoint.json); `--generations` may extend it.
-    #[arg(long, value_name = "DIR", conflicts_with_all = ["pop", "cost", "no_constraints", "strategy", "seed", "config", "out", "model", "bench", "feedback", "randomize", "aggregate"])]
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["pop", "cost", "no_constraints", "strategy", "seed", "config", "out", "model", "bench", "feedback", "randomize", "aggregate", "cpg"])]
     pub resume: Option<PathBuf>,
     /// The leg model and its bench.
     #[command(flatten)]
     pub model: ModelArgs,
+    /// The kind of CPG at each joint, searched over its default ranges (`docs/feedback.md`;
+    /// the config's `[search_box] cpg = ...` with its own ranges instead). Default: the
+    /// config's, else rowat-selverston (the paper's).
+    #[arg(long, value_name = "KIND", value_parser = clap::builder::PossibleValuesParser::new(gait::CpgKind::NAMES))]
+    pub cpg: Option<String>,
     /// Evolve sensory feedback too: the laws (comma-separated, of gate, load, slow, stretch,
     /// reset) whose gains are searched, for both joints, over their default ranges
     /// (`docs/feedback.md`; the config's `[search_box.feedback]` sets other ranges).

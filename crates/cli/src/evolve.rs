@@ -107,6 +107,17 @@ fn resolve(args: EvolveArgs) -> Result<Job> {
         config.constraints = false;
     }
     let file_ranges = crate::model::apply_with_ranges(&args.model, &mut config.settings)?;
+    if let Some(kind) = &args.cpg {
+        let cpg: gait::CpgKind = kind
+            .parse()
+            .map_err(|e| bad_input(format!("--cpg {kind}: {e}")))?;
+        if cpg != config.search_box.cpg {
+            config.search_box = gait::SearchBox {
+                feedback: config.search_box.feedback,
+                ..gait::SearchBox::for_cpg(cpg)
+            };
+        }
+    }
     if let Some(laws) = &args.feedback {
         let laws: Vec<&str> = laws.iter().map(String::as_str).collect();
         config.search_box.feedback = gait::FeedbackBox::with_laws(&laws)
@@ -337,7 +348,7 @@ pub fn run(args: EvolveArgs) -> Result<()> {
             },
             job.seed,
             job.threads,
-            gait::Kernel::choice_name(job.kernel),
+            kernel_name(&job),
             job.out.display()
         );
     }
@@ -449,7 +460,7 @@ fn summary(
          kernel {}); rollouts {:.1} % of the threads' time, {:.3} ms of thread time each",
         evaluations as f64 / wall.max(1e-9),
         job.threads,
-        gait::Kernel::choice_name(job.kernel),
+        kernel_name(&job),
         100.0 * rollout_share,
         1e3 * rollout_share * wall * job.threads as f64 / (evaluations.max(1) as f64)
     );
@@ -472,5 +483,15 @@ fn summary(
             "next: cpgwalk simulate --params {}/best.json --csv gait.csv",
             job.out.display()
         );
+    }
+}
+
+/// The kernel the rollouts really run on: the batched kernels step Rowat-Selverston CPGs
+/// only, the other kinds one genome at a time.
+fn kernel_name(job: &Job) -> &'static str {
+    if job.config.search_box.cpg == gait::CpgKind::RowatSelverston {
+        gait::Kernel::choice_name(job.kernel)
+    } else {
+        "scalar (the batched kernels step only Rowat-Selverston CPGs)"
     }
 }

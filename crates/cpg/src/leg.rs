@@ -1,5 +1,5 @@
-//! The oscillators of one leg, one per [`Joint`] (a hip CPG and a knee CPG) sharing one
-//! pulse timing.
+//! The oscillators of one leg, one per [`Joint`] (a hip CPG and a knee CPG, of any
+//! [`CpgKind`]) sharing one pulse timing.
 
 use lanes::Lane;
 
@@ -7,6 +7,7 @@ use joints::{Joint, Joints};
 
 use crate::feedback::{CONTACT_LOAD, Feedback, FeedbackError, GainLanes, Senses};
 use crate::neuron::{NeuronInput, NeuronLanes, NeuronState, RowatSelverston};
+use crate::oscillator::{CpgKind, Oscillator};
 use crate::pulse::PulseTrain;
 
 /// The CPGs of one leg, one per joint (hip and knee), each driven by its own pulse train; both trains share
@@ -29,9 +30,8 @@ use crate::pulse::PulseTrain;
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LegCpg {
-    neurons: Joints<RowatSelverston>,
+    oscillators: Joints<Oscillator>,
     pulses: Joints<PulseTrain>,
-    state: Joints<NeuronState>,
     dt: f64,
     steps: u64,
     feedback: Feedback,
@@ -42,12 +42,20 @@ pub struct LegCpg {
 }
 
 impl LegCpg {
-    /// Two CPGs at rest (`V = q = 0`) stepping by `dt` seconds.
+    /// Two Rowat-Selverston CPGs at rest (`V = q = 0`) stepping by `dt` seconds.
     pub fn new(neurons: Joints<RowatSelverston>, pulses: Joints<PulseTrain>, dt: f64) -> Self {
+        Self::from_oscillators(neurons.map(Oscillator::from), pulses, dt)
+    }
+
+    /// Two CPGs of any kind, in the states they hold, stepping by `dt` seconds.
+    pub fn from_oscillators(
+        oscillators: Joints<Oscillator>,
+        pulses: Joints<PulseTrain>,
+        dt: f64,
+    ) -> Self {
         Self {
-            neurons,
+            oscillators,
             pulses,
-            state: Joints::default(),
             dt,
             steps: 0,
             feedback: Feedback::NONE,
@@ -82,7 +90,7 @@ impl LegCpg {
     pub fn step(&mut self) {
         let k = self.pulse_step;
         for j in Joint::ALL {
-            self.state[j] = self.neurons[j].step(self.state[j], self.pulses[j].level(k), self.dt);
+            self.oscillators[j].step(self.pulses[j].level(k), self.dt);
         }
         self.steps += 1;
         self.pulse_step += 1;
@@ -126,7 +134,7 @@ impl LegCpg {
                 theta: senses.angles[j],
                 slow_in: gains.slow * senses.load,
             };
-            self.state[j] = self.neurons[j].step_fed(self.state[j], &input, self.dt);
+            self.oscillators[j].step_fed(&input, self.dt);
         }
         self.steps += 1;
         self.pulse_step += 1;
@@ -135,13 +143,24 @@ impl LegCpg {
     /// The commanded angles `V` (rad).
     #[inline(always)]
     pub fn output(&self) -> Joints<f64> {
-        self.state.map(|s| s.v)
+        self.oscillators.map(|o| o.output())
     }
 
-    /// Both neuron states.
+    /// Both oscillators' states as traces record them ([`Oscillator::trace_state`]).
     #[inline(always)]
     pub fn state(&self) -> Joints<NeuronState> {
-        self.state
+        self.oscillators.map(|o| o.trace_state())
+    }
+
+    /// Whether both oscillators' states are finite.
+    #[inline(always)]
+    pub fn is_finite(&self) -> bool {
+        self.oscillators.hip.is_finite() & self.oscillators.knee.is_finite()
+    }
+
+    /// The oscillators' kind (the hip's; a genome gives both joints one kind).
+    pub fn kind(&self) -> CpgKind {
+        self.oscillators.hip.kind()
     }
 
     /// Steps taken since rest.
@@ -162,9 +181,9 @@ impl LegCpg {
         self.dt
     }
 
-    /// The neurons.
-    pub fn neurons(&self) -> &Joints<RowatSelverston> {
-        &self.neurons
+    /// The oscillators, in their current states.
+    pub fn oscillators(&self) -> &Joints<Oscillator> {
+        &self.oscillators
     }
 
     /// The pulse trains.
@@ -217,9 +236,20 @@ impl<L: Lane> LegCpgLanes<L> {
     /// Lane `i` is `cpgs[i]`, in its current state and with its feedback; lanes past the end
     /// of `cpgs` repeat its last one. `None` if `cpgs` is empty, or unless all of them share
     /// one `dt`, one step count and one pulse timing (period and width, both joints); the
-    /// amplitudes, the feedback and the pulse phases may differ.
+    /// amplitudes, the feedback and the pulse phases may differ; `None` too unless every
+    /// oscillator is a Rowat-Selverston neuron (the batch steps only those).
     pub fn new(token: L::Token, cpgs: &[LegCpg]) -> Option<Self> {
         let first = cpgs.first()?;
+        let rs = |o: &Oscillator| match *o {
+            Oscillator::RowatSelverston { cell, state } => Some((cell, state)),
+            _ => None,
+        };
+        let all_rs = cpgs
+            .iter()
+            .all(|c| c.oscillators.iter().all(|(_, o)| rs(o).is_some()));
+        let some_rs = rs(&first.oscillators.hip).filter(|_| all_rs)?;
+        // Every lane is a Rowat-Selverston neuron: the fallback is never taken.
+        let neuron = |c: &LegCpg, j: Joint| rs(&c.oscillators[j]).unwrap_or(some_rs);
         let timing = first.pulses.hip;
         let same_timing = |p: &PulseTrain| {
             p.period_steps() == timing.period_steps() && p.width_steps() == timing.width_steps()
@@ -242,11 +272,11 @@ impl<L: Lane> LegCpgLanes<L> {
         let reset = lane(&|c| c.feedback.reset_steps(period).map_or(-1.0, |s| s as f64));
         let contact = lane(&|c| if c.contact { 1.0 } else { 0.0 });
         Some(Self {
-            neurons: Joints::from_fn(|j| NeuronLanes::from_fn(token, |i| cpg(i).neurons[j])),
+            neurons: Joints::from_fn(|j| NeuronLanes::from_fn(token, |i| neuron(cpg(i), j).0)),
             amplitude: lanes(&|c, j| c.pulses[j].amplitude()),
             timing,
-            v: lanes(&|c, j| c.state[j].v),
-            q: lanes(&|c, j| c.state[j].q),
+            v: lanes(&|c, j| neuron(c, j).1.v),
+            q: lanes(&|c, j| neuron(c, j).1.q),
             dt: first.dt,
             steps: first.steps,
             gains: Joints::from_fn(|j| GainLanes::from_fn(token, |i| cpg(i).feedback.joints[j])),

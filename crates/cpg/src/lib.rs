@@ -10,6 +10,7 @@ mod hopf;
 mod leg;
 mod matsuoka;
 mod neuron;
+mod oscillator;
 mod pulse;
 mod rk4;
 
@@ -20,5 +21,8 @@ pub use joints::{Joint, JointAngles, Joints};
 pub use leg::{LegCpg, LegCpgLanes};
 pub use matsuoka::{Matsuoka, MatsuokaError, MatsuokaLanes, MatsuokaParam, MatsuokaState};
 pub use neuron::{NeuronInput, NeuronLanes, NeuronState, RowatSelverston};
+pub use oscillator::{
+    CpgKind, HOPF_EPS, MATSUOKA_S, MATSUOKA_W, Oscillator, OscillatorError, UnknownCpgKind,
+};
 pub use pulse::{PulseError, PulseTrain, whole_steps};
 pub use rk4::rk4_step;

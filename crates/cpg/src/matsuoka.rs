@@ -69,6 +69,8 @@ pub enum MatsuokaParam {
     S,
     /// `gain`, from `y_1 - y_2` to the output angle (rad).
     Gain,
+    /// `offset`, added to the output in a genome's oscillator (`cpg::Oscillator`; rad).
+    Offset,
 }
 
 impl MatsuokaParam {
@@ -85,6 +87,7 @@ impl MatsuokaParam {
             Self::W => "w",
             Self::S => "s",
             Self::Gain => "gain",
+            Self::Offset => "offset",
         }
     }
 }

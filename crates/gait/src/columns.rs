@@ -2,7 +2,8 @@
 //! [`Trace`](crate::Trace), the MCAP rollout log and Python's `Trace` all use.
 //!
 //! A trace has the [`FLOAT_COLUMNS`], then [`STANCE`] (a boolean), then with the dynamic
-//! model the [`DYNAMIC_COLUMNS`].
+//! model the [`DYNAMIC_COLUMNS`]. `V2`/`V3` are the CPGs' outputs, `q2`/`q3` a second state
+//! of each (`cpg::Oscillator::trace_state`).
 
 use crate::walker::Sample;
 

@@ -5,14 +5,14 @@ use joints::Joint;
 /// A genome or settings the simulator cannot run, naming the field at fault.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 pub enum GaitError {
-    /// A neuron parameter of one joint is invalid.
+    /// A CPG parameter of one joint is invalid.
     #[error("genome.{joint}.{source}")]
     Gene {
         /// Which joint.
         joint: Joint,
         /// What is wrong with which parameter.
         #[source]
-        source: cpg::ParamError,
+        source: cpg::OscillatorError,
     },
     /// Randomised benches asked of the kinematic model, which has no bench.
     #[error(

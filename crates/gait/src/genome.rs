@@ -1,20 +1,19 @@
-//! The genome: the 12 CPG genes `{A, A_f, tau_s, tau_m, sigma_f, sigma_s}` for the hip and
-//! the knee, and the CPGs' sensory feedback (`cpg::Feedback`; none is the paper's open loop),
-//! whose 9 genes an evolution searches only where its search box says so.
+//! The genome: the kind of CPG (`cpg::CpgKind`; the paper's Rowat-Selverston neuron by
+//! default), its 12 genes (for the neuron `{A, A_f, tau_s, tau_m, sigma_f, sigma_s}` for the
+//! hip and the knee), and the CPGs' sensory feedback (`cpg::Feedback`; none is the paper's
+//! open loop), whose 9 genes an evolution searches only where its search box says so.
 
-pub use cpg::{Feedback, JointFeedback};
+pub use cpg::{CpgKind, Feedback, JointFeedback};
 
-/// The six genes of one joint's CPG. Serialised with the paper's names
-/// (`A`, `A_f`, `tau_s`, `tau_m`, `sigma_f`, `sigma_s`).
+/// The six genes of one joint's CPG, in the order of its kind's
+/// [`CpgKind::gene_names`]. The fields carry the Rowat-Selverston names, the paper's kind;
+/// for another kind they hold its genes in the same order (`a` is always the pulse
+/// amplitude `A`), and files name them by kind.
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct JointGenes {
     /// Pulse amplitude `A`.
-    #[cfg_attr(feature = "serde", serde(rename = "A"))]
     pub a: f64,
     /// Fast-current amplitude scale `A_f` (> 0).
-    #[cfg_attr(feature = "serde", serde(rename = "A_f"))]
     pub a_f: f64,
     /// Slow time constant `tau_s` (s, > 0).
     pub tau_s: f64,
@@ -53,7 +52,8 @@ impl JointGenes {
     }
 }
 
-/// The names of the 12 genes in genome order (hip first, then knee).
+/// The names of the 12 genes of the Rowat-Selverston genome in genome order (hip first, then
+/// knee); [`GeneLayout::names`] for any kind.
 pub const GENE_NAMES: [&str; 12] = [
     "hip.A",
     "hip.A_f",
@@ -78,17 +78,18 @@ pub const GENE_NAMES: [&str; 12] = [
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
+#[cfg_attr(
+    feature = "serde",
+    serde(try_from = "file::GenomeFields", into = "file::GenomeFields")
+)]
 pub struct Genome {
+    /// The kind of CPG both joints have.
+    pub cpg: CpgKind,
     /// Hip (joint 2) genes.
     pub hip: JointGenes,
     /// Knee (joint 3) genes.
     pub knee: JointGenes,
     /// The CPGs' sensory feedback; absent from a file: none (open loop).
-    #[cfg_attr(
-        feature = "serde",
-        serde(default, skip_serializing_if = "Feedback::is_none")
-    )]
     pub feedback: Feedback,
 }
 
@@ -99,6 +100,7 @@ impl Genome {
     /// default settings it walks 0.548 m in 10 s in 11 steps, with J1 = -3289.7 (used by the
     /// examples, docs and tests).
     pub const EXAMPLE: Genome = Genome {
+        cpg: CpgKind::RowatSelverston,
         hip: JointGenes {
             a: 0.9931,
             a_f: 0.1655,
@@ -124,16 +126,23 @@ impl Genome {
         core::array::from_fn(|i| if i < 6 { h[i] } else { k[i - 6] })
     }
 
-    /// The open-loop genome from 12 genes in genome order.
+    /// The open-loop Rowat-Selverston genome from 12 genes in genome order.
     pub fn from_array(g: [f64; 12]) -> Self {
+        Self::of_kind(CpgKind::RowatSelverston, g)
+    }
+
+    /// The open-loop genome of a kind from its 12 genes in genome order.
+    pub fn of_kind(cpg: CpgKind, g: [f64; 12]) -> Self {
         Self {
+            cpg,
             hip: JointGenes::from_array(core::array::from_fn(|i| g[i])),
             knee: JointGenes::from_array(core::array::from_fn(|i| g[i + 6])),
             feedback: Feedback::NONE,
         }
     }
 
-    /// The open-loop genome from a slice of 12 genes, or `None` if it has another length.
+    /// The open-loop Rowat-Selverston genome from a slice of 12 genes, or `None` if it has
+    /// another length.
     pub fn from_slice(g: &[f64]) -> Option<Self> {
         <[f64; 12]>::try_from(g).ok().map(Self::from_array)
     }
@@ -168,7 +177,7 @@ impl Genome {
         if genes.len() != layout.len() {
             return None;
         }
-        let mut genome = Self::from_slice(&genes[..12])?;
+        let mut genome = Self::of_kind(layout.cpg(), genes[..12].try_into().ok()?);
         let mut fb = [0.0; 9];
         fb[8] = -1.0;
         for (&i, &g) in layout.feedback().iter().zip(&genes[12..]) {
@@ -200,9 +209,9 @@ pub const FEEDBACK_GENE_NAMES: [&str; 9] = [
     "reset",
 ];
 
-/// Which genes an evolution searches: always the 12 CPG genes, then the feedback genes it
-/// lists (indices into [`FEEDBACK_GENE_NAMES`], in that order). The open-loop layout lists
-/// none: the paper's 12 genes.
+/// Which genes an evolution searches: always the 12 genes of its kind of CPG, then the
+/// feedback genes it lists (indices into [`FEEDBACK_GENE_NAMES`], in that order). The
+/// open-loop Rowat-Selverston layout lists none: the paper's 12 genes.
 ///
 /// ```
 /// use gait::{GeneLayout, Genome};
@@ -216,6 +225,7 @@ pub const FEEDBACK_GENE_NAMES: [&str; 9] = [
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct GeneLayout {
+    cpg: CpgKind,
     feedback: [u8; 9],
     count: u8,
 }
@@ -223,6 +233,7 @@ pub struct GeneLayout {
 impl GeneLayout {
     /// The paper's 12 genes, no feedback.
     pub const OPEN_LOOP: Self = Self {
+        cpg: CpgKind::RowatSelverston,
         feedback: [0; 9],
         count: 0,
     };
@@ -237,9 +248,26 @@ impl GeneLayout {
         let mut feedback = [0; 9];
         feedback[..indices.len()].copy_from_slice(indices);
         Some(Self {
+            cpg: CpgKind::RowatSelverston,
             feedback,
             count: indices.len() as u8,
         })
+    }
+
+    /// The same genes for another kind of CPG.
+    ///
+    /// ```
+    /// use gait::{CpgKind, GeneLayout};
+    /// let layout = GeneLayout::OPEN_LOOP.with_cpg(CpgKind::Matsuoka);
+    /// assert_eq!(layout.names().nth(7), Some("knee.tau_r"));
+    /// ```
+    pub fn with_cpg(self, cpg: CpgKind) -> Self {
+        Self { cpg, ..self }
+    }
+
+    /// The kind of CPG.
+    pub fn cpg(&self) -> CpgKind {
+        self.cpg
     }
 
     /// The feedback genes' indices into [`FEEDBACK_GENE_NAMES`].
@@ -259,10 +287,231 @@ impl GeneLayout {
 
     /// The genes' names in order.
     pub fn names(&self) -> impl Iterator<Item = &'static str> + '_ {
-        GENE_NAMES.iter().copied().chain(
+        cpg_gene_names(self.cpg).into_iter().chain(
             self.feedback()
                 .iter()
                 .map(|&i| FEEDBACK_GENE_NAMES[i as usize]),
         )
+    }
+}
+
+/// The names of the 12 genes of a kind in genome order (`hip.A`, …, `knee.…`).
+pub const fn cpg_gene_names(cpg: CpgKind) -> [&'static str; 12] {
+    match cpg {
+        CpgKind::RowatSelverston => GENE_NAMES,
+        CpgKind::Matsuoka => [
+            "hip.A",
+            "hip.tau_r",
+            "hip.tau_a",
+            "hip.beta",
+            "hip.gain",
+            "hip.offset",
+            "knee.A",
+            "knee.tau_r",
+            "knee.tau_a",
+            "knee.beta",
+            "knee.gain",
+            "knee.offset",
+        ],
+        CpgKind::Hopf => [
+            "hip.A",
+            "hip.mu",
+            "hip.gamma",
+            "hip.omega0",
+            "hip.offset",
+            "hip.scale",
+            "knee.A",
+            "knee.mu",
+            "knee.gamma",
+            "knee.omega0",
+            "knee.offset",
+            "knee.scale",
+        ],
+    }
+}
+
+#[cfg(feature = "serde")]
+pub(crate) mod file {
+    //! The genome as files write it: each joint's genes by its kind's names
+    //! (`cpg::CpgKind::gene_names`), the kind left out for the paper's Rowat-Selverston.
+
+    use super::{CpgKind, Feedback, Genome, JointGenes};
+    use core::fmt;
+
+    /// Every gene name of every kind, in one table; a joint's entry has its kind's six.
+    const NAMES: [&str; 15] = [
+        "A", "A_f", "tau_s", "tau_m", "sigma_f", "sigma_s", "tau_r", "tau_a", "beta", "gain",
+        "offset", "mu", "gamma", "omega0", "scale",
+    ];
+
+    /// One joint's genes by name.
+    #[derive(serde::Serialize, serde::Deserialize, Default)]
+    #[serde(deny_unknown_fields)]
+    #[allow(
+        non_snake_case,
+        reason = "the genes keep their equations' names, as in gait files"
+    )]
+    pub(crate) struct JointFields {
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        A: Option<f64>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        A_f: Option<f64>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        tau_s: Option<f64>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        tau_m: Option<f64>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        sigma_f: Option<f64>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        sigma_s: Option<f64>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        tau_r: Option<f64>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        tau_a: Option<f64>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        beta: Option<f64>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        gain: Option<f64>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        offset: Option<f64>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        mu: Option<f64>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        gamma: Option<f64>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        omega0: Option<f64>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        scale: Option<f64>,
+    }
+
+    impl JointFields {
+        fn slots(&mut self) -> [&mut Option<f64>; 15] {
+            [
+                &mut self.A,
+                &mut self.A_f,
+                &mut self.tau_s,
+                &mut self.tau_m,
+                &mut self.sigma_f,
+                &mut self.sigma_s,
+                &mut self.tau_r,
+                &mut self.tau_a,
+                &mut self.beta,
+                &mut self.gain,
+                &mut self.offset,
+                &mut self.mu,
+                &mut self.gamma,
+                &mut self.omega0,
+                &mut self.scale,
+            ]
+        }
+
+        fn of(cpg: CpgKind, genes: &JointGenes) -> Self {
+            let mut fields = Self::default();
+            let slots = fields.slots();
+            for (name, value) in cpg.gene_names().into_iter().zip(genes.to_array()) {
+                if let Some(i) = NAMES.iter().position(|&n| n == name) {
+                    *slots[i] = Some(value);
+                }
+            }
+            fields
+        }
+
+        fn genes(mut self, cpg: CpgKind, joint: &'static str) -> Result<JointGenes, GenesError> {
+            let names = cpg.gene_names();
+            let mut values = [0.0; 6];
+            for (i, slot) in self.slots().into_iter().enumerate() {
+                let gene = NAMES[i];
+                match (names.iter().position(|&n| n == gene), slot.take()) {
+                    (Some(k), Some(v)) => values[k] = v,
+                    (Some(_), None) => return Err(GenesError::Missing { joint, gene, cpg }),
+                    (None, Some(_)) => return Err(GenesError::Foreign { joint, gene, cpg }),
+                    (None, None) => {}
+                }
+            }
+            Ok(JointGenes::from_array(values))
+        }
+    }
+
+    /// A joint's genes that do not fit the genome's kind of CPG.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+    pub enum GenesError {
+        /// A gene of the kind is missing.
+        #[error("{joint}.{gene} is missing (a {cpg} CPG has the genes {})", Names(*cpg))]
+        Missing {
+            /// `hip` or `knee`.
+            joint: &'static str,
+            /// The missing gene.
+            gene: &'static str,
+            /// The genome's kind.
+            cpg: CpgKind,
+        },
+        /// A gene of another kind.
+        #[error(
+            "{joint}.{gene} is not a gene of a {cpg} CPG (its genes are {}); set `cpg` to the kind the genes are for",
+            Names(*cpg)
+        )]
+        Foreign {
+            /// `hip` or `knee`.
+            joint: &'static str,
+            /// The gene of another kind.
+            gene: &'static str,
+            /// The genome's kind.
+            cpg: CpgKind,
+        },
+    }
+
+    /// A kind's gene names, comma-separated.
+    struct Names(CpgKind);
+
+    impl fmt::Display for Names {
+        fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+            for (i, name) in self.0.gene_names().iter().enumerate() {
+                if i > 0 {
+                    f.write_str(", ")?;
+                }
+                f.write_str(name)?;
+            }
+            Ok(())
+        }
+    }
+
+    fn is_rowat_selverston(cpg: &CpgKind) -> bool {
+        *cpg == CpgKind::RowatSelverston
+    }
+
+    /// [`Genome`] as files write it.
+    #[derive(serde::Serialize, serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub(crate) struct GenomeFields {
+        #[serde(default, skip_serializing_if = "is_rowat_selverston")]
+        cpg: CpgKind,
+        hip: JointFields,
+        knee: JointFields,
+        #[serde(default, skip_serializing_if = "Feedback::is_none")]
+        feedback: Feedback,
+    }
+
+    impl TryFrom<GenomeFields> for Genome {
+        type Error = GenesError;
+
+        fn try_from(f: GenomeFields) -> Result<Self, GenesError> {
+            Ok(Genome {
+                cpg: f.cpg,
+                hip: f.hip.genes(f.cpg, "hip")?,
+                knee: f.knee.genes(f.cpg, "knee")?,
+                feedback: f.feedback,
+            })
+        }
+    }
+
+    impl From<Genome> for GenomeFields {
+        fn from(g: Genome) -> Self {
+            Self {
+                cpg: g.cpg,
+                hip: JointFields::of(g.cpg, &g.hip),
+                knee: JointFields::of(g.cpg, &g.knee),
+                feedback: g.feedback,
+            }
+        }
     }
 }

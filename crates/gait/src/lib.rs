@@ -37,7 +37,8 @@ pub use checkpoint::{ResumedRun, RunCheckpoint};
 pub use costs::{CostAccumulator, CostLanes, Costs};
 pub use error::GaitError;
 pub use genome::{
-    FEEDBACK_GENE_NAMES, Feedback, GENE_NAMES, GeneLayout, Genome, JointFeedback, JointGenes,
+    CpgKind, FEEDBACK_GENE_NAMES, Feedback, GENE_NAMES, GeneLayout, Genome, JointFeedback,
+    JointGenes, cpg_gene_names,
 };
 #[cfg(feature = "ga")]
 pub use history::{HISTORY_COLUMNS, history_header, history_row};

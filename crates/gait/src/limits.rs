@@ -107,6 +107,69 @@ pub const GENE_LIMITS: [GeneLimit; 6] = [
     },
 ];
 
+const fn limit(name: &'static str, min: f64, max: f64, min_exclusive: bool) -> GeneLimit {
+    GeneLimit {
+        name,
+        min,
+        max,
+        min_exclusive,
+    }
+}
+
+/// The limits of one joint's six genes of a kind of CPG, in genome order: [`GENE_LIMITS`]
+/// for the Rowat-Selverston neuron. Matsuoka: `A`, `gain` and `offset` within ±1 000, time
+/// constants in `(0, 10⁶]`, `0 <= beta <= 1 000`. Hopf: `A`, `offset` and `scale` within
+/// ±1 000, `mu`, `gamma` and `omega0` in `(0, 1 000]`.
+pub const fn gene_limits(cpg: cpg::CpgKind) -> [GeneLimit; 6] {
+    match cpg {
+        cpg::CpgKind::RowatSelverston => GENE_LIMITS,
+        cpg::CpgKind::Matsuoka => [
+            limit("A", -1e3, 1e3, false),
+            limit("tau_r", 0.0, 1e6, true),
+            limit("tau_a", 0.0, 1e6, true),
+            limit("beta", 0.0, 1e3, false),
+            limit("gain", -1e3, 1e3, false),
+            limit("offset", -1e3, 1e3, false),
+        ],
+        cpg::CpgKind::Hopf => [
+            limit("A", -1e3, 1e3, false),
+            limit("mu", 0.0, 1e3, true),
+            limit("gamma", 0.0, 1e3, true),
+            limit("omega0", 0.0, 1e3, true),
+            limit("offset", -1e3, 1e3, false),
+            limit("scale", -1e3, 1e3, false),
+        ],
+    }
+}
+
+/// A bound on the fastest rate of one joint's oscillator (1/s) and the gene (its index in
+/// the kind's genes) that contributes most to it: [`neuron_rate`] for the Rowat-Selverston
+/// neuron; for Matsuoka `(1 + beta + w)/tau_r + 2/tau_a` (every entry of the Jacobian, the
+/// rectifier's slope at most 1); for Hopf `2 gamma mu + omega0`, the rates on the limit cycle.
+pub fn oscillator_rate(cpg: cpg::CpgKind, g: [f64; 6]) -> (f64, usize) {
+    match cpg {
+        cpg::CpgKind::RowatSelverston => {
+            let (rate, gene) = neuron_rate(g[2], g[3], g[4], g[5]);
+            let index = match gene {
+                "tau_s" => 2,
+                "tau_m" => 3,
+                _ => 5,
+            };
+            (rate, index)
+        }
+        cpg::CpgKind::Matsuoka => {
+            let fast = (1.0 + libm::fabs(g[3]) + cpg::MATSUOKA_W) / g[1];
+            let slow = 2.0 / g[2];
+            (fast + slow, if fast >= slow { 1 } else { 2 })
+        }
+        cpg::CpgKind::Hopf => {
+            let radial = 2.0 * g[2] * g[1];
+            let turn = libm::fabs(g[3]);
+            (radial + turn, if radial >= turn { 2 } else { 3 })
+        }
+    }
+}
+
 /// A bound on the magnitude of the eigenvalues of the Rowat-Selverston neuron's Jacobian,
 /// over every slope of its `tanh` (1/s), and the gene that contributes most to it
 /// (`"tau_m"`, `"tau_s"` or `"sigma_s"`).

@@ -413,15 +413,24 @@ impl EvolveConfig {
     /// # Errors
     /// A [`ConfigError`] naming the field.
     pub fn validate(&self) -> Result<(), ConfigError> {
+        let cpg = self.search_box.cpg;
+        let names = crate::cpg_gene_names(cpg);
+        let limits = crate::limits::gene_limits(cpg);
+        for (range, name) in self.search_box.to_array().iter().zip(names) {
+            // Checked here, before the optimiser sees the bounds, so that the error names the
+            // gene of this kind.
+            if range.min > range.max || (range.log && range.min <= 0.0) {
+                return Err(ConfigError::SearchBoxRange {
+                    gene: name,
+                    min: range.min,
+                    max: range.max,
+                    log: range.log,
+                });
+            }
+        }
         self.problem().map_err(ConfigError::Gait)?;
-        for (i, (range, name)) in self
-            .search_box
-            .to_array()
-            .iter()
-            .zip(crate::GENE_NAMES)
-            .enumerate()
-        {
-            let limit = crate::limits::GENE_LIMITS[i % 6];
+        for (i, (range, name)) in self.search_box.to_array().iter().zip(names).enumerate() {
+            let limit = limits[i % 6];
             for (end, value) in [("min", range.min), ("max", range.max)] {
                 if !(limit.min..=limit.max).contains(&value) {
                     return Err(ConfigError::SearchBox {
@@ -586,6 +595,22 @@ pub enum ConfigError {
         min: f64,
         /// The gene's upper limit.
         max: f64,
+    },
+    /// A search-box range that cannot be searched.
+    #[error(
+        "search_box.{gene} = {min}..{max}{}: give min <= max{}",
+        if *log { " on a log scale" } else { "" },
+        if *log { ", both > 0" } else { "" }
+    )]
+    SearchBoxRange {
+        /// The gene (`hip.A`, …).
+        gene: &'static str,
+        /// The lower bound.
+        min: f64,
+        /// The upper bound.
+        max: f64,
+        /// Whether the range is searched on a log scale.
+        log: bool,
     },
     /// The optimiser's settings or state are invalid.
     #[error("{}", describe_ga_error(.0))]

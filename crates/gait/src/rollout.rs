@@ -1,7 +1,7 @@
 //! The simulator: validated settings, and the rollout of a genome that streams samples to a
 //! sink and accumulates the costs.
 
-use cpg::{LegCpg, PulseTrain, RowatSelverston};
+use cpg::{CpgKind, LegCpg, Oscillator, PulseTrain};
 use dynamics::{Bench, DynamicLeg, DynamicsError};
 use joints::{Joint, Joints};
 use kinematics::Leg;
@@ -167,24 +167,26 @@ impl Simulator {
     /// [`GaitError::Feedback`] for a feedback gain out of range.
     pub fn cpg(&self, genome: &Genome) -> Result<LegCpg, GaitError> {
         let dt = self.settings.dt;
-        let neuron = |joint, g: &JointGenes| {
+        let oscillator = |joint, g: &JointGenes| {
             if !g.a.is_finite() {
                 return Err(GaitError::Amplitude { joint, value: g.a });
             }
-            let neuron = RowatSelverston::new(g.a_f, g.tau_s, g.tau_m, g.sigma_f, g.sigma_s)
+            let [_, rest @ ..] = g.to_array();
+            let oscillator = Oscillator::from_genes(genome.cpg, rest)
                 .map_err(|source| GaitError::Gene { joint, source })?;
-            check_limits(joint, g, dt)?;
-            Ok(neuron)
+            check_limits(genome.cpg, joint, g, dt)?;
+            Ok(oscillator)
         };
-        let neurons = Joints {
-            hip: neuron(Joint::Hip, &genome.hip)?,
-            knee: neuron(Joint::Knee, &genome.knee)?,
+        let oscillators = Joints {
+            hip: oscillator(Joint::Hip, &genome.hip)?,
+            knee: oscillator(Joint::Knee, &genome.knee)?,
         };
         let pulses = Joints {
             hip: self.timing.with_amplitude(genome.hip.a),
             knee: self.timing.with_amplitude(genome.knee.a),
         };
-        Ok(LegCpg::new(neurons, pulses, self.settings.dt).with_feedback(genome.feedback)?)
+        let cpg = LegCpg::from_oscillators(oscillators, pulses, self.settings.dt);
+        Ok(cpg.with_feedback(genome.feedback)?)
     }
 
     /// A walker for the genome at sample 0.
@@ -299,9 +301,11 @@ pub(crate) fn constraint_tolerance(dynamic: bool) -> f64 {
     }
 }
 
-/// The genes of one joint against [`limits::GENE_LIMITS`] and RK4's stability at `dt`.
-fn check_limits(joint: Joint, g: &JointGenes, dt: f64) -> Result<(), GaitError> {
-    for (limit, value) in limits::GENE_LIMITS.iter().zip(g.to_array()) {
+/// The genes of one joint against [`limits::gene_limits`] and RK4's stability at `dt`.
+fn check_limits(cpg: CpgKind, joint: Joint, g: &JointGenes, dt: f64) -> Result<(), GaitError> {
+    let limits = limits::gene_limits(cpg);
+    let genes = g.to_array();
+    for (limit, value) in limits.iter().zip(genes) {
         if !limit.contains(value) {
             return Err(GaitError::GeneOutOfRange {
                 joint,
@@ -312,18 +316,13 @@ fn check_limits(joint: Joint, g: &JointGenes, dt: f64) -> Result<(), GaitError> 
             });
         }
     }
-    let (rate, gene) = limits::neuron_rate(g.tau_s, g.tau_m, g.sigma_f, g.sigma_s);
+    let (rate, gene) = limits::oscillator_rate(cpg, genes);
     let scaled = dt * rate;
     if scaled.is_nan() || scaled > limits::MAX_RK4_RATE {
-        let value = match gene {
-            "tau_m" => g.tau_m,
-            "tau_s" => g.tau_s,
-            _ => g.sigma_s,
-        };
         return Err(GaitError::Stiff {
             joint,
-            gene,
-            value,
+            gene: limits[gene].name,
+            value: genes[gene],
             rate,
             dt,
         });

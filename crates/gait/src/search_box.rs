@@ -1,6 +1,7 @@
-//! The GA's default search box for the 12 genes.
+//! The GA's search box: the kind of CPG, the ranges of its 12 genes (defaults per kind) and
+//! of the feedback genes searched.
 
-use crate::genome::Genome;
+use crate::genome::{CpgKind, Genome};
 
 /// The range one gene is searched over. `log` asks the optimiser to sample and mutate it on a
 /// log scale (the time constants, which span more than a decade).
@@ -41,10 +42,10 @@ impl GeneRange {
     }
 }
 
-/// The ranges of one joint's six genes.
+/// The ranges of one joint's six genes. The fields carry the Rowat-Selverston genes' names;
+/// for another kind of CPG they hold its genes' ranges in the same order (see
+/// [`CpgKind::gene_names`]), and configuration files name them by kind.
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 #[allow(
     non_snake_case,
     reason = "the genes keep the paper's names, as in gait files"
@@ -78,6 +79,46 @@ impl Default for JointBox {
 }
 
 impl JointBox {
+    /// The default ranges of a kind of CPG: [`JointBox::default`] for Rowat-Selverston;
+    /// Matsuoka `A` 0..3, `tau_r` 0.02..0.5 s and `tau_a` 0.05..2 s (log scale), `beta` 1..5
+    /// (with `w = 2` it oscillates for `beta > 1`), `gain` 0..2, `offset` 0..1.5 rad; Hopf
+    /// `A` 0..3, `mu` 0.01..1, `gamma` 0.5..50 /s and `omega0` 1..30 rad/s (log scale),
+    /// `offset` and `scale` 0..1.5 rad.
+    pub fn default_for(cpg: CpgKind) -> Self {
+        let [a, b, c, d, e, f] = match cpg {
+            CpgKind::RowatSelverston => return Self::default(),
+            CpgKind::Matsuoka => [
+                GeneRange::linear(0.0, 3.0),
+                GeneRange::log(0.02, 0.5),
+                GeneRange::log(0.05, 2.0),
+                GeneRange::linear(1.0, 5.0),
+                GeneRange::linear(0.0, 2.0),
+                GeneRange::linear(0.0, 1.5),
+            ],
+            CpgKind::Hopf => [
+                GeneRange::linear(0.0, 3.0),
+                GeneRange::log(0.01, 1.0),
+                GeneRange::log(0.5, 50.0),
+                GeneRange::log(1.0, 30.0),
+                GeneRange::linear(0.0, 1.5),
+                GeneRange::linear(0.0, 1.5),
+            ],
+        };
+        Self::from_array([a, b, c, d, e, f])
+    }
+
+    /// The ranges from genome order.
+    pub fn from_array([a, a_f, tau_s, tau_m, sigma_f, sigma_s]: [GeneRange; 6]) -> Self {
+        Self {
+            A: a,
+            A_f: a_f,
+            tau_s,
+            tau_m,
+            sigma_f,
+            sigma_s,
+        }
+    }
+
     /// The ranges in genome order.
     pub fn to_array(&self) -> [GeneRange; 6] {
         [
@@ -92,19 +133,30 @@ impl JointBox {
 }
 
 /// The search box of the whole genome (the spec's defaults for both joints).
+///
+/// In a file the kind is `cpg` (absent: Rowat-Selverston), and each joint's ranges are named
+/// by the kind's genes; a range left out keeps the kind's default.
+///
+/// ```
+/// use gait::{CpgKind, SearchBox};
+/// let b = SearchBox::for_cpg(CpgKind::Hopf);
+/// assert_eq!(b.layout().names().nth(3), Some("hip.omega0"));
+/// assert_eq!(b.centre().cpg, CpgKind::Hopf);
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+#[cfg_attr(
+    feature = "serde",
+    serde(try_from = "file::SearchBoxFields", into = "file::SearchBoxFields")
+)]
 pub struct SearchBox {
+    /// The kind of CPG searched.
+    pub cpg: CpgKind,
     /// Hip ranges.
     pub hip: JointBox,
     /// Knee ranges.
     pub knee: JointBox,
     /// The feedback genes searched, with their ranges (none by default: the open loop).
-    #[cfg_attr(
-        feature = "serde",
-        serde(skip_serializing_if = "FeedbackBox::is_empty")
-    )]
     pub feedback: FeedbackBox,
 }
 
@@ -209,6 +261,16 @@ impl FeedbackBox {
 }
 
 impl SearchBox {
+    /// The default box of a kind of CPG ([`JointBox::default_for`]), open loop.
+    pub fn for_cpg(cpg: CpgKind) -> Self {
+        Self {
+            cpg,
+            hip: JointBox::default_for(cpg),
+            knee: JointBox::default_for(cpg),
+            feedback: FeedbackBox::default(),
+        }
+    }
+
     /// The genes this box searches: the 12 CPG genes and its feedback genes.
     pub fn layout(&self) -> crate::GeneLayout {
         let mut indices = [0_u8; 9];
@@ -217,7 +279,8 @@ impl SearchBox {
             indices[n] = i;
             n += 1;
         }
-        crate::GeneLayout::from_feedback(&indices[..n]).unwrap_or_default()
+        let layout = crate::GeneLayout::from_feedback(&indices[..n]).unwrap_or_default();
+        layout.with_cpg(self.cpg)
     }
 
     /// The 12 ranges in genome order.
@@ -235,18 +298,189 @@ impl SearchBox {
     /// The genome at the given unit coordinates `u` in `[0, 1]^12` (linear or log per gene).
     pub fn genome_at(&self, u: &[f64; 12]) -> Genome {
         let r = self.to_array();
-        Genome::from_array(core::array::from_fn(|i| {
-            let GeneRange { min, max, log } = r[i];
-            if log {
-                libm::exp(libm::log(min) + u[i] * (libm::log(max) - libm::log(min)))
-            } else {
-                min + u[i] * (max - min)
-            }
-        }))
+        Genome::of_kind(
+            self.cpg,
+            core::array::from_fn(|i| {
+                let GeneRange { min, max, log } = r[i];
+                if log {
+                    libm::exp(libm::log(min) + u[i] * (libm::log(max) - libm::log(min)))
+                } else {
+                    min + u[i] * (max - min)
+                }
+            }),
+        )
     }
 
     /// The midpoint genome (handy as a neutral starting point).
     pub fn centre(&self) -> Genome {
         self.genome_at(&[0.5; 12])
+    }
+}
+
+#[cfg(feature = "serde")]
+pub(crate) mod file {
+    //! The search box as configuration files write it: `cpg` (left out for
+    //! Rowat-Selverston), each joint's ranges by its kind's gene names.
+
+    use super::{CpgKind, FeedbackBox, GeneRange, JointBox, SearchBox};
+
+    /// Every gene name of every kind (as in `genome::file`).
+    const NAMES: [&str; 15] = [
+        "A", "A_f", "tau_s", "tau_m", "sigma_f", "sigma_s", "tau_r", "tau_a", "beta", "gain",
+        "offset", "mu", "gamma", "omega0", "scale",
+    ];
+
+    /// One joint's ranges by name; the ones left out keep the kind's defaults.
+    #[derive(serde::Serialize, serde::Deserialize, Default)]
+    #[serde(deny_unknown_fields)]
+    #[allow(
+        non_snake_case,
+        reason = "the genes keep their equations' names, as in gait files"
+    )]
+    pub(crate) struct JointBoxFields {
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        A: Option<GeneRange>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        A_f: Option<GeneRange>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        tau_s: Option<GeneRange>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        tau_m: Option<GeneRange>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        sigma_f: Option<GeneRange>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        sigma_s: Option<GeneRange>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        tau_r: Option<GeneRange>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        tau_a: Option<GeneRange>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        beta: Option<GeneRange>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        gain: Option<GeneRange>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        offset: Option<GeneRange>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        mu: Option<GeneRange>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        gamma: Option<GeneRange>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        omega0: Option<GeneRange>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        scale: Option<GeneRange>,
+    }
+
+    impl JointBoxFields {
+        fn slots(&mut self) -> [&mut Option<GeneRange>; 15] {
+            [
+                &mut self.A,
+                &mut self.A_f,
+                &mut self.tau_s,
+                &mut self.tau_m,
+                &mut self.sigma_f,
+                &mut self.sigma_s,
+                &mut self.tau_r,
+                &mut self.tau_a,
+                &mut self.beta,
+                &mut self.gain,
+                &mut self.offset,
+                &mut self.mu,
+                &mut self.gamma,
+                &mut self.omega0,
+                &mut self.scale,
+            ]
+        }
+
+        fn of(cpg: CpgKind, b: &JointBox) -> Self {
+            let mut fields = Self::default();
+            let slots = fields.slots();
+            for (name, range) in cpg.gene_names().into_iter().zip(b.to_array()) {
+                if let Some(i) = NAMES.iter().position(|&n| n == name) {
+                    *slots[i] = Some(range);
+                }
+            }
+            fields
+        }
+
+        fn ranges(mut self, cpg: CpgKind, joint: &'static str) -> Result<JointBox, ForeignGene> {
+            let names = cpg.gene_names();
+            let mut ranges = JointBox::default_for(cpg).to_array();
+            for (i, slot) in self.slots().into_iter().enumerate() {
+                let gene = NAMES[i];
+                match (names.iter().position(|&n| n == gene), slot.take()) {
+                    (Some(k), Some(r)) => ranges[k] = r,
+                    (None, Some(_)) => return Err(ForeignGene { joint, gene, cpg }),
+                    _ => {}
+                }
+            }
+            Ok(JointBox::from_array(ranges))
+        }
+    }
+
+    /// A range for a gene the search box's kind of CPG does not have.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+    #[error(
+        "search_box.{joint}.{gene} is not a gene of a {cpg} CPG (its genes are {names}); set search_box.cpg to the kind the ranges are for",
+        names = Names(*cpg)
+    )]
+    pub struct ForeignGene {
+        joint: &'static str,
+        gene: &'static str,
+        cpg: CpgKind,
+    }
+
+    /// A kind's gene names, comma-separated.
+    struct Names(CpgKind);
+
+    impl core::fmt::Display for Names {
+        fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+            for (i, name) in self.0.gene_names().iter().enumerate() {
+                if i > 0 {
+                    f.write_str(", ")?;
+                }
+                f.write_str(name)?;
+            }
+            Ok(())
+        }
+    }
+
+    fn is_rowat_selverston(cpg: &CpgKind) -> bool {
+        *cpg == CpgKind::RowatSelverston
+    }
+
+    /// [`SearchBox`] as files write it.
+    #[derive(serde::Serialize, serde::Deserialize, Default)]
+    #[serde(default, deny_unknown_fields)]
+    pub(crate) struct SearchBoxFields {
+        #[serde(skip_serializing_if = "is_rowat_selverston")]
+        cpg: CpgKind,
+        hip: JointBoxFields,
+        knee: JointBoxFields,
+        #[serde(skip_serializing_if = "FeedbackBox::is_empty")]
+        feedback: FeedbackBox,
+    }
+
+    impl TryFrom<SearchBoxFields> for SearchBox {
+        type Error = ForeignGene;
+
+        fn try_from(f: SearchBoxFields) -> Result<Self, ForeignGene> {
+            Ok(SearchBox {
+                cpg: f.cpg,
+                hip: f.hip.ranges(f.cpg, "hip")?,
+                knee: f.knee.ranges(f.cpg, "knee")?,
+                feedback: f.feedback,
+            })
+        }
+    }
+
+    impl From<SearchBox> for SearchBoxFields {
+        fn from(b: SearchBox) -> Self {
+            Self {
+                cpg: b.cpg,
+                hip: JointBoxFields::of(b.cpg, &b.hip),
+                knee: JointBoxFields::of(b.cpg, &b.knee),
+                feedback: b.feedback,
+            }
+        }
     }
 }

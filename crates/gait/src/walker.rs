@@ -176,7 +176,7 @@ impl Walker {
     #[inline(always)]
     pub fn is_finite(&self) -> bool {
         let s = self.cpg.state();
-        let cpg = (s.hip.v + s.hip.q + s.knee.v + s.knee.q).is_finite();
+        let cpg = (s.hip.v + s.hip.q + s.knee.v + s.knee.q).is_finite() & self.cpg.is_finite();
         match &self.plant {
             Plant::Kinematic(_) => cpg,
             Plant::Dynamic { leg, .. } => cpg & leg.is_finite(),

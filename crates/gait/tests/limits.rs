@@ -40,6 +40,7 @@ proptest! {
     fn an_accepted_genome_never_diverges(hip in joint(), knee in joint()) {
         let sim = Simulator::new(Settings { duration: 2.0, ..Settings::default() }).unwrap();
         let genome = Genome {
+            cpg: gait::CpgKind::RowatSelverston,
             hip,
             knee,
             feedback: gait::Feedback::NONE,

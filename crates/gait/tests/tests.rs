@@ -5,6 +5,9 @@
 mod batch;
 /// Costs against the trace, determinism and a pinned reference rollout.
 mod costs;
+/// The kinds of CPG: their gene names in files and search boxes, the simulator driving each
+/// with its pulse train, feedback on each, and an evolution over a kind.
+mod cpg_kinds;
 /// The CSV trace: header, row count, floats that parse back to the same bits.
 mod csv;
 /// The dynamic model through the simulator: scalar and batched bits, its trace columns,
