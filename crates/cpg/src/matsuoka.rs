@@ -15,7 +15,7 @@
 
 use core::fmt;
 
-use lanes::Lane;
+use lanes::{Lane, LaneMask};
 
 /// The state of one Matsuoka oscillator: membrane potentials `u` and adaptation states `v` of
 /// neuron 1 (extensor) and neuron 2 (flexor).
@@ -391,18 +391,62 @@ impl<L: Lane> MatsuokaLanes<L> {
         ([du(0, 1), du(1, 0)], [dv(0), dv(1)])
     }
 
-    /// One classic RK4 step of `dt` per lane, `drive` and `feed` held over the step; the
-    /// arithmetic is [`rk4_step`](crate::rk4_step)'s, in the same order.
+    /// One RK4 step of `dt` per lane, `drive` and `feed` held over the step.
+    ///
+    /// The rectifier `max(0, u)` has a kink at `u = 0`, and a classic RK4 step across it is
+    /// only second order. So where a lane's step crosses it (a `u_i` changes sign), the step
+    /// is split at the crossing: its time is estimated from the classic step by linear
+    /// interpolation, refined by one Newton step on `u_i`, and the lane takes two RK4 steps,
+    /// to the crossing and from it. Steps that cross nothing are the classic step, whose
+    /// arithmetic is [`rk4_step`](crate::rk4_step)'s in the same order. (Two crossings in
+    /// one step, which needs a half period shorter than `dt`, are split at the first only.)
     #[inline(always)]
     pub fn step(&self, u: [L; 2], v: [L; 2], drive: L, feed: L, dt: f64) -> ([L; 2], [L; 2]) {
         let tonic = self.s + drive;
-        let half = 0.5 * dt;
-        let ahead = |x: [L; 2], k: [L; 2], h: f64| [x[0] + k[0] * h, x[1] + k[1] * h];
+        let h = tonic.splat(dt);
+        let (u1, v1) = self.rk4(u, v, tonic, feed, h);
+        let zero = tonic.splat(0.0);
+        let one = tonic.splat(1.0);
+        let crosses = |a: L, b: L| {
+            let (pa, pb) = (a.gt(zero), b.gt(zero));
+            (pa & !pb) | (!pa & pb)
+        };
+        let c = [crosses(u[0], u1[0]), crosses(u[1], u1[1])];
+        if !(c[0] | c[1]).any() {
+            return (u1, v1);
+        }
+        // The fraction of the step at each neuron's crossing (1: none), the first taken.
+        let fraction = |i: usize| L::select(c[i], u[i] / (u[i] - u1[i]), one);
+        let (f0, f1) = (fraction(0), fraction(1));
+        let first = f0.le(f1);
+        let pick = |x: [L; 2]| L::select(first, x[0], x[1]);
+        let crossing = c[0] | c[1];
+        let clamp = |f: L| L::select(f.lt(zero), zero, L::select(f.gt(one), one, f));
+        let mut f = clamp(L::select(first, f0, f1));
+        // One Newton step on u_i(f dt) = 0 from the interpolated crossing.
+        let (ua, va) = self.rk4(u, v, tonic, feed, h * f);
+        let (du, _) = self.derivative(ua, va, tonic, feed);
+        let slope = pick(du) * dt;
+        let newton = f - pick(ua) / slope;
+        let usable = crossing & !slope.eq(zero) & newton.gt(zero) & newton.lt(one);
+        f = L::select(usable, newton, f);
+        let (ua, va) = self.rk4(u, v, tonic, feed, h * f);
+        let (ub, vb) = self.rk4(ua, va, tonic, feed, h * (one - f));
+        let keep =
+            |split: [L; 2], whole: [L; 2]| [0, 1].map(|i| L::select(crossing, split[i], whole[i]));
+        (keep(ub, u1), keep(vb, v1))
+    }
+
+    /// One classic RK4 step of `h` (per lane) with the inputs held.
+    #[inline(always)]
+    fn rk4(&self, u: [L; 2], v: [L; 2], tonic: L, feed: L, h: L) -> ([L; 2], [L; 2]) {
+        let half = h * 0.5;
+        let ahead = |x: [L; 2], k: [L; 2], h: L| [x[0] + k[0] * h, x[1] + k[1] * h];
         let (k1u, k1v) = self.derivative(u, v, tonic, feed);
         let (k2u, k2v) = self.derivative(ahead(u, k1u, half), ahead(v, k1v, half), tonic, feed);
         let (k3u, k3v) = self.derivative(ahead(u, k2u, half), ahead(v, k2v, half), tonic, feed);
-        let (k4u, k4v) = self.derivative(ahead(u, k3u, dt), ahead(v, k3v, dt), tonic, feed);
-        let sixth = dt / 6.0;
+        let (k4u, k4v) = self.derivative(ahead(u, k3u, h), ahead(v, k3v, h), tonic, feed);
+        let sixth = h / 6.0;
         let sum = |x: [L; 2], k1: [L; 2], k2: [L; 2], k3: [L; 2], k4: [L; 2]| {
             [0, 1].map(|i| x[i] + (k1[i] + k2[i] * 2.0 + k3[i] * 2.0 + k4[i]) * sixth)
         };

@@ -8,15 +8,13 @@
 //! # Accuracy and the kink
 //! `y = max(0, u)` has a kink at `u = 0`. While both neurons fire (`u_i > 0`) the right-hand
 //! side is linear and RK4 at 1 ms meets 1e-7 with order 4 (measured ~1e-10 over 10 s). In
-//! the oscillating regime each neuron crosses `u = 0` twice a cycle; a step over a crossing
-//! jumps `u''` of the other neuron (through `w y`) and `v''` of its own, and RK4's local
-//! error there is `c(θ) J dt^2` (`J` the jump, `θ` where in the step the crossing falls)
-//! instead of `O(dt^5)`. A fixed number of crossings per second makes the global error
-//! `O(dt^2)`, with a prefactor that scatters with the crossing positions. So the 1e-7 bound
-//! cannot hold at dt = 1 ms in any oscillating regime (measured 2e-5 to 6e-5 over 5 s for
-//! ~1 Hz rhythms); the convergence study below measures order ≈ 2 and `e ≤ 100 dt^2`
-//! (`e / dt^2` at most 62) over dt = 4 ms … 1/32 ms, which justifies the 1 ms tolerance
-//! `100 dt^2 = 1e-4`; 1e-7 is met from dt = 1/16 ms or 1/32 ms.
+//! the oscillating regime each neuron crosses `u = 0` twice a cycle, and a classic RK4 step
+//! over a crossing has a local error of order `dt^2` (it jumps `u''` of the other neuron and
+//! `v''` of its own): classic RK4 was second order there and missed 1e-7 at 1 ms by far
+//! (2e-5 to 6e-5 over 5 s). `MatsuokaLanes::step` therefore splits a step that crosses the
+//! kink at the crossing (interpolated, refined by one Newton step); with it the oscillating
+//! regimes meet 1e-7 at 1 ms and converge with order 4 again, down to the reference's floor
+//! (~1e-11) below dt = 1/4 ms.
 
 mod common;
 
@@ -170,33 +168,28 @@ fn rk4_at_1ms_matches_dormand_prince_to_1e_7_while_both_neurons_fire() {
 }
 
 #[test]
-fn across_the_kink_rk4_converges_with_order_two() {
-    // dt = 4 ms … 1/32 ms: all keep the pulse edges (0.1 s, 1 s) on the grid. The last
-    // index is the first dt that meets 1e-7 (e <= 100 dt^2 says 1e-7 needs dt <~ 1/32 ms;
-    // the scatter lets `oscillating` meet it at 1/16 ms already).
-    let dts: Vec<f64> = (0..8).map(|i| 4e-3 / f64::from(1 << i)).collect();
-    for (name, p, meets) in [("oscillating", OSCILLATING, 6), ("kimura", KIMURA, 7)] {
+fn across_the_kink_the_split_step_meets_1e_7_at_1ms_with_order_four() {
+    // dt = 4 ms … 1/4 ms (all keep the pulse edges, 0.1 s and 1 s, on the grid); below it
+    // the reference's own error (~1e-11) is reached.
+    let dts: Vec<f64> = (0..5).map(|i| 4e-3 / f64::from(1 << i)).collect();
+    for (name, p) in [("oscillating", OSCILLATING), ("kimura", KIMURA)] {
         let runs: Vec<Run> = dts.iter().map(|&dt| run(&p, dt, 5.0, 1e-13)).collect();
         let e: Vec<f64> = runs.iter().map(|r| r.error).collect();
-        let c: Vec<f64> = dts.iter().zip(&e).map(|(dt, e)| e / (dt * dt)).collect();
+        let c: Vec<f64> = dts.iter().zip(&e).map(|(dt, e)| e / dt.powi(4)).collect();
         let order = observed_order(&dts, &e);
         eprintln!(
-            "{name}: dt {}\n  errors {}\n  e/dt^2 {c:.1?}\n  fitted order {order:.3}",
+            "{name}: dt {}\n  errors {}\n  e/dt^4 {}\n  fitted order {order:.3}",
             sci(&dts),
-            sci(&e)
+            sci(&e),
+            sci(&c)
         );
         // The regime does cross the kink.
         assert!(runs.iter().all(|r| r.min_u < -0.1));
-        assert!((1.6..2.6).contains(&order), "{name}: order {order}, {e:?}");
+        assert!(e[2] < 1e-7, "{name}: {:e} at dt = 1 ms", e[2]);
+        assert!((3.5..5.0).contains(&order), "{name}: order {order}, {e:?}");
         for (dt, e) in dts.iter().zip(&e) {
-            assert!(*e <= 100.0 * dt * dt, "{name}: dt = {dt}: {e:e}");
+            assert!(*e <= 1e5 * dt.powi(4), "{name}: dt = {dt}: {e:e}");
         }
-        assert!(
-            e[meets] < 1e-7,
-            "{name}: {:e} at dt = {}",
-            e[meets],
-            dts[meets]
-        );
     }
 }
 
@@ -243,8 +236,7 @@ fn oscillates_on_a_stable_limit_cycle() {
             let between = minima.iter().filter(|m| pair[0].0 < m.0 && m.0 < pair[1].0);
             assert_eq!(between.count(), 1, "{name}");
         }
-        // The amplitude has settled: successive peaks agree (at 1 ms they scatter by a few
-        // 1e-7, from where in the step the kink crossings fall).
+        // The amplitude has settled: successive peaks agree (at 1 ms within ~1e-7).
         let spread = maxima
             .windows(2)
             .map(|w| (w[1].1 - w[0].1).abs())
