@@ -9,7 +9,8 @@ Each controller is the CLI's standard dynamic job, ``cpgwalk evolve --model dyna
 gate,load,slow,stretch,reset`` for the feedback controllers and ``--randomize 8`` (training
 benches of seed 1001, the mean of the 9 costs) for the randomised ones; each best gait is then
 ``cpgwalk evaluate --benches 100`` (seed 1: benches none of them trained on). Runs already in
-``--runs`` (a ``best.json`` there) are reused. Writes ``study.json`` and the figures into
+``--runs`` (a ``best.json`` there) are reused. ``--kinds`` adds the Matsuoka and Hopf CPGs
+(``--cpg``), randomised, open loop and with feedback. Writes ``study.json`` and the figures into
 ``--out`` and prints the Markdown table.
 """
 
@@ -32,6 +33,19 @@ CONTROLLERS = {
         "fb_rand",
         ["--feedback", "gate,load,slow,stretch,reset", "--randomize", "8"],
     ),
+}
+
+# With --kinds: the other kinds of CPG, randomised, open loop and with feedback.
+KINDS = {
+    f"{kind}, {loop}, randomised": (
+        f"{kind}_{tag}_rand",
+        ["--cpg", kind, *laws, "--randomize", "8"],
+    )
+    for kind in ("matsuoka", "hopf")
+    for loop, tag, laws in (
+        ("open loop", "ol", []),
+        ("feedback", "fb", ["--feedback", "gate,load,slow,stretch,reset"]),
+    )
 }
 
 
@@ -144,12 +158,14 @@ def main() -> None:
     p.add_argument("--seeds", type=int, default=3)
     p.add_argument("--runs", type=Path, default=Path("runs/feedback_study"))
     p.add_argument("--out", type=Path, default=REPO / "docs" / "feedback")
+    p.add_argument("--kinds", action="store_true", help="also the Matsuoka and Hopf CPGs")
     a = p.parse_args()
+    controllers = {**CONTROLLERS, **(KINDS if a.kinds else {})}
     a.runs.mkdir(parents=True, exist_ok=True)
     a.out.mkdir(parents=True, exist_ok=True)
     results = {
         name: [evolve_and_evaluate(a.runs, tag, flags, s) for s in range(1, a.seeds + 1)]
-        for name, (tag, flags) in CONTROLLERS.items()
+        for name, (tag, flags) in controllers.items()
     }
     figures(results, a.out)
     slim = {

@@ -164,22 +164,47 @@ fn each_limit_names_its_field() {
     config.search_box.hip.A.max = 1e308;
     let e = config.validate().unwrap_err().to_string();
     assert!(e.starts_with("search_box.hip.A.max = "), "{e}");
-    // A bound the optimiser refuses names its gene by field, not by index (CLI and Python).
+    // An inverted range is refused before the optimiser sees it, named by the kind's gene.
     let mut config = EvolveConfig::default();
     config.search_box.hip.tau_m.min = 0.5;
     config.search_box.hip.tau_m.max = 0.2;
     let err = config.validate().unwrap_err();
     let e = err.to_string();
     assert!(
-        e.starts_with("bound of search_box.hip.tau_m has min = 0.5 > max = 0.2"),
+        e.starts_with("search_box.hip.tau_m = 0.5..0.2 on a log scale: give min <= max"),
         "{e}"
     );
-    let ConfigError::Strategy(ga) = err else {
-        panic!("{e}")
+    assert!(matches!(
+        err,
+        ConfigError::SearchBoxRange {
+            gene: "hip.tau_m",
+            ..
+        }
+    ));
+    let mut config = EvolveConfig {
+        search_box: gait::SearchBox::for_cpg(gait::CpgKind::Matsuoka),
+        ..EvolveConfig::default()
+    };
+    config.search_box.hip.tau_m.min = 0.5; // the fourth gene: Matsuoka's beta
+    config.search_box.hip.tau_m.max = 0.2;
+    let e = config.validate().unwrap_err().to_string();
+    assert!(
+        e.starts_with("search_box.hip.beta = 0.5..0.2: give min <= max"),
+        "{e}"
+    );
+    // A bound the optimiser refuses names its gene by field, not by index (CLI and Python).
+    let ga = ga::GaError::InvertedBound {
+        gene: 3,
+        min: 0.5,
+        max: 0.2,
     };
     assert_eq!(
         gait::ga_error_field(&ga).as_deref(),
         Some("search_box.hip.tau_m")
+    );
+    assert!(
+        gait::describe_ga_error(&ga)
+            .starts_with("bound of search_box.hip.tau_m has min = 0.5 > max = 0.2")
     );
 }
 
