@@ -292,7 +292,7 @@ class Evaluator:
         kernel: str = "auto",
         *,
         cpg: str = "rowat-selverston",
-        feedback: Sequence[str] = (),
+        feedback: Sequence[str] | None = None,
     ) -> Evaluator: ...
     @staticmethod
     def from_config_json(config: str, threads: int = 1, kernel: str = "auto") -> Evaluator: ...
@@ -337,7 +337,7 @@ class Optimizer:
         strategy: str | None = None,
         *,
         cpg: str = "rowat-selverston",
-        feedback: Sequence[str] = (),
+        feedback: Sequence[str] | None = None,
     ) -> Optimizer: ...
     def ask(self) -> _Floats: ...
     def tell(

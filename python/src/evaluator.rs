@@ -119,7 +119,7 @@ impl PyEvaluator {
     #[new]
     #[pyo3(signature = (
         settings = None, cost = "j1", constraints = true, threads = 1, kernel = "auto",
-        *, cpg = "rowat-selverston", feedback = Vec::new(),
+        *, cpg = "rowat-selverston", feedback = None,
     ))]
     fn new(
         settings: Option<PyRef<'_, PySettings>>,
@@ -128,8 +128,9 @@ impl PyEvaluator {
         threads: usize,
         kernel: &str,
         cpg: &str,
-        feedback: Vec<String>,
+        feedback: Option<Vec<String>>,
     ) -> PyResult<Self> {
+        let feedback = feedback.unwrap_or_default();
         let settings = settings_or_default(settings.as_deref());
         let pop = ga::GaConfig::default().population;
         let search = Search {

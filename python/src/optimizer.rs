@@ -103,7 +103,7 @@ impl PyOptimizer {
     #[new]
     #[pyo3(signature = (
         pop = 50, seed = 0, cost = "j1", constraints = true, settings = None, strategy = None,
-        *, cpg = "rowat-selverston", feedback = Vec::new(),
+        *, cpg = "rowat-selverston", feedback = None,
     ))]
     #[allow(clippy::too_many_arguments, reason = "Python's keyword arguments")]
     fn new(
@@ -114,8 +114,9 @@ impl PyOptimizer {
         settings: Option<PyRef<'_, PySettings>>,
         strategy: Option<&str>,
         cpg: &str,
-        feedback: Vec<String>,
+        feedback: Option<Vec<String>>,
     ) -> PyResult<Self> {
+        let feedback = feedback.unwrap_or_default();
         let settings = settings_or_default(settings.as_deref());
         let search = Search {
             cpg,

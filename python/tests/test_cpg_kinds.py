@@ -39,9 +39,9 @@ def test_a_genome_of_a_kind_round_trips(kind: str, genes: dict, tmp_path: Path) 
     assert cpgwalk.load_gait(path).genome == g
     trace = cpgwalk.simulate(g)
     assert np.isfinite(trace.costs.j1)
-    assert trace["V2"][0] == pytest.approx(
-        genes["offset"] + (genes["scale"] * genes["mu"] ** 0.5 if kind == "hopf" else 0.0)
-    )
+    # The documented starts: Hopf on its limit cycle (x = sqrt(mu)), Matsuoka at u = (0.1, 0).
+    start = genes["scale"] * genes["mu"] ** 0.5 if kind == "hopf" else genes["gain"] * 0.1
+    assert trace["V2"][0] == pytest.approx(genes["offset"] + start)
     assert cpgwalk.Genome.example().cpg == "rowat-selverston"
     assert "cpg" not in cpgwalk.Genome.example().to_dict()
 
@@ -95,8 +95,23 @@ def test_evolve_keeps_the_kind_and_matches_the_cli(tmp_path: Path) -> None:
     config.write_text("[settings]\nduration = 2.0\n")
     out = tmp_path / "run"
     subprocess.run(
-        [str(cli), "evolve", "--config", str(config), "--pop", "10", "--generations", "2",
-         "--seed", "5", "--cpg", "matsuoka", "--out", str(out), "--quiet"],  # fmt: skip
+        [
+            str(cli),
+            "evolve",
+            "--config",
+            str(config),
+            "--pop",
+            "10",
+            "--generations",
+            "2",
+            "--seed",
+            "5",
+            "--cpg",
+            "matsuoka",
+            "--out",
+            str(out),
+            "--quiet",
+        ],  # fmt: skip
         check=True,
     )
     assert cpgwalk.load_gait(out / "best.json").genome == result.best.genome

@@ -58,7 +58,7 @@ def test_wrong_shape_names_the_key() -> None:
     with pytest.raises(cpgwalk.GaitFileError, match=r"^line 1, column \d+: unknown field `speed`"):
         cpgwalk.Gait.from_json(text)
     text = json.dumps({"genome": {"hip": HIP, "knee": {k: v for k, v in KNEE.items() if k != "A"}}})
-    with pytest.raises(cpgwalk.GaitFileError, match=r"missing field `A`"):
+    with pytest.raises(cpgwalk.GaitFileError, match=r"knee.A is missing \(a rowat-selverston CPG"):
         cpgwalk.Gait.from_json(text)
 
 

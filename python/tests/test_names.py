@@ -138,7 +138,9 @@ def test_a_bound_error_names_the_gene_as_the_cli_does(tmp_path: Path) -> None:
         cpgwalk.Evaluator.from_config_json(json.dumps(config))
     message = str(e.value)
     assert "gene 3" not in message, message
-    assert message.startswith("bound of search_box.hip.tau_m has min = 0.5 > max = 0.2"), message
+    assert message.startswith("search_box.hip.tau_m = 0.5..0.2 on a log scale: give min <= max"), (
+        message
+    )
     assert e.value.field == "search_box.hip.tau_m"
 
     toml = "[search_box.hip.tau_m]\nmin = 0.5\nmax = 0.2\nlog = true\n"
