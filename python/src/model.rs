@@ -240,8 +240,9 @@ impl PyGenome {
         joint_dict(py, &self.inner.knee, self.inner.cpg)
     }
 
-    /// The sensory feedback's gains, `{"hip": {"gate", "load", "slow", "stretch"}, "knee":
-    /// {...}, "reset": phase or None}` as in gait files; `None` for an open-loop genome.
+    /// The sensory feedback's gains, `{"hip": {law: gain}, "knee": {...}, "reset": phase or
+    /// None}` with every law of `cpg::LAW_NAMES` (`gate`, `load`, `slow`, `stretch`, `speed`),
+    /// as in gait files; `None` for an open-loop genome.
     #[getter]
     fn feedback<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
         let f = &self.inner.feedback;

@@ -13,8 +13,8 @@ import cpgwalk
 from conftest import cli_binary
 
 FEEDBACK = {
-    "hip": {"gate": 0.5, "load": 0.0, "slow": -1.0, "stretch": 0.0},
-    "knee": {"gate": 0.0, "load": 0.25, "slow": 0.0, "stretch": 2.0},
+    "hip": {"gate": 0.5, "load": 0.0, "slow": -1.0, "stretch": 0.0, "speed": 0.0},
+    "knee": {"gate": 0.0, "load": 0.25, "slow": 0.0, "stretch": 2.0, "speed": 1.5},
     "reset": 0.125,
 }
 

@@ -24,7 +24,8 @@
 //!   over `feedback.body_weight_n` ([`FeedbackCalibration::load`](crate::FeedbackCalibration::load);
 //!   0 when every FSR is invalid), `angles` the measured joint angles where the bench reports
 //!   them (Dynamixel), else the references last written (the commanded angles: hobby servos
-//!   report nothing). The senses are read once a cycle and held over its `steps_per_cycle`
+//!   report nothing), `speed` the body's speed from the IR estimate (its change over the
+//!   median window, so about 150 ms late; 0 until the window is full). The senses are read once a cycle and held over its `steps_per_cycle`
 //!   steps (the sensor's latency and rate are the cycle's); a failed reading and the steps of
 //!   missed deadlines keep the last senses. Without feedback the CPGs step open loop
 //!   ([`LegCpg::step`]), as before;
@@ -383,6 +384,8 @@ pub struct CycleRecord {
     /// The joint angles fed to the CPGs (rad): measured, or the references last written where
     /// the bench measures nothing; NaN when nothing was fed.
     pub fed_rad: JointAngles,
+    /// The body speed fed to the CPGs (m/s), from the IR estimate; NaN when nothing was fed.
+    pub fed_speed_mps: f64,
     /// How late the loop woke for this cycle (µs); filled in by the loop (NaN otherwise).
     pub wake_latency_us: f64,
     /// How long the previous cycle's work took (µs); filled in by the loop.
@@ -481,6 +484,49 @@ impl Median {
     }
 }
 
+// ---- The body's speed -------------------------------------------------------------------------
+
+/// The body's speed from the filtered IR position, one position a cycle: the change over
+/// the last `window` positions over their time span; 0 until `window` finite positions are
+/// in (a NaN or unknown speed is never fed to the CPGs).
+#[derive(Debug, Clone)]
+struct SpeedEstimate {
+    ring: [f64; MAX_MEDIAN_WINDOW],
+    window: usize,
+    next: usize,
+    len: usize,
+    span_s: f64,
+}
+
+impl SpeedEstimate {
+    fn new(window: usize, period_s: f64) -> Self {
+        let window = window.clamp(2, MAX_MEDIAN_WINDOW);
+        Self {
+            ring: [f64::NAN; MAX_MEDIAN_WINDOW],
+            window,
+            next: 0,
+            len: 0,
+            span_s: (window - 1) as f64 * period_s,
+        }
+    }
+
+    /// Adds this cycle's position (NaN: not known yet) and returns the speed (m/s).
+    fn push(&mut self, x: f64) -> f64 {
+        if let Some(slot) = self.ring.get_mut(self.next) {
+            *slot = x;
+        }
+        self.next = (self.next + 1) % self.window;
+        self.len = (self.len + 1).min(self.window);
+        // Once full, the next slot holds the oldest: `window - 1` cycles before `x`.
+        let oldest = match self.ring.get(self.next) {
+            Some(&o) if self.len == self.window => o,
+            _ => f64::NAN,
+        };
+        let speed = (x - oldest) / self.span_s;
+        if speed.is_finite() { speed } else { 0.0 }
+    }
+}
+
 // ---- The controller --------------------------------------------------------------------------
 
 fn close(a: JointAngles, b: JointAngles) -> bool {
@@ -538,6 +584,7 @@ pub struct Controller {
     refs: JointAngles,
     median: Median,
     x_est: f64,
+    speed: SpeedEstimate,
     x_walk_start: Option<f64>,
     stance: bool,
     senses: Senses<f64>,
@@ -580,11 +627,13 @@ impl Controller {
             safe_reached: false,
             refs: safe,
             x_est: f64::NAN,
+            speed: SpeedEstimate::new(config.median_window, config.period_s),
             x_walk_start: None,
             stance: false,
             senses: Senses {
                 load: 0.0,
                 angles: safe,
+                speed: 0.0,
             },
             last_fresh: 0,
             last_fresh_cycle: 0,
@@ -730,6 +779,7 @@ impl Controller {
             feedback: false,
             fed_load: f64::NAN,
             fed_rad: JointAngles::from_fn(|_| f64::NAN),
+            fed_speed_mps: f64::NAN,
             wake_latency_us: f64::NAN,
             work_us: f64::NAN,
             missed: self.missed,
@@ -848,6 +898,7 @@ impl Controller {
                     record.feedback = true;
                     record.fed_load = self.senses.load;
                     record.fed_rad = self.senses.angles;
+                    record.fed_speed_mps = self.senses.speed;
                 }
                 self.step_cpg(u64::from(config.steps_per_cycle));
                 self.walk_cycle += 1;
@@ -919,6 +970,7 @@ impl Controller {
                         Some(a) if a[j].is_finite() => a[j],
                         _ => refs[j],
                     }),
+                    speed: self.senses.speed,
                 };
                 match s.proximity_m {
                     Ok(d) if d.is_finite() => {
@@ -940,6 +992,7 @@ impl Controller {
                         self.last_ir_error = Some(e);
                     }
                 }
+                self.senses.speed = self.speed.push(self.x_est);
                 if self.last_ir == Some(s.raw.proximity_counts) {
                     self.ir_same_cycles = self.ir_same_cycles.saturating_add(1);
                 } else {

@@ -820,6 +820,7 @@ fn fed_genome() -> Genome {
             knee: JointFeedback {
                 load: 0.3,
                 stretch: 2.0,
+                speed: 0.5,
                 ..JointFeedback::NONE
             },
         },
@@ -868,6 +869,7 @@ fn replay(genome: &Genome, r: &Run, ctrl: &Controller) -> usize {
             let senses = cpg::Senses {
                 load: rec.fed_load,
                 angles: rec.fed_rad,
+                speed: rec.fed_speed_mps,
             };
             for _ in 0..steps {
                 hand.step_fed(&senses);
@@ -927,6 +929,20 @@ fn with_feedback_the_cpgs_are_fed_this_cycles_senses() {
         }
         refs = Some(rec.cmd_rad);
     }
+    // The speed is the IR estimate's change over the median window (0 until it is full).
+    let w = ctrl.config().median_window;
+    let span = (w - 1) as f64 * ctrl.config().period_s;
+    let x: Vec<f64> = r.steps.iter().map(|s| s.record.x_body_m).collect();
+    for (j, s) in r.steps.iter().enumerate() {
+        if s.record.mode == Phase::Walk {
+            let change = j
+                .checked_sub(w - 1)
+                .map_or(f64::NAN, |i| (x[j] - x[i]) / span);
+            let expected = if change.is_finite() { change } else { 0.0 };
+            assert_eq!(s.record.fed_speed_mps, expected, "record {j}");
+        }
+    }
+    assert!(walk.iter().any(|s| s.record.fed_speed_mps.abs() > 0.01));
     // Loaded in stance, unloaded in flight.
     assert!(
         walk.iter()

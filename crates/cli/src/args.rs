@@ -114,7 +114,7 @@ pub struct EvolveArgs {
     #[arg(long, value_name = "KIND", value_parser = clap::builder::PossibleValuesParser::new(gait::CpgKind::NAMES))]
     pub cpg: Option<String>,
     /// Evolve sensory feedback too: the laws (comma-separated, of gate, load, slow, stretch,
-    /// reset) whose gains are searched, for both joints, over their default ranges
+    /// speed, reset) whose gains are searched, for both joints, over their default ranges
     /// (`docs/feedback.md`; the config's `[search_box.feedback]` sets other ranges).
     #[arg(long, value_name = "LAWS", value_delimiter = ',', value_parser = clap::builder::PossibleValuesParser::new(gait::FEEDBACK_LAWS))]
     pub feedback: Option<Vec<String>>,

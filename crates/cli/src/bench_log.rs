@@ -18,7 +18,8 @@
 //! unchanged): `feedback` (whether the CPG steps of the cycle were fed the senses: a walk cycle
 //! of a gait with feedback), `fed_load` (the foot load fed, as a fraction of the body's weight)
 //! and `hip_fed_rad`, `knee_fed_rad` (the angles fed: measured, or the references last written
-//! where the servos measure nothing), `null` when nothing was fed.
+//! where the servos measure nothing), `fed_speed_mps` (the body speed fed, from the IR
+//! estimate), `null` when nothing was fed.
 //!
 //! Metadata: `cpgwalk.bench` (device, protocol, rate, calibration TOML, gait JSON, `feedback`
 //! `on` or `off`) at the start, `cpgwalk.bench_result` (outcome, message, counts, timing) at
@@ -111,7 +112,7 @@ pub struct BenchLog {
     has_file: bool,
 }
 
-const SAMPLE_FIELDS: [&str; 29] = [
+const SAMPLE_FIELDS: [&str; 30] = [
     "cycle",
     "t_s",
     "mode_id",
@@ -141,6 +142,7 @@ const SAMPLE_FIELDS: [&str; 29] = [
     "fed_load",
     "hip_fed_rad",
     "knee_fed_rad",
+    "fed_speed_mps",
 ];
 
 fn time_schema() -> Value {
@@ -229,6 +231,7 @@ fn sample_json(r: &CycleRecord) -> Value {
         "fed_load": num(r.fed_load),
         "hip_fed_rad": num(r.fed_rad.hip),
         "knee_fed_rad": num(r.fed_rad.knee),
+        "fed_speed_mps": num(r.fed_speed_mps),
     })
 }
 

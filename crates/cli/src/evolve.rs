@@ -348,7 +348,7 @@ pub fn run(args: EvolveArgs) -> Result<()> {
             },
             job.seed,
             job.threads,
-            kernel_name(&job),
+            gait::Kernel::choice_name(job.kernel),
             job.out.display()
         );
     }
@@ -460,7 +460,7 @@ fn summary(
          kernel {}); rollouts {:.1} % of the threads' time, {:.3} ms of thread time each",
         evaluations as f64 / wall.max(1e-9),
         job.threads,
-        kernel_name(job),
+        gait::Kernel::choice_name(job.kernel),
         100.0 * rollout_share,
         1e3 * rollout_share * wall * job.threads as f64 / (evaluations.max(1) as f64)
     );
@@ -483,15 +483,5 @@ fn summary(
             "next: cpgwalk simulate --params {}/best.json --csv gait.csv",
             job.out.display()
         );
-    }
-}
-
-/// The kernel the rollouts really run on: the batched kernels step Rowat-Selverston CPGs
-/// only, the other kinds one genome at a time.
-fn kernel_name(job: &Job) -> String {
-    if job.config.search_box.cpg == gait::CpgKind::RowatSelverston {
-        gait::Kernel::choice_name(job.kernel).to_string()
-    } else {
-        "scalar (the batched kernels step only Rowat-Selverston CPGs)".into()
     }
 }

@@ -36,6 +36,7 @@ fn fed_genome() -> Genome {
                 knee: JointFeedback {
                     load: 0.3,
                     stretch: 2.0,
+                    speed: 0.5,
                     ..JointFeedback::NONE
                 },
             },

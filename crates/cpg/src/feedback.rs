@@ -1,9 +1,9 @@
 //! Sensory feedback into the CPGs: what a leg senses and the laws that feed it back.
 //!
-//! Four laws per joint, each with its own gain (0 is off), and a phase reset for the leg:
+//! Five laws per joint, each with its own gain (0 is off), and a phase reset for the leg:
 //!
 //! ```text
-//! I_inj = level · (1 + gate · (2c − 1)) + load_gain · load + stretch · (θ − V)
+//! I_inj = level · (1 + gate · (2c − 1)) + load_gain · load + speed_gain · ẋ_b + stretch · (θ − V)
 //! tau_s dq/dt = −q + sigma_s V + slow · load
 //! c = 1 when load > CONTACT_LOAD (the foot is on the ground), else 0
 //! touchdown (c rises) with a reset phase φ: the pulse train jumps to φ of its period
@@ -17,6 +17,9 @@
 //!   lengthens or shortens the oscillator's phase;
 //! - **stretch reflex** (`stretch`): the joint's measured angle `θ` pulls the command `V`
 //!   towards it (`stretch > 0`, yielding) or away from it (`< 0`, resisting);
+//! - **body speed** (`speed`): the body's speed along the rail `ẋ_b` (m/s; the IR sensor's
+//!   on the bench) adds to the injected current, so the leg's drive follows how fast the
+//!   body goes;
 //! - **phase reset at touchdown** (`reset`): the pulse timing restarts at a fixed phase.
 //!
 //! `load` is the foot's load as a fraction of the body's weight (the FSRs on the bench, the
@@ -36,16 +39,19 @@ pub struct Senses<L> {
     pub load: L,
     /// The measured joint angles θ (rad).
     pub angles: Joints<L>,
+    /// The body's speed along the rail `ẋ_b` (m/s, forward positive).
+    pub speed: L,
 }
 
 impl Senses<f64> {
-    /// Nothing sensed: no load, both angles 0.
+    /// Nothing sensed: no load, both angles 0, the body still.
     pub const NONE: Self = Self {
         load: 0.0,
         angles: Joints {
             hip: 0.0,
             knee: 0.0,
         },
+        speed: 0.0,
     };
 }
 
@@ -62,6 +68,8 @@ pub struct JointFeedback {
     pub slow: f64,
     /// Stretch reflex: `(θ − V)` into the injected current.
     pub stretch: f64,
+    /// The body's speed `ẋ_b` (m/s) into the injected current.
+    pub speed: f64,
 }
 
 impl JointFeedback {
@@ -71,20 +79,22 @@ impl JointFeedback {
         load: 0.0,
         slow: 0.0,
         stretch: 0.0,
+        speed: 0.0,
     };
 
-    /// The gains in gene order: `[gate, load, slow, stretch]`.
-    pub fn to_array(&self) -> [f64; 4] {
-        [self.gate, self.load, self.slow, self.stretch]
+    /// The gains in gene order ([`LAW_NAMES`]): `[gate, load, slow, stretch, speed]`.
+    pub fn to_array(&self) -> [f64; 5] {
+        [self.gate, self.load, self.slow, self.stretch, self.speed]
     }
 
     /// The gains from gene order.
-    pub fn from_array([gate, load, slow, stretch]: [f64; 4]) -> Self {
+    pub fn from_array([gate, load, slow, stretch, speed]: [f64; 5]) -> Self {
         Self {
             gate,
             load,
             slow,
             stretch,
+            speed,
         }
     }
 }
@@ -158,7 +168,7 @@ pub enum FeedbackError {
     NotFinite {
         /// `"hip"` or `"knee"`.
         joint: &'static str,
-        /// `"gate"`, `"load"`, `"slow"` or `"stretch"`.
+        /// One of [`LAW_NAMES`].
         law: &'static str,
         /// Its value.
         value: f64,
@@ -178,8 +188,8 @@ pub enum FeedbackError {
     Reset(f64),
 }
 
-/// The names of the four laws in gene order.
-pub const LAW_NAMES: [&str; 4] = ["gate", "load", "slow", "stretch"];
+/// The names of the five laws in gene order.
+pub const LAW_NAMES: [&str; 5] = ["gate", "load", "slow", "stretch", "speed"];
 
 impl Feedback {
     /// No feedback: the open-loop CPGs.
@@ -244,6 +254,7 @@ pub(crate) struct GainLanes<L> {
     pub load: L,
     pub slow: L,
     pub stretch: L,
+    pub speed: L,
 }
 
 impl<L: Lane> GainLanes<L> {
@@ -253,14 +264,19 @@ impl<L: Lane> GainLanes<L> {
             load: L::from_fn(token, |i| gains(i).load),
             slow: L::from_fn(token, |i| gains(i).slow),
             stretch: L::from_fn(token, |i| gains(i).stretch),
+            speed: L::from_fn(token, |i| gains(i).speed),
         }
     }
 
-    /// The injected current from the pulse `level`: `level (1 + gate s) + load_gain load`,
-    /// with `s = ±1` the contact sign.
+    /// The injected current from the pulse `level`:
+    /// `level (1 + gate s) + load_gain load + speed_gain speed`, with `s = ±1` the contact
+    /// sign. (With the speed gain `±0` the last term adds a zero to a current that is never
+    /// `-0`: the four-law bits.)
     #[inline(always)]
-    pub(crate) fn current(&self, level: L, contact_sign: L, load: L) -> L {
-        level * (self.gate * contact_sign + 1.0) + self.load * load
+    pub(crate) fn current(&self, level: L, contact_sign: L, senses: &Senses<L>) -> L {
+        level * (self.gate * contact_sign + 1.0)
+            + self.load * senses.load
+            + self.speed * senses.speed
     }
 }
 

@@ -6,8 +6,8 @@ use lanes::Lane;
 use joints::{Joint, Joints};
 
 use crate::feedback::{CONTACT_LOAD, Feedback, FeedbackError, GainLanes, Senses};
-use crate::neuron::{NeuronInput, NeuronLanes, NeuronState, RowatSelverston};
-use crate::oscillator::{CpgKind, Oscillator};
+use crate::neuron::{NeuronInput, NeuronState, RowatSelverston};
+use crate::oscillator::{CpgKind, Oscillator, OscillatorBatch, RowatSelverstonBatch};
 use crate::pulse::PulseTrain;
 
 /// The CPGs of one leg, one per joint (hip and knee), each driven by its own pulse train; both trains share
@@ -129,7 +129,7 @@ impl LegCpg {
         for j in Joint::ALL {
             let gains = GainLanes::<f64>::from_fn((), |_| self.feedback.joints[j]);
             let input = NeuronInput {
-                i_inj: gains.current(self.pulses[j].level(k), sign, senses.load),
+                i_inj: gains.current(self.pulses[j].level(k), sign, senses),
                 stretch: gains.stretch,
                 theta: senses.angles[j],
                 slow_in: gains.slow * senses.load,
@@ -216,12 +216,10 @@ impl LegCpg {
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 #[derive(Debug, Clone, Copy)]
-pub struct LegCpgLanes<L: Lane> {
-    neurons: Joints<NeuronLanes<L>>,
+pub struct LegCpgLanes<L: Lane, O = RowatSelverstonBatch<L>> {
+    oscillators: Joints<O>,
     amplitude: Joints<L>,
     timing: PulseTrain,
-    v: Joints<L>,
-    q: Joints<L>,
     dt: f64,
     steps: u64,
     gains: Joints<GainLanes<L>>,
@@ -232,24 +230,14 @@ pub struct LegCpgLanes<L: Lane> {
     contact: L::Mask,
 }
 
-impl<L: Lane> LegCpgLanes<L> {
+impl<L: Lane, O: OscillatorBatch<L>> LegCpgLanes<L, O> {
     /// Lane `i` is `cpgs[i]`, in its current state and with its feedback; lanes past the end
     /// of `cpgs` repeat its last one. `None` if `cpgs` is empty, or unless all of them share
-    /// one `dt`, one step count and one pulse timing (period and width, both joints); the
-    /// amplitudes, the feedback and the pulse phases may differ; `None` too unless every
-    /// oscillator is a Rowat-Selverston neuron (the batch steps only those).
+    /// one `dt`, one step count and one pulse timing (period and width, both joints), and
+    /// every oscillator is of `O`'s kind; the amplitudes, the parameters, the feedback and the
+    /// pulse phases may differ.
     pub fn new(token: L::Token, cpgs: &[LegCpg]) -> Option<Self> {
         let first = cpgs.first()?;
-        let rs = |o: &Oscillator| match *o {
-            Oscillator::RowatSelverston { cell, state } => Some((cell, state)),
-            _ => None,
-        };
-        let all_rs = cpgs
-            .iter()
-            .all(|c| c.oscillators.iter().all(|(_, o)| rs(o).is_some()));
-        let some_rs = rs(&first.oscillators.hip).filter(|_| all_rs)?;
-        // Every lane is a Rowat-Selverston neuron: the fallback is never taken.
-        let neuron = |c: &LegCpg, j: Joint| rs(&c.oscillators[j]).unwrap_or(some_rs);
         let timing = first.pulses.hip;
         let same_timing = |p: &PulseTrain| {
             p.period_steps() == timing.period_steps() && p.width_steps() == timing.width_steps()
@@ -264,19 +252,19 @@ impl<L: Lane> LegCpgLanes<L> {
         }
         let last = cpgs.len() - 1;
         let cpg = |i: usize| &cpgs[i.min(last)];
-        let lanes = |f: &dyn Fn(&LegCpg, Joint) -> f64| {
-            Joints::from_fn(|j| L::from_fn(token, |i| f(cpg(i), j)))
-        };
         let lane = |f: &dyn Fn(&LegCpg) -> f64| L::from_fn(token, |i| f(cpg(i)));
+        let joint = |j: Joint| O::gather(token, |i| cpg(i).oscillators[j]);
+        let oscillators = Joints {
+            hip: joint(Joint::Hip)?,
+            knee: joint(Joint::Knee)?,
+        };
         let period = timing.period_steps();
         let reset = lane(&|c| c.feedback.reset_steps(period).map_or(-1.0, |s| s as f64));
         let contact = lane(&|c| if c.contact { 1.0 } else { 0.0 });
         Some(Self {
-            neurons: Joints::from_fn(|j| NeuronLanes::from_fn(token, |i| neuron(cpg(i), j).0)),
-            amplitude: lanes(&|c, j| c.pulses[j].amplitude()),
+            oscillators,
+            amplitude: Joints::from_fn(|j| L::from_fn(token, |i| cpg(i).pulses[j].amplitude())),
             timing,
-            v: lanes(&|c, j| neuron(c, j).1.v),
-            q: lanes(&|c, j| neuron(c, j).1.q),
             dt: first.dt,
             steps: first.steps,
             gains: Joints::from_fn(|j| GainLanes::from_fn(token, |i| cpg(i).feedback.joints[j])),
@@ -302,13 +290,12 @@ impl<L: Lane> LegCpgLanes<L> {
             let gains = &self.gains[j];
             let level = L::select(high, self.amplitude[j], zero);
             let input = NeuronInput {
-                i_inj: gains.current(level, sign, load),
+                i_inj: gains.current(level, sign, senses),
                 stretch: gains.stretch,
                 theta: senses.angles[j],
                 slow_in: gains.slow * load,
             };
-            let (v, q) = self.neurons[j].step_fed(self.v[j], self.q[j], &input, self.dt);
-            (self.v[j], self.q[j]) = (v, q);
+            self.oscillators[j].step_fed(&input, self.dt);
         }
         self.steps += 1;
         let period = load.splat(self.timing.period_steps() as f64);
@@ -323,23 +310,32 @@ impl<L: Lane> LegCpgLanes<L> {
         let high = self.timing.is_high(self.steps);
         let level = |a: L| if high { a } else { a.splat(0.0) };
         for j in Joint::ALL {
-            let (v, q) =
-                self.neurons[j].step(self.v[j], self.q[j], level(self.amplitude[j]), self.dt);
-            (self.v[j], self.q[j]) = (v, q);
+            self.oscillators[j].step(level(self.amplitude[j]), self.dt);
         }
         self.steps += 1;
     }
 
-    /// The commanded angles `V` (rad) per lane.
+    /// The commanded angles (rad) per lane: [`LegCpg::output`].
     #[inline(always)]
     pub fn output(&self) -> Joints<L> {
-        self.v
+        Joints::from_fn(|j| self.oscillators[j].output())
     }
 
-    /// The slow currents `q` per lane.
+    /// The second state variables the traces record per lane ([`LegCpg::state`]'s `q`: the
+    /// slow currents of Rowat-Selverston neurons).
     #[inline(always)]
-    pub fn slow_current(&self) -> Joints<L> {
-        self.q
+    pub fn trace_q(&self) -> Joints<L> {
+        Joints::from_fn(|j| self.oscillators[j].trace_q())
+    }
+
+    /// Per lane, whether the outputs, the traced states and every state variable are finite:
+    /// the test [`LegCpg`]'s rollout stops at.
+    #[inline(always)]
+    pub fn is_finite(&self) -> L::Mask {
+        let (v, q) = (self.output(), self.trace_q());
+        (v.hip + q.hip + v.knee + q.knee).is_finite()
+            & self.oscillators.hip.is_finite()
+            & self.oscillators.knee.is_finite()
     }
 
     /// Steps taken since rest.

@@ -22,7 +22,8 @@ pub use leg::{LegCpg, LegCpgLanes};
 pub use matsuoka::{Matsuoka, MatsuokaError, MatsuokaLanes, MatsuokaParam, MatsuokaState};
 pub use neuron::{NeuronInput, NeuronLanes, NeuronState, RowatSelverston};
 pub use oscillator::{
-    CpgKind, HOPF_EPS, MATSUOKA_S, MATSUOKA_W, Oscillator, OscillatorError, UnknownCpgKind,
+    CpgKind, HOPF_EPS, HopfBatch, MATSUOKA_S, MATSUOKA_W, MatsuokaBatch, Oscillator,
+    OscillatorBatch, OscillatorError, RowatSelverstonBatch, UnknownCpgKind,
 };
 pub use pulse::{PulseError, PulseTrain, whole_steps};
 pub use rk4::rk4_step;

@@ -20,10 +20,12 @@
 use core::fmt;
 use core::str::FromStr;
 
+use lanes::Lane;
+
 use crate::error::ParamError;
-use crate::hopf::{Hopf, HopfError, HopfState};
-use crate::matsuoka::{Matsuoka, MatsuokaError, MatsuokaState};
-use crate::neuron::{NeuronInput, NeuronState, RowatSelverston};
+use crate::hopf::{Hopf, HopfError, HopfLanes, HopfState};
+use crate::matsuoka::{Matsuoka, MatsuokaError, MatsuokaLanes, MatsuokaState};
+use crate::neuron::{NeuronInput, NeuronLanes, NeuronState, RowatSelverston};
 
 /// The Matsuoka oscillator's mutual inhibition weight `w` in a genome.
 pub const MATSUOKA_W: f64 = 2.0;
@@ -292,6 +294,227 @@ impl Oscillator {
             }
             Self::Hopf { state, .. } => (state.x + state.y + state.omega).is_finite(),
         }
+    }
+}
+
+/// One joint's [`Oscillator`]s of one kind stepped together, one per lane of `L`, with
+/// their states: lane for lane the same bits as stepping each [`Oscillator`] alone. One
+/// implementation per kind ([`RowatSelverstonBatch`], [`MatsuokaBatch`], [`HopfBatch`]), so a
+/// batched rollout is compiled for the kinds it steps only.
+///
+/// ```
+/// use cpg::{CpgKind, MatsuokaBatch, Oscillator, OscillatorBatch};
+/// use lanes::{Lane, Lanes};
+/// let a = Oscillator::from_genes(CpgKind::Matsuoka, [0.05, 0.6, 2.5, 0.4, 0.5])?;
+/// let b = Oscillator::from_genes(CpgKind::Matsuoka, [0.08, 0.4, 2.0, 0.3, 0.2])?;
+/// let pair = [a, b];
+/// let mut both = MatsuokaBatch::<Lanes<2>>::gather((), |i| pair[i]).expect("all Matsuoka");
+/// let mut one = b;
+/// for k in 0..300 {
+///     let level = if k < 50 { 0.7 } else { 0.0 };
+///     both.step(Lanes([level; 2]), 1e-3);
+///     one.step(level, 1e-3);
+/// }
+/// assert_eq!(both.output().lane(1), one.output());
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub trait OscillatorBatch<L: Lane>: Copy {
+    /// The kind every lane is.
+    const KIND: CpgKind;
+
+    /// Lane `i` is `oscillator(i)` in its current state; `None` unless every lane is of
+    /// [`KIND`](Self::KIND).
+    fn gather(token: L::Token, oscillator: impl Fn(usize) -> Oscillator) -> Option<Self>;
+
+    /// One RK4 step of `dt` open loop, driven by the pulse `level`: [`Oscillator::step`] per
+    /// lane.
+    fn step(&mut self, level: L, dt: f64);
+
+    /// One RK4 step of `dt` with feedback: [`Oscillator::step_fed`] per lane.
+    fn step_fed(&mut self, input: &NeuronInput<L>, dt: f64);
+
+    /// The outputs, the joint's angle references (rad): [`Oscillator::output`] per lane.
+    fn output(&self) -> L;
+
+    /// The second state variable as the traces record it ([`Oscillator::trace_state`]'s `q`).
+    fn trace_q(&self) -> L;
+
+    /// Per lane, whether every state variable is finite ([`Oscillator::is_finite`]).
+    fn is_finite(&self) -> L::Mask;
+}
+
+/// Rowat-Selverston neurons with their states, one per lane.
+#[derive(Debug, Clone, Copy)]
+pub struct RowatSelverstonBatch<L> {
+    cells: NeuronLanes<L>,
+    v: L,
+    q: L,
+}
+
+impl<L: Lane> OscillatorBatch<L> for RowatSelverstonBatch<L> {
+    const KIND: CpgKind = CpgKind::RowatSelverston;
+
+    fn gather(token: L::Token, oscillator: impl Fn(usize) -> Oscillator) -> Option<Self> {
+        let rs = |i: usize| match oscillator(i) {
+            Oscillator::RowatSelverston { cell, state } => Some((cell, state)),
+            _ => None,
+        };
+        let first = rs(0)?;
+        if (1..L::LANES).any(|i| rs(i).is_none()) {
+            return None;
+        }
+        // Every lane is a neuron: the fallback is never taken.
+        let at = |i: usize| rs(i).unwrap_or(first);
+        Some(Self {
+            cells: NeuronLanes::from_fn(token, |i| at(i).0),
+            v: L::from_fn(token, |i| at(i).1.v),
+            q: L::from_fn(token, |i| at(i).1.q),
+        })
+    }
+
+    #[inline(always)]
+    fn step(&mut self, level: L, dt: f64) {
+        (self.v, self.q) = self.cells.step(self.v, self.q, level, dt);
+    }
+
+    #[inline(always)]
+    fn step_fed(&mut self, input: &NeuronInput<L>, dt: f64) {
+        (self.v, self.q) = self.cells.step_fed(self.v, self.q, input, dt);
+    }
+
+    #[inline(always)]
+    fn output(&self) -> L {
+        self.v
+    }
+
+    #[inline(always)]
+    fn trace_q(&self) -> L {
+        self.q
+    }
+
+    #[inline(always)]
+    fn is_finite(&self) -> L::Mask {
+        (self.v + self.q).is_finite()
+    }
+}
+
+/// Matsuoka oscillators with their states and output offsets, one per lane.
+#[derive(Debug, Clone, Copy)]
+pub struct MatsuokaBatch<L> {
+    cells: MatsuokaLanes<L>,
+    u: [L; 2],
+    v: [L; 2],
+    offset: L,
+}
+
+impl<L: Lane> OscillatorBatch<L> for MatsuokaBatch<L> {
+    const KIND: CpgKind = CpgKind::Matsuoka;
+
+    fn gather(token: L::Token, oscillator: impl Fn(usize) -> Oscillator) -> Option<Self> {
+        let m = |i: usize| match oscillator(i) {
+            Oscillator::Matsuoka {
+                cell,
+                state,
+                offset,
+            } => Some((cell, state, offset)),
+            _ => None,
+        };
+        let first = m(0)?;
+        if (1..L::LANES).any(|i| m(i).is_none()) {
+            return None;
+        }
+        // Every lane is a Matsuoka oscillator: the fallback is never taken.
+        let at = |i: usize| m(i).unwrap_or(first);
+        Some(Self {
+            cells: MatsuokaLanes::from_fn(token, |i| at(i).0),
+            u: [0, 1].map(|n| L::from_fn(token, |i| at(i).1.u[n])),
+            v: [0, 1].map(|n| L::from_fn(token, |i| at(i).1.v[n])),
+            offset: L::from_fn(token, |i| at(i).2),
+        })
+    }
+
+    #[inline(always)]
+    fn step(&mut self, level: L, dt: f64) {
+        (self.u, self.v) = self.cells.step(self.u, self.v, level.splat(0.0), level, dt);
+    }
+
+    #[inline(always)]
+    fn step_fed(&mut self, input: &NeuronInput<L>, dt: f64) {
+        let feed = input.i_inj + input.stretch * (input.theta - self.output());
+        (self.u, self.v) = self.cells.step(self.u, self.v, -input.slow_in, feed, dt);
+    }
+
+    #[inline(always)]
+    fn output(&self) -> L {
+        self.offset + self.cells.output(self.u)
+    }
+
+    #[inline(always)]
+    fn trace_q(&self) -> L {
+        self.v[0] - self.v[1]
+    }
+
+    #[inline(always)]
+    fn is_finite(&self) -> L::Mask {
+        (self.u[0] + self.u[1] + self.v[0] + self.v[1]).is_finite()
+    }
+}
+
+/// Adaptive-frequency Hopf oscillators with their states, one per lane.
+#[derive(Debug, Clone, Copy)]
+pub struct HopfBatch<L> {
+    cells: HopfLanes<L>,
+    x: L,
+    y: L,
+    omega: L,
+}
+
+impl<L: Lane> OscillatorBatch<L> for HopfBatch<L> {
+    const KIND: CpgKind = CpgKind::Hopf;
+
+    fn gather(token: L::Token, oscillator: impl Fn(usize) -> Oscillator) -> Option<Self> {
+        let h = |i: usize| match oscillator(i) {
+            Oscillator::Hopf { cell, state } => Some((cell, state)),
+            _ => None,
+        };
+        let first = h(0)?;
+        if (1..L::LANES).any(|i| h(i).is_none()) {
+            return None;
+        }
+        // Every lane is a Hopf oscillator: the fallback is never taken.
+        let at = |i: usize| h(i).unwrap_or(first);
+        Some(Self {
+            cells: HopfLanes::from_fn(token, |i| at(i).0),
+            x: L::from_fn(token, |i| at(i).1.x),
+            y: L::from_fn(token, |i| at(i).1.y),
+            omega: L::from_fn(token, |i| at(i).1.omega),
+        })
+    }
+
+    #[inline(always)]
+    fn step(&mut self, level: L, dt: f64) {
+        (self.x, self.y, self.omega) = self.cells.step(self.x, self.y, self.omega, level, dt);
+    }
+
+    #[inline(always)]
+    fn step_fed(&mut self, input: &NeuronInput<L>, dt: f64) {
+        let f = input.i_inj + input.stretch * (input.theta - self.output()) - input.slow_in;
+        (self.x, self.y, self.omega) = self.cells.step(self.x, self.y, self.omega, f, dt);
+    }
+
+    #[inline(always)]
+    fn output(&self) -> L {
+        self.cells.output(self.x)
+    }
+
+    #[inline(always)]
+    fn trace_q(&self) -> L {
+        self.y
+    }
+
+    #[inline(always)]
+    fn is_finite(&self) -> L::Mask {
+        (self.x + self.y + self.omega).is_finite()
     }
 }
 

@@ -6,11 +6,19 @@
 //! (`lanes`) uses only operations IEEE 754 rounds identically in scalar and vector registers.
 //! The instruction set is chosen at run time ([`Kernel::detect`]); a kernel for AVX2 or
 //! AVX-512 holds the `lanes` token that proves the machine has it.
+//!
+//! Rowat-Selverston CPGs run on the kernel asked for; the other kinds of CPG on one kernel
+//! per machine whatever the kernel asked for ([`Kernel::for_other_kinds`]: each kind's
+//! rollout is compiled once per lane type, so one bounds the code and its build time), with
+//! the same bits.
 
 use core::fmt;
 use core::str::FromStr;
 
-use cpg::{LegCpg, LegCpgLanes, Senses};
+use cpg::{
+    CpgKind, HopfBatch, LegCpg, LegCpgLanes, MatsuokaBatch, OscillatorBatch, RowatSelverstonBatch,
+    Senses,
+};
 use dynamics::{Bench, DynamicsLanes};
 use joints::Joints;
 use kinematics::LegLanes;
@@ -162,6 +170,18 @@ impl Kernel {
         Ok(Self { lanes, backend })
     }
 
+    /// The kernel the CPG kinds other than Rowat-Selverston run on, whatever kernel is asked
+    /// for: AVX2 × 8 on x86_64 machines with AVX2 (AVX-512 ones too), portable × 4 on other
+    /// architectures; `None` (one genome at a time) on x86_64 without AVX2.
+    pub fn for_other_kinds() -> Option<Self> {
+        let (lanes, isa) = if cfg!(target_arch = "x86_64") {
+            (8, Isa::Avx2)
+        } else {
+            (4, Isa::Portable)
+        };
+        Self::new(lanes, isa).ok()
+    }
+
     /// The fastest kernel for this machine (measured on the 2-core development machine,
     /// see `docs/performance.md`).
     pub fn detect() -> Self {
@@ -269,12 +289,25 @@ impl Simulator {
         out: &mut [Result<Costs, GaitError>],
     ) {
         let n = genomes.len().min(out.len());
+        let rowat_selverston = genomes[..n]
+            .iter()
+            .all(|g| g.cpg == CpgKind::RowatSelverston);
+        let kernel = match (rowat_selverston, Kernel::for_other_kinds()) {
+            (true, _) => kernel,
+            (false, Some(other)) => other,
+            (false, None) => {
+                for (slot, g) in out.iter_mut().zip(&genomes[..n]) {
+                    *slot = self.score(g);
+                }
+                return;
+            }
+        };
         let mut start = 0;
         while start < n {
             // A short last batch runs on the narrowest kernel of the instruction set that
             // holds it (fewer padded lanes; the bits do not depend on the width).
             let left = n - start;
-            let lanes = if left >= kernel.lanes {
+            let lanes = if left >= kernel.lanes || !rowat_selverston {
                 kernel.lanes
             } else {
                 let counts = kernel.isa().lane_counts();
@@ -325,29 +358,78 @@ impl Simulator {
 
 type Out = [Result<Costs, GaitError>; MAX_LANES];
 
-/// Runs [`rollout`] with the kernel's lane type, compiled for its instruction set.
+/// A kind of CPG as a batch steps it: its oscillators' batch at any lane type.
+trait Kind {
+    type Batch<L: Lane>: OscillatorBatch<L>;
+}
+
+struct RowatSelverston;
+struct Matsuoka;
+struct Hopf;
+
+impl Kind for RowatSelverston {
+    type Batch<L: Lane> = RowatSelverstonBatch<L>;
+}
+impl Kind for Matsuoka {
+    type Batch<L: Lane> = MatsuokaBatch<L>;
+}
+impl Kind for Hopf {
+    type Batch<L: Lane> = HopfBatch<L>;
+}
+
+/// Runs [`rollout`] with the kernel's lane type, compiled for its instruction set, for the
+/// kind of the first lane's CPGs (lanes of another kind are scored one by one).
 #[allow(unsafe_code)]
 fn run(kernel: Kernel, sim: &Simulator, cpgs: &[LegCpg], out: &mut Out) {
+    match cpgs.first().map(LegCpg::kind) {
+        Some(CpgKind::RowatSelverston) => run_rowat_selverston(kernel, sim, cpgs, out),
+        Some(CpgKind::Matsuoka) => run_other::<Matsuoka>(kernel, sim, cpgs, out),
+        Some(CpgKind::Hopf) => run_other::<Hopf>(kernel, sim, cpgs, out),
+        None => {}
+    }
+}
+
+/// [`run`] for Rowat-Selverston CPGs: every lane count.
+#[allow(unsafe_code)]
+fn run_rowat_selverston(kernel: Kernel, sim: &Simulator, cpgs: &[LegCpg], out: &mut Out) {
+    type K = RowatSelverston;
     match (kernel.backend, kernel.lanes) {
-        (Backend::Portable, 1) => rollout::<Lanes<1>>((), sim, cpgs, out),
-        (Backend::Portable, 2) => rollout::<Lanes<2>>((), sim, cpgs, out),
-        (Backend::Portable, 4) => rollout::<Lanes<4>>((), sim, cpgs, out),
-        (Backend::Portable, 8) => rollout::<Lanes<8>>((), sim, cpgs, out),
-        (Backend::Portable, _) => rollout::<Lanes<16>>((), sim, cpgs, out),
+        (Backend::Portable, 1) => rollout::<Lanes<1>, K>((), sim, cpgs, out),
+        (Backend::Portable, 2) => rollout::<Lanes<2>, K>((), sim, cpgs, out),
+        (Backend::Portable, 4) => rollout::<Lanes<4>, K>((), sim, cpgs, out),
+        (Backend::Portable, 8) => rollout::<Lanes<8>, K>((), sim, cpgs, out),
+        (Backend::Portable, _) => rollout::<Lanes<16>, K>((), sim, cpgs, out),
         // SAFETY (every arm below): the token proves this machine has the instruction set
         // the function is compiled for.
         #[cfg(target_arch = "x86_64")]
-        (Backend::Avx2(t), 4) => unsafe { x86::avx2::<lanes::Avx2<1>>(t, sim, cpgs, out) },
+        (Backend::Avx2(t), 4) => unsafe { x86::avx2::<lanes::Avx2<1>, K>(t, sim, cpgs, out) },
         #[cfg(target_arch = "x86_64")]
-        (Backend::Avx2(t), 8) => unsafe { x86::avx2::<lanes::Avx2<2>>(t, sim, cpgs, out) },
+        (Backend::Avx2(t), 8) => unsafe { x86::avx2::<lanes::Avx2<2>, K>(t, sim, cpgs, out) },
         #[cfg(target_arch = "x86_64")]
-        (Backend::Avx2(t), _) => unsafe { x86::avx2::<lanes::Avx2<4>>(t, sim, cpgs, out) },
+        (Backend::Avx2(t), _) => unsafe { x86::avx2::<lanes::Avx2<4>, K>(t, sim, cpgs, out) },
         #[cfg(target_arch = "x86_64")]
-        (Backend::Avx512(t), 8) => unsafe { x86::avx512::<lanes::Avx512<1>>(t, sim, cpgs, out) },
+        (Backend::Avx512(t), 8) => unsafe { x86::avx512::<lanes::Avx512<1>, K>(t, sim, cpgs, out) },
         #[cfg(target_arch = "x86_64")]
-        (Backend::Avx512(t), 16) => unsafe { x86::avx512::<lanes::Avx512<2>>(t, sim, cpgs, out) },
+        (Backend::Avx512(t), 16) => unsafe {
+            x86::avx512::<lanes::Avx512<2>, K>(t, sim, cpgs, out)
+        },
         #[cfg(target_arch = "x86_64")]
-        (Backend::Avx512(t), _) => unsafe { x86::avx512::<lanes::Avx512<4>>(t, sim, cpgs, out) },
+        (Backend::Avx512(t), _) => unsafe { x86::avx512::<lanes::Avx512<4>, K>(t, sim, cpgs, out) },
+    }
+}
+
+/// [`run`] for the other kinds: on [`Kernel::for_other_kinds`] only (a batch on another
+/// kernel is scored one by one).
+#[allow(unsafe_code)]
+fn run_other<K: Kind>(kernel: Kernel, sim: &Simulator, cpgs: &[LegCpg], out: &mut Out) {
+    match (kernel.backend, kernel.lanes) {
+        #[cfg(not(target_arch = "x86_64"))]
+        (Backend::Portable, 4) => rollout::<Lanes<4>, K>((), sim, cpgs, out),
+        // SAFETY: the token proves this machine has the instruction set the function is
+        // compiled for.
+        #[cfg(target_arch = "x86_64")]
+        (Backend::Avx2(t), 8) => unsafe { x86::avx2::<lanes::Avx2<2>, K>(t, sim, cpgs, out) },
+        _ => score_one_by_one(sim, cpgs, out),
     }
 }
 
@@ -371,7 +453,7 @@ pub(crate) fn rollout_fma<S: crate::rollout::SampleSink>(
 /// rollout compiled with FMA.
 #[cfg(target_arch = "x86_64")]
 mod x86 {
-    use super::{LegCpg, Out, Simulator, rollout};
+    use super::{Kind, LegCpg, Out, Simulator, rollout};
     use lanes::{Avx2Token, Avx512Token, Lane};
 
     /// [`Simulator::rollout_loop`] with FMA enabled (`f64::mul_add` becomes `vfmadd…sd`).
@@ -387,23 +469,23 @@ mod x86 {
     }
 
     #[target_feature(enable = "avx2,fma")]
-    pub(super) fn avx2<L: Lane<Token = Avx2Token>>(
+    pub(super) fn avx2<L: Lane<Token = Avx2Token>, K: Kind>(
         t: Avx2Token,
         sim: &Simulator,
         cpgs: &[LegCpg],
         out: &mut Out,
     ) {
-        rollout::<L>(t, sim, cpgs, out);
+        rollout::<L, K>(t, sim, cpgs, out);
     }
 
     #[target_feature(enable = "avx512f")]
-    pub(super) fn avx512<L: Lane<Token = Avx512Token>>(
+    pub(super) fn avx512<L: Lane<Token = Avx512Token>, K: Kind>(
         t: Avx512Token,
         sim: &Simulator,
         cpgs: &[LegCpg],
         out: &mut Out,
     ) {
-        rollout::<L>(t, sim, cpgs, out);
+        rollout::<L, K>(t, sim, cpgs, out);
     }
 }
 
@@ -413,17 +495,20 @@ const BLOCK: usize = 32;
 /// [`Simulator::rollout`] without samples, for the CPG pairs of one simulator at once (lane
 /// `i` is `cpgs[i]`, its result `out[i]`), on the simulator's plant.
 #[inline(always)]
-fn rollout<L: Lane>(token: L::Token, sim: &Simulator, cpgs: &[LegCpg], out: &mut Out) {
-    let batch = LegCpgLanes::<L>::new(token, cpgs);
+fn rollout<L: Lane, K: Kind>(token: L::Token, sim: &Simulator, cpgs: &[LegCpg], out: &mut Out) {
+    let batch = LegCpgLanes::<L, K::Batch<L>>::new(token, cpgs);
     // Closed loop when any lane has feedback (the others' zero gains give their open-loop
     // bits); open loop on the fast paths.
     let fed = cpgs.iter().any(LegCpg::has_feedback);
     let cpg = match (batch, sim.plant()) {
         (Some(cpg), Plant::Kinematic) => cpg,
         (Some(cpg), Plant::Dynamic { bench, substeps }) => {
-            return rollout_dynamic::<L>(token, sim, cpg, cpgs, out, bench, *substeps, fed);
+            return rollout_dynamic::<L, K::Batch<L>>(
+                token, sim, cpg, cpgs, out, bench, *substeps, fed,
+            );
         }
-        // Cannot happen (one simulator's CPGs share dt and timing); score them one by one.
+        // CPGs of another kind in the batch; else cannot happen (one simulator's CPGs share dt
+        // and timing): score them one by one.
         (None, _) => return score_one_by_one(sim, cpgs, out),
     };
     if fed {
@@ -442,10 +527,10 @@ fn score_one_by_one(sim: &Simulator, cpgs: &[LegCpg], out: &mut Out) {
 
 /// The kinematic leg's batched rollout.
 #[inline(always)]
-fn rollout_kinematic<L: Lane>(
+fn rollout_kinematic<L: Lane, O: OscillatorBatch<L>>(
     token: L::Token,
     sim: &Simulator,
-    mut cpg: LegCpgLanes<L>,
+    mut cpg: LegCpgLanes<L, O>,
     count: usize,
     out: &mut Out,
 ) {
@@ -464,8 +549,8 @@ fn rollout_kinematic<L: Lane>(
         let n = left.min(BLOCK as u64) as usize;
         for command in &mut commands[..n] {
             cpg.step();
-            let (v, q) = (cpg.output(), cpg.slow_current());
-            let finite = (v.hip + q.hip + v.knee + q.knee).is_finite();
+            let v = cpg.output();
+            let finite = cpg.is_finite();
             if !finite.all() {
                 mark_diverged(finite, cpg.steps(), &mut diverged[..lanes]);
             }
@@ -486,10 +571,10 @@ fn rollout_kinematic<L: Lane>(
 /// The kinematic leg's batched rollout with feedback: step by step, each CPG step fed what
 /// the leg sensed at the sample before (its stance as the load, its actual angles).
 #[inline(always)]
-fn rollout_kinematic_fed<L: Lane>(
+fn rollout_kinematic_fed<L: Lane, O: OscillatorBatch<L>>(
     token: L::Token,
     sim: &Simulator,
-    mut cpg: LegCpgLanes<L>,
+    mut cpg: LegCpgLanes<L, O>,
     count: usize,
     out: &mut Out,
 ) {
@@ -500,6 +585,8 @@ fn rollout_kinematic_fed<L: Lane>(
     let mut diverged = [0_u64; MAX_LANES];
     let lanes = L::LANES.min(count);
     let (one, zero) = (pose.x_b.splat(1.0), pose.x_b.splat(0.0));
+    let dt = pose.x_b.splat(sim.settings().dt);
+    let mut speed = zero;
     for _ in 0..sim.steps() {
         let senses = Senses {
             load: L::select(pose.stance, one, zero),
@@ -507,14 +594,17 @@ fn rollout_kinematic_fed<L: Lane>(
                 hip: pose.hip,
                 knee: pose.knee,
             },
+            speed,
         };
         cpg.step_fed(&senses);
-        let (v, q) = (cpg.output(), cpg.slow_current());
-        let finite = (v.hip + q.hip + v.knee + q.knee).is_finite();
+        let v = cpg.output();
+        let finite = cpg.is_finite();
         if !finite.all() && mark_diverged(finite, cpg.steps(), &mut diverged[..lanes]) {
             break;
         }
+        let x_b = pose.x_b;
         pose = leg.step(v.hip, v.knee);
+        speed = (pose.x_b - x_b) / dt;
         costs.add(pose.hip, pose.knee, pose.x_b);
     }
     finish(sim, &costs, &diverged[..lanes], out);
@@ -549,10 +639,10 @@ fn finish<L: Lane>(sim: &Simulator, costs: &CostLanes<L>, diverged: &[u64], out:
 /// force over the weight, the actual angles).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn rollout_dynamic<L: Lane>(
+fn rollout_dynamic<L: Lane, O: OscillatorBatch<L>>(
     token: L::Token,
     sim: &Simulator,
-    mut cpg: LegCpgLanes<L>,
+    mut cpg: LegCpgLanes<L, O>,
     cpgs: &[LegCpg],
     out: &mut Out,
     bench: &Bench,
@@ -574,6 +664,7 @@ fn rollout_dynamic<L: Lane>(
             hip: start[1],
             knee: start[2],
         },
+        speed: start[0].splat(0.0),
     };
     for _ in 0..sim.steps() {
         if fed {
@@ -581,7 +672,7 @@ fn rollout_dynamic<L: Lane>(
         } else {
             cpg.step();
         }
-        let (v, q) = (cpg.output(), cpg.slow_current());
+        let v = cpg.output();
         let step = leg.step(v.hip, v.knee);
         if fed {
             senses = Senses {
@@ -590,9 +681,10 @@ fn rollout_dynamic<L: Lane>(
                     hip: step.q[1],
                     knee: step.q[2],
                 },
+                speed: step.v[0],
             };
         }
-        let finite = (v.hip + q.hip + v.knee + q.knee).is_finite() & leg.is_finite();
+        let finite = cpg.is_finite() & leg.is_finite();
         if !finite.all() && mark_diverged(finite, cpg.steps(), &mut diverged[..lanes]) {
             break;
         }

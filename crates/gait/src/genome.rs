@@ -147,22 +147,22 @@ impl Genome {
         <[f64; 12]>::try_from(g).ok().map(Self::from_array)
     }
 
-    /// The 9 feedback genes in [`FEEDBACK_GENE_NAMES`] order (the reset phase −1 for none).
-    pub fn feedback_genes(&self) -> [f64; 9] {
+    /// The 11 feedback genes in [`FEEDBACK_GENE_NAMES`] order (the reset phase −1 for none).
+    pub fn feedback_genes(&self) -> [f64; FEEDBACK_GENES] {
         let (h, k) = (
             self.feedback.joints.hip.to_array(),
             self.feedback.joints.knee.to_array(),
         );
         core::array::from_fn(|i| match i {
-            0..4 => h[i],
-            4..8 => k[i - 4],
+            0..LAWS => h[i],
+            LAWS..KNEE_END => k[i - LAWS],
             _ => self.feedback.reset.unwrap_or(-1.0),
         })
     }
 
     /// The genes of a [`GeneLayout`]: the 12 CPG genes, then its feedback genes.
-    pub fn genes(&self, layout: &GeneLayout) -> ([f64; 21], usize) {
-        let mut out = [0.0; 21];
+    pub fn genes(&self, layout: &GeneLayout) -> ([f64; 12 + FEEDBACK_GENES], usize) {
+        let mut out = [0.0; 12 + FEEDBACK_GENES];
         out[..12].copy_from_slice(&self.to_array());
         let fb = self.feedback_genes();
         for (slot, &i) in out[12..].iter_mut().zip(layout.feedback()) {
@@ -178,8 +178,8 @@ impl Genome {
             return None;
         }
         let mut genome = Self::of_kind(layout.cpg(), genes[..12].try_into().ok()?);
-        let mut fb = [0.0; 9];
-        fb[8] = -1.0;
+        let mut fb = [0.0; FEEDBACK_GENES];
+        fb[RESET] = -1.0;
         for (&i, &g) in layout.feedback().iter().zip(&genes[12..]) {
             fb[i as usize] = g;
         }
@@ -187,25 +187,36 @@ impl Genome {
         genome.feedback = Feedback {
             joints: cpg::Joints {
                 hip: joint(0),
-                knee: joint(4),
+                knee: joint(LAWS),
             },
-            reset: (fb[8] >= 0.0).then_some(fb[8]),
+            reset: (fb[RESET] >= 0.0).then_some(fb[RESET]),
         };
         Some(genome)
     }
 }
 
-/// The names of the 9 feedback genes (`cpg::Feedback`): each joint's `gate`, `load`, `slow`
-/// and `stretch` gains, then the reset phase.
-pub const FEEDBACK_GENE_NAMES: [&str; 9] = [
+/// The feedback laws per joint (`cpg::LAW_NAMES`).
+const LAWS: usize = cpg::LAW_NAMES.len();
+/// The end of the knee's gains in the feedback genes.
+const KNEE_END: usize = 2 * LAWS;
+/// The reset phase's index in the feedback genes.
+const RESET: usize = KNEE_END;
+/// The number of feedback genes: each joint's gains, then the reset phase.
+pub const FEEDBACK_GENES: usize = KNEE_END + 1;
+
+/// The names of the 11 feedback genes (`cpg::Feedback`): each joint's `gate`, `load`,
+/// `slow`, `stretch` and `speed` gains (`cpg::LAW_NAMES`), then the reset phase.
+pub const FEEDBACK_GENE_NAMES: [&str; FEEDBACK_GENES] = [
     "hip.gate",
     "hip.load",
     "hip.slow",
     "hip.stretch",
+    "hip.speed",
     "knee.gate",
     "knee.load",
     "knee.slow",
     "knee.stretch",
+    "knee.speed",
     "reset",
 ];
 
@@ -215,7 +226,7 @@ pub const FEEDBACK_GENE_NAMES: [&str; 9] = [
 ///
 /// ```
 /// use gait::{GeneLayout, Genome};
-/// let layout = GeneLayout::from_feedback(&[0, 8]).unwrap(); // hip.gate and the reset
+/// let layout = GeneLayout::from_feedback(&[0, 10]).unwrap(); // hip.gate and the reset
 /// assert_eq!(layout.names().collect::<Vec<_>>()[12..], ["hip.gate", "reset"]);
 /// let mut genes = Genome::EXAMPLE.to_array().to_vec();
 /// genes.extend([0.5, 0.25]);
@@ -226,7 +237,7 @@ pub const FEEDBACK_GENE_NAMES: [&str; 9] = [
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct GeneLayout {
     cpg: CpgKind,
-    feedback: [u8; 9],
+    feedback: [u8; FEEDBACK_GENES],
     count: u8,
 }
 
@@ -234,18 +245,19 @@ impl GeneLayout {
     /// The paper's 12 genes, no feedback.
     pub const OPEN_LOOP: Self = Self {
         cpg: CpgKind::RowatSelverston,
-        feedback: [0; 9],
+        feedback: [0; FEEDBACK_GENES],
         count: 0,
     };
 
     /// The 12 CPG genes and these feedback genes; `None` unless they are distinct indices
-    /// below 9 in increasing order.
+    /// into [`FEEDBACK_GENE_NAMES`] in increasing order.
     pub fn from_feedback(indices: &[u8]) -> Option<Self> {
         let increasing = indices.windows(2).all(|w| w[0] < w[1]);
-        if indices.len() > 9 || !increasing || indices.iter().any(|&i| i >= 9) {
+        let n = FEEDBACK_GENES;
+        if indices.len() > n || !increasing || indices.iter().any(|&i| i as usize >= n) {
             return None;
         }
-        let mut feedback = [0; 9];
+        let mut feedback = [0; FEEDBACK_GENES];
         feedback[..indices.len()].copy_from_slice(indices);
         Some(Self {
             cpg: CpgKind::RowatSelverston,
@@ -336,107 +348,31 @@ pub(crate) mod file {
     //! (`cpg::CpgKind::gene_names`), the kind left out for the paper's Rowat-Selverston.
 
     use super::{CpgKind, Feedback, Genome, JointGenes};
-    use core::fmt;
+    use crate::gene_fields::{Foreign, GeneFields, GeneNames, is_rowat_selverston};
 
-    /// Every gene name of every kind, in one table; a joint's entry has its kind's six.
-    const NAMES: [&str; 15] = [
-        "A", "A_f", "tau_s", "tau_m", "sigma_f", "sigma_s", "tau_r", "tau_a", "beta", "gain",
-        "offset", "mu", "gamma", "omega0", "scale",
-    ];
+    type JointFields = GeneFields<f64>;
 
-    /// One joint's genes by name.
-    #[derive(serde::Serialize, serde::Deserialize, Default)]
-    #[serde(deny_unknown_fields)]
-    #[allow(
-        non_snake_case,
-        reason = "the genes keep their equations' names, as in gait files"
-    )]
-    pub(crate) struct JointFields {
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        A: Option<f64>,
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        A_f: Option<f64>,
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        tau_s: Option<f64>,
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        tau_m: Option<f64>,
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        sigma_f: Option<f64>,
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        sigma_s: Option<f64>,
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        tau_r: Option<f64>,
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        tau_a: Option<f64>,
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        beta: Option<f64>,
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        gain: Option<f64>,
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        offset: Option<f64>,
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        mu: Option<f64>,
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        gamma: Option<f64>,
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        omega0: Option<f64>,
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        scale: Option<f64>,
-    }
-
-    impl JointFields {
-        fn slots(&mut self) -> [&mut Option<f64>; 15] {
-            [
-                &mut self.A,
-                &mut self.A_f,
-                &mut self.tau_s,
-                &mut self.tau_m,
-                &mut self.sigma_f,
-                &mut self.sigma_s,
-                &mut self.tau_r,
-                &mut self.tau_a,
-                &mut self.beta,
-                &mut self.gain,
-                &mut self.offset,
-                &mut self.mu,
-                &mut self.gamma,
-                &mut self.omega0,
-                &mut self.scale,
-            ]
+    /// One joint's genes from its fields: every gene of `cpg`, no other.
+    fn genes(
+        fields: JointFields,
+        cpg: CpgKind,
+        joint: &'static str,
+    ) -> Result<JointGenes, GenesError> {
+        let values = fields
+            .into_kind(cpg)
+            .map_err(|Foreign(gene)| GenesError::Foreign { joint, gene, cpg })?;
+        let mut genes = [0.0; 6];
+        for ((gene, value), slot) in cpg.gene_names().into_iter().zip(values).zip(&mut genes) {
+            *slot = value.ok_or(GenesError::Missing { joint, gene, cpg })?;
         }
-
-        fn of(cpg: CpgKind, genes: &JointGenes) -> Self {
-            let mut fields = Self::default();
-            let slots = fields.slots();
-            for (name, value) in cpg.gene_names().into_iter().zip(genes.to_array()) {
-                if let Some(i) = NAMES.iter().position(|&n| n == name) {
-                    *slots[i] = Some(value);
-                }
-            }
-            fields
-        }
-
-        fn genes(mut self, cpg: CpgKind, joint: &'static str) -> Result<JointGenes, GenesError> {
-            let names = cpg.gene_names();
-            let mut values = [0.0; 6];
-            for (i, slot) in self.slots().into_iter().enumerate() {
-                let gene = NAMES[i];
-                match (names.iter().position(|&n| n == gene), slot.take()) {
-                    (Some(k), Some(v)) => values[k] = v,
-                    (Some(_), None) => return Err(GenesError::Missing { joint, gene, cpg }),
-                    (None, Some(_)) => return Err(GenesError::Foreign { joint, gene, cpg }),
-                    (None, None) => {}
-                }
-            }
-            Ok(JointGenes::from_array(values))
-        }
+        Ok(JointGenes::from_array(genes))
     }
 
     /// A joint's genes that do not fit the genome's kind of CPG.
     #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
     pub enum GenesError {
         /// A gene of the kind is missing.
-        #[error("{joint}.{gene} is missing (a {cpg} CPG has the genes {})", Names(*cpg))]
+        #[error("{joint}.{gene} is missing (a {cpg} CPG has the genes {})", GeneNames(*cpg))]
         Missing {
             /// `hip` or `knee`.
             joint: &'static str,
@@ -448,7 +384,7 @@ pub(crate) mod file {
         /// A gene of another kind.
         #[error(
             "{joint}.{gene} is not a gene of a {cpg} CPG (its genes are {}); set `cpg` to the kind the genes are for",
-            Names(*cpg)
+            GeneNames(*cpg)
         )]
         Foreign {
             /// `hip` or `knee`.
@@ -458,25 +394,6 @@ pub(crate) mod file {
             /// The genome's kind.
             cpg: CpgKind,
         },
-    }
-
-    /// A kind's gene names, comma-separated.
-    struct Names(CpgKind);
-
-    impl fmt::Display for Names {
-        fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-            for (i, name) in self.0.gene_names().iter().enumerate() {
-                if i > 0 {
-                    f.write_str(", ")?;
-                }
-                f.write_str(name)?;
-            }
-            Ok(())
-        }
-    }
-
-    fn is_rowat_selverston(cpg: &CpgKind) -> bool {
-        *cpg == CpgKind::RowatSelverston
     }
 
     /// [`Genome`] as files write it.
@@ -497,8 +414,8 @@ pub(crate) mod file {
         fn try_from(f: GenomeFields) -> Result<Self, GenesError> {
             Ok(Genome {
                 cpg: f.cpg,
-                hip: f.hip.genes(f.cpg, "hip")?,
-                knee: f.knee.genes(f.cpg, "knee")?,
+                hip: genes(f.hip, f.cpg, "hip")?,
+                knee: genes(f.knee, f.cpg, "knee")?,
                 feedback: f.feedback,
             })
         }
@@ -508,8 +425,8 @@ pub(crate) mod file {
         fn from(g: Genome) -> Self {
             Self {
                 cpg: g.cpg,
-                hip: JointFields::of(g.cpg, &g.hip),
-                knee: JointFields::of(g.cpg, &g.knee),
+                hip: JointFields::of(g.cpg, g.hip.to_array()),
+                knee: JointFields::of(g.cpg, g.knee.to_array()),
                 feedback: g.feedback,
             }
         }

@@ -8,6 +8,8 @@ mod batch;
 pub mod columns;
 mod costs;
 mod error;
+#[cfg(feature = "serde")]
+mod gene_fields;
 mod genome;
 pub mod limits;
 mod metrics;
@@ -37,8 +39,8 @@ pub use checkpoint::{ResumedRun, RunCheckpoint};
 pub use costs::{CostAccumulator, CostLanes, Costs};
 pub use error::GaitError;
 pub use genome::{
-    CpgKind, FEEDBACK_GENE_NAMES, Feedback, GENE_NAMES, GeneLayout, Genome, JointFeedback,
-    JointGenes, cpg_gene_names,
+    CpgKind, FEEDBACK_GENE_NAMES, FEEDBACK_GENES, Feedback, GENE_NAMES, GeneLayout, Genome,
+    JointFeedback, JointGenes, cpg_gene_names,
 };
 #[cfg(feature = "ga")]
 pub use history::{HISTORY_COLUMNS, history_header, history_row};

@@ -640,15 +640,17 @@ pub enum ConfigError {
 }
 
 /// The feedback genes' fields in the search box, in `FEEDBACK_GENE_NAMES` order.
-const FEEDBACK_BOX_FIELDS: [&str; 9] = [
+const FEEDBACK_BOX_FIELDS: [&str; crate::genome::FEEDBACK_GENES] = [
     "feedback.hip.gate",
     "feedback.hip.load",
     "feedback.hip.slow",
     "feedback.hip.stretch",
+    "feedback.hip.speed",
     "feedback.knee.gate",
     "feedback.knee.load",
     "feedback.knee.slow",
     "feedback.knee.stretch",
+    "feedback.knee.speed",
     "feedback.reset",
 ];
 

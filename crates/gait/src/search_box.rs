@@ -177,6 +177,9 @@ pub struct LawBox {
     /// The stretch reflex.
     #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
     pub stretch: Option<GeneRange>,
+    /// The body's speed into the injected current.
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
+    pub speed: Option<GeneRange>,
 }
 
 /// Which feedback genes an evolution searches, and over what (`cpg::Feedback`).
@@ -200,24 +203,25 @@ pub struct FeedbackBox {
 }
 
 /// The names of the feedback laws `FeedbackBox::with_laws` takes.
-pub const FEEDBACK_LAWS: [&str; 5] = ["gate", "load", "slow", "stretch", "reset"];
+pub const FEEDBACK_LAWS: [&str; 6] = ["gate", "load", "slow", "stretch", "speed", "reset"];
 
 impl LawBox {
-    /// The ranges in gene order (`gate`, `load`, `slow`, `stretch`).
-    pub fn to_array(&self) -> [Option<GeneRange>; 4] {
-        [self.gate, self.load, self.slow, self.stretch]
+    /// The ranges in gene order (`gate`, `load`, `slow`, `stretch`, `speed`).
+    pub fn to_array(&self) -> [Option<GeneRange>; 5] {
+        [self.gate, self.load, self.slow, self.stretch, self.speed]
     }
 }
 
 impl FeedbackBox {
     /// The default range of each law: gate `[-1, 1]`, load current `[-1.5, 1.5]` (the
-    /// pulse's scale), slow current `[-5, 5]`, stretch `[-10, 10]` per radian, reset phase
-    /// `[0, 0.999]`.
-    pub const DEFAULT_RANGES: [GeneRange; 5] = [
+    /// pulse's scale), slow current `[-5, 5]`, stretch `[-10, 10]` per radian, body speed
+    /// `[-3, 3]` per m/s (the pulse's scale at 0.5 m/s), reset phase `[0, 0.999]`.
+    pub const DEFAULT_RANGES: [GeneRange; 6] = [
         GeneRange::linear(-1.0, 1.0),
         GeneRange::linear(-1.5, 1.5),
         GeneRange::linear(-5.0, 5.0),
         GeneRange::linear(-10.0, 10.0),
+        GeneRange::linear(-3.0, 3.0),
         GeneRange::linear(0.0, 0.999),
     ];
 
@@ -234,10 +238,11 @@ impl FeedbackBox {
                     1 => joint.load = r,
                     2 => joint.slow = r,
                     3 => joint.stretch = r,
+                    4 => joint.speed = r,
                     _ => {}
                 }
             }
-            if i == 4 {
+            if i == 5 {
                 b.reset = r;
             }
         }
@@ -273,7 +278,7 @@ impl SearchBox {
 
     /// The genes this box searches: the 12 CPG genes and its feedback genes.
     pub fn layout(&self) -> crate::GeneLayout {
-        let mut indices = [0_u8; 9];
+        let mut indices = [0_u8; crate::genome::FEEDBACK_GENES];
         let mut n = 0;
         for (i, _) in self.feedback.ranges() {
             indices[n] = i;
@@ -323,129 +328,40 @@ pub(crate) mod file {
     //! Rowat-Selverston), each joint's ranges by its kind's gene names.
 
     use super::{CpgKind, FeedbackBox, GeneRange, JointBox, SearchBox};
-
-    /// Every gene name of every kind (as in `genome::file`).
-    const NAMES: [&str; 15] = [
-        "A", "A_f", "tau_s", "tau_m", "sigma_f", "sigma_s", "tau_r", "tau_a", "beta", "gain",
-        "offset", "mu", "gamma", "omega0", "scale",
-    ];
+    use crate::gene_fields::{Foreign, GeneFields, GeneNames, is_rowat_selverston};
 
     /// One joint's ranges by name; the ones left out keep the kind's defaults.
-    #[derive(serde::Serialize, serde::Deserialize, Default)]
-    #[serde(deny_unknown_fields)]
-    #[allow(
-        non_snake_case,
-        reason = "the genes keep their equations' names, as in gait files"
-    )]
-    pub(crate) struct JointBoxFields {
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        A: Option<GeneRange>,
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        A_f: Option<GeneRange>,
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        tau_s: Option<GeneRange>,
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        tau_m: Option<GeneRange>,
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        sigma_f: Option<GeneRange>,
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        sigma_s: Option<GeneRange>,
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        tau_r: Option<GeneRange>,
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        tau_a: Option<GeneRange>,
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        beta: Option<GeneRange>,
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        gain: Option<GeneRange>,
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        offset: Option<GeneRange>,
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        mu: Option<GeneRange>,
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        gamma: Option<GeneRange>,
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        omega0: Option<GeneRange>,
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        scale: Option<GeneRange>,
-    }
+    type JointBoxFields = GeneFields<GeneRange>;
 
-    impl JointBoxFields {
-        fn slots(&mut self) -> [&mut Option<GeneRange>; 15] {
-            [
-                &mut self.A,
-                &mut self.A_f,
-                &mut self.tau_s,
-                &mut self.tau_m,
-                &mut self.sigma_f,
-                &mut self.sigma_s,
-                &mut self.tau_r,
-                &mut self.tau_a,
-                &mut self.beta,
-                &mut self.gain,
-                &mut self.offset,
-                &mut self.mu,
-                &mut self.gamma,
-                &mut self.omega0,
-                &mut self.scale,
-            ]
-        }
-
-        fn of(cpg: CpgKind, b: &JointBox) -> Self {
-            let mut fields = Self::default();
-            let slots = fields.slots();
-            for (name, range) in cpg.gene_names().into_iter().zip(b.to_array()) {
-                if let Some(i) = NAMES.iter().position(|&n| n == name) {
-                    *slots[i] = Some(range);
-                }
-            }
+    /// One joint's box from its fields over `cpg`'s defaults.
+    fn ranges(
+        fields: JointBoxFields,
+        cpg: CpgKind,
+        joint: &'static str,
+    ) -> Result<JointBox, ForeignGene> {
+        let given =
             fields
-        }
-
-        fn ranges(mut self, cpg: CpgKind, joint: &'static str) -> Result<JointBox, ForeignGene> {
-            let names = cpg.gene_names();
-            let mut ranges = JointBox::default_for(cpg).to_array();
-            for (i, slot) in self.slots().into_iter().enumerate() {
-                let gene = NAMES[i];
-                match (names.iter().position(|&n| n == gene), slot.take()) {
-                    (Some(k), Some(r)) => ranges[k] = r,
-                    (None, Some(_)) => return Err(ForeignGene { joint, gene, cpg }),
-                    _ => {}
-                }
+                .into_kind(cpg)
+                .map_err(|Foreign(gene)| ForeignGene { joint, gene, cpg })?;
+        let mut ranges = JointBox::default_for(cpg).to_array();
+        for (slot, range) in ranges.iter_mut().zip(given) {
+            if let Some(r) = range {
+                *slot = r;
             }
-            Ok(JointBox::from_array(ranges))
         }
+        Ok(JointBox::from_array(ranges))
     }
 
     /// A range for a gene the search box's kind of CPG does not have.
     #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
     #[error(
         "search_box.{joint}.{gene} is not a gene of a {cpg} CPG (its genes are {names}); set search_box.cpg to the kind the ranges are for",
-        names = Names(*cpg)
+        names = GeneNames(*cpg)
     )]
     pub struct ForeignGene {
         joint: &'static str,
         gene: &'static str,
         cpg: CpgKind,
-    }
-
-    /// A kind's gene names, comma-separated.
-    struct Names(CpgKind);
-
-    impl core::fmt::Display for Names {
-        fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-            for (i, name) in self.0.gene_names().iter().enumerate() {
-                if i > 0 {
-                    f.write_str(", ")?;
-                }
-                f.write_str(name)?;
-            }
-            Ok(())
-        }
-    }
-
-    fn is_rowat_selverston(cpg: &CpgKind) -> bool {
-        *cpg == CpgKind::RowatSelverston
     }
 
     /// [`SearchBox`] as files write it.
@@ -466,8 +382,8 @@ pub(crate) mod file {
         fn try_from(f: SearchBoxFields) -> Result<Self, ForeignGene> {
             Ok(SearchBox {
                 cpg: f.cpg,
-                hip: f.hip.ranges(f.cpg, "hip")?,
-                knee: f.knee.ranges(f.cpg, "knee")?,
+                hip: ranges(f.hip, f.cpg, "hip")?,
+                knee: ranges(f.knee, f.cpg, "knee")?,
                 feedback: f.feedback,
             })
         }
@@ -477,8 +393,8 @@ pub(crate) mod file {
         fn from(b: SearchBox) -> Self {
             Self {
                 cpg: b.cpg,
-                hip: JointBoxFields::of(b.cpg, &b.hip),
-                knee: JointBoxFields::of(b.cpg, &b.knee),
+                hip: JointBoxFields::of(b.cpg, b.hip.to_array()),
+                knee: JointBoxFields::of(b.cpg, b.knee.to_array()),
                 feedback: b.feedback,
             }
         }

@@ -85,6 +85,8 @@ pub struct Walker {
     cpg: LegCpg,
     plant: Plant,
     pose: LegPose,
+    /// The kinematic body's speed over the last step (m/s; the dynamic one is in `state`).
+    speed: f64,
     geometry: kinematics::LegGeometry,
     closed_loop: bool,
 }
@@ -101,6 +103,7 @@ impl Walker {
             geometry: *leg.geometry(),
             plant: Plant::Kinematic(leg),
             pose,
+            speed: 0.0,
         }
     }
 
@@ -123,29 +126,26 @@ impl Walker {
                 inv_weight: 1.0 / weight,
             },
             pose,
+            speed: 0.0,
             geometry,
         }
     }
 
     /// What the CPGs sense at the current sample: the foot's load (the kinematic leg's
-    /// stance is 1, the dynamic leg's normal force over the weight) and the actual angles.
+    /// stance is 1, the dynamic leg's normal force over the weight), the actual angles and
+    /// the body's speed (the kinematic body's over the last step, the dynamic one's `ẋ_b`).
     #[inline(always)]
     pub fn senses(&self) -> Senses<f64> {
-        let load = match &self.plant {
-            Plant::Kinematic(_) => {
-                if self.pose.stance {
-                    1.0
-                } else {
-                    0.0
-                }
-            }
+        let (load, speed) = match &self.plant {
+            Plant::Kinematic(_) => (if self.pose.stance { 1.0 } else { 0.0 }, self.speed),
             Plant::Dynamic {
                 state, inv_weight, ..
-            } => state.normal * inv_weight,
+            } => (state.normal * inv_weight, state.dx_b),
         };
         Senses {
             load,
             angles: self.pose.angles,
+            speed,
         }
     }
 
@@ -161,7 +161,11 @@ impl Walker {
         }
         let command = self.cpg.output();
         self.pose = match &mut self.plant {
-            Plant::Kinematic(leg) => leg.step(command),
+            Plant::Kinematic(leg) => {
+                let pose = leg.step(command);
+                self.speed = (pose.x_b - self.pose.x_b) / self.cpg.dt();
+                pose
+            }
             Plant::Dynamic { leg, state, .. } => {
                 let step = leg.step(command.hip, command.knee);
                 *state = DynamicState::of(&step);

@@ -5,9 +5,10 @@
 use cpg::{Hopf, Matsuoka, MatsuokaState, PulseTrain};
 use ga::Strategy as _;
 use gait::{
-    CpgKind, EvolveConfig, Feedback, GaitError, Genome, JointFeedback, Joints, Kernel, SearchBox,
-    Settings, Simulator, Trace,
+    CpgKind, EvolveConfig, Feedback, GaitError, Genome, JointFeedback, Joints, Kernel, Model,
+    SearchBox, Settings, Simulator, Trace,
 };
+use proptest::prelude::*;
 
 fn matsuoka() -> Genome {
     Genome::of_kind(
@@ -123,6 +124,74 @@ fn the_simulator_drives_each_kind_with_its_pulse_train() {
     assert_eq!(column(&sim, &hopf(), "V2"), expected);
 }
 
+fn bits(c: &gait::Costs) -> [u64; 5] {
+    [c.j1, c.j2, c.energy, c.violation, c.distance].map(f64::to_bits)
+}
+
+/// Genomes of `kind` drawn from its default search box; every third with feedback (gains in
+/// the feedback box, and a phase reset), the others open loop.
+fn genomes_of(kind: CpgKind, n: usize) -> impl Strategy<Value = Vec<Genome>> {
+    let one = (
+        proptest::array::uniform12(0.0..=1.0f64),
+        proptest::array::uniform10(-1.0..=1.0f64),
+        0.0..0.999f64,
+    );
+    proptest::collection::vec(one, n).prop_map(move |draws| {
+        let search = SearchBox::for_cpg(kind);
+        draws
+            .iter()
+            .enumerate()
+            .map(|(i, (u, f, reset))| {
+                let g = search.genome_at(u);
+                if i % 3 != 0 {
+                    return g;
+                }
+                let joint = |k: usize| JointFeedback {
+                    gate: f[k],
+                    load: 1.5 * f[k + 1],
+                    slow: 5.0 * f[k + 2],
+                    stretch: 10.0 * f[k + 3],
+                    speed: 3.0 * f[k + 4],
+                };
+                let feedback = Feedback {
+                    joints: Joints {
+                        hip: joint(0),
+                        knee: joint(5),
+                    },
+                    reset: Some(*reset),
+                };
+                Genome { feedback, ..g }
+            })
+            .collect()
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 4, ..ProptestConfig::default() })]
+
+    /// Every kind batches: random Matsuoka and Hopf genomes, open and closed loop in one
+    /// batch, score the scalar bits at every lane count and instruction set, on both models.
+    #[test]
+    fn every_kernel_gives_every_kind_the_scalar_bits(
+        ms in genomes_of(CpgKind::Matsuoka, 7),
+        hs in genomes_of(CpgKind::Hopf, 7),
+    ) {
+        for model in [Model::Kinematic, Model::Dynamic] {
+            let sim = Simulator::new(Settings { duration: 2.0, ..Settings::for_model(model) }).unwrap();
+            for gs in [&ms, &hs] {
+                let alone: Vec<_> = gs.iter().map(|g| sim.score(g).map(|c| bits(&c))).collect();
+                for kernel in Kernel::all_available() {
+                    let mut out = vec![Ok(gait::Costs::default()); gs.len()];
+                    sim.score_batch(kernel, gs, &mut out);
+                    let got: Vec<_> = out.iter().map(|c| c.as_ref().map(bits).map_err(Clone::clone)).collect();
+                    prop_assert_eq!(&got, &alone, "{:?} {} {}", model, kernel, gs[0].cpg);
+                }
+            }
+        }
+    }
+}
+
+/// The example genomes of each kind over the full 10 s, batched with the detected kernel.
 #[test]
 fn every_kind_scores_the_same_batched_and_alone() {
     let sim = Simulator::new(Settings::default()).unwrap();
@@ -157,6 +226,7 @@ fn feedback_acts_on_every_kind_and_zero_gains_are_the_open_loop() {
         load: -0.0,
         slow: -0.0,
         stretch: -0.0,
+        speed: -0.0,
     };
     let zero = Feedback {
         joints: Joints {

@@ -16,6 +16,7 @@ fn zero_strength() -> Feedback {
         load: -0.0,
         slow: -0.0,
         stretch: -0.0,
+        speed: -0.0,
     };
     Feedback {
         joints: Joints {
@@ -61,14 +62,20 @@ fn zero_gains_reproduce_the_open_loop_bits() {
 }
 
 fn feedbacks() -> impl Strategy<Value = Feedback> {
-    let joint = (-1.0..=1.0f64, -1.5..=1.5f64, -5.0..=5.0f64, -10.0..=10.0f64).prop_map(
-        |(gate, load, slow, stretch)| JointFeedback {
+    let joint = (
+        -1.0..=1.0f64,
+        -1.5..=1.5f64,
+        -5.0..=5.0f64,
+        -10.0..=10.0f64,
+        -3.0..=3.0f64,
+    )
+        .prop_map(|(gate, load, slow, stretch, speed)| JointFeedback {
             gate,
             load,
             slow,
             stretch,
-        },
-    );
+            speed,
+        });
     (joint.clone(), joint, proptest::option::of(0.0..0.999f64)).prop_map(|(hip, knee, reset)| {
         Feedback {
             joints: Joints { hip, knee },
@@ -107,6 +114,47 @@ proptest! {
                 }
             }
         }
+    }
+}
+
+/// The body speed fed back is the kinematic body's change over the last step and the
+/// dynamic carriage's `ẋ_b`; fed into the current it changes the walk, on both models.
+#[test]
+fn the_speed_law_feeds_the_bodys_speed() {
+    let speed = JointFeedback {
+        speed: 2.0,
+        ..JointFeedback::NONE
+    };
+    let fb = Feedback {
+        joints: Joints {
+            hip: speed,
+            knee: speed,
+        },
+        reset: None,
+    };
+    let fed = with_feedback(Genome::EXAMPLE, fb);
+    for model in [Model::Kinematic, Model::Dynamic] {
+        let sim = Simulator::new(Settings::for_model(model)).unwrap();
+        let mut walker = sim.walker(&fed).unwrap();
+        let dt = sim.settings().dt;
+        let mut moving = 0;
+        for _ in 0..3000 {
+            let before = walker.sample().x_b;
+            walker.step();
+            let sample = walker.sample();
+            let expected = match sample.dynamic {
+                Some(d) => d.dx_b,
+                None => (sample.x_b - before) / dt,
+            };
+            assert_eq!(walker.senses().speed, expected, "{model:?}");
+            moving += usize::from(expected.abs() > 1e-3);
+        }
+        assert!(moving > 100, "{model:?}: the body moved in {moving} steps");
+        let (a, b) = (
+            sim.score(&fed).unwrap(),
+            sim.score(&Genome::EXAMPLE).unwrap(),
+        );
+        assert_ne!(a.j1, b.j1, "{model:?}");
     }
 }
 
