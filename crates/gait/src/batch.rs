@@ -7,18 +7,17 @@
 //! The instruction set is chosen at run time ([`Kernel::detect`]); a kernel for AVX2 or
 //! AVX-512 holds the `lanes` token that proves the machine has it.
 //!
-//! Rowat-Selverston CPGs run on the kernel asked for; the other kinds of CPG on one kernel
-//! per machine whatever the kernel asked for ([`Kernel::for_other_kinds`]: each kind's
-//! rollout is compiled once per lane type, so one bounds the code and its build time), with
-//! the same bits.
+//! Rowat-Selverston CPGs run on the kernel asked for; Hopf CPGs on one kernel per machine
+//! whatever the kernel asked for ([`Kernel::for_other_kinds`]: each kind's rollout is
+//! compiled once per lane type, so one bounds the code and its build time), with the same
+//! bits. Matsuoka CPGs are scored one genome at a time: batched, a step in which any lane
+//! crosses the rectifier's kink is split for every lane, and a batch measured slower than the
+//! scalar rollout (7.4 against 4.2 ms per 10 s rollout, `docs/feedback.md`).
 
 use core::fmt;
 use core::str::FromStr;
 
-use cpg::{
-    CpgKind, HopfBatch, LegCpg, LegCpgLanes, MatsuokaBatch, OscillatorBatch, RowatSelverstonBatch,
-    Senses,
-};
+use cpg::{CpgKind, HopfBatch, LegCpg, LegCpgLanes, OscillatorBatch, RowatSelverstonBatch, Senses};
 use dynamics::{Bench, DynamicsLanes};
 use joints::Joints;
 use kinematics::LegLanes;
@@ -170,9 +169,9 @@ impl Kernel {
         Ok(Self { lanes, backend })
     }
 
-    /// The kernel the CPG kinds other than Rowat-Selverston run on, whatever kernel is asked
-    /// for: AVX2 × 8 on x86_64 machines with AVX2 (AVX-512 ones too), portable × 4 on other
-    /// architectures; `None` (one genome at a time) on x86_64 without AVX2.
+    /// The kernel Hopf CPGs run on, whatever kernel is asked for: AVX2 × 8 on x86_64
+    /// machines with AVX2 (AVX-512 ones too), portable × 4 on other architectures; `None`
+    /// (one genome at a time) on x86_64 without AVX2.
     pub fn for_other_kinds() -> Option<Self> {
         let (lanes, isa) = if cfg!(target_arch = "x86_64") {
             (8, Isa::Avx2)
@@ -289,18 +288,21 @@ impl Simulator {
         out: &mut [Result<Costs, GaitError>],
     ) {
         let n = genomes.len().min(out.len());
-        let rowat_selverston = genomes[..n]
-            .iter()
-            .all(|g| g.cpg == CpgKind::RowatSelverston);
-        let kernel = match (rowat_selverston, Kernel::for_other_kinds()) {
-            (true, _) => kernel,
-            (false, Some(other)) => other,
-            (false, None) => {
-                for (slot, g) in out.iter_mut().zip(&genomes[..n]) {
-                    *slot = self.score(g);
-                }
-                return;
+        let all = |kind: CpgKind| genomes[..n].iter().all(|g| g.cpg == kind);
+        let rowat_selverston = all(CpgKind::RowatSelverston);
+        let batched = if rowat_selverston {
+            Some(kernel)
+        } else if all(CpgKind::Hopf) {
+            Kernel::for_other_kinds()
+        } else {
+            None
+        };
+        // Matsuoka, mixed kinds, or no kernel for Hopf: one genome at a time.
+        let Some(kernel) = batched else {
+            for (slot, g) in out.iter_mut().zip(&genomes[..n]) {
+                *slot = self.score(g);
             }
+            return;
         };
         let mut start = 0;
         while start < n {
@@ -364,27 +366,24 @@ trait Kind {
 }
 
 struct RowatSelverston;
-struct Matsuoka;
 struct Hopf;
 
 impl Kind for RowatSelverston {
     type Batch<L: Lane> = RowatSelverstonBatch<L>;
-}
-impl Kind for Matsuoka {
-    type Batch<L: Lane> = MatsuokaBatch<L>;
 }
 impl Kind for Hopf {
     type Batch<L: Lane> = HopfBatch<L>;
 }
 
 /// Runs [`rollout`] with the kernel's lane type, compiled for its instruction set, for the
-/// kind of the first lane's CPGs (lanes of another kind are scored one by one).
+/// kind of the first lane's CPGs (lanes of another kind, and Matsuoka CPGs, are scored one
+/// by one).
 #[allow(unsafe_code)]
 fn run(kernel: Kernel, sim: &Simulator, cpgs: &[LegCpg], out: &mut Out) {
     match cpgs.first().map(LegCpg::kind) {
         Some(CpgKind::RowatSelverston) => run_rowat_selverston(kernel, sim, cpgs, out),
-        Some(CpgKind::Matsuoka) => run_other::<Matsuoka>(kernel, sim, cpgs, out),
         Some(CpgKind::Hopf) => run_other::<Hopf>(kernel, sim, cpgs, out),
+        Some(CpgKind::Matsuoka) => score_one_by_one(sim, cpgs, out),
         None => {}
     }
 }
@@ -418,7 +417,7 @@ fn run_rowat_selverston(kernel: Kernel, sim: &Simulator, cpgs: &[LegCpg], out: &
     }
 }
 
-/// [`run`] for the other kinds: on [`Kernel::for_other_kinds`] only (a batch on another
+/// [`run`] for Hopf CPGs: on [`Kernel::for_other_kinds`] only (a batch on another
 /// kernel is scored one by one).
 #[allow(unsafe_code)]
 fn run_other<K: Kind>(kernel: Kernel, sim: &Simulator, cpgs: &[LegCpg], out: &mut Out) {

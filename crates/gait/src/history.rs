@@ -49,34 +49,3 @@ pub fn history_row(s: &ga::GenerationStats) -> String {
         s.wall_time_s
     )
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_row_has_a_value_per_column() {
-        let mut s = ga::GenerationStats {
-            generation: 3,
-            best_cost: -1.5,
-            best_violation: 0.0,
-            mean_cost: 2.0,
-            worst_cost: 9.0,
-            std_cost: 0.1,
-            feasible_fraction: 0.5,
-            invalid: 1,
-            diversity: 0.25,
-            evaluations: 200,
-            wall_time_s: 1.25,
-            front_size: None,
-            hypervolume: None,
-        };
-        assert_eq!(history_row(&s), "3,-1.5,0,2,9,0.1,0.5,1,0.25,200,1.25,,");
-        s.front_size = Some(7);
-        s.hypervolume = Some(2.5e7);
-        let row = history_row(&s);
-        assert_eq!(row.split(',').count(), HISTORY_COLUMNS.len());
-        assert!(row.ends_with(",7,25000000"), "{row}");
-        assert_eq!(history_header().split(',').count(), HISTORY_COLUMNS.len());
-    }
-}

@@ -468,10 +468,13 @@ impl EvolveConfig {
     fn validate_feedback_box(&self) -> Result<(), ConfigError> {
         for (i, r) in self.search_box.feedback.ranges() {
             let gene = FEEDBACK_BOX_FIELDS[i as usize];
-            let (min, max) = match i {
-                0 | 4 => (-1.0, 1.0),
-                8 => (0.0, 0.999_999),
-                _ => (-1e6, 1e6),
+            let name = crate::FEEDBACK_GENE_NAMES[i as usize];
+            let (min, max) = if name == "reset" {
+                (0.0, 0.999_999)
+            } else if name.ends_with(".gate") {
+                (-1.0, 1.0)
+            } else {
+                (-1e6, 1e6)
             };
             for (end, value) in [("min", r.min), ("max", r.max)] {
                 if !(min..=max).contains(&value) || r.log {

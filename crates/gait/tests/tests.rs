@@ -23,3 +23,5 @@ mod invariants;
 /// The limits on sizes and values: what passes validation stays within them, and
 /// what would diverge is refused naming the field.
 mod limits;
+/// The history file's rows and the robust costs' aggregates.
+mod pieces;
