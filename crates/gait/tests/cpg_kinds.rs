@@ -169,8 +169,9 @@ fn genomes_of(kind: CpgKind, n: usize) -> impl Strategy<Value = Vec<Genome>> {
 proptest! {
     #![proptest_config(ProptestConfig { cases: 4, ..ProptestConfig::default() })]
 
-    /// Every kind batches: random Matsuoka and Hopf genomes, open and closed loop in one
-    /// batch, score the scalar bits at every lane count and instruction set, on both models.
+    /// `score_batch` gives every kind the scalar bits (Hopf batched, Matsuoka one genome at
+    /// a time): random Matsuoka and Hopf genomes, open and closed loop in one call, at every
+    /// kernel this machine has, on both models.
     #[test]
     fn every_kernel_gives_every_kind_the_scalar_bits(
         ms in genomes_of(CpgKind::Matsuoka, 7),
