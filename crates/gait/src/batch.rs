@@ -12,7 +12,7 @@
 //! compiled once per lane type, so one bounds the code and its build time), with the same
 //! bits. Matsuoka CPGs are scored one genome at a time: batched, a step in which any lane
 //! crosses the rectifier's kink is split for every lane, and a batch measured slower than the
-//! scalar rollout (7.4 against 4.2 ms per 10 s rollout, `docs/feedback.md`).
+//! scalar rollout (11.3 against 4.7 ms per 10 s rollout in one binary, `docs/feedback.md`).
 
 use core::fmt;
 use core::str::FromStr;
