@@ -78,7 +78,7 @@ fn feedback_from_mapping(m: &Bound<'_, PyAny>) -> PyResult<gait::Feedback> {
                 let gains = value.cast::<PyMapping>().map_err(|_| {
                     invalid(format!("{field} must be a mapping of gains"), Some(&field))
                 })?;
-                let mut g = [0.0; 4];
+                let mut g = [0.0; cpg::LAW_NAMES.len()];
                 for law in gains.keys()?.iter() {
                     let law: String = law.extract()?;
                     let i = cpg::LAW_NAMES
