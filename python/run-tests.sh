@@ -5,6 +5,7 @@
 # tests, the examples and the benchmarks), the stub check (mypy.stubtest) and mypy.
 #
 #   bash python/run-tests.sh [pytest args...]
+#   bash python/run-tests.sh --build-only     # the venv and the extension, no test
 #
 # PYTHON picks the interpreter (default python3); CARGO_TARGET_DIR is honoured.
 set -euo pipefail
@@ -23,6 +24,9 @@ python -m pip install --quiet --disable-pip-version-check -r requirements-test.t
 
 # Build the extension (same crates as the CLI) and install the package, editable, into the venv.
 maturin develop --profile ci
+if [ "${1:-}" = "--build-only" ]; then
+    exit 0
+fi
 
 # Matplotlib without a display; no bytecode in the source tree.
 export MPLBACKEND=Agg PYTHONDONTWRITEBYTECODE=1

@@ -27,9 +27,47 @@ step() {
     printf '\n==> %s\n' "$*"
 }
 
+# The `gait` library (the batched kernels) takes most of a CI run to compile, and three builds
+# need it with different feature sets, so cargo cannot share one: the Rust tests', the fuzz
+# replay's (its own workspace) and the Python extension's. Each is mostly one rustc process on
+# one core, so the fuzz and Python builds start first, in the background in their own target
+# directories, and overlap the steps below; every test runs after all three builds have
+# finished, so no test shares the processor with a compiler.
+target="${CARGO_TARGET_DIR:-$PWD/target}"
+logs="$target/all-logs"
+mkdir -p "$logs"
+declare -A builds=()
+build_in_background() {
+    local name=$1
+    shift
+    repair_dev_null
+    printf '\n==> %s build started in the background (log: %s)\n' "$name" "$logs/$name.log"
+    ("$@") >"$logs/$name.log" 2>&1 &
+    builds[$name]=$!
+}
+wait_for_build() {
+    local name=$1 status=0
+    wait "${builds[$name]}" || status=$?
+    step "$name build (background), its output"
+    cat "$logs/$name.log"
+    if [ "$status" -ne 0 ]; then
+        echo "error: the $name build failed (exit $status); its output is above" >&2
+        exit "$status"
+    fi
+}
+trap 'jobs -p | xargs -r kill 2>/dev/null || true' EXIT
+
+export FUZZ_TARGET_DIR="$target/fuzz"
+export PYTHON_TARGET_DIR="$target/python"
+build_in_background fuzz env CARGO_TARGET_DIR="$FUZZ_TARGET_DIR" \
+    cargo test --manifest-path fuzz/Cargo.toml --profile ci --no-run
+build_in_background python env CARGO_TARGET_DIR="$PYTHON_TARGET_DIR" \
+    bash python/run-tests.sh --build-only
+
 step "rustfmt"
 rustup component add rustfmt clippy >/dev/null 2>&1 || true
 cargo fmt --all -- --check
+cargo fmt --manifest-path fuzz/Cargo.toml -- --check
 
 step "clippy (-D warnings)"
 cargo clippy --workspace --all-targets --all-features --profile ci -- -D warnings
@@ -40,16 +78,19 @@ RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --all-features --prof
 step "no_std canary: cpg, kinematics, dynamics, gait and bench-io link without std and without an allocator"
 (cd canary && cargo build --release --quiet)
 
+step "Rust tests: build"
+cargo test --workspace --exclude cpgwalk-python --all-features --profile ci --no-run
+wait_for_build fuzz
+wait_for_build python
+# After its build: the two would take turns on the fuzz target directory's lock.
+CARGO_TARGET_DIR="$FUZZ_TARGET_DIR" \
+    cargo clippy --manifest-path fuzz/Cargo.toml --lib --tests --profile ci -- -D warnings
+
 step "Rust tests"
 cargo test --workspace --exclude cpgwalk-python --all-features --profile ci
 
 step "fuzz targets: the saved corpus replayed through every target's properties"
-# The fuzz crate is its own workspace (cargo-fuzz's layout); it shares the build directory.
-cargo fmt --manifest-path fuzz/Cargo.toml -- --check
-CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$PWD/target}" \
-    cargo clippy --manifest-path fuzz/Cargo.toml --lib --tests --profile ci -- -D warnings
-CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$PWD/target}" \
-    cargo test --manifest-path fuzz/Cargo.toml --profile ci
+CARGO_TARGET_DIR="$FUZZ_TARGET_DIR" cargo test --manifest-path fuzz/Cargo.toml --profile ci
 
 step "Python package"
-bash python/run-tests.sh
+CARGO_TARGET_DIR="$PYTHON_TARGET_DIR" bash python/run-tests.sh

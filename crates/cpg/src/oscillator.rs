@@ -343,6 +343,22 @@ pub trait OscillatorBatch<L: Lane>: Copy {
     fn is_finite(&self) -> L::Mask;
 }
 
+/// The part `pick` takes out of each of the first `lanes` oscillators, as a function of the
+/// lane; `None` unless every one of them has it (is of the kind `pick` matches). The
+/// [`OscillatorBatch::gather`]s build their lanes from it.
+fn every_lane<T: Copy>(
+    lanes: usize,
+    oscillator: impl Fn(usize) -> Oscillator,
+    pick: impl Fn(Oscillator) -> Option<T>,
+) -> Option<impl Fn(usize) -> T> {
+    let first = pick(oscillator(0))?;
+    if (1..lanes).any(|i| pick(oscillator(i)).is_none()) {
+        return None;
+    }
+    // Every lane has the part: the fallback is never taken.
+    Some(move |i: usize| pick(oscillator(i)).unwrap_or(first))
+}
+
 /// Rowat-Selverston neurons with their states, one per lane.
 #[derive(Debug, Clone, Copy)]
 pub struct RowatSelverstonBatch<L> {
@@ -355,16 +371,10 @@ impl<L: Lane> OscillatorBatch<L> for RowatSelverstonBatch<L> {
     const KIND: CpgKind = CpgKind::RowatSelverston;
 
     fn gather(token: L::Token, oscillator: impl Fn(usize) -> Oscillator) -> Option<Self> {
-        let rs = |i: usize| match oscillator(i) {
+        let at = every_lane(L::LANES, oscillator, |o| match o {
             Oscillator::RowatSelverston { cell, state } => Some((cell, state)),
             _ => None,
-        };
-        let first = rs(0)?;
-        if (1..L::LANES).any(|i| rs(i).is_none()) {
-            return None;
-        }
-        // Every lane is a neuron: the fallback is never taken.
-        let at = |i: usize| rs(i).unwrap_or(first);
+        })?;
         Some(Self {
             cells: NeuronLanes::from_fn(token, |i| at(i).0),
             v: L::from_fn(token, |i| at(i).1.v),
@@ -411,20 +421,14 @@ impl<L: Lane> OscillatorBatch<L> for MatsuokaBatch<L> {
     const KIND: CpgKind = CpgKind::Matsuoka;
 
     fn gather(token: L::Token, oscillator: impl Fn(usize) -> Oscillator) -> Option<Self> {
-        let m = |i: usize| match oscillator(i) {
+        let at = every_lane(L::LANES, oscillator, |o| match o {
             Oscillator::Matsuoka {
                 cell,
                 state,
                 offset,
             } => Some((cell, state, offset)),
             _ => None,
-        };
-        let first = m(0)?;
-        if (1..L::LANES).any(|i| m(i).is_none()) {
-            return None;
-        }
-        // Every lane is a Matsuoka oscillator: the fallback is never taken.
-        let at = |i: usize| m(i).unwrap_or(first);
+        })?;
         Some(Self {
             cells: MatsuokaLanes::from_fn(token, |i| at(i).0),
             u: [0, 1].map(|n| L::from_fn(token, |i| at(i).1.u[n])),
@@ -473,16 +477,10 @@ impl<L: Lane> OscillatorBatch<L> for HopfBatch<L> {
     const KIND: CpgKind = CpgKind::Hopf;
 
     fn gather(token: L::Token, oscillator: impl Fn(usize) -> Oscillator) -> Option<Self> {
-        let h = |i: usize| match oscillator(i) {
+        let at = every_lane(L::LANES, oscillator, |o| match o {
             Oscillator::Hopf { cell, state } => Some((cell, state)),
             _ => None,
-        };
-        let first = h(0)?;
-        if (1..L::LANES).any(|i| h(i).is_none()) {
-            return None;
-        }
-        // Every lane is a Hopf oscillator: the fallback is never taken.
-        let at = |i: usize| h(i).unwrap_or(first);
+        })?;
         Some(Self {
             cells: HopfLanes::from_fn(token, |i| at(i).0),
             x: L::from_fn(token, |i| at(i).1.x),

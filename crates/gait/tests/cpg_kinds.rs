@@ -222,20 +222,7 @@ fn feedback_acts_on_every_kind_and_zero_gains_are_the_open_loop() {
         },
         reset: None,
     };
-    let zero = JointFeedback {
-        gate: -0.0,
-        load: -0.0,
-        slow: -0.0,
-        stretch: -0.0,
-        speed: -0.0,
-    };
-    let zero = Feedback {
-        joints: Joints {
-            hip: zero,
-            knee: zero,
-        },
-        reset: None,
-    };
+    let zero = super::feedback::zero_strength();
     for g in [matsuoka(), hopf()] {
         let open = column(&sim, &g, "V2");
         assert_ne!(column(&sim, &Genome { feedback: fed, ..g }, "V2"), open);

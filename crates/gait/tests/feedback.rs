@@ -10,7 +10,7 @@ fn bits(c: &gait::Costs) -> [u64; 5] {
 
 /// Feedback of zero strength that still runs the closed loop: every gain `-0.0`
 /// (`Feedback::is_none` is false for it).
-fn zero_strength() -> Feedback {
+pub(crate) fn zero_strength() -> Feedback {
     let zero = JointFeedback {
         gate: -0.0,
         load: -0.0,
