@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Runs every check and test of cpgwalk, installing what it needs: formatting, clippy with
-# -D warnings, rustdoc with -D warnings, the no_std canary, the Rust tests, the fuzz corpus
-# replay, and the Python package's checks (pytest, ruff, the stub check, mypy). `.ci/run` calls
+# -D warnings, rustdoc with -D warnings, the no_std canary, the Rust tests (the fuzz corpus
+# replay among them), and the Python package's checks (pytest, ruff, the stub check, mypy). `.ci/run` calls
 # exactly this.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -27,12 +27,12 @@ step() {
     printf '\n==> %s\n' "$*"
 }
 
-# The `gait` library (the batched kernels) takes most of a CI run to compile, and three builds
-# need it with different feature sets, so cargo cannot share one: the Rust tests', the fuzz
-# replay's (its own workspace) and the Python extension's. Each is mostly one rustc process on
-# one core, so the fuzz and Python builds start first, in the background in their own target
-# directories, and overlap the steps below; every test runs after all three builds have
-# finished, so no test shares the processor with a compiler.
+# The `gait` library (the batched kernels) takes most of a CI run to compile, and two builds
+# need it with different feature sets, so cargo cannot share one: the Rust tests' and the
+# Python extension's. Each is mostly one rustc process on one core, so the Python build runs
+# in the background, in its own target directory, beside the Rust tests' build (which comes
+# first, before the lints); every test runs after both builds have finished, so no test
+# shares the processor with a compiler.
 target="${CARGO_TARGET_DIR:-$PWD/target}"
 logs="$target/all-logs"
 mkdir -p "$logs"
@@ -57,10 +57,7 @@ wait_for_build() {
 }
 trap 'jobs -p | xargs -r kill 2>/dev/null || true' EXIT
 
-export FUZZ_TARGET_DIR="$target/fuzz"
 export PYTHON_TARGET_DIR="$target/python"
-build_in_background fuzz env CARGO_TARGET_DIR="$FUZZ_TARGET_DIR" \
-    cargo test --manifest-path fuzz/Cargo.toml --profile ci --no-run
 build_in_background python env CARGO_TARGET_DIR="$PYTHON_TARGET_DIR" \
     bash python/run-tests.sh --build-only
 
@@ -69,28 +66,28 @@ rustup component add rustfmt clippy >/dev/null 2>&1 || true
 cargo fmt --all -- --check
 cargo fmt --manifest-path fuzz/Cargo.toml -- --check
 
+step "Rust tests: build"
+cargo test --workspace --exclude cpgwalk-python --all-features --profile ci --no-run
+
 step "clippy (-D warnings)"
 cargo clippy --workspace --all-targets --all-features --profile ci -- -D warnings
+# The fuzz crate is its own workspace (cargo-fuzz's layout); its corpus replay runs with the
+# Rust tests (`crates/cli/tests/fuzz_corpus.rs`).
+CARGO_TARGET_DIR="$target" \
+    cargo clippy --manifest-path fuzz/Cargo.toml --lib --tests --profile ci -- -D warnings
 
 step "rustdoc (-D warnings)"
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --all-features --profile ci
 
 step "no_std canary: cpg, kinematics, dynamics, gait and bench-io link without std and without an allocator"
-(cd canary && cargo build --release --quiet)
+# The dev profile: the checks are at compile time (E0152, the missing allocator), and an
+# optimised build of gait here took 10 min of a CI run.
+(cd canary && cargo build --quiet)
 
-step "Rust tests: build"
-cargo test --workspace --exclude cpgwalk-python --all-features --profile ci --no-run
-wait_for_build fuzz
 wait_for_build python
-# After its build: the two would take turns on the fuzz target directory's lock.
-CARGO_TARGET_DIR="$FUZZ_TARGET_DIR" \
-    cargo clippy --manifest-path fuzz/Cargo.toml --lib --tests --profile ci -- -D warnings
 
 step "Rust tests"
 cargo test --workspace --exclude cpgwalk-python --all-features --profile ci
-
-step "fuzz targets: the saved corpus replayed through every target's properties"
-CARGO_TARGET_DIR="$FUZZ_TARGET_DIR" cargo test --manifest-path fuzz/Cargo.toml --profile ci
 
 step "Python package"
 CARGO_TARGET_DIR="$PYTHON_TARGET_DIR" bash python/run-tests.sh

@@ -11,6 +11,8 @@ mod evaluate;
 mod evolve;
 /// Sensory feedback and randomised benches through evolve, simulate and evaluate.
 mod feedback;
+/// The fuzz targets' saved corpus through their properties (`fuzz/src/properties.rs`).
+mod fuzz_corpus;
 /// The limits on sizes and values (issue 18): each refused as bad input, nothing written.
 mod limits;
 /// `run --live`: a Foxglove WebSocket client sees the log's channels and their messages, and a
