@@ -39,6 +39,11 @@ pub const BACKLOG: usize = 1024;
 /// that does not read is cut off after it.
 const CLOSE_WAIT: Duration = Duration::from_secs(1);
 
+/// How long the end of a run leaves a subscribed client's queue to go out before the server
+/// stops. The SDK's connection stops sending at the stop signal and drops what is still
+/// queued, which was the run's last events (`done:` or the error) on a busy machine.
+const LINGER: Duration = Duration::from_millis(250);
+
 /// Parses `--live`'s value: `IP:PORT`, or `localhost:PORT`.
 pub fn parse_addr(text: &str) -> Result<SocketAddr, String> {
     let text = text.trim();
@@ -142,10 +147,14 @@ impl LiveServer {
         );
     }
 
-    /// Closes every connection: waits up to [`CLOSE_WAIT`] for the close frames to go out,
-    /// then cuts off whoever is left (a client that stopped reading).
+    /// Closes every connection: with a client subscribed, first leaves [`LINGER`] for the
+    /// queued messages to go out; then waits up to [`CLOSE_WAIT`] for the close frames to go
+    /// out, and cuts off whoever is left (a client that stopped reading).
     pub fn stop(mut self) {
         if let Some(handle) = self.handle.take() {
+            if self.channels.iter().any(|c| c.has_sinks()) {
+                std::thread::sleep(LINGER);
+            }
             let shutdown = handle.stop();
             let _ = self
                 .runtime
