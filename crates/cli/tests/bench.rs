@@ -699,12 +699,27 @@ fn stuck_sensor_stops_the_run_safely() {
     let dir = temp_dir("bench-stuck");
     let gait = example_gait(&dir);
     let log = dir.join("run.mcap");
-    let emulator = Emulator::start(&["--protocol", "firmata", "--fault", "stuck-sensor=1.0"]);
+    // The IR sensor nearer than the default 0.70 m: with the default the emulated body reads
+    // about 80 cm at the start, the edge of the Sharp's range, and a noisy reading frozen
+    // there made the out-of-range fault win on a loaded machine. At 0.55 m it reads about
+    // 63 cm, so only the stuck fault can end the run.
+    let cal = dir.join("near-ir.toml");
+    std::fs::write(&cal, "[rail]\nir_sensor_x_m = 0.55\n").unwrap();
+    let emulator = Emulator::start(&[
+        "--protocol",
+        "firmata",
+        "--calibration",
+        s(&cal),
+        "--fault",
+        "stuck-sensor=1.0",
+    ]);
     let out = run_bench(&[
         "--device",
         &emulator.path,
         "--params",
         s(&gait),
+        "--calibration",
+        s(&cal),
         "--duration",
         "3",
         "--stuck-after",
