@@ -57,9 +57,27 @@ def parse_csv(text: str) -> dict[str, npt.NDArray[np.float64]]:
     return {name: data[:, i] for i, name in enumerate(header)}
 
 
+def built_example(name: str) -> Path | None:
+    """The Rust example `name` if a build has left it (`cargo test` builds the examples;
+    profile ci, release or debug), else None."""
+    for profile in ("ci", "release", "debug"):
+        for base in {target_dir(), REPO / "target"}:
+            exe = base / profile / "examples" / name
+            if exe.is_file() and os.access(exe, os.X_OK):
+                return exe
+    return None
+
+
 @pytest.fixture(scope="session")
 def example_run() -> subprocess.CompletedProcess[str]:
-    """The Rust example `default_gait`: the CSV of `Genome::EXAMPLE` at default settings."""
+    """The Rust example `default_gait`: the CSV of `Genome::EXAMPLE` at default settings.
+
+    The example the Rust tests built, when there is one: `cargo run` of it would compile the
+    `gait` library again for its own feature set (about 20 min on a 2-core machine), which
+    is what made a CI run time out."""
+    exe = built_example("default_gait")
+    if exe is not None:
+        return subprocess.run([exe], capture_output=True, text=True, check=True, timeout=120)
     if shutil.which("cargo") is None:
         pytest.fail("cargo is needed to run the Rust example default_gait")
     cmd = [
@@ -75,7 +93,7 @@ def example_run() -> subprocess.CompletedProcess[str]:
         "--example",
         "default_gait",
     ]
-    return subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, check=True, timeout=900)
+    return subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, check=True, timeout=1800)
 
 
 @pytest.fixture(scope="session")
