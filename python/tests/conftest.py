@@ -21,14 +21,20 @@ def target_dir() -> Path:
     return Path(env) if env else REPO / "target"
 
 
-def cli_binary() -> Path | None:
-    """The `cpgwalk` CLI if it has been built (profile ci, release or debug), else None."""
+def built(relative: str) -> Path | None:
+    """The executable a cargo build has left at `PROFILE/relative` in this checkout's target
+    directory (profile ci, release or debug, in that order), else None."""
     for profile in ("ci", "release", "debug"):
         for base in {target_dir(), REPO / "target"}:
-            exe = base / profile / "cpgwalk"
+            exe = base / profile / relative
             if exe.is_file() and os.access(exe, os.X_OK):
                 return exe
     return None
+
+
+def cli_binary() -> Path | None:
+    """The `cpgwalk` CLI if it has been built (profile ci, release or debug), else None."""
+    return built("cpgwalk")
 
 
 def cli_has(subcommand: str) -> bool:
@@ -57,17 +63,6 @@ def parse_csv(text: str) -> dict[str, npt.NDArray[np.float64]]:
     return {name: data[:, i] for i, name in enumerate(header)}
 
 
-def built_example(name: str) -> Path | None:
-    """The Rust example `name` if a build has left it (`cargo test` builds the examples;
-    profile ci, release or debug), else None."""
-    for profile in ("ci", "release", "debug"):
-        for base in {target_dir(), REPO / "target"}:
-            exe = base / profile / "examples" / name
-            if exe.is_file() and os.access(exe, os.X_OK):
-                return exe
-    return None
-
-
 @pytest.fixture(scope="session")
 def example_run() -> subprocess.CompletedProcess[str]:
     """The Rust example `default_gait`: the CSV of `Genome::EXAMPLE` at default settings.
@@ -75,7 +70,7 @@ def example_run() -> subprocess.CompletedProcess[str]:
     The example the Rust tests built, when there is one: `cargo run` of it would compile the
     `gait` library again for its own feature set (about 20 min on a 2-core machine), which
     is what made a CI run time out."""
-    exe = built_example("default_gait")
+    exe = built("examples/default_gait")
     if exe is not None:
         return subprocess.run([exe], capture_output=True, text=True, check=True, timeout=120)
     if shutil.which("cargo") is None:
