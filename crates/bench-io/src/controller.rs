@@ -565,12 +565,47 @@ pub fn approach_waypoints(
     ]
 }
 
-/// The bench's control logic for one run; see the [module docs](self).
+/// What drives the joints in the walk phase: the gait's CPGs ([`LegCpg`]), or another source
+/// of references stepped at the CPGs' rate (a recorded trajectory played back, as the bench
+/// evolution's automatic reset does). The controller steps it `steps_per_cycle` times a walk
+/// cycle and writes its [`output`](Pattern::output), through the same limits and watchdogs.
+pub trait Pattern {
+    /// The joint references now (rad).
+    fn output(&self) -> JointAngles;
+    /// Whether it wants the senses ([`step_fed`](Pattern::step_fed)) rather than
+    /// [`step`](Pattern::step).
+    fn has_feedback(&self) -> bool;
+    /// One step, open loop.
+    fn step(&mut self);
+    /// One step, fed the senses.
+    fn step_fed(&mut self, senses: &Senses<f64>);
+}
+
+impl Pattern for LegCpg {
+    fn output(&self) -> JointAngles {
+        LegCpg::output(self)
+    }
+
+    fn has_feedback(&self) -> bool {
+        LegCpg::has_feedback(self)
+    }
+
+    fn step(&mut self) {
+        LegCpg::step(self);
+    }
+
+    fn step_fed(&mut self, senses: &Senses<f64>) {
+        LegCpg::step_fed(self, senses);
+    }
+}
+
+/// The bench's control logic for one run; see the [module docs](self). The walk is driven by
+/// a [`Pattern`]: the gait's [`LegCpg`] by default.
 #[derive(Debug, Clone)]
-pub struct Controller {
+pub struct Controller<P = LegCpg> {
     cal: Calibration,
     config: ControllerConfig,
-    cpg: LegCpg,
+    cpg: P,
     waypoints: [JointAngles; 4],
     phase: Phase,
     started: bool,
@@ -599,13 +634,13 @@ pub struct Controller {
     missed: u64,
 }
 
-impl Controller {
+impl<P: Pattern> Controller<P> {
     /// A controller for one run of `cpg` (the gait, at its first step) on a bench with this
     /// calibration and the model's leg geometry (for the approach).
     pub fn new(
         calibration: Calibration,
         config: ControllerConfig,
-        cpg: LegCpg,
+        cpg: P,
         geometry: &LegGeometry,
     ) -> Self {
         let v0 = cpg.output();
@@ -657,8 +692,8 @@ impl Controller {
         &self.cal
     }
 
-    /// The gait's CPGs.
-    pub fn cpg(&self) -> &LegCpg {
+    /// The gait's CPGs (the walk's pattern).
+    pub fn cpg(&self) -> &P {
         &self.cpg
     }
 

@@ -603,3 +603,55 @@ fn the_dynamic_plant_is_reproducible() {
     assert_eq!(bits(&a), bits(&b), "the same physics");
     assert_ne!(a.raw, b.raw, "other noise");
 }
+
+/// `set_dynamics` (the emulator's `--vary-every`) keeps the carriage's and the leg's state
+/// and changes what follows: the same commands on a bench with weaker servos end elsewhere;
+/// on the same bench, close to where they would have.
+#[test]
+fn a_new_bench_keeps_the_state_and_changes_the_motion() {
+    let walk = |swap: Option<dynamics::Bench>| {
+        let mut bench = MockBench::new(Calibration::default(), MockConfig::dynamixel(3)).unwrap();
+        bench.enable_torque().unwrap();
+        let mut at_swap = (f64::NAN, JointAngles::new(f64::NAN, f64::NAN));
+        for k in 0..2000 {
+            if k == 1000 {
+                at_swap = (bench.x_b(), bench.servo_angles());
+                if let Some(b) = swap {
+                    bench.set_dynamics(b).unwrap();
+                    assert_eq!(bench.x_b(), at_swap.0);
+                    assert_eq!(bench.servo_angles(), at_swap.1);
+                }
+            }
+            let t = k as f64 * 1e-3;
+            let hip = 0.3 + 0.25 * (6.0 * t).sin();
+            let knee = 0.5 + 0.3 * (6.0 * t).cos();
+            bench.write_angles(JointAngles::new(hip, knee)).unwrap();
+            bench.advance(MS);
+        }
+        (at_swap, bench.x_b(), bench.servo_angles())
+    };
+    let (at, x, angles) = walk(None);
+    let (same_at, same_x, same_angles) = walk(Some(dynamics::Bench::NOMINAL));
+    assert_eq!(at, same_at);
+    // The servos' frame latch starts again at the swap, so the same bench ends close, not
+    // to the bit.
+    assert!((same_x - x).abs() < 0.005, "{same_x} {x}");
+    assert!((same_angles.hip - angles.hip).abs() < 0.03);
+    assert!((same_angles.knee - angles.knee).abs() < 0.03);
+    let weak = dynamics::Bench {
+        servo: dynamics::Servo {
+            kp: 2.0,
+            ..dynamics::Bench::NOMINAL.servo
+        },
+        ..dynamics::Bench::NOMINAL
+    };
+    let (weak_at, _, weak_angles) = walk(Some(weak));
+    assert_eq!(weak_at, at);
+    assert!(
+        (weak_angles.hip - angles.hip).abs() > 1e-3,
+        "{weak_angles:?} {angles:?}"
+    );
+    let kinematic = MockConfig::hobby(1).kinematic();
+    let mut k = MockBench::new(Calibration::default(), kinematic).unwrap();
+    assert!(k.set_dynamics(dynamics::Bench::NOMINAL).is_err());
+}

@@ -103,7 +103,7 @@ pub struct EvolveArgs {
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Continue the run saved in DIR (its checkpoint.json); `--generations` may extend it.
-    #[arg(long, value_name = "DIR", conflicts_with_all = ["pop", "cost", "no_constraints", "strategy", "seed", "config", "out", "model", "bench", "feedback", "randomize", "aggregate", "cpg"])]
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["pop", "cost", "no_constraints", "strategy", "seed", "config", "out", "model", "bench", "feedback", "randomize", "aggregate", "cpg", "init"])]
     pub resume: Option<PathBuf>,
     /// The leg model and its bench.
     #[command(flatten)]
@@ -135,6 +135,67 @@ pub struct EvolveArgs {
     /// No progress output and no summary.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Evolve on the bench instead of the model: every evaluation a trial (`--device`).
+    #[command(flatten)]
+    pub trials: Box<TrialArgs>,
+}
+
+/// `cpgwalk evolve --device`: evolution on the bench, each evaluation a trial
+/// (`docs/bench-evolution.md`).
+#[derive(Debug, Args)]
+pub struct TrialArgs {
+    /// Evolve on the bench: the serial device (a pty from `cpgwalk emulate`), or `mock` for
+    /// the in-process mock bench in simulated time. Every evaluation is then a trial through
+    /// the controller `cpgwalk run` uses, scored from the bench's sensors.
+    #[arg(long, value_name = "PATH|mock")]
+    pub device: Option<String>,
+    /// The wire protocol (with `--device mock`, which servos the mock models).
+    #[arg(long, value_parser = protocol_parser(), default_value = "firmata", requires = "device")]
+    pub protocol: bench_io::Protocol,
+    /// The bench calibration (TOML) [default: the stock bench].
+    #[arg(long, value_name = "FILE", requires = "device")]
+    pub calibration: Option<PathBuf>,
+    /// Control rate of the trials (Hz).
+    #[arg(long, value_name = "HZ", default_value_t = 100.0, requires = "device")]
+    pub rate: f64,
+    /// How long each trial walks (s), between its ramp in and its ramp out.
+    #[arg(long, value_name = "S", default_value_t = 5.0, requires = "device")]
+    pub trial_duration: f64,
+    /// Trials in all (the initial gaits', the candidates' and the re-evaluations').
+    #[arg(long, value_name = "N", default_value_t = 100, requires = "device")]
+    pub evaluations: u64,
+    /// Start from gaits evolved in simulation: a gait file, a run directory (its best.json,
+    /// and its pareto.csv's gaits) or a pareto.csv. The search is a box of `--radius` around
+    /// the best of them [default: the whole search box].
+    #[arg(long, value_name = "FILE|DIR", requires = "device")]
+    pub init: Option<PathBuf>,
+    /// Half the width of the search box around the initial gait, as a fraction of each
+    /// gene's range (in the unit-scaled space: log genes by factors).
+    #[arg(long, value_name = "R", default_value_t = 0.15, requires = "device")]
+    pub radius: f64,
+    /// How the carriage gets back to its start between trials: `auto` (the trial's own walk
+    /// played backwards, confirmed by the IR reading) or `operator` (asks at the terminal).
+    #[arg(long, value_enum, default_value = "auto", requires = "device")]
+    pub reset: ResetMode,
+    /// How close to its start (m, by the IR reading) a reset must bring the carriage.
+    #[arg(long, value_name = "M", default_value_t = 0.05, requires = "device")]
+    pub reset_tolerance: f64,
+    /// With `--device mock`: the mock's own dynamics bench (a bench that disagrees with the
+    /// model) [default: the nominal bench].
+    #[arg(long, value_name = "FILE", requires = "device")]
+    pub mock_bench: Option<PathBuf>,
+}
+
+/// How a bench evolution resets the carriage between trials.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum ResetMode {
+    /// The trial's walk played backwards until the IR reading is back at the start.
+    Auto,
+    /// The operator moves the carriage back and presses Enter.
+    Operator,
 }
 
 /// `cpgwalk simulate`.
@@ -332,6 +393,11 @@ pub struct EmulateArgs {
     /// Exit after this many seconds [default: run until killed].
     #[arg(long, value_name = "S")]
     pub duration: Option<f64>,
+    /// Trial-to-trial variation: every S seconds the emulated bench draws new parameters
+    /// from the bench file's `[randomize]` ranges (or the defaults) around its own, seeded by
+    /// `--seed` [default: never]. Dynamic plant only.
+    #[arg(long, value_name = "S")]
+    pub vary_every: Option<f64>,
 }
 
 #[cfg(test)]

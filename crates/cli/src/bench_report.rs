@@ -8,7 +8,9 @@ use std::path::Path;
 use anyhow::{Result, anyhow};
 use bench_io::ErrorKind;
 use bench_io::Protocol;
-use bench_io::controller::{Controller, ControllerConfig, End, Event, Fault, ReleaseReason};
+use bench_io::controller::{
+    Controller, ControllerConfig, End, Event, Fault, Pattern, ReleaseReason,
+};
 
 use crate::args::RunArgs;
 use crate::bench_log::{BenchLog, level};
@@ -35,14 +37,13 @@ pub fn event_text(event: Event) -> (u8, &'static str) {
     }
 }
 
-/// What a fault means and what to do about it.
-fn describe(
+/// What a fault means and what to do about it, on `device` (a path, or `mock`).
+pub(crate) fn describe(
     fault: &Fault,
-    args: &RunArgs,
+    device: &str,
     config: &ControllerConfig,
     error: Option<&str>,
 ) -> String {
-    let device = args.device.as_str();
     match fault {
         Fault::Interrupted => "interrupted (Ctrl-C)".into(),
         Fault::Device { op, kind } => {
@@ -83,7 +84,7 @@ fn describe(
 }
 
 /// How the leg ended, as the end of the fault message.
-fn end_text(end: End, release: Option<ReleaseReason>) -> &'static str {
+pub(crate) fn end_text(end: End, release: Option<ReleaseReason>) -> &'static str {
     match (end, release) {
         (End::SafePose, _) => "; the safe pose was commanded",
         (End::Released, Some(ReleaseReason::SecondStop)) => {
@@ -115,7 +116,7 @@ pub fn report(
     let lat = stats.latencies.jitter();
     let per = stats.period_deviations.jitter();
     let message = summary.fault.as_ref().map(|f| {
-        let mut m = describe(f, args, config, stats.device_error.as_deref());
+        let mut m = describe(f, &args.device, config, stats.device_error.as_deref());
         m.push_str(end_text(summary.end, stats.release));
         m
     });
@@ -171,7 +172,7 @@ pub fn finish_log(
     t_end: u64,
     message: Option<&str>,
     outcome: &str,
-    ctrl: &Controller,
+    ctrl: &Controller<impl Pattern>,
     stats: &LoopStats,
 ) -> Result<()> {
     let summary = ctrl.summary();

@@ -15,6 +15,16 @@
 //! (0x00–0x7F, which no message starts with) between messages every 10 ms, `stuck-sensor=T`
 //! freezes the IR reading, `boot=T` stays silent until `T` and only then boots (sends the
 //! banner and answers), like an Uno whose bootloader takes long.
+//!
+//! `--vary-every S` is the trial-to-trial variation of a real bench (wear, temperature, a
+//! battery running down): every `S` seconds the dynamic plant's bench is drawn anew from the
+//! bench file's `[randomize]` ranges around its own (`gait::robust::draw_benches`), the
+//! carriage and the leg keeping their state.
+//!
+//! Faults at a moment of your choosing come on stdin, one command a line: `silent S` stops
+//! answering for `S` seconds from now (then it answers again, as a board that browned out
+//! and recovered would not, but a bus with a loose connector does). A test that knows when a
+//! trial runs uses it to fault exactly that trial.
 
 use std::io::{Read, Write};
 use std::time::{Duration, Instant};
@@ -96,6 +106,46 @@ fn parse_faults(specs: &[String]) -> Result<Faults> {
     Ok(faults)
 }
 
+/// A fault command read from stdin.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Command {
+    /// Stop answering for this many seconds.
+    Silent(f64),
+}
+
+fn parse_command(line: &str) -> Option<Command> {
+    let mut words = line.split_whitespace();
+    match (words.next(), words.next(), words.next()) {
+        (Some("silent"), Some(s), None) => s
+            .parse()
+            .ok()
+            .filter(|s: &f64| s.is_finite() && *s >= 0.0 && *s <= 3600.0)
+            .map(Command::Silent),
+        _ => None,
+    }
+}
+
+/// The commands on stdin, read by a thread of their own (the loop never blocks on them); an
+/// unknown line is reported and ignored, and the end of stdin ends the thread.
+fn stdin_commands() -> std::sync::mpsc::Receiver<Command> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        for line in std::io::stdin().lines() {
+            let Ok(line) = line else { return };
+            match parse_command(&line) {
+                Some(c) => {
+                    if tx.send(c).is_err() {
+                        return;
+                    }
+                }
+                None if line.trim().is_empty() => {}
+                None => eprintln!("emulate: unknown command {line:?}: use `silent SECONDS`"),
+            }
+        }
+    });
+    rx
+}
+
 fn reached(at: Option<f64>, t: f64) -> bool {
     at.is_some_and(|at| t >= at)
 }
@@ -122,7 +172,31 @@ pub fn run(args: EmulateArgs) -> Result<()> {
         )));
     }
     let protocol = args.protocol;
-    let bench = mock_bench(cal, mock_config(protocol, args.seed, &args.plant)?)?;
+    let config = mock_config(protocol, args.seed, &args.plant)?;
+    let variation = match args.vary_every {
+        None => None,
+        Some(s) if s.is_finite() && s > 0.0 => match config.plant {
+            bench_io::mock::Plant::Dynamic(nominal) => {
+                let ranges = match &args.plant.bench {
+                    Some(p) => crate::model::load_bench_with_ranges(p)?.1,
+                    None => None,
+                }
+                .unwrap_or_default();
+                Some((s, nominal, ranges))
+            }
+            bench_io::mock::Plant::Kinematic(_) => {
+                return Err(bad_input(
+                    "--vary-every draws dynamics benches: it needs the dynamic plant",
+                ));
+            }
+        },
+        Some(s) => {
+            return Err(bad_input(format!(
+                "--vary-every {s} must be a positive number of seconds"
+            )));
+        }
+    };
+    let bench = mock_bench(cal, config)?;
     let mut emulator = bench_io::emulator::for_protocol(protocol, bench);
     let baud = cal.baud(protocol);
 
@@ -147,6 +221,9 @@ pub fn run(args: EmulateArgs) -> Result<()> {
     let mut next_garbage = 0.0f64;
     let mut garbage_state: u32 = 0x2545_F491 ^ (args.seed as u32);
     let mut booted = false;
+    let commands = stdin_commands();
+    let mut silent_until: Option<Instant> = None;
+    let mut draws: u64 = 0;
     loop {
         let now = Instant::now();
         let t = now.duration_since(start).as_secs_f64();
@@ -165,7 +242,34 @@ pub fn run(args: EmulateArgs) -> Result<()> {
             emulator.boot(&mut outbox);
             booted = true;
         }
-        let silent = booting || reached(faults.silent, t);
+        while let Ok(command) = commands.try_recv() {
+            match command {
+                Command::Silent(seconds) => {
+                    eprintln!("emulate: fault injected: silent for {seconds} s at {t:.3} s");
+                    silent_until = Some(now + Duration::from_secs_f64(seconds));
+                }
+            }
+        }
+        if let Some((every, nominal, ranges)) = &variation
+            && t >= *every * (draws + 1) as f64
+        {
+            draws += 1;
+            let drawn = gait::robust::draw_benches(nominal, ranges, args.seed ^ draws, 1)
+                .map_err(|(_, e)| bad_input(format!("--vary-every: {e}")))?;
+            if let Some(b) = drawn.into_iter().next() {
+                emulator
+                    .bench_mut()
+                    .set_dynamics(b)
+                    .map_err(|e| anyhow::anyhow!("--vary-every: {e}"))?;
+                eprintln!(
+                    "emulate: bench {draws} at {t:.1} s: servo kp {:.2}, foot friction {:.2}, \
+                     rail viscous {:.2}",
+                    b.servo.kp, b.contact.friction, b.carriage.viscous
+                );
+            }
+        }
+        let silent =
+            booting || reached(faults.silent, t) || silent_until.is_some_and(|until| now < until);
 
         // Wait for host bytes, at most until the next millisecond.
         let elapsed_in_ms = now.duration_since(start).as_nanos() % 1_000_000;
@@ -243,5 +347,14 @@ mod tests {
         assert!(parse_faults(&["boom=1".into()]).is_err());
         assert!(parse_faults(&["silent".into()]).is_err());
         assert!(parse_faults(&["silent=-1".into()]).is_err());
+    }
+
+    #[test]
+    fn commands_parse() {
+        assert_eq!(parse_command(" silent 1.5 "), Some(Command::Silent(1.5)));
+        assert_eq!(parse_command("silent"), None);
+        assert_eq!(parse_command("silent -1"), None);
+        assert_eq!(parse_command("silent 1 2"), None);
+        assert_eq!(parse_command("loud 1"), None);
     }
 }

@@ -327,6 +327,14 @@ fn write_best(job: &Job, problem: &gait::GaitProblem) -> Result<Option<GaitFile>
 
 /// `cpgwalk evolve`.
 pub fn run(args: EvolveArgs) -> Result<()> {
+    // On the bench: every evaluation a trial (`bench_evolve.rs`).
+    let bench_run = args
+        .resume
+        .as_ref()
+        .is_some_and(|d| d.join(crate::bench_evolve::CHECKPOINT_FILE).exists());
+    if args.trials.device.is_some() || bench_run {
+        return crate::bench_evolve::run(args);
+    }
     let mut job = resolve(args)?;
     let problem = TimedProblem {
         inner: job

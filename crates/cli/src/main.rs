@@ -2,6 +2,7 @@
 //! describe the command line; each command converts them once into the domain's settings.
 
 mod args;
+mod bench_evolve;
 mod bench_log;
 mod bench_report;
 mod config;

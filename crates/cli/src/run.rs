@@ -39,8 +39,8 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 use bench_io::controller::{
-    Action, ConfigError, Controller, ControllerConfig, DeviceOp, Event, Fault, Inputs,
-    ReleaseReason,
+    Action, ConfigError, Controller, ControllerConfig, CycleRecord, DeviceOp, Event, Fault, Inputs,
+    Pattern, ReleaseReason,
 };
 use bench_io::host::{HostBench, Port};
 use bench_io::mock::{MockBench, MockConfig, Plant};
@@ -67,10 +67,21 @@ pub const MAX_RUN_DURATION_S: f64 = ControllerConfig::MAX_DURATION_S;
 /// set-up it reads "the end of time", so a handshake or a ping waiting for the device gives
 /// up at once. Disarmed when the loop starts, so status timeouts in the loop stay real.
 #[derive(Debug, Clone)]
-struct SetupClock {
+pub(crate) struct SetupClock {
     start: Instant,
     interrupts: Arc<AtomicU32>,
     armed: Arc<AtomicBool>,
+}
+
+impl SetupClock {
+    /// A set-up clock that gives up once `interrupts` counts a Ctrl-C, while `armed`.
+    pub(crate) fn new(interrupts: Arc<AtomicU32>, armed: Arc<AtomicBool>) -> Self {
+        Self {
+            start: Instant::now(),
+            interrupts,
+            armed,
+        }
+    }
 }
 
 impl Clock for SetupClock {
@@ -84,13 +95,13 @@ impl Clock for SetupClock {
 }
 
 /// An opened bench: in-process and simulated, or on a serial port.
-enum Device {
+pub(crate) enum Device {
     Mock(Box<MockBench>),
     Host(Box<HostBench<Serial, SetupClock>>),
 }
 
 /// The serial port, as the host drivers see it.
-struct Serial(TTYPort);
+pub(crate) struct Serial(TTYPort);
 
 impl std::io::Read for Serial {
     fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
@@ -114,19 +125,20 @@ impl Port for Serial {
     }
 }
 
-fn open_device(
-    args: &RunArgs,
+/// Opens the bench: the mock (when `mock` is given) or the serial device at `path`, brought
+/// up for `protocol`.
+pub(crate) fn open_device(
+    path: &str,
+    protocol: Protocol,
     cal: &Calibration,
     mock: Option<MockConfig>,
     period: Duration,
     clock: SetupClock,
 ) -> Result<Device> {
-    let protocol = args.protocol;
     if let Some(config) = mock {
         let bench = crate::emulate::mock_bench(*cal, config)?;
         return Ok(Device::Mock(Box::new(bench)));
     }
-    let path = args.device.as_str();
     let baud = cal.baud(protocol);
     let port = serialport::new(path, baud)
         .timeout(Duration::from_millis(1))
@@ -157,7 +169,7 @@ pub(crate) trait Pacer<D: ?Sized> {
 
 /// Simulated time: sleeping moves the mock bench's physics.
 #[derive(Default)]
-struct SimulatedTime {
+pub(crate) struct SimulatedTime {
     now_ns: u64,
 }
 
@@ -192,12 +204,14 @@ pub(crate) struct LoopStats {
 }
 
 /// Runs the controller on a device until it says stop: the one loop for every back-end.
-fn drive<D: Bench, P: Pacer<D>>(
+/// `on_record` sees every cycle's record that was written to the device (what the log gets).
+pub(crate) fn drive<D: Bench, T: Pacer<D>, P: Pattern>(
     device: &mut D,
-    pacer: &mut P,
-    ctrl: &mut Controller,
+    pacer: &mut T,
+    ctrl: &mut Controller<P>,
     log: &mut Option<BenchLog>,
     interrupts: &AtomicU32,
+    on_record: &mut dyn FnMut(&CycleRecord),
 ) -> LoopStats {
     let mut stats = LoopStats::default();
     let period_ns = ctrl.config().period_ns();
@@ -276,10 +290,11 @@ fn drive<D: Bench, P: Pacer<D>>(
         match step.action {
             Action::Write(refs) => match device.write_angles(refs) {
                 Ok(()) => {
+                    let mut record = step.record;
+                    record.wake_latency_us = late as f64 / 1e3;
+                    record.work_us = work_ns as f64 / 1e3;
+                    on_record(&record);
                     if let Some(l) = log.as_mut() {
-                        let mut record = step.record;
-                        record.wake_latency_us = late as f64 / 1e3;
-                        record.work_us = work_ns as f64 / 1e3;
                         l.sample(&record);
                     }
                 }
@@ -303,14 +318,14 @@ fn drive<D: Bench, P: Pacer<D>>(
 
 // ---- The command ----------------------------------------------------------------------------
 
-fn read_gait(path: &Path) -> Result<GaitFile> {
+pub(crate) fn read_gait(path: &Path) -> Result<GaitFile> {
     let text = crate::output::read_capped(path, crate::output::MAX_INPUT_BYTES)
         .map_err(|e| bad_input(format!("cannot read the gait file {}: {e}", path.display())))?;
     GaitFile::from_json(&text)
         .map_err(|e| bad_input(format!("{} is not a valid gait file: {e}", path.display())))
 }
 
-fn read_calibration(path: Option<&Path>, protocol: Protocol) -> Result<Calibration> {
+pub(crate) fn read_calibration(path: Option<&Path>, protocol: Protocol) -> Result<Calibration> {
     match path {
         None => Ok(Calibration::default()),
         Some(p) => {
@@ -468,13 +483,10 @@ pub fn run(args: RunArgs) -> Result<()> {
         eprintln!("{w}");
     }
     let armed = Arc::new(AtomicBool::new(true));
-    let clock = SetupClock {
-        start: Instant::now(),
-        interrupts: Arc::clone(&interrupts),
-        armed: Arc::clone(&armed),
-    };
+    let clock = SetupClock::new(Arc::clone(&interrupts), Arc::clone(&armed));
     let opened = open_device(
-        &args,
+        &args.device,
+        protocol,
         &cal,
         mock,
         Duration::from_nanos(config.period_ns()),
@@ -515,6 +527,7 @@ pub fn run(args: RunArgs) -> Result<()> {
             &mut ctrl,
             &mut log,
             &interrupts,
+            &mut |_| {},
         ),
         Some(Device::Host(mut bench)) => drive(
             &mut *bench,
@@ -522,6 +535,7 @@ pub fn run(args: RunArgs) -> Result<()> {
             &mut ctrl,
             &mut log,
             &interrupts,
+            &mut |_| {},
         ),
     };
     report(&args, protocol, simulated, &ctrl, &stats, log)

@@ -5,6 +5,9 @@
 mod bad_input;
 /// `run` and `emulate`: the mock bench, both protocols over a pty, faults, Ctrl-C.
 mod bench;
+/// `evolve --device`: trials on the emulated bench over a pty, SIGINT and resume, a faulted
+/// trial, reproducible trials on the mock.
+mod bench_evolve;
 /// `evaluate`: randomised benches, their JSON, reproducing `simulate`, seeds and threads.
 mod evaluate;
 /// `evolve`: the files it writes, determinism across threads, resume, Ctrl-C.

@@ -474,6 +474,30 @@ impl MockBench {
         }
     }
 
+    /// Swaps the dynamic plant's bench for `bench`, keeping the carriage's and the leg's
+    /// state, the servo commands and the torque (the servos' frame latch starts again): the emulator's trial-to-trial variation
+    /// (`cpgwalk emulate --vary-every S`). The kinematic plant has no bench: an error.
+    ///
+    /// # Errors
+    /// [`MockError::Dynamics`] when `bench` cannot be stepped at the mock's step,
+    /// [`MockError::Config`] for the kinematic plant.
+    pub fn set_dynamics(&mut self, bench: dynamics::Bench) -> Result<(), MockError> {
+        let dt = self.config.physics_dt_s;
+        let Body::Dynamic(body) = &mut self.body else {
+            return Err(MockError::Config {
+                field: "plant",
+                value: f64::NAN,
+                problem: "is the kinematic leg, which has no dynamics bench to vary",
+            });
+        };
+        let mut leg = DynamicLeg::new((), &bench, dt, dynamics::substeps_for(dt))?;
+        leg.set_state(body.leg.q(), body.leg.v());
+        leg.set_torque_enabled(body.torque.into_array());
+        body.leg = leg;
+        body.bench = bench;
+        Ok(())
+    }
+
     /// The dynamic plant's model (`None` on the kinematic plant).
     pub fn dynamic_leg(&self) -> Option<&DynamicLeg> {
         match &self.body {

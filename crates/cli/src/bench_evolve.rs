@@ -1,0 +1,1585 @@
+//! `cpgwalk evolve --device`: evolution on the bench. Every evaluation is a **trial**: the
+//! candidate gait through the controller `cpgwalk run` uses (`bench_io::controller`), on the
+//! same device code (`run::open_device`, `run::drive`), scored from the bench's sensors.
+//!
+//! One trial, in order (`docs/bench-evolution.md`):
+//!
+//! 1. **Health check**: a few readings must come fresh, the IR in range, an FSR valid and
+//!    the servos' angles (where they report them) finite; else it waits a second and asks
+//!    again, and after [`HEALTH_ATTEMPTS`] stops the run with what failed.
+//! 2. **The trial**: from the ready (safe) pose the controller ramps in, walks
+//!    `--trial-duration`, and ramps back; a fault (watchdog, sensor out of range, link error)
+//!    makes the leg safe and scores the trial as failed. Its log is `trials/NNNN.mcap`.
+//! 3. **The score** from the walk cycles' records: the IR body estimate relative to where the
+//!    walk began, the angles measured where the servos report them (else the commanded
+//!    ones), summed as the model sums its samples ([`gait::CostLanes`]), each cycle counted
+//!    for the `steps_per_cycle` model steps it spans, so bench and model costs are on one
+//!    scale; `distance` is the IR estimate's change over the walk.
+//! 4. **The reset** (`--reset auto`): the trial's own walk (its commanded references) played
+//!    backwards through the same controller, as often as needed, until the IR reading is
+//!    within `--reset-tolerance` of the run's start; `--reset operator` asks at the terminal.
+//! 5. **The record**: one `trials.csv` row (fsynced) and `trials-checkpoint.json` (atomic),
+//!    then `gaits.csv` and `best.json`.
+//!
+//! The search: the optimiser (`--strategy`, the GA by default) asks for a batch, each member
+//! is a trial, the batch is told; after every generation the incumbent (the gait with the
+//! lowest mean cost over its trials) is trialled again. Bench costs are noisy, so the run
+//! reports every gait's mean ± sd over its trials and `best.json` is the lowest mean.
+//!
+//! Ctrl-C during a trial makes the leg safe and ends the run with the checkpoint of the
+//! trials done; the interrupted trial is not counted, and `--resume DIR` runs it again.
+
+use std::fmt::Write as _;
+use std::io::{BufRead, Write};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, anyhow};
+use bench_io::controller::{Controller, ControllerConfig, CycleRecord, Fault, Pattern};
+use bench_io::{Bench, Calibration, JointAngles, Protocol};
+use cpg::Senses;
+use ga::{AnyStrategy, Bound, Evaluation};
+use gait::file::{GaitFile, Provenance};
+use gait::{Costs, Genome, Objective};
+use serde::{Deserialize, Serialize};
+
+use crate::args::{EvolveArgs, ResetMode};
+use crate::bench_log::BenchLog;
+use crate::bench_report::{describe, end_text, finish_log};
+use crate::failure::{Interrupted, bad_input};
+use crate::output;
+use crate::realtime::WallClock;
+use crate::run::{Device, LoopStats, Pacer, SetupClock, SimulatedTime, drive};
+
+/// The checkpoint's file name in the run directory.
+pub const CHECKPOINT_FILE: &str = "trials-checkpoint.json";
+/// The checkpoint's layout version.
+const CHECKPOINT_FORMAT: u32 = 1;
+/// Readings of a health check, 20 ms apart: the IR position is their median.
+const HEALTH_READINGS: usize = 25;
+/// The longest wait for the carriage to come to rest before a health check fails (s).
+const SETTLE_S: f64 = 10.0;
+/// Health checks before a trial (a second apart) before the run stops.
+pub const HEALTH_ATTEMPTS: u32 = 3;
+/// Reset walks before an automatic reset gives up.
+const RESET_ATTEMPTS: u32 = 15;
+/// The most steps in one reset session (each is followed by a look at where it went).
+const MAX_RESET_STEPS: usize = 3;
+/// The Sharp sensor's range (m) and how close to its ends a reading counts as at the edge.
+const IR_NEAR_M: f64 = 0.10;
+const IR_FAR_M: f64 = 0.80;
+const IR_EDGE_M: f64 = 0.03;
+/// What a backward step moves the carriage, before one has been measured (m): the stroke
+/// on the paper's leg is 8.5 cm, and the carriage coasts on after the foot lifts (on the
+/// mock's nominal bench one step moved it 15–23 cm).
+const STEP_BACK_GUESS_M: f64 = -0.15;
+/// The shortest stroke of a reset step (a fraction of the full stroke).
+const MIN_STROKE: f64 = 0.15;
+/// The evaluation a failed trial is told: feasible never, worse than any real violation.
+const FAILED: Evaluation = Evaluation::constrained(0.0, 1e6);
+/// The default batch for bench evolution (a budget of 50–300 trials).
+const DEFAULT_POPULATION: usize = 6;
+/// At most this many initial gaits are trialled from a Pareto front.
+const MAX_INIT_GAITS: usize = 5;
+
+// ---- The run's state, as the checkpoint holds it ---------------------------------------------
+
+/// What a trial measured.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+struct Score {
+    /// The bench costs (`None` for a failed trial).
+    costs: Option<Costs>,
+    /// The model's distance for the same gait and duration (m), when it could be simulated.
+    sim_distance_m: Option<f64>,
+}
+
+/// One gait the run has trialled, with every trial's score.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct Gait {
+    genes: Vec<f64>,
+    trials: Vec<u64>,
+    scores: Vec<Score>,
+}
+
+/// What a trial is for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum Purpose {
+    /// One of the `--init` gaits.
+    Init,
+    /// A member of the optimiser's batch.
+    Candidate,
+    /// The incumbent again.
+    Reevaluation,
+}
+
+impl Purpose {
+    fn name(self) -> &'static str {
+        match self {
+            Self::Init => "init",
+            Self::Candidate => "candidate",
+            Self::Reevaluation => "reevaluation",
+        }
+    }
+}
+
+/// Everything `--resume` needs: written after every trial.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TrialsCheckpoint {
+    format: u32,
+    seed: u64,
+    command: Vec<String>,
+    /// The gait whose settings, kind of CPG and feedback every candidate shares (JSON).
+    base: String,
+    /// The calibration every trial ran with (TOML).
+    calibration: String,
+    protocol: String,
+    cost: String,
+    rate_hz: f64,
+    trial_duration_s: f64,
+    evaluations: u64,
+    reset: ResetMode,
+    reset_tolerance_m: f64,
+    /// The search box: the 12 CPG genes.
+    bounds: Vec<Bound>,
+    /// The optimiser before it was asked for the current batch.
+    strategy: AnyStrategy,
+    /// The current batch's evaluations so far.
+    told: Vec<Evaluation>,
+    /// Whether the incumbent's re-evaluation is due before the next batch.
+    reevaluation_due: bool,
+    /// The `--init` gaits not trialled yet.
+    init_pending: Vec<Vec<f64>>,
+    gaits: Vec<Gait>,
+    /// Trials done (the next trial's index).
+    trials: u64,
+    /// Where the carriage starts every trial (m, IR), once known.
+    home_x_m: Option<f64>,
+    /// What the reset's backward steps did so far in this run.
+    step_effect: Effect,
+    /// What the reset's forward steps did so far in this run.
+    forward_effect: Effect,
+    /// Whether the carriage still has to be brought back before the next trial.
+    reset_due: bool,
+    /// Where the carriage was last seen (m, IR): the end of the last trial's walk.
+    last_x_m: Option<f64>,
+    /// The optimiser's generations.
+    generation: u64,
+}
+
+// ---- The reset's model of itself --------------------------------------------------------------
+
+/// What a reset action (`u` steps, or `u` cycles of walk) moved the carriage, the last
+/// [`Effect::KEEP`] times: `moved ≈ c0 + c1 u`, where `c0` is the ramps' own drift.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+struct Effect {
+    seen: Vec<[f64; 2]>,
+}
+
+impl Effect {
+    const KEEP: usize = 8;
+
+    fn observe(&mut self, units: f64, moved: f64) {
+        if moved.is_finite() {
+            self.seen.push([units, moved]);
+            if self.seen.len() > Self::KEEP {
+                self.seen.remove(0);
+            }
+        }
+    }
+
+    /// The `(c0, c1)` of the line through what was seen: least squares when the units
+    /// differ, else through the origin; `guess` per unit before anything was seen.
+    fn line(&self, guess: f64) -> (f64, f64) {
+        let n = self.seen.len() as f64;
+        if self.seen.is_empty() {
+            return (0.0, guess);
+        }
+        let (su, sm) = self
+            .seen
+            .iter()
+            .fold((0.0, 0.0), |(a, b), [u, m]| (a + u, b + m));
+        let (mu, mm) = (su / n, sm / n);
+        let suu: f64 = self.seen.iter().map(|[u, _]| (u - mu).powi(2)).sum();
+        if suu > 1e-9 {
+            let sum: f64 = self.seen.iter().map(|[u, m]| (u - mu) * (m - mm)).sum();
+            let c1 = sum / suu;
+            return (mm - c1 * mu, c1);
+        }
+        (0.0, if mu > 0.0 { mm / mu } else { guess })
+    }
+
+    /// The units that move the carriage by `wanted` (m), within `[lo, hi]`; the guess's
+    /// line when the fitted one slopes the wrong way.
+    fn units_for(&self, wanted: f64, guess: f64, lo: f64, hi: f64) -> f64 {
+        let (mut c0, mut c1) = self.line(guess);
+        if c1 * guess <= 0.0 {
+            (c0, c1) = (0.0, guess);
+        }
+        ((wanted - c0) / c1).clamp(lo, hi)
+    }
+}
+
+// ---- Patterns: the reset's replay ------------------------------------------------------------
+
+/// A recorded walk played back one reference per control cycle (`steps` CPG steps each).
+#[derive(Debug, Clone)]
+struct Replay {
+    refs: Vec<JointAngles>,
+    steps_per_ref: u64,
+    step: u64,
+}
+
+impl Pattern for Replay {
+    fn output(&self) -> JointAngles {
+        let i = (self.step / self.steps_per_ref.max(1)) as usize;
+        let last = self.refs.len().saturating_sub(1);
+        self.refs
+            .get(i.min(last))
+            .copied()
+            .unwrap_or(JointAngles::new(f64::NAN, f64::NAN))
+    }
+
+    fn has_feedback(&self) -> bool {
+        false
+    }
+
+    fn step(&mut self) {
+        self.step = self.step.saturating_add(1);
+    }
+
+    fn step_fed(&mut self, _senses: &Senses<f64>) {
+        self.step();
+    }
+}
+
+// ---- One trial -------------------------------------------------------------------------------
+
+/// How a controller run on the bench went.
+struct Outcome {
+    fault: Option<String>,
+    interrupted: bool,
+    costs: Option<Costs>,
+    x_start: Option<f64>,
+    x_end: Option<f64>,
+}
+
+/// What every trial of the run shares.
+struct Rig<'a> {
+    device_name: &'a str,
+    cal: Calibration,
+    protocol: Protocol,
+    rate_hz: f64,
+    interrupts: &'a AtomicU32,
+    simulated: bool,
+}
+
+/// The pacing of each back-end: simulated time moves the mock bench, the wall clock waits.
+trait Clocked: Bench + Sized {
+    type Time: Pacer<Self>;
+    fn time() -> Self::Time;
+}
+
+impl Clocked for bench_io::mock::MockBench {
+    type Time = SimulatedTime;
+    fn time() -> SimulatedTime {
+        SimulatedTime::default()
+    }
+}
+
+impl<C: bench_io::Clock> Clocked for bench_io::host::HostBench<crate::run::Serial, C> {
+    type Time = WallClock;
+    fn time() -> WallClock {
+        WallClock::start()
+    }
+}
+
+/// Waits `seconds` on the device's time.
+fn wait<D: Clocked>(device: &mut D, seconds: f64) {
+    let mut time = D::time();
+    let now = time.now_ns();
+    time.sleep_until(now + (seconds * 1e9) as u64, device);
+}
+
+/// [`HEALTH_READINGS`] readings over 0.5 s: fresh data, the IR in range, an FSR valid, the angles finite
+/// where reported. Returns the body's position (m, the median of the IR readings) or what
+/// failed.
+fn health_check<D: Clocked>(device: &mut D, cal: &Calibration) -> Result<f64, String> {
+    let fresh_before = device.fresh_readings();
+    let mut xs = Vec::new();
+    let mut last_error = String::from("no reading");
+    let mut fsr_ok = false;
+    for _ in 0..HEALTH_READINGS {
+        wait(device, 0.02);
+        match device.read_sample() {
+            Ok(s) => {
+                match s.proximity_m {
+                    Ok(d) if d.is_finite() => xs.push(cal.rail.body_x_m(d)),
+                    Ok(d) => last_error = format!("the IR distance is {d}"),
+                    Err(e) => last_error = format!("the IR sensor: {e}"),
+                }
+                fsr_ok |= s.foot_force_n.iter().any(Result::is_ok);
+                if let Some(a) = s.joint_angles
+                    && !(a.hip.is_finite() && a.knee.is_finite())
+                {
+                    return Err(format!(
+                        "the servos report angles hip {} rad, knee {} rad",
+                        a.hip, a.knee
+                    ));
+                }
+            }
+            Err(e) => last_error = format!("reading the sensors failed: {e}"),
+        }
+    }
+    if device.fresh_readings() == fresh_before {
+        return Err(format!("no fresh sensor data in 0.5 s ({last_error})"));
+    }
+    if !fsr_ok {
+        return Err("every foot sensor reads saturated or invalid".into());
+    }
+    if xs.len() < HEALTH_READINGS / 2 {
+        return Err(format!(
+            "the IR sensor gave {} valid readings of {HEALTH_READINGS} ({last_error})",
+            xs.len()
+        ));
+    }
+    // At rest: the medians of the first and the second half within 1 cm (the readings span
+    // 0.5 s, so a carriage coasting faster than about 4 cm/s is still moving).
+    let median = |v: &mut [f64]| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let half = xs.len() / 2;
+    let (early, late) = xs.split_at_mut(half);
+    let moving = (median(early) - median(late)).abs() > 0.01;
+    xs.sort_by(f64::total_cmp);
+    let x = xs[xs.len() / 2];
+    if moving {
+        return Err(format!("the carriage is still moving (at {x:.3} m)"));
+    }
+    Ok(x)
+}
+
+/// [`health_check`] until it passes, [`HEALTH_ATTEMPTS`] times a second apart.
+fn healthy<D: Clocked>(device: &mut D, bench: &Rig) -> Result<f64> {
+    let mut why = String::new();
+    for attempt in 0..HEALTH_ATTEMPTS {
+        if bench.interrupts.load(Ordering::Relaxed) > 0 {
+            return Err(anyhow::Error::new(Interrupted(
+                "interrupted (Ctrl-C) before the trial".into(),
+            )));
+        }
+        match health_check(device, &bench.cal) {
+            Ok(x) => return Ok(x),
+            // A coasting carriage is waited for (up to [`SETTLE_S`]), not a failure.
+            Err(e) if e.starts_with("the carriage is still moving") => {
+                let mut waited = 0.0;
+                loop {
+                    match health_check(device, &bench.cal) {
+                        Err(e) if e.starts_with("the carriage is still moving") => {}
+                        Ok(x) => return Ok(x),
+                        Err(_) => break,
+                    }
+                    waited += 0.5;
+                    if waited >= SETTLE_S || bench.interrupts.load(Ordering::Relaxed) > 0 {
+                        why = e;
+                        break;
+                    }
+                }
+            }
+            Err(e) => {
+                eprintln!("health check {}: {e}", attempt + 1);
+                why = e;
+                wait(device, 1.0);
+            }
+        }
+    }
+    Err(anyhow!(
+        "the bench failed its health check {HEALTH_ATTEMPTS} times ({why}): check the servos' \
+         power, the sensors' wiring and the cable to {}, then continue with --resume",
+        bench.device_name
+    ))
+}
+
+/// Runs one controller to its end on the device, logging to `log_path`, and scores its walk.
+fn drive_scored<D: Clocked, P: Pattern>(
+    device: &mut D,
+    bench: &Rig,
+    mut ctrl: Controller<P>,
+    log_path: &Path,
+    meta: std::collections::BTreeMap<String, String>,
+    scoring: (f64, f64),
+) -> Result<Outcome> {
+    let config = *ctrl.config();
+    let capacity = (config.walk_cycles as usize + 4096).min(1 << 20);
+    let mut log = Some(BenchLog::create(Some(log_path), None, meta, capacity)?);
+    let (energy_weight, tolerance) = scoring;
+    let mut records: Vec<CycleRecord> = Vec::with_capacity(config.walk_cycles as usize);
+    let stats: LoopStats = {
+        let mut time = D::time();
+        drive(
+            device,
+            &mut time,
+            &mut ctrl,
+            &mut log,
+            bench.interrupts,
+            &mut |r: &CycleRecord| {
+                if r.cpg_rad.hip.is_finite() {
+                    records.push(*r);
+                }
+            },
+        )
+    };
+    if stats.release.is_some() {
+        // A released leg is made safe by the next power-up's ramp from the safe pose.
+        eprintln!("note: the joints were released");
+    }
+    let summary = ctrl.summary();
+    let message = summary.fault.as_ref().map(|f| {
+        let mut m = describe(f, bench.device_name, &config, stats.device_error.as_deref());
+        m.push_str(end_text(summary.end, stats.release));
+        m
+    });
+    let outcome = match &summary.fault {
+        None => "completed",
+        Some(Fault::Interrupted) => "interrupted",
+        Some(_) => "fault",
+    };
+    if let Some(l) = log {
+        let t_end = summary.cycles.saturating_mul(config.period_ns());
+        finish_log(l, t_end, message.as_deref(), outcome, &ctrl, &stats)?;
+    }
+    let costs = match (summary.fault, summary.x_walk_start) {
+        (None, Some(x0)) => {
+            let mut sums = gait::CostLanes::new(0.0, tolerance);
+            for r in &records {
+                let angle = |m: f64, c: f64| if m.is_finite() { m } else { c };
+                sums.add(
+                    angle(r.measured_rad.hip, r.cmd_rad.hip),
+                    angle(r.measured_rad.knee, r.cmd_rad.knee),
+                    if r.x_body_m.is_finite() {
+                        r.x_body_m - x0
+                    } else {
+                        f64::NAN
+                    },
+                );
+            }
+            let mut c = sums.costs(0, energy_weight);
+            let per = f64::from(config.steps_per_cycle);
+            c.j1 *= per;
+            c.j2 *= per;
+            c.energy *= per;
+            c.violation *= per;
+            c.distance = summary.x_end.map_or(f64::NAN, |x| x - x0);
+            let finite = [c.j1, c.j2, c.energy, c.violation, c.distance];
+            finite.iter().all(|x| x.is_finite()).then_some(c)
+        }
+        _ => None,
+    };
+    Ok(Outcome {
+        fault: match summary.fault {
+            None => None,
+            Some(_) => message,
+        },
+        interrupted: matches!(summary.fault, Some(Fault::Interrupted)),
+        costs,
+        x_start: summary.x_walk_start,
+        x_end: summary.x_end,
+    })
+}
+
+// ---- The command -----------------------------------------------------------------------------
+
+/// The run directory's files.
+struct Files {
+    dir: PathBuf,
+}
+
+impl Files {
+    fn checkpoint(&self) -> PathBuf {
+        self.dir.join(CHECKPOINT_FILE)
+    }
+    fn trials_csv(&self) -> PathBuf {
+        self.dir.join("trials.csv")
+    }
+    fn trial_log(&self, index: u64) -> PathBuf {
+        self.dir.join("trials").join(format!("{index:04}.mcap"))
+    }
+    fn reset_log(&self, index: u64, attempt: u32) -> PathBuf {
+        self.dir
+            .join("trials")
+            .join(format!("{index:04}-reset{attempt}.mcap"))
+    }
+}
+
+fn read_base(path: &Path) -> Result<(GaitFile, Vec<Genome>)> {
+    let gait_at = |p: &Path| crate::run::read_gait(p);
+    let front = |p: &Path, base: &GaitFile| -> Result<Vec<Genome>> {
+        let text = output::read_capped(p, output::MAX_INPUT_BYTES)
+            .map_err(|e| bad_input(format!("cannot read {}: {e}", p.display())))?;
+        let members = crate::pareto::parse(&text)
+            .map_err(|e| bad_input(format!("{}: {e:#}", p.display())))?;
+        Ok(members
+            .iter()
+            .take(MAX_INIT_GAITS)
+            .filter_map(|m| {
+                let g: [f64; 12] = m.genes.as_slice().try_into().ok()?;
+                Some(Genome {
+                    feedback: base.genome.feedback,
+                    ..Genome::of_kind(base.genome.cpg, g)
+                })
+            })
+            .collect())
+    };
+    if path.is_dir() {
+        let base = gait_at(&path.join("best.json"))?;
+        let mut gaits = vec![base.genome];
+        let pareto = path.join("pareto.csv");
+        if pareto.exists() {
+            gaits.extend(front(&pareto, &base)?);
+        }
+        return Ok((base, gaits));
+    }
+    if path.extension().is_some_and(|e| e == "csv") {
+        let base = GaitFile::new(Genome::EXAMPLE, gait::Settings::default());
+        let gaits = front(path, &base)?;
+        if gaits.is_empty() {
+            return Err(bad_input(format!("{} holds no gait", path.display())));
+        }
+        return Ok((
+            GaitFile {
+                genome: gaits[0],
+                ..base
+            },
+            gaits,
+        ));
+    }
+    let base = gait_at(path)?;
+    let gaits = vec![base.genome];
+    Ok((base, gaits))
+}
+
+/// The box of `radius` (unit space) around `centre`, inside `bounds`.
+fn box_around(bounds: &[Bound], centre: &[f64], radius: f64) -> Vec<Bound> {
+    bounds
+        .iter()
+        .zip(centre)
+        .map(|(b, &x)| {
+            let u = b.to_unit(b.clamp(x));
+            let (lo, hi) = ((u - radius).max(0.0), (u + radius).min(1.0));
+            Bound {
+                min: b.from_unit(lo),
+                max: b.from_unit(hi),
+                scale: b.scale,
+            }
+        })
+        .collect()
+}
+
+fn strategy_for(args: &EvolveArgs, bounds: Vec<Bound>, seed: u64) -> Result<AnyStrategy> {
+    // The GA: at 60 trials it beat CMA-ES on the emulated bench (docs/bench-evolution.md).
+    let kind = args.strategy.unwrap_or(ga::StrategyKind::Ga);
+    let mut config = gait::strategy_config(kind);
+    let pop = args.pop.unwrap_or(DEFAULT_POPULATION);
+    match &mut config {
+        ga::StrategyConfig::Ga(c) => c.population = pop,
+        ga::StrategyConfig::CmaEs(c) => {
+            c.population = Some(pop);
+            c.initial_sigma = 0.3;
+        }
+        ga::StrategyConfig::Nsga2(_) => {
+            return Err(bad_input(
+                "--strategy nsga2: evolution on the bench minimises one cost (--cost j1 or \
+                 j2); use ga or cma_es",
+            ));
+        }
+    }
+    config
+        .build(bounds, seed)
+        .map_err(|e| bad_input(format!("the optimiser: {e}")))
+}
+
+fn strategy_name(s: &AnyStrategy) -> &'static str {
+    match s {
+        AnyStrategy::Ga(_) => ga::StrategyKind::Ga.name(),
+        AnyStrategy::CmaEs(_) => ga::StrategyKind::CmaEs.name(),
+        AnyStrategy::Nsga2(_) => ga::StrategyKind::Nsga2.name(),
+    }
+}
+
+fn genome_of(base: &Genome, genes: &[f64]) -> Option<Genome> {
+    let g: [f64; 12] = genes.try_into().ok()?;
+    Some(Genome {
+        feedback: base.feedback,
+        ..Genome::of_kind(base.cpg, g)
+    })
+}
+
+fn mean_sd(xs: &[f64]) -> (f64, f64) {
+    let n = xs.len() as f64;
+    if xs.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    let mean = xs.iter().sum::<f64>() / n;
+    let var = if xs.len() > 1 {
+        xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)
+    } else {
+        0.0
+    };
+    (mean, var.sqrt())
+}
+
+/// A gait's bench cost of `objective` per trial (failed trials count as +inf).
+fn trial_costs(g: &Gait, objective: Objective) -> Vec<f64> {
+    g.scores
+        .iter()
+        .map(|s| match s.costs {
+            Some(c) if c.feasible() => match objective {
+                Objective::J1 => c.j1,
+                Objective::J2 => c.j2,
+            },
+            _ => f64::INFINITY,
+        })
+        .collect()
+}
+
+/// The incumbent: the lowest mean cost (every trial feasible), more trials first on a tie.
+fn incumbent(gaits: &[Gait], objective: Objective) -> Option<usize> {
+    gaits
+        .iter()
+        .enumerate()
+        .map(|(i, g)| (i, mean_sd(&trial_costs(g, objective)).0, g.scores.len()))
+        .filter(|(_, m, _)| m.is_finite())
+        .min_by(|a, b| a.1.total_cmp(&b.1).then(b.2.cmp(&a.2)))
+        .map(|(i, _, _)| i)
+}
+
+fn record_gait(gaits: &mut Vec<Gait>, genes: &[f64], trial: u64, score: Score) {
+    match gaits.iter_mut().find(|g| g.genes == genes) {
+        Some(g) => {
+            g.trials.push(trial);
+            g.scores.push(score);
+        }
+        None => gaits.push(Gait {
+            genes: genes.to_vec(),
+            trials: vec![trial],
+            scores: vec![score],
+        }),
+    }
+}
+
+fn trials_header() -> String {
+    let mut h = String::from("trial,purpose,generation");
+    for n in gait::GENE_NAMES {
+        h.push(',');
+        h.push_str(n);
+    }
+    h.push_str(
+        ",cost,j1,j2,energy,violation,distance_m,sim_distance_m,x_start_m,x_end_m,failed,\
+         fault,wall_s,log",
+    );
+    h
+}
+
+fn csv_text(s: &str) -> String {
+    format!("\"{}\"", s.replace('"', "\"\""))
+}
+
+/// `trials.csv`'s rows: the first `keep` kept (a row written after the last checkpoint is
+/// dropped: its trial runs again), the header written when the file is new.
+fn open_trials_csv(path: &Path, keep: u64) -> Result<std::fs::File> {
+    let text = if path.exists() {
+        output::read_capped(path, 1 << 30)
+            .with_context(|| format!("cannot read {}", path.display()))?
+    } else {
+        String::new()
+    };
+    let mut lines = text.lines();
+    let header = trials_header();
+    let mut kept = String::new();
+    match lines.next() {
+        Some(h) if h == header => {}
+        Some(_) => {
+            return Err(bad_input(format!(
+                "{} is not this run's trials.csv (its header differs)",
+                path.display()
+            )));
+        }
+        None => {}
+    }
+    kept.push_str(&header);
+    kept.push('\n');
+    let rows: Vec<&str> = lines.collect();
+    if (rows.len() as u64) < keep {
+        return Err(bad_input(format!(
+            "{} has {} trials but the checkpoint counts {keep}: the file was cut; restore it \
+             or start a new run",
+            path.display(),
+            rows.len()
+        )));
+    }
+    for r in rows.iter().take(keep as usize) {
+        kept.push_str(r);
+        kept.push('\n');
+    }
+    output::write_bytes_atomic(path, kept.as_bytes())?;
+    std::fs::OpenOptions::new()
+        .append(true)
+        .open(path)
+        .with_context(|| format!("cannot open {}", path.display()))
+}
+
+fn fmt_f(x: f64) -> String {
+    if x.is_finite() {
+        format!("{x}")
+    } else {
+        String::new()
+    }
+}
+
+/// The run's state and the fixed parts of every trial.
+struct Session {
+    state: TrialsCheckpoint,
+    base: GaitFile,
+    objective: Objective,
+    files: Files,
+    csv: std::fs::File,
+    batch: Vec<Vec<f64>>,
+    strategy: AnyStrategy,
+    started: Instant,
+    quiet: bool,
+}
+
+impl Session {
+    fn save(&self) -> Result<()> {
+        let json = serde_json::to_string(&self.state).context("serialising the checkpoint")?;
+        output::write_bytes_atomic(&self.files.checkpoint(), json.as_bytes())
+    }
+
+    /// The next trial: what it is for and its genes (`None`: the budget is spent).
+    fn next(&mut self) -> Result<Option<(Purpose, Vec<f64>)>> {
+        if self.state.trials >= self.state.evaluations {
+            return Ok(None);
+        }
+        if let Some(g) = self.state.init_pending.first() {
+            return Ok(Some((Purpose::Init, g.clone())));
+        }
+        if self.state.reevaluation_due {
+            if let Some(i) = incumbent(&self.state.gaits, self.objective) {
+                return Ok(Some((
+                    Purpose::Reevaluation,
+                    self.state.gaits[i].genes.clone(),
+                )));
+            }
+            self.state.reevaluation_due = false;
+        }
+        if self.batch.is_empty() {
+            self.batch = self.strategy.as_dyn_mut().ask().to_vec();
+        }
+        Ok(self
+            .batch
+            .get(self.state.told.len())
+            .map(|g| (Purpose::Candidate, g.clone())))
+    }
+
+    /// Books a trial's score.
+    fn book(&mut self, purpose: Purpose, genes: &[f64], score: Score) -> Result<()> {
+        let trial = self.state.trials;
+        record_gait(&mut self.state.gaits, genes, trial, score);
+        self.state.trials += 1;
+        match purpose {
+            Purpose::Init => {
+                self.state.init_pending.remove(0);
+            }
+            Purpose::Reevaluation => self.state.reevaluation_due = false,
+            Purpose::Candidate => {
+                let evaluation = match score.costs {
+                    Some(c) => Evaluation::constrained(
+                        match self.objective {
+                            Objective::J1 => c.j1,
+                            Objective::J2 => c.j2,
+                        },
+                        c.violation,
+                    ),
+                    None => FAILED,
+                };
+                self.state.told.push(evaluation);
+                if self.state.told.len() == self.batch.len() {
+                    self.strategy
+                        .as_dyn_mut()
+                        .tell(&self.state.told)
+                        .map_err(|e| anyhow!("the optimiser: {e}"))?;
+                    self.state.told.clear();
+                    self.batch.clear();
+                    self.state.strategy = self.strategy.clone();
+                    self.state.generation += 1;
+                    self.state.reevaluation_due = true;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn write_row(&mut self, row: &str) -> Result<()> {
+        self.csv.write_all(row.as_bytes())?;
+        self.csv.sync_data()?;
+        Ok(())
+    }
+
+    /// `gaits.csv` and `best.json`.
+    fn write_reports(&self) -> Result<()> {
+        let mut text = String::from(
+            "gait,trials,cost_mean,cost_sd,distance_mean_m,distance_sd_m,sim_distance_m,failed",
+        );
+        for n in gait::GENE_NAMES {
+            text.push(',');
+            text.push_str(n);
+        }
+        text.push('\n');
+        for (i, g) in self.state.gaits.iter().enumerate() {
+            let (cm, cs) = mean_sd(&trial_costs(g, self.objective));
+            let d: Vec<f64> = g
+                .scores
+                .iter()
+                .filter_map(|s| s.costs.map(|c| c.distance))
+                .collect();
+            let (dm, ds) = mean_sd(&d);
+            let failed = g.scores.iter().filter(|s| s.costs.is_none()).count();
+            let _ = write!(
+                text,
+                "{i},{},{},{},{},{},{},{failed}",
+                g.scores.len(),
+                fmt_f(cm),
+                fmt_f(cs),
+                fmt_f(dm),
+                fmt_f(ds),
+                fmt_f(
+                    g.scores
+                        .first()
+                        .and_then(|s| s.sim_distance_m)
+                        .unwrap_or(f64::NAN)
+                ),
+            );
+            for x in &g.genes {
+                let _ = write!(text, ",{x}");
+            }
+            text.push('\n');
+        }
+        output::write_bytes_atomic(&self.files.dir.join("gaits.csv"), text.as_bytes())?;
+
+        let Some(best) = incumbent(&self.state.gaits, self.objective) else {
+            return Ok(());
+        };
+        let g = &self.state.gaits[best];
+        let Some(genome) = genome_of(&self.base.genome, &g.genes) else {
+            return Ok(());
+        };
+        let measured: Vec<Costs> = g.scores.iter().filter_map(|s| s.costs).collect();
+        let n = measured.len().max(1) as f64;
+        let mean = |f: fn(&Costs) -> f64| measured.iter().map(f).sum::<f64>() / n;
+        let costs = Costs {
+            j1: mean(|c| c.j1),
+            j2: mean(|c| c.j2),
+            energy: mean(|c| c.energy),
+            violation: mean(|c| c.violation),
+            distance: mean(|c| c.distance),
+        };
+        let file = GaitFile {
+            genome,
+            settings: self.base.settings,
+            costs: Some(costs),
+            provenance: Some(Provenance {
+                cpgwalk_version: Some(env!("CARGO_PKG_VERSION").into()),
+                seed: Some(self.state.seed),
+                generations: Some(self.state.generation),
+                evaluations: Some(self.state.trials),
+                cost: Some(self.objective.name().into()),
+                constraints: Some(true),
+                strategy: Some(strategy_name(&self.strategy).into()),
+                command: Some(self.state.command.clone()),
+                created_unix: std::time::SystemTime::now()
+                    .duration_since(std::time::UNIX_EPOCH)
+                    .ok()
+                    .map(|d| d.as_secs()),
+            }),
+        };
+        output::write_bytes_atomic(&self.files.dir.join("best.json"), file.to_json().as_bytes())
+    }
+}
+
+/// `cpgwalk evolve --device …` (or `--resume DIR` of such a run).
+pub fn run(args: EvolveArgs) -> Result<()> {
+    let interrupts = Arc::new(AtomicU32::new(0));
+    {
+        let interrupts = Arc::clone(&interrupts);
+        let _ = ctrlc::set_handler(move || {
+            interrupts.fetch_add(1, Ordering::Relaxed);
+        });
+    }
+    let t = &args.trials;
+    let Some(device_name) = t.device.clone() else {
+        return Err(bad_input(
+            "--resume of a bench run needs --device: the port the bench is on now",
+        ));
+    };
+    let command: Vec<String> = std::env::args().collect();
+    let (state, files, base) = match &args.resume {
+        Some(dir) => {
+            let files = Files { dir: dir.clone() };
+            let path = files.checkpoint();
+            let text = output::read_capped(&path, output::MAX_CHECKPOINT_BYTES)
+                .map_err(|e| bad_input(format!("cannot read {}: {e}", path.display())))?;
+            let state: TrialsCheckpoint = serde_json::from_str(&text)
+                .map_err(|e| bad_input(format!("checkpoint {}: {e}", path.display())))?;
+            if state.format != CHECKPOINT_FORMAT {
+                return Err(bad_input(format!(
+                    "checkpoint {}: format {} is not supported (this build reads {CHECKPOINT_FORMAT})",
+                    path.display(),
+                    state.format
+                )));
+            }
+            if state.protocol != t.protocol.name() {
+                return Err(bad_input(format!(
+                    "the run was on the {} protocol: resume it with --protocol {}",
+                    state.protocol, state.protocol
+                )));
+            }
+            let base = GaitFile::from_json(&state.base)
+                .map_err(|e| bad_input(format!("checkpoint {}: base gait: {e}", path.display())))?;
+            (state, files, base)
+        }
+        None => new_run(&args, &device_name, command)?,
+    };
+    let cal = Calibration::from_toml_str_for(&state.calibration, t.protocol)
+        .map_err(|e| bad_input(format!("the calibration: {e}")))?;
+    let objective = Objective::from_name(&state.cost).unwrap_or_default();
+    output::prepare_dir(&files.dir)?;
+    std::fs::create_dir_all(files.dir.join("trials"))
+        .with_context(|| format!("cannot create {}", files.dir.join("trials").display()))?;
+    let csv = open_trials_csv(&files.trials_csv(), state.trials)?;
+    state
+        .strategy
+        .validate_state()
+        .map_err(|e| bad_input(format!("checkpoint: the optimiser: {e}")))?;
+    let mut session = Session {
+        batch: Vec::new(),
+        strategy: state.strategy.clone(),
+        state,
+        base,
+        objective,
+        files,
+        csv,
+        started: Instant::now(),
+        quiet: args.quiet,
+    };
+    session.save()?;
+    if !session.quiet {
+        println!(
+            "cpgwalk evolve on the bench: {} on {} ({}), {} of {} trials done, output {}",
+            strategy_name(&session.strategy),
+            device_name,
+            t.protocol,
+            session.state.trials,
+            session.state.evaluations,
+            session.files.dir.display()
+        );
+    }
+
+    let mock = if device_name == "mock" {
+        let mut config = bench_io::mock::MockConfig::for_protocol(t.protocol, session.state.seed);
+        if let Some(p) = &t.mock_bench {
+            config = config.with_dynamics(crate::model::load_bench(p)?);
+        }
+        Some(config)
+    } else {
+        None
+    };
+    let armed = Arc::new(AtomicBool::new(true));
+    let clock = SetupClock::new(Arc::clone(&interrupts), Arc::clone(&armed));
+    let period = Duration::from_secs_f64(1.0 / session.state.rate_hz);
+    let opened = crate::run::open_device(&device_name, t.protocol, &cal, mock, period, clock);
+    armed.store(false, Ordering::Relaxed);
+    let device = match opened {
+        Ok(d) => d,
+        Err(e) if interrupts.load(Ordering::Relaxed) > 0 => {
+            return Err(anyhow::Error::new(Interrupted(format!(
+                "interrupted while bringing up the bench ({e:#}); {} trials done: continue with \
+                 --resume {}",
+                session.state.trials,
+                session.files.dir.display()
+            ))));
+        }
+        Err(e) => return Err(e),
+    };
+    let bench = Rig {
+        device_name: &device_name,
+        cal,
+        protocol: t.protocol,
+        rate_hz: session.state.rate_hz,
+        interrupts: &interrupts,
+        simulated: matches!(device, Device::Mock(_)),
+    };
+    let result = match device {
+        Device::Mock(mut b) => trials(&mut *b, &bench, &mut session),
+        Device::Host(mut b) => trials(&mut *b, &bench, &mut session),
+    };
+    session.save()?;
+    session.write_reports()?;
+    summary(&session);
+    match result {
+        Ok(()) => Ok(()),
+        Err(e) => Err(e.context(format!(
+            "{} of {} trials done and saved: continue with `cpgwalk evolve --resume {} \
+             --device PORT`",
+            session.state.trials,
+            session.state.evaluations,
+            session.files.dir.display()
+        ))),
+    }
+}
+
+fn new_run(
+    args: &EvolveArgs,
+    device: &str,
+    command: Vec<String>,
+) -> Result<(TrialsCheckpoint, Files, GaitFile)> {
+    let t = &args.trials;
+    if !(t.trial_duration.is_finite() && t.trial_duration > 0.0 && t.trial_duration <= 600.0) {
+        return Err(bad_input(format!(
+            "--trial-duration {} must be a positive number of seconds, at most 600",
+            t.trial_duration
+        )));
+    }
+    if t.evaluations == 0 || t.evaluations > 100_000 {
+        return Err(bad_input(format!(
+            "--evaluations {} must be between 1 and 100000",
+            t.evaluations
+        )));
+    }
+    if !(t.radius.is_finite() && t.radius > 0.0 && t.radius <= 1.0) {
+        return Err(bad_input(format!(
+            "--radius {} must be in (0, 1]: half the box's width per gene, in the unit space",
+            t.radius
+        )));
+    }
+    if !(t.reset_tolerance.is_finite() && t.reset_tolerance > 0.0 && t.reset_tolerance < 1.0) {
+        return Err(bad_input(format!(
+            "--reset-tolerance {} must be a distance in metres in (0, 1)",
+            t.reset_tolerance
+        )));
+    }
+    let (mut base, inits) = match &t.init {
+        Some(p) => read_base(p)?,
+        None => (
+            GaitFile::new(Genome::EXAMPLE, gait::Settings::default()),
+            Vec::new(),
+        ),
+    };
+    crate::model::apply(&args.model, &mut base.settings)?;
+    ControllerConfig::new(t.rate, base.settings.dt, t.trial_duration).map_err(|e| {
+        bad_input(format!(
+            "--rate {} with the gait's dt {} s and --trial-duration {}: {e}",
+            t.rate, base.settings.dt, t.trial_duration
+        ))
+    })?;
+    let cal = crate::run::read_calibration(t.calibration.as_deref(), t.protocol)?;
+    let seed = args.seed.unwrap_or_else(|| {
+        std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(1, |d| d.as_secs())
+    });
+    let full = gait::SearchBox::for_cpg(base.genome.cpg);
+    let full_bounds: Vec<Bound> = gait::GaitProblem::bounds_of(&full)
+        .into_iter()
+        .take(12)
+        .collect();
+    let bounds = if inits.is_empty() {
+        full_bounds
+    } else {
+        box_around(&full_bounds, &base.genome.to_array(), t.radius)
+    };
+    let strategy = strategy_for(args, bounds.clone(), seed)?;
+    let dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("runs").join(output::utc_timestamp()));
+    if dir.join(CHECKPOINT_FILE).exists() {
+        return Err(bad_input(format!(
+            "{} holds a bench run already: continue it with --resume {}, or choose another --out",
+            dir.display(),
+            dir.display()
+        )));
+    }
+    let state = TrialsCheckpoint {
+        format: CHECKPOINT_FORMAT,
+        seed,
+        command,
+        base: base.to_json(),
+        calibration: cal
+            .to_toml_string()
+            .map_err(|e| anyhow!("the calibration: {e}"))?,
+        protocol: t.protocol.name().into(),
+        cost: args.cost.unwrap_or_default().name().into(),
+        rate_hz: t.rate,
+        trial_duration_s: t.trial_duration,
+        evaluations: t.evaluations,
+        reset: t.reset,
+        reset_tolerance_m: t.reset_tolerance,
+        bounds,
+        strategy,
+        told: Vec::new(),
+        reevaluation_due: false,
+        init_pending: inits.iter().map(|g| g.to_array().to_vec()).collect(),
+        gaits: Vec::new(),
+        trials: 0,
+        home_x_m: None,
+        step_effect: Effect::default(),
+        forward_effect: Effect::default(),
+        reset_due: false,
+        last_x_m: None,
+        generation: 0,
+    };
+    let _ = device;
+    Ok((state, Files { dir }, base))
+}
+
+/// The trials, until the budget is spent or something stops the run.
+fn trials<D: Clocked>(device: &mut D, bench: &Rig, session: &mut Session) -> Result<()> {
+    let settings = session.base.settings;
+    let sim_settings = gait::Settings {
+        duration: session.state.trial_duration_s,
+        ..settings
+    };
+    let sim = gait::Simulator::new(settings).map_err(|e| bad_input(format!("the gait: {e}")))?;
+    let sim_short = gait::Simulator::new(sim_settings).ok();
+    let energy_weight = settings.energy_weight;
+    let tolerance = sim.constraint_tolerance();
+    let config = ControllerConfig::new(
+        session.state.rate_hz,
+        settings.dt,
+        session.state.trial_duration_s,
+    )
+    .map_err(|e| bad_input(e.to_string()))?;
+
+    loop {
+        // The carriage back home first (a resumed run may need it too).
+        if session.state.reset_due {
+            reset(device, bench, session, &config)?;
+            session.state.reset_due = false;
+            session.save()?;
+        }
+        let Some((purpose, genes)) = session.next()? else {
+            return Ok(());
+        };
+        let x_now = healthy(device, bench)?;
+        let home = *session.state.home_x_m.get_or_insert(x_now);
+        let index = session.state.trials;
+        let genome = genome_of(&session.base.genome, &genes)
+            .ok_or_else(|| anyhow!("a genome of {} genes", genes.len()))?;
+        let sim_distance = sim_short
+            .as_ref()
+            .and_then(|s| s.score(&genome).ok())
+            .map(|c| c.distance)
+            .filter(|d| d.is_finite());
+        let sim_distance_m = sim_distance.unwrap_or(f64::NAN);
+        let cpg = sim
+            .cpg(&genome)
+            .map_err(|e| anyhow!("trial {index}: the candidate's CPGs: {e}"));
+        let started = Instant::now();
+        let log = session.files.trial_log(index);
+        let outcome = match cpg {
+            Ok(cpg) => {
+                let ctrl = Controller::new(bench.cal, config, cpg, &settings.leg);
+                let mut meta = trial_meta(bench, session, index, purpose, &genome);
+                meta.insert("home_x_m".into(), home.to_string());
+                drive_scored(device, bench, ctrl, &log, meta, (energy_weight, tolerance))?
+            }
+            Err(e) => Outcome {
+                fault: Some(format!("{e:#}")),
+                interrupted: false,
+                costs: None,
+                x_start: None,
+                x_end: None,
+            },
+        };
+        if outcome.interrupted {
+            session.state.reset_due = true;
+            return Err(anyhow::Error::new(Interrupted(format!(
+                "interrupted (Ctrl-C) during trial {index}, which does not count; the leg was \
+                 made safe"
+            ))));
+        }
+        let wall_s = started.elapsed().as_secs_f64();
+        let score = Score {
+            costs: outcome.costs,
+            sim_distance_m: sim_distance,
+        };
+        let costs = outcome.costs.unwrap_or(Costs {
+            j1: f64::NAN,
+            j2: f64::NAN,
+            energy: f64::NAN,
+            violation: f64::NAN,
+            distance: f64::NAN,
+        });
+        let cost = objective_cost(session.objective, outcome.costs).unwrap_or(f64::NAN);
+        let mut row = format!("{index},{},{}", purpose.name(), session.state.generation);
+        for g in &genes {
+            let _ = write!(row, ",{g}");
+        }
+        let _ = writeln!(
+            row,
+            ",{},{},{},{},{},{},{},{},{},{},{},{:.3},{}",
+            fmt_f(cost),
+            fmt_f(costs.j1),
+            fmt_f(costs.j2),
+            fmt_f(costs.energy),
+            fmt_f(costs.violation),
+            fmt_f(costs.distance),
+            fmt_f(sim_distance_m),
+            fmt_f(outcome.x_start.unwrap_or(f64::NAN)),
+            fmt_f(outcome.x_end.unwrap_or(f64::NAN)),
+            u8::from(outcome.costs.is_none()),
+            csv_text(outcome.fault.as_deref().unwrap_or("")),
+            wall_s,
+            csv_text(&format!("trials/{index:04}.mcap")),
+        );
+        session.write_row(&row)?;
+        session.book(purpose, &genes, score)?;
+        session.state.reset_due = true;
+        session.state.last_x_m = outcome.x_end.or(session.state.last_x_m);
+        session.save()?;
+        session.write_reports()?;
+        if !session.quiet {
+            match (&outcome.fault, outcome.costs) {
+                (Some(f), _) => println!("trial {index} ({}): failed: {f}", purpose.name()),
+                (None, Some(c)) => println!(
+                    "trial {index} ({}): {} {:.3}, distance {:.3} m (model {:.3} m), {:.1} s",
+                    purpose.name(),
+                    session.objective.name(),
+                    cost,
+                    c.distance,
+                    sim_distance_m,
+                    wall_s
+                ),
+                (None, None) => println!(
+                    "trial {index} ({}): no score (the IR estimate was not valid)",
+                    purpose.name()
+                ),
+            }
+        }
+        let _ = home;
+    }
+}
+
+fn objective_cost(objective: Objective, costs: Option<Costs>) -> Option<f64> {
+    costs.map(|c| match objective {
+        Objective::J1 => c.j1,
+        Objective::J2 => c.j2,
+    })
+}
+
+fn trial_meta(
+    bench: &Rig,
+    session: &Session,
+    index: u64,
+    purpose: Purpose,
+    genome: &Genome,
+) -> std::collections::BTreeMap<String, String> {
+    let mut meta = std::collections::BTreeMap::new();
+    meta.insert("device".into(), bench.device_name.to_string());
+    meta.insert("protocol".into(), bench.protocol.name().into());
+    meta.insert("rate_hz".into(), bench.rate_hz.to_string());
+    meta.insert(
+        "duration_s".into(),
+        session.state.trial_duration_s.to_string(),
+    );
+    meta.insert("trial".into(), index.to_string());
+    meta.insert("purpose".into(), purpose.name().into());
+    meta.insert(
+        "gait".into(),
+        GaitFile::new(*genome, session.base.settings).to_json(),
+    );
+    meta.insert("calibration".into(), session.state.calibration.clone());
+    meta.insert(
+        "simulated".into(),
+        if bench.simulated { "yes" } else { "no" }.into(),
+    );
+    meta
+}
+
+/// Brings the carriage back within the tolerance of home.
+fn reset<D: Clocked>(
+    device: &mut D,
+    bench: &Rig,
+    session: &mut Session,
+    config: &ControllerConfig,
+) -> Result<()> {
+    let Some(home) = session.state.home_x_m else {
+        return Ok(());
+    };
+    let tol = session.state.reset_tolerance_m;
+    let index = session.state.trials.saturating_sub(1);
+    match session.state.reset {
+        ResetMode::Operator => loop {
+            let x = healthy(device, bench)?;
+            if (x - home).abs() <= tol {
+                return Ok(());
+            }
+            eprintln!(
+                "reset: the carriage is at {x:.3} m, its start is {home:.3} m (IR): move it back \
+                 within {:.0} mm and press Enter (or type `here` and Enter to start from where it is)",
+                tol * 1e3
+            );
+            let mut line = String::new();
+            std::io::stdin()
+                .lock()
+                .read_line(&mut line)
+                .context("reading the operator's answer")?;
+            if bench.interrupts.load(Ordering::Relaxed) > 0 || line.is_empty() {
+                return Err(anyhow::Error::new(Interrupted(
+                    "interrupted at the reset".into(),
+                )));
+            }
+            if line.trim() == "here" {
+                session.state.home_x_m = Some(x);
+                return Ok(());
+            }
+        },
+        ResetMode::Auto => {
+            let mut last_x = session.state.last_x_m;
+            let mut pending: Option<(f64, f64, bool)> = None;
+            for attempt in 1..=RESET_ATTEMPTS {
+                // Out of the IR's range past where it was last seen: a whole step blind
+                // towards home, then look again.
+                // At the edge of the IR's range the reading says little (the carriage may
+                // be past it): treated as beyond it.
+                let (near, far) = (
+                    bench.cal.rail.body_x_m(IR_NEAR_M) - IR_EDGE_M,
+                    bench.cal.rail.body_x_m(IR_FAR_M) + IR_EDGE_M,
+                );
+                let (x, blind) = match healthy(device, bench) {
+                    Ok(x) if x >= near || x <= far => (x + (x - home).signum() * 0.5, true),
+                    Ok(x) => (x, false),
+                    Err(e) if format!("{e:#}").contains("the IR sensor") => match last_x {
+                        Some(x) => {
+                            eprintln!("reset: {e:#}; stepping blind towards the start");
+                            (x + (x - home).signum() * 0.5, true)
+                        }
+                        None => return Err(e),
+                    },
+                    Err(e) => return Err(e),
+                };
+                if !blind {
+                    last_x = Some(x);
+                    // What the last reset session did.
+                    if let Some((x0, units, forwards)) = pending.take() {
+                        let effect = if forwards {
+                            &mut session.state.forward_effect
+                        } else {
+                            &mut session.state.step_effect
+                        };
+                        effect.observe(units, x - x0);
+                    }
+                }
+                pending = None;
+                let error = x - home;
+                if error.abs() <= tol {
+                    return Ok(());
+                }
+                // Steps ([`steps`]): backwards, or forwards after an overshoot; as many
+                // (a stroke's fraction for less than one) as a straight line through what
+                // the steps of this run did says ([`Effect`], the ramps' drift included).
+                let forwards = error < 0.0;
+                let effect = if forwards {
+                    &session.state.forward_effect
+                } else {
+                    &session.state.step_effect
+                };
+                let guess = if forwards {
+                    -STEP_BACK_GUESS_M
+                } else {
+                    STEP_BACK_GUESS_M
+                };
+                let most = if blind { 1.0 } else { MAX_RESET_STEPS as f64 };
+                let units = effect.units_for(-error, guess, MIN_STROKE, most);
+                let (count, fraction) = if units < 1.0 {
+                    (1, units)
+                } else {
+                    (units.round() as usize, 1.0)
+                };
+                let mut refs = steps(&session.base.settings.leg, count, fraction, bench.rate_hz);
+                if forwards {
+                    // A step played backwards: touch down ahead, sweep back on the ground.
+                    refs.reverse();
+                }
+                let what = if forwards { "forward" } else { "backward" };
+                let cycles = refs.len();
+                reset_session(device, bench, session, config, refs, index, attempt)?;
+                let units = count as f64 * fraction;
+                if !blind {
+                    pending = Some((x, units, forwards));
+                }
+                if !session.quiet {
+                    println!(
+                        "reset {attempt}: {units:.2} {what} step(s), {cycles} cycles, from \
+                         {x:.3} m{} (start {home:.3} m)",
+                        if blind {
+                            " (beyond the IR's range)"
+                        } else {
+                            ""
+                        }
+                    );
+                }
+            }
+            let x = healthy(device, bench)?;
+            if (x - home).abs() <= tol {
+                return Ok(());
+            }
+            Err(anyhow!(
+                "the automatic reset could not bring the carriage back: it is at {x:.3} m, its \
+                 start {home:.3} m, the tolerance {:.0} mm; push it back by hand and \
+                 --resume (or rerun with --reset operator)",
+                tol * 1e3,
+            ))
+        }
+    }
+}
+
+/// Cycles of one backward step at `rate_hz`: swing back in the air, touch down, stroke
+/// (twice as long), lift, hold: 0.25 s each.
+fn step_cycles(rate_hz: f64) -> usize {
+    6 * ((0.25 * rate_hz).ceil() as usize).max(2)
+}
+
+/// `steps` backward steps of the leg `leg`, one reference a cycle, each stroke `fraction`
+/// of the full one (played backwards, forward steps). The foot touches down
+/// behind the hip (the thigh vertical, the knee bent so the foot just reaches the ground)
+/// and is swept forward on the ground to ahead of the hip (the hip to
+/// `0.9 acos((h − l2)/l1)`, the knee keeping the foot on the ground): with the foot fixed the
+/// hip, and so the carriage, moves back by the stroke (about 8.5 cm on the paper's leg). Then
+/// it lifts and swings back in the air. Every contact angle is 0.9 of the exact one, so the
+/// foot presses a few millimetres into the ground.
+fn steps(
+    leg: &kinematics::LegGeometry,
+    steps: usize,
+    fraction: f64,
+    rate_hz: f64,
+) -> Vec<JointAngles> {
+    let (l1, l2, h) = (leg.l1, leg.l2, leg.hip_height);
+    let acos = |c: f64| c.clamp(-1.0, 1.0).acos();
+    let ahead = 0.9 * acos((h - l2) / l1);
+    // The knee that keeps the foot on the ground at hip angle `hip`.
+    let knee_on_ground = |hip: f64| hip + 0.9 * acos((h - l1 * hip.cos()) / l2);
+    let lifted = 1.2_f64.max(knee_on_ground(ahead) + 0.5);
+    let n = step_cycles(rate_hz) / 6;
+    let lerp = |a: JointAngles, b: JointAngles, i: usize, m: usize| {
+        let t = (i + 1) as f64 / m as f64;
+        JointAngles::new(a.hip + (b.hip - a.hip) * t, a.knee + (b.knee - a.knee) * t)
+    };
+    let behind_up = JointAngles::new(0.0, lifted);
+    let behind_down = JointAngles::new(0.0, knee_on_ground(0.0));
+    let ahead_up = JointAngles::new(ahead, lifted);
+    let mut refs = Vec::with_capacity(steps * 6 * n);
+    for _ in 0..steps {
+        // Lifted ahead (where the ramp in ends: it touches down ahead of the hip, so the
+        // knee only bends to get here, nothing drags), then back in the air.
+        refs.extend((0..n).map(|i| lerp(ahead_up, behind_up, i, n)));
+        refs.extend((0..n).map(|i| lerp(behind_up, behind_down, i, n)));
+        // The stroke, on the ground: `fraction` of the way to ahead.
+        let reach = ahead * fraction.clamp(0.0, 1.0);
+        refs.extend((0..2 * n).map(|i| {
+            let hip = reach * (i + 1) as f64 / (2 * n) as f64;
+            JointAngles::new(hip, knee_on_ground(hip))
+        }));
+        let end = JointAngles::new(reach, knee_on_ground(reach));
+        refs.extend((0..n).map(|i| lerp(end, ahead_up, i, n)));
+        refs.extend((0..n).map(|_| ahead_up));
+    }
+    refs
+}
+
+/// One reset session: `refs` played through the controller (ramp in, the references, ramp
+/// out), logged as the trial's reset `attempt`.
+fn reset_session<D: Clocked>(
+    device: &mut D,
+    bench: &Rig,
+    session: &Session,
+    config: &ControllerConfig,
+    refs: Vec<JointAngles>,
+    index: u64,
+    attempt: u32,
+) -> Result<()> {
+    let reset_config = ControllerConfig {
+        walk_cycles: refs.len() as u64,
+        ..*config
+    };
+    let replay = Replay {
+        refs,
+        steps_per_ref: u64::from(config.steps_per_cycle),
+        step: 0,
+    };
+    let ctrl = Controller::new(bench.cal, reset_config, replay, &session.base.settings.leg);
+    let mut meta = std::collections::BTreeMap::new();
+    meta.insert("device".into(), bench.device_name.to_string());
+    meta.insert("protocol".into(), bench.protocol.name().into());
+    meta.insert("rate_hz".into(), bench.rate_hz.to_string());
+    meta.insert("reset_after_trial".into(), index.to_string());
+    meta.insert("calibration".into(), session.state.calibration.clone());
+    let out = drive_scored(
+        device,
+        bench,
+        ctrl,
+        &session.files.reset_log(index, attempt),
+        meta,
+        (0.0, 0.0),
+    )?;
+    if out.interrupted {
+        return Err(anyhow::Error::new(Interrupted(
+            "interrupted (Ctrl-C) during the reset; the leg was made safe".into(),
+        )));
+    }
+    Ok(())
+}
+
+fn summary(session: &Session) {
+    if session.quiet {
+        return;
+    }
+    let mut ranked: Vec<(usize, f64, f64, usize)> = session
+        .state
+        .gaits
+        .iter()
+        .enumerate()
+        .map(|(i, g)| {
+            let (m, s) = mean_sd(&trial_costs(g, session.objective));
+            (i, m, s, g.scores.len())
+        })
+        .filter(|r| r.1.is_finite())
+        .collect();
+    ranked.sort_by(|a, b| a.1.total_cmp(&b.1));
+    println!(
+        "{} trials in {:.1} s; the best gaits by mean {} (± sd over their trials):",
+        session.state.trials,
+        session.started.elapsed().as_secs_f64(),
+        session.objective.name()
+    );
+    for (i, m, s, n) in ranked.iter().take(5) {
+        let g = &session.state.gaits[*i];
+        let d: Vec<f64> = g
+            .scores
+            .iter()
+            .filter_map(|s| s.costs.map(|c| c.distance))
+            .collect();
+        let (dm, ds) = mean_sd(&d);
+        println!(
+            "  gait {i}: {m:.3} ± {s:.3} over {n} trial(s), distance {dm:.3} ± {ds:.3} m (model {:.3} m)",
+            g.scores
+                .first()
+                .and_then(|s| s.sim_distance_m)
+                .unwrap_or(f64::NAN)
+        );
+    }
+}
