@@ -34,6 +34,10 @@ pub enum Command {
     Emulate(EmulateArgs),
     /// Export the bench to another tool: `mjcf`, the dynamic model's bench as a MuJoCo model.
     Export(ExportArgs),
+    /// Fit the kinetic model's bench parameters (servos, rail and foot friction) to bench logs:
+    /// replay their commands through the model and match the logged body position and joint
+    /// angles; write the fitted bench file and a report (`docs/identify.md`).
+    Identify(IdentifyArgs),
 }
 
 /// `--model` and `--bench`: which leg model a command simulates.
@@ -398,6 +402,44 @@ pub struct EmulateArgs {
     /// `--seed` [default: never]. Dynamic plant only.
     #[arg(long, value_name = "S")]
     pub vary_every: Option<f64>,
+}
+
+/// `cpgwalk identify`.
+#[derive(Debug, Args)]
+pub struct IdentifyArgs {
+    /// A bench log to fit (`cpgwalk run --log`, MCAP). Repeatable.
+    #[arg(long, value_name = "FILE")]
+    pub log: Vec<PathBuf>,
+    /// A bench log not fitted, only predicted with the start and the fitted bench (the
+    /// distance walked, the residuals). Repeatable.
+    #[arg(long, value_name = "FILE")]
+    pub holdout: Vec<PathBuf>,
+    /// The bench to start from and to write the fitted values into (TOML); its `[randomize]`
+    /// table widens the search boxes [default: the logs' protocol's mock plant, the nominal
+    /// bench with its servo frame].
+    #[arg(long, value_name = "FILE")]
+    pub start: Option<PathBuf>,
+    /// The parameters to fit, comma-separated dotted names [default: servo.kp,
+    /// servo.torque_limit, servo.no_load_speed, servo.frame, carriage.viscous,
+    /// carriage.coulomb, contact.friction].
+    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    pub params: Option<Vec<String>>,
+    /// The budget: model evaluations (each replays every fitted log) [default: 800].
+    #[arg(long, value_name = "N")]
+    pub evaluations: Option<u64>,
+    /// The seed of CMA-ES [default: 1]. The result depends on it, not on the threads.
+    #[arg(long, value_name = "S")]
+    pub seed: Option<u64>,
+    /// Evaluation threads [default: all cores].
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// The fitted bench file to write (TOML); the report goes beside it as JSON
+    /// (`BENCH.toml` → `BENCH.report.json`).
+    #[arg(long, value_name = "BENCH.toml")]
+    pub out: PathBuf,
+    /// No progress on stderr.
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 #[cfg(test)]

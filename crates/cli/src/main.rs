@@ -10,6 +10,7 @@ mod emulate;
 mod evaluate;
 mod evolve;
 mod failure;
+mod identify;
 mod inspect;
 mod jitter;
 mod live;
@@ -39,6 +40,7 @@ fn main() -> ExitCode {
         Command::Run(a) => run::run(a),
         Command::Emulate(a) => emulate::run(a),
         Command::Export(a) => model::export(a),
+        Command::Identify(a) => identify::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -16,6 +16,9 @@ mod evolve;
 mod feedback;
 /// The fuzz targets' saved corpus through their properties (`fuzz/src/properties.rs`).
 mod fuzz_corpus;
+/// `identify`: a mismatched mock bench's parameters recovered from its logs, a held-out walk
+/// predicted, bad input refused.
+mod identify;
 /// The limits on sizes and values (issue 18): each refused as bad input, nothing written.
 mod limits;
 /// `run --live`: a Foxglove WebSocket client sees the log's channels and their messages, and a
