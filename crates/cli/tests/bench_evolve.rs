@@ -150,14 +150,11 @@ fn evolve(args: &[&str]) -> Child {
         .unwrap()
 }
 
-/// One of these real-time runs at a time: each is an emulator and a 100 Hz loop for two
-/// minutes, and the other pty tests of this binary share the two cores with them.
-static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
-
 /// 12 trials of 2 s, SIGINT after 6, resumed; with `fault`, the emulator goes silent for a
 /// second during the resumed run's first trial.
 fn twelve_trials_interrupted_and_resumed(protocol: &str, fault: bool) {
-    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    // One real-time run at a time: each is an emulator and a 100 Hz loop for two minutes.
+    let _turn = crate::util::realtime_turn();
     let dir = temp_dir(&format!("bench-evolve-{protocol}"));
     let cal = calibration(&dir);
     let gait = example_gait(&dir);

@@ -396,6 +396,8 @@ fn the_live_view_runs_without_a_log_file() {
 /// large enough to overflow them.)
 #[test]
 fn a_stalled_or_vanished_viewer_does_not_delay_the_loop() {
+    // Its assertion is about missed deadlines: not beside a long real-time bench run.
+    let _turn = crate::util::realtime_turn();
     let dir = temp_dir("live-view-stalled");
     let gait = example_gait(&dir);
     let cal = fast_bus(&dir);

@@ -62,3 +62,13 @@ pub fn gait_core(path: &Path) -> serde_json::Value {
     v.as_object_mut().unwrap().remove("provenance");
     v
 }
+
+/// Held by the tests whose assertions are about real-time timing (the live view's missed
+/// deadlines) and by the long real-time bench runs (`bench_evolve`), so that no two of them
+/// share the two cores.
+pub static REALTIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+/// Takes [`REALTIME`] (a panicked holder does not poison it for the others).
+pub fn realtime_turn() -> std::sync::MutexGuard<'static, ()> {
+    REALTIME.lock().unwrap_or_else(|e| e.into_inner())
+}
