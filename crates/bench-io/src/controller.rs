@@ -566,7 +566,7 @@ pub fn approach_waypoints(
 }
 
 /// What drives the joints in the walk phase: the gait's CPGs ([`LegCpg`]), or another source
-/// of references stepped at the CPGs' rate (a recorded trajectory played back, as the bench
+/// of references stepped at the CPGs' rate (a scripted trajectory played back, as the bench
 /// evolution's automatic reset does). The controller steps it `steps_per_cycle` times a walk
 /// cycle and writes its [`output`](Pattern::output), through the same limits and watchdogs.
 pub trait Pattern {

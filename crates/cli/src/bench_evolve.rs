@@ -15,8 +15,8 @@
 //!    ones), summed as the model sums its samples ([`gait::CostLanes`]), each cycle counted
 //!    for the `steps_per_cycle` model steps it spans, so bench and model costs are on one
 //!    scale; `distance` is the IR estimate's change over the walk.
-//! 4. **The reset** (`--reset auto`): the trial's own walk (its commanded references) played
-//!    backwards through the same controller, as often as needed, until the IR reading is
+//! 4. **The reset** (`--reset auto`): scripted backward (or, after an overshoot, forward)
+//!    steps played through the same controller, as often as needed, until the IR reading is
 //!    within `--reset-tolerance` of the run's start; `--reset operator` asks at the terminal.
 //! 5. **The record**: one `trials.csv` row (fsynced) and `trials-checkpoint.json` (atomic),
 //!    then `gaits.csv` and `best.json`.
@@ -225,7 +225,8 @@ impl Effect {
 
 // ---- Patterns: the reset's replay ------------------------------------------------------------
 
-/// A recorded walk played back one reference per control cycle (`steps` CPG steps each).
+/// References played back one per control cycle (`steps_per_ref` CPG steps each): the
+/// reset's scripted steps.
 #[derive(Debug, Clone)]
 struct Replay {
     refs: Vec<JointAngles>,
