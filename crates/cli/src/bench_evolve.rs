@@ -103,6 +103,18 @@ struct Gait {
     scores: Vec<Score>,
 }
 
+impl Gait {
+    /// The mean and sd of the distance over the trials that were scored.
+    fn distance_mean_sd(&self) -> (f64, f64) {
+        let d: Vec<f64> = self
+            .scores
+            .iter()
+            .filter_map(|s| s.costs.map(|c| c.distance))
+            .collect();
+        mean_sd(&d)
+    }
+}
+
 /// What a trial is for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -526,13 +538,7 @@ fn read_base(path: &Path) -> Result<(GaitFile, Vec<Genome>)> {
         Ok(members
             .iter()
             .take(MAX_INIT_GAITS)
-            .filter_map(|m| {
-                let g: [f64; 12] = m.genes.as_slice().try_into().ok()?;
-                Some(Genome {
-                    feedback: base.genome.feedback,
-                    ..Genome::of_kind(base.genome.cpg, g)
-                })
-            })
+            .filter_map(|m| genome_of(&base.genome, &m.genes))
             .collect())
     };
     if path.is_dir() {
@@ -842,12 +848,7 @@ impl Session {
         text.push('\n');
         for (i, g) in self.state.gaits.iter().enumerate() {
             let (cm, cs) = mean_sd(&trial_costs(g, self.objective));
-            let d: Vec<f64> = g
-                .scores
-                .iter()
-                .filter_map(|s| s.costs.map(|c| c.distance))
-                .collect();
-            let (dm, ds) = mean_sd(&d);
+            let (dm, ds) = g.distance_mean_sd();
             let failed = g.scores.iter().filter(|s| s.costs.is_none()).count();
             let _ = write!(
                 text,
@@ -1569,12 +1570,7 @@ fn summary(session: &Session) {
     );
     for (i, m, s, n) in ranked.iter().take(5) {
         let g = &session.state.gaits[*i];
-        let d: Vec<f64> = g
-            .scores
-            .iter()
-            .filter_map(|s| s.costs.map(|c| c.distance))
-            .collect();
-        let (dm, ds) = mean_sd(&d);
+        let (dm, ds) = g.distance_mean_sd();
         println!(
             "  gait {i}: {m:.3} ± {s:.3} over {n} trial(s), distance {dm:.3} ± {ds:.3} m (model {:.3} m)",
             g.scores

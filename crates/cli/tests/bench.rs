@@ -128,6 +128,8 @@ impl Emulator {
         let mut child = cpgwalk()
             .arg("emulate")
             .args(args)
+            // Kept: `silence` writes fault commands to it.
+            .stdin(Stdio::piped())
             .stdout(Stdio::piped())
             .stderr(Stdio::null())
             .spawn()
@@ -139,6 +141,14 @@ impl Emulator {
         let path = line.trim().to_string();
         assert!(path.starts_with("/dev/"), "emulate printed {line:?}");
         Self { child, path }
+    }
+
+    /// The emulator stops answering for `seconds` (its `silent S` command).
+    pub(crate) fn silence(&mut self, seconds: f64) {
+        use std::io::Write;
+        let stdin = self.child.stdin.as_mut().unwrap();
+        writeln!(stdin, "silent {seconds}").unwrap();
+        stdin.flush().unwrap();
     }
 
     fn kill(&mut self) {

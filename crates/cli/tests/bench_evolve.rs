@@ -5,14 +5,13 @@
 //! during which the emulator stops answering for a second is scored as failed and the run
 //! goes on. In simulated time on the mock bench: the same run twice gives the same trials.
 
-use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use gait::file::GaitFile;
 
-use crate::bench::{example_gait, read_log};
+use crate::bench::{Emulator, example_gait, read_log};
 use crate::util::{cpgwalk, s, temp_dir};
 
 /// The IR sensor at 0.55 m: the carriage at rest reads about 63 cm, inside the sensor's
@@ -25,45 +24,6 @@ fn calibration(dir: &Path) -> PathBuf {
     )
     .unwrap();
     path
-}
-
-/// `cpgwalk emulate` with its stdin kept, to inject faults.
-struct Emulator {
-    child: Child,
-    path: String,
-}
-
-impl Emulator {
-    fn start(protocol: &str, cal: &Path) -> Self {
-        let mut child = cpgwalk()
-            .args(["emulate", "--protocol", protocol, "--calibration", s(cal)])
-            .stdin(Stdio::piped())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap();
-        let mut line = String::new();
-        BufReader::new(child.stdout.take().unwrap())
-            .read_line(&mut line)
-            .unwrap();
-        let path = line.trim().to_string();
-        assert!(path.starts_with("/dev/"), "emulate printed {line:?}");
-        Self { child, path }
-    }
-
-    /// The emulator stops answering for `seconds`.
-    fn silence(&mut self, seconds: f64) {
-        let stdin = self.child.stdin.as_mut().unwrap();
-        writeln!(stdin, "silent {seconds}").unwrap();
-        stdin.flush().unwrap();
-    }
-}
-
-impl Drop for Emulator {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
 }
 
 /// The data rows of `trials.csv` (header checked), as column → value maps.
@@ -159,7 +119,7 @@ fn twelve_trials_interrupted_and_resumed(protocol: &str, fault: bool) {
     let cal = calibration(&dir);
     let gait = example_gait(&dir);
     let out = dir.join("run");
-    let mut emulator = Emulator::start(protocol, &cal);
+    let mut emulator = Emulator::start(&["--protocol", protocol, "--calibration", s(&cal)]);
     let mut first = evolve(&[
         "--device",
         &emulator.path,
