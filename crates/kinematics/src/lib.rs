@@ -6,7 +6,9 @@ extern crate std;
 
 mod contact;
 mod geometry;
+mod two_legs;
 
 pub use contact::{Contact, Leg, LegLanes, LegPose, PoseLanes, Stance};
 pub use geometry::{GeometryError, LegGeometry, Point};
+pub use two_legs::{TwoLegLanes, TwoLegs};
 pub use joints::{Joint, JointAngles, Joints};
