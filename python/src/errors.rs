@@ -171,6 +171,8 @@ fn gait_field(e: &GaitError) -> Option<String> {
             cpg::FeedbackError::Gate { joint, .. } => format!("genome.feedback.{joint}.gate"),
             cpg::FeedbackError::Reset(_) => "genome.feedback.reset".into(),
         }),
+        GaitError::LegGene { gene, .. } => Some(format!("genome.{gene}")),
+        GaitError::Robot(_) | GaitError::TwoLegsDynamic => Some("settings.robot".into()),
         GaitError::Diverged { .. } => None,
     }
 }
@@ -193,6 +195,7 @@ pub fn config_error(e: &gait::ConfigError) -> PyErr {
         C::Strategy(g) | C::Stop(g) => ga_error(g),
         C::Generations { .. } => invalid(e.to_string(), Some("generations")),
         C::Randomize(_) => invalid(e.to_string(), Some("randomize")),
+        C::LegsBox(_) => invalid(e.to_string(), Some("search_box.legs")),
         C::Checkpoint(_) | C::CheckpointJson(_) => {
             raise(Kind::Checkpoint, format!("checkpoint error: {e}"), &[])
         }

@@ -10,6 +10,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyMapping, PyTuple};
 
 use crate::errors::{gait_error, invalid};
+use crate::robot::PyRobot;
 
 /// The six gene names of one joint of the Rowat-Selverston genome, in genome order.
 pub const JOINT_GENES: [&str; 6] = CpgKind::RowatSelverston.gene_names();
@@ -27,11 +28,79 @@ pub fn cpg_kind(name: &str) -> PyResult<CpgKind> {
     })
 }
 
-/// Checks that the simulator can run `genome` (every gene finite, `A_f`, `tau_s`, `tau_m` > 0).
+/// Checks that the simulator can run `genome` (every gene finite, `A_f`, `tau_s`, `tau_m` > 0;
+/// the genes between two legs, if any, within their ranges).
 pub fn check_genome(genome: &Genome) -> PyResult<()> {
     let sim = Simulator::new(Settings::default()).map_err(|e| gait_error(&e))?;
     sim.cpg(genome).map_err(|e| gait_error(&e))?;
+    if !genome.legs.is_none() {
+        // The simulator's own check, on a robot that reads both genes.
+        let settings = Settings {
+            robot: robot_reading_every_leg_gene()?,
+            ..Settings::default()
+        };
+        let sim = Simulator::new(settings).map_err(|e| gait_error(&e))?;
+        sim.robot_cpgs(genome).map_err(|e| gait_error(&e))?;
+    }
     Ok(())
+}
+
+/// A two-leg robot whose controller evolves the phase and couples the legs: the one that
+/// reads both genes of `gait::InterLeg`.
+fn robot_reading_every_leg_gene() -> PyResult<gait::Robot> {
+    let name = |n: &str| {
+        gait::Name::new(n).ok_or_else(|| invalid(format!("{n:?} is not a name"), None))
+    };
+    let mount = |n: &str, hip_x: f64| -> PyResult<gait::Mount> {
+        Ok(gait::Mount {
+            name: name(n)?,
+            hip_x,
+        })
+    };
+    let controller = gait::Controller {
+        phase: gait::Phase::Evolved,
+        coupling: gait::Coupling::Synaptic,
+    };
+    let legs = [mount("front", 0.06)?, mount("rear", -0.06)?];
+    gait::Robot::new(name("two-legs")?, &legs, controller).map_err(|e| gait_error(&e.into()))
+}
+
+/// The genes between two legs from `Genome(legs={"phase": .., "coupling": ..})`, each
+/// optional (0 if left out).
+fn legs_from_mapping(m: &Bound<'_, PyAny>) -> PyResult<gait::InterLeg> {
+    let m = m.cast::<PyMapping>().map_err(|_| {
+        invalid(
+            "genome.legs must be a mapping {\"phase\": .., \"coupling\": ..}",
+            Some("genome.legs"),
+        )
+    })?;
+    let mut legs = gait::InterLeg::NONE;
+    for key in m.keys()?.iter() {
+        let key: String = key.extract()?;
+        let field = format!("genome.legs.{key}");
+        let slot = match key.as_str() {
+            "phase" => &mut legs.phase,
+            "coupling" => &mut legs.coupling,
+            _ => {
+                return Err(invalid(
+                    format!("{field} is not a gene between the legs; they are phase and coupling"),
+                    Some(&field),
+                ));
+            }
+        };
+        let value = m.get_item(&key)?;
+        *slot = value
+            .extract::<f64>()
+            .map_err(|_| invalid(format!("{field} = {value} is not a number"), Some(&field)))?;
+    }
+    Ok(legs)
+}
+
+fn legs_dict<'py>(py: Python<'py>, legs: &gait::InterLeg) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("phase", legs.phase)?;
+    d.set_item("coupling", legs.coupling)?;
+    Ok(d)
 }
 
 /// Reads a flat array of genes of a kind, checking its shape is `(12,)`.
@@ -164,8 +233,8 @@ fn joint_repr(g: &JointGenes, cpg: CpgKind) -> String {
     format!("dict({})", parts.join(", "))
 }
 
-/// The 12 CPG parameters (six genes for the hip and six for the knee) of a kind of CPG, and
-/// the CPGs' sensory feedback.
+/// The 12 CPG parameters (six genes for the hip and six for the knee) of a kind of CPG, the
+/// CPGs' sensory feedback, and the genes between a two-leg robot's legs.
 #[pyclass(name = "Genome", module = "cpgwalk._cpgwalk", frozen, eq)]
 #[derive(Debug, Clone, PartialEq)]
 pub struct PyGenome {
@@ -177,14 +246,18 @@ pub struct PyGenome {
 impl PyGenome {
     /// A genome from the genes of each joint, by name:
     /// `Genome(hip=dict(A=.., A_f=.., tau_s=.., tau_m=.., sigma_f=.., sigma_s=..), knee=...)`;
-    /// with `cpg="matsuoka"` or `"hopf"`, that kind's genes (`CPG_GENE_NAMES`).
+    /// with `cpg="matsuoka"` or `"hopf"`, that kind's genes (`CPG_GENE_NAMES`). `legs` are
+    /// the genes between a two-leg robot's legs, `{"phase": .., "coupling": ..}` (each
+    /// optional, 0 if left out; a one-leg robot ignores them): the second leg's pulse phase
+    /// in `[0, 1)` and the synaptic weight between the legs' neurons.
     #[new]
-    #[pyo3(signature = (hip, knee, feedback=None, cpg="rowat-selverston"))]
+    #[pyo3(signature = (hip, knee, feedback=None, cpg="rowat-selverston", legs=None))]
     fn new(
         hip: &Bound<'_, PyAny>,
         knee: &Bound<'_, PyAny>,
         feedback: Option<&Bound<'_, PyAny>>,
         cpg: &str,
+        legs: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let cpg = cpg_kind(cpg)?;
         let inner = Genome {
@@ -195,7 +268,21 @@ impl PyGenome {
                 Some(f) if !f.is_none() => feedback_from_mapping(f)?,
                 _ => gait::Feedback::NONE,
             },
+            legs: match legs {
+                Some(l) if !l.is_none() => legs_from_mapping(l)?,
+                _ => gait::InterLeg::NONE,
+            },
         };
+        check_genome(&inner)?;
+        Ok(Self { inner })
+    }
+
+    /// A copy with the genes between the legs changed (`None`: keep the current value).
+    #[pyo3(signature = (phase=None, coupling=None))]
+    fn with_legs(&self, phase: Option<f64>, coupling: Option<f64>) -> PyResult<Self> {
+        let mut inner = self.inner;
+        inner.legs.phase = phase.unwrap_or(inner.legs.phase);
+        inner.legs.coupling = coupling.unwrap_or(inner.legs.coupling);
         check_genome(&inner)?;
         Ok(Self { inner })
     }
@@ -261,8 +348,16 @@ impl PyGenome {
         Ok(Some(d))
     }
 
+    /// The genes between a two-leg robot's legs, `{"phase": .., "coupling": ..}` (both 0 for
+    /// a one-leg genome), as `legs` in gait files.
+    #[getter]
+    fn legs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        legs_dict(py, &self.inner.legs)
+    }
+
     /// `{"hip": {...}, "knee": {...}}` (and `"cpg"` for a kind other than Rowat-Selverston,
-    /// `"feedback"` when there is any), the gait file's shape.
+    /// `"feedback"` when there is any, `"legs"` unless both of its genes are 0), the gait
+    /// file's shape.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
         if self.inner.cpg != CpgKind::RowatSelverston {
@@ -273,17 +368,23 @@ impl PyGenome {
         if let Some(f) = self.feedback(py)? {
             d.set_item("feedback", f)?;
         }
+        if !self.inner.legs.is_none() {
+            d.set_item("legs", self.legs(py)?)?;
+        }
         Ok(d)
     }
 
-    /// One gene by its full name (`"hip.tau_m"`).
+    /// One gene by its full name (`"hip.tau_m"`, or `"legs.phase"`, `"legs.coupling"`).
     fn __getitem__(&self, name: &str) -> PyResult<f64> {
         let names = cpg_gene_names(self.inner.cpg);
-        match names.iter().position(|n| *n == name) {
-            Some(i) => Ok(self.inner.to_array()[i]),
-            None => Err(PyKeyError::new_err(format!(
-                "{name:?} is not a gene name of a {} genome; the names are {names:?}",
-                self.inner.cpg
+        match (names.iter().position(|n| *n == name), name) {
+            (Some(i), _) => Ok(self.inner.to_array()[i]),
+            (None, "legs.phase") => Ok(self.inner.legs.phase),
+            (None, "legs.coupling") => Ok(self.inner.legs.coupling),
+            (None, _) => Err(PyKeyError::new_err(format!(
+                "{name:?} is not a gene name of a {} genome; the names are {names:?} and {:?}",
+                self.inner.cpg,
+                gait::LEG_GENE_NAMES
             ))),
         }
     }
@@ -304,14 +405,21 @@ impl PyGenome {
         } else {
             format!(", cpg={:?}", self.inner.cpg.name())
         };
+        let l = &self.inner.legs;
+        let legs = if l.is_none() {
+            String::new()
+        } else {
+            format!(", legs=dict(phase={:?}, coupling={:?})", l.phase, l.coupling)
+        };
         format!(
-            "Genome(hip={}, knee={}{feedback}{cpg})",
+            "Genome(hip={}, knee={}{feedback}{cpg}{legs})",
             joint_repr(&self.inner.hip, self.inner.cpg),
             joint_repr(&self.inner.knee, self.inner.cpg)
         )
     }
 
-    /// Pickles as `Genome(hip, knee, feedback, cpg)`: every gene, the feedback's included.
+    /// Pickles as `Genome(hip, knee, feedback, cpg, legs)`: every gene, the feedback's and
+    /// the legs' included.
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
         let class = py.get_type::<Self>().into_any();
         let args = PyTuple::new(
@@ -321,6 +429,7 @@ impl PyGenome {
                 self.knee(py)?.into_any(),
                 self.feedback(py)?.into_pyobject(py)?.into_any(),
                 self.inner.cpg.name().into_pyobject(py)?.into_any(),
+                self.legs(py)?.into_any(),
             ],
         )?;
         PyTuple::new(py, [class, args.into_any()])
@@ -328,7 +437,7 @@ impl PyGenome {
 }
 
 /// The simulation settings, with the spec's defaults (10 s at 1 ms, pulses every 1 s lasting
-/// 0.1 s, `L1 = L2 = 0.10 m`, `h = 0.18 m`, `w_E = 1`).
+/// 0.1 s, `L1 = L2 = 0.10 m`, `h = 0.18 m`, `w_E = 1`, the one-leg robot).
 #[pyclass(name = "Settings", module = "cpgwalk._cpgwalk", frozen, eq)]
 #[derive(Debug, Clone, PartialEq)]
 pub struct PySettings {
@@ -349,14 +458,45 @@ pub fn settings_or_default(settings: Option<&PySettings>) -> Settings {
     settings.map_or_else(Settings::default, |s| s.inner)
 }
 
+/// Puts `robot` on `settings`: its legs and controller, and its geometry (if it has one) as
+/// the leg geometry.
+fn put_robot(settings: &mut Settings, robot: &PyRobot) {
+    settings.robot = robot.robot;
+    if let Some(g) = robot.geometry {
+        settings.leg = g;
+    }
+}
+
+/// The settings and robot arguments of a function (`simulate`, `Evaluator`, `Optimizer`):
+/// the settings given (or the defaults) with `robot` on them as `Settings.replace(robot=...)`
+/// puts it (its geometry, if it has one, becomes the leg geometry), validated.
+pub fn settings_with_robot(
+    settings: Option<&PySettings>,
+    robot: Option<&PyRobot>,
+) -> PyResult<Settings> {
+    let mut s = settings_or_default(settings);
+    match robot {
+        Some(r) => {
+            put_robot(&mut s, r);
+            Ok(PySettings::checked(s)?.inner)
+        }
+        None => Ok(s),
+    }
+}
+
 #[pymethods]
 impl PySettings {
     /// Settings; every field is checked (the error names the first invalid one).
+    ///
+    /// `robot` (a `Robot`, default the one-leg robot) is what is simulated; a two-leg robot
+    /// runs on the kinematic model only. The leg lengths come, in this order of precedence,
+    /// from `l1`, `l2`, `hip_height` when given, else the robot's geometry (its file's
+    /// `[geometry]`) when it has one, else the bench (`bench_toml`), else the spec's.
     #[new]
     #[pyo3(signature = (
         duration = 10.0, dt = 0.001, pulse_period = 1.0, pulse_width = 0.1,
         l1 = None, l2 = None, hip_height = None, energy_weight = 1.0,
-        model = "kinematic", bench_toml = None,
+        model = "kinematic", bench_toml = None, robot = None,
     ))]
     #[allow(
         clippy::too_many_arguments,
@@ -373,6 +513,7 @@ impl PySettings {
         energy_weight: f64,
         model: &str,
         bench_toml: Option<&str>,
+        robot: Option<PyRef<'_, PyRobot>>,
     ) -> PyResult<Self> {
         let model: Model = model.parse().map_err(|e: gait::UnknownModel| {
             invalid(format!("model = {model:?}: {e}"), Some("settings.model"))
@@ -396,7 +537,10 @@ impl PySettings {
             }
             s = s.with_bench(crate::dynamics::bench(Some(text))?);
         }
-        // Lengths not given come from the bench (or the spec's defaults).
+        if let Some(r) = &robot {
+            put_robot(&mut s, r);
+        }
+        // Lengths not given come from the robot, the bench or the spec's defaults.
         let leg = s.leg;
         s.leg = LegGeometry {
             l1: l1.unwrap_or(leg.l1),
@@ -410,6 +554,13 @@ impl PySettings {
     #[getter]
     fn model(&self) -> &'static str {
         self.inner.model.name()
+    }
+
+    /// The robot simulated: its legs and controller (`Robot()`, the one leg, by default). Its
+    /// `geometry` is `None`: the settings' `l1`, `l2` and `hip_height` are every leg's.
+    #[getter]
+    fn robot(&self) -> PyRobot {
+        PyRobot::without_geometry(self.inner.robot)
     }
 
     /// The dynamic model's bench as a TOML bench file (the nominal bench unless one was
@@ -465,13 +616,28 @@ impl PySettings {
         self.inner.validate().map_err(|e| gait_error(&e))
     }
 
-    /// A copy with some fields changed (same keywords as the constructor).
+    /// A copy with some fields changed (the constructor's keywords but `bench_toml`).
+    /// `robot=` puts a `Robot` on; its geometry, if it has one, replaces the leg lengths
+    /// unless `l1`, `l2` or `hip_height` are given too.
     #[pyo3(signature = (**changes))]
     fn replace(&self, changes: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
         let mut s = self.inner;
         if let Some(changes) = changes {
+            // The robot first, so that lengths given beside it win over its geometry.
+            if let Some(r) = changes.get_item("robot")? {
+                let robot = r.extract::<PyRef<'_, PyRobot>>().map_err(|_| {
+                    invalid(
+                        format!("settings.robot = {r} is not a cpgwalk.Robot"),
+                        Some("settings.robot"),
+                    )
+                })?;
+                put_robot(&mut s, &robot);
+            }
             for (k, v) in changes.iter() {
                 let key: String = k.extract()?;
+                if key == "robot" {
+                    continue;
+                }
                 if key == "model" {
                     let name: String = v.extract()?;
                     s.model = name.parse().map_err(|e: gait::UnknownModel| {
@@ -507,7 +673,9 @@ impl PySettings {
         Self::checked(s)
     }
 
-    /// The gait file's shape: `{"duration": .., "dt": .., ..., "leg": {"l1": .., ...}}`.
+    /// The gait file's shape: `{"duration": .., "dt": .., ..., "leg": {"l1": .., ...}}`, with
+    /// `"robot"` (`{"name": .., "legs": [{"name": .., "hip_x": ..}], "controller": {...}}`)
+    /// for a two-leg robot.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let s = &self.inner;
         let d = PyDict::new(py);
@@ -528,14 +696,25 @@ impl PySettings {
             let loads = py.import("json")?.getattr("loads")?;
             d.set_item("bench", loads.call1((json,))?)?;
         }
+        if !s.robot.is_one_leg() {
+            let json = serde_json::to_string(&s.robot)
+                .map_err(|e| invalid(e.to_string(), Some("settings.robot")))?;
+            let loads = py.import("json")?.getattr("loads")?;
+            d.set_item("robot", loads.call1((json,))?)?;
+        }
         Ok(d)
     }
 
     fn __repr__(&self) -> String {
         let s = &self.inner;
+        let robot = if s.robot.is_one_leg() {
+            String::new()
+        } else {
+            format!(", robot={}", self.robot().repr())
+        };
         format!(
             "Settings(model={:?}, duration={:?}, dt={:?}, pulse_period={:?}, pulse_width={:?}, \
-             l1={:?}, l2={:?}, hip_height={:?}, energy_weight={:?})",
+             l1={:?}, l2={:?}, hip_height={:?}, energy_weight={:?}{robot})",
             s.model.name(),
             s.duration,
             s.dt,
@@ -548,12 +727,14 @@ impl PySettings {
         )
     }
 
+    /// Pickles as `Settings(...)` with every field, the bench's and the robot's included.
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
         let s = &self.inner;
         let bench = match s.model {
             Model::Dynamic => s.bench.map(|b| b.to_toml()),
             Model::Kinematic => None,
         };
+        let robot = (!s.robot.is_one_leg()).then(|| self.robot());
         let args = (
             s.duration,
             s.dt,
@@ -565,6 +746,7 @@ impl PySettings {
             s.energy_weight,
             s.model.name(),
             bench,
+            robot,
         )
             .into_pyobject(py)?;
         PyTuple::new(py, [py.get_type::<Self>().into_any(), args.into_any()])

@@ -50,6 +50,10 @@ pub struct ModelArgs {
     /// rail [default: the nominal bench]. Its link lengths become the leg's.
     #[arg(long, value_name = "FILE")]
     pub bench: Option<PathBuf>,
+    /// A robot file (TOML, docs/two-legs.md): its legs on the carriage and their
+    /// controller, e.g. robots/two-legs.toml [default: the file's, else one leg, the paper's].
+    #[arg(long, value_name = "FILE")]
+    pub robot: Option<PathBuf>,
 }
 
 /// `cpgwalk export`.

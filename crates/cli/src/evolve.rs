@@ -132,6 +132,10 @@ fn resolve(args: EvolveArgs) -> Result<Job> {
     if let Some(a) = args.aggregate {
         config.randomize.aggregate = a;
     }
+    if args.model.robot.is_some() || config.search_box.legs.is_empty() {
+        // The robot's controller says which genes lie between its legs.
+        config.search_box.legs = gait::LegsBox::for_robot(&config.settings.robot);
+    }
     config::validate(&config).map_err(bad_input)?;
     let seed = args.seed.unwrap_or_else(draw_seed);
     let strategy = config

@@ -154,4 +154,19 @@ fn print(path: &Path, source: &str, c: &Costs, m: &GaitMetrics) {
         "  theta3 range      [{:.4}, {:.4}] rad",
         m.theta3_range.0, m.theta3_range.1
     );
+    if let Some(l) = &m.second_leg {
+        println!("  second leg");
+        println!("    steps           {}", l.steps);
+        println!("    duty factor     {:.4}", l.duty_factor);
+        println!("    double support  {:.4}", l.double_support);
+        match l.phase_lag {
+            Some(lag) => println!(
+                "    phase lag       {lag:.4} of the first leg's stride (locking {:.3})",
+                l.phase_locking
+            ),
+            None => {
+                println!("    phase lag       - (no touchdown within a stride of the first leg)")
+            }
+        }
+    }
 }

@@ -51,9 +51,40 @@ const CHANNELS: [(&str, &str, &[&str]); 5] = [
     ),
 ];
 
-/// The channels a trace has: all but `/dynamics` for a kinematic one.
-fn channels(dynamic: bool) -> &'static [(&'static str, &'static str, &'static [&'static str])] {
-    if dynamic { &CHANNELS } else { &CHANNELS[..4] }
+/// A two-leg robot's second leg's channel (`gait::columns::SECOND_LEG_COLUMNS`).
+const SECOND_LEG: Channel = (
+    "/leg2",
+    "cpgwalk.Leg",
+    &[
+        "leg2.theta2",
+        "leg2.theta3",
+        "leg2.theta2_cmd",
+        "leg2.theta3_cmd",
+        "leg2.V2",
+        "leg2.q2",
+        "leg2.V3",
+        "leg2.q3",
+        "leg2.x_foot",
+        "leg2.y_foot",
+        "leg2.stance",
+    ],
+);
+
+/// A channel: topic, schema name, fields.
+type Channel = (&'static str, &'static str, &'static [&'static str]);
+
+/// The channels a trace has: all but `/dynamics` for a kinematic one, and `/leg2` for a
+/// two-leg robot's.
+fn channels(dynamic: bool, two_legs: bool) -> Vec<Channel> {
+    let mut c = if dynamic {
+        CHANNELS.to_vec()
+    } else {
+        CHANNELS[..4].to_vec()
+    };
+    if two_legs {
+        c.push(SECOND_LEG);
+    }
+    c
 }
 
 /// The JSON schema of a channel's messages.
@@ -100,7 +131,7 @@ pub fn write_rollout<W: Write + Seek>(w: W, trace: &Trace, gait: &GaitFile) -> R
         .profile("")
         .create(w)?;
     let mut ids = Vec::new();
-    let channels = channels(trace.is_dynamic());
+    let channels = channels(trace.is_dynamic(), trace.has_two_legs());
     for (topic, name, fields) in channels {
         let schema_id = writer.add_schema(
             name,

@@ -1,6 +1,6 @@
-//! The leg model a command simulates: `--model kinematic|dynamic` and `--bench FILE` onto the
-//! settings (evolve, simulate, inspect), the bench file reader they share with the mock
-//! bench's `--plant`, and `cpgwalk export mjcf`.
+//! The leg model a command simulates: `--model kinematic|dynamic`, `--bench FILE` and
+//! `--robot FILE` onto the settings (evolve, simulate, inspect), the bench file reader they
+//! share with the mock bench's `--plant`, the robot file reader, and `cpgwalk export mjcf`.
 
 use std::io::Write;
 use std::path::Path;
@@ -31,7 +31,20 @@ pub fn load_bench_with_ranges(
         .map_err(|e| bad_input(format!("bench file {}: {e}", path.display())))
 }
 
-/// Applies `--model` and `--bench` to `settings`. A dynamic model always records its bench
+/// Reads and validates a robot file (TOML, `gait::RobotFile`); every problem is bad input
+/// naming the file.
+pub fn load_robot(path: &Path) -> Result<gait::RobotFile> {
+    let text = crate::output::read_capped(path, crate::output::MAX_INPUT_BYTES).map_err(|e| {
+        bad_input(format!(
+            "cannot read the robot file {}: {e}",
+            path.display()
+        ))
+    })?;
+    gait::RobotFile::parse(&text)
+        .map_err(|e| bad_input(format!("robot file {}: {e}", path.display())))
+}
+
+/// Applies `--model`, `--bench` and `--robot` to `settings`. A dynamic model always records its bench
 /// (the nominal one unless `--bench` or the file gives one), so that every file it writes
 /// says what it simulated.
 pub fn apply(flags: &ModelArgs, settings: &mut Settings) -> Result<()> {
@@ -46,6 +59,13 @@ pub fn apply_with_ranges(
 ) -> Result<Option<dynamics::BenchRanges>> {
     if let Some(model) = flags.model {
         settings.model = model;
+    }
+    if let Some(path) = &flags.robot {
+        let file = load_robot(path)?;
+        settings.robot = file.robot;
+        if let Some(geometry) = file.geometry {
+            settings.leg = geometry;
+        }
     }
     let mut ranges = None;
     if let Some(path) = &flags.bench {

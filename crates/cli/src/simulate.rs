@@ -33,7 +33,7 @@ pub fn run(args: SimulateArgs) -> Result<()> {
     }
     let file_settings = gait.settings;
     crate::model::apply(&args.model, &mut gait.settings)?;
-    let simulated = |s: &gait::Settings| (s.model, s.bench(), s.leg);
+    let simulated = |s: &gait::Settings| (s.model, s.bench(), s.leg, s.robot);
     let model_changed = simulated(&gait.settings) != simulated(&file_settings);
     let sim = gait.simulator().map_err(|e| match args.duration {
         Some(d) => bad_input(format!("--duration {d}: {e}")),
@@ -45,7 +45,9 @@ pub fn run(args: SimulateArgs) -> Result<()> {
 
     let costs = if args.mcap.is_none() && csv_file.is_none() {
         // CSV to stdout only: stream the rows, keep nothing.
-        let mut sink = CsvSink::new(BufWriter::new(io::stdout().lock()), sim.is_dynamic())?;
+        let two_legs = !gait.settings.robot.is_one_leg();
+        let out = BufWriter::new(io::stdout().lock());
+        let mut sink = CsvSink::with_columns(out, sim.is_dynamic(), two_legs)?;
         let costs = sim.rollout(&gait.genome, &mut sink)?;
         sink.finish()?;
         costs

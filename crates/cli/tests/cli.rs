@@ -26,6 +26,9 @@ mod limits;
 mod live;
 /// `--model`, `--bench` and `export mjcf`: the dynamic model through the CLI.
 mod model;
+/// `--robot`: the one-leg robot file gives the default bits; a two-leg evolution, its gait
+/// file, CSV, MCAP log and per-leg metrics.
+mod robots;
 /// `simulate` and `inspect`: CSV and MCAP, reproducing recorded costs.
 mod simulate;
 /// Repository hygiene: module docs on every source file.

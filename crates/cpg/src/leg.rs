@@ -140,6 +140,89 @@ impl LegCpg {
         self.pulse_step += 1;
     }
 
+    /// [`step`](Self::step) with `coupling` added to each joint's injected current: the
+    /// synaptic input from another leg's neurons (`w V_other`, computed by the caller from
+    /// the other leg's state before this step).
+    #[inline(always)]
+    pub fn step_coupled(&mut self, coupling: Joints<f64>) {
+        let k = self.pulse_step;
+        for j in Joint::ALL {
+            self.oscillators[j].step(self.pulses[j].level(k) + coupling[j], self.dt);
+        }
+        self.steps += 1;
+        self.pulse_step += 1;
+    }
+
+    /// [`step_fed`](Self::step_fed) with `coupling` added to each joint's injected current
+    /// after the feedback's terms (the gate acts on the pulse only).
+    #[inline(always)]
+    pub fn step_fed_coupled(&mut self, senses: &Senses<f64>, coupling: Joints<f64>) {
+        let contact = senses.load > CONTACT_LOAD;
+        if contact
+            && !self.contact
+            && let Some(at) = self.feedback.reset_steps(self.pulses.hip.period_steps())
+        {
+            self.pulse_step = at;
+        }
+        self.contact = contact;
+        let sign = if contact { 1.0 } else { -1.0 };
+        let k = self.pulse_step;
+        for j in Joint::ALL {
+            let gains = GainLanes::<f64>::from_fn((), |_| self.feedback.joints[j]);
+            let input = NeuronInput {
+                i_inj: gains.current(self.pulses[j].level(k), sign, senses) + coupling[j],
+                stretch: gains.stretch,
+                theta: senses.angles[j],
+                slow_in: gains.slow * senses.load,
+            };
+            self.oscillators[j].step_fed(&input, self.dt);
+        }
+        self.steps += 1;
+        self.pulse_step += 1;
+    }
+
+    /// Steps two legs' CPGs together, each neuron getting `w V` of the other leg's neuron of
+    /// its joint (both outputs taken before the step), open loop or, with `senses` (each
+    /// leg's, sensed before the step), with feedback. What the simulator's two-leg walker and
+    /// the bench's two-leg controller both step.
+    ///
+    /// ```
+    /// use cpg::{Joints, LegCpg, PulseTrain, RowatSelverston};
+    /// let cell = RowatSelverston::new(0.5, 1.0, 0.1, 2.0, 5.0)?;
+    /// let timing = PulseTrain::from_seconds(0.4, 1.0, 0.1, 1e-3)?;
+    /// let front = LegCpg::new(Joints { hip: cell, knee: cell }, Joints { hip: timing, knee: timing }, 1e-3);
+    /// let (mut a, mut b) = (front, front.with_pulse_lag(500));
+    /// LegCpg::step_pair(&mut a, &mut b, 0.0, None);
+    /// assert!(a.output().hip > 0.0 && b.output().hip == 0.0); // b's first pulse is 0.5 s later
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    #[inline(always)]
+    pub fn step_pair(a: &mut Self, b: &mut Self, w: f64, senses: Option<[&Senses<f64>; 2]>) {
+        let (va, vb) = (a.output(), b.output());
+        let (into_a, into_b) = (vb.map(|v| w * v), va.map(|v| w * v));
+        match senses {
+            Some([sa, sb]) => {
+                a.step_fed_coupled(sa, into_a);
+                b.step_fed_coupled(sb, into_b);
+            }
+            None => {
+                a.step_coupled(into_a);
+                b.step_coupled(into_b);
+            }
+        }
+    }
+
+    /// The same CPGs with their pulse trains started `lag` steps late: the train's step is
+    /// `period − lag` at rest, so the first pulse comes `lag` steps after the unlagged one's
+    /// (the second leg's phase offset).
+    #[must_use]
+    pub fn with_pulse_lag(self, lag: u64) -> Self {
+        let period = self.pulses.hip.period_steps().max(1);
+        let lag = lag % period;
+        let pulse_step = if lag == 0 { 0 } else { period - lag };
+        Self { pulse_step, ..self }
+    }
+
     /// The commanded angles `V` (rad).
     #[inline(always)]
     pub fn output(&self) -> Joints<f64> {
@@ -299,6 +382,55 @@ impl<L: Lane, O: OscillatorBatch<L>> LegCpgLanes<L, O> {
         }
         self.steps += 1;
         let period = load.splat(self.timing.period_steps() as f64);
+        let next = self.phase + 1.0;
+        self.phase = L::select(next.ge(period), next - period, next);
+    }
+
+    /// Advances every lane by one RK4 step with `coupling` added to each joint's injected
+    /// current, each lane's pulse at its own phase: lane for lane the same bits as
+    /// [`LegCpg::step_coupled`] (a second leg's lanes, whose pulses lag).
+    #[inline(always)]
+    pub fn step_coupled(&mut self, coupling: Joints<L>) {
+        let zero = self.phase.splat(0.0);
+        let high = self.phase.lt(zero.splat(self.timing.width_steps() as f64));
+        for j in Joint::ALL {
+            let level = L::select(high, self.amplitude[j], zero);
+            self.oscillators[j].step(level + coupling[j], self.dt);
+        }
+        self.advance_phase();
+    }
+
+    /// [`step_fed`](Self::step_fed) with `coupling` added to each joint's injected current
+    /// after the feedback's terms: lane for lane [`LegCpg::step_fed_coupled`].
+    #[inline(always)]
+    pub fn step_fed_coupled(&mut self, senses: &Senses<L>, coupling: Joints<L>) {
+        let load = senses.load;
+        let zero = load.splat(0.0);
+        let contact = load.gt(load.splat(CONTACT_LOAD));
+        let touchdown = contact & !self.contact & self.reset.ge(zero);
+        self.phase = L::select(touchdown, self.reset, self.phase);
+        self.contact = contact;
+        let sign = L::select(contact, load.splat(1.0), load.splat(-1.0));
+        let high = self.phase.lt(load.splat(self.timing.width_steps() as f64));
+        for j in Joint::ALL {
+            let gains = &self.gains[j];
+            let level = L::select(high, self.amplitude[j], zero);
+            let input = NeuronInput {
+                i_inj: gains.current(level, sign, senses) + coupling[j],
+                stretch: gains.stretch,
+                theta: senses.angles[j],
+                slow_in: gains.slow * load,
+            };
+            self.oscillators[j].step_fed(&input, self.dt);
+        }
+        self.advance_phase();
+    }
+
+    /// One step on: the step count and each lane's pulse phase.
+    #[inline(always)]
+    fn advance_phase(&mut self) {
+        self.steps += 1;
+        let period = self.phase.splat(self.timing.period_steps() as f64);
         let next = self.phase + 1.0;
         self.phase = L::select(next.ge(period), next - period, next);
     }

@@ -55,6 +55,13 @@ impl CostAccumulator {
         self.sums.add(pose.angles.hip, pose.angles.knee, pose.x_b);
     }
 
+    /// Adds a further leg's actual angles at the same sample (a two-leg robot's second leg):
+    /// its energy and its constraint violation; the body is counted once, by [`add`](Self::add).
+    #[inline]
+    pub fn add_leg(&mut self, pose: &LegPose) {
+        self.sums.add_joints(pose.angles.hip, pose.angles.knee);
+    }
+
     /// The costs so far.
     pub fn costs(&self) -> Costs {
         self.sums.costs(0, self.energy_weight)
@@ -93,6 +100,14 @@ impl<L: Lane> CostLanes<L> {
         self.sum_x_b = self.sum_x_b + x_b;
         self.energy = self.energy + (hip * hip + knee * knee);
         // `-x - 0.0` is `-x` to the bit: the kinematic model's sums are unchanged.
+        let tol = self.tolerance;
+        self.violation = self.violation + (positive_part(-hip - tol) + positive_part(-knee - tol));
+    }
+
+    /// Adds a further leg's actual angles at the current sample: energy and violation only.
+    #[inline(always)]
+    pub fn add_joints(&mut self, hip: L, knee: L) {
+        self.energy = self.energy + (hip * hip + knee * knee);
         let tol = self.tolerance;
         self.violation = self.violation + (positive_part(-hip - tol) + positive_part(-knee - tol));
     }

@@ -7,7 +7,7 @@ use std::io::{self, Write};
 use std::string::String;
 use std::vec::Vec;
 
-use crate::columns::{DYNAMIC_COLUMNS, FLOAT_COLUMNS};
+use crate::columns::{DYNAMIC_COLUMNS, FLOAT_COLUMNS, SECOND_LEG_COLUMNS};
 use crate::rollout::SampleSink;
 use crate::trace::Trace;
 use crate::walker::Sample;
@@ -21,8 +21,16 @@ pub fn header(dynamic: bool) -> String {
     crate::columns::names(dynamic).collect::<Vec<_>>().join(",")
 }
 
+/// The header line of a trace of either model and either robot (the second leg's columns
+/// with `two_legs`).
+pub fn header_for(dynamic: bool, two_legs: bool) -> String {
+    crate::columns::names_for(dynamic, two_legs)
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
 /// Writes one sample as a CSV row (with its newline); the dynamic columns if the sample has
-/// the dynamic state.
+/// the dynamic state, the second leg's if it has a second leg.
 ///
 /// # Errors
 /// Whatever the writer returns.
@@ -37,6 +45,11 @@ pub fn write_row<W: Write>(w: &mut W, s: &Sample) -> io::Result<()> {
             write!(w, ",{}", (c.get)(s))?;
         }
     }
+    if s.second.is_some() {
+        for c in &SECOND_LEG_COLUMNS {
+            write!(w, ",{}", (c.get)(s))?;
+        }
+    }
     writeln!(w)
 }
 
@@ -45,7 +58,11 @@ pub fn write_row<W: Write>(w: &mut W, s: &Sample) -> io::Result<()> {
 /// # Errors
 /// Whatever the writer returns.
 pub fn write_trace<W: Write>(w: &mut W, trace: &Trace) -> io::Result<()> {
-    writeln!(w, "{}", header(trace.is_dynamic()))?;
+    writeln!(
+        w,
+        "{}",
+        header_for(trace.is_dynamic(), trace.has_two_legs())
+    )?;
     for s in (0..trace.len()).map_while(|i| trace.sample(i)) {
         write_row(w, &s)?;
     }
@@ -65,8 +82,16 @@ impl<W: Write> CsvSink<W> {
     ///
     /// # Errors
     /// When the header cannot be written.
-    pub fn new(mut out: W, dynamic: bool) -> io::Result<Self> {
-        writeln!(out, "{}", header(dynamic))?;
+    pub fn new(out: W, dynamic: bool) -> io::Result<Self> {
+        Self::with_columns(out, dynamic, false)
+    }
+
+    /// [`CsvSink::new`] with the second leg's columns too if `two_legs`.
+    ///
+    /// # Errors
+    /// When the header cannot be written.
+    pub fn with_columns(mut out: W, dynamic: bool, two_legs: bool) -> io::Result<Self> {
+        writeln!(out, "{}", header_for(dynamic, two_legs))?;
         Ok(Self { out, error: None })
     }
 

@@ -22,6 +22,24 @@ pub enum GaitError {
         /// The number of benches asked for.
         benches: usize,
     },
+    /// A two-leg robot on the kinetic model, which has one leg so far.
+    #[error(
+        "the kinetic model (--model dynamic) has one leg so far: run a two-leg robot on the kinematic model (docs/two-legs.md)"
+    )]
+    TwoLegsDynamic,
+    /// A gene between two legs out of its range.
+    #[error("genome.{gene} = {value} must be {expected}")]
+    LegGene {
+        /// `legs.phase` or `legs.coupling`.
+        gene: &'static str,
+        /// Its value.
+        value: f64,
+        /// What would be valid.
+        expected: &'static str,
+    },
+    /// The robot description is invalid.
+    #[error("robot: {0}")]
+    Robot(#[from] crate::robot::RobotError),
     /// A feedback gain is not finite or out of its range.
     #[error("genome.feedback: {0}")]
     Feedback(#[from] cpg::FeedbackError),

@@ -91,7 +91,45 @@ pub struct Genome {
     pub knee: JointGenes,
     /// The CPGs' sensory feedback; absent from a file: none (open loop).
     pub feedback: Feedback,
+    /// The genes between a two-leg robot's legs (`crate::Robot::leg_genes`); absent from a
+    /// file, and unused by one leg: none.
+    pub legs: InterLeg,
 }
+
+/// The genes between two legs: the second leg's pulse phase after the first's (a fraction
+/// of the period in `[0, 1)`) and the synaptic weight between the legs' neurons
+/// (`crate::Coupling::Synaptic`). A controller that fixes the phase or has no coupling
+/// ignores the gene.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+pub struct InterLeg {
+    /// `legs.phase`.
+    pub phase: f64,
+    /// `legs.coupling`.
+    pub coupling: f64,
+}
+
+impl InterLeg {
+    /// No phase offset, no coupling: what a one-leg genome has.
+    pub const NONE: Self = Self {
+        phase: 0.0,
+        coupling: 0.0,
+    };
+
+    /// Whether both genes are zero (files leave them out).
+    pub fn is_none(&self) -> bool {
+        *self == Self::NONE
+    }
+
+    fn to_array(self) -> [f64; 2] {
+        [self.phase, self.coupling]
+    }
+}
+
+/// The most genes a genome has: the 12 CPG genes, every feedback gene and both
+/// [`InterLeg`] genes.
+pub const MAX_GENES: usize = 12 + FEEDBACK_GENES + 2;
 
 impl Genome {
     /// A fixed example genome inside the default search box: a feasible walker found by
@@ -118,6 +156,7 @@ impl Genome {
             sigma_s: 0.0008473,
         },
         feedback: Feedback::NONE,
+        legs: InterLeg::NONE,
     };
 
     /// The 12 genes in genome order (hip `A, A_f, tau_s, tau_m, sigma_f, sigma_s`, then knee).
@@ -138,6 +177,7 @@ impl Genome {
             hip: JointGenes::from_array(core::array::from_fn(|i| g[i])),
             knee: JointGenes::from_array(core::array::from_fn(|i| g[i + 6])),
             feedback: Feedback::NONE,
+            legs: InterLeg::NONE,
         }
     }
 
@@ -160,15 +200,24 @@ impl Genome {
         })
     }
 
-    /// The genes of a [`GeneLayout`]: the 12 CPG genes, then its feedback genes.
-    pub fn genes(&self, layout: &GeneLayout) -> ([f64; 12 + FEEDBACK_GENES], usize) {
-        let mut out = [0.0; 12 + FEEDBACK_GENES];
+    /// The genes of a [`GeneLayout`]: the 12 CPG genes, then its feedback genes, then its
+    /// [`InterLeg`] genes.
+    pub fn genes(&self, layout: &GeneLayout) -> ([f64; MAX_GENES], usize) {
+        let mut out = [0.0; MAX_GENES];
         out[..12].copy_from_slice(&self.to_array());
         let fb = self.feedback_genes();
-        for (slot, &i) in out[12..].iter_mut().zip(layout.feedback()) {
-            *slot = fb[i as usize];
+        let mut n = 12;
+        for &i in layout.feedback() {
+            out[n] = fb[i as usize];
+            n += 1;
         }
-        (out, 12 + layout.feedback().len())
+        for (on, g) in layout.legs().into_iter().zip(self.legs.to_array()) {
+            if on {
+                out[n] = g;
+                n += 1;
+            }
+        }
+        (out, n)
     }
 
     /// The genome from the genes of a [`GeneLayout`] (the feedback genes it does not list
@@ -183,6 +232,17 @@ impl Genome {
         for (&i, &g) in layout.feedback().iter().zip(&genes[12..]) {
             fb[i as usize] = g;
         }
+        let mut rest = genes[12 + layout.feedback().len()..].iter();
+        let mut legs = [0.0; 2];
+        for (on, slot) in layout.legs().into_iter().zip(&mut legs) {
+            if on {
+                *slot = *rest.next()?;
+            }
+        }
+        genome.legs = InterLeg {
+            phase: legs[0],
+            coupling: legs[1],
+        };
         let joint = |o: usize| JointFeedback::from_array(core::array::from_fn(|i| fb[o + i]));
         genome.feedback = Feedback {
             joints: cpg::Joints {
@@ -239,6 +299,7 @@ pub struct GeneLayout {
     cpg: CpgKind,
     feedback: [u8; FEEDBACK_GENES],
     count: u8,
+    legs: [bool; 2],
 }
 
 impl GeneLayout {
@@ -247,6 +308,7 @@ impl GeneLayout {
         cpg: CpgKind::RowatSelverston,
         feedback: [0; FEEDBACK_GENES],
         count: 0,
+        legs: [false; 2],
     };
 
     /// The 12 CPG genes and these feedback genes; `None` unless they are distinct indices
@@ -263,6 +325,7 @@ impl GeneLayout {
             cpg: CpgKind::RowatSelverston,
             feedback,
             count: indices.len() as u8,
+            legs: [false; 2],
         })
     }
 
@@ -277,6 +340,24 @@ impl GeneLayout {
         Self { cpg, ..self }
     }
 
+    /// The same genes and these of [`crate::LEG_GENE_NAMES`] after them (a two-leg robot's,
+    /// [`crate::Robot::leg_genes`]).
+    ///
+    /// ```
+    /// use gait::GeneLayout;
+    /// let layout = GeneLayout::OPEN_LOOP.with_legs([true, true]);
+    /// assert_eq!(layout.len(), 14);
+    /// assert_eq!(layout.names().last(), Some("legs.coupling"));
+    /// ```
+    pub fn with_legs(self, legs: [bool; 2]) -> Self {
+        Self { legs, ..self }
+    }
+
+    /// Which of [`crate::LEG_GENE_NAMES`] it has.
+    pub fn legs(&self) -> [bool; 2] {
+        self.legs
+    }
+
     /// The kind of CPG.
     pub fn cpg(&self) -> CpgKind {
         self.cpg
@@ -287,9 +368,9 @@ impl GeneLayout {
         &self.feedback[..self.count as usize]
     }
 
-    /// The number of genes (12 + the feedback genes).
+    /// The number of genes (12 + the feedback genes + the legs' genes).
     pub fn len(&self) -> usize {
-        12 + self.count as usize
+        12 + self.count as usize + self.legs.iter().filter(|&&on| on).count()
     }
 
     /// Never empty (the 12 CPG genes are always there).
@@ -299,11 +380,18 @@ impl GeneLayout {
 
     /// The genes' names in order.
     pub fn names(&self) -> impl Iterator<Item = &'static str> + '_ {
-        cpg_gene_names(self.cpg).into_iter().chain(
-            self.feedback()
-                .iter()
-                .map(|&i| FEEDBACK_GENE_NAMES[i as usize]),
-        )
+        let legs = crate::robot::LEG_GENE_NAMES
+            .into_iter()
+            .zip(self.legs)
+            .filter_map(|(name, on)| on.then_some(name));
+        cpg_gene_names(self.cpg)
+            .into_iter()
+            .chain(
+                self.feedback()
+                    .iter()
+                    .map(|&i| FEEDBACK_GENE_NAMES[i as usize]),
+            )
+            .chain(legs)
     }
 }
 
@@ -347,7 +435,7 @@ pub(crate) mod file {
     //! The genome as files write it: each joint's genes by its kind's names
     //! (`cpg::CpgKind::gene_names`), the kind left out for the paper's Rowat-Selverston.
 
-    use super::{CpgKind, Feedback, Genome, JointGenes};
+    use super::{CpgKind, Feedback, Genome, InterLeg, JointGenes};
     use crate::gene_fields::{Foreign, GeneFields, GeneNames, is_rowat_selverston};
 
     type JointFields = GeneFields<f64>;
@@ -406,6 +494,8 @@ pub(crate) mod file {
         knee: JointFields,
         #[serde(default, skip_serializing_if = "Feedback::is_none")]
         feedback: Feedback,
+        #[serde(default, skip_serializing_if = "InterLeg::is_none")]
+        legs: InterLeg,
     }
 
     impl TryFrom<GenomeFields> for Genome {
@@ -417,6 +507,7 @@ pub(crate) mod file {
                 hip: genes(f.hip, f.cpg, "hip")?,
                 knee: genes(f.knee, f.cpg, "knee")?,
                 feedback: f.feedback,
+                legs: f.legs,
             })
         }
     }
@@ -428,6 +519,7 @@ pub(crate) mod file {
                 hip: JointFields::of(g.cpg, g.hip.to_array()),
                 knee: JointFields::of(g.cpg, g.knee.to_array()),
                 feedback: g.feedback,
+                legs: g.legs,
             }
         }
     }

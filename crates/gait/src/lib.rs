@@ -13,6 +13,7 @@ mod gene_fields;
 mod genome;
 pub mod limits;
 mod metrics;
+mod robot;
 mod rollout;
 mod search_box;
 mod settings;
@@ -40,22 +41,28 @@ pub use costs::{CostAccumulator, CostLanes, Costs};
 pub use error::GaitError;
 pub use genome::{
     CpgKind, FEEDBACK_GENE_NAMES, FEEDBACK_GENES, Feedback, GENE_NAMES, GeneLayout, Genome,
-    JointFeedback, JointGenes, cpg_gene_names,
+    InterLeg, JointFeedback, JointGenes, MAX_GENES, cpg_gene_names,
 };
 #[cfg(feature = "ga")]
 pub use history::{HISTORY_COLUMNS, history_header, history_row};
-pub use metrics::{GaitMetrics, MetricsSink};
+pub use metrics::{GaitMetrics, LegMetrics, MetricsSink};
 #[cfg(feature = "ga")]
 pub use problem::{
     ConfigError, EvolveConfig, GaitProblem, Objective, PARETO_REFERENCE, describe_ga_error,
     ga_error_field, nsga2_config, strategy_config,
 };
+pub use robot::{
+    Controller, Coupling, LEG_GENE_NAMES, LEG_GENE_RANGES, MAX_LEGS, Mount, Name, Phase, Robot,
+    RobotError,
+};
+#[cfg(feature = "std")]
+pub use robot::{RobotFile, RobotFileError};
 pub use rollout::{SampleSink, Simulator};
-pub use search_box::{FEEDBACK_LAWS, FeedbackBox, GeneRange, JointBox, LawBox, SearchBox};
+pub use search_box::{FEEDBACK_LAWS, FeedbackBox, GeneRange, JointBox, LawBox, LegsBox, SearchBox};
 pub use settings::{Model, Settings, UnknownModel};
 #[cfg(feature = "std")]
 pub use trace::{Trace, TraceError};
-pub use walker::{DynamicState, Sample, Walker};
+pub use walker::{DynamicState, LegSample, RobotCpgs, Sample, Walker};
 
 pub use cpg::NeuronState;
 pub use dynamics::{Bench, BenchRanges};

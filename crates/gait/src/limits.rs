@@ -29,6 +29,10 @@ pub const MAX_LENGTH: f64 = 1e3;
 /// The largest magnitude of the J2 energy weight `w_E`.
 pub const MAX_ENERGY_WEIGHT: f64 = 1e6;
 
+/// The largest synaptic weight between two legs' neurons, `|legs.coupling|` (the search box
+/// spans ±1; beyond ±10 the other leg's output would swamp the pulse many times over).
+pub const MAX_COUPLING: f64 = 10.0;
+
 /// The most generations an evolve configuration may ask for (`stop.max_generations`).
 pub const MAX_GENERATIONS: u64 = 100_000;
 

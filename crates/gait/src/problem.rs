@@ -229,13 +229,14 @@ impl GaitProblem {
     }
 
     /// The search box as `ga` bounds in genome order (log scale where the box says so): the
-    /// 12 CPG genes, then the feedback genes it searches.
+    /// 12 CPG genes, then the feedback genes it searches, then the legs' genes.
     pub fn bounds_of(search_box: &SearchBox) -> Vec<ga::Bound> {
-        let feedback: Vec<_> = search_box.feedback.ranges().map(|(_, r)| r).collect();
+        let mut rest: Vec<_> = search_box.feedback.ranges().map(|(_, r)| r).collect();
+        rest.extend(search_box.legs.ranges());
         search_box
             .to_array()
             .iter()
-            .chain(&feedback)
+            .chain(&rest)
             .map(|r| {
                 if r.log {
                     ga::Bound::log(r.min, r.max)
@@ -444,6 +445,7 @@ impl EvolveConfig {
             }
         }
         self.validate_feedback_box()?;
+        self.validate_legs_box()?;
         if self.randomize.benches > Randomize::MAX_BENCHES {
             return Err(ConfigError::Randomize(format!(
                 "randomize.benches = {}: at most {} benches per genome (each is a full rollout)",
@@ -461,6 +463,42 @@ impl EvolveConfig {
             value => return Err(ConfigError::Generations { value }),
         }
         self.stop.validate().map_err(ConfigError::Stop)
+    }
+
+    /// The legs' genes: the ones the robot's controller evolves (`LegsBox::for_robot`), with
+    /// the phase within `[0, 1)` and the weight within `±limits::MAX_COUPLING`.
+    fn validate_legs_box(&self) -> Result<(), ConfigError> {
+        let robot = &self.settings.robot;
+        let wanted = robot.leg_genes();
+        if self.search_box.legs.genes() != wanted {
+            return Err(ConfigError::LegsBox(format!(
+                "search_box.legs searches {:?} but robot {} evolves {:?} ({}): leave search_box.legs out to take the robot's",
+                gene_list(self.search_box.legs.genes()),
+                robot.name(),
+                gene_list(wanted),
+                "phase = \"evolve\" evolves legs.phase, coupling = \"synaptic\" legs.coupling"
+            )));
+        }
+        let limits = [
+            (0.0, 0.999),
+            (-crate::limits::MAX_COUPLING, crate::limits::MAX_COUPLING),
+        ];
+        let ranges = [self.search_box.legs.phase, self.search_box.legs.coupling];
+        for ((range, (lo, hi)), name) in ranges.iter().zip(limits).zip(crate::LEG_GENE_NAMES) {
+            if let Some(r) = range
+                && !(r.min.is_finite()
+                    && r.max.is_finite()
+                    && lo <= r.min
+                    && r.min <= r.max
+                    && r.max <= hi)
+            {
+                return Err(ConfigError::LegsBox(format!(
+                    "search_box.{name} = {}..{} must be a range within [{lo}, {hi}]",
+                    r.min, r.max
+                )));
+            }
+        }
+        Ok(())
     }
 
     /// The feedback ranges: finite, `min ≤ max`, the gates within `[-1, 1]` and the reset
@@ -583,6 +621,9 @@ pub enum ConfigError {
     /// The settings (or the problem they make) are invalid.
     #[error("{0}")]
     Gait(GaitError),
+    /// The legs' genes searched do not fit the robot.
+    #[error("{0}")]
+    LegsBox(String),
     /// A search-box bound is outside the gene's limits.
     #[error(
         "search_box.{gene}.{end} = {value} is outside [{min}, {max}], the range the model can simulate"
@@ -643,6 +684,15 @@ pub enum ConfigError {
 }
 
 /// The feedback genes' fields in the search box, in `FEEDBACK_GENE_NAMES` order.
+/// The names of the legs' genes in `on`.
+fn gene_list(on: [bool; 2]) -> Vec<&'static str> {
+    crate::LEG_GENE_NAMES
+        .into_iter()
+        .zip(on)
+        .filter_map(|(n, on)| on.then_some(n))
+        .collect()
+}
+
 const FEEDBACK_BOX_FIELDS: [&str; crate::genome::FEEDBACK_GENES] = [
     "feedback.hip.gate",
     "feedback.hip.load",

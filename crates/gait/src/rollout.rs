@@ -10,8 +10,9 @@ use crate::costs::{CostAccumulator, Costs};
 use crate::error::GaitError;
 use crate::genome::{Genome, JointGenes};
 use crate::limits;
+use crate::robot::{Coupling, Phase};
 use crate::settings::{Model, Settings};
-use crate::walker::{Sample, Walker};
+use crate::walker::{RobotCpgs, Sample, Walker};
 
 /// Where a rollout sends its samples. Implement it to keep a trace; `()` keeps nothing.
 pub trait SampleSink {
@@ -85,6 +86,9 @@ impl Simulator {
             value: settings.pulse_period,
             expected: "must be a positive whole number of dt steps",
         })?;
+        if !settings.robot.is_one_leg() && settings.model == Model::Dynamic {
+            return Err(GaitError::TwoLegsDynamic);
+        }
         let plant = match settings.model {
             Model::Kinematic => Plant::Kinematic,
             Model::Dynamic => {
@@ -131,7 +135,7 @@ impl Simulator {
     #[cfg(feature = "std")]
     pub fn trace_buffer(&self) -> crate::Trace {
         let n = usize::try_from(self.steps).unwrap_or(0).saturating_add(1);
-        crate::Trace::with_capacity(n, self.is_dynamic())
+        crate::Trace::with_columns(n, self.is_dynamic(), !self.settings.robot.is_one_leg())
     }
 
     /// The tolerance (rad) of the constraints `theta2, theta3 >= 0` on the actual angles: 0
@@ -189,17 +193,68 @@ impl Simulator {
         Ok(cpg.with_feedback(genome.feedback)?)
     }
 
+    /// The CPGs of every leg of the robot: [`Simulator::cpg`] for the first; for a second
+    /// leg the same CPGs with the pulses lagged by the controller's phase (fixed, or the
+    /// genome's `legs.phase`) and the genome's `legs.coupling` as the synaptic weight when
+    /// the controller couples the legs.
+    ///
+    /// # Errors
+    /// As [`Simulator::cpg`], and [`GaitError::LegGene`] for a two-leg gene out of range.
+    pub fn robot_cpgs(&self, genome: &Genome) -> Result<RobotCpgs, GaitError> {
+        let first = self.cpg(genome)?;
+        let robot = &self.settings.robot;
+        if robot.is_one_leg() {
+            return Ok(RobotCpgs::one(first));
+        }
+        let controller = robot.controller();
+        let phase = match controller.phase {
+            Phase::Fixed(p) => p,
+            Phase::Evolved => genome.legs.phase,
+        };
+        if !(0.0..1.0).contains(&phase) {
+            return Err(GaitError::LegGene {
+                gene: "legs.phase",
+                value: phase,
+                expected: "a fraction of the pulse period in [0, 1)",
+            });
+        }
+        let coupling = match controller.coupling {
+            Coupling::None => 0.0,
+            Coupling::Synaptic => genome.legs.coupling,
+        };
+        if !(coupling.is_finite() && libm::fabs(coupling) <= limits::MAX_COUPLING) {
+            return Err(GaitError::LegGene {
+                gene: "legs.coupling",
+                value: coupling,
+                expected: "a finite synaptic weight within ±10",
+            });
+        }
+        let period = first.pulses().hip.period_steps();
+        let lag = libm::round(phase * period as f64) as u64;
+        Ok(RobotCpgs {
+            first,
+            second: Some((first.with_pulse_lag(lag), coupling)),
+        })
+    }
+
     /// A walker for the genome at sample 0.
     ///
     /// # Errors
-    /// As [`Simulator::cpg`].
+    /// As [`Simulator::cpg`], and [`GaitError::LegGene`] for a two-leg gene out of range.
     pub fn walker(&self, genome: &Genome) -> Result<Walker, GaitError> {
-        Ok(self.start(self.cpg(genome)?))
+        Ok(self.start(self.robot_cpgs(genome)?))
     }
 
-    /// The walker of a CPG pair at sample 0, on this simulator's plant.
+    /// The walker of the robot's CPGs at sample 0, on this simulator's plant.
     #[inline(always)]
-    fn start(&self, cpg: LegCpg) -> Walker {
+    fn start(&self, controls: RobotCpgs) -> Walker {
+        let cpg = controls.first;
+        if let Some((second, coupling)) = controls.second {
+            let hips = self.settings.robot.legs();
+            let hip_x = [hips[0].hip_x, hips.get(1).map_or(0.0, |m| m.hip_x)];
+            let legs = kinematics::TwoLegs::new((), self.settings.leg, hip_x);
+            return Walker::two_legs(cpg, second, legs, coupling);
+        }
         match self.plant {
             Plant::Kinematic => Walker::new(cpg, Leg::new(self.settings.leg)),
             Plant::Dynamic { bench, substeps } => {
@@ -219,17 +274,17 @@ impl Simulator {
     /// Invalid genes, or [`GaitError::Diverged`] if the state stops being finite (the sink has
     /// then received the samples up to the one before).
     pub fn rollout<S: SampleSink>(&self, genome: &Genome, sink: S) -> Result<Costs, GaitError> {
-        self.rollout_cpg(self.cpg(genome)?, sink)
+        self.rollout_cpg(self.robot_cpgs(genome)?, sink)
     }
 
-    /// [`Simulator::score`] from the genome's CPG pair.
-    pub(crate) fn score_cpg(&self, cpg: LegCpg) -> Result<Costs, GaitError> {
-        self.rollout_cpg(cpg, ())
+    /// [`Simulator::score`] from the robot's CPGs.
+    pub(crate) fn score_cpg(&self, cpgs: RobotCpgs) -> Result<Costs, GaitError> {
+        self.rollout_cpg(cpgs, ())
     }
 
     /// The rollout, on the FMA copy of its loop where the machine has FMA (detected at run
     /// time, once per rollout), else on the portable one: the same bits either way.
-    fn rollout_cpg<S: SampleSink>(&self, cpg: LegCpg, sink: S) -> Result<Costs, GaitError> {
+    fn rollout_cpg<S: SampleSink>(&self, cpg: RobotCpgs, sink: S) -> Result<Costs, GaitError> {
         #[cfg(all(target_arch = "x86_64", feature = "std"))]
         if let Some(token) = lanes::FmaToken::detect() {
             return crate::batch::rollout_fma(token, self, cpg, sink);
@@ -249,7 +304,7 @@ impl Simulator {
         genome: &Genome,
         sink: S,
     ) -> Result<Costs, GaitError> {
-        self.rollout_loop(self.cpg(genome)?, sink)
+        self.rollout_loop(self.robot_cpgs(genome)?, sink)
     }
 
     /// The rollout loop, inlined into its callers so that the FMA copy
@@ -257,7 +312,7 @@ impl Simulator {
     #[inline(always)]
     pub(crate) fn rollout_loop<S: SampleSink>(
         &self,
-        cpg: LegCpg,
+        cpg: RobotCpgs,
         mut sink: S,
     ) -> Result<Costs, GaitError> {
         let mut walker = self.start(cpg);
@@ -275,6 +330,9 @@ impl Simulator {
                 return Err(GaitError::Diverged { step: walker.k() });
             }
             costs.add(&pose);
+            if let Some(second) = walker.second_pose() {
+                costs.add_leg(&second);
+            }
             if S::KEEPS_SAMPLES {
                 sink.push(&walker.sample());
             }

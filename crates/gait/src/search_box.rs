@@ -158,6 +158,51 @@ pub struct SearchBox {
     pub knee: JointBox,
     /// The feedback genes searched, with their ranges (none by default: the open loop).
     pub feedback: FeedbackBox,
+    /// The genes between two legs searched (none by default: one leg).
+    pub legs: LegsBox,
+}
+
+/// The ranges of a two-leg robot's genes between its legs (`crate::InterLeg`); a gene
+/// without a range is not searched. [`LegsBox::for_robot`] is the box a robot's controller
+/// asks for.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+pub struct LegsBox {
+    /// `legs.phase`, the second leg's pulse phase, within `[0, 1)`.
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
+    pub phase: Option<GeneRange>,
+    /// `legs.coupling`, the synaptic weight between the legs' neurons.
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
+    pub coupling: Option<GeneRange>,
+}
+
+impl LegsBox {
+    /// The genes `robot`'s controller evolves ([`crate::Robot::leg_genes`]) over
+    /// [`crate::LEG_GENE_RANGES`]; empty for one leg.
+    pub fn for_robot(robot: &crate::Robot) -> Self {
+        let [phase, coupling] = robot.leg_genes();
+        let [(p0, p1), (c0, c1)] = crate::LEG_GENE_RANGES;
+        Self {
+            phase: phase.then_some(GeneRange::linear(p0, p1)),
+            coupling: coupling.then_some(GeneRange::linear(c0, c1)),
+        }
+    }
+
+    /// Which genes it searches, `[phase, coupling]`.
+    pub fn genes(&self) -> [bool; 2] {
+        [self.phase.is_some(), self.coupling.is_some()]
+    }
+
+    /// Whether it searches none.
+    pub fn is_empty(&self) -> bool {
+        self.genes() == [false, false]
+    }
+
+    /// The searched genes' ranges in gene order.
+    pub fn ranges(&self) -> impl Iterator<Item = GeneRange> + '_ {
+        [self.phase, self.coupling].into_iter().flatten()
+    }
 }
 
 /// The ranges of one joint's feedback gains; a gain without a range is not searched (0).
@@ -273,6 +318,7 @@ impl SearchBox {
             hip: JointBox::default_for(cpg),
             knee: JointBox::default_for(cpg),
             feedback: FeedbackBox::default(),
+            legs: LegsBox::default(),
         }
     }
 
@@ -285,7 +331,7 @@ impl SearchBox {
             n += 1;
         }
         let layout = crate::GeneLayout::from_feedback(&indices[..n]).unwrap_or_default();
-        layout.with_cpg(self.cpg)
+        layout.with_cpg(self.cpg).with_legs(self.legs.genes())
     }
 
     /// The 12 ranges in genome order.
@@ -327,7 +373,7 @@ pub(crate) mod file {
     //! The search box as configuration files write it: `cpg` (left out for
     //! Rowat-Selverston), each joint's ranges by its kind's gene names.
 
-    use super::{CpgKind, FeedbackBox, GeneRange, JointBox, SearchBox};
+    use super::{CpgKind, FeedbackBox, GeneRange, JointBox, LegsBox, SearchBox};
     use crate::gene_fields::{Foreign, GeneFields, GeneNames, is_rowat_selverston};
 
     /// One joint's ranges by name; the ones left out keep the kind's defaults.
@@ -374,6 +420,8 @@ pub(crate) mod file {
         knee: JointBoxFields,
         #[serde(skip_serializing_if = "FeedbackBox::is_empty")]
         feedback: FeedbackBox,
+        #[serde(skip_serializing_if = "LegsBox::is_empty")]
+        legs: LegsBox,
     }
 
     impl TryFrom<SearchBoxFields> for SearchBox {
@@ -385,6 +433,7 @@ pub(crate) mod file {
                 hip: ranges(f.hip, f.cpg, "hip")?,
                 knee: ranges(f.knee, f.cpg, "knee")?,
                 feedback: f.feedback,
+                legs: f.legs,
             })
         }
     }
@@ -396,6 +445,7 @@ pub(crate) mod file {
                 hip: JointBoxFields::of(b.cpg, b.hip.to_array()),
                 knee: JointBoxFields::of(b.cpg, b.knee.to_array()),
                 feedback: b.feedback,
+                legs: b.legs,
             }
         }
     }

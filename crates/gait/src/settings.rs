@@ -10,6 +10,7 @@ use kinematics::LegGeometry;
 
 use crate::error::GaitError;
 use crate::limits;
+use crate::robot::Robot;
 
 /// The gait file's name of a leg field.
 fn leg_field(field: &str) -> &'static str {
@@ -117,6 +118,10 @@ pub struct Settings {
     /// must equal `leg`'s. Ignored by the kinematic model.
     #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
     pub bench: Option<Bench>,
+    /// The robot: its legs and controller (default, and absent from files: the paper's one
+    /// leg). Both legs of a two-leg robot have the geometry `leg`.
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Robot::is_one_leg"))]
+    pub robot: Robot,
 }
 
 impl Default for Settings {
@@ -130,6 +135,7 @@ impl Default for Settings {
             leg: LegGeometry::default(),
             energy_weight: 1.0,
             bench: None,
+            robot: Robot::ONE_LEG,
         }
     }
 }
@@ -247,6 +253,7 @@ impl Settings {
                 );
             }
         }
+        self.robot.validate()?;
         if self.model == Model::Dynamic {
             let bench = self.bench();
             if let Err(e) = bench.validate() {

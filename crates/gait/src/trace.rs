@@ -2,11 +2,11 @@
 
 use std::vec::Vec;
 
-use crate::columns::{Column, DYNAMIC_COLUMNS, FLOAT_COLUMNS};
+use crate::columns::{Column, DYNAMIC_COLUMNS, FLOAT_COLUMNS, SECOND_LEG_COLUMNS};
 use crate::costs::{CostAccumulator, Costs};
 use crate::metrics::{GaitMetrics, MetricsSink};
 use crate::rollout::SampleSink;
-use crate::walker::{DynamicState, Sample};
+use crate::walker::{DynamicState, LegSample, Sample};
 
 /// Every sample of a rollout as columns ([`crate::columns`]: the CSV format's columns, in
 /// its order). Used by the CSV and MCAP writers, `inspect` and the Python bindings.
@@ -15,6 +15,7 @@ pub struct Trace {
     floats: Vec<Vec<f64>>,
     stance: Vec<bool>,
     dynamic: Vec<Vec<f64>>,
+    second: Vec<Vec<f64>>,
 }
 
 /// The columns a [`Trace::from_columns`] was given disagree.
@@ -44,11 +45,29 @@ impl Trace {
             floats: c(FLOAT_COLUMNS.len()),
             stance: Vec::with_capacity(n),
             dynamic: c(if dynamic { DYNAMIC_COLUMNS.len() } else { 0 }),
+            second: Vec::new(),
         }
     }
 
+    /// [`Trace::with_capacity`] with the second leg's columns too if `two_legs`.
+    pub fn with_columns(n: usize, dynamic: bool, two_legs: bool) -> Self {
+        let mut t = Self::with_capacity(n, dynamic);
+        if two_legs {
+            t.second = (0..SECOND_LEG_COLUMNS.len())
+                .map(|_| Vec::with_capacity(n))
+                .collect();
+        }
+        t
+    }
+
+    /// Whether the trace has a second leg's columns.
+    pub fn has_two_legs(&self) -> bool {
+        !self.second.is_empty()
+    }
+
     /// A trace from its columns by name (`column(name)` gives each of
-    /// [`crate::columns::names`]`(dynamic)` but `stance`).
+    /// [`crate::columns::names`]`(dynamic)` but `stance`, and a second leg's columns if it
+    /// has them: all of [`SECOND_LEG_COLUMNS`] when it has the first).
     ///
     /// # Errors
     /// A missing column, or columns of different lengths.
@@ -57,6 +76,7 @@ impl Trace {
         stance: Vec<bool>,
         dynamic: bool,
     ) -> Result<Self, TraceError> {
+        let has_second = column(SECOND_LEG_COLUMNS[0].name).is_some();
         let mut take = |cols: &[Column]| {
             cols.iter()
                 .map(|c| column(c.name).ok_or(TraceError::Missing(c.name)))
@@ -68,9 +88,18 @@ impl Trace {
         } else {
             Vec::new()
         };
+        let second = if has_second {
+            take(&SECOND_LEG_COLUMNS)?
+        } else {
+            Vec::new()
+        };
         let n = floats[0].len();
         let named = FLOAT_COLUMNS.iter().zip(&floats);
-        for (c, values) in named.chain(DYNAMIC_COLUMNS.iter().zip(&dynamic)) {
+        let rest = DYNAMIC_COLUMNS.iter().zip(&dynamic);
+        for (c, values) in named
+            .chain(rest)
+            .chain(SECOND_LEG_COLUMNS.iter().zip(&second))
+        {
             if values.len() != n {
                 return Err(TraceError::Length(n, values.len(), c.name));
             }
@@ -82,6 +111,7 @@ impl Trace {
             floats,
             stance,
             dynamic,
+            second,
         })
     }
 
@@ -97,6 +127,7 @@ impl Trace {
             .iter()
             .zip(&self.floats)
             .chain(DYNAMIC_COLUMNS.iter().zip(&self.dynamic))
+            .chain(SECOND_LEG_COLUMNS.iter().zip(&self.second))
             .map(|(c, v)| (c, v.as_slice()))
     }
 
@@ -229,6 +260,30 @@ impl Trace {
             },
             stance: *self.stance.get(i)?,
             dynamic,
+            second: self.second_leg(i),
+        })
+    }
+
+    /// The second leg's part of sample `i`, if the trace has a second leg.
+    fn second_leg(&self, i: usize) -> Option<LegSample> {
+        use cpg::NeuronState;
+        use joints::{JointAngles, Joints};
+        let f = |c: usize| self.second.get(c).and_then(|v| v.get(i)).copied();
+        Some(LegSample {
+            angles: JointAngles {
+                hip: f(0)?,
+                knee: f(1)?,
+            },
+            commanded: JointAngles {
+                hip: f(2)?,
+                knee: f(3)?,
+            },
+            neurons: Joints {
+                hip: NeuronState { v: f(4)?, q: f(5)? },
+                knee: NeuronState { v: f(6)?, q: f(7)? },
+            },
+            foot: kinematics::Point { x: f(8)?, y: f(9)? },
+            stance: f(10)? != 0.0,
         })
     }
 
@@ -247,6 +302,13 @@ impl Trace {
                     x_b: s.x_b,
                     stance: s.stance,
                 });
+                if let Some(l) = s.second {
+                    acc.add_leg(&kinematics::LegPose {
+                        angles: l.angles,
+                        x_b: s.x_b,
+                        stance: l.stance,
+                    });
+                }
             }
         }
         acc.costs()
@@ -271,6 +333,9 @@ impl SampleSink for Trace {
         }
         self.stance.push(s.stance);
         for (c, values) in DYNAMIC_COLUMNS.iter().zip(&mut self.dynamic) {
+            values.push((c.get)(s));
+        }
+        for (c, values) in SECOND_LEG_COLUMNS.iter().zip(&mut self.second) {
             values.push((c.get)(s));
         }
     }

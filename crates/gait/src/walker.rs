@@ -4,7 +4,7 @@
 use cpg::{LegCpg, NeuronState, Senses};
 use dynamics::{DynamicLeg, StepLanes};
 use joints::{JointAngles, Joints};
-use kinematics::{Leg, LegPose, Point};
+use kinematics::{Leg, LegPose, Point, PoseLanes, TwoLegs};
 
 /// The dynamic model's state at a sample (zero at sample 0 but for the pose).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -63,6 +63,45 @@ pub struct Sample {
     pub stance: bool,
     /// The dynamic model's velocities and forces; `None` with the kinematic model.
     pub dynamic: Option<DynamicState>,
+    /// A two-leg robot's second leg (the fields above are then the first leg's, `x_b` the
+    /// carriage's); `None` for one leg.
+    pub second: Option<LegSample>,
+}
+
+/// One leg's part of a [`Sample`]: a two-leg robot's second leg.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LegSample {
+    /// Actual joint angles (rad).
+    pub angles: JointAngles,
+    /// Commanded joint angles, its CPGs' outputs (rad).
+    pub commanded: JointAngles,
+    /// Its neurons' states.
+    pub neurons: Joints<NeuronState>,
+    /// Its foot (m).
+    pub foot: Point,
+    /// Whether its foot is on the ground.
+    pub stance: bool,
+}
+
+/// The CPGs of every leg of a robot at rest, as the simulator builds them from a genome
+/// ([`crate::Simulator::robot_cpgs`]): what the walker and the bench's controller step (two
+/// legs with `cpg::LegCpg::step_pair`).
+#[derive(Debug, Clone, Copy)]
+pub struct RobotCpgs {
+    /// The first (or only) leg's.
+    pub first: LegCpg,
+    /// The second leg's, and the synaptic weight between the legs' neurons.
+    pub second: Option<(LegCpg, f64)>,
+}
+
+impl RobotCpgs {
+    /// One leg's CPGs.
+    pub fn one(first: LegCpg) -> Self {
+        Self {
+            first,
+            second: None,
+        }
+    }
 }
 
 /// What the CPGs drive.
@@ -76,6 +115,14 @@ enum Plant {
         state: DynamicState,
         /// `1 / weight`: the normal force as the foot's load.
         inv_weight: f64,
+    },
+    /// Two kinematic legs on one carriage, the second with its own CPGs.
+    TwoLegs {
+        legs: TwoLegs,
+        cpg: LegCpg,
+        coupling: f64,
+        /// The second leg's pose at the current sample.
+        pose: LegPose,
     },
 }
 
@@ -131,13 +178,37 @@ impl Walker {
         }
     }
 
+    /// Two kinematic legs on one carriage (`kinematics::TwoLegs`): both at rest, the rule
+    /// applied to their initial commands for sample 0. `coupling` is the synaptic weight
+    /// `w`: each neuron gets `w V` of the other leg's neuron of its joint.
+    pub(crate) fn two_legs(first: LegCpg, second: LegCpg, legs: TwoLegs, coupling: f64) -> Self {
+        let mut legs = legs;
+        let (a, b) = (first.output(), second.output());
+        let [pa, pb] = legs.step([(a.hip, a.knee), (b.hip, b.knee)]);
+        Self {
+            closed_loop: first.has_feedback(),
+            cpg: first,
+            geometry: legs.geometry(),
+            plant: Plant::TwoLegs {
+                legs,
+                cpg: second,
+                coupling,
+                pose: leg_pose(&pb),
+            },
+            pose: leg_pose(&pa),
+            speed: 0.0,
+        }
+    }
+
     /// What the CPGs sense at the current sample: the foot's load (the kinematic leg's
     /// stance is 1, the dynamic leg's normal force over the weight), the actual angles and
     /// the body's speed (the kinematic body's over the last step, the dynamic one's `ẋ_b`).
     #[inline(always)]
     pub fn senses(&self) -> Senses<f64> {
         let (load, speed) = match &self.plant {
-            Plant::Kinematic(_) => (if self.pose.stance { 1.0 } else { 0.0 }, self.speed),
+            Plant::Kinematic(_) | Plant::TwoLegs { .. } => {
+                (if self.pose.stance { 1.0 } else { 0.0 }, self.speed)
+            }
             Plant::Dynamic {
                 state, inv_weight, ..
             } => (state.normal * inv_weight, state.dx_b),
@@ -153,6 +224,9 @@ impl Walker {
     /// current sample) and the leg by one step on their new outputs.
     #[inline(always)]
     pub fn step(&mut self) -> LegPose {
+        if matches!(self.plant, Plant::TwoLegs { .. }) {
+            return self.step_two_legs();
+        }
         if self.closed_loop {
             let senses = self.senses();
             self.cpg.step_fed(&senses);
@@ -171,8 +245,63 @@ impl Walker {
                 *state = DynamicState::of(&step);
                 dynamic_pose(leg, step.stance)
             }
+            // Stepped by `step_two_legs`.
+            Plant::TwoLegs { .. } => self.pose,
         };
         self.pose
+    }
+
+    /// [`Walker::step`] for two legs: both legs' CPGs stepped on what they sensed and on
+    /// each other's outputs before the step, then the carrier rule on their new outputs.
+    #[inline(always)]
+    fn step_two_legs(&mut self) -> LegPose {
+        let first_senses = self.senses();
+        let speed = self.speed;
+        let dt = self.cpg.dt();
+        let Plant::TwoLegs {
+            legs,
+            cpg,
+            coupling,
+            pose,
+        } = &mut self.plant
+        else {
+            return self.pose;
+        };
+        if self.closed_loop {
+            let second_senses = Senses {
+                load: if pose.stance { 1.0 } else { 0.0 },
+                angles: pose.angles,
+                speed,
+            };
+            let senses = [&first_senses, &second_senses];
+            LegCpg::step_pair(&mut self.cpg, cpg, *coupling, Some(senses));
+        } else {
+            LegCpg::step_pair(&mut self.cpg, cpg, *coupling, None);
+        }
+        let (a, b) = (self.cpg.output(), cpg.output());
+        let [pa, pb] = legs.step([(a.hip, a.knee), (b.hip, b.knee)]);
+        let first = leg_pose(&pa);
+        *pose = leg_pose(&pb);
+        self.speed = (first.x_b - self.pose.x_b) / dt;
+        self.pose = first;
+        first
+    }
+
+    /// A two-leg robot's second leg's pose at the current sample (`None` for one leg).
+    #[inline(always)]
+    pub fn second_pose(&self) -> Option<LegPose> {
+        match &self.plant {
+            Plant::TwoLegs { pose, .. } => Some(*pose),
+            _ => None,
+        }
+    }
+
+    /// The distance a two-leg robot's dragged feet have slid so far (m; 0 for one leg).
+    pub fn slip(&self) -> f64 {
+        match &self.plant {
+            Plant::TwoLegs { legs, .. } => legs.slip(),
+            _ => 0.0,
+        }
     }
 
     /// Whether the CPG and leg state are finite (the rollout stops at the first step where
@@ -184,6 +313,11 @@ impl Walker {
         match &self.plant {
             Plant::Kinematic(_) => cpg,
             Plant::Dynamic { leg, .. } => cpg & leg.is_finite(),
+            Plant::TwoLegs { cpg: second, .. } => {
+                let s = second.state();
+                let sum = s.hip.v + s.hip.q + s.knee.v + s.knee.q;
+                cpg & sum.is_finite() & second.is_finite()
+            }
         }
     }
 
@@ -214,11 +348,33 @@ impl Walker {
     #[inline(always)]
     pub fn sample(&self) -> Sample {
         let k = self.cpg.steps();
-        let (foot, dynamic) = match &self.plant {
-            Plant::Kinematic(leg) => (leg.geometry().foot(self.pose.x_b, self.pose.angles), None),
+        let (foot, dynamic, second) = match &self.plant {
+            Plant::Kinematic(leg) => (
+                leg.geometry().foot(self.pose.x_b, self.pose.angles),
+                None,
+                None,
+            ),
             Plant::Dynamic { leg, state, .. } => {
                 let (x, y) = leg.foot();
-                (Point { x, y }, Some(*state))
+                (Point { x, y }, Some(*state), None)
+            }
+            Plant::TwoLegs {
+                legs, cpg, pose, ..
+            } => {
+                let [hip0, hip1] = legs.hip_x();
+                let g = &self.geometry;
+                let second = LegSample {
+                    angles: pose.angles,
+                    commanded: cpg.output(),
+                    neurons: cpg.state(),
+                    foot: g.foot(pose.x_b + hip1, pose.angles),
+                    stance: pose.stance,
+                };
+                (
+                    g.foot(self.pose.x_b + hip0, self.pose.angles),
+                    None,
+                    Some(second),
+                )
             }
         };
         Sample {
@@ -231,7 +387,21 @@ impl Walker {
             foot,
             stance: self.pose.stance,
             dynamic,
+            second,
         }
+    }
+}
+
+/// A leg of the pair's pose.
+#[inline(always)]
+fn leg_pose(p: &PoseLanes<f64>) -> LegPose {
+    LegPose {
+        angles: JointAngles {
+            hip: p.hip,
+            knee: p.knee,
+        },
+        x_b: p.x_b,
+        stance: p.stance,
     }
 }
 

@@ -44,6 +44,7 @@ proptest! {
             hip,
             knee,
             feedback: gait::Feedback::NONE,
+            legs: gait::InterLeg::NONE,
         };
         match sim.cpg(&genome) {
             Ok(_) => {

@@ -25,3 +25,6 @@ mod invariants;
 mod limits;
 /// The history file's rows and the robust costs' aggregates.
 mod pieces;
+/// Robots as data: the one-leg robot file gives the paper's bits, two legs on one carriage
+/// through the simulator (costs, trace, metrics, files), and the genes between the legs.
+mod two_legs;

@@ -10,5 +10,5 @@ mod two_legs;
 
 pub use contact::{Contact, Leg, LegLanes, LegPose, PoseLanes, Stance};
 pub use geometry::{GeometryError, LegGeometry, Point};
-pub use two_legs::{TwoLegLanes, TwoLegs};
 pub use joints::{Joint, JointAngles, Joints};
+pub use two_legs::{TwoLegLanes, TwoLegs};

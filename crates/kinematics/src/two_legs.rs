@@ -82,6 +82,11 @@ impl<L: Lane> TwoLegLanes<L> {
         }
     }
 
+    /// The legs' geometry.
+    pub fn geometry(&self) -> LegGeometry {
+        self.geometry
+    }
+
     /// The hips' positions on the carriage (m).
     pub fn hip_x(&self) -> [f64; 2] {
         self.hip_x

@@ -1,0 +1,312 @@
+use gait::file::GaitFile;
+use gait::{
+    Coupling, EvolveConfig, GaitError, GaitProblem, Genome, InterLeg, LegsBox, MetricsSink, Model,
+    Objective, Phase, Robot, RobotFile, SearchBox, Settings, Simulator,
+};
+
+const ONE_LEG: &str = include_str!("../../../robots/one-leg.toml");
+const TWO_LEGS: &str = include_str!("../../../robots/two-legs.toml");
+const TWO_LEGS_PHASE: &str = include_str!("../../../robots/two-legs-phase.toml");
+
+/// The settings a robot file gives over the defaults.
+fn settings_of(text: &str) -> Settings {
+    let file = RobotFile::parse(text).unwrap();
+    Settings {
+        robot: file.robot,
+        leg: file.geometry.unwrap_or_default(),
+        ..Settings::default()
+    }
+}
+
+fn two_leg_genome(phase: f64, coupling: f64) -> Genome {
+    Genome {
+        legs: InterLeg { phase, coupling },
+        ..Genome::EXAMPLE
+    }
+}
+
+#[test]
+fn the_one_leg_robot_file_is_the_default_to_the_bit() {
+    let settings = settings_of(ONE_LEG);
+    assert_eq!(settings, Settings::default());
+    assert!(settings.robot.is_one_leg());
+    let a = Simulator::new(settings)
+        .unwrap()
+        .score(&Genome::EXAMPLE)
+        .unwrap();
+    let b = Simulator::new(Settings::default())
+        .unwrap()
+        .score(&Genome::EXAMPLE)
+        .unwrap();
+    assert_eq!(a.j1.to_bits(), b.j1.to_bits());
+    assert_eq!(a.energy.to_bits(), b.energy.to_bits());
+    // And a one-leg gait file has no robot in it: the files written before robots existed.
+    let json = GaitFile::new(Genome::EXAMPLE, settings).to_json();
+    assert!(
+        !json.contains("robot") && !json.contains("\"legs\""),
+        "{json}"
+    );
+}
+
+#[test]
+fn an_old_gait_file_loads_as_the_one_leg_robot() {
+    let text = include_str!("../../../docs/reproduction/exp1_best.json");
+    let gait = GaitFile::from_json(text).unwrap();
+    assert!(gait.settings.robot.is_one_leg());
+    assert_eq!(gait.genome.legs, InterLeg::NONE);
+}
+
+#[test]
+fn the_robot_files_describe_their_genes() {
+    let two = RobotFile::parse(TWO_LEGS).unwrap().robot;
+    assert_eq!(two.legs().len(), 2);
+    assert_eq!(two.legs()[0].name.as_str(), "front");
+    assert_eq!(two.controller().phase, Phase::Evolved);
+    assert_eq!(two.controller().coupling, Coupling::Synaptic);
+    let phase_only = RobotFile::parse(TWO_LEGS_PHASE).unwrap().robot;
+    assert_eq!(phase_only.leg_genes(), [true, false]);
+    // The genome's genes follow from the robot: 12, then legs.phase (and legs.coupling).
+    for (robot, names) in [
+        (two, vec!["legs.phase", "legs.coupling"]),
+        (phase_only, vec!["legs.phase"]),
+        (Robot::ONE_LEG, vec![]),
+    ] {
+        let search_box = SearchBox {
+            legs: LegsBox::for_robot(&robot),
+            ..SearchBox::default()
+        };
+        let layout = search_box.layout();
+        assert_eq!(layout.names().skip(12).collect::<Vec<_>>(), names);
+        assert_eq!(GaitProblem::bounds_of(&search_box).len(), layout.len());
+        let g = two_leg_genome(0.25, -0.5);
+        let (genes, n) = g.genes(&layout);
+        let back = Genome::from_genes(&genes[..n], &layout).unwrap();
+        assert_eq!(back.legs.phase, if names.is_empty() { 0.0 } else { 0.25 });
+    }
+}
+
+#[test]
+fn bad_robot_files_say_what_is_wrong() {
+    let three = format!("{TWO_LEGS}\n[[legs]]\nname = \"middle\"\nhip_x = 0.0\n");
+    for (text, expected) in [
+        (three.as_str(), "1 or 2 legs, not 3"),
+        (
+            &TWO_LEGS.replace("\"rear\"", "\"front\""),
+            "two legs are named \"front\"",
+        ),
+        (
+            &TWO_LEGS.replace("hip_x = -0.06", "hip_x = 5.0"),
+            "legs.rear.hip_x = 5",
+        ),
+        (
+            &TWO_LEGS.replace("phase = \"evolve\"", "phase = 1.5"),
+            "controller.phase = 1.5",
+        ),
+        (
+            &TWO_LEGS.replace("[\"hip\", \"knee\"]\n\n[[legs]]", "[\"hip\"]\n\n[[legs]]"),
+            "legs.front.joints",
+        ),
+        (
+            &TWO_LEGS[..TWO_LEGS.find("[controller]").unwrap()],
+            "needs a [controller] table",
+        ),
+        (
+            &ONE_LEG.replace("hip_x = 0.0", "hip_x = 0.1"),
+            "a one-leg robot has its hip at x_b",
+        ),
+        ("legs = 3", "not a robot file"),
+    ] {
+        let e = RobotFile::parse(text).unwrap_err().to_string();
+        assert!(e.contains(expected), "{expected:?} not in {e:?}");
+    }
+}
+
+#[test]
+fn two_legs_share_the_carriage_and_both_count_in_the_costs() {
+    let settings = settings_of(TWO_LEGS_PHASE);
+    let sim = Simulator::new(settings).unwrap();
+    let g = two_leg_genome(0.5, 0.0);
+    let mut trace = sim.trace_buffer();
+    let costs = sim.rollout(&g, &mut trace).unwrap();
+    assert!(trace.has_two_legs());
+    // The trace sums the same costs, the second leg's energy included.
+    let again = trace.costs(settings.energy_weight);
+    assert_eq!(again.j2.to_bits(), costs.j2.to_bits());
+    // Deterministic, and the second leg's energy is in J2: more than one leg's.
+    assert_eq!(sim.score(&g).unwrap(), costs);
+    let one = Simulator::new(Settings::default())
+        .unwrap()
+        .score(&Genome::EXAMPLE)
+        .unwrap();
+    assert!(
+        costs.energy > 1.5 * one.energy,
+        "{} vs {}",
+        costs.energy,
+        one.energy
+    );
+    // Both legs' samples: the same x_b, each foot on the ground when in stance.
+    for i in 0..trace.len() {
+        let s = trace.sample(i).unwrap();
+        let second = s.second.unwrap();
+        if second.stance {
+            assert!(second.foot.y.abs() < 1e-9, "sample {i}: {}", second.foot.y);
+        }
+    }
+}
+
+#[test]
+fn legs_half_a_period_apart_step_half_a_stride_apart() {
+    // Identical CPGs, uncoupled: the rear leg's touchdowns come half a pulse period, the
+    // stride, after the front's.
+    let sim = Simulator::new(settings_of(TWO_LEGS_PHASE)).unwrap();
+    for phase in [0.25, 0.5] {
+        let mut sink = MetricsSink::default();
+        sim.rollout(&two_leg_genome(phase, 0.0), &mut sink).unwrap();
+        let m = sink.metrics();
+        let second = m.second_leg.unwrap();
+        let lag = second.phase_lag.unwrap();
+        assert!((lag - phase).abs() < 0.02, "phase {phase}: lag {lag}");
+        assert!(second.phase_locking > 0.99, "{second:?}");
+        assert!(second.duty_factor > 0.0 && second.steps > 0, "{second:?}");
+    }
+}
+
+#[test]
+fn the_controller_decides_which_genes_count() {
+    let phase_only = Simulator::new(settings_of(TWO_LEGS_PHASE)).unwrap();
+    // Without coupling the weight gene is not read.
+    let a = phase_only.score(&two_leg_genome(0.5, 0.0)).unwrap();
+    let b = phase_only.score(&two_leg_genome(0.5, 0.7)).unwrap();
+    assert_eq!(a, b);
+    // With coupling it is, and changes the gait.
+    let coupled = Simulator::new(settings_of(TWO_LEGS)).unwrap();
+    let c = coupled.score(&two_leg_genome(0.5, 0.0)).unwrap();
+    let d = coupled.score(&two_leg_genome(0.5, 0.3)).unwrap();
+    assert_eq!(a, c, "zero weight is the uncoupled gait");
+    assert_ne!(c, d);
+    // Out of range: an error naming the gene.
+    let e = coupled.score(&two_leg_genome(1.2, 0.0)).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            GaitError::LegGene {
+                gene: "legs.phase",
+                ..
+            }
+        ),
+        "{e}"
+    );
+    let e = coupled.score(&two_leg_genome(0.5, f64::NAN)).unwrap_err();
+    assert!(e.to_string().contains("genome.legs.coupling"), "{e}");
+}
+
+#[test]
+fn a_two_leg_gait_file_records_the_robot_and_round_trips() {
+    let settings = settings_of(TWO_LEGS);
+    let g = two_leg_genome(0.4375, -0.125);
+    let file = GaitFile::new(g, settings);
+    let json = file.to_json();
+    assert!(
+        json.contains("\"robot\"") && json.contains("\"front\"") && json.contains("\"synaptic\""),
+        "{json}"
+    );
+    let back = GaitFile::from_json(&json).unwrap();
+    assert_eq!(back.settings, settings);
+    assert_eq!(back.genome, g);
+    assert_eq!(
+        back.simulator().unwrap().score(&g).unwrap(),
+        Simulator::new(settings).unwrap().score(&g).unwrap()
+    );
+}
+
+#[test]
+fn two_legs_on_the_kinetic_model_are_refused() {
+    let settings = Settings {
+        model: Model::Dynamic,
+        ..settings_of(TWO_LEGS)
+    };
+    let e = Simulator::new(settings).unwrap_err();
+    assert_eq!(e, GaitError::TwoLegsDynamic);
+    assert!(e.to_string().contains("kinematic model"), "{e}");
+}
+
+#[test]
+fn an_evolution_of_two_legs_searches_the_robots_genes() {
+    let settings = Settings {
+        duration: 2.0,
+        ..settings_of(TWO_LEGS)
+    };
+    let mut config = EvolveConfig {
+        settings,
+        ..EvolveConfig::default()
+    };
+    // The box must search what the robot evolves.
+    let e = config.validate().unwrap_err();
+    assert!(e.to_string().contains("search_box.legs"), "{e}");
+    config.search_box.legs = LegsBox::for_robot(&settings.robot);
+    config.validate().unwrap();
+    let problem = GaitProblem::new(settings, &config.search_box, Objective::J1, true).unwrap();
+    let names: Vec<_> = problem.layout().names().collect();
+    assert_eq!(&names[12..], ["legs.phase", "legs.coupling"]);
+}
+
+#[test]
+fn batched_two_leg_rollouts_give_the_scalar_bits_on_every_kernel() {
+    let fed = gait::JointFeedback {
+        gate: 0.3,
+        load: 0.2,
+        ..gait::JointFeedback::NONE
+    };
+    let feedback = gait::Feedback {
+        joints: gait::Joints {
+            hip: fed,
+            knee: fed,
+        },
+        reset: Some(0.1),
+    };
+    for robot in [TWO_LEGS, TWO_LEGS_PHASE] {
+        let settings = Settings {
+            duration: 3.0,
+            ..settings_of(robot)
+        };
+        let sim = Simulator::new(settings).unwrap();
+        let mut genomes: Vec<Genome> = (0..11)
+            .map(|i| two_leg_genome(0.09 * i as f64, 0.4 - 0.08 * i as f64))
+            .collect();
+        // Closed loop in some lanes, and a lane that fails validation.
+        genomes[3].feedback = feedback;
+        genomes[7].feedback = feedback;
+        genomes[5].legs.phase = 2.0;
+        let scalar: Vec<_> = genomes
+            .iter()
+            .map(|g| sim.rollout_portable(g, ()))
+            .collect();
+        for kernel in gait::Kernel::all_available() {
+            let mut out = vec![Err(GaitError::TwoLegsDynamic); genomes.len()];
+            sim.score_batch(kernel, &genomes, &mut out);
+            for (i, (b, s)) in out.iter().zip(&scalar).enumerate() {
+                match (b, s) {
+                    (Ok(b), Ok(s)) => {
+                        assert_eq!(b.j1.to_bits(), s.j1.to_bits(), "{kernel:?} lane {i}");
+                        assert_eq!(
+                            b.energy.to_bits(),
+                            s.energy.to_bits(),
+                            "{kernel:?} lane {i}"
+                        );
+                        assert_eq!(
+                            b.violation.to_bits(),
+                            s.violation.to_bits(),
+                            "{kernel:?} lane {i}"
+                        );
+                        assert_eq!(
+                            b.distance.to_bits(),
+                            s.distance.to_bits(),
+                            "{kernel:?} lane {i}"
+                        );
+                    }
+                    (b, s) => assert_eq!(b, s, "{kernel:?} lane {i}"),
+                }
+            }
+        }
+    }
+}
