@@ -386,55 +386,6 @@ impl<L: Lane, O: OscillatorBatch<L>> LegCpgLanes<L, O> {
         self.phase = L::select(next.ge(period), next - period, next);
     }
 
-    /// Advances every lane by one RK4 step with `coupling` added to each joint's injected
-    /// current, each lane's pulse at its own phase: lane for lane the same bits as
-    /// [`LegCpg::step_coupled`] (a second leg's lanes, whose pulses lag).
-    #[inline(always)]
-    pub fn step_coupled(&mut self, coupling: Joints<L>) {
-        let zero = self.phase.splat(0.0);
-        let high = self.phase.lt(zero.splat(self.timing.width_steps() as f64));
-        for j in Joint::ALL {
-            let level = L::select(high, self.amplitude[j], zero);
-            self.oscillators[j].step(level + coupling[j], self.dt);
-        }
-        self.advance_phase();
-    }
-
-    /// [`step_fed`](Self::step_fed) with `coupling` added to each joint's injected current
-    /// after the feedback's terms: lane for lane [`LegCpg::step_fed_coupled`].
-    #[inline(always)]
-    pub fn step_fed_coupled(&mut self, senses: &Senses<L>, coupling: Joints<L>) {
-        let load = senses.load;
-        let zero = load.splat(0.0);
-        let contact = load.gt(load.splat(CONTACT_LOAD));
-        let touchdown = contact & !self.contact & self.reset.ge(zero);
-        self.phase = L::select(touchdown, self.reset, self.phase);
-        self.contact = contact;
-        let sign = L::select(contact, load.splat(1.0), load.splat(-1.0));
-        let high = self.phase.lt(load.splat(self.timing.width_steps() as f64));
-        for j in Joint::ALL {
-            let gains = &self.gains[j];
-            let level = L::select(high, self.amplitude[j], zero);
-            let input = NeuronInput {
-                i_inj: gains.current(level, sign, senses) + coupling[j],
-                stretch: gains.stretch,
-                theta: senses.angles[j],
-                slow_in: gains.slow * load,
-            };
-            self.oscillators[j].step_fed(&input, self.dt);
-        }
-        self.advance_phase();
-    }
-
-    /// One step on: the step count and each lane's pulse phase.
-    #[inline(always)]
-    fn advance_phase(&mut self) {
-        self.steps += 1;
-        let period = self.phase.splat(self.timing.period_steps() as f64);
-        let next = self.phase + 1.0;
-        self.phase = L::select(next.ge(period), next - period, next);
-    }
-
     /// Advances every lane by one RK4 step, each with its pulse level at the step's start.
     #[inline(always)]
     pub fn step(&mut self) {

@@ -20,7 +20,7 @@ use core::str::FromStr;
 use cpg::{CpgKind, HopfBatch, LegCpg, LegCpgLanes, OscillatorBatch, RowatSelverstonBatch, Senses};
 use dynamics::{Bench, DynamicsLanes};
 use joints::Joints;
-use kinematics::{LegLanes, PoseLanes, TwoLegLanes};
+use kinematics::LegLanes;
 use lanes::{Lane, LaneMask, Lanes};
 
 use crate::costs::{CostLanes, Costs};
@@ -288,6 +288,13 @@ impl Simulator {
         out: &mut [Result<Costs, GaitError>],
     ) {
         let n = genomes.len().min(out.len());
+        if !self.settings().robot.is_one_leg() {
+            // Two legs have no batched kernel yet: one genome at a time (`docs/two-legs.md`).
+            for (slot, g) in out.iter_mut().zip(&genomes[..n]) {
+                *slot = self.score(g);
+            }
+            return;
+        }
         let all = |kind: CpgKind| genomes[..n].iter().all(|g| g.cpg == kind);
         let rowat_selverston = all(CpgKind::RowatSelverston);
         let batched = if rowat_selverston {
@@ -338,7 +345,7 @@ impl Simulator {
     ) {
         let mut cpgs = [None; MAX_LANES];
         for ((genome, result), cpg) in batch.iter().zip(results.iter_mut()).zip(&mut cpgs) {
-            match self.robot_cpgs(genome) {
+            match self.cpg(genome) {
                 Ok(c) => *cpg = Some(c),
                 Err(e) => *result = Err(e),
             }
@@ -347,17 +354,9 @@ impl Simulator {
         let Some(fill) = cpgs.iter().flatten().next().copied() else {
             return;
         };
-        let robots = cpgs.map(|c| c.unwrap_or(fill));
-        let lanes = robots.map(|r| r.first);
-        // A two-leg robot's second legs, lane by lane (none for one leg).
-        let second = robots.map(|r| r.second.unwrap_or((r.first, 0.0)));
-        let second = if fill.second.is_some() {
-            &second[..kernel.lanes]
-        } else {
-            &second[..0]
-        };
+        let lanes = cpgs.map(|c| c.unwrap_or(fill));
         let mut costs = [Ok(Costs::default()); MAX_LANES];
-        run(kernel, self, &lanes[..kernel.lanes], second, &mut costs);
+        run(kernel, self, &lanes[..kernel.lanes], &mut costs);
         for ((result, cpg), cost) in results.iter_mut().zip(&cpgs).zip(costs) {
             if cpg.is_some() {
                 *result = cost;
@@ -383,88 +382,60 @@ impl Kind for Hopf {
     type Batch<L: Lane> = HopfBatch<L>;
 }
 
-/// A two-leg robot's second legs' CPGs and coupling weights, lane by lane (empty for one
-/// leg).
-type Second<'a> = &'a [(LegCpg, f64)];
-
 /// Runs [`rollout`] with the kernel's lane type, compiled for its instruction set, for the
 /// kind of the first lane's CPGs (lanes of another kind, and Matsuoka CPGs, are scored one
 /// by one).
 #[allow(unsafe_code)]
-fn run(kernel: Kernel, sim: &Simulator, cpgs: &[LegCpg], second: Second<'_>, out: &mut Out) {
+fn run(kernel: Kernel, sim: &Simulator, cpgs: &[LegCpg], out: &mut Out) {
     match cpgs.first().map(LegCpg::kind) {
-        Some(CpgKind::RowatSelverston) => run_rowat_selverston(kernel, sim, cpgs, second, out),
-        Some(CpgKind::Hopf) => run_other::<Hopf>(kernel, sim, cpgs, second, out),
-        Some(CpgKind::Matsuoka) => score_one_by_one(sim, cpgs, second, out),
+        Some(CpgKind::RowatSelverston) => run_rowat_selverston(kernel, sim, cpgs, out),
+        Some(CpgKind::Hopf) => run_other::<Hopf>(kernel, sim, cpgs, out),
+        Some(CpgKind::Matsuoka) => score_one_by_one(sim, cpgs, out),
         None => {}
     }
 }
 
 /// [`run`] for Rowat-Selverston CPGs: every lane count.
 #[allow(unsafe_code)]
-fn run_rowat_selverston(
-    kernel: Kernel,
-    sim: &Simulator,
-    cpgs: &[LegCpg],
-    second: Second<'_>,
-    out: &mut Out,
-) {
+fn run_rowat_selverston(kernel: Kernel, sim: &Simulator, cpgs: &[LegCpg], out: &mut Out) {
     type K = RowatSelverston;
     match (kernel.backend, kernel.lanes) {
-        (Backend::Portable, 1) => rollout::<Lanes<1>, K>((), sim, cpgs, second, out),
-        (Backend::Portable, 2) => rollout::<Lanes<2>, K>((), sim, cpgs, second, out),
-        (Backend::Portable, 4) => rollout::<Lanes<4>, K>((), sim, cpgs, second, out),
-        (Backend::Portable, 8) => rollout::<Lanes<8>, K>((), sim, cpgs, second, out),
-        (Backend::Portable, _) => rollout::<Lanes<16>, K>((), sim, cpgs, second, out),
+        (Backend::Portable, 1) => rollout::<Lanes<1>, K>((), sim, cpgs, out),
+        (Backend::Portable, 2) => rollout::<Lanes<2>, K>((), sim, cpgs, out),
+        (Backend::Portable, 4) => rollout::<Lanes<4>, K>((), sim, cpgs, out),
+        (Backend::Portable, 8) => rollout::<Lanes<8>, K>((), sim, cpgs, out),
+        (Backend::Portable, _) => rollout::<Lanes<16>, K>((), sim, cpgs, out),
         // SAFETY (every arm below): the token proves this machine has the instruction set
         // the function is compiled for.
         #[cfg(target_arch = "x86_64")]
-        (Backend::Avx2(t), 4) => unsafe {
-            x86::avx2::<lanes::Avx2<1>, K>(t, sim, cpgs, second, out)
-        },
+        (Backend::Avx2(t), 4) => unsafe { x86::avx2::<lanes::Avx2<1>, K>(t, sim, cpgs, out) },
         #[cfg(target_arch = "x86_64")]
-        (Backend::Avx2(t), 8) => unsafe {
-            x86::avx2::<lanes::Avx2<2>, K>(t, sim, cpgs, second, out)
-        },
+        (Backend::Avx2(t), 8) => unsafe { x86::avx2::<lanes::Avx2<2>, K>(t, sim, cpgs, out) },
         #[cfg(target_arch = "x86_64")]
-        (Backend::Avx2(t), _) => unsafe {
-            x86::avx2::<lanes::Avx2<4>, K>(t, sim, cpgs, second, out)
-        },
+        (Backend::Avx2(t), _) => unsafe { x86::avx2::<lanes::Avx2<4>, K>(t, sim, cpgs, out) },
         #[cfg(target_arch = "x86_64")]
-        (Backend::Avx512(t), 8) => unsafe {
-            x86::avx512::<lanes::Avx512<1>, K>(t, sim, cpgs, second, out)
-        },
+        (Backend::Avx512(t), 8) => unsafe { x86::avx512::<lanes::Avx512<1>, K>(t, sim, cpgs, out) },
         #[cfg(target_arch = "x86_64")]
         (Backend::Avx512(t), 16) => unsafe {
-            x86::avx512::<lanes::Avx512<2>, K>(t, sim, cpgs, second, out)
+            x86::avx512::<lanes::Avx512<2>, K>(t, sim, cpgs, out)
         },
         #[cfg(target_arch = "x86_64")]
-        (Backend::Avx512(t), _) => unsafe {
-            x86::avx512::<lanes::Avx512<4>, K>(t, sim, cpgs, second, out)
-        },
+        (Backend::Avx512(t), _) => unsafe { x86::avx512::<lanes::Avx512<4>, K>(t, sim, cpgs, out) },
     }
 }
 
 /// [`run`] for Hopf CPGs: on [`Kernel::for_other_kinds`] only (a batch on another
 /// kernel is scored one by one).
 #[allow(unsafe_code)]
-fn run_other<K: Kind>(
-    kernel: Kernel,
-    sim: &Simulator,
-    cpgs: &[LegCpg],
-    second: Second<'_>,
-    out: &mut Out,
-) {
+fn run_other<K: Kind>(kernel: Kernel, sim: &Simulator, cpgs: &[LegCpg], out: &mut Out) {
     match (kernel.backend, kernel.lanes) {
         #[cfg(not(target_arch = "x86_64"))]
-        (Backend::Portable, 4) => rollout::<Lanes<4>, K>((), sim, cpgs, second, out),
+        (Backend::Portable, 4) => rollout::<Lanes<4>, K>((), sim, cpgs, out),
         // SAFETY: the token proves this machine has the instruction set the function is
         // compiled for.
         #[cfg(target_arch = "x86_64")]
-        (Backend::Avx2(t), 8) => unsafe {
-            x86::avx2::<lanes::Avx2<2>, K>(t, sim, cpgs, second, out)
-        },
-        _ => score_one_by_one(sim, cpgs, second, out),
+        (Backend::Avx2(t), 8) => unsafe { x86::avx2::<lanes::Avx2<2>, K>(t, sim, cpgs, out) },
+        _ => score_one_by_one(sim, cpgs, out),
     }
 }
 
@@ -488,7 +459,7 @@ pub(crate) fn rollout_fma<S: crate::rollout::SampleSink>(
 /// rollout compiled with FMA.
 #[cfg(target_arch = "x86_64")]
 mod x86 {
-    use super::{Kind, LegCpg, Out, Second, Simulator, rollout};
+    use super::{Kind, LegCpg, Out, Simulator, rollout};
     use lanes::{Avx2Token, Avx512Token, Lane};
 
     /// [`Simulator::rollout_loop`] with FMA enabled (`f64::mul_add` becomes `vfmadd…sd`).
@@ -508,10 +479,9 @@ mod x86 {
         t: Avx2Token,
         sim: &Simulator,
         cpgs: &[LegCpg],
-        second: Second<'_>,
         out: &mut Out,
     ) {
-        rollout::<L, K>(t, sim, cpgs, second, out);
+        rollout::<L, K>(t, sim, cpgs, out);
     }
 
     #[target_feature(enable = "avx512f")]
@@ -519,10 +489,9 @@ mod x86 {
         t: Avx512Token,
         sim: &Simulator,
         cpgs: &[LegCpg],
-        second: Second<'_>,
         out: &mut Out,
     ) {
-        rollout::<L, K>(t, sim, cpgs, second, out);
+        rollout::<L, K>(t, sim, cpgs, out);
     }
 }
 
@@ -532,30 +501,11 @@ const BLOCK: usize = 32;
 /// [`Simulator::rollout`] without samples, for the CPG pairs of one simulator at once (lane
 /// `i` is `cpgs[i]`, its result `out[i]`), on the simulator's plant.
 #[inline(always)]
-fn rollout<L: Lane, K: Kind>(
-    token: L::Token,
-    sim: &Simulator,
-    cpgs: &[LegCpg],
-    second: Second<'_>,
-    out: &mut Out,
-) {
+fn rollout<L: Lane, K: Kind>(token: L::Token, sim: &Simulator, cpgs: &[LegCpg], out: &mut Out) {
     let batch = LegCpgLanes::<L, K::Batch<L>>::new(token, cpgs);
     // Closed loop when any lane has feedback (the others' zero gains give their open-loop
     // bits); open loop on the fast paths.
     let fed = cpgs.iter().any(LegCpg::has_feedback);
-    if !second.is_empty() {
-        let seconds: [LegCpg; MAX_LANES] =
-            core::array::from_fn(|i| second[i.min(second.len() - 1)].0);
-        let weight = L::from_fn(token, |i| second[i.min(second.len() - 1)].1);
-        let rear = LegCpgLanes::<L, K::Batch<L>>::new(token, &seconds[..second.len()]);
-        return match (batch, rear, sim.plant()) {
-            (Some(a), Some(b), Plant::Kinematic) => {
-                rollout_two_legs(token, sim, (a, b, weight), fed, cpgs.len(), out);
-            }
-            // Another kind in the batch; else cannot happen (two legs are kinematic).
-            _ => score_one_by_one(sim, cpgs, second, out),
-        };
-    }
     let cpg = match (batch, sim.plant()) {
         (Some(cpg), Plant::Kinematic) => cpg,
         (Some(cpg), Plant::Dynamic { bench, substeps }) => {
@@ -565,7 +515,7 @@ fn rollout<L: Lane, K: Kind>(
         }
         // CPGs of another kind in the batch; else cannot happen (one simulator's CPGs share dt
         // and timing): score them one by one.
-        (None, _) => return score_one_by_one(sim, cpgs, second, out),
+        (None, _) => return score_one_by_one(sim, cpgs, out),
     };
     if fed {
         rollout_kinematic_fed(token, sim, cpg, cpgs.len(), out);
@@ -574,76 +524,11 @@ fn rollout<L: Lane, K: Kind>(
     }
 }
 
-/// Each CPG pair (with its second leg's, for two legs) through the scalar rollout.
-fn score_one_by_one(sim: &Simulator, cpgs: &[LegCpg], second: Second<'_>, out: &mut Out) {
-    for (i, (slot, c)) in out.iter_mut().zip(cpgs).enumerate() {
-        let robot = crate::walker::RobotCpgs {
-            first: *c,
-            second: second.get(i).copied(),
-        };
-        *slot = sim.score_cpg(robot);
+/// Each CPG pair through the scalar rollout.
+fn score_one_by_one(sim: &Simulator, cpgs: &[LegCpg], out: &mut Out) {
+    for (slot, c) in out.iter_mut().zip(cpgs) {
+        *slot = sim.score_cpg(crate::walker::RobotCpgs::one(*c));
     }
-}
-
-/// Two kinematic legs on one carriage, batched: step by step, as the scalar walker's
-/// `step_two_legs` (both legs' CPGs coupled by `w V` of the other's outputs before the step,
-/// fed each leg's senses when `fed`), then the carrier rule; the body counted once, both
-/// legs' angles in the energy and the constraints.
-#[inline(always)]
-fn rollout_two_legs<L: Lane, O: OscillatorBatch<L>>(
-    token: L::Token,
-    sim: &Simulator,
-    (mut a, mut b, w): (LegCpgLanes<L, O>, LegCpgLanes<L, O>, L),
-    fed: bool,
-    count: usize,
-    out: &mut Out,
-) {
-    let robot = &sim.settings().robot;
-    let hip_x = [
-        robot.legs()[0].hip_x,
-        robot.legs().get(1).map_or(0.0, |m| m.hip_x),
-    ];
-    let mut legs = TwoLegLanes::<L>::new(token, sim.settings().leg, hip_x);
-    let (va, vb) = (a.output(), b.output());
-    let [mut pa, mut pb] = legs.step([(va.hip, va.knee), (vb.hip, vb.knee)]);
-    let mut costs = CostLanes::new(pa.x_b, 0.0);
-    let mut diverged = [0_u64; MAX_LANES];
-    let lanes = L::LANES.min(count);
-    let (one, zero) = (pa.x_b.splat(1.0), pa.x_b.splat(0.0));
-    let dt = pa.x_b.splat(sim.settings().dt);
-    let mut speed = zero;
-    for _ in 0..sim.steps() {
-        let (va, vb) = (a.output(), b.output());
-        let into_a = Joints::from_fn(|j| w * vb[j]);
-        let into_b = Joints::from_fn(|j| w * va[j]);
-        if fed {
-            let senses = |p: &PoseLanes<L>| Senses {
-                load: L::select(p.stance, one, zero),
-                angles: Joints {
-                    hip: p.hip,
-                    knee: p.knee,
-                },
-                speed,
-            };
-            let (sa, sb) = (senses(&pa), senses(&pb));
-            a.step_fed_coupled(&sa, into_a);
-            b.step_fed_coupled(&sb, into_b);
-        } else {
-            a.step_coupled(into_a);
-            b.step_coupled(into_b);
-        }
-        let finite = a.is_finite() & b.is_finite();
-        if !finite.all() && mark_diverged(finite, a.steps(), &mut diverged[..lanes]) {
-            break;
-        }
-        let (va, vb) = (a.output(), b.output());
-        let x_b = pa.x_b;
-        [pa, pb] = legs.step([(va.hip, va.knee), (vb.hip, vb.knee)]);
-        speed = (pa.x_b - x_b) / dt;
-        costs.add(pa.hip, pa.knee, pa.x_b);
-        costs.add_joints(pb.hip, pb.knee);
-    }
-    finish(sim, &costs, &diverged[..lanes], out);
 }
 
 /// The kinematic leg's batched rollout.
@@ -772,7 +657,7 @@ fn rollout_dynamic<L: Lane, O: OscillatorBatch<L>>(
 ) {
     let Ok(mut leg) = DynamicsLanes::<L>::new(token, bench, sim.settings().dt, substeps) else {
         // Cannot happen (the simulator validated the bench at this dt).
-        return score_one_by_one(sim, cpgs, &[], out);
+        return score_one_by_one(sim, cpgs, out);
     };
     let start = leg.q();
     let mut costs = CostLanes::new(start[0], dynamics::MAX_STOP_OVERTRAVEL);

@@ -251,7 +251,7 @@ fn an_evolution_of_two_legs_searches_the_robots_genes() {
 }
 
 #[test]
-fn batched_two_leg_rollouts_give_the_scalar_bits_on_every_kernel() {
+fn two_leg_batches_score_as_the_scalar_path_on_every_kernel() {
     let fed = gait::JointFeedback {
         gate: 0.3,
         load: 0.2,
