@@ -1,4 +1,4 @@
-"""cpgwalk: evolve, simulate and plot Central Pattern Generator gaits of a one-leg robot.
+"""cpgwalk: evolve, simulate and plot Central Pattern Generator gaits of a leg test bench.
 
 The simulator and the optimisers are cpgwalk's Rust crates (the ones the ``cpgwalk`` CLI
 runs), compiled into the private extension module :mod:`cpgwalk._cpgwalk`; this package
@@ -6,6 +6,8 @@ re-exports them and adds the Python-side pieces:
 
 - :func:`simulate` a :class:`Genome` at some :class:`Settings` into a :class:`Trace` of numpy
   columns with its :class:`Costs` and :class:`Metrics`;
+- :class:`Robot`: the robot simulated, the paper's one leg or two legs on one carriage
+  (``Robot.from_file("robots/two-legs.toml")``), on ``Settings(robot=...)``;
 - :func:`load_gait` / :func:`save_gait`: the CLI's JSON gait file (a :class:`Gait`);
 - :class:`Evaluator`: batches of genomes scored in parallel in Rust, for pymoo, pycma, DEAP;
 - :func:`evolve` and the ask/tell :class:`Optimizer` (GA, CMA-ES or NSGA-II), in-process or
@@ -14,7 +16,7 @@ re-exports them and adds the Python-side pieces:
   energy);
 - :func:`read_mcap`: a recorded log back into numpy arrays;
 - :mod:`cpgwalk.plot` (needs the ``plot`` extra): stick figures, animations, displacement,
-  CPG outputs, convergence.
+  CPG outputs, gait diagrams, convergence.
 
 Errors derive from :class:`CpgwalkError` and from ``ValueError`` (bad parameters, malformed
 files), ``OSError`` (files that cannot be read) or ``RuntimeError`` (ask/tell misuse).
@@ -31,7 +33,9 @@ from ._cpgwalk import (
     FEEDBACK_LAWS,
     GENE_NAMES,
     HISTORY_COLUMNS,
+    LEG_GENE_NAMES,
     LIMITS,
+    SECOND_LEG_COLUMNS,
     STATS_FIELDS,
     STRATEGY_NAMES,
     CheckpointError,
@@ -45,9 +49,11 @@ from ._cpgwalk import (
     Genome,
     Individual,
     InvalidParameterError,
+    LegMetrics,
     Metrics,
     Optimizer,
     OptimizerStateError,
+    Robot,
     Settings,
     Trace,
     __version__,
@@ -69,7 +75,9 @@ __all__ = [
     "FEEDBACK_LAWS",
     "GENE_NAMES",
     "HISTORY_COLUMNS",
+    "LEG_GENE_NAMES",
     "LIMITS",
+    "SECOND_LEG_COLUMNS",
     "STATS_FIELDS",
     "STRATEGY_NAMES",
     "CheckpointError",
@@ -84,11 +92,13 @@ __all__ = [
     "Genome",
     "Individual",
     "InvalidParameterError",
+    "LegMetrics",
     "Metrics",
     "Optimizer",
     "OptimizerStateError",
     "PARETO_REFERENCE",
     "Result",
+    "Robot",
     "Settings",
     "Trace",
     "__version__",

@@ -23,7 +23,7 @@ def _evaluator(config_json: str) -> Evaluator:
 def evaluate_chunk(
     config_json: str, genomes: npt.ArrayLike
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
-    """Objectives and violations of ``genomes`` (shape ``(n, 12)``) for the job
+    """Objectives and violations of ``genomes`` (shape ``(n, len(gene_names))``) for the job
     ``config_json`` (``Optimizer.config_json()``), exactly as the in-process optimiser scores
     them: ``(objectives (n, k), violations (n,))``, ``k = 1`` (J1 or J2) or, for NSGA-II,
     ``k = 2`` (J1, energy); see ``Evaluator.evaluate_objectives``."""

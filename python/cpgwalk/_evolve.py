@@ -17,6 +17,7 @@ from ._cpgwalk import (
     Individual,
     InvalidParameterError,
     Optimizer,
+    Robot,
     Settings,
 )
 from ._distributed import evaluate_chunk
@@ -34,7 +35,7 @@ class Result:
     ``best`` is the best gait with its settings, its costs (simulated again) and the run's
     provenance, as the CLI writes ``best.json``; ``history`` has one array per column of the
     CLI's ``history.csv`` (``HISTORY_COLUMNS``), one entry per generation; ``population`` is
-    the final population's genes ``(n, 12)`` with ``population_costs`` and
+    the final population's genes ``(n, len(optimizer.gene_names))`` with ``population_costs`` and
     ``population_violations``; ``optimizer`` is the optimiser's final state (to continue or
     checkpoint it). For NSGA-II, ``front`` is the :class:`Front` of every feasible
     non-dominated gait found (J1 against energy, distances simulated again, as the CLI writes
@@ -141,6 +142,7 @@ def evolve(
     chunk_size: int | None = None,
     cpg: str = "rowat-selverston",
     feedback: Sequence[str] = (),
+    robot: Robot | None = None,
 ) -> Result:
     """Evolves a gait exactly as ``cpgwalk evolve`` does: the same configuration, optimiser
     and seed give the same result, bit for bit, whatever ``threads`` or ``executor``.
@@ -162,6 +164,11 @@ def evolve(
     - ``cpg``: the kind of CPG (``CPG_KINDS``, as the CLI's ``--cpg``) and ``feedback`` the
       feedback laws whose gains are searched too (``FEEDBACK_LAWS``, as ``--feedback``),
       each over its default ranges.
+    - ``robot``: the :class:`Robot` to evolve a gait for (as the CLI's ``--robot``; default:
+      the settings' robot, the one leg), put on the settings as
+      ``settings.replace(robot=robot)`` does (its file's geometry, if any, becomes the leg
+      geometry). The genes between its legs that it evolves (``robot.gene_names``:
+      ``legs.phase``, ``legs.coupling``) are searched after the CPG and feedback genes.
     """
     if threads < 1:
         raise InvalidParameterError(f"threads = {threads} is invalid: expected at least 1 thread")
@@ -181,6 +188,7 @@ def evolve(
         strategy=strategy,
         cpg=cpg,
         feedback=list(feedback),
+        robot=robot,
     )
     if executor is None:
         reason = optimizer.run(generations, threads=threads, callback=callback)

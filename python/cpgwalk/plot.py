@@ -1,21 +1,28 @@
 """Plots of gaits and runs (needs the ``plot`` extra: ``pip install 'cpgwalk[plot]'``).
 
-- :func:`stick_figure`: the leg drawn at regular intervals over a run (the paper's Figs. 7,
-  8 and 10);
-- :func:`animate`: the leg walking, saved as GIF (Pillow) or MP4 (ffmpeg);
+- :func:`stick_figure`: the leg (or both legs of a two-leg robot, their hips on the carriage)
+  drawn at regular intervals over a run (the paper's Figs. 7, 8 and 10);
+- :func:`animate`: the legs walking, saved as GIF (Pillow) or MP4 (ffmpeg);
+- :func:`gait_diagram`: each leg's stance phases as bars over time (Hildebrand's gait
+  diagram), with :func:`stance_intervals` the bars' times;
 - :func:`displacement`: body displacement against time, one or several gaits (Figs. 9, 11);
-- :func:`cpg_outputs`: the neurons' ``V`` (the commanded angles) and ``q``;
-- :func:`joint_angles`: actual and commanded joint angles, stance shaded;
+- :func:`cpg_outputs`: the neurons' ``V`` (the commanded angles) and ``q`` of a leg;
+- :func:`joint_angles`: a leg's actual and commanded joint angles, stance shaded;
 - :func:`convergence`: the optimiser's best and mean cost per generation;
 - :func:`dynamics`: a dynamic-model run: the stick figure with the foot's contact force,
   the carriage speed, and the foot's slip in stance;
 - :func:`pareto`: an NSGA-II front of J1 against energy with the ``J2 = const`` lines of
   chosen energy weights.
 
-Each function takes a :class:`~cpgwalk.Trace` (or a mapping of its columns, e.g. a topic of
-:func:`~cpgwalk.read_mcap` merged into one dict, with ``settings``) and returns the
+Each function takes a :class:`~cpgwalk.Trace` (or a mapping of its columns, e.g. the topics
+of :func:`~cpgwalk.read_mcap` merged into one dict, with ``settings``) and returns the
 matplotlib ``Figure`` it drew on. Figures are made without pyplot, so nothing is shown and no
 global state is touched; call ``fig.savefig(...)``.
+
+A two-leg robot's trace (``trace.has_two_legs``) has the first leg's columns unprefixed and
+the second leg's prefixed ``leg2.``; the functions that draw one leg take ``leg=1`` or
+``leg=2``, and the robot (where the hips sit on the carriage, the legs' names) comes from
+``settings.robot`` (a :class:`~cpgwalk.Trace`'s own settings by default).
 """
 
 from __future__ import annotations
@@ -42,8 +49,11 @@ __all__ = [
     "cpg_outputs",
     "displacement",
     "dynamics",
+    "gait_diagram",
     "joint_angles",
     "leg_points",
+    "pareto",
+    "stance_intervals",
     "stick_figure",
 ]
 
@@ -67,6 +77,46 @@ def _settings(trace: TraceLike, settings: Settings | None) -> Settings:
     return Settings()
 
 
+def _has_second_leg(trace: TraceLike) -> bool:
+    if isinstance(trace, Trace):
+        return trace.has_two_legs
+    return "leg2.theta2" in trace
+
+
+def _legs(trace: TraceLike, s: Settings) -> list[int]:
+    """The legs to draw, ``[1]`` or ``[1, 2]``: the settings' robot's."""
+    n = len(s.robot.legs)
+    if n == 1 and _has_second_leg(trace):
+        raise InvalidParameterError(
+            "the trace has a second leg's columns (leg2.*) but the settings' robot has one "
+            "leg: pass settings=Settings(robot=...) with the two-leg robot that made it"
+        )
+    return list(range(1, n + 1))
+
+
+def _prefix(leg: int) -> str:
+    """The column prefix of leg ``leg`` (1 or 2)."""
+    if leg == 1:
+        return ""
+    if leg == 2:
+        return "leg2."
+    raise InvalidParameterError(
+        f"leg = {leg!r} is invalid: give 1 (the first or only leg) or 2 (a two-leg robot's second)"
+    )
+
+
+def _check_leg(leg: int, s: Settings) -> None:
+    n = len(s.robot.legs)
+    if leg not in range(1, n + 1):
+        raise InvalidParameterError(
+            f"leg = {leg!r} is invalid: the robot {s.robot.name!r} has legs 1 to {n}"
+        )
+
+
+def _leg_name(leg: int, s: Settings) -> str:
+    return s.robot.legs[leg - 1][0]
+
+
 @dataclass(frozen=True)
 class LegPoints:
     """The leg's joints at every sample: ``(n, 2)`` arrays of ``(x, y)`` (m)."""
@@ -76,12 +126,18 @@ class LegPoints:
     foot: _Floats
 
 
-def leg_points(trace: TraceLike, settings: Settings | None = None) -> LegPoints:
-    """Hip, knee and foot from the actual angles: hip on the rail at ``(x_b, h)``,
+def leg_points(trace: TraceLike, settings: Settings | None = None, leg: int = 1) -> LegPoints:
+    """Hip, knee and foot of leg ``leg`` (1, or 2 for a two-leg robot's second leg, from its
+    ``leg2.`` columns) from its actual angles: its hip on the carriage at
+    ``(x_b + hip_x, h)`` (``hip_x`` from ``settings.robot.legs``; 0 for the one leg),
     ``knee = hip + L1 (sin θ2, −cos θ2)``, ``foot = knee + L2 (sin(θ2−θ3), −cos(θ2−θ3))``."""
     s = _settings(trace, settings)
-    x_b, th2, th3 = (_column(trace, c) for c in ("x_b", "theta2", "theta3"))
-    hip = np.column_stack([x_b, np.full_like(x_b, s.hip_height)])
+    _check_leg(leg, s)
+    hip_x = s.robot.legs[leg - 1][1]
+    p = _prefix(leg)
+    x_b = _column(trace, "x_b")
+    th2, th3 = _column(trace, p + "theta2"), _column(trace, p + "theta3")
+    hip = np.column_stack([x_b + hip_x, np.full_like(x_b, s.hip_height)])
     knee = hip + s.l1 * np.column_stack([np.sin(th2), -np.cos(th2)])
     foot = knee + s.l2 * np.column_stack([np.sin(th2 - th3), -np.cos(th2 - th3)])
     return LegPoints(hip=hip, knee=knee, foot=foot)
@@ -109,6 +165,10 @@ def _ground(ax: Axes, x_min: float, x_max: float, s: Settings) -> None:
     ax.set_ylabel("y (m)")
 
 
+#: Each leg's colour map (darker as time goes on) and its feet's stance marker colour.
+_LEG_STYLE = {1: ("Blues", "tab:red"), 2: ("Oranges", "tab:purple")}
+
+
 def stick_figure(
     trace: TraceLike,
     every: float = 0.1,
@@ -118,31 +178,114 @@ def stick_figure(
     ax: Axes | None = None,
 ) -> Figure:
     """The leg as a stick figure every ``every`` seconds from ``start`` to ``end`` (default:
-    the whole run), darker as time goes on, feet in stance marked; the rail and the ground."""
+    the whole run), darker as time goes on, feet in stance marked; the rail and the ground.
+    A two-leg robot's legs are both drawn (the first in blues, the second in oranges), their
+    hips joined by the carriage."""
     s = _settings(trace, settings)
+    legs = _legs(trace, s)
     t = _column(trace, "t")
-    pts = leg_points(trace, s)
     idx = _frames(t, every, start, end)
     fig, ax = _figure(ax, (9.0, 3.2))
-    colours = _cmap(len(idx))
-    segments = [np.array([pts.hip[i], pts.knee[i], pts.foot[i]]) for i in idx]
-    ax.add_collection(LineCollection(segments, colors=colours, linewidths=1.4))
-    ax.scatter(pts.hip[idx, 0], pts.hip[idx, 1], s=10, c=colours, zorder=3)
-    stance = _column(trace, "stance")[idx] > 0.5
-    ax.scatter(
-        pts.foot[idx][stance, 0],
-        pts.foot[idx][stance, 1],
-        s=14,
-        marker="^",
-        color="tab:red",
-        zorder=3,
-        label="foot in stance",
+    points = {leg: leg_points(trace, s, leg) for leg in legs}
+    if len(legs) > 1:
+        carriage = [np.array([points[1].hip[i], points[2].hip[i]]) for i in idx]
+        ax.add_collection(LineCollection(carriage, colors="0.45", linewidths=2.2, zorder=2))
+    any_stance = False
+    for leg, pts in points.items():
+        cmap, marker_colour = _LEG_STYLE[leg]
+        colours = _cmap(len(idx), cmap)
+        segments = [np.array([pts.hip[i], pts.knee[i], pts.foot[i]]) for i in idx]
+        ax.add_collection(LineCollection(segments, colors=colours, linewidths=1.4))
+        ax.scatter(pts.hip[idx, 0], pts.hip[idx, 1], s=10, c=colours, zorder=3)
+        stance = _column(trace, _prefix(leg) + "stance")[idx] > 0.5
+        any_stance = any_stance or bool(stance.any())
+        name = "foot" if len(legs) == 1 else f"{_leg_name(leg, s)} foot"
+        ax.scatter(
+            pts.foot[idx][stance, 0],
+            pts.foot[idx][stance, 1],
+            s=14,
+            marker="^",
+            color=marker_colour,
+            zorder=3,
+            label=f"{name} in stance",
+        )
+    xs = np.concatenate(
+        [np.concatenate([p.hip[idx, 0], p.foot[idx, 0], p.knee[idx, 0]]) for p in points.values()]
     )
-    xs = np.concatenate([pts.hip[idx, 0], pts.foot[idx, 0], pts.knee[idx, 0]])
     _ground(ax, float(xs.min()), float(xs.max()), s)
-    ax.set_title(f"leg every {every:g} s, t = {t[idx[0]]:g} to {t[idx[-1]]:g} s")
-    if stance.any():
+    what = "leg" if len(legs) == 1 else "legs"
+    ax.set_title(f"{what} every {every:g} s, t = {t[idx[0]]:g} to {t[idx[-1]]:g} s")
+    if any_stance:
         ax.legend(loc="upper right", fontsize="small")
+    return fig
+
+
+def stance_intervals(
+    trace: TraceLike, leg: int = 1, start: float = 0.0, end: float | None = None
+) -> list[tuple[float, float]]:
+    """Leg ``leg``'s stance phases from ``start`` to ``end`` (default: the whole run) as
+    ``(begin, duration)`` pairs (s), the bars of :func:`gait_diagram`. Each sample ``k``
+    stands for ``[t_k, t_k + dt)``, so the durations add up to the duty factor times the
+    time shown. For a mapping of columns, ``leg=2`` reads its ``leg2.stance``."""
+    t = _column(trace, "t")
+    stance = _column(trace, _prefix(leg) + "stance") > 0.5
+    keep = (t >= start) & (t <= (t[-1] if end is None else end))
+    t, stance = t[keep], stance[keep]
+    if len(t) == 0:
+        return []
+    dt = float(t[1] - t[0]) if len(t) > 1 else 0.0
+    edges = np.diff(np.concatenate([[0], stance.astype(np.int8), [0]]))
+    begins = np.flatnonzero(edges == 1)
+    ends = np.flatnonzero(edges == -1) - 1
+    return [(float(t[b]), float(t[e] - t[b]) + dt) for b, e in zip(begins, ends, strict=True)]
+
+
+def gait_diagram(
+    trace: TraceLike,
+    start: float = 0.0,
+    end: float | None = None,
+    settings: Settings | None = None,
+    ax: Axes | None = None,
+) -> Figure:
+    """Hildebrand's gait diagram: each leg's stance phases as horizontal bars against time
+    from ``start`` to ``end`` (default: the whole run), one row per leg named as the robot
+    names it (the first leg on top), with each leg's duty factor over that time; for two
+    legs, the times both feet are down (double support) shaded."""
+    s = _settings(trace, settings)
+    legs = _legs(trace, s)
+    t = _column(trace, "t")
+    stop = float(t[-1]) if end is None else end
+    fig, ax = _figure(ax, (8.0, 1.0 + 0.7 * len(legs)))
+    keep = (t >= start) & (t <= stop)
+    labels = []
+    for row, leg in enumerate(legs):
+        y = len(legs) - 1 - row
+        bars = stance_intervals(trace, leg, start, end)
+        ax.broken_barh(bars, (y - 0.35, 0.7), facecolors=_LEG_STYLE[leg][1], alpha=0.85)
+        in_stance = _column(trace, _prefix(leg) + "stance")[keep] > 0.5
+        duty = float(in_stance.mean()) if len(in_stance) else 0.0
+        name = "leg" if len(legs) == 1 else _leg_name(leg, s)
+        labels.append((y, f"{name}\n(duty {duty:.2f})"))
+    if len(legs) > 1:
+        both = (_column(trace, "stance") > 0.5) & (_column(trace, "leg2.stance") > 0.5)
+        ax.fill_between(
+            t[keep],
+            0,
+            1,
+            where=both[keep],
+            transform=ax.get_xaxis_transform(),
+            color="0.5",
+            alpha=0.15,
+            step="post",
+            label="double support",
+        )
+        ax.legend(loc="lower right", bbox_to_anchor=(1.0, 1.0), fontsize="small", frameon=False)
+    ax.set_yticks([y for y, _ in labels], [label for _, label in labels])
+    ax.set_ylim(-0.6, len(legs) - 0.4)
+    ax.set_xlim(start, stop)
+    ax.set_xlabel("t (s)")
+    ax.set_title("gait diagram: stance phases")
+    ax.grid(axis="x", alpha=0.3)
     return fig
 
 
@@ -154,8 +297,9 @@ def animate(
     settings: Settings | None = None,
     dpi: int = 80,
 ) -> Figure:
-    """The leg walking, saved to ``path``: ``.gif`` with Pillow, ``.mp4`` with ffmpeg (which
-    must be installed). ``speed`` > 1 plays faster than real time. Returns the Figure."""
+    """The leg (both legs of a two-leg robot, on their carriage) walking, saved to ``path``:
+    ``.gif`` with Pillow, ``.mp4`` with ffmpeg (which must be installed). ``speed`` > 1 plays
+    faster than real time. Returns the Figure."""
     path = Path(path)
     suffix = path.suffix.lower()
     writer: animation.AbstractMovieWriter
@@ -171,24 +315,37 @@ def animate(
         )
     s = _settings(trace, settings)
     t = _column(trace, "t")
-    pts = leg_points(trace, s)
+    points = [leg_points(trace, s, leg) for leg in _legs(trace, s)]
     idx = _frames(t, speed / fps, float(t[0]), None)
     fig, ax = _figure(None, (7.0, 2.8))
-    xs = np.concatenate([pts.hip[:, 0], pts.foot[:, 0]])
+    xs = np.concatenate([np.concatenate([p.hip[:, 0], p.foot[:, 0]]) for p in points])
     _ground(ax, float(xs.min()), float(xs.max()), s)
-    (leg,) = ax.plot([], [], "-o", color="tab:blue", lw=2.5, ms=4)
-    (trail,) = ax.plot([], [], color="tab:red", lw=0.8, alpha=0.6)
+    (carriage,) = ax.plot([], [], "-", color="0.45", lw=3.0)
+    lines = [
+        ax.plot([], [], "-o", color=colour, lw=2.5, ms=4)[0]
+        for colour, _ in zip(("tab:blue", "tab:orange"), points, strict=False)
+    ]
+    trails = [
+        ax.plot([], [], color=colour, lw=0.8, alpha=0.6)[0]
+        for colour, _ in zip(("tab:red", "tab:purple"), points, strict=False)
+    ]
     label = ax.text(0.01, 0.95, "", transform=ax.transAxes, va="top")
 
     def draw(frame: int) -> tuple[Any, ...]:
         i = idx[frame]
-        leg.set_data(
-            [pts.hip[i, 0], pts.knee[i, 0], pts.foot[i, 0]],
-            [pts.hip[i, 1], pts.knee[i, 1], pts.foot[i, 1]],
-        )
-        trail.set_data(pts.foot[: i + 1, 0], pts.foot[: i + 1, 1])
+        for line, trail, pts in zip(lines, trails, points, strict=True):
+            line.set_data(
+                [pts.hip[i, 0], pts.knee[i, 0], pts.foot[i, 0]],
+                [pts.hip[i, 1], pts.knee[i, 1], pts.foot[i, 1]],
+            )
+            trail.set_data(pts.foot[: i + 1, 0], pts.foot[: i + 1, 1])
+        if len(points) > 1:
+            carriage.set_data(
+                [points[0].hip[i, 0], points[1].hip[i, 0]],
+                [points[0].hip[i, 1], points[1].hip[i, 1]],
+            )
         label.set_text(f"t = {t[i]:.2f} s")
-        return leg, trail, label
+        return (*lines, *trails, carriage, label)
 
     anim = animation.FuncAnimation(fig, draw, frames=len(idx), interval=1000 / fps, blit=False)
     anim.save(str(path), writer=writer, dpi=dpi)
@@ -216,15 +373,17 @@ def displacement(
     return fig
 
 
-def cpg_outputs(trace: TraceLike, end: float | None = None) -> Figure:
-    """The hip and knee neurons over time: ``V`` (the commanded angle) and ``q``."""
+def cpg_outputs(trace: TraceLike, end: float | None = None, leg: int = 1) -> Figure:
+    """Leg ``leg``'s hip and knee neurons over time (``leg=2``: a two-leg robot's second
+    leg's, its ``leg2.`` columns): ``V`` (the commanded angle) and ``q``."""
     fig = Figure(figsize=(8.0, 4.5), layout="constrained")
     axes = fig.subplots(2, 1, sharex=True)
     t = _column(trace, "t")
     keep = t <= (t[-1] if end is None else end)
+    p = _prefix(leg)
     for ax, joint, v, q in zip(axes, ("hip", "knee"), ("V2", "V3"), ("q2", "q3"), strict=True):
-        ax.plot(t[keep], _column(trace, v)[keep], label=f"{v} (commanded angle)", lw=1.2)
-        ax.plot(t[keep], _column(trace, q)[keep], label=q, lw=1.0, alpha=0.8)
+        ax.plot(t[keep], _column(trace, p + v)[keep], label=f"{p}{v} (commanded angle)", lw=1.2)
+        ax.plot(t[keep], _column(trace, p + q)[keep], label=p + q, lw=1.0, alpha=0.8)
         ax.set_ylabel(f"{joint} CPG")
         ax.grid(alpha=0.3)
         ax.legend(loc="upper right", fontsize="small")
@@ -232,14 +391,16 @@ def cpg_outputs(trace: TraceLike, end: float | None = None) -> Figure:
     return fig
 
 
-def joint_angles(trace: TraceLike, end: float | None = None) -> Figure:
-    """Actual and commanded ``θ2`` and ``θ3`` over time, stance phases shaded."""
+def joint_angles(trace: TraceLike, end: float | None = None, leg: int = 1) -> Figure:
+    """Leg ``leg``'s actual and commanded ``θ2`` and ``θ3`` over time, its stance phases
+    shaded (``leg=2``: a two-leg robot's second leg's, its ``leg2.`` columns)."""
     fig = Figure(figsize=(8.0, 4.5), layout="constrained")
     axes = fig.subplots(2, 1, sharex=True)
     t = _column(trace, "t")
     keep = t <= (t[-1] if end is None else end)
-    stance = _column(trace, "stance")[keep] > 0.5
-    for ax, name in zip(axes, ("theta2", "theta3"), strict=True):
+    p = _prefix(leg)
+    stance = _column(trace, p + "stance")[keep] > 0.5
+    for ax, name in zip(axes, (p + "theta2", p + "theta3"), strict=True):
         ax.plot(t[keep], _column(trace, name)[keep], label=f"{name} (actual)", lw=1.3)
         ax.plot(t[keep], _column(trace, name + "_cmd")[keep], "--", label="commanded", lw=1.0)
         lo, hi = ax.get_ylim()
@@ -452,8 +613,8 @@ def _figure(ax: Axes | None, size: tuple[float, float]) -> tuple[Figure, Axes]:
     return fig, fig.add_subplot()
 
 
-def _cmap(n: int) -> npt.NDArray[np.float64]:
-    """Blues from light to dark, ``n`` RGBA colours."""
+def _cmap(n: int, name: str = "Blues") -> npt.NDArray[np.float64]:
+    """The colour map ``name`` from light to dark, ``n`` RGBA colours."""
     from matplotlib import colormaps
 
-    return np.asarray(colormaps["Blues"](np.linspace(0.35, 1.0, max(n, 1))), dtype=np.float64)
+    return np.asarray(colormaps[name](np.linspace(0.35, 1.0, max(n, 1))), dtype=np.float64)

@@ -80,7 +80,9 @@ impl Search<'_> {
 }
 
 /// The configuration the CLI would run: the defaults, with the cost, constraints, settings,
-/// optimiser (`None`: the cost's default), population and search given.
+/// optimiser (`None`: the cost's default), population and search given, and the genes
+/// between the legs the settings' robot evolves (`gait::LegsBox::for_robot`, as the CLI's
+/// `--robot` sets them).
 pub fn evolve_config(
     pop: usize,
     cost: &str,
@@ -98,6 +100,7 @@ pub fn evolve_config(
         search_box: search.search_box()?,
         ..EvolveConfig::default()
     };
+    cfg.search_box.legs = gait::LegsBox::for_robot(&cfg.settings.robot);
     cfg.set_population(pop);
     Ok(cfg)
 }
@@ -107,9 +110,16 @@ pub fn config_to_json(cfg: &EvolveConfig) -> PyResult<String> {
     serde_json::to_string(cfg).map_err(|e| invalid(format!("configuration: {e}"), None))
 }
 
-/// A configuration from JSON (the `EvolveConfig` fields; missing ones take their defaults).
+/// A configuration from JSON (the `EvolveConfig` fields; missing ones take their defaults,
+/// and without `search_box.legs` the robot's genes between its legs are searched, as the CLI
+/// does for a configuration file).
 pub fn config_from_json(text: &str) -> PyResult<EvolveConfig> {
-    serde_json::from_str(text).map_err(|e| invalid(format!("configuration: {e}"), None))
+    let mut cfg: EvolveConfig =
+        serde_json::from_str(text).map_err(|e| invalid(format!("configuration: {e}"), None))?;
+    if cfg.search_box.legs.is_empty() {
+        cfg.search_box.legs = gait::LegsBox::for_robot(&cfg.settings.robot);
+    }
+    Ok(cfg)
 }
 
 /// A float column of `gait::HISTORY_COLUMNS` (NaN for a name that is not one).

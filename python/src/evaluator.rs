@@ -13,7 +13,8 @@ use rayon::prelude::*;
 
 use crate::config::{Floats, Search, config_from_json, config_to_json, evolve_config};
 use crate::errors::{Kind, config_error, ga_error, gait_error, invalid, raise};
-use crate::model::{PySettings, settings_or_default};
+use crate::model::{PySettings, settings_with_robot};
+use crate::robot::PyRobot;
 
 /// Scores genomes exactly as the optimiser in `cpgwalk.evolve` (and the CLI) does:
 /// `evaluate` goes through `ga::ParallelEvaluator` and `gait::GaitProblem`.
@@ -115,12 +116,17 @@ impl PyEvaluator {
     ///
     /// `kernel` picks how rollouts run: `"auto"` (the fastest batched SIMD kernel this
     /// machine has), `"scalar"` (one genome at a time) or a name such as `"avx2-x8"`; every
-    /// choice gives the same bits.
+    /// choice gives the same bits (a two-leg robot's rollouts run one genome at a time).
+    ///
+    /// `robot` (default: the settings' robot) is put on the settings as
+    /// `settings.replace(robot=robot)` does; the genes between its legs that it evolves are
+    /// searched after the CPG and feedback genes (`gene_names`).
     #[new]
     #[pyo3(signature = (
         settings = None, cost = "j1", constraints = true, threads = 1, kernel = "auto",
-        *, cpg = "rowat-selverston", feedback = None,
+        *, cpg = "rowat-selverston", feedback = None, robot = None,
     ))]
+    #[allow(clippy::too_many_arguments, reason = "Python's keyword arguments")]
     fn new(
         settings: Option<PyRef<'_, PySettings>>,
         cost: &str,
@@ -129,9 +135,10 @@ impl PyEvaluator {
         kernel: &str,
         cpg: &str,
         feedback: Option<Vec<String>>,
+        robot: Option<PyRef<'_, PyRobot>>,
     ) -> PyResult<Self> {
         let feedback = feedback.unwrap_or_default();
-        let settings = settings_or_default(settings.as_deref());
+        let settings = settings_with_robot(settings.as_deref(), robot.as_deref())?;
         let pop = ga::GaConfig::default().population;
         let search = Search {
             cpg,
@@ -157,7 +164,7 @@ impl PyEvaluator {
         config_to_json(&self.config)
     }
 
-    /// The cost and constraint violation of each row of `genomes` (shape `(n, 12)`), as the
+    /// The cost and constraint violation of each row of `genomes` (shape `(n, len(gene_names))`), as the
     /// optimiser sees them: `cost` is J1 or J2, `violation` is 0 without constraints, and a
     /// genome the simulator cannot run (NaN or non-positive time constant, divergence) has
     /// NaN for both. Runs in parallel without the GIL.
@@ -175,7 +182,7 @@ impl PyEvaluator {
         ))
     }
 
-    /// The objectives and constraint violation of each row of `genomes` (shape `(n, 12)`),
+    /// The objectives and constraint violation of each row of `genomes` (shape `(n, len(gene_names))`),
     /// as the optimiser sees them: `objectives` has shape `(n, 1)` (J1 or J2) or, for an
     /// NSGA-II configuration, `(n, 2)` (J1, energy); NaN rows (and violations) where the
     /// simulator cannot run the genome. What `cpgwalk.evaluate_chunk` returns to an executor.
@@ -208,7 +215,7 @@ impl PyEvaluator {
         ))
     }
 
-    /// Every cost of each row of `genomes` (shape `(n, 12)`): a dict of arrays `j1`, `j2`,
+    /// Every cost of each row of `genomes` (shape `(n, len(gene_names))`): a dict of arrays `j1`, `j2`,
     /// `energy`, `violation` (always the constraint violation) and `distance`; NaN where the
     /// simulator cannot run the genome. Runs in parallel without the GIL.
     fn costs<'py>(
@@ -280,13 +287,26 @@ impl PyEvaluator {
         }
     }
 
-    /// The search box as `(lower, upper)` arrays of the genes (the 12 CPG genes, then the
-    /// feedback genes searched; for optimisers that need bounds: the time constants are
-    /// searched on a log scale by cpgwalk's own).
+    /// The names of the genes of a row of `genomes`, in order: the 12 CPG genes, then the
+    /// feedback genes searched, then the genes between the legs the robot evolves
+    /// (`legs.phase`, `legs.coupling`).
+    #[getter]
+    fn gene_names<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+        pyo3::types::PyTuple::new(py, self.problem.layout().names().collect::<Vec<_>>())
+    }
+
+    /// The search box as `(lower, upper)` arrays of the genes (`gene_names`: the 12 CPG
+    /// genes, then the feedback genes searched, then the legs' genes; for optimisers that
+    /// need bounds: the time constants are searched on a log scale by cpgwalk's own).
     fn bounds<'py>(&self, py: Python<'py>) -> (Floats<'py>, Floats<'py>) {
         let b = &self.config.search_box;
         let feedback = b.feedback.ranges().map(|(_, r)| r);
-        let r: Vec<gait::GeneRange> = b.to_array().into_iter().chain(feedback).collect();
+        let r: Vec<gait::GeneRange> = b
+            .to_array()
+            .into_iter()
+            .chain(feedback)
+            .chain(b.legs.ranges())
+            .collect();
         (
             PyArray1::from_vec(py, r.iter().map(|g| g.min).collect()),
             PyArray1::from_vec(py, r.iter().map(|g| g.max).collect()),

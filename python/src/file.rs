@@ -11,8 +11,8 @@ use crate::errors::{file_error, invalid, io_error};
 use crate::model::{PyCosts, PyGenome, PySettings, settings_or_default};
 use crate::trace::PyTrace;
 
-/// A gait: a genome, the settings it runs with, and optionally its recorded costs and
-/// provenance (seed, generations, cost, ...), as in a gait file.
+/// A gait: a genome, the settings it runs with (the robot's included), and optionally its
+/// recorded costs and provenance (seed, generations, cost, ...), as in a gait file.
 #[pyclass(name = "Gait", module = "cpgwalk._cpgwalk", frozen, eq)]
 #[derive(Debug, Clone, PartialEq)]
 pub struct PyGait {
@@ -101,7 +101,7 @@ impl PyGait {
             inner: self.inner.settings,
         }
         .into_pyobject(py)?;
-        crate::trace::simulate(py, genome.as_any(), Some(settings.borrow()))
+        crate::trace::simulate(py, genome.as_any(), Some(settings.borrow()), None)
     }
 
     /// The genome.

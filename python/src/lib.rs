@@ -2,7 +2,8 @@
 //! same crates as the CLI (`gait`, `ga`), so Python runs the one simulator and the same
 //! optimisers. The public, documented API is the `cpgwalk` package that re-exports it.
 //!
-//! - [`model`]: `Genome`, `Settings`, `Costs`, `Metrics`.
+//! - [`model`]: `Genome`, `Settings`, `Costs`, `Metrics`, `LegMetrics`.
+//! - [`robot`]: `Robot` (one leg or two, from a robot file).
 //! - [`trace`]: `simulate` and `Trace`.
 //! - [`file`](mod@file): `Gait`, `load_gait`, `save_gait` (the gait file via `gait::file`).
 //! - [`evaluator`]: `Evaluator` (batches on a rayon pool, GIL released).
@@ -16,6 +17,7 @@ pub mod evaluator;
 pub mod file;
 pub mod model;
 pub mod optimizer;
+pub mod robot;
 pub mod trace;
 
 use pyo3::prelude::*;
@@ -40,6 +42,11 @@ fn _cpgwalk(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "DYNAMIC_COLUMNS",
         PyTuple::new(py, trace::dynamic_columns())?,
     )?;
+    m.add(
+        "SECOND_LEG_COLUMNS",
+        PyTuple::new(py, trace::second_leg_columns())?,
+    )?;
+    m.add("LEG_GENE_NAMES", PyTuple::new(py, gait::LEG_GENE_NAMES)?)?;
     m.add("HISTORY_COLUMNS", PyTuple::new(py, gait::HISTORY_COLUMNS)?)?;
     m.add("STATS_FIELDS", PyTuple::new(py, gait::HISTORY_COLUMNS)?)?;
     m.add(
@@ -55,6 +62,8 @@ fn _cpgwalk(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<model::PySettings>()?;
     m.add_class::<model::PyCosts>()?;
     m.add_class::<model::PyMetrics>()?;
+    m.add_class::<model::PyLegMetrics>()?;
+    m.add_class::<robot::PyRobot>()?;
     m.add_class::<trace::PyTrace>()?;
     m.add_class::<file::PyGait>()?;
     m.add_class::<evaluator::PyEvaluator>()?;

@@ -48,9 +48,8 @@ pub fn check_genome(genome: &Genome) -> PyResult<()> {
 /// A two-leg robot whose controller evolves the phase and couples the legs: the one that
 /// reads both genes of `gait::InterLeg`.
 fn robot_reading_every_leg_gene() -> PyResult<gait::Robot> {
-    let name = |n: &str| {
-        gait::Name::new(n).ok_or_else(|| invalid(format!("{n:?} is not a name"), None))
-    };
+    let name =
+        |n: &str| gait::Name::new(n).ok_or_else(|| invalid(format!("{n:?} is not a name"), None));
     let mount = |n: &str, hip_x: f64| -> PyResult<gait::Mount> {
         Ok(gait::Mount {
             name: name(n)?,
@@ -409,7 +408,10 @@ impl PyGenome {
         let legs = if l.is_none() {
             String::new()
         } else {
-            format!(", legs=dict(phase={:?}, coupling={:?})", l.phase, l.coupling)
+            format!(
+                ", legs=dict(phase={:?}, coupling={:?})",
+                l.phase, l.coupling
+            )
         };
         format!(
             "Genome(hip={}, knee={}{feedback}{cpg}{legs})",
@@ -833,7 +835,67 @@ impl PyCosts {
     }
 }
 
-/// Gait metrics of a rollout: steps, step length, duty factor, stride frequency, angle ranges.
+/// A two-leg robot's second leg's metrics, and how its steps are timed against the first
+/// leg's.
+#[pyclass(name = "LegMetrics", module = "cpgwalk._cpgwalk", frozen, get_all)]
+#[derive(Debug, Clone)]
+pub struct PyLegMetrics {
+    /// Its stance phases in which the carriage moved forward by more than 0.1 mm.
+    pub steps: u64,
+    /// Fraction of samples it is in stance.
+    pub duty_factor: f64,
+    /// Fraction of samples both feet are on the ground.
+    pub double_support: f64,
+    /// The phase lag of its touchdowns after the first leg's, as a fraction of the first
+    /// leg's stride, in `[0, 1)` (the circular mean over the strides; 0.5 alternates, 0 is
+    /// in step); `None` if no touchdown of it falls within a stride of the first leg.
+    pub phase_lag: Option<f64>,
+    /// How consistent the lag is (the mean phase vector's length): 1 for the same lag at
+    /// every stride, near 0 for lags all round the cycle.
+    pub phase_locking: f64,
+}
+
+impl From<gait::LegMetrics> for PyLegMetrics {
+    fn from(m: gait::LegMetrics) -> Self {
+        Self {
+            steps: m.steps,
+            duty_factor: m.duty_factor,
+            double_support: m.double_support,
+            phase_lag: m.phase_lag,
+            phase_locking: m.phase_locking,
+        }
+    }
+}
+
+#[pymethods]
+impl PyLegMetrics {
+    /// The metrics by name.
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        d.set_item("steps", self.steps)?;
+        d.set_item("duty_factor", self.duty_factor)?;
+        d.set_item("double_support", self.double_support)?;
+        d.set_item("phase_lag", self.phase_lag)?;
+        d.set_item("phase_locking", self.phase_locking)?;
+        Ok(d)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "LegMetrics(steps={}, duty_factor={:?}, double_support={:?}, phase_lag={}, \
+             phase_locking={:?})",
+            self.steps,
+            self.duty_factor,
+            self.double_support,
+            self.phase_lag
+                .map_or_else(|| "None".to_string(), |l| format!("{l:?}")),
+            self.phase_locking
+        )
+    }
+}
+
+/// Gait metrics of a rollout: steps, step length, duty factor, stride frequency, angle
+/// ranges (of the first leg, for a two-leg robot), and the second leg's `LegMetrics`.
 #[pyclass(name = "Metrics", module = "cpgwalk._cpgwalk", frozen, get_all)]
 #[derive(Debug, Clone)]
 pub struct PyMetrics {
@@ -855,6 +917,9 @@ pub struct PyMetrics {
     pub theta2_range: (f64, f64),
     /// Smallest and largest `theta3` (rad).
     pub theta3_range: (f64, f64),
+    /// A two-leg robot's second leg (steps, duty factor, double support, phase lag and
+    /// locking); `None` for one leg.
+    pub second_leg: Option<PyLegMetrics>,
 }
 
 impl From<GaitMetrics> for PyMetrics {
@@ -869,6 +934,7 @@ impl From<GaitMetrics> for PyMetrics {
             stride_frequency: m.stride_frequency,
             theta2_range: m.theta2_range,
             theta3_range: m.theta3_range,
+            second_leg: m.second_leg.map(Into::into),
         }
     }
 }
@@ -887,13 +953,23 @@ impl PyMetrics {
         d.set_item("stride_frequency", self.stride_frequency)?;
         d.set_item("theta2_range", self.theta2_range)?;
         d.set_item("theta3_range", self.theta3_range)?;
+        let second = self
+            .second_leg
+            .as_ref()
+            .map(|l| l.to_dict(py))
+            .transpose()?;
+        d.set_item("second_leg", second)?;
         Ok(d)
     }
 
     fn __repr__(&self) -> String {
+        let second = self
+            .second_leg
+            .as_ref()
+            .map_or_else(String::new, |l| format!(", second_leg={}", l.__repr__()));
         format!(
             "Metrics(steps={}, mean_step_length={:?}, duty_factor={:?}, stride_frequency={:?}, \
-             distance={:?})",
+             distance={:?}{second})",
             self.steps,
             self.mean_step_length,
             self.duty_factor,

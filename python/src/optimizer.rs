@@ -17,12 +17,14 @@ use crate::config::{Search, config_to_json, evolve_config, history_dict, individ
 use crate::errors::{Kind, config_error, ga_error, gait_error, invalid, raise};
 use crate::evaluator::PyEvaluator;
 use crate::file::PyGait;
-use crate::model::{PyGenome, PySettings, settings_or_default};
+use crate::model::{PyGenome, PySettings, settings_with_robot};
+use crate::robot::PyRobot;
 
 /// One genome and how it scored.
 #[pyclass(name = "Individual", module = "cpgwalk._cpgwalk", frozen)]
 pub struct PyIndividual {
-    /// The genes (the 12 CPG genes, then the feedback genes searched).
+    /// The genes (the 12 CPG genes, then the feedback genes searched, then the legs' genes:
+    /// the optimiser's `gene_names`).
     #[pyo3(get)]
     pub genes: Py<PyArray1<f64>>,
     /// Its cost (J1 or J2).
@@ -99,11 +101,13 @@ impl PyOptimizer {
     /// individuals per generation over the default search box, seeded with `seed`, for
     /// `cost` with or without constraints at `settings`. NSGA-II searches J1 against the
     /// energy sum and keeps the front (`front`); its `best` is the front's gait with the
-    /// lowest J2 at `settings.energy_weight`.
+    /// lowest J2 at `settings.energy_weight`. `robot` (default: the settings' robot) is put
+    /// on the settings as `settings.replace(robot=robot)` does; the genes between its legs
+    /// that it evolves are searched after the CPG and feedback genes (`gene_names`).
     #[new]
     #[pyo3(signature = (
         pop = 50, seed = 0, cost = "j1", constraints = true, settings = None, strategy = None,
-        *, cpg = "rowat-selverston", feedback = None,
+        *, cpg = "rowat-selverston", feedback = None, robot = None,
     ))]
     #[allow(clippy::too_many_arguments, reason = "Python's keyword arguments")]
     fn new(
@@ -115,9 +119,10 @@ impl PyOptimizer {
         strategy: Option<&str>,
         cpg: &str,
         feedback: Option<Vec<String>>,
+        robot: Option<PyRef<'_, PyRobot>>,
     ) -> PyResult<Self> {
         let feedback = feedback.unwrap_or_default();
-        let settings = settings_or_default(settings.as_deref());
+        let settings = settings_with_robot(settings.as_deref(), robot.as_deref())?;
         let search = Search {
             cpg,
             feedback: &feedback,
@@ -132,7 +137,7 @@ impl PyOptimizer {
         })
     }
 
-    /// The next batch of genomes to evaluate, shape `(n, 12)`. Asking again before `tell`
+    /// The next batch of genomes to evaluate, shape `(n, len(gene_names))`. Asking again before `tell`
     /// returns the same batch. (After the first generation the GA asks for
     /// `pop - elitism` genomes: the elites are not evaluated again.)
     fn ask<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
@@ -303,7 +308,7 @@ impl PyOptimizer {
     }
 
     /// NSGA-II's front: every feasible non-dominated gait told so far, sorted by J1, as a
-    /// dict of arrays `genes` `(n, 12)`, `j1`, `energy` and `violation`; `None` for the
+    /// dict of arrays `genes` `(n, len(gene_names))`, `j1`, `energy` and `violation`; `None` for the
     /// other optimisers.
     #[getter]
     fn front<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
@@ -367,6 +372,14 @@ impl PyOptimizer {
         Ok(PyGait { inner: file })
     }
 
+    /// The names of the genes of a genome here, in order: the 12 CPG genes, then the feedback
+    /// genes searched, then the genes between the legs the robot evolves (`legs.phase`,
+    /// `legs.coupling`).
+    #[getter]
+    fn gene_names<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        PyTuple::new(py, self.layout().names().collect::<Vec<_>>())
+    }
+
     /// Generations completed.
     #[getter]
     fn generation(&self) -> u64 {
@@ -425,7 +438,7 @@ impl PyOptimizer {
         history_dict(py, self.strategy.stats())
     }
 
-    /// The current population as `(genes (n, 12), costs (n,), violations (n,))`.
+    /// The current population as `(genes (n, len(gene_names)), costs (n,), violations (n,))`.
     fn population<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
         let (g, c, v) = individuals(py, self.strategy.population(), self.layout().len())?;
         PyTuple::new(py, [g.into_any(), c.into_any(), v.into_any()])

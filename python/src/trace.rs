@@ -9,11 +9,27 @@ use pyo3::types::{PyDict, PyTuple};
 
 use crate::errors::gait_error;
 use crate::model::{PyCosts, PyGenome, PyMetrics, PySettings, check_genome, genes_from_array};
+use crate::robot::PyRobot;
 
 /// The kinematic model's columns of a trace, in the CSV format's order (`gait::columns`).
 pub fn columns() -> Vec<&'static str> {
     gait::columns::names(false).collect()
 }
+
+/// A two-leg robot's second leg's columns (`leg2.theta2`, ..., `leg2.stance`), after the
+/// others.
+pub fn second_leg_columns() -> Vec<&'static str> {
+    gait::columns::SECOND_LEG_COLUMNS
+        .iter()
+        .map(|c| c.name)
+        .collect()
+}
+
+/// The second leg's stance column, a boolean array like `stance`.
+const SECOND_STANCE: &str = "leg2.stance";
+
+/// The prefix of the second leg's columns.
+const SECOND_PREFIX: &str = "leg2.";
 
 /// The dynamic model's extra columns, after `stance`.
 pub fn dynamic_columns() -> Vec<&'static str> {
@@ -59,14 +75,17 @@ fn column<'py, T: numpy::Element>(py: Python<'py>, v: &[T]) -> PyResult<Py<PyArr
 
 /// Every sample of a rollout (`k = 0..N`) as read-only numpy arrays, one per CSV column
 /// (`t, theta2, theta3, theta2_cmd, theta3_cmd, V2, q2, V3, q3, x_b, x_foot, y_foot, stance`,
-/// and with the dynamic model `dx_b, dtheta2, dtheta3, f_normal, f_tangential, tau2, tau3`),
-/// with the costs and gait metrics.
+/// with the dynamic model `dx_b, dtheta2, dtheta3, f_normal, f_tangential, tau2, tau3`, and
+/// for a two-leg robot the second leg's `leg2.theta2, ..., leg2.stance`: the unprefixed
+/// columns are then the first leg's, `x_b` the carriage's), with the costs and gait metrics.
 #[pyclass(name = "Trace", module = "cpgwalk._cpgwalk", frozen)]
 pub struct PyTrace {
     rust: Trace,
     names: Vec<&'static str>,
     float_columns: Vec<Py<PyArray1<f64>>>,
     stance: Py<PyArray1<bool>>,
+    /// The second leg's stance as booleans (a two-leg robot's).
+    second_stance: Option<Py<PyArray1<bool>>>,
     costs: PyCosts,
     metrics: PyMetrics,
     genome: Genome,
@@ -81,7 +100,8 @@ impl PyTrace {
 
 #[pymethods]
 impl PyTrace {
-    /// The column names, in CSV order (the dynamic model's after `stance`).
+    /// The column names, in CSV order (the dynamic model's after `stance`, then a second
+    /// leg's).
     #[getter]
     fn columns(&self, py: Python<'_>) -> PyResult<Py<PyTuple>> {
         Ok(PyTuple::new(py, &self.names)?.unbind())
@@ -158,6 +178,27 @@ impl PyTrace {
     fn stance(&self, py: Python<'_>) -> Py<PyArray1<bool>> {
         self.stance.clone_ref(py)
     }
+    /// Whether the trace has a second leg's columns (`leg2.*`: a two-leg robot's).
+    #[getter]
+    fn has_two_legs(&self) -> bool {
+        self.second_stance.is_some()
+    }
+    /// A two-leg robot's second leg's columns without their `leg2.` prefix (`theta2`,
+    /// `theta3`, `theta2_cmd`, `theta3_cmd`, `V2`, `q2`, `V3`, `q3`, `x_foot`, `y_foot`, and
+    /// `stance` as booleans); `None` for one leg.
+    #[getter]
+    fn second_leg<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        if self.second_stance.is_none() {
+            return Ok(None);
+        }
+        let d = PyDict::new(py);
+        for name in &self.names {
+            if let Some(short) = name.strip_prefix(SECOND_PREFIX) {
+                d.set_item(short, self.__getitem__(py, name)?)?;
+            }
+        }
+        Ok(Some(d))
+    }
     /// J1, J2, energy, violation and distance.
     #[getter]
     fn costs(&self) -> PyCosts {
@@ -181,10 +222,14 @@ impl PyTrace {
         }
     }
 
-    /// A column by name (`trace["x_b"]`).
+    /// A column by name (`trace["x_b"]`, `trace["leg2.theta2"]`); the stance columns are
+    /// booleans.
     fn __getitem__(&self, py: Python<'_>, name: &str) -> PyResult<Py<PyAny>> {
         if name == gait::columns::STANCE {
             return Ok(self.stance.clone_ref(py).into_any());
+        }
+        if let (SECOND_STANCE, Some(s)) = (name, &self.second_stance) {
+            return Ok(s.clone_ref(py).into_any());
         }
         let floats = self.names.iter().filter(|c| **c != gait::columns::STANCE);
         match floats.clone().position(|c| *c == name) {
@@ -220,8 +265,13 @@ impl PyTrace {
     }
 
     fn __repr__(&self) -> String {
+        let legs = if self.second_stance.is_some() {
+            ", two legs"
+        } else {
+            ""
+        };
         format!(
-            "Trace({} samples, distance={:?} m, J1={:?})",
+            "Trace({} samples{legs}, distance={:?} m, J1={:?})",
             self.rust.len(),
             self.costs.distance,
             self.costs.j1
@@ -229,23 +279,25 @@ impl PyTrace {
     }
 }
 
-/// Simulates `genome` (a `Genome` or 12 genes) with `settings` (default: the spec's) and
-/// returns every sample, the costs and the metrics. Raises `InvalidParameterError` for a
-/// gene the simulator cannot use and `DivergedError` if the state stops being finite.
+/// Simulates `genome` (a `Genome` or 12 genes) with `settings` (default: the spec's) on
+/// `robot` (default: the settings' robot; a `Robot` given here is put on the settings as
+/// `settings.replace(robot=robot)` does) and returns every sample, the costs and the
+/// metrics. Raises `InvalidParameterError` for a gene the simulator cannot use and
+/// `DivergedError` if the state stops being finite.
 #[pyfunction]
-#[pyo3(signature = (genome, settings = None))]
+#[pyo3(signature = (genome, settings = None, *, robot = None))]
 pub fn simulate(
     py: Python<'_>,
     genome: &Bound<'_, PyAny>,
     settings: Option<PyRef<'_, PySettings>>,
+    robot: Option<PyRef<'_, PyRobot>>,
 ) -> PyResult<PyTrace> {
     let genome = genome_arg(genome)?;
-    let settings = crate::model::settings_or_default(settings.as_deref());
+    let settings = crate::model::settings_with_robot(settings.as_deref(), robot.as_deref())?;
     let sim = Simulator::new(settings).map_err(|e| gait_error(&e))?;
-    let capacity = usize::try_from(sim.steps()).unwrap_or(0).saturating_add(1);
     let (result, sink) = py.detach(move || {
         let mut sink = TraceAndMetrics {
-            trace: Trace::with_capacity(capacity, sim.is_dynamic()),
+            trace: sim.trace_buffer(),
             metrics: MetricsSink::default(),
         };
         let result = sim.rollout(&genome, &mut sink);
@@ -258,10 +310,18 @@ pub fn simulate(
         .map(|(_, c)| column(py, c))
         .collect::<PyResult<Vec<_>>>()?;
     let stance = column(py, t.stance())?;
+    let second_stance = match t.column(SECOND_STANCE) {
+        Some(c) => Some(column(
+            py,
+            &c.iter().map(|&x| x != 0.0).collect::<Vec<_>>(),
+        )?),
+        None => None,
+    };
     Ok(PyTrace {
-        names: gait::columns::names(t.is_dynamic()).collect(),
+        names: gait::columns::names_for(t.is_dynamic(), t.has_two_legs()).collect(),
         float_columns,
         stance,
+        second_stance,
         costs: costs.into(),
         metrics: sink.metrics.metrics().into(),
         genome,

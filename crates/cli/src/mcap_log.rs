@@ -132,7 +132,7 @@ pub fn write_rollout<W: Write + Seek>(w: W, trace: &Trace, gait: &GaitFile) -> R
         .create(w)?;
     let mut ids = Vec::new();
     let channels = channels(trace.is_dynamic(), trace.has_two_legs());
-    for (topic, name, fields) in channels {
+    for &(topic, name, fields) in &channels {
         let schema_id = writer.add_schema(
             name,
             "jsonschema",
@@ -203,7 +203,8 @@ pub fn read_rollout(bytes: &[u8]) -> Result<RolloutLog> {
     for message in mcap::MessageStream::new(bytes).context("not an MCAP file")? {
         let message = message.context("corrupt MCAP record")?;
         let topic = message.channel.topic.as_str();
-        let Some((_, _, fields)) = CHANNELS.iter().find(|(t, _, _)| *t == topic) else {
+        let known = CHANNELS.iter().chain([&SECOND_LEG]);
+        let Some((_, _, fields)) = known.into_iter().find(|(t, _, _)| *t == topic) else {
             continue;
         };
         seen += 1;

@@ -52,8 +52,8 @@ pub use problem::{
     ga_error_field, nsga2_config, strategy_config,
 };
 pub use robot::{
-    Controller, Coupling, LEG_GENE_NAMES, LEG_GENE_RANGES, MAX_LEGS, Mount, Name, Phase, Robot,
-    RobotError,
+    Controller, Coupling, LEG_GENE_NAMES, LEG_GENE_RANGES, MAX_LEGS, MAX_NAME, Mount, Name, Phase,
+    Robot, RobotError,
 };
 #[cfg(feature = "std")]
 pub use robot::{RobotFile, RobotFileError};

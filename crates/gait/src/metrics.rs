@@ -50,7 +50,7 @@ pub struct LegMetrics {
     /// The phase lag of its touchdowns after the first leg's, as a fraction of the first
     /// leg's stride (the time between its touchdowns): the circular mean over every
     /// touchdown that falls within a stride of the first leg, in `[0, 1)`; `None` without
-    /// one. `0.5` is an alternating gait, `0` the legs in step.
+    /// one. A foot already down at the first sample is not a touchdown. `0.5` is an alternating gait, `0` the legs in step.
     pub phase_lag: Option<f64>,
     /// How consistent the lag is: the length of the mean phase vector, 1 for the same lag
     /// at every stride, near 0 for lags all round the cycle.
@@ -163,7 +163,7 @@ impl MetricsSink {
                     steps,
                     duty_factor: per(l.stance_samples as f64, self.samples as f64),
                     double_support: per(l.both_samples as f64, self.samples as f64),
-                    phase_lag: (l.lags > 0).then(|| if lag < 0.0 { lag + 1.0 } else { lag }),
+                    phase_lag: (l.lags > 0).then_some(if lag < 0.0 { lag + 1.0 } else { lag }),
                     phase_locking: r,
                 }
             }),
@@ -218,13 +218,15 @@ impl SampleSink for MetricsSink {
         }
         if let Some(l) = &s.second {
             let x = s.x_b;
+            // A foot on the ground at the first sample did not touch down: no lag from it.
+            let later = self.samples > 0;
             let second = self.second.get_or_insert_with(SecondLeg::new);
-            if s.stance && !self.stance {
+            if later && s.stance && !self.stance {
                 second.first_touched_down(s.t);
             }
             if l.stance && !second.stance {
                 second.phase_start_x = x;
-                if second.first_touchdown.is_some() && second.pending_len < PENDING {
+                if later && second.first_touchdown.is_some() && second.pending_len < PENDING {
                     second.pending[second.pending_len] = s.t;
                     second.pending_len += 1;
                 }

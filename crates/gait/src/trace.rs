@@ -76,7 +76,8 @@ impl Trace {
         stance: Vec<bool>,
         dynamic: bool,
     ) -> Result<Self, TraceError> {
-        let has_second = column(SECOND_LEG_COLUMNS[0].name).is_some();
+        // Asked once: `column` may hand each column over only once.
+        let first_second = column(SECOND_LEG_COLUMNS[0].name);
         let mut take = |cols: &[Column]| {
             cols.iter()
                 .map(|c| column(c.name).ok_or(TraceError::Missing(c.name)))
@@ -88,10 +89,13 @@ impl Trace {
         } else {
             Vec::new()
         };
-        let second = if has_second {
-            take(&SECOND_LEG_COLUMNS)?
-        } else {
-            Vec::new()
+        let second = match first_second {
+            Some(first) => {
+                let mut all = take(&SECOND_LEG_COLUMNS[1..])?;
+                all.insert(0, first);
+                all
+            }
+            None => Vec::new(),
         };
         let n = floats[0].len();
         let named = FLOAT_COLUMNS.iter().zip(&floats);
