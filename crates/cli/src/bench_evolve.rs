@@ -1081,6 +1081,12 @@ fn new_run(
         ),
     };
     crate::model::apply(&args.model, &mut base.settings)?;
+    if !base.settings.robot.is_one_leg() {
+        return Err(crate::failure::bad_input(format!(
+            "--robot: the two-leg robot {} cannot evolve on the bench: evolve --device runs one leg so far (docs/two-legs.md)",
+            base.settings.robot.name()
+        )));
+    }
     ControllerConfig::new(t.rate, base.settings.dt, t.trial_duration).map_err(|e| {
         bad_input(format!(
             "--rate {} with the gait's dt {} s and --trial-duration {}: {e}",

@@ -443,6 +443,13 @@ pub fn run(args: RunArgs) -> Result<()> {
         None
     };
     let gait = read_gait(&args.params)?;
+    if !gait.settings.robot.is_one_leg() {
+        return Err(bad_input(format!(
+            "{}: a gait of the two-leg robot {}; the bench runs one leg so far (docs/two-legs.md)",
+            args.params.display(),
+            gait.settings.robot.name()
+        )));
+    }
     let cal = read_calibration(args.calibration.as_deref(), protocol)?;
     let sim = gait::Simulator::new(gait.settings)
         .map_err(|e| bad_input(format!("{}: {e}", args.params.display())))?;
