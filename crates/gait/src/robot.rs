@@ -144,7 +144,18 @@ pub const LEG_GENE_RANGES: [(f64, f64); 2] = [(0.0, 0.999), (-1.0, 1.0)];
 ///
 /// ```
 /// use gait::Robot;
-/// let two = gait::RobotFile::parse(include_str!("../../../robots/two-legs.toml"))?.robot;
+/// let file = r#"
+/// [[legs]]
+/// name = "front"
+/// hip_x = 0.06
+/// [[legs]]
+/// name = "rear"
+/// hip_x = -0.06
+/// [controller]
+/// phase = "evolve"
+/// coupling = "synaptic"
+/// "#;
+/// let two = gait::RobotFile::parse(file)?.robot;
 /// assert_eq!(two.legs().len(), 2);
 /// assert_eq!(two.leg_genes(), [true, true]); // the phase and the coupling are evolved
 /// assert!(Robot::default().is_one_leg());
