@@ -42,9 +42,14 @@ __all__ = [
     "__version__",
     "dynamics_bias",
     "dynamics_export_mjcf",
+    "dynamics_export_mjcf_two_legs",
     "dynamics_mass_matrix",
     "dynamics_nominal_bench",
     "dynamics_rollout",
+    "dynamics_two_leg_bias",
+    "dynamics_two_leg_feet",
+    "dynamics_two_leg_mass_matrix",
+    "dynamics_two_leg_rollout",
     "load_gait",
     "save_gait",
     "simulate",
@@ -139,6 +144,8 @@ class Genome:
     def example() -> Genome: ...
     @staticmethod
     def from_array(genes: npt.ArrayLike, cpg: str = "rowat-selverston") -> Genome: ...
+    @staticmethod
+    def from_genes(genes: Sequence[float], names: Sequence[str]) -> Genome: ...
     def to_array(self) -> _Floats: ...
     @property
     def cpg(self) -> str: ...
@@ -473,3 +480,22 @@ def dynamics_rollout(
 ) -> dict[str, _Floats]: ...
 def dynamics_export_mjcf(bench_toml: str | None = None) -> str: ...
 def dynamics_nominal_bench() -> str: ...
+def dynamics_two_leg_mass_matrix(q: npt.ArrayLike, bench_toml: str | None = None) -> _Floats: ...
+def dynamics_two_leg_bias(
+    q: npt.ArrayLike, qdot: npt.ArrayLike, bench_toml: str | None = None
+) -> _Floats: ...
+def dynamics_two_leg_feet(
+    q: npt.ArrayLike, hip_x: tuple[float, float], bench_toml: str | None = None
+) -> _Floats: ...
+def dynamics_two_leg_rollout(
+    commands: npt.ArrayLike,
+    hip_x: tuple[float, float],
+    dt: float = 0.001,
+    substeps: int = 1,
+    bench_toml: str | None = None,
+    q0: tuple[float, float, float, float, float] | list[float] | None = None,
+    v0: tuple[float, float, float, float, float] | list[float] | None = None,
+) -> dict[str, _Floats]: ...
+def dynamics_export_mjcf_two_legs(
+    hip_x: tuple[float, float], bench_toml: str | None = None
+) -> str: ...

@@ -14,7 +14,8 @@ from ._cpgwalk import GENE_NAMES, GaitFileError, GaitIOError, Genome
 
 _Floats = npt.NDArray[np.float64]
 
-#: The columns of ``pareto.csv`` before the 12 genes (``GENE_NAMES``).
+#: The columns of ``pareto.csv`` before the genes (the run's: ``GENE_NAMES``, then any
+#: feedback and two-leg genes).
 PARETO_COLUMNS: tuple[str, ...] = ("j1", "energy", "distance", "violation")
 
 #: The reference point of the front's hypervolume in (J1, energy), as the CLI records it.
@@ -23,15 +24,17 @@ PARETO_REFERENCE: tuple[float, float] = (0.0, 10_000.0)
 
 @dataclass(frozen=True)
 class Front:
-    """Feasible non-dominated gaits, sorted by J1: ``genes`` ``(n, 12)``, and per gait ``j1``,
-    ``energy`` (the unweighted sum of ``theta2**2 + theta3**2``), ``distance`` (metres; NaN
-    when not simulated) and ``violation``."""
+    """Feasible non-dominated gaits, sorted by J1: ``genes`` ``(n, len(gene_names))``, and per
+    gait ``j1``, ``energy`` (the unweighted sum of ``theta2**2 + theta3**2``), ``distance``
+    (metres; NaN when not simulated) and ``violation``. ``gene_names`` are the run's genes:
+    ``GENE_NAMES``, then any feedback and two-leg genes."""
 
     genes: _Floats
     j1: _Floats
     energy: _Floats
     distance: _Floats
     violation: _Floats
+    gene_names: tuple[str, ...] = tuple(GENE_NAMES)
 
     def __len__(self) -> int:
         return int(self.j1.shape[0])
@@ -49,7 +52,8 @@ class Front:
 
     def best(self, energy_weight: float = 1.0) -> Genome:
         """The genome with the lowest J2 at ``energy_weight``."""
-        return Genome.from_array(self.genes[self.best_index(energy_weight)])
+        row = self.genes[self.best_index(energy_weight)]
+        return Genome.from_genes(row.tolist(), list(self.gene_names))
 
     def hypervolume(self, reference: Sequence[float] = PARETO_REFERENCE) -> float:
         """The area dominated by the front and bounded by ``reference`` (both minimised)."""
@@ -82,10 +86,14 @@ def read_pareto(path: str | os.PathLike[str]) -> Front:
         e.line, e.path = line, path
         return e
 
-    expected = ",".join(PARETO_COLUMNS + tuple(GENE_NAMES))
-    if not lines or lines[0].strip() != expected:
-        raise error(1, f"not the header {expected!r}")
-    width = len(PARETO_COLUMNS) + len(GENE_NAMES)
+    header = lines[0].strip().split(",") if lines else []
+    costs = ",".join(PARETO_COLUMNS)
+    if tuple(header[: len(PARETO_COLUMNS)]) != PARETO_COLUMNS or len(header) < len(
+        PARETO_COLUMNS
+    ) + len(GENE_NAMES):
+        raise error(1, f"not a header {costs!r} and the genes' names")
+    gene_names = tuple(header[len(PARETO_COLUMNS) :])
+    width = len(header)
     rows: list[list[float]] = []
     for number, line in enumerate(lines[1:], start=2):
         if not line.strip():
@@ -104,4 +112,5 @@ def read_pareto(path: str | os.PathLike[str]) -> Front:
         energy=table[:, 1].copy(),
         distance=table[:, 2].copy(),
         violation=table[:, 3].copy(),
+        gene_names=gene_names,
     )

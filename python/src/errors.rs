@@ -172,7 +172,8 @@ fn gait_field(e: &GaitError) -> Option<String> {
             cpg::FeedbackError::Reset(_) => "genome.feedback.reset".into(),
         }),
         GaitError::LegGene { gene, .. } => Some(format!("genome.{gene}")),
-        GaitError::Robot(_) | GaitError::TwoLegsDynamic => Some("settings.robot".into()),
+        GaitError::Robot(_) => Some("settings.robot".into()),
+        GaitError::TwoLegsOneSided => Some("settings.bench.carriage.one_sided".into()),
         GaitError::Diverged { .. } => None,
     }
 }

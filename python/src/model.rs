@@ -294,6 +294,32 @@ impl PyGenome {
         }
     }
 
+    /// A genome from a run's genes, named by `names` in their order (an `Evaluator`'s
+    /// `gene_names`, or the genes of a `pareto.csv` header): the 12 genes of a kind of CPG,
+    /// then any feedback and two-leg genes.
+    #[staticmethod]
+    fn from_genes(genes: Vec<f64>, names: Vec<String>) -> PyResult<Self> {
+        let refs: Vec<&str> = names.iter().map(String::as_str).collect();
+        let layout = gait::GeneLayout::from_names(&refs).ok_or_else(|| {
+            invalid(
+                format!(
+                    "{:?} are not the genes of a run: the 12 of a kind of CPG (GENE_NAMES, \
+                     CPG_GENE_NAMES), then feedback and two-leg genes in their order",
+                    names.join(",")
+                ),
+                Some("names"),
+            )
+        })?;
+        let inner = Genome::from_genes(&genes, &layout).ok_or_else(|| {
+            invalid(
+                format!("{} genes for {} names", genes.len(), layout.len()),
+                Some("genes"),
+            )
+        })?;
+        check_genome(&inner)?;
+        Ok(Self { inner })
+    }
+
     /// A genome from 12 genes in genome order (`GENE_NAMES`, or `CPG_GENE_NAMES[cpg]`).
     #[staticmethod]
     #[pyo3(signature = (genes, cpg="rowat-selverston"))]
@@ -490,8 +516,8 @@ pub fn settings_with_robot(
 impl PySettings {
     /// Settings; every field is checked (the error names the first invalid one).
     ///
-    /// `robot` (a `Robot`, default the one-leg robot) is what is simulated; a two-leg robot
-    /// runs on the kinematic model only. The leg lengths come, in this order of precedence,
+    /// `robot` (a `Robot`, default the one-leg robot) is what is simulated, on either model
+    /// (a two-leg robot not on the dynamic model's one-sided rail). The leg lengths come, in this order of precedence,
     /// from `l1`, `l2`, `hip_height` when given, else the robot's geometry (its file's
     /// `[geometry]`) when it has one, else the bench (`bench_toml`), else the spec's.
     #[new]

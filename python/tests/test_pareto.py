@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import cpgwalk
-from conftest import cli_binary, cli_has, same_bits
+from conftest import REPO, cli_binary, cli_has, same_bits
 from test_evolve import assert_same
 
 SHORT = cpgwalk.Settings(duration=2.0)
@@ -184,3 +184,48 @@ def test_plot_pareto(nsga2: cpgwalk.Result) -> None:
     fig = plot.pareto(nsga2.optimizer.front)
     with pytest.raises(ValueError, match="energy weight"):
         plot.pareto(nsga2.front, weights=[0.0])
+
+
+def test_read_pareto_of_a_two_leg_run(tmp_path) -> None:
+    """A two-leg NSGA-II front carries the 14 genes of its layout; ``best()`` is the run's
+    ``best.json`` genome, leg genes included."""
+    exe = cli_binary()
+    if exe is None or not cli_has("evolve"):
+        pytest.skip("the cpgwalk CLI binary with `evolve` is not built")
+    (tmp_path / "short.toml").write_text("[settings]\nduration = 2.0\n")
+    out = tmp_path / "run"
+    subprocess.run(
+        [
+            exe,
+            "evolve",
+            "--strategy",
+            "nsga2",
+            "--pop",
+            "12",
+            "--generations",
+            "5",
+            # Two legs are feasible less often: seeds 1 and 5 find no feasible gait here.
+            "--seed",
+            "3",
+            "--threads",
+            "1",
+            "--robot",
+            REPO / "robots" / "two-legs.toml",
+            "--config",
+            tmp_path / "short.toml",
+            "--out",
+            out,
+            "--quiet",
+        ],
+        check=True,
+        timeout=600,
+        capture_output=True,
+    )
+    front = cpgwalk.read_pareto(out)
+    assert front.gene_names == (*cpgwalk.GENE_NAMES, "legs.phase", "legs.coupling")
+    assert front.genes.shape == (len(front), 14)
+    best = front.best(1.0)
+    assert best == cpgwalk.load_gait(out / "best.json").genome
+    assert best.legs["coupling"] == front.genes[front.best_index(1.0), 13]
+    with pytest.raises(cpgwalk.InvalidParameterError, match="not the genes of a run"):
+        cpgwalk.Genome.from_genes([0.0] * 14, [*cpgwalk.GENE_NAMES, "legs.x", "legs.y"])

@@ -341,9 +341,12 @@ def test_bad_robots_and_genes_name_the_field() -> None:
         assert e.value.field == field, (kwargs, str(e.value))
 
     two = cpgwalk.Robot.from_file(TWO_LEGS)
-    with pytest.raises(cpgwalk.InvalidParameterError, match="kinematic model") as dynamic:
-        cpgwalk.Settings(model="dynamic", robot=two)
-    assert dynamic.value.field == "settings.robot"
+    # Two legs run on the kinetic model, but not on its one-sided rail.
+    assert cpgwalk.Settings(model="dynamic", robot=two).model == "dynamic"
+    one_sided = "[carriage]\none_sided = true\n"
+    with pytest.raises(cpgwalk.InvalidParameterError, match="one_sided") as dynamic:
+        cpgwalk.Settings(model="dynamic", robot=two, bench_toml=one_sided)
+    assert dynamic.value.field == "settings.bench.carriage.one_sided"
 
     example = cpgwalk.Genome.example()
     for change, field in [

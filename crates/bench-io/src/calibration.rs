@@ -12,6 +12,13 @@
 //! part and the section of the bench's [`Protocol`] only, so a Dynamixel bench is never held
 //! to hobby-servo pulse ranges; [`Calibration::validate`] checks every section.
 //!
+//! A two-leg bench's second leg has its own joints and safe pose (`[leg2.hip]`, `[leg2.knee]`,
+//! `[leg2.safe_pose]`, defaults as the first leg's) and its own wiring in each section
+//! (`[firmata.leg2]`: servos on pins 11 and 12, FSRs on A3 and A4; `[dynamixel.leg2]`: IDs 3
+//! and 4, its FSRs on the sensor node's A3 and A4). The first leg's keys mean what they always
+//! have. Only [`Calibration::validate_for_legs`] with two legs checks the second leg, so a
+//! one-leg file is never refused for it.
+//!
 //! Conversions go both ways because the host needs *reading → quantity* and the mock bench
 //! and board emulators need *quantity → reading*:
 //!
@@ -28,7 +35,8 @@ use joints::{Joint, JointAngles};
 use crate::curves::{Adc, CurveError, FsrCurve, SharpCurve};
 use crate::dynamixel;
 use crate::firmata;
-use crate::sensors::{FOOT_SENSORS, RawSensors, SensorSample};
+use crate::legs::{LegId, MAX_LEGS};
+use crate::sensors::{FOOT_SENSORS, LegSample, RawSensors, SensorSample};
 
 /// Which way a joint turns relative to its servo.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -87,8 +95,10 @@ impl Default for JointCalibration {
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 pub enum AngleError {
     /// The angle is NaN or infinite.
-    #[error("{joint} angle {angle} is not a finite number")]
+    #[error("{}{joint} angle {angle} is not a finite number", leg.key_prefix())]
     NotFinite {
+        /// The leg.
+        leg: LegId,
         /// The joint.
         joint: Joint,
         /// The angle (rad).
@@ -96,10 +106,13 @@ pub enum AngleError {
     },
     /// The angle is outside the joint's calibrated limits.
     #[error(
-        "{joint} angle {angle} rad is outside its limits {min}..={max} rad; \
-         limit the command or widen {joint}.min_rad/max_rad"
+        "{p}{joint} angle {angle} rad is outside its limits {min}..={max} rad; \
+         limit the command or widen {p}{joint}.min_rad/max_rad",
+        p = leg.key_prefix()
     )]
     OutOfLimits {
+        /// The leg.
+        leg: LegId,
         /// The joint.
         joint: Joint,
         /// The angle (rad).
@@ -109,6 +122,28 @@ pub enum AngleError {
         /// The joint's `max_rad`.
         max: f64,
     },
+}
+
+impl AngleError {
+    /// The same error, of `leg`'s joint.
+    pub const fn on_leg(self, leg: LegId) -> Self {
+        match self {
+            Self::NotFinite { joint, angle, .. } => Self::NotFinite { leg, joint, angle },
+            Self::OutOfLimits {
+                joint,
+                angle,
+                min,
+                max,
+                ..
+            } => Self::OutOfLimits {
+                leg,
+                joint,
+                angle,
+                min,
+                max,
+            },
+        }
+    }
 }
 
 impl crate::error::Error for AngleError {
@@ -128,12 +163,18 @@ impl JointCalibration {
         self.zero_offset_rad + self.direction.sign() * servo_rad
     }
 
-    /// Checks that a model angle is finite and inside `min_rad..=max_rad`.
+    /// Checks that a model angle is finite and inside `min_rad..=max_rad` (the error names
+    /// the first leg's joint; [`AngleError::on_leg`] names another's).
     pub fn check(&self, joint: Joint, angle: f64) -> Result<f64, AngleError> {
         if !angle.is_finite() {
-            Err(AngleError::NotFinite { joint, angle })
+            Err(AngleError::NotFinite {
+                leg: LegId::First,
+                joint,
+                angle,
+            })
         } else if angle < self.min_rad || angle > self.max_rad {
             Err(AngleError::OutOfLimits {
+                leg: LegId::First,
                 joint,
                 angle,
                 min: self.min_rad,
@@ -189,6 +230,31 @@ impl SafePose {
         JointAngles {
             hip: self.hip_rad,
             knee: self.knee_rad,
+        }
+    }
+}
+
+/// One leg's joints and safe pose. The first leg's are the file's `[hip]`, `[knee]` and
+/// `[safe_pose]`; a two-leg bench's second leg's are `[leg2.hip]`, `[leg2.knee]` and
+/// `[leg2.safe_pose]` ([`Calibration::leg2`]), with the same defaults. Measure each servo:
+/// the second leg's may be mounted mirrored (`direction = "reversed"`) or offset.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LegCalibration {
+    /// The hip joint.
+    pub hip: JointCalibration,
+    /// The knee joint.
+    pub knee: JointCalibration,
+    /// Where the leg goes before release.
+    pub safe_pose: SafePose,
+}
+
+impl LegCalibration {
+    /// The calibration of one joint.
+    pub const fn joint(&self, joint: Joint) -> &JointCalibration {
+        match joint {
+            Joint::Hip => &self.hip,
+            Joint::Knee => &self.knee,
         }
     }
 }
@@ -257,9 +323,11 @@ pub struct FirmataCalibration {
     pub proximity_channel: u8,
     /// The foot FSRs' analog channels. Default `[1, 2]` (A1, A2).
     pub fsr_channels: [u8; FOOT_SENSORS],
-    /// Analog sampling interval (ms). Default 2: three channels then use 78 % of 57600 baud
-    /// (StandardFirmata's own default is 19).
-    pub sampling_interval_ms: u16,
+    /// Analog sampling interval (ms). Default 2 with one leg: three channels then use 78 % of
+    /// 57600 baud (StandardFirmata's own default is 19); 4 with two legs, whose five channels
+    /// then use 65 % ([`sampling_interval_ms_for`](Self::sampling_interval_ms_for)).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sampling_interval_ms: Option<u16>,
     /// How long to wait for the board to answer after opening the port (ms). Default 5000:
     /// opening resets an Uno, and the bootloader takes 1–2 s (pyfirmata waits 5 s).
     pub handshake_timeout_ms: u32,
@@ -267,6 +335,8 @@ pub struct FirmataCalibration {
     pub hip_servo: ServoPulse,
     /// The knee servo's pulses.
     pub knee_servo: ServoPulse,
+    /// A two-leg bench's second leg on the same board (`[firmata.leg2]`).
+    pub leg2: FirmataLegWiring,
 }
 
 impl Default for FirmataCalibration {
@@ -277,10 +347,59 @@ impl Default for FirmataCalibration {
             knee_pin: 10,
             proximity_channel: 0,
             fsr_channels: [1, 2],
-            sampling_interval_ms: 2,
+            sampling_interval_ms: None,
             handshake_timeout_ms: 5000,
             hip_servo: ServoPulse::default(),
             knee_servo: ServoPulse::default(),
+            leg2: FirmataLegWiring::default(),
+        }
+    }
+}
+
+/// One leg's servos and FSRs on a StandardFirmata board. The first leg's are
+/// [`FirmataCalibration`]'s own `hip_pin`, `knee_pin`, `fsr_channels`, `hip_servo` and
+/// `knee_servo`; a two-leg bench's second leg's are `[firmata.leg2]`'s.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FirmataLegWiring {
+    /// The hip servo's pin. Default 11 (the second leg's).
+    pub hip_pin: u8,
+    /// The knee servo's pin. Default 12 (the second leg's).
+    pub knee_pin: u8,
+    /// The foot FSRs' analog channels. Default `[3, 4]` (A3, A4: the second leg's).
+    pub fsr_channels: [u8; FOOT_SENSORS],
+    /// The hip servo's pulses.
+    pub hip_servo: ServoPulse,
+    /// The knee servo's pulses.
+    pub knee_servo: ServoPulse,
+}
+
+impl Default for FirmataLegWiring {
+    fn default() -> Self {
+        Self {
+            hip_pin: 11,
+            knee_pin: 12,
+            fsr_channels: [3, 4],
+            hip_servo: ServoPulse::default(),
+            knee_servo: ServoPulse::default(),
+        }
+    }
+}
+
+impl FirmataLegWiring {
+    /// The servo pin of a joint.
+    pub const fn pin(&self, joint: Joint) -> u8 {
+        match joint {
+            Joint::Hip => self.hip_pin,
+            Joint::Knee => self.knee_pin,
+        }
+    }
+
+    /// The pulse calibration of a joint's servo.
+    pub const fn servo(&self, joint: Joint) -> &ServoPulse {
+        match joint {
+            Joint::Hip => &self.hip_servo,
+            Joint::Knee => &self.knee_servo,
         }
     }
 }
@@ -299,6 +418,32 @@ impl FirmataCalibration {
         match joint {
             Joint::Hip => &self.hip_servo,
             Joint::Knee => &self.knee_servo,
+        }
+    }
+
+    /// One leg's servos and FSRs: the first leg's from this section's own keys, the second's
+    /// from `[firmata.leg2]`.
+    pub const fn wiring(&self, leg: LegId) -> FirmataLegWiring {
+        match leg {
+            LegId::First => FirmataLegWiring {
+                hip_pin: self.hip_pin,
+                knee_pin: self.knee_pin,
+                fsr_channels: self.fsr_channels,
+                hip_servo: self.hip_servo,
+                knee_servo: self.knee_servo,
+            },
+            LegId::Second => self.leg2,
+        }
+    }
+
+    /// The sampling interval (ms) of a bench of `legs` legs: `sampling_interval_ms`, or by
+    /// default 2 ms for one leg and 4 ms for two (five channels at 2 ms would need 7500
+    /// bytes/s, more than 57600 baud carries).
+    pub const fn sampling_interval_ms_for(&self, legs: usize) -> u16 {
+        match self.sampling_interval_ms {
+            Some(ms) => ms,
+            None if legs >= 2 => 4,
+            None => 2,
         }
     }
 }
@@ -324,6 +469,9 @@ pub struct DynamixelCalibration {
     /// Dynamixel2Arduino slave sketch) that serves the IR and FSR counts; see
     /// [`dynamixel::sensor_node`]. Default 100.
     pub sensor_id: u8,
+    /// A two-leg bench's second leg on the same bus (`[dynamixel.leg2]`); its FSRs are the
+    /// sensor node's third and fourth ([`dynamixel::sensor_node::SENSORS_TWO_LEGS`]).
+    pub leg2: DynamixelLegWiring,
 }
 
 impl Default for DynamixelCalibration {
@@ -336,6 +484,52 @@ impl Default for DynamixelCalibration {
             knee_tick_offset: 0,
             timeout_ms: 100,
             sensor_id: 100,
+            leg2: DynamixelLegWiring::default(),
+        }
+    }
+}
+
+/// One leg's servos on a Dynamixel bus. The first leg's are [`DynamixelCalibration`]'s own
+/// `hip_id`, `knee_id` and tick offsets; a two-leg bench's second leg's are
+/// `[dynamixel.leg2]`'s.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DynamixelLegWiring {
+    /// The hip servo's ID. Default 3 (the second leg's).
+    pub hip_id: u8,
+    /// The knee servo's ID. Default 4 (the second leg's).
+    pub knee_id: u8,
+    /// Ticks added to the centre (2048) for the hip's servo angle 0. Default 0.
+    pub hip_tick_offset: i32,
+    /// Ticks added to the centre (2048) for the knee's servo angle 0. Default 0.
+    pub knee_tick_offset: i32,
+}
+
+impl Default for DynamixelLegWiring {
+    fn default() -> Self {
+        Self {
+            hip_id: 3,
+            knee_id: 4,
+            hip_tick_offset: 0,
+            knee_tick_offset: 0,
+        }
+    }
+}
+
+impl DynamixelLegWiring {
+    /// The ID of a joint's servo.
+    pub const fn id(&self, joint: Joint) -> u8 {
+        match joint {
+            Joint::Hip => self.hip_id,
+            Joint::Knee => self.knee_id,
+        }
+    }
+
+    /// The tick offset of a joint's servo.
+    pub const fn tick_offset(&self, joint: Joint) -> i32 {
+        match joint {
+            Joint::Hip => self.hip_tick_offset,
+            Joint::Knee => self.knee_tick_offset,
         }
     }
 }
@@ -354,6 +548,20 @@ impl DynamixelCalibration {
         match joint {
             Joint::Hip => self.hip_tick_offset,
             Joint::Knee => self.knee_tick_offset,
+        }
+    }
+
+    /// One leg's servos: the first leg's from this section's own keys, the second's from
+    /// `[dynamixel.leg2]`.
+    pub const fn wiring(&self, leg: LegId) -> DynamixelLegWiring {
+        match leg {
+            LegId::First => DynamixelLegWiring {
+                hip_id: self.hip_id,
+                knee_id: self.knee_id,
+                hip_tick_offset: self.hip_tick_offset,
+                knee_tick_offset: self.knee_tick_offset,
+            },
+            LegId::Second => self.leg2,
         }
     }
 }
@@ -452,6 +660,9 @@ pub struct Calibration {
     pub rail: RailCalibration,
     /// The body's weight, for the feedback's foot load.
     pub feedback: FeedbackCalibration,
+    /// A two-leg bench's second leg: its joints and safe pose (`[leg2.hip]`, `[leg2.knee]`,
+    /// `[leg2.safe_pose]`). Unused, and not validated, on a one-leg bench.
+    pub leg2: LegCalibration,
     /// The Firmata wiring.
     pub firmata: FirmataCalibration,
     /// The Dynamixel wiring.
@@ -514,6 +725,12 @@ pub enum CalibrationError {
         other: &'static str,
         /// The shared value.
         value: u32,
+    },
+    /// A bench of a number of legs other than 1 or 2.
+    #[error("a bench has 1 or 2 legs, not {legs}")]
+    LegCount {
+        /// The number asked for.
+        legs: usize,
     },
     /// The TOML text could not be read as a calibration.
     #[cfg(feature = "std")]
@@ -606,9 +823,9 @@ struct JointFields {
     tick_offset: &'static str,
 }
 
-const fn fields(joint: Joint) -> JointFields {
-    match joint {
-        Joint::Hip => JointFields {
+const fn fields(leg: LegId, joint: Joint) -> JointFields {
+    match (leg, joint) {
+        (LegId::First, Joint::Hip) => JointFields {
             zero: "hip.zero_offset_rad",
             min: "hip.min_rad",
             max: "hip.max_rad",
@@ -619,7 +836,7 @@ const fn fields(joint: Joint) -> JointFields {
             us_per_rad: "firmata.hip_servo.us_per_rad",
             tick_offset: "dynamixel.hip_tick_offset",
         },
-        Joint::Knee => JointFields {
+        (LegId::First, Joint::Knee) => JointFields {
             zero: "knee.zero_offset_rad",
             min: "knee.min_rad",
             max: "knee.max_rad",
@@ -630,11 +847,41 @@ const fn fields(joint: Joint) -> JointFields {
             us_per_rad: "firmata.knee_servo.us_per_rad",
             tick_offset: "dynamixel.knee_tick_offset",
         },
+        (LegId::Second, Joint::Hip) => JointFields {
+            zero: "leg2.hip.zero_offset_rad",
+            min: "leg2.hip.min_rad",
+            max: "leg2.hip.max_rad",
+            rate: "leg2.hip.max_rate_rad_s",
+            min_us: "firmata.leg2.hip_servo.min_us",
+            max_us: "firmata.leg2.hip_servo.max_us",
+            center_us: "firmata.leg2.hip_servo.center_us",
+            us_per_rad: "firmata.leg2.hip_servo.us_per_rad",
+            tick_offset: "dynamixel.leg2.hip_tick_offset",
+        },
+        (LegId::Second, Joint::Knee) => JointFields {
+            zero: "leg2.knee.zero_offset_rad",
+            min: "leg2.knee.min_rad",
+            max: "leg2.knee.max_rad",
+            rate: "leg2.knee.max_rate_rad_s",
+            min_us: "firmata.leg2.knee_servo.min_us",
+            max_us: "firmata.leg2.knee_servo.max_us",
+            center_us: "firmata.leg2.knee_servo.center_us",
+            us_per_rad: "firmata.leg2.knee_servo.us_per_rad",
+            tick_offset: "dynamixel.leg2.knee_tick_offset",
+        },
+    }
+}
+
+/// The safe pose's keys of a leg.
+const fn safe_pose_fields(leg: LegId) -> [&'static str; 2] {
+    match leg {
+        LegId::First => ["safe_pose.hip_rad", "safe_pose.knee_rad"],
+        LegId::Second => ["leg2.safe_pose.hip_rad", "leg2.safe_pose.knee_rad"],
     }
 }
 
 impl Calibration {
-    /// The calibration of one joint.
+    /// The calibration of one joint (the first leg's; [`leg`](Self::leg) for another).
     pub const fn joint(&self, joint: Joint) -> &JointCalibration {
         match joint {
             Joint::Hip => &self.hip,
@@ -642,10 +889,24 @@ impl Calibration {
         }
     }
 
+    /// One leg's joints and safe pose: the first leg's from `[hip]`, `[knee]` and
+    /// `[safe_pose]`, the second's from `[leg2]`.
+    pub const fn leg(&self, leg: LegId) -> LegCalibration {
+        match leg {
+            LegId::First => LegCalibration {
+                hip: self.hip,
+                knee: self.knee,
+                safe_pose: self.safe_pose,
+            },
+            LegId::Second => self.leg2,
+        }
+    }
+
     /// Checks what every bench shares — the joints, the safe pose, the sensor curves, the
     /// rail — and **both** protocol sections, each against its own hardware. Strict: a
     /// Dynamixel bench whose joint limits no hobby servo could reach fails here; use
-    /// [`validate_for`](Self::validate_for) with the bench's protocol instead.
+    /// [`validate_for`](Self::validate_for) with the bench's protocol instead. One leg: the
+    /// second leg's keys are not checked ([`validate_for_legs`](Self::validate_for_legs)).
     pub fn validate(&self) -> Result<(), CalibrationError> {
         self.validate_shared()?;
         for protocol in Protocol::ALL {
@@ -656,42 +917,34 @@ impl Calibration {
 
     /// Checks what every bench shares and the section of `protocol` only: a Dynamixel
     /// calibration is never checked against hobby-servo pulses, nor a Firmata one against
-    /// Dynamixel ticks. The first problem found is returned, naming its TOML field.
+    /// Dynamixel ticks. The first problem found is returned, naming its TOML field. One leg:
+    /// the second leg's keys are not checked.
     pub fn validate_for(&self, protocol: Protocol) -> Result<(), CalibrationError> {
         self.validate_shared()?;
         self.validate_section(protocol)
     }
 
-    /// Checks the fields every bench shares, whatever its protocol: joint offsets, limits
-    /// and rates, the safe pose, the ADC, the IR and FSR curves, the rail and the body's
-    /// weight.
-    pub fn validate_shared(&self) -> Result<(), CalibrationError> {
-        for joint in Joint::ALL {
-            let f = fields(joint);
-            let j = self.joint(joint);
-            finite(f.zero, j.zero_offset_rad)?;
-            ordered(f.min, j.min_rad, f.max, j.max_rad)?;
-            positive(f.rate, j.max_rate_rad_s)?;
+    /// [`validate_for`](Self::validate_for) for a bench of `legs` legs (1 or 2): with two,
+    /// also the second leg's joints and safe pose (`[leg2]`) and its wiring in `protocol`'s
+    /// section (`[firmata.leg2]`, `[dynamixel.leg2]`: its own pins, channels and IDs, none
+    /// shared with the first leg's or the sensors').
+    pub fn validate_for_legs(
+        &self,
+        protocol: Protocol,
+        legs: usize,
+    ) -> Result<(), CalibrationError> {
+        if !(1..=MAX_LEGS).contains(&legs) {
+            return Err(CalibrationError::LegCount { legs });
         }
-        let pose = &self.safe_pose;
-        finite("safe_pose.hip_rad", pose.hip_rad)?;
-        finite("safe_pose.knee_rad", pose.knee_rad)?;
-        for (field, joint, angle) in [
-            ("safe_pose.hip_rad", Joint::Hip, pose.hip_rad),
-            ("safe_pose.knee_rad", Joint::Knee, pose.knee_rad),
-        ] {
-            let j = self.joint(joint);
-            in_range(
-                field,
-                angle,
-                j.min_rad,
-                j.max_rad,
-                "the safe pose must be within the joint limits",
-            )?;
+        self.validate_for(protocol)?;
+        if legs < 2 {
+            return Ok(());
         }
-        self.validate_sensors()?;
-        finite("rail.ir_sensor_x_m", self.rail.ir_sensor_x_m)?;
-        positive("feedback.body_weight_n", self.feedback.body_weight_n)
+        self.validate_leg(LegId::Second)?;
+        match protocol {
+            Protocol::Firmata => self.firmata.validate_second_leg(self),
+            Protocol::Dynamixel => self.dynamixel.validate_second_leg(self),
+        }
     }
 
     /// Checks one protocol's section against the shared part (the one place that lists the
@@ -701,6 +954,46 @@ impl Calibration {
             Protocol::Firmata => self.firmata.validate(self),
             Protocol::Dynamixel => self.dynamixel.validate(self),
         }
+    }
+
+    /// Checks the fields every bench shares, whatever its protocol: joint offsets, limits
+    /// and rates, the safe pose, the ADC, the IR and FSR curves, the rail and the body's
+    /// weight (the first leg's joints and safe pose).
+    pub fn validate_shared(&self) -> Result<(), CalibrationError> {
+        self.validate_leg(LegId::First)?;
+        self.validate_sensors()?;
+        finite("rail.ir_sensor_x_m", self.rail.ir_sensor_x_m)?;
+        positive("feedback.body_weight_n", self.feedback.body_weight_n)
+    }
+
+    /// One leg's joint offsets, limits and rates, and its safe pose within the limits.
+    fn validate_leg(&self, leg: LegId) -> Check {
+        let cal = self.leg(leg);
+        for joint in Joint::ALL {
+            let f = fields(leg, joint);
+            let j = cal.joint(joint);
+            finite(f.zero, j.zero_offset_rad)?;
+            ordered(f.min, j.min_rad, f.max, j.max_rad)?;
+            positive(f.rate, j.max_rate_rad_s)?;
+        }
+        let pose = &cal.safe_pose;
+        let [hip_field, knee_field] = safe_pose_fields(leg);
+        finite(hip_field, pose.hip_rad)?;
+        finite(knee_field, pose.knee_rad)?;
+        for (field, joint, angle) in [
+            (hip_field, Joint::Hip, pose.hip_rad),
+            (knee_field, Joint::Knee, pose.knee_rad),
+        ] {
+            let j = cal.joint(joint);
+            in_range(
+                field,
+                angle,
+                j.min_rad,
+                j.max_rad,
+                "the safe pose must be within the joint limits",
+            )?;
+        }
+        Ok(())
     }
 
     fn validate_sensors(&self) -> Check {
@@ -757,53 +1050,95 @@ impl Calibration {
 
     /// The hobby-servo pulse (µs, rounded) for a joint angle; fails outside the joint limits.
     pub fn pulse_us(&self, joint: Joint, angle: f64) -> Result<u16, AngleError> {
-        let j = self.joint(joint);
-        let angle = j.check(joint, angle)?;
-        let servo = self.firmata.servo(joint);
+        self.leg_pulse_us(LegId::First, joint, angle)
+    }
+
+    /// [`pulse_us`](Self::pulse_us) of a leg's joint.
+    pub fn leg_pulse_us(&self, leg: LegId, joint: Joint, angle: f64) -> Result<u16, AngleError> {
+        let cal = self.leg(leg);
+        let j = cal.joint(joint);
+        let angle = j.check(joint, angle).map_err(|e| e.on_leg(leg))?;
+        let wiring = self.firmata.wiring(leg);
+        let servo = wiring.servo(joint);
         let (lo, hi) = servo.writable_range();
         let pulse = libm::round(servo.pulse_us(j.servo_angle(angle)));
         Ok(pulse.clamp(f64::from(lo), f64::from(hi)) as u16)
     }
 
-    fn angle_at_pulse(&self, joint: Joint, pulse_us: f64) -> f64 {
-        self.joint(joint)
-            .model_angle(self.firmata.servo(joint).servo_angle(pulse_us))
-    }
-
     /// The joint angle a hobby-servo pulse (µs) commands (for an emulator).
     pub fn angle_from_pulse(&self, joint: Joint, pulse_us: u16) -> f64 {
-        self.angle_at_pulse(joint, f64::from(pulse_us))
+        self.leg_angle_from_pulse(LegId::First, joint, pulse_us)
     }
 
-    fn ticks_unchecked(&self, joint: Joint, angle: f64) -> i32 {
-        let servo = self.joint(joint).servo_angle(angle);
-        dynamixel::radians_to_ticks(servo).saturating_add(self.dynamixel.tick_offset(joint))
+    /// [`angle_from_pulse`](Self::angle_from_pulse) of a leg's joint.
+    pub fn leg_angle_from_pulse(&self, leg: LegId, joint: Joint, pulse_us: u16) -> f64 {
+        let servo = self
+            .firmata
+            .wiring(leg)
+            .servo(joint)
+            .servo_angle(f64::from(pulse_us));
+        self.leg(leg).joint(joint).model_angle(servo)
+    }
+
+    fn ticks_unchecked(&self, leg: LegId, joint: Joint, angle: f64) -> i32 {
+        let servo = self.leg(leg).joint(joint).servo_angle(angle);
+        let offset = self.dynamixel.wiring(leg).tick_offset(joint);
+        dynamixel::radians_to_ticks(servo).saturating_add(offset)
     }
 
     /// The Dynamixel goal position (ticks) for a joint angle; fails outside the joint limits.
     pub fn ticks(&self, joint: Joint, angle: f64) -> Result<i32, AngleError> {
-        let angle = self.joint(joint).check(joint, angle)?;
-        Ok(self.ticks_unchecked(joint, angle))
+        self.leg_ticks(LegId::First, joint, angle)
+    }
+
+    /// [`ticks`](Self::ticks) of a leg's joint.
+    pub fn leg_ticks(&self, leg: LegId, joint: Joint, angle: f64) -> Result<i32, AngleError> {
+        let angle = self
+            .leg(leg)
+            .joint(joint)
+            .check(joint, angle)
+            .map_err(|e| e.on_leg(leg))?;
+        Ok(self.ticks_unchecked(leg, joint, angle))
     }
 
     /// The joint angle a Dynamixel present position (ticks) stands for.
     pub fn angle_from_ticks(&self, joint: Joint, ticks: i32) -> f64 {
-        let servo =
-            dynamixel::ticks_to_radians(ticks.saturating_sub(self.dynamixel.tick_offset(joint)));
-        self.joint(joint).model_angle(servo)
+        self.leg_angle_from_ticks(LegId::First, joint, ticks)
+    }
+
+    /// [`angle_from_ticks`](Self::angle_from_ticks) of a leg's joint.
+    pub fn leg_angle_from_ticks(&self, leg: LegId, joint: Joint, ticks: i32) -> f64 {
+        let offset = self.dynamixel.wiring(leg).tick_offset(joint);
+        let servo = dynamixel::ticks_to_radians(ticks.saturating_sub(offset));
+        self.leg(leg).joint(joint).model_angle(servo)
     }
 
     // ---- Sensors -----------------------------------------------------------------------
 
-    /// Converts raw ADC counts into a [`SensorSample`].
+    /// Converts raw ADC counts into a [`SensorSample`] (the IR and the first leg).
     pub fn sample(&self, raw: RawSensors, joint_angles: Option<JointAngles>) -> SensorSample {
         let proximity_volts = self.adc.volts(raw.proximity_counts);
-        let foot_volts = raw.foot_counts.map(|c| self.adc.volts(c));
+        let foot = self.leg_sample(raw.foot_counts, joint_angles);
         SensorSample {
             raw,
             proximity_volts,
-            foot_volts,
+            foot_volts: foot.foot_volts,
             proximity_m: self.proximity.distance_m(proximity_volts),
+            foot_force_n: foot.foot_force_n,
+            joint_angles,
+        }
+    }
+
+    /// Converts a second leg's FSR counts into its [`LegSample`].
+    pub fn leg_sample(
+        &self,
+        foot_counts: [u16; FOOT_SENSORS],
+        joint_angles: Option<JointAngles>,
+    ) -> LegSample {
+        let foot_volts = foot_counts.map(|c| self.adc.volts(c));
+        LegSample {
+            foot_counts,
+            foot_volts,
             foot_force_n: foot_volts.map(|v| self.fsr.force_n(v)),
             joint_angles,
         }
@@ -875,9 +1210,84 @@ pub trait ProtocolSection {
     const SECTION: &'static str;
 
     /// Checks the section on its own and against the shared part of `calibration` (e.g.
-    /// that the joint limits map onto commands this hardware accepts). Errors name the TOML
-    /// field.
+    /// that the joint limits map onto commands this hardware accepts), for the first leg.
+    /// Errors name the TOML field.
     fn validate(&self, calibration: &Calibration) -> Result<(), CalibrationError>;
+
+    /// Checks a two-leg bench's second leg's wiring (`[SECTION.leg2]`) against the first
+    /// leg's and the sensors' (nothing shared) and against its joints (`[leg2]`); called
+    /// after [`validate`](Self::validate) succeeded.
+    fn validate_second_leg(&self, calibration: &Calibration) -> Result<(), CalibrationError>;
+}
+
+/// One leg's servo pulses and the joint limits they must reach, on a Firmata bench.
+fn validate_firmata_servos(calibration: &Calibration, leg: LegId) -> Check {
+    let wiring = calibration.firmata.wiring(leg);
+    let cal = calibration.leg(leg);
+    for joint in Joint::ALL {
+        let f = fields(leg, joint);
+        let j = cal.joint(joint);
+        let servo = wiring.servo(joint);
+        in_range(
+            f.min_us,
+            f64::from(servo.min_us),
+            36.0,
+            1056.0,
+            "StandardFirmata stores (544 - min)/4 in an int8",
+        )?;
+        in_range(
+            f.max_us,
+            f64::from(servo.max_us),
+            1892.0,
+            2912.0,
+            "StandardFirmata stores (2400 - max)/4 in an int8",
+        )?;
+        finite(f.center_us, servo.center_us)?;
+        positive(f.us_per_rad, servo.us_per_rad)?;
+        let (lo, hi) = servo.writable_range();
+        let angle_at = |pulse: u16| j.model_angle(servo.servo_angle(f64::from(pulse)));
+        for (field, angle) in [(f.min, j.min_rad), (f.max, j.max_rad)] {
+            let pulse = servo.pulse_us(j.servo_angle(angle));
+            if !(f64::from(lo)..=f64::from(hi)).contains(&pulse) {
+                let (a, b) = (angle_at(lo), angle_at(hi));
+                return Err(CalibrationError::OutOfRange {
+                    field,
+                    value: angle,
+                    min: a.min(b),
+                    max: a.max(b),
+                    reason: "on a Firmata bench the joint limit maps outside the servo's \
+                             writable pulses (max(min_us, 544)..=max_us)",
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+fn validate_servo_pins(pins: &[(&'static str, u8)]) -> Check {
+    for &(field, pin) in pins {
+        in_range(
+            field,
+            f64::from(pin),
+            2.0,
+            127.0,
+            "pins 0 and 1 are the serial link; Firmata pins are 7-bit",
+        )?;
+    }
+    Ok(())
+}
+
+fn validate_analog_channels(channels: &[(&'static str, u8)]) -> Check {
+    for &(field, channel) in channels {
+        in_range(
+            field,
+            f64::from(channel),
+            0.0,
+            15.0,
+            "REPORT_ANALOG addresses channels 0-15",
+        )?;
+    }
+    Ok(())
 }
 
 impl ProtocolSection for FirmataCalibration {
@@ -887,79 +1297,25 @@ impl ProtocolSection for FirmataCalibration {
     /// store, and joint limits that map inside the writable pulses.
     fn validate(&self, calibration: &Calibration) -> Result<(), CalibrationError> {
         let fw = self;
-        for joint in Joint::ALL {
-            let f = fields(joint);
-            let j = calibration.joint(joint);
-            let servo = fw.servo(joint);
-            in_range(
-                f.min_us,
-                f64::from(servo.min_us),
-                36.0,
-                1056.0,
-                "StandardFirmata stores (544 - min)/4 in an int8",
-            )?;
-            in_range(
-                f.max_us,
-                f64::from(servo.max_us),
-                1892.0,
-                2912.0,
-                "StandardFirmata stores (2400 - max)/4 in an int8",
-            )?;
-            finite(f.center_us, servo.center_us)?;
-            positive(f.us_per_rad, servo.us_per_rad)?;
-            let (lo, hi) = servo.writable_range();
-            let angle_at = |pulse: u16| j.model_angle(servo.servo_angle(f64::from(pulse)));
-            for (field, angle) in [(f.min, j.min_rad), (f.max, j.max_rad)] {
-                let pulse = servo.pulse_us(j.servo_angle(angle));
-                if !(f64::from(lo)..=f64::from(hi)).contains(&pulse) {
-                    let (a, b) = (angle_at(lo), angle_at(hi));
-                    return Err(CalibrationError::OutOfRange {
-                        field,
-                        value: angle,
-                        min: a.min(b),
-                        max: a.max(b),
-                        reason: "on a Firmata bench the joint limit maps outside the servo's \
-                                 writable pulses (max(min_us, 544)..=max_us)",
-                    });
-                }
-            }
-        }
+        validate_firmata_servos(calibration, LegId::First)?;
         positive("firmata.baud", f64::from(fw.baud))?;
-        for (field, pin) in [
+        let pins = [
             ("firmata.hip_pin", fw.hip_pin),
             ("firmata.knee_pin", fw.knee_pin),
-        ] {
-            in_range(
-                field,
-                f64::from(pin),
-                2.0,
-                127.0,
-                "pins 0 and 1 are the serial link; Firmata pins are 7-bit",
-            )?;
-        }
-        distinct(&[
-            ("firmata.hip_pin", u32::from(fw.hip_pin)),
-            ("firmata.knee_pin", u32::from(fw.knee_pin)),
-        ])?;
+        ];
+        validate_servo_pins(&pins)?;
+        distinct(&pins.map(|(f, p)| (f, u32::from(p))))?;
         let [fsr_a, fsr_b] = fw.fsr_channels;
         let channels = [
             ("firmata.proximity_channel", fw.proximity_channel),
             ("firmata.fsr_channels[0]", fsr_a),
             ("firmata.fsr_channels[1]", fsr_b),
         ];
-        for (field, channel) in channels {
-            in_range(
-                field,
-                f64::from(channel),
-                0.0,
-                15.0,
-                "REPORT_ANALOG addresses channels 0-15",
-            )?;
-        }
+        validate_analog_channels(&channels)?;
         distinct(&channels.map(|(f, c)| (f, u32::from(c))))?;
         in_range(
             "firmata.sampling_interval_ms",
-            f64::from(fw.sampling_interval_ms),
+            f64::from(fw.sampling_interval_ms_for(1)),
             1.0,
             f64::from(firmata::MAX_14BIT),
             "StandardFirmata's minimum is 1 ms and the field is 14-bit",
@@ -969,6 +1325,95 @@ impl ProtocolSection for FirmataCalibration {
             f64::from(fw.handshake_timeout_ms),
         )
     }
+
+    /// The second leg's pins and FSR channels (none shared with the first leg's, the IR's
+    /// or each other), its servo pulses, and a sampling interval at which the five analog
+    /// channels fit in the link.
+    fn validate_second_leg(&self, calibration: &Calibration) -> Result<(), CalibrationError> {
+        let fw = self;
+        validate_firmata_servos(calibration, LegId::Second)?;
+        let pins = [
+            ("firmata.hip_pin", fw.hip_pin),
+            ("firmata.knee_pin", fw.knee_pin),
+            ("firmata.leg2.hip_pin", fw.leg2.hip_pin),
+            ("firmata.leg2.knee_pin", fw.leg2.knee_pin),
+        ];
+        validate_servo_pins(&pins)?;
+        distinct(&pins.map(|(f, p)| (f, u32::from(p))))?;
+        let [fsr_a, fsr_b] = fw.fsr_channels;
+        let [fsr_c, fsr_d] = fw.leg2.fsr_channels;
+        let channels = [
+            ("firmata.proximity_channel", fw.proximity_channel),
+            ("firmata.fsr_channels[0]", fsr_a),
+            ("firmata.fsr_channels[1]", fsr_b),
+            ("firmata.leg2.fsr_channels[0]", fsr_c),
+            ("firmata.leg2.fsr_channels[1]", fsr_d),
+        ];
+        validate_analog_channels(&channels)?;
+        distinct(&channels.map(|(f, c)| (f, u32::from(c))))?;
+        // Every interval the board sends one 3-byte ANALOG_MESSAGE per channel; at most 80 %
+        // of the link (10 bits a byte) leaves room for its other messages.
+        let interval = f64::from(fw.sampling_interval_ms_for(2));
+        let bytes_per_ms = 3.0 * channels.len() as f64;
+        let room_per_ms = 0.8 * f64::from(fw.baud) / 10.0 / 1000.0;
+        let shortest = libm::ceil(bytes_per_ms / room_per_ms);
+        in_range(
+            "firmata.sampling_interval_ms",
+            interval,
+            shortest.max(1.0),
+            f64::from(firmata::MAX_14BIT),
+            "with two legs five analog channels stream 3 bytes each per interval, which must \
+             fit in 80 % of firmata.baud: raise the interval to at least the minimum",
+        )
+    }
+}
+
+/// One leg's tick offsets and the joint limits they must reach, on a Dynamixel bench.
+fn validate_dynamixel_servos(calibration: &Calibration, leg: LegId) -> Check {
+    let wiring = calibration.dynamixel.wiring(leg);
+    let cal = calibration.leg(leg);
+    for joint in Joint::ALL {
+        let f = fields(leg, joint);
+        let j = cal.joint(joint);
+        let offset = wiring.tick_offset(joint);
+        in_range(
+            f.tick_offset,
+            f64::from(offset),
+            -2048.0,
+            2047.0,
+            "the centre must stay inside 0..=4095",
+        )?;
+        let angle_at =
+            |ticks: i32| j.model_angle(dynamixel::ticks_to_radians(ticks.saturating_sub(offset)));
+        for (field, angle) in [(f.min, j.min_rad), (f.max, j.max_rad)] {
+            let ticks = dynamixel::radians_to_ticks(j.servo_angle(angle)).saturating_add(offset);
+            if !(0..=dynamixel::MAX_POSITION_TICK).contains(&ticks) {
+                let (a, b) = (angle_at(0), angle_at(dynamixel::MAX_POSITION_TICK));
+                return Err(CalibrationError::OutOfRange {
+                    field,
+                    value: angle,
+                    min: a.min(b),
+                    max: a.max(b),
+                    reason: "on a Dynamixel bench the joint limit maps outside position \
+                             mode's 0..=4095 ticks",
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+fn validate_ids<const N: usize>(ids: [(&'static str, u8); N]) -> Check {
+    for (field, id) in ids {
+        in_range(
+            field,
+            f64::from(id),
+            0.0,
+            f64::from(dynamixel::MAX_ID),
+            "IDs are 0-252 (FE is broadcast)",
+        )?;
+    }
+    distinct(&ids.map(|(f, id)| (f, u32::from(id))))
 }
 
 impl ProtocolSection for DynamixelCalibration {
@@ -978,36 +1423,7 @@ impl ProtocolSection for DynamixelCalibration {
     /// mode's 0..=4095 ticks.
     fn validate(&self, calibration: &Calibration) -> Result<(), CalibrationError> {
         let dx = self;
-        for joint in Joint::ALL {
-            let f = fields(joint);
-            let j = calibration.joint(joint);
-            let offset = dx.tick_offset(joint);
-            in_range(
-                f.tick_offset,
-                f64::from(offset),
-                -2048.0,
-                2047.0,
-                "the centre must stay inside 0..=4095",
-            )?;
-            let angle_at = |ticks: i32| {
-                j.model_angle(dynamixel::ticks_to_radians(ticks.saturating_sub(offset)))
-            };
-            for (field, angle) in [(f.min, j.min_rad), (f.max, j.max_rad)] {
-                let ticks =
-                    dynamixel::radians_to_ticks(j.servo_angle(angle)).saturating_add(offset);
-                if !(0..=dynamixel::MAX_POSITION_TICK).contains(&ticks) {
-                    let (a, b) = (angle_at(0), angle_at(dynamixel::MAX_POSITION_TICK));
-                    return Err(CalibrationError::OutOfRange {
-                        field,
-                        value: angle,
-                        min: a.min(b),
-                        max: a.max(b),
-                        reason: "on a Dynamixel bench the joint limit maps outside position \
-                                 mode's 0..=4095 ticks",
-                    });
-                }
-            }
-        }
+        validate_dynamixel_servos(calibration, LegId::First)?;
         if dynamixel::baud_code(dx.baud).is_none() {
             return Err(CalibrationError::OutOfRange {
                 field: "dynamixel.baud",
@@ -1017,25 +1433,26 @@ impl ProtocolSection for DynamixelCalibration {
                 reason: "X-series rates are 9600, 57600, 115200, 1M, 2M, 3M, 4M and 4.5M",
             });
         }
-        for (field, id) in [
+        validate_ids([
             ("dynamixel.hip_id", dx.hip_id),
             ("dynamixel.knee_id", dx.knee_id),
             ("dynamixel.sensor_id", dx.sensor_id),
-        ] {
-            in_range(
-                field,
-                f64::from(id),
-                0.0,
-                f64::from(dynamixel::MAX_ID),
-                "IDs are 0-252 (FE is broadcast)",
-            )?;
-        }
-        distinct(&[
-            ("dynamixel.hip_id", u32::from(dx.hip_id)),
-            ("dynamixel.knee_id", u32::from(dx.knee_id)),
-            ("dynamixel.sensor_id", u32::from(dx.sensor_id)),
         ])?;
         positive("dynamixel.timeout_ms", f64::from(dx.timeout_ms))
+    }
+
+    /// The second leg's IDs (none shared with the first leg's or the sensor node's) and
+    /// tick offsets.
+    fn validate_second_leg(&self, calibration: &Calibration) -> Result<(), CalibrationError> {
+        let dx = self;
+        validate_dynamixel_servos(calibration, LegId::Second)?;
+        validate_ids([
+            ("dynamixel.hip_id", dx.hip_id),
+            ("dynamixel.knee_id", dx.knee_id),
+            ("dynamixel.leg2.hip_id", dx.leg2.hip_id),
+            ("dynamixel.leg2.knee_id", dx.leg2.knee_id),
+            ("dynamixel.sensor_id", dx.sensor_id),
+        ])
     }
 }
 
@@ -1058,7 +1475,21 @@ impl Calibration {
         Ok(calibration)
     }
 
-    /// Writes the calibration as TOML text (every field, defaults included).
+    /// Reads a calibration from TOML text and validates it for a bench of `protocol` with
+    /// `legs` legs ([`validate_for_legs`](Self::validate_for_legs)).
+    pub fn from_toml_str_for_legs(
+        text: &str,
+        protocol: Protocol,
+        legs: usize,
+    ) -> Result<Self, CalibrationError> {
+        let calibration: Self = toml::from_str(text)?;
+        calibration.validate_for_legs(protocol, legs)?;
+        Ok(calibration)
+    }
+
+    /// Writes the calibration as TOML text (every field, defaults included; an unset
+    /// `firmata.sampling_interval_ms` is left out, so it keeps meaning "the default for the
+    /// bench's legs").
     pub fn to_toml_string(&self) -> Result<std::string::String, CalibrationError> {
         Ok(toml::to_string(self)?)
     }

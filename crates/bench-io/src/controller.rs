@@ -38,6 +38,18 @@
 //! brought there — a device error, the ramp not done within `safe_timeout_cycles`, a second
 //! stop request — with the joints released ([`Action::Release`]), never with a jump.
 //!
+//! **Two legs**: a pattern whose [`output`](Pattern::output) has a second leg (a two-leg
+//! gait's [`Cpgs`], stepped together with [`LegCpg::step_pair`], as the simulator's two-leg
+//! walker steps them) makes a two-leg controller. Each leg has its own joint and rate limits,
+//! approach waypoints, safe pose and ramp ([`Calibration::leg`]), stance from its own FSRs
+//! and its own senses (its foot's load, its angles; the body's speed); the phases, the IR
+//! body estimate, the watchdogs and the faults are the bench's, one for both legs. The
+//! approach moves both legs waypoint by waypoint together, and the safe stop is over when
+//! both have settled at their safe poses. The second leg's reading comes with
+//! [`Controller::step_legs`]; its references are in the record's [`CycleRecord::second`] and
+//! [`Step::references`] (the first leg's stay [`Action::Write`]'s, so one-leg code is
+//! unchanged).
+//!
 //! The controller is `no_std`, allocates nothing (the median window is a fixed array of
 //! [`MAX_MEDIAN_WINDOW`]) and never panics, whatever the readings: NaN, garbage counts,
 //! errors.
@@ -47,10 +59,11 @@ use kinematics::LegGeometry;
 
 use joints::{Joint, JointAngles};
 
-use crate::calibration::Calibration;
+use crate::calibration::{Calibration, LegCalibration};
 use crate::curves::CurveError;
 use crate::error::ErrorKind;
-use crate::sensors::{FOOT_SENSORS, SensorSample};
+use crate::legs::{LegId, Legs};
+use crate::sensors::{FOOT_SENSORS, LegSample, SensorSample};
 
 /// The longest median window for the IR body estimate (cycles).
 pub const MAX_MEDIAN_WINDOW: usize = 256;
@@ -297,7 +310,8 @@ impl Fault {
 /// What the loop does after a step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Action {
-    /// Write these joint references (rad), already within the joint and rate limits.
+    /// Write these joint references (rad), already within the joint and rate limits: the
+    /// first leg's; a two-leg bench's second leg's are [`Step::references`]'.
     Write(JointAngles),
     /// Release the joints (torque off), report the result with
     /// [`Controller::released`], and stop.
@@ -394,6 +408,95 @@ pub struct CycleRecord {
     pub missed: u64,
     /// Whether the sensors were read successfully this cycle.
     pub sensors_ok: bool,
+    /// A two-leg bench's second leg (the fields above are the first leg's and the bench's);
+    /// `None` on a one-leg bench.
+    pub second: Option<LegRecord>,
+}
+
+/// One leg's part of a [`CycleRecord`]: a two-leg bench's second leg ([`CycleRecord::second`];
+/// [`CycleRecord::legs`] gives every leg's). `NaN` stands for "none".
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LegRecord {
+    /// The CPGs' outputs (rad); NaN outside the walk.
+    pub cpg_rad: JointAngles,
+    /// The references, after the leg's joint and rate limits (rad).
+    pub cmd_rad: JointAngles,
+    /// The measured angles (rad), where the hardware measures them; NaN elsewhere.
+    pub measured_rad: JointAngles,
+    /// FSR counts.
+    pub fsr_counts: [u16; FOOT_SENSORS],
+    /// FSR volts.
+    pub fsr_v: [f64; FOOT_SENSORS],
+    /// FSR forces (N), NaN when saturated or not read.
+    pub fsr_n: [f64; FOOT_SENSORS],
+    /// The foot loaded (its FSR total at or above [`stance_threshold_n`]).
+    pub stance: bool,
+    /// The foot load fed to the leg's CPGs (fraction of the body's weight); NaN when nothing
+    /// was fed.
+    pub fed_load: f64,
+    /// The joint angles fed to the leg's CPGs (rad); NaN when nothing was fed.
+    pub fed_rad: JointAngles,
+}
+
+impl LegRecord {
+    /// A leg commanded `cmd_rad` and nothing read or fed.
+    fn unread(cmd_rad: JointAngles) -> Self {
+        Self {
+            cpg_rad: JointAngles::from_fn(|_| f64::NAN),
+            cmd_rad,
+            measured_rad: JointAngles::from_fn(|_| f64::NAN),
+            fsr_counts: [0; FOOT_SENSORS],
+            fsr_v: [f64::NAN; FOOT_SENSORS],
+            fsr_n: [f64::NAN; FOOT_SENSORS],
+            stance: false,
+            fed_load: f64::NAN,
+            fed_rad: JointAngles::from_fn(|_| f64::NAN),
+        }
+    }
+}
+
+impl CycleRecord {
+    /// Every leg's part of the record: the first leg's from the record's own fields, and the
+    /// second's.
+    pub fn legs(&self) -> Legs<LegRecord> {
+        Legs {
+            first: LegRecord {
+                cpg_rad: self.cpg_rad,
+                cmd_rad: self.cmd_rad,
+                measured_rad: self.measured_rad,
+                fsr_counts: self.fsr_counts,
+                fsr_v: self.fsr_v,
+                fsr_n: self.fsr_n,
+                stance: self.stance,
+                fed_load: self.fed_load,
+                fed_rad: self.fed_rad,
+            },
+            second: self.second,
+        }
+    }
+
+    /// One leg's part of the record (`None` for a second leg on a one-leg bench).
+    pub fn leg(&self, leg: LegId) -> Option<LegRecord> {
+        self.legs().get(leg).copied()
+    }
+
+    /// Sets one leg's part of the record.
+    fn set_leg(&mut self, leg: LegId, part: LegRecord) {
+        match leg {
+            LegId::First => {
+                self.cpg_rad = part.cpg_rad;
+                self.cmd_rad = part.cmd_rad;
+                self.measured_rad = part.measured_rad;
+                self.fsr_counts = part.fsr_counts;
+                self.fsr_v = part.fsr_v;
+                self.fsr_n = part.fsr_n;
+                self.stance = part.stance;
+                self.fed_load = part.fed_load;
+                self.fed_rad = part.fed_rad;
+            }
+            LegId::Second => self.second = Some(part),
+        }
+    }
 }
 
 /// One cycle's inputs.
@@ -423,6 +526,21 @@ pub struct Step {
     pub record: CycleRecord,
     /// A phase change or release, for the log.
     pub event: Option<Event>,
+}
+
+impl Step {
+    /// Every leg's references to write when the action is [`Action::Write`] (the first leg's
+    /// are its own, a second leg's the record's), else `None`: what a loop hands
+    /// [`JointActuator::write_legs`](crate::JointActuator::write_legs).
+    pub fn references(&self) -> Option<Legs<JointAngles>> {
+        match self.action {
+            Action::Write(first) => Some(Legs {
+                first,
+                second: self.record.second.map(|l| l.cmd_rad),
+            }),
+            Action::Release | Action::Stop => None,
+        }
+    }
 }
 
 /// What a finished (or running) controller reports.
@@ -537,9 +655,19 @@ fn close(a: JointAngles, b: JointAngles) -> bool {
 
 /// The approach waypoints: from the safe pose swing the hip forward in the air, straighten
 /// the knee until the foot touches down ahead of the hip, then go to the CPGs' first
-/// command. Each is clamped to the joint limits.
+/// command. Each is clamped to the joint limits. The first leg's; [`leg_waypoints`] takes a
+/// leg's calibration.
 pub fn approach_waypoints(
     calibration: &Calibration,
+    leg: &LegGeometry,
+    first: JointAngles,
+) -> [JointAngles; 4] {
+    leg_waypoints(&calibration.leg(LegId::First), leg, first)
+}
+
+/// [`approach_waypoints`] of a leg of this calibration (its joint limits and safe pose).
+pub fn leg_waypoints(
+    calibration: &LegCalibration,
     leg: &LegGeometry,
     first: JointAngles,
 ) -> [JointAngles; 4] {
@@ -565,25 +693,27 @@ pub fn approach_waypoints(
     ]
 }
 
-/// What drives the joints in the walk phase: the gait's CPGs ([`LegCpg`]), or another source
-/// of references stepped at the CPGs' rate (a scripted trajectory played back, as the bench
-/// evolution's automatic reset does). The controller steps it `steps_per_cycle` times a walk
-/// cycle and writes its [`output`](Pattern::output), through the same limits and watchdogs.
+/// What drives the joints in the walk phase: the gait's CPGs ([`LegCpg`] for one leg,
+/// [`Cpgs`] for any robot), or another source of references stepped at the CPGs' rate (a
+/// scripted trajectory played back, as the bench evolution's automatic reset does). The
+/// controller steps it `steps_per_cycle` times a walk cycle and writes its
+/// [`output`](Pattern::output), through the same limits and watchdogs. An output with a
+/// second leg makes a two-leg controller.
 pub trait Pattern {
-    /// The joint references now (rad).
-    fn output(&self) -> JointAngles;
+    /// Every leg's joint references now (rad). The number of legs must not change.
+    fn output(&self) -> Legs<JointAngles>;
     /// Whether it wants the senses ([`step_fed`](Pattern::step_fed)) rather than
     /// [`step`](Pattern::step).
     fn has_feedback(&self) -> bool;
     /// One step, open loop.
     fn step(&mut self);
-    /// One step, fed the senses.
-    fn step_fed(&mut self, senses: &Senses<f64>);
+    /// One step, fed each leg's senses.
+    fn step_fed(&mut self, senses: &Legs<Senses<f64>>);
 }
 
 impl Pattern for LegCpg {
-    fn output(&self) -> JointAngles {
-        LegCpg::output(self)
+    fn output(&self) -> Legs<JointAngles> {
+        Legs::one(LegCpg::output(self))
     }
 
     fn has_feedback(&self) -> bool {
@@ -594,8 +724,85 @@ impl Pattern for LegCpg {
         LegCpg::step(self);
     }
 
-    fn step_fed(&mut self, senses: &Senses<f64>) {
-        LegCpg::step_fed(self, senses);
+    fn step_fed(&mut self, senses: &Legs<Senses<f64>>) {
+        LegCpg::step_fed(self, &senses.first);
+    }
+}
+
+/// Every leg's CPGs of a gait, as `gait::Simulator::robot_cpgs` builds them (the same
+/// fields as `gait::RobotCpgs`; this crate does not depend on `gait`): the first leg's and,
+/// for a two-leg robot, the second leg's with the synaptic weight `w` between the legs'
+/// neurons. Two legs step together with [`LegCpg::step_pair`], exactly as the simulator's
+/// two-leg walker steps them; one leg steps as [`LegCpg`] does.
+#[derive(Debug, Clone, Copy)]
+pub struct Cpgs {
+    /// The first (or only) leg's.
+    pub first: LegCpg,
+    /// The second leg's, and the synaptic weight between the legs' neurons.
+    pub second: Option<(LegCpg, f64)>,
+}
+
+impl Pattern for Cpgs {
+    fn output(&self) -> Legs<JointAngles> {
+        Legs {
+            first: self.first.output(),
+            second: self.second.as_ref().map(|(cpg, _)| cpg.output()),
+        }
+    }
+
+    fn has_feedback(&self) -> bool {
+        self.first.has_feedback()
+    }
+
+    fn step(&mut self) {
+        match &mut self.second {
+            None => self.first.step(),
+            Some((second, w)) => LegCpg::step_pair(&mut self.first, second, *w, None),
+        }
+    }
+
+    fn step_fed(&mut self, senses: &Legs<Senses<f64>>) {
+        match &mut self.second {
+            None => self.first.step_fed(&senses.first),
+            Some((second, w)) => {
+                // Without the second leg's senses (never from the controller) it is fed the
+                // first's.
+                let fed = senses.second.as_ref().unwrap_or(&senses.first);
+                LegCpg::step_pair(&mut self.first, second, *w, Some([&senses.first, fed]));
+            }
+        }
+    }
+}
+
+/// One leg's part of the controller's state.
+#[derive(Debug, Clone, Copy)]
+struct LegState {
+    /// The leg's joints and safe pose.
+    cal: LegCalibration,
+    /// The approach's waypoints.
+    waypoints: [JointAngles; 4],
+    /// The last references commanded.
+    refs: JointAngles,
+    /// Whether the foot was in stance at the last reading.
+    stance: bool,
+    /// What the leg's CPGs are fed.
+    senses: Senses<f64>,
+}
+
+impl LegState {
+    fn new(cal: LegCalibration, geometry: &LegGeometry, first: JointAngles) -> Self {
+        let safe = cal.safe_pose.angles();
+        Self {
+            waypoints: leg_waypoints(&cal, geometry, first),
+            cal,
+            refs: safe,
+            stance: false,
+            senses: Senses {
+                load: 0.0,
+                angles: safe,
+                speed: 0.0,
+            },
+        }
     }
 }
 
@@ -606,7 +813,7 @@ pub struct Controller<P = LegCpg> {
     cal: Calibration,
     config: ControllerConfig,
     cpg: P,
-    waypoints: [JointAngles; 4],
+    legs: Legs<LegState>,
     phase: Phase,
     started: bool,
     end: End,
@@ -616,13 +823,10 @@ pub struct Controller<P = LegCpg> {
     walk_cycle: u64,
     safe_cycles: u64,
     safe_reached: bool,
-    refs: JointAngles,
     median: Median,
     x_est: f64,
     speed: SpeedEstimate,
     x_walk_start: Option<f64>,
-    stance: bool,
-    senses: Senses<f64>,
     last_fresh: u64,
     last_fresh_cycle: u64,
     bad_ir: u64,
@@ -636,7 +840,8 @@ pub struct Controller<P = LegCpg> {
 
 impl<P: Pattern> Controller<P> {
     /// A controller for one run of `cpg` (the gait, at its first step) on a bench with this
-    /// calibration and the model's leg geometry (for the approach).
+    /// calibration and the model's leg geometry (for the approach); a pattern with a second
+    /// leg makes a two-leg controller (the second leg's calibration is [`Calibration::leg2`]).
     pub fn new(
         calibration: Calibration,
         config: ControllerConfig,
@@ -644,9 +849,8 @@ impl<P: Pattern> Controller<P> {
         geometry: &LegGeometry,
     ) -> Self {
         let v0 = cpg.output();
-        let safe = calibration.safe_pose.angles();
         Self {
-            waypoints: approach_waypoints(&calibration, geometry, v0),
+            legs: v0.map_legs(|leg, first| LegState::new(calibration.leg(leg), geometry, first)),
             cal: calibration,
             median: Median::new(config.median_window),
             config,
@@ -660,16 +864,9 @@ impl<P: Pattern> Controller<P> {
             walk_cycle: 0,
             safe_cycles: 0,
             safe_reached: false,
-            refs: safe,
             x_est: f64::NAN,
             speed: SpeedEstimate::new(config.median_window, config.period_s),
             x_walk_start: None,
-            stance: false,
-            senses: Senses {
-                load: 0.0,
-                angles: safe,
-                speed: 0.0,
-            },
             last_fresh: 0,
             last_fresh_cycle: 0,
             bad_ir: 0,
@@ -702,25 +899,46 @@ impl<P: Pattern> Controller<P> {
         self.phase
     }
 
-    /// The last references commanded (the safe pose before the first cycle).
+    /// How many legs the controller drives (1 or 2).
+    pub fn leg_count(&self) -> usize {
+        self.legs.count()
+    }
+
+    /// The last references commanded (the safe pose before the first cycle): the first
+    /// leg's.
     pub fn references(&self) -> JointAngles {
-        self.refs
+        self.legs.first.refs
     }
 
-    /// Whether the foot was in stance at the last reading.
+    /// Every leg's last references.
+    pub fn leg_references(&self) -> Legs<JointAngles> {
+        self.legs.map(|l| l.refs)
+    }
+
+    /// Whether the (first leg's) foot was in stance at the last reading.
     pub fn stance(&self) -> bool {
-        self.stance
+        self.legs.first.stance
     }
 
-    /// What the CPGs are fed when they have feedback: the senses of the last successful
-    /// reading (before the first: no load, the safe pose).
+    /// What the (first leg's) CPGs are fed when they have feedback: the senses of the last
+    /// successful reading (before the first: no load, the safe pose).
     pub fn senses(&self) -> Senses<f64> {
-        self.senses
+        self.legs.first.senses
     }
 
-    /// The approach's waypoints.
+    /// Every leg's senses.
+    pub fn leg_senses(&self) -> Legs<Senses<f64>> {
+        self.legs.map(|l| l.senses)
+    }
+
+    /// The (first leg's) approach's waypoints.
     pub fn waypoints(&self) -> &[JointAngles; 4] {
-        &self.waypoints
+        &self.legs.first.waypoints
+    }
+
+    /// A leg's approach waypoints (`None` for a second leg the controller does not have).
+    pub fn leg_waypoints(&self, leg: LegId) -> Option<&[JointAngles; 4]> {
+        self.legs.get(leg).map(|l| &l.waypoints)
     }
 
     /// The fault that stopped the run, if any.
@@ -748,13 +966,25 @@ impl<P: Pattern> Controller<P> {
 
     /// Starts the run: returns the pose to write before turning torque on (the safe pose),
     /// or `None` — nothing is to move — when a stop was requested already (during the
-    /// set-up). `fresh` and `garbage` are the link's counters now.
+    /// set-up). `fresh` and `garbage` are the link's counters now. The first leg's pose;
+    /// [`power_up_legs`](Self::power_up_legs) gives every leg's.
     pub fn power_up(
         &mut self,
         stop_requests: u32,
         fresh: u64,
         garbage: u64,
     ) -> Option<JointAngles> {
+        self.power_up_legs(stop_requests, fresh, garbage)
+            .map(|l| l.first)
+    }
+
+    /// [`power_up`](Self::power_up), returning every leg's pose (its safe pose).
+    pub fn power_up_legs(
+        &mut self,
+        stop_requests: u32,
+        fresh: u64,
+        garbage: u64,
+    ) -> Option<Legs<JointAngles>> {
         if self.started || self.finished() {
             return None;
         }
@@ -766,7 +996,7 @@ impl<P: Pattern> Controller<P> {
         self.started = true;
         self.last_fresh = fresh;
         self.garbage_window_start = garbage;
-        Some(self.refs)
+        Some(self.leg_references())
     }
 
     /// A device call (enabling or writing; a failed read goes into [`Inputs::sample`])
@@ -800,7 +1030,7 @@ impl<P: Pattern> Controller<P> {
             cycle: self.cycle,
             mode: self.phase,
             cpg_rad: JointAngles::from_fn(|_| f64::NAN),
-            cmd_rad: self.refs,
+            cmd_rad: self.legs.first.refs,
             measured_rad: JointAngles::from_fn(|_| f64::NAN),
             ir_counts: 0,
             ir_v: f64::NAN,
@@ -819,6 +1049,7 @@ impl<P: Pattern> Controller<P> {
             work_us: f64::NAN,
             missed: self.missed,
             sensors_ok: false,
+            second: self.legs.second.map(|l| LegRecord::unread(l.refs)),
         }
     }
 
@@ -831,8 +1062,17 @@ impl<P: Pattern> Controller<P> {
     }
 
     /// Runs one cycle: the skipped deadlines, the reading (filter, stance, watchdogs), the
-    /// phase, the target and its limits. Returns what to do and the cycle's record.
+    /// phase, the target and its limits. Returns what to do and the cycle's record. On a
+    /// two-leg controller this is [`step_legs`](Self::step_legs) with the second leg unread
+    /// (no load, stance off, its references as its angles).
     pub fn step(&mut self, input: &Inputs) -> Step {
+        self.step_legs(input, None)
+    }
+
+    /// [`step`](Self::step) with a two-leg bench's second leg's reading, taken with
+    /// `input.sample` ([`Sensors::read_legs`](crate::Sensors::read_legs)); ignored by a one-leg
+    /// controller.
+    pub fn step_legs(&mut self, input: &Inputs, second: Option<&LegSample>) -> Step {
         let mut record = self.record(input);
         if !self.started || self.finished() {
             return Step {
@@ -842,7 +1082,6 @@ impl<P: Pattern> Controller<P> {
             };
         }
         let config = self.config;
-        let safe = self.cal.safe_pose.angles();
 
         // 0. The safe ramp: over once the pose is reached and has settled; released when it
         //    takes too long or a second stop is requested.
@@ -880,7 +1119,7 @@ impl<P: Pattern> Controller<P> {
         }
 
         // 2. The reading: body estimate, stance, watchdogs.
-        self.read(input, &mut record);
+        self.read(input, second, &mut record);
 
         // 3. A fault or a stop request ends the gait: ramp to the safe pose.
         if input.stop_requests > 0 && self.fault.is_none() {
@@ -896,17 +1135,21 @@ impl<P: Pattern> Controller<P> {
             }
         }
 
-        // 4. The target of this cycle.
+        // 4. The target of this cycle, every leg's.
         let mut event = None;
-        let mut target = safe;
+        let mut target = self.legs.map(|l| l.cal.safe_pose.angles());
         if self.phase == Phase::Approach {
+            // Every leg at its waypoint: the next waypoint (the legs move together).
+            let i = self.waypoint;
             let wp = self
-                .waypoints
-                .get(self.waypoint)
-                .copied()
-                .unwrap_or(self.refs);
-            if close(self.refs, wp) {
-                if self.waypoint + 1 < self.waypoints.len() {
+                .legs
+                .map(|l| l.waypoints.get(i).copied().unwrap_or(l.refs));
+            let arrived = self
+                .legs
+                .iter()
+                .all(|(leg, l)| wp.get(leg).is_some_and(|&w| close(l.refs, w)));
+            if arrived {
+                if self.waypoint + 1 < self.legs.first.waypoints.len() {
                     self.waypoint += 1;
                 } else {
                     self.hold += 1;
@@ -924,16 +1167,23 @@ impl<P: Pattern> Controller<P> {
                 self.phase = Phase::Safe;
                 self.safe_cycles = 0;
                 event = Some(Event::WalkOver);
-                target = safe;
+                target = self.legs.map(|l| l.cal.safe_pose.angles());
             } else {
                 // Sensory feedback: the senses are this cycle's reading's.
                 let v = self.cpg.output();
-                record.cpg_rad = v;
-                if self.cpg.has_feedback() {
-                    record.feedback = true;
-                    record.fed_load = self.senses.load;
-                    record.fed_rad = self.senses.angles;
-                    record.fed_speed_mps = self.senses.speed;
+                let fed = self.cpg.has_feedback();
+                record.feedback = fed;
+                if fed {
+                    record.fed_speed_mps = self.legs.first.senses.speed;
+                }
+                for (leg, l) in self.legs.iter() {
+                    let mut part = record.leg(leg).unwrap_or(LegRecord::unread(l.refs));
+                    part.cpg_rad = v.get(leg).copied().unwrap_or(part.cpg_rad);
+                    if fed {
+                        part.fed_load = l.senses.load;
+                        part.fed_rad = l.senses.angles;
+                    }
+                    record.set_leg(leg, part);
                 }
                 self.step_cpg(u64::from(config.steps_per_cycle));
                 self.walk_cycle += 1;
@@ -942,22 +1192,27 @@ impl<P: Pattern> Controller<P> {
         }
         record.mode = self.phase;
 
-        // 5. References within the joint and rate limits.
-        self.refs = JointAngles::from_fn(|j| {
-            self.cal
-                .joint(j)
-                .limit(self.refs[j], target[j], config.period_s)
-        });
-        record.cmd_rad = self.refs;
+        // 5. References within each leg's joint and rate limits.
+        let mut at_safe = true;
+        for (leg, l) in self.legs.iter_mut() {
+            let to = target.get(leg).copied().unwrap_or(l.refs);
+            let refs = l.refs;
+            l.refs =
+                JointAngles::from_fn(|j| l.cal.joint(j).limit(refs[j], to[j], config.period_s));
+            at_safe &= close(l.refs, l.cal.safe_pose.angles());
+            let mut part = record.leg(leg).unwrap_or(LegRecord::unread(l.refs));
+            part.cmd_rad = l.refs;
+            record.set_leg(leg, part);
+        }
         if self.phase == Phase::Safe {
             self.safe_cycles += 1;
-            if close(self.refs, safe) {
+            if at_safe {
                 self.safe_reached = true;
             }
         }
         self.cycle += 1;
         Step {
-            action: Action::Write(self.refs),
+            action: Action::Write(self.legs.first.refs),
             record,
             event,
         }
@@ -966,7 +1221,7 @@ impl<P: Pattern> Controller<P> {
     /// `n` CPG steps: fed the current senses when the CPGs have feedback, else open loop.
     fn step_cpg(&mut self, n: u64) {
         if self.cpg.has_feedback() {
-            let senses = self.senses;
+            let senses = self.leg_senses();
             for _ in 0..n {
                 self.cpg.step_fed(&senses);
             }
@@ -977,36 +1232,52 @@ impl<P: Pattern> Controller<P> {
         }
     }
 
+    /// One leg's foot and angles of a successful reading: its record, stance and senses
+    /// (`None`: the leg was not read).
+    fn read_leg(&mut self, leg: LegId, sample: Option<&LegSample>, record: &mut CycleRecord) {
+        let threshold = stance_threshold_n(&self.cal);
+        let feedback = self.cal.feedback;
+        let Some(l) = self.legs.get_mut(leg) else {
+            return;
+        };
+        let mut part = record.leg(leg).unwrap_or(LegRecord::unread(l.refs));
+        let measured = sample.and_then(|s| s.joint_angles);
+        if let Some(s) = sample {
+            if let Some(a) = s.joint_angles {
+                part.measured_rad = a;
+            }
+            part.fsr_counts = s.foot_counts;
+            part.fsr_v = s.foot_volts;
+            part.fsr_n = s.foot_force_n.map(|f| f.unwrap_or(f64::NAN));
+        }
+        let total: f64 = part.fsr_n.iter().filter(|f| f.is_finite()).sum();
+        l.stance = total >= threshold;
+        part.stance = l.stance;
+        // The feedback's senses; an angle not measured (or not finite) is the reference
+        // last written.
+        let refs = l.refs;
+        l.senses = Senses {
+            load: feedback.load(&part.fsr_n),
+            angles: JointAngles::from_fn(|j| match measured {
+                Some(a) if a[j].is_finite() => a[j],
+                _ => refs[j],
+            }),
+            speed: l.senses.speed,
+        };
+        record.set_leg(leg, part);
+    }
+
     /// The reading's part of a cycle.
-    fn read(&mut self, input: &Inputs, record: &mut CycleRecord) {
+    fn read(&mut self, input: &Inputs, second: Option<&LegSample>, record: &mut CycleRecord) {
         let config = self.config;
         let checking = self.phase != Phase::Safe;
         match &input.sample {
             Ok(s) => {
                 record.sensors_ok = true;
-                if let Some(a) = s.joint_angles {
-                    record.measured_rad = a;
-                }
                 record.ir_counts = s.raw.proximity_counts;
                 record.ir_v = s.proximity_volts;
-                record.fsr_counts = s.raw.foot_counts;
-                record.fsr_v = s.foot_volts;
-                record.fsr_n = s.foot_force_n.map(|f| f.unwrap_or(f64::NAN));
-                let total: f64 = record.fsr_n.iter().filter(|f| f.is_finite()).sum();
-                self.stance = total >= stance_threshold_n(&self.cal);
-                record.stance = self.stance;
-                // The feedback's senses; an angle not measured (or not finite) is the
-                // reference last written.
-                let measured = s.joint_angles;
-                let refs = self.refs;
-                self.senses = Senses {
-                    load: self.cal.feedback.load(&record.fsr_n),
-                    angles: JointAngles::from_fn(|j| match measured {
-                        Some(a) if a[j].is_finite() => a[j],
-                        _ => refs[j],
-                    }),
-                    speed: self.senses.speed,
-                };
+                self.read_leg(LegId::First, Some(&s.leg()), record);
+                self.read_leg(LegId::Second, second, record);
                 match s.proximity_m {
                     Ok(d) if d.is_finite() => {
                         self.bad_ir = 0;
@@ -1027,7 +1298,10 @@ impl<P: Pattern> Controller<P> {
                         self.last_ir_error = Some(e);
                     }
                 }
-                self.senses.speed = self.speed.push(self.x_est);
+                let speed = self.speed.push(self.x_est);
+                for (_, l) in self.legs.iter_mut() {
+                    l.senses.speed = speed;
+                }
                 if self.last_ir == Some(s.raw.proximity_counts) {
                     self.ir_same_cycles = self.ir_same_cycles.saturating_add(1);
                 } else {

@@ -4,7 +4,8 @@
 //! handshake, or a ping of both Dynamixels and the sensor node), sets the port's timeout for
 //! the loop, and hands back a [`HostBench`], which is a [`Bench`](crate::Bench) like each
 //! driver. A caller (the CLI) then needs no code per protocol: it opens the port at
-//! [`Calibration::baud`] and drives the result.
+//! [`Calibration::baud`] and drives the result. [`HostBench::open_two_legs`] brings up a
+//! two-leg bench: four servos and both legs' FSRs.
 
 use std::io::{Read, Write};
 use std::string::String;
@@ -20,7 +21,8 @@ use crate::device::LinkHealth;
 use crate::dynamixel::{DynamixelBus, DynamixelError, DynamixelLeg};
 use crate::error::{ErrorKind, ErrorType};
 use crate::firmata::{FirmataBoard, FirmataError, FirmataLeg};
-use crate::sensors::{SensorSample, Sensors};
+use crate::legs::Legs;
+use crate::sensors::{BenchSample, SensorSample, Sensors};
 
 /// A serial port whose read timeout can be changed (the handshake waits; the loop must not).
 pub trait Port: Read + Write {
@@ -59,7 +61,8 @@ pub enum HostError {
          baud rate (dynamixel.baud): {error}"
     )]
     NoAnswer {
-        /// What was pinged ("hip servo", "knee servo", "sensor node").
+        /// What was pinged ("hip servo", "knee servo", "second leg's hip servo", …, "sensor
+        /// node").
         what: &'static str,
         /// Its ID.
         id: u8,
@@ -91,12 +94,36 @@ impl Calibration {
 }
 
 impl<T: Port, C: Clock> HostBench<T, C> {
-    /// Brings up the bench of `protocol` on `port` (opened at
+    /// Brings up the one-leg bench of `protocol` on `port` (opened at
     /// [`Calibration::baud`]): the Firmata handshake, or pings of both servos and the sensor
     /// node. `period` is the loop's, which bounds how long a status may take in the loop.
     /// Returns the bench and one line per device found, for the user.
     pub fn open(
         protocol: Protocol,
+        port: T,
+        calibration: &Calibration,
+        clock: C,
+        period: Duration,
+    ) -> Result<(Self, Vec<String>), HostError> {
+        Self::open_legs(protocol, false, port, calibration, clock, period)
+    }
+
+    /// [`open`](Self::open) for a two-leg bench: the handshake also checks and turns on the
+    /// second leg's pins and FSR channels (`[firmata.leg2]`), or the pings include its two
+    /// servos (`[dynamixel.leg2]`).
+    pub fn open_two_legs(
+        protocol: Protocol,
+        port: T,
+        calibration: &Calibration,
+        clock: C,
+        period: Duration,
+    ) -> Result<(Self, Vec<String>), HostError> {
+        Self::open_legs(protocol, true, port, calibration, clock, period)
+    }
+
+    fn open_legs(
+        protocol: Protocol,
+        second_leg: bool,
         mut port: T,
         calibration: &Calibration,
         clock: C,
@@ -108,6 +135,9 @@ impl<T: Port, C: Clock> HostBench<T, C> {
                 port.set_read_timeout(Duration::from_millis(1))
                     .map_err(HostError::Port)?;
                 let mut board = FirmataBoard::with_clock(port, calibration.firmata, clock);
+                if second_leg {
+                    board = board.with_second_leg();
+                }
                 let info = board.handshake()?;
                 found.push(std::format!(
                     "board: {} {}.{}, Firmata protocol {}.{}, {} pins",
@@ -131,11 +161,16 @@ impl<T: Port, C: Clock> HostBench<T, C> {
                 let dx = calibration.dynamixel;
                 let timeout = Duration::from_millis(u64::from(dx.timeout_ms));
                 let mut bus = DynamixelBus::with_clock(port, timeout, clock);
-                for (what, id) in [
-                    ("hip servo", dx.hip_id),
-                    ("knee servo", dx.knee_id),
-                    ("sensor node", dx.sensor_id),
-                ] {
+                let first = [("hip servo", dx.hip_id), ("knee servo", dx.knee_id)];
+                let second = [
+                    ("second leg's hip servo", dx.leg2.hip_id),
+                    ("second leg's knee servo", dx.leg2.knee_id),
+                ];
+                let devices = first
+                    .into_iter()
+                    .chain(second.into_iter().filter(|_| second_leg))
+                    .chain([("sensor node", dx.sensor_id)]);
+                for (what, id) in devices {
                     let info = bus.ping(id).map_err(|error| HostError::NoAnswer {
                         what,
                         id,
@@ -150,7 +185,12 @@ impl<T: Port, C: Clock> HostBench<T, C> {
                 }
                 // In the loop a status may take at most half a period.
                 bus.set_timeout(timeout.min(period / 2).max(Duration::from_millis(1)));
-                Ok((Self::Dynamixel(DynamixelLeg::new(bus, *calibration)), found))
+                let leg = if second_leg {
+                    DynamixelLeg::two_legs(bus, *calibration)
+                } else {
+                    DynamixelLeg::new(bus, *calibration)
+                };
+                Ok((Self::Dynamixel(leg), found))
             }
         }
     }
@@ -162,6 +202,14 @@ impl<T: Read + Write, C: Clock> HostBench<T, C> {
         match self {
             Self::Firmata(_) => Protocol::Firmata,
             Self::Dynamixel(_) => Protocol::Dynamixel,
+        }
+    }
+
+    /// How many legs (1 or 2).
+    pub fn leg_count(&self) -> usize {
+        match self {
+            Self::Firmata(leg) => leg.leg_count(),
+            Self::Dynamixel(leg) => leg.leg_count(),
         }
     }
 
@@ -183,6 +231,13 @@ impl<T: Read + Write, C: Clock> JointActuator for HostBench<T, C> {
         match self {
             Self::Firmata(leg) => Ok(leg.write_angles(angles)?),
             Self::Dynamixel(leg) => Ok(leg.write_angles(angles)?),
+        }
+    }
+
+    fn write_legs(&mut self, refs: Legs<JointAngles>) -> Result<(), HostError> {
+        match self {
+            Self::Firmata(leg) => Ok(leg.write_legs(refs)?),
+            Self::Dynamixel(leg) => Ok(leg.write_legs(refs)?),
         }
     }
 
@@ -213,6 +268,13 @@ impl<T: Read + Write, C: Clock> Sensors for HostBench<T, C> {
         match self {
             Self::Firmata(leg) => Ok(leg.read_sample()?),
             Self::Dynamixel(leg) => Ok(leg.read_sample()?),
+        }
+    }
+
+    fn read_legs(&mut self) -> Result<BenchSample, HostError> {
+        match self {
+            Self::Firmata(leg) => Ok(leg.read_legs()?),
+            Self::Dynamixel(leg) => Ok(leg.read_legs()?),
         }
     }
 }

@@ -15,6 +15,7 @@ pub mod emulator;
 mod error;
 #[cfg(feature = "std")]
 pub mod host;
+mod legs;
 #[cfg(feature = "mock")]
 pub mod mock;
 #[cfg(feature = "std")]
@@ -29,9 +30,9 @@ pub mod firmata;
 
 pub use actuator::JointActuator;
 pub use calibration::{
-    AngleError, Calibration, CalibrationError, Direction, DynamixelCalibration,
-    FeedbackCalibration, FirmataCalibration, JointCalibration, NOMINAL_BODY_WEIGHT_N, Protocol,
-    ProtocolSection, RailCalibration, SafePose, ServoPulse,
+    AngleError, Calibration, CalibrationError, Direction, DynamixelCalibration, DynamixelLegWiring,
+    FeedbackCalibration, FirmataCalibration, FirmataLegWiring, JointCalibration, LegCalibration,
+    NOMINAL_BODY_WEIGHT_N, Protocol, ProtocolSection, RailCalibration, SafePose, ServoPulse,
 };
 #[cfg(feature = "std")]
 pub use clock::SystemClock;
@@ -40,7 +41,8 @@ pub use curves::{Adc, CurveError, FsrCurve, SharpCurve};
 pub use device::{Bench, LinkHealth};
 pub use error::{Error, ErrorKind, ErrorType};
 pub use joints::{Joint, JointAngles, Joints};
+pub use legs::{LegId, Legs, MAX_LEGS};
 #[cfg(feature = "std")]
 pub use scripted::{ScriptError, ScriptedStream, Transaction};
-pub use sensors::{FOOT_SENSORS, RawSensors, SensorSample, Sensors};
+pub use sensors::{BenchSample, FOOT_SENSORS, LegSample, RawSensors, SensorSample, Sensors};
 pub use wire::EncodeError;

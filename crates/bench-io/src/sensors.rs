@@ -5,6 +5,10 @@
 //! — an IR reading outside the Sharp sensor's 10–80 cm range, a saturated FSR — does not fail
 //! the whole sample: it is kept as a typed [`CurveError`] in that field, so the control loop
 //! can decide what to do with it while the other readings stay usable.
+//!
+//! A [`SensorSample`] is the IR and the first leg's foot and angles: all of a one-leg bench.
+//! A two-leg bench's reading adds the second leg's [`LegSample`] ([`BenchSample`],
+//! [`Sensors::read_legs`]).
 
 use joints::JointAngles;
 
@@ -41,19 +45,70 @@ pub struct SensorSample {
     pub joint_angles: Option<JointAngles>,
 }
 
+impl SensorSample {
+    /// The first leg's part of the sample: its FSRs and measured angles.
+    pub fn leg(&self) -> LegSample {
+        LegSample {
+            foot_counts: self.raw.foot_counts,
+            foot_volts: self.foot_volts,
+            foot_force_n: self.foot_force_n,
+            joint_angles: self.joint_angles,
+        }
+    }
+}
+
+/// One leg's foot sensors and measured angles, raw and converted: a two-leg bench's second
+/// leg in a [`BenchSample`] (the IR, one per bench, is in the [`SensorSample`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LegSample {
+    /// The FSRs' ADC counts, in the order of the leg's `fsr_channels`.
+    pub foot_counts: [u16; FOOT_SENSORS],
+    /// The FSR dividers' output voltages (V).
+    pub foot_volts: [f64; FOOT_SENSORS],
+    /// Force on each FSR (N), or why it could not be converted.
+    pub foot_force_n: [Result<f64, CurveError>; FOOT_SENSORS],
+    /// Measured joint angles (rad), where the hardware measures them (Dynamixel).
+    pub joint_angles: Option<JointAngles>,
+}
+
+/// One reading of a whole bench: the [`SensorSample`] (the IR and the first leg) and, on a
+/// two-leg bench, the second leg's [`LegSample`], taken together.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BenchSample {
+    /// The IR and the first leg.
+    pub sample: SensorSample,
+    /// The second leg (`None` on a one-leg bench).
+    pub second: Option<LegSample>,
+}
+
 /// Something that reads the bench's sensors: a Firmata board streaming analog channels, or
 /// the in-process mock bench.
 pub trait Sensors: ErrorType {
-    /// Read the newest value of every sensor.
+    /// Read the newest value of every sensor (on a two-leg bench: the IR and the first leg's;
+    /// [`read_legs`](Self::read_legs) reads both legs).
     ///
     /// Back-ends that stream (Firmata) drain what has arrived and return the latest values;
     /// they fail with [`ErrorKind::Timeout`](crate::ErrorKind::Timeout) if a channel has not
     /// reported yet.
     fn read_sample(&mut self) -> Result<SensorSample, Self::Error>;
+
+    /// Read every sensor of every leg in one go: [`read_sample`](Self::read_sample)'s values
+    /// and, on a two-leg bench, the second leg's FSRs and angles from the same reading. The
+    /// default is a one-leg bench's.
+    fn read_legs(&mut self) -> Result<BenchSample, Self::Error> {
+        Ok(BenchSample {
+            sample: self.read_sample()?,
+            second: None,
+        })
+    }
 }
 
 impl<T: Sensors + ?Sized> Sensors for &mut T {
     fn read_sample(&mut self) -> Result<SensorSample, Self::Error> {
         T::read_sample(self)
+    }
+
+    fn read_legs(&mut self) -> Result<BenchSample, Self::Error> {
+        T::read_legs(self)
     }
 }

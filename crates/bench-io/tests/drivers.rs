@@ -242,6 +242,23 @@ fn status(id: u8, err: u8, params: &[u8]) -> Vec<u8> {
     encoded(|b| encode_status(b, id, StatusError(err), params))
 }
 
+/// A status left on the line by a previous process (here servo 1's 4-byte Present Position,
+/// as after a Ctrl-C in mid-transaction) is not taken for the answer to the next PING.
+#[test]
+fn dynamixel_ping_discards_a_stale_status_of_the_same_id() {
+    let mut b = bus(vec![
+        Transaction::read(status(1, 0, &2100i32.to_le_bytes())),
+        Transaction::write(hex("FF FF FD 00 01 03 00 01 19 4E")),
+        Transaction::read(hex("FF FF FD 00 01 07 00 55 00 06 04 26 65 5D")),
+    ]);
+    let info = b.ping(1).unwrap();
+    assert_eq!(
+        (info.model, info.firmware),
+        (dynamixel::model::XM430_W210, 38)
+    );
+    b.into_inner().done().unwrap();
+}
+
 #[test]
 fn dynamixel_ping_and_read() {
     let mut b = bus(vec![

@@ -20,5 +20,9 @@ mod firmata_props;
 /// The mock bench and the board emulators, in simulated time.
 #[cfg(feature = "mock")]
 mod mock;
+/// A two-leg bench: the second leg's calibration, four servos and two FSR sets on the wire,
+/// the mock's two-leg plant and the two-leg controller.
+#[cfg(feature = "mock")]
+mod two_legs;
 /// Shared helpers.
 mod util;

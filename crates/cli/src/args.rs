@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
 
-/// Evolve, simulate and inspect Central Pattern Generator gaits of a one-leg test bench.
+/// Evolve, simulate and inspect Central Pattern Generator gaits of a one- or two-leg test bench.
 #[derive(Debug, Parser)]
 #[command(name = "cpgwalk", version, about, propagate_version = true)]
 pub struct Cli {
@@ -319,7 +319,8 @@ pub fn model_parser() -> impl clap::builder::TypedValueParser<Value = gait::Mode
 /// The mock bench's plant (`cpgwalk emulate`, `cpgwalk run --device mock`).
 #[derive(Debug, Args)]
 pub struct PlantArgs {
-    /// What the mock bench's servos drive [default: dynamic].
+    /// What the mock bench's servos drive [default: dynamic; kinematic for a two-leg robot,
+    /// the mock's dynamic plant having one leg].
     #[arg(long, value_parser = model_parser())]
     pub plant: Option<gait::Model>,
     /// A dynamics bench file (TOML, see docs/dynamics.md) for the dynamic plant [default:
@@ -363,6 +364,10 @@ pub struct RunArgs {
     /// The bench calibration (TOML; see `crates/bench-io/README.md`) [default: the stock bench].
     #[arg(long, value_name = "FILE")]
     pub calibration: Option<PathBuf>,
+    /// The robot on the bench (TOML, e.g. robots/two-legs.toml): one leg or two
+    /// [default: the gait file's robot]. Its legs must be the gait's.
+    #[arg(long, value_name = "FILE")]
+    pub robot: Option<PathBuf>,
     /// Seed of the mock bench's noise (with `--device mock`).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -392,6 +397,10 @@ pub struct EmulateArgs {
     /// The bench calibration (TOML) the emulated bench is wired and scaled by.
     #[arg(long, value_name = "FILE")]
     pub calibration: Option<PathBuf>,
+    /// The robot to emulate (TOML, e.g. robots/two-legs.toml): with two legs, four servos
+    /// and both legs' FSRs on the kinematic plant [default: one leg].
+    #[arg(long, value_name = "FILE")]
+    pub robot: Option<PathBuf>,
     /// Inject a fault at T seconds after start: `silent=T` (stop answering),
     /// `disconnect=T` (close the pty and exit), `garbage=T` (stray bytes between messages),
     /// `stuck-sensor=T` (the IR reading freezes), `boot=T` (silent until T, then boot).

@@ -38,7 +38,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, anyhow};
 use bench_io::controller::{Controller, ControllerConfig, CycleRecord, Fault, Pattern};
-use bench_io::{Bench, Calibration, JointAngles, Protocol};
+use bench_io::{Bench, Calibration, JointAngles, Legs, Protocol};
 use cpg::Senses;
 use ga::{AnyStrategy, Bound, Evaluation};
 use gait::file::{GaitFile, Provenance};
@@ -247,13 +247,15 @@ struct Replay {
 }
 
 impl Pattern for Replay {
-    fn output(&self) -> JointAngles {
+    fn output(&self) -> Legs<JointAngles> {
         let i = (self.step / self.steps_per_ref.max(1)) as usize;
         let last = self.refs.len().saturating_sub(1);
-        self.refs
-            .get(i.min(last))
-            .copied()
-            .unwrap_or(JointAngles::new(f64::NAN, f64::NAN))
+        Legs::one(
+            self.refs
+                .get(i.min(last))
+                .copied()
+                .unwrap_or(JointAngles::new(f64::NAN, f64::NAN)),
+        )
     }
 
     fn has_feedback(&self) -> bool {
@@ -264,7 +266,7 @@ impl Pattern for Replay {
         self.step = self.step.saturating_add(1);
     }
 
-    fn step_fed(&mut self, _senses: &Senses<f64>) {
+    fn step_fed(&mut self, _senses: &Legs<Senses<f64>>) {
         self.step();
     }
 }
@@ -428,7 +430,7 @@ fn drive_scored<D: Clocked, P: Pattern>(
 ) -> Result<Outcome> {
     let config = *ctrl.config();
     let capacity = (config.walk_cycles as usize + 4096).min(1 << 20);
-    let mut log = Some(BenchLog::create(Some(log_path), None, meta, capacity)?);
+    let mut log = Some(BenchLog::create(Some(log_path), None, meta, capacity, &[])?);
     let (energy_weight, tolerance) = scoring;
     let mut records: Vec<CycleRecord> = Vec::with_capacity(config.walk_cycles as usize);
     let stats: LoopStats = {
@@ -463,7 +465,7 @@ fn drive_scored<D: Clocked, P: Pattern>(
     };
     if let Some(l) = log {
         let t_end = summary.cycles.saturating_mul(config.period_ns());
-        finish_log(l, t_end, message.as_deref(), outcome, &ctrl, &stats)?;
+        finish_log(l, t_end, message.as_deref(), outcome, &ctrl, &stats, &[])?;
     }
     let costs = match (summary.fault, summary.x_walk_start) {
         (None, Some(x0)) => {
@@ -533,12 +535,13 @@ fn read_base(path: &Path) -> Result<(GaitFile, Vec<Genome>)> {
     let front = |p: &Path, base: &GaitFile| -> Result<Vec<Genome>> {
         let text = output::read_capped(p, output::MAX_INPUT_BYTES)
             .map_err(|e| bad_input(format!("cannot read {}: {e}", p.display())))?;
-        let members = crate::pareto::parse(&text)
+        let front = crate::pareto::parse(&text)
             .map_err(|e| bad_input(format!("{}: {e:#}", p.display())))?;
-        Ok(members
+        Ok(front
+            .members
             .iter()
             .take(MAX_INIT_GAITS)
-            .filter_map(|m| genome_of(&base.genome, &m.genes))
+            .filter_map(|m| front_genome(&base.genome, &front.layout, &m.genes))
             .collect())
     };
     if path.is_dir() {
@@ -615,6 +618,16 @@ fn strategy_name(s: &AnyStrategy) -> &'static str {
         AnyStrategy::CmaEs(_) => ga::StrategyKind::CmaEs.name(),
         AnyStrategy::Nsga2(_) => ga::StrategyKind::Nsga2.name(),
     }
+}
+
+/// A front's gait as a start of the bench evolution, which evolves the 12 CPG genes: its CPG
+/// genes on the base's feedback (a front's feedback and two-leg genes are not searched on the
+/// bench); `None` for a front of another kind of CPG.
+fn front_genome(base: &Genome, layout: &gait::GeneLayout, genes: &[f64]) -> Option<Genome> {
+    if layout.cpg() != base.cpg {
+        return None;
+    }
+    genome_of(base, genes.get(..12)?)
 }
 
 fn genome_of(base: &Genome, genes: &[f64]) -> Option<Genome> {
@@ -955,6 +968,15 @@ pub fn run(args: EvolveArgs) -> Result<()> {
         }
         None => new_run(&args, &device_name, command)?,
     };
+    if !base.settings.robot.is_one_leg() {
+        return Err(bad_input(format!(
+            "evolve --device evolves one-leg gaits on the bench so far: the robot {:?} has two \
+             legs (its trials would need a two-leg reset and score); evolve it in simulation \
+             (`cpgwalk evolve --robot FILE` without --device) and play the result with \
+             `cpgwalk run --robot FILE`",
+            base.settings.robot.name().as_str()
+        )));
+    }
     let cal = Calibration::from_toml_str_for(&state.calibration, t.protocol)
         .map_err(|e| bad_input(format!("the calibration: {e}")))?;
     let objective = Objective::from_name(&state.cost).unwrap_or_default();
@@ -1002,7 +1024,9 @@ pub fn run(args: EvolveArgs) -> Result<()> {
     let armed = Arc::new(AtomicBool::new(true));
     let clock = SetupClock::new(Arc::clone(&interrupts), Arc::clone(&armed));
     let period = Duration::from_secs_f64(1.0 / session.state.rate_hz);
-    let opened = crate::run::open_device(&device_name, t.protocol, &cal, mock, period, clock);
+    let robot = gait::Robot::ONE_LEG;
+    let opened =
+        crate::run::open_device(&device_name, t.protocol, &cal, &robot, mock, period, clock);
     armed.store(false, Ordering::Relaxed);
     let device = match opened {
         Ok(d) => d,
@@ -1081,19 +1105,13 @@ fn new_run(
         ),
     };
     crate::model::apply(&args.model, &mut base.settings)?;
-    if !base.settings.robot.is_one_leg() {
-        return Err(crate::failure::bad_input(format!(
-            "--robot: the two-leg robot {} cannot evolve on the bench: evolve --device runs one leg so far (docs/two-legs.md)",
-            base.settings.robot.name()
-        )));
-    }
     ControllerConfig::new(t.rate, base.settings.dt, t.trial_duration).map_err(|e| {
         bad_input(format!(
             "--rate {} with the gait's dt {} s and --trial-duration {}: {e}",
             t.rate, base.settings.dt, t.trial_duration
         ))
     })?;
-    let cal = crate::run::read_calibration(t.calibration.as_deref(), t.protocol)?;
+    let cal = crate::run::read_calibration(t.calibration.as_deref(), t.protocol, 1)?;
     let seed = args.seed.unwrap_or_else(|| {
         std::time::SystemTime::now()
             .duration_since(std::time::UNIX_EPOCH)

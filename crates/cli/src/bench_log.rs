@@ -13,6 +13,12 @@
 //! | --- | --- | --- |
 //! | `/bench/sample` | `cpgwalk.BenchSample` | one message per control cycle, the sensory feedback's signals included |
 //! | `/log` | `foxglove.Log` | start, phase changes, warnings, the fault that stopped the run |
+//! | `/bench/leg/<name>` | `cpgwalk.BenchLeg` | a two-leg run only: one message per cycle and leg, named from the robot's legs (`/bench/leg/front`, `/bench/leg/rear`) |
+//!
+//! A one-leg run's log has the first two channels only, as it always had. A two-leg run's
+//! `/bench/sample` is the first leg's and the bench's (the same fields), and each leg's own
+//! channel has its CPG outputs, references, measured angles, FSRs, stance and what its CPGs
+//! were fed ([`LEG_FIELDS`]), the first leg's repeating `/bench/sample`'s.
 //!
 //! The feedback's signals are fields of `/bench/sample` (added after the older ones, which are
 //! unchanged): `feedback` (whether the CPG steps of the cycle were fed the senses: a walk cycle
@@ -22,8 +28,9 @@
 //! estimate), `null` when nothing was fed.
 //!
 //! Metadata: `cpgwalk.bench` (device, protocol, rate, calibration TOML, gait JSON, `feedback`
-//! `on` or `off`) at the start, `cpgwalk.bench_result` (outcome, message, counts, timing) at
-//! the end.
+//! `on` or `off`; for two legs the `robot` and its `legs`) at the start,
+//! `cpgwalk.bench_result` (outcome, message, counts, timing; for two legs each leg's stance)
+//! at the end.
 
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -33,12 +40,17 @@ use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
 use std::thread::JoinHandle;
 
 use anyhow::{Context, Result};
-pub use bench_io::controller::CycleRecord;
+pub use bench_io::controller::{CycleRecord, LegRecord};
 use serde_json::{Value, json};
 
 use crate::live::LiveServer;
 
 /// What the loop sends to the writer.
+#[expect(
+    clippy::large_enum_variant,
+    reason = "records go by value through the channel allocated up front: boxing one would \
+              allocate every cycle"
+)]
 enum Item {
     Sample(CycleRecord),
     Event { t_ns: u64, level: u8, text: String },
@@ -67,7 +79,7 @@ pub struct LogCounts {
 /// One channel of the log: the same in the MCAP file and in the live view.
 pub struct ChannelSpec {
     /// The topic.
-    pub topic: &'static str,
+    pub topic: String,
     /// The schema's name.
     pub schema_name: &'static str,
     /// The schema's encoding.
@@ -82,26 +94,56 @@ pub struct ChannelSpec {
 const SAMPLES: usize = 0;
 /// Index of `/log` in [`channels`].
 const LOG: usize = 1;
+/// Index of the first leg's channel in [`channels`] (a two-leg run's), the second's after it.
+const FIRST_LEG: usize = 2;
 
-/// The log's channels, the one list: `/bench/sample` ([`SAMPLES`]) and `/log` ([`LOG`]).
-pub fn channels() -> [ChannelSpec; 2] {
+/// The names of a robot's per-leg channels: none for one leg (its log keeps the one-leg
+/// channels), else its legs' names.
+pub fn leg_channels(robot: &gait::Robot) -> Vec<String> {
+    if robot.is_one_leg() {
+        return Vec::new();
+    }
+    robot
+        .legs()
+        .iter()
+        .map(|m| m.name.as_str().to_string())
+        .collect()
+}
+
+/// The topic of a leg's channel.
+pub fn leg_topic(name: &str) -> String {
+    format!("/bench/leg/{name}")
+}
+
+/// The log's channels, the one list: `/bench/sample` ([`SAMPLES`]), `/log` ([`LOG`]) and,
+/// for each of `legs` ([`leg_channels`]: none for one leg), `/bench/leg/<name>` from
+/// [`FIRST_LEG`] on.
+pub fn channels(legs: &[String]) -> Vec<ChannelSpec> {
     let json = |value: Value| serde_json::to_vec(&value).unwrap_or_default();
-    [
+    let mut specs = vec![
         ChannelSpec {
-            topic: "/bench/sample",
+            topic: "/bench/sample".into(),
             schema_name: "cpgwalk.BenchSample",
             schema_encoding: "jsonschema",
             schema: json(sample_schema()),
             message_encoding: "json",
         },
         ChannelSpec {
-            topic: "/log",
+            topic: "/log".into(),
             schema_name: "foxglove.Log",
             schema_encoding: "jsonschema",
             schema: json(log_schema()),
             message_encoding: "json",
         },
-    ]
+    ];
+    specs.extend(legs.iter().map(|name| ChannelSpec {
+        topic: leg_topic(name),
+        schema_name: "cpgwalk.BenchLeg",
+        schema_encoding: "jsonschema",
+        schema: json(leg_schema()),
+        message_encoding: "json",
+    }));
+    specs
 }
 
 /// The log of a run: the sending end, and the writer thread.
@@ -145,6 +187,30 @@ const SAMPLE_FIELDS: [&str; 30] = [
     "fed_speed_mps",
 ];
 
+/// The fields of a leg's message (`/bench/leg/<name>`), besides `timestamp`, `mode` and `leg`.
+pub const LEG_FIELDS: [&str; 20] = [
+    "cycle",
+    "t_s",
+    "mode_id",
+    "hip_cpg_rad",
+    "knee_cpg_rad",
+    "hip_cmd_rad",
+    "knee_cmd_rad",
+    "hip_rad",
+    "knee_rad",
+    "fsr0_counts",
+    "fsr1_counts",
+    "fsr0_v",
+    "fsr1_v",
+    "fsr0_n",
+    "fsr1_n",
+    "stance",
+    "feedback",
+    "fed_load",
+    "hip_fed_rad",
+    "knee_fed_rad",
+];
+
 fn time_schema() -> Value {
     json!({
         "type": "object", "title": "time",
@@ -173,6 +239,27 @@ fn sample_schema() -> Value {
     let mut required: Vec<&str> = vec!["timestamp", "mode"];
     required.extend(SAMPLE_FIELDS);
     json!({"title": "cpgwalk.BenchSample", "type": "object", "properties": props, "required": required})
+}
+
+fn leg_schema() -> Value {
+    let mut props = serde_json::Map::new();
+    props.insert("timestamp".into(), time_schema());
+    for f in LEG_FIELDS {
+        let kind = match f {
+            "stance" | "feedback" => json!("boolean"),
+            "cycle" | "mode_id" | "fsr0_counts" | "fsr1_counts" => json!("integer"),
+            _ => json!(["number", "null"]),
+        };
+        props.insert(f.into(), json!({ "type": kind }));
+    }
+    props.insert(
+        "mode".into(),
+        json!({"type": "string", "enum": ["approach", "walk", "safe"]}),
+    );
+    props.insert("leg".into(), json!({"type": "string"}));
+    let mut required: Vec<&str> = vec!["timestamp", "mode", "leg"];
+    required.extend(LEG_FIELDS);
+    json!({"title": "cpgwalk.BenchLeg", "type": "object", "properties": props, "required": required})
 }
 
 fn log_schema() -> Value {
@@ -235,14 +322,44 @@ fn sample_json(r: &CycleRecord) -> Value {
     })
 }
 
+/// One leg's message: its part of the record, stamped like the record's `/bench/sample`.
+fn leg_json(r: &CycleRecord, name: &str, leg: &LegRecord) -> Value {
+    json!({
+        "timestamp": stamp(r.t_ns),
+        "cycle": r.cycle,
+        "t_s": r.t_ns as f64 * 1e-9,
+        "mode": r.mode.name(),
+        "mode_id": r.mode.id(),
+        "leg": name,
+        "hip_cpg_rad": num(leg.cpg_rad.hip),
+        "knee_cpg_rad": num(leg.cpg_rad.knee),
+        "hip_cmd_rad": num(leg.cmd_rad.hip),
+        "knee_cmd_rad": num(leg.cmd_rad.knee),
+        "hip_rad": num(leg.measured_rad.hip),
+        "knee_rad": num(leg.measured_rad.knee),
+        "fsr0_counts": leg.fsr_counts[0],
+        "fsr1_counts": leg.fsr_counts[1],
+        "fsr0_v": num(leg.fsr_v[0]),
+        "fsr1_v": num(leg.fsr_v[1]),
+        "fsr0_n": num(leg.fsr_n[0]),
+        "fsr1_n": num(leg.fsr_n[1]),
+        "stance": leg.stance,
+        "feedback": r.feedback,
+        "fed_load": num(leg.fed_load),
+        "hip_fed_rad": num(leg.fed_rad.hip),
+        "knee_fed_rad": num(leg.fed_rad.knee),
+    })
+}
+
 /// Where the writer puts each message: the MCAP file, the live view, or both.
 struct Sinks {
-    mcap: Option<(mcap::Writer<BufWriter<File>>, [u16; 2])>,
+    /// The file and its channel IDs, in [`channels`]' order.
+    mcap: Option<(mcap::Writer<BufWriter<File>>, Vec<u16>)>,
     live: Option<LiveServer>,
 }
 
 impl Sinks {
-    fn open(file: Option<File>, live: Option<LiveServer>) -> Result<Self> {
+    fn open(file: Option<File>, live: Option<LiveServer>, legs: &[String]) -> Result<Self> {
         let mcap = match file {
             None => None,
             Some(file) => {
@@ -251,16 +368,16 @@ impl Sinks {
                     .chunk_size(Some(64 * 1024))
                     .profile("")
                     .create(BufWriter::new(file))?;
-                let mut ids = [0; 2];
-                for (id, spec) in ids.iter_mut().zip(channels()) {
+                let mut ids = Vec::new();
+                for spec in channels(legs) {
                     let schema =
                         writer.add_schema(spec.schema_name, spec.schema_encoding, &spec.schema)?;
-                    *id = writer.add_channel(
+                    ids.push(writer.add_channel(
                         schema,
-                        spec.topic,
+                        &spec.topic,
                         spec.message_encoding,
                         &BTreeMap::new(),
-                    )?;
+                    )?);
                 }
                 Some((writer, ids))
             }
@@ -274,10 +391,12 @@ impl Sinks {
     }
 
     fn write(&mut self, index: usize, sequence: u64, ns: u64, data: &[u8]) -> Result<()> {
-        if let Some((writer, ids)) = &mut self.mcap {
+        if let Some((writer, ids)) = &mut self.mcap
+            && let Some(&channel_id) = ids.get(index)
+        {
             writer.write_to_known_channel(
                 &mcap::records::MessageHeader {
-                    channel_id: ids[index],
+                    channel_id,
                     sequence: sequence as u32,
                     log_time: ns,
                     publish_time: ns,
@@ -319,9 +438,10 @@ fn write_all(
     file: Option<File>,
     live: Option<LiveServer>,
     start: BTreeMap<String, String>,
+    legs: &[String],
     rx: Receiver<Item>,
 ) -> Result<LogCounts> {
-    let mut sinks = Sinks::open(file, live)?;
+    let mut sinks = Sinks::open(file, live, legs)?;
     sinks.metadata("cpgwalk.bench", start)?;
     let mut counts = LogCounts::default();
     let mut buf = Vec::with_capacity(1024);
@@ -331,6 +451,15 @@ fn write_all(
         let (channel, sequence, ns, value) = match item {
             Item::Sample(r) => {
                 counts.samples += 1;
+                // A two-leg run's legs, each on its channel.
+                for ((_, part), (i, name)) in r.legs().iter().zip(legs.iter().enumerate()) {
+                    let channel = FIRST_LEG + i;
+                    if sinks.wanted(channel) {
+                        buf.clear();
+                        serde_json::to_writer(&mut buf, &leg_json(&r, name, part))?;
+                        sinks.write(channel, counts.samples, r.t_ns, &buf)?;
+                    }
+                }
                 if !sinks.wanted(SAMPLES) {
                     continue;
                 }
@@ -361,13 +490,15 @@ fn write_all(
 
 impl BenchLog {
     /// Creates the log file (when there is a `path`) and starts its writer, which also feeds
-    /// the `live` view (when there is one, serving [`channels`]); `capacity` records can wait
-    /// in the channel (allocated now) before the loop starts dropping them.
+    /// the `live` view (when there is one, serving [`channels`] of `legs`); `capacity` records
+    /// can wait in the channel (allocated now) before the loop starts dropping them. `legs`
+    /// are the per-leg channels' names ([`leg_channels`]: none for one leg).
     pub fn create(
         path: Option<&Path>,
         live: Option<LiveServer>,
         start: BTreeMap<String, String>,
         capacity: usize,
+        legs: &[String],
     ) -> Result<Self> {
         let file = match path {
             Some(path) => Some(
@@ -378,9 +509,10 @@ impl BenchLog {
         };
         let has_file = file.is_some();
         let (tx, rx) = sync_channel(capacity.max(16));
+        let legs = legs.to_vec();
         let writer = std::thread::Builder::new()
             .name("bench-log".into())
-            .spawn(move || write_all(file, live, start, rx))
+            .spawn(move || write_all(file, live, start, &legs, rx))
             .context("cannot start the log writer thread")?;
         Ok(Self {
             tx: Some(tx),

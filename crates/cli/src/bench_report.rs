@@ -1,6 +1,6 @@
 //! What `cpgwalk run` says: the message for each fault and each way the leg ended, the log's
-//! text events, the figures printed at the end, and the log's last event and result
-//! metadata.
+//! text events, the figures printed at the end (for two legs, each leg's stance and
+//! touchdowns over the walk), and the log's last event and result metadata.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -15,7 +15,7 @@ use bench_io::controller::{
 use crate::args::RunArgs;
 use crate::bench_log::{BenchLog, level};
 use crate::failure::Interrupted;
-use crate::run::LoopStats;
+use crate::run::{LoopStats, StanceStats};
 
 /// The log level and text of a controller event.
 pub fn event_text(event: Event) -> (u8, &'static str) {
@@ -102,14 +102,30 @@ pub(crate) fn end_text(end: End, release: Option<ReleaseReason>) -> &'static str
     }
 }
 
+/// A leg's stance over the walk, in a phrase: "front leg: stance 52 % of the walk, 9
+/// touchdowns".
+fn stance_text(name: &str, s: &StanceStats) -> String {
+    let percent = if s.walk_cycles == 0 {
+        0.0
+    } else {
+        100.0 * s.stance_cycles as f64 / s.walk_cycles as f64
+    };
+    format!(
+        "{name} leg: stance {percent:.0} % of the walk, {} touchdowns",
+        s.touchdowns
+    )
+}
+
 /// Prints the run's figures, closes the log, and turns the outcome into the exit status.
+/// `legs` names a two-leg robot's legs (none for one leg), whose stance is printed.
 pub fn report(
     args: &RunArgs,
     protocol: Protocol,
     simulated: bool,
-    ctrl: &Controller,
+    ctrl: &Controller<impl Pattern>,
     stats: &LoopStats,
     log: Option<BenchLog>,
+    legs: &[String],
 ) -> Result<()> {
     let summary = ctrl.summary();
     let config = ctrl.config();
@@ -147,6 +163,14 @@ pub fn report(
         per.max_us,
         stats.work_ns_max as f64 / 1e3
     );
+    if !legs.is_empty() {
+        let lines: Vec<String> = legs
+            .iter()
+            .zip(&stats.stance)
+            .map(|(name, s)| stance_text(name, s))
+            .collect();
+        println!("{}", lines.join("; "));
+    }
 
     if let Some(l) = log {
         let t_end = summary.cycles.saturating_mul(config.period_ns());
@@ -155,7 +179,7 @@ pub fn report(
             Some(Fault::Interrupted) => "interrupted",
             Some(_) => "fault",
         };
-        finish_log(l, t_end, message.as_deref(), outcome, ctrl, stats)?;
+        finish_log(l, t_end, message.as_deref(), outcome, ctrl, stats, legs)?;
     }
 
     match (summary.fault, message) {
@@ -166,7 +190,8 @@ pub fn report(
     }
 }
 
-/// Writes the last event and the result metadata, and closes the log.
+/// Writes the last event and the result metadata (for two legs, `legs`, each leg's stance
+/// too), and closes the log.
 pub fn finish_log(
     mut log: BenchLog,
     t_end: u64,
@@ -174,6 +199,7 @@ pub fn finish_log(
     outcome: &str,
     ctrl: &Controller<impl Pattern>,
     stats: &LoopStats,
+    legs: &[String],
 ) -> Result<()> {
     let summary = ctrl.summary();
     let lat = stats.latencies.jitter();
@@ -181,10 +207,15 @@ pub fn finish_log(
     let fmt_x = |x: Option<f64>| x.map_or("n/a".to_string(), |x| format!("{x:.4}"));
     match message {
         Some(m) => log.event(t_end, level::ERROR, m),
-        None => log.event(
+        None if legs.is_empty() => log.event(
             t_end,
             level::INFO,
             "done: the walk is over, the leg is at the safe pose",
+        ),
+        None => log.event(
+            t_end,
+            level::INFO,
+            "done: the walk is over, the legs are at their safe poses",
         ),
     }
     let mut result = BTreeMap::new();
@@ -201,6 +232,10 @@ pub fn finish_log(
     result.insert("period_jitter_max_us".into(), format!("{:.1}", per.max_us));
     result.insert("x_walk_start_m".into(), fmt_x(summary.x_walk_start));
     result.insert("x_end_m".into(), fmt_x(summary.x_end));
+    for (name, s) in legs.iter().zip(&stats.stance) {
+        result.insert(format!("{name}_stance_cycles"), s.stance_cycles.to_string());
+        result.insert(format!("{name}_touchdowns"), s.touchdowns.to_string());
+    }
     let dropped = log.dropped();
     let has_file = log.has_file();
     let counts = log.finish(result)?;

@@ -4,6 +4,11 @@
 //! `--bench FILE` for another dynamics bench), paced by the wall clock — to rehearse
 //! `cpgwalk run` without hardware, and for the end-to-end tests.
 //!
+//! `--robot FILE` emulates that robot's bench: with two legs, four servos (Firmata pins, or
+//! Dynamixel IDs, of `[firmata.leg2]` / `[dynamixel.leg2]` besides the first leg's) and both
+//! legs' FSRs, on the kinematic two-leg plant (the mock's dynamic plant has one leg:
+//! `--plant dynamic` is refused).
+//!
 //! It opens a pty pair, prints the device path (e.g. `/dev/pts/3`) as the first line on stdout,
 //! and then loops: wait for host bytes (at most until the next millisecond), hand them to the
 //! emulator, advance the bench by the wall time that has passed, and send what the device
@@ -38,14 +43,32 @@ use crate::args::{EmulateArgs, PlantArgs};
 use crate::failure::bad_input;
 use gait::Model;
 
-/// The mock bench of `protocol`'s servos on the plant the flags choose: the dynamic plant by
-/// default (the nominal bench, or `--bench FILE`), or `--plant kinematic`.
+/// The mock bench of `protocol`'s servos and `robot`'s legs (its geometry, if its file has
+/// one) on the plant the flags choose: the dynamic plant by default (the nominal bench, or
+/// `--bench FILE`), or `--plant kinematic`. A two-leg robot runs on the kinematic two-leg
+/// plant: the dynamic plant, which has one leg, is bad input.
 pub(crate) fn mock_config(
     protocol: bench_io::Protocol,
     seed: u64,
     flags: &PlantArgs,
+    robot: &gait::RobotFile,
 ) -> Result<MockConfig> {
-    let config = MockConfig::for_protocol(protocol, seed);
+    let mut config = MockConfig::for_protocol(protocol, seed);
+    if let Some(geometry) = robot.geometry {
+        config.leg = geometry;
+    }
+    if let [first, second] = robot.robot.legs() {
+        if flags.plant == Some(Model::Dynamic) || flags.bench.is_some() {
+            return Err(bad_input(format!(
+                "--plant dynamic and --bench choose the mock bench's kinetic plant, which has \
+                 one leg so far (the simulator's kinetic model has two: `cpgwalk simulate \
+                 --model dynamic`): the two-leg robot {:?} runs on the kinematic plant (drop \
+                 them, or give --plant kinematic)",
+                robot.robot.name().as_str()
+            )));
+        }
+        return Ok(config.two_legs([first.hip_x, second.hip_x]));
+    }
     match (flags.plant.unwrap_or(Model::Dynamic), &flags.bench) {
         (Model::Kinematic, Some(_)) => Err(bad_input(
             "--bench describes the dynamic plant; drop it or drop --plant kinematic",
@@ -153,17 +176,15 @@ fn reached(at: Option<f64>, t: f64) -> bool {
 /// `cpgwalk emulate`.
 pub fn run(args: EmulateArgs) -> Result<()> {
     let faults = parse_faults(&args.fault)?;
-    let cal = match &args.calibration {
-        None => Calibration::default(),
-        Some(p) => {
-            let text =
-                crate::output::read_capped(p, crate::output::MAX_INPUT_BYTES).map_err(|e| {
-                    bad_input(format!("cannot read the calibration {}: {e}", p.display()))
-                })?;
-            Calibration::from_toml_str_for(&text, args.protocol)
-                .map_err(|e| bad_input(format!("{}: {e}", p.display())))?
-        }
+    let robot = match &args.robot {
+        Some(path) => crate::model::load_robot(path)?,
+        None => gait::RobotFile {
+            robot: gait::Robot::ONE_LEG,
+            geometry: None,
+        },
     };
+    let legs = robot.robot.legs().len();
+    let cal = crate::run::read_calibration(args.calibration.as_deref(), args.protocol, legs)?;
     if let Some(d) = args.duration
         && !(d.is_finite() && d > 0.0)
     {
@@ -172,7 +193,7 @@ pub fn run(args: EmulateArgs) -> Result<()> {
         )));
     }
     let protocol = args.protocol;
-    let config = mock_config(protocol, args.seed, &args.plant)?;
+    let config = mock_config(protocol, args.seed, &args.plant, &robot)?;
     let variation = match args.vary_every {
         None => None,
         Some(s) if s.is_finite() && s > 0.0 => match config.plant {

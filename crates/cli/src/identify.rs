@@ -372,6 +372,12 @@ fn read_log(path: &Path, budget: &mut usize) -> Result<Log> {
             ))
         })
     };
+    if let Some(legs) = start.get("legs").filter(|l| l.contains(',')) {
+        return Err(what(format!(
+            "a log of a two-leg robot (legs {legs}): identify fits the kinetic model, which has \
+             one leg so far; give it one-leg bench logs"
+        )));
+    }
     let protocol = Protocol::from_name(field("protocol")?)
         .ok_or_else(|| what(format!("unknown protocol {:?}", start["protocol"])))?;
     let rate_hz: f64 = field("rate_hz")?

@@ -62,8 +62,9 @@ fn front(path: &Path, energy_weight: Option<f64>) -> Result<()> {
     };
     let text = crate::output::read_capped(&file, crate::output::MAX_CHECKPOINT_BYTES)
         .map_err(|e| bad_input(format!("cannot read {}: {e}", file.display())))?;
-    let members = crate::pareto::parse(&text)
+    let front = crate::pareto::parse(&text)
         .map_err(|e| bad_input(format!("Pareto front {}: {e:#}", file.display())))?;
+    let members = &front.members;
     let configured = dir
         .map(|d| d.join("config.toml"))
         .filter(|c| c.exists())
@@ -115,8 +116,9 @@ fn front(path: &Path, energy_weight: Option<f64>) -> Result<()> {
         best.energy,
         best.distance
     );
-    let genes: Vec<String> = gait::GENE_NAMES
-        .iter()
+    let genes: Vec<String> = front
+        .layout
+        .names()
         .zip(&best.genes)
         .map(|(n, g)| format!("{n}={g}"))
         .collect();

@@ -2,8 +2,9 @@
 //! `foxglove` crate's `WebSocketServer`), so Foxglove shows the bench as it walks.
 //!
 //! The server advertises exactly the log's channels ([`crate::bench_log::channels`]: the same
-//! topics, schemas and encodings) and is fed by the log's writer thread with the very bytes it
-//! writes to the MCAP file, stamped with the same log time. The control loop never touches it.
+//! topics, schemas and encodings; a two-leg run's include a channel per leg,
+//! `/bench/leg/<name>`) and is fed by the log's writer thread with the very bytes it writes to
+//! the MCAP file, stamped with the same log time. The control loop never touches it.
 //!
 //! A slow or vanished viewer cannot hold anything up: publishing only hands each message to
 //! every subscribed client's bounded queue ([`BACKLOG`] messages, allocated by the crate per
@@ -106,7 +107,7 @@ impl LiveServer {
         let channels = channels
             .iter()
             .map(|spec| {
-                ChannelBuilder::new(spec.topic)
+                ChannelBuilder::new(spec.topic.as_str())
                     .schema(Schema::new(
                         spec.schema_name,
                         spec.schema_encoding,
@@ -184,7 +185,7 @@ mod tests {
 
     fn spec(topic: &'static str) -> ChannelSpec {
         ChannelSpec {
-            topic,
+            topic: topic.to_string(),
             schema_name: "test.Blob",
             schema_encoding: "jsonschema",
             schema: br#"{"type":"object"}"#.to_vec(),

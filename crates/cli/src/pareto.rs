@@ -1,13 +1,13 @@
 //! `pareto.csv`: an NSGA-II run's front of feasible non-dominated gaits in (J1, energy), one
-//! row each, sorted by J1: `j1,energy,distance,violation` and the 12 genes by name
-//! (`gait::GENE_NAMES`). Floats print as shortest round-trip decimals, so the genes read back
-//! to the bit.
+//! row each, sorted by J1: `j1,energy,distance,violation` and the run's genes by name (its
+//! `gait::GeneLayout`: the paper's 12, then any feedback and two-leg genes). Floats print as
+//! shortest round-trip decimals, so the genes read back to the bit.
 
 use std::io::Write;
 use std::path::Path;
 
 use anyhow::{Result, bail};
-use gait::GENE_NAMES;
+use gait::GeneLayout;
 
 use crate::output;
 
@@ -25,16 +25,25 @@ pub struct Member {
     pub distance: f64,
     /// The constraint violation (0 on a feasible front).
     pub violation: f64,
-    /// The 12 genes.
+    /// The genes, in the front's layout.
     pub genes: Vec<f64>,
 }
 
-/// The header line.
-fn header() -> String {
+/// A `pareto.csv` read back.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Front {
+    /// The genes' layout, from the header.
+    pub layout: GeneLayout,
+    /// The gaits, in the file's order.
+    pub members: Vec<Member>,
+}
+
+/// The header line of a front of `layout`'s genes.
+fn header(layout: &GeneLayout) -> String {
     COST_COLUMNS
         .iter()
         .copied()
-        .chain(GENE_NAMES.iter().copied())
+        .chain(layout.names())
         .collect::<Vec<_>>()
         .join(",")
 }
@@ -56,7 +65,7 @@ pub fn write(path: &Path, front: &[ga::Individual], problem: &gait::GaitProblem)
     let rows: Vec<Vec<f64>> = front.iter().map(|i| i.genome.clone()).collect();
     let costs = problem.costs_of(&rows);
     output::write_atomic(path, |w| {
-        writeln!(w, "{}", header())?;
+        writeln!(w, "{}", header(problem.layout()))?;
         for (member, c) in front.iter().zip(&costs) {
             let objectives = member.evaluation.objective_values();
             let (j1, energy) = match *objectives {
@@ -78,20 +87,34 @@ pub fn write(path: &Path, front: &[ga::Individual], problem: &gait::GaitProblem)
     })
 }
 
-/// Parses a `pareto.csv`.
+/// Parses a `pareto.csv`: the header's cost columns, then the names of a gene layout.
 ///
 /// # Errors
 /// A wrong header, a row of the wrong length, or a field that is not a number, naming the
 /// line.
-pub fn parse(text: &str) -> Result<Vec<Member>> {
+pub fn parse(text: &str) -> Result<Front> {
     let mut lines = text.lines();
-    let expected = header();
-    match lines.next() {
-        Some(h) if h.trim_end() == expected => {}
-        Some(h) => bail!("line 1: the header is {h:?}, expected {expected:?}"),
-        None => bail!("the file is empty (expected the header {expected:?})"),
-    }
-    let width = COST_COLUMNS.len() + GENE_NAMES.len();
+    let costs = COST_COLUMNS.join(",");
+    let layout = match lines.next() {
+        Some(h) => {
+            let fields: Vec<&str> = h.trim_end().split(',').collect();
+            let (head, genes) = fields.split_at(COST_COLUMNS.len().min(fields.len()));
+            if head != COST_COLUMNS {
+                bail!("line 1: the header is {h:?}, expected {costs:?} and the genes' names");
+            }
+            GeneLayout::from_names(genes).ok_or_else(|| {
+                anyhow::anyhow!(
+                    "line 1: the header's genes {:?} are not the genes of a run (the 12 of a \
+                     kind of CPG, e.g. {:?}, then feedback and two-leg genes in their order)",
+                    genes.join(","),
+                    gait::GENE_NAMES.join(",")
+                )
+            })?
+        }
+        None => bail!("the file is empty (expected the header {costs:?} and the genes' names)"),
+    };
+    let names: Vec<&str> = COST_COLUMNS.iter().copied().chain(layout.names()).collect();
+    let width = names.len();
     let mut members = Vec::new();
     for (i, line) in lines.enumerate() {
         let number = i + 2;
@@ -103,10 +126,7 @@ pub fn parse(text: &str) -> Result<Vec<Member>> {
             bail!("line {number}: {} fields, expected {width}", fields.len());
         }
         let mut values = Vec::with_capacity(width);
-        for (field, name) in fields
-            .iter()
-            .zip(COST_COLUMNS.iter().chain(GENE_NAMES.iter()))
-        {
+        for (field, name) in fields.iter().zip(&names) {
             match field.parse::<f64>() {
                 Ok(v) => values.push(v),
                 Err(_) => bail!("line {number}: {name} = {field:?} is not a number"),
@@ -120,5 +140,5 @@ pub fn parse(text: &str) -> Result<Vec<Member>> {
             genes: values[4..].to_vec(),
         });
     }
-    Ok(members)
+    Ok(Front { layout, members })
 }

@@ -30,6 +30,13 @@
 //! sleeping, the same numbers on every run; by default on the kinetic model (`--plant
 //! kinematic` for the kinematic leg behind servo models, `--bench FILE` for another dynamics
 //! bench).
+//!
+//! **Two legs** (`--robot FILE`, or a two-leg gait's own robot): the gait's CPGs are built by
+//! `gait::Simulator::robot_cpgs` and stepped by the controller with `LegCpg::step_pair`, as the
+//! simulator steps them; the calibration is checked for two legs (`[leg2]` and the protocol's
+//! `leg2` wiring), the device is brought up with four servos and both legs' FSRs
+//! (`HostBench::open_two_legs`, or the mock's kinematic two-leg plant), and the log has a
+//! channel per leg. A one-leg gait on a two-leg robot, or the other way round, is refused.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -39,8 +46,8 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 use bench_io::controller::{
-    Action, ConfigError, Controller, ControllerConfig, CycleRecord, DeviceOp, Event, Fault, Inputs,
-    Pattern, ReleaseReason,
+    Action, ConfigError, Controller, ControllerConfig, Cpgs, CycleRecord, DeviceOp, Event, Fault,
+    Inputs, Pattern, Phase, ReleaseReason,
 };
 use bench_io::host::{HostBench, Port};
 use bench_io::mock::{MockBench, MockConfig, Plant};
@@ -49,7 +56,7 @@ use gait::file::GaitFile;
 use serialport::TTYPort;
 
 use crate::args::RunArgs;
-use crate::bench_log::{self, BenchLog, level};
+use crate::bench_log::{self, BenchLog, leg_channels, level};
 use crate::bench_report::{event_text, finish_log, report};
 use crate::failure::bad_input;
 use crate::jitter::Histogram;
@@ -125,12 +132,13 @@ impl Port for Serial {
     }
 }
 
-/// Opens the bench: the mock (when `mock` is given) or the serial device at `path`, brought
-/// up for `protocol`.
+/// Opens the bench of `robot`'s legs: the mock (when `mock` is given, built for those legs)
+/// or the serial device at `path`, brought up for `protocol`.
 pub(crate) fn open_device(
     path: &str,
     protocol: Protocol,
     cal: &Calibration,
+    robot: &gait::Robot,
     mock: Option<MockConfig>,
     period: Duration,
     clock: SetupClock,
@@ -149,8 +157,13 @@ pub(crate) fn open_device(
                  and you may use it (the `dialout` group)"
             )
         })?;
-    let (bench, found) = HostBench::open(protocol, Serial(port), cal, clock, period)
-        .with_context(|| format!("bringing up the {protocol} bench on {path} failed"))?;
+    let opened = if robot.is_one_leg() {
+        HostBench::open(protocol, Serial(port), cal, clock, period)
+    } else {
+        HostBench::open_two_legs(protocol, Serial(port), cal, clock, period)
+    };
+    let (bench, found) =
+        opened.with_context(|| format!("bringing up the {protocol} bench on {path} failed"))?;
     for line in found {
         eprintln!("{line}");
     }
@@ -188,6 +201,27 @@ impl Pacer<MockBench> for SimulatedTime {
 
 // ---- The loop -------------------------------------------------------------------------------
 
+/// One leg's stance over the walk's cycles that were written (and logged).
+#[derive(Debug, Default, Clone, Copy)]
+pub(crate) struct StanceStats {
+    /// Walk cycles counted.
+    pub walk_cycles: u64,
+    /// Of them, in stance.
+    pub stance_cycles: u64,
+    /// Flight-to-stance changes.
+    pub touchdowns: u64,
+    was_stance: bool,
+}
+
+impl StanceStats {
+    fn add(&mut self, stance: bool) {
+        self.walk_cycles += 1;
+        self.stance_cycles += u64::from(stance);
+        self.touchdowns += u64::from(stance && !self.was_stance && self.walk_cycles > 1);
+        self.was_stance = stance;
+    }
+}
+
 /// What the loop measured besides the controller's summary.
 #[derive(Debug, Default)]
 pub(crate) struct LoopStats {
@@ -201,6 +235,8 @@ pub(crate) struct LoopStats {
     pub device_error: Option<String>,
     /// Why the joints were released, when the controller asked for it.
     pub release: Option<ReleaseReason>,
+    /// Each leg's stance over the walk (the first leg's, then a second's).
+    pub stance: [StanceStats; bench_io::MAX_LEGS],
 }
 
 /// Runs the controller on a device until it says stop: the one loop for every back-end.
@@ -215,16 +251,16 @@ pub(crate) fn drive<D: Bench, T: Pacer<D>, P: Pattern>(
 ) -> LoopStats {
     let mut stats = LoopStats::default();
     let period_ns = ctrl.config().period_ns();
-    let Some(pose) = ctrl.power_up(
+    let Some(pose) = ctrl.power_up_legs(
         interrupts.load(Ordering::Relaxed),
         device.fresh_readings(),
         device.garbage(),
     ) else {
         return stats;
     };
-    // Power-up: the leg starts from the safe pose with torque on.
+    // Power-up: every leg starts from its safe pose with torque on.
     let mut last = match device
-        .write_angles(pose)
+        .write_legs(pose)
         .and_then(|()| device.enable_torque())
     {
         Ok(()) => {
@@ -260,21 +296,25 @@ pub(crate) fn drive<D: Bench, T: Pacer<D>, P: Pattern>(
         last_wake = Some(woke);
 
         let mut read_error = None;
-        let sample = device.read_sample().map_err(|e| {
-            let kind = bench_io::Error::kind(&e);
-            if kind != ErrorKind::Timeout {
-                read_error = Some(e.to_string());
+        let (sample, second) = match device.read_legs() {
+            Ok(reading) => (Ok(reading.sample), reading.second),
+            Err(e) => {
+                let kind = bench_io::Error::kind(&e);
+                if kind != ErrorKind::Timeout {
+                    read_error = Some(e.to_string());
+                }
+                (Err(kind), None)
             }
-            kind
-        });
-        let step = ctrl.step(&Inputs {
+        };
+        let inputs = Inputs {
             t_ns: deadline,
             skipped,
             sample,
             fresh: device.fresh_readings(),
             garbage: device.garbage(),
             stop_requests: interrupts.load(Ordering::Relaxed),
-        });
+        };
+        let step = ctrl.step_legs(&inputs, second.as_ref());
         if matches!(ctrl.fault(), Some(Fault::Device { .. })) && stats.device_error.is_none() {
             stats.device_error = read_error;
         }
@@ -287,12 +327,17 @@ pub(crate) fn drive<D: Bench, T: Pacer<D>, P: Pattern>(
                 l.event(deadline, lvl, text);
             }
         }
-        match step.action {
-            Action::Write(refs) => match device.write_angles(refs) {
+        match step.references() {
+            Some(refs) => match device.write_legs(refs) {
                 Ok(()) => {
                     let mut record = step.record;
                     record.wake_latency_us = late as f64 / 1e3;
                     record.work_us = work_ns as f64 / 1e3;
+                    if record.mode == Phase::Walk {
+                        for ((_, part), counted) in record.legs().iter().zip(&mut stats.stance) {
+                            counted.add(part.stance);
+                        }
+                    }
                     on_record(&record);
                     if let Some(l) = log.as_mut() {
                         l.sample(&record);
@@ -303,7 +348,7 @@ pub(crate) fn drive<D: Bench, T: Pacer<D>, P: Pattern>(
                     last = Some(ctrl.device_failed(DeviceOp::Writing, bench_io::Error::kind(&e)));
                 }
             },
-            other => last = Some(other),
+            None => last = Some(step.action),
         }
         work_ns = pacer.now_ns().saturating_sub(woke);
         stats.work_ns_max = stats.work_ns_max.max(work_ns);
@@ -325,17 +370,62 @@ pub(crate) fn read_gait(path: &Path) -> Result<GaitFile> {
         .map_err(|e| bad_input(format!("{} is not a valid gait file: {e}", path.display())))
 }
 
-pub(crate) fn read_calibration(path: Option<&Path>, protocol: Protocol) -> Result<Calibration> {
+/// The calibration at `path` (or the stock bench's), checked for a bench of `protocol` with
+/// `legs` legs; a problem is bad input naming the file and the key.
+pub(crate) fn read_calibration(
+    path: Option<&Path>,
+    protocol: Protocol,
+    legs: usize,
+) -> Result<Calibration> {
     match path {
-        None => Ok(Calibration::default()),
+        None => Calibration::default()
+            .validate_for_legs(protocol, legs)
+            .map(|()| Calibration::default())
+            .map_err(|e| bad_input(format!("the stock calibration: {e}"))),
         Some(p) => {
             let text =
                 crate::output::read_capped(p, crate::output::MAX_INPUT_BYTES).map_err(|e| {
                     bad_input(format!("cannot read the calibration {}: {e}", p.display()))
                 })?;
-            Calibration::from_toml_str_for(&text, protocol)
+            Calibration::from_toml_str_for_legs(&text, protocol, legs)
                 .map_err(|e| bad_input(format!("{}: {e}", p.display())))
         }
+    }
+}
+
+/// The robot on the bench: `--robot FILE` (its legs and, if the file has one, its geometry),
+/// or the gait's own. A gait drives a robot of its own number of legs only: a one-leg gait
+/// on a two-leg robot, or the other way round, is bad input (nothing maps one onto the
+/// other: a two-leg gait's genome has the phase and coupling a one-leg gait lacks).
+pub(crate) fn bench_robot(
+    flag: Option<&Path>,
+    gait: &GaitFile,
+    params: &Path,
+) -> Result<gait::RobotFile> {
+    let own = gait.settings.robot;
+    let Some(path) = flag else {
+        return Ok(gait::RobotFile {
+            robot: own,
+            geometry: None,
+        });
+    };
+    let file = crate::model::load_robot(path)?;
+    match (own.is_one_leg(), file.robot.is_one_leg()) {
+        (true, false) => Err(bad_input(format!(
+            "{} is a one-leg gait and the robot {} has two legs: run a two-leg gait on it \
+             (evolve one with `cpgwalk evolve --robot {}`), or drop --robot",
+            params.display(),
+            path.display(),
+            path.display()
+        ))),
+        (false, true) => Err(bad_input(format!(
+            "{} is a gait of the two-leg robot {:?} and {} has one leg: give --robot a \
+             two-leg robot file, or drop --robot to run the gait's own",
+            params.display(),
+            own.name().as_str(),
+            path.display()
+        ))),
+        _ => Ok(file),
     }
 }
 
@@ -382,9 +472,15 @@ fn start_metadata(
     args: &RunArgs,
     gait: &GaitFile,
     cal: &Calibration,
+    robot: &gait::Robot,
     mock: Option<&MockConfig>,
 ) -> BTreeMap<String, String> {
     let mut meta = BTreeMap::new();
+    // A two-leg robot: its name and its legs, in order (a one-leg log is as it always was).
+    if !robot.is_one_leg() {
+        meta.insert("robot".to_string(), robot.name().as_str().to_string());
+        meta.insert("legs".to_string(), leg_channels(robot).join(","));
+    }
     // The mock's plant: which, and the dynamic bench in full.
     match mock.map(|m| m.plant) {
         Some(Plant::Dynamic(bench)) => {
@@ -428,42 +524,53 @@ pub fn run(args: RunArgs) -> Result<()> {
         });
     }
     let protocol = args.protocol;
+    if args.device != "mock" && (args.plant.plant.is_some() || args.plant.bench.is_some()) {
+        return Err(bad_input(
+            "--plant and --bench choose the mock bench's plant: they apply to --device mock \
+             only (to rehearse over a port, give them to `cpgwalk emulate`)",
+        ));
+    }
+    let gait = read_gait(&args.params)?;
+    let robot = bench_robot(args.robot.as_deref(), &gait, &args.params)?;
     let mock = if args.device == "mock" {
         Some(crate::emulate::mock_config(
             protocol,
             args.seed,
             &args.plant,
+            &robot,
         )?)
-    } else if args.plant.plant.is_some() || args.plant.bench.is_some() {
-        return Err(bad_input(
-            "--plant and --bench choose the mock bench's plant: they apply to --device mock \
-             only (to rehearse over a port, give them to `cpgwalk emulate`)",
-        ));
     } else {
         None
     };
-    let gait = read_gait(&args.params)?;
-    if !gait.settings.robot.is_one_leg() {
-        return Err(bad_input(format!(
-            "{}: a gait of the two-leg robot {}; the bench runs one leg so far (docs/two-legs.md)",
-            args.params.display(),
-            gait.settings.robot.name()
-        )));
+    let legs = leg_channels(&robot.robot);
+    let cal = read_calibration(
+        args.calibration.as_deref(),
+        protocol,
+        robot.robot.legs().len(),
+    )?;
+    // The gait on the bench's robot (its geometry, when the robot file gives one).
+    let mut settings = gait.settings;
+    settings.robot = robot.robot;
+    if let Some(geometry) = robot.geometry {
+        settings.leg = geometry;
     }
-    let cal = read_calibration(args.calibration.as_deref(), protocol)?;
-    let sim = gait::Simulator::new(gait.settings)
+    let sim = gait::Simulator::new(settings)
         .map_err(|e| bad_input(format!("{}: {e}", args.params.display())))?;
-    let cpg = sim
-        .cpg(&gait.genome)
+    let cpgs = sim
+        .robot_cpgs(&gait.genome)
         .map_err(|e| bad_input(format!("{}: {e}", args.params.display())))?;
-    let config = loop_config(&args, gait.settings.dt)?;
-    let mut ctrl = Controller::new(cal, config, cpg, &gait.settings.leg);
+    let config = loop_config(&args, settings.dt)?;
+    let pattern = Cpgs {
+        first: cpgs.first,
+        second: cpgs.second,
+    };
+    let mut ctrl = Controller::new(cal, config, pattern, &settings.leg);
 
     // The live view binds its port before anything else is created: a taken port is bad
     // input, found before a log file exists or the device is opened.
     let live = match args.live {
         Some(addr) => {
-            let server = LiveServer::start(addr, &bench_log::channels(), live::BACKLOG)?;
+            let server = LiveServer::start(addr, &bench_log::channels(&legs), live::BACKLOG)?;
             eprintln!(
                 "live view: ws://{} (in Foxglove: Open connection, Foxglove WebSocket)",
                 server.addr()
@@ -477,8 +584,9 @@ pub fn run(args: RunArgs) -> Result<()> {
         Some(BenchLog::create(
             args.log.as_deref(),
             live,
-            start_metadata(&args, &gait, &cal, mock.as_ref()),
+            start_metadata(&args, &gait, &cal, &robot.robot, mock.as_ref()),
             capacity,
+            &legs,
         )?)
     } else {
         None
@@ -495,6 +603,7 @@ pub fn run(args: RunArgs) -> Result<()> {
         &args.device,
         protocol,
         &cal,
+        &robot.robot,
         mock,
         Duration::from_nanos(config.period_ns()),
         clock,
@@ -505,7 +614,8 @@ pub fn run(args: RunArgs) -> Result<()> {
         Err(e) if interrupts.load(Ordering::Relaxed) == 0 => {
             if let Some(l) = log.take() {
                 let message = format!("{e:#}");
-                finish_log(l, 0, Some(&message), "fault", &ctrl, &LoopStats::default())?;
+                let stats = LoopStats::default();
+                finish_log(l, 0, Some(&message), "fault", &ctrl, &stats, &legs)?;
             }
             return Err(e);
         }
@@ -545,5 +655,5 @@ pub fn run(args: RunArgs) -> Result<()> {
             &mut |_| {},
         ),
     };
-    report(&args, protocol, simulated, &ctrl, &stats, log)
+    report(&args, protocol, simulated, &ctrl, &stats, log, &legs)
 }

@@ -316,14 +316,28 @@ pub(crate) fn assert_completed(out: &Output, log: &BenchLog, walk_s: f64, rate: 
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "run failed: {stderr}");
     assert_eq!(log.result["outcome"], "completed");
-    // Every walk period is either logged or counted as a missed deadline.
+    // Every walk period is either logged or counted as a missed deadline. Deadlines missed
+    // between the approach's last cycle and the walk's first are counted with the first walk
+    // sample and may belong to either phase (a loaded machine misses one there now and then).
+    let first_walk = log
+        .samples
+        .iter()
+        .position(|v| v["mode"] == "walk")
+        .expect("a walk");
     let walk: Vec<&Value> = log.samples.iter().filter(|v| v["mode"] == "walk").collect();
-    let missed = walk.last().unwrap()["missed"].as_u64().unwrap()
-        - walk.first().unwrap()["missed"].as_u64().unwrap();
-    assert_eq!(
-        (walk.len() as u64 + missed) as f64,
-        (walk_s * rate).round(),
-        "walk cycles"
+    let missed = |v: &Value| v["missed"].as_u64().unwrap();
+    let before = first_walk
+        .checked_sub(1)
+        .map_or(0, |i| missed(&log.samples[i]));
+    let inner = missed(walk.last().unwrap()) - missed(walk.first().unwrap());
+    let at_start = missed(walk.first().unwrap()) - before;
+    let counted = walk.len() as u64 + inner;
+    let expected = (walk_s * rate).round() as u64;
+    assert!(
+        counted <= expected && counted + at_start >= expected,
+        "walk cycles: {} logged + {inner} missed in the walk + {at_start} missed at its start, \
+         expected {expected}",
+        walk.len()
     );
     for mode in ["approach", "walk", "safe"] {
         assert!(

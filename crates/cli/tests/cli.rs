@@ -33,5 +33,8 @@ mod robots;
 mod simulate;
 /// Repository hygiene: module docs on every source file.
 mod tidy;
+/// `run --robot` and `emulate --robot` with two legs: both protocols over a pty and the mock,
+/// a channel per leg in the log, and the two-leg refusals.
+mod two_leg_bench;
 /// Shared helpers: running the binary, temp dirs, reading outputs.
 mod util;

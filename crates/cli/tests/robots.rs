@@ -137,7 +137,26 @@ fn robot_flags_refuse_what_cannot_run() {
     .unwrap();
     let e = bad(&["simulate", "--params", s(&gait), "--robot", s(&broken)]);
     assert!(e.contains("robot file") && e.contains("broken.toml"), "{e}");
+    // Two legs run on the kinetic model, but not on its one-sided rail.
     let two = robot("two-legs.toml");
+    let csv = ok(&[
+        "simulate",
+        "--params",
+        s(&gait),
+        "--robot",
+        s(&two),
+        "--model",
+        "dynamic",
+        "--duration",
+        "0.05",
+    ]);
+    let header = csv.lines().next().unwrap();
+    assert!(
+        header.contains("f_normal") && header.contains("leg2.theta2"),
+        "{header}"
+    );
+    let one_sided = dir.join("one-sided.toml");
+    std::fs::write(&one_sided, "[carriage]\none_sided = true\n").unwrap();
     let e = bad(&[
         "simulate",
         "--params",
@@ -146,8 +165,10 @@ fn robot_flags_refuse_what_cannot_run() {
         s(&two),
         "--model",
         "dynamic",
+        "--bench",
+        s(&one_sided),
     ]);
-    assert!(e.contains("one leg so far"), "{e}");
+    assert!(e.contains("one_sided"), "{e}");
     let e = bad(&[
         "evolve",
         "--robot",
@@ -156,4 +177,55 @@ fn robot_flags_refuse_what_cannot_run() {
         s(&dir.join("o")),
     ]);
     assert!(e.contains("cannot read the robot file"), "{e}");
+}
+
+/// An NSGA-II front of a two-leg robot names its 14 genes in `pareto.csv`'s header, every row
+/// carries them, and `cpgwalk inspect` reads it back (it read 12-gene fronts only).
+#[test]
+fn a_two_leg_front_names_and_reads_back_its_leg_genes() {
+    let dir = temp_dir("robot-two-front");
+    let out = dir.join("run");
+    let config = short_config(&dir);
+    let two = robot("two-legs.toml");
+    ok(&[
+        "evolve",
+        "--strategy",
+        "nsga2",
+        "--pop",
+        "10",
+        "--generations",
+        "3",
+        "--seed",
+        "4",
+        "--threads",
+        "2",
+        "--out",
+        s(&out),
+        "--config",
+        s(&config),
+        "--robot",
+        s(&two),
+        "--quiet",
+    ]);
+    let text = std::fs::read_to_string(out.join("pareto.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(header.len(), 4 + 14, "{text}");
+    assert_eq!(&header[16..], ["legs.phase", "legs.coupling"]);
+    let rows: Vec<&str> = lines.filter(|l| !l.is_empty()).collect();
+    assert!(!rows.is_empty(), "{text}");
+    for row in &rows {
+        assert_eq!(row.split(',').count(), header.len(), "{row}");
+    }
+    let shown = run(&["inspect", s(&out.join("pareto.csv"))]);
+    assert!(shown.status.success(), "{shown:?}");
+    let stdout = String::from_utf8_lossy(&shown.stdout);
+    assert!(
+        stdout.contains(&format!("gaits             {}", rows.len())),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("legs.phase=") && stdout.contains("legs.coupling="),
+        "{stdout}"
+    );
 }

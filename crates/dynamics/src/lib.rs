@@ -10,15 +10,17 @@ mod mjcf;
 mod model;
 mod randomize;
 mod step;
+mod two_legs;
 
 #[cfg(feature = "std")]
 pub use bench::BenchFileError;
 pub use bench::{Bench, BenchError, Carriage, FootContact, Links, Servo, Stops};
 #[cfg(feature = "std")]
-pub use mjcf::{MJCF_TIMESTEP, mjcf};
-pub use model::{Inertia, Sym3, Sym4, Trig, sym_mul, sym_solve, sym_solve4};
+pub use mjcf::{MJCF_TIMESTEP, mjcf, mjcf_two_legs};
+pub use model::{ArrowMatrix, Inertia, Sym2, Sym3, Sym4, Trig, sym_mul, sym_solve, sym_solve4};
 pub use randomize::{BenchRanges, DRAWS};
 pub use step::{
     CONVERGED_STEP, DynamicLeg, DynamicsError, DynamicsLanes, MAX_STOP_OVERTRAVEL, StepLanes,
     start_hip_angle, substeps_for,
 };
+pub use two_legs::{DynamicTwoLegs, TwoLegDynamicsLanes};

@@ -293,3 +293,135 @@ pub(crate) fn sym_solve_scaled<L: Lane>(m: &Sym3<L>, rhs: &[L; 3], c: f64) -> [L
         r2.mul_add(c22, r0.mul_add(c02, r1 * c12)) * scale,
     ]
 }
+
+/// A symmetric 2×2 matrix by its upper triangle: `[m00, m01, m11]`.
+pub type Sym2<L> = [L; 3];
+
+/// The mass matrix of two legs on one carriage, `q = (x_b, θ2a, θ3a, θ2b, θ3b)`, by its
+/// blocks: block-arrowhead, each leg's 2×2 block coupled only to the carriage's coordinate
+/// (the legs do not couple to each other directly).
+///
+/// ```text
+/// M = | corner   columns[0]ᵀ   columns[1]ᵀ |
+///     | .        blocks[0]     0           |
+///     | .        0             blocks[1]   |
+/// ```
+#[derive(Debug, Clone, Copy)]
+pub struct ArrowMatrix<L: Lane> {
+    /// `M[x_b][x_b]`: the carriage and both legs' mass (kg).
+    pub corner: L,
+    /// Each leg's coupling to `x_b`, `(M[x_b][θ2], M[x_b][θ3])`.
+    pub columns: [[L; 2]; 2],
+    /// Each leg's own 2×2 block in `(θ2, θ3)`.
+    pub blocks: [Sym2<L>; 2],
+}
+
+impl<L: Lane> ArrowMatrix<L> {
+    /// The dense 5×5 matrix (rows and columns in `q`'s order).
+    pub fn dense(&self) -> [[L; 5]; 5] {
+        let z = self.corner.splat(0.0);
+        let mut m = [[z; 5]; 5];
+        m[0][0] = self.corner;
+        for (i, (c, b)) in self.columns.iter().zip(&self.blocks).enumerate() {
+            let (r0, r1) = (1 + 2 * i, 2 + 2 * i);
+            m[0][r0] = c[0];
+            m[0][r1] = c[1];
+            m[r0][0] = c[0];
+            m[r1][0] = c[1];
+            m[r0][r0] = b[0];
+            m[r0][r1] = b[1];
+            m[r1][r0] = b[1];
+            m[r1][r1] = b[2];
+        }
+        m
+    }
+
+    /// `m·x`.
+    pub fn mul(&self, x: &[L; 5]) -> [L; 5] {
+        let mut y = [x[0] * self.corner; 5];
+        for i in 0..2 {
+            let (c, b) = (self.columns[i], self.blocks[i]);
+            let (a, d) = (x[1 + 2 * i], x[2 + 2 * i]);
+            y[0] = y[0] + c[0] * a + c[1] * d;
+            y[1 + 2 * i] = c[0] * x[0] + b[0] * a + b[1] * d;
+            y[2 + 2 * i] = c[1] * x[0] + b[1] * a + b[2] * d;
+        }
+        y
+    }
+
+    /// Solves `m·x = rhs` by the Schur complement on the carriage's coordinate: with each
+    /// leg's block `B` solved in closed form (`u = B⁻¹ c`, `w = B⁻¹ r`, its adjugate and one
+    /// division), `x_b = (r_0 − Σ c·w) / (corner − Σ c·u)` and each leg's `w − u x_b`. Three
+    /// divisions, no square root, no branch; the legs enter symmetrically, so swapping them
+    /// swaps the solution's blocks to the bit. For a positive definite `m` (every block and
+    /// the complement positive); otherwise non-finite or meaningless lanes, never a panic.
+    #[inline(always)]
+    pub fn solve(&self, rhs: &[L; 5]) -> [L; 5] {
+        let one = self.corner.splat(1.0);
+        let mut u = [[one; 2]; 2];
+        let mut w = [[one; 2]; 2];
+        for i in 0..2 {
+            let [b00, b01, b11] = self.blocks[i];
+            let c = self.columns[i];
+            let r = [rhs[1 + 2 * i], rhs[2 + 2 * i]];
+            let inv = one / b00.mul_add(b11, -(b01 * b01));
+            u[i] = [
+                b11.mul_add(c[0], -(b01 * c[1])) * inv,
+                b00.mul_add(c[1], -(b01 * c[0])) * inv,
+            ];
+            w[i] = [
+                b11.mul_add(r[0], -(b01 * r[1])) * inv,
+                b00.mul_add(r[1], -(b01 * r[0])) * inv,
+            ];
+        }
+        let dot = |c: [L; 2], x: [L; 2]| c[0].mul_add(x[0], c[1] * x[1]);
+        let cols = self.columns;
+        let schur = self.corner - (dot(cols[0], u[0]) + dot(cols[1], u[1]));
+        let x0 = (rhs[0] - (dot(cols[0], w[0]) + dot(cols[1], w[1]))) / schur;
+        [
+            x0,
+            (-u[0][0]).mul_add(x0, w[0][0]),
+            (-u[0][1]).mul_add(x0, w[0][1]),
+            (-u[1][0]).mul_add(x0, w[1][0]),
+            (-u[1][1]).mul_add(x0, w[1][1]),
+        ]
+    }
+}
+
+impl Inertia {
+    /// The mass matrix of two legs of this bench on one carriage at the legs' sines and
+    /// cosines `t`: each leg's column and block are [`mass_matrix`](Self::mass_matrix)'s,
+    /// the corner `mass` is the carriage's and both legs' mass (the carriage counted once).
+    #[inline(always)]
+    pub fn two_leg_mass_matrix<L: Lane>(&self, mass: f64, t: &[Trig<L>; 2]) -> ArrowMatrix<L> {
+        let [a, b] = [self.mass_matrix(&t[0]), self.mass_matrix(&t[1])];
+        ArrowMatrix {
+            corner: a[0].splat(mass),
+            columns: [[a[1], a[2]], [b[1], b[2]]],
+            blocks: [[a[3], a[4], a[5]], [b[3], b[4], b[5]]],
+        }
+    }
+
+    /// The bias forces of two legs on one carriage (`q̇ = (ẋ_b, θ̇2a, θ̇3a, θ̇2b, θ̇3b)`): each
+    /// leg's rows are [`bias`](Self::bias)'s, the carriage's the sum of both legs' `f_x`.
+    #[inline(always)]
+    pub fn two_leg_bias<L: Lane>(&self, t: &[Trig<L>; 2], v: &[L; 5]) -> [L; 5] {
+        let a = self.bias(&t[0], &[v[0], v[1], v[2]]);
+        let b = self.bias(&t[1], &[v[0], v[3], v[4]]);
+        [a[0] + b[0], a[1], a[2], b[1], b[2]]
+    }
+
+    /// The mechanical energy `½ q̇ᵀ M q̇ + V` of two legs on one carriage (J), `V` the sum of
+    /// both legs' potentials (zero-point: the hips' height).
+    #[inline(always)]
+    pub fn two_leg_energy<L: Lane>(&self, mass: f64, t: &[Trig<L>; 2], v: &[L; 5]) -> L {
+        let m = self.two_leg_mass_matrix(mass, t);
+        let mv = m.mul(v);
+        let mut kinetic = v[0] * mv[0];
+        for i in 1..5 {
+            kinetic = kinetic + v[i] * mv[i];
+        }
+        let potential = |t: &Trig<L>| -(t.hip.1 * self.p + t.shank.1 * self.s) * self.gravity;
+        kinetic * 0.5 + (potential(&t[0]) + potential(&t[1]))
+    }
+}

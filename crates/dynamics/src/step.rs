@@ -31,38 +31,100 @@ pub enum DynamicsError {
         /// The internal step `dt / substeps` (s).
         step: f64,
     },
+    /// Two legs on the one-sided rail (the two-leg model has the two-sided rail only).
+    #[error(
+        "two legs on the one-sided rail (carriage.one_sided = true) are not modelled; the \
+         two-leg kinetic model has the two-sided rail"
+    )]
+    OneSidedTwoLegs,
+    /// A leg's hip offset on the carriage is not finite.
+    #[error("hip_x = {value} m: a leg's hip offset on the carriage must be finite")]
+    HipX {
+        /// The offset (m).
+        value: f64,
+    },
 }
 
 /// The constants of a step, derived once from the bench and the step.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Params {
-    inertia: Inertia,
-    l1: f64,
-    l2: f64,
-    hip_height: f64,
-    radius: f64,
-    h: f64,
-    h2: f64,
-    substeps: u32,
-    frame_steps: u64,
-    kp: f64,
-    torque_limit: f64,
-    servo_damping: f64,
-    servo_damping_h: f64,
-    rail_viscous: f64,
-    rail_coulomb: f64,
-    rail_slip2: f64,
-    k_contact: f64,
-    d_contact: f64,
-    friction: f64,
-    slip2: f64,
-    stance_force: f64,
-    one_sided: bool,
-    k_rail: f64,
-    d_rail: f64,
-    k_stop: f64,
-    d_stop: f64,
-    ranges: [[f64; 2]; 2],
+pub(crate) struct Params {
+    pub(crate) inertia: Inertia,
+    pub(crate) l1: f64,
+    pub(crate) l2: f64,
+    pub(crate) hip_height: f64,
+    pub(crate) radius: f64,
+    pub(crate) h: f64,
+    pub(crate) h2: f64,
+    pub(crate) substeps: u32,
+    pub(crate) frame_steps: u64,
+    pub(crate) kp: f64,
+    pub(crate) torque_limit: f64,
+    pub(crate) servo_damping: f64,
+    pub(crate) servo_damping_h: f64,
+    pub(crate) rail_viscous: f64,
+    pub(crate) rail_coulomb: f64,
+    pub(crate) rail_slip2: f64,
+    pub(crate) k_contact: f64,
+    pub(crate) d_contact: f64,
+    pub(crate) friction: f64,
+    pub(crate) slip2: f64,
+    pub(crate) stance_force: f64,
+    pub(crate) one_sided: bool,
+    pub(crate) k_rail: f64,
+    pub(crate) d_rail: f64,
+    pub(crate) k_stop: f64,
+    pub(crate) d_stop: f64,
+    pub(crate) ranges: [[f64; 2]; 2],
+}
+
+impl Params {
+    /// The constants of `bench` stepped at `dt` in `substeps` internal steps.
+    pub(crate) fn new(bench: &Bench, dt: f64, substeps: u32) -> Result<Self, DynamicsError> {
+        bench.validate()?;
+        if !(dt.is_finite() && dt > 0.0) || substeps == 0 {
+            return Err(DynamicsError::Step { dt, substeps });
+        }
+        let h = dt / f64::from(substeps);
+        let frame_steps = match cpg::whole_steps(bench.servo.frame, h) {
+            Some(n) if n > 0 => n,
+            _ => {
+                return Err(DynamicsError::Frame {
+                    frame: bench.servo.frame,
+                    step: h,
+                });
+            }
+        };
+        let l = &bench.links;
+        Ok(Params {
+            inertia: Inertia::of(bench),
+            l1: l.l1,
+            l2: l.l2,
+            hip_height: l.hip_height,
+            radius: l.foot_radius,
+            h,
+            h2: h * h,
+            substeps,
+            frame_steps,
+            kp: bench.servo.kp,
+            torque_limit: bench.servo.torque_limit,
+            servo_damping: bench.servo_damping(),
+            servo_damping_h: bench.servo_damping() * h,
+            rail_viscous: bench.carriage.viscous,
+            rail_coulomb: bench.carriage.coulomb,
+            rail_slip2: bench.carriage.slip_speed * bench.carriage.slip_speed,
+            k_contact: bench.contact.stiffness,
+            d_contact: bench.contact.damping,
+            friction: bench.contact.friction,
+            slip2: bench.contact.slip_speed * bench.contact.slip_speed,
+            stance_force: bench.contact.stance_force,
+            one_sided: bench.carriage.one_sided,
+            k_rail: bench.carriage.rail_stiffness,
+            d_rail: bench.carriage.rail_damping,
+            k_stop: bench.stops.stiffness,
+            d_stop: bench.stops.damping,
+            ranges: [l.hip_range, l.knee_range],
+        })
+    }
 }
 
 /// What one step did, per lane: the state after it and the forces of its last internal step
@@ -182,7 +244,7 @@ pub fn start_hip_angle(bench: &Bench) -> f64 {
 /// A one-sided Hunt–Crossley penalty on an overtravel `p` (positive when violated) with rate
 /// `pd`: `(force, ∂force/∂p, ∂force/∂pd)`, all zero where inactive.
 #[inline(always)]
-fn penalty<L: Lane>(p: L, pd: L, k: f64, d: f64) -> (L, L, L) {
+pub(crate) fn penalty<L: Lane>(p: L, pd: L, k: f64, d: f64) -> (L, L, L) {
     let z = p.splat(0.0);
     let grow = pd.mul_add_c(d, 1.0);
     let raw = p * grow * k;
@@ -197,8 +259,137 @@ fn penalty<L: Lane>(p: L, pd: L, k: f64, d: f64) -> (L, L, L) {
 /// `x` clipped to `[-limit, limit]` (a function rather than a closure, so that it always
 /// inlines into the `#[target_feature]` callers with the vector operations it calls).
 #[inline(always)]
-fn clip<L: Lane>(x: L, limit: L) -> L {
+pub(crate) fn clip<L: Lane>(x: L, limit: L) -> L {
     L::select(x.gt(limit), limit, L::select(x.lt(-limit), -limit, x))
+}
+
+/// A leg's servo torques on `(θ2, θ3)`: the clipped P term on the latched `reference` (zero
+/// for a released servo) minus the back-EMF damping (implicit in the step, like MuJoCo's
+/// joint damping).
+#[inline(always)]
+pub(crate) fn servo_torque<L: Lane>(
+    p: &Params,
+    reference: [L; 2],
+    angles: [L; 2],
+    rates: [L; 2],
+    enabled: [bool; 2],
+) -> [L; 2] {
+    let z = angles[0].splat(0.0);
+    let tmax = z + p.torque_limit;
+    let mut drive = [
+        clip((reference[0] - angles[0]) * p.kp, tmax),
+        clip((reference[1] - angles[1]) * p.kp, tmax),
+    ];
+    // A released servo: no drive (a scalar flag, the same for every lane).
+    for (d, on) in drive.iter_mut().zip(enabled) {
+        if !on {
+            *d = z;
+        }
+    }
+    [
+        drive[0] - rates[0] * p.servo_damping,
+        drive[1] - rates[1] * p.servo_damping,
+    ]
+}
+
+/// A leg's foot contact (see [`contact`]).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Contact<L: Lane> {
+    /// The normal Jacobian's leg entries `(∂y_f/∂θ2, ∂y_f/∂θ3)` (its `x_b` entry is zero:
+    /// the rail is level).
+    pub(crate) jn: [L; 2],
+    /// The tangential Jacobian's leg entries (its `x_b` entry is 1).
+    pub(crate) jt: [L; 2],
+    /// `J_n q̇` without the carriage's lift rate.
+    pub(crate) vn3: L,
+    /// The contact point's speed along x, `J_t q̇`.
+    pub(crate) vt: L,
+    /// The normal force `F_n ≥ 0` and its slopes in the penetration and its rate.
+    pub(crate) normal: L,
+    pub(crate) kn: L,
+    pub(crate) cn: L,
+}
+
+/// The foot contact of a leg at the sphere's lowest point, for the foot centre's height `y_f`
+/// and the leg's rates `v = (ẋ_b, θ̇2, θ̇3)`; `lift_rate` is the one-sided rail's `ẏ_b` (the
+/// foot rises with the carriage, `∂y_f/∂y_b = 1`).
+#[inline(always)]
+pub(crate) fn contact<L: Lane>(
+    p: &Params,
+    t: &Trig<L>,
+    y_f: L,
+    v: &[L; 3],
+    lift_rate: Option<L>,
+) -> Contact<L> {
+    let (sa, ca) = t.hip;
+    let (sf, cf) = t.shank;
+    let jn = [sa * p.l1 + sf * p.l2, -(sf * p.l2)];
+    let shank_t = cf * p.l2 + p.radius;
+    let jt = [ca * p.l1 + shank_t, -shank_t];
+    let vn3 = jn[0] * v[1] + jn[1] * v[2];
+    let vn = match lift_rate {
+        Some(vy) => vn3 + vy,
+        None => vn3,
+    };
+    let vt = v[0] + jt[0] * v[1] + jt[1] * v[2];
+    let (normal, kn, cn) = penalty(-y_f, -vn, p.k_contact, p.d_contact);
+    Contact {
+        jn,
+        jt,
+        vn3,
+        vt,
+        normal,
+        kn,
+        cn,
+    }
+}
+
+/// A leg's joint stop torques on `(θ2, θ3)` and their stiffness and damping slopes.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Stops<L: Lane> {
+    pub(crate) torque: [L; 2],
+    pub(crate) stiffness: [L; 2],
+    pub(crate) damping: [L; 2],
+}
+
+/// The joint stops at both ends of both ranges. A joint is past at most one end of its
+/// range (lo < hi), so one penalty per joint on the overtravel past the nearer end: below
+/// `lo` it pushes up, else (past `hi`, or inactive and zero) down.
+#[inline(always)]
+pub(crate) fn stops<L: Lane>(p: &Params, angles: [L; 2], rates: [L; 2]) -> Stops<L> {
+    let z = angles[0].splat(0.0);
+    let mut out = Stops {
+        torque: [z; 2],
+        stiffness: [z; 2],
+        damping: [z; 2],
+    };
+    for j in 0..2 {
+        let [lo, hi] = p.ranges[j];
+        let below = angles[j].lt(z + lo);
+        let over = L::select(below, -angles[j] + lo, angles[j] - hi);
+        let rate = L::select(below, -rates[j], rates[j]);
+        let (f, k, c) = penalty(over, rate, p.k_stop, p.d_stop);
+        out.torque[j] = L::select(below, f, z - f);
+        out.stiffness[j] = k;
+        out.damping[j] = c;
+    }
+    out
+}
+
+/// The foot centre's height `y_f` of a leg (hip at `hip_height`, without the one-sided lift).
+#[inline(always)]
+pub(crate) fn foot_height<L: Lane>(p: &Params, t: &Trig<L>) -> L {
+    let (_, ca) = t.hip;
+    let (_, cf) = t.shank;
+    -(ca * p.l1 + cf * p.l2) + p.hip_height
+}
+
+/// The foot centre's x for a leg with its hip at `hip_x`: `hip_x + L1 sin θ2 + L2 sin φ`.
+#[inline(always)]
+pub(crate) fn foot_x<L: Lane>(p: &Params, t: &Trig<L>, hip_x: L) -> L {
+    let (sa, _) = t.hip;
+    let (sf, _) = t.shank;
+    hip_x + sa * p.l1 + sf * p.l2
 }
 
 impl<L: Lane> DynamicsLanes<L> {
@@ -214,50 +405,7 @@ impl<L: Lane> DynamicsLanes<L> {
         dt: f64,
         substeps: u32,
     ) -> Result<Self, DynamicsError> {
-        bench.validate()?;
-        if !(dt.is_finite() && dt > 0.0) || substeps == 0 {
-            return Err(DynamicsError::Step { dt, substeps });
-        }
-        let h = dt / f64::from(substeps);
-        let frame_steps = match cpg::whole_steps(bench.servo.frame, h) {
-            Some(n) if n > 0 => n,
-            _ => {
-                return Err(DynamicsError::Frame {
-                    frame: bench.servo.frame,
-                    step: h,
-                });
-            }
-        };
-        let l = &bench.links;
-        let params = Params {
-            inertia: Inertia::of(bench),
-            l1: l.l1,
-            l2: l.l2,
-            hip_height: l.hip_height,
-            radius: l.foot_radius,
-            h,
-            h2: h * h,
-            substeps,
-            frame_steps,
-            kp: bench.servo.kp,
-            torque_limit: bench.servo.torque_limit,
-            servo_damping: bench.servo_damping(),
-            servo_damping_h: bench.servo_damping() * h,
-            rail_viscous: bench.carriage.viscous,
-            rail_coulomb: bench.carriage.coulomb,
-            rail_slip2: bench.carriage.slip_speed * bench.carriage.slip_speed,
-            k_contact: bench.contact.stiffness,
-            d_contact: bench.contact.damping,
-            friction: bench.contact.friction,
-            slip2: bench.contact.slip_speed * bench.contact.slip_speed,
-            stance_force: bench.contact.stance_force,
-            one_sided: bench.carriage.one_sided,
-            k_rail: bench.carriage.rail_stiffness,
-            d_rail: bench.carriage.rail_damping,
-            k_stop: bench.stops.stiffness,
-            d_stop: bench.stops.damping,
-            ranges: [l.hip_range, l.knee_range],
-        };
+        let params = Params::new(bench, dt, substeps)?;
         let zero = L::from_fn(token, |_| 0.0);
         let hip = zero.splat(start_hip_angle(bench));
         Ok(Self {
@@ -353,11 +501,9 @@ impl<L: Lane> DynamicsLanes<L> {
     #[inline(always)]
     fn foot_of(&self, t: &Trig<L>) -> (L, L) {
         let p = &self.params;
-        let (sa, ca) = t.hip;
-        let (sf, cf) = t.shank;
-        let y = -(ca * p.l1 + cf * p.l2) + p.hip_height;
+        let y = foot_height(p, t);
         (
-            self.q[0] + sa * p.l1 + sf * p.l2,
+            foot_x(p, t, self.q[0]),
             if p.one_sided { y + self.lift[0] } else { y },
         )
     }
@@ -409,36 +555,37 @@ impl<L: Lane> DynamicsLanes<L> {
         let mut a: Sym3<L> = p.inertia.mass_matrix(&t);
         let bias = p.inertia.bias(&t, &v);
 
-        // Servos: clipped P control, back-EMF damping (implicit, like MuJoCo's joint damping).
-        let tmax = z + p.torque_limit;
-        let mut drive = [
-            clip((self.reference[0] - q[1]) * p.kp, tmax),
-            clip((self.reference[1] - q[2]) * p.kp, tmax),
-        ];
-        // A released servo: no drive (a scalar flag, the same for every lane).
-        for (d, on) in drive.iter_mut().zip(self.torque_enabled) {
-            if !on {
-                *d = z;
-            }
-        }
-        let torque = [
-            drive[0] - v[1] * p.servo_damping,
-            drive[1] - v[2] * p.servo_damping,
-        ];
+        let torque = servo_torque(
+            &p,
+            self.reference,
+            [q[1], q[2]],
+            [v[1], v[2]],
+            self.torque_enabled,
+        );
 
         // Foot contact at the sphere's lowest point. `J_n = (0, jn[1], jn[2])`: the rail is
         // level, so `x_b` does not move the foot up; `J_t[0] = 1`.
-        let (sa, ca) = t.hip;
-        let (sf, cf) = t.shank;
         let (_, y_f) = self.foot_of(&t);
-        let jn = [z, sa * p.l1 + sf * p.l2, -(sf * p.l2)];
-        let shank_t = cf * p.l2 + p.radius;
-        let jt = [ca * p.l1 + shank_t, -shank_t];
-        let vn3 = jn[1] * v[1] + jn[2] * v[2];
-        // With the one-sided rail the foot also rises with the carriage (∂y_f/∂y_b = 1).
-        let vn = if p.one_sided { vn3 + self.lift[1] } else { vn3 };
-        let vt = v[0] + jt[0] * v[1] + jt[1] * v[2];
-        let (normal, kn, cn) = penalty(-y_f, -vn, p.k_contact, p.d_contact);
+        let Contact {
+            jn: [jn1, jn2],
+            jt,
+            vn3,
+            vt,
+            normal,
+            kn,
+            cn,
+        } = contact(
+            &p,
+            &t,
+            y_f,
+            &v,
+            if p.one_sided {
+                Some(self.lift[1])
+            } else {
+                None
+            },
+        );
+        let jn = [z, jn1, jn2];
 
         // The two regularised Coulomb terms, the rail's in ẋ and the foot's in v_t, and their
         // slopes for the implicit update: `1/√(ẋ² + v_r²)` and `1/√(v_t² + v_s²)` from one
@@ -457,19 +604,11 @@ impl<L: Lane> DynamicsLanes<L> {
         // Joint stops at both ends of both ranges. A joint is past at most one end of its
         // range (lo < hi), so one penalty per joint on the overtravel past the nearer end:
         // below `lo` it pushes up, else (past `hi`, or inactive and zero) down.
-        let mut stop = [z; 2];
-        let mut stop_k = [z; 2];
-        let mut stop_c = [z; 2];
-        for j in 0..2 {
-            let [lo, hi] = p.ranges[j];
-            let below = q[j + 1].lt(z + lo);
-            let over = L::select(below, -q[j + 1] + lo, q[j + 1] - hi);
-            let rate = L::select(below, -v[j + 1], v[j + 1]);
-            let (f, k, c) = penalty(over, rate, p.k_stop, p.d_stop);
-            stop[j] = L::select(below, f, z - f);
-            stop_k[j] = k;
-            stop_c[j] = c;
-        }
+        let Stops {
+            torque: stop,
+            stiffness: stop_k,
+            damping: stop_c,
+        } = stops(&p, [q[1], q[2]], [v[1], v[2]]);
 
         let f = [
             rail + tangential - bias[0],

@@ -1,11 +1,11 @@
 //! Stepping the dynamic model allocates nothing: a counting global allocator sees zero
-//! allocations over a scalar rollout and a batched one. (No test harness, so no other thread
+//! allocations over a scalar rollout, a batched one and a two-leg one. (No test harness, so no other thread
 //! allocates meanwhile.)
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use dynamics::{Bench, DynamicLeg, DynamicsLanes};
+use dynamics::{Bench, DynamicLeg, DynamicTwoLegs, DynamicsLanes};
 
 struct Counting;
 
@@ -38,6 +38,7 @@ fn main() {
     let before = ALLOCATIONS.load(Ordering::SeqCst);
     let mut leg = DynamicLeg::new((), &bench, 1e-3, 2).expect("nominal bench");
     let mut legs = DynamicsLanes::<lanes::Lanes<4>>::new((), &bench, 1e-3, 2).expect("nominal");
+    let mut pair = DynamicTwoLegs::new((), &bench, [0.06, -0.06], 1e-3, 2).expect("nominal");
     let mut stance_steps = 0u32;
     for k in 0..2000 {
         let t = f64::from(k) * 1e-3;
@@ -48,11 +49,15 @@ fn main() {
         let s = leg.step(hip, knee);
         stance_steps += u32::from(s.stance);
         legs.step(lanes::Lanes([hip; 4]), lanes::Lanes([knee; 4]));
+        let [_, rear] = pair.step([(hip, knee), (knee - 0.1, hip)]);
+        stance_steps += u32::from(rear.stance);
     }
     let allocations = ALLOCATIONS.load(Ordering::SeqCst) - before;
     assert!(stance_steps > 0, "the rollout never touched the ground");
     assert_eq!(legs.q()[0].0[3].to_bits(), leg.q()[0].to_bits());
     assert_eq!(allocations, 0, "the dynamics allocated {allocations} times");
-    println!("no_alloc: a scalar and a 4-lane dynamic rollout of 2000 steps, 0 allocations");
+    println!(
+        "no_alloc: a scalar, a 4-lane and a two-leg dynamic rollout of 2000 steps, 0 allocations"
+    );
     println!("1 passed, 0 failed");
 }

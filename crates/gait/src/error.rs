@@ -22,11 +22,11 @@ pub enum GaitError {
         /// The number of benches asked for.
         benches: usize,
     },
-    /// A two-leg robot on the kinetic model, which has one leg so far.
+    /// A two-leg robot on the one-sided rail, which the two-leg kinetic model does not have.
     #[error(
-        "the kinetic model (--model dynamic) has one leg so far: run a two-leg robot on the kinematic model (docs/two-legs.md)"
+        "two legs on the one-sided rail (bench.carriage.one_sided = true) are not modelled: the two-leg kinetic model has the two-sided rail (docs/dynamics.md, \"Two legs\")"
     )]
-    TwoLegsDynamic,
+    TwoLegsOneSided,
     /// A gene between two legs out of its range.
     #[error("genome.{gene} = {value} must be {expected}")]
     LegGene {

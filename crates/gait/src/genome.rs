@@ -378,6 +378,41 @@ impl GeneLayout {
         false
     }
 
+    /// The layout whose [`names`](Self::names) are `names` (a `pareto.csv` header's genes),
+    /// or `None` if no layout has them in that order.
+    ///
+    /// ```
+    /// use gait::GeneLayout;
+    /// let layout = GeneLayout::OPEN_LOOP.with_legs([true, true]);
+    /// let names: Vec<&str> = layout.names().collect();
+    /// assert_eq!(GeneLayout::from_names(&names), Some(layout));
+    /// assert_eq!(GeneLayout::from_names(&names[1..]), None);
+    /// ```
+    pub fn from_names(names: &[&str]) -> Option<Self> {
+        let (cpg_names, rest) = names.split_at_checked(12)?;
+        let cpg = CpgKind::ALL
+            .into_iter()
+            .find(|&k| cpg_gene_names(k)[..] == *cpg_names)?;
+        let mut indices = [0u8; FEEDBACK_GENES];
+        let mut count = 0;
+        let mut legs = [false; 2];
+        for &name in rest {
+            if let Some(i) = FEEDBACK_GENE_NAMES.iter().position(|&f| f == name) {
+                *indices.get_mut(count)? = i as u8;
+                count += 1;
+            } else {
+                let j = crate::robot::LEG_GENE_NAMES
+                    .iter()
+                    .position(|&l| l == name)?;
+                legs[j] = true;
+            }
+        }
+        let layout = Self::from_feedback(&indices[..count])?
+            .with_cpg(cpg)
+            .with_legs(legs);
+        layout.names().eq(names.iter().copied()).then_some(layout)
+    }
+
     /// The genes' names in order.
     pub fn names(&self) -> impl Iterator<Item = &'static str> + '_ {
         let legs = crate::robot::LEG_GENE_NAMES

@@ -2,7 +2,7 @@
 //! sink and accumulates the costs.
 
 use cpg::{CpgKind, LegCpg, Oscillator, PulseTrain};
-use dynamics::{Bench, DynamicLeg, DynamicsError};
+use dynamics::{Bench, DynamicLeg, DynamicTwoLegs, DynamicsError};
 use joints::{Joint, Joints};
 use kinematics::Leg;
 
@@ -86,15 +86,18 @@ impl Simulator {
             value: settings.pulse_period,
             expected: "must be a positive whole number of dt steps",
         })?;
-        if !settings.robot.is_one_leg() && settings.model == Model::Dynamic {
-            return Err(GaitError::TwoLegsDynamic);
-        }
         let plant = match settings.model {
             Model::Kinematic => Plant::Kinematic,
             Model::Dynamic => {
                 let bench = settings.bench();
                 let substeps = dynamics::substeps_for(settings.dt);
-                DynamicLeg::new((), &bench, settings.dt, substeps).map_err(|e| match e {
+                let built = if settings.robot.is_one_leg() {
+                    DynamicLeg::new((), &bench, settings.dt, substeps).map(|_| ())
+                } else {
+                    DynamicTwoLegs::new((), &bench, hip_x(&settings), settings.dt, substeps)
+                        .map(|_| ())
+                };
+                built.map_err(|e| match e {
                     DynamicsError::Bench(e) => GaitError::Bench(e),
                     DynamicsError::Step { dt, .. } => GaitError::Setting {
                         field: "dt",
@@ -106,6 +109,12 @@ impl Simulator {
                         value: frame,
                         expected: "must be a whole number of the dynamic model's internal \
                                    steps (dt / substeps, 1/8 ms at dt = 1 ms)",
+                    },
+                    DynamicsError::OneSidedTwoLegs => GaitError::TwoLegsOneSided,
+                    DynamicsError::HipX { value } => GaitError::Setting {
+                        field: "robot.legs.hip_x",
+                        value,
+                        expected: "must be finite",
                     },
                 })?;
                 Plant::Dynamic { bench, substeps }
@@ -250,8 +259,20 @@ impl Simulator {
     fn start(&self, controls: RobotCpgs) -> Walker {
         let cpg = controls.first;
         if let Some((second, coupling)) = controls.second {
-            let hips = self.settings.robot.legs();
-            let hip_x = [hips[0].hip_x, hips.get(1).map_or(0.0, |m| m.hip_x)];
+            let hip_x = hip_x(&self.settings);
+            if let Plant::Dynamic { bench, substeps } = self.plant {
+                // Validated in `Simulator::new`; else the kinematic legs rather than a panic.
+                if let Ok(legs) = DynamicTwoLegs::new((), &bench, hip_x, self.settings.dt, substeps)
+                {
+                    return Walker::dynamic_two_legs(
+                        cpg,
+                        second,
+                        legs,
+                        coupling,
+                        self.settings.leg,
+                    );
+                }
+            }
             let legs = kinematics::TwoLegs::new((), self.settings.leg, hip_x);
             return Walker::two_legs(cpg, second, legs, coupling);
         }
@@ -348,6 +369,12 @@ impl Simulator {
     pub fn score(&self, genome: &Genome) -> Result<Costs, GaitError> {
         self.rollout(genome, ())
     }
+}
+
+/// The hips' offsets on the carriage of a two-leg robot (the second 0 for one leg).
+fn hip_x(settings: &Settings) -> [f64; 2] {
+    let hips = settings.robot.legs();
+    [hips[0].hip_x, hips.get(1).map_or(0.0, |m| m.hip_x)]
 }
 
 /// [`Simulator::constraint_tolerance`] of a model.

@@ -2,7 +2,7 @@
 //! kinetic model.
 
 use cpg::{LegCpg, NeuronState, Senses};
-use dynamics::{DynamicLeg, StepLanes};
+use dynamics::{DynamicLeg, DynamicTwoLegs, StepLanes};
 use joints::{JointAngles, Joints};
 use kinematics::{Leg, LegPose, Point, PoseLanes, TwoLegs};
 
@@ -124,6 +124,18 @@ enum Plant {
         /// The second leg's pose at the current sample.
         pose: LegPose,
     },
+    /// Two legs of the kinetic model on one carriage, the second with its own CPGs.
+    DynamicTwoLegs {
+        legs: DynamicTwoLegs,
+        cpg: LegCpg,
+        coupling: f64,
+        /// Each leg's velocities and forces at the current sample.
+        states: [DynamicState; 2],
+        /// `1 / weight` (both legs and the carriage): the normal forces as the feet's loads.
+        inv_weight: f64,
+        /// The second leg's pose at the current sample.
+        pose: LegPose,
+    },
 }
 
 /// The CPGs driving the leg, one step at a time: what every rollout steps.
@@ -200,6 +212,34 @@ impl Walker {
         }
     }
 
+    /// Two legs of the kinetic model on one carriage (`dynamics::DynamicTwoLegs`), in its
+    /// start pose at rest: sample 0 is that pose, with no contact force yet. Each foot's
+    /// load is its normal force over the whole robot's weight.
+    pub(crate) fn dynamic_two_legs(
+        first: LegCpg,
+        second: LegCpg,
+        legs: DynamicTwoLegs,
+        coupling: f64,
+        geometry: kinematics::LegGeometry,
+    ) -> Self {
+        let [pa, pb] = dynamic_two_leg_poses(&legs, [false; 2]);
+        Self {
+            closed_loop: first.has_feedback(),
+            cpg: first,
+            geometry,
+            plant: Plant::DynamicTwoLegs {
+                inv_weight: 1.0 / legs.weight(),
+                legs,
+                cpg: second,
+                coupling,
+                states: [DynamicState::default(); 2],
+                pose: pb,
+            },
+            pose: pa,
+            speed: 0.0,
+        }
+    }
+
     /// What the CPGs sense at the current sample: the foot's load (the kinematic leg's
     /// stance is 1, the dynamic leg's normal force over the weight), the actual angles and
     /// the body's speed (the kinematic body's over the last step, the dynamic one's `ẋ_b`).
@@ -212,6 +252,9 @@ impl Walker {
             Plant::Dynamic {
                 state, inv_weight, ..
             } => (state.normal * inv_weight, state.dx_b),
+            Plant::DynamicTwoLegs {
+                states, inv_weight, ..
+            } => (states[0].normal * inv_weight, states[0].dx_b),
         };
         Senses {
             load,
@@ -224,7 +267,10 @@ impl Walker {
     /// current sample) and the leg by one step on their new outputs.
     #[inline(always)]
     pub fn step(&mut self) -> LegPose {
-        if matches!(self.plant, Plant::TwoLegs { .. }) {
+        if matches!(
+            self.plant,
+            Plant::TwoLegs { .. } | Plant::DynamicTwoLegs { .. }
+        ) {
             return self.step_two_legs();
         }
         if self.closed_loop {
@@ -246,43 +292,79 @@ impl Walker {
                 dynamic_pose(leg, step.stance)
             }
             // Stepped by `step_two_legs`.
-            Plant::TwoLegs { .. } => self.pose,
+            Plant::TwoLegs { .. } | Plant::DynamicTwoLegs { .. } => self.pose,
         };
         self.pose
     }
 
     /// [`Walker::step`] for two legs: both legs' CPGs stepped on what they sensed and on
-    /// each other's outputs before the step, then the carrier rule on their new outputs.
+    /// each other's outputs before the step, then the plant on their new outputs (the
+    /// kinematic carrier rule, or the two-leg kinetic model).
     #[inline(always)]
     fn step_two_legs(&mut self) -> LegPose {
         let first_senses = self.senses();
         let speed = self.speed;
         let dt = self.cpg.dt();
-        let Plant::TwoLegs {
-            legs,
-            cpg,
-            coupling,
-            pose,
-        } = &mut self.plant
-        else {
-            return self.pose;
+        let (cpg, coupling, second_senses) = match &mut self.plant {
+            Plant::TwoLegs {
+                cpg,
+                coupling,
+                pose,
+                ..
+            } => (
+                cpg,
+                *coupling,
+                Senses {
+                    load: if pose.stance { 1.0 } else { 0.0 },
+                    angles: pose.angles,
+                    speed,
+                },
+            ),
+            Plant::DynamicTwoLegs {
+                cpg,
+                coupling,
+                states,
+                inv_weight,
+                pose,
+                ..
+            } => (
+                cpg,
+                *coupling,
+                Senses {
+                    load: states[1].normal * *inv_weight,
+                    angles: pose.angles,
+                    speed: states[1].dx_b,
+                },
+            ),
+            _ => return self.pose,
         };
         if self.closed_loop {
-            let second_senses = Senses {
-                load: if pose.stance { 1.0 } else { 0.0 },
-                angles: pose.angles,
-                speed,
-            };
             let senses = [&first_senses, &second_senses];
-            LegCpg::step_pair(&mut self.cpg, cpg, *coupling, Some(senses));
+            LegCpg::step_pair(&mut self.cpg, cpg, coupling, Some(senses));
         } else {
-            LegCpg::step_pair(&mut self.cpg, cpg, *coupling, None);
+            LegCpg::step_pair(&mut self.cpg, cpg, coupling, None);
         }
         let (a, b) = (self.cpg.output(), cpg.output());
-        let [pa, pb] = legs.step([(a.hip, a.knee), (b.hip, b.knee)]);
-        let first = leg_pose(&pa);
-        *pose = leg_pose(&pb);
-        self.speed = (first.x_b - self.pose.x_b) / dt;
+        let commands = [(a.hip, a.knee), (b.hip, b.knee)];
+        let first = match &mut self.plant {
+            Plant::TwoLegs { legs, pose, .. } => {
+                let [pa, pb] = legs.step(commands);
+                *pose = leg_pose(&pb);
+                let first = leg_pose(&pa);
+                self.speed = (first.x_b - self.pose.x_b) / dt;
+                first
+            }
+            Plant::DynamicTwoLegs {
+                legs, states, pose, ..
+            } => {
+                let [sa, sb] = legs.step(commands);
+                *states = [DynamicState::of(&sa), DynamicState::of(&sb)];
+                let [pa, pb] = dynamic_two_leg_poses(legs, [sa.stance, sb.stance]);
+                *pose = pb;
+                pa
+            }
+            _ => self.pose,
+        };
         self.pose = first;
         first
     }
@@ -291,12 +373,13 @@ impl Walker {
     #[inline(always)]
     pub fn second_pose(&self) -> Option<LegPose> {
         match &self.plant {
-            Plant::TwoLegs { pose, .. } => Some(*pose),
+            Plant::TwoLegs { pose, .. } | Plant::DynamicTwoLegs { pose, .. } => Some(*pose),
             _ => None,
         }
     }
 
-    /// The distance a two-leg robot's dragged feet have slid so far (m; 0 for one leg).
+    /// The distance a two-leg robot's dragged feet have slid so far in the kinematic carrier
+    /// rule (m; 0 for one leg and on the kinetic model, whose feet slide by friction).
     pub fn slip(&self) -> f64 {
         match &self.plant {
             Plant::TwoLegs { legs, .. } => legs.slip(),
@@ -317,6 +400,13 @@ impl Walker {
                 let s = second.state();
                 let sum = s.hip.v + s.hip.q + s.knee.v + s.knee.q;
                 cpg & sum.is_finite() & second.is_finite()
+            }
+            Plant::DynamicTwoLegs {
+                legs, cpg: second, ..
+            } => {
+                let s = second.state();
+                let sum = s.hip.v + s.hip.q + s.knee.v + s.knee.q;
+                cpg & sum.is_finite() & second.is_finite() & legs.is_finite()
             }
         }
     }
@@ -376,6 +466,23 @@ impl Walker {
                     Some(second),
                 )
             }
+            Plant::DynamicTwoLegs {
+                legs,
+                cpg,
+                states,
+                pose,
+                ..
+            } => {
+                let [(xa, ya), (xb, yb)] = legs.feet();
+                let second = LegSample {
+                    angles: pose.angles,
+                    commanded: cpg.output(),
+                    neurons: cpg.state(),
+                    foot: Point { x: xb, y: yb },
+                    stance: pose.stance,
+                };
+                (Point { x: xa, y: ya }, Some(states[0]), Some(second))
+            }
         };
         Sample {
             k,
@@ -414,4 +521,19 @@ fn dynamic_pose(leg: &DynamicLeg, stance: bool) -> LegPose {
         x_b,
         stance,
     }
+}
+
+/// The two dynamic legs' states as poses (the same `x_b`).
+#[inline(always)]
+fn dynamic_two_leg_poses(legs: &DynamicTwoLegs, stance: [bool; 2]) -> [LegPose; 2] {
+    let [x_b, hip_a, knee_a, hip_b, knee_b] = legs.q();
+    let pose = |hip, knee, stance| LegPose {
+        angles: JointAngles { hip, knee },
+        x_b,
+        stance,
+    };
+    [
+        pose(hip_a, knee_a, stance[0]),
+        pose(hip_b, knee_b, stance[1]),
+    ]
 }

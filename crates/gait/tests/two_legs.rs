@@ -219,15 +219,115 @@ fn a_two_leg_gait_file_records_the_robot_and_round_trips() {
     );
 }
 
-#[test]
-fn two_legs_on_the_kinetic_model_are_refused() {
-    let settings = Settings {
+fn dynamic_two_legs(duration: f64) -> Settings {
+    Settings {
         model: Model::Dynamic,
+        duration,
         ..settings_of(TWO_LEGS)
-    };
-    let e = Simulator::new(settings).unwrap_err();
-    assert_eq!(e, GaitError::TwoLegsDynamic);
-    assert!(e.to_string().contains("kinematic model"), "{e}");
+    }
+}
+
+/// Two legs on the kinetic model: the walker steps `dynamics::DynamicTwoLegs` on the CPGs'
+/// commands (the trace's first and second leg are that model's, to the bit), the dynamic
+/// columns are the first leg's, both legs count in the costs, and the one-sided rail is
+/// refused.
+#[test]
+fn two_legs_walk_on_the_kinetic_model() {
+    let settings = dynamic_two_legs(3.0);
+    let sim = Simulator::new(settings).unwrap();
+    assert!(sim.is_dynamic());
+    let g = two_leg_genome(0.5, 0.2);
+    let mut trace = sim.trace_buffer();
+    let costs = sim.rollout(&g, &mut trace).unwrap();
+    assert!(trace.is_dynamic() && trace.has_two_legs());
+    assert_eq!(trace.costs(settings.energy_weight), costs);
+    assert_eq!(sim.score(&g).unwrap(), costs);
+    // The model itself on the trace's commands.
+    let bench = settings.bench();
+    let hips = [0.06, -0.06];
+    let mut legs = dynamics::DynamicTwoLegs::new(
+        (),
+        &bench,
+        hips,
+        settings.dt,
+        dynamics::substeps_for(settings.dt),
+    )
+    .unwrap();
+    let (mut stance, mut second_stance) = (0, 0);
+    let (mut energy, mut first_energy) = (0.0, 0.0);
+    for k in 0..trace.len() {
+        let s = trace.sample(k).unwrap();
+        let second = s.second.unwrap();
+        if k > 0 {
+            let [a, b] = legs.step([
+                (s.commanded.hip, s.commanded.knee),
+                (second.commanded.hip, second.commanded.knee),
+            ]);
+            let d = s.dynamic.unwrap();
+            assert_eq!(d.normal.to_bits(), a.normal.to_bits(), "sample {k}");
+            assert_eq!(d.dx_b.to_bits(), a.v[0].to_bits());
+            assert_eq!(d.torque.knee.to_bits(), a.torque[1].to_bits());
+            assert_eq!((s.stance, second.stance), (a.stance, b.stance));
+        }
+        let q = legs.q();
+        assert_eq!(s.x_b.to_bits(), q[0].to_bits(), "sample {k}");
+        assert_eq!(
+            [
+                s.angles.hip,
+                s.angles.knee,
+                second.angles.hip,
+                second.angles.knee
+            ],
+            [q[1], q[2], q[3], q[4]]
+        );
+        let [(xa, ya), (xb, yb)] = legs.feet();
+        assert_eq!((s.foot.x, s.foot.y), (xa, ya));
+        assert_eq!((second.foot.x, second.foot.y), (xb, yb));
+        stance += usize::from(s.stance);
+        second_stance += usize::from(second.stance);
+        if k > 0 {
+            let leg = s.angles.hip * s.angles.hip + s.angles.knee * s.angles.knee;
+            let other =
+                second.angles.hip * second.angles.hip + second.angles.knee * second.angles.knee;
+            energy += leg + other;
+            first_energy += leg;
+        }
+    }
+    assert!(
+        stance > 100 && second_stance > 100,
+        "{stance} {second_stance}"
+    );
+    assert!(costs.distance.abs() > 1e-3, "{costs:?}");
+    // The energy is both legs' (the body counted once, in J1 and the distance).
+    assert!(
+        (costs.energy - energy).abs() <= 1e-9 * energy,
+        "{} vs {energy}",
+        costs.energy
+    );
+    assert!(costs.energy > 1.2 * first_energy);
+    let sum_x_b: f64 = trace.x_b()[1..].iter().sum();
+    assert!((costs.j1 + sum_x_b).abs() <= 1e-9 * sum_x_b.abs().max(1.0));
+    // The one-sided rail has no two-leg model.
+    let mut bench = settings.bench();
+    bench.carriage.one_sided = true;
+    let e = Simulator::new(settings.with_bench(bench)).unwrap_err();
+    assert_eq!(e, GaitError::TwoLegsOneSided);
+    assert!(e.to_string().contains("one_sided"), "{e}");
+}
+
+/// On the kinetic model the batched path scores two legs genome by genome, as the scalar
+/// rollout does, to the bit.
+#[test]
+fn two_leg_dynamic_batches_score_as_the_scalar_path() {
+    let sim = Simulator::new(dynamic_two_legs(1.0)).unwrap();
+    let genomes: Vec<Genome> = (0..3)
+        .map(|i| two_leg_genome(0.2 * i as f64, 0.1 * i as f64))
+        .collect();
+    let scalar: Vec<_> = genomes.iter().map(|g| sim.score(g)).collect();
+    let kernel = gait::Kernel::all_available().last().unwrap();
+    let mut out = vec![Err(GaitError::TwoLegsOneSided); genomes.len()];
+    sim.score_batch(kernel, &genomes, &mut out);
+    assert_eq!(out, scalar);
 }
 
 #[test]
@@ -282,7 +382,7 @@ fn two_leg_batches_score_as_the_scalar_path_on_every_kernel() {
             .map(|g| sim.rollout_portable(g, ()))
             .collect();
         for kernel in gait::Kernel::all_available() {
-            let mut out = vec![Err(GaitError::TwoLegsDynamic); genomes.len()];
+            let mut out = vec![Err(GaitError::TwoLegsOneSided); genomes.len()];
             sim.score_batch(kernel, &genomes, &mut out);
             for (i, (b, s)) in out.iter().zip(&scalar).enumerate() {
                 match (b, s) {

@@ -64,6 +64,12 @@ pub enum DynamixelError {
     /// A joint angle outside the calibrated limits.
     #[error(transparent)]
     Angle(#[from] crate::calibration::AngleError),
+    /// A second leg's references for a bus with one leg's servos.
+    #[error(
+        "a second leg's angles were written to a one-leg Dynamixel bench: open it for two legs \
+         (DynamixelLeg::two_legs)"
+    )]
+    NoSecondLeg,
 }
 
 impl crate::Error for DynamixelError {
@@ -73,7 +79,7 @@ impl crate::Error for DynamixelError {
             Self::Timeout { .. } => ErrorKind::Timeout,
             Self::Status { .. } | Self::WrongLength { .. } => ErrorKind::Protocol,
             Self::Encode(e) => crate::Error::kind(e),
-            Self::Angle(_) => ErrorKind::OutOfRange,
+            Self::Angle(_) | Self::NoSecondLeg => ErrorKind::OutOfRange,
         }
     }
 }
@@ -89,6 +95,10 @@ pub struct PingInfo {
 
 /// Instruction packets are built here; 10 bytes of overhead plus stuffed parameters.
 const TX_CAPACITY: usize = 512;
+
+/// How many reads [`DynamixelBus::discard_input`] makes at most (each up to the 256-byte
+/// receive buffer).
+const DISCARD_READS: usize = 64;
 
 /// A Dynamixel Protocol 2.0 bus. See the module docs.
 #[derive(Debug)]
@@ -237,8 +247,29 @@ impl<T: Read + Write, C: Clock> DynamixelBus<T, C> {
         }
     }
 
-    /// PING one servo.
+    /// Drops every byte received and not yet parsed, and what the port holds now: statuses
+    /// nobody waits for any more (a previous process's answers on the same port, a reply that
+    /// came after its timeout), which Protocol 2.0 cannot tell from a fresh answer of the same
+    /// ID. The Dynamixel SDK clears the port before every packet; here it is done before the
+    /// pings (start-up and health checks), not in the loop, where a read costs a timeout.
+    /// Reads at most 64 times (`DISCARD_READS`), so a device that never stops talking cannot
+    /// hold it.
+    pub fn discard_input(&mut self) -> Result<(), DynamixelError> {
+        self.rx_pos = 0;
+        self.rx_len = 0;
+        self.parser.reset();
+        for _ in 0..DISCARD_READS {
+            if let ReadOutcome::Nothing = read_some(&mut self.port, &mut self.rx)? {
+                break;
+            }
+        }
+        Ok(())
+    }
+
+    /// PING one servo (after [`discard_input`](Self::discard_input), so a stale status of
+    /// the same ID is not taken for the answer).
     pub fn ping(&mut self, id: u8) -> Result<PingInfo, DynamixelError> {
+        self.discard_input()?;
         self.send(|tx| encode_ping(tx, id))?;
         let mut p = [0u8; 3];
         self.receive_exact(id, &mut p)?;

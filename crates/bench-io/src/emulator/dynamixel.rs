@@ -1,6 +1,8 @@
 //! [`DynamixelEmulator`]: the bench's Dynamixel bus — two XL430-W250 servos (IDs
-//! `dynamixel.hip_id`, `dynamixel.knee_id`) and the sensor node (`dynamixel.sensor_id`, see
-//! [`sensor_node`](crate::dynamixel::sensor_node)) — on a [`MockBench`].
+//! `dynamixel.hip_id`, `dynamixel.knee_id`; on a two-leg bench two more, `dynamixel.leg2`'s)
+//! and the sensor node (`dynamixel.sensor_id`, see
+//! [`sensor_node`](crate::dynamixel::sensor_node), its second FSR pair the second leg's) — on
+//! a [`MockBench`].
 //!
 //! Each device has a 256-byte control table. It answers PING (also broadcast, in ID order),
 //! READ, WRITE, SYNC READ (in the order of the request), SYNC WRITE, REBOOT and FACTORY
@@ -17,6 +19,7 @@ use core::time::Duration;
 use std::vec::Vec;
 
 use super::Emulator;
+use crate::legs::LegId;
 use joints::Joint;
 
 use crate::dynamixel::sensor_node::{self, SensorBlock};
@@ -40,7 +43,7 @@ const SENSOR_PERIOD: Duration = Duration::from_millis(2);
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Role {
-    Servo(Joint),
+    Servo(LegId, Joint),
     SensorNode,
 }
 
@@ -74,7 +77,7 @@ impl Device {
     fn new(id: u8, role: Role, baud: u32) -> Self {
         let mut table = [0u8; TABLE];
         let (model_number, firmware) = match role {
-            Role::Servo(_) => (model::XL430_W250, 46),
+            Role::Servo(..) => (model::XL430_W250, 46),
             Role::SensorNode => (sensor_node::MODEL_NUMBER_VALUE, 1),
         };
         put(&mut table, MODEL_NUMBER, u32::from(model_number));
@@ -88,7 +91,7 @@ impl Device {
         put(&mut table, RETURN_DELAY_TIME, 250);
         put(&mut table, PROTOCOL_TYPE, 2);
         put(&mut table, STATUS_RETURN_LEVEL, 2);
-        if let Role::Servo(_) = role {
+        if let Role::Servo(..) = role {
             put(
                 &mut table,
                 OPERATING_MODE,
@@ -117,7 +120,8 @@ pub struct DynamixelEmulator {
 #[derive(Debug, Clone)]
 struct Bus {
     bench: MockBench,
-    devices: [Device; 3],
+    /// The servos, the first leg's first, then the sensor node.
+    devices: Vec<Device>,
     since_sample: Duration,
     block: SensorBlock,
 }
@@ -135,47 +139,63 @@ impl DynamixelEmulator {
 impl Bus {
     fn new(bench: MockBench) -> Self {
         let dx = bench.calibration().dynamixel;
-        let devices = [
-            Device::new(dx.hip_id, Role::Servo(Joint::Hip), dx.baud),
-            Device::new(dx.knee_id, Role::Servo(Joint::Knee), dx.baud),
-            Device::new(dx.sensor_id, Role::SensorNode, dx.baud),
-        ];
+        let legs = LegId::ALL.into_iter().take(bench.leg_count());
+        let mut devices: Vec<Device> = legs
+            .flat_map(|leg| Joint::ALL.map(|joint| (leg, joint)))
+            .map(|(leg, joint)| {
+                let id = dx.wiring(leg).id(joint);
+                Device::new(id, Role::Servo(leg, joint), dx.baud)
+            })
+            .collect();
+        devices.push(Device::new(dx.sensor_id, Role::SensorNode, dx.baud));
         let mut emulator = Self {
             bench,
             devices,
             since_sample: Duration::ZERO,
             block: SensorBlock::default(),
         };
-        let present = emulator.present_ticks();
-        for (device, ticks) in emulator.devices.iter_mut().zip(present) {
-            put(&mut device.table, GOAL_POSITION, ticks as u32);
+        for i in 0..emulator.devices.len() {
+            if let Some(Role::Servo(leg, joint)) = emulator.devices.get(i).map(|d| d.role) {
+                let ticks = emulator.present_ticks(leg, joint);
+                if let Some(device) = emulator.devices.get_mut(i) {
+                    put(&mut device.table, GOAL_POSITION, ticks as u32);
+                }
+            }
         }
         emulator.sample_sensors();
         emulator
     }
 
-    /// Present Position of hip and knee, from the leg's actual angles.
-    fn present_ticks(&self) -> [i32; 2] {
+    /// Present Position of a leg's joint, from the leg's actual angles.
+    fn present_ticks(&self, leg: LegId, joint: Joint) -> i32 {
         let cal = self.bench.calibration();
-        let angles = self.bench.measured_angles();
-        Joint::ALL.map(|joint| {
-            let servo = cal.joint(joint).servo_angle(angles[joint]);
-            radians_to_ticks(servo).saturating_add(cal.dynamixel.tick_offset(joint))
-        })
+        let angle = self
+            .bench
+            .leg_pose(leg)
+            .map_or(f64::NAN, |pose| pose.angles[joint]);
+        let servo = cal.leg(leg).joint(joint).servo_angle(angle);
+        radians_to_ticks(servo).saturating_add(cal.dynamixel.wiring(leg).tick_offset(joint))
     }
 
     fn refresh(&mut self) {
-        let present = self.present_ticks();
         let block = self.block.to_bytes();
-        for device in &mut self.devices {
-            match device.role {
-                Role::Servo(joint) => {
-                    let i = usize::from(joint == Joint::Knee);
-                    let ticks = present.get(i).copied().unwrap_or_default();
+        for i in 0..self.devices.len() {
+            let Some(role) = self.devices.get(i).map(|d| d.role) else {
+                continue;
+            };
+            let present = match role {
+                Role::Servo(leg, joint) => Some(self.present_ticks(leg, joint)),
+                Role::SensorNode => None,
+            };
+            let Some(device) = self.devices.get_mut(i) else {
+                continue;
+            };
+            match (role, present) {
+                (Role::Servo(..), Some(ticks)) => {
                     put(&mut device.table, PRESENT_POSITION, ticks as u32);
                 }
-                Role::SensorNode => {
-                    let start = usize::from(sensor_node::SENSORS.address);
+                _ => {
+                    let start = usize::from(sensor_node::SENSORS_TWO_LEGS.address);
                     if let Some(dst) = device.table.get_mut(start..start + block.len()) {
                         dst.copy_from_slice(&block);
                     }
@@ -185,11 +205,12 @@ impl Bus {
     }
 
     fn sample_sensors(&mut self) {
-        let raw = self.bench.raw_sensors();
+        let (raw, second) = self.bench.raw_legs();
         self.block = SensorBlock {
             proximity: raw.proximity_counts,
             fsr: raw.foot_counts,
             counter: self.block.counter.wrapping_add(1),
+            second_fsr: second.unwrap_or_default(),
         };
     }
 
@@ -227,7 +248,7 @@ impl Bus {
         }
         let read_only = match device.role {
             // Model, firmware, ID and the measured items cannot be written here.
-            Role::Servo(_) => start < 8 || end > usize::from(PRESENT_POSITION.address) - 12,
+            Role::Servo(..) => start < 8 || end > usize::from(PRESENT_POSITION.address) - 12,
             Role::SensorNode => start < 8 || end > usize::from(sensor_node::SENSORS.address),
         };
         if read_only || (start < RAM_START && device.torque()) {
@@ -239,14 +260,14 @@ impl Bus {
         {
             dst.copy_from_slice(data);
         }
-        if let Role::Servo(joint) = role {
-            self.apply(index, joint);
+        if let Role::Servo(leg, joint) = role {
+            self.apply(index, leg, joint);
         }
         StatusError::NONE
     }
 
     /// Hands a servo's Torque Enable and Goal Position to the bench.
-    fn apply(&mut self, index: usize, joint: Joint) {
+    fn apply(&mut self, index: usize, leg: LegId, joint: Joint) {
         let Some(device) = self.devices.get(index) else {
             return;
         };
@@ -254,18 +275,21 @@ impl Bus {
         let lo = get(&device.table, MIN_POSITION_LIMIT) as i32;
         let hi = get(&device.table, MAX_POSITION_LIMIT) as i32;
         let goal = (get(&device.table, GOAL_POSITION) as i32).clamp(lo.min(hi), hi.max(lo));
-        let angle = self.bench.calibration().angle_from_ticks(joint, goal);
-        self.bench.set_joint_torque(joint, torque);
+        let angle = self
+            .bench
+            .calibration()
+            .leg_angle_from_ticks(leg, joint, goal);
+        self.bench.set_leg_torque(leg, joint, torque);
         if torque {
-            self.bench.command_joint(joint, angle);
+            self.bench.command_leg(leg, joint, angle);
         }
     }
 
     fn reboot(&mut self, index: usize) {
         if let Some(device) = self.devices.get_mut(index) {
             put(&mut device.table, TORQUE_ENABLE, 0);
-            if let Role::Servo(joint) = device.role {
-                self.bench.set_joint_torque(joint, false);
+            if let Role::Servo(leg, joint) = device.role {
+                self.bench.set_leg_torque(leg, joint, false);
             }
         }
     }

@@ -19,12 +19,14 @@
 //! - SYSTEM_RESET detaches the servos and stops reporting.
 //!
 //! The IR is on `firmata.proximity_channel` and the FSRs on `firmata.fsr_channels`; other
-//! channels read 0.
+//! channels read 0. On a two-leg bench the second leg's servos are on `firmata.leg2.hip_pin`
+//! and `knee_pin` and its FSRs on `firmata.leg2.fsr_channels`.
 
 use core::time::Duration;
 use std::vec::Vec;
 
 use super::Emulator;
+use crate::legs::LegId;
 use joints::Joint;
 
 use crate::firmata::{
@@ -110,9 +112,12 @@ impl FirmataEmulator {
         self.sampling_ms = DEFAULT_SAMPLING_INTERVAL_MS;
     }
 
-    fn joint_of(&self, pin: u8) -> Option<Joint> {
+    /// The leg and joint whose servo is on `pin`, of the legs the bench has.
+    fn joint_of(&self, pin: u8) -> Option<(LegId, Joint)> {
         let fw = &self.bench.calibration().firmata;
-        Joint::ALL.into_iter().find(|&j| fw.pin(j) == pin)
+        let legs = LegId::ALL.into_iter().take(self.bench.leg_count());
+        legs.flat_map(|leg| Joint::ALL.map(|j| (leg, j)))
+            .find(|&(leg, j)| fw.wiring(leg).pin(j) == pin)
     }
 
     fn attach(&mut self, pin: u8, min_us: u16, max_us: u16) {
@@ -125,8 +130,8 @@ impl FirmataEmulator {
         if let Some(slot) = self.modes.get_mut(usize::from(pin)) {
             *slot = PinMode::SERVO;
         }
-        if let Some(joint) = self.joint_of(pin) {
-            self.bench.set_joint_torque(joint, true);
+        if let Some((leg, joint)) = self.joint_of(pin) {
+            self.bench.set_leg_torque(leg, joint, true);
         }
     }
 
@@ -134,8 +139,8 @@ impl FirmataEmulator {
         if let Some(slot) = self.servos.get_mut(usize::from(pin)) {
             *slot = None;
         }
-        if let Some(joint) = self.joint_of(pin) {
-            self.bench.set_joint_torque(joint, false);
+        if let Some((leg, joint)) = self.joint_of(pin) {
+            self.bench.set_leg_torque(leg, joint, false);
         }
     }
 
@@ -150,10 +155,13 @@ impl FirmataEmulator {
         } else {
             value.clamp(lo, hi.max(lo))
         };
-        if let Some(joint) = self.joint_of(pin) {
+        if let Some((leg, joint)) = self.joint_of(pin) {
             let pulse = u16::try_from(pulse).unwrap_or(u16::MAX);
-            let angle = self.bench.calibration().angle_from_pulse(joint, pulse);
-            self.bench.command_joint(joint, angle);
+            let angle = self
+                .bench
+                .calibration()
+                .leg_angle_from_pulse(leg, joint, pulse);
+            self.bench.command_leg(leg, joint, angle);
         }
     }
 
@@ -259,7 +267,7 @@ impl FirmataEmulator {
         if self.reporting == 0 {
             return;
         }
-        let raw = self.bench.raw_sensors();
+        let (raw, second) = self.bench.raw_legs();
         let fw = self.bench.calibration().firmata;
         for pin in FIRST_ANALOG_PIN..PINS as u8 {
             let Some(channel) = analog_channel(pin) else {
@@ -273,6 +281,11 @@ impl FirmataEmulator {
                 raw.proximity_counts
             } else if let Some(i) = fw.fsr_channels.iter().position(|&c| c == channel) {
                 raw.foot_counts.get(i).copied().unwrap_or(0)
+            } else if let (Some(feet), Some(i)) = (
+                second,
+                fw.leg2.fsr_channels.iter().position(|&c| c == channel),
+            ) {
+                feet.get(i).copied().unwrap_or(0)
             } else {
                 0
             };

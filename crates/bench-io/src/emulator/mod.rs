@@ -46,6 +46,33 @@ pub trait Emulator {
     fn rejected_bytes(&self) -> u32;
 }
 
+/// A boxed emulator (what [`for_protocol`] returns) is an emulator.
+impl<E: Emulator + ?Sized> Emulator for std::boxed::Box<E> {
+    fn boot(&mut self, out: &mut Vec<u8>) {
+        E::boot(self, out);
+    }
+
+    fn receive(&mut self, bytes: &[u8], out: &mut Vec<u8>) {
+        E::receive(self, bytes, out);
+    }
+
+    fn advance(&mut self, dt: Duration, out: &mut Vec<u8>) {
+        E::advance(self, dt, out);
+    }
+
+    fn bench(&self) -> &MockBench {
+        E::bench(self)
+    }
+
+    fn bench_mut(&mut self) -> &mut MockBench {
+        E::bench_mut(self)
+    }
+
+    fn rejected_bytes(&self) -> u32 {
+        E::rejected_bytes(self)
+    }
+}
+
 /// The emulator of a bench of `protocol` over `bench`: a StandardFirmata board or a
 /// Dynamixel bus.
 pub fn for_protocol(protocol: crate::Protocol, bench: MockBench) -> std::boxed::Box<dyn Emulator> {

@@ -10,6 +10,10 @@
 //!    SERVO and that the sensor channels exist and support ANALOG;
 //! 4. set the sampling interval, and put the sensor pins in ANALOG mode with reporting on.
 //!
+//! A board that also drives a two-leg bench's second leg ([`FirmataBoard::with_second_leg`])
+//! checks and configures that leg's pins and FSR channels (`[firmata.leg2]`) too, after the
+//! first leg's, and samples at the two-leg interval.
+//!
 //! Servos are *not* attached by the handshake: attaching starts pulses at once (the Servo
 //! library's 1500 µs), so it is left to [`FirmataBoard::attach_servo`], which the caller sends
 //! right before the first position.
@@ -93,6 +97,12 @@ pub enum FirmataError {
     /// A joint angle outside the calibrated limits.
     #[error(transparent)]
     Angle(#[from] crate::calibration::AngleError),
+    /// A second leg's references for a board that drives one leg.
+    #[error(
+        "a second leg's angles were written to a one-leg Firmata bench: open it for two legs \
+         (FirmataBoard::with_second_leg)"
+    )]
+    NoSecondLeg,
 }
 
 impl crate::Error for FirmataError {
@@ -104,7 +114,7 @@ impl crate::Error for FirmataError {
             | Self::MissingCapability { .. }
             | Self::NoSuchChannel { .. } => ErrorKind::Protocol,
             Self::Encode(e) => crate::Error::kind(e),
-            Self::Angle(_) => ErrorKind::OutOfRange,
+            Self::Angle(_) | Self::NoSecondLeg => ErrorKind::OutOfRange,
         }
     }
 }
@@ -191,6 +201,7 @@ pub struct FirmataBoard<T, C = SystemClock> {
     port: T,
     clock: C,
     config: FirmataCalibration,
+    second_leg: bool,
     parser: ReportParser,
     state: BoardState,
     info: Option<BoardInfo>,
@@ -219,10 +230,27 @@ impl<T: Read + Write, C: Clock> FirmataBoard<T, C> {
             port,
             clock,
             config,
+            second_leg: false,
             parser: ReportParser::new(),
             state: BoardState::default(),
             info: None,
         }
+    }
+
+    /// The same driver for a two-leg bench: the handshake also checks the second leg's
+    /// servo pins and turns its FSR channels on (`[firmata.leg2]`). Call before
+    /// [`handshake`](Self::handshake).
+    #[must_use]
+    pub fn with_second_leg(self) -> Self {
+        Self {
+            second_leg: true,
+            ..self
+        }
+    }
+
+    /// How many legs the board drives (1, or 2 [`with_second_leg`](Self::with_second_leg)).
+    pub fn leg_count(&self) -> usize {
+        if self.second_leg { 2 } else { 1 }
     }
 
     /// The wiring this driver was given.
@@ -366,15 +394,25 @@ impl<T: Read + Write, C: Clock> FirmataBoard<T, C> {
         let analog_pins = self.state.analog_pins.unwrap_or_default();
         self.check_servo_pin("firmata.hip_pin", self.config.hip_pin)?;
         self.check_servo_pin("firmata.knee_pin", self.config.knee_pin)?;
+        let leg2 = self.config.leg2;
+        if self.second_leg {
+            self.check_servo_pin("firmata.leg2.hip_pin", leg2.hip_pin)?;
+            self.check_servo_pin("firmata.leg2.knee_pin", leg2.knee_pin)?;
+        }
         let [fsr_a, fsr_b] = self.config.fsr_channels;
+        let [fsr_c, fsr_d] = leg2.fsr_channels;
         let mut commands = std::vec![Command::SamplingInterval {
-            ms: self.config.sampling_interval_ms
+            ms: self.config.sampling_interval_ms_for(self.leg_count())
         }];
-        for (field, channel) in [
+        let channels = [
             ("firmata.proximity_channel", self.config.proximity_channel),
             ("firmata.fsr_channels[0]", fsr_a),
             ("firmata.fsr_channels[1]", fsr_b),
-        ] {
+            ("firmata.leg2.fsr_channels[0]", fsr_c),
+            ("firmata.leg2.fsr_channels[1]", fsr_d),
+        ];
+        let used = if self.second_leg { 5 } else { 3 };
+        for &(field, channel) in channels.get(..used).unwrap_or_default() {
             let pin = analog_pins
                 .get(usize::from(channel))
                 .copied()

@@ -19,6 +19,10 @@
 //!   body moves by the same flight/touchdown/stance/lift-off rule as in `gait`, only with
 //!   the servos' lag in between; no gravity, a released servo holds still; the FSRs feel the
 //!   body's weight in stance ([`SensorParams::stance_force_n`]).
+//! - **Two legs** ([`MockConfig::two_legs`], kinematic plant only: the kinetic model has one
+//!   leg): each leg's two servo models drive [`kinematics::TwoLegs`], the simulator's
+//!   two-leg plant (one carriage, the leg down longer carries the body, the other foot is
+//!   dragged); each foot's FSRs feel the body's weight shared by the feet in stance.
 //!
 //! The sensors are computed from the plant ([`SensorModel`]).
 //!
@@ -65,7 +69,8 @@ use joints::{Joint, JointAngles, Joints};
 use crate::actuator::JointActuator;
 use crate::calibration::{AngleError, Calibration};
 use crate::error::{ErrorKind, ErrorType};
-use crate::sensors::{RawSensors, SensorSample, Sensors};
+use crate::legs::{LegId, Legs};
+use crate::sensors::{BenchSample, FOOT_SENSORS, RawSensors, SensorSample, Sensors};
 
 /// Which servos the mock models, which decides how commands are quantised and whether the
 /// bench reports measured joint angles.
@@ -137,6 +142,10 @@ pub struct MockConfig {
     pub initial_x_b_m: f64,
     /// The seed of every random number (the kinematic servos' frame phases, sensor noise).
     pub seed: u64,
+    /// A two-leg bench: its hips' positions on the carriage (m from `x_b` along the rail,
+    /// `+` ahead; the first leg's, then the second's, as a robot file's `hip_x`). `None`
+    /// (the default) is the one-leg bench. Two legs need the kinematic plant.
+    pub hips: Option<[f64; 2]>,
 }
 
 impl MockConfig {
@@ -151,6 +160,7 @@ impl MockConfig {
             initial_angles: None,
             initial_x_b_m: 0.0,
             seed,
+            hips: None,
         }
     }
 
@@ -188,6 +198,16 @@ impl MockConfig {
             ..self
         }
     }
+
+    /// The same bench with two legs, their hips at `hips` on the carriage (see
+    /// [`hips`](Self::hips)), on the kinematic plant of its servos: the simulator's two-leg
+    /// plant, `kinematics::TwoLegs`, behind four servo models.
+    pub fn two_legs(self, hips: [f64; 2]) -> Self {
+        Self {
+            hips: Some(hips),
+            ..self.kinematic()
+        }
+    }
 }
 
 /// Why the mock refused a call.
@@ -210,12 +230,15 @@ pub enum MockError {
     /// The dynamic plant cannot be built from its bench and the physics step.
     #[error("mock bench: the dynamic plant: {0}")]
     Dynamics(#[from] dynamics::DynamicsError),
+    /// A second leg's references for a one-leg bench.
+    #[error("mock bench: a second leg's angles were written to a one-leg bench")]
+    NoSecondLeg,
 }
 
 impl crate::error::Error for MockError {
     fn kind(&self) -> ErrorKind {
         match self {
-            Self::Angle(_) => ErrorKind::OutOfRange,
+            Self::Angle(_) | Self::NoSecondLeg => ErrorKind::OutOfRange,
             Self::Config { .. } | Self::Dynamics(_) => ErrorKind::Other,
         }
     }
@@ -227,7 +250,10 @@ pub struct MockBench {
     calibration: Calibration,
     config: MockConfig,
     body: Body,
+    /// The (first) leg's pose.
     pose: LegPose,
+    /// A two-leg bench's second leg's pose.
+    second: Option<LegPose>,
     sensors: SensorModel,
     /// Simulated time stepped so far (physics steps).
     steps: u64,
@@ -236,7 +262,7 @@ pub struct MockBench {
 }
 
 /// The plant's state.
-// One per bench, never moved in a loop: both variants inline.
+// One per bench, never moved in a loop: every variant inline.
 #[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 enum Body {
@@ -245,6 +271,13 @@ enum Body {
         leg: kinematics::Leg,
     },
     Dynamic(DynamicBody),
+    /// Two kinematic legs on one carriage, each behind its servo models.
+    TwoLegs {
+        servos: [Joints<ServoModel>; 2],
+        legs: kinematics::TwoLegs,
+        /// The carriage at power-on (m): `TwoLegs` starts at `x_b = 0`.
+        x0: f64,
+    },
 }
 
 /// The dynamic plant: the model, what its servos are told, and its last step.
@@ -257,6 +290,22 @@ struct DynamicBody {
     torque: Joints<bool>,
     /// The last step's output (`None` before the first).
     last: Option<StepLanes<f64>>,
+}
+
+/// A two-leg plant's step: both legs' poses on the carriage at `x0 +` its `x_b`.
+fn two_leg_poses(
+    legs: &mut kinematics::TwoLegs,
+    x0: f64,
+    angles: [JointAngles; 2],
+) -> (LegPose, LegPose) {
+    let [a, b] = angles;
+    let [pa, pb] = legs.step([(a.hip, a.knee), (b.hip, b.knee)]);
+    let pose = |p: kinematics::PoseLanes<f64>| LegPose {
+        angles: JointAngles::new(p.hip, p.knee),
+        x_b: x0 + p.x_b,
+        stance: p.stance,
+    };
+    (pose(pa), pose(pb))
 }
 
 /// `a`, or where the foot would be in the ground, the same knee with the hip swung until the
@@ -313,27 +362,54 @@ impl MockBench {
         let start = config
             .initial_angles
             .unwrap_or(calibration.safe_pose.angles());
-        let (body, pose) = match config.plant {
-            Plant::Kinematic(params) => {
-                // Frame phases: one number per servo from the seed (the sensors use seed + 1).
-                let phase = |salt: u64| {
-                    let mixed = config
-                        .seed
-                        .wrapping_mul(0x9E37_79B9_7F4A_7C15)
-                        .wrapping_add(salt);
-                    (mixed >> 11) as f64 / (1u64 << 53) as f64 * params.frame_s
-                };
-                // Salts 1, 2, … in joint order.
-                let servos = Joints::from_fn(|joint| {
-                    let j = calibration.joint(joint);
-                    let salt = joint as u64 + 1;
-                    ServoModel::new(params, start[joint], j.min_rad, j.max_rad, phase(salt))
-                });
+        // Frame phases of the kinematic servos: one number per servo from the seed (the
+        // sensors use seed + 1), salts 1, 2, … in joint order, the first leg's first.
+        let servo = |params: ServoParams, leg: LegId, joint: Joint, angle: f64| {
+            let mixed = config
+                .seed
+                .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+                .wrapping_add(2 * leg.index() as u64 + joint as u64 + 1);
+            let phase = (mixed >> 11) as f64 / (1u64 << 53) as f64 * params.frame_s;
+            let j = *calibration.leg(leg).joint(joint);
+            ServoModel::new(params, angle, j.min_rad, j.max_rad, phase)
+        };
+        let mut second = None;
+        let (body, pose) = match (config.plant, config.hips) {
+            (Plant::Kinematic(params), None) => {
+                let servos =
+                    Joints::from_fn(|joint| servo(params, LegId::First, joint, start[joint]));
                 let mut leg = kinematics::Leg::at(config.leg, config.initial_x_b_m);
                 let pose = leg.step(start);
                 (Body::Kinematic { servos, leg }, pose)
             }
-            Plant::Dynamic(bench) => {
+            (Plant::Kinematic(params), Some(hips)) => {
+                if !hips.iter().all(|x| x.is_finite()) {
+                    return Err(MockError::Config {
+                        field: "hips",
+                        value: hips[0] + hips[1],
+                        problem: "must be finite positions on the carriage",
+                    });
+                }
+                let start2 = config
+                    .initial_angles
+                    .unwrap_or(calibration.leg2.safe_pose.angles());
+                let servos = [(LegId::First, start), (LegId::Second, start2)]
+                    .map(|(leg, a)| Joints::from_fn(|joint| servo(params, leg, joint, a[joint])));
+                let mut legs = kinematics::TwoLegs::new((), config.leg, hips);
+                let x0 = config.initial_x_b_m;
+                let (pose, pose2) = two_leg_poses(&mut legs, x0, [start, start2]);
+                second = Some(pose2);
+                (Body::TwoLegs { servos, legs, x0 }, pose)
+            }
+            (Plant::Dynamic(_), Some(_)) => {
+                return Err(MockError::Config {
+                    field: "plant",
+                    value: f64::NAN,
+                    problem: "is the mock's dynamic plant, which has one leg so far: a two-leg \
+                              bench runs on the kinematic plant",
+                });
+            }
+            (Plant::Dynamic(bench), None) => {
                 let dt = config.physics_dt_s;
                 let mut leg = DynamicLeg::new((), &bench, dt, dynamics::substeps_for(dt))?;
                 let rest = if start.hip.is_finite() && start.knee.is_finite() {
@@ -363,12 +439,17 @@ impl MockBench {
                 (Body::Dynamic(body), pose)
             }
         };
+        let mut sensors = SensorModel::new(config.sensors, config.seed.wrapping_add(1));
+        if second.is_some() {
+            sensors = sensors.with_second_foot();
+        }
         Ok(Self {
             calibration,
             config,
             body,
             pose,
-            sensors: SensorModel::new(config.sensors, config.seed.wrapping_add(1)),
+            second,
+            sensors,
             steps: 0,
             carry: 0.0,
         })
@@ -414,6 +495,17 @@ impl MockBench {
                 }
                 self.pose = leg.step(servos.as_ref().map(ServoModel::angle));
             }
+            Body::TwoLegs { servos, legs, x0 } => {
+                for leg in servos.iter_mut() {
+                    for joint in Joint::ALL {
+                        leg[joint].step(h);
+                    }
+                }
+                let angles = servos.each_ref().map(|s| s.as_ref().map(ServoModel::angle));
+                let (pose, second) = two_leg_poses(legs, *x0, angles);
+                self.pose = pose;
+                self.second = Some(second);
+            }
             Body::Dynamic(body) => {
                 let out = body.leg.step(body.command.hip, body.command.knee);
                 self.pose = LegPose {
@@ -437,20 +529,47 @@ impl MockBench {
     pub fn servo_angles(&self) -> JointAngles {
         match &self.body {
             Body::Kinematic { servos, .. } => servos.as_ref().map(ServoModel::angle),
+            Body::TwoLegs { servos, .. } => servos[0].as_ref().map(ServoModel::angle),
             Body::Dynamic(_) => self.measured_angles(),
         }
     }
 
-    /// The last angles the servos were commanded (rad, clamped to the calibrated limits).
+    /// The last angles the (first leg's) servos were commanded (rad, clamped to the
+    /// calibrated limits).
     pub fn commanded(&self) -> JointAngles {
         match &self.body {
             Body::Kinematic { servos, .. } => servos.as_ref().map(ServoModel::commanded),
+            Body::TwoLegs { servos, .. } => servos[0].as_ref().map(ServoModel::commanded),
             Body::Dynamic(body) => body.command,
         }
     }
 
-    /// The leg's actual pose: joint angles (on the kinematic plant the hip follows the
-    /// geometry in stance), body position, contact.
+    /// How many legs the bench has (1 or 2).
+    pub fn leg_count(&self) -> usize {
+        if self.second.is_some() { 2 } else { 1 }
+    }
+
+    /// A leg's actual pose (`None` for the second leg of a one-leg bench).
+    pub fn leg_pose(&self, leg: LegId) -> Option<LegPose> {
+        match leg {
+            LegId::First => Some(self.pose),
+            LegId::Second => self.second,
+        }
+    }
+
+    /// The last angles a leg's servos were commanded (`None` for a leg the bench lacks).
+    pub fn leg_commanded(&self, leg: LegId) -> Option<JointAngles> {
+        match (&self.body, leg) {
+            (_, LegId::First) => Some(self.commanded()),
+            (Body::TwoLegs { servos, .. }, LegId::Second) => {
+                Some(servos[1].as_ref().map(ServoModel::commanded))
+            }
+            _ => None,
+        }
+    }
+
+    /// The (first) leg's actual pose: joint angles (on the kinematic plant the hip follows
+    /// the geometry in stance), body position, contact.
     pub fn pose(&self) -> LegPose {
         self.pose
     }
@@ -470,6 +589,7 @@ impl MockBench {
     pub fn servo(&self, joint: Joint) -> Option<&ServoModel> {
         match &self.body {
             Body::Kinematic { servos, .. } => Some(&servos[joint]),
+            Body::TwoLegs { servos, .. } => Some(&servos[0][joint]),
             Body::Dynamic(_) => None,
         }
     }
@@ -487,7 +607,7 @@ impl MockBench {
             return Err(MockError::Config {
                 field: "plant",
                 value: f64::NAN,
-                problem: "is the kinematic leg, which has no dynamics bench to vary",
+                problem: "is the kinematic plant, which has no dynamics bench to vary",
             });
         };
         let mut leg = DynamicLeg::new((), &bench, dt, dynamics::substeps_for(dt))?;
@@ -501,7 +621,7 @@ impl MockBench {
     /// The dynamic plant's model (`None` on the kinematic plant).
     pub fn dynamic_leg(&self) -> Option<&DynamicLeg> {
         match &self.body {
-            Body::Kinematic { .. } => None,
+            Body::Kinematic { .. } | Body::TwoLegs { .. } => None,
             Body::Dynamic(body) => Some(&body.leg),
         }
     }
@@ -510,7 +630,7 @@ impl MockBench {
     /// (`None` on the kinematic plant and before the first step).
     pub fn dynamic_step(&self) -> Option<&StepLanes<f64>> {
         match &self.body {
-            Body::Kinematic { .. } => None,
+            Body::Kinematic { .. } | Body::TwoLegs { .. } => None,
             Body::Dynamic(body) => body.last.as_ref(),
         }
     }
@@ -519,7 +639,7 @@ impl MockBench {
     /// FSRs feel; `None` on the kinematic plant.
     pub fn contact_normal_n(&self) -> Option<f64> {
         match &self.body {
-            Body::Kinematic { .. } => None,
+            Body::Kinematic { .. } | Body::TwoLegs { .. } => None,
             Body::Dynamic(body) => Some(body.last.map_or(0.0, |s| s.normal)),
         }
     }
@@ -540,35 +660,58 @@ impl MockBench {
 
     /// Commands one joint directly (rad, clamped to its end stops; non-finite angles are
     /// ignored), as an emulator does after decoding a pulse or a goal position. No limit
-    /// check and no quantisation.
+    /// check and no quantisation. The first leg's; [`command_leg`](Self::command_leg) for
+    /// another.
     pub fn command_joint(&mut self, joint: Joint, angle: f64) {
-        match &mut self.body {
-            Body::Kinematic { servos, .. } => servos[joint].command(angle),
-            Body::Dynamic(body) => {
-                if angle.is_finite() {
-                    let j = self.calibration.joint(joint);
-                    body.command[joint] = angle.clamp(j.min_rad, j.max_rad);
-                }
+        self.command_leg(LegId::First, joint, angle);
+    }
+
+    /// [`command_joint`](Self::command_joint) of a leg's joint (a leg the bench lacks is
+    /// ignored).
+    pub fn command_leg(&mut self, leg: LegId, joint: Joint, angle: f64) {
+        match (&mut self.body, leg) {
+            (Body::Kinematic { servos, .. }, LegId::First) => servos[joint].command(angle),
+            (Body::TwoLegs { servos, .. }, leg) => servos[leg.index()][joint].command(angle),
+            (Body::Dynamic(body), LegId::First) if angle.is_finite() => {
+                let j = self.calibration.joint(joint);
+                body.command[joint] = angle.clamp(j.min_rad, j.max_rad);
             }
+            _ => {}
         }
     }
 
-    /// Turns one joint's torque on or off (a Firmata attach/detach, Torque Enable).
+    /// Turns one joint's torque on or off (a Firmata attach/detach, Torque Enable): the
+    /// first leg's.
     pub fn set_joint_torque(&mut self, joint: Joint, on: bool) {
-        match &mut self.body {
-            Body::Kinematic { servos, .. } => servos[joint].set_torque(on),
-            Body::Dynamic(body) => {
+        self.set_leg_torque(LegId::First, joint, on);
+    }
+
+    /// [`set_joint_torque`](Self::set_joint_torque) of a leg's joint (a leg the bench lacks
+    /// is ignored).
+    pub fn set_leg_torque(&mut self, leg: LegId, joint: Joint, on: bool) {
+        match (&mut self.body, leg) {
+            (Body::Kinematic { servos, .. }, LegId::First) => servos[joint].set_torque(on),
+            (Body::TwoLegs { servos, .. }, leg) => servos[leg.index()][joint].set_torque(on),
+            (Body::Dynamic(body), LegId::First) => {
                 body.torque[joint] = on;
                 body.leg.set_torque_enabled(body.torque.into_array());
             }
+            _ => {}
         }
     }
 
-    /// Whether one joint's torque is on.
+    /// Whether one (first-leg) joint's torque is on.
     pub fn joint_torque(&self, joint: Joint) -> bool {
-        match &self.body {
-            Body::Kinematic { servos, .. } => servos[joint].torque(),
-            Body::Dynamic(body) => body.torque[joint],
+        self.leg_torque(LegId::First, joint)
+    }
+
+    /// Whether a leg's joint's torque is on (`false` for a leg the bench lacks).
+    pub fn leg_torque(&self, leg: LegId, joint: Joint) -> bool {
+        match (&self.body, leg) {
+            (Body::Kinematic { servos, .. }, LegId::First) => servos[joint].torque(),
+            (Body::TwoLegs { servos, .. }, leg) => servos[leg.index()][joint].torque(),
+            (Body::Dynamic(body), LegId::First) => body.torque[joint],
+            _ => false,
         }
     }
 
@@ -582,23 +725,63 @@ impl MockBench {
         &self.sensors
     }
 
-    /// The ADC counts of every sensor now (fresh FSR noise on each call). On the dynamic plant the FSRs feel the contact normal force, on the kinematic one
-    /// the body's weight in stance.
+    /// The ADC counts of every sensor now (fresh FSR noise on each call): the IR and the
+    /// first leg's FSRs. On the dynamic plant the FSRs feel the contact normal force, on the
+    /// kinematic one the body's weight in stance; on two legs see
+    /// [`raw_legs`](Self::raw_legs).
     pub fn raw_sensors(&mut self) -> RawSensors {
-        match self.contact_normal_n() {
-            Some(load) => self.sensors.read_load(&self.calibration, load),
-            None => self.sensors.read(&self.calibration, self.pose.stance),
+        self.raw_legs().0
+    }
+
+    /// The ADC counts of every sensor of every leg now: the IR and the first leg's FSRs, and
+    /// a two-leg bench's second leg's FSRs. Each foot in stance carries an equal share of the
+    /// body's weight ([`SensorParams::stance_force_n`]).
+    pub fn raw_legs(&mut self) -> (RawSensors, Option<[u16; FOOT_SENSORS]>) {
+        if let Some(load) = self.contact_normal_n() {
+            return (self.sensors.read_load(&self.calibration, load), None);
         }
+        let Some(second) = self.second else {
+            return (self.sensors.read(&self.calibration, self.pose.stance), None);
+        };
+        let stance = [self.pose.stance, second.stance];
+        let down = stance.iter().filter(|&&s| s).count().max(1) as f64;
+        let weight = self.sensors.params().stance_force_n;
+        let loads = stance.map(|s| if s { weight / down } else { 0.0 });
+        let (raw, feet) = self.sensors.read_feet(&self.calibration, loads);
+        (raw, Some(feet))
     }
 
     /// The angles a written command becomes on the wire: whole µs for hobby servos, whole
     /// ticks for Dynamixels.
-    fn quantise(&self, joint: Joint, angle: f64) -> Result<f64, AngleError> {
+    fn quantise(&self, leg: LegId, joint: Joint, angle: f64) -> Result<f64, AngleError> {
         let cal = &self.calibration;
         Ok(match self.config.kind {
-            ServoKind::Hobby => cal.angle_from_pulse(joint, cal.pulse_us(joint, angle)?),
-            ServoKind::Dynamixel => cal.angle_from_ticks(joint, cal.ticks(joint, angle)?),
+            ServoKind::Hobby => {
+                cal.leg_angle_from_pulse(leg, joint, cal.leg_pulse_us(leg, joint, angle)?)
+            }
+            ServoKind::Dynamixel => {
+                cal.leg_angle_from_ticks(leg, joint, cal.leg_ticks(leg, joint, angle)?)
+            }
         })
+    }
+
+    /// A leg's angles as the wire carries them, every joint checked first.
+    fn quantise_leg(&self, leg: LegId, angles: JointAngles) -> Result<JointAngles, AngleError> {
+        let mut wire = angles;
+        for joint in Joint::ALL {
+            wire[joint] = self.quantise(leg, joint, angles[joint])?;
+        }
+        Ok(wire)
+    }
+
+    /// Every leg's safe pose.
+    fn safe_poses(&self) -> Legs<JointAngles> {
+        Legs {
+            first: self.calibration.safe_pose.angles(),
+            second: self
+                .second
+                .map(|_| self.calibration.leg2.safe_pose.angles()),
+        }
     }
 }
 
@@ -607,48 +790,77 @@ impl ErrorType for MockBench {
 }
 
 impl JointActuator for MockBench {
-    /// Checks both angles against the calibrated limits (nothing is sent if either fails),
-    /// quantises them as the wire would, and hands them to the servos.
+    /// Checks both (first-leg) angles against the calibrated limits (nothing is sent if
+    /// either fails), quantises them as the wire would, and hands them to the servos.
     fn write_angles(&mut self, angles: JointAngles) -> Result<(), MockError> {
-        let mut wire = angles;
-        for joint in Joint::ALL {
-            wire[joint] = self.quantise(joint, angles[joint])?;
-        }
+        let wire = self.quantise_leg(LegId::First, angles)?;
         for (joint, &angle) in wire.iter() {
             self.command_joint(joint, angle);
         }
         Ok(())
     }
 
+    /// Every leg's angles, all checked before any is handed to the servos.
+    fn write_legs(&mut self, refs: Legs<JointAngles>) -> Result<(), MockError> {
+        if refs.second.is_some() && self.second.is_none() {
+            return Err(MockError::NoSecondLeg);
+        }
+        let mut wire = refs;
+        for (leg, angles) in wire.iter_mut() {
+            *angles = self.quantise_leg(leg, *angles)?;
+        }
+        for (leg, angles) in wire.iter() {
+            for (joint, &angle) in angles.iter() {
+                self.command_leg(leg, joint, angle);
+            }
+        }
+        Ok(())
+    }
+
     fn enable_torque(&mut self) -> Result<(), MockError> {
-        for joint in Joint::ALL {
-            self.set_joint_torque(joint, true);
+        for leg in LegId::ALL {
+            for joint in Joint::ALL {
+                self.set_leg_torque(leg, joint, true);
+            }
         }
         Ok(())
     }
 
     fn release(&mut self) -> Result<(), MockError> {
-        for joint in Joint::ALL {
-            self.set_joint_torque(joint, false);
+        for leg in LegId::ALL {
+            for joint in Joint::ALL {
+                self.set_leg_torque(leg, joint, false);
+            }
         }
         Ok(())
     }
 
     fn move_to_safe_pose(&mut self) -> Result<(), MockError> {
         self.enable_torque()?;
-        self.write_angles(self.calibration.safe_pose.angles())
+        self.write_legs(self.safe_poses())
     }
 }
 
 impl Sensors for MockBench {
-    /// The sensors now. Measured joint angles are reported for Dynamixel servos only.
+    /// The sensors now (the IR and the first leg). Measured joint angles are reported for
+    /// Dynamixel servos only.
     fn read_sample(&mut self) -> Result<SensorSample, MockError> {
-        let raw = self.raw_sensors();
-        let angles = match self.config.kind {
+        Ok(self.read_legs()?.sample)
+    }
+
+    /// Every sensor of every leg now.
+    fn read_legs(&mut self) -> Result<BenchSample, MockError> {
+        let (raw, second_feet) = self.raw_legs();
+        let measured = |pose: LegPose| match self.config.kind {
             ServoKind::Hobby => None,
-            ServoKind::Dynamixel => Some(self.measured_angles()),
+            ServoKind::Dynamixel => Some(pose.angles),
         };
-        Ok(self.calibration.sample(raw, angles))
+        let sample = self.calibration.sample(raw, measured(self.pose));
+        let second = match (second_feet, self.second) {
+            (Some(feet), Some(pose)) => Some(self.calibration.leg_sample(feet, measured(pose))),
+            _ => None,
+        };
+        Ok(BenchSample { sample, second })
     }
 }
 

@@ -11,7 +11,8 @@
 //!   reading, then the calibration's FSR curve; below the actuation force the divider reads
 //!   0 V. The load is the dynamic plant's contact normal force ([`SensorModel::read_load`]),
 //!   or with the kinematic plant the body's weight in stance and 0 in flight
-//!   ([`SensorModel::read`]).
+//!   ([`SensorModel::read`]). A two-leg bench's second foot has two FSRs of its own
+//!   ([`SensorModel::with_second_foot`], [`SensorModel::read_feet`]).
 //!
 //! Every random number comes from one ChaCha8 stream seeded by the caller, so a seed and a
 //! sequence of calls give the same readings on every machine.
@@ -75,6 +76,8 @@ pub struct SensorModel {
     params: SensorParams,
     rng: ChaCha8Rng,
     fsr_gain: [f64; FOOT_SENSORS],
+    /// A two-leg bench's second foot's FSR gains.
+    second_gain: Option<[f64; FOOT_SENSORS]>,
     ir_counts: u16,
     to_ir_update: f64,
     ir_updates: u64,
@@ -103,6 +106,7 @@ impl SensorModel {
             params,
             rng,
             fsr_gain,
+            second_gain: None,
             ir_counts: 0,
             to_ir_update: 0.0,
             ir_updates: 0,
@@ -113,6 +117,19 @@ impl SensorModel {
 
     fn with_phase(mut self, phase: f64) -> Self {
         self.to_ir_update = phase * self.params.ir_period_s;
+        self
+    }
+
+    /// The same sensors with a second foot's two FSRs (a two-leg bench), their gain errors
+    /// drawn next from the stream (the first foot's and the IR's draws are unchanged).
+    #[must_use]
+    pub fn with_second_foot(mut self) -> Self {
+        let mut gains = [1.0; FOOT_SENSORS];
+        for g in &mut gains {
+            let u: f64 = self.rng.random::<f64>();
+            *g = 1.0 + self.params.fsr_gain_spread * (2.0 * u - 1.0);
+        }
+        self.second_gain = Some(gains);
         self
     }
 
@@ -186,13 +203,41 @@ impl SensorModel {
     /// calibration's FSR curve; a load that is not positive and finite reads 0 V). The IR
     /// gives its held measurement.
     pub fn read_load(&mut self, cal: &Calibration, load_n: f64) -> RawSensors {
+        let foot_counts = self.foot_counts(cal, load_n, self.fsr_gain);
+        RawSensors {
+            proximity_counts: self.ir_counts,
+            foot_counts,
+        }
+    }
+
+    /// [`read_load`](Self::read_load) of a two-leg bench: the IR and the first foot under
+    /// `loads_n[0]`, then the second foot (its own FSRs, gains and noise) under `loads_n[1]`.
+    /// Without [`with_second_foot`](Self::with_second_foot) the second foot's gains are 1.
+    pub fn read_feet(
+        &mut self,
+        cal: &Calibration,
+        loads_n: [f64; 2],
+    ) -> (RawSensors, [u16; FOOT_SENSORS]) {
+        let [first, second] = loads_n;
+        let raw = self.read_load(cal, first);
+        let gains = self.second_gain.unwrap_or([1.0; FOOT_SENSORS]);
+        (raw, self.foot_counts(cal, second, gains))
+    }
+
+    /// One foot's FSR counts under `load_n` (split between its FSRs).
+    fn foot_counts(
+        &mut self,
+        cal: &Calibration,
+        load_n: f64,
+        gains: [f64; FOOT_SENSORS],
+    ) -> [u16; FOOT_SENSORS] {
         let mut foot_counts = [0u16; FOOT_SENSORS];
         let share = if load_n.is_finite() && load_n > 0.0 {
             load_n / FOOT_SENSORS as f64
         } else {
             0.0
         };
-        for (counts, gain) in foot_counts.iter_mut().zip(self.fsr_gain) {
+        for (counts, gain) in foot_counts.iter_mut().zip(gains) {
             let noise = 1.0 + self.params.fsr_noise * normal(&mut self.rng);
             let force = if share > 0.0 {
                 (share * gain * noise).max(0.0)
@@ -201,9 +246,6 @@ impl SensorModel {
             };
             *counts = cal.fsr_counts(force).unwrap_or(0);
         }
-        RawSensors {
-            proximity_counts: self.ir_counts,
-            foot_counts,
-        }
+        foot_counts
     }
 }
