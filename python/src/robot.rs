@@ -5,7 +5,10 @@
 use std::io::Read;
 use std::path::PathBuf;
 
-use gait::{Controller, Coupling, LegGeometry, Mount, Name, Phase, Robot, RobotError, RobotFile};
+use gait::{
+    Controller, Coupling, Joint, JointAngles, LegGeometry, Mount, Name, Phase, Robot, RobotError,
+    RobotFile,
+};
 use pyo3::IntoPyObjectExt;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyMapping, PyString, PyTuple};
@@ -65,6 +68,7 @@ fn robot_error_field(e: &RobotError) -> String {
             format!("legs.{leg}.hip_x")
         }
         RobotError::Phase(_) => "controller.phase".into(),
+        RobotError::JointMax { joint, .. } => format!("joint_max.{joint}"),
     }
 }
 
@@ -190,6 +194,34 @@ fn legs_arg(legs: &Bound<'_, PyAny>) -> PyResult<Vec<Mount>> {
         .collect()
 }
 
+/// The `joint_max` argument: a mapping `{"hip": .., "knee": ..}` of upper bounds (rad).
+fn joint_max_arg(value: &Bound<'_, PyAny>) -> PyResult<JointAngles> {
+    let map: std::collections::BTreeMap<String, f64> = value.extract().map_err(|_| {
+        invalid(
+            "joint_max must be a mapping {\"hip\": .., \"knee\": ..} of angles (rad)",
+            Some("joint_max"),
+        )
+    })?;
+    if let Some(key) = map
+        .keys()
+        .find(|k| Joint::ALL.iter().all(|j| j.name() != k.as_str()))
+    {
+        return Err(invalid(
+            format!("joint_max.{key} is not a joint; they are hip and knee"),
+            Some(&format!("joint_max.{key}")),
+        ));
+    }
+    let bound = |j: Joint| {
+        map.get(j.name()).copied().ok_or_else(|| {
+            invalid(
+                format!("joint_max.{j} is missing; give every joint's bound"),
+                Some(&format!("joint_max.{j}")),
+            )
+        })
+    };
+    Ok(JointAngles::new(bound(Joint::Hip)?, bound(Joint::Knee)?))
+}
+
 /// The `geometry` argument: a mapping with `l1`, `l2` and `hip_height` (m).
 pub fn geometry_arg(geometry: &Bound<'_, PyAny>) -> PyResult<LegGeometry> {
     let m = geometry.cast::<PyMapping>().map_err(|_| {
@@ -254,18 +286,26 @@ impl PyRobot {
     ///   fraction of the pulse period in `[0, 1)` or `"evolve"` (the gene `legs.phase`);
     /// - `coupling`: `"none"` or `"synaptic"` (the evolved weight `legs.coupling`);
     /// - `name`: the robot's name (default `"one-leg"` without `legs`, else `"robot"`);
-    /// - `geometry`: `{"l1": .., "l2": .., "hip_height": ..}` (m), or `None`.
+    /// - `geometry`: `{"l1": .., "l2": .., "hip_height": ..}` (m), or `None`;
+    /// - `joint_max`: `{"hip": .., "knee": ..}` (rad), each joint's upper bound, a constraint
+    ///   the costs check as they check `theta > 0` (a gait that leaves `[0, joint_max]` is
+    ///   infeasible), or `None`: bounded below only, as in the paper.
     ///
     /// A one-leg robot ignores `phase` and `coupling` (there is nothing to time or couple).
     #[new]
-    #[pyo3(signature = (legs = None, phase = None, coupling = "none", name = None, geometry = None))]
+    #[pyo3(signature = (legs = None, phase = None, coupling = "none", name = None, geometry = None, joint_max = None))]
     fn new(
         legs: Option<&Bound<'_, PyAny>>,
         phase: Option<&Bound<'_, PyAny>>,
         coupling: &str,
         name: Option<&str>,
         geometry: Option<&Bound<'_, PyAny>>,
+        joint_max: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let joint_max = joint_max
+            .filter(|m| !m.is_none())
+            .map(joint_max_arg)
+            .transpose()?;
         let geometry = geometry
             .filter(|g| !g.is_none())
             .map(geometry_arg)
@@ -291,6 +331,10 @@ impl PyRobot {
                 )
             }
         }
+        .and_then(|r| match joint_max {
+            Some(max) => r.with_joint_max(max),
+            None => Ok(r),
+        })
         .map_err(|e| robot_error(&e, None))?;
         Ok(Self { robot, geometry })
     }
@@ -404,11 +448,27 @@ impl PyRobot {
             .transpose()
     }
 
+    /// Each joint's upper bound, `{"hip": .., "knee": ..}` (rad), a constraint of the costs,
+    /// or `None` (bounded below only, the paper's).
+    #[getter]
+    fn joint_max<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        self.robot
+            .joint_max()
+            .map(|max| {
+                let d = PyDict::new(py);
+                for (joint, value) in max.iter() {
+                    d.set_item(joint.name(), value)?;
+                }
+                Ok(d)
+            })
+            .transpose()
+    }
+
     fn __repr__(&self) -> String {
         self.repr()
     }
 
-    /// Pickles as `Robot(legs, phase, coupling, name, geometry)`.
+    /// Pickles as `Robot(legs, phase, coupling, name, geometry, joint_max)`.
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
         let class = py.get_type::<Self>().into_any();
         let args = PyTuple::new(
@@ -419,6 +479,7 @@ impl PyRobot {
                 self.coupling().into_pyobject(py)?.into_any(),
                 self.name().into_pyobject(py)?.into_any(),
                 self.geometry(py)?.into_pyobject(py)?.into_any(),
+                self.joint_max(py)?.into_pyobject(py)?.into_any(),
             ],
         )?;
         PyTuple::new(py, [class, args.into_any()])
@@ -426,8 +487,8 @@ impl PyRobot {
 }
 
 impl PyRobot {
-    /// `Robot(legs=[...], phase=..., coupling=..., name=..., geometry=...)`, Python that
-    /// builds the same robot.
+    /// `Robot(legs=[...], phase=..., coupling=..., name=..., geometry=..., joint_max=...)`,
+    /// Python that builds the same robot.
     pub fn repr(&self) -> String {
         let legs: Vec<String> = self
             .robot
@@ -450,8 +511,11 @@ impl PyRobot {
                 g.l1, g.l2, g.hip_height
             )
         });
+        let joint_max = self.robot.joint_max().map_or_else(String::new, |m| {
+            format!(", joint_max={{'hip': {:?}, 'knee': {:?}}}", m.hip, m.knee)
+        });
         format!(
-            "Robot(legs=[{}]{controller}, name='{}'{geometry})",
+            "Robot(legs=[{}]{controller}, name='{}'{geometry}{joint_max})",
             legs.join(", "),
             self.robot.name()
         )

@@ -75,6 +75,30 @@ def test_the_robot_files_describe_their_legs_and_genes() -> None:
         assert pickle.loads(pickle.dumps(robot)) == robot
 
 
+def test_a_robot_bounds_its_joints_as_a_constraint() -> None:
+    assert cpgwalk.Robot.from_file(TWO_LEGS).joint_max == {"hip": 1.5708, "knee": 2.5}
+    assert cpgwalk.Robot().joint_max is None
+    genome = cpgwalk.Genome.example()
+    free = cpgwalk.simulate(genome, cpgwalk.Settings(duration=2.0))
+    peak = float(np.max(free["theta3"][1:]))
+    bound = 0.8 * peak
+    bounded = cpgwalk.Robot(joint_max={"hip": 10.0, "knee": bound})
+    assert eval(repr(bounded), {"Robot": cpgwalk.Robot}) == bounded != cpgwalk.Robot()
+    assert pickle.loads(pickle.dumps(bounded)) == bounded
+    trace = cpgwalk.simulate(genome, cpgwalk.Settings(duration=2.0, robot=bounded))
+    expected = float(np.sum(np.maximum(free["theta3"][1:] - bound, 0.0)))
+    assert trace.costs.violation == pytest.approx(expected, rel=1e-12)
+    assert trace.costs.j1 == free.costs.j1 and free.costs.violation == 0.0
+    for bad, field in (
+        ({"hip": 1.0}, "joint_max.knee"),
+        ({"hip": 1.0, "knee": 1.0, "ankle": 1.0}, "joint_max.ankle"),
+        ({"hip": 1.0, "knee": float("nan")}, "joint_max.knee"),
+    ):
+        with pytest.raises(cpgwalk.InvalidParameterError) as e:
+            cpgwalk.Robot(joint_max=bad)
+        assert e.value.field == field, e.value
+
+
 def test_the_one_leg_robot_gives_the_paper_s_bits() -> None:
     genome = cpgwalk.Genome.example()
     plain = cpgwalk.Settings(duration=3.0)

@@ -65,6 +65,10 @@ pub struct ExportArgs {
     /// The bench file (TOML) to export [default: the nominal bench].
     #[arg(long, value_name = "FILE")]
     pub bench: Option<PathBuf>,
+    /// A robot file (TOML, docs/two-legs.md): with two legs, both on the one carriage at
+    /// their `hip_x`, each leg the bench's links and servos [default: one leg, the paper's].
+    #[arg(long, value_name = "FILE")]
+    pub robot: Option<PathBuf>,
     /// Write to FILE instead of stdout.
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,

@@ -419,6 +419,23 @@ fn healthy<D: Clocked>(device: &mut D, bench: &Rig) -> Result<f64> {
     ))
 }
 
+/// How a trial's walk is scored: the model's J2 weight, constraint tolerance and joint bounds.
+#[derive(Debug, Clone, Copy)]
+struct Scoring {
+    energy_weight: f64,
+    tolerance: f64,
+    joint_max: Option<gait::JointAngles>,
+}
+
+impl Scoring {
+    /// A reset session's (its score is not used).
+    const RESET: Self = Self {
+        energy_weight: 0.0,
+        tolerance: 0.0,
+        joint_max: None,
+    };
+}
+
 /// Runs one controller to its end on the device, logging to `log_path`, and scores its walk.
 fn drive_scored<D: Clocked, P: Pattern>(
     device: &mut D,
@@ -426,12 +443,16 @@ fn drive_scored<D: Clocked, P: Pattern>(
     mut ctrl: Controller<P>,
     log_path: &Path,
     meta: std::collections::BTreeMap<String, String>,
-    scoring: (f64, f64),
+    scoring: Scoring,
 ) -> Result<Outcome> {
     let config = *ctrl.config();
     let capacity = (config.walk_cycles as usize + 4096).min(1 << 20);
     let mut log = Some(BenchLog::create(Some(log_path), None, meta, capacity, &[])?);
-    let (energy_weight, tolerance) = scoring;
+    let Scoring {
+        energy_weight,
+        tolerance,
+        joint_max,
+    } = scoring;
     let mut records: Vec<CycleRecord> = Vec::with_capacity(config.walk_cycles as usize);
     let stats: LoopStats = {
         let mut time = D::time();
@@ -469,7 +490,7 @@ fn drive_scored<D: Clocked, P: Pattern>(
     }
     let costs = match (summary.fault, summary.x_walk_start) {
         (None, Some(x0)) => {
-            let mut sums = gait::CostLanes::new(0.0, tolerance);
+            let mut sums = gait::CostLanes::new(0.0, tolerance).with_joint_max(joint_max);
             for r in &records {
                 let angle = |m: f64, c: f64| if m.is_finite() { m } else { c };
                 sums.add(
@@ -1181,8 +1202,11 @@ fn trials<D: Clocked>(device: &mut D, bench: &Rig, session: &mut Session) -> Res
     };
     let sim = gait::Simulator::new(settings).map_err(|e| bad_input(format!("the gait: {e}")))?;
     let sim_short = gait::Simulator::new(sim_settings).ok();
-    let energy_weight = settings.energy_weight;
-    let tolerance = sim.constraint_tolerance();
+    let scoring = Scoring {
+        energy_weight: settings.energy_weight,
+        tolerance: sim.constraint_tolerance(),
+        joint_max: settings.robot.joint_max(),
+    };
     let config = ControllerConfig::new(
         session.state.rate_hz,
         settings.dt,
@@ -1221,7 +1245,7 @@ fn trials<D: Clocked>(device: &mut D, bench: &Rig, session: &mut Session) -> Res
                 let ctrl = Controller::new(bench.cal, config, cpg, &settings.leg);
                 let mut meta = trial_meta(bench, session, index, purpose, &genome);
                 meta.insert("home_x_m".into(), home.to_string());
-                drive_scored(device, bench, ctrl, &log, meta, (energy_weight, tolerance))?
+                drive_scored(device, bench, ctrl, &log, meta, scoring)?
             }
             Err(e) => Outcome {
                 fault: Some(format!("{e:#}")),
@@ -1560,7 +1584,7 @@ fn reset_session<D: Clocked>(
         ctrl,
         &session.files.reset_log(index, attempt),
         meta,
-        (0.0, 0.0),
+        Scoring::RESET,
     )?;
     if out.interrupted {
         return Err(anyhow::Error::new(Interrupted(

@@ -37,7 +37,12 @@ pub fn run(args: InspectArgs) -> Result<()> {
         let log = mcap_log::read_rollout(&bytes)
             .map_err(|e| bad_input(format!("MCAP log {}: {e:#}", path.display())))?;
         let w_e = log.gait.as_ref().map_or(1.0, |g| g.settings.energy_weight);
-        (log.trace.costs(w_e), log.trace.metrics(), "MCAP log")
+        let joint_max = log.gait.as_ref().and_then(|g| g.settings.robot.joint_max());
+        (
+            log.trace.costs(w_e, joint_max),
+            log.trace.metrics(),
+            "MCAP log",
+        )
     } else {
         let mut gait = load_gait(path)?;
         crate::model::apply(&args.model, &mut gait.settings)?;

@@ -83,14 +83,27 @@ pub fn apply_with_ranges(
     Ok(ranges)
 }
 
-/// `cpgwalk export mjcf`: the bench as a MuJoCo model, to stdout or `--out FILE`.
+/// `cpgwalk export mjcf`: the bench as a MuJoCo model, to stdout or `--out FILE`; with a
+/// two-leg `--robot`, both legs on one carriage (`dynamics::mjcf_two_legs`).
 pub fn export(args: ExportArgs) -> Result<()> {
     let bench = match &args.bench {
         Some(path) => load_bench(path)?,
         None => dynamics::Bench::NOMINAL,
     };
-    let text = match args.format {
-        ExportFormat::Mjcf => dynamics::mjcf(&bench),
+    let robot = match &args.robot {
+        Some(path) => load_robot(path)?.robot,
+        None => gait::Robot::ONE_LEG,
+    };
+    let text = match (args.format, robot.legs()) {
+        (ExportFormat::Mjcf, [front, rear]) => {
+            dynamics::mjcf_two_legs(&bench, [front.hip_x, rear.hip_x]).map_err(|e| {
+                bad_input(format!(
+                    "cannot export the two-leg robot {}: {e}",
+                    robot.name().as_str()
+                ))
+            })?
+        }
+        (ExportFormat::Mjcf, _) => dynamics::mjcf(&bench),
     };
     match &args.out {
         Some(path) => crate::output::write_bytes_atomic(path, text.as_bytes())?,

@@ -229,3 +229,25 @@ fn a_two_leg_front_names_and_reads_back_its_leg_genes() {
         "{stdout}"
     );
 }
+
+/// `export mjcf --robot`: a two-leg robot file exports both legs on one carriage at the file's
+/// hips (`dynamics::mjcf_two_legs`), the one-leg file the one-leg model, and a two-leg robot on
+/// the one-sided rail is bad input that says so.
+#[test]
+fn export_mjcf_takes_the_robot() {
+    let two = robot("two-legs.toml");
+    let xml = ok(&["export", "mjcf", "--robot", s(&two)]);
+    let expected = dynamics::mjcf_two_legs(&dynamics::Bench::NOMINAL, [0.06, -0.06]).unwrap();
+    assert_eq!(xml, expected);
+    assert!(xml.contains(r#"name="theta3_2""#), "{xml}");
+    let one = ok(&["export", "mjcf", "--robot", s(&robot("one-leg.toml"))]);
+    assert_eq!(one, dynamics::mjcf(&dynamics::Bench::NOMINAL));
+    let dir = temp_dir("robot-export");
+    let bench = dir.join("one-sided.toml");
+    std::fs::write(&bench, "[carriage]\none_sided = true\n").unwrap();
+    let msg = bad(&["export", "mjcf", "--robot", s(&two), "--bench", s(&bench)]);
+    assert!(
+        msg.contains("two-legs") && msg.contains("one_sided"),
+        "{msg}"
+    );
+}

@@ -542,7 +542,8 @@ fn rollout_kinematic<L: Lane, O: OscillatorBatch<L>>(
 ) {
     let mut leg = LegLanes::<L>::new(token, sim.settings().leg);
     let v = cpg.output();
-    let mut costs = CostLanes::new(leg.step(v.hip, v.knee).x_b, 0.0);
+    let mut costs = CostLanes::new(leg.step(v.hip, v.knee).x_b, 0.0)
+        .with_joint_max(sim.settings().robot.joint_max());
     // The first step at which each lane's state stopped being finite (0: never).
     let mut diverged = [0_u64; MAX_LANES];
     let lanes = L::LANES.min(count);
@@ -587,7 +588,7 @@ fn rollout_kinematic_fed<L: Lane, O: OscillatorBatch<L>>(
     let mut leg = LegLanes::<L>::new(token, sim.settings().leg);
     let v = cpg.output();
     let mut pose = leg.step(v.hip, v.knee);
-    let mut costs = CostLanes::new(pose.x_b, 0.0);
+    let mut costs = CostLanes::new(pose.x_b, 0.0).with_joint_max(sim.settings().robot.joint_max());
     let mut diverged = [0_u64; MAX_LANES];
     let lanes = L::LANES.min(count);
     let (one, zero) = (pose.x_b.splat(1.0), pose.x_b.splat(0.0));
@@ -660,7 +661,8 @@ fn rollout_dynamic<L: Lane, O: OscillatorBatch<L>>(
         return score_one_by_one(sim, cpgs, out);
     };
     let start = leg.q();
-    let mut costs = CostLanes::new(start[0], dynamics::MAX_STOP_OVERTRAVEL);
+    let mut costs = CostLanes::new(start[0], dynamics::MAX_STOP_OVERTRAVEL)
+        .with_joint_max(sim.settings().robot.joint_max());
     let mut diverged = [0_u64; MAX_LANES];
     let lanes = L::LANES.min(cpgs.len());
     let inv_weight = 1.0 / bench.weight();

@@ -1,5 +1,6 @@
 //! The costs J1 and J2 and the constraint violation, accumulated over samples `k = 1..N`.
 
+use joints::JointAngles;
 use kinematics::LegPose;
 use lanes::Lane;
 
@@ -16,14 +17,18 @@ pub struct Costs {
     pub energy: f64,
     /// `sum_k (max(0, -theta2(k) - tol) + max(0, -theta3(k) - tol))`: 0 iff both angles stay
     /// at or above `-tol`, where the tolerance `tol` is 0 in the kinematic model and the stops'
-    /// compliance ([`dynamics::MAX_STOP_OVERTRAVEL`], 0.01 rad) in the dynamic one.
+    /// compliance ([`dynamics::MAX_STOP_OVERTRAVEL`], 0.01 rad) in the dynamic one. A robot
+    /// with joint bounds ([`Robot::joint_max`](crate::Robot::joint_max)) adds
+    /// `max(0, theta(k) - theta_max - tol)` for each joint, so 0 means every angle stayed in
+    /// `[-tol, theta_max + tol]`.
     pub violation: f64,
     /// Distance travelled, `x_b(N) - x_b(0)` (m).
     pub distance: f64,
 }
 
 impl Costs {
-    /// Whether the constraints `theta2 >= 0`, `theta3 >= 0` held at every sample.
+    /// Whether the constraints `theta2 >= 0`, `theta3 >= 0` (and the robot's upper bounds, if
+    /// it has them) held at every sample.
     pub fn feasible(&self) -> bool {
         self.violation == 0.0
     }
@@ -47,6 +52,12 @@ impl CostAccumulator {
             sums: CostLanes::new(x_b0, tolerance),
             energy_weight,
         }
+    }
+
+    /// These sums with the joints' upper bounds as constraints too (`None`: below only).
+    pub fn with_joint_max(mut self, joint_max: Option<JointAngles>) -> Self {
+        self.sums = self.sums.with_joint_max(joint_max);
+        self
     }
 
     /// Adds one sample's pose.
@@ -77,6 +88,7 @@ pub struct CostLanes<L> {
     energy: L,
     violation: L,
     tolerance: f64,
+    joint_max: Option<JointAngles>,
 }
 
 impl<L: Lane> CostLanes<L> {
@@ -90,6 +102,30 @@ impl<L: Lane> CostLanes<L> {
             energy: zero,
             violation: zero,
             tolerance,
+            joint_max: None,
+        }
+    }
+
+    /// These sums with each joint's upper bound as a constraint too, within the same
+    /// tolerance (`None`, the default: the paper's lower bounds only, and the same bits).
+    pub fn with_joint_max(mut self, joint_max: Option<JointAngles>) -> Self {
+        self.joint_max = joint_max;
+        self
+    }
+
+    /// The constraint violation of one leg's angles at one sample.
+    #[inline(always)]
+    fn violation_of(&self, hip: L, knee: L) -> L {
+        // `-x - 0.0` is `-x` to the bit: the kinematic model's sums are unchanged.
+        let tol = self.tolerance;
+        let below = positive_part(-hip - tol) + positive_part(-knee - tol);
+        match self.joint_max {
+            None => below,
+            Some(max) => {
+                below
+                    + (positive_part(hip - (max.hip + tol))
+                        + positive_part(knee - (max.knee + tol)))
+            }
         }
     }
 
@@ -99,17 +135,14 @@ impl<L: Lane> CostLanes<L> {
         self.x_b = x_b;
         self.sum_x_b = self.sum_x_b + x_b;
         self.energy = self.energy + (hip * hip + knee * knee);
-        // `-x - 0.0` is `-x` to the bit: the kinematic model's sums are unchanged.
-        let tol = self.tolerance;
-        self.violation = self.violation + (positive_part(-hip - tol) + positive_part(-knee - tol));
+        self.violation = self.violation + self.violation_of(hip, knee);
     }
 
     /// Adds a further leg's actual angles at the current sample: energy and violation only.
     #[inline(always)]
     pub fn add_joints(&mut self, hip: L, knee: L) {
         self.energy = self.energy + (hip * hip + knee * knee);
-        let tol = self.tolerance;
-        self.violation = self.violation + (positive_part(-hip - tol) + positive_part(-knee - tol));
+        self.violation = self.violation + self.violation_of(hip, knee);
     }
 
     /// The costs of lane `i` so far, with the J2 weight `w_E`.

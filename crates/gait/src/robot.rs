@@ -12,6 +12,8 @@
 
 use core::fmt;
 
+use joints::{Joint, JointAngles};
+
 /// The most legs a robot has.
 pub const MAX_LEGS: usize = 2;
 
@@ -167,6 +169,7 @@ pub struct Robot {
     legs: [Mount; MAX_LEGS],
     count: u8,
     controller: Controller,
+    joint_max: Option<JointAngles>,
 }
 
 impl Default for Robot {
@@ -209,6 +212,16 @@ pub enum RobotError {
         "controller.phase = {0} must be \"evolve\" or a fraction of the pulse period in [0, 1)"
     )]
     Phase(f64),
+    /// A joint's upper bound that is not a positive finite angle.
+    #[error(
+        "joint_max.{joint} = {value} must be a positive finite angle in rad (the joint's range is [0, joint_max])"
+    )]
+    JointMax {
+        /// The joint.
+        joint: Joint,
+        /// Its bound.
+        value: f64,
+    },
 }
 
 impl Robot {
@@ -221,6 +234,7 @@ impl Robot {
         }; MAX_LEGS],
         count: 1,
         controller: Controller::ONE_LEG,
+        joint_max: None,
     };
 
     /// A robot of these legs and controller, validated.
@@ -242,12 +256,39 @@ impl Robot {
             } else {
                 controller
             },
+            joint_max: None,
         };
         robot.validate()?;
         Ok(robot)
     }
 
-    /// Checks the hips, the names and the phase.
+    /// This robot with an upper bound on each joint's angle, a constraint the costs check as
+    /// they check the paper's `theta2, theta3 >= 0` ([`Costs::violation`](crate::Costs)):
+    /// a gait whose joints leave `[0, joint_max]` is infeasible. Without it (the default)
+    /// the joints are bounded below only, as in the paper.
+    ///
+    /// ```
+    /// use gait::{JointAngles, Robot};
+    /// let bounded = Robot::ONE_LEG.with_joint_max(JointAngles::new(1.5, 2.5))?;
+    /// assert_eq!(bounded.joint_max(), Some(JointAngles::new(1.5, 2.5)));
+    /// assert!(Robot::ONE_LEG.with_joint_max(JointAngles::new(1.5, f64::NAN)).is_err());
+    /// # Ok::<(), gait::RobotError>(())
+    /// ```
+    ///
+    /// # Errors
+    /// [`RobotError::JointMax`] for a bound that is not positive and finite.
+    pub fn with_joint_max(mut self, joint_max: JointAngles) -> Result<Self, RobotError> {
+        self.joint_max = Some(joint_max);
+        self.validate()?;
+        Ok(self)
+    }
+
+    /// Each joint's upper bound (rad), if the robot has one ([`with_joint_max`](Self::with_joint_max)).
+    pub fn joint_max(&self) -> Option<JointAngles> {
+        self.joint_max
+    }
+
+    /// Checks the hips, the names, the phase and the joints' bounds.
     ///
     /// # Errors
     /// [`RobotError`] naming what is wrong.
@@ -278,6 +319,11 @@ impl Robot {
             && !(0.0..1.0).contains(&p)
         {
             return Err(RobotError::Phase(p));
+        }
+        if let Some(max) = self.joint_max
+            && let Some((joint, &value)) = max.iter().find(|(_, m)| !(m.is_finite() && **m > 0.0))
+        {
+            return Err(RobotError::JointMax { joint, value });
         }
         Ok(())
     }
@@ -386,13 +432,17 @@ impl<'de> serde::Deserialize<'de> for Name {
 impl serde::Serialize for Robot {
     fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         use serde::ser::SerializeStruct;
-        let mut st = s.serialize_struct("Robot", 3)?;
+        let mut st = s.serialize_struct("Robot", 4)?;
         st.serialize_field("name", &self.name)?;
         st.serialize_field("legs", self.legs())?;
         if self.is_one_leg() {
             st.skip_field("controller")?;
         } else {
             st.serialize_field("controller", &self.controller)?;
+        }
+        match &self.joint_max {
+            Some(max) => st.serialize_field("joint_max", max)?,
+            None => st.skip_field("joint_max")?,
         }
         st.end()
     }
@@ -432,20 +482,22 @@ impl<'de> serde::Deserialize<'de> for Robot {
             Name,
             Legs,
             Controller,
+            JointMax,
         }
         struct V;
         impl<'de> Visitor<'de> for V {
             type Value = Robot;
             fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-                f.write_str("a robot: name, legs and controller")
+                f.write_str("a robot: name, legs, controller and joint_max")
             }
             fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Robot, A::Error> {
-                let (mut name, mut legs, mut controller) = (None, None, None);
+                let (mut name, mut legs, mut controller, mut joint_max) = (None, None, None, None);
                 while let Some(key) = map.next_key::<Field>()? {
                     match key {
                         Field::Name => name = Some(map.next_value::<Name>()?),
                         Field::Legs => legs = Some(map.next_value::<LegList>()?),
                         Field::Controller => controller = Some(map.next_value::<Controller>()?),
+                        Field::JointMax => joint_max = Some(map.next_value::<JointAngles>()?),
                     }
                 }
                 let legs = legs.ok_or_else(|| A::Error::missing_field("legs"))?;
@@ -461,15 +513,19 @@ impl<'de> serde::Deserialize<'de> for Robot {
                     (_, Some(c)) => c,
                     (_, None) => return Err(A::Error::missing_field("controller")),
                 };
-                Robot::new(
+                let robot = Robot::new(
                     name.unwrap_or(Name::literal("robot")),
                     &mounts[..legs.1],
                     controller,
-                )
+                );
+                match joint_max {
+                    Some(max) => robot.and_then(|r| r.with_joint_max(max)),
+                    None => robot,
+                }
                 .map_err(A::Error::custom)
             }
         }
-        d.deserialize_struct("Robot", &["name", "legs", "controller"], V)
+        d.deserialize_struct("Robot", &["name", "legs", "controller", "joint_max"], V)
     }
 }
 
@@ -536,6 +592,9 @@ impl RobotFile {
     /// [controller]            # two legs only
     /// phase = "evolve"        # or a fixed fraction of the pulse period in [0, 1)
     /// coupling = "synaptic"   # or "none"
+    /// [joint_max]             # optional: each joint's upper bound (rad), a constraint
+    /// hip = 1.5
+    /// knee = 1.5
     /// ```
     ///
     /// # Errors
@@ -563,6 +622,14 @@ impl RobotFile {
             legs: Vec<Leg>,
             #[serde(default)]
             controller: Option<Controller>,
+            #[serde(default)]
+            joint_max: Option<JointMaxTable>,
+        }
+        #[derive(serde::Deserialize)]
+        #[serde(deny_unknown_fields)]
+        struct JointMaxTable {
+            hip: f64,
+            knee: f64,
         }
         let file: File = toml::from_str(text).map_err(|e| RobotFileError::Toml(e.to_string()))?;
         let vocabulary: Vec<&str> = joints::Joint::ALL.iter().map(|j| j.name()).collect();
@@ -584,11 +651,14 @@ impl RobotFile {
                 hip_x: l.hip_x,
             })
             .collect();
-        let robot = Robot::new(
+        let mut robot = Robot::new(
             file.name.unwrap_or(Name::literal("robot")),
             &mounts,
             file.controller.unwrap_or(Controller::ONE_LEG),
         )?;
+        if let Some(max) = file.joint_max {
+            robot = robot.with_joint_max(JointAngles::new(max.hip, max.knee))?;
+        }
         if let Some(g) = &file.geometry {
             g.validate().map_err(|e| RobotFileError::Geometry {
                 field: e.field,

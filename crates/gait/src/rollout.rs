@@ -344,7 +344,8 @@ impl Simulator {
             walker.pose().x_b,
             self.settings.energy_weight,
             self.constraint_tolerance(),
-        );
+        )
+        .with_joint_max(self.settings.robot.joint_max());
         for _ in 0..self.steps {
             let pose = walker.step();
             if !walker.is_finite() {

@@ -291,14 +291,17 @@ impl Trace {
         })
     }
 
-    /// The costs of the recorded samples (`k = 1..N`), summed as the simulator does: a trace
-    /// read back from a log reproduces the rollout's costs exactly.
-    pub fn costs(&self, energy_weight: f64) -> Costs {
+    /// The costs of the recorded samples (`k = 1..N`), summed as the simulator does with the
+    /// J2 weight `energy_weight` and the robot's joint bounds `joint_max`
+    /// ([`Robot::joint_max`](crate::Robot::joint_max)): a trace read back from a log
+    /// reproduces the rollout's costs exactly.
+    pub fn costs(&self, energy_weight: f64, joint_max: Option<crate::JointAngles>) -> Costs {
         let mut acc = CostAccumulator::new(
             self.x_b().first().copied().unwrap_or(0.0),
             energy_weight,
             crate::rollout::constraint_tolerance(self.is_dynamic()),
-        );
+        )
+        .with_joint_max(joint_max);
         for i in 1..self.len() {
             if let Some(s) = self.sample(i) {
                 acc.add(&kinematics::LegPose {

@@ -54,7 +54,7 @@ fn a_dynamic_trace_has_the_dynamic_columns_and_reproduces_the_costs() {
     let costs = sim.rollout(&Genome::EXAMPLE, &mut trace).unwrap();
     assert!(trace.is_dynamic());
     assert_eq!(trace.len() as u64, sim.steps() + 1);
-    assert_eq!(bits(&trace.costs(1.0)), bits(&costs));
+    assert_eq!(bits(&trace.costs(1.0, None)), bits(&costs));
     let names: Vec<_> = trace.float_columns().map(|(c, _)| c.name).collect();
     assert_eq!(
         names.len(),

@@ -115,6 +115,14 @@ fn bad_robot_files_say_what_is_wrong() {
             "a one-leg robot has its hip at x_b",
         ),
         ("legs = 3", "not a robot file"),
+        (
+            &TWO_LEGS.replace("knee = 2.5", "knee = -1.0"),
+            "joint_max.knee = -1",
+        ),
+        (
+            &TWO_LEGS.replace("knee = 2.5", "knee = 2.5\nankle = 1.0"),
+            "not a robot file",
+        ),
     ] {
         let e = RobotFile::parse(text).unwrap_err().to_string();
         assert!(e.contains(expected), "{expected:?} not in {e:?}");
@@ -130,7 +138,7 @@ fn two_legs_share_the_carriage_and_both_count_in_the_costs() {
     let costs = sim.rollout(&g, &mut trace).unwrap();
     assert!(trace.has_two_legs());
     // The trace sums the same costs, the second leg's energy included.
-    let again = trace.costs(settings.energy_weight);
+    let again = trace.costs(settings.energy_weight, settings.robot.joint_max());
     assert_eq!(again.j2.to_bits(), costs.j2.to_bits());
     // Deterministic, and the second leg's energy is in J2: more than one leg's.
     assert_eq!(sim.score(&g).unwrap(), costs);
@@ -210,6 +218,7 @@ fn a_two_leg_gait_file_records_the_robot_and_round_trips() {
         json.contains("\"robot\"") && json.contains("\"front\"") && json.contains("\"synaptic\""),
         "{json}"
     );
+    assert!(json.contains("\"joint_max\""), "{json}");
     let back = GaitFile::from_json(&json).unwrap();
     assert_eq!(back.settings, settings);
     assert_eq!(back.genome, g);
@@ -240,7 +249,10 @@ fn two_legs_walk_on_the_kinetic_model() {
     let mut trace = sim.trace_buffer();
     let costs = sim.rollout(&g, &mut trace).unwrap();
     assert!(trace.is_dynamic() && trace.has_two_legs());
-    assert_eq!(trace.costs(settings.energy_weight), costs);
+    assert_eq!(
+        trace.costs(settings.energy_weight, settings.robot.joint_max()),
+        costs
+    );
     assert_eq!(sim.score(&g).unwrap(), costs);
     // The model itself on the trace's commands.
     let bench = settings.bench();
@@ -406,6 +418,121 @@ fn two_leg_batches_score_as_the_scalar_path_on_every_kernel() {
                     }
                     (b, s) => assert_eq!(b, s, "{kernel:?} lane {i}"),
                 }
+            }
+        }
+    }
+}
+
+/// The bounded one-leg robot: the example gait with its knee bound below the knee's peak.
+fn bounded_one_leg(model: Model, knee_max: f64) -> Settings {
+    let mut settings = Settings {
+        model,
+        duration: 2.0,
+        robot: Robot::ONE_LEG
+            .with_joint_max(gait::JointAngles::new(10.0, knee_max))
+            .unwrap(),
+        ..Settings::default()
+    };
+    if model == Model::Dynamic {
+        settings.bench = Some(dynamics::Bench::NOMINAL);
+    }
+    settings
+}
+
+#[test]
+fn the_robot_files_bound_the_joints() {
+    let two = RobotFile::parse(TWO_LEGS).unwrap().robot;
+    assert_eq!(two.joint_max(), Some(gait::JointAngles::new(1.5708, 2.5)));
+    assert_eq!(Robot::ONE_LEG.joint_max(), None);
+    assert_eq!(RobotFile::parse(ONE_LEG).unwrap().robot.joint_max(), None);
+}
+
+/// A joint bound adds `max(0, theta - theta_max)` per sample to the violation and changes
+/// nothing else; a bound the gait never reaches changes no bit.
+#[test]
+fn a_joint_bound_counts_each_sample_past_it_as_violation() {
+    let free = Simulator::new(Settings {
+        duration: 2.0,
+        ..Settings::default()
+    })
+    .unwrap();
+    let mut trace = free.trace_buffer();
+    let unbounded = free.rollout(&Genome::EXAMPLE, &mut trace).unwrap();
+    assert!(unbounded.feasible());
+    let knees: Vec<f64> = (1..trace.len())
+        .map(|i| trace.sample(i).unwrap().angles.knee)
+        .collect();
+    let peak = knees.iter().copied().fold(f64::MIN, f64::max);
+    let bound = 0.8 * peak;
+    let expected: f64 = knees.iter().map(|k| (k - bound).max(0.0)).sum();
+    let bounded = Simulator::new(bounded_one_leg(Model::Kinematic, bound))
+        .unwrap()
+        .score(&Genome::EXAMPLE)
+        .unwrap();
+    assert!(!bounded.feasible());
+    assert!(
+        (bounded.violation - expected).abs() <= 1e-12 * expected,
+        "{} vs {expected}",
+        bounded.violation
+    );
+    assert_eq!(bounded.j1.to_bits(), unbounded.j1.to_bits());
+    assert_eq!(bounded.energy.to_bits(), unbounded.energy.to_bits());
+    // The trace read back sums the same violation with the robot's bound.
+    let bounded_settings = bounded_one_leg(Model::Kinematic, bound);
+    assert_eq!(
+        trace
+            .costs(1.0, bounded_settings.robot.joint_max())
+            .violation
+            .to_bits(),
+        bounded.violation.to_bits()
+    );
+    let loose = Simulator::new(bounded_one_leg(Model::Kinematic, 1.01 * peak))
+        .unwrap()
+        .score(&Genome::EXAMPLE)
+        .unwrap();
+    assert_eq!(loose, unbounded);
+}
+
+/// The batched kernels apply the bound as the scalar path does, on both models.
+#[test]
+fn bounded_batches_score_as_the_scalar_path_on_every_kernel() {
+    for model in [Model::Kinematic, Model::Dynamic] {
+        let sim = Simulator::new(bounded_one_leg(model, 0.5)).unwrap();
+        let genomes: Vec<Genome> = (0..9)
+            .map(|i| {
+                let mut g = Genome::EXAMPLE;
+                g.knee.a *= 0.6 + 0.1 * i as f64;
+                g
+            })
+            .collect();
+        let scalar: Vec<_> = genomes
+            .iter()
+            .map(|g| sim.rollout_portable(g, ()))
+            .collect();
+        assert!(
+            scalar
+                .iter()
+                .any(|c| c.as_ref().is_ok_and(|c| !c.feasible()))
+                && scalar
+                    .iter()
+                    .any(|c| c.as_ref().is_ok_and(|c| c.feasible())),
+            "{model:?}: the bound should bind on some genomes and not on others: {scalar:?}"
+        );
+        for kernel in gait::Kernel::all_available() {
+            let mut out = vec![Err(GaitError::TwoLegsOneSided); genomes.len()];
+            sim.score_batch(kernel, &genomes, &mut out);
+            for (i, (b, s)) in out.iter().zip(&scalar).enumerate() {
+                let (b, s) = (b.as_ref().unwrap(), s.as_ref().unwrap());
+                assert_eq!(
+                    b.violation.to_bits(),
+                    s.violation.to_bits(),
+                    "{model:?} {kernel:?} lane {i}"
+                );
+                assert_eq!(
+                    b.j1.to_bits(),
+                    s.j1.to_bits(),
+                    "{model:?} {kernel:?} lane {i}"
+                );
             }
         }
     }
