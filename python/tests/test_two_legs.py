@@ -6,6 +6,7 @@ from __future__ import annotations
 import concurrent.futures
 import errno
 import json
+import math
 import pickle
 import re
 import subprocess
@@ -76,7 +77,7 @@ def test_the_robot_files_describe_their_legs_and_genes() -> None:
 
 
 def test_a_robot_bounds_its_joints_as_a_constraint() -> None:
-    assert cpgwalk.Robot.from_file(TWO_LEGS).joint_max == {"hip": 1.5708, "knee": 2.5}
+    assert cpgwalk.Robot.from_file(TWO_LEGS).joint_max == {"hip": math.pi / 2, "knee": 2.5}
     assert cpgwalk.Robot().joint_max is None
     genome = cpgwalk.Genome.example()
     free = cpgwalk.simulate(genome, cpgwalk.Settings(duration=2.0))
@@ -278,6 +279,7 @@ def test_a_gait_file_with_a_robot_round_trips(tmp_path: Path) -> None:
         "name": "two-legs",
         "legs": [{"name": "front", "hip_x": 0.06}, {"name": "rear", "hip_x": -0.06}],
         "controller": {"phase": "evolve", "coupling": "synaptic"},
+        "joint_max": {"hip": math.pi / 2, "knee": 2.5},
     }
     assert settings.to_dict()["robot"] == doc["settings"]["robot"]
     assert "robot=Robot(" in repr(settings)

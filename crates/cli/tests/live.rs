@@ -425,8 +425,17 @@ fn a_stalled_or_vanished_viewer_does_not_delay_the_loop() {
     stalled.subscribe_all();
     let mut vanishing = Viewer::connect(run.addr);
     vanishing.subscribe_all();
-    let first = vanishing.next_message();
-    assert!(first.is_some(), "the vanishing viewer got a message first");
+    if vanishing.next_message().is_none() {
+        // Seen once in a full `cargo test` run (not alone): say what the run did.
+        let out = run.finish(Duration::from_secs(120));
+        panic!(
+            "the vanishing viewer's connection ended before its first message; the run: {}\n\
+             stdout: {}\nstderr: {}",
+            out.status,
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
     // Dropped without a close frame: the TCP connection just ends.
     drop(vanishing);
     let out = run.finish(Duration::from_secs(120));

@@ -251,3 +251,34 @@ fn export_mjcf_takes_the_robot() {
         "{msg}"
     );
 }
+
+/// The robot file's joint bounds are constraints: the example gait with the legs in step and
+/// strongly coupled turns its knees past 2.5 rad (15 rad in 10 s). On the unbounded robot it
+/// is feasible, as the paper's constraints are only `theta > 0`; `inspect --robot
+/// robots/two-legs.toml` (which bounds the knee at 2.5 rad) calls it infeasible.
+#[test]
+fn the_robots_joint_bounds_make_a_spinning_knee_infeasible() {
+    let dir = temp_dir("robot-joint-max");
+    let two = robot("two-legs.toml");
+    let text = std::fs::read_to_string(&two).unwrap();
+    let unbounded = &text[..text
+        .find("[joint_max]")
+        .expect("two-legs.toml bounds its joints")];
+    let free = gait::RobotFile::parse(unbounded).unwrap().robot;
+    assert_eq!(free.joint_max(), None);
+    let mut genome = gait::Genome::EXAMPLE;
+    genome.legs = gait::InterLeg {
+        phase: 0.0,
+        coupling: 0.95,
+    };
+    let settings = gait::Settings {
+        robot: free,
+        ..gait::Settings::default()
+    };
+    let gait_path = dir.join("spinning.json");
+    std::fs::write(&gait_path, GaitFile::new(genome, settings).to_json()).unwrap();
+    let free_report = ok(&["inspect", s(&gait_path)]);
+    assert!(free_report.contains("(feasible)"), "{free_report}");
+    let bounded_report = ok(&["inspect", s(&gait_path), "--robot", s(&two)]);
+    assert!(bounded_report.contains("(infeasible)"), "{bounded_report}");
+}

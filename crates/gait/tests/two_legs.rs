@@ -442,7 +442,10 @@ fn bounded_one_leg(model: Model, knee_max: f64) -> Settings {
 #[test]
 fn the_robot_files_bound_the_joints() {
     let two = RobotFile::parse(TWO_LEGS).unwrap().robot;
-    assert_eq!(two.joint_max(), Some(gait::JointAngles::new(1.5708, 2.5)));
+    assert_eq!(
+        two.joint_max(),
+        Some(gait::JointAngles::new(core::f64::consts::FRAC_PI_2, 2.5))
+    );
     assert_eq!(Robot::ONE_LEG.joint_max(), None);
     assert_eq!(RobotFile::parse(ONE_LEG).unwrap().robot.joint_max(), None);
 }
@@ -497,7 +500,6 @@ fn a_joint_bound_counts_each_sample_past_it_as_violation() {
 #[test]
 fn bounded_batches_score_as_the_scalar_path_on_every_kernel() {
     for model in [Model::Kinematic, Model::Dynamic] {
-        let sim = Simulator::new(bounded_one_leg(model, 0.5)).unwrap();
         let genomes: Vec<Genome> = (0..9)
             .map(|i| {
                 let mut g = Genome::EXAMPLE;
@@ -505,6 +507,24 @@ fn bounded_batches_score_as_the_scalar_path_on_every_kernel() {
                 g
             })
             .collect();
+        // The bound at the median of the genomes' knee peaks, so that it binds in some lanes.
+        let free = Simulator::new(Settings {
+            robot: Robot::ONE_LEG,
+            ..bounded_one_leg(model, 1.0)
+        })
+        .unwrap();
+        let mut peaks: Vec<f64> = genomes
+            .iter()
+            .map(|g| {
+                let mut trace = free.trace_buffer();
+                free.rollout(g, &mut trace).unwrap();
+                (1..trace.len())
+                    .map(|i| trace.sample(i).unwrap().angles.knee)
+                    .fold(f64::MIN, f64::max)
+            })
+            .collect();
+        peaks.sort_by(f64::total_cmp);
+        let sim = Simulator::new(bounded_one_leg(model, peaks[peaks.len() / 2])).unwrap();
         let scalar: Vec<_> = genomes
             .iter()
             .map(|g| sim.rollout_portable(g, ()))
