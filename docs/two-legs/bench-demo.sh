@@ -11,9 +11,11 @@ out=${2:-$(mktemp -d)}
 cpgwalk=${CPGWALK:-target/ci/cpgwalk}
 python=${PYTHON:-python/.venv/bin/python}
 mkdir -p "$out"
-# The IR sensor 0.40 m ahead of the start, and the Dynamixel bus at 1 Mbps: at the stock
+# The IR sensor 0.55 m ahead of the start (room for a gait that walks 0.4 m in the 5 s, and
+# the body at rest reads about 63 cm, clear of the Sharp's 80 cm edge), and the Dynamixel bus
+# at 1 Mbps: at the stock
 # 57600 baud one cycle's four-servo SYNC READ and WRITE do not fit in 10 ms.
-printf '[rail]\nir_sensor_x_m = 0.40\n[dynamixel]\nbaud = 1000000\n' >"$out/calibration.toml"
+printf '[rail]\nir_sensor_x_m = 0.55\n[dynamixel]\nbaud = 1000000\n' >"$out/calibration.toml"
 for protocol in firmata dynamixel; do
     "$cpgwalk" emulate --protocol "$protocol" --robot robots/two-legs.toml \
         --calibration "$out/calibration.toml" --seed 3 >"$out/emulate-$protocol.txt" 2>&1 &

@@ -17,7 +17,7 @@ from cpgwalk import plot  # noqa: E402
 
 out = Path(__file__).parent
 runs = Path(sys.argv[1] if len(sys.argv) > 1 else "/tmp/two-legs-runs")
-for name, run in [("phase", "two-legs-phase-1"), ("coupled", "two-legs-2")]:
+for name, run in [("phase", "two-legs-phase-5"), ("coupled", "two-legs-1")]:
     gait = cpgwalk.load_gait(runs / run / "best.json")
     trace = gait.simulate()
     fig, axes = plt.subplots(2, 1, figsize=(9, 6))
