@@ -405,20 +405,14 @@ impl FirmataLegWiring {
 }
 
 impl FirmataCalibration {
-    /// The servo pin of a joint.
+    /// The servo pin of a joint of the first leg.
     pub const fn pin(&self, joint: Joint) -> u8 {
-        match joint {
-            Joint::Hip => self.hip_pin,
-            Joint::Knee => self.knee_pin,
-        }
+        self.wiring(LegId::First).pin(joint)
     }
 
-    /// The pulse calibration of a joint's servo.
-    pub const fn servo(&self, joint: Joint) -> &ServoPulse {
-        match joint {
-            Joint::Hip => &self.hip_servo,
-            Joint::Knee => &self.knee_servo,
-        }
+    /// The pulse calibration of a joint's servo of the first leg.
+    pub const fn servo(&self, joint: Joint) -> ServoPulse {
+        *self.wiring(LegId::First).servo(joint)
     }
 
     /// One leg's servos and FSRs: the first leg's from this section's own keys, the second's
@@ -535,20 +529,14 @@ impl DynamixelLegWiring {
 }
 
 impl DynamixelCalibration {
-    /// The ID of a joint's servo.
+    /// The ID of a joint's servo of the first leg.
     pub const fn id(&self, joint: Joint) -> u8 {
-        match joint {
-            Joint::Hip => self.hip_id,
-            Joint::Knee => self.knee_id,
-        }
+        self.wiring(LegId::First).id(joint)
     }
 
-    /// The tick offset of a joint's servo.
+    /// The tick offset of a joint's servo of the first leg.
     pub const fn tick_offset(&self, joint: Joint) -> i32 {
-        match joint {
-            Joint::Hip => self.hip_tick_offset,
-            Joint::Knee => self.knee_tick_offset,
-        }
+        self.wiring(LegId::First).tick_offset(joint)
     }
 
     /// One leg's servos: the first leg's from this section's own keys, the second's from
