@@ -45,7 +45,7 @@ impl PyEvaluator {
     }
 
     /// An evaluator for the problem `config` describes, on `threads` threads, scoring with
-    /// `kernel` (`"auto"`, `"scalar"` or a name like `"avx2-x8"`).
+    /// `kernel` (`"auto"`, `"scalar"` or a name like `"avx2-x16"`).
     pub fn build(config: EvolveConfig, threads: usize, kernel: &str) -> PyResult<Self> {
         let kernel = Kernel::choice(kernel)
             .map_err(|e| invalid(format!("kernel {kernel:?}: {e}"), Some("kernel")))?;

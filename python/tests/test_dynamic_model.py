@@ -101,7 +101,7 @@ def test_evaluator_and_optimizer_score_on_the_dynamic_model() -> None:
     lo, hi = cpgwalk.Evaluator(QUICK).bounds()
     genes = rng.uniform(lo, hi, size=(9, 12))
     scalar = [cpgwalk.simulate(g, QUICK).costs for g in genes]
-    for kernel in ("scalar", "auto", "portable-x4"):
+    for kernel in ("scalar", "auto", "avx2-x4"):
         got, violations = cpgwalk.Evaluator(QUICK, kernel=kernel).evaluate(genes)
         assert same_bits(got, [s.j1 for s in scalar]), kernel
         assert same_bits(violations, [s.violation for s in scalar]), kernel

@@ -30,7 +30,7 @@ def test_batch_equals_per_genome_simulate(quick, threads: int) -> None:
             assert same_bits(full[k][i], getattr(c, k)), k
 
 
-@pytest.mark.parametrize("kernel", ["scalar", "portable-x1", "portable-x4", "portable-x16"])
+@pytest.mark.parametrize("kernel", ["scalar", "avx2-x4", "avx2-x16", "avx512-x8", "avx512-x32"])
 def test_every_kernel_gives_the_same_bits(quick, kernel: str) -> None:
     genomes = batch(21, seed=7)
     genomes[4, 3] = 0.0  # an invalid row inside a batch
@@ -46,7 +46,7 @@ def test_every_kernel_gives_the_same_bits(quick, kernel: str) -> None:
     assert same_bits(ea[0], eb[0]) and same_bits(ea[1], eb[1])
 
 
-@pytest.mark.parametrize("kernel", ["avx2", "portable-x3", "sse9-x4", ""])
+@pytest.mark.parametrize("kernel", ["avx2", "avx2-x8", "portable-x3", "sse9-x4", ""])
 def test_unknown_kernels_are_refused(kernel: str) -> None:
     with pytest.raises(ValueError, match="kernel"):
         cpgwalk.Evaluator(kernel=kernel)

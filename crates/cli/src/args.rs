@@ -140,7 +140,7 @@ pub struct EvolveArgs {
     pub aggregate: Option<gait::robust::Aggregate>,
     /// How rollouts run: `auto` (the fastest batched SIMD kernel this machine has),
     /// `scalar` (one genome at a time, the path `simulate` uses), or ISA-xLANES
-    /// (portable-x1|2|4|8|16, avx2-x4|8|16, avx512-x8|16|32). Every choice gives the same
+    /// (avx2-x4|16, avx512-x8|32; portable-x4 off x86_64). Every choice gives the same
     /// bits, so only the speed differs.
     #[arg(long, value_name = "KERNEL", default_value = "auto")]
     pub kernel: String,

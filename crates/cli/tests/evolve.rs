@@ -129,8 +129,8 @@ fn the_scalar_and_batched_paths_give_the_same_run() {
         &[
             ("2", "scalar"),
             ("2", "auto"),
-            ("1", "portable-x4"),
-            ("2", "portable-x16"),
+            ("1", "avx2-x4"),
+            ("2", "avx2-x16"),
         ],
     );
 }
@@ -144,7 +144,7 @@ fn an_unknown_kernel_is_bad_input() {
     assert_eq!(out.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
-        stderr.contains("--kernel avx9-x4") && stderr.contains("portable-x"),
+        stderr.contains("--kernel avx9-x4") && stderr.contains("avx2-x"),
         "{stderr}"
     );
 }

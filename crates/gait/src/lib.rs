@@ -6,7 +6,10 @@ extern crate std;
 
 mod batch;
 pub mod columns;
-mod costs;
+/// The costs, from the kernels crate (which sums them in its batches too).
+mod costs {
+    pub use kernels::{CostAccumulator, CostLanes, Costs};
+}
 mod error;
 #[cfg(feature = "serde")]
 mod gene_fields;
@@ -34,7 +37,6 @@ pub mod robust;
 #[cfg(feature = "std")]
 mod trace;
 
-pub use batch::{Isa, Kernel, KernelError};
 #[cfg(feature = "ga")]
 pub use checkpoint::{ResumedRun, RunCheckpoint};
 pub use costs::{CostAccumulator, CostLanes, Costs};
@@ -45,6 +47,7 @@ pub use genome::{
 };
 #[cfg(feature = "ga")]
 pub use history::{HISTORY_COLUMNS, history_header, history_row};
+pub use kernels::{Isa, Kernel, KernelError};
 pub use metrics::{GaitMetrics, LegMetrics, MetricsSink};
 #[cfg(feature = "ga")]
 pub use problem::{

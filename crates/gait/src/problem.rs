@@ -8,7 +8,6 @@ use std::string::{String, ToString};
 use std::vec;
 use std::vec::Vec;
 
-use crate::batch::Kernel;
 use crate::costs::Costs;
 use crate::error::GaitError;
 use crate::genome::{GeneLayout, Genome};
@@ -16,6 +15,7 @@ use crate::robust::{Aggregate, Randomize};
 use crate::rollout::Simulator;
 use crate::search_box::SearchBox;
 use crate::settings::Settings;
+use kernels::Kernel;
 
 /// Which cost the optimiser minimises.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
@@ -150,7 +150,7 @@ impl GaitProblem {
             constraints,
             bounds: Self::bounds_of(search_box),
             layout: search_box.layout(),
-            kernel: Some(Kernel::detect()),
+            kernel: Kernel::detect(),
             two_objectives: false,
             randomized: Vec::new(),
             aggregate: Aggregate::Mean,

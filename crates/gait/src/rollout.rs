@@ -2,9 +2,11 @@
 //! sink and accumulates the costs.
 
 use cpg::{CpgKind, LegCpg, Oscillator, PulseTrain};
-use dynamics::{Bench, DynamicLeg, DynamicTwoLegs, DynamicsError};
+use dynamics::{DynamicLeg, DynamicTwoLegs, DynamicsError};
 use joints::{Joint, Joints};
 use kinematics::Leg;
+
+use kernels::Plant;
 
 use crate::costs::{CostAccumulator, Costs};
 use crate::error::GaitError;
@@ -15,27 +17,54 @@ use crate::settings::{Model, Settings};
 use crate::walker::{RobotCpgs, Sample, Walker};
 
 /// Where a rollout sends its samples. Implement it to keep a trace; `()` keeps nothing.
+///
+/// The rollout calls it through `&mut dyn SampleSink`, so the model's loop is compiled once
+/// for every sink ([`Simulator::score`] has its own copy, which builds no samples).
 pub trait SampleSink {
-    /// Whether this sink wants samples at all. When `false` the rollout skips building them
-    /// (no foot kinematics), so scoring pays only for the costs.
-    const KEEPS_SAMPLES: bool = true;
-
     /// Receives sample `k` (called for `k = 0..=N` in order).
     fn push(&mut self, sample: &Sample);
 }
 
-/// The sink that keeps nothing: cost-only scoring.
+/// The sink that keeps nothing ([`Simulator::score`] skips building the samples instead).
 impl SampleSink for () {
-    const KEEPS_SAMPLES: bool = false;
     #[inline]
     fn push(&mut self, _: &Sample) {}
 }
 
 impl<S: SampleSink + ?Sized> SampleSink for &mut S {
-    const KEEPS_SAMPLES: bool = S::KEEPS_SAMPLES;
     #[inline]
     fn push(&mut self, sample: &Sample) {
         (**self).push(sample);
+    }
+}
+
+/// How the rollout loop treats samples. The loop is compiled for two of them only: no
+/// samples (cost-only scoring, which skips building them, so it pays only for the costs)
+/// and any [`SampleSink`] behind a `dyn` reference.
+pub(crate) trait Samples {
+    /// Whether samples are built at all.
+    const KEEP: bool;
+    /// Receives a sample (only called when `KEEP`).
+    fn push(&mut self, sample: &Sample);
+}
+
+/// Cost-only scoring.
+pub(crate) struct NoSamples;
+
+impl Samples for NoSamples {
+    const KEEP: bool = false;
+    #[inline(always)]
+    fn push(&mut self, _: &Sample) {}
+}
+
+/// Samples to a sink object.
+pub(crate) struct ToSink<'a>(&'a mut dyn SampleSink);
+
+impl Samples for ToSink<'_> {
+    const KEEP: bool = true;
+    #[inline(always)]
+    fn push(&mut self, sample: &Sample) {
+        self.0.push(sample);
     }
 }
 
@@ -55,17 +84,6 @@ pub struct Simulator {
     steps: u64,
     timing: PulseTrain,
     plant: Plant,
-}
-
-/// The plant a simulator steps, resolved and validated from the settings.
-#[derive(Debug, Clone, Copy, PartialEq)]
-// Copy and held by value: one simulator, one walker per rollout; boxing would allocate.
-#[allow(clippy::large_enum_variant)]
-pub(crate) enum Plant {
-    /// The kinematic leg.
-    Kinematic,
-    /// The dynamic model of `bench`, `substeps` internal steps per `dt`.
-    Dynamic { bench: Bench, substeps: u32 },
 }
 
 impl Simulator {
@@ -294,18 +312,18 @@ impl Simulator {
     /// # Errors
     /// Invalid genes, or [`GaitError::Diverged`] if the state stops being finite (the sink has
     /// then received the samples up to the one before).
-    pub fn rollout<S: SampleSink>(&self, genome: &Genome, sink: S) -> Result<Costs, GaitError> {
-        self.rollout_cpg(self.robot_cpgs(genome)?, sink)
+    pub fn rollout<S: SampleSink>(&self, genome: &Genome, mut sink: S) -> Result<Costs, GaitError> {
+        self.rollout_cpg(self.robot_cpgs(genome)?, ToSink(&mut sink))
     }
 
     /// [`Simulator::score`] from the robot's CPGs.
     pub(crate) fn score_cpg(&self, cpgs: RobotCpgs) -> Result<Costs, GaitError> {
-        self.rollout_cpg(cpgs, ())
+        self.rollout_cpg(cpgs, NoSamples)
     }
 
     /// The rollout, on the FMA copy of its loop where the machine has FMA (detected at run
     /// time, once per rollout), else on the portable one: the same bits either way.
-    fn rollout_cpg<S: SampleSink>(&self, cpg: RobotCpgs, sink: S) -> Result<Costs, GaitError> {
+    fn rollout_cpg<S: Samples>(&self, cpg: RobotCpgs, sink: S) -> Result<Costs, GaitError> {
         #[cfg(all(target_arch = "x86_64", feature = "std"))]
         if let Some(token) = lanes::FmaToken::detect() {
             return crate::batch::rollout_fma(token, self, cpg, sink);
@@ -323,21 +341,21 @@ impl Simulator {
     pub fn rollout_portable<S: SampleSink>(
         &self,
         genome: &Genome,
-        sink: S,
+        mut sink: S,
     ) -> Result<Costs, GaitError> {
-        self.rollout_loop(self.robot_cpgs(genome)?, sink)
+        self.rollout_loop(self.robot_cpgs(genome)?, ToSink(&mut sink))
     }
 
     /// The rollout loop, inlined into its callers so that the FMA copy
     /// (`batch::rollout_fma`) compiles it, and the model code under it, with FMA.
     #[inline(always)]
-    pub(crate) fn rollout_loop<S: SampleSink>(
+    pub(crate) fn rollout_loop<S: Samples>(
         &self,
         cpg: RobotCpgs,
         mut sink: S,
     ) -> Result<Costs, GaitError> {
         let mut walker = self.start(cpg);
-        if S::KEEPS_SAMPLES {
+        if S::KEEP {
             sink.push(&walker.sample());
         }
         let mut costs = CostAccumulator::new(
@@ -355,7 +373,7 @@ impl Simulator {
             if let Some(second) = walker.second_pose() {
                 costs.add_leg(&second);
             }
-            if S::KEEPS_SAMPLES {
+            if S::KEEP {
                 sink.push(&walker.sample());
             }
         }
@@ -368,7 +386,7 @@ impl Simulator {
     /// As [`Simulator::rollout`].
     #[inline]
     pub fn score(&self, genome: &Genome) -> Result<Costs, GaitError> {
-        self.rollout(genome, ())
+        self.rollout_cpg(self.robot_cpgs(genome)?, NoSamples)
     }
 }
 

@@ -13,6 +13,11 @@ fn bits(c: &gait::Costs) -> [u64; 5] {
     [c.j1, c.j2, c.energy, c.violation, c.distance].map(f64::to_bits)
 }
 
+/// The kernel `auto` picks (the test machines have AVX2).
+fn detected() -> Kernel {
+    Kernel::detect().expect("the test machine has a batched kernel (AVX2)")
+}
+
 fn assert_same(sim: &Simulator, kernel: Kernel, genomes: &[Genome]) -> Result<(), TestCaseError> {
     let mut out = vec![Ok(gait::Costs::default()); genomes.len()];
     sim.score_batch(kernel, genomes, &mut out);
@@ -47,7 +52,7 @@ proptest! {
     #[test]
     fn the_detected_kernel_gives_the_scalar_bits_over_ten_seconds(gs in genomes(16)) {
         let sim = Simulator::new(Settings::default()).unwrap();
-        assert_same(&sim, Kernel::detect(), &gs)?;
+        assert_same(&sim, detected(), &gs)?;
     }
 }
 
@@ -83,37 +88,47 @@ fn invalid_and_stiff_genomes_give_the_scalar_errors_in_their_lanes() {
     }
     // Unequal lengths: only the common prefix is scored, nothing panics.
     let mut short = vec![Ok(gait::Costs::default()); 2];
-    sim.score_batch(Kernel::detect(), &genomes, &mut short);
+    sim.score_batch(detected(), &genomes, &mut short);
     assert_eq!(short[0], sim.score(&Genome::EXAMPLE));
     let mut long = vec![Err(gait::GaitError::Diverged { step: 7 }); 3];
-    sim.score_batch(Kernel::detect(), &genomes[..1], &mut long);
+    sim.score_batch(detected(), &genomes[..1], &mut long);
     assert_eq!(long[0], sim.score(&Genome::EXAMPLE));
     assert_eq!(long[2], Err(gait::GaitError::Diverged { step: 7 }));
     // A batch with no valid genome leaves its slots alone.
     let mut out = vec![Ok(gait::Costs::default()); 2];
-    sim.score_batch(Kernel::detect(), &[bad_tau, nan_a], &mut out);
+    sim.score_batch(detected(), &[bad_tau, nan_a], &mut out);
     assert!(out.iter().all(Result::is_err));
 }
 
 #[test]
 fn kernels_parse_and_refuse_what_cannot_run() {
-    let k: Kernel = "portable-x8".parse().unwrap();
-    assert_eq!((k.lanes(), k.isa()), (8, Isa::Portable));
-    assert_eq!(k.to_string(), "portable-x8");
-    assert_eq!("auto".parse::<Kernel>().unwrap(), Kernel::detect());
+    let k: Kernel = "avx2-x4".parse().unwrap();
+    assert_eq!((k.lanes(), k.isa()), (4, Isa::Avx2));
+    assert_eq!(k.to_string(), "avx2-x4");
+    assert_eq!("auto".parse::<Kernel>().unwrap(), detected());
+    assert_eq!(Kernel::choice("auto"), Ok(Some(detected())));
     assert_eq!(Kernel::choice("scalar"), Ok(None));
-    assert_eq!(Kernel::choice("portable-x8"), Ok(Some(k)));
+    assert_eq!(Kernel::choice("avx2-x4"), Ok(Some(k)));
     assert!(Kernel::choice("avx2").is_err());
     assert_eq!(Kernel::choice_name(None).to_string(), "scalar");
-    assert_eq!(Kernel::choice_name(Some(k)).to_string(), "portable-x8");
-    assert!("portable-x3".parse::<Kernel>().is_err());
+    assert_eq!(Kernel::choice_name(Some(k)).to_string(), "avx2-x4");
+    assert!(
+        "avx2-x8".parse::<Kernel>().is_err(),
+        "only the wide and the tail width"
+    );
+    // The portable kernels are compiled on x86_64 only for benchmarks (cpgwalk_all_kernels).
+    assert_eq!(Isa::Portable.is_available(), !cfg!(target_arch = "x86_64"));
+    // A short batch runs on the tail width of the same instruction set.
+    let wide = detected();
+    assert_eq!(wide.for_batch(wide.lanes() + 3), wide);
+    assert_eq!(wide.for_batch(3).lanes(), wide.isa().lane_counts()[0]);
     assert!("sse9-x4".parse::<Kernel>().is_err());
     assert!("avx2".parse::<Kernel>().is_err());
     for isa in [Isa::Avx2, Isa::Avx512] {
         assert_eq!(Kernel::new(16, isa).is_ok(), isa.is_available());
     }
     assert!(Kernel::new(4, Isa::Avx512).is_err());
-    assert!(Kernel::all_available().count() >= 5);
+    assert!(Kernel::all_available().count() >= 2);
     for k in Kernel::all_available() {
         assert_eq!(k.to_string().parse::<Kernel>().unwrap(), k);
     }

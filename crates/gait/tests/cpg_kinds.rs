@@ -199,7 +199,11 @@ fn every_kind_scores_the_same_batched_and_alone() {
     for genome in [matsuoka(), hopf(), Genome::EXAMPLE] {
         let genomes = [genome; 5];
         let mut out = [const { Err(GaitError::Diverged { step: 0 }) }; 5];
-        sim.score_batch(Kernel::detect(), &genomes, &mut out);
+        sim.score_batch(
+            Kernel::detect().expect("AVX2 on the test machine"),
+            &genomes,
+            &mut out,
+        );
         let alone = sim.score(&genome).unwrap();
         for c in out {
             assert_eq!(c.unwrap(), alone);

@@ -56,7 +56,7 @@ fn main() {
 
 fn check(model: Model) {
     let sim = Simulator::new(Settings::for_model(model)).expect("default settings are valid");
-    let kernel = gait::Kernel::detect();
+    let kernel = gait::Kernel::detect().expect("the test machine has a batched kernel (AVX2)");
     let genomes = [Genome::EXAMPLE; 5];
     let mut batch = [Ok(gait::Costs::default()); 5];
     let before = ALLOCATIONS.load(Ordering::SeqCst);

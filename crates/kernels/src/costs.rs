@@ -5,9 +5,8 @@ use kinematics::LegPose;
 use lanes::Lane;
 
 /// The costs of one rollout.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Costs {
     /// `J1 = -sum_k x_b(k)`.
     pub j1: f64,
@@ -18,7 +17,7 @@ pub struct Costs {
     /// `sum_k (max(0, -theta2(k) - tol) + max(0, -theta3(k) - tol))`: 0 iff both angles stay
     /// at or above `-tol`, where the tolerance `tol` is 0 in the kinematic model and the stops'
     /// compliance ([`dynamics::MAX_STOP_OVERTRAVEL`], 0.01 rad) in the dynamic one. A robot
-    /// with joint bounds ([`Robot::joint_max`](crate::Robot::joint_max)) adds
+    /// with joint bounds (`gait::Robot::joint_max`) adds
     /// `max(0, theta(k) - theta_max - tol)` for each joint, so 0 means every angle stayed in
     /// `[-tol, theta_max + tol]`.
     pub violation: f64,

@@ -1,0 +1,381 @@
+//! The batched rollout bodies and their per-instruction-set entry points.
+
+use cpg::{CpgKind, HopfBatch, LegCpg, LegCpgLanes, OscillatorBatch, RowatSelverstonBatch, Senses};
+use dynamics::{Bench, DynamicsLanes};
+use joints::{JointAngles, Joints};
+use kinematics::{LegGeometry, LegLanes};
+use lanes::{Lane, LaneMask};
+
+use crate::costs::{CostLanes, Costs};
+use crate::kernel::{Backend, Kernel};
+
+/// The most lanes any kernel has.
+pub const MAX_LANES: usize = 32;
+
+/// The plant a batch steps.
+#[derive(Debug, Clone, Copy, PartialEq)]
+// Copy and held by value: boxing would allocate.
+#[allow(clippy::large_enum_variant)]
+pub enum Plant {
+    /// The kinematic leg.
+    Kinematic,
+    /// The kinetic model of `bench`, `substeps` internal steps per `dt`.
+    Dynamic {
+        /// The bench (validated at `dt` by the caller).
+        bench: Bench,
+        /// Internal steps per `dt`.
+        substeps: u32,
+    },
+}
+
+/// What a rollout needs of the simulator's settings (`gait::Simulator` builds it).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Spec {
+    /// The leg's geometry (the kinematic plant's, and the foot's of the dynamic one).
+    pub leg: LegGeometry,
+    /// The plant.
+    pub plant: Plant,
+    /// The time step (s).
+    pub dt: f64,
+    /// Steps per rollout (samples `k = 0..=steps`).
+    pub steps: u64,
+    /// J2's weight on the energy.
+    pub energy_weight: f64,
+    /// The joints' upper bounds as constraints, if the robot has them.
+    pub joint_max: Option<JointAngles>,
+}
+
+/// A lane whose state stopped being finite, at this step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Diverged {
+    /// The step at which it stopped being finite.
+    pub step: u64,
+}
+
+/// One lane's result.
+pub type Outcome = Result<Costs, Diverged>;
+
+type Out = [Outcome; MAX_LANES];
+
+/// Scores `cpgs` (at most `kernel.lanes()`, lane `i` is `cpgs[i]`) as one batch on `kernel`,
+/// writing `out[i]` for each; lanes past `cpgs.len()` repeat its last CPGs and their results
+/// are dropped.
+///
+/// Returns `false`, writing nothing, where no kernel batches these CPGs: Matsuoka CPGs, a
+/// batch of mixed kinds, Hopf CPGs on a kernel other than [`Kernel::for_other_kinds`], or
+/// CPGs that do not share one timing; the caller scores them one by one.
+pub fn score(kernel: Kernel, spec: &Spec, cpgs: &[LegCpg], out: &mut [Outcome]) -> bool {
+    let Some(first) = cpgs.first() else {
+        return true;
+    };
+    if cpgs.len() > kernel.lanes || cpgs.iter().any(|c| c.kind() != first.kind()) {
+        return false;
+    }
+    let mut all = [Ok(Costs::default()); MAX_LANES];
+    let done = match first.kind() {
+        CpgKind::RowatSelverston => rowat_selverston(kernel, spec, cpgs, &mut all),
+        CpgKind::Hopf if Some(kernel) == Kernel::for_other_kinds() => {
+            other::<Hopf>(kernel, spec, cpgs, &mut all)
+        }
+        _ => false,
+    };
+    if done {
+        for (slot, result) in out.iter_mut().zip(&all[..cpgs.len()]) {
+            *slot = *result;
+        }
+    }
+    done
+}
+
+/// A kind of CPG as a batch steps it: its oscillators' batch at any lane type.
+trait Kind {
+    type Batch<L: Lane>: OscillatorBatch<L>;
+}
+
+struct RowatSelverston;
+struct Hopf;
+
+impl Kind for RowatSelverston {
+    type Batch<L: Lane> = RowatSelverstonBatch<L>;
+}
+impl Kind for Hopf {
+    type Batch<L: Lane> = HopfBatch<L>;
+}
+
+/// [`rollout`] for Rowat-Selverston CPGs on the kernel's lane type.
+#[allow(unsafe_code)]
+fn rowat_selverston(kernel: Kernel, spec: &Spec, cpgs: &[LegCpg], out: &mut Out) -> bool {
+    type K = RowatSelverston;
+    match (kernel.backend, kernel.lanes) {
+        #[cfg(any(cpgwalk_all_kernels, not(target_arch = "x86_64")))]
+        (Backend::Portable, 4) => rollout::<lanes::Lanes<4>, K>((), spec, cpgs, out),
+        #[cfg(cpgwalk_all_kernels)]
+        (Backend::Portable, 1) => rollout::<lanes::Lanes<1>, K>((), spec, cpgs, out),
+        #[cfg(cpgwalk_all_kernels)]
+        (Backend::Portable, 2) => rollout::<lanes::Lanes<2>, K>((), spec, cpgs, out),
+        #[cfg(cpgwalk_all_kernels)]
+        (Backend::Portable, 8) => rollout::<lanes::Lanes<8>, K>((), spec, cpgs, out),
+        #[cfg(cpgwalk_all_kernels)]
+        (Backend::Portable, 16) => rollout::<lanes::Lanes<16>, K>((), spec, cpgs, out),
+        // SAFETY (every arm below): the token proves this machine has the instruction set
+        // the function is compiled for.
+        #[cfg(target_arch = "x86_64")]
+        (Backend::Avx2(t), 4) => unsafe { x86::avx2::<lanes::Avx2<1>, K>(t, spec, cpgs, out) },
+        #[cfg(target_arch = "x86_64")]
+        (Backend::Avx2(t), 16) => unsafe { x86::avx2::<lanes::Avx2<4>, K>(t, spec, cpgs, out) },
+        #[cfg(target_arch = "x86_64")]
+        (Backend::Avx512(t), 8) => unsafe {
+            x86::avx512::<lanes::Avx512<1>, K>(t, spec, cpgs, out)
+        },
+        #[cfg(target_arch = "x86_64")]
+        (Backend::Avx512(t), 32) => unsafe {
+            x86::avx512::<lanes::Avx512<4>, K>(t, spec, cpgs, out)
+        },
+        // Cannot happen: `Kernel::new` builds only the lane counts above.
+        _ => false,
+    }
+}
+
+/// [`rollout`] for the other batched kinds: on [`Kernel::for_other_kinds`] only.
+#[allow(unsafe_code)]
+fn other<K: Kind>(kernel: Kernel, spec: &Spec, cpgs: &[LegCpg], out: &mut Out) -> bool {
+    match (kernel.backend, kernel.lanes) {
+        #[cfg(not(target_arch = "x86_64"))]
+        (Backend::Portable, 4) => rollout::<lanes::Lanes<4>, K>((), spec, cpgs, out),
+        // SAFETY: the token proves this machine has the instruction set the function is
+        // compiled for.
+        #[cfg(target_arch = "x86_64")]
+        (Backend::Avx2(t), 16) => unsafe { x86::avx2::<lanes::Avx2<4>, K>(t, spec, cpgs, out) },
+        _ => false,
+    }
+}
+
+/// [`rollout`] compiled with AVX2 or AVX-512F enabled, so the intrinsics inline.
+#[cfg(target_arch = "x86_64")]
+mod x86 {
+    use super::{Kind, LegCpg, Out, Spec, rollout};
+    use lanes::{Avx2Token, Avx512Token, Lane};
+
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) fn avx2<L: Lane<Token = Avx2Token>, K: Kind>(
+        t: Avx2Token,
+        spec: &Spec,
+        cpgs: &[LegCpg],
+        out: &mut Out,
+    ) -> bool {
+        rollout::<L, K>(t, spec, cpgs, out)
+    }
+
+    #[target_feature(enable = "avx512f")]
+    pub(super) fn avx512<L: Lane<Token = Avx512Token>, K: Kind>(
+        t: Avx512Token,
+        spec: &Spec,
+        cpgs: &[LegCpg],
+        out: &mut Out,
+    ) -> bool {
+        rollout::<L, K>(t, spec, cpgs, out)
+    }
+}
+
+/// Steps the CPGs run ahead of the leg in [`rollout_kinematic`].
+const BLOCK: usize = 32;
+
+/// The rollout without samples of the CPG pairs of one simulator at once (lane `i` is
+/// `cpgs[i]`, its result `out[i]`), on the spec's plant; `false` if they cannot be one batch.
+#[inline(always)]
+fn rollout<L: Lane, K: Kind>(token: L::Token, spec: &Spec, cpgs: &[LegCpg], out: &mut Out) -> bool {
+    // `None`: CPGs of another kind, or not sharing one timing (cannot happen for one
+    // simulator's CPGs).
+    let Some(cpg) = LegCpgLanes::<L, K::Batch<L>>::new(token, cpgs) else {
+        return false;
+    };
+    // Closed loop when any lane has feedback (the others' zero gains give their open-loop
+    // bits); open loop on the fast paths.
+    let fed = cpgs.iter().any(LegCpg::has_feedback);
+    match spec.plant {
+        Plant::Kinematic if fed => rollout_kinematic_fed(token, spec, cpg, cpgs.len(), out),
+        Plant::Kinematic => rollout_kinematic(token, spec, cpg, cpgs.len(), out),
+        Plant::Dynamic { bench, substeps } => {
+            return rollout_dynamic::<L, K::Batch<L>>(
+                token,
+                spec,
+                cpg,
+                cpgs.len(),
+                out,
+                &bench,
+                substeps,
+                fed,
+            );
+        }
+    }
+    true
+}
+
+/// The kinematic leg's batched rollout.
+#[inline(always)]
+fn rollout_kinematic<L: Lane, O: OscillatorBatch<L>>(
+    token: L::Token,
+    spec: &Spec,
+    mut cpg: LegCpgLanes<L, O>,
+    count: usize,
+    out: &mut Out,
+) {
+    let mut leg = LegLanes::<L>::new(token, spec.leg);
+    let v = cpg.output();
+    let mut costs = CostLanes::new(leg.step(v.hip, v.knee).x_b, 0.0).with_joint_max(spec.joint_max);
+    // The first step at which each lane's state stopped being finite (0: never).
+    let mut diverged = [0_u64; MAX_LANES];
+    let lanes = L::LANES.min(count);
+    // The CPGs run a block of steps ahead of the leg: the two are independent chains of
+    // dependent operations, and stepping them in separate loops lets the processor overlap
+    // the leg's steps with each other instead of waiting on each CPG step's latency.
+    let mut commands = [(v.hip, v.knee); BLOCK];
+    let mut left = spec.steps;
+    while left > 0 {
+        let n = left.min(BLOCK as u64) as usize;
+        for command in &mut commands[..n] {
+            cpg.step();
+            let v = cpg.output();
+            let finite = cpg.is_finite();
+            if !finite.all() {
+                mark_diverged(finite, cpg.steps(), &mut diverged[..lanes]);
+            }
+            *command = (v.hip, v.knee);
+        }
+        if diverged[..lanes].iter().all(|&at| at != 0) {
+            break;
+        }
+        for &(hip, knee) in &commands[..n] {
+            let pose = leg.step(hip, knee);
+            costs.add(pose.hip, pose.knee, pose.x_b);
+        }
+        left -= n as u64;
+    }
+    finish(spec, &costs, &diverged[..lanes], out);
+}
+
+/// The kinematic leg's batched rollout with feedback: step by step, each CPG step fed what
+/// the leg sensed at the sample before (its stance as the load, its actual angles).
+#[inline(always)]
+fn rollout_kinematic_fed<L: Lane, O: OscillatorBatch<L>>(
+    token: L::Token,
+    spec: &Spec,
+    mut cpg: LegCpgLanes<L, O>,
+    count: usize,
+    out: &mut Out,
+) {
+    let mut leg = LegLanes::<L>::new(token, spec.leg);
+    let v = cpg.output();
+    let mut pose = leg.step(v.hip, v.knee);
+    let mut costs = CostLanes::new(pose.x_b, 0.0).with_joint_max(spec.joint_max);
+    let mut diverged = [0_u64; MAX_LANES];
+    let lanes = L::LANES.min(count);
+    let (one, zero) = (pose.x_b.splat(1.0), pose.x_b.splat(0.0));
+    let dt = pose.x_b.splat(spec.dt);
+    let mut speed = zero;
+    for _ in 0..spec.steps {
+        let senses = Senses {
+            load: L::select(pose.stance, one, zero),
+            angles: Joints {
+                hip: pose.hip,
+                knee: pose.knee,
+            },
+            speed,
+        };
+        cpg.step_fed(&senses);
+        let v = cpg.output();
+        let finite = cpg.is_finite();
+        if !finite.all() && mark_diverged(finite, cpg.steps(), &mut diverged[..lanes]) {
+            break;
+        }
+        let x_b = pose.x_b;
+        pose = leg.step(v.hip, v.knee);
+        speed = (pose.x_b - x_b) / dt;
+        costs.add(pose.hip, pose.knee, pose.x_b);
+    }
+    finish(spec, &costs, &diverged[..lanes], out);
+}
+
+/// Records `step` for each lane that is not finite and had not diverged before; whether
+/// every lane has now diverged.
+#[inline(always)]
+fn mark_diverged<M: LaneMask>(finite: M, step: u64, diverged: &mut [u64]) -> bool {
+    for (i, at) in diverged.iter_mut().enumerate() {
+        if !finite.lane(i) && *at == 0 {
+            *at = step;
+        }
+    }
+    diverged.iter().all(|&at| at != 0)
+}
+
+/// Each lane's costs, or its divergence.
+fn finish<L: Lane>(spec: &Spec, costs: &CostLanes<L>, diverged: &[u64], out: &mut Out) {
+    for (i, (slot, &at)) in out.iter_mut().zip(diverged).enumerate() {
+        *slot = match at {
+            0 => Ok(costs.costs(i, spec.energy_weight)),
+            step => Err(Diverged { step }),
+        };
+    }
+}
+
+/// The dynamic model's batched rollout: step by step, as the scalar rollout with the
+/// dynamic plant (each dynamic step is 8 internal steps at 1 ms, so the CPGs need not run
+/// ahead); `fed`, each CPG step fed what the leg sensed at the sample before (the normal
+/// force over the weight, the actual angles). `false` if the bench does not build at `dt`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn rollout_dynamic<L: Lane, O: OscillatorBatch<L>>(
+    token: L::Token,
+    spec: &Spec,
+    mut cpg: LegCpgLanes<L, O>,
+    count: usize,
+    out: &mut Out,
+    bench: &Bench,
+    substeps: u32,
+    fed: bool,
+) -> bool {
+    let Ok(mut leg) = DynamicsLanes::<L>::new(token, bench, spec.dt, substeps) else {
+        // Cannot happen (the simulator validated the bench at this dt).
+        return false;
+    };
+    let start = leg.q();
+    let mut costs =
+        CostLanes::new(start[0], dynamics::MAX_STOP_OVERTRAVEL).with_joint_max(spec.joint_max);
+    let mut diverged = [0_u64; MAX_LANES];
+    let lanes = L::LANES.min(count);
+    let inv_weight = 1.0 / bench.weight();
+    let mut senses = Senses {
+        load: start[0].splat(0.0),
+        angles: Joints {
+            hip: start[1],
+            knee: start[2],
+        },
+        speed: start[0].splat(0.0),
+    };
+    for _ in 0..spec.steps {
+        if fed {
+            cpg.step_fed(&senses);
+        } else {
+            cpg.step();
+        }
+        let v = cpg.output();
+        let step = leg.step(v.hip, v.knee);
+        if fed {
+            senses = Senses {
+                load: step.normal * inv_weight,
+                angles: Joints {
+                    hip: step.q[1],
+                    knee: step.q[2],
+                },
+                speed: step.v[0],
+            };
+        }
+        let finite = cpg.is_finite() & leg.is_finite();
+        if !finite.all() && mark_diverged(finite, cpg.steps(), &mut diverged[..lanes]) {
+            break;
+        }
+        costs.add(step.q[1], step.q[2], step.q[0]);
+    }
+    finish(spec, &costs, &diverged[..lanes], out);
+    true
+}
