@@ -27,12 +27,12 @@ step() {
     printf '\n==> %s\n' "$*"
 }
 
-# The `gait` library (the batched kernels) takes most of a CI run to compile, and two builds
-# need it with different feature sets, so cargo cannot share one: the Rust tests' and the
-# Python extension's. Each is mostly one rustc process on one core, so the Python build runs
-# in the background, in its own target directory, beside the Rust tests' build (which comes
-# first, before the lints); every test runs after both builds have finished, so no test
-# shares the processor with a compiler.
+# The batched kernels (`crates/kernels`, most of a build's time) have no features, so the
+# Rust tests' build and the Python extension's share one compile of them: both build into
+# one target directory with the `ci` profile. The Python build starts in the background
+# (cargo's lock on the target directory makes the two take turns, each using both cores);
+# every test runs after both builds have finished, so no test shares the processor with a
+# compiler.
 target="${CARGO_TARGET_DIR:-$PWD/target}"
 logs="$target/all-logs"
 mkdir -p "$logs"
@@ -57,7 +57,7 @@ wait_for_build() {
 }
 trap 'jobs -p | xargs -r kill 2>/dev/null || true' EXIT
 
-export PYTHON_TARGET_DIR="$target/python"
+export PYTHON_TARGET_DIR="$target"
 build_in_background python env CARGO_TARGET_DIR="$PYTHON_TARGET_DIR" \
     bash python/run-tests.sh --build-only
 

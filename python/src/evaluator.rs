@@ -115,7 +115,7 @@ impl PyEvaluator {
     /// pool of `threads` threads.
     ///
     /// `kernel` picks how rollouts run: `"auto"` (the fastest batched SIMD kernel this
-    /// machine has), `"scalar"` (one genome at a time) or a name such as `"avx2-x8"`; every
+    /// machine has), `"scalar"` (one genome at a time) or a name such as `"avx2-x16"`; every
     /// choice gives the same bits (a two-leg robot's rollouts run one genome at a time).
     ///
     /// `robot` (default: the settings' robot) is put on the settings as

@@ -361,6 +361,19 @@ impl<L: Lane, O: OscillatorBatch<L>> LegCpgLanes<L, O> {
     /// the same bits as [`LegCpg::step_fed`].
     #[inline(always)]
     pub fn step_fed(&mut self, senses: &Senses<L>) {
+        self.step_fed_with(senses, None);
+    }
+
+    /// [`step_fed`](Self::step_fed) with `coupling` added to each joint's injected current
+    /// after the feedback's terms: lane for lane the same bits as
+    /// [`LegCpg::step_fed_coupled`].
+    #[inline(always)]
+    pub fn step_fed_coupled(&mut self, senses: &Senses<L>, coupling: Joints<L>) {
+        self.step_fed_with(senses, Some(coupling));
+    }
+
+    #[inline(always)]
+    fn step_fed_with(&mut self, senses: &Senses<L>, coupling: Option<Joints<L>>) {
         let load = senses.load;
         let zero = load.splat(0.0);
         let contact = load.gt(load.splat(CONTACT_LOAD));
@@ -372,8 +385,12 @@ impl<L: Lane, O: OscillatorBatch<L>> LegCpgLanes<L, O> {
         for j in Joint::ALL {
             let gains = &self.gains[j];
             let level = L::select(high, self.amplitude[j], zero);
+            let current = gains.current(level, sign, senses);
             let input = NeuronInput {
-                i_inj: gains.current(level, sign, senses),
+                i_inj: match coupling {
+                    Some(c) => current + c[j],
+                    None => current,
+                },
                 stretch: gains.stretch,
                 theta: senses.angles[j],
                 slow_in: gains.slow * load,
@@ -382,6 +399,24 @@ impl<L: Lane, O: OscillatorBatch<L>> LegCpgLanes<L, O> {
         }
         self.steps += 1;
         let period = load.splat(self.timing.period_steps() as f64);
+        let next = self.phase + 1.0;
+        self.phase = L::select(next.ge(period), next - period, next);
+    }
+
+    /// Advances every lane by one RK4 step open loop, with `coupling` added to each joint's
+    /// pulse (the synaptic input from another leg's neurons), each lane at its own pulse
+    /// phase (a second leg's pulses lag): lane for lane the same bits as
+    /// [`LegCpg::step_coupled`].
+    #[inline(always)]
+    pub fn step_coupled(&mut self, coupling: Joints<L>) {
+        let zero = self.phase.splat(0.0);
+        let high = self.phase.lt(zero.splat(self.timing.width_steps() as f64));
+        for j in Joint::ALL {
+            let level = L::select(high, self.amplitude[j], zero);
+            self.oscillators[j].step(level + coupling[j], self.dt);
+        }
+        self.steps += 1;
+        let period = zero.splat(self.timing.period_steps() as f64);
         let next = self.phase + 1.0;
         self.phase = L::select(next.ge(period), next - period, next);
     }

@@ -8,15 +8,18 @@
 //! time), with the same bits. Matsuoka CPGs are scored one genome at a time: batched, a step
 //! in which any lane crosses the rectifier's kink is split for every lane, and a batch
 //! measured slower than the scalar rollout (11.3 against 4.7 ms per 10 s rollout in one
-//! binary, `docs/feedback.md`). A two-leg robot is scored genome by genome too.
+//! binary, `docs/feedback.md`). A two-leg robot's Rowat-Selverston genomes run on the wide
+//! kernel of the instruction set asked for (`kernels::score_two_legs`), other kinds genome by
+//! genome.
 
 use cpg::CpgKind;
-use kernels::{Kernel, MAX_LANES, Outcome, Spec};
+use kernels::{Kernel, LegPair, MAX_LANES, Outcome, Spec};
 
 use crate::costs::Costs;
 use crate::error::GaitError;
 use crate::genome::Genome;
 use crate::rollout::Simulator;
+use crate::walker::RobotCpgs;
 
 impl Simulator {
     /// The costs of each genome (`out[i]` for `genomes[i]`), stepping [`Kernel::lanes`]
@@ -34,8 +37,20 @@ impl Simulator {
     ) {
         let n = genomes.len().min(out.len());
         let all = |kind: CpgKind| genomes[..n].iter().all(|g| g.cpg == kind);
-        let batched = if !self.settings().robot.is_one_leg() {
-            // Two legs have no batched kernel yet: one genome at a time (`docs/two-legs.md`).
+        let two_legs = !self.settings().robot.is_one_leg();
+        if two_legs && all(CpgKind::RowatSelverston) {
+            // Two legs: batches of the wide kernel only (`kernels::score_two_legs`).
+            let kernel = kernel.wide();
+            for (genomes, out) in genomes[..n]
+                .chunks(kernel.lanes())
+                .zip(out[..n].chunks_mut(kernel.lanes()))
+            {
+                self.score_two_leg_batch(kernel, genomes, out);
+            }
+            return;
+        }
+        let batched = if two_legs {
+            // Two legs of another kind: one genome at a time.
             None
         } else if all(CpgKind::RowatSelverston) {
             Some(kernel)
@@ -85,13 +100,61 @@ impl Simulator {
             // Not batchable on this kernel (cannot happen for the kinds sent here): one by one.
             for (result, cpg) in results.iter_mut().zip(&cpgs) {
                 if let Some(c) = cpg {
-                    *result = self.score_cpg(crate::walker::RobotCpgs::one(*c));
+                    *result = self.score_cpg(RobotCpgs::one(*c));
                 }
             }
             return;
         }
         for ((result, cpg), cost) in results.iter_mut().zip(&cpgs).zip(costs) {
             if cpg.is_some() {
+                *result = cost.map_err(|d| GaitError::Diverged { step: d.step });
+            }
+        }
+    }
+
+    /// Scores at most `kernel.lanes()` genomes of a two-leg robot as one batch.
+    fn score_two_leg_batch(
+        &self,
+        kernel: Kernel,
+        batch: &[Genome],
+        results: &mut [Result<Costs, GaitError>],
+    ) {
+        let mut pairs = [None; MAX_LANES];
+        for ((genome, result), pair) in batch.iter().zip(results.iter_mut()).zip(&mut pairs) {
+            match self.robot_cpgs(genome) {
+                Ok(RobotCpgs {
+                    first,
+                    second: Some((second, coupling)),
+                }) => {
+                    *pair = Some(LegPair {
+                        first,
+                        second,
+                        coupling,
+                    })
+                }
+                Ok(one) => *result = self.score_cpg(one),
+                Err(e) => *result = Err(e),
+            }
+        }
+        let Some(fill) = pairs.iter().flatten().next().copied() else {
+            return;
+        };
+        let lanes = pairs.map(|p| p.unwrap_or(fill));
+        let lanes = &lanes[..batch.len().min(kernel.lanes())];
+        let mut costs: [Outcome; MAX_LANES] = [Ok(Costs::default()); MAX_LANES];
+        if !kernels::score_two_legs(kernel, &self.spec(), lanes, &mut costs) {
+            for (result, pair) in results.iter_mut().zip(&pairs) {
+                if let Some(p) = pair {
+                    *result = self.score_cpg(RobotCpgs {
+                        first: p.first,
+                        second: Some((p.second, p.coupling)),
+                    });
+                }
+            }
+            return;
+        }
+        for ((result, pair), cost) in results.iter_mut().zip(&pairs).zip(costs) {
+            if pair.is_some() {
                 *result = cost.map_err(|d| GaitError::Diverged { step: d.step });
             }
         }
@@ -107,6 +170,7 @@ impl Simulator {
             steps: self.steps(),
             energy_weight: settings.energy_weight,
             joint_max: settings.robot.joint_max(),
+            hip_x: crate::rollout::hip_x(settings),
         }
     }
 }

@@ -391,7 +391,7 @@ impl Simulator {
 }
 
 /// The hips' offsets on the carriage of a two-leg robot (the second 0 for one leg).
-fn hip_x(settings: &Settings) -> [f64; 2] {
+pub(crate) fn hip_x(settings: &Settings) -> [f64; 2] {
     let hips = settings.robot.legs();
     [hips[0].hip_x, hips.get(1).map_or(0.0, |m| m.hip_x)]
 }

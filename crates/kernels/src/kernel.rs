@@ -227,6 +227,12 @@ impl Kernel {
         self.backend.isa()
     }
 
+    /// The widest kernel of this one's instruction set (the only one two-leg batches run on).
+    pub fn wide(self) -> Self {
+        let lanes = self.isa().lane_counts().last().copied().unwrap_or(self.lanes);
+        Self { lanes, ..self }
+    }
+
     /// The kernel a batch of `left` genomes runs on: this one, or where fewer genomes are
     /// left than it has lanes, the narrowest of its instruction set that holds them (fewer
     /// padded lanes; the bits do not depend on the width).

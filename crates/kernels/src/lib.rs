@@ -27,4 +27,4 @@ mod rollout;
 
 pub use costs::{CostAccumulator, CostLanes, Costs};
 pub use kernel::{Isa, Kernel, KernelError};
-pub use rollout::{Diverged, MAX_LANES, Outcome, Plant, Spec, score};
+pub use rollout::{Diverged, LegPair, MAX_LANES, Outcome, Plant, Spec, score, score_two_legs};

@@ -43,6 +43,20 @@ pub struct Spec {
     pub energy_weight: f64,
     /// The joints' upper bounds as constraints, if the robot has them.
     pub joint_max: Option<JointAngles>,
+    /// The hips' offsets on the carriage of a two-leg robot (m; unused for one leg).
+    pub hip_x: [f64; 2],
+}
+
+/// One genome of a two-leg robot as its batch needs it: the first leg's CPGs, the second's
+/// (pulses lagged by the phase), and the synaptic weight between them.
+#[derive(Debug, Clone, Copy)]
+pub struct LegPair {
+    /// The first leg's CPGs.
+    pub first: LegCpg,
+    /// The second leg's CPGs.
+    pub second: LegCpg,
+    /// Each neuron gets `coupling · V` of the other leg's neuron of its joint.
+    pub coupling: f64,
 }
 
 /// A lane whose state stopped being finite, at this step.
@@ -81,6 +95,49 @@ pub fn score(kernel: Kernel, spec: &Spec, cpgs: &[LegCpg], out: &mut [Outcome]) 
     };
     if done {
         for (slot, result) in out.iter_mut().zip(&all[..cpgs.len()]) {
+            *slot = *result;
+        }
+    }
+    done
+}
+
+/// [`score`] for a two-leg robot: lane `i` is `pairs[i]`, both legs' CPGs stepped together
+/// and coupled as `gait`'s two-leg walker steps them, on the two-leg plant (the kinematic
+/// carrier rule or the two-leg kinetic model). Rowat-Selverston CPGs on the wide kernel of
+/// an instruction set only (a shorter batch is padded): `false`, writing nothing, for any
+/// other kernel or kind, which the caller scores one by one.
+pub fn score_two_legs(kernel: Kernel, spec: &Spec, pairs: &[LegPair], out: &mut [Outcome]) -> bool {
+    let Some(first) = pairs.first() else {
+        return true;
+    };
+    let kind = first.first.kind();
+    let wide = kernel.wide() == kernel;
+    if !wide
+        || kind != CpgKind::RowatSelverston
+        || pairs.len() > kernel.lanes
+        || pairs.iter().any(|p| p.first.kind() != kind || p.second.kind() != kind)
+    {
+        return false;
+    }
+    let mut all = [Ok(Costs::default()); MAX_LANES];
+    type K = RowatSelverston;
+    #[allow(unsafe_code)]
+    let done = match kernel.backend {
+        #[cfg(any(cpgwalk_all_kernels, not(target_arch = "x86_64")))]
+        Backend::Portable => two_legs::<lanes::Lanes<4>, K>((), spec, pairs, &mut all),
+        // SAFETY (both arms): the token proves this machine has the instruction set the
+        // function is compiled for.
+        #[cfg(target_arch = "x86_64")]
+        Backend::Avx2(t) => unsafe { x86::avx2_two_legs::<lanes::Avx2<4>, K>(t, spec, pairs, &mut all) },
+        #[cfg(target_arch = "x86_64")]
+        Backend::Avx512(t) => unsafe {
+            x86::avx512_two_legs::<lanes::Avx512<4>, K>(t, spec, pairs, &mut all)
+        },
+        #[allow(unreachable_patterns)]
+        _ => false,
+    };
+    if done {
+        for (slot, result) in out.iter_mut().zip(&all[..pairs.len()]) {
             *slot = *result;
         }
     }
@@ -153,7 +210,7 @@ fn other<K: Kind>(kernel: Kernel, spec: &Spec, cpgs: &[LegCpg], out: &mut Out) -
 /// [`rollout`] compiled with AVX2 or AVX-512F enabled, so the intrinsics inline.
 #[cfg(target_arch = "x86_64")]
 mod x86 {
-    use super::{Kind, LegCpg, Out, Spec, rollout};
+    use super::{Kind, LegCpg, LegPair, Out, Spec, rollout, two_legs};
     use lanes::{Avx2Token, Avx512Token, Lane};
 
     #[target_feature(enable = "avx2,fma")]
@@ -164,6 +221,26 @@ mod x86 {
         out: &mut Out,
     ) -> bool {
         rollout::<L, K>(t, spec, cpgs, out)
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) fn avx2_two_legs<L: Lane<Token = Avx2Token>, K: Kind>(
+        t: Avx2Token,
+        spec: &Spec,
+        pairs: &[LegPair],
+        out: &mut Out,
+    ) -> bool {
+        two_legs::<L, K>(t, spec, pairs, out)
+    }
+
+    #[target_feature(enable = "avx512f")]
+    pub(super) fn avx512_two_legs<L: Lane<Token = Avx512Token>, K: Kind>(
+        t: Avx512Token,
+        spec: &Spec,
+        pairs: &[LegPair],
+        out: &mut Out,
+    ) -> bool {
+        two_legs::<L, K>(t, spec, pairs, out)
     }
 
     #[target_feature(enable = "avx512f")]
@@ -377,5 +454,127 @@ fn rollout_dynamic<L: Lane, O: OscillatorBatch<L>>(
         costs.add(step.q[1], step.q[2], step.q[0]);
     }
     finish(spec, &costs, &diverged[..lanes], out);
+    true
+}
+
+/// The two-leg batched rollout, step by step as `gait`'s two-leg walker: both legs' CPGs
+/// stepped on each other's outputs before the step (`LegCpg::step_pair`) and, when any lane
+/// has feedback, on what each leg sensed at the sample before; then the plant on their new
+/// outputs. `false` if the pairs cannot be one batch.
+#[inline(always)]
+fn two_legs<L: Lane, K: Kind>(token: L::Token, spec: &Spec, pairs: &[LegPair], out: &mut Out) -> bool {
+    let mut firsts = [pairs[0].first; MAX_LANES];
+    let mut seconds = [pairs[0].second; MAX_LANES];
+    for (i, p) in pairs.iter().enumerate() {
+        firsts[i] = p.first;
+        seconds[i] = p.second;
+    }
+    let n = pairs.len();
+    let (Some(mut a), Some(mut b)) = (
+        LegCpgLanes::<L, K::Batch<L>>::new(token, &firsts[..n]),
+        LegCpgLanes::<L, K::Batch<L>>::new(token, &seconds[..n]),
+    ) else {
+        return false;
+    };
+    let last = n - 1;
+    let w = L::from_fn(token, |i| pairs[i.min(last)].coupling);
+    let fed = pairs.iter().any(|p| p.first.has_feedback());
+    let lanes = L::LANES.min(n);
+    let mut diverged = [0_u64; MAX_LANES];
+    // Each leg's CPGs, coupled, on each leg's senses (or open loop).
+    let step_cpgs = |a: &mut LegCpgLanes<L, K::Batch<L>>,
+                     b: &mut LegCpgLanes<L, K::Batch<L>>,
+                     senses: Option<[Senses<L>; 2]>| {
+        let (va, vb) = (a.output(), b.output());
+        let (into_a, into_b) = (vb.map(|v| w * v), va.map(|v| w * v));
+        match senses {
+            Some([sa, sb]) => {
+                a.step_fed_coupled(&sa, into_a);
+                b.step_fed_coupled(&sb, into_b);
+            }
+            None => {
+                a.step_coupled(into_a);
+                b.step_coupled(into_b);
+            }
+        }
+    };
+    let finite = |a: &LegCpgLanes<L, K::Batch<L>>, b: &LegCpgLanes<L, K::Batch<L>>| {
+        a.is_finite() & b.is_finite()
+    };
+    match spec.plant {
+        Plant::Kinematic => {
+            let mut legs = kinematics::TwoLegLanes::<L>::new(token, spec.leg, spec.hip_x);
+            let (va, vb) = (a.output(), b.output());
+            let [mut pa, mut pb] = legs.step([(va.hip, va.knee), (vb.hip, vb.knee)]);
+            let mut costs = CostLanes::new(pa.x_b, 0.0).with_joint_max(spec.joint_max);
+            let (one, zero) = (pa.x_b.splat(1.0), pa.x_b.splat(0.0));
+            let dt = pa.x_b.splat(spec.dt);
+            let mut speed = zero;
+            for _ in 0..spec.steps {
+                let senses = fed.then(|| {
+                    let sense = |p: &kinematics::PoseLanes<L>| Senses {
+                        load: L::select(p.stance, one, zero),
+                        angles: Joints {
+                            hip: p.hip,
+                            knee: p.knee,
+                        },
+                        speed,
+                    };
+                    [sense(&pa), sense(&pb)]
+                });
+                step_cpgs(&mut a, &mut b, senses);
+                let ok = finite(&a, &b);
+                if !ok.all() && mark_diverged(ok, a.steps(), &mut diverged[..lanes]) {
+                    break;
+                }
+                let (va, vb) = (a.output(), b.output());
+                let x_b = pa.x_b;
+                [pa, pb] = legs.step([(va.hip, va.knee), (vb.hip, vb.knee)]);
+                speed = (pa.x_b - x_b) / dt;
+                costs.add(pa.hip, pa.knee, pa.x_b);
+                costs.add_joints(pb.hip, pb.knee);
+            }
+            finish(spec, &costs, &diverged[..lanes], out);
+        }
+        Plant::Dynamic { bench, substeps } => {
+            let Ok(mut legs) = dynamics::TwoLegDynamicsLanes::<L>::new(
+                token, &bench, spec.hip_x, spec.dt, substeps,
+            ) else {
+                return false;
+            };
+            let q = legs.q();
+            let mut costs =
+                CostLanes::new(q[0], dynamics::MAX_STOP_OVERTRAVEL).with_joint_max(spec.joint_max);
+            let inv_weight = 1.0 / legs.weight();
+            let zero = q[0].splat(0.0);
+            let rest = |hip: L, knee: L| Senses {
+                load: zero,
+                angles: Joints { hip, knee },
+                speed: zero,
+            };
+            let mut senses = [rest(q[1], q[2]), rest(q[3], q[4])];
+            for _ in 0..spec.steps {
+                step_cpgs(&mut a, &mut b, fed.then_some(senses));
+                let (va, vb) = (a.output(), b.output());
+                let [sa, sb] = legs.step([(va.hip, va.knee), (vb.hip, vb.knee)]);
+                let q = legs.q();
+                if fed {
+                    let sense = |s: &dynamics::StepLanes<L>, hip: L, knee: L| Senses {
+                        load: s.normal * inv_weight,
+                        angles: Joints { hip, knee },
+                        speed: s.v[0],
+                    };
+                    senses = [sense(&sa, q[1], q[2]), sense(&sb, q[3], q[4])];
+                }
+                let ok = finite(&a, &b) & legs.is_finite();
+                if !ok.all() && mark_diverged(ok, a.steps(), &mut diverged[..lanes]) {
+                    break;
+                }
+                costs.add(q[1], q[2], q[0]);
+                costs.add_joints(q[3], q[4]);
+            }
+            finish(spec, &costs, &diverged[..lanes], out);
+        }
+    }
     true
 }
