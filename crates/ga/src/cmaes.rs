@@ -316,7 +316,15 @@ impl CmaEs {
     /// covariance.
     fn start(&mut self) {
         let n = self.bounds.len();
-        self.mean = (0..n).map(|_| self.rng.random::<f64>()).collect();
+        let mean = (0..n).map(|_| self.rng.random::<f64>()).collect();
+        self.start_at(mean);
+    }
+
+    /// Starts a fresh distribution at `mean` (unit space, `n` values in
+    /// `[0, 1]`): initial sigma, identity covariance.
+    pub(crate) fn start_at(&mut self, mean: Vec<f64>) {
+        let n = self.bounds.len();
+        self.mean = mean;
         self.sigma = self.config.initial_sigma;
         let identity = DMatrix::<f64>::identity(n, n);
         self.cov = row_major(&identity);
@@ -342,13 +350,21 @@ impl CmaEs {
     /// leading weights are renormalised over them; with none, the
     /// distribution stays as it is.
     fn update(&mut self, order: &[usize], evaluations: &[Evaluation]) {
-        let n = self.bounds.len();
-        let mut p = Params::new(n, self.lambda);
+        let mu = Params::new(self.bounds.len(), self.lambda).mu;
         let valid = order
             .iter()
-            .take(p.mu)
+            .take(mu)
             .filter(|&&i| evaluations[i].is_valid())
             .count();
+        self.update_with_parents(order, valid);
+    }
+
+    /// [`update`](Self::update) recombining the first `parents` of `order`
+    /// (at most μ; the leading weights renormalised over fewer).
+    fn update_with_parents(&mut self, order: &[usize], parents: usize) {
+        let n = self.bounds.len();
+        let mut p = Params::new(n, self.lambda);
+        let valid = parents.min(p.mu);
         if valid == 0 {
             self.local_generation += 1;
             return;
@@ -418,6 +434,12 @@ impl CmaEs {
 
     /// Whether the current run has converged or broken down.
     fn should_restart(&self, evaluations: &[Evaluation], best_cost: f64) -> bool {
+        self.converged() || self.flat(evaluations, best_cost)
+    }
+
+    /// Whether the distribution has broken down (non-finite numbers), shrunk
+    /// below `tol_x`, or become ill-conditioned or too wide.
+    fn converged(&self) -> bool {
         let n = self.bounds.len();
         let numbers_ok = self.sigma.is_finite()
             && self
@@ -439,8 +461,14 @@ impl CmaEs {
             });
         let ill_conditioned = hi / lo > 1e7;
         let too_wide = self.sigma * hi > 1e3;
+        tol_x || ill_conditioned || too_wide
+    }
+
+    /// Whether recent best costs and the latest costs lie within `tol_fun`.
+    fn flat(&self, evaluations: &[Evaluation], best_cost: f64) -> bool {
+        let n = self.bounds.len();
         let window = 10 + (30 * n).div_ceil(self.lambda);
-        let flat = self.recent_best.len() >= window && best_cost.is_finite() && {
+        self.recent_best.len() >= window && best_cost.is_finite() && {
             let range = |it: &mut dyn Iterator<Item = f64>| {
                 it.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
                     (a.min(v), b.max(v))
@@ -449,8 +477,26 @@ impl CmaEs {
             let (a, b) = range(&mut self.recent_best.iter().copied());
             let (c, d) = range(&mut evaluations.iter().map(|e| e.cost));
             b - a < self.config.tol_fun && d - c < self.config.tol_fun
-        };
-        tol_x || ill_conditioned || too_wide || flat
+        }
+    }
+
+    /// Whether the next `ask` starts a fresh distribution.
+    pub(crate) fn is_fresh(&self) -> bool {
+        self.fresh
+    }
+
+    /// Closes the batch from `ask` as an emitter of [`CmaMe`](crate::CmaMe)
+    /// does: updates the distribution from the first `parents` of `order`
+    /// (best first), and marks it for a fresh start (`is_fresh`) when it
+    /// has converged or `parents` is 0. Returns whether it did.
+    pub(crate) fn adapt(&mut self, order: &[usize], parents: usize) -> bool {
+        self.update_with_parents(order, parents);
+        self.pending.clear();
+        self.pending_unit.clear();
+        self.asked = false;
+        let restart = parents == 0 || self.converged();
+        self.fresh = restart;
+        restart
     }
 }
 

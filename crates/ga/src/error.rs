@@ -162,6 +162,39 @@ pub enum GaError {
         max: usize,
     },
 
+    /// An evaluation was given more measures than it can hold.
+    #[error("{got} measures is too many: an evaluation holds at most {max}")]
+    TooManyMeasures {
+        /// The number of measures given.
+        got: usize,
+        /// [`MAX_MEASURES`](crate::MAX_MEASURES).
+        max: usize,
+    },
+
+    /// A feasible evaluation told to a quality-diversity strategy has a
+    /// different number of measures from its archive's dimensions; the batch
+    /// stays pending.
+    #[error(
+        "evaluation {index} has {got} measures but the archive has {expected} dimensions: fill Evaluation::measures with one value per archive dimension"
+    )]
+    MeasureCount {
+        /// Index of the evaluation in the batch told.
+        index: usize,
+        /// The archive's number of dimensions.
+        expected: usize,
+        /// The number of measures it has.
+        got: usize,
+    },
+
+    /// An archive's settings are inconsistent (a range, a cell count).
+    #[error("archive.{field} is invalid: {reason}")]
+    InvalidArchive {
+        /// The field, as in the configuration.
+        field: &'static str,
+        /// What is wrong and what would be valid.
+        reason: String,
+    },
+
     /// A multi-objective evaluation was given no objective.
     #[error("a multi-objective evaluation needs at least one objective, got none")]
     NoObjectives,

@@ -65,18 +65,22 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+mod archive;
 mod bounds;
+mod cma_me;
 mod cmaes;
 mod constraints;
 mod error;
 mod evaluate;
 mod float_serde;
 mod ga;
+mod map_elites;
 mod nsga2;
 mod observer;
 mod operators;
 pub mod pareto;
 mod problem;
+mod qd;
 mod record;
 mod run;
 mod selection;
@@ -85,19 +89,28 @@ mod stop;
 mod strategy;
 pub mod test_problems;
 
+pub use archive::{
+    Archive, ArchiveConfig, ArchiveStats, Elite, InsertStatus, Insertion, MAX_ARCHIVE_CELLS,
+    MAX_CVT_SAMPLES, default_cvt_iterations,
+};
 pub use bounds::{Bound, Scale, validate_bounds};
+pub use cma_me::{CmaMe, CmaMeConfig};
 pub use cmaes::{CmaEs, CmaEsConfig};
 pub use constraints::{ConstraintHandling, default_penalty_weight};
 pub use error::GaError;
 pub use evaluate::ParallelEvaluator;
 pub use ga::{Ga, GaConfig};
+pub use map_elites::{MapElites, MapElitesConfig, Variation};
 pub use nsga2::{Nsga2, Nsga2Config};
 pub use observer::Observer;
 pub use operators::{
     Crossover, Mutation, default_blx_alpha, default_gaussian_sigma, default_polynomial_eta,
     default_sbx_eta,
 };
-pub use problem::{Evaluation, Individual, MAX_OBJECTIVES, Objectives, Problem};
+pub use problem::{
+    Evaluation, Individual, MAX_MEASURES, MAX_OBJECTIVES, Measures, Objectives, Problem,
+};
+pub use qd::QdGeneration;
 pub use run::{RunOptions, RunReport, run, run_with};
 pub use selection::{Selection, default_tournament_size};
 pub use stats::GenerationStats;

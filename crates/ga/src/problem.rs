@@ -9,6 +9,14 @@ use crate::{Bound, GaError};
 /// is meant for two or three).
 pub const MAX_OBJECTIVES: usize = 4;
 
+/// The most measures (behaviour descriptors) an [`Evaluation`] can carry, the
+/// most dimensions of a quality-diversity [`Archive`](crate::Archive): 8.
+///
+/// Why: measures are stored inline so that [`Evaluation`] stays `Copy`; a map
+/// of gaits is searched over two to four descriptors, and a grid of more than
+/// eight dimensions has too many cells to fill anyway (use a CVT archive).
+pub const MAX_MEASURES: usize = 8;
+
 /// The objective vector of a multi-objective evaluation, stored inline (so
 /// [`Evaluation`] stays `Copy`): up to [`MAX_OBJECTIVES`] values, each
 /// minimised. Empty for a single-objective evaluation, whose only objective is
@@ -101,6 +109,94 @@ impl<'de> Deserialize<'de> for Objectives {
     }
 }
 
+/// The measures (behaviour descriptors) of an evaluation, for the
+/// quality-diversity strategies ([`MapElites`](crate::MapElites),
+/// [`CmaMe`](crate::CmaMe)): where in the map of behaviours the genome lies.
+/// Stored inline (so [`Evaluation`] stays `Copy`): up to [`MAX_MEASURES`]
+/// values. Empty for the other strategies, which ignore them.
+///
+/// Serialised as a JSON array of numbers (NaN and infinities as strings).
+#[derive(Clone, Copy)]
+pub struct Measures {
+    len: u8,
+    values: [f64; MAX_MEASURES],
+}
+
+impl Measures {
+    /// No measures.
+    pub const NONE: Self = Self {
+        len: 0,
+        values: [0.0; MAX_MEASURES],
+    };
+
+    /// A measure vector.
+    ///
+    /// # Errors
+    /// [`GaError::TooManyMeasures`] for more than [`MAX_MEASURES`] values.
+    pub fn new(values: &[f64]) -> Result<Self, GaError> {
+        if values.len() > MAX_MEASURES {
+            return Err(GaError::TooManyMeasures {
+                got: values.len(),
+                max: MAX_MEASURES,
+            });
+        }
+        let mut out = Self::NONE;
+        out.values[..values.len()].copy_from_slice(values);
+        out.len = values.len() as u8; // <= MAX_MEASURES
+        Ok(out)
+    }
+
+    /// The values.
+    #[must_use]
+    pub fn as_slice(&self) -> &[f64] {
+        &self.values[..usize::from(self.len)]
+    }
+
+    /// The number of measures.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        usize::from(self.len)
+    }
+
+    /// Whether there is none.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+}
+
+impl Default for Measures {
+    fn default() -> Self {
+        Self::NONE
+    }
+}
+
+impl PartialEq for Measures {
+    fn eq(&self, other: &Self) -> bool {
+        self.as_slice() == other.as_slice()
+    }
+}
+
+impl core::fmt::Debug for Measures {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_list().entries(self.as_slice()).finish()
+    }
+}
+
+impl Serialize for Measures {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_seq(self.as_slice().iter().map(|&v| Float(v)))
+    }
+}
+
+impl<'de> Deserialize<'de> for Measures {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let values: Vec<Float> = Vec::deserialize(deserializer)?;
+        let values: Vec<f64> = values.into_iter().map(|v| v.0).collect();
+        Self::new(&values).map_err(serde::de::Error::custom)
+    }
+}
+
 /// The result of evaluating one genome.
 ///
 /// `cost` is minimised. `violation` is the total constraint violation: `0` (or
@@ -117,6 +213,10 @@ impl<'de> Deserialize<'de> for Objectives {
 /// *invalid*: it ranks below every valid one, whatever the constraint
 /// handling, and is counted in
 /// [`GenerationStats::invalid`](crate::GenerationStats::invalid).
+///
+/// A quality-diversity problem also fills `measures`
+/// ([`Evaluation::with_measures`]): the genome's behaviour descriptors, which
+/// pick its cell of the [`Archive`](crate::Archive).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Evaluation {
@@ -133,6 +233,11 @@ pub struct Evaluation {
     /// first value when built with [`Evaluation::multi`].
     #[serde(default, skip_serializing_if = "Objectives::is_empty")]
     pub objectives: Objectives,
+    /// The measures (behaviour descriptors) for the quality-diversity
+    /// strategies, empty otherwise (and then left out of the JSON, so other
+    /// checkpoints are unchanged). The other strategies ignore them.
+    #[serde(default, skip_serializing_if = "Measures::is_empty")]
+    pub measures: Measures,
 }
 
 impl Evaluation {
@@ -143,6 +248,7 @@ impl Evaluation {
             cost,
             violation: 0.0,
             objectives: Objectives::NONE,
+            measures: Measures::NONE,
         }
     }
 
@@ -153,6 +259,7 @@ impl Evaluation {
             cost,
             violation,
             objectives: Objectives::NONE,
+            measures: Measures::NONE,
         }
     }
 
@@ -183,6 +290,7 @@ impl Evaluation {
                 len: M as u8, // <= MAX_OBJECTIVES
                 values,
             },
+            measures: Measures::NONE,
         }
     }
 
@@ -200,7 +308,39 @@ impl Evaluation {
             cost,
             violation,
             objectives: Objectives::new(objectives)?,
+            measures: Measures::NONE,
         })
+    }
+
+    /// This evaluation with `D` measures (`D <=` [`MAX_MEASURES`], checked at
+    /// compile time): the behaviour descriptors the quality-diversity
+    /// strategies file it under.
+    ///
+    /// ```
+    /// let (j1, violation, duty_factor, stride_hz) = (-3200.0, 0.0, 0.6, 1.2);
+    /// let e = ga::Evaluation::constrained(j1, violation).with_measures([duty_factor, stride_hz]);
+    /// assert_eq!(e.measures.as_slice(), &[duty_factor, stride_hz]);
+    /// ```
+    #[must_use]
+    pub fn with_measures<const D: usize>(mut self, measures: [f64; D]) -> Self {
+        const { assert!(D <= MAX_MEASURES, "at most MAX_MEASURES measures") };
+        let mut values = [0.0; MAX_MEASURES];
+        values[..D].copy_from_slice(&measures);
+        self.measures = Measures {
+            len: D as u8, // <= MAX_MEASURES
+            values,
+        };
+        self
+    }
+
+    /// [`with_measures`](Self::with_measures) for a number of measures known
+    /// only at run time (from Python, say).
+    ///
+    /// # Errors
+    /// [`GaError::TooManyMeasures`] for more than [`MAX_MEASURES`] measures.
+    pub fn try_with_measures(mut self, measures: &[f64]) -> Result<Self, GaError> {
+        self.measures = Measures::new(measures)?;
+        Ok(self)
     }
 
     /// The objectives: the `objectives` vector, or `[cost]` for a
@@ -220,14 +360,16 @@ impl Evaluation {
         cost: f64::NAN,
         violation: f64::NAN,
         objectives: Objectives::NONE,
+        measures: Measures::NONE,
     };
 
-    /// Whether cost, violation and every objective are finite.
+    /// Whether cost, violation, every objective and every measure are finite.
     #[must_use]
     pub fn is_valid(&self) -> bool {
         self.cost.is_finite()
             && self.violation.is_finite()
             && self.objectives.as_slice().iter().all(|v| v.is_finite())
+            && self.measures.as_slice().iter().all(|v| v.is_finite())
     }
 
     /// Whether the evaluation is valid and satisfies the constraints.

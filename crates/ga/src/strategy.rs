@@ -1,12 +1,14 @@
-//! The [`Strategy`] trait shared by the GA, CMA-ES and NSGA-II, the
+//! The [`Strategy`] trait shared by the GA, CMA-ES, NSGA-II, MAP-Elites and
+//! CMA-ME, the
 //! [`StrategyConfig`] that picks one, and [`AnyStrategy`], any of them behind
 //! one type (for the CLI, Python and checkpoints).
 
 use serde::{Deserialize, Serialize};
 
 use crate::{
-    Bound, CmaEs, CmaEsConfig, Evaluation, Ga, GaConfig, GaError, GenerationStats, Individual,
-    Nsga2, Nsga2Config, Observer, Problem, RunOptions, RunReport,
+    Archive, Bound, CmaEs, CmaEsConfig, CmaMe, CmaMeConfig, Evaluation, Ga, GaConfig, GaError,
+    GenerationStats, Individual, MapElites, MapElitesConfig, Nsga2, Nsga2Config, Observer, Problem,
+    QdGeneration, RunOptions, RunReport,
 };
 
 /// An optimiser driven by ask/tell.
@@ -80,7 +82,7 @@ pub trait Strategy {
 /// Serialised with a `kind` tag, so in TOML one setting switches strategy:
 ///
 /// ```toml
-/// kind = "cma_es"     # or "ga", "nsga2"
+/// kind = "cma_es"     # or "ga", "nsga2", "map_elites", "cma_me"
 /// initial_sigma = 0.3 # any field left out takes its default
 /// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -92,6 +94,12 @@ pub enum StrategyConfig {
     CmaEs(CmaEsConfig),
     /// NSGA-II, for several objectives ([`Evaluation::multi`]).
     Nsga2(Nsga2Config),
+    /// MAP-Elites, a map of good genomes over measures
+    /// ([`Evaluation::with_measures`]).
+    MapElites(MapElitesConfig),
+    /// CMA-ME (CMA-MAE with a learning rate below 1), a map of good genomes
+    /// over measures, searched by CMA-ES emitters.
+    CmaMe(CmaMeConfig),
 }
 
 impl Default for StrategyConfig {
@@ -111,27 +119,43 @@ pub enum StrategyKind {
     CmaEs,
     /// NSGA-II, for several objectives.
     Nsga2,
+    /// MAP-Elites, for a map of genomes over measures.
+    MapElites,
+    /// CMA-ME, for a map of genomes over measures.
+    CmaMe,
 }
 
 impl StrategyKind {
     /// Every optimiser, in the order they are listed to users.
-    pub const ALL: [Self; 3] = [Self::Ga, Self::CmaEs, Self::Nsga2];
+    pub const ALL: [Self; 5] = [
+        Self::Ga,
+        Self::CmaEs,
+        Self::Nsga2,
+        Self::MapElites,
+        Self::CmaMe,
+    ];
 
-    /// Its name: `"ga"`, `"cma_es"`, `"nsga2"` (the `kind` tag of [`StrategyConfig`]).
+    /// Its name: `"ga"`, `"cma_es"`, `"nsga2"`, `"map_elites"`, `"cma_me"` (the
+    /// `kind` tag of [`StrategyConfig`]).
     #[must_use]
     pub const fn name(self) -> &'static str {
         match self {
             Self::Ga => "ga",
             Self::CmaEs => "cma_es",
             Self::Nsga2 => "nsga2",
+            Self::MapElites => "map_elites",
+            Self::CmaMe => "cma_me",
         }
     }
 
-    /// Other spellings accepted for it (`"cma-es"`, `"cmaes"`).
+    /// Other spellings accepted for it (`"cma-es"`, `"cmaes"`, `"map-elites"`,
+    /// `"cma-me"`).
     #[must_use]
     pub const fn aliases(self) -> &'static [&'static str] {
         match self {
             Self::CmaEs => &["cma-es", "cmaes"],
+            Self::MapElites => &["map-elites"],
+            Self::CmaMe => &["cma-me"],
             Self::Ga | Self::Nsga2 => &[],
         }
     }
@@ -143,6 +167,8 @@ impl StrategyKind {
             Self::Ga => "the real-coded genetic algorithm",
             Self::CmaEs => "CMA-ES with IPOP restarts",
             Self::Nsga2 => "NSGA-II, for several objectives",
+            Self::MapElites => "MAP-Elites, a map of good genomes over measures",
+            Self::CmaMe => "CMA-ME, a map of good genomes over measures, by CMA-ES emitters",
         }
     }
 
@@ -163,31 +189,39 @@ impl StrategyConfig {
             Self::Ga(_) => StrategyKind::Ga,
             Self::CmaEs(_) => StrategyKind::CmaEs,
             Self::Nsga2(_) => StrategyKind::Nsga2,
+            Self::MapElites(_) => StrategyKind::MapElites,
+            Self::CmaMe(_) => StrategyKind::CmaMe,
         }
     }
 
     /// Checks the settings (without bounds).
     ///
     /// # Errors
-    /// As [`GaConfig::validate`], [`CmaEsConfig::validate`] or
-    /// [`Nsga2Config::validate`].
+    /// As [`GaConfig::validate`], [`CmaEsConfig::validate`],
+    /// [`Nsga2Config::validate`], [`MapElitesConfig::validate`] or
+    /// [`CmaMeConfig::validate`].
     pub fn validate(&self) -> Result<(), GaError> {
         match self {
             Self::Ga(c) => c.validate(),
             Self::CmaEs(c) => c.validate(),
             Self::Nsga2(c) => c.validate(),
+            Self::MapElites(c) => c.validate(),
+            Self::CmaMe(c) => c.validate(),
         }
     }
 
     /// Builds the chosen strategy over `bounds`, seeded with `seed`.
     ///
     /// # Errors
-    /// As [`Ga::new`], [`CmaEs::new`] or [`Nsga2::new`].
+    /// As [`Ga::new`], [`CmaEs::new`], [`Nsga2::new`], [`MapElites::new`] or
+    /// [`CmaMe::new`].
     pub fn build(&self, bounds: Vec<Bound>, seed: u64) -> Result<AnyStrategy, GaError> {
         Ok(match self {
             Self::Ga(c) => AnyStrategy::Ga(Ga::new(c.clone(), bounds, seed)?),
             Self::CmaEs(c) => AnyStrategy::CmaEs(CmaEs::new(c.clone(), bounds, seed)?),
             Self::Nsga2(c) => AnyStrategy::Nsga2(Nsga2::new(c.clone(), bounds, seed)?),
+            Self::MapElites(c) => AnyStrategy::MapElites(MapElites::new(c.clone(), bounds, seed)?),
+            Self::CmaMe(c) => AnyStrategy::CmaMe(CmaMe::new(c.clone(), bounds, seed)?),
         })
     }
 }
@@ -202,6 +236,10 @@ pub enum AnyStrategy {
     CmaEs(CmaEs),
     /// An NSGA-II (its front: [`AnyStrategy::front`]).
     Nsga2(Nsga2),
+    /// A MAP-Elites (its archive: [`AnyStrategy::archive`]).
+    MapElites(MapElites),
+    /// A CMA-ME (its archive: [`AnyStrategy::archive`]).
+    CmaMe(CmaMe),
 }
 
 impl AnyStrategy {
@@ -212,6 +250,8 @@ impl AnyStrategy {
             Self::Ga(s) => s,
             Self::CmaEs(s) => s,
             Self::Nsga2(s) => s,
+            Self::MapElites(s) => s,
+            Self::CmaMe(s) => s,
         }
     }
 
@@ -221,6 +261,8 @@ impl AnyStrategy {
             Self::Ga(s) => s,
             Self::CmaEs(s) => s,
             Self::Nsga2(s) => s,
+            Self::MapElites(s) => s,
+            Self::CmaMe(s) => s,
         }
     }
 
@@ -230,7 +272,30 @@ impl AnyStrategy {
     pub fn front(&self) -> Option<&[Individual]> {
         match self {
             Self::Nsga2(s) => Some(s.front()),
-            Self::Ga(_) | Self::CmaEs(_) => None,
+            Self::Ga(_) | Self::CmaEs(_) | Self::MapElites(_) | Self::CmaMe(_) => None,
+        }
+    }
+
+    /// The quality-diversity strategies' map of elites ([`MapElites::archive`],
+    /// [`CmaMe::archive`]); `None` for the others.
+    #[must_use]
+    pub fn archive(&self) -> Option<&Archive> {
+        match self {
+            Self::MapElites(s) => Some(s.archive()),
+            Self::CmaMe(s) => Some(s.archive()),
+            Self::Ga(_) | Self::CmaEs(_) | Self::Nsga2(_) => None,
+        }
+    }
+
+    /// The quality-diversity strategies' archive after every generation
+    /// ([`MapElites::qd_history`], [`CmaMe::qd_history`]); `None` for the
+    /// others.
+    #[must_use]
+    pub fn qd_history(&self) -> Option<&[QdGeneration]> {
+        match self {
+            Self::MapElites(s) => Some(s.qd_history()),
+            Self::CmaMe(s) => Some(s.qd_history()),
+            Self::Ga(_) | Self::CmaEs(_) | Self::Nsga2(_) => None,
         }
     }
 
@@ -261,13 +326,16 @@ impl AnyStrategy {
     /// Checks a deserialised state for consistency.
     ///
     /// # Errors
-    /// As [`Ga::validate_state`], [`CmaEs::validate_state`] or
-    /// [`Nsga2::validate_state`].
+    /// As [`Ga::validate_state`], [`CmaEs::validate_state`],
+    /// [`Nsga2::validate_state`], [`MapElites::validate_state`] or
+    /// [`CmaMe::validate_state`].
     pub fn validate_state(&self) -> Result<(), GaError> {
         match self {
             Self::Ga(s) => s.validate_state(),
             Self::CmaEs(s) => s.validate_state(),
             Self::Nsga2(s) => s.validate_state(),
+            Self::MapElites(s) => s.validate_state(),
+            Self::CmaMe(s) => s.validate_state(),
         }
     }
 }
@@ -318,6 +386,8 @@ macro_rules! delegate {
             AnyStrategy::Ga($s) => $e,
             AnyStrategy::CmaEs($s) => $e,
             AnyStrategy::Nsga2($s) => $e,
+            AnyStrategy::MapElites($s) => $e,
+            AnyStrategy::CmaMe($s) => $e,
         }
     };
 }

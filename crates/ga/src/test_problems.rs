@@ -1,7 +1,9 @@
 //! Standard test problems with known optima, for tests, benchmarks and a
 //! quick check that a configuration converges: sphere, Rosenbrock, Rastrigin
 //! and CEC 2006 G06; and, with two objectives, ZDT1–ZDT3 ([`Zdt`]) and the
-//! constrained CONSTR ([`Constr`]), with their true Pareto fronts.
+//! constrained CONSTR ([`Constr`]), with their true Pareto fronts; and, with
+//! measures for the quality-diversity strategies, pyribs's sphere with
+//! linear-projection measures ([`ProjectedSphere`]).
 
 use crate::{Bound, Evaluation, Problem};
 
@@ -275,5 +277,82 @@ impl Problem for Constr {
         let g1 = 6.0 - (x2 + 9.0 * x1);
         let g2 = 1.0 - (9.0 * x1 - x2);
         Evaluation::multi([x1, (1.0 + x2) / x1], g1.max(0.0) + g2.max(0.0))
+    }
+}
+
+/// pyribs's standard quality-diversity test problem: the sphere
+/// `Σ (x_i − 2.048)²` (its optimum shifted to `0.4 × 5.12`) on
+/// `[-5.12, 5.12]^n`, with two measures, the sums of the first and of the
+/// second half of the genes (the "linear projection"). The optimum sits at
+/// one point of the measure space; every cell has its own best genome, and
+/// the cells far from the centre are reached by few random genomes (a sum of
+/// `n / 2` uniform genes concentrates near 0).
+///
+/// An optional constraint (`with_constraint`) makes genomes whose first gene
+/// exceeds 4 infeasible, to check that they never enter an archive.
+#[derive(Debug, Clone)]
+pub struct ProjectedSphere {
+    bounds: Vec<Bound>,
+    constrained: bool,
+}
+
+impl ProjectedSphere {
+    /// The shift of the optimum, `0.4 × 5.12`.
+    pub const SHIFT: f64 = 0.4 * 5.12;
+
+    /// The problem in `dimension` genes (even, `>= 2`, for two equal halves;
+    /// an odd last gene joins the second half).
+    #[must_use]
+    pub fn new(dimension: usize) -> Self {
+        Self {
+            bounds: vec![Bound::linear(-5.12, 5.12); dimension],
+            constrained: false,
+        }
+    }
+
+    /// The same problem with the constraint `x_0 <= 4`.
+    #[must_use]
+    pub fn with_constraint(mut self) -> Self {
+        self.constrained = true;
+        self
+    }
+
+    /// The range of each measure, `[-5.12 h, 5.12 h]` for a half of `h`
+    /// genes (the first half's, the smaller one for an odd dimension).
+    #[must_use]
+    pub fn measure_ranges(&self) -> Vec<[f64; 2]> {
+        let n = self.bounds.len();
+        [n / 2, n - n / 2]
+            .iter()
+            .map(|&h| [-5.12 * h as f64, 5.12 * h as f64])
+            .collect()
+    }
+
+    /// The highest cost any genome can have, `n (5.12 + 2.048)²`: the QD
+    /// offset that makes every elite's term positive.
+    #[must_use]
+    pub fn worst_cost(&self) -> f64 {
+        self.bounds.len() as f64 * (5.12 + Self::SHIFT) * (5.12 + Self::SHIFT)
+    }
+}
+
+impl Problem for ProjectedSphere {
+    fn bounds(&self) -> &[Bound] {
+        &self.bounds
+    }
+    fn evaluate(&self, x: &[f64]) -> Evaluation {
+        let cost = x
+            .iter()
+            .map(|v| (v - Self::SHIFT) * (v - Self::SHIFT))
+            .sum();
+        let half = x.len() / 2;
+        let first = x[..half].iter().sum();
+        let second = x[half..].iter().sum();
+        let violation = if self.constrained {
+            (x[0] - 4.0).max(0.0)
+        } else {
+            0.0
+        };
+        Evaluation::constrained(cost, violation).with_measures([first, second])
     }
 }

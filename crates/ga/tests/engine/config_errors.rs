@@ -524,6 +524,8 @@ fn strategy_kind_names_are_the_kind_tags() {
         StrategyConfig::Ga(GaConfig::default()),
         StrategyConfig::CmaEs(CmaEsConfig::default()),
         StrategyConfig::Nsga2(ga::Nsga2Config::default()),
+        StrategyConfig::MapElites(ga::MapElitesConfig::default()),
+        StrategyConfig::CmaMe(ga::CmaMeConfig::default()),
     ];
     for (kind, config) in StrategyKind::ALL.into_iter().zip(configs) {
         assert_eq!(config.kind(), kind);

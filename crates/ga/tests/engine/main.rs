@@ -1,6 +1,7 @@
 //! Integration tests of the evolution engine: convergence on standard
 //! problems, determinism across thread counts, checkpoint/resume, bad
-//! configurations, NaN handling and operator properties.
+//! configurations, NaN handling and operator properties; the
+//! quality-diversity archives and strategies.
 
 mod checkpoint;
 mod common;
@@ -9,3 +10,4 @@ mod convergence;
 mod determinism;
 mod nsga2;
 mod properties;
+mod qd;

@@ -71,7 +71,7 @@ proptest! {
     fn strategies_ask_inside_bounds(
         bounds in proptest::collection::vec(bound(), 1..6),
         seed in any::<u64>(),
-        kind in 0..3_u8,
+        kind in 0..5_u8,
     ) {
         let config = match kind {
             0 => StrategyConfig::CmaEs(ga::CmaEsConfig { initial_sigma: 2.0, ..Default::default() }),
@@ -81,10 +81,20 @@ proptest! {
                 mutation_probability: Some(1.0),
                 ..Default::default()
             }),
-            _ => StrategyConfig::Nsga2(ga::Nsga2Config {
+            2 => StrategyConfig::Nsga2(ga::Nsga2Config {
                 population: 8,
                 mutation: Mutation::Gaussian { sigma: 1.0 },
                 mutation_probability: Some(1.0),
+                ..Default::default()
+            }),
+            3 => StrategyConfig::MapElites(ga::MapElitesConfig {
+                batch_size: 8,
+                variation: ga::Variation::Gaussian { sigma: 1.0 },
+                ..Default::default()
+            }),
+            _ => StrategyConfig::CmaMe(ga::CmaMeConfig {
+                emitters: 2,
+                initial_sigma: 2.0,
                 ..Default::default()
             }),
         };
@@ -102,7 +112,7 @@ proptest! {
                 .iter()
                 .map(|g| {
                     let f: f64 = g.iter().enumerate().map(|(i, x)| (x * (i as f64 + 1.0)).sin()).sum();
-                    Evaluation::multi([f, g[0].cos()], 0.0)
+                    Evaluation::multi([f, g[0].cos()], 0.0).with_measures([f, g[0].cos()])
                 })
                 .collect();
             s.tell(&evals).map_err(|e| TestCaseError::fail(e.to_string()))?;
