@@ -37,8 +37,8 @@ use crate::{
 /// | `archive` | a 20 × 20 grid over `[0, 1]²` | a placeholder: give the problem's measures' ranges |
 /// | `emitters` | 5 | five searches in different corners of the map; with 12 genes 55 genomes per generation, about the GA's 50 |
 /// | `population` | `None` = `4 + floor(3 ln n)` per emitter (11 for 12 genes) | Hansen's default λ |
-/// | `initial_sigma` | 0.2 | a fifth of the unit box: an emitter explores around its elite rather than across the whole map; the best of 0.05, 0.1 and 0.2 on the 10- and 20-gene projected sphere (crate README) |
-/// | `learning_rate` | 1 (CMA-ME) | CMA-MAE's α (pyribs uses 0.01) anneals towards optimising cost; measured against CMA-ME in the crate README |
+/// | `initial_sigma` | 0.1 | a tenth of the unit box: an emitter explores around its elite rather than across the whole map; the best of 0.1, 0.2 and 0.3 on the 10- and 20-gene projected sphere (crate README) |
+/// | `learning_rate` | 1 (CMA-ME) | CMA-MAE (α < 1) ties with CMA-ME up to 10 000 evaluations of the 12-gene projected sphere and wins from 20 000 at α = 0.3–0.5; pyribs's 0.01 loses at these budgets (crate README) |
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct CmaMeConfig {
@@ -66,7 +66,7 @@ impl Default for CmaMeConfig {
             archive: ArchiveConfig::default(),
             emitters: 5,
             population: None,
-            initial_sigma: 0.2,
+            initial_sigma: 0.1,
             learning_rate: 1.0,
         }
     }

@@ -1,6 +1,7 @@
-//! Evolution engine of cpgwalk: a real-coded genetic algorithm, CMA-ES and
-//! NSGA-II behind one ask/tell [`Strategy`] trait, for bounded genomes such as
-//! the 12 gait parameters of a Central Pattern Generator.
+//! Evolution engine of cpgwalk: a real-coded genetic algorithm, CMA-ES,
+//! NSGA-II and the quality-diversity MAP-Elites and CMA-ME behind one ask/tell
+//! [`Strategy`] trait, for bounded genomes such as the 12 gait parameters of a
+//! Central Pattern Generator.
 //!
 //! - A [`Problem`] gives [`Bound`]s (linear or log-scale per gene) and
 //!   evaluates a genome to an [`Evaluation`]: a cost to minimise and a
@@ -12,6 +13,11 @@
 //!   non-dominated sorting, crowding distance, Deb's constrained dominance,
 //!   the GA's operators; it keeps the feasible non-dominated front found
 //!   ([`Nsga2::front`]) and its hypervolume ([`pareto`] has the tools).
+//! - [`MapElites`] and [`CmaMe`] (CMA-MAE with a learning rate below 1) fill
+//!   an [`Archive`], a grid or CVT map over the genome's measures
+//!   ([`Evaluation::with_measures`]), with the best feasible genome of each
+//!   cell ([`AnyStrategy::archive`]): many different good solutions rather
+//!   than one.
 //! - Constraints: Deb's feasibility rules or a weighted penalty
 //!   ([`ConstraintHandling`]).
 //! - [`run`] evaluates each batch on a rayon pool of exactly the requested

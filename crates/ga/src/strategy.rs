@@ -52,8 +52,8 @@ pub trait Strategy {
     fn stats(&self) -> &[GenerationStats];
 
     /// The current population: the GA's evaluated population, the last
-    /// batch CMA-ES sampled, or NSGA-II's parents (best first), with
-    /// evaluations. Empty before the first `tell`.
+    /// batch CMA-ES, MAP-Elites or CMA-ME sampled, or NSGA-II's parents
+    /// (best first), with evaluations. Empty before the first `tell`.
     fn population(&self) -> &[Individual];
 
     /// Generations since the best so far last improved.
@@ -126,14 +126,15 @@ pub enum StrategyKind {
 }
 
 impl StrategyKind {
-    /// Every optimiser, in the order they are listed to users.
-    pub const ALL: [Self; 5] = [
-        Self::Ga,
-        Self::CmaEs,
-        Self::Nsga2,
-        Self::MapElites,
-        Self::CmaMe,
-    ];
+    /// The optimisers of one best genome (or one front), which need no
+    /// measures, in the order they are listed to users.
+    pub const ALL: [Self; 3] = [Self::Ga, Self::CmaEs, Self::Nsga2];
+
+    /// The quality-diversity optimisers, whose problems must fill
+    /// [`Evaluation::measures`]. Kept out of [`ALL`](Self::ALL) so that
+    /// callers listing `ALL` offer only what runs on a problem without
+    /// measures; [`from_name`](Self::from_name) knows them.
+    pub const QUALITY_DIVERSITY: [Self; 2] = [Self::MapElites, Self::CmaMe];
 
     /// Its name: `"ga"`, `"cma_es"`, `"nsga2"`, `"map_elites"`, `"cma_me"` (the
     /// `kind` tag of [`StrategyConfig`]).
@@ -172,11 +173,13 @@ impl StrategyKind {
         }
     }
 
-    /// The optimiser called `name` (its [`name`](Self::name) or an [alias](Self::aliases)).
+    /// The optimiser called `name` (its [`name`](Self::name) or an [alias](Self::aliases)),
+    /// of [`ALL`](Self::ALL) or [`QUALITY_DIVERSITY`](Self::QUALITY_DIVERSITY).
     #[must_use]
     pub fn from_name(name: &str) -> Option<Self> {
         Self::ALL
             .into_iter()
+            .chain(Self::QUALITY_DIVERSITY)
             .find(|k| k.name() == name || k.aliases().contains(&name))
     }
 }

@@ -527,7 +527,11 @@ fn strategy_kind_names_are_the_kind_tags() {
         StrategyConfig::MapElites(ga::MapElitesConfig::default()),
         StrategyConfig::CmaMe(ga::CmaMeConfig::default()),
     ];
-    for (kind, config) in StrategyKind::ALL.into_iter().zip(configs) {
+    let kinds = StrategyKind::ALL
+        .into_iter()
+        .chain(StrategyKind::QUALITY_DIVERSITY);
+    assert_eq!(kinds.clone().count(), configs.len());
+    for (kind, config) in kinds.zip(configs) {
         assert_eq!(config.kind(), kind);
         let toml = toml::to_string(&config).expect("toml");
         assert!(

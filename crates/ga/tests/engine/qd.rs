@@ -409,7 +409,7 @@ fn random_search(
 }
 
 /// On the 10-gene projected sphere (30 × 30 grid, 10 000 evaluations, 3
-/// seeds), MAP-Elites and CMA-ME both fill more cells and reach a higher QD
+/// seeds), MAP-Elites, CMA-ME and CMA-MAE (α = 0.5) fill more cells and reach a higher QD
 /// score than a random search of the same budget, on every seed, and no
 /// infeasible genome (first gene above 4) enters their archives.
 #[test]
@@ -419,7 +419,12 @@ fn qd_beats_random_search() {
     let budget = 10_000;
     for seed in [1, 2, 3] {
         let random = random_search(&p, &archive, budget, seed);
-        for config in [map_elites(archive.clone()), cma_me(archive.clone())] {
+        let mae = StrategyConfig::CmaMe(CmaMeConfig {
+            archive: archive.clone(),
+            learning_rate: 0.5,
+            ..CmaMeConfig::default()
+        });
+        for config in [map_elites(archive.clone()), cma_me(archive.clone()), mae] {
             let (s, report) =
                 solve(config.clone(), &p, seed, &evaluations(budget, 2)).expect("run");
             assert!(report.evaluations >= budget);
