@@ -28,7 +28,7 @@ use crate::{
     Individual, InsertStatus, Insertion, Strategy,
 };
 
-/// Settings of CMA-ME (or, with `learning_rate < 1`, CMA-MAE). Every field
+/// Settings of CMA-MAE (by default) or, with `learning_rate = 1`, CMA-ME. Every field
 /// has a default, so a TOML table may give only the fields it changes;
 /// unknown fields are an error.
 ///
@@ -38,7 +38,7 @@ use crate::{
 /// | `emitters` | 5 | five searches in different corners of the map; with 12 genes 55 genomes per generation, about the GA's 50 |
 /// | `population` | `None` = `4 + floor(3 ln n)` per emitter (11 for 12 genes) | Hansen's default λ |
 /// | `initial_sigma` | 0.1 | a tenth of the unit box: an emitter explores around its elite rather than across the whole map; the best of 0.1, 0.2 and 0.3 on the 10- and 20-gene projected sphere (crate README) |
-/// | `learning_rate` | 1 (CMA-ME) | CMA-MAE (α < 1) ties with CMA-ME up to 10 000 evaluations of the 12-gene projected sphere and wins from 20 000 at α = 0.3–0.5; pyribs's 0.01 loses at these budgets (crate README) |
+/// | `learning_rate` | 0.5 (CMA-MAE) | on the projected sphere (10 to 20 genes, 10 000 to 100 000 evaluations) a higher QD score than CMA-ME (α = 1) in every setting measured, by 2 to 14 %; pyribs's 0.01 anneals too slowly for these budgets (crate README) |
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct CmaMeConfig {
@@ -67,7 +67,7 @@ impl Default for CmaMeConfig {
             emitters: 5,
             population: None,
             initial_sigma: 0.1,
-            learning_rate: 1.0,
+            learning_rate: 0.5,
         }
     }
 }

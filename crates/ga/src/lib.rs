@@ -13,7 +13,7 @@
 //!   non-dominated sorting, crowding distance, Deb's constrained dominance,
 //!   the GA's operators; it keeps the feasible non-dominated front found
 //!   ([`Nsga2::front`]) and its hypervolume ([`pareto`] has the tools).
-//! - [`MapElites`] and [`CmaMe`] (CMA-MAE with a learning rate below 1) fill
+//! - [`MapElites`] and [`CmaMe`] (CMA-MAE, or CMA-ME at learning rate 1) fill
 //!   an [`Archive`], a grid or CVT map over the genome's measures
 //!   ([`Evaluation::with_measures`]), with the best feasible genome of each
 //!   cell ([`AnyStrategy::archive`]): many different good solutions rather

@@ -97,7 +97,7 @@ pub enum StrategyConfig {
     /// MAP-Elites, a map of good genomes over measures
     /// ([`Evaluation::with_measures`]).
     MapElites(MapElitesConfig),
-    /// CMA-ME (CMA-MAE with a learning rate below 1), a map of good genomes
+    /// CMA-MAE (CMA-ME with `learning_rate = 1`), a map of good genomes
     /// over measures, searched by CMA-ES emitters.
     CmaMe(CmaMeConfig),
 }
@@ -121,7 +121,7 @@ pub enum StrategyKind {
     Nsga2,
     /// MAP-Elites, for a map of genomes over measures.
     MapElites,
-    /// CMA-ME, for a map of genomes over measures.
+    /// CMA-MAE / CMA-ME, for a map of genomes over measures.
     CmaMe,
 }
 
@@ -150,13 +150,13 @@ impl StrategyKind {
     }
 
     /// Other spellings accepted for it (`"cma-es"`, `"cmaes"`, `"map-elites"`,
-    /// `"cma-me"`).
+    /// `"cma-me"`, `"cma_mae"`, `"cma-mae"`).
     #[must_use]
     pub const fn aliases(self) -> &'static [&'static str] {
         match self {
             Self::CmaEs => &["cma-es", "cmaes"],
             Self::MapElites => &["map-elites"],
-            Self::CmaMe => &["cma-me"],
+            Self::CmaMe => &["cma-me", "cma_mae", "cma-mae"],
             Self::Ga | Self::Nsga2 => &[],
         }
     }
@@ -169,7 +169,9 @@ impl StrategyKind {
             Self::CmaEs => "CMA-ES with IPOP restarts",
             Self::Nsga2 => "NSGA-II, for several objectives",
             Self::MapElites => "MAP-Elites, a map of good genomes over measures",
-            Self::CmaMe => "CMA-ME, a map of good genomes over measures, by CMA-ES emitters",
+            Self::CmaMe => {
+                "CMA-MAE (CMA-ME at learning_rate = 1), a map of good genomes over measures, by CMA-ES emitters"
+            }
         }
     }
 

@@ -46,11 +46,17 @@ fn map_elites(archive: ArchiveConfig) -> StrategyConfig {
     })
 }
 
-fn cma_me(archive: ArchiveConfig) -> StrategyConfig {
+/// CMA-MAE: `CmaMeConfig`'s defaults.
+fn cma_mae(archive: ArchiveConfig) -> StrategyConfig {
     StrategyConfig::CmaMe(CmaMeConfig {
         archive,
         ..CmaMeConfig::default()
     })
+}
+
+/// CMA-ME: learning rate 1.
+fn cma_me(archive: ArchiveConfig) -> StrategyConfig {
+    cma_me_with(archive, CmaMeConfig::default().initial_sigma, 1.0)
 }
 
 /// Every elite's cell and the bits of its genome, cost and threshold.
@@ -255,7 +261,7 @@ fn bad_archives() {
 #[test]
 fn missing_measures_are_an_error() {
     let p = ProjectedSphere::new(4);
-    for config in [map_elites(sphere_grid(&p, 5)), cma_me(sphere_grid(&p, 5))] {
+    for config in [map_elites(sphere_grid(&p, 5)), cma_mae(sphere_grid(&p, 5))] {
         let mut s = config.build(p.bounds().to_vec(), 1).expect("build");
         let batch = s.ask().to_vec();
         let mut evals: Vec<Evaluation> = batch.iter().map(|g| p.evaluate(g)).collect();
@@ -289,21 +295,16 @@ fn evaluations(budget: u64, threads: usize) -> RunOptions {
     }
 }
 
-/// MAP-Elites and CMA-ME (and CMA-MAE, on a CVT archive) on the constrained
+/// MAP-Elites, CMA-MAE and CMA-ME (on a CVT archive) on the constrained
 /// projected sphere: 1, 2 and 4 threads (and odd chunks) give the same
 /// archives bit for bit, the same batches, best and statistics.
 #[test]
 fn qd_is_identical_for_1_2_4_threads() {
     let p = ProjectedSphere::new(6).with_constraint();
-    let mae = StrategyConfig::CmaMe(CmaMeConfig {
-        archive: cvt(p.measure_ranges(), 60, 1, p.worst_cost()),
-        learning_rate: 0.1,
-        ..CmaMeConfig::default()
-    });
     for config in [
         map_elites(sphere_grid(&p, 12)),
-        cma_me(sphere_grid(&p, 12)),
-        mae,
+        cma_mae(sphere_grid(&p, 12)),
+        cma_me(cvt(p.measure_ranges(), 60, 1, p.worst_cost())),
     ] {
         let reference = solve(config.clone(), &p, 77, &generations(25, 1))
             .expect("reference")
@@ -337,6 +338,7 @@ fn qd_resume_is_bit_identical() {
         map_elites(sphere_grid(&p, 10)),
         cvt_map,
         cma_me(sphere_grid(&p, 10)),
+        cma_mae(sphere_grid(&p, 10)),
     ] {
         let (n, k) = (40, 17);
         let straight = solve(config.clone(), &p, 5, &generations(n, 2))
@@ -356,7 +358,9 @@ fn qd_resume_is_bit_identical() {
             archive_bits(archive_of(&resumed))
         );
         assert_eq!(straight.qd_history(), resumed.qd_history());
-        if let AnyStrategy::CmaMe(s) = &straight {
+        if let AnyStrategy::CmaMe(s) = &straight
+            && s.config().learning_rate == 1.0
+        {
             assert!(s.restarts() > 0, "the test needs emitter restarts");
         }
     }
@@ -409,7 +413,7 @@ fn random_search(
 }
 
 /// On the 10-gene projected sphere (30 × 30 grid, 10 000 evaluations, 3
-/// seeds), MAP-Elites, CMA-ME and CMA-MAE (α = 0.5) fill more cells and reach a higher QD
+/// seeds), MAP-Elites, CMA-ME and CMA-MAE fill more cells and reach a higher QD
 /// score than a random search of the same budget, on every seed, and no
 /// infeasible genome (first gene above 4) enters their archives.
 #[test]
@@ -419,12 +423,11 @@ fn qd_beats_random_search() {
     let budget = 10_000;
     for seed in [1, 2, 3] {
         let random = random_search(&p, &archive, budget, seed);
-        let mae = StrategyConfig::CmaMe(CmaMeConfig {
-            archive: archive.clone(),
-            learning_rate: 0.5,
-            ..CmaMeConfig::default()
-        });
-        for config in [map_elites(archive.clone()), cma_me(archive.clone()), mae] {
+        for config in [
+            map_elites(archive.clone()),
+            cma_me(archive.clone()),
+            cma_mae(archive.clone()),
+        ] {
             let (s, report) =
                 solve(config.clone(), &p, seed, &evaluations(budget, 2)).expect("run");
             assert!(report.evaluations >= budget);
@@ -464,6 +467,7 @@ fn infeasible_genomes_never_enter() {
     for config in [
         map_elites(ArchiveConfig::default()),
         cma_me(ArchiveConfig::default()),
+        cma_mae(ArchiveConfig::default()),
     ] {
         let (s, _) = solve(config, &Infeasible, 3, &generations(10, 2)).expect("run");
         assert!(archive_of(&s).is_empty());
@@ -471,4 +475,90 @@ fn infeasible_genomes_never_enter() {
         assert!(archive_of(&s).best().is_none());
         assert!(s.best().is_some_and(|b| !b.evaluation.is_feasible()));
     }
+}
+
+/// The crate README's table: mean coverage, normalised QD score (QD score
+/// over `cells × worst cost`, pyribs's `norm_qd_score` scaled to [0, 1]) and
+/// best cost over seeds 1–5 of a 50 × 50 grid on the projected sphere, per
+/// strategy setting, against a random search of the same budget. Run with
+/// `cargo test -p cpgwalk-ga --profile ci -- --ignored --nocapture qd_table`
+/// (a few minutes); it checks that every setting beats random search.
+#[test]
+#[ignore = "a few minutes: prints the README's quality-diversity table"]
+fn qd_table() {
+    type Settings = (&'static str, fn(ArchiveConfig) -> StrategyConfig);
+    let settings: [Settings; 9] = [
+        ("map_elites, iso+line 0.01 / 0.2", map_elites),
+        ("map_elites, gaussian 0.1", |archive| {
+            StrategyConfig::MapElites(MapElitesConfig {
+                archive,
+                variation: ga::Variation::Gaussian { sigma: 0.1 },
+                ..MapElitesConfig::default()
+            })
+        }),
+        ("cma_me, sigma 0.1", cma_me),
+        ("cma_me, sigma 0.2", |archive| {
+            cma_me_with(archive, 0.2, 1.0)
+        }),
+        ("cma_me, sigma 0.3", |archive| {
+            cma_me_with(archive, 0.3, 1.0)
+        }),
+        ("cma_mae, rate 0.01", |archive| {
+            cma_me_with(archive, 0.1, 0.01)
+        }),
+        ("cma_mae, rate 0.1", |archive| {
+            cma_me_with(archive, 0.1, 0.1)
+        }),
+        ("cma_mae, rate 0.3", |archive| {
+            cma_me_with(archive, 0.1, 0.3)
+        }),
+        ("cma_mae, rate 0.5", |archive| {
+            cma_me_with(archive, 0.1, 0.5)
+        }),
+    ];
+    let seeds = [1, 2, 3, 4, 5];
+    println!("| genes, evaluations | setting | coverage | normalised QD score | best cost |");
+    println!("| --- | --- | --- | --- | --- |");
+    for (genes, budget) in [(10, 20_000), (12, 10_000), (12, 50_000), (20, 100_000)] {
+        let p = ProjectedSphere::new(genes);
+        let archive = sphere_grid(&p, 50);
+        let norm = p.worst_cost() * 2500.0;
+        let row = |name: &str, stats: &[ArchiveStats]| {
+            let mean = |f: fn(&ArchiveStats) -> f64| stats.iter().map(f).sum::<f64>() / 5.0;
+            println!(
+                "| {genes}, {budget} | {name} | {:.3} | {:.3} | {:.2} |",
+                mean(|s| s.coverage),
+                mean(|s| s.qd_score) / norm,
+                mean(|s| s.best_cost)
+            );
+        };
+        let random: Vec<ArchiveStats> = seeds
+            .iter()
+            .map(|&seed| random_search(&p, &archive, budget, seed))
+            .collect();
+        row("random search", &random);
+        for (name, build) in settings {
+            let stats: Vec<ArchiveStats> = seeds
+                .iter()
+                .map(|&seed| {
+                    let (s, _) = solve(build(archive.clone()), &p, seed, &evaluations(budget, 2))
+                        .expect("run");
+                    archive_of(&s).stats()
+                })
+                .collect();
+            row(name, &stats);
+            for (s, r) in stats.iter().zip(&random) {
+                assert!(s.qd_score > r.qd_score, "{name}: {s:?} vs {r:?}");
+            }
+        }
+    }
+}
+
+fn cma_me_with(archive: ArchiveConfig, initial_sigma: f64, learning_rate: f64) -> StrategyConfig {
+    StrategyConfig::CmaMe(CmaMeConfig {
+        archive,
+        initial_sigma,
+        learning_rate,
+        ..CmaMeConfig::default()
+    })
 }
