@@ -1,6 +1,7 @@
-//! Evolution engine of cpgwalk: a real-coded genetic algorithm, CMA-ES and
-//! NSGA-II behind one ask/tell [`Strategy`] trait, for bounded genomes such as
-//! the 12 gait parameters of a Central Pattern Generator.
+//! Evolution engine of cpgwalk: a real-coded genetic algorithm, CMA-ES,
+//! NSGA-II and the quality-diversity MAP-Elites and CMA-ME behind one ask/tell
+//! [`Strategy`] trait, for bounded genomes such as the 12 gait parameters of a
+//! Central Pattern Generator.
 //!
 //! - A [`Problem`] gives [`Bound`]s (linear or log-scale per gene) and
 //!   evaluates a genome to an [`Evaluation`]: a cost to minimise and a
@@ -12,6 +13,11 @@
 //!   non-dominated sorting, crowding distance, Deb's constrained dominance,
 //!   the GA's operators; it keeps the feasible non-dominated front found
 //!   ([`Nsga2::front`]) and its hypervolume ([`pareto`] has the tools).
+//! - [`MapElites`] and [`CmaMe`] (CMA-MAE, or CMA-ME at learning rate 1) fill
+//!   an [`Archive`], a grid or CVT map over the genome's measures
+//!   ([`Evaluation::with_measures`]), with the best feasible genome of each
+//!   cell ([`AnyStrategy::archive`]): many different good solutions rather
+//!   than one.
 //! - Constraints: Deb's feasibility rules or a weighted penalty
 //!   ([`ConstraintHandling`]).
 //! - [`run`] evaluates each batch on a rayon pool of exactly the requested
@@ -65,18 +71,22 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+mod archive;
 mod bounds;
+mod cma_me;
 mod cmaes;
 mod constraints;
 mod error;
 mod evaluate;
 mod float_serde;
 mod ga;
+mod map_elites;
 mod nsga2;
 mod observer;
 mod operators;
 pub mod pareto;
 mod problem;
+mod qd;
 mod record;
 mod run;
 mod selection;
@@ -85,19 +95,28 @@ mod stop;
 mod strategy;
 pub mod test_problems;
 
+pub use archive::{
+    Archive, ArchiveConfig, ArchiveStats, Elite, InsertStatus, Insertion, MAX_ARCHIVE_CELLS,
+    MAX_CVT_SAMPLES, default_cvt_iterations,
+};
 pub use bounds::{Bound, Scale, validate_bounds};
+pub use cma_me::{CmaMe, CmaMeConfig};
 pub use cmaes::{CmaEs, CmaEsConfig};
 pub use constraints::{ConstraintHandling, default_penalty_weight};
 pub use error::GaError;
 pub use evaluate::ParallelEvaluator;
 pub use ga::{Ga, GaConfig};
+pub use map_elites::{MapElites, MapElitesConfig, Variation};
 pub use nsga2::{Nsga2, Nsga2Config};
 pub use observer::Observer;
 pub use operators::{
     Crossover, Mutation, default_blx_alpha, default_gaussian_sigma, default_polynomial_eta,
     default_sbx_eta,
 };
-pub use problem::{Evaluation, Individual, MAX_OBJECTIVES, Objectives, Problem};
+pub use problem::{
+    Evaluation, Individual, MAX_MEASURES, MAX_OBJECTIVES, Measures, Objectives, Problem,
+};
+pub use qd::QdGeneration;
 pub use run::{RunOptions, RunReport, run, run_with};
 pub use selection::{Selection, default_tournament_size};
 pub use stats::GenerationStats;
