@@ -621,11 +621,14 @@ fn strategy_for(args: &EvolveArgs, bounds: Vec<Bound>, seed: u64) -> Result<AnyS
             c.population = Some(pop);
             c.initial_sigma = 0.3;
         }
-        ga::StrategyConfig::Nsga2(_) => {
-            return Err(bad_input(
-                "--strategy nsga2: evolution on the bench minimises one cost (--cost j1 or \
-                 j2); use ga or cma_es",
-            ));
+        ga::StrategyConfig::Nsga2(_)
+        | ga::StrategyConfig::MapElites(_)
+        | ga::StrategyConfig::CmaMe(_) => {
+            return Err(bad_input(format!(
+                "--strategy {}: evolution on the bench minimises one cost (--cost j1 or j2); \
+                 use ga or cma_es",
+                kind.name()
+            )));
         }
     }
     config
@@ -638,6 +641,8 @@ fn strategy_name(s: &AnyStrategy) -> &'static str {
         AnyStrategy::Ga(_) => ga::StrategyKind::Ga.name(),
         AnyStrategy::CmaEs(_) => ga::StrategyKind::CmaEs.name(),
         AnyStrategy::Nsga2(_) => ga::StrategyKind::Nsga2.name(),
+        AnyStrategy::MapElites(_) => ga::StrategyKind::MapElites.name(),
+        AnyStrategy::CmaMe(_) => ga::StrategyKind::CmaMe.name(),
     }
 }
 

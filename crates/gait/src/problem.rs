@@ -81,6 +81,8 @@ pub fn strategy_config(kind: ga::StrategyKind) -> ga::StrategyConfig {
         ga::StrategyKind::Ga => ga::StrategyConfig::Ga(ga::GaConfig::default()),
         ga::StrategyKind::CmaEs => ga::StrategyConfig::CmaEs(ga::CmaEsConfig::default()),
         ga::StrategyKind::Nsga2 => ga::StrategyConfig::Nsga2(nsga2_config()),
+        ga::StrategyKind::MapElites => ga::StrategyConfig::MapElites(Default::default()),
+        ga::StrategyKind::CmaMe => ga::StrategyConfig::CmaMe(Default::default()),
     }
 }
 
@@ -396,6 +398,8 @@ impl EvolveConfig {
             ga::StrategyConfig::Ga(c) => c.population = population,
             ga::StrategyConfig::CmaEs(c) => c.population = Some(population),
             ga::StrategyConfig::Nsga2(c) => c.population = population,
+            ga::StrategyConfig::MapElites(c) => c.batch_size = population,
+            ga::StrategyConfig::CmaMe(c) => c.population = Some(population),
         }
     }
 
@@ -554,6 +558,10 @@ impl EvolveConfig {
             (ga::AnyStrategy::Ga(s), ga::StrategyConfig::Ga(c)) => Some(s.config() == c),
             (ga::AnyStrategy::CmaEs(s), ga::StrategyConfig::CmaEs(c)) => Some(s.config() == c),
             (ga::AnyStrategy::Nsga2(s), ga::StrategyConfig::Nsga2(c)) => Some(s.config() == c),
+            (ga::AnyStrategy::MapElites(s), ga::StrategyConfig::MapElites(c)) => {
+                Some(s.config() == c)
+            }
+            (ga::AnyStrategy::CmaMe(s), ga::StrategyConfig::CmaMe(c)) => Some(s.config() == c),
             _ => None,
         };
         match same {

@@ -229,7 +229,12 @@ impl Kernel {
 
     /// The widest kernel of this one's instruction set (the only one two-leg batches run on).
     pub fn wide(self) -> Self {
-        let lanes = self.isa().lane_counts().last().copied().unwrap_or(self.lanes);
+        let lanes = self
+            .isa()
+            .lane_counts()
+            .last()
+            .copied()
+            .unwrap_or(self.lanes);
         Self { lanes, ..self }
     }
 

@@ -115,7 +115,9 @@ pub fn score_two_legs(kernel: Kernel, spec: &Spec, pairs: &[LegPair], out: &mut 
     if !wide
         || kind != CpgKind::RowatSelverston
         || pairs.len() > kernel.lanes
-        || pairs.iter().any(|p| p.first.kind() != kind || p.second.kind() != kind)
+        || pairs
+            .iter()
+            .any(|p| p.first.kind() != kind || p.second.kind() != kind)
     {
         return false;
     }
@@ -128,7 +130,9 @@ pub fn score_two_legs(kernel: Kernel, spec: &Spec, pairs: &[LegPair], out: &mut 
         // SAFETY (both arms): the token proves this machine has the instruction set the
         // function is compiled for.
         #[cfg(target_arch = "x86_64")]
-        Backend::Avx2(t) => unsafe { x86::avx2_two_legs::<lanes::Avx2<4>, K>(t, spec, pairs, &mut all) },
+        Backend::Avx2(t) => unsafe {
+            x86::avx2_two_legs::<lanes::Avx2<4>, K>(t, spec, pairs, &mut all)
+        },
         #[cfg(target_arch = "x86_64")]
         Backend::Avx512(t) => unsafe {
             x86::avx512_two_legs::<lanes::Avx512<4>, K>(t, spec, pairs, &mut all)
@@ -462,7 +466,12 @@ fn rollout_dynamic<L: Lane, O: OscillatorBatch<L>>(
 /// has feedback, on what each leg sensed at the sample before; then the plant on their new
 /// outputs. `false` if the pairs cannot be one batch.
 #[inline(always)]
-fn two_legs<L: Lane, K: Kind>(token: L::Token, spec: &Spec, pairs: &[LegPair], out: &mut Out) -> bool {
+fn two_legs<L: Lane, K: Kind>(
+    token: L::Token,
+    spec: &Spec,
+    pairs: &[LegPair],
+    out: &mut Out,
+) -> bool {
     let mut firsts = [pairs[0].first; MAX_LANES];
     let mut seconds = [pairs[0].second; MAX_LANES];
     for (i, p) in pairs.iter().enumerate() {
