@@ -8,8 +8,8 @@
 //! time), with the same bits. Matsuoka CPGs are scored one genome at a time: batched, a step
 //! in which any lane crosses the rectifier's kink is split for every lane, and a batch
 //! measured slower than the scalar rollout (11.3 against 4.7 ms per 10 s rollout in one
-//! binary, `docs/feedback.md`). A two-leg robot's Rowat-Selverston genomes run on the wide
-//! kernel of the instruction set asked for (`kernels::score_two_legs`), other kinds genome by
+//! binary, `docs/feedback.md`). A two-leg robot's Rowat-Selverston genomes run on the
+//! narrow kernel of the instruction set asked for (`kernels::score_two_legs`), other kinds genome by
 //! genome.
 
 use cpg::CpgKind;
@@ -39,8 +39,8 @@ impl Simulator {
         let all = |kind: CpgKind| genomes[..n].iter().all(|g| g.cpg == kind);
         let two_legs = !self.settings().robot.is_one_leg();
         if two_legs && all(CpgKind::RowatSelverston) {
-            // Two legs: batches of the wide kernel only (`kernels::score_two_legs`).
-            let kernel = kernel.wide();
+            // Two legs: batches of the narrow kernel only (`kernels::score_two_legs`).
+            let kernel = kernel.narrow();
             for (genomes, out) in genomes[..n]
                 .chunks(kernel.lanes())
                 .zip(out[..n].chunks_mut(kernel.lanes()))

@@ -163,12 +163,13 @@ impl Kernel {
         Ok(Self { lanes, backend })
     }
 
-    /// The kernel Hopf CPGs run on, whatever kernel is asked for: AVX2 × 16 (the AVX2 wide
-    /// kernel's lane type) on x86_64 machines with AVX2 (AVX-512 ones too), portable × 4
-    /// off x86_64; `None` (one genome at a time) on x86_64 without AVX2.
+    /// The kernel Hopf CPGs run on, whatever kernel is asked for: AVX2 × 4 (the AVX2 tail
+    /// kernel's lane type, one register per value: the cheapest to compile) on x86_64
+    /// machines with AVX2 (AVX-512 ones too), portable × 4 off x86_64; `None` (one genome at
+    /// a time) on x86_64 without AVX2.
     pub fn for_other_kinds() -> Option<Self> {
         let (lanes, isa) = if cfg!(target_arch = "x86_64") {
-            (16, Isa::Avx2)
+            (4, Isa::Avx2)
         } else {
             (4, Isa::Portable)
         };
@@ -227,15 +228,25 @@ impl Kernel {
         self.backend.isa()
     }
 
-    /// The widest kernel of this one's instruction set (the only one two-leg batches run on).
+    /// The widest kernel of this one's instruction set.
     pub fn wide(self) -> Self {
-        let lanes = self
-            .isa()
-            .lane_counts()
-            .last()
-            .copied()
-            .unwrap_or(self.lanes);
-        Self { lanes, ..self }
+        let lanes = self.isa().lane_counts().last().copied();
+        Self {
+            lanes: lanes.unwrap_or(self.lanes),
+            ..self
+        }
+    }
+
+    /// The narrowest kernel of this one's instruction set, one register per value: the one
+    /// two-leg batches run on (a two-leg step is twice a leg's work, so one register hides
+    /// more of the CPGs' latency than for one leg; the wide lane types would double the
+    /// kernels' compile time).
+    pub fn narrow(self) -> Self {
+        let lanes = self.isa().lane_counts().first().copied();
+        Self {
+            lanes: lanes.unwrap_or(self.lanes),
+            ..self
+        }
     }
 
     /// The kernel a batch of `left` genomes runs on: this one, or where fewer genomes are

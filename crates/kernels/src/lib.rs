@@ -16,8 +16,10 @@
 //! scores what no kernel batches (Matsuoka CPGs, mixed kinds) on its scalar path.
 //!
 //! The kernel matrix (`docs/performance.md`): per instruction set one wide kernel and one
-//! tail width ([`Isa::lane_counts`]), Rowat-Selverston CPGs on each, Hopf CPGs on the AVX2
-//! wide kernel's lane type only ([`Kernel::for_other_kinds`]).
+//! tail width ([`Isa::lane_counts`]), Rowat-Selverston CPGs on each; the other batched
+//! work shares the tail widths' lane types (one register per value, the cheapest to
+//! compile): Hopf CPGs on AVX2 × 4 ([`Kernel::for_other_kinds`]), two legs on each
+//! instruction set's tail width ([`Kernel::narrow`], [`score_two_legs`]).
 
 #![no_std]
 

@@ -103,16 +103,15 @@ pub fn score(kernel: Kernel, spec: &Spec, cpgs: &[LegCpg], out: &mut [Outcome]) 
 
 /// [`score`] for a two-leg robot: lane `i` is `pairs[i]`, both legs' CPGs stepped together
 /// and coupled as `gait`'s two-leg walker steps them, on the two-leg plant (the kinematic
-/// carrier rule or the two-leg kinetic model). Rowat-Selverston CPGs on the wide kernel of
-/// an instruction set only (a shorter batch is padded): `false`, writing nothing, for any
-/// other kernel or kind, which the caller scores one by one.
+/// carrier rule or the two-leg kinetic model). Rowat-Selverston CPGs on the narrow kernel
+/// of an instruction set only ([`Kernel::narrow`]): `false`, writing nothing, for any other
+/// kernel or kind, which the caller scores one by one.
 pub fn score_two_legs(kernel: Kernel, spec: &Spec, pairs: &[LegPair], out: &mut [Outcome]) -> bool {
     let Some(first) = pairs.first() else {
         return true;
     };
     let kind = first.first.kind();
-    let wide = kernel.wide() == kernel;
-    if !wide
+    if kernel.narrow() != kernel
         || kind != CpgKind::RowatSelverston
         || pairs.len() > kernel.lanes
         || pairs
@@ -131,11 +130,11 @@ pub fn score_two_legs(kernel: Kernel, spec: &Spec, pairs: &[LegPair], out: &mut 
         // function is compiled for.
         #[cfg(target_arch = "x86_64")]
         Backend::Avx2(t) => unsafe {
-            x86::avx2_two_legs::<lanes::Avx2<4>, K>(t, spec, pairs, &mut all)
+            x86::avx2_two_legs::<lanes::Avx2<1>, K>(t, spec, pairs, &mut all)
         },
         #[cfg(target_arch = "x86_64")]
         Backend::Avx512(t) => unsafe {
-            x86::avx512_two_legs::<lanes::Avx512<4>, K>(t, spec, pairs, &mut all)
+            x86::avx512_two_legs::<lanes::Avx512<1>, K>(t, spec, pairs, &mut all)
         },
         #[allow(unreachable_patterns)]
         _ => false,
@@ -206,7 +205,7 @@ fn other<K: Kind>(kernel: Kernel, spec: &Spec, cpgs: &[LegCpg], out: &mut Out) -
         // SAFETY: the token proves this machine has the instruction set the function is
         // compiled for.
         #[cfg(target_arch = "x86_64")]
-        (Backend::Avx2(t), 16) => unsafe { x86::avx2::<lanes::Avx2<4>, K>(t, spec, cpgs, out) },
+        (Backend::Avx2(t), 4) => unsafe { x86::avx2::<lanes::Avx2<1>, K>(t, spec, cpgs, out) },
         _ => false,
     }
 }
