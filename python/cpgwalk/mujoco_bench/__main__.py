@@ -59,8 +59,11 @@ def arguments(argv: list[str] | None) -> argparse.Namespace:
         description="A MuJoCo bench behind a StandardFirmata board or a Dynamixel bus on a pty.",
     )
     p.add_argument("--protocol", choices=("firmata", "dynamixel"), required=True)
-    p.add_argument("--mjcf", default="export",
-                   help="export (cpgwalk export mjcf, the default), bench (bench.xml) or a file")
+    p.add_argument(
+        "--mjcf",
+        default="export",
+        help="export (cpgwalk export mjcf, the default), bench (bench.xml) or a file",
+    )
     p.add_argument("--effects", type=Path, help="effects TOML (docs/mujoco-bench.md)")
     p.add_argument("--calibration", type=Path, help="the host's calibration TOML")
     p.add_argument("--seed", type=int, default=0, help="seed of noise and frame phases")

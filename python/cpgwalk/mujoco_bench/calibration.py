@@ -104,7 +104,7 @@ class FsrCurve:
         """The divider output (V) under a force (N): 0 below the actuation force."""
         if not force_n >= self.actuation_n or force_n <= 0.0:
             return 0.0
-        r = self.r_at_1n_ohms * force_n**self.exponent
+        r = self.r_at_1n_ohms * math.pow(force_n, self.exponent)
         return self.supply_volts * self.divider_ohms / (self.divider_ohms + r)
 
 
@@ -238,7 +238,10 @@ def parse_calibration(text: str) -> Calibration:
     return Calibration(
         hip=_joint(doc, "hip"),
         knee=_joint(doc, "knee"),
-        safe_pose=(number(pose, "hip_rad", 0.0, "safe_pose."), number(pose, "knee_rad", 1.0, "safe_pose.")),
+        safe_pose=(
+            number(pose, "hip_rad", 0.0, "safe_pose."),
+            number(pose, "knee_rad", 1.0, "safe_pose."),
+        ),
         adc=Adc(reference, bits),
         proximity=prox,
         fsr=fsr,

@@ -141,8 +141,16 @@ GOAL_POSITION, REALTIME_TICK, MOVING = 116, 120, 122
 PRESENT_CURRENT, PRESENT_VELOCITY, PRESENT_POSITION = 126, 128, 132
 PRESENT_VOLTAGE, PRESENT_TEMPERATURE = 144, 146
 XM430_W350 = 1020
-BAUD_CODES = {9_600: 0, 57_600: 1, 115_200: 2, 1_000_000: 3, 2_000_000: 4, 3_000_000: 5,
-              4_000_000: 6, 4_500_000: 7}
+BAUD_CODES = {
+    9_600: 0,
+    57_600: 1,
+    115_200: 2,
+    1_000_000: 3,
+    2_000_000: 4,
+    3_000_000: 5,
+    4_000_000: 6,
+    4_500_000: 7,
+}
 #: Read-only bytes of a servo's table: model, firmware, hardware error, registered flag and
 #: the present values (120–147).
 SERVO_READ_ONLY = frozenset([*range(0, 7), 69, 70, *range(120, 148)])
@@ -214,20 +222,25 @@ class Device:
         return int.from_bytes(self.table[address : address + size], "little", signed=signed)
 
     def put(self, address: int, size: int, value: int) -> None:
-        self.table[address : address + size] = (value & ((1 << 8 * size) - 1)).to_bytes(size, "little")
+        self.table[address : address + size] = (value & ((1 << 8 * size) - 1)).to_bytes(
+            size, "little"
+        )
 
     def check_write(self, address: int, data: bytes) -> int:
         """The error number a write would get (0: allowed)."""
         end = address + len(data)
-        if end > TABLE_SIZE or not data:
-            return DATA_LENGTH if data else DATA_LENGTH
+        if not data:
+            return DATA_LENGTH
+        if end > TABLE_SIZE:
+            return DATA_RANGE
         if any(a in self.read_only for a in range(address, end)):
             return ACCESS
         if address < EEPROM_END and self.table[TORQUE_ENABLE] and self.is_servo:
             return ACCESS  # EEPROM is writable only with the torque off
         if self.is_servo and address <= GOAL_POSITION < end and end >= GOAL_POSITION + 4:
-            goal = int.from_bytes(data[GOAL_POSITION - address : GOAL_POSITION - address + 4],
-                                  "little", signed=True)
+            goal = int.from_bytes(
+                data[GOAL_POSITION - address : GOAL_POSITION - address + 4], "little", signed=True
+            )
             if self.table[OPERATING_MODE] == 3 and not (
                 self.get(MIN_POSITION, 4, True) <= goal <= self.get(MAX_POSITION, 4, True)
             ):
@@ -268,8 +281,9 @@ class DynamixelBus:
             self.handle(packet, out)
         return out
 
-    def reply(self, dev: Device, error: int, params: bytes, out: list[tuple[float, bytes]],
-              kind: int) -> None:
+    def reply(
+        self, dev: Device, error: int, params: bytes, out: list[tuple[float, bytes]], kind: int
+    ) -> None:
         """Queues `dev`'s status unless its Status Return Level keeps it quiet."""
         level = dev.table[STATUS_RETURN_LEVEL]
         if kind == PING or (kind == READ and level >= 1) or level >= 2:
@@ -289,7 +303,11 @@ class DynamixelBus:
         return error
 
     def handle(self, p: Instruction, out: list[tuple[float, bytes]]) -> None:
-        targets = self.devices if p.ident == BROADCAST_ID else [d for d in self.devices if d.ident == p.ident]
+        targets = (
+            self.devices
+            if p.ident == BROADCAST_ID
+            else [d for d in self.devices if d.ident == p.ident]
+        )
         if not p.crc_ok:
             self.crc_errors += 1
             for dev in targets if p.ident != BROADCAST_ID else []:
@@ -308,11 +326,15 @@ class DynamixelBus:
 
     def single(self, dev: Device, inst: int, params: bytes) -> tuple[int, bytes]:
         if inst == PING:
-            return 0, bytes(dev.table[MODEL_NUMBER : MODEL_NUMBER + 2]) + bytes((dev.table[FIRMWARE_VERSION],))
+            return 0, bytes(dev.table[MODEL_NUMBER : MODEL_NUMBER + 2]) + bytes(
+                (dev.table[FIRMWARE_VERSION],)
+            )
         if inst == READ:
             if len(params) != 4:
                 return DATA_LENGTH, b""
-            return self.read(dev, int.from_bytes(params[:2], "little"), int.from_bytes(params[2:], "little"))
+            return self.read(
+                dev, int.from_bytes(params[:2], "little"), int.from_bytes(params[2:], "little")
+            )
         if inst == WRITE:
             if len(params) < 3:
                 return DATA_LENGTH, b""

@@ -136,9 +136,14 @@ def parse_effects(text: str) -> Effects:
     sections = {"servo", "rail", "ir", "fsr", "angle"}
     for k in doc:
         if k not in sections:
-            raise EffectsError(f"[{k}] is not an effects section; known: {', '.join(sorted(sections))}")
-    s = _table(doc, "servo", {"frame_ms", "frame_phase_ms", "latency_ms", "backlash_deg",
-                              "deadband_deg", "hip", "knee"})
+            raise EffectsError(
+                f"[{k}] is not an effects section; known: {', '.join(sorted(sections))}"
+            )
+    s = _table(
+        doc,
+        "servo",
+        {"frame_ms", "frame_phase_ms", "latency_ms", "backlash_deg", "deadband_deg", "hip", "knee"},
+    )
     offsets = []
     for joint in ("hip", "knee"):
         j = _table(s, joint, {"zero_offset_deg"}, "servo.")

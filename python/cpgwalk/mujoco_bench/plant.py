@@ -26,17 +26,57 @@ from .calibration import Calibration
 from .effects import Effects
 
 try:  # MuJoCo stays optional: the codecs and the files import without it.
-    import mujoco
+    import mujoco  # type: ignore[import-untyped, import-not-found, unused-ignore]
 except ImportError:  # pragma: no cover - exercised only where MuJoCo is missing
     mujoco = None
 
 #: The GP2Y0A21YK0F's typical output (V) against distance (cm), read off the data sheet's
 #: "distance measuring characteristics" figure (white paper): it peaks near 6 cm and folds
 #: back toward 0 V as the object comes to the lens; beyond 80 cm it flattens out.
-DATASHEET_IR_CM = (0.0, 2.0, 4.0, 6.0, 7.0, 8.0, 10.0, 12.0, 15.0, 20.0, 25.0, 30.0, 35.0,
-                   40.0, 50.0, 60.0, 70.0, 80.0, 100.0, 150.0)
-DATASHEET_IR_V = (0.0, 1.3, 2.55, 3.1, 3.05, 2.85, 2.35, 2.0, 1.65, 1.3, 1.07, 0.92, 0.8,
-                  0.72, 0.6, 0.5, 0.45, 0.41, 0.35, 0.3)
+DATASHEET_IR_CM = (
+    0.0,
+    2.0,
+    4.0,
+    6.0,
+    7.0,
+    8.0,
+    10.0,
+    12.0,
+    15.0,
+    20.0,
+    25.0,
+    30.0,
+    35.0,
+    40.0,
+    50.0,
+    60.0,
+    70.0,
+    80.0,
+    100.0,
+    150.0,
+)
+DATASHEET_IR_V = (
+    0.0,
+    1.3,
+    2.55,
+    3.1,
+    3.05,
+    2.85,
+    2.35,
+    2.0,
+    1.65,
+    1.3,
+    1.07,
+    0.92,
+    0.8,
+    0.72,
+    0.6,
+    0.5,
+    0.45,
+    0.41,
+    0.35,
+    0.3,
+)
 
 JOINTS = ("hip", "knee")
 JOINT_NAMES = {"hip": "theta2", "knee": "theta3"}
@@ -145,7 +185,9 @@ class Plant:
         def joint(name: str, kind: int) -> int:
             j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)
             if j < 0 or m.jnt_type[j] != kind:
-                raise PlantError(f"the MJCF needs a joint {name!r} ({'slide' if kind == 2 else 'hinge'})")
+                raise PlantError(
+                    f"the MJCF needs a joint {name!r} ({'slide' if kind == 2 else 'hinge'})"
+                )
             return int(j)
 
         self.x_dof = int(m.jnt_dofadr[joint("x_b", mujoco.mjtJoint.mjJNT_SLIDE)])
@@ -154,7 +196,9 @@ class Plant:
         if self.foot < 0:
             raise PlantError("the MJCF needs a geom named 'foot' (the FSRs read its contacts)")
         se = effects.servo
-        frame_ms = se.frame_ms if se.frame_ms is not None else (20.0 if protocol == "firmata" else 1.0)
+        frame_ms = (
+            se.frame_ms if se.frame_ms is not None else (20.0 if protocol == "firmata" else 1.0)
+        )
         frame_steps = max(1, round(frame_ms * 1e-3 / self.dt))
         self.qpos: list[int] = []
         self.dof: list[int] = []
@@ -164,31 +208,43 @@ class Plant:
             self.qpos.append(int(m.jnt_qposadr[j]))
             dof = int(m.jnt_dofadr[j])
             self.dof.append(dof)
-            acts = [a for a in range(m.nu) if m.actuator_trntype[a] == 0 and m.actuator_trnid[a, 0] == j]
+            acts = [
+                a for a in range(m.nu) if m.actuator_trntype[a] == 0 and m.actuator_trnid[a, 0] == j
+            ]
             if not acts:
                 raise PlantError(f"the MJCF needs a position actuator on {JOINT_NAMES[name]!r}")
             a = acts[0]
             kp = float(m.actuator_gainprm[a, 0])
             stall = float(m.actuator_forcerange[a, 1]) if m.actuator_forcelimited[a] else math.inf
             if not (kp > 0 and stall > 0):
-                raise PlantError(f"the actuator on {JOINT_NAMES[name]!r} needs kp > 0 and a forcerange")
+                raise PlantError(
+                    f"the actuator on {JOINT_NAMES[name]!r} needs kp > 0 and a forcerange"
+                )
             damping = float(m.dof_damping[dof])
             speed = stall / damping if damping > 0 and math.isfinite(stall) else math.inf
             m.actuator_gainprm[a, 0] = 0.0  # the servo model below drives the joint
             m.actuator_biasprm[a, :] = 0.0
             phase = se.frame_phase_ms
             phase_steps = (
-                round(phase * 1e-3 / self.dt) if phase is not None
+                round(phase * 1e-3 / self.dt)
+                if phase is not None
                 else int(self.rng.integers(frame_steps))
             )
-            self.servos.append(Servo(ServoParams(
-                kp=kp, stall_torque=stall, no_load_speed=speed, frame_steps=frame_steps,
-                phase_steps=phase_steps % frame_steps,
-                latency_steps=round(se.latency_ms * 1e-3 / self.dt),
-                deadband_rad=math.radians(se.deadband_deg),
-                backlash_rad=math.radians(se.backlash_deg),
-                zero_offset_rad=math.radians(se.zero_offset_deg[i]),
-            )))
+            self.servos.append(
+                Servo(
+                    ServoParams(
+                        kp=kp,
+                        stall_torque=stall,
+                        no_load_speed=speed,
+                        frame_steps=frame_steps,
+                        phase_steps=phase_steps % frame_steps,
+                        latency_steps=round(se.latency_ms * 1e-3 / self.dt),
+                        deadband_rad=math.radians(se.deadband_deg),
+                        backlash_rad=math.radians(se.backlash_deg),
+                        zero_offset_rad=math.radians(se.zero_offset_deg[i]),
+                    )
+                )
+            )
         rail = effects.rail
         mjcf_coulomb = float(m.dof_frictionloss[self.x_dof])
         self.coulomb = rail.coulomb_n if rail.coulomb_n is not None else mjcf_coulomb

@@ -19,6 +19,7 @@ import time
 import tty
 from collections import deque
 from dataclasses import dataclass
+from functools import partial
 
 from . import dynamixel as dxl
 from . import firmata
@@ -86,9 +87,9 @@ class DynamixelBench:
         baud = cal.dynamixel_baud
         self.joint_of = {cal.hip_id: 0, cal.knee_id: 1}
         devices = [
-            dxl.Device(lambda i=cal.hip_id: dxl.servo_defaults(i, baud), dxl.SERVO_READ_ONLY),
-            dxl.Device(lambda i=cal.knee_id: dxl.servo_defaults(i, baud), dxl.SERVO_READ_ONLY),
-            dxl.Device(lambda i=cal.sensor_id: dxl.node_defaults(i), dxl.NODE_READ_ONLY),
+            dxl.Device(partial(dxl.servo_defaults, cal.hip_id, baud), dxl.SERVO_READ_ONLY),
+            dxl.Device(partial(dxl.servo_defaults, cal.knee_id, baud), dxl.SERVO_READ_ONLY),
+            dxl.Device(partial(dxl.node_defaults, cal.sensor_id), dxl.NODE_READ_ONLY),
         ]
         self.bus = dxl.DynamixelBus(devices, self.before_read, self.after_write)
         for dev in devices[:2]:
@@ -114,8 +115,11 @@ class DynamixelBench:
         servo = p.servos[i]
         rpm = p.speed(i) * 60 / (2 * math.pi)
         velocity = round(self.cal.joint(("hip", "knee")[i]).sign * rpm / 0.229)
-        current = round(servo.torque / servo.p.stall_torque * dev.get(38, 2)) if math.isfinite(
-            servo.p.stall_torque) else 0
+        current = (
+            round(servo.torque / servo.p.stall_torque * dev.get(38, 2))
+            if math.isfinite(servo.p.stall_torque)
+            else 0
+        )
         dev.put(dxl.PRESENT_POSITION, 4, self.ticks(i, p.servo_angle_reading(i)))
         dev.put(dxl.PRESENT_VELOCITY, 4, velocity)
         dev.put(dxl.PRESENT_CURRENT, 2, current)
@@ -130,7 +134,11 @@ class DynamixelBench:
         servo = self.plant.servos[i]
         if address <= dxl.TORQUE_ENABLE < end:
             servo.enabled = dev.table[dxl.TORQUE_ENABLE] != 0
-        if address < dxl.GOAL_POSITION + 4 and end > dxl.GOAL_POSITION or address <= dxl.TORQUE_ENABLE < end:
+        if (
+            address < dxl.GOAL_POSITION + 4
+            and end > dxl.GOAL_POSITION
+            or address <= dxl.TORQUE_ENABLE < end
+        ):
             goal = dev.get(dxl.GOAL_POSITION, 4, True)
             offset = self.cal.hip_tick_offset if i == 0 else self.cal.knee_tick_offset
             servo_rad = (goal - offset - 2048) * 2 * math.pi / 4096
@@ -227,11 +235,15 @@ def serve(plant: Plant, protocol: str, cal: Calibration, duration: float | None)
                     text = line.decode(errors="replace")
                     seconds = parse_command(text)
                     if seconds is not None:
-                        print(f"mujoco_bench: silent for {seconds} s at {now:.3f} s", file=sys.stderr)
+                        print(
+                            f"mujoco_bench: silent for {seconds} s at {now:.3f} s", file=sys.stderr
+                        )
                         silent_until = now + seconds
                     elif text.strip():
-                        print(f"mujoco_bench: unknown command {text!r}: use `silent SECONDS`",
-                              file=sys.stderr)
+                        print(
+                            f"mujoco_bench: unknown command {text!r}: use `silent SECONDS`",
+                            file=sys.stderr,
+                        )
             now = time.monotonic() - start
             steps = 0
             while plant.time + plant.dt <= now and steps < 50:
@@ -258,7 +270,9 @@ def serve(plant: Plant, protocol: str, cal: Calibration, duration: float | None)
         return
     finally:
         if lag > 0.05:
-            print(f"mujoco_bench: the plant fell behind the wall clock by up to {lag * 1e3:.0f} ms",
-                  file=sys.stderr)
+            print(
+                f"mujoco_bench: the plant fell behind the wall clock by up to {lag * 1e3:.0f} ms",
+                file=sys.stderr,
+            )
         os.close(master)
         os.close(slave)
