@@ -530,3 +530,63 @@ def test_cpgwalk_run_walks_on_the_mujoco_bench(tmp_path: Path, protocol: str, mj
             cmd, measured = np.array(pairs, dtype=float).T
             assert len(cmd) > 280
             assert np.corrcoef(cmd, measured)[0, 1] > 0.5
+
+
+def read_for(fd: int, seconds: float) -> bytes:
+    """What arrives on `fd` within `seconds`."""
+    import select
+    import time
+
+    out = b""
+    end = time.monotonic() + seconds
+    while (left := end - time.monotonic()) > 0:
+        if select.select([fd], [], [], left)[0]:
+            out += os.read(fd, 4096)
+    return out
+
+
+def test_pty_contract_boot_banner_answers_and_silent_on_stdin(tmp_path: Path) -> None:
+    import termios
+    import tty
+
+    errors = tmp_path / "bench.err"
+    with (
+        errors.open("w") as err,
+        subprocess.Popen(
+            [sys.executable, "-m", BENCH_MODULE, "--protocol", "firmata", "--mjcf", "bench"],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=err,
+            text=True,
+            env=bench_env(),
+        ) as bench,
+    ):
+        try:
+            assert bench.stdout is not None and bench.stdin is not None
+            device = bench.stdout.readline().strip()
+            fd = os.open(device, os.O_RDWR | os.O_NOCTTY)
+            try:
+                tty.setraw(fd, termios.TCSANOW)
+                boot = read_for(fd, 1.0)
+                assert boot.startswith(fm.encode_version() + fm.encode_firmware())
+                os.write(fd, h("F9"))
+                assert read_for(fd, 1.0) == fm.encode_version()
+                bench.stdin.write("silent 3\nhello\n")
+                bench.stdin.flush()
+                read_for(fd, 0.3)  # the command is read at the next step
+                os.write(fd, h("F9"))
+                assert read_for(fd, 0.5) == b""
+                back = b""
+                for _ in range(20):
+                    os.write(fd, h("F9"))
+                    back = read_for(fd, 0.5)
+                    if back:
+                        break
+                assert back == fm.encode_version()
+            finally:
+                os.close(fd)
+        finally:
+            bench.kill()
+    assert (
+        "silent for 3.0 s" in errors.read_text() and "unknown command 'hello'" in errors.read_text()
+    )

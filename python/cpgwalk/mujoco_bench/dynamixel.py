@@ -257,7 +257,8 @@ class DynamixelBus:
     packets to send, each with the delay (s) its device waits before answering.
 
     `before_read(device)` is called before a device's table is read (to refresh its present
-    values), `after_write(device, address, size)` after the host wrote to it.
+    values), `after_write(device, address, size)` after the host wrote to it, and
+    `on_reset(device)` after a REBOOT or FACTORY RESET has restored its table (torque off).
     """
 
     def __init__(
@@ -265,10 +266,12 @@ class DynamixelBus:
         devices: list[Device],
         before_read: Callable[[Device], None],
         after_write: Callable[[Device, int, int], None],
+        on_reset: Callable[[Device], None] = lambda device: None,
     ) -> None:
         self.devices = devices
         self.before_read = before_read
         self.after_write = after_write
+        self.on_reset = on_reset
         self.parser = InstructionParser()
         self.crc_errors = 0
 
@@ -359,7 +362,7 @@ class DynamixelBus:
             dev.table = dev.factory()
             if inst == REBOOT:
                 dev.table[ID] = keep_id
-            self.after_write(dev, TORQUE_ENABLE, 1)
+            self.on_reset(dev)
             return 0, b""
         return INSTRUCTION_ERROR, b""
 

@@ -91,10 +91,14 @@ class DynamixelBench:
             dxl.Device(partial(dxl.servo_defaults, cal.knee_id, baud), dxl.SERVO_READ_ONLY),
             dxl.Device(partial(dxl.node_defaults, cal.sensor_id), dxl.NODE_READ_ONLY),
         ]
-        self.bus = dxl.DynamixelBus(devices, self.before_read, self.after_write)
+        self.bus = dxl.DynamixelBus(devices, self.before_read, self.after_write, self.reset)
         for dev in devices[:2]:
-            self.before_read(dev)
-            dev.put(dxl.GOAL_POSITION, 4, dev.get(dxl.PRESENT_POSITION, 4, True))
+            self.hold_present(dev)
+
+    def hold_present(self, dev: dxl.Device) -> None:
+        """Goal Position at power-on (and after a reboot): where the servo is."""
+        self.before_read(dev)
+        dev.put(dxl.GOAL_POSITION, 4, dev.get(dxl.PRESENT_POSITION, 4, True))
 
     def ticks(self, i: int, joint_rad: float) -> int:
         name = ("hip", "knee")[i]
@@ -125,6 +129,12 @@ class DynamixelBench:
         dev.put(dxl.PRESENT_CURRENT, 2, current)
         dev.put(dxl.MOVING, 1, int(abs(velocity) > dev.get(24, 4)))
         dev.put(dxl.REALTIME_TICK, 2, int(p.time * 1e3) % 32768)
+
+    def reset(self, dev: dxl.Device) -> None:
+        """A rebooted servo: torque off, holding where it is."""
+        if dev.is_servo and dev.ident in self.joint_of:
+            self.hold_present(dev)
+            self.after_write(dev, dxl.TORQUE_ENABLE, 1)
 
     def after_write(self, dev: dxl.Device, address: int, size: int) -> None:
         i = self.joint_of.get(dev.ident)
@@ -180,6 +190,12 @@ class Outbox:
                 self.queue.popleft()
         self.budget -= len(out)
         return bytes(out)
+
+    def unsend(self, data: bytes) -> None:
+        """Puts back, first in line, what the pty did not take."""
+        if data:
+            self.queue.appendleft((0.0, bytearray(data)))
+            self.budget += len(data)
 
     def clear(self) -> None:
         self.queue.clear()
@@ -263,9 +279,11 @@ def serve(plant: Plant, protocol: str, cal: Calibration, duration: float | None)
             last = now
             if send:
                 try:
-                    os.write(master, send)
+                    written = os.write(master, send)
                 except BlockingIOError:
                     outbox.clear()  # nobody reads (the host has not opened the port, or left)
+                else:
+                    outbox.unsend(send[written:])
     except KeyboardInterrupt:
         return
     finally:
