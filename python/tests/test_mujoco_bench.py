@@ -29,6 +29,7 @@ except ImportError:  # the extension is not built: the subpackage stands on its 
     BENCH_PATH = str(PYTHON_DIR / "cpgwalk")
     sys.path.insert(0, BENCH_PATH)
 from importlib import import_module
+from importlib.util import find_spec
 
 calibration = import_module(BENCH_MODULE + ".calibration")
 dxl = import_module(BENCH_MODULE + ".dynamixel")
@@ -38,6 +39,8 @@ plant_mod = import_module(BENCH_MODULE + ".plant")
 server = import_module(BENCH_MODULE + ".server")
 
 GAIT = REPO / "docs" / "reproduction" / "exp2_best.json"
+#: The plant's tests need MuJoCo (python/requirements-test.txt has it); the codecs' do not.
+needs_mujoco = pytest.mark.skipif(find_spec("mujoco") is None, reason="mujoco is not installed")
 BENCH_XML = PYTHON_DIR / "cpgwalk" / "mujoco_bench" / "bench.xml"
 
 
@@ -294,28 +297,38 @@ def test_calibration_reads_the_hosts_keys() -> None:
         calibration.parse_calibration("[firmata]\nknee_pin = 40\n")
 
 
-def test_bad_files_exit_2_naming_the_key(tmp_path: Path) -> None:
-    bad = tmp_path / "effects.toml"
-    bad.write_text("[servo]\ndeadband_deg = 99\n")
+@pytest.mark.parametrize(
+    ("flag", "text", "named"),
+    [
+        ("--effects", "[servo]\ndeadband_deg = 99\n", "servo.deadband_deg"),
+        ("--calibration", "[dynamixel]\nsensor_id = 300\n", "dynamixel.sensor_id"),
+        ("--mjcf", "<mujoco><worldbody/></mujoco>", "x_b"),
+    ],
+)
+def test_bad_files_exit_2_naming_the_key(tmp_path: Path, flag: str, text: str, named: str) -> None:
+    if flag == "--mjcf" and find_spec("mujoco") is None:
+        pytest.skip("mujoco is not installed")
+    bad = tmp_path / "bad"
+    bad.write_text(text)
+    cmd = [sys.executable, "-m", BENCH_MODULE, "--protocol", "dynamixel", "--mjcf", "bench"]
     run = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            BENCH_MODULE,
-            "--protocol",
-            "firmata",
-            "--mjcf",
-            "bench",
-            "--effects",
-            str(bad),
-        ],
+        [*cmd, flag, str(bad)],
         capture_output=True,
         text=True,
         env=bench_env(),
         timeout=60,
         check=False,
     )
-    assert run.returncode == 2 and "servo.deadband_deg" in run.stderr and run.stdout == ""
+    assert run.returncode == 2 and named in run.stderr and run.stdout == ""
+    missing = subprocess.run(
+        [*cmd, flag, str(tmp_path / "missing")],
+        capture_output=True,
+        text=True,
+        env=bench_env(),
+        timeout=60,
+        check=False,
+    )
+    assert missing.returncode == 2 and flag in missing.stderr
 
 
 def test_silent_commands_parse() -> None:
@@ -381,15 +394,13 @@ def test_servo_deadband_and_backlash() -> None:
     assert 5 <= gap <= 6 and reverse[:gap] == [0.0] * gap and reverse[gap:] == [-1.0] * (20 - gap)
 
 
-mujoco = pytest.importorskip("mujoco")
-
-
 def plant(xml: str, effects_text: str = "", protocol: str = "firmata") -> plant_mod.Plant:
     return plant_mod.Plant(
         xml, calibration.Calibration(), effects_mod.parse_effects(effects_text), protocol, 1
     )
 
 
+@needs_mujoco
 def test_bench_xml_holds_the_safe_pose_and_senses_the_rail() -> None:
     p = plant(BENCH_XML.read_text())
     for s in p.servos:
@@ -408,6 +419,7 @@ def test_bench_xml_holds_the_safe_pose_and_senses_the_rail() -> None:
     assert p.normal_force > 1.0 and min(p.fsr_counts()) > 0
 
 
+@needs_mujoco
 def test_rail_stiction_holds_a_push_below_it() -> None:
     xml = BENCH_XML.read_text()
     moved = []
@@ -508,6 +520,7 @@ def run_on_bench(
     return run, walk_samples(log)
 
 
+@needs_mujoco
 @pytest.mark.parametrize(
     ("protocol", "mjcf"), [("firmata", "bench"), ("dynamixel", "bench"), ("firmata", "export")]
 )
@@ -545,6 +558,7 @@ def read_for(fd: int, seconds: float) -> bytes:
     return out
 
 
+@needs_mujoco
 def test_pty_contract_boot_banner_answers_and_silent_on_stdin(tmp_path: Path) -> None:
     import termios
     import tty
