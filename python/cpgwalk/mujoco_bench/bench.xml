@@ -1,9 +1,9 @@
 <!--
   The bench, written by hand from its physical description (docs/dynamics.md, "Bodies and
   parameters"), not from `cpgwalk export mjcf`: a carriage of 0.6 kg on a straight rail with
-  the hip 0.18 m above the foot's lowest reach, a 0.10 m thigh (30 g) and a 0.10 m shank
-  (20 g), the knee servo (40 g) at the knee, a rubber foot ball of 10 mm radius (10 g) on a
-  flat floor, two 1 N·m hobby servos.
+  the hip 0.18 m above the foot ball's centre when it touches the floor, a 0.10 m thigh
+  (30 g) and a 0.10 m shank (20 g), the knee servo (40 g) at the knee, a rubber foot ball of
+  10 mm radius (10 g) on a flat floor, two 1 N·m hobby servos.
 
   Choices made here, independently of the kinetic model:
   - the bodies' inertias are MuJoCo's own from the geoms (capsules for the links, a sphere for

@@ -26,7 +26,8 @@ class ServoEffects:
     #: The frame (ms): the command is latched at frame boundaries. ``None``: the protocol's
     #: servo (20 ms for a hobby servo on Firmata, 1 ms for a Dynamixel's goal position).
     frame_ms: float | None = None
-    #: The first frame boundary after power-on (ms); ``None``: drawn from the seed.
+    #: The hip's first frame boundary after power-on (ms; the knee's is one 2 ms pulse slot
+    #: later, as the Servo library drives both in one refresh cycle); ``None``: from the seed.
     frame_phase_ms: float | None = None
     #: Internal latency (ms): a latched command takes effect this much later.
     latency_ms: float = 0.0

@@ -200,6 +200,12 @@ class Plant:
             se.frame_ms if se.frame_ms is not None else (20.0 if protocol == "firmata" else 1.0)
         )
         frame_steps = max(1, round(frame_ms * 1e-3 / self.dt))
+        phase = se.frame_phase_ms
+        first_frame = (
+            round(phase * 1e-3 / self.dt)
+            if phase is not None
+            else int(self.rng.integers(frame_steps))
+        )
         self.qpos: list[int] = []
         self.dof: list[int] = []
         self.servos: list[Servo] = []
@@ -215,21 +221,19 @@ class Plant:
                 raise PlantError(f"the MJCF needs a position actuator on {JOINT_NAMES[name]!r}")
             a = acts[0]
             kp = float(m.actuator_gainprm[a, 0])
-            stall = float(m.actuator_forcerange[a, 1]) if m.actuator_forcelimited[a] else math.inf
-            if not (kp > 0 and stall > 0):
-                raise PlantError(
-                    f"the actuator on {JOINT_NAMES[name]!r} needs kp > 0 and a forcerange"
-                )
+            stall = float(m.actuator_forcerange[a, 1]) if m.actuator_forcelimited[a] else 0.0
             damping = float(m.dof_damping[dof])
-            speed = stall / damping if damping > 0 and math.isfinite(stall) else math.inf
+            if not (kp > 0 and stall > 0 and damping > 0):
+                raise PlantError(
+                    f"the actuator on {JOINT_NAMES[name]!r} needs kp > 0 and a forcerange (the "
+                    "servo's gain and stall torque), and the joint a damping (its back-EMF)"
+                )
+            speed = stall / damping
             m.actuator_gainprm[a, 0] = 0.0  # the servo model below drives the joint
             m.actuator_biasprm[a, :] = 0.0
-            phase = se.frame_phase_ms
-            phase_steps = (
-                round(phase * 1e-3 / self.dt)
-                if phase is not None
-                else int(self.rng.integers(frame_steps))
-            )
+            # One refresh cycle drives both servos (the Servo library sends their pulses one
+            # after the other): the knee's frame starts one pulse slot, 2 ms, after the hip's.
+            phase_steps = first_frame + i * round(2e-3 / self.dt)
             self.servos.append(
                 Servo(
                     ServoParams(

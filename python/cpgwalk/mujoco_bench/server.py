@@ -119,11 +119,7 @@ class DynamixelBench:
         servo = p.servos[i]
         rpm = p.speed(i) * 60 / (2 * math.pi)
         velocity = round(self.cal.joint(("hip", "knee")[i]).sign * rpm / 0.229)
-        current = (
-            round(servo.torque / servo.p.stall_torque * dev.get(38, 2))
-            if math.isfinite(servo.p.stall_torque)
-            else 0
-        )
+        current = round(servo.torque / servo.p.stall_torque * dev.get(38, 2))
         dev.put(dxl.PRESENT_POSITION, 4, self.ticks(i, p.servo_angle_reading(i)))
         dev.put(dxl.PRESENT_VELOCITY, 4, velocity)
         dev.put(dxl.PRESENT_CURRENT, 2, current)
