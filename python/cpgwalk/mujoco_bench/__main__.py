@@ -1,7 +1,7 @@
 """``python -m cpgwalk.mujoco_bench``: the MuJoCo bench on a pseudo-terminal.
 
     python -m cpgwalk.mujoco_bench --protocol firmata|dynamixel [--mjcf export|bench|FILE]
-        [--effects FILE] [--calibration FILE] [--seed N] [--duration S]
+        [--bench FILE] [--effects FILE] [--calibration FILE] [--seed N] [--duration S]
 
 Prints the device path on its first stdout line, then serves until killed; ``silent S`` on
 stdin stops answering for S seconds. Bad input (an unreadable or invalid file, a bad value)
@@ -27,25 +27,28 @@ class BadInput(ValueError):
     """A command-line value the bench cannot use."""
 
 
-def exported_mjcf() -> str:
-    """The MJCF that ``cpgwalk export mjcf`` writes (the CLI from $CPGWALK_CLI, else from
-    PATH)."""
+def exported_mjcf(bench: Path | None) -> str:
+    """The MJCF that ``cpgwalk export mjcf [--bench FILE]`` writes (the CLI from
+    $CPGWALK_CLI, else from PATH)."""
     exe = os.environ.get("CPGWALK_CLI") or shutil.which("cpgwalk")
     if not exe:
         raise BadInput(
             "--mjcf export runs `cpgwalk export mjcf`, but no cpgwalk CLI was found: put it on "
             "PATH, set CPGWALK_CLI, or give --mjcf bench (the hand-written bench) or --mjcf FILE"
         )
-    run = subprocess.run([exe, "export", "mjcf"], capture_output=True, text=True, check=False)
+    cmd = [exe, "export", "mjcf", *(["--bench", str(bench)] if bench else [])]
+    run = subprocess.run(cmd, capture_output=True, text=True, check=False)
     if run.returncode != 0 or "<mujoco" not in run.stdout:
         raise BadInput(f"`{exe} export mjcf` failed: {run.stderr.strip() or run.stdout[:200]}")
     return run.stdout
 
 
-def mjcf_text(choice: str) -> str:
-    """The MJCF `--mjcf` names."""
+def mjcf_text(choice: str, bench: Path | None) -> str:
+    """The MJCF `--mjcf` names (exported with `bench`, which only an export takes)."""
     if choice == "export":
-        return exported_mjcf()
+        return exported_mjcf(bench)
+    if bench is not None:
+        raise BadInput("--bench is the bench file of --mjcf export; drop it or --mjcf")
     path = BENCH_XML if choice == "bench" else Path(choice)
     try:
         return path.read_text(encoding="utf-8")
@@ -63,6 +66,9 @@ def arguments(argv: list[str] | None) -> argparse.Namespace:
         "--mjcf",
         default="export",
         help="export (cpgwalk export mjcf, the default), bench (bench.xml) or a file",
+    )
+    p.add_argument(
+        "--bench", type=Path, help="with --mjcf export: the dynamics bench file to export"
     )
     p.add_argument("--effects", type=Path, help="effects TOML (docs/mujoco-bench.md)")
     p.add_argument("--calibration", type=Path, help="the host's calibration TOML")
@@ -86,7 +92,7 @@ def main(argv: list[str] | None = None) -> int:
             raise BadInput(f"--seed {args.seed} must be non-negative")
         cal = load_calibration(args.calibration)
         effects = load_effects(args.effects)
-        plant = Plant(mjcf_text(args.mjcf), cal, effects, args.protocol, args.seed)
+        plant = Plant(mjcf_text(args.mjcf, args.bench), cal, effects, args.protocol, args.seed)
     except (BadInput, CalibrationError, EffectsError, PlantError) as e:
         print(f"mujoco_bench: {e}", file=sys.stderr)
         return 2
