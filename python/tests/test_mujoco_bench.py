@@ -460,8 +460,10 @@ def walk_samples(log: Path) -> list[dict[str, object]]:
 
 
 def run_on_bench(
-    tmp_path: Path, protocol: str, mjcf: str
+    tmp_path: Path, protocol: str, mjcf: str, via_cli: bool = False
 ) -> tuple[subprocess.CompletedProcess[str], list[dict[str, object]]]:
+    """`cpgwalk run` for 3 s on the MuJoCo bench, started as a module or (`via_cli`) by
+    `cpgwalk emulate --mujoco`."""
     exe = cli_binary()
     if exe is None:
         pytest.skip("the cpgwalk CLI is not built (cargo build --profile ci --bin cpgwalk)")
@@ -473,9 +475,11 @@ def run_on_bench(
         errors.open("w") as err,
         subprocess.Popen(
             [
-                sys.executable,
-                "-m",
-                BENCH_MODULE,
+                *(
+                    [str(exe), "emulate", "--mujoco", "--python", sys.executable]
+                    if via_cli
+                    else [sys.executable, "-m", BENCH_MODULE]
+                ),
                 "--protocol",
                 protocol,
                 "--mjcf",
@@ -522,10 +526,18 @@ def run_on_bench(
 
 @needs_mujoco
 @pytest.mark.parametrize(
-    ("protocol", "mjcf"), [("firmata", "bench"), ("dynamixel", "bench"), ("firmata", "export")]
+    ("protocol", "mjcf", "via_cli"),
+    [
+        ("firmata", "bench", False),
+        ("dynamixel", "bench", False),
+        ("firmata", "export", False),
+        ("dynamixel", "export", True),
+    ],
 )
-def test_cpgwalk_run_walks_on_the_mujoco_bench(tmp_path: Path, protocol: str, mjcf: str) -> None:
-    run, walk = run_on_bench(tmp_path, protocol, mjcf)
+def test_cpgwalk_run_walks_on_the_mujoco_bench(
+    tmp_path: Path, protocol: str, mjcf: str, via_cli: bool
+) -> None:
+    run, walk = run_on_bench(tmp_path, protocol, mjcf, via_cli)
     assert f"on the {protocol} device" in run.stdout
     assert len(walk) >= 290  # 3 s at 100 Hz
     x = np.array([s["x_body_m"] for s in walk], dtype=float)

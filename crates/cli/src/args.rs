@@ -405,6 +405,22 @@ pub struct EmulateArgs {
     /// and both legs' FSRs on the kinematic plant [default: one leg].
     #[arg(long, value_name = "FILE")]
     pub robot: Option<PathBuf>,
+    /// Serve the MuJoCo bench instead of the mock (`docs/mujoco-bench.md`): MuJoCo's plant,
+    /// written outside the kinetic model, behind the same wire protocol; needs Python 3 with
+    /// `mujoco` (`pip install mujoco`).
+    #[arg(long)]
+    pub mujoco: bool,
+    /// With `--mujoco`: the MJCF, `export` (`cpgwalk export mjcf [--bench FILE]`), `bench`
+    /// (the hand-written bench) or a file [default: export].
+    #[arg(long, value_name = "export|bench|FILE", requires = "mujoco")]
+    pub mjcf: Option<PathBuf>,
+    /// With `--mujoco`: the effects file (backlash, deadband, offsets, latency, stiction,
+    /// sensor noise and curves; docs/mujoco-bench.md) [default: every effect off].
+    #[arg(long, value_name = "FILE", requires = "mujoco")]
+    pub effects: Option<PathBuf>,
+    /// With `--mujoco`: the Python interpreter [default: python3].
+    #[arg(long, value_name = "PATH", requires = "mujoco")]
+    pub python: Option<PathBuf>,
     /// Inject a fault at T seconds after start: `silent=T` (stop answering),
     /// `disconnect=T` (close the pty and exit), `garbage=T` (stray bytes between messages),
     /// `stuck-sensor=T` (the IR reading freezes), `boot=T` (silent until T, then boot).

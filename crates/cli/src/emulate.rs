@@ -175,6 +175,9 @@ fn reached(at: Option<f64>, t: f64) -> bool {
 
 /// `cpgwalk emulate`.
 pub fn run(args: EmulateArgs) -> Result<()> {
+    if args.mujoco {
+        return crate::mujoco_bench::serve(&args);
+    }
     let faults = parse_faults(&args.fault)?;
     let robot = match &args.robot {
         Some(path) => crate::model::load_robot(path)?,

@@ -16,6 +16,7 @@ mod jitter;
 mod live;
 mod mcap_log;
 mod model;
+mod mujoco_bench;
 mod output;
 mod pareto;
 mod realtime;
