@@ -125,7 +125,8 @@ fn kernels_parse_and_refuse_what_cannot_run() {
     assert!("sse9-x4".parse::<Kernel>().is_err());
     assert!("avx2".parse::<Kernel>().is_err());
     for isa in [Isa::Avx2, Isa::Avx512] {
-        assert_eq!(Kernel::new(16, isa).is_ok(), isa.is_available());
+        let wide = *isa.lane_counts().last().unwrap();
+        assert_eq!(Kernel::new(wide, isa).is_ok(), isa.is_available());
     }
     assert!(Kernel::new(4, Isa::Avx512).is_err());
     assert!(Kernel::all_available().count() >= 2);
