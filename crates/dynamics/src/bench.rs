@@ -47,9 +47,42 @@ pub struct Links {
     /// Foot sphere radius `r` (m); the ground is the plane `y = −r`.
     pub foot_radius: f64,
     /// The hip's mechanical range `[lo, hi]` of `θ2` (rad).
+    #[cfg_attr(feature = "serde", serde(deserialize_with = "range_pair"))]
     pub hip_range: [f64; 2],
     /// The knee's mechanical range `[lo, hi]` of `θ3` (rad); `lo = 0` is the knee stop.
+    #[cfg_attr(feature = "serde", serde(deserialize_with = "range_pair"))]
     pub knee_range: [f64; 2],
+}
+
+/// Reads a range `[lo, hi]`: exactly two numbers (serde's own `[f64; 2]` lets TOML's reader
+/// drop a third silently).
+#[cfg(feature = "serde")]
+pub(crate) fn range_pair<'de, D: serde::Deserializer<'de>>(d: D) -> Result<[f64; 2], D::Error> {
+    use serde::de::{Error, IgnoredAny, SeqAccess, Visitor};
+    struct Pair;
+    impl<'de> Visitor<'de> for Pair {
+        type Value = [f64; 2];
+        fn expecting(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+            f.write_str("a range [lo, hi] of exactly two numbers")
+        }
+        fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<[f64; 2], A::Error> {
+            let lo = seq
+                .next_element()?
+                .ok_or_else(|| A::Error::invalid_length(0, &self))?;
+            let hi = seq
+                .next_element()?
+                .ok_or_else(|| A::Error::invalid_length(1, &self))?;
+            let mut n = 2;
+            while seq.next_element::<IgnoredAny>()?.is_some() {
+                n += 1;
+            }
+            if n != 2 {
+                return Err(A::Error::invalid_length(n, &self));
+            }
+            Ok([lo, hi])
+        }
+    }
+    d.deserialize_seq(Pair)
 }
 
 /// The two position servos (hip and knee, identical).
@@ -153,7 +186,7 @@ impl Default for Bench {
 
 /// A bench parameter the model cannot use.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
-#[error("bench.{field} = {value} {expected}")]
+#[error("bench.{field} = {} {expected}", Shortest(*value))]
 pub struct BenchError {
     /// The field's path in the bench file, e.g. `links.l1`.
     pub field: &'static str,
@@ -163,8 +196,310 @@ pub struct BenchError {
     pub expected: &'static str,
 }
 
-const POSITIVE: &str = "must be positive and finite";
-const NON_NEGATIVE: &str = "must be non-negative and finite";
+/// A float as errors print it: Rust's shortest round-trip digits, in exponent form for
+/// magnitudes from `1e16` up and below `1e-5` (`1e308`, not 309 digits; `0.001`, `2.5e-7`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Shortest(pub f64);
+
+impl core::fmt::Display for Shortest {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        let magnitude = libm::fabs(self.0);
+        if magnitude.is_finite() && magnitude != 0.0 && !(1e-5..1e16).contains(&magnitude) {
+            write!(f, "{:e}", self.0)
+        } else {
+            write!(f, "{}", self.0)
+        }
+    }
+}
+
+/// The range one scalar field of the bench must lie in, and why (`docs/limits.md`, "Bench
+/// values"): `min < value <= max`, or `min <= value <= max` where `min_included`.
+#[derive(Debug, Clone, Copy)]
+pub struct BenchLimit {
+    /// The field's path in the bench file, e.g. `contact.stiffness`.
+    pub field: &'static str,
+    /// The lower end.
+    pub min: f64,
+    /// Whether `min` itself is allowed.
+    pub min_included: bool,
+    /// The upper end (included).
+    pub max: f64,
+    /// What [`BenchError`] says: the range, its unit and the reason for it.
+    pub expected: &'static str,
+    /// The field's value in a bench.
+    pub value: fn(&Bench) -> f64,
+}
+
+impl BenchLimit {
+    /// Whether `value` is finite and within the limit.
+    pub fn admits(&self, value: f64) -> bool {
+        let above = if self.min_included {
+            value >= self.min
+        } else {
+            value > self.min
+        };
+        value.is_finite() && above && value <= self.max
+    }
+
+    /// The limit of the scalar field `field` (`None` for another name).
+    pub fn of(field: &str) -> Option<&'static BenchLimit> {
+        BENCH_LIMITS.iter().find(|l| l.field == field)
+    }
+
+    /// `Ok` if `value` is admitted, else the [`BenchError`] naming `field`.
+    pub(crate) fn check(&self, field: &'static str, value: f64) -> Result<(), BenchError> {
+        if self.admits(value) {
+            Ok(())
+        } else {
+            Err(BenchError {
+                field,
+                value,
+                expected: self.expected,
+            })
+        }
+    }
+}
+
+/// Each joint range's ends within `±MAX_JOINT_ANGLE` (rad): 16 turns, where a stop never
+/// engages a servo's motion and `sin`, `cos` keep their digits.
+pub const MAX_JOINT_ANGLE: f64 = 100.0;
+
+macro_rules! limit {
+    ($field:literal, $($path:ident).+, $min:expr, $included:expr, $max:expr, $expected:literal) => {
+        BenchLimit {
+            field: $field,
+            min: $min,
+            min_included: $included,
+            max: $max,
+            expected: $expected,
+            value: |b: &Bench| b.$($path).+,
+        }
+    };
+}
+
+/// Every scalar field's limit, in the order [`Bench::validate`] checks them. The upper ends
+/// lie orders of magnitude beyond any bench of this size (the nominal one is
+/// `docs/dynamics.md`'s) and keep the step's arithmetic finite: the stiff terms enter the
+/// implicit update as `k h²` and `c h` at the internal step `h = 1/8 ms`; the lower ends of
+/// the regularisation speeds keep `1/v_s³` finite. `docs/limits.md` gives each reason.
+pub const BENCH_LIMITS: [BenchLimit; 27] = [
+    limit!(
+        "gravity",
+        gravity,
+        0.0,
+        true,
+        100.0,
+        "must be within [0, 100] m/s² (about 10 g; the weight feeds the contact and the feedback's load)"
+    ),
+    limit!(
+        "carriage.mass",
+        carriage.mass,
+        0.0,
+        false,
+        100.0,
+        "must be within (0, 100] kg (a bench carriage; the mass matrix's entries stay comparable)"
+    ),
+    limit!(
+        "carriage.viscous",
+        carriage.viscous,
+        0.0,
+        true,
+        1e4,
+        "must be within [0, 1e4] N·s/m (beyond it the rail holds the carriage still)"
+    ),
+    limit!(
+        "carriage.coulomb",
+        carriage.coulomb,
+        0.0,
+        true,
+        1e4,
+        "must be within [0, 1e4] N (beyond it no leg can move the carriage)"
+    ),
+    limit!(
+        "carriage.slip_speed",
+        carriage.slip_speed,
+        1e-6,
+        true,
+        10.0,
+        "must be within [1e-6, 10] m/s (below, the friction's slope 1/v_s overflows the step; above, it is viscous at every speed)"
+    ),
+    limit!(
+        "carriage.rail_stiffness",
+        carriage.rail_stiffness,
+        0.0,
+        false,
+        1e9,
+        "must be within (0, 1e9] N/m (k h² stays within the implicit step's range)"
+    ),
+    limit!(
+        "carriage.rail_damping",
+        carriage.rail_damping,
+        0.0,
+        true,
+        1e3,
+        "must be within [0, 1e3] s/m (Hunt–Crossley damping; beyond it the rail is a glue)"
+    ),
+    limit!(
+        "links.l1",
+        links.l1,
+        0.0,
+        false,
+        10.0,
+        "must be within (0, 10] m (a bench's thigh; lengths are squared in the mass matrix)"
+    ),
+    limit!(
+        "links.l2",
+        links.l2,
+        0.0,
+        false,
+        10.0,
+        "must be within (0, 10] m (a bench's shank; lengths are squared in the mass matrix)"
+    ),
+    limit!(
+        "links.hip_height",
+        links.hip_height,
+        0.0,
+        false,
+        10.0,
+        "must be within (0, 10] m (a bench's hip above the ground)"
+    ),
+    limit!(
+        "links.thigh_mass",
+        links.thigh_mass,
+        0.0,
+        false,
+        100.0,
+        "must be within (0, 100] kg (the mass matrix's entries stay comparable)"
+    ),
+    limit!(
+        "links.knee_mass",
+        links.knee_mass,
+        0.0,
+        true,
+        100.0,
+        "must be within [0, 100] kg (the mass matrix's entries stay comparable)"
+    ),
+    limit!(
+        "links.shank_mass",
+        links.shank_mass,
+        0.0,
+        false,
+        100.0,
+        "must be within (0, 100] kg (the mass matrix's entries stay comparable)"
+    ),
+    limit!(
+        "links.foot_mass",
+        links.foot_mass,
+        0.0,
+        true,
+        100.0,
+        "must be within [0, 100] kg (the mass matrix's entries stay comparable)"
+    ),
+    limit!(
+        "links.foot_radius",
+        links.foot_radius,
+        0.0,
+        true,
+        1.0,
+        "must be within [0, 1] m (a foot sphere; the ground is the plane y = -r)"
+    ),
+    limit!(
+        "servo.kp",
+        servo.kp,
+        0.0,
+        true,
+        1e4,
+        "must be within [0, 1e4] N·m/rad (the explicit servo torque stays stable at the internal step)"
+    ),
+    limit!(
+        "servo.torque_limit",
+        servo.torque_limit,
+        0.0,
+        true,
+        1e3,
+        "must be within [0, 1e3] N·m (a bench servo's stall torque)"
+    ),
+    limit!(
+        "servo.no_load_speed",
+        servo.no_load_speed,
+        1e-3,
+        true,
+        1e4,
+        "must be within [1e-3, 1e4] rad/s (the back-EMF damping torque_limit/no_load_speed stays finite)"
+    ),
+    limit!(
+        "servo.armature",
+        servo.armature,
+        0.0,
+        true,
+        10.0,
+        "must be within [0, 10] kg·m² (a rotor's inertia at the joint)"
+    ),
+    limit!(
+        "servo.frame",
+        servo.frame,
+        0.0,
+        false,
+        1.0,
+        "must be within (0, 1] s (a servo takes a new reference at least once a second)"
+    ),
+    limit!(
+        "contact.friction",
+        contact.friction,
+        0.0,
+        true,
+        10.0,
+        "must be within [0, 10] (a friction coefficient; rubber on rough ground is about 1)"
+    ),
+    limit!(
+        "contact.stiffness",
+        contact.stiffness,
+        0.0,
+        false,
+        1e8,
+        "must be within (0, 1e8] N/m (k h² stays within the implicit step's range; a stiffer foot is rigid at this step)"
+    ),
+    limit!(
+        "contact.damping",
+        contact.damping,
+        0.0,
+        true,
+        1e3,
+        "must be within [0, 1e3] s/m (Hunt–Crossley damping; beyond it the foot sticks to the ground)"
+    ),
+    limit!(
+        "contact.slip_speed",
+        contact.slip_speed,
+        1e-6,
+        true,
+        10.0,
+        "must be within [1e-6, 10] m/s (below, the friction's slope 1/v_s overflows the step; above, it is viscous at every speed)"
+    ),
+    limit!(
+        "contact.stance_force",
+        contact.stance_force,
+        0.0,
+        true,
+        1e4,
+        "must be within [0, 1e4] N (a threshold on the foot's normal force)"
+    ),
+    limit!(
+        "stops.stiffness",
+        stops.stiffness,
+        0.0,
+        true,
+        1e6,
+        "must be within [0, 1e6] N·m/rad (k h² stays within the implicit step's range)"
+    ),
+    limit!(
+        "stops.damping",
+        stops.damping,
+        0.0,
+        true,
+        1e3,
+        "must be within [0, 1e3] s/rad (Hunt–Crossley damping; beyond it a stop is a glue)"
+    ),
+];
 
 impl Bench {
     /// The weight the rail carries (N): carriage, links and foot under gravity. The feedback's
@@ -222,77 +557,24 @@ impl Bench {
     /// Checks every field.
     ///
     /// # Errors
-    /// A [`BenchError`] naming the first field that is not finite or out of its range:
-    /// masses of the carriage, thigh and shank, lengths, hip height, `ω0`, the frame, the
-    /// stiffnesses and the regularisation speeds must be positive; the other scalars
-    /// non-negative; each range `lo < hi`.
+    /// A [`BenchError`] naming the first field that is not finite or outside its
+    /// [`BENCH_LIMITS`] entry, or a joint range whose ends are not finite, beyond
+    /// `±`[`MAX_JOINT_ANGLE`], or not `lo < hi`.
     pub fn validate(&self) -> Result<(), BenchError> {
-        let (c, l, s, f, st) = (
-            &self.carriage,
-            &self.links,
-            &self.servo,
-            &self.contact,
-            &self.stops,
-        );
-        let positive = [
-            ("carriage.mass", c.mass),
-            ("carriage.slip_speed", c.slip_speed),
-            ("carriage.rail_stiffness", c.rail_stiffness),
-            ("links.l1", l.l1),
-            ("links.l2", l.l2),
-            ("links.hip_height", l.hip_height),
-            ("links.thigh_mass", l.thigh_mass),
-            ("links.shank_mass", l.shank_mass),
-            ("servo.no_load_speed", s.no_load_speed),
-            ("servo.frame", s.frame),
-            ("contact.stiffness", f.stiffness),
-            ("contact.slip_speed", f.slip_speed),
-        ];
-        for (field, value) in positive {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(BenchError {
-                    field,
-                    value,
-                    expected: POSITIVE,
-                });
-            }
+        for limit in &BENCH_LIMITS {
+            limit.check(limit.field, (limit.value)(self))?;
         }
-        let non_negative = [
-            ("gravity", self.gravity),
-            ("carriage.viscous", c.viscous),
-            ("carriage.coulomb", c.coulomb),
-            ("carriage.rail_damping", c.rail_damping),
-            ("links.knee_mass", l.knee_mass),
-            ("links.foot_mass", l.foot_mass),
-            ("links.foot_radius", l.foot_radius),
-            ("servo.kp", s.kp),
-            ("servo.torque_limit", s.torque_limit),
-            ("servo.armature", s.armature),
-            ("contact.friction", f.friction),
-            ("contact.damping", f.damping),
-            ("contact.stance_force", f.stance_force),
-            ("stops.stiffness", st.stiffness),
-            ("stops.damping", st.damping),
-        ];
-        for (field, value) in non_negative {
-            if !(value.is_finite() && value >= 0.0) {
-                return Err(BenchError {
-                    field,
-                    value,
-                    expected: NON_NEGATIVE,
-                });
-            }
-        }
+        let l = &self.links;
         for (field, [lo, hi]) in [
             ("links.hip_range", l.hip_range),
             ("links.knee_range", l.knee_range),
         ] {
             for value in [lo, hi] {
-                if !value.is_finite() {
+                if !(value.is_finite() && libm::fabs(value) <= MAX_JOINT_ANGLE) {
                     return Err(BenchError {
                         field,
                         value,
-                        expected: "must be finite",
+                        expected: "must be finite and within ±100 rad (16 turns)",
                     });
                 }
             }

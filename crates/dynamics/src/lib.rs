@@ -14,7 +14,10 @@ mod two_legs;
 
 #[cfg(feature = "std")]
 pub use bench::BenchFileError;
-pub use bench::{Bench, BenchError, Carriage, FootContact, Links, Servo, Stops};
+pub use bench::{
+    BENCH_LIMITS, Bench, BenchError, BenchLimit, Carriage, FootContact, Links, MAX_JOINT_ANGLE,
+    Servo, Shortest, Stops,
+};
 #[cfg(feature = "std")]
 pub use mjcf::{MJCF_TIMESTEP, mjcf, mjcf_two_legs};
 pub use model::{ArrowMatrix, Inertia, Sym2, Sym3, Sym4, Trig, sym_mul, sym_solve, sym_solve4};

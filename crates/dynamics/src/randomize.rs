@@ -4,7 +4,7 @@
 //! The random numbers come from the caller, so this stays `no_std` and allocation-free and a
 //! seeded generator outside (the CLI's ChaCha) makes the draws reproducible.
 
-use crate::bench::{Bench, BenchError};
+use crate::bench::{Bench, BenchError, BenchLimit};
 
 /// How many uniform numbers one draw takes ([`BenchRanges::sample`]'s `u`), in this order:
 /// servo gain, foot friction, rail viscous damping, carriage mass, servo frame.
@@ -24,15 +24,35 @@ pub const DRAWS: usize = 5;
 pub struct BenchRanges {
     /// `servo.kp` (N·m/rad), log-uniform in `[lo, hi]` (a gain is a scale: 3–10 is as
     /// likely as 10–30); `lo > 0`.
+    #[cfg_attr(
+        feature = "serde",
+        serde(deserialize_with = "crate::bench::range_pair")
+    )]
     pub servo_kp: [f64; 2],
     /// `contact.friction` (μ), uniform.
+    #[cfg_attr(
+        feature = "serde",
+        serde(deserialize_with = "crate::bench::range_pair")
+    )]
     pub contact_friction: [f64; 2],
     /// `carriage.viscous` (N·s/m), uniform.
+    #[cfg_attr(
+        feature = "serde",
+        serde(deserialize_with = "crate::bench::range_pair")
+    )]
     pub carriage_viscous: [f64; 2],
     /// `carriage.mass` (kg), uniform.
+    #[cfg_attr(
+        feature = "serde",
+        serde(deserialize_with = "crate::bench::range_pair")
+    )]
     pub carriage_mass: [f64; 2],
     /// `servo.frame` (s): one of the two, each with probability ½ (the same value twice fixes
     /// it). Each must be a whole number of the model's internal steps (1/8 ms at `dt` = 1 ms).
+    #[cfg_attr(
+        feature = "serde",
+        serde(deserialize_with = "crate::bench::range_pair")
+    )]
     pub servo_frame: [f64; 2],
 }
 
@@ -60,59 +80,62 @@ impl BenchRanges {
         servo_frame: [0.001, 0.020],
     };
 
-    /// Each range with its field in a bench file and how it is sampled, in the order of the
-    /// draws.
-    fn ranges(&self) -> [(&'static str, [f64; 2], Spread); DRAWS] {
+    /// Each range with its field in a bench file, the bench field it draws and how it is
+    /// sampled, in the order of the draws.
+    fn ranges(&self) -> [(&'static str, &'static str, [f64; 2], Spread); DRAWS] {
         [
-            ("randomize.servo_kp", self.servo_kp, Spread::LogUniform),
+            (
+                "randomize.servo_kp",
+                "servo.kp",
+                self.servo_kp,
+                Spread::LogUniform,
+            ),
             (
                 "randomize.contact_friction",
+                "contact.friction",
                 self.contact_friction,
                 Spread::Uniform,
             ),
             (
                 "randomize.carriage_viscous",
+                "carriage.viscous",
                 self.carriage_viscous,
                 Spread::Uniform,
             ),
             (
                 "randomize.carriage_mass",
+                "carriage.mass",
                 self.carriage_mass,
                 Spread::Uniform,
             ),
-            ("randomize.servo_frame", self.servo_frame, Spread::Choice),
+            (
+                "randomize.servo_frame",
+                "servo.frame",
+                self.servo_frame,
+                Spread::Choice,
+            ),
         ]
     }
 
-    /// Checks every range: finite ends, `lo <= hi` (a choice's two values in any order),
-    /// positive for the gain (log-uniform), the mass and the frame, non-negative otherwise.
-    /// That every drawn bench is valid is [`sample`](Self::sample)'s check on the bench.
+    /// Checks every range: each end within its bench field's limit
+    /// ([`BENCH_LIMITS`](crate::BENCH_LIMITS): finite, and e.g. `contact.friction` within
+    /// `[0, 10]`), `lo <= hi` (a choice's two values in any order), and positive for the gain
+    /// (log-uniform). Every drawn bench is then valid but for the frame, which must also be a
+    /// whole number of the model's internal steps (the model checks that).
     ///
     /// # Errors
     /// A [`BenchError`] naming the range (`randomize.servo_kp`, ...).
     pub fn validate(&self) -> Result<(), BenchError> {
-        for (field, [lo, hi], spread) in self.ranges() {
+        for (field, bench_field, [lo, hi], spread) in self.ranges() {
             for value in [lo, hi] {
-                if !value.is_finite() {
-                    return Err(BenchError {
-                        field,
-                        value,
-                        expected: "must be finite",
-                    });
+                if let Some(limit) = BenchLimit::of(bench_field) {
+                    limit.check(field, value)?;
                 }
-                let positive = spread != Spread::Uniform || field == "randomize.carriage_mass";
-                if positive && value <= 0.0 {
+                if spread == Spread::LogUniform && value <= 0.0 {
                     return Err(BenchError {
                         field,
                         value,
-                        expected: "must be positive",
-                    });
-                }
-                if value < 0.0 {
-                    return Err(BenchError {
-                        field,
-                        value,
-                        expected: "must be non-negative",
+                        expected: "must be positive (the gain is drawn log-uniformly)",
                     });
                 }
             }
@@ -133,11 +156,13 @@ impl BenchRanges {
     /// The same `u` always give the same bench.
     ///
     /// # Errors
-    /// A [`BenchError`] naming the range whose `u` is not in `[0, 1]`, or the first invalid
-    /// field of the drawn bench ([`Bench::validate`]).
+    /// A [`BenchError`] naming the range that is invalid ([`validate`](Self::validate)) or
+    /// whose `u` is not in `[0, 1]`, or the first invalid field of the drawn bench
+    /// ([`Bench::validate`]).
     pub fn sample(&self, nominal: &Bench, u: [f64; DRAWS]) -> Result<Bench, BenchError> {
+        self.validate()?;
         let mut value = [0.0; DRAWS];
-        for (i, (field, [lo, hi], spread)) in self.ranges().into_iter().enumerate() {
+        for (i, (field, _, [lo, hi], spread)) in self.ranges().into_iter().enumerate() {
             let ui = u[i];
             if !(0.0..=1.0).contains(&ui) {
                 return Err(BenchError {

@@ -258,3 +258,121 @@ fn the_one_sided_rail_conserves_energy_and_lets_the_carriage_lift() {
         assert_eq!(fixed.step(0.0, 0.0).lift, [0.0, 0.0]);
     }
 }
+
+/// The nominal bench file with `field` (`table.key`, or `gravity`) set to `value`.
+fn with_field(field: &str, value: f64) -> String {
+    let (table, key) = field.split_once('.').unwrap_or(("", field));
+    let number = if value.is_nan() {
+        "nan".to_string()
+    } else {
+        format!("{value:?}")
+    };
+    let mut current = String::new();
+    let mut out = String::new();
+    for line in Bench::NOMINAL.to_toml().lines() {
+        if let Some(name) = line.strip_prefix('[') {
+            current = name.trim_end_matches(']').to_string();
+        }
+        if current == table && line.split(" = ").next() == Some(key) {
+            out += &format!("{key} = {number}\n");
+        } else {
+            out += line;
+            out.push('\n');
+        }
+    }
+    out
+}
+
+/// Every scalar field at either end of its limit (the others nominal) steps 2 s of a swinging
+/// gait at the gait's 1 ms with a finite state: the bounds admit nothing the step cannot
+/// integrate on its own. Just past either end the bench is refused, naming the field.
+#[test]
+fn each_bench_limit_is_simulable_at_its_ends_and_refused_past_them() {
+    use dynamics::{BENCH_LIMITS, Shortest, substeps_for};
+    for limit in &BENCH_LIMITS {
+        let set = |value: f64| Bench::from_toml(&with_field(limit.field, value));
+        let low = if limit.min_included {
+            limit.min
+        } else {
+            limit.min + limit.max * 1e-9
+        };
+        // The frame must be a whole number of internal steps.
+        let low = if limit.field == "servo.frame" {
+            1.25e-4
+        } else {
+            low
+        };
+        for value in [low, limit.max] {
+            let bench = set(value).unwrap_or_else(|e| panic!("{}: {e}", limit.field));
+            assert_eq!((limit.value)(&bench), value);
+            let mut leg = DynamicLeg::new((), &bench, 1e-3, substeps_for(1e-3)).unwrap();
+            for k in 0..2000 {
+                let t = k as f64 * 1e-3;
+                let s = (std::f64::consts::TAU * 2.0 * t).sin();
+                leg.step(0.6 * s, 0.8 + 0.7 * s);
+                let finite = leg.q().iter().chain(&leg.v()).all(|x| x.is_finite());
+                assert!(finite, "{} = {value}: diverged at step {k}", limit.field);
+            }
+        }
+        for value in [limit.max * 1.001, 1e308, f64::NAN, limit.min - 1.0] {
+            if value >= limit.min && value <= limit.max {
+                continue;
+            }
+            let e = set(value).unwrap_err().to_string();
+            let want = format!("bench.{} = {} must be within", limit.field, Shortest(value));
+            assert!(e.starts_with(&want), "{e}");
+        }
+        // The message states the range as the table has it: "must be within [lo, hi] …".
+        let range = limit.expected.strip_prefix("must be within ").unwrap();
+        let (lo, rest) = range[1..].split_once(", ").unwrap();
+        let hi = rest.split_once(']').unwrap().0;
+        assert_eq!(lo.parse::<f64>(), Ok(limit.min), "{}", limit.expected);
+        assert_eq!(hi.parse::<f64>(), Ok(limit.max), "{}", limit.expected);
+        assert_eq!(
+            range.starts_with('['),
+            limit.min_included,
+            "{}",
+            limit.expected
+        );
+    }
+}
+
+#[test]
+fn a_joint_range_of_three_numbers_or_beyond_100_rad_is_refused() {
+    let e = Bench::from_toml("[links]\nhip_range = [-1.0, 1.0, 2.0]\n").unwrap_err();
+    let e = e.to_string();
+    assert!(
+        e.contains("hip_range") && e.contains("invalid length 3"),
+        "{e}"
+    );
+    let e = Bench::from_toml("[links]\nknee_range = [0.0]\n").unwrap_err();
+    assert!(e.to_string().contains("invalid length 1"), "{e}");
+    let mut b = Bench::NOMINAL;
+    b.links.knee_range = [0.0, 1e308];
+    let e = b.validate().unwrap_err();
+    assert_eq!(e.field, "links.knee_range");
+    assert!(e.to_string().contains("= 1e308 "), "{e}");
+}
+
+#[test]
+fn errors_print_floats_in_their_shortest_form() {
+    use dynamics::Shortest;
+    for (v, s) in [
+        (1e308, "1e308"),
+        (-1e308, "-1e308"),
+        (0.1, "0.1"),
+        (2.5e-7, "2.5e-7"),
+        (12345.5, "12345.5"),
+        (0.0, "0"),
+        (f64::NAN, "NaN"),
+        (f64::INFINITY, "inf"),
+        (1e16, "1e16"),
+        (9.81, "9.81"),
+    ] {
+        assert_eq!(Shortest(v).to_string(), s);
+        assert_eq!(
+            Shortest(v).to_string().parse::<f64>().map(f64::to_bits),
+            v.to_string().parse::<f64>().map(f64::to_bits)
+        );
+    }
+}

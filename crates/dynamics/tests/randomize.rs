@@ -101,3 +101,102 @@ fn both_ends_are_exact_for_the_default_ranges() {
     );
     assert!((below[0] - 30.0).abs() < 1e-12 && below[0] <= 30.0);
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 512, ..ProptestConfig::default() })]
+
+    /// Any ranges at all (inverted, NaN, infinite, huge, negative): `sample` returns a valid
+    /// bench within them or an error naming a range, and never panics; whatever `validate`
+    /// admits samples to a valid bench.
+    #[test]
+    fn any_ranges_sample_or_refuse_without_panicking(
+        ends in proptest::array::uniform10(prop_oneof![
+            Just(f64::NAN), Just(f64::INFINITY), Just(-1.0), Just(0.0), Just(1e308),
+            0.0..50.0f64,
+        ]),
+        u in draws(),
+    ) {
+        let r = BenchRanges {
+            servo_kp: [ends[0], ends[1]],
+            contact_friction: [ends[2], ends[3]],
+            carriage_viscous: [ends[4], ends[5]],
+            carriage_mass: [ends[6], ends[7]],
+            servo_frame: [ends[8], ends[9]],
+        };
+        match r.sample(&Bench::NOMINAL, u) {
+            Ok(b) => {
+                prop_assert!(r.validate().is_ok());
+                prop_assert!(b.validate().is_ok());
+            }
+            Err(e) => {
+                prop_assert!(e.field.starts_with("randomize."), "{e}");
+                let v = r.validate().unwrap_err();
+                prop_assert_eq!(v.to_string(), e.to_string());
+            }
+        }
+    }
+}
+
+#[test]
+fn inverted_nan_and_unbounded_ranges_name_the_range() {
+    let r = BenchRanges::DEFAULT;
+    for (field, bad) in [
+        (
+            "randomize.servo_kp",
+            BenchRanges {
+                servo_kp: [30.0, 3.0],
+                ..r
+            },
+        ),
+        (
+            "randomize.carriage_viscous",
+            BenchRanges {
+                carriage_viscous: [f64::NAN, 1.0],
+                ..r
+            },
+        ),
+        (
+            "randomize.contact_friction",
+            BenchRanges {
+                contact_friction: [0.0, 1e308],
+                ..r
+            },
+        ),
+        (
+            "randomize.carriage_mass",
+            BenchRanges {
+                carriage_mass: [0.5, 1e3],
+                ..r
+            },
+        ),
+    ] {
+        let e = bad.validate().unwrap_err();
+        assert_eq!(e.field, field, "{e}");
+        // `sample` refuses them the same way (it clamped into an inverted range before).
+        let s = bad.sample(&Bench::NOMINAL, [0.5; DRAWS]).unwrap_err();
+        assert_eq!(s.to_string(), e.to_string());
+    }
+    let e = BenchRanges {
+        contact_friction: [0.0, 1e308],
+        ..r
+    }
+    .validate()
+    .unwrap_err();
+    assert!(
+        e.to_string()
+            .starts_with("bench.randomize.contact_friction = 1e308 must be within [0, 10]"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_range_of_three_numbers_is_refused() {
+    let e =
+        Bench::from_toml_with_ranges("[randomize]\nservo_kp = [3.0, 10.0, 30.0]\n").unwrap_err();
+    let e = e.to_string();
+    assert!(
+        e.contains("servo_kp") && e.contains("invalid length 3"),
+        "{e}"
+    );
+    assert!(e.contains("exactly two numbers"), "{e}");
+}
