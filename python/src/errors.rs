@@ -163,7 +163,9 @@ fn gait_field(e: &GaitError) -> Option<String> {
         GaitError::Setting { field, .. } => Some(format!("settings.{field}")),
         GaitError::TooManySteps { .. } => Some("settings.duration".into()),
         GaitError::Bench(e) => Some(format!("settings.bench.{}", e.field)),
-        GaitError::RandomizeKinematic { .. } => Some("randomize.benches".into()),
+        GaitError::RandomizeKinematic { .. } | GaitError::TooManyBenches { .. } => {
+            Some("randomize.benches".into())
+        }
         GaitError::Feedback(f) => Some(match f {
             cpg::FeedbackError::NotFinite { joint, law, .. } => {
                 format!("genome.feedback.{joint}.{law}")

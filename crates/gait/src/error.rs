@@ -1,5 +1,6 @@
 //! Why a genome or settings cannot be simulated.
 
+use dynamics::Shortest;
 use joints::Joint;
 
 /// A genome or settings the simulator cannot run, naming the field at fault.
@@ -22,13 +23,23 @@ pub enum GaitError {
         /// The number of benches asked for.
         benches: usize,
     },
+    /// More randomised benches than [`Randomize::MAX_BENCHES`](crate::robust::Randomize::MAX_BENCHES),
+    /// refused before any is drawn.
+    #[error(
+        "randomize.benches = {benches}: at most {max} randomised benches per genome (each is a full rollout of every genome in every generation)",
+        max = crate::robust::Randomize::MAX_BENCHES
+    )]
+    TooManyBenches {
+        /// The number of benches asked for.
+        benches: usize,
+    },
     /// A two-leg robot on the one-sided rail, which the two-leg kinetic model does not have.
     #[error(
         "two legs on the one-sided rail (bench.carriage.one_sided = true) are not modelled: the two-leg kinetic model has the two-sided rail (docs/dynamics.md, \"Two legs\")"
     )]
     TwoLegsOneSided,
     /// A gene between two legs out of its range.
-    #[error("genome.{gene} = {value} must be {expected}")]
+    #[error("genome.{gene} = {} must be {expected}", Shortest(*value))]
     LegGene {
         /// `legs.phase` or `legs.coupling`.
         gene: &'static str,
@@ -44,7 +55,7 @@ pub enum GaitError {
     #[error("genome.feedback: {0}")]
     Feedback(#[from] cpg::FeedbackError),
     /// A pulse amplitude `A` is NaN or infinite.
-    #[error("genome.{joint}.A = {value} is not a finite number; give a finite value")]
+    #[error("genome.{joint}.A = {} is not a finite number; give a finite value", Shortest(*value))]
     Amplitude {
         /// Which joint.
         joint: Joint,
@@ -53,7 +64,8 @@ pub enum GaitError {
     },
     /// A gene is outside the range the model can simulate ([`GENE_LIMITS`](crate::limits::GENE_LIMITS)).
     #[error(
-        "genome.{joint}.{gene} = {value} is outside [{min}, {max}], the range the model can simulate; give a value within it"
+        "genome.{joint}.{gene} = {} is outside [{}, {}], the range the model can simulate; give a value within it",
+        Shortest(*value), Shortest(*min), Shortest(*max)
     )]
     GeneOutOfRange {
         /// Which joint.
@@ -69,7 +81,8 @@ pub enum GaitError {
     },
     /// A neuron is too fast for RK4 at this `dt`: the state would diverge.
     #[error(
-        "genome.{joint}.{gene} = {value}: this neuron changes at up to {rate:.4e} /s, too fast for RK4 at dt = {dt} s (dt times the rate must be at most {max}); raise tau_m and tau_s, lower sigma_s and sigma_f, or use a smaller dt",
+        "genome.{joint}.{gene} = {}: this neuron changes at up to {rate:.4e} /s, too fast for RK4 at dt = {} s (dt times the rate must be at most {max}); raise tau_m and tau_s, lower sigma_s and sigma_f, or use a smaller dt",
+        Shortest(*value), Shortest(*dt),
         max = crate::limits::MAX_RK4_RATE
     )]
     Stiff {
@@ -86,7 +99,8 @@ pub enum GaitError {
     },
     /// The rollout would take more than [`MAX_STEPS`](crate::limits::MAX_STEPS) steps.
     #[error(
-        "settings.duration = {duration} s at dt = {dt} s is {steps:.4e} steps; a rollout takes at most {max} steps (a trace keeps every one): shorten the duration or use a larger dt",
+        "settings.duration = {} s at dt = {} s is {steps:.4e} steps; a rollout takes at most {max} steps (a trace keeps every one): shorten the duration or use a larger dt",
+        Shortest(*duration), Shortest(*dt),
         max = crate::limits::MAX_STEPS
     )]
     TooManySteps {
@@ -98,7 +112,7 @@ pub enum GaitError {
         steps: f64,
     },
     /// A setting is out of its valid range.
-    #[error("settings.{field} = {value}: {expected}")]
+    #[error("settings.{field} = {}: {expected}", Shortest(*value))]
     Setting {
         /// The setting's name as written in gait files (`dt`, `leg.l1`, …).
         field: &'static str,

@@ -173,6 +173,8 @@ impl GaitProblem {
                 benches: randomize.benches,
             });
         }
+        // Before anything is drawn: each bench is held, and a huge count would be allocated.
+        Randomize::check_benches(randomize.benches)?;
         let benches = crate::robust::draw_benches(
             &settings.bench(),
             &randomize.ranges,
@@ -429,6 +431,8 @@ impl EvolveConfig {
                 });
             }
         }
+        // The randomised benches before the problem is built, which draws them.
+        self.validate_randomize()?;
         self.problem().map_err(ConfigError::Gait)?;
         for (i, (range, name)) in self.search_box.to_array().iter().zip(names).enumerate() {
             let limit = limits[i % 6];
@@ -446,23 +450,57 @@ impl EvolveConfig {
         }
         self.validate_feedback_box()?;
         self.validate_legs_box()?;
-        if self.randomize.benches > Randomize::MAX_BENCHES {
-            return Err(ConfigError::Randomize(format!(
-                "randomize.benches = {}: at most {} benches per genome (each is a full rollout)",
-                self.randomize.benches,
-                Randomize::MAX_BENCHES
-            )));
-        }
-        self.randomize
-            .ranges
-            .validate()
-            .map_err(|e| ConfigError::Randomize(format!("randomize.ranges: {e}")))?;
         self.strategy(0).map_err(ConfigError::Strategy)?;
         match self.stop.max_generations {
             Some(g) if g <= crate::limits::MAX_GENERATIONS => {}
             value => return Err(ConfigError::Generations { value }),
         }
         self.stop.validate().map_err(ConfigError::Stop)
+    }
+
+    /// The randomised benches, checked before any is drawn: their number within
+    /// [`Randomize::MAX_BENCHES`], each range within its bench field's limits
+    /// ([`dynamics::BenchRanges::validate`]) and, on the dynamic model, each servo frame a
+    /// whole number of the model's internal steps; every error names the field as the
+    /// configuration has it (`randomize.ranges.servo_kp`), not a drawn value.
+    fn validate_randomize(&self) -> Result<(), ConfigError> {
+        let r = &self.randomize;
+        Randomize::check_benches(r.benches).map_err(|e| ConfigError::Randomize(e.to_string()))?;
+        let range_field = |field: &str| {
+            std::format!(
+                "randomize.ranges.{}",
+                field.strip_prefix("randomize.").unwrap_or(field)
+            )
+        };
+        r.ranges.validate().map_err(|e| {
+            ConfigError::Randomize(std::format!(
+                "{} = {} {}",
+                range_field(e.field),
+                dynamics::Shortest(e.value),
+                e.expected
+            ))
+        })?;
+        let dt = self.settings.dt;
+        // A bad dt is the settings' error, named there.
+        if r.benches > 0
+            && self.settings.model == crate::Model::Dynamic
+            && dt.is_finite()
+            && dt > 0.0
+        {
+            let internal = dt / f64::from(dynamics::substeps_for(dt));
+            for frame in r.ranges.servo_frame {
+                if cpg::whole_steps(frame, internal).is_none_or(|n| n == 0) {
+                    return Err(ConfigError::Randomize(std::format!(
+                        "{} = {}: each frame must be a whole number of the model's internal steps of {} s (dt / {})",
+                        range_field("servo_frame"),
+                        dynamics::Shortest(frame),
+                        dynamics::Shortest(internal),
+                        dynamics::substeps_for(dt)
+                    )));
+                }
+            }
+        }
+        Ok(())
     }
 
     /// The legs' genes: the ones the robot's controller evolves (`LegsBox::for_robot`), with
@@ -514,6 +552,14 @@ impl EvolveConfig {
             } else {
                 (-1e6, 1e6)
             };
+            if r.min > r.max {
+                return Err(ConfigError::SearchBoxRange {
+                    gene,
+                    min: r.min,
+                    max: r.max,
+                    log: r.log,
+                });
+            }
             for (end, value) in [("min", r.min), ("max", r.max)] {
                 if !(min..=max).contains(&value) || r.log {
                     return Err(ConfigError::SearchBox {
@@ -626,7 +672,8 @@ pub enum ConfigError {
     LegsBox(String),
     /// A search-box bound is outside the gene's limits.
     #[error(
-        "search_box.{gene}.{end} = {value} is outside [{min}, {max}], the range the model can simulate"
+        "search_box.{gene}.{end} = {} is outside [{}, {}], the range the model can simulate",
+        dynamics::Shortest(*value), dynamics::Shortest(*min), dynamics::Shortest(*max)
     )]
     SearchBox {
         /// The gene (`hip.A`, …).
@@ -642,7 +689,8 @@ pub enum ConfigError {
     },
     /// A search-box range that cannot be searched.
     #[error(
-        "search_box.{gene} = {min}..{max}{}: give min <= max{}",
+        "search_box.{gene} = {}..{}{}: give min <= max{}",
+        dynamics::Shortest(*min), dynamics::Shortest(*max),
         if *log { " on a log scale" } else { "" },
         if *log { ", both > 0" } else { "" }
     )]

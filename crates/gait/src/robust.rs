@@ -152,6 +152,18 @@ impl Randomize {
     /// The most benches a genome is scored on (each is a full rollout per genome).
     pub const MAX_BENCHES: usize = 64;
 
+    /// Checks a number of benches against [`MAX_BENCHES`](Self::MAX_BENCHES) where it
+    /// enters (a flag, a configuration, a checkpoint), before anything is drawn.
+    ///
+    /// # Errors
+    /// [`GaitError::TooManyBenches`](crate::GaitError::TooManyBenches) above the limit.
+    pub fn check_benches(benches: usize) -> Result<(), crate::GaitError> {
+        if benches > Self::MAX_BENCHES {
+            return Err(crate::GaitError::TooManyBenches { benches });
+        }
+        Ok(())
+    }
+
     /// Whether no bench is drawn.
     pub fn is_off(&self) -> bool {
         self.benches == 0

@@ -39,7 +39,7 @@ fn a_genome_rk4_cannot_follow_is_refused_naming_the_gene() {
         "{err}"
     );
     assert!(
-        err.to_string().starts_with("genome.hip.tau_m = 0.000001"),
+        err.to_string().starts_with("genome.hip.tau_m = 1e-6:"),
         "{err}"
     );
     // The same genome at a step RK4 can follow runs.

@@ -308,3 +308,121 @@ proptest! {
         }
     }
 }
+
+/// A dynamic-model configuration (issue 26's F1, F2: the randomised benches are checked
+/// before any is drawn).
+fn dynamic_config() -> EvolveConfig {
+    let mut config = EvolveConfig::default();
+    config.settings = Settings::for_model(gait::Model::Dynamic);
+    config.settings.duration = 1.0;
+    config
+}
+
+#[test]
+fn too_many_randomised_benches_are_refused_before_any_is_drawn() {
+    // A billion benches took minutes to draw and then aborted on an 8 GiB allocation.
+    let mut config = dynamic_config();
+    config.randomize.benches = 1_000_000_000;
+    let e = config.validate().unwrap_err().to_string();
+    assert!(
+        e.starts_with("randomize.benches = 1000000000: at most 64"),
+        "{e}"
+    );
+    // The problem refuses it too, before drawing.
+    let problem = gait::GaitProblem::new(
+        config.settings,
+        &config.search_box,
+        gait::Objective::J1,
+        true,
+    )
+    .unwrap();
+    assert!(matches!(
+        problem.with_randomized_benches(&config.randomize),
+        Err(GaitError::TooManyBenches {
+            benches: 1_000_000_000
+        })
+    ));
+    assert!(gait::robust::Randomize::check_benches(64).is_ok());
+    // And a resumed checkpoint's.
+    let fine = dynamic_config();
+    let strategy = fine.strategy(1).unwrap();
+    let mut checkpoint = gait::RunCheckpoint::new(1, Vec::new(), fine, strategy);
+    checkpoint.config.randomize.benches = usize::MAX;
+    let e = checkpoint.validate().unwrap_err().to_string();
+    assert!(e.starts_with("randomize.benches = "), "{e}");
+}
+
+#[test]
+fn bad_randomise_ranges_name_the_configurations_field() {
+    type Spoil = (&'static str, fn(&mut dynamics::BenchRanges));
+    let cases: [Spoil; 6] = [
+        ("randomize.ranges.servo_kp = 3 must be at least", |r| {
+            r.servo_kp = [30.0, 3.0]
+        }),
+        (
+            "randomize.ranges.carriage_viscous = NaN must be within",
+            |r| r.carriage_viscous = [f64::NAN, 1.0],
+        ),
+        // Was `settings.bench.contact.friction = -0.9076…`, a drawn value.
+        (
+            "randomize.ranges.contact_friction = -2 must be within",
+            |r| r.contact_friction = [-2.0, 1.0],
+        ),
+        // Made every evaluation NaN, and the run still wrote a best gait.
+        (
+            "randomize.ranges.contact_friction = 1e308 must be within [0, 10]",
+            |r| r.contact_friction = [0.0, 1e308],
+        ),
+        (
+            "randomize.ranges.servo_frame = 0.00101: each frame must be a whole number",
+            |r| r.servo_frame = [0.00101, 0.02],
+        ),
+        ("randomize.ranges.servo_kp = 0 must be", |r| {
+            r.servo_kp = [0.0, 3.0]
+        }),
+    ];
+    for (want, spoil) in cases {
+        let mut config = dynamic_config();
+        config.randomize.benches = 4;
+        spoil(&mut config.randomize.ranges);
+        let e = config.validate().unwrap_err().to_string();
+        assert!(e.starts_with(want), "{e}");
+        // The same from a checkpoint.
+        let mut fine = dynamic_config();
+        fine.randomize.benches = 4;
+        let strategy = fine.strategy(1).unwrap();
+        let mut checkpoint = gait::RunCheckpoint::new(1, Vec::new(), fine, strategy);
+        spoil(&mut checkpoint.config.randomize.ranges);
+        let e = checkpoint.validate().unwrap_err().to_string();
+        assert!(e.starts_with(want), "{e}");
+    }
+}
+
+#[test]
+fn an_inverted_feedback_range_names_its_field_and_floats_print_short() {
+    let mut config = EvolveConfig::default();
+    config.search_box.feedback = gait::FeedbackBox::with_laws(&["load"]).unwrap();
+    config.search_box.feedback.hip.load = Some(gait::GeneRange::linear(1.0, -1.0));
+    let e = config.validate().unwrap_err().to_string();
+    assert!(
+        e.starts_with("search_box.feedback.hip.load = 1..-1: give min <= max"),
+        "{e}"
+    );
+    // 1e308 as 1e308, not 309 digits.
+    let mut config = EvolveConfig::default();
+    config.search_box.hip.A.max = 1e308;
+    let e = config.validate().unwrap_err().to_string();
+    assert!(
+        e.starts_with("search_box.hip.A.max = 1e308 is outside [-1000, 1000]"),
+        "{e}"
+    );
+    let mut settings = Settings::for_model(gait::Model::Dynamic);
+    let mut bench = dynamics::Bench::NOMINAL;
+    bench.contact.stiffness = 1e308;
+    settings.bench = Some(bench);
+    let e = Simulator::new(settings).unwrap_err().to_string();
+    assert!(
+        e.starts_with("settings.bench.contact.stiffness = 1e308 must be within (0, 1e8] N/m"),
+        "{e}"
+    );
+}
