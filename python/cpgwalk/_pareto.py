@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -71,7 +72,8 @@ class Front:
 def read_pareto(path: str | os.PathLike[str]) -> Front:
     """Reads a ``pareto.csv`` that ``cpgwalk evolve --strategy nsga2`` wrote (or the run's
     directory holding one). Raises :class:`GaitIOError` if it cannot be read and
-    :class:`GaitFileError` (naming the line) if it is not a front."""
+    :class:`GaitFileError` (naming the line, and the column of a value that is not a finite
+    number; a NaN distance was not simulated and is kept) if it is not a front."""
     path = os.fspath(path)
     if os.path.isdir(path):
         path = os.path.join(path, "pareto.csv")
@@ -102,9 +104,14 @@ def read_pareto(path: str | os.PathLike[str]) -> Front:
         if len(fields) != width:
             raise error(number, f"{len(fields)} fields, expected {width}")
         try:
-            rows.append([float(v) for v in fields])
+            values = [float(v) for v in fields]
         except ValueError as e:
             raise error(number, str(e)) from e
+        for name, value in zip(header, values, strict=True):
+            # The distance is NaN where it was not simulated; the rest of a front is finite.
+            if not math.isfinite(value) and not (name == "distance" and math.isnan(value)):
+                raise error(number, f"{name} = {value!r} is not a finite number")
+        rows.append(values)
     table = np.asarray(rows, dtype=np.float64).reshape(len(rows), width)
     return Front(
         genes=np.ascontiguousarray(table[:, len(PARETO_COLUMNS) :]),

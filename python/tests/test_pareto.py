@@ -229,3 +229,22 @@ def test_read_pareto_of_a_two_leg_run(tmp_path) -> None:
     assert best.legs["coupling"] == front.genes[front.best_index(1.0), 13]
     with pytest.raises(cpgwalk.InvalidParameterError, match="not the genes of a run"):
         cpgwalk.Genome.from_genes([0.0] * 14, [*cpgwalk.GENE_NAMES, "legs.x", "legs.y"])
+
+
+def test_read_pareto_refuses_non_finite_values(tmp_path) -> None:
+    """A NaN J1 was summarised as the lowest J2 (issue 26): a value that is not finite is
+    refused naming its line and column; a NaN distance (not simulated) is kept."""
+    header = ",".join(["j1", "energy", "distance", "violation", *cpgwalk.GENE_NAMES])
+    genes = ",".join(repr(float(g)) for g in cpgwalk.Genome.example().to_array())
+    path = tmp_path / "pareto.csv"
+    path.write_text(f"{header}\n-3.5,100.0,NaN,0.0,{genes}\n")
+    front = cpgwalk.read_pareto(path)
+    assert len(front) == 1 and np.isnan(front.distance[0])
+    for column, row in [
+        ("j1", f"nan,100.0,1.0,0.0,{genes}"),
+        ("energy", f"-3.5,inf,1.0,0.0,{genes}"),
+    ]:
+        path.write_text(f"{header}\n-3.0,90.0,1.0,0.0,{genes}\n{row}\n")
+        message = f"line 3: {column} = .* is not a finite number"
+        with pytest.raises(cpgwalk.GaitFileError, match=message):
+            cpgwalk.read_pareto(path)

@@ -1088,16 +1088,33 @@ pub fn run(args: EvolveArgs) -> Result<()> {
     }
 }
 
+/// The fewest control cycles a trial walks (`--trial-duration` at `--rate`).
+const MIN_TRIAL_CYCLES: u32 = 10;
+
 fn new_run(
     args: &EvolveArgs,
     device: &str,
     command: Vec<String>,
 ) -> Result<(TrialsCheckpoint, Files, GaitFile)> {
     let t = &args.trials;
-    if !(t.trial_duration.is_finite() && t.trial_duration > 0.0 && t.trial_duration <= 600.0) {
+    // At least MIN_TRIAL_CYCLES control cycles (a walk to score; `--rate` itself is checked
+    // with the controller below), at most 600 s (docs/limits.md).
+    let cycles = if t.rate.is_finite() && t.rate > 0.0 {
+        MIN_TRIAL_CYCLES as f64 / t.rate
+    } else {
+        0.0
+    };
+    if !(t.trial_duration.is_finite()
+        && t.trial_duration > 0.0
+        && t.trial_duration >= cycles
+        && t.trial_duration <= 600.0)
+    {
         return Err(bad_input(format!(
-            "--trial-duration {} must be a positive number of seconds, at most 600",
-            t.trial_duration
+            "--trial-duration {} must be a number of seconds from {} ({MIN_TRIAL_CYCLES} \
+             control cycles at --rate {}) to 600",
+            dynamics::Shortest(t.trial_duration),
+            dynamics::Shortest(cycles),
+            t.rate
         )));
     }
     if t.evaluations == 0 || t.evaluations > 100_000 {

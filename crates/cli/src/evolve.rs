@@ -124,6 +124,14 @@ fn resolve(args: EvolveArgs) -> Result<Job> {
             .ok_or_else(|| bad_input(format!("--feedback {}: unknown law", laws.join(","))))?;
     }
     if let Some(n) = args.randomize {
+        // Checked here, before anything is drawn, and named as the user wrote it.
+        gait::robust::Randomize::check_benches(n).map_err(|_| {
+            bad_input(format!(
+                "--randomize {n}: at most {} randomised benches per genome (each is a full \
+                 rollout of every genome in every generation)",
+                gait::robust::Randomize::MAX_BENCHES
+            ))
+        })?;
         config.randomize.benches = n;
         if let Some(ranges) = file_ranges {
             config.randomize.ranges = ranges;
@@ -329,6 +337,27 @@ fn write_best(job: &Job, problem: &gait::GaitProblem) -> Result<Option<GaitFile>
     Ok(Some(gait))
 }
 
+/// A run whose every evaluation so far was non-finite (every genome diverged or scored NaN)
+/// is an error, not a result: exit 1 before a checkpoint, a history of NaN or a best gait is
+/// written.
+fn no_finite_evaluation(job: &Job) -> Result<()> {
+    let strategy = job.strategy.as_dyn();
+    if strategy
+        .best()
+        .is_some_and(|best| best.evaluation.is_valid())
+    {
+        return Ok(());
+    }
+    anyhow::bail!(
+        "all {} evaluations were non-finite (every genome's rollout diverged or scored NaN), so \
+         there is no result and nothing was written to {} but config.toml: check the bench \
+         (settings.bench or --bench, against the bench rows of docs/limits.md), the \
+         randomised ranges (randomize.ranges) and settings.dt",
+        strategy.evaluations(),
+        job.out.display()
+    )
+}
+
 /// `cpgwalk evolve`.
 pub fn run(args: EvolveArgs) -> Result<()> {
     // On the bench: every evaluation a trial (`bench_evolve.rs`).
@@ -390,6 +419,7 @@ pub fn run(args: EvolveArgs) -> Result<()> {
         };
         let report = ga::run(job.strategy.as_dyn_mut(), &problem, &options, &mut progress)
             .map_err(|e| anyhow::anyhow!(describe_ga_error(&e)))?;
+        no_finite_evaluation(&job)?;
         write_checkpoint(&job)?;
         let done = match report.reason {
             StopReason::Generations => limit.is_some_and(|l| report.generation >= l),

@@ -589,6 +589,9 @@ enum ReplayError {
     Model(String),
     /// A logged command the calibration refuses.
     Command { cycle: usize, error: String },
+    /// The model's state went non-finite at this cycle: the bench cannot be replayed (a
+    /// diverged replay is no fit, never a perfect one).
+    Diverged { cycle: usize },
 }
 
 /// One log replayed on one bench: the residuals' sums.
@@ -632,6 +635,9 @@ fn replay(log: &Log, bench: &Bench) -> Result<Fit, ReplayError> {
             now = c.t_ns;
         }
         let q = mock.measured_angles();
+        if !(q.hip.is_finite() && q.knee.is_finite() && mock.x_b().is_finite()) {
+            return Err(ReplayError::Diverged { cycle: k });
+        }
         if c.ir_new {
             held = mock.x_b();
         }
@@ -1194,6 +1200,11 @@ fn start_error(logs: &[Log], (i, e): (usize, ReplayError)) -> anyhow::Error {
     let log = logs[i].path.display();
     match e {
         ReplayError::Model(m) => bad_input(format!("the start bench cannot replay {log}: {m}")),
+        ReplayError::Diverged { cycle } => bad_input(format!(
+            "the start bench cannot replay {log}: the simulation diverged at cycle {cycle} (a \
+             non-finite joint angle or carriage position); check its values against the bench \
+             rows of docs/limits.md"
+        )),
         ReplayError::Command { cycle, error } => bad_input(format!(
             "{log}: cycle {cycle}'s command cannot be replayed: {error}"
         )),

@@ -94,6 +94,20 @@ pub fn export(args: ExportArgs) -> Result<()> {
         Some(path) => load_robot(path)?.robot,
         None => gait::Robot::ONE_LEG,
     };
+    // Validated as `simulate` validates it: a bench the model cannot step (e.g. a servo frame
+    // that is not a whole number of internal steps) is not exported either.
+    let settings = Settings {
+        robot,
+        ..Settings::for_model(Model::Dynamic)
+    }
+    .with_bench(bench);
+    gait::Simulator::new(settings).map_err(|e| {
+        let source = args.bench.as_ref().map_or_else(
+            || "the nominal bench".to_owned(),
+            |p| format!("bench file {}", p.display()),
+        );
+        bad_input(format!("{source}: {e} (`simulate` refuses it too)"))
+    })?;
     let text = match (args.format, robot.legs()) {
         (ExportFormat::Mjcf, [front, rear]) => {
             dynamics::mjcf_two_legs(&bench, [front.hip_x, rear.hip_x]).map_err(|e| {

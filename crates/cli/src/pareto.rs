@@ -90,8 +90,8 @@ pub fn write(path: &Path, front: &[ga::Individual], problem: &gait::GaitProblem)
 /// Parses a `pareto.csv`: the header's cost columns, then the names of a gene layout.
 ///
 /// # Errors
-/// A wrong header, a row of the wrong length, or a field that is not a number, naming the
-/// line.
+/// A wrong header, a row of the wrong length, or a field that is not a number or not finite
+/// (but a NaN distance, which was not simulated), naming the line and the column.
 pub fn parse(text: &str) -> Result<Front> {
     let mut lines = text.lines();
     let costs = COST_COLUMNS.join(",");
@@ -128,7 +128,10 @@ pub fn parse(text: &str) -> Result<Front> {
         let mut values = Vec::with_capacity(width);
         for (field, name) in fields.iter().zip(&names) {
             match field.parse::<f64>() {
-                Ok(v) => values.push(v),
+                // The distance is NaN where it was not simulated; every other value is finite
+                // in a front that evolve wrote.
+                Ok(v) if v.is_finite() || (*name == "distance" && v.is_nan()) => values.push(v),
+                Ok(_) => bail!("line {number}: {name} = {field:?} is not a finite number"),
                 Err(_) => bail!("line {number}: {name} = {field:?} is not a number"),
             }
         }

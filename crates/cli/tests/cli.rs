@@ -19,6 +19,9 @@ mod fuzz_corpus;
 /// `identify`: a mismatched mock bench's parameters recovered from its logs, a held-out walk
 /// predicted, bad input refused.
 mod identify;
+/// Issue 26's bad inputs: randomised benches, bench values bounded above, a start bench that
+/// cannot be replayed, and the smaller ones; each exit 2 naming the field.
+mod input_bounds;
 /// The limits on sizes and values (issue 18): each refused as bad input, nothing written.
 mod limits;
 /// `run --live`: a Foxglove WebSocket client sees the log's channels and their messages, and a
