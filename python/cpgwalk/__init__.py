@@ -14,6 +14,8 @@ re-exports them and adds the Python-side pieces:
   over any ``concurrent.futures.Executor`` (dask, process pools);
 - :func:`read_pareto`: an NSGA-II run's ``pareto.csv`` as a :class:`Front` (J1 against
   energy);
+- :func:`read_archive`: a ``cpgwalk repertoire`` run's ``archive.csv`` as an
+  :class:`Archive` (``Evaluator.evaluate_measures`` gives the same descriptors, for pyribs);
 - :func:`read_mcap`: a recorded log back into numpy arrays;
 - :mod:`cpgwalk.plot` (needs the ``plot`` extra): stick figures, animations, displacement,
   CPG outputs, gait diagrams, convergence.
@@ -61,12 +63,14 @@ from ._cpgwalk import (
     save_gait,
     simulate,
 )
+from ._archive import Archive, read_archive
 from ._distributed import evaluate_chunk
 from ._evolve import Result, evolve
 from ._mcap import read_mcap
 from ._pareto import PARETO_REFERENCE, Front, read_pareto
 
 __all__ = [
+    "Archive",
     "COLUMNS",
     "DYNAMIC_COLUMNS",
     "COST_NAMES",
@@ -105,6 +109,7 @@ __all__ = [
     "evaluate_chunk",
     "evolve",
     "load_gait",
+    "read_archive",
     "read_mcap",
     "read_pareto",
     "save_gait",

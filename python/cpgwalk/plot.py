@@ -618,3 +618,58 @@ def _cmap(n: int, name: str = "Blues") -> npt.NDArray[np.float64]:
     from matplotlib import colormaps
 
     return np.asarray(colormaps[name](np.linspace(0.35, 1.0, max(n, 1))), dtype=np.float64)
+
+
+def archive(
+    archive: Any,
+    x: str | None = None,
+    y: str | None = None,
+    value: str = "distance",
+    ax: Axes | None = None,
+) -> Figure:
+    """A repertoire's map as a heatmap: each elite's cell over descriptors ``x`` and ``y``
+    (default the archive's first two; one descriptor gives a single row) coloured by its
+    ``value`` column (``"distance"``, ``"j1"`` or any other), empty cells blank.
+    ``archive`` is a :class:`cpgwalk.Archive` (``read_archive``). With the run's grid known
+    (``config.toml`` beside the archive) the heatmap's cells are the archive's, else 20 bins
+    over the elites' span."""
+    names = list(archive.descriptors)
+    if not names:
+        raise InvalidParameterError("the archive has no descriptors")
+    x = x if x is not None else names[0]
+    y = y if y is not None else (names[1] if len(names) > 1 else None)
+    for name in (x, y, value):
+        if name is not None and name not in archive.columns:
+            raise InvalidParameterError(f"{name!r} is not a column of the archive: {names}")
+
+    def axis(name: str) -> tuple[_Floats, _Floats]:
+        values = np.asarray(archive[name], dtype=np.float64)
+        if archive.ranges is not None and name in names:
+            (lo, hi), n = archive.ranges[names.index(name)], archive.cells[names.index(name)]
+        else:
+            lo = float(values.min()) if len(values) else 0.0
+            hi = float(values.max()) if len(values) else 1.0
+            hi, n = (hi if hi > lo else lo + 1.0), 20
+        edges = np.linspace(lo, hi, n + 1)
+        index = np.clip(np.searchsorted(edges, values, side="right") - 1, 0, n - 1)
+        return edges, index
+
+    x_edges, xi = axis(x)
+    if y is not None:
+        y_edges, yi = axis(y)
+    else:
+        y_edges, yi = np.array([0.0, 1.0]), np.zeros(len(archive), dtype=np.intp)
+    grid = np.full((len(y_edges) - 1, len(x_edges) - 1), np.nan)
+    colour = np.asarray(archive[value], dtype=np.float64)
+    for i, j, v in zip(yi.tolist(), xi.tolist(), colour.tolist(), strict=True):
+        if np.isnan(grid[i, j]) or v > grid[i, j]:
+            grid[i, j] = v
+    fig, ax = _figure(ax, (6.4, 4.8))
+    mesh = ax.pcolormesh(x_edges, y_edges, np.ma.masked_invalid(grid), cmap="viridis")
+    fig.colorbar(mesh, ax=ax, label=value)
+    ax.set_xlabel(x)
+    ax.set_ylabel(y if y is not None else "")
+    if y is None:
+        ax.set_yticks([])
+    ax.set_title(f"{len(archive)} elites")
+    return fig

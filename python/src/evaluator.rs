@@ -215,6 +215,55 @@ impl PyEvaluator {
         ))
     }
 
+    /// The cost, constraint violation and gait descriptors of each row of `genomes` (shape
+    /// `(n, len(gene_names))`), for a quality-diversity optimiser such as pyribs: `costs` and
+    /// `violations` as `evaluate` returns them, `measures` of shape `(n, len(descriptors))`
+    /// with the descriptors (`"duty_factor"`, `"stride_frequency"`, `"step_length"`, and for
+    /// two legs `"second_duty_factor"`, `"phase_lag"`) tallied in the same rollout. NaN
+    /// where the simulator cannot run the genome (and a phase lag without one). Runs in
+    /// parallel without the GIL.
+    #[pyo3(signature = (genomes, descriptors = vec!["duty_factor".to_string(), "stride_frequency".to_string()]))]
+    fn evaluate_measures<'py>(
+        &self,
+        py: Python<'py>,
+        genomes: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+        descriptors: Vec<String>,
+    ) -> PyResult<(Floats<'py>, Floats<'py>, Bound<'py, numpy::PyArray2<f64>>)> {
+        let chosen = gait::Descriptor::parse_list(&descriptors.join(","))
+            .map_err(|e| invalid(format!("descriptors: {e}"), Some("descriptors")))?;
+        let one_leg = self.problem.simulator().settings().robot.is_one_leg();
+        if let Some(d) = chosen.iter().find(|d| d.needs_two_legs() && one_leg) {
+            return Err(invalid(
+                format!("descriptors: {d} needs a two-leg robot but this one has one leg"),
+                Some("descriptors"),
+            ));
+        }
+        let width = chosen.len();
+        let problem = self.problem.clone().with_descriptors(chosen);
+        let rows = genome_rows(&genomes, problem.layout().len())?;
+        drop(genomes);
+        let mut out = vec![ga::Evaluation::INVALID; rows.len()];
+        let evaluator = &self.evaluator;
+        py.detach(|| evaluator.evaluate(&problem, &rows, &mut out))
+            .map_err(|e| ga_error(&e))?;
+        let mut flat = Vec::with_capacity(out.len() * width);
+        for e in &out {
+            let m = e.measures.as_slice();
+            if m.len() == width {
+                flat.extend_from_slice(m);
+            } else {
+                flat.extend(std::iter::repeat_n(f64::NAN, width));
+            }
+        }
+        let measures = numpy::ndarray::Array2::from_shape_vec((out.len(), width), flat)
+            .map_err(|e| invalid(e.to_string(), None))?;
+        Ok((
+            PyArray1::from_vec(py, out.iter().map(|e| e.cost).collect()),
+            PyArray1::from_vec(py, out.iter().map(|e| e.violation).collect()),
+            numpy::PyArray2::from_owned_array(py, measures),
+        ))
+    }
+
     /// Every cost of each row of `genomes` (shape `(n, len(gene_names))`): a dict of arrays `j1`, `j2`,
     /// `energy`, `violation` (always the constraint violation) and `distance`; NaN where the
     /// simulator cannot run the genome. Runs in parallel without the GIL.

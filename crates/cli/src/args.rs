@@ -38,6 +38,56 @@ pub enum Command {
     /// replay their commands through the model and match the logged body position and joint
     /// angles; write the fitted bench file and a report (`docs/identify.md`).
     Identify(IdentifyArgs),
+    /// Evolve a repertoire of gaits with quality diversity (CMA-MAE or MAP-Elites): an
+    /// archive of the best gait in each cell of a map of gait descriptors (duty factor,
+    /// stride frequency, ...), written as DIR/archive.csv; `inspect DIR` summarises it.
+    Repertoire(RepertoireArgs),
+}
+
+/// `cpgwalk repertoire`.
+#[derive(Debug, Args)]
+pub struct RepertoireArgs {
+    /// The leg model and its bench.
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// The gait descriptors that map the gaits, comma-separated, of duty_factor,
+    /// stride_frequency, step_length, and for two legs second_duty_factor, phase_lag.
+    #[arg(long, value_name = "NAMES", default_value = "duty_factor,stride_frequency")]
+    pub descriptors: String,
+    /// The quality-diversity optimiser: cma_me (CMA-MAE at its default learning rate 0.5,
+    /// the best of crates/ga/README.md's QD table) or map_elites.
+    #[arg(long, value_name = "KIND", default_value = "cma_me")]
+    pub strategy: String,
+    /// Rollouts in all (the run stops after the generation that reaches it) [default:
+    /// 100000; with --resume, the checkpoint's].
+    #[arg(long, value_name = "N")]
+    pub evaluations: Option<u64>,
+    /// The archive's cells per descriptor: a grid over each descriptor's documented range.
+    #[arg(long, value_name = "N", default_value_t = 20)]
+    pub cells: usize,
+    /// RNG seed; when absent one is drawn, printed and recorded.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Evaluation threads [default: all cores]. Results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// A TOML file with the simulation settings and search box (see `cpgwalk config`);
+    /// its optimiser and stop settings are replaced by the flags'.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Output directory (default: `runs/<UTC timestamp>`).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Continue the repertoire saved in DIR (its checkpoint.json); `--evaluations` may
+    /// extend it.
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["descriptors", "strategy", "cells", "seed", "config", "out", "model", "bench", "robot"])]
+    pub resume: Option<PathBuf>,
+    /// How rollouts run (as for `evolve`): auto, scalar or ISA-xLANES; the same bits.
+    #[arg(long, value_name = "KERNEL", default_value = "auto")]
+    pub kernel: String,
+    /// No progress output and no summary.
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 /// `--model` and `--bench`: which leg model a command simulates.

@@ -162,7 +162,7 @@ fn resolve(args: EvolveArgs) -> Result<Job> {
 }
 
 /// A fresh seed when none is given (recorded in every output file).
-fn draw_seed() -> u64 {
+pub(crate) fn draw_seed() -> u64 {
     use std::hash::{BuildHasher, RandomState};
     RandomState::new().hash_one(std::time::SystemTime::now()) >> 11
 }

@@ -25,6 +25,9 @@ pub fn run(args: InspectArgs) -> Result<()> {
     let is_csv = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
+    if path.is_dir() && path.join(crate::repertoire::ARCHIVE_FILE).exists() {
+        return crate::repertoire::inspect(path);
+    }
     if path.is_dir() || is_csv {
         return front(path, args.energy_weight);
     }

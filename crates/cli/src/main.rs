@@ -19,6 +19,7 @@ mod model;
 mod output;
 mod pareto;
 mod realtime;
+mod repertoire;
 mod run;
 mod simulate;
 
@@ -41,6 +42,7 @@ fn main() -> ExitCode {
         Command::Emulate(a) => emulate::run(a),
         Command::Export(a) => model::export(a),
         Command::Identify(a) => identify::run(a),
+        Command::Repertoire(a) => repertoire::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -26,6 +26,8 @@ mod limits;
 mod live;
 /// `--model`, `--bench` and `export mjcf`: the dynamic model through the CLI.
 mod model;
+/// `repertoire`: the archive, `inspect`, Ctrl-C and resume, bad input.
+mod repertoire;
 /// `--robot`: the one-leg robot file gives the default bits; a two-leg evolution, its gait
 /// file, CSV, MCAP log and per-leg metrics.
 mod robots;

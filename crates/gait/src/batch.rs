@@ -13,7 +13,7 @@
 //! genome.
 
 use cpg::CpgKind;
-use kernels::{Kernel, LegPair, MAX_LANES, Outcome, Spec};
+use kernels::{Descriptors, Kernel, LegPair, MAX_LANES, Outcome, Spec};
 
 use crate::costs::Costs;
 use crate::error::GaitError;
@@ -35,17 +35,48 @@ impl Simulator {
         genomes: &[Genome],
         out: &mut [Result<Costs, GaitError>],
     ) {
+        self.score_batch_into(kernel, genomes, out, None);
+    }
+
+    /// [`Simulator::score_batch`] that also tallies each genome's gait descriptors in the
+    /// same pass, `descriptors[i]` beside `out[i]` (meaningful where `out[i]` is `Ok`): lane
+    /// for lane the same bits as [`Simulator::score_described`], and the costs the same
+    /// bits as [`Simulator::score_batch`]'s. Allocates nothing; writes
+    /// `min(genomes.len(), out.len(), descriptors.len())` results.
+    pub fn score_batch_described(
+        &self,
+        kernel: Kernel,
+        genomes: &[Genome],
+        out: &mut [Result<Costs, GaitError>],
+        descriptors: &mut [Descriptors],
+    ) {
+        let n = genomes.len().min(out.len()).min(descriptors.len());
+        self.score_batch_into(kernel, &genomes[..n], &mut out[..n], Some(&mut descriptors[..n]));
+    }
+
+    /// [`Simulator::score_batch`], with the descriptors where `descriptors` is given (as long
+    /// as `genomes`).
+    fn score_batch_into(
+        &self,
+        kernel: Kernel,
+        genomes: &[Genome],
+        out: &mut [Result<Costs, GaitError>],
+        mut descriptors: Option<&mut [Descriptors]>,
+    ) {
         let n = genomes.len().min(out.len());
         let all = |kind: CpgKind| genomes[..n].iter().all(|g| g.cpg == kind);
         let two_legs = !self.settings().robot.is_one_leg();
         if two_legs && all(CpgKind::RowatSelverston) {
             // Two legs: batches of the wide kernel only (`kernels::score_two_legs`).
             let kernel = kernel.wide();
-            for (genomes, out) in genomes[..n]
-                .chunks(kernel.lanes())
-                .zip(out[..n].chunks_mut(kernel.lanes()))
+            let lanes = kernel.lanes();
+            for (i, (genomes, out)) in genomes[..n]
+                .chunks(lanes)
+                .zip(out[..n].chunks_mut(lanes))
+                .enumerate()
             {
-                self.score_two_leg_batch(kernel, genomes, out);
+                let d = descriptors.as_deref_mut().map(|d| &mut d[i * lanes..][..genomes.len()]);
+                self.score_two_leg_batch(kernel, genomes, out, d);
             }
             return;
         }
@@ -61,8 +92,14 @@ impl Simulator {
         };
         // Matsuoka, mixed kinds, two legs, or no kernel for Hopf: one genome at a time.
         let Some(kernel) = batched else {
-            for (slot, g) in out.iter_mut().zip(&genomes[..n]) {
-                *slot = self.score(g);
+            for (i, (slot, g)) in out.iter_mut().zip(&genomes[..n]).enumerate() {
+                *slot = match descriptors.as_deref_mut() {
+                    None => self.score(g),
+                    Some(d) => self.score_described(g).map(|(costs, gait)| {
+                        d[i] = gait;
+                        costs
+                    }),
+                };
             }
             return;
         };
@@ -70,7 +107,8 @@ impl Simulator {
         while start < n {
             let batch = kernel.for_batch(n - start);
             let end = (start + batch.lanes()).min(n);
-            self.score_one_batch(batch, &genomes[start..end], &mut out[start..end]);
+            let d = descriptors.as_deref_mut().map(|d| &mut d[start..end]);
+            self.score_one_batch(batch, &genomes[start..end], &mut out[start..end], d);
             start = end;
         }
     }
@@ -81,6 +119,7 @@ impl Simulator {
         kernel: Kernel,
         batch: &[Genome],
         results: &mut [Result<Costs, GaitError>],
+        descriptors: Option<&mut [Descriptors]>,
     ) {
         let mut cpgs = [None; MAX_LANES];
         for ((genome, result), cpg) in batch.iter().zip(results.iter_mut()).zip(&mut cpgs) {
@@ -96,13 +135,35 @@ impl Simulator {
         let lanes = cpgs.map(|c| c.unwrap_or(fill));
         let lanes = &lanes[..kernel.lanes().min(batch.len()).max(1)];
         let mut costs: [Outcome; MAX_LANES] = [Ok(Costs::default()); MAX_LANES];
-        if !kernels::score(kernel, &self.spec(), lanes, &mut costs) {
+        let mut gaits = [Descriptors::default(); MAX_LANES];
+        let spec = self.spec();
+        let done = if descriptors.is_some() {
+            kernels::score_described(kernel, &spec, lanes, &mut costs, &mut gaits)
+        } else {
+            kernels::score(kernel, &spec, lanes, &mut costs)
+        };
+        if !done {
             // Not batchable on this kernel (cannot happen for the kinds sent here): one by one.
-            for (result, cpg) in results.iter_mut().zip(&cpgs) {
+            for (i, (result, cpg)) in results.iter_mut().zip(&cpgs).enumerate() {
                 if let Some(c) = cpg {
-                    *result = self.score_cpg(RobotCpgs::one(*c));
+                    let one = RobotCpgs::one(*c);
+                    *result = if descriptors.is_some() {
+                        self.score_cpg_described(one).map(|(costs, g)| {
+                            gaits[i] = g;
+                            costs
+                        })
+                    } else {
+                        self.score_cpg(one)
+                    };
                 }
             }
+        }
+        if let Some(d) = descriptors {
+            for (slot, g) in d.iter_mut().zip(gaits) {
+                *slot = g;
+            }
+        }
+        if !done {
             return;
         }
         for ((result, cpg), cost) in results.iter_mut().zip(&cpgs).zip(costs) {
@@ -118,9 +179,16 @@ impl Simulator {
         kernel: Kernel,
         batch: &[Genome],
         results: &mut [Result<Costs, GaitError>],
+        descriptors: Option<&mut [Descriptors]>,
     ) {
+        let mut gaits = [Descriptors::default(); MAX_LANES];
         let mut pairs = [None; MAX_LANES];
-        for ((genome, result), pair) in batch.iter().zip(results.iter_mut()).zip(&mut pairs) {
+        for (i, ((genome, result), pair)) in batch
+            .iter()
+            .zip(results.iter_mut())
+            .zip(&mut pairs)
+            .enumerate()
+        {
             match self.robot_cpgs(genome) {
                 Ok(RobotCpgs {
                     first,
@@ -132,25 +200,52 @@ impl Simulator {
                         coupling,
                     })
                 }
-                Ok(one) => *result = self.score_cpg(one),
+                Ok(one) => {
+                    *result = self.score_cpg_described(one).map(|(costs, g)| {
+                        gaits[i] = g;
+                        costs
+                    })
+                }
                 Err(e) => *result = Err(e),
             }
         }
         let Some(fill) = pairs.iter().flatten().next().copied() else {
+            if let Some(d) = descriptors {
+                d.copy_from_slice(&gaits[..d.len()]);
+            }
             return;
         };
         let lanes = pairs.map(|p| p.unwrap_or(fill));
         let lanes = &lanes[..batch.len().min(kernel.lanes())];
         let mut costs: [Outcome; MAX_LANES] = [Ok(Costs::default()); MAX_LANES];
-        if !kernels::score_two_legs(kernel, &self.spec(), lanes, &mut costs) {
-            for (result, pair) in results.iter_mut().zip(&pairs) {
-                if let Some(p) = pair {
-                    *result = self.score_cpg(RobotCpgs {
-                        first: p.first,
-                        second: Some((p.second, p.coupling)),
-                    });
+        let mut batched = [Descriptors::default(); MAX_LANES];
+        let spec = self.spec();
+        let done = if descriptors.is_some() {
+            kernels::score_two_legs_described(kernel, &spec, lanes, &mut costs, &mut batched)
+        } else {
+            kernels::score_two_legs(kernel, &spec, lanes, &mut costs)
+        };
+        for (i, pair) in pairs.iter().enumerate().take(batch.len()) {
+            if let Some(p) = pair {
+                if done {
+                    gaits[i] = batched[i];
+                } else {
+                    results[i] = self
+                        .score_cpg_described(RobotCpgs {
+                            first: p.first,
+                            second: Some((p.second, p.coupling)),
+                        })
+                        .map(|(costs, g)| {
+                            gaits[i] = g;
+                            costs
+                        });
                 }
             }
+        }
+        if let Some(d) = descriptors {
+            d.copy_from_slice(&gaits[..d.len()]);
+        }
+        if !done {
             return;
         }
         for ((result, pair), cost) in results.iter_mut().zip(&pairs).zip(costs) {

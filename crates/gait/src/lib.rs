@@ -10,6 +10,7 @@ pub mod columns;
 mod costs {
     pub use kernels::{CostAccumulator, CostLanes, Costs};
 }
+mod descriptors;
 mod error;
 #[cfg(feature = "serde")]
 mod gene_fields;
@@ -31,6 +32,8 @@ pub mod file;
 #[cfg(feature = "ga")]
 mod history;
 #[cfg(feature = "ga")]
+mod measures;
+#[cfg(feature = "ga")]
 mod problem;
 #[cfg(feature = "ga")]
 pub mod robust;
@@ -40,6 +43,7 @@ mod trace;
 #[cfg(feature = "ga")]
 pub use checkpoint::{ResumedRun, RunCheckpoint};
 pub use costs::{CostAccumulator, CostLanes, Costs};
+pub use descriptors::{Descriptor, DescriptorTally, Descriptors};
 pub use error::GaitError;
 pub use genome::{
     CpgKind, FEEDBACK_GENE_NAMES, FEEDBACK_GENES, Feedback, GENE_NAMES, GeneLayout, Genome,
@@ -48,6 +52,8 @@ pub use genome::{
 #[cfg(feature = "ga")]
 pub use history::{HISTORY_COLUMNS, history_header, history_row};
 pub use kernels::{Isa, Kernel, KernelError};
+#[cfg(feature = "ga")]
+pub use measures::default_archive;
 pub use metrics::{GaitMetrics, LegMetrics, MetricsSink};
 #[cfg(feature = "ga")]
 pub use problem::{

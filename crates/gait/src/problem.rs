@@ -9,6 +9,7 @@ use std::vec;
 use std::vec::Vec;
 
 use crate::costs::Costs;
+use crate::descriptors::Descriptor;
 use crate::error::GaitError;
 use crate::genome::{GeneLayout, Genome};
 use crate::robust::{Aggregate, Randomize};
@@ -109,6 +110,8 @@ pub struct GaitProblem {
     /// The randomised benches' simulators (beside the nominal one), and their aggregate.
     randomized: Vec<Simulator>,
     aggregate: Aggregate,
+    /// The descriptors every evaluation carries as its measures (none: no measures).
+    pub(crate) descriptors: Vec<Descriptor>,
 }
 
 /// The reference point of the gait front's hypervolume in (J1, energy): `J1 = 0` (a gait
@@ -156,6 +159,7 @@ impl GaitProblem {
             two_objectives: false,
             randomized: Vec::new(),
             aggregate: Aggregate::Mean,
+            descriptors: Vec::new(),
         })
     }
 
@@ -271,18 +275,22 @@ impl GaitProblem {
         let Some(genome) = self.genome(genes) else {
             return ga::Evaluation::INVALID;
         };
+        if !self.descriptors.is_empty() {
+            let nominal = self.simulator.score_described(&genome).ok();
+            return self.described(nominal, |sim| sim.score(&genome).ok());
+        }
         let per_bench = self.simulators().map(|sim| sim.score(&genome).ok());
         self.evaluation_of(self.combine(per_bench).as_ref())
     }
 
     /// The simulators a genome is scored on: the nominal bench's, then the randomised ones.
-    fn simulators(&self) -> impl Iterator<Item = &Simulator> {
+    pub(crate) fn simulators(&self) -> impl Iterator<Item = &Simulator> {
         core::iter::once(&self.simulator).chain(&self.randomized)
     }
 
     /// A genome's costs from its costs on each of [`simulators`](Self::simulators): the
     /// nominal bench's alone, or their aggregate; `None` if a bench could not run it.
-    fn combine(&self, per_bench: impl IntoIterator<Item = Option<Costs>>) -> Option<Costs> {
+    pub(crate) fn combine(&self, per_bench: impl IntoIterator<Item = Option<Costs>>) -> Option<Costs> {
         let mut per_bench = per_bench.into_iter();
         if self.randomized.is_empty() {
             return per_bench.next().flatten();
@@ -317,7 +325,7 @@ impl GaitProblem {
     }
 
     /// The evaluation of a rollout's costs (`None`: it could not run).
-    fn evaluation_of(&self, costs: Option<&Costs>) -> ga::Evaluation {
+    pub(crate) fn evaluation_of(&self, costs: Option<&Costs>) -> ga::Evaluation {
         match costs {
             Some(c) if self.two_objectives => {
                 let violation = if self.constraints { c.violation } else { 0.0 };
@@ -345,8 +353,15 @@ impl ga::Problem for GaitProblem {
         self.evaluation(genome)
     }
 
-    /// The chunk in one batched call ([`GaitProblem::costs_of`]).
+    /// The chunk in one batched call ([`GaitProblem::costs_of`]; with descriptors,
+    /// [`Simulator::score_batch_described`] on the nominal bench).
     fn evaluate_batch(&self, genomes: &[Vec<f64>], out: &mut [ga::Evaluation]) {
+        if !self.descriptors.is_empty() {
+            for (e, slot) in self.described_batch(genomes).into_iter().zip(out.iter_mut()) {
+                *slot = e;
+            }
+            return;
+        }
         for (costs, slot) in self.costs_of(genomes).iter().zip(out.iter_mut()) {
             *slot = self.evaluation_of(costs.as_ref());
         }
@@ -375,6 +390,11 @@ pub struct EvolveConfig {
     /// Scoring over randomised benches (default none; the kinetic model only).
     #[serde(skip_serializing_if = "Randomize::is_off")]
     pub randomize: Randomize,
+    /// The gait descriptors every evaluation carries as its measures, by name (default
+    /// none); a quality-diversity strategy maps gaits by them
+    /// ([`EvolveConfig::with_descriptors`]).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub descriptors: Vec<Descriptor>,
 }
 
 impl Default for EvolveConfig {
@@ -387,6 +407,7 @@ impl Default for EvolveConfig {
             strategy: ga::StrategyConfig::default(),
             stop: ga::StopCriteria::default(),
             randomize: Randomize::default(),
+            descriptors: Vec::new(),
         }
     }
 }
@@ -462,6 +483,7 @@ impl EvolveConfig {
             .validate()
             .map_err(|e| ConfigError::Randomize(format!("randomize.ranges: {e}")))?;
         self.strategy(0).map_err(ConfigError::Strategy)?;
+        self.validate_descriptors()?;
         match self.stop.max_generations {
             Some(g) if g <= crate::limits::MAX_GENERATIONS => {}
             value => return Err(ConfigError::Generations { value }),
@@ -589,6 +611,7 @@ impl EvolveConfig {
         GaitProblem::new(self.settings, &self.search_box, self.cost, self.constraints)?
             .with_energy_objective(self.is_pareto())
             .with_randomized_benches(&self.randomize)
+            .map(|p| p.with_descriptors(self.descriptors.clone()))
     }
 
     /// Whether the run searches the trade-off of J1 against energy (NSGA-II): its problem
@@ -689,6 +712,9 @@ pub enum ConfigError {
     /// A checkpoint's optimiser does not belong to its configuration.
     #[error("the checkpoint is inconsistent: {0}")]
     Checkpoint(String),
+    /// The descriptors do not fit the robot or the strategy's archive.
+    #[error("descriptors: {0}")]
+    Descriptors(String),
 }
 
 /// The feedback genes' fields in the search box, in `FEEDBACK_GENE_NAMES` order.

@@ -9,6 +9,8 @@ use kinematics::Leg;
 use kernels::Plant;
 
 use crate::costs::{CostAccumulator, Costs};
+use kernels::{DescriptorTally, Descriptors};
+use kinematics::LegPose;
 use crate::error::GaitError;
 use crate::genome::{Genome, JointGenes};
 use crate::limits;
@@ -46,6 +48,25 @@ pub(crate) trait Samples {
     const KEEP: bool;
     /// Receives a sample (only called when `KEEP`).
     fn push(&mut self, sample: &Sample);
+    /// Receives every sample's poses, whether or not `KEEP` (the descriptors' tally).
+    #[inline(always)]
+    fn tally(&mut self, _first: &LegPose, _second: Option<&LegPose>) {}
+}
+
+/// Cost-only scoring that tallies the gait descriptors in the same pass.
+pub(crate) struct Tallied<'a>(pub(crate) &'a mut DescriptorTally);
+
+impl Samples for Tallied<'_> {
+    const KEEP: bool = false;
+    #[inline(always)]
+    fn push(&mut self, _: &Sample) {}
+    #[inline(always)]
+    fn tally(&mut self, first: &LegPose, second: Option<&LegPose>) {
+        match second {
+            None => self.0.push(first.stance, first.x_b),
+            Some(s) => self.0.push_two(first.stance, s.stance, first.x_b),
+        }
+    }
 }
 
 /// Cost-only scoring.
@@ -358,6 +379,7 @@ impl Simulator {
         if S::KEEP {
             sink.push(&walker.sample());
         }
+        sink.tally(&walker.pose(), walker.second_pose().as_ref());
         let mut costs = CostAccumulator::new(
             walker.pose().x_b,
             self.settings.energy_weight,
@@ -370,9 +392,11 @@ impl Simulator {
                 return Err(GaitError::Diverged { step: walker.k() });
             }
             costs.add(&pose);
-            if let Some(second) = walker.second_pose() {
-                costs.add_leg(&second);
+            let second = walker.second_pose();
+            if let Some(second) = &second {
+                costs.add_leg(second);
             }
+            sink.tally(&pose, second.as_ref());
             if S::KEEP {
                 sink.push(&walker.sample());
             }
@@ -387,6 +411,27 @@ impl Simulator {
     #[inline]
     pub fn score(&self, genome: &Genome) -> Result<Costs, GaitError> {
         self.rollout_cpg(self.robot_cpgs(genome)?, NoSamples)
+    }
+
+    /// The costs of `genome` (the same bits as [`Simulator::score`]) and its gait
+    /// descriptors, tallied in the same pass (`crate::Descriptor` picks one by name). They
+    /// agree with what [`MetricsSink`](crate::MetricsSink) computes over the rollout's
+    /// samples.
+    ///
+    /// # Errors
+    /// As [`Simulator::rollout`].
+    pub fn score_described(&self, genome: &Genome) -> Result<(Costs, Descriptors), GaitError> {
+        self.score_cpg_described(self.robot_cpgs(genome)?)
+    }
+
+    /// [`Simulator::score_described`] from the robot's CPGs.
+    pub(crate) fn score_cpg_described(
+        &self,
+        cpgs: RobotCpgs,
+    ) -> Result<(Costs, Descriptors), GaitError> {
+        let mut tally = DescriptorTally::new(self.settings.dt);
+        let costs = self.rollout_cpg(cpgs, Tallied(&mut tally))?;
+        Ok((costs, tally.descriptors()))
     }
 }
 

@@ -22,9 +22,14 @@
 #![no_std]
 
 mod costs;
+mod descriptors;
 mod kernel;
 mod rollout;
 
 pub use costs::{CostAccumulator, CostLanes, Costs};
+pub use descriptors::{DescriptorTally, Descriptors};
 pub use kernel::{Isa, Kernel, KernelError};
-pub use rollout::{Diverged, LegPair, MAX_LANES, Outcome, Plant, Spec, score, score_two_legs};
+pub use rollout::{
+    Diverged, LegPair, MAX_LANES, Outcome, Plant, Spec, score, score_described, score_two_legs,
+    score_two_legs_described,
+};

@@ -7,6 +7,7 @@ use kinematics::{LegGeometry, LegLanes};
 use lanes::{Lane, LaneMask};
 
 use crate::costs::{CostLanes, Costs};
+use crate::descriptors::{Descriptors, TallyLanes};
 use crate::kernel::{Backend, Kernel};
 
 /// The most lanes any kernel has.
@@ -79,6 +80,36 @@ type Out = [Outcome; MAX_LANES];
 /// batch of mixed kinds, Hopf CPGs on a kernel other than [`Kernel::for_other_kinds`], or
 /// CPGs that do not share one timing; the caller scores them one by one.
 pub fn score(kernel: Kernel, spec: &Spec, cpgs: &[LegCpg], out: &mut [Outcome]) -> bool {
+    score_tallied(kernel, spec, cpgs, out, None)
+}
+
+/// [`score`] that also tallies each lane's gait descriptors in the same pass, writing
+/// `descriptors[i]` beside `out[i]` (meaningful where `out[i]` is `Ok`); the costs are the
+/// same bits as [`score`]'s.
+pub fn score_described(
+    kernel: Kernel,
+    spec: &Spec,
+    cpgs: &[LegCpg],
+    out: &mut [Outcome],
+    descriptors: &mut [Descriptors],
+) -> bool {
+    let mut tally = TallyLanes::new(spec.dt, cpgs.len());
+    let done = score_tallied(kernel, spec, cpgs, out, Some(&mut tally));
+    if done {
+        for (slot, t) in descriptors.iter_mut().zip(&tally.tallies[..cpgs.len()]) {
+            *slot = t.descriptors();
+        }
+    }
+    done
+}
+
+fn score_tallied(
+    kernel: Kernel,
+    spec: &Spec,
+    cpgs: &[LegCpg],
+    out: &mut [Outcome],
+    tally: Option<&mut TallyLanes>,
+) -> bool {
     let Some(first) = cpgs.first() else {
         return true;
     };
@@ -87,9 +118,9 @@ pub fn score(kernel: Kernel, spec: &Spec, cpgs: &[LegCpg], out: &mut [Outcome]) 
     }
     let mut all = [Ok(Costs::default()); MAX_LANES];
     let done = match first.kind() {
-        CpgKind::RowatSelverston => rowat_selverston(kernel, spec, cpgs, &mut all),
+        CpgKind::RowatSelverston => rowat_selverston(kernel, spec, cpgs, &mut all, tally),
         CpgKind::Hopf if Some(kernel) == Kernel::for_other_kinds() => {
-            other::<Hopf>(kernel, spec, cpgs, &mut all)
+            other::<Hopf>(kernel, spec, cpgs, &mut all, tally)
         }
         _ => false,
     };
@@ -107,6 +138,35 @@ pub fn score(kernel: Kernel, spec: &Spec, cpgs: &[LegCpg], out: &mut [Outcome]) 
 /// an instruction set only (a shorter batch is padded): `false`, writing nothing, for any
 /// other kernel or kind, which the caller scores one by one.
 pub fn score_two_legs(kernel: Kernel, spec: &Spec, pairs: &[LegPair], out: &mut [Outcome]) -> bool {
+    score_two_legs_tallied(kernel, spec, pairs, out, None)
+}
+
+/// [`score_two_legs`] that also tallies each lane's gait descriptors in the same pass, as
+/// [`score_described`] does.
+pub fn score_two_legs_described(
+    kernel: Kernel,
+    spec: &Spec,
+    pairs: &[LegPair],
+    out: &mut [Outcome],
+    descriptors: &mut [Descriptors],
+) -> bool {
+    let mut tally = TallyLanes::new(spec.dt, pairs.len());
+    let done = score_two_legs_tallied(kernel, spec, pairs, out, Some(&mut tally));
+    if done {
+        for (slot, t) in descriptors.iter_mut().zip(&tally.tallies[..pairs.len()]) {
+            *slot = t.descriptors();
+        }
+    }
+    done
+}
+
+fn score_two_legs_tallied(
+    kernel: Kernel,
+    spec: &Spec,
+    pairs: &[LegPair],
+    out: &mut [Outcome],
+    tally: Option<&mut TallyLanes>,
+) -> bool {
     let Some(first) = pairs.first() else {
         return true;
     };
@@ -126,16 +186,16 @@ pub fn score_two_legs(kernel: Kernel, spec: &Spec, pairs: &[LegPair], out: &mut 
     #[allow(unsafe_code)]
     let done = match kernel.backend {
         #[cfg(any(cpgwalk_all_kernels, not(target_arch = "x86_64")))]
-        Backend::Portable => two_legs::<lanes::Lanes<4>, K>((), spec, pairs, &mut all),
+        Backend::Portable => two_legs::<lanes::Lanes<4>, K>((), spec, pairs, &mut all, tally),
         // SAFETY (both arms): the token proves this machine has the instruction set the
         // function is compiled for.
         #[cfg(target_arch = "x86_64")]
         Backend::Avx2(t) => unsafe {
-            x86::avx2_two_legs::<lanes::Avx2<4>, K>(t, spec, pairs, &mut all)
+            x86::avx2_two_legs::<lanes::Avx2<4>, K>(t, spec, pairs, &mut all, tally)
         },
         #[cfg(target_arch = "x86_64")]
         Backend::Avx512(t) => unsafe {
-            x86::avx512_two_legs::<lanes::Avx512<4>, K>(t, spec, pairs, &mut all)
+            x86::avx512_two_legs::<lanes::Avx512<4>, K>(t, spec, pairs, &mut all, tally)
         },
         #[allow(unreachable_patterns)]
         _ => false,
@@ -165,32 +225,38 @@ impl Kind for Hopf {
 
 /// [`rollout`] for Rowat-Selverston CPGs on the kernel's lane type.
 #[allow(unsafe_code)]
-fn rowat_selverston(kernel: Kernel, spec: &Spec, cpgs: &[LegCpg], out: &mut Out) -> bool {
+fn rowat_selverston(
+    kernel: Kernel,
+    spec: &Spec,
+    cpgs: &[LegCpg],
+    out: &mut Out,
+    tally: Option<&mut TallyLanes>,
+) -> bool {
     type K = RowatSelverston;
     match (kernel.backend, kernel.lanes) {
         #[cfg(any(cpgwalk_all_kernels, not(target_arch = "x86_64")))]
-        (Backend::Portable, 4) => rollout::<lanes::Lanes<4>, K>((), spec, cpgs, out),
+        (Backend::Portable, 4) => rollout::<lanes::Lanes<4>, K>((), spec, cpgs, out, tally),
         #[cfg(cpgwalk_all_kernels)]
-        (Backend::Portable, 1) => rollout::<lanes::Lanes<1>, K>((), spec, cpgs, out),
+        (Backend::Portable, 1) => rollout::<lanes::Lanes<1>, K>((), spec, cpgs, out, tally),
         #[cfg(cpgwalk_all_kernels)]
-        (Backend::Portable, 2) => rollout::<lanes::Lanes<2>, K>((), spec, cpgs, out),
+        (Backend::Portable, 2) => rollout::<lanes::Lanes<2>, K>((), spec, cpgs, out, tally),
         #[cfg(cpgwalk_all_kernels)]
-        (Backend::Portable, 8) => rollout::<lanes::Lanes<8>, K>((), spec, cpgs, out),
+        (Backend::Portable, 8) => rollout::<lanes::Lanes<8>, K>((), spec, cpgs, out, tally),
         #[cfg(cpgwalk_all_kernels)]
-        (Backend::Portable, 16) => rollout::<lanes::Lanes<16>, K>((), spec, cpgs, out),
+        (Backend::Portable, 16) => rollout::<lanes::Lanes<16>, K>((), spec, cpgs, out, tally),
         // SAFETY (every arm below): the token proves this machine has the instruction set
         // the function is compiled for.
         #[cfg(target_arch = "x86_64")]
-        (Backend::Avx2(t), 4) => unsafe { x86::avx2::<lanes::Avx2<1>, K>(t, spec, cpgs, out) },
+        (Backend::Avx2(t), 4) => unsafe { x86::avx2::<lanes::Avx2<1>, K>(t, spec, cpgs, out, tally) },
         #[cfg(target_arch = "x86_64")]
-        (Backend::Avx2(t), 16) => unsafe { x86::avx2::<lanes::Avx2<4>, K>(t, spec, cpgs, out) },
+        (Backend::Avx2(t), 16) => unsafe { x86::avx2::<lanes::Avx2<4>, K>(t, spec, cpgs, out, tally) },
         #[cfg(target_arch = "x86_64")]
         (Backend::Avx512(t), 8) => unsafe {
-            x86::avx512::<lanes::Avx512<1>, K>(t, spec, cpgs, out)
+            x86::avx512::<lanes::Avx512<1>, K>(t, spec, cpgs, out, tally)
         },
         #[cfg(target_arch = "x86_64")]
         (Backend::Avx512(t), 32) => unsafe {
-            x86::avx512::<lanes::Avx512<4>, K>(t, spec, cpgs, out)
+            x86::avx512::<lanes::Avx512<4>, K>(t, spec, cpgs, out, tally)
         },
         // Cannot happen: `Kernel::new` builds only the lane counts above.
         _ => false,
@@ -199,14 +265,20 @@ fn rowat_selverston(kernel: Kernel, spec: &Spec, cpgs: &[LegCpg], out: &mut Out)
 
 /// [`rollout`] for the other batched kinds: on [`Kernel::for_other_kinds`] only.
 #[allow(unsafe_code)]
-fn other<K: Kind>(kernel: Kernel, spec: &Spec, cpgs: &[LegCpg], out: &mut Out) -> bool {
+fn other<K: Kind>(
+    kernel: Kernel,
+    spec: &Spec,
+    cpgs: &[LegCpg],
+    out: &mut Out,
+    tally: Option<&mut TallyLanes>,
+) -> bool {
     match (kernel.backend, kernel.lanes) {
         #[cfg(not(target_arch = "x86_64"))]
-        (Backend::Portable, 4) => rollout::<lanes::Lanes<4>, K>((), spec, cpgs, out),
+        (Backend::Portable, 4) => rollout::<lanes::Lanes<4>, K>((), spec, cpgs, out, tally),
         // SAFETY: the token proves this machine has the instruction set the function is
         // compiled for.
         #[cfg(target_arch = "x86_64")]
-        (Backend::Avx2(t), 16) => unsafe { x86::avx2::<lanes::Avx2<4>, K>(t, spec, cpgs, out) },
+        (Backend::Avx2(t), 16) => unsafe { x86::avx2::<lanes::Avx2<4>, K>(t, spec, cpgs, out, tally) },
         _ => false,
     }
 }
@@ -214,7 +286,7 @@ fn other<K: Kind>(kernel: Kernel, spec: &Spec, cpgs: &[LegCpg], out: &mut Out) -
 /// [`rollout`] compiled with AVX2 or AVX-512F enabled, so the intrinsics inline.
 #[cfg(target_arch = "x86_64")]
 mod x86 {
-    use super::{Kind, LegCpg, LegPair, Out, Spec, rollout, two_legs};
+    use super::{Kind, LegCpg, LegPair, Out, Spec, TallyLanes, rollout, two_legs};
     use lanes::{Avx2Token, Avx512Token, Lane};
 
     #[target_feature(enable = "avx2,fma")]
@@ -223,8 +295,9 @@ mod x86 {
         spec: &Spec,
         cpgs: &[LegCpg],
         out: &mut Out,
+        tally: Option<&mut TallyLanes>,
     ) -> bool {
-        rollout::<L, K>(t, spec, cpgs, out)
+        rollout::<L, K>(t, spec, cpgs, out, tally)
     }
 
     #[target_feature(enable = "avx2,fma")]
@@ -233,8 +306,9 @@ mod x86 {
         spec: &Spec,
         pairs: &[LegPair],
         out: &mut Out,
+        tally: Option<&mut TallyLanes>,
     ) -> bool {
-        two_legs::<L, K>(t, spec, pairs, out)
+        two_legs::<L, K>(t, spec, pairs, out, tally)
     }
 
     #[target_feature(enable = "avx512f")]
@@ -243,8 +317,9 @@ mod x86 {
         spec: &Spec,
         pairs: &[LegPair],
         out: &mut Out,
+        tally: Option<&mut TallyLanes>,
     ) -> bool {
-        two_legs::<L, K>(t, spec, pairs, out)
+        two_legs::<L, K>(t, spec, pairs, out, tally)
     }
 
     #[target_feature(enable = "avx512f")]
@@ -253,8 +328,9 @@ mod x86 {
         spec: &Spec,
         cpgs: &[LegCpg],
         out: &mut Out,
+        tally: Option<&mut TallyLanes>,
     ) -> bool {
-        rollout::<L, K>(t, spec, cpgs, out)
+        rollout::<L, K>(t, spec, cpgs, out, tally)
     }
 }
 
@@ -264,7 +340,13 @@ const BLOCK: usize = 32;
 /// The rollout without samples of the CPG pairs of one simulator at once (lane `i` is
 /// `cpgs[i]`, its result `out[i]`), on the spec's plant; `false` if they cannot be one batch.
 #[inline(always)]
-fn rollout<L: Lane, K: Kind>(token: L::Token, spec: &Spec, cpgs: &[LegCpg], out: &mut Out) -> bool {
+fn rollout<L: Lane, K: Kind>(
+    token: L::Token,
+    spec: &Spec,
+    cpgs: &[LegCpg],
+    out: &mut Out,
+    tally: Option<&mut TallyLanes>,
+) -> bool {
     // `None`: CPGs of another kind, or not sharing one timing (cannot happen for one
     // simulator's CPGs).
     let Some(cpg) = LegCpgLanes::<L, K::Batch<L>>::new(token, cpgs) else {
@@ -274,8 +356,8 @@ fn rollout<L: Lane, K: Kind>(token: L::Token, spec: &Spec, cpgs: &[LegCpg], out:
     // bits); open loop on the fast paths.
     let fed = cpgs.iter().any(LegCpg::has_feedback);
     match spec.plant {
-        Plant::Kinematic if fed => rollout_kinematic_fed(token, spec, cpg, cpgs.len(), out),
-        Plant::Kinematic => rollout_kinematic(token, spec, cpg, cpgs.len(), out),
+        Plant::Kinematic if fed => rollout_kinematic_fed(token, spec, cpg, cpgs.len(), out, tally),
+        Plant::Kinematic => rollout_kinematic(token, spec, cpg, cpgs.len(), out, tally),
         Plant::Dynamic { bench, substeps } => {
             return rollout_dynamic::<L, K::Batch<L>>(
                 token,
@@ -286,6 +368,7 @@ fn rollout<L: Lane, K: Kind>(token: L::Token, spec: &Spec, cpgs: &[LegCpg], out:
                 &bench,
                 substeps,
                 fed,
+                tally,
             );
         }
     }
@@ -300,10 +383,15 @@ fn rollout_kinematic<L: Lane, O: OscillatorBatch<L>>(
     mut cpg: LegCpgLanes<L, O>,
     count: usize,
     out: &mut Out,
+    mut tally: Option<&mut TallyLanes>,
 ) {
     let mut leg = LegLanes::<L>::new(token, spec.leg);
     let v = cpg.output();
-    let mut costs = CostLanes::new(leg.step(v.hip, v.knee).x_b, 0.0).with_joint_max(spec.joint_max);
+    let start = leg.step(v.hip, v.knee);
+    if let Some(t) = tally.as_deref_mut() {
+        t.push::<L>(start.stance, start.x_b);
+    }
+    let mut costs = CostLanes::new(start.x_b, 0.0).with_joint_max(spec.joint_max);
     // The first step at which each lane's state stopped being finite (0: never).
     let mut diverged = [0_u64; MAX_LANES];
     let lanes = L::LANES.min(count);
@@ -329,6 +417,9 @@ fn rollout_kinematic<L: Lane, O: OscillatorBatch<L>>(
         for &(hip, knee) in &commands[..n] {
             let pose = leg.step(hip, knee);
             costs.add(pose.hip, pose.knee, pose.x_b);
+            if let Some(t) = tally.as_deref_mut() {
+                t.push::<L>(pose.stance, pose.x_b);
+            }
         }
         left -= n as u64;
     }
@@ -344,10 +435,14 @@ fn rollout_kinematic_fed<L: Lane, O: OscillatorBatch<L>>(
     mut cpg: LegCpgLanes<L, O>,
     count: usize,
     out: &mut Out,
+    mut tally: Option<&mut TallyLanes>,
 ) {
     let mut leg = LegLanes::<L>::new(token, spec.leg);
     let v = cpg.output();
     let mut pose = leg.step(v.hip, v.knee);
+    if let Some(t) = tally.as_deref_mut() {
+        t.push::<L>(pose.stance, pose.x_b);
+    }
     let mut costs = CostLanes::new(pose.x_b, 0.0).with_joint_max(spec.joint_max);
     let mut diverged = [0_u64; MAX_LANES];
     let lanes = L::LANES.min(count);
@@ -373,6 +468,9 @@ fn rollout_kinematic_fed<L: Lane, O: OscillatorBatch<L>>(
         pose = leg.step(v.hip, v.knee);
         speed = (pose.x_b - x_b) / dt;
         costs.add(pose.hip, pose.knee, pose.x_b);
+        if let Some(t) = tally.as_deref_mut() {
+            t.push::<L>(pose.stance, pose.x_b);
+        }
     }
     finish(spec, &costs, &diverged[..lanes], out);
 }
@@ -414,12 +512,18 @@ fn rollout_dynamic<L: Lane, O: OscillatorBatch<L>>(
     bench: &Bench,
     substeps: u32,
     fed: bool,
+    mut tally: Option<&mut TallyLanes>,
 ) -> bool {
     let Ok(mut leg) = DynamicsLanes::<L>::new(token, bench, spec.dt, substeps) else {
         // Cannot happen (the simulator validated the bench at this dt).
         return false;
     };
     let start = leg.q();
+    // Sample 0 is the start pose at rest, before any contact force: no foot in stance.
+    let airborne = start[0].lt(start[0]);
+    if let Some(t) = tally.as_deref_mut() {
+        t.push::<L>(airborne, start[0]);
+    }
     let mut costs =
         CostLanes::new(start[0], dynamics::MAX_STOP_OVERTRAVEL).with_joint_max(spec.joint_max);
     let mut diverged = [0_u64; MAX_LANES];
@@ -456,6 +560,9 @@ fn rollout_dynamic<L: Lane, O: OscillatorBatch<L>>(
             break;
         }
         costs.add(step.q[1], step.q[2], step.q[0]);
+        if let Some(t) = tally.as_deref_mut() {
+            t.push::<L>(step.stance, step.q[0]);
+        }
     }
     finish(spec, &costs, &diverged[..lanes], out);
     true
@@ -471,6 +578,7 @@ fn two_legs<L: Lane, K: Kind>(
     spec: &Spec,
     pairs: &[LegPair],
     out: &mut Out,
+    mut tally: Option<&mut TallyLanes>,
 ) -> bool {
     let mut firsts = [pairs[0].first; MAX_LANES];
     let mut seconds = [pairs[0].second; MAX_LANES];
@@ -515,6 +623,9 @@ fn two_legs<L: Lane, K: Kind>(
             let mut legs = kinematics::TwoLegLanes::<L>::new(token, spec.leg, spec.hip_x);
             let (va, vb) = (a.output(), b.output());
             let [mut pa, mut pb] = legs.step([(va.hip, va.knee), (vb.hip, vb.knee)]);
+            if let Some(t) = tally.as_deref_mut() {
+                t.push_two::<L>([pa.stance, pb.stance], pa.x_b);
+            }
             let mut costs = CostLanes::new(pa.x_b, 0.0).with_joint_max(spec.joint_max);
             let (one, zero) = (pa.x_b.splat(1.0), pa.x_b.splat(0.0));
             let dt = pa.x_b.splat(spec.dt);
@@ -542,6 +653,9 @@ fn two_legs<L: Lane, K: Kind>(
                 speed = (pa.x_b - x_b) / dt;
                 costs.add(pa.hip, pa.knee, pa.x_b);
                 costs.add_joints(pb.hip, pb.knee);
+                if let Some(t) = tally.as_deref_mut() {
+                    t.push_two::<L>([pa.stance, pb.stance], pa.x_b);
+                }
             }
             finish(spec, &costs, &diverged[..lanes], out);
         }
@@ -552,6 +666,11 @@ fn two_legs<L: Lane, K: Kind>(
                 return false;
             };
             let q = legs.q();
+            // Sample 0 is the start pose at rest, before any contact force: no foot in stance.
+            let airborne = q[0].lt(q[0]);
+            if let Some(t) = tally.as_deref_mut() {
+                t.push_two::<L>([airborne, airborne], q[0]);
+            }
             let mut costs =
                 CostLanes::new(q[0], dynamics::MAX_STOP_OVERTRAVEL).with_joint_max(spec.joint_max);
             let inv_weight = 1.0 / legs.weight();
@@ -581,6 +700,9 @@ fn two_legs<L: Lane, K: Kind>(
                 }
                 costs.add(q[1], q[2], q[0]);
                 costs.add_joints(q[3], q[4]);
+                if let Some(t) = tally.as_deref_mut() {
+                    t.push_two::<L>([sa.stance, sb.stance], q[0]);
+                }
             }
             finish(spec, &costs, &diverged[..lanes], out);
         }
