@@ -197,6 +197,7 @@ pub fn config_error(e: &gait::ConfigError) -> PyErr {
         C::Generations { .. } => invalid(e.to_string(), Some("generations")),
         C::Randomize(_) => invalid(e.to_string(), Some("randomize")),
         C::LegsBox(_) => invalid(e.to_string(), Some("search_box.legs")),
+        C::Descriptors(_) => invalid(e.to_string(), Some("descriptors")),
         C::Checkpoint(_) | C::CheckpointJson(_) => {
             raise(Kind::Checkpoint, format!("checkpoint error: {e}"), &[])
         }

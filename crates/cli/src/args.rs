@@ -52,7 +52,11 @@ pub struct RepertoireArgs {
     pub model: ModelArgs,
     /// The gait descriptors that map the gaits, comma-separated, of duty_factor,
     /// stride_frequency, step_length, and for two legs second_duty_factor, phase_lag.
-    #[arg(long, value_name = "NAMES", default_value = "duty_factor,stride_frequency")]
+    #[arg(
+        long,
+        value_name = "NAMES",
+        default_value = "duty_factor,stride_frequency"
+    )]
     pub descriptors: String,
     /// The quality-diversity optimiser: cma_me (CMA-MAE at its default learning rate 0.5,
     /// the best of crates/ga/README.md's QD table) or map_elites.

@@ -214,7 +214,11 @@ pub fn run(args: RepertoireArgs) -> Result<()> {
     write_archive(&job.out.join(ARCHIVE_FILE), &job, &problem)?;
     write_best(&job, &problem)?;
     if !args.quiet {
-        println!("done in {:.1} s: {}", started.elapsed().as_secs_f64(), summary(&job.strategy));
+        println!(
+            "done in {:.1} s: {}",
+            started.elapsed().as_secs_f64(),
+            summary(&job.strategy)
+        );
         println!("next: cpgwalk inspect {}", job.out.display());
     }
     if reason == StopReason::Observer && interrupted.load(Ordering::SeqCst) {
@@ -282,7 +286,10 @@ fn write_archive(path: &Path, job: &Job, problem: &GaitProblem) -> Result<()> {
             let mut line = elite.cell.to_string();
             let e = &elite.evaluation;
             let distance = cost.map_or(f64::NAN, |c| c.distance);
-            let values = elite.genome.iter().chain([&e.cost, &e.violation, &distance]);
+            let values = elite
+                .genome
+                .iter()
+                .chain([&e.cost, &e.violation, &distance]);
             for v in values.chain(e.measures.as_slice()) {
                 let _ = write!(line, ",{v}");
             }
@@ -330,7 +337,10 @@ pub fn inspect(dir: &Path) -> Result<()> {
     let text = output::read_capped(&path, output::MAX_CHECKPOINT_BYTES)
         .map_err(|e| bad_input(format!("cannot read {}: {e}", path.display())))?;
     let bad = |e: gait::ConfigError| bad_input(format!("checkpoint {}: {e}", path.display()));
-    let run = RunCheckpoint::from_json(&text).map_err(bad)?.validate().map_err(bad)?;
+    let run = RunCheckpoint::from_json(&text)
+        .map_err(bad)?
+        .validate()
+        .map_err(bad)?;
     let names: Vec<&str> = run.config.descriptors.iter().map(|d| d.name()).collect();
     println!("{}: repertoire over {}", dir.display(), names.join(", "));
     let s = run.strategy.as_dyn();

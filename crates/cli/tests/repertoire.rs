@@ -51,7 +51,13 @@ fn a_small_repertoire_writes_its_archive_and_inspect_summarises_it() {
     assert_eq!(header[1], "hip.A");
     assert_eq!(
         &header[header.len() - 5..],
-        ["j1", "violation", "distance", "duty_factor", "stride_frequency"]
+        [
+            "j1",
+            "violation",
+            "distance",
+            "duty_factor",
+            "stride_frequency"
+        ]
     );
     // Every row is an elite of the checkpoint's archive, its floats to the bit.
     let text = std::fs::read_to_string(out.join("checkpoint.json")).unwrap();
@@ -76,14 +82,20 @@ fn a_small_repertoire_writes_its_archive_and_inspect_summarises_it() {
     let best =
         GaitFile::from_json(&std::fs::read_to_string(out.join("best.json")).unwrap()).unwrap();
     let best_cost = best.costs.unwrap().j1;
-    assert_eq!(best_cost.to_bits(), archive.best().unwrap().evaluation.cost.to_bits());
+    assert_eq!(
+        best_cost.to_bits(),
+        archive.best().unwrap().evaluation.cost.to_bits()
+    );
     let shown = ok(&["inspect", s(&out)]);
     let stats = archive.stats();
     assert!(
         shown.contains(&format!("elites {} of {} cells", stats.elites, stats.cells)),
         "{shown}"
     );
-    assert!(shown.contains("coverage") && shown.contains("QD score"), "{shown}");
+    assert!(
+        shown.contains("coverage") && shown.contains("QD score"),
+        "{shown}"
+    );
     assert!(shown.contains("best: cell"), "{shown}");
 }
 
@@ -108,7 +120,12 @@ fn map_elites_and_two_leg_descriptors_run() {
         ],
     );
     let csv = std::fs::read_to_string(out.join("archive.csv")).unwrap();
-    assert!(csv.lines().next().unwrap().ends_with("duty_factor,second_duty_factor,phase_lag"));
+    assert!(
+        csv.lines()
+            .next()
+            .unwrap()
+            .ends_with("duty_factor,second_duty_factor,phase_lag")
+    );
 }
 
 /// A run interrupted by Ctrl-C and resumed to the budget leaves the archive an
@@ -121,7 +138,13 @@ fn ctrl_c_then_resume_gives_the_uninterrupted_archive() {
     repertoire(&whole, &cfg, "9000", &["--quiet"]);
     let split = dir.join("split");
     let mut child = cpgwalk()
-        .args(["repertoire", "--model", "dynamic", "--evaluations", "1000000"])
+        .args([
+            "repertoire",
+            "--model",
+            "dynamic",
+            "--evaluations",
+            "1000000",
+        ])
         .args(["--cells", "8", "--seed", "4", "--threads", "1"])
         .args(["--config", s(&cfg), "--out", s(&split)])
         .stdout(Stdio::piped())
@@ -144,7 +167,14 @@ fn ctrl_c_then_resume_gives_the_uninterrupted_archive() {
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert_eq!(output.status.code(), Some(130), "{stderr}");
     assert!(stderr.contains("--resume"), "{stderr}");
-    ok(&["repertoire", "--resume", s(&split), "--evaluations", "9000", "--quiet"]);
+    ok(&[
+        "repertoire",
+        "--resume",
+        s(&split),
+        "--evaluations",
+        "9000",
+        "--quiet",
+    ]);
     let archive = |p: &Path| std::fs::read_to_string(p.join("archive.csv")).unwrap();
     assert_eq!(archive(&whole), archive(&split));
 }

@@ -51,7 +51,12 @@ impl Simulator {
         descriptors: &mut [Descriptors],
     ) {
         let n = genomes.len().min(out.len()).min(descriptors.len());
-        self.score_batch_into(kernel, &genomes[..n], &mut out[..n], Some(&mut descriptors[..n]));
+        self.score_batch_into(
+            kernel,
+            &genomes[..n],
+            &mut out[..n],
+            Some(&mut descriptors[..n]),
+        );
     }
 
     /// [`Simulator::score_batch`], with the descriptors where `descriptors` is given (as long
@@ -75,7 +80,9 @@ impl Simulator {
                 .zip(out[..n].chunks_mut(lanes))
                 .enumerate()
             {
-                let d = descriptors.as_deref_mut().map(|d| &mut d[i * lanes..][..genomes.len()]);
+                let d = descriptors
+                    .as_deref_mut()
+                    .map(|d| &mut d[i * lanes..][..genomes.len()]);
                 self.score_two_leg_batch(kernel, genomes, out, d);
             }
             return;

@@ -78,8 +78,12 @@ impl GaitProblem {
             Some(kernel) => {
                 let mut costs = std::vec![Ok(Costs::default()); valid.len()];
                 let mut descriptors = std::vec![Descriptors::default(); valid.len()];
-                self.simulator()
-                    .score_batch_described(kernel, &valid, &mut costs, &mut descriptors);
+                self.simulator().score_batch_described(
+                    kernel,
+                    &valid,
+                    &mut costs,
+                    &mut descriptors,
+                );
                 costs
                     .into_iter()
                     .zip(descriptors)

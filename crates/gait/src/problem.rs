@@ -290,7 +290,10 @@ impl GaitProblem {
 
     /// A genome's costs from its costs on each of [`simulators`](Self::simulators): the
     /// nominal bench's alone, or their aggregate; `None` if a bench could not run it.
-    pub(crate) fn combine(&self, per_bench: impl IntoIterator<Item = Option<Costs>>) -> Option<Costs> {
+    pub(crate) fn combine(
+        &self,
+        per_bench: impl IntoIterator<Item = Option<Costs>>,
+    ) -> Option<Costs> {
         let mut per_bench = per_bench.into_iter();
         if self.randomized.is_empty() {
             return per_bench.next().flatten();
@@ -357,7 +360,11 @@ impl ga::Problem for GaitProblem {
     /// [`Simulator::score_batch_described`] on the nominal bench).
     fn evaluate_batch(&self, genomes: &[Vec<f64>], out: &mut [ga::Evaluation]) {
         if !self.descriptors.is_empty() {
-            for (e, slot) in self.described_batch(genomes).into_iter().zip(out.iter_mut()) {
+            for (e, slot) in self
+                .described_batch(genomes)
+                .into_iter()
+                .zip(out.iter_mut())
+            {
                 *slot = e;
             }
             return;

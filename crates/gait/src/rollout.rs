@@ -9,14 +9,14 @@ use kinematics::Leg;
 use kernels::Plant;
 
 use crate::costs::{CostAccumulator, Costs};
-use kernels::{DescriptorTally, Descriptors};
-use kinematics::LegPose;
 use crate::error::GaitError;
 use crate::genome::{Genome, JointGenes};
 use crate::limits;
 use crate::robot::{Coupling, Phase};
 use crate::settings::{Model, Settings};
 use crate::walker::{RobotCpgs, Sample, Walker};
+use kernels::{DescriptorTally, Descriptors};
+use kinematics::LegPose;
 
 /// Where a rollout sends its samples. Implement it to keep a trace; `()` keeps nothing.
 ///

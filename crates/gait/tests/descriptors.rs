@@ -69,8 +69,10 @@ fn assert_batch_is_scalar(
     for (i, g) in gs.iter().enumerate() {
         prop_assert_eq!(&out[i], &plain[i], "{} genome {}: costs", kernel, i);
         match (sim.score_described(g), &out[i]) {
-            (Ok((_, d)), Ok(_)) => prop_assert_eq!(bits(&d), bits(&ds[i]), "{} genome {}", kernel, i),
-            (a, b) => prop_assert_eq!(a.map(|x| x.0), b.clone(), "{} genome {}", kernel, i),
+            (Ok((_, d)), Ok(_)) => {
+                prop_assert_eq!(bits(&d), bits(&ds[i]), "{} genome {}", kernel, i)
+            }
+            (a, b) => prop_assert_eq!(a.map(|x| x.0), *b, "{} genome {}", kernel, i),
         }
     }
     Ok(())
@@ -83,7 +85,10 @@ fn fed(mut g: Genome) -> Genome {
         ..gait::JointFeedback::NONE
     };
     g.feedback = gait::Feedback {
-        joints: gait::Joints { hip: law, knee: law },
+        joints: gait::Joints {
+            hip: law,
+            knee: law,
+        },
         reset: None,
     };
     g
@@ -186,9 +191,17 @@ fn the_problem_fills_the_measures_on_both_paths() {
             "row {i}: scalar and batched"
         );
         assert_eq!(one.cost.to_bits(), without[i].cost.to_bits(), "row {i}");
-        if let Some((_, d)) = problem.genome(row).and_then(|g| sim.score_described(&g).ok()) {
+        if let Some((_, d)) = problem
+            .genome(row)
+            .and_then(|g| sim.score_described(&g).ok())
+        {
             let want: Vec<u64> = names.iter().map(|n| n.value(&d).to_bits()).collect();
-            let got: Vec<u64> = one.measures.as_slice().iter().map(|v| v.to_bits()).collect();
+            let got: Vec<u64> = one
+                .measures
+                .as_slice()
+                .iter()
+                .map(|v| v.to_bits())
+                .collect();
             assert_eq!(got, want, "row {i}");
         } else {
             assert!(!one.is_valid(), "row {i}");

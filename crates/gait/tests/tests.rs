@@ -8,10 +8,10 @@ mod costs;
 /// The kinds of CPG: their gene names in files and search boxes, the simulator driving each
 /// with its pulse train, feedback on each, and an evolution over a kind.
 mod cpg_kinds;
-/// Gait descriptors: the metrics' definitions, batched as scalar, as the problem's measures.
-mod descriptors;
 /// The CSV trace: header, row count, floats that parse back to the same bits.
 mod csv;
+/// Gait descriptors: the metrics' definitions, batched as scalar, as the problem's measures.
+mod descriptors;
 /// The dynamic model through the simulator: scalar and batched bits, its trace columns,
 /// the bench in the settings.
 mod dynamic;

@@ -99,7 +99,11 @@ impl DescriptorTally {
         if later && touched_down {
             leg.first_touched_down(t);
         }
-        if second && !leg.stance && later && leg.first_touchdown.is_some() && leg.pending_len < PENDING
+        if second
+            && !leg.stance
+            && later
+            && leg.first_touchdown.is_some()
+            && leg.pending_len < PENDING
         {
             leg.pending[leg.pending_len] = t;
             leg.pending_len += 1;
@@ -193,7 +197,10 @@ impl TallyLanes {
     /// Adds each lane's sample of a one-leg robot.
     #[inline(always)]
     pub(crate) fn push<L: Lane>(&mut self, stance: L::Mask, x_b: L) {
-        for (i, t) in self.tallies[..self.lanes.min(L::LANES)].iter_mut().enumerate() {
+        for (i, t) in self.tallies[..self.lanes.min(L::LANES)]
+            .iter_mut()
+            .enumerate()
+        {
             t.push(stance.lane(i), x_b.lane(i));
         }
     }
@@ -201,7 +208,10 @@ impl TallyLanes {
     /// Adds each lane's sample of a two-leg robot.
     #[inline(always)]
     pub(crate) fn push_two<L: Lane>(&mut self, stance: [L::Mask; 2], x_b: L) {
-        for (i, t) in self.tallies[..self.lanes.min(L::LANES)].iter_mut().enumerate() {
+        for (i, t) in self.tallies[..self.lanes.min(L::LANES)]
+            .iter_mut()
+            .enumerate()
+        {
             t.push_two(stance[0].lane(i), stance[1].lane(i), x_b.lane(i));
         }
     }

@@ -247,9 +247,13 @@ fn rowat_selverston(
         // SAFETY (every arm below): the token proves this machine has the instruction set
         // the function is compiled for.
         #[cfg(target_arch = "x86_64")]
-        (Backend::Avx2(t), 4) => unsafe { x86::avx2::<lanes::Avx2<1>, K>(t, spec, cpgs, out, tally) },
+        (Backend::Avx2(t), 4) => unsafe {
+            x86::avx2::<lanes::Avx2<1>, K>(t, spec, cpgs, out, tally)
+        },
         #[cfg(target_arch = "x86_64")]
-        (Backend::Avx2(t), 16) => unsafe { x86::avx2::<lanes::Avx2<4>, K>(t, spec, cpgs, out, tally) },
+        (Backend::Avx2(t), 16) => unsafe {
+            x86::avx2::<lanes::Avx2<4>, K>(t, spec, cpgs, out, tally)
+        },
         #[cfg(target_arch = "x86_64")]
         (Backend::Avx512(t), 8) => unsafe {
             x86::avx512::<lanes::Avx512<1>, K>(t, spec, cpgs, out, tally)
@@ -278,7 +282,9 @@ fn other<K: Kind>(
         // SAFETY: the token proves this machine has the instruction set the function is
         // compiled for.
         #[cfg(target_arch = "x86_64")]
-        (Backend::Avx2(t), 16) => unsafe { x86::avx2::<lanes::Avx2<4>, K>(t, spec, cpgs, out, tally) },
+        (Backend::Avx2(t), 16) => unsafe {
+            x86::avx2::<lanes::Avx2<4>, K>(t, spec, cpgs, out, tally)
+        },
         _ => false,
     }
 }
