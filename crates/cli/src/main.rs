@@ -20,6 +20,7 @@ mod mujoco_bench;
 mod output;
 mod pareto;
 mod realtime;
+mod repertoire;
 mod run;
 mod simulate;
 
@@ -42,6 +43,7 @@ fn main() -> ExitCode {
         Command::Emulate(a) => emulate::run(a),
         Command::Export(a) => model::export(a),
         Command::Identify(a) => identify::run(a),
+        Command::Repertoire(a) => repertoire::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

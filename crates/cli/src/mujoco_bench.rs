@@ -29,7 +29,10 @@ pub fn serve(args: &EmulateArgs) -> Result<()> {
              parameters from --bench or --mjcf",
         ));
     }
-    let python = args.python.clone().unwrap_or_else(|| PathBuf::from("python3"));
+    let python = args
+        .python
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("python3"));
     let mut cmd = Command::new(&python);
     // From a checkout: the module's source folder alone (it imports only its own files and
     // MuJoCo, not the compiled extension); else the installed package's.

@@ -10,6 +10,8 @@ mod costs;
 mod cpg_kinds;
 /// The CSV trace: header, row count, floats that parse back to the same bits.
 mod csv;
+/// Gait descriptors: the metrics' definitions, batched as scalar, as the problem's measures.
+mod descriptors;
 /// The dynamic model through the simulator: scalar and batched bits, its trace columns,
 /// the bench in the settings.
 mod dynamic;
