@@ -7,7 +7,8 @@
 # Needs cargo-fuzz (`cargo install cargo-fuzz`); libFuzzer's flags need a nightly compiler,
 # which RUSTC_BOOTSTRAP=1 unlocks on the stable toolchain. A crash leaves its input in
 # fuzz/artifacts/<target>/ and stops the script; `cargo fuzz run TARGET FILE` replays it.
-# CI does not fuzz: it replays the saved corpus (crates/cli/tests/fuzz_corpus.rs).
+# CI does not fuzz: it replays the saved corpus (crates/cli/tests/fuzz_corpus.rs). The file
+# targets' seeds come from `fuzz/seeds.sh`; fuzz/README.md has the targets and the figures.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")"
 export RUSTC_BOOTSTRAP=1

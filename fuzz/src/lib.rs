@@ -13,8 +13,8 @@ pub use properties::*;
 #[cfg(test)]
 mod seeds {
     //! `cargo test -- --ignored write_wire_seeds` writes the wire targets' seed inputs
-    //! (valid frames of every kind, from the encoders) into `corpus/`; `fuzz/run.sh`
-    //! adds the file targets' seeds from the CLI.
+    //! (valid frames of every kind, from the encoders) into `corpus/`; `fuzz/seeds.sh`
+    //! writes the file targets' seeds from the real files.
 
     use bench_io::dynamixel as dxl;
     use bench_io::firmata::{self as fm, Command, PinCapability, PinMode};

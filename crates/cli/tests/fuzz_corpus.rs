@@ -59,3 +59,18 @@ fn evolve_config() {
 fn checkpoint() {
     replay("checkpoint", properties::checkpoint);
 }
+
+#[test]
+fn bench_file() {
+    replay("bench_file", properties::bench_file);
+}
+
+#[test]
+fn robot_file() {
+    replay("robot_file", properties::robot_file);
+}
+
+#[test]
+fn calibration() {
+    replay("calibration", properties::calibration);
+}

@@ -1,0 +1,4 @@
+//! Fuzz target: [`cpgwalk_fuzz::bench_file`], whose doc says what it checks.
+#![no_main]
+
+libfuzzer_sys::fuzz_target!(|data: &[u8]| cpgwalk_fuzz::bench_file(data));
