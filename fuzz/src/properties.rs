@@ -159,8 +159,9 @@ pub fn checkpoint(data: &[u8]) {
         return;
     };
     within_limits(&run.config);
-    let genes = run.strategy.bounds().len();
-    assert_eq!(genes, gait::GENE_NAMES.len());
+    // The configured genes: the 12 CPG genes, the searched feedback gains, the legs' genes.
+    let genes = run.config.search_box.layout().len();
+    assert_eq!(run.strategy.bounds().len(), genes);
     let asked = run.strategy.ask();
     assert!(asked.len() <= ga::MAX_POPULATION);
     assert!(asked.iter().all(|g| g.len() == genes));
