@@ -64,6 +64,7 @@ use crate::curves::CurveError;
 use crate::error::ErrorKind;
 use crate::legs::{LegId, Legs};
 use crate::sensors::{FOOT_SENSORS, LegSample, SensorSample};
+use crate::window::{EdgeReached, EdgeStop};
 
 /// The longest median window for the IR body estimate (cycles).
 pub const MAX_MEDIAN_WINDOW: usize = 256;
@@ -338,6 +339,9 @@ pub enum Event {
     Walk,
     /// The walk is over; the leg ramps to the safe pose.
     WalkOver,
+    /// The walk stopped early, the body about to leave the IR's window
+    /// ([`Controller::with_edge_stop`]); the leg ramps to the safe pose.
+    EdgeStop,
     /// The joints are about to be released.
     Releasing(ReleaseReason),
 }
@@ -560,6 +564,9 @@ pub struct Summary {
     pub x_walk_start: Option<f64>,
     /// The last body estimate (m).
     pub x_end: Option<f64>,
+    /// Where the walk stopped early at the IR window's edge, if it did
+    /// ([`Controller::with_edge_stop`]): not a fault, the walk is scored up to there.
+    pub edge: Option<EdgeReached>,
 }
 
 // ---- The IR filter ---------------------------------------------------------------------------
@@ -836,6 +843,8 @@ pub struct Controller<P = LegCpg> {
     garbage_window_start: u64,
     cycle: u64,
     missed: u64,
+    edge_stop: Option<EdgeStop>,
+    edge: Option<EdgeReached>,
 }
 
 impl<P: Pattern> Controller<P> {
@@ -876,7 +885,19 @@ impl<P: Pattern> Controller<P> {
             garbage_window_start: 0,
             cycle: 0,
             missed: 0,
+            edge_stop: None,
+            edge: None,
         }
+    }
+
+    /// The same controller, its walk stopped early when the body is about to leave the IR's
+    /// window ([`EdgeStop::leaving`], on the body estimate and its speed): the leg ramps to
+    /// the safe pose as at the walk's end, [`Event::EdgeStop`] says so and
+    /// [`Summary::edge`] where and when. Not a fault: a trial that walks to the edge is
+    /// scored. Checked on walk cycles only, from the walk's first.
+    pub fn with_edge_stop(mut self, edge: EdgeStop) -> Self {
+        self.edge_stop = Some(edge);
+        self
     }
 
     /// The settings.
@@ -961,6 +982,7 @@ impl<P: Pattern> Controller<P> {
             missed: self.missed,
             x_walk_start: self.x_walk_start,
             x_end: self.x_est.is_finite().then_some(self.x_est),
+            edge: self.edge,
         }
     }
 
@@ -1163,10 +1185,23 @@ impl<P: Pattern> Controller<P> {
             target = wp;
         }
         if self.phase == Phase::Walk {
-            if self.walk_cycle >= config.walk_cycles {
+            let speed = self.legs.first.senses.speed;
+            let at_edge = self
+                .edge_stop
+                .is_some_and(|e| self.x_est.is_finite() && e.leaving(self.x_est, speed));
+            if self.walk_cycle >= config.walk_cycles || at_edge {
                 self.phase = Phase::Safe;
                 self.safe_cycles = 0;
                 event = Some(Event::WalkOver);
+                if at_edge && self.walk_cycle < config.walk_cycles {
+                    event = Some(Event::EdgeStop);
+                    self.edge = Some(EdgeReached {
+                        walk_s: self.walk_cycle as f64 * config.period_s,
+                        walk_cycles: self.walk_cycle,
+                        x_m: self.x_est,
+                        speed_mps: speed,
+                    });
+                }
                 target = self.legs.map(|l| l.cal.safe_pose.angles());
             } else {
                 // Sensory feedback: the senses are this cycle's reading's.

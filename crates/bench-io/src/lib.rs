@@ -19,11 +19,14 @@ mod legs;
 #[cfg(feature = "mock")]
 pub mod mock;
 #[cfg(feature = "std")]
+pub mod reset;
+#[cfg(feature = "std")]
 mod scripted;
 mod sensors;
 #[cfg(feature = "std")]
 mod stream;
 mod wire;
+mod window;
 
 pub mod dynamixel;
 pub mod firmata;
@@ -45,4 +48,5 @@ pub use legs::{LegId, Legs, MAX_LEGS};
 #[cfg(feature = "std")]
 pub use scripted::{ScriptError, ScriptedStream, Transaction};
 pub use sensors::{BenchSample, FOOT_SENSORS, LegSample, RawSensors, SensorSample, Sensors};
+pub use window::{EdgeReached, EdgeStop, IrWindow};
 pub use wire::EncodeError;

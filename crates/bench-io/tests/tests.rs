@@ -24,5 +24,8 @@ mod mock;
 /// the mock's two-leg plant and the two-leg controller.
 #[cfg(feature = "mock")]
 mod two_legs;
+/// The stop at the IR window's edge and the automatic reset, on the mock bench.
+#[cfg(feature = "mock")]
+mod reset;
 /// Shared helpers.
 mod util;

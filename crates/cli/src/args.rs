@@ -161,9 +161,10 @@ pub struct TrialArgs {
     /// the controller `cpgwalk run` uses, scored from the bench's sensors.
     #[arg(long, value_name = "PATH|mock")]
     pub device: Option<String>,
-    /// The wire protocol (with `--device mock`, which servos the mock models).
-    #[arg(long, value_parser = protocol_parser(), default_value = "firmata", requires = "device")]
-    pub protocol: bench_io::Protocol,
+    /// The wire protocol (with `--device mock`, which servos the mock models) [default:
+    /// firmata; with `--resume`, the run's].
+    #[arg(long, value_parser = protocol_parser(), requires = "device")]
+    pub protocol: Option<bench_io::Protocol>,
     /// The bench calibration (TOML) [default: the stock bench].
     #[arg(long, value_name = "FILE", requires = "device")]
     pub calibration: Option<PathBuf>,
@@ -173,9 +174,10 @@ pub struct TrialArgs {
     /// How long each trial walks (s), between its ramp in and its ramp out.
     #[arg(long, value_name = "S", default_value_t = 5.0, requires = "device")]
     pub trial_duration: f64,
-    /// Trials in all (the initial gaits', the candidates' and the re-evaluations').
-    #[arg(long, value_name = "N", default_value_t = 100, requires = "device")]
-    pub evaluations: u64,
+    /// Trials in all (the initial gaits', the candidates' and the re-evaluations') [default:
+    /// 100; with `--resume`, the run's, which a larger N extends].
+    #[arg(long, value_name = "N", requires = "device")]
+    pub evaluations: Option<u64>,
     /// Start from gaits evolved in simulation: a gait file, a run directory (its best.json,
     /// and its pareto.csv's gaits) or a pareto.csv. The search is a box of `--radius` around
     /// the best of them [default: the whole search box].

@@ -15,9 +15,12 @@
 //!    ones), summed as the model sums its samples ([`gait::CostLanes`]), each cycle counted
 //!    for the `steps_per_cycle` model steps it spans, so bench and model costs are on one
 //!    scale; `distance` is the IR estimate's change over the walk.
+//!    The walk stops early, and is scored, when the body is about to leave the IR's window
+//!    (`bench_io::EdgeStop`): `trials.csv` says so and when.
 //! 4. **The reset** (`--reset auto`): scripted backward (or, after an overshoot, forward)
-//!    steps played through the same controller, as often as needed, until the IR reading is
-//!    within `--reset-tolerance` of the run's start; `--reset operator` asks at the terminal.
+//!    steps played through the same controller, planned closed loop on the IR reading so
+//!    the carriage stays inside the window (`bench_io::reset`), until it is within
+//!    `--reset-tolerance` of the run's start; `--reset operator` asks at the terminal.
 //! 5. **The record**: one `trials.csv` row (fsynced) and `trials-checkpoint.json` (atomic),
 //!    then `gaits.csv` and `best.json`.
 //!
@@ -38,8 +41,10 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, anyhow};
 use bench_io::controller::{Controller, ControllerConfig, CycleRecord, Fault, Pattern};
-use bench_io::{Bench, Calibration, JointAngles, Legs, Protocol};
-use cpg::Senses;
+use bench_io::reset::{
+    RESET_ATTEMPTS, Replay, ResetMove, ResetPlan, StepEffect, StepsMove, scripted_steps,
+};
+use bench_io::{Bench, Calibration, EdgeReached, EdgeStop, Protocol};
 use ga::{AnyStrategy, Bound, Evaluation};
 use gait::file::{GaitFile, Provenance};
 use gait::{Costs, Genome, Objective};
@@ -63,22 +68,12 @@ const HEALTH_READINGS: usize = 25;
 const SETTLE_S: f64 = 10.0;
 /// Health checks before a trial (a second apart) before the run stops.
 pub const HEALTH_ATTEMPTS: u32 = 3;
-/// Reset walks before an automatic reset gives up.
-const RESET_ATTEMPTS: u32 = 15;
-/// The most steps in one reset session (each is followed by a look at where it went).
-const MAX_RESET_STEPS: usize = 3;
-/// The Sharp sensor's range (m) and how close to its ends a reading counts as at the edge.
-const IR_NEAR_M: f64 = 0.10;
-const IR_FAR_M: f64 = 0.80;
-const IR_EDGE_M: f64 = 0.03;
-/// What a backward step moves the carriage, before one has been measured (m): the stroke
-/// on the paper's leg is 8.5 cm, and the carriage coasts on after the foot lifts (on the
-/// mock's nominal bench one step moved it 15–23 cm).
-const STEP_BACK_GUESS_M: f64 = -0.15;
-/// The shortest stroke of a reset step (a fraction of the full stroke).
-const MIN_STROKE: f64 = 0.15;
 /// The evaluation a failed trial is told: feasible never, worse than any real violation.
 const FAILED: Evaluation = Evaluation::constrained(0.0, 1e6);
+/// Trials in all when `--evaluations` is not given.
+const DEFAULT_EVALUATIONS: u64 = 100;
+/// The most trials a run may have.
+const MAX_EVALUATIONS: u64 = 100_000;
 /// The default batch for bench evolution (a budget of 50–300 trials).
 const DEFAULT_POPULATION: usize = 6;
 /// At most this many initial gaits are trialled from a Pareto front.
@@ -171,104 +166,15 @@ struct TrialsCheckpoint {
     /// Where the carriage starts every trial (m, IR), once known.
     home_x_m: Option<f64>,
     /// What the reset's backward steps did so far in this run.
-    step_effect: Effect,
+    step_effect: StepEffect,
     /// What the reset's forward steps did so far in this run.
-    forward_effect: Effect,
+    forward_effect: StepEffect,
     /// Whether the carriage still has to be brought back before the next trial.
     reset_due: bool,
     /// Where the carriage was last seen (m, IR): the end of the last trial's walk.
     last_x_m: Option<f64>,
     /// The optimiser's generations.
     generation: u64,
-}
-
-// ---- The reset's model of itself --------------------------------------------------------------
-
-/// What a reset action (`u` steps, or `u` cycles of walk) moved the carriage, the last
-/// [`Effect::KEEP`] times: `moved ≈ c0 + c1 u`, where `c0` is the ramps' own drift.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-struct Effect {
-    seen: Vec<[f64; 2]>,
-}
-
-impl Effect {
-    const KEEP: usize = 8;
-
-    fn observe(&mut self, units: f64, moved: f64) {
-        if moved.is_finite() {
-            self.seen.push([units, moved]);
-            if self.seen.len() > Self::KEEP {
-                self.seen.remove(0);
-            }
-        }
-    }
-
-    /// The `(c0, c1)` of the line through what was seen: least squares when the units
-    /// differ, else through the origin; `guess` per unit before anything was seen.
-    fn line(&self, guess: f64) -> (f64, f64) {
-        let n = self.seen.len() as f64;
-        if self.seen.is_empty() {
-            return (0.0, guess);
-        }
-        let (su, sm) = self
-            .seen
-            .iter()
-            .fold((0.0, 0.0), |(a, b), [u, m]| (a + u, b + m));
-        let (mu, mm) = (su / n, sm / n);
-        let suu: f64 = self.seen.iter().map(|[u, _]| (u - mu).powi(2)).sum();
-        if suu > 1e-9 {
-            let sum: f64 = self.seen.iter().map(|[u, m]| (u - mu) * (m - mm)).sum();
-            let c1 = sum / suu;
-            return (mm - c1 * mu, c1);
-        }
-        (0.0, if mu > 0.0 { mm / mu } else { guess })
-    }
-
-    /// The units that move the carriage by `wanted` (m), within `[lo, hi]`; the guess's
-    /// line when the fitted one slopes the wrong way.
-    fn units_for(&self, wanted: f64, guess: f64, lo: f64, hi: f64) -> f64 {
-        let (mut c0, mut c1) = self.line(guess);
-        if c1 * guess <= 0.0 {
-            (c0, c1) = (0.0, guess);
-        }
-        ((wanted - c0) / c1).clamp(lo, hi)
-    }
-}
-
-// ---- Patterns: the reset's replay ------------------------------------------------------------
-
-/// References played back one per control cycle (`steps_per_ref` CPG steps each): the
-/// reset's scripted steps.
-#[derive(Debug, Clone)]
-struct Replay {
-    refs: Vec<JointAngles>,
-    steps_per_ref: u64,
-    step: u64,
-}
-
-impl Pattern for Replay {
-    fn output(&self) -> Legs<JointAngles> {
-        let i = (self.step / self.steps_per_ref.max(1)) as usize;
-        let last = self.refs.len().saturating_sub(1);
-        Legs::one(
-            self.refs
-                .get(i.min(last))
-                .copied()
-                .unwrap_or(JointAngles::new(f64::NAN, f64::NAN)),
-        )
-    }
-
-    fn has_feedback(&self) -> bool {
-        false
-    }
-
-    fn step(&mut self) {
-        self.step = self.step.saturating_add(1);
-    }
-
-    fn step_fed(&mut self, _senses: &Legs<Senses<f64>>) {
-        self.step();
-    }
 }
 
 // ---- One trial -------------------------------------------------------------------------------
@@ -280,6 +186,8 @@ struct Outcome {
     costs: Option<Costs>,
     x_start: Option<f64>,
     x_end: Option<f64>,
+    /// Where the walk stopped at the IR window's edge, if it did.
+    edge: Option<EdgeReached>,
 }
 
 /// What every trial of the run shares.
@@ -504,6 +412,17 @@ fn drive_scored<D: Clocked, P: Pattern>(
                 );
             }
             let mut c = sums.costs(0, energy_weight);
+            // A walk stopped at the window's edge: the cycles it did not get to count at
+            // the position where it stopped (the gait would have walked on), so stopping
+            // at the edge is never worse than standing there.
+            if let (Some(edge), Some(last)) = (summary.edge, records.last()) {
+                let rest = config.walk_cycles.saturating_sub(edge.walk_cycles) as f64;
+                let x = last.x_body_m - x0;
+                if x.is_finite() {
+                    c.j1 -= rest * x;
+                    c.j2 -= rest * x;
+                }
+            }
             let per = f64::from(config.steps_per_cycle);
             c.j1 *= per;
             c.j2 *= per;
@@ -524,6 +443,7 @@ fn drive_scored<D: Clocked, P: Pattern>(
         costs,
         x_start: summary.x_walk_start,
         x_end: summary.x_end,
+        edge: summary.edge,
     })
 }
 
@@ -719,8 +639,8 @@ fn trials_header() -> String {
         h.push_str(n);
     }
     h.push_str(
-        ",cost,j1,j2,energy,violation,distance_m,sim_distance_m,x_start_m,x_end_m,failed,\
-         fault,wall_s,log",
+        ",cost,j1,j2,energy,violation,distance_m,sim_distance_m,x_start_m,x_end_m,edge_stop,\
+         edge_stop_s,failed,fault,wall_s,log",
     );
     h
 }
@@ -977,11 +897,27 @@ pub fn run(args: EvolveArgs) -> Result<()> {
                     state.format
                 )));
             }
-            if state.protocol != t.protocol.name() {
+            let mut state = state;
+            // The run's own protocol and budget; a flag given again must agree (the
+            // protocol is the bench's) or extend the budget.
+            if let Some(p) = t.protocol
+                && state.protocol != p.name()
+            {
                 return Err(bad_input(format!(
-                    "the run was on the {} protocol: resume it with --protocol {}",
+                    "--protocol {p}: the run was on the {} protocol (its checkpoint says so); \
+                     resume it without --protocol, or with --protocol {}",
                     state.protocol, state.protocol
                 )));
+            }
+            if let Some(n) = t.evaluations {
+                if n < state.trials || n > MAX_EVALUATIONS {
+                    return Err(bad_input(format!(
+                        "--evaluations {n}: the run has done {} trials already; give at least \
+                         that many, at most {MAX_EVALUATIONS}",
+                        state.trials
+                    )));
+                }
+                state.evaluations = n;
             }
             let base = GaitFile::from_json(&state.base)
                 .map_err(|e| bad_input(format!("checkpoint {}: base gait: {e}", path.display())))?;
@@ -998,7 +934,13 @@ pub fn run(args: EvolveArgs) -> Result<()> {
             base.settings.robot.name().as_str()
         )));
     }
-    let cal = Calibration::from_toml_str_for(&state.calibration, t.protocol)
+    let protocol = Protocol::from_name(&state.protocol).ok_or_else(|| {
+        bad_input(format!(
+            "the checkpoint's protocol {:?} is none of firmata, dynamixel",
+            state.protocol
+        ))
+    })?;
+    let cal = Calibration::from_toml_str_for(&state.calibration, protocol)
         .map_err(|e| bad_input(format!("the calibration: {e}")))?;
     let objective = Objective::from_name(&state.cost).unwrap_or_default();
     output::prepare_dir(&files.dir)?;
@@ -1026,7 +968,7 @@ pub fn run(args: EvolveArgs) -> Result<()> {
             "cpgwalk evolve on the bench: {} on {} ({}), {} of {} trials done, output {}",
             strategy_name(&session.strategy),
             device_name,
-            t.protocol,
+            protocol,
             session.state.trials,
             session.state.evaluations,
             session.files.dir.display()
@@ -1034,7 +976,7 @@ pub fn run(args: EvolveArgs) -> Result<()> {
     }
 
     let mock = if device_name == "mock" {
-        let mut config = bench_io::mock::MockConfig::for_protocol(t.protocol, session.state.seed);
+        let mut config = bench_io::mock::MockConfig::for_protocol(protocol, session.state.seed);
         if let Some(p) = &t.mock_bench {
             config = config.with_dynamics(crate::model::load_bench(p)?);
         }
@@ -1047,7 +989,7 @@ pub fn run(args: EvolveArgs) -> Result<()> {
     let period = Duration::from_secs_f64(1.0 / session.state.rate_hz);
     let robot = gait::Robot::ONE_LEG;
     let opened =
-        crate::run::open_device(&device_name, t.protocol, &cal, &robot, mock, period, clock);
+        crate::run::open_device(&device_name, protocol, &cal, &robot, mock, period, clock);
     armed.store(false, Ordering::Relaxed);
     let device = match opened {
         Ok(d) => d,
@@ -1064,7 +1006,7 @@ pub fn run(args: EvolveArgs) -> Result<()> {
     let bench = Rig {
         device_name: &device_name,
         cal,
-        protocol: t.protocol,
+        protocol,
         rate_hz: session.state.rate_hz,
         interrupts: &interrupts,
         simulated: matches!(device, Device::Mock(_)),
@@ -1100,10 +1042,10 @@ fn new_run(
             t.trial_duration
         )));
     }
-    if t.evaluations == 0 || t.evaluations > 100_000 {
+    let evaluations = t.evaluations.unwrap_or(DEFAULT_EVALUATIONS);
+    if evaluations == 0 || evaluations > MAX_EVALUATIONS {
         return Err(bad_input(format!(
-            "--evaluations {} must be between 1 and 100000",
-            t.evaluations
+            "--evaluations {evaluations} must be between 1 and {MAX_EVALUATIONS}"
         )));
     }
     if !(t.radius.is_finite() && t.radius > 0.0 && t.radius <= 1.0) {
@@ -1132,7 +1074,24 @@ fn new_run(
             t.rate, base.settings.dt, t.trial_duration
         ))
     })?;
-    let cal = crate::run::read_calibration(t.calibration.as_deref(), t.protocol, 1)?;
+    let protocol = t.protocol.unwrap_or(Protocol::Firmata);
+    let cal = crate::run::read_calibration(t.calibration.as_deref(), protocol, 1)?;
+    // The IR window must hold a walk besides its margins (the start is checked at the first
+    // trial, where the carriage is seen).
+    let window = bench_io::IrWindow::of(&cal);
+    let (lo, hi) = window.inner(EdgeStop::MARGIN_M);
+    if hi - lo < bench_io::reset::MIN_WALK_ROOM_M {
+        return Err(bad_input(format!(
+            "the calibration's IR window is {:.3}…{:.3} m (rail.ir_sensor_x_m and the \
+             proximity curve's min_cm, max_cm): less {} m at each end it leaves {:.3} m, too \
+             little for a trial (at least {} m)",
+            window.min_x_m,
+            window.max_x_m,
+            EdgeStop::MARGIN_M,
+            hi - lo,
+            bench_io::reset::MIN_WALK_ROOM_M
+        )));
+    }
     let seed = args.seed.unwrap_or_else(|| {
         std::time::SystemTime::now()
             .duration_since(std::time::UNIX_EPOCH)
@@ -1168,11 +1127,11 @@ fn new_run(
         calibration: cal
             .to_toml_string()
             .map_err(|e| anyhow!("the calibration: {e}"))?,
-        protocol: t.protocol.name().into(),
+        protocol: protocol.name().into(),
         cost: args.cost.unwrap_or_default().name().into(),
         rate_hz: t.rate,
         trial_duration_s: t.trial_duration,
-        evaluations: t.evaluations,
+        evaluations,
         reset: t.reset,
         reset_tolerance_m: t.reset_tolerance,
         bounds,
@@ -1183,8 +1142,8 @@ fn new_run(
         gaits: Vec::new(),
         trials: 0,
         home_x_m: None,
-        step_effect: Effect::default(),
-        forward_effect: Effect::default(),
+        step_effect: StepEffect::default(),
+        forward_effect: StepEffect::default(),
         reset_due: false,
         last_x_m: None,
         generation: 0,
@@ -1225,8 +1184,35 @@ fn trials<D: Clocked>(device: &mut D, bench: &Rig, session: &mut Session) -> Res
             return Ok(());
         };
         let x_now = healthy(device, bench)?;
-        let home = *session.state.home_x_m.get_or_insert(x_now);
         let index = session.state.trials;
+        let home = match session.state.home_x_m {
+            Some(home) => home,
+            None => {
+                // The first trial: is there room for it?
+                let plan = ResetPlan::new(x_now, session.state.reset_tolerance_m, &bench.cal);
+                plan.check_home()
+                    .map_err(|e| anyhow!("before the first trial: {e}"))?;
+                let room = plan.window.inner(plan.margin_m).1 - x_now;
+                let walks = genome_of(&session.base.genome, &genes)
+                    .and_then(|g| sim_short.as_ref().and_then(|s| s.score(&g).ok()))
+                    .map(|c| c.distance)
+                    .filter(|d| d.is_finite());
+                if let Some(d) = walks
+                    && d > room
+                    && !session.quiet
+                {
+                    println!(
+                        "note: the IR window leaves {room:.3} m ahead of the start at \
+                         {x_now:.3} m, and the first gait walks {d:.3} m in {} s in the model: \
+                         trials that walk so far stop at the window's edge (and are scored up \
+                         to there); a sensor further away gives them room",
+                        session.state.trial_duration_s
+                    );
+                }
+                session.state.home_x_m = Some(x_now);
+                x_now
+            }
+        };
         let genome = genome_of(&session.base.genome, &genes)
             .ok_or_else(|| anyhow!("a genome of {} genes", genes.len()))?;
         let sim_distance = sim_short
@@ -1242,7 +1228,8 @@ fn trials<D: Clocked>(device: &mut D, bench: &Rig, session: &mut Session) -> Res
         let log = session.files.trial_log(index);
         let outcome = match cpg {
             Ok(cpg) => {
-                let ctrl = Controller::new(bench.cal, config, cpg, &settings.leg);
+                let ctrl = Controller::new(bench.cal, config, cpg, &settings.leg)
+                    .with_edge_stop(EdgeStop::of(&bench.cal));
                 let mut meta = trial_meta(bench, session, index, purpose, &genome);
                 meta.insert("home_x_m".into(), home.to_string());
                 drive_scored(device, bench, ctrl, &log, meta, scoring)?
@@ -1253,6 +1240,7 @@ fn trials<D: Clocked>(device: &mut D, bench: &Rig, session: &mut Session) -> Res
                 costs: None,
                 x_start: None,
                 x_end: None,
+                edge: None,
             },
         };
         if outcome.interrupted {
@@ -1281,7 +1269,7 @@ fn trials<D: Clocked>(device: &mut D, bench: &Rig, session: &mut Session) -> Res
         }
         let _ = writeln!(
             row,
-            ",{},{},{},{},{},{},{},{},{},{},{},{:.3},{}",
+            ",{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{}",
             fmt_f(cost),
             fmt_f(costs.j1),
             fmt_f(costs.j2),
@@ -1291,6 +1279,8 @@ fn trials<D: Clocked>(device: &mut D, bench: &Rig, session: &mut Session) -> Res
             fmt_f(sim_distance_m),
             fmt_f(outcome.x_start.unwrap_or(f64::NAN)),
             fmt_f(outcome.x_end.unwrap_or(f64::NAN)),
+            u8::from(outcome.edge.is_some()),
+            fmt_f(outcome.edge.map_or(f64::NAN, |e| e.walk_s)),
             u8::from(outcome.costs.is_none()),
             csv_text(outcome.fault.as_deref().unwrap_or("")),
             wall_s,
@@ -1306,13 +1296,20 @@ fn trials<D: Clocked>(device: &mut D, bench: &Rig, session: &mut Session) -> Res
             match (&outcome.fault, outcome.costs) {
                 (Some(f), _) => println!("trial {index} ({}): failed: {f}", purpose.name()),
                 (None, Some(c)) => println!(
-                    "trial {index} ({}): {} {:.3}, distance {:.3} m (model {:.3} m), {:.1} s",
+                    "trial {index} ({}): {} {:.3}, distance {:.3} m (model {:.3} m), {:.1} s{}",
                     purpose.name(),
                     session.objective.name(),
                     cost,
                     c.distance,
                     sim_distance_m,
-                    wall_s
+                    wall_s,
+                    match outcome.edge {
+                        Some(e) => format!(
+                            "; stopped at the IR window's edge after {:.2} s, at {:.3} m",
+                            e.walk_s, e.x_m
+                        ),
+                        None => String::new(),
+                    }
                 ),
                 (None, None) => println!(
                     "trial {index} ({}): no score (the IR estimate was not valid)",
@@ -1399,88 +1396,61 @@ fn reset<D: Clocked>(
             }
         },
         ResetMode::Auto => {
-            let mut last_x = session.state.last_x_m;
-            let mut pending: Option<(f64, f64, bool)> = None;
+            let plan = ResetPlan::new(home, tol, &bench.cal);
+            let mut last_seen = session.state.last_x_m;
+            // The last session's move, to book once its result is seen.
+            let mut pending: Option<(f64, StepsMove)> = None;
             for attempt in 1..=RESET_ATTEMPTS {
-                // Out of the IR's range past where it was last seen: a whole step blind
-                // towards home, then look again.
-                // At the edge of the IR's range the reading says little (the carriage may
-                // be past it): treated as beyond it.
-                let (near, far) = (
-                    bench.cal.rail.body_x_m(IR_NEAR_M) - IR_EDGE_M,
-                    bench.cal.rail.body_x_m(IR_FAR_M) + IR_EDGE_M,
-                );
-                let (x, blind) = match healthy(device, bench) {
-                    Ok(x) if x >= near || x <= far => (x + (x - home).signum() * 0.5, true),
-                    Ok(x) => (x, false),
-                    Err(e) if format!("{e:#}").contains("the IR sensor") => match last_x {
-                        Some(x) => {
-                            eprintln!("reset: {e:#}; stepping blind towards the start");
-                            (x + (x - home).signum() * 0.5, true)
-                        }
-                        None => return Err(e),
-                    },
+                // The carriage at rest, read by the IR; out of its sight (a coast past the
+                // window's edge) it is stepped blind towards home from where it was seen.
+                let x = match healthy(device, bench) {
+                    Ok(x) => Some(x),
+                    Err(e) if format!("{e:#}").contains("the IR sensor") => {
+                        eprintln!("reset: {e:#}; stepping blind towards the start");
+                        None
+                    }
                     Err(e) => return Err(e),
                 };
-                if !blind {
-                    last_x = Some(x);
-                    // What the last reset session did.
-                    if let Some((x0, units, forwards)) = pending.take() {
-                        let effect = if forwards {
+                if let Some(x) = x {
+                    if let Some((x0, done)) = pending.take() {
+                        let effect = if done.forwards {
                             &mut session.state.forward_effect
                         } else {
                             &mut session.state.step_effect
                         };
-                        effect.observe(units, x - x0);
+                        effect.observe(done.units(), x - x0);
                     }
+                    last_seen = Some(x);
+                    session.state.last_x_m = Some(x);
                 }
                 pending = None;
-                let error = x - home;
-                if error.abs() <= tol {
-                    return Ok(());
-                }
-                // Steps ([`steps`]): backwards, or forwards after an overshoot; as many
-                // (a stroke's fraction for less than one) as a straight line through what
-                // the steps of this run did says ([`Effect`], the ramps' drift included).
-                let forwards = error < 0.0;
-                let effect = if forwards {
-                    &session.state.forward_effect
-                } else {
-                    &session.state.step_effect
+                let step = match plan.next(
+                    x,
+                    last_seen,
+                    &session.state.step_effect,
+                    &session.state.forward_effect,
+                ) {
+                    Ok(ResetMove::Home) => return Ok(()),
+                    Ok(ResetMove::Steps(step)) => step,
+                    Err(e) => return Err(anyhow!("the automatic reset: {e}")),
                 };
-                let guess = if forwards {
-                    -STEP_BACK_GUESS_M
-                } else {
-                    STEP_BACK_GUESS_M
-                };
-                let most = if blind { 1.0 } else { MAX_RESET_STEPS as f64 };
-                let units = effect.units_for(-error, guess, MIN_STROKE, most);
-                let (count, fraction) = if units < 1.0 {
-                    (1, units)
-                } else {
-                    (units.round() as usize, 1.0)
-                };
-                let mut refs = steps(&session.base.settings.leg, count, fraction, bench.rate_hz);
-                if forwards {
-                    // A step played backwards: touch down ahead, sweep back on the ground.
-                    refs.reverse();
-                }
-                let what = if forwards { "forward" } else { "backward" };
+                let refs = scripted_steps(&session.base.settings.leg, step, bench.rate_hz);
                 let cycles = refs.len();
-                reset_session(device, bench, session, config, refs, index, attempt)?;
-                let units = count as f64 * fraction;
-                if !blind {
-                    pending = Some((x, units, forwards));
+                let edge = EdgeStop::of(&bench.cal).starting_at(x, step.forwards);
+                reset_session(device, bench, session, config, refs, edge, index, attempt)?;
+                if let Some(x) = x {
+                    pending = Some((x, step));
                 }
                 if !session.quiet {
+                    let what = if step.forwards { "forward" } else { "backward" };
+                    let from = match x {
+                        Some(x) => format!("from {x:.3} m"),
+                        None => "beyond the IR's range".into(),
+                    };
                     println!(
-                        "reset {attempt}: {units:.2} {what} step(s), {cycles} cycles, from \
-                         {x:.3} m{} (start {home:.3} m)",
-                        if blind {
-                            " (beyond the IR's range)"
-                        } else {
-                            ""
-                        }
+                        "reset {attempt}: {:.2} {what} step(s), {cycles} cycles, {from} (start \
+                         {home:.3} m)",
+                        step.units()
                     );
                 }
             }
@@ -1489,76 +1459,26 @@ fn reset<D: Clocked>(
                 return Ok(());
             }
             Err(anyhow!(
-                "the automatic reset could not bring the carriage back: it is at {x:.3} m, its \
-                 start {home:.3} m, the tolerance {:.0} mm; push it back by hand and \
-                 --resume (or rerun with --reset operator)",
+                "the automatic reset could not bring the carriage back in {RESET_ATTEMPTS} \
+                 attempts: it is at {x:.3} m, its start {home:.3} m, the tolerance {:.0} mm; push \
+                 it back by hand and --resume (or rerun with --reset operator)",
                 tol * 1e3,
             ))
         }
     }
 }
 
-/// Cycles of one backward step at `rate_hz`: swing back in the air, touch down, stroke
-/// (twice as long), lift, hold: 0.25 s each.
-fn step_cycles(rate_hz: f64) -> usize {
-    6 * ((0.25 * rate_hz).ceil() as usize).max(2)
-}
-
-/// `steps` backward steps of the leg `leg`, one reference a cycle, each stroke `fraction`
-/// of the full one (played backwards, forward steps). The foot touches down
-/// behind the hip (the thigh vertical, the knee bent so the foot just reaches the ground)
-/// and is swept forward on the ground to ahead of the hip (the hip to
-/// `0.9 acos((h − l2)/l1)`, the knee keeping the foot on the ground): with the foot fixed the
-/// hip, and so the carriage, moves back by the stroke (about 8.5 cm on the paper's leg). Then
-/// it lifts and swings back in the air. Every contact angle is 0.9 of the exact one, so the
-/// foot presses a few millimetres into the ground.
-fn steps(
-    leg: &kinematics::LegGeometry,
-    steps: usize,
-    fraction: f64,
-    rate_hz: f64,
-) -> Vec<JointAngles> {
-    let (l1, l2, h) = (leg.l1, leg.l2, leg.hip_height);
-    let acos = |c: f64| c.clamp(-1.0, 1.0).acos();
-    let ahead = 0.9 * acos((h - l2) / l1);
-    // The knee that keeps the foot on the ground at hip angle `hip`.
-    let knee_on_ground = |hip: f64| hip + 0.9 * acos((h - l1 * hip.cos()) / l2);
-    let lifted = 1.2_f64.max(knee_on_ground(ahead) + 0.5);
-    let n = step_cycles(rate_hz) / 6;
-    let lerp = |a: JointAngles, b: JointAngles, i: usize, m: usize| {
-        let t = (i + 1) as f64 / m as f64;
-        JointAngles::new(a.hip + (b.hip - a.hip) * t, a.knee + (b.knee - a.knee) * t)
-    };
-    let behind_up = JointAngles::new(0.0, lifted);
-    let behind_down = JointAngles::new(0.0, knee_on_ground(0.0));
-    let ahead_up = JointAngles::new(ahead, lifted);
-    let mut refs = Vec::with_capacity(steps * 6 * n);
-    for _ in 0..steps {
-        // Lifted ahead (where the ramp in ends: it touches down ahead of the hip, so the
-        // knee only bends to get here, nothing drags), then back in the air.
-        refs.extend((0..n).map(|i| lerp(ahead_up, behind_up, i, n)));
-        refs.extend((0..n).map(|i| lerp(behind_up, behind_down, i, n)));
-        // The stroke, on the ground: `fraction` of the way to ahead.
-        let reach = ahead * fraction.clamp(0.0, 1.0);
-        refs.extend((0..2 * n).map(|i| {
-            let hip = reach * (i + 1) as f64 / (2 * n) as f64;
-            JointAngles::new(hip, knee_on_ground(hip))
-        }));
-        let end = JointAngles::new(reach, knee_on_ground(reach));
-        refs.extend((0..n).map(|i| lerp(end, ahead_up, i, n)));
-        refs.extend((0..n).map(|_| ahead_up));
-    }
-    refs
-}
-
 /// One reset session: `refs` played through the controller (ramp in, the references, ramp
-/// out), logged as the trial's reset `attempt`.
+/// out), logged as the trial's reset `attempt`; its walk stops early where `edge` says the
+/// carriage is about to leave the IR's window.
+#[allow(clippy::too_many_arguments)]
 fn reset_session<D: Clocked>(
     device: &mut D,
     bench: &Rig,
     session: &Session,
     config: &ControllerConfig,
-    refs: Vec<JointAngles>,
+    refs: Vec<bench_io::JointAngles>,
+    edge: EdgeStop,
     index: u64,
     attempt: u32,
 ) -> Result<()> {
@@ -1566,12 +1486,9 @@ fn reset_session<D: Clocked>(
         walk_cycles: refs.len() as u64,
         ..*config
     };
-    let replay = Replay {
-        refs,
-        steps_per_ref: u64::from(config.steps_per_cycle),
-        step: 0,
-    };
-    let ctrl = Controller::new(bench.cal, reset_config, replay, &session.base.settings.leg);
+    let replay = Replay::new(refs, config.steps_per_cycle);
+    let ctrl = Controller::new(bench.cal, reset_config, replay, &session.base.settings.leg)
+        .with_edge_stop(edge);
     let mut meta = std::collections::BTreeMap::new();
     meta.insert("device".into(), bench.device_name.to_string());
     meta.insert("protocol".into(), bench.protocol.name().into());

@@ -22,6 +22,10 @@ pub fn event_text(event: Event) -> (u8, &'static str) {
     match event {
         Event::Walk => (level::INFO, "walk: the CPGs drive the leg"),
         Event::WalkOver => (level::INFO, "safe: the walk is over"),
+        Event::EdgeStop => (
+            level::INFO,
+            "safe: the walk stopped early, the body about to leave the IR's window",
+        ),
         Event::Releasing(ReleaseReason::DeviceFault) => (
             level::WARNING,
             "release: the device failed, so the joints are released",

@@ -767,8 +767,9 @@ fn zoom(bounds: &[Bound], best: &[f64]) -> Vec<Bound> {
 }
 
 /// One CMA-ES run (`ga::CmaEs`, its defaults: λ = 4 + ⌊3 ln n⌋, σ0 = 0.3 of the box, IPOP
-/// restarts) of `budget` evaluations on `problem`: the best genome, its cost, the evaluations
-/// made.
+/// restarts) of at most `budget` evaluations on `problem`: the best genome, its cost, the
+/// evaluations made. The last generation's members beyond the budget are not evaluated (they
+/// rank last), so a budget smaller than a generation is kept too.
 fn search(
     problem: &Identification<'_>,
     seed: u64,
@@ -787,13 +788,28 @@ fn search(
             ..StopCriteria::default()
         },
     };
-    let run = ga::run(&mut strategy, problem, &options, observer)
-        .map_err(|e| anyhow::anyhow!("CMA-ES: {e}"))?;
-    Ok(match run.best {
-        Some(best) if best.evaluation.is_valid() => {
-            (best.genome, best.evaluation.cost, run.evaluations)
+    let evaluator =
+        ga::ParallelEvaluator::new(threads).map_err(|e| anyhow::anyhow!("CMA-ES: {e}"))?;
+    let mut made = 0u64;
+    let mut failed = None;
+    let run = ga::run_with(&mut strategy, &options, observer, |genomes, out| {
+        let room = usize::try_from(budget.saturating_sub(made))
+            .unwrap_or(usize::MAX)
+            .min(genomes.len());
+        if let (Some(g), Some(o)) = (genomes.get(..room), out.get_mut(..room))
+            && let Err(e) = evaluator.evaluate(problem, g, o)
+        {
+            failed.get_or_insert(e);
         }
-        _ => (Vec::new(), f64::INFINITY, run.evaluations),
+        made += room as u64;
+    })
+    .map_err(|e| anyhow::anyhow!("CMA-ES: {e}"))?;
+    if let Some(e) = failed {
+        return Err(anyhow::anyhow!("CMA-ES: {e}"));
+    }
+    Ok(match run.best {
+        Some(best) if best.evaluation.is_valid() => (best.genome, best.evaluation.cost, made),
+        _ => (Vec::new(), f64::INFINITY, made),
     })
 }
 
@@ -884,10 +900,11 @@ fn fit(
     for (i, stage) in PLAN.into_iter().enumerate() {
         match stage {
             Stage::CmaEs(group, percent) => {
+                let left = budget.evaluations.saturating_sub(used);
                 let n = if group == Group::Zoom {
-                    budget.evaluations.saturating_sub(used)
+                    left
                 } else {
-                    (budget.evaluations * percent).div_ceil(100)
+                    (budget.evaluations * percent).div_ceil(100).min(left)
                 };
                 let values: Vec<f64> = problem.params.iter().map(|p| (p.get)(&best)).collect();
                 let whole = if group == Group::Zoom {
@@ -945,6 +962,18 @@ fn fit(
                     .map(|i| vec![snap_frame(b.from_unit(i as f64 / (FRAME_SCAN - 1) as f64))])
                     .collect();
                 genomes.dedup();
+                // Within the budget: the frames spread over the box, fewer for a small one.
+                let left = usize::try_from(budget.evaluations.saturating_sub(used))
+                    .unwrap_or(usize::MAX);
+                if left < genomes.len() {
+                    let all = genomes;
+                    genomes = (0..left)
+                        .filter_map(|i| all.get(i * all.len() / left).cloned())
+                        .collect();
+                }
+                if genomes.is_empty() {
+                    continue;
+                }
                 note(format!("{} servo frames", genomes.len()));
                 let params = [*frame];
                 let stage = Identification {

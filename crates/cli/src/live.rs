@@ -12,9 +12,18 @@
 //! test below). Sending happens on the server's own thread ([`LiveServer::start`] gives it a
 //! one-worker tokio runtime), where a client that does not read only fills its own queue.
 //!
-//! The crate speaks the published protocol under the subprotocol name `foxglove.sdk.v1` (the
-//! Foxglove app and any current client offer it); a client that offers only the old name
-//! `foxglove.websocket.v1` is refused at the handshake.
+//! The crate speaks the published protocol under the subprotocol names `foxglove.sdk.v1` and
+//! `foxglove.sdk.v1.1` (the Foxglove app and any current client offer them) and has no setting
+//! for the names it accepts (`foxglove` 0.30, `websocket/handshake.rs`: the names are
+//! constants). A client that offers only the old name of the same protocol,
+//! `foxglove.websocket.v1` (Foxglove Studio before the rename, Lichtblick before its PR #819;
+//! foxglove/ros-foxglove-bridge#382), would get the crate's misleading "Missing expected
+//! sec-websocket-protocol header". So the crate's server listens on a loopback port of its own
+//! and the address asked for is a small front ([`front`]): it reads each connection's
+//! handshake request, hands a connection that offers a current name to the crate's server
+//! byte for byte, and answers any other with a 400 whose text names the subprotocol it offered,
+//! the one needed and the client versions that speak each ([`refusal`]); the run's stderr says
+//! so too.
 
 use std::net::{IpAddr, SocketAddr};
 use std::sync::Arc;
@@ -63,6 +72,174 @@ pub fn parse_addr(text: &str) -> Result<SocketAddr, String> {
     })
 }
 
+/// The warning for serving on `addr` when it is not a loopback address (`0.0.0.0`, a LAN
+/// address): anyone who can reach the port can watch the bench.
+pub fn exposure_warning(addr: SocketAddr) -> Option<String> {
+    (!addr.ip().is_loopback()).then(|| {
+        format!(
+            "warning: --live {addr}: the bench is now reachable from the network: anyone who can \
+             reach this machine's port {} sees the live view (serve on 127.0.0.1:{} to keep it \
+             on this machine)",
+            addr.port(),
+            addr.port()
+        )
+    })
+}
+
+/// The subprotocol names the `foxglove` crate's server accepts.
+const CURRENT_SUBPROTOCOLS: [&str; 2] = ["foxglove.sdk.v1", "foxglove.sdk.v1.1"];
+
+/// The old name of the same protocol.
+const OLD_SUBPROTOCOL: &str = "foxglove.websocket.v1";
+
+/// The longest handshake request the front reads (bytes).
+const MAX_REQUEST: usize = 16 * 1024;
+
+/// How long the front waits for a handshake request.
+const REQUEST_WAIT: Duration = Duration::from_secs(10);
+
+/// The subprotocols a handshake request offers (every `sec-websocket-protocol` header's
+/// comma-separated names), or `None` while the request's head is not complete.
+fn offered_subprotocols(request: &[u8]) -> Option<Vec<String>> {
+    let end = request.windows(4).position(|w| w == b"\r\n\r\n")?;
+    let head = String::from_utf8_lossy(&request[..end]);
+    Some(
+        head.lines()
+            .skip(1)
+            .filter_map(|line| line.split_once(':'))
+            .filter(|(name, _)| name.trim().eq_ignore_ascii_case("sec-websocket-protocol"))
+            .flat_map(|(_, value)| value.split(','))
+            .map(|name| name.trim().to_string())
+            .filter(|name| !name.is_empty())
+            .collect(),
+    )
+}
+
+/// What the front answers a client that offers none of [`CURRENT_SUBPROTOCOLS`] (`offered`:
+/// its names), for the client and for the run's stderr.
+pub fn refusal(offered: &[String]) -> String {
+    let what = if offered.is_empty() {
+        "no WebSocket subprotocol".to_string()
+    } else {
+        format!("only the subprotocol {}", offered.join(", "))
+    };
+    let old = if offered.iter().any(|o| o == OLD_SUBPROTOCOL) {
+        format!(
+            " {OLD_SUBPROTOCOL} is the old name of the same protocol: older Foxglove Studio \
+             releases and Lichtblick before its PR #819 offer only it, and the foxglove crate \
+             this server is built on accepts only the new names."
+        )
+    } else {
+        String::new()
+    };
+    format!(
+        "this cpgwalk live view speaks the Foxglove WebSocket protocol under the subprotocol \
+         name {} (or {}), and the client offered {what}.{old} Connect with a current Foxglove \
+         app, a Lichtblick release with its PR #819, or any client that offers {}.",
+        CURRENT_SUBPROTOCOLS[0], CURRENT_SUBPROTOCOLS[1], CURRENT_SUBPROTOCOLS[0]
+    )
+}
+
+/// Copies `from` to `to` until `from` ends, with the readiness calls of tokio's `net`.
+async fn pipe(from: tokio::net::tcp::OwnedReadHalf, to: tokio::net::tcp::OwnedWriteHalf) {
+    let mut buf = vec![0u8; 64 * 1024];
+    loop {
+        if from.readable().await.is_err() {
+            return;
+        }
+        let n = match from.try_read(&mut buf) {
+            Ok(0) => return,
+            Ok(n) => n,
+            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => continue,
+            Err(_) => return,
+        };
+        if !write_all(&to, &buf[..n]).await {
+            return;
+        }
+    }
+}
+
+/// Writes all of `bytes` to `to`; false when the connection is gone.
+async fn write_all(to: &tokio::net::tcp::OwnedWriteHalf, mut bytes: &[u8]) -> bool {
+    while !bytes.is_empty() {
+        if to.writable().await.is_err() {
+            return false;
+        }
+        match to.try_write(bytes) {
+            Ok(n) => bytes = &bytes[n..],
+            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {}
+            Err(_) => return false,
+        }
+    }
+    true
+}
+
+/// One connection at the front: its handshake request read, then handed to the crate's server
+/// at `inner` (the request's bytes first, then both ways until either side closes), or
+/// refused with a 400 that says why.
+async fn front_connection(client: tokio::net::TcpStream, inner: SocketAddr) {
+    let peer = client.peer_addr().ok();
+    let (from_client, to_client) = client.into_split();
+    let mut request = Vec::new();
+    let mut buf = vec![0u8; 4096];
+    let offered = loop {
+        if let Some(offered) = offered_subprotocols(&request) {
+            break offered;
+        }
+        if request.len() > MAX_REQUEST {
+            return;
+        }
+        match tokio::time::timeout(REQUEST_WAIT, from_client.readable()).await {
+            Ok(Ok(())) => {}
+            _ => return,
+        }
+        match from_client.try_read(&mut buf) {
+            Ok(0) => return,
+            Ok(n) => request.extend_from_slice(&buf[..n]),
+            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {}
+            Err(_) => return,
+        }
+    };
+    if !offered
+        .iter()
+        .any(|o| CURRENT_SUBPROTOCOLS.contains(&o.as_str()))
+    {
+        let text = refusal(&offered);
+        eprintln!(
+            "live view: refused a viewer{}: {text}",
+            peer.map(|p| format!(" from {p}")).unwrap_or_default()
+        );
+        let response = format!(
+            "HTTP/1.1 400 Bad Request\r\ncontent-type: text/plain; charset=utf-8\r\n\
+             content-length: {}\r\nconnection: close\r\n\r\n{text}",
+            text.len()
+        );
+        let _ = write_all(&to_client, response.as_bytes()).await;
+        return;
+    }
+    let Ok(server) = tokio::net::TcpStream::connect(inner).await else {
+        return;
+    };
+    let _ = server.set_nodelay(true);
+    let (from_server, to_server) = server.into_split();
+    if !write_all(&to_server, &request).await {
+        return;
+    }
+    let up = tokio::spawn(pipe(from_client, to_server));
+    pipe(from_server, to_client).await;
+    up.abort();
+}
+
+/// The front on `listener`: every connection to [`front_connection`].
+async fn front(listener: tokio::net::TcpListener, inner: SocketAddr) {
+    loop {
+        if let Ok((client, _)) = listener.accept().await {
+            let _ = client.set_nodelay(true);
+            tokio::spawn(front_connection(client, inner));
+        }
+    }
+}
+
 /// A running live-view server with the log's channels.
 pub struct LiveServer {
     // Field order is drop order: the channels and the server before their runtime.
@@ -71,6 +248,7 @@ pub struct LiveServer {
     // The server and the channels hold it only weakly.
     _context: Arc<Context>,
     addr: SocketAddr,
+    front: tokio::task::JoinHandle<()>,
     runtime: tokio::runtime::Runtime,
 }
 
@@ -85,25 +263,37 @@ impl LiveServer {
             .build()
             .context("cannot start the live view's thread")?;
         let context = Context::new();
-        let host = match addr.ip() {
-            IpAddr::V4(ip) => ip.to_string(),
-            IpAddr::V6(ip) => format!("[{ip}]"),
+        // The address asked for is the front's; the crate's server is on a loopback port.
+        let listener = runtime
+            .block_on(tokio::net::TcpListener::bind(addr))
+            .map_err(|io| {
+                bad_input(format!(
+                    "--live {addr}: cannot listen there ({io}); another program (perhaps another \
+                     `cpgwalk run --live`) has the port, or the address is not this machine's: \
+                     choose another with --live HOST:PORT"
+                ))
+            })?;
+        let addr = listener
+            .local_addr()
+            .context("the live view's address")?;
+        let loopback = match addr.ip() {
+            IpAddr::V6(_) => "::1",
+            IpAddr::V4(_) => "127.0.0.1",
         };
         let server = WebSocketServer::new()
             .name("cpgwalk run")
-            .bind(host, addr.port())
+            .bind(loopback, 0)
             .context(&context)
             .message_backlog_size(backlog)
             .tokio_runtime(runtime.handle());
-        let handle = runtime.block_on(server.start()).map_err(|e| match e {
-            FoxgloveError::Bind(io) => bad_input(format!(
-                "--live {addr}: cannot listen there ({io}); another program (perhaps another \
-                 `cpgwalk run --live`) has the port, or the address is not this machine's: \
-                 choose another with --live HOST:PORT"
-            )),
-            other => anyhow::anyhow!("cannot start the live view on {addr}: {other}"),
-        })?;
-        let addr = SocketAddr::new(addr.ip(), handle.port());
+        let handle = runtime
+            .block_on(server.start())
+            .map_err(|e: FoxgloveError| anyhow::anyhow!("cannot start the live view: {e}"))?;
+        let inner = SocketAddr::new(
+            loopback.parse().context("the loopback address")?,
+            handle.port(),
+        );
+        let front = runtime.spawn(front(listener, inner));
         let channels = channels
             .iter()
             .map(|spec| {
@@ -124,6 +314,7 @@ impl LiveServer {
             handle: Some(handle),
             _context: context,
             addr,
+            front,
             runtime,
         })
     }
@@ -161,6 +352,7 @@ impl LiveServer {
                 .runtime
                 .block_on(async { tokio::time::timeout(CLOSE_WAIT, shutdown.wait()).await });
         }
+        self.front.abort();
     }
 }
 
@@ -339,6 +531,17 @@ mod tests {
         assert_eq!(crate::failure::exit_code(&err), 2);
         assert!(err.to_string().contains("--live"), "{err}");
         first.stop();
+    }
+
+    #[test]
+    fn only_a_loopback_address_binds_without_a_warning() {
+        for quiet in ["127.0.0.1:8765", "[::1]:8765", "localhost:9000"] {
+            assert_eq!(exposure_warning(parse_addr(quiet).unwrap()), None, "{quiet}");
+        }
+        for exposed in ["0.0.0.0:8765", "192.168.1.5:8765", "[::]:8765"] {
+            let w = exposure_warning(parse_addr(exposed).unwrap()).expect(exposed);
+            assert!(w.contains("reachable from the network"), "{w}");
+        }
     }
 
     #[test]

@@ -199,6 +199,35 @@ impl Pacer<MockBench> for SimulatedTime {
     }
 }
 
+/// Simulated time at the wall clock's pace: each deadline waits for the wall clock, then moves
+/// the mock bench's physics to it (`run --device mock --live`). The loop's time is the
+/// simulation's, so the run's numbers are those of simulated time.
+pub(crate) struct WallPaced {
+    simulated: SimulatedTime,
+    wall: WallClock,
+}
+
+impl WallPaced {
+    /// Time 0 now, on both clocks.
+    pub(crate) fn start() -> Self {
+        Self {
+            simulated: SimulatedTime::default(),
+            wall: WallClock::start(),
+        }
+    }
+}
+
+impl Pacer<MockBench> for WallPaced {
+    fn now_ns(&self) -> u64 {
+        self.simulated.now_ns
+    }
+
+    fn sleep_until(&mut self, deadline_ns: u64, device: &mut MockBench) {
+        Pacer::<MockBench>::sleep_until(&mut self.wall, deadline_ns, device);
+        self.simulated.sleep_until(deadline_ns, device);
+    }
+}
+
 // ---- The loop -------------------------------------------------------------------------------
 
 /// One leg's stance over the walk's cycles that were written (and logged).
@@ -575,6 +604,15 @@ pub fn run(args: RunArgs) -> Result<()> {
                 "live view: ws://{} (in Foxglove: Open connection, Foxglove WebSocket)",
                 server.addr()
             );
+            if let Some(warning) = live::exposure_warning(server.addr()) {
+                eprintln!("{warning}");
+            }
+            if args.device == "mock" {
+                eprintln!(
+                    "live view: the mock bench runs at the wall clock's pace (not in simulated \
+                     time), so a viewer sees the run as it happens"
+                );
+            }
             Some(server)
         }
         None => None,
@@ -638,6 +676,16 @@ pub fn run(args: RunArgs) -> Result<()> {
             let _ = ctrl.power_up(interrupts.load(Ordering::Relaxed).max(1), 0, 0);
             LoopStats::default()
         }
+        // With a viewer asked for, the simulation keeps the wall clock's pace: in simulated
+        // time the run would be over before a viewer could connect.
+        Some(Device::Mock(mut bench)) if args.live.is_some() => drive(
+            &mut *bench,
+            &mut WallPaced::start(),
+            &mut ctrl,
+            &mut log,
+            &interrupts,
+            &mut |_| {},
+        ),
         Some(Device::Mock(mut bench)) => drive(
             &mut *bench,
             &mut SimulatedTime::default(),

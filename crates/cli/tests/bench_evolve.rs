@@ -4,6 +4,11 @@
 //! twice, every trial's log readable and a `best.json` with the bench-measured cost; a trial
 //! during which the emulator stops answering for a second is scored as failed and the run
 //! goes on. In simulated time on the mock bench: the same run twice gives the same trials.
+//!
+//! With the default calibration (the IR sensor at 0.70 m, the window −0.10…0.60 m) and the
+//! whole search box, or a fast gait (the dynamic model's seed 2, 5 m in 10 s) as `--init`, both
+//! protocols' runs complete all 12 trials: the walks that would leave the window stop at its
+//! edge and are scored, and the reset brings the carriage back without leaving it.
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -14,16 +19,18 @@ use gait::file::GaitFile;
 use crate::bench::{Emulator, example_gait, read_log};
 use crate::util::{cpgwalk, s, temp_dir};
 
-/// The IR sensor at 0.55 m: the carriage at rest reads about 63 cm, inside the sensor's
-/// 10–80 cm whichever way a candidate walks in 2 s. The Dynamixel bus at 1 Mbps.
+/// The default calibration but the Dynamixel bus at 1 Mbps (the silent-bus fault is timed
+/// against the trial's start).
 fn calibration(dir: &Path) -> PathBuf {
     let path = dir.join("cal.toml");
-    std::fs::write(
-        &path,
-        "[rail]\nir_sensor_x_m = 0.55\n[dynamixel]\nbaud = 1000000\n",
-    )
-    .unwrap();
+    std::fs::write(&path, "[dynamixel]\nbaud = 1000000\n").unwrap();
     path
+}
+
+/// The dynamic model's seed-2 gait (`cpgwalk evolve --model dynamic --pop 50 --threads 2
+/// --seed 2`): it walks 5.0 m in 10 s in the model.
+fn fast_gait() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/bench-evolution/dynamic-seed2.json")
 }
 
 /// The data rows of `trials.csv` (header checked), as column → value maps.
@@ -295,4 +302,128 @@ fn mock_trials_are_reproducible() {
     let a = run("a");
     assert_eq!(a.len(), 8);
     assert_eq!(a, run("b"));
+}
+
+/// 12 trials of 2 s against `cpgwalk emulate` with the default calibration, the automatic
+/// reset, and `init` (or the whole search box): every trial done and none failed; returns the
+/// rows.
+fn twelve_trials_with_the_defaults(
+    protocol: &str,
+    init: Option<&Path>,
+) -> Vec<std::collections::BTreeMap<String, String>> {
+    let _turn = crate::util::realtime_turn();
+    let name = format!(
+        "bench-evolve-defaults-{protocol}-{}",
+        if init.is_some() { "fast" } else { "box" }
+    );
+    let dir = temp_dir(&name);
+    let out = dir.join("run");
+    let emulator = Emulator::start(&["--protocol", protocol]);
+    let mut args = vec![
+        "--device",
+        &emulator.path,
+        "--protocol",
+        protocol,
+        "--evaluations",
+        "12",
+        "--trial-duration",
+        "2",
+        "--reset",
+        "auto",
+        "--seed",
+        "1",
+        "--out",
+        s(&out),
+    ];
+    if let Some(init) = init {
+        args.extend(["--init", s(init)]);
+    }
+    // Generous: about 10 s a trial with its reset on an idle machine.
+    let (code, text) = finish(evolve(&args), Duration::from_secs(900));
+    assert_eq!(code, Some(0), "{text}");
+    let rows = trials(&out);
+    assert_eq!(rows.len(), 12, "{text}");
+    for r in &rows {
+        assert_eq!(r["failed"], "0", "{r:?}\n{text}");
+        let distance: f64 = r["distance_m"].parse().unwrap();
+        assert!(distance.is_finite(), "{r:?}");
+        // Inside the IR's window at the walk's end (its edges at -0.10 and 0.60 m).
+        let x_end: f64 = r["x_end_m"].parse().unwrap();
+        assert!((-0.10..=0.60).contains(&x_end), "{r:?}");
+        match r["edge_stop"].as_str() {
+            "1" => {
+                let t: f64 = r["edge_stop_s"].parse().unwrap();
+                assert!(t >= 0.0 && t < 2.0, "{r:?}");
+            }
+            "0" => assert_eq!(r["edge_stop_s"], "", "{r:?}"),
+            other => panic!("edge_stop {other:?}"),
+        }
+    }
+    rows
+}
+
+#[test]
+fn firmata_with_the_default_calibration_completes_twelve_trials() {
+    twelve_trials_with_the_defaults("firmata", None);
+}
+
+#[test]
+fn dynamixel_with_the_default_calibration_completes_twelve_trials() {
+    twelve_trials_with_the_defaults("dynamixel", None);
+}
+
+/// The fast gait walks to the window's edge in 2 s: its trials stop there, are scored, and the
+/// run goes on.
+#[test]
+fn a_fast_gait_stops_at_the_edge_and_completes_twelve_trials() {
+    for protocol in ["dynamixel", "firmata"] {
+        let rows = twelve_trials_with_the_defaults(protocol, Some(&fast_gait()));
+        assert_eq!(rows[0]["purpose"], "init");
+        assert_eq!(rows[0]["edge_stop"], "1", "{protocol}: {:?}", rows[0]);
+    }
+}
+
+/// `--resume` takes the protocol and the budget from the checkpoint: a run started on the
+/// Dynamixel bus resumes without `--protocol`, a different one is refused, `--evaluations`
+/// given again extends the budget, and one below the trials done is refused.
+#[test]
+fn resume_takes_the_protocol_and_the_budget_from_the_checkpoint() {
+    let dir = temp_dir("bench-evolve-resume-flags");
+    let gait = example_gait(&dir);
+    let out = dir.join("run");
+    let base = [
+        "--device",
+        "mock",
+        "--trial-duration",
+        "1",
+        "--init",
+        s(&gait),
+        "--seed",
+        "4",
+    ];
+    let mut first: Vec<&str> = base.to_vec();
+    first.extend(["--protocol", "dynamixel", "--evaluations", "3", "--out", s(&out)]);
+    let (code, text) = finish(evolve(&first), Duration::from_secs(300));
+    assert_eq!(code, Some(0), "{text}");
+    assert_eq!(trials(&out).len(), 3);
+
+    let refused = crate::util::bad(&[
+        "evolve", "--resume", s(&out), "--device", "mock", "--protocol", "firmata",
+    ]);
+    assert!(refused.contains("dynamixel"), "{refused}");
+    let refused = crate::util::bad(&[
+        "evolve", "--resume", s(&out), "--device", "mock", "--evaluations", "2",
+    ]);
+    assert!(refused.contains("--evaluations 2"), "{refused}");
+
+    let (code, text) = finish(
+        evolve(&["--resume", s(&out), "--device", "mock", "--evaluations", "5"]),
+        Duration::from_secs(300),
+    );
+    assert_eq!(code, Some(0), "{text}");
+    assert!(text.contains("dynamixel"), "{text}");
+    let rows = trials(&out);
+    assert_eq!(rows.len(), 5, "{text}");
+    let log = read_log(&out.join(&rows[4]["log"]));
+    assert_eq!(log.start["protocol"], "dynamixel");
 }

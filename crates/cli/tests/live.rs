@@ -510,3 +510,91 @@ fn a_taken_port_or_a_bad_address_exits_2_before_anything() {
         assert!(!log.exists(), "{addr}: the log was created");
     }
 }
+
+/// Offers only `sub` at the handshake with the server at `addr`: the server's answer (the
+/// 101's subprotocol, or the refusal's status and text).
+fn handshake_offering(addr: SocketAddr, sub: &str) -> Result<String, (u16, String)> {
+    let mut request = format!("ws://{addr}").into_client_request().unwrap();
+    request
+        .headers_mut()
+        .insert("sec-websocket-protocol", sub.parse().unwrap());
+    let stream = TcpStream::connect(addr).unwrap();
+    stream
+        .set_read_timeout(Some(Duration::from_secs(60)))
+        .unwrap();
+    match tungstenite::client(request, stream) {
+        Ok((_, response)) => Ok(response.headers()["sec-websocket-protocol"]
+            .to_str()
+            .unwrap()
+            .to_string()),
+        Err(tungstenite::HandshakeError::Failure(tungstenite::Error::Http(response))) => Err((
+            response.status().as_u16(),
+            String::from_utf8_lossy(response.body().as_deref().unwrap_or_default()).into_owned(),
+        )),
+        Err(e) => panic!("handshake: {e}"),
+    }
+}
+
+/// `run --device mock --live`: the mock keeps the wall clock's pace, so a viewer connects and
+/// sees the walk; a client offering only the old subprotocol name `foxglove.websocket.v1` is
+/// refused with a 400 that names it, the name needed and the clients that speak each (the
+/// `foxglove` crate accepts no other names), and the run's stderr says so.
+#[test]
+fn the_mock_keeps_the_wall_clocks_pace_for_a_viewer_and_old_clients_hear_why_not() {
+    let dir = temp_dir("live-view-mock");
+    let gait = example_gait(&dir);
+    let started = Instant::now();
+    let run = LiveRun::start(&[
+        "--device",
+        "mock",
+        "--params",
+        s(&gait),
+        "--duration",
+        "4",
+    ]);
+    let (status, text) =
+        handshake_offering(run.addr, "foxglove.websocket.v1").expect_err("refused");
+    assert_eq!(status, 400);
+    for needed in ["foxglove.websocket.v1", "foxglove.sdk.v1", "Lichtblick", "#819"] {
+        assert!(text.contains(needed), "{needed}: {text}");
+    }
+    let mut viewer = Viewer::connect(run.addr);
+    viewer.subscribe_all();
+    let received = viewer.read_to_end();
+    let out = run.finish(Duration::from_secs(120));
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("refused a viewer"), "{stderr}");
+    assert!(stderr.contains("wall clock's pace"), "{stderr}");
+    // The walk's 4 s (and its ramps) took at least that long: not simulated time.
+    assert!(started.elapsed() >= Duration::from_secs(4));
+    let samples = received
+        .iter()
+        .filter(|(topic, _, _)| topic == "/bench/sample")
+        .count();
+    assert!(samples > 100, "{samples} samples seen live");
+}
+
+/// A non-loopback address is served, with a warning that the bench is now on the network.
+#[test]
+fn a_non_loopback_address_warns_that_the_bench_is_reachable() {
+    let dir = temp_dir("live-view-exposed");
+    let gait = example_gait(&dir);
+    let out = cpgwalk()
+        .args(["run", "--device", "mock", "--params", s(&gait)])
+        .args(["--duration", "0.5", "--live", "0.0.0.0:0"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("the bench is now reachable from the network"),
+        "{stderr}"
+    );
+    let quiet = cpgwalk()
+        .args(["run", "--device", "mock", "--params", s(&gait)])
+        .args(["--duration", "0.5", "--live", "127.0.0.1:0"])
+        .output()
+        .unwrap();
+    assert!(!String::from_utf8_lossy(&quiet.stderr).contains("reachable from the network"));
+}
