@@ -66,6 +66,11 @@ use crate::legs::{LegId, Legs};
 use crate::sensors::{FOOT_SENSORS, LegSample, SensorSample};
 use crate::window::{EdgeReached, EdgeStop};
 
+/// The start of a walk during which the edge stop ([`Controller::with_edge_stop`]) is not
+/// checked (s): the approach leaves the carriage moving (on the mock's kinetic bench it pushes
+/// it back 9 cm), and the gait's own motion takes over after it.
+pub const EDGE_GRACE_S: f64 = 0.3;
+
 /// The longest median window for the IR body estimate (cycles).
 pub const MAX_MEDIAN_WINDOW: usize = 256;
 
@@ -700,6 +705,17 @@ pub fn leg_waypoints(
     ]
 }
 
+/// The pose a leg at `refs` lifts its foot to before the safe ramp
+/// ([`Controller::with_lift_before_safe`]): the hip held, the knee bent to at least the safe
+/// pose's knee-to-hip angle (within the joint limits).
+pub fn lifted_pose(calibration: &LegCalibration, refs: JointAngles) -> JointAngles {
+    let safe = calibration.safe_pose.angles();
+    let limits = calibration.joint(Joint::Knee);
+    let knee = refs.knee.max(refs.hip + (safe.knee - safe.hip));
+    let knee = if knee.is_finite() { knee } else { safe.knee };
+    JointAngles::new(refs.hip, knee.clamp(limits.min_rad, limits.max_rad))
+}
+
 /// What drives the joints in the walk phase: the gait's CPGs ([`LegCpg`] for one leg,
 /// [`Cpgs`] for any robot), or another source of references stepped at the CPGs' rate (a
 /// scripted trajectory played back, as the bench evolution's automatic reset does). The
@@ -845,6 +861,9 @@ pub struct Controller<P = LegCpg> {
     missed: u64,
     edge_stop: Option<EdgeStop>,
     edge: Option<EdgeReached>,
+    lift_first: bool,
+    lifted: bool,
+    ir_range_fault: bool,
 }
 
 impl<P: Pattern> Controller<P> {
@@ -887,14 +906,37 @@ impl<P: Pattern> Controller<P> {
             missed: 0,
             edge_stop: None,
             edge: None,
+            lift_first: false,
+            lifted: false,
+            ir_range_fault: true,
         }
+    }
+
+    /// The same controller with no fault for an IR reading out of range ([`Fault::OutOfRange`]):
+    /// for a move that starts with the body beyond the sensor's window and brings it back (the
+    /// automatic reset's blind step). Every other watchdog stays.
+    pub fn without_ir_range_fault(mut self) -> Self {
+        self.ir_range_fault = false;
+        self
+    }
+
+    /// The same controller, its ramp to the safe pose lifting each foot first: the knee bends
+    /// (the hip held) until the shank is at the safe pose's angle to the thigh (the foot then
+    /// clear of the ground at any hip angle, [`lifted_pose`]), and only then does the leg go to
+    /// the safe pose. The direct ramp drags a foot still on the ground backwards as the hip
+    /// swings to the safe pose: a stroke that, on the mock's kinetic bench, sends the carriage
+    /// coasting 0.4 m on (bench evolution, which must keep the carriage in the IR's window,
+    /// uses this).
+    pub fn with_lift_before_safe(mut self) -> Self {
+        self.lift_first = true;
+        self
     }
 
     /// The same controller, its walk stopped early when the body is about to leave the IR's
     /// window ([`EdgeStop::leaving`], on the body estimate and its speed): the leg ramps to
     /// the safe pose as at the walk's end, [`Event::EdgeStop`] says so and
     /// [`Summary::edge`] where and when. Not a fault: a trial that walks to the edge is
-    /// scored. Checked on walk cycles only, from the walk's first.
+    /// scored. Checked on walk cycles only, after the first [`EDGE_GRACE_S`].
     pub fn with_edge_stop(mut self, edge: EdgeStop) -> Self {
         self.edge_stop = Some(edge);
         self
@@ -1186,9 +1228,12 @@ impl<P: Pattern> Controller<P> {
         }
         if self.phase == Phase::Walk {
             let speed = self.legs.first.senses.speed;
-            let at_edge = self
-                .edge_stop
-                .is_some_and(|e| self.x_est.is_finite() && e.leaving(self.x_est, speed));
+            // Not in the walk's first [`EDGE_GRACE_S`]: the approach's own motion is dying out.
+            let grace = libm::ceil(EDGE_GRACE_S / config.period_s) as u64;
+            let at_edge = self.walk_cycle >= grace
+                && self
+                    .edge_stop
+                    .is_some_and(|e| self.x_est.is_finite() && e.leaving(self.x_est, speed));
             if self.walk_cycle >= config.walk_cycles || at_edge {
                 self.phase = Phase::Safe;
                 self.safe_cycles = 0;
@@ -1223,6 +1268,19 @@ impl<P: Pattern> Controller<P> {
                 self.step_cpg(u64::from(config.steps_per_cycle));
                 self.walk_cycle += 1;
                 target = v;
+            }
+        }
+        // The safe ramp lifting the feet first: every leg to its lifted pose, then the ramp.
+        if self.phase == Phase::Safe && self.lift_first && !self.lifted {
+            let lifts = self.legs.map(|l| lifted_pose(&l.cal, l.refs));
+            let up = self
+                .legs
+                .iter()
+                .all(|(leg, l)| lifts.get(leg).is_some_and(|&p| close(l.refs, p)));
+            if up {
+                self.lifted = true;
+            } else {
+                target = lifts;
             }
         }
         record.mode = self.phase;
@@ -1365,7 +1423,7 @@ impl<P: Pattern> Controller<P> {
         let stale = self.cycle.saturating_sub(self.last_fresh_cycle);
         if stale > config.watchdog_periods {
             self.fault = Some(Fault::Watchdog { periods: stale });
-        } else if self.bad_ir > config.watchdog_periods {
+        } else if self.ir_range_fault && self.bad_ir > config.watchdog_periods {
             self.fault = Some(Fault::OutOfRange {
                 periods: self.bad_ir,
                 error: self.last_ir_error.unwrap_or(CurveError::NotFinite {

@@ -25,8 +25,8 @@ mod scripted;
 mod sensors;
 #[cfg(feature = "std")]
 mod stream;
-mod wire;
 mod window;
+mod wire;
 
 pub mod dynamixel;
 pub mod firmata;

@@ -143,7 +143,9 @@ pub enum ResetMove {
 #[non_exhaustive]
 pub enum ResetError {
     /// The carriage has not been seen by the IR at all.
-    #[error("the IR sensor has not seen the carriage, so the reset does not know which way home is")]
+    #[error(
+        "the IR sensor has not seen the carriage, so the reset does not know which way home is"
+    )]
     NeverSeen,
     /// The start is not inside the window's usable part.
     #[error(
@@ -301,11 +303,7 @@ pub fn step_cycles(rate_hz: f64) -> usize {
 /// hip, and so the carriage, moves back by the stroke (about 8.5 cm on the paper's leg). Then
 /// it lifts and swings back in the air. Every contact angle is 0.9 of the exact one, so the
 /// foot presses a few millimetres into the ground.
-pub fn scripted_steps(
-    leg: &LegGeometry,
-    step: StepsMove,
-    rate_hz: f64,
-) -> Vec<JointAngles> {
+pub fn scripted_steps(leg: &LegGeometry, step: StepsMove, rate_hz: f64) -> Vec<JointAngles> {
     let (l1, l2, h) = (leg.l1, leg.l2, leg.hip_height);
     let acos = |c: f64| libm::acos(c.clamp(-1.0, 1.0));
     let ahead = 0.9 * acos((h - l2) / l1);

@@ -43,10 +43,11 @@ impl IrWindow {
     }
 }
 
-/// When a walk stops before the edge of the IR's window: the body estimate `x`, or where it
-/// will be `lookahead_s` on at its current speed `v` (`x + v·lookahead_s`, the coast after
-/// the stop), less than `margin_m` from an edge it watches (both, unless
-/// [`towards`](Self::towards) one).
+/// When a walk stops before the edge of the IR's window: the body moving towards an edge it
+/// watches (both, unless [`towards`](Self::towards) one) faster than [`EdgeStop::MIN_SPEED`],
+/// and where it will be `lookahead_s` on at its current speed `v` (`x + v·lookahead_s`, the
+/// coast after the stop) less than `margin_m` from that edge. A body at rest near an edge (the
+/// approach leaves it there) is not stopped: only a walk towards the edge is.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EdgeStop {
     /// The window.
@@ -60,13 +61,19 @@ pub struct EdgeStop {
     pub watch_low: bool,
     /// Whether the high edge (`max_x_m`, ahead) is watched.
     pub watch_high: bool,
+    /// What the carriage moves after the walk besides its coast (m): the ramp to the safe
+    /// pose's own push, as earlier trials measured it; added to the look-ahead position.
+    pub drift_after_m: f64,
 }
 
 impl EdgeStop {
     /// The default margin (m): the median filter's lag and the Sharp's noise at the far end.
     pub const MARGIN_M: f64 = 0.05;
-    /// The default look-ahead (s): the ramp to the safe pose and the coast after it.
-    pub const LOOKAHEAD_S: f64 = 0.6;
+    /// The default look-ahead (s): the ramp to the safe pose and the coast after it (the
+    /// nominal carriage's time constant, 0.6 kg over 0.5 N·s/m, is 1.2 s).
+    pub const LOOKAHEAD_S: f64 = 1.2;
+    /// The speed (m/s) below which the body counts as at rest (the IR estimate's noise).
+    pub const MIN_SPEED: f64 = 0.01;
 
     /// The defaults on this calibration's window.
     pub fn of(calibration: &Calibration) -> Self {
@@ -76,6 +83,16 @@ impl EdgeStop {
             lookahead_s: Self::LOOKAHEAD_S,
             watch_low: true,
             watch_high: true,
+            drift_after_m: 0.0,
+        }
+    }
+
+    /// The same stop with the carriage moving `drift_m` after the walk besides its coast (a
+    /// non-finite drift counts as 0).
+    pub fn with_drift_after(self, drift_m: f64) -> Self {
+        Self {
+            drift_after_m: if drift_m.is_finite() { drift_m } else { 0.0 },
+            ..self
         }
     }
 
@@ -108,16 +125,20 @@ impl EdgeStop {
     }
 
     /// Whether a body at `x_m` moving at `speed_mps` is about to leave the window (true for a
-    /// NaN position: no estimate is not inside; a NaN speed counts as 0).
+    /// NaN position: no estimate is not inside; a NaN speed counts as 0, at rest).
     pub fn leaving(&self, x_m: f64, speed_mps: f64) -> bool {
         if !x_m.is_finite() {
             return true;
         }
-        let speed = if speed_mps.is_finite() { speed_mps } else { 0.0 };
-        let ahead = x_m + speed * self.lookahead_s;
+        let speed = if speed_mps.is_finite() {
+            speed_mps
+        } else {
+            0.0
+        };
+        let ahead = x_m + speed * self.lookahead_s + self.drift_after_m;
         let (lo, hi) = self.window.inner(self.margin_m);
-        let low = self.watch_low && (x_m < lo || ahead < lo);
-        let high = self.watch_high && (x_m > hi || ahead > hi);
+        let low = self.watch_low && (speed < -Self::MIN_SPEED || ahead < x_m) && ahead < lo;
+        let high = self.watch_high && (speed > Self::MIN_SPEED || ahead > x_m) && ahead > hi;
         low || high
     }
 }
@@ -151,24 +172,30 @@ mod tests {
         let edge = EdgeStop::of(&Calibration::default());
         assert!(!edge.leaving(0.0, 0.0));
         assert!(!edge.leaving(0.3, 0.2));
-        // 0.3 m + 0.5 m/s · 0.6 s = 0.6 m, beyond 0.55.
-        assert!(edge.leaving(0.3, 0.5));
-        assert!(edge.leaving(0.56, 0.0));
-        assert!(edge.leaving(-0.06, 0.0));
-        assert!(edge.leaving(0.0, -0.2));
+        // 0.3 m + 0.3 m/s · 1.2 s = 0.66 m, beyond 0.55.
+        assert!(edge.leaving(0.3, 0.3));
+        assert!(edge.leaving(0.56, 0.02));
+        assert!(edge.leaving(0.0, -0.1));
         assert!(edge.leaving(f64::NAN, 0.0));
         assert!(!edge.leaving(0.0, f64::NAN));
-        // Watching one edge: beyond the other is no stop.
-        assert!(!edge.towards(false).leaving(0.58, -0.1));
-        assert!(edge.towards(false).leaving(-0.06, 0.0));
-        assert!(!edge.towards(true).leaving(-0.06, 0.1));
-        assert!(edge.towards(true).leaving(0.3, 0.5));
+        // At rest near an edge, or moving away from it: no stop.
+        assert!(!edge.leaving(-0.08, 0.0));
+        assert!(!edge.leaving(-0.08, 0.05));
+        assert!(!edge.leaving(0.57, -0.05));
+        // Watching one edge: moving towards the other is no stop.
+        assert!(!edge.towards(false).leaving(0.5, 0.1));
+        assert!(edge.towards(false).leaving(0.0, -0.1));
+        assert!(!edge.towards(true).leaving(0.0, -0.1));
+        assert!(edge.towards(true).leaving(0.3, 0.3));
         // A move from inside watches both edges; from beyond one, the other only.
         let inside = edge.starting_at(Some(0.3), false);
-        assert!(inside.leaving(0.3, 0.5) && inside.leaving(-0.06, 0.0));
+        assert!(inside.leaving(0.3, 0.3) && inside.leaving(0.0, -0.1));
         let beyond = edge.starting_at(Some(0.57), false);
-        assert!(!beyond.leaving(0.57, 0.0) && beyond.leaving(-0.06, 0.0));
+        assert!(!beyond.leaving(0.57, 0.05) && beyond.leaving(0.0, -0.1));
+        // A drift after the walk counts as a move towards its edge.
+        assert!(edge.with_drift_after(0.4).leaving(0.2, 0.0));
+        assert!(!edge.with_drift_after(0.4).leaving(0.1, 0.0));
         let blind = edge.starting_at(None, true);
-        assert!(!blind.leaving(-0.2, 0.1) && blind.leaving(0.58, 0.0));
+        assert!(!blind.leaving(0.0, -0.1) && blind.leaving(0.5, 0.1));
     }
 }

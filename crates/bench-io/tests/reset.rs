@@ -112,7 +112,9 @@ fn fast_trial(protocol: Protocol, edge: bool, seconds: f64) -> (MockBench, Drive
         &gait.settings.leg,
     );
     if edge {
-        ctrl = ctrl.with_edge_stop(EdgeStop::of(&cal));
+        ctrl = ctrl
+            .with_edge_stop(EdgeStop::of(&cal))
+            .with_lift_before_safe();
     }
     let run = drive(ctrl, &mut bench);
     (bench, run)
@@ -212,10 +214,20 @@ fn reset_home(
             walk_cycles: refs.len() as u64,
             ..trial_config(&settings, 1.0)
         };
-        let ctrl = Controller::new(cal, config, Replay::new(refs, config.steps_per_cycle), &settings.leg)
-            .with_edge_stop(EdgeStop::of(&cal).starting_at(x, step.forwards));
+        let ctrl = Controller::new(
+            cal,
+            config,
+            Replay::new(refs, config.steps_per_cycle),
+            &settings.leg,
+        )
+        .with_edge_stop(EdgeStop::of(&cal).starting_at(x, step.forwards))
+        .with_lift_before_safe();
         let run = drive(ctrl, bench);
-        assert_eq!(run.summary.fault, None, "attempt {attempt}: {:?}", run.summary);
+        assert_eq!(
+            run.summary.fault, None,
+            "attempt {attempt}: {:?}",
+            run.summary
+        );
         true_x.extend(run.true_x);
         if let Some(x) = x {
             pending = Some((x, step));

@@ -20,12 +20,12 @@ mod firmata_props;
 /// The mock bench and the board emulators, in simulated time.
 #[cfg(feature = "mock")]
 mod mock;
+/// The stop at the IR window's edge and the automatic reset, on the mock bench.
+#[cfg(feature = "mock")]
+mod reset;
 /// A two-leg bench: the second leg's calibration, four servos and two FSR sets on the wire,
 /// the mock's two-leg plant and the two-leg controller.
 #[cfg(feature = "mock")]
 mod two_legs;
-/// The stop at the IR window's edge and the automatic reset, on the mock bench.
-#[cfg(feature = "mock")]
-mod reset;
 /// Shared helpers.
 mod util;

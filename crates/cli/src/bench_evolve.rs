@@ -173,6 +173,14 @@ struct TrialsCheckpoint {
     reset_due: bool,
     /// Where the carriage was last seen (m, IR): the end of the last trial's walk.
     last_x_m: Option<f64>,
+    /// Where the last trial's walk ended and where its speed would have coasted it
+    /// (`x + v·EdgeStop::LOOKAHEAD_S`, m), until the reset sees where it came to rest.
+    #[serde(default)]
+    walk_end_x_m: Option<f64>,
+    /// What the carriage moved after the walks beyond that (m, the last few): the ramp to the
+    /// safe pose's own push, which the edge stop allows for.
+    #[serde(default)]
+    drift_after_m: Vec<f64>,
     /// The optimiser's generations.
     generation: u64,
 }
@@ -188,6 +196,8 @@ struct Outcome {
     x_end: Option<f64>,
     /// Where the walk stopped at the IR window's edge, if it did.
     edge: Option<EdgeReached>,
+    /// Where the walk's speed would coast the carriage from its last cycle (m).
+    coast_to: Option<f64>,
 }
 
 /// What every trial of the run shares.
@@ -396,6 +406,15 @@ fn drive_scored<D: Clocked, P: Pattern>(
         let t_end = summary.cycles.saturating_mul(config.period_ns());
         finish_log(l, t_end, message.as_deref(), outcome, &ctrl, &stats, &[])?;
     }
+    let window = config.median_window.max(2);
+    let coast_to = match (records.last(), records.len().checked_sub(window)) {
+        (Some(last), Some(i)) => records.get(i).map(|first| {
+            let v = (last.x_body_m - first.x_body_m) / ((window - 1) as f64 * config.period_s);
+            last.x_body_m + v * EdgeStop::LOOKAHEAD_S
+        }),
+        _ => None,
+    }
+    .filter(|x| x.is_finite());
     let costs = match (summary.fault, summary.x_walk_start) {
         (None, Some(x0)) => {
             let mut sums = gait::CostLanes::new(0.0, tolerance).with_joint_max(joint_max);
@@ -444,6 +463,7 @@ fn drive_scored<D: Clocked, P: Pattern>(
         x_start: summary.x_walk_start,
         x_end: summary.x_end,
         edge: summary.edge,
+        coast_to,
     })
 }
 
@@ -988,8 +1008,7 @@ pub fn run(args: EvolveArgs) -> Result<()> {
     let clock = SetupClock::new(Arc::clone(&interrupts), Arc::clone(&armed));
     let period = Duration::from_secs_f64(1.0 / session.state.rate_hz);
     let robot = gait::Robot::ONE_LEG;
-    let opened =
-        crate::run::open_device(&device_name, protocol, &cal, &robot, mock, period, clock);
+    let opened = crate::run::open_device(&device_name, protocol, &cal, &robot, mock, period, clock);
     armed.store(false, Ordering::Relaxed);
     let device = match opened {
         Ok(d) => d,
@@ -1146,6 +1165,8 @@ fn new_run(
         forward_effect: StepEffect::default(),
         reset_due: false,
         last_x_m: None,
+        walk_end_x_m: None,
+        drift_after_m: Vec::new(),
         generation: 0,
     };
     let _ = device;
@@ -1228,8 +1249,12 @@ fn trials<D: Clocked>(device: &mut D, bench: &Rig, session: &mut Session) -> Res
         let log = session.files.trial_log(index);
         let outcome = match cpg {
             Ok(cpg) => {
+                // The push after the walk that earlier trials measured (the mean).
+                let drift = &session.state.drift_after_m;
+                let drift = drift.iter().sum::<f64>() / drift.len().max(1) as f64;
                 let ctrl = Controller::new(bench.cal, config, cpg, &settings.leg)
-                    .with_edge_stop(EdgeStop::of(&bench.cal));
+                    .with_edge_stop(EdgeStop::of(&bench.cal).with_drift_after(drift))
+                    .with_lift_before_safe();
                 let mut meta = trial_meta(bench, session, index, purpose, &genome);
                 meta.insert("home_x_m".into(), home.to_string());
                 drive_scored(device, bench, ctrl, &log, meta, scoring)?
@@ -1241,6 +1266,7 @@ fn trials<D: Clocked>(device: &mut D, bench: &Rig, session: &mut Session) -> Res
                 x_start: None,
                 x_end: None,
                 edge: None,
+                coast_to: None,
             },
         };
         if outcome.interrupted {
@@ -1290,6 +1316,7 @@ fn trials<D: Clocked>(device: &mut D, bench: &Rig, session: &mut Session) -> Res
         session.book(purpose, &genes, score)?;
         session.state.reset_due = true;
         session.state.last_x_m = outcome.x_end.or(session.state.last_x_m);
+        session.state.walk_end_x_m = outcome.coast_to;
         session.save()?;
         session.write_reports()?;
         if !session.quiet {
@@ -1412,6 +1439,14 @@ fn reset<D: Clocked>(
                     Err(e) => return Err(e),
                 };
                 if let Some(x) = x {
+                    // Where the last walk's carriage came to rest, beyond its coast.
+                    if let Some(coast_to) = session.state.walk_end_x_m.take() {
+                        let drift = &mut session.state.drift_after_m;
+                        drift.push(x - coast_to);
+                        if drift.len() > StepEffect::KEEP {
+                            drift.remove(0);
+                        }
+                    }
                     if let Some((x0, done)) = pending.take() {
                         let effect = if done.forwards {
                             &mut session.state.forward_effect
@@ -1436,8 +1471,9 @@ fn reset<D: Clocked>(
                 };
                 let refs = scripted_steps(&session.base.settings.leg, step, bench.rate_hz);
                 let cycles = refs.len();
-                let edge = EdgeStop::of(&bench.cal).starting_at(x, step.forwards);
-                reset_session(device, bench, session, config, refs, edge, index, attempt)?;
+                reset_session(
+                    device, bench, session, config, refs, x, step, index, attempt,
+                )?;
                 if let Some(x) = x {
                     pending = Some((x, step));
                 }
@@ -1469,8 +1505,9 @@ fn reset<D: Clocked>(
 }
 
 /// One reset session: `refs` played through the controller (ramp in, the references, ramp
-/// out), logged as the trial's reset `attempt`; its walk stops early where `edge` says the
-/// carriage is about to leave the IR's window.
+/// out), logged as the trial's reset `attempt`; its walk stops early where the carriage,
+/// starting at `x` (`None`: out of the IR's sight, a blind step, where the IR's range is no
+/// fault), is about to leave the IR's window.
 #[allow(clippy::too_many_arguments)]
 fn reset_session<D: Clocked>(
     device: &mut D,
@@ -1478,7 +1515,8 @@ fn reset_session<D: Clocked>(
     session: &Session,
     config: &ControllerConfig,
     refs: Vec<bench_io::JointAngles>,
-    edge: EdgeStop,
+    x: Option<f64>,
+    step: StepsMove,
     index: u64,
     attempt: u32,
 ) -> Result<()> {
@@ -1487,8 +1525,12 @@ fn reset_session<D: Clocked>(
         ..*config
     };
     let replay = Replay::new(refs, config.steps_per_cycle);
-    let ctrl = Controller::new(bench.cal, reset_config, replay, &session.base.settings.leg)
-        .with_edge_stop(edge);
+    let mut ctrl = Controller::new(bench.cal, reset_config, replay, &session.base.settings.leg)
+        .with_edge_stop(EdgeStop::of(&bench.cal).starting_at(x, step.forwards))
+        .with_lift_before_safe();
+    if x.is_none() {
+        ctrl = ctrl.without_ir_range_fault();
+    }
     let mut meta = std::collections::BTreeMap::new();
     meta.insert("device".into(), bench.device_name.to_string());
     meta.insert("protocol".into(), bench.protocol.name().into());

@@ -963,8 +963,8 @@ fn fit(
                     .collect();
                 genomes.dedup();
                 // Within the budget: the frames spread over the box, fewer for a small one.
-                let left = usize::try_from(budget.evaluations.saturating_sub(used))
-                    .unwrap_or(usize::MAX);
+                let left =
+                    usize::try_from(budget.evaluations.saturating_sub(used)).unwrap_or(usize::MAX);
                 if left < genomes.len() {
                     let all = genomes;
                     genomes = (0..left)

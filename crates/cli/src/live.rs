@@ -273,9 +273,7 @@ impl LiveServer {
                      choose another with --live HOST:PORT"
                 ))
             })?;
-        let addr = listener
-            .local_addr()
-            .context("the live view's address")?;
+        let addr = listener.local_addr().context("the live view's address")?;
         let loopback = match addr.ip() {
             IpAddr::V6(_) => "::1",
             IpAddr::V4(_) => "127.0.0.1",
@@ -536,7 +534,11 @@ mod tests {
     #[test]
     fn only_a_loopback_address_binds_without_a_warning() {
         for quiet in ["127.0.0.1:8765", "[::1]:8765", "localhost:9000"] {
-            assert_eq!(exposure_warning(parse_addr(quiet).unwrap()), None, "{quiet}");
+            assert_eq!(
+                exposure_warning(parse_addr(quiet).unwrap()),
+                None,
+                "{quiet}"
+            );
         }
         for exposed in ["0.0.0.0:8765", "192.168.1.5:8765", "[::]:8765"] {
             let w = exposure_warning(parse_addr(exposed).unwrap()).expect(exposed);

@@ -402,22 +402,48 @@ fn resume_takes_the_protocol_and_the_budget_from_the_checkpoint() {
         "4",
     ];
     let mut first: Vec<&str> = base.to_vec();
-    first.extend(["--protocol", "dynamixel", "--evaluations", "3", "--out", s(&out)]);
+    first.extend([
+        "--protocol",
+        "dynamixel",
+        "--evaluations",
+        "3",
+        "--out",
+        s(&out),
+    ]);
     let (code, text) = finish(evolve(&first), Duration::from_secs(300));
     assert_eq!(code, Some(0), "{text}");
     assert_eq!(trials(&out).len(), 3);
 
     let refused = crate::util::bad(&[
-        "evolve", "--resume", s(&out), "--device", "mock", "--protocol", "firmata",
+        "evolve",
+        "--resume",
+        s(&out),
+        "--device",
+        "mock",
+        "--protocol",
+        "firmata",
     ]);
     assert!(refused.contains("dynamixel"), "{refused}");
     let refused = crate::util::bad(&[
-        "evolve", "--resume", s(&out), "--device", "mock", "--evaluations", "2",
+        "evolve",
+        "--resume",
+        s(&out),
+        "--device",
+        "mock",
+        "--evaluations",
+        "2",
     ]);
     assert!(refused.contains("--evaluations 2"), "{refused}");
 
     let (code, text) = finish(
-        evolve(&["--resume", s(&out), "--device", "mock", "--evaluations", "5"]),
+        evolve(&[
+            "--resume",
+            s(&out),
+            "--device",
+            "mock",
+            "--evaluations",
+            "5",
+        ]),
         Duration::from_secs(300),
     );
     assert_eq!(code, Some(0), "{text}");

@@ -544,25 +544,27 @@ fn the_mock_keeps_the_wall_clocks_pace_for_a_viewer_and_old_clients_hear_why_not
     let dir = temp_dir("live-view-mock");
     let gait = example_gait(&dir);
     let started = Instant::now();
-    let run = LiveRun::start(&[
-        "--device",
-        "mock",
-        "--params",
-        s(&gait),
-        "--duration",
-        "4",
-    ]);
+    let run = LiveRun::start(&["--device", "mock", "--params", s(&gait), "--duration", "4"]);
     let (status, text) =
         handshake_offering(run.addr, "foxglove.websocket.v1").expect_err("refused");
     assert_eq!(status, 400);
-    for needed in ["foxglove.websocket.v1", "foxglove.sdk.v1", "Lichtblick", "#819"] {
+    for needed in [
+        "foxglove.websocket.v1",
+        "foxglove.sdk.v1",
+        "Lichtblick",
+        "#819",
+    ] {
         assert!(text.contains(needed), "{needed}: {text}");
     }
     let mut viewer = Viewer::connect(run.addr);
     viewer.subscribe_all();
     let received = viewer.read_to_end();
     let out = run.finish(Duration::from_secs(120));
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("refused a viewer"), "{stderr}");
     assert!(stderr.contains("wall clock's pace"), "{stderr}");
