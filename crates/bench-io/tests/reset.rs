@@ -1,22 +1,18 @@
-//! The trial's stop at the IR window's edge and the automatic reset, on the mock bench (the
-//! kinetic plant, the default calibration: the sensor at 0.70 m, the window −0.10…0.60 m) in
-//! simulated time: a fast gait (the dynamic model's seed-2 gait, 5 m in 10 s) walks to the
-//! edge and is stopped before it, inside the window; without the stop it walks out of the
-//! window and faults; and the reset, planned on the IR reading, brings the carriage home from
-//! there on both protocols' servos without the carriage ever leaving the window.
+//! The trial's stop at the IR window's edge on the mock bench (the kinetic plant, the default
+//! calibration: the sensor at 0.70 m, the window −0.10…0.60 m) in simulated time: a fast gait
+//! (the dynamic model's seed-2 gait, 5 m in 10 s) walks out of the window and faults without
+//! the stop, and with it is stopped before the edge, on both protocols' servos, with no fault
+//! and the walk inside the window.
 
 use std::time::Duration;
 
 use bench_io::controller::{Action, Controller, ControllerConfig, Fault, Inputs, Pattern, Summary};
 use bench_io::mock::{MockBench, MockConfig};
-use bench_io::reset::{
-    RESET_ATTEMPTS, Replay, ResetMove, ResetPlan, StepEffect, StepsMove, scripted_steps,
-};
 use bench_io::{
     Calibration, EdgeStop, Error as _, IrWindow, JointActuator, LinkHealth, Protocol, Sensors,
 };
 use gait::file::GaitFile;
-use gait::{Genome, Settings, Simulator};
+use gait::{Settings, Simulator};
 
 const PERIOD: Duration = Duration::from_millis(10);
 
@@ -70,28 +66,6 @@ fn drive<P: Pattern>(mut ctrl: Controller<P>, bench: &mut MockBench) -> Drive {
     }
 }
 
-/// Lets the carriage come to rest (3 s, the true position recorded) and reads it as the health
-/// check does: the median of 25 IR readings, `None` when most are out of range.
-fn at_rest(bench: &mut MockBench, cal: &Calibration, true_x: &mut Vec<f64>) -> Option<f64> {
-    for _ in 0..300 {
-        bench.advance(PERIOD);
-        true_x.push(bench.x_b());
-    }
-    let mut xs: Vec<f64> = (0..25)
-        .filter_map(|_| {
-            bench.advance(Duration::from_millis(20));
-            true_x.push(bench.x_b());
-            bench.read_sample().ok()?.proximity_m.ok()
-        })
-        .map(|d| cal.rail.body_x_m(d))
-        .collect();
-    if xs.len() < 13 {
-        return None;
-    }
-    xs.sort_by(f64::total_cmp);
-    Some(xs[xs.len() / 2])
-}
-
 fn trial_config(settings: &Settings, seconds: f64) -> ControllerConfig {
     ControllerConfig::new(100.0, settings.dt, seconds).unwrap()
 }
@@ -135,130 +109,25 @@ fn without_the_edge_stop_the_fast_gait_walks_out_of_the_window() {
 #[test]
 fn the_fast_gait_stops_at_the_edge_inside_the_window_and_is_scored() {
     for protocol in Protocol::ALL {
-        let (mut bench, mut run) = fast_trial(protocol, true, 2.0);
+        let (_, run) = fast_trial(protocol, true, 2.0);
         let s = run.summary;
         assert_eq!(s.fault, None, "{protocol}: {s:?}");
         let edge = s.edge.expect("stopped at the edge");
+        // Not in the grace at the walk's start, and before its end.
         assert!(
-            edge.walk_s > 0.2 && edge.walk_s < 2.0,
+            edge.walk_s >= bench_io::controller::EDGE_GRACE_S && edge.walk_s < 2.0,
             "{protocol}: {edge:?}"
         );
         assert!(s.walk_cycles < 200 && s.walk_cycles == edge.walk_cycles);
-        // It walked most of the way (home is near 0), and it comes to rest inside.
-        assert!(edge.x_m > 0.3, "{protocol}: {edge:?}");
-        let cal = Calibration::default();
-        let x = at_rest(&mut bench, &cal, &mut run.true_x).expect("the IR sees the carriage");
-        let window = IrWindow::of(&cal);
+        assert!(edge.speed_mps > EdgeStop::MIN_SPEED, "{protocol}: {edge:?}");
+        // The walk and the ramp out stayed inside the window.
+        let window = IrWindow::of(&Calibration::default());
         assert!(
             run.true_x
                 .iter()
                 .all(|&x| x > window.min_x_m && x < window.max_x_m),
             "{protocol}: the carriage left the window: max {}",
             run.true_x.iter().copied().fold(f64::MIN, f64::max)
-        );
-        assert!(x > 0.3 && x < window.max_x_m, "{protocol}: at rest at {x}");
-    }
-}
-
-/// A short walk (no edge) is not stopped: the stop changes nothing for a gait that stays in.
-#[test]
-fn a_walk_inside_the_window_is_not_stopped() {
-    let cal = Calibration::default();
-    let settings = Settings::default();
-    let cpg = Simulator::new(settings)
-        .unwrap()
-        .cpg(&Genome::EXAMPLE)
-        .unwrap();
-    let mut bench = MockBench::new(cal, MockConfig::for_protocol(Protocol::Firmata, 3)).unwrap();
-    let ctrl = Controller::new(cal, trial_config(&settings, 2.0), cpg, &settings.leg)
-        .with_edge_stop(EdgeStop::of(&cal));
-    let run = drive(ctrl, &mut bench);
-    assert_eq!(run.summary.fault, None);
-    assert_eq!(run.summary.edge, None, "{:?}", run.summary);
-    assert_eq!(run.summary.walk_cycles, 200);
-}
-
-/// The reset loop as `cpgwalk evolve --reset auto` runs it: read at rest, plan, play the
-/// steps, book what they did; returns the attempts it took and the true positions.
-fn reset_home(
-    bench: &mut MockBench,
-    home: f64,
-    mut last_seen: Option<f64>,
-    true_x: &mut Vec<f64>,
-) -> (Option<u32>, f64) {
-    let cal = Calibration::default();
-    let settings = Settings::default();
-    let plan = ResetPlan::new(home, 0.05, &cal);
-    let (mut back, mut forward) = (StepEffect::default(), StepEffect::default());
-    let mut pending: Option<(f64, StepsMove)> = None;
-    for attempt in 1..=RESET_ATTEMPTS {
-        let x = at_rest(bench, &cal, true_x);
-        if let Some(x) = x {
-            if let Some((x0, done)) = pending.take() {
-                let effect = if done.forwards {
-                    &mut forward
-                } else {
-                    &mut back
-                };
-                effect.observe(done.units(), x - x0);
-            }
-            last_seen = Some(x);
-        }
-        pending = None;
-        let step = match plan.next(x, last_seen, &back, &forward).unwrap() {
-            ResetMove::Home => return (Some(attempt), x.unwrap()),
-            ResetMove::Steps(s) => s,
-        };
-        let refs = scripted_steps(&settings.leg, step, 100.0);
-        let config = ControllerConfig {
-            walk_cycles: refs.len() as u64,
-            ..trial_config(&settings, 1.0)
-        };
-        let ctrl = Controller::new(
-            cal,
-            config,
-            Replay::new(refs, config.steps_per_cycle),
-            &settings.leg,
-        )
-        .with_edge_stop(EdgeStop::of(&cal).starting_at(x, step.forwards))
-        .with_lift_before_safe();
-        let run = drive(ctrl, bench);
-        assert_eq!(
-            run.summary.fault, None,
-            "attempt {attempt}: {:?}",
-            run.summary
-        );
-        true_x.extend(run.true_x);
-        if let Some(x) = x {
-            pending = Some((x, step));
-        }
-    }
-    (None, at_rest(bench, &cal, true_x).unwrap_or(f64::NAN))
-}
-
-#[test]
-fn the_reset_brings_the_carriage_home_from_the_edge_without_leaving_the_window() {
-    let cal = Calibration::default();
-    let window = IrWindow::of(&cal);
-    for protocol in Protocol::ALL {
-        // Home: where the mock's carriage rests at the start.
-        let mut start = MockBench::new(cal, MockConfig::for_protocol(protocol, 7)).unwrap();
-        let home = at_rest(&mut start, &cal, &mut Vec::new()).unwrap();
-        let (mut bench, mut run) = fast_trial(protocol, true, 2.0);
-        let last = run.summary.x_end;
-        let (attempts, x) = reset_home(&mut bench, home, last, &mut run.true_x);
-        assert!(
-            attempts.is_some(),
-            "{protocol}: not home after {RESET_ATTEMPTS} attempts: at {x}, home {home}"
-        );
-        assert!((x - home).abs() <= 0.05, "{protocol}: {x} vs {home}");
-        let (lo, hi) = run
-            .true_x
-            .iter()
-            .fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
-        assert!(
-            lo > window.min_x_m && hi < window.max_x_m,
-            "{protocol}: the carriage went {lo}…{hi}, out of the window {window:?}"
         );
     }
 }

@@ -20,7 +20,7 @@ mod firmata_props;
 /// The mock bench and the board emulators, in simulated time.
 #[cfg(feature = "mock")]
 mod mock;
-/// The stop at the IR window's edge and the automatic reset, on the mock bench.
+/// The stop at the IR window's edge, on the mock bench.
 #[cfg(feature = "mock")]
 mod reset;
 /// A two-leg bench: the second leg's calibration, four servos and two FSR sets on the wire,

@@ -353,7 +353,7 @@ fn twelve_trials_with_the_defaults(
         match r["edge_stop"].as_str() {
             "1" => {
                 let t: f64 = r["edge_stop_s"].parse().unwrap();
-                assert!(t >= 0.0 && t < 2.0, "{r:?}");
+                assert!((0.0..2.0).contains(&t), "{r:?}");
             }
             "0" => assert_eq!(r["edge_stop_s"], "", "{r:?}"),
             other => panic!("edge_stop {other:?}"),
