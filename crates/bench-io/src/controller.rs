@@ -64,6 +64,12 @@ use crate::curves::CurveError;
 use crate::error::ErrorKind;
 use crate::legs::{LegId, Legs};
 use crate::sensors::{FOOT_SENSORS, LegSample, SensorSample};
+use crate::window::{EdgeReached, EdgeStop};
+
+/// The start of a walk during which the edge stop ([`Controller::with_edge_stop`]) is not
+/// checked (s): the approach leaves the carriage moving (on the mock's kinetic bench it pushes
+/// it back 9 cm), and the gait's own motion takes over after it.
+pub const EDGE_GRACE_S: f64 = 0.3;
 
 /// The longest median window for the IR body estimate (cycles).
 pub const MAX_MEDIAN_WINDOW: usize = 256;
@@ -338,6 +344,9 @@ pub enum Event {
     Walk,
     /// The walk is over; the leg ramps to the safe pose.
     WalkOver,
+    /// The walk stopped early, the body about to leave the IR's window
+    /// ([`Controller::with_edge_stop`]); the leg ramps to the safe pose.
+    EdgeStop,
     /// The joints are about to be released.
     Releasing(ReleaseReason),
 }
@@ -560,6 +569,9 @@ pub struct Summary {
     pub x_walk_start: Option<f64>,
     /// The last body estimate (m).
     pub x_end: Option<f64>,
+    /// Where the walk stopped early at the IR window's edge, if it did
+    /// ([`Controller::with_edge_stop`]): not a fault, the walk is scored up to there.
+    pub edge: Option<EdgeReached>,
 }
 
 // ---- The IR filter ---------------------------------------------------------------------------
@@ -691,6 +703,17 @@ pub fn leg_waypoints(
         clamp(JointAngles::new(a, a)),
         clamp(first),
     ]
+}
+
+/// The pose a leg at `refs` lifts its foot to before the safe ramp
+/// ([`Controller::with_lift_before_safe`]): the hip held, the knee bent to at least the safe
+/// pose's knee-to-hip angle (within the joint limits).
+pub fn lifted_pose(calibration: &LegCalibration, refs: JointAngles) -> JointAngles {
+    let safe = calibration.safe_pose.angles();
+    let limits = calibration.joint(Joint::Knee);
+    let knee = refs.knee.max(refs.hip + (safe.knee - safe.hip));
+    let knee = if knee.is_finite() { knee } else { safe.knee };
+    JointAngles::new(refs.hip, knee.clamp(limits.min_rad, limits.max_rad))
 }
 
 /// What drives the joints in the walk phase: the gait's CPGs ([`LegCpg`] for one leg,
@@ -836,6 +859,11 @@ pub struct Controller<P = LegCpg> {
     garbage_window_start: u64,
     cycle: u64,
     missed: u64,
+    edge_stop: Option<EdgeStop>,
+    edge: Option<EdgeReached>,
+    lift_first: bool,
+    lifted: bool,
+    ir_range_fault: bool,
 }
 
 impl<P: Pattern> Controller<P> {
@@ -876,7 +904,42 @@ impl<P: Pattern> Controller<P> {
             garbage_window_start: 0,
             cycle: 0,
             missed: 0,
+            edge_stop: None,
+            edge: None,
+            lift_first: false,
+            lifted: false,
+            ir_range_fault: true,
         }
+    }
+
+    /// The same controller with no fault for an IR reading out of range ([`Fault::OutOfRange`]):
+    /// for a move that starts with the body beyond the sensor's window and brings it back (the
+    /// automatic reset's blind step). Every other watchdog stays.
+    pub fn without_ir_range_fault(mut self) -> Self {
+        self.ir_range_fault = false;
+        self
+    }
+
+    /// The same controller, its ramp to the safe pose lifting each foot first: the knee bends
+    /// (the hip held) until the shank is at the safe pose's angle to the thigh (the foot then
+    /// clear of the ground at any hip angle, [`lifted_pose`]), and only then does the leg go to
+    /// the safe pose. The direct ramp drags a foot still on the ground backwards as the hip
+    /// swings to the safe pose: a stroke that, on the mock's kinetic bench, sends the carriage
+    /// coasting 0.4 m on (bench evolution, which must keep the carriage in the IR's window,
+    /// uses this).
+    pub fn with_lift_before_safe(mut self) -> Self {
+        self.lift_first = true;
+        self
+    }
+
+    /// The same controller, its walk stopped early when the body is about to leave the IR's
+    /// window ([`EdgeStop::leaving`], on the body estimate and its speed): the leg ramps to
+    /// the safe pose as at the walk's end, [`Event::EdgeStop`] says so and
+    /// [`Summary::edge`] where and when. Not a fault: a trial that walks to the edge is
+    /// scored. Checked on walk cycles only, after the first [`EDGE_GRACE_S`].
+    pub fn with_edge_stop(mut self, edge: EdgeStop) -> Self {
+        self.edge_stop = Some(edge);
+        self
     }
 
     /// The settings.
@@ -961,6 +1024,7 @@ impl<P: Pattern> Controller<P> {
             missed: self.missed,
             x_walk_start: self.x_walk_start,
             x_end: self.x_est.is_finite().then_some(self.x_est),
+            edge: self.edge,
         }
     }
 
@@ -1163,10 +1227,26 @@ impl<P: Pattern> Controller<P> {
             target = wp;
         }
         if self.phase == Phase::Walk {
-            if self.walk_cycle >= config.walk_cycles {
+            let speed = self.legs.first.senses.speed;
+            // Not in the walk's first [`EDGE_GRACE_S`]: the approach's own motion is dying out.
+            let grace = libm::ceil(EDGE_GRACE_S / config.period_s) as u64;
+            let at_edge = self.walk_cycle >= grace
+                && self
+                    .edge_stop
+                    .is_some_and(|e| self.x_est.is_finite() && e.leaving(self.x_est, speed));
+            if self.walk_cycle >= config.walk_cycles || at_edge {
                 self.phase = Phase::Safe;
                 self.safe_cycles = 0;
                 event = Some(Event::WalkOver);
+                if at_edge && self.walk_cycle < config.walk_cycles {
+                    event = Some(Event::EdgeStop);
+                    self.edge = Some(EdgeReached {
+                        walk_s: self.walk_cycle as f64 * config.period_s,
+                        walk_cycles: self.walk_cycle,
+                        x_m: self.x_est,
+                        speed_mps: speed,
+                    });
+                }
                 target = self.legs.map(|l| l.cal.safe_pose.angles());
             } else {
                 // Sensory feedback: the senses are this cycle's reading's.
@@ -1188,6 +1268,19 @@ impl<P: Pattern> Controller<P> {
                 self.step_cpg(u64::from(config.steps_per_cycle));
                 self.walk_cycle += 1;
                 target = v;
+            }
+        }
+        // The safe ramp lifting the feet first: every leg to its lifted pose, then the ramp.
+        if self.phase == Phase::Safe && self.lift_first && !self.lifted {
+            let lifts = self.legs.map(|l| lifted_pose(&l.cal, l.refs));
+            let up = self
+                .legs
+                .iter()
+                .all(|(leg, l)| lifts.get(leg).is_some_and(|&p| close(l.refs, p)));
+            if up {
+                self.lifted = true;
+            } else {
+                target = lifts;
             }
         }
         record.mode = self.phase;
@@ -1330,7 +1423,7 @@ impl<P: Pattern> Controller<P> {
         let stale = self.cycle.saturating_sub(self.last_fresh_cycle);
         if stale > config.watchdog_periods {
             self.fault = Some(Fault::Watchdog { periods: stale });
-        } else if self.bad_ir > config.watchdog_periods {
+        } else if self.ir_range_fault && self.bad_ir > config.watchdog_periods {
             self.fault = Some(Fault::OutOfRange {
                 periods: self.bad_ir,
                 error: self.last_ir_error.unwrap_or(CurveError::NotFinite {

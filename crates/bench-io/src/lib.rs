@@ -19,10 +19,13 @@ mod legs;
 #[cfg(feature = "mock")]
 pub mod mock;
 #[cfg(feature = "std")]
+pub mod reset;
+#[cfg(feature = "std")]
 mod scripted;
 mod sensors;
 #[cfg(feature = "std")]
 mod stream;
+mod window;
 mod wire;
 
 pub mod dynamixel;
@@ -45,4 +48,5 @@ pub use legs::{LegId, Legs, MAX_LEGS};
 #[cfg(feature = "std")]
 pub use scripted::{ScriptError, ScriptedStream, Transaction};
 pub use sensors::{BenchSample, FOOT_SENSORS, LegSample, RawSensors, SensorSample, Sensors};
+pub use window::{EdgeReached, EdgeStop, IrWindow};
 pub use wire::EncodeError;

@@ -1,0 +1,133 @@
+//! The trial's stop at the IR window's edge on the mock bench (the kinetic plant, the default
+//! calibration: the sensor at 0.70 m, the window −0.10…0.60 m) in simulated time: a fast gait
+//! (the dynamic model's seed-2 gait, 5 m in 10 s) walks out of the window and faults without
+//! the stop, and with it is stopped before the edge, on both protocols' servos, with no fault
+//! and the walk inside the window.
+
+use std::time::Duration;
+
+use bench_io::controller::{Action, Controller, ControllerConfig, Fault, Inputs, Pattern, Summary};
+use bench_io::mock::{MockBench, MockConfig};
+use bench_io::{
+    Calibration, EdgeStop, Error as _, IrWindow, JointActuator, LinkHealth, Protocol, Sensors,
+};
+use gait::file::GaitFile;
+use gait::{Settings, Simulator};
+
+const PERIOD: Duration = Duration::from_millis(10);
+
+/// The dynamic model's seed-2 gait (`cpgwalk evolve --model dynamic --pop 50 --seed 2`).
+fn fast_gait() -> GaitFile {
+    GaitFile::from_json(include_str!(
+        "../../../docs/bench-evolution/dynamic-seed2.json"
+    ))
+    .unwrap()
+}
+
+/// What a controller run did on the mock: its summary and the true body position every cycle.
+struct Drive {
+    summary: Summary,
+    true_x: Vec<f64>,
+}
+
+/// Runs `ctrl` to its end on `bench` in simulated time (at most 60 s).
+fn drive<P: Pattern>(mut ctrl: Controller<P>, bench: &mut MockBench) -> Drive {
+    let pose = ctrl
+        .power_up(0, bench.fresh_readings(), bench.garbage())
+        .expect("the run starts");
+    bench.write_angles(pose).unwrap();
+    bench.enable_torque().unwrap();
+    let mut true_x = Vec::new();
+    let period_ns = PERIOD.as_nanos() as u64;
+    for cycle in 0..6000 {
+        bench.advance(PERIOD);
+        true_x.push(bench.x_b());
+        let inputs = Inputs {
+            t_ns: cycle * period_ns,
+            skipped: 0,
+            sample: bench.read_sample().map_err(|e| e.kind()),
+            fresh: bench.fresh_readings(),
+            garbage: bench.garbage(),
+            stop_requests: 0,
+        };
+        match ctrl.step(&inputs).action {
+            Action::Write(refs) => bench.write_angles(refs).unwrap(),
+            Action::Release => {
+                bench.release().unwrap();
+                ctrl.released(true);
+                break;
+            }
+            Action::Stop => break,
+        }
+    }
+    Drive {
+        summary: ctrl.summary(),
+        true_x,
+    }
+}
+
+fn trial_config(settings: &Settings, seconds: f64) -> ControllerConfig {
+    ControllerConfig::new(100.0, settings.dt, seconds).unwrap()
+}
+
+/// The seed-2 gait for `seconds`, with or without the edge stop, from the mock's start.
+fn fast_trial(protocol: Protocol, edge: bool, seconds: f64) -> (MockBench, Drive) {
+    let cal = Calibration::default();
+    let gait = fast_gait();
+    let cpg = Simulator::new(gait.settings)
+        .unwrap()
+        .cpg(&gait.genome)
+        .unwrap();
+    let mut bench = MockBench::new(cal, MockConfig::for_protocol(protocol, 7)).unwrap();
+    let mut ctrl = Controller::new(
+        cal,
+        trial_config(&gait.settings, seconds),
+        cpg,
+        &gait.settings.leg,
+    );
+    if edge {
+        ctrl = ctrl
+            .with_edge_stop(EdgeStop::of(&cal))
+            .with_lift_before_safe();
+    }
+    let run = drive(ctrl, &mut bench);
+    (bench, run)
+}
+
+#[test]
+fn without_the_edge_stop_the_fast_gait_walks_out_of_the_window() {
+    let (_, run) = fast_trial(Protocol::Dynamixel, false, 2.0);
+    assert!(
+        matches!(run.summary.fault, Some(Fault::OutOfRange { .. })),
+        "{:?}",
+        run.summary
+    );
+    let window = IrWindow::of(&Calibration::default());
+    assert!(run.true_x.iter().any(|&x| x > window.max_x_m));
+}
+
+#[test]
+fn the_fast_gait_stops_at_the_edge_inside_the_window_and_is_scored() {
+    for protocol in Protocol::ALL {
+        let (_, run) = fast_trial(protocol, true, 2.0);
+        let s = run.summary;
+        assert_eq!(s.fault, None, "{protocol}: {s:?}");
+        let edge = s.edge.expect("stopped at the edge");
+        // Not in the grace at the walk's start, and before its end.
+        assert!(
+            edge.walk_s >= bench_io::controller::EDGE_GRACE_S && edge.walk_s < 2.0,
+            "{protocol}: {edge:?}"
+        );
+        assert!(s.walk_cycles < 200 && s.walk_cycles == edge.walk_cycles);
+        assert!(edge.speed_mps > EdgeStop::MIN_SPEED, "{protocol}: {edge:?}");
+        // The walk and the ramp out stayed inside the window.
+        let window = IrWindow::of(&Calibration::default());
+        assert!(
+            run.true_x
+                .iter()
+                .all(|&x| x > window.min_x_m && x < window.max_x_m),
+            "{protocol}: the carriage left the window: max {}",
+            run.true_x.iter().copied().fold(f64::MIN, f64::max)
+        );
+    }
+}
