@@ -342,9 +342,11 @@ fn write_best(job: &Job, problem: &gait::GaitProblem) -> Result<Option<GaitFile>
 /// written.
 fn no_finite_evaluation(job: &Job) -> Result<()> {
     let strategy = job.strategy.as_dyn();
-    if strategy
-        .best()
-        .is_some_and(|best| best.evaluation.is_valid())
+    // No evaluation yet (`--generations 0`) is no result either way, not a failure.
+    if strategy.evaluations() == 0
+        || strategy
+            .best()
+            .is_some_and(|best| best.evaluation.is_valid())
     {
         return Ok(());
     }
