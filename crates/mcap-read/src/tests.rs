@@ -202,3 +202,30 @@ fn a_string_length_past_its_record_is_refused() {
         "{err}"
     );
 }
+
+#[test]
+fn the_logs_cpgwalk_writes_open_whole() {
+    // The fuzz seeds: logs of `cpgwalk simulate --mcap` (LZ4) and `cpgwalk run --device mock
+    // --log` (zstd), one of them cut short as a crash leaves it.
+    let corpus = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz/mcap/corpus");
+    let read = |target: &str, name: &str| std::fs::read(corpus.join(target).join(name)).unwrap();
+    for name in ["seed-simulate-0.02s", "seed-simulate-dynamic-0.1s"] {
+        let bytes = read("rollout_log", name);
+        let log = McapLog::open(&bytes, Ending::Complete).unwrap();
+        assert!(log.metadata("cpgwalk.gait").is_some(), "{name}");
+        let n = log.messages().collect::<Result<Vec<_>, _>>().unwrap().len();
+        assert_eq!(n as u64, log.message_count(), "{name}");
+        assert!(n > 10, "{name}");
+    }
+    let whole = read("bench_log", "seed-run-mock-0.3s");
+    let log = McapLog::open(&whole, Ending::Complete).unwrap();
+    assert!(log.metadata("cpgwalk.bench").is_some());
+    assert!(log.metadata("cpgwalk.bench_result").is_some());
+    let cut = read("bench_log", "seed-run-mock-cut");
+    assert!(McapLog::open(&cut, Ending::Complete).is_err());
+    let log = McapLog::open(&cut, Ending::MayBeCut).unwrap();
+    assert!(log.cut_at().unwrap() < cut.len() as u64);
+    assert!(log.metadata("cpgwalk.bench").is_some());
+    assert!(log.metadata("cpgwalk.bench_result").is_none());
+    assert!(log.messages().count() > 0);
+}
