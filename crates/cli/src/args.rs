@@ -114,6 +114,10 @@ pub struct EvolveArgs {
     /// Output directory (default: `runs/<UTC timestamp>`).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Overwrite the run already in `--out` (without it, an `--out` holding another run's
+    /// files is refused).
+    #[arg(long, requires = "out")]
+    pub force: bool,
     /// Continue the run saved in DIR (its checkpoint.json); `--generations` may extend it.
     #[arg(long, value_name = "DIR", conflicts_with_all = ["pop", "cost", "no_constraints", "strategy", "seed", "config", "out", "model", "bench", "feedback", "randomize", "aggregate", "cpg", "init"])]
     pub resume: Option<PathBuf>,

@@ -544,10 +544,15 @@ impl Files {
     fn trial_log(&self, index: u64) -> PathBuf {
         self.dir.join("trials").join(format!("{index:04}.mcap"))
     }
+    /// The log of a reset attempt; a resumed run repeating an interrupted reset gets a new
+    /// name (`-2`, `-3`, …) instead of overwriting the interrupted one's log.
     fn reset_log(&self, index: u64, attempt: u32) -> PathBuf {
-        self.dir
-            .join("trials")
-            .join(format!("{index:04}-reset{attempt}.mcap"))
+        output::unused_name(
+            &self
+                .dir
+                .join("trials")
+                .join(format!("{index:04}-reset{attempt}.mcap")),
+        )
     }
 }
 
@@ -961,7 +966,7 @@ pub fn run(args: EvolveArgs) -> Result<()> {
             "--resume of a bench run needs --device: the port the bench is on now",
         ));
     };
-    let command: Vec<String> = std::env::args().collect();
+    let command = output::command_line();
     let (state, files, base) = match &args.resume {
         Some(dir) => {
             let files = Files { dir: dir.clone() };
@@ -1001,14 +1006,49 @@ pub fn run(args: EvolveArgs) -> Result<()> {
     let cal = Calibration::from_toml_str_for(&state.calibration, t.protocol)
         .map_err(|e| bad_input(format!("the calibration: {e}")))?;
     let objective = Objective::from_name(&state.cost).unwrap_or_default();
-    output::prepare_dir(&files.dir)?;
-    std::fs::create_dir_all(files.dir.join("trials"))
-        .with_context(|| format!("cannot create {}", files.dir.join("trials").display()))?;
-    let csv = open_trials_csv(&files.trials_csv(), state.trials)?;
+    // The bench is brought up, and everything checked, before anything is created in the
+    // output directory: a run that cannot start leaves nothing behind.
     state
         .strategy
         .validate_state()
         .map_err(|e| bad_input(format!("checkpoint: the optimiser: {e}")))?;
+    let mock = if device_name == "mock" {
+        let mut config = bench_io::mock::MockConfig::for_protocol(t.protocol, state.seed);
+        if let Some(p) = &t.mock_bench {
+            config = config.with_dynamics(crate::model::load_bench(p)?);
+        }
+        Some(config)
+    } else {
+        None
+    };
+    let armed = Arc::new(AtomicBool::new(true));
+    let clock = SetupClock::new(Arc::clone(&interrupts), Arc::clone(&armed));
+    let period = Duration::from_secs_f64(1.0 / state.rate_hz);
+    let robot = gait::Robot::ONE_LEG;
+    let opened =
+        crate::run::open_device(&device_name, t.protocol, &cal, &robot, mock, period, clock);
+    armed.store(false, Ordering::Relaxed);
+    let device = match opened {
+        Ok(d) => d,
+        Err(e) if interrupts.load(Ordering::Relaxed) > 0 => {
+            return Err(anyhow::Error::new(Interrupted(format!(
+                "interrupted while bringing up the bench ({e:#}); {} trials done: continue with \
+                 --resume {}",
+                state.trials,
+                files.dir.display()
+            ))));
+        }
+        Err(e) => return Err(e),
+    };
+    let claim = match (&args.resume, args.force) {
+        (Some(_), _) => ("--resume", output::Claim::Resume),
+        (None, true) => ("--out", output::Claim::Overwrite),
+        (None, false) => ("--out", output::Claim::New),
+    };
+    let _out_lock = output::claim_run_dir(&files.dir, claim.0, claim.1)?;
+    std::fs::create_dir_all(files.dir.join("trials"))
+        .with_context(|| format!("cannot create {}", files.dir.join("trials").display()))?;
+    let csv = open_trials_csv(&files.trials_csv(), state.trials)?;
     let mut session = Session {
         batch: Vec::new(),
         strategy: state.strategy.clone(),
@@ -1022,7 +1062,7 @@ pub fn run(args: EvolveArgs) -> Result<()> {
     };
     session.save()?;
     if !session.quiet {
-        println!(
+        let _ = output::say!(
             "cpgwalk evolve on the bench: {} on {} ({}), {} of {} trials done, output {}",
             strategy_name(&session.strategy),
             device_name,
@@ -1033,34 +1073,6 @@ pub fn run(args: EvolveArgs) -> Result<()> {
         );
     }
 
-    let mock = if device_name == "mock" {
-        let mut config = bench_io::mock::MockConfig::for_protocol(t.protocol, session.state.seed);
-        if let Some(p) = &t.mock_bench {
-            config = config.with_dynamics(crate::model::load_bench(p)?);
-        }
-        Some(config)
-    } else {
-        None
-    };
-    let armed = Arc::new(AtomicBool::new(true));
-    let clock = SetupClock::new(Arc::clone(&interrupts), Arc::clone(&armed));
-    let period = Duration::from_secs_f64(1.0 / session.state.rate_hz);
-    let robot = gait::Robot::ONE_LEG;
-    let opened =
-        crate::run::open_device(&device_name, t.protocol, &cal, &robot, mock, period, clock);
-    armed.store(false, Ordering::Relaxed);
-    let device = match opened {
-        Ok(d) => d,
-        Err(e) if interrupts.load(Ordering::Relaxed) > 0 => {
-            return Err(anyhow::Error::new(Interrupted(format!(
-                "interrupted while bringing up the bench ({e:#}); {} trials done: continue with \
-                 --resume {}",
-                session.state.trials,
-                session.files.dir.display()
-            ))));
-        }
-        Err(e) => return Err(e),
-    };
     let bench = Rig {
         device_name: &device_name,
         cal,
@@ -1153,7 +1165,7 @@ fn new_run(
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("runs").join(output::utc_timestamp()));
-    if dir.join(CHECKPOINT_FILE).exists() {
+    if dir.join(CHECKPOINT_FILE).exists() && !args.force {
         return Err(bad_input(format!(
             "{} holds a bench run already: continue it with --resume {}, or choose another --out",
             dir.display(),
@@ -1303,9 +1315,10 @@ fn trials<D: Clocked>(device: &mut D, bench: &Rig, session: &mut Session) -> Res
         session.save()?;
         session.write_reports()?;
         if !session.quiet {
-            match (&outcome.fault, outcome.costs) {
-                (Some(f), _) => println!("trial {index} ({}): failed: {f}", purpose.name()),
-                (None, Some(c)) => println!(
+            // A closed stdout loses the line only: the trials go on.
+            let _ = match (&outcome.fault, outcome.costs) {
+                (Some(f), _) => output::say!("trial {index} ({}): failed: {f}", purpose.name()),
+                (None, Some(c)) => output::say!(
                     "trial {index} ({}): {} {:.3}, distance {:.3} m (model {:.3} m), {:.1} s",
                     purpose.name(),
                     session.objective.name(),
@@ -1314,11 +1327,11 @@ fn trials<D: Clocked>(device: &mut D, bench: &Rig, session: &mut Session) -> Res
                     sim_distance_m,
                     wall_s
                 ),
-                (None, None) => println!(
+                (None, None) => output::say!(
                     "trial {index} ({}): no score (the IR estimate was not valid)",
                     purpose.name()
                 ),
-            }
+            };
         }
         let _ = home;
     }
@@ -1473,7 +1486,7 @@ fn reset<D: Clocked>(
                     pending = Some((x, units, forwards));
                 }
                 if !session.quiet {
-                    println!(
+                    let _ = output::say!(
                         "reset {attempt}: {units:.2} {what} step(s), {cycles} cycles, from \
                          {x:.3} m{} (start {home:.3} m)",
                         if blind {
@@ -1610,7 +1623,7 @@ fn summary(session: &Session) {
         .filter(|r| r.1.is_finite())
         .collect();
     ranked.sort_by(|a, b| a.1.total_cmp(&b.1));
-    println!(
+    let _ = output::say!(
         "{} trials in {:.1} s; the best gaits by mean {} (± sd over their trials):",
         session.state.trials,
         session.started.elapsed().as_secs_f64(),
@@ -1619,7 +1632,7 @@ fn summary(session: &Session) {
     for (i, m, s, n) in ranked.iter().take(5) {
         let g = &session.state.gaits[*i];
         let (dm, ds) = g.distance_mean_sd();
-        println!(
+        let _ = output::say!(
             "  gait {i}: {m:.3} ± {s:.3} over {n} trial(s), distance {dm:.3} ± {ds:.3} m (model {:.3} m)",
             g.scores
                 .first()

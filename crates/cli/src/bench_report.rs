@@ -15,6 +15,7 @@ use bench_io::controller::{
 use crate::args::RunArgs;
 use crate::bench_log::{BenchLog, level};
 use crate::failure::Interrupted;
+use crate::output::say;
 use crate::run::{LoopStats, StanceStats};
 
 /// The log level and text of a controller event.
@@ -138,40 +139,44 @@ pub fn report(
     });
     let walked_s = summary.walk_cycles as f64 * config.period_s;
     let fmt_x = |x: Option<f64>| x.map_or("n/a".to_string(), |x| format!("{x:.4}"));
-    println!(
-        "walked {walked_s:.2} s of {:.2} s at {} Hz ({} cycles in all, {} on the {protocol} {})",
-        args.duration,
-        args.rate,
-        summary.cycles,
-        if simulated { "simulated" } else { "real" },
-        if simulated { "mock bench" } else { "device" },
-    );
-    println!(
-        "body x (IR): {} m at the start of the walk, {} m at the end",
-        fmt_x(summary.x_walk_start),
-        fmt_x(summary.x_end)
-    );
-    println!(
-        "missed deadlines: {}; wake-up latency p50 {:.0} us, p99 {:.0} us, max {:.0} us; \
-         period jitter p50 {:.0} us, p99 {:.0} us, max {:.0} us; longest cycle {:.0} us",
-        summary.missed,
-        lat.p50_us,
-        lat.p99_us,
-        lat.max_us,
-        per.p50_us,
-        per.p99_us,
-        per.max_us,
-        stats.work_ns_max as f64 / 1e3
-    );
-    if !legs.is_empty() {
-        let lines: Vec<String> = legs
-            .iter()
-            .zip(&stats.stance)
-            .map(|(name, s)| stance_text(name, s))
-            .collect();
-        println!("{}", lines.join("; "));
-    }
+    // Printed before the log is closed, which a closed stdout (`| head`) must not skip.
+    let printed = (|| -> std::io::Result<()> {
+        say!(
+            "walked {walked_s:.2} s of {:.2} s at {} Hz ({} cycles in all, {} on the {protocol} {})",
+            args.duration,
+            args.rate,
+            summary.cycles,
+            if simulated { "simulated" } else { "real" },
+            if simulated { "mock bench" } else { "device" },
+        )?;
+        say!(
+            "body x (IR): {} m at the start of the walk, {} m at the end",
+            fmt_x(summary.x_walk_start),
+            fmt_x(summary.x_end)
+        )?;
+        say!(
+            "missed deadlines: {}; wake-up latency p50 {:.0} us, p99 {:.0} us, max {:.0} us; \
+             period jitter p50 {:.0} us, p99 {:.0} us, max {:.0} us; longest cycle {:.0} us",
+            summary.missed,
+            lat.p50_us,
+            lat.p99_us,
+            lat.max_us,
+            per.p50_us,
+            per.p99_us,
+            per.max_us,
+            stats.work_ns_max as f64 / 1e3
+        )?;
+        if !legs.is_empty() {
+            let lines: Vec<String> = legs
+                .iter()
+                .zip(&stats.stance)
+                .map(|(name, s)| stance_text(name, s))
+                .collect();
+            say!("{}", lines.join("; "))?;
+        }
 
+        Ok(())
+    })();
     if let Some(l) = log {
         let t_end = summary.cycles.saturating_mul(config.period_ns());
         let outcome = match &summary.fault {
@@ -183,7 +188,7 @@ pub fn report(
     }
 
     match (summary.fault, message) {
-        (None, _) => Ok(()),
+        (None, _) => Ok(printed?),
         (Some(Fault::Interrupted), Some(m)) => Err(anyhow::Error::new(Interrupted(m))),
         (Some(_), Some(m)) => Err(anyhow!(m)),
         (Some(_), None) => Err(anyhow!("the run stopped on a fault")),
@@ -239,7 +244,7 @@ pub fn finish_log(
     let dropped = log.dropped();
     let has_file = log.has_file();
     let counts = log.finish(result)?;
-    println!(
+    say!(
         "{}: {} samples, {} events{}",
         if has_file { "log" } else { "live view" },
         counts.samples,
@@ -249,6 +254,6 @@ pub fn finish_log(
         } else {
             String::new()
         }
-    );
+    )?;
     Ok(())
 }

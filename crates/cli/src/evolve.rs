@@ -44,10 +44,12 @@ struct Job {
     /// The batched kernel rollouts run on (`None`: one genome at a time).
     kernel: Option<gait::Kernel>,
     quiet: bool,
+    /// `out`, locked while the run lives.
+    _out_lock: output::RunDir,
 }
 
 fn resolve(args: EvolveArgs) -> Result<Job> {
-    let command: Vec<String> = std::env::args().collect();
+    let command = output::command_line();
     let threads = crate::evaluate::threads_flag(args.threads)?;
     let kernel = gait::Kernel::choice(&args.kernel)
         .map_err(|e| bad_input(format!("--kernel {}: {e}", args.kernel)))?;
@@ -68,7 +70,7 @@ fn resolve(args: EvolveArgs) -> Result<Job> {
             config,
             strategy,
         } = state.validate().map_err(bad_checkpoint)?;
-        output::prepare_dir(&dir)?;
+        let _out_lock = output::claim_run_dir(&dir, "--resume", output::Claim::Resume)?;
         return Ok(Job {
             out: dir,
             seed,
@@ -78,6 +80,7 @@ fn resolve(args: EvolveArgs) -> Result<Job> {
             strategy,
             kernel,
             quiet: args.quiet,
+            _out_lock,
         });
     }
     let (mut config, file_names_strategy) = match &args.config {
@@ -144,7 +147,12 @@ fn resolve(args: EvolveArgs) -> Result<Job> {
     let out = args
         .out
         .unwrap_or_else(|| Path::new("runs").join(output::utc_timestamp()));
-    output::prepare_dir(&out)?;
+    let claim = if args.force {
+        output::Claim::Overwrite
+    } else {
+        output::Claim::New
+    };
+    let _out_lock = output::claim_run_dir(&out, "--out", claim)?;
     output::write_bytes_atomic(
         &out.join("config.toml"),
         config::to_toml(&config)?.as_bytes(),
@@ -158,6 +166,7 @@ fn resolve(args: EvolveArgs) -> Result<Job> {
         strategy,
         kernel,
         quiet: args.quiet,
+        _out_lock,
     })
 }
 
@@ -246,7 +255,8 @@ impl Observer for Progress {
                 (Some(n), None) => format!(" front {n}"),
                 _ => String::new(),
             };
-            println!(
+            // A closed stdout stops the lines, not the run.
+            self.lines = output::say!(
                 "gen {}/{total} best {:.6} viol {:.6} mean {:.6} feasible {:.2} diversity {:.4}{front} evals {} ({:.0}/s)",
                 s.generation + 1,
                 s.best_cost,
@@ -256,7 +266,8 @@ impl Observer for Progress {
                 s.diversity,
                 s.evaluations,
                 rate
-            );
+            )
+            .is_ok();
         }
         if self.interrupted.load(Ordering::SeqCst) {
             ControlFlow::Break(())
@@ -349,7 +360,8 @@ pub fn run(args: EvolveArgs) -> Result<()> {
         rollout_nanos: AtomicU64::new(0),
     };
     if !job.quiet {
-        println!(
+        // A closed stdout (`| head`) loses the lines only: the run goes on.
+        let _ = output::say!(
             "cpgwalk evolve: {} on {}{}, seed {}, {} thread(s), kernel {}, output {}",
             job.config.strategy_name(),
             job.config.cost.name(),
@@ -408,7 +420,9 @@ pub fn run(args: EvolveArgs) -> Result<()> {
     let rollouts = problem.rollout_nanos.load(Ordering::Relaxed) as f64 * 1e-9;
     let rollout_share = rollouts / (wall * job.threads as f64).max(1e-9);
     let evaluations = job.strategy.as_dyn().evaluations() - evaluations_before;
-    if !job.quiet {
+    let printed = if job.quiet {
+        Ok(())
+    } else {
         summary(
             &job,
             best.as_ref(),
@@ -416,8 +430,8 @@ pub fn run(args: EvolveArgs) -> Result<()> {
             evaluations,
             wall,
             rollout_share,
-        );
-    }
+        )
+    };
     if reason == StopReason::Observer && interrupted.load(Ordering::SeqCst) {
         return Err(anyhow::Error::new(Interrupted(format!(
             "interrupted at generation {}; state saved; continue with `cpgwalk evolve --resume {}`",
@@ -425,9 +439,11 @@ pub fn run(args: EvolveArgs) -> Result<()> {
             job.out.display()
         ))));
     }
+    printed?;
     Ok(())
 }
 
+/// The run's summary on stdout; a closed stdout is the error.
 fn summary(
     job: &Job,
     best: Option<&GaitFile>,
@@ -435,15 +451,15 @@ fn summary(
     evaluations: u64,
     wall: f64,
     rollout_share: f64,
-) {
+) -> std::io::Result<()> {
     let s = job.strategy.as_dyn();
-    println!(
+    output::say!(
         "stopped: {reason:?} after {} generations, {} evaluations",
         s.generation(),
         s.evaluations()
-    );
+    )?;
     if let Some(c) = best.and_then(|g| g.costs) {
-        println!(
+        output::say!(
             "best: J1 = {:.6}  J2 = {:.6}  distance = {:.6} m in {} s  violation = {:.6} ({})",
             c.j1,
             c.j2,
@@ -455,19 +471,19 @@ fn summary(
             } else {
                 "infeasible"
             }
-        );
+        )?;
     }
     if let Some(front) = job.strategy.front() {
         let hv = ga::pareto::hypervolume_2d(&pareto::points(front), gait::PARETO_REFERENCE);
-        println!(
+        output::say!(
             "front: {} feasible non-dominated gaits, hypervolume {hv:.6e} against (J1, energy) = ({}, {}); best = lowest J2 at w_E = {}",
             front.len(),
             gait::PARETO_REFERENCE[0],
             gait::PARETO_REFERENCE[1],
             job.config.settings.energy_weight
-        );
+        )?;
     }
-    println!(
+    output::say!(
         "speed: {evaluations} evaluations in {wall:.3} s ({:.0} evaluations/s, {} thread(s), \
          kernel {}); rollouts {:.1} % of the threads' time, {:.3} ms of thread time each",
         evaluations as f64 / wall.max(1e-9),
@@ -475,7 +491,7 @@ fn summary(
         gait::Kernel::choice_name(job.kernel),
         100.0 * rollout_share,
         1e3 * rollout_share * wall * job.threads as f64 / (evaluations.max(1) as f64)
-    );
+    )?;
     let files: Vec<String> = [
         "best.json",
         "best.mcap",
@@ -489,11 +505,12 @@ fn summary(
     .filter(|path| path.exists())
     .map(|path| path.display().to_string())
     .collect();
-    println!("files: {}", files.join(" "));
+    output::say!("files: {}", files.join(" "))?;
     if best.is_some() {
-        println!(
+        output::say!(
             "next: cpgwalk simulate --params {}/best.json --csv gait.csv",
             job.out.display()
-        );
+        )?;
     }
+    Ok(())
 }

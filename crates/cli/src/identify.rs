@@ -336,28 +336,19 @@ fn read_log(path: &Path, budget: &mut usize) -> Result<Log> {
     let bytes = crate::output::read_bytes_capped(path, crate::output::MAX_LOG_BYTES)
         .map_err(|e| bad_input(format!("cannot read the log {name}: {e}")))?;
     let what = |m: String| bad_input(format!("{name}: {m}"));
-    let options = mcap::read::Options::IgnoreEndMagic.into();
-    let mut start = None;
-    let mut result = None;
+    // A bench log may end mid-record (a crashed run): read up to its last whole record.
+    let mcap = mcap_read::McapLog::open(&bytes, mcap_read::Ending::MayBeCut)
+        .map_err(|e| what(e.to_string()))?;
     let mut notes = Vec::new();
-    let reader = mcap::read::LinearReader::new_with_options(&bytes, options)
-        .map_err(|e| what(format!("not an MCAP file ({e})")))?;
-    for (records, record) in reader.enumerate() {
-        match record {
-            Ok(mcap::records::Record::Metadata(m)) if m.name == "cpgwalk.bench" => {
-                start = Some(m.metadata);
-            }
-            Ok(mcap::records::Record::Metadata(m)) if m.name == "cpgwalk.bench_result" => {
-                result = Some(m.metadata);
-            }
-            Ok(_) => {}
-            Err(e) if records == 0 => return Err(what(format!("not an MCAP file ({e})"))),
-            Err(e) => {
-                notes.push(format!("the file is damaged after {records} records ({e})"));
-                break;
-            }
-        }
+    if let Some(at) = mcap.cut_at().filter(|&at| at < bytes.len() as u64) {
+        notes.push(format!(
+            "the file ends mid-record at byte {at} of {} (a run that stopped uncleanly?); \
+             it is read up to there",
+            bytes.len()
+        ));
     }
+    let start = mcap.metadata("cpgwalk.bench").cloned();
+    let result = mcap.metadata("cpgwalk.bench_result").cloned();
     let start: BTreeMap<String, String> = start.ok_or_else(|| {
         what(
             "not a bench log: it has no cpgwalk.bench metadata (identify reads the logs of \
@@ -404,9 +395,7 @@ fn read_log(path: &Path, budget: &mut usize) -> Result<Log> {
 
     let mut cycles = Vec::new();
     let mut last_counts = None;
-    let stream = mcap::MessageStream::new_with_options(&bytes, options)
-        .map_err(|e| what(format!("not an MCAP file ({e})")))?;
-    for message in stream {
+    for message in mcap.messages() {
         let message = match message {
             Ok(m) => m,
             Err(e) if cycles.is_empty() => {

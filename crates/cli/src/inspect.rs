@@ -1,14 +1,20 @@
-//! `cpgwalk inspect`: costs and gait metrics of a gait file or of an MCAP rollout log, or a
-//! summary of an NSGA-II run's Pareto front (`pareto.csv`, or the run's directory).
+//! `cpgwalk inspect`: costs and gait metrics of a gait file or of an MCAP rollout log, a
+//! summary of a bench log (`cpgwalk run --log`, bench evolution's trials), or a summary of an
+//! NSGA-II run's Pareto front (`pareto.csv`, or the run's directory). Every line goes through
+//! `output::say!`, so a closed stdout (`| head`) ends it quietly.
 
+use std::collections::BTreeMap;
 use std::path::Path;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use gait::{Costs, GaitMetrics, MetricsSink};
+use mcap_read::{Ending, McapLog};
+use serde_json::Value;
 
 use crate::args::InspectArgs;
 use crate::failure::bad_input;
 use crate::mcap_log;
+use crate::output::say;
 use crate::simulate::load_gait;
 
 /// `cpgwalk inspect`.
@@ -34,8 +40,13 @@ pub fn run(args: InspectArgs) -> Result<()> {
     let (costs, metrics, source) = if is_mcap {
         let bytes = crate::output::read_bytes_capped(path, crate::output::MAX_LOG_BYTES)
             .map_err(|e| bad_input(format!("cannot read {}: {e}", path.display())))?;
-        let log = mcap_log::read_rollout(&bytes)
-            .map_err(|e| bad_input(format!("MCAP log {}: {e:#}", path.display())))?;
+        let bad = |e: anyhow::Error| bad_input(format!("MCAP log {}: {e:#}", path.display()));
+        // A bench log may be cut short by a crash; a rollout log must be whole.
+        let mcap = McapLog::open(&bytes, Ending::MayBeCut).map_err(|e| bad(e.into()))?;
+        if let Some(start) = mcap.metadata("cpgwalk.bench") {
+            return bench_log(path, &mcap, start).map_err(bad);
+        }
+        let log = mcap_log::read_rollout(&mcap).map_err(bad)?;
         let w_e = log.gait.as_ref().map_or(1.0, |g| g.settings.energy_weight);
         let joint_max = log.gait.as_ref().and_then(|g| g.settings.robot.joint_max());
         (
@@ -53,7 +64,7 @@ pub fn run(args: InspectArgs) -> Result<()> {
         let costs = sim.rollout(&gait.genome, &mut sink)?;
         (costs, sink.metrics(), "gait file, simulated")
     };
-    print(path, source, &costs, &metrics);
+    print(path, source, &costs, &metrics)?;
     Ok(())
 }
 
@@ -80,10 +91,10 @@ fn front(path: &Path, energy_weight: Option<f64>) -> Result<()> {
         (None, Some(w)) => (w, "the run's config.toml"),
         (None, None) => (1.0, "default"),
     };
-    println!("{} (Pareto front of J1 against energy)", file.display());
-    println!("  gaits             {}", members.len());
+    say!("{} (Pareto front of J1 against energy)", file.display())?;
+    say!("  gaits             {}", members.len())?;
     let Some(first) = members.first() else {
-        println!("  (no feasible gait was found)");
+        say!("  (no feasible gait was found)")?;
         return Ok(());
     };
     let range = |f: fn(&crate::pareto::Member) -> f64| {
@@ -97,46 +108,46 @@ fn front(path: &Path, energy_weight: Option<f64>) -> Result<()> {
     let (j1_lo, j1_hi) = range(|m| m.j1);
     let (e_lo, e_hi) = range(|m| m.energy);
     let (d_lo, d_hi) = range(|m| m.distance);
-    println!("  J1                [{j1_lo:.6}, {j1_hi:.6}]");
-    println!("  energy term       [{e_lo:.6}, {e_hi:.6}]");
-    println!("  distance          [{d_lo:.6}, {d_hi:.6}] m");
+    say!("  J1                [{j1_lo:.6}, {j1_hi:.6}]")?;
+    say!("  energy term       [{e_lo:.6}, {e_hi:.6}]")?;
+    say!("  distance          [{d_lo:.6}, {d_hi:.6}] m")?;
     let points: Vec<[f64; 2]> = members.iter().map(|m| [m.j1, m.energy]).collect();
     let reference = gait::PARETO_REFERENCE;
-    println!(
+    say!(
         "  hypervolume       {:.6e} against (J1, energy) = ({}, {})",
         ga::pareto::hypervolume_2d(&points, reference),
         reference[0],
         reference[1]
-    );
+    )?;
     let j2 = |m: &crate::pareto::Member| m.j1 + w_e * m.energy;
     let best = members
         .iter()
         .filter(|m| !j2(m).is_nan())
         .fold(first, |b, m| if j2(m) < j2(b) { m } else { b });
-    println!("  lowest J2 at w_E = {w_e} ({source}):");
-    println!(
+    say!("  lowest J2 at w_E = {w_e} ({source}):")?;
+    say!(
         "    J2 = {:.6}  J1 = {:.6}  energy = {:.6}  distance = {:.6} m",
         j2(best),
         best.j1,
         best.energy,
         best.distance
-    );
+    )?;
     let genes: Vec<String> = front
         .layout
         .names()
         .zip(&best.genes)
         .map(|(n, g)| format!("{n}={g}"))
         .collect();
-    println!("    genes: {}", genes.join(" "));
+    say!("    genes: {}", genes.join(" "))?;
     Ok(())
 }
 
-fn print(path: &Path, source: &str, c: &Costs, m: &GaitMetrics) {
-    println!("{} ({source})", path.display());
-    println!("  J1                {:.6}", c.j1);
-    println!("  J2                {:.6}", c.j2);
-    println!("  energy term       {:.6}", c.energy);
-    println!(
+fn print(path: &Path, source: &str, c: &Costs, m: &GaitMetrics) -> std::io::Result<()> {
+    say!("{} ({source})", path.display())?;
+    say!("  J1                {:.6}", c.j1)?;
+    say!("  J2                {:.6}", c.j2)?;
+    say!("  energy term       {:.6}", c.energy)?;
+    say!(
         "  violation         {:.6} ({})",
         c.violation,
         if c.feasible() {
@@ -144,36 +155,148 @@ fn print(path: &Path, source: &str, c: &Costs, m: &GaitMetrics) {
         } else {
             "infeasible"
         }
-    );
-    println!(
+    )?;
+    say!(
         "  distance          {:.6} m in {:.3} s",
-        c.distance, m.duration
-    );
-    println!("  steps             {}", m.steps);
-    println!("  mean step length  {:.6} m", m.mean_step_length);
-    println!("  duty factor       {:.4}", m.duty_factor);
-    println!("  stride frequency  {:.4} Hz", m.stride_frequency);
-    println!(
+        c.distance,
+        m.duration
+    )?;
+    say!("  steps             {}", m.steps)?;
+    say!("  mean step length  {:.6} m", m.mean_step_length)?;
+    say!("  duty factor       {:.4}", m.duty_factor)?;
+    say!("  stride frequency  {:.4} Hz", m.stride_frequency)?;
+    say!(
         "  theta2 range      [{:.4}, {:.4}] rad",
-        m.theta2_range.0, m.theta2_range.1
-    );
-    println!(
+        m.theta2_range.0,
+        m.theta2_range.1
+    )?;
+    say!(
         "  theta3 range      [{:.4}, {:.4}] rad",
-        m.theta3_range.0, m.theta3_range.1
-    );
+        m.theta3_range.0,
+        m.theta3_range.1
+    )?;
     if let Some(l) = &m.second_leg {
-        println!("  second leg");
-        println!("    steps           {}", l.steps);
-        println!("    duty factor     {:.4}", l.duty_factor);
-        println!("    double support  {:.4}", l.double_support);
+        say!("  second leg")?;
+        say!("    steps           {}", l.steps)?;
+        say!("    duty factor     {:.4}", l.duty_factor)?;
+        say!("    double support  {:.4}", l.double_support)?;
         match l.phase_lag {
-            Some(lag) => println!(
+            Some(lag) => say!(
                 "    phase lag       {lag:.4} of the first leg's stride (locking {:.3})",
                 l.phase_locking
-            ),
-            None => {
-                println!("    phase lag       - (no touchdown within a stride of the first leg)")
-            }
+            )?,
+            None => say!("    phase lag       - (no touchdown within a stride of the first leg)")?,
         }
     }
+    Ok(())
+}
+
+/// The summary of a bench log: what ran (its start metadata), how long and how many cycles,
+/// its channels, the warnings and faults of `/log`, the result metadata (absent if the run
+/// did not end cleanly), and the distance walked by the IR body estimate.
+fn bench_log(path: &Path, log: &McapLog<'_>, start: &BTreeMap<String, String>) -> Result<()> {
+    let mut channels: BTreeMap<String, u64> = BTreeMap::new();
+    let (mut cycles, mut first_ns, mut last_ns) = (0u64, None, 0u64);
+    let (mut x_first, mut x_last) = (None, None);
+    let mut events = Vec::new();
+    let mut damaged = None;
+    for message in log.messages() {
+        let message = match message {
+            Ok(m) => m,
+            Err(e) => {
+                damaged = Some(e);
+                break;
+            }
+        };
+        *channels.entry(message.channel.topic.clone()).or_default() += 1;
+        let value = || serde_json::from_slice::<Value>(&message.data).ok();
+        match message.channel.topic.as_str() {
+            "/bench/sample" => {
+                cycles += 1;
+                first_ns.get_or_insert(message.log_time);
+                last_ns = message.log_time;
+                if let Some(x) = value()
+                    .and_then(|v| v.get("x_body_m").and_then(Value::as_f64))
+                    .filter(|x| x.is_finite())
+                {
+                    x_first.get_or_insert(x);
+                    x_last = Some(x);
+                }
+            }
+            "/log" => {
+                let v = value().with_context(|| {
+                    format!("the /log message at {} ns is not JSON", message.log_time)
+                })?;
+                let level = v.get("level").and_then(Value::as_u64).unwrap_or(0);
+                if level >= u64::from(crate::bench_log::level::WARNING) {
+                    let text = v.get("message").and_then(Value::as_str).unwrap_or("");
+                    events.push(format!(
+                        "{:.3} s {}: {text}",
+                        message.log_time as f64 * 1e-9,
+                        if level >= u64::from(crate::bench_log::level::ERROR) {
+                            "error"
+                        } else {
+                            "warning"
+                        }
+                    ));
+                }
+            }
+            _ => {}
+        }
+    }
+    let field = |key: &str| start.get(key).map_or("?", String::as_str);
+    say!("{} (bench log)", path.display())?;
+    say!(
+        "  run               {} on the {} protocol at {} Hz, plant {}, feedback {}",
+        field("device"),
+        field("protocol"),
+        field("rate_hz"),
+        start.get("plant").map_or("device", String::as_str),
+        start.get("feedback").map_or("off", String::as_str)
+    )?;
+    if let Some(legs) = start.get("legs") {
+        say!("  legs              {legs}")?;
+    }
+    let duration = first_ns.map_or(0.0, |t0| (last_ns - t0) as f64 * 1e-9);
+    say!("  cycles            {cycles} in {duration:.3} s")?;
+    let listed: Vec<String> = channels.iter().map(|(t, n)| format!("{t} ({n})")).collect();
+    say!("  channels          {}", listed.join(", "))?;
+    match (x_first, x_last) {
+        (Some(a), Some(b)) => say!(
+            "  body (IR)         {a:.4} m at the first estimate, {b:.4} m at the last: {:.4} m walked",
+            b - a
+        )?,
+        _ => say!("  body (IR)         no estimate in the log")?,
+    }
+    match log.metadata("cpgwalk.bench_result") {
+        Some(result) => {
+            say!(
+                "  result            {}{}",
+                result.get("outcome").map_or("?", String::as_str),
+                result
+                    .get("message")
+                    .filter(|m| !m.is_empty())
+                    .map(|m| format!(": {m}"))
+                    .unwrap_or_default()
+            )?;
+            for (key, value) in result {
+                if key != "outcome" && key != "message" {
+                    say!("    {key:<20} {value}")?;
+                }
+            }
+        }
+        None => say!("  result            none: the run did not end cleanly")?,
+    }
+    for event in &events {
+        say!("  {event}")?;
+    }
+    if let Some(at) = log.cut_at() {
+        say!(
+            "  note: the log has no footer (a run that did not end cleanly); it is read up to byte {at}, the end of its last whole record"
+        )?;
+    }
+    if let Some(e) = damaged {
+        say!("  note: the messages stop at a record the reader refused: {e}")?;
+    }
+    Ok(())
 }

@@ -23,6 +23,7 @@ use std::io::{Seek, Write};
 use anyhow::{Context, Result, bail};
 use gait::Trace;
 use gait::file::GaitFile;
+use mcap_read::McapLog;
 use serde_json::{Map, Value, json};
 
 /// The channels: topic, schema name, and the fields after `timestamp` and `k`; the last one
@@ -194,14 +195,33 @@ pub struct RolloutLog {
     pub gait: Option<GaitFile>,
 }
 
-/// Reads a log written by [`write_rollout`].
-pub fn read_rollout(bytes: &[u8]) -> Result<RolloutLog> {
+/// The most messages a rollout log may hold: one per channel and sample of the longest
+/// rollout allowed (`gait::limits::MAX_STEPS`); more is not a cpgwalk log, and is refused
+/// before its columns fill memory.
+const MAX_MESSAGES: u64 = (gait::limits::MAX_STEPS + 1) * (CHANNELS.len() as u64 + 1);
+
+/// Reads a log written by [`write_rollout`] from its checked records
+/// ([`mcap_read::McapLog`], which named any corrupt record already).
+pub fn read_rollout(log: &McapLog<'_>) -> Result<RolloutLog> {
+    if let Some(at) = log.cut_at() {
+        bail!(
+            "the file ends mid-record at byte {at}: a rollout log is written whole, so this one \
+             is cut short or corrupt"
+        );
+    }
+    if log.message_count() > MAX_MESSAGES {
+        bail!(
+            "the log has {} messages, more than the {MAX_MESSAGES} of the longest rollout \
+             allowed: it is not a cpgwalk rollout log",
+            log.message_count()
+        );
+    }
     let mut columns: BTreeMap<&str, Vec<f64>> = BTreeMap::new();
     let mut stance = Vec::new();
     let mut times = Vec::new();
     let mut seen = 0usize;
-    for message in mcap::MessageStream::new(bytes).context("not an MCAP file")? {
-        let message = message.context("corrupt MCAP record")?;
+    for message in log.messages() {
+        let message = message?;
         let topic = message.channel.topic.as_str();
         let known = CHANNELS.iter().chain([&SECOND_LEG]);
         let Some((_, _, fields)) = known.into_iter().find(|(t, _, _)| *t == topic) else {
@@ -236,19 +256,11 @@ pub fn read_rollout(bytes: &[u8]) -> Result<RolloutLog> {
     columns.insert("t", times);
     let trace = Trace::from_columns(|name| columns.remove(name), stance, dynamic)
         .context("the log's channels do not make a trace")?;
-    let summary = mcap::Summary::read(bytes).context("cannot read the MCAP summary")?;
-    let gait = match summary {
-        Some(s) => s
-            .metadata_indexes
-            .iter()
-            .find(|m| m.name == "cpgwalk.gait")
-            .map(|index| mcap::read::metadata(bytes, index))
-            .transpose()?
-            .and_then(|m| m.metadata.get("gait").cloned())
-            .map(|text| GaitFile::from_json(&text))
-            .transpose()
-            .context("the log's stored gait file is invalid")?,
-        None => None,
-    };
+    let gait = log
+        .metadata("cpgwalk.gait")
+        .and_then(|m| m.get("gait"))
+        .map(|text| GaitFile::from_json(text))
+        .transpose()
+        .context("the log's stored gait file is invalid")?;
     Ok(RolloutLog { trace, gait })
 }

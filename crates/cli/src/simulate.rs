@@ -26,6 +26,16 @@ pub fn write_mcap(path: &Path, trace: &Trace, gait: &GaitFile) -> Result<()> {
 
 /// `cpgwalk simulate`.
 pub fn run(args: SimulateArgs) -> Result<()> {
+    let mut inputs = vec![("--params", args.params.as_path())];
+    inputs.extend(args.model.bench.as_deref().map(|p| ("--bench", p)));
+    inputs.extend(args.model.robot.as_deref().map(|p| ("--robot", p)));
+    let csv_out = args.csv.as_deref().filter(|p| *p != Path::new("-"));
+    let mut outputs: Vec<(&str, &Path)> = csv_out.map(|p| ("--csv", p)).into_iter().collect();
+    outputs.extend(args.mcap.as_deref().map(|p| ("--mcap", p)));
+    output::refuse_overwriting_inputs(&outputs, &inputs)?;
+    if let (Some(csv), Some(mcap)) = (csv_out, args.mcap.as_deref()) {
+        output::refuse_overwriting_inputs(&[("--mcap", mcap)], &[("--csv", csv)])?;
+    }
     let mut gait = load_gait(&args.params)?;
     let recorded = gait.costs;
     if let Some(d) = args.duration {

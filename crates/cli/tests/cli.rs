@@ -14,6 +14,9 @@ mod evaluate;
 mod evolve;
 /// Sensory feedback and randomised benches through evolve, simulate and evaluate.
 mod feedback;
+/// Hostile files, paths and pipes: corrupt MCAP logs, a closed stdout, `--out` safety,
+/// outputs that are inputs (issue 26).
+mod files;
 /// The fuzz targets' saved corpus through their properties (`fuzz/src/properties.rs`).
 mod fuzz_corpus;
 /// `identify`: a mismatched mock bench's parameters recovered from its logs, a held-out walk

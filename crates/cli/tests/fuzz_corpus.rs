@@ -6,11 +6,19 @@
 #[path = "../../../fuzz/src/properties.rs"]
 mod properties;
 
+/// The MCAP log reader's properties (`fuzz/mcap/`, a fuzz package of its own).
+#[path = "../../../fuzz/mcap/src/properties.rs"]
+mod mcap_properties;
+
 use std::path::Path;
 
 fn replay(target: &str, check: fn(&[u8])) {
+    replay_from("../../fuzz/corpus", target, check);
+}
+
+fn replay_from(corpus: &str, target: &str, check: fn(&[u8])) {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../fuzz/corpus")
+        .join(corpus)
         .join(target);
     let entries = std::fs::read_dir(&dir)
         .unwrap_or_else(|e| panic!("no corpus for {target} at {}: {e}", dir.display()));
@@ -58,4 +66,22 @@ fn evolve_config() {
 #[test]
 fn checkpoint() {
     replay("checkpoint", properties::checkpoint);
+}
+
+#[test]
+fn rollout_log() {
+    replay_from(
+        "../../fuzz/mcap/corpus",
+        "rollout_log",
+        mcap_properties::rollout_log,
+    );
+}
+
+#[test]
+fn bench_log() {
+    replay_from(
+        "../../fuzz/mcap/corpus",
+        "bench_log",
+        mcap_properties::bench_log,
+    );
 }
