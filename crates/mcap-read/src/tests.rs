@@ -46,9 +46,12 @@ fn log(n: u32, compression: Option<mcap::Compression>, chunk: u64) -> Vec<u8> {
     out.into_inner()
 }
 
+/// The messages' times and bytes.
+type Messages = Vec<(u64, Vec<u8>)>;
+
 /// Everything a reader takes from the log: the messages' times and bytes (or the first
 /// error), and the metadata.
-fn read(bytes: &[u8], ending: Ending) -> Result<(Vec<(u64, Vec<u8>)>, u64), McapError> {
+fn read(bytes: &[u8], ending: Ending) -> Result<(Messages, u64), McapError> {
     let log = McapLog::open(bytes, ending)?;
     let messages = log
         .messages()
