@@ -47,7 +47,14 @@ pub fn run(args: InspectArgs) -> Result<()> {
         // A bench log may be cut short by a crash; a rollout log must be whole.
         let mcap = McapLog::open(&bytes, Ending::MayBeCut).map_err(|e| bad(e.into()))?;
         if let Some(start) = mcap.metadata("cpgwalk.bench") {
-            return bench_log(path, &mcap, start).map_err(bad);
+            // A closed stdout is no fault of the log.
+            return bench_log(path, &mcap, start).map_err(|e| {
+                if crate::failure::exit_code(&e) == crate::failure::BROKEN_PIPE {
+                    e
+                } else {
+                    bad(e)
+                }
+            });
         }
         let log = mcap_log::read_rollout(&mcap).map_err(bad)?;
         let w_e = log.gait.as_ref().map_or(1.0, |g| g.settings.energy_weight);

@@ -312,8 +312,10 @@ proptest! {
 /// A dynamic-model configuration (issue 26's F1, F2: the randomised benches are checked
 /// before any is drawn).
 fn dynamic_config() -> EvolveConfig {
-    let mut config = EvolveConfig::default();
-    config.settings = Settings::for_model(gait::Model::Dynamic);
+    let mut config = EvolveConfig {
+        settings: Settings::for_model(gait::Model::Dynamic),
+        ..EvolveConfig::default()
+    };
     config.settings.duration = 1.0;
     config
 }
