@@ -23,11 +23,11 @@ pub enum GaitError {
         /// The number of benches asked for.
         benches: usize,
     },
-    /// More randomised benches than [`Randomize::MAX_BENCHES`](crate::robust::Randomize::MAX_BENCHES),
+    /// More randomised benches than [`MAX_RANDOMIZED_BENCHES`](crate::limits::MAX_RANDOMIZED_BENCHES),
     /// refused before any is drawn.
     #[error(
         "randomize.benches = {benches}: at most {max} randomised benches per genome (each is a full rollout of every genome in every generation)",
-        max = crate::robust::Randomize::MAX_BENCHES
+        max = crate::limits::MAX_RANDOMIZED_BENCHES
     )]
     TooManyBenches {
         /// The number of benches asked for.

@@ -195,3 +195,7 @@ pub fn neuron_rate(tau_s: f64, tau_m: f64, sigma_f: f64, sigma_s: f64) -> (f64, 
     };
     (fast + slow + coupled, culprit)
 }
+
+/// The most randomised benches a genome is scored on (`randomize.benches`, `--randomize`):
+/// each is a full rollout of every genome in every generation.
+pub const MAX_RANDOMIZED_BENCHES: usize = 64;

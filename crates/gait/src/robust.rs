@@ -150,7 +150,7 @@ impl Randomize {
     /// The default seed of the training benches.
     pub const DEFAULT_SEED: u64 = 1001;
     /// The most benches a genome is scored on (each is a full rollout per genome).
-    pub const MAX_BENCHES: usize = 64;
+    pub const MAX_BENCHES: usize = crate::limits::MAX_RANDOMIZED_BENCHES;
 
     /// Checks a number of benches against [`MAX_BENCHES`](Self::MAX_BENCHES) where it
     /// enters (a flag, a configuration, a checkpoint), before anything is drawn.
