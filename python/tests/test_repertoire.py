@@ -88,7 +88,7 @@ def test_plot_archive_draws_the_grid(tmp_path: Path) -> None:
     fig = plot.archive(a)
     mesh = fig.axes[0].collections[0]
     values = np.ma.getdata(mesh.get_array()).reshape(4, 4)
-    assert values[1, 1] == 0.125 and values[1, 3] == 0.3  # (stride, duty) bins
+    assert values[0, 1] == 0.125 and values[1, 3] == 0.3  # [stride bin, duty bin]
     assert np.isnan(np.ma.filled(mesh.get_array(), np.nan)).sum() == 14
     with pytest.raises(cpgwalk.InvalidParameterError):
         plot.archive(a, x="nothing")
