@@ -55,10 +55,10 @@ fn a_small_evolve_writes_files_that_parse() {
     assert_eq!(checkpoint["seed"], 7);
     let config = std::fs::read_to_string(out.join("config.toml")).unwrap();
     assert!(config.contains("duration = 2.0"), "{config}");
-    // No temp files left behind.
+    // No temp files left behind (the run's lock file stays: its flock ended with the run).
     for entry in std::fs::read_dir(&out).unwrap() {
         let name = entry.unwrap().file_name().into_string().unwrap();
-        assert!(!name.starts_with('.'), "left {name}");
+        assert!(!name.starts_with('.') || name == ".cpgwalk.lock", "left {name}");
     }
 }
 
