@@ -58,7 +58,10 @@ fn a_small_evolve_writes_files_that_parse() {
     // No temp files left behind (the run's lock file stays: its flock ended with the run).
     for entry in std::fs::read_dir(&out).unwrap() {
         let name = entry.unwrap().file_name().into_string().unwrap();
-        assert!(!name.starts_with('.') || name == ".cpgwalk.lock", "left {name}");
+        assert!(
+            !name.starts_with('.') || name == ".cpgwalk.lock",
+            "left {name}"
+        );
     }
 }
 
