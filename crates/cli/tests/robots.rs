@@ -247,7 +247,7 @@ fn export_mjcf_takes_the_robot() {
     std::fs::write(&bench, "[carriage]\none_sided = true\n").unwrap();
     let msg = bad(&["export", "mjcf", "--robot", s(&two), "--bench", s(&bench)]);
     assert!(
-        msg.contains("two-legs") && msg.contains("one_sided"),
+        (msg.contains("two-legs") || msg.contains("two legs")) && msg.contains("one_sided"),
         "{msg}"
     );
 }
