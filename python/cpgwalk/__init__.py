@@ -26,6 +26,7 @@ files), ``OSError`` (files that cannot be read) or ``RuntimeError`` (ask/tell mi
 
 from __future__ import annotations
 
+from ._archive import Archive, read_archive
 from ._cpgwalk import (
     COLUMNS,
     COST_NAMES,
@@ -63,7 +64,6 @@ from ._cpgwalk import (
     save_gait,
     simulate,
 )
-from ._archive import Archive, read_archive
 from ._distributed import evaluate_chunk
 from ._evolve import Result, evolve
 from ._mcap import read_mcap

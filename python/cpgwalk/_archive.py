@@ -92,7 +92,9 @@ def read_archive(path: str | os.PathLike[str]) -> Archive:
     except ValueError:
         at = -1
     if not header or header[0] != "cell" or at < 2 or tuple(header[at : at + 3]) != COST_COLUMNS:
-        raise error(1, "not a header 'cell', the genes' names, 'j1,violation,distance' and the descriptors")
+        raise error(
+            1, "not a header 'cell', the genes' names, 'j1,violation,distance' and the descriptors"
+        )
     width = len(header)
     rows: list[list[float]] = []
     for number, line in enumerate(lines[1:], start=2):
