@@ -642,7 +642,7 @@ def archive(
         if name is not None and name not in archive.columns:
             raise InvalidParameterError(f"{name!r} is not a column of the archive: {names}")
 
-    def axis(name: str) -> tuple[_Floats, _Floats]:
+    def axis(name: str) -> tuple[_Floats, npt.NDArray[np.intp]]:
         values = np.asarray(archive[name], dtype=np.float64)
         if archive.ranges is not None and name in names:
             (lo, hi), n = archive.ranges[names.index(name)], archive.cells[names.index(name)]
