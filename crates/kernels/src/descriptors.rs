@@ -194,6 +194,13 @@ impl TallyLanes {
         }
     }
 
+    /// Each tallied lane's descriptors into `out` (lane `i` into `out[i]`).
+    pub(crate) fn write(&self, out: &mut [Descriptors]) {
+        for (slot, t) in out.iter_mut().zip(&self.tallies[..self.lanes]) {
+            *slot = t.descriptors();
+        }
+    }
+
     /// Adds each lane's sample of a one-leg robot.
     #[inline(always)]
     pub(crate) fn push<L: Lane>(&mut self, stance: L::Mask, x_b: L) {

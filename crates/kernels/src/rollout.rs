@@ -96,9 +96,7 @@ pub fn score_described(
     let mut tally = TallyLanes::new(spec.dt, cpgs.len());
     let done = score_tallied(kernel, spec, cpgs, out, Some(&mut tally));
     if done {
-        for (slot, t) in descriptors.iter_mut().zip(&tally.tallies[..cpgs.len()]) {
-            *slot = t.descriptors();
-        }
+        tally.write(descriptors);
     }
     done
 }
@@ -153,9 +151,7 @@ pub fn score_two_legs_described(
     let mut tally = TallyLanes::new(spec.dt, pairs.len());
     let done = score_two_legs_tallied(kernel, spec, pairs, out, Some(&mut tally));
     if done {
-        for (slot, t) in descriptors.iter_mut().zip(&tally.tallies[..pairs.len()]) {
-            *slot = t.descriptors();
-        }
+        tally.write(descriptors);
     }
     done
 }
