@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import re
 import statistics
 import subprocess
@@ -51,7 +52,13 @@ def cpgwalk_job(binary: str, threads: int, seed: int) -> tuple[float, float]:
     return wall, float(share.group(1)) / 100 if share else float("nan")
 
 
-def deap_job(seed: int) -> float:
+def deap_job(seed: int, fastmath: bool = False) -> float:
+    """The numba + DEAP job's wall time (s, its GA loop, after the pool's start and JIT);
+    `fastmath` compiles the numba model with `fastmath=True` (its own numba cache)."""
+    env = dict(os.environ)
+    if fastmath:
+        env["CPGWALK_NUMBA_FASTMATH"] = "1"
+        env["NUMBA_CACHE_DIR"] = str(Path(tempfile.gettempdir()) / "cpgwalk-numba-fastmath")
     with tempfile.TemporaryDirectory() as out:
         path = Path(out) / "deap.json"
         subprocess.run(
@@ -74,6 +81,7 @@ def deap_job(seed: int) -> float:
             check=True,
             capture_output=True,
             text=True,
+            env=env,
         )
         return float(json.loads(path.read_text())["runs"][0]["wall_s"])
 

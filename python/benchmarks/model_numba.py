@@ -25,6 +25,11 @@ Public API
 ``evaluate_one(genome)`` picklable helper for process pools
 ``write_trace_csv(path, trace)``
 
+``CPGWALK_NUMBA_FASTMATH=1`` in the environment compiles every kernel with numba's
+``fastmath=True`` (reassociation, no NaN/inf checks: the fastest numba allows, no longer
+bit-faithful); give it its own ``NUMBA_CACHE_DIR``, since numba's cache does not key on the
+flag. ``speed.py`` times both.
+
 Settings (keyword arguments, all optional): ``L1, L2, h, dt, duration,
 pulse_period, pulse_width, w_E``.  ``duration``, ``pulse_period`` and
 ``pulse_width`` are converted to integer step counts by rounding to the nearest
@@ -34,9 +39,13 @@ integer multiple of ``dt`` (exact at the defaults: 10000, 1000 and 100 steps).
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 from numba import njit, prange
+
+#: Whether the kernels are compiled with ``fastmath=True`` (``CPGWALK_NUMBA_FASTMATH=1``).
+FASTMATH = os.environ.get("CPGWALK_NUMBA_FASTMATH") == "1"
 
 #: Order of the columns of a trace (and of the CSV written by ``write_trace_csv``).
 TRACE_COLUMNS = (
@@ -76,14 +85,14 @@ DEFAULTS = dict(
 # --------------------------------------------------------------------------
 
 
-@njit(cache=True, fastmath=False, inline="always")
+@njit(cache=True, fastmath=FASTMATH, inline="always")
 def _deriv(v, q, inj, a_f, tau_s, tau_m, sigma_f, sigma_s):
     """Right-hand side of the Rowat-Selverston neuron: (dV/dt, dq/dt)."""
     f = v - a_f * math.tanh(sigma_f * v / a_f)
     return (-f - q + inj) / tau_m, (-q + sigma_s * v) / tau_s
 
 
-@njit(cache=True, fastmath=False, inline="always")
+@njit(cache=True, fastmath=FASTMATH, inline="always")
 def _rk4(v, q, inj, dt, a_f, tau_s, tau_m, sigma_f, sigma_s):
     """One classic RK4 step of one neuron with the injected current held."""
     k1v, k1q = _deriv(v, q, inj, a_f, tau_s, tau_m, sigma_f, sigma_s)
@@ -99,7 +108,7 @@ def _rk4(v, q, inj, dt, a_f, tau_s, tau_m, sigma_f, sigma_s):
     return v_new, q_new
 
 
-@njit(cache=True, fastmath=False, inline="always")
+@njit(cache=True, fastmath=FASTMATH, inline="always")
 def _contact(th2c, th3c, stance, x_b, x_c, s, L1, L2, h):
     """Apply the hybrid contact rule to one sample.
 
@@ -124,7 +133,7 @@ def _contact(th2c, th3c, stance, x_b, x_c, s, L1, L2, h):
     return th2c, th3c, False, x_b, x_c, s
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=FASTMATH)
 def _simulate(g, L1, L2, h, dt, n_steps, period_steps, width_steps, w_e, record, out):
     """Run one rollout.
 
@@ -175,13 +184,13 @@ def _simulate(g, L1, L2, h, dt, n_steps, period_steps, width_steps, w_e, record,
     return j1, j1 + w_e * sum_e, viol, x_b
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=FASTMATH)
 def _costs_kernel(g, L1, L2, h, dt, n_steps, period_steps, width_steps, w_e):
     dummy = np.empty((0, 13))
     return _simulate(g, L1, L2, h, dt, n_steps, period_steps, width_steps, w_e, False, dummy)
 
 
-@njit(cache=True, fastmath=False, parallel=True)
+@njit(cache=True, fastmath=FASTMATH, parallel=True)
 def _batch_kernel(genomes, L1, L2, h, dt, n_steps, period_steps, width_steps, w_e):
     n = genomes.shape[0]
     res = np.empty((n, 4))

@@ -136,9 +136,12 @@ def main() -> None:
     }
     if not args.no_numba:
         deap = statistics.median(deap_job(seed) for seed in range(r))
+        fast = statistics.median(deap_job(seed, fastmath=True) for seed in range(r))
         result["numba_deap_2_processes_s"] = deap
+        result["numba_fastmath_deap_2_processes_s"] = fast
         result["numba_ms_per_rollout_1_thread"] = numba_ms_per_rollout()
         ratios["numba_deap_over_batched"] = deap / batched
+        ratios["numba_fastmath_deap_over_batched"] = fast / batched
     result["ratios"] = ratios
     result["env"] = {
         "machine": platform.machine(),
@@ -156,7 +159,11 @@ def main() -> None:
             f"{j['ms_per_rollout']:10.3f} {j['us_per_rollout_second']:9.1f} "
             f"{100 * float(j['rollout_share']):10.1f}"
         )
-    for k in ("numba_deap_2_processes_s", "numba_ms_per_rollout_1_thread"):
+    for k in (
+        "numba_deap_2_processes_s",
+        "numba_fastmath_deap_2_processes_s",
+        "numba_ms_per_rollout_1_thread",
+    ):
         if k in result:
             print(f"{k:36} {result[k]:.3f}")
     for k, v in ratios.items():

@@ -334,7 +334,14 @@ impl Simulator {
     /// Invalid genes, or [`GaitError::Diverged`] if the state stops being finite (the sink has
     /// then received the samples up to the one before).
     pub fn rollout<S: SampleSink>(&self, genome: &Genome, mut sink: S) -> Result<Costs, GaitError> {
-        self.rollout_cpg(self.robot_cpgs(genome)?, ToSink(&mut sink))
+        self.rollout_to(genome, &mut sink)
+    }
+
+    /// [`Simulator::rollout`] behind the sink object. Neither generic nor `#[inline]`, so it
+    /// and the loop under it are compiled once, here, and not again in every crate that
+    /// calls `rollout` with a sink of its own.
+    fn rollout_to(&self, genome: &Genome, sink: &mut dyn SampleSink) -> Result<Costs, GaitError> {
+        self.rollout_cpg(self.robot_cpgs(genome)?, ToSink(sink))
     }
 
     /// [`Simulator::score`] from the robot's CPGs.
@@ -408,7 +415,8 @@ impl Simulator {
     ///
     /// # Errors
     /// As [`Simulator::rollout`].
-    #[inline]
+    // Not `#[inline]`: the loop under it is compiled here only, not again in every caller's
+    // crate (a call per 10 s rollout costs nothing).
     pub fn score(&self, genome: &Genome) -> Result<Costs, GaitError> {
         self.rollout_cpg(self.robot_cpgs(genome)?, NoSamples)
     }

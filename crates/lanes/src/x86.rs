@@ -101,18 +101,75 @@ pub struct Avx512<const K: usize>([__m512d; K]);
 pub struct Avx512Mask<const K: usize>([__mmask8; K]);
 
 /// `K` results of `$body` for `$i` in `0..K` (each `unsafe` block: see the module's safety
-/// note). A plain loop rather than `array::from_fn`, so no closure stands between the
-/// intrinsics and the `#[target_feature]` function they must inline into.
+/// note). No closure stands between the intrinsics and the `#[target_feature]` function they
+/// must inline into, and for the register counts the kernels use (1 and 4) no loop either:
+/// straight-line code. A loop per operation (as a `while` over `0..K`) left LLVM's loop
+/// passes thousands of tiny loops in each wide kernel, most of the kernels crate's compile
+/// time (`docs/performance.md`, the build); other counts still loop.
 macro_rules! each {
     ($k:expr, |$i:ident| $body:expr) => {{
         let mut out = [unsafe { core::mem::zeroed() }; $k];
-        let mut $i = 0;
-        while $i < $k {
-            out[$i] = unsafe { $body };
-            $i += 1;
+        if $k == 1 {
+            let $i = 0;
+            out[0] = unsafe { $body };
+        } else if $k == 4 {
+            {
+                let $i = 0;
+                out[0] = unsafe { $body };
+            }
+            {
+                let $i = 1;
+                out[1] = unsafe { $body };
+            }
+            {
+                let $i = 2;
+                out[2] = unsafe { $body };
+            }
+            {
+                let $i = 3;
+                out[3] = unsafe { $body };
+            }
+        } else {
+            let mut $i = 0;
+            while $i < $k {
+                out[$i] = unsafe { $body };
+                $i += 1;
+            }
         }
         out
     }};
+}
+
+/// `f` of each pair of `K` values, without a loop for 1 and 4 (see [`each!`]): for the masks'
+/// bit operations, which need no intrinsic.
+#[inline(always)]
+fn zip_with<T: Copy, const K: usize>(a: [T; K], b: [T; K], f: impl Fn(T, T) -> T) -> [T; K] {
+    let mut out = a;
+    match K {
+        1 => out[0] = f(a[0], b[0]),
+        4 => {
+            out[0] = f(a[0], b[0]);
+            out[1] = f(a[1], b[1]);
+            out[2] = f(a[2], b[2]);
+            out[3] = f(a[3], b[3]);
+        }
+        _ => {
+            for (o, (&x, &y)) in out.iter_mut().zip(a.iter().zip(&b)) {
+                *o = f(x, y);
+            }
+        }
+    }
+    out
+}
+
+/// Whether `f` holds for any of `K` values, without a loop for 1 and 4 (see [`each!`]).
+#[inline(always)]
+fn any_of<T: Copy, const K: usize>(xs: [T; K], f: impl Fn(T) -> bool) -> bool {
+    match K {
+        1 => f(xs[0]),
+        4 => f(xs[0]) | f(xs[1]) | f(xs[2]) | f(xs[3]),
+        _ => xs.iter().any(|&x| f(x)),
+    }
 }
 
 macro_rules! arithmetic {
@@ -201,11 +258,11 @@ impl<const K: usize> Not for Avx2Mask<K> {
 impl<const K: usize> LaneMask for Avx2Mask<K> {
     #[inline(always)]
     fn any(self) -> bool {
-        (0..K).any(|i| unsafe { _mm256_movemask_pd(self.0[i]) } != 0)
+        any_of(each!(K, |i| _mm256_movemask_pd(self.0[i])), |m| m != 0)
     }
     #[inline(always)]
     fn all(self) -> bool {
-        (0..K).all(|i| unsafe { _mm256_movemask_pd(self.0[i]) } == 0b1111)
+        !any_of(each!(K, |i| _mm256_movemask_pd(self.0[i])), |m| m != 0b1111)
     }
     #[inline(always)]
     fn lane(self, i: usize) -> bool {
@@ -323,7 +380,7 @@ impl<const K: usize> BitAnd for Avx512Mask<K> {
     type Output = Self;
     #[inline(always)]
     fn bitand(self, rhs: Self) -> Self {
-        Self(core::array::from_fn(|i| self.0[i] & rhs.0[i]))
+        Self(zip_with(self.0, rhs.0, |a, b| a & b))
     }
 }
 
@@ -331,7 +388,7 @@ impl<const K: usize> BitOr for Avx512Mask<K> {
     type Output = Self;
     #[inline(always)]
     fn bitor(self, rhs: Self) -> Self {
-        Self(core::array::from_fn(|i| self.0[i] | rhs.0[i]))
+        Self(zip_with(self.0, rhs.0, |a, b| a | b))
     }
 }
 
@@ -339,18 +396,18 @@ impl<const K: usize> Not for Avx512Mask<K> {
     type Output = Self;
     #[inline(always)]
     fn not(self) -> Self {
-        Self(core::array::from_fn(|i| !self.0[i]))
+        Self(zip_with(self.0, self.0, |a, _| !a))
     }
 }
 
 impl<const K: usize> LaneMask for Avx512Mask<K> {
     #[inline(always)]
     fn any(self) -> bool {
-        self.0.iter().any(|&m| m != 0)
+        any_of(self.0, |m| m != 0)
     }
     #[inline(always)]
     fn all(self) -> bool {
-        self.0.iter().all(|&m| m == 0xff)
+        !any_of(self.0, |m| m != 0xff)
     }
     #[inline(always)]
     fn lane(self, i: usize) -> bool {
