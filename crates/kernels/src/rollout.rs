@@ -569,6 +569,37 @@ fn rollout_dynamic<L: Lane, O: OscillatorBatch<L>>(
     true
 }
 
+/// Each leg's CPGs, coupled (`w` times the other leg's outputs before the step), on each leg's
+/// senses or open loop. A function, not a closure: called from both plants' loops, a closure
+/// was left out of line, where every intrinsic in it became a call.
+#[inline(always)]
+fn step_pair<L: Lane, O: OscillatorBatch<L>>(
+    a: &mut LegCpgLanes<L, O>,
+    b: &mut LegCpgLanes<L, O>,
+    w: L,
+    senses: Option<[Senses<L>; 2]>,
+) {
+    let (va, vb) = (a.output(), b.output());
+    let into_a = Joints {
+        hip: w * vb.hip,
+        knee: w * vb.knee,
+    };
+    let into_b = Joints {
+        hip: w * va.hip,
+        knee: w * va.knee,
+    };
+    match senses {
+        Some([sa, sb]) => {
+            a.step_fed_coupled(&sa, into_a);
+            b.step_fed_coupled(&sb, into_b);
+        }
+        None => {
+            a.step_coupled(into_a);
+            b.step_coupled(into_b);
+        }
+    }
+}
+
 /// The two-leg batched rollout, step by step as `gait`'s two-leg walker: both legs' CPGs
 /// stepped on each other's outputs before the step (`LegCpg::step_pair`) and, when any lane
 /// has feedback, on what each leg sensed at the sample before; then the plant on their new
@@ -599,26 +630,6 @@ fn two_legs<L: Lane, K: Kind>(
     let fed = pairs.iter().any(|p| p.first.has_feedback());
     let lanes = L::LANES.min(n);
     let mut diverged = [0_u64; MAX_LANES];
-    // Each leg's CPGs, coupled, on each leg's senses (or open loop).
-    let step_cpgs = |a: &mut LegCpgLanes<L, K::Batch<L>>,
-                     b: &mut LegCpgLanes<L, K::Batch<L>>,
-                     senses: Option<[Senses<L>; 2]>| {
-        let (va, vb) = (a.output(), b.output());
-        let (into_a, into_b) = (vb.map(|v| w * v), va.map(|v| w * v));
-        match senses {
-            Some([sa, sb]) => {
-                a.step_fed_coupled(&sa, into_a);
-                b.step_fed_coupled(&sb, into_b);
-            }
-            None => {
-                a.step_coupled(into_a);
-                b.step_coupled(into_b);
-            }
-        }
-    };
-    let finite = |a: &LegCpgLanes<L, K::Batch<L>>, b: &LegCpgLanes<L, K::Batch<L>>| {
-        a.is_finite() & b.is_finite()
-    };
     match spec.plant {
         Plant::Kinematic => {
             let mut legs = kinematics::TwoLegLanes::<L>::new(token, spec.leg, spec.hip_x);
@@ -643,8 +654,8 @@ fn two_legs<L: Lane, K: Kind>(
                     };
                     [sense(&pa), sense(&pb)]
                 });
-                step_cpgs(&mut a, &mut b, senses);
-                let ok = finite(&a, &b);
+                step_pair(&mut a, &mut b, w, senses);
+                let ok = a.is_finite() & b.is_finite();
                 if !ok.all() && mark_diverged(ok, a.steps(), &mut diverged[..lanes]) {
                     break;
                 }
@@ -683,7 +694,7 @@ fn two_legs<L: Lane, K: Kind>(
             };
             let mut senses = [rest(q[1], q[2]), rest(q[3], q[4])];
             for _ in 0..spec.steps {
-                step_cpgs(&mut a, &mut b, fed.then_some(senses));
+                step_pair(&mut a, &mut b, w, fed.then_some(senses));
                 let (va, vb) = (a.output(), b.output());
                 let [sa, sb] = legs.step([(va.hip, va.knee), (vb.hip, vb.knee)]);
                 let q = legs.q();
@@ -695,7 +706,7 @@ fn two_legs<L: Lane, K: Kind>(
                     };
                     senses = [sense(&sa, q[1], q[2]), sense(&sb, q[3], q[4])];
                 }
-                let ok = finite(&a, &b) & legs.is_finite();
+                let ok = a.is_finite() & b.is_finite() & legs.is_finite();
                 if !ok.all() && mark_diverged(ok, a.steps(), &mut diverged[..lanes]) {
                     break;
                 }

@@ -44,10 +44,13 @@ fn expm1_small<L: Lane>(r: L) -> L {
     let r2 = r * r;
     let r4 = r2 * r2;
     let r8 = r4 * r4;
-    let pair = |i: usize| r.mul_add_c(C[i + 1], C[i]);
-    let b0 = pair(2).mul_add(r2, pair(0));
-    let b1 = pair(6).mul_add(r2, pair(4));
-    let b2 = pair(10).mul_add(r2, pair(8));
+    // No closure for the pairs: in a wide kernel LLVM may leave a closure out of line, and
+    // every intrinsic in it becomes a call.
+    let b0 = r.mul_add_c(C[3], C[2]).mul_add(r2, r.mul_add_c(C[1], C[0]));
+    let b1 = r.mul_add_c(C[7], C[6]).mul_add(r2, r.mul_add_c(C[5], C[4]));
+    let b2 = r
+        .mul_add_c(C[11], C[10])
+        .mul_add(r2, r.mul_add_c(C[9], C[8]));
     let p = b2.mul_add(r8, b1.mul_add(r4, b0));
     r2.mul_add(p, r)
 }
