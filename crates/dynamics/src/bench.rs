@@ -1,5 +1,8 @@
 //! The bench description: every physical parameter of the carriage, the leg, the servos and
-//! the contacts, with the nominal values of the bench (`Bench::NOMINAL`).
+//! the contacts, with the nominal values of the bench (`Bench::NOMINAL`), and the registry of its
+//! scalar parameters ([`BENCH_PARAMS`]).
+
+use crate::randomize::BenchRanges;
 
 /// The carriage on its rail.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -212,12 +215,18 @@ impl core::fmt::Display for Shortest {
     }
 }
 
-/// The range one scalar field of the bench must lie in, and why (`docs/limits.md`, "Bench
-/// values"): `min < value <= max`, or `min <= value <= max` where `min_included`.
+/// One scalar parameter of the bench: the registry entry every user of the bench's
+/// parameters reads (the bench file's validation, the randomised benches, `identify`,
+/// `evaluate`). Its name is the field's path in the bench file, it has a unit, a range the
+/// value must lie in and why (`docs/limits.md`, "Bench values": `min < value <= max`, or
+/// `min <= value <= max` where `min_included`), a getter and a setter on a [`Bench`], and,
+/// for the parameters a randomised bench draws, how ([`Randomized`]).
 #[derive(Debug, Clone, Copy)]
-pub struct BenchLimit {
+pub struct BenchParam {
     /// The field's path in the bench file, e.g. `contact.stiffness`.
-    pub field: &'static str,
+    pub name: &'static str,
+    /// Its unit (`""` for a pure number), e.g. `N·m/rad`.
+    pub unit: &'static str,
     /// The lower end.
     pub min: f64,
     /// Whether `min` itself is allowed.
@@ -227,10 +236,14 @@ pub struct BenchLimit {
     /// What [`BenchError`] says: the range, its unit and the reason for it.
     pub expected: &'static str,
     /// The field's value in a bench.
-    pub value: fn(&Bench) -> f64,
+    pub get: fn(&Bench) -> f64,
+    /// Sets the field in a bench (unchecked: [`Bench::validate`] checks).
+    pub set: fn(&mut Bench, f64),
+    /// How a randomised bench draws it (`None`: it keeps the nominal bench's value).
+    pub randomized: Option<Randomized>,
 }
 
-impl BenchLimit {
+impl BenchParam {
     /// Whether `value` is finite and within the limit.
     pub fn admits(&self, value: f64) -> bool {
         let above = if self.min_included {
@@ -241,9 +254,15 @@ impl BenchLimit {
         value.is_finite() && above && value <= self.max
     }
 
-    /// The limit of the scalar field `field` (`None` for another name).
-    pub fn of(field: &str) -> Option<&'static BenchLimit> {
-        BENCH_LIMITS.iter().find(|l| l.field == field)
+    /// The parameter named `name` (`None` for another name).
+    pub fn of(name: &str) -> Option<&'static BenchParam> {
+        BENCH_PARAMS.iter().find(|p| p.name == name)
+    }
+
+    /// The `[randomize]` range it is drawn from by default (`BenchRanges::DEFAULT`'s; `None`
+    /// where it is not drawn).
+    pub fn default_range(&self) -> Option<[f64; 2]> {
+        self.randomized.map(|r| (r.range)(&BenchRanges::DEFAULT))
     }
 
     /// `Ok` if `value` is admitted, else the [`BenchError`] naming `field`.
@@ -260,244 +279,352 @@ impl BenchLimit {
     }
 }
 
+/// How a randomised bench draws a parameter ([`BenchRanges::sample`]).
+#[derive(Debug, Clone, Copy)]
+pub struct Randomized {
+    /// Its range's field in the bench file, e.g. `randomize.servo_kp`.
+    pub field: &'static str,
+    /// Which of the [`DRAWS`](crate::DRAWS) uniform numbers draws it.
+    pub draw: usize,
+    /// How the range is sampled.
+    pub spread: Spread,
+    /// Its range in a [`BenchRanges`].
+    pub range: fn(&BenchRanges) -> [f64; 2],
+}
+
+/// How a range `[lo, hi]` is sampled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Spread {
+    /// Uniformly.
+    Uniform,
+    /// Log-uniformly (a scale: 3–10 is as likely as 10–30); `lo > 0`.
+    LogUniform,
+    /// One of the two ends, each with probability ½.
+    Choice,
+}
+
 /// Each joint range's ends within `±MAX_JOINT_ANGLE` (rad): 16 turns, where a stop never
 /// engages a servo's motion and `sin`, `cos` keep their digits.
 pub const MAX_JOINT_ANGLE: f64 = 100.0;
 
-macro_rules! limit {
-    ($field:literal, $($path:ident).+, $min:expr, $included:expr, $max:expr, $expected:literal) => {
-        BenchLimit {
-            field: $field,
+macro_rules! param {
+    ($name:literal, $($path:ident).+, $unit:literal, $min:expr, $included:expr, $max:expr,
+     $expected:literal, $randomized:expr) => {
+        BenchParam {
+            name: $name,
+            unit: $unit,
             min: $min,
             min_included: $included,
             max: $max,
             expected: $expected,
-            value: |b: &Bench| b.$($path).+,
+            get: |b: &Bench| b.$($path).+,
+            set: |b: &mut Bench, v: f64| b.$($path).+ = v,
+            randomized: $randomized,
         }
     };
 }
 
-/// Every scalar field's limit, in the order [`Bench::validate`] checks them. The upper ends
+/// Every scalar parameter of the bench (the registry), in the order [`Bench::validate`]
+/// checks them. The upper ends
 /// lie orders of magnitude beyond any bench of this size (the nominal one is
 /// `docs/dynamics.md`'s) and keep the step's arithmetic finite: the stiff terms enter the
 /// implicit update as `k h²` and `c h` at the internal step `h = 1/8 ms`; the lower ends of
 /// the regularisation speeds keep `1/v_s³` finite. `docs/limits.md` gives each reason.
-pub const BENCH_LIMITS: [BenchLimit; 27] = [
-    limit!(
+pub const BENCH_PARAMS: [BenchParam; 27] = [
+    param!(
         "gravity",
         gravity,
+        "m/s²",
         0.0,
         true,
         100.0,
-        "must be within [0, 100] m/s² (about 10 g; the weight feeds the contact and the feedback's load)"
+        "must be within [0, 100] m/s² (about 10 g; the weight feeds the contact and the feedback's load)",
+        None
     ),
-    limit!(
+    param!(
         "carriage.mass",
         carriage.mass,
+        "kg",
         0.0,
         false,
         100.0,
-        "must be within (0, 100] kg (a bench carriage; the mass matrix's entries stay comparable)"
+        "must be within (0, 100] kg (a bench carriage; the mass matrix's entries stay comparable)",
+        Some(Randomized {
+            field: "randomize.carriage_mass",
+            draw: 3,
+            spread: Spread::Uniform,
+            range: |r: &BenchRanges| r.carriage_mass,
+        })
     ),
-    limit!(
+    param!(
         "carriage.viscous",
         carriage.viscous,
+        "N·s/m",
         0.0,
         true,
         1e4,
-        "must be within [0, 1e4] N·s/m (beyond it the rail holds the carriage still)"
+        "must be within [0, 1e4] N·s/m (beyond it the rail holds the carriage still)",
+        Some(Randomized {
+            field: "randomize.carriage_viscous",
+            draw: 2,
+            spread: Spread::Uniform,
+            range: |r: &BenchRanges| r.carriage_viscous,
+        })
     ),
-    limit!(
+    param!(
         "carriage.coulomb",
         carriage.coulomb,
+        "N",
         0.0,
         true,
         1e4,
-        "must be within [0, 1e4] N (beyond it no leg can move the carriage)"
+        "must be within [0, 1e4] N (beyond it no leg can move the carriage)",
+        None
     ),
-    limit!(
+    param!(
         "carriage.slip_speed",
         carriage.slip_speed,
+        "m/s",
         1e-6,
         true,
         10.0,
-        "must be within [1e-6, 10] m/s (below, the friction's slope 1/v_s overflows the step; above, it is viscous at every speed)"
+        "must be within [1e-6, 10] m/s (below, the friction's slope 1/v_s overflows the step; above, it is viscous at every speed)",
+        None
     ),
-    limit!(
+    param!(
         "carriage.rail_stiffness",
         carriage.rail_stiffness,
+        "N/m",
         0.0,
         false,
         1e9,
-        "must be within (0, 1e9] N/m (k h² stays within the implicit step's range)"
+        "must be within (0, 1e9] N/m (k h² stays within the implicit step's range)",
+        None
     ),
-    limit!(
+    param!(
         "carriage.rail_damping",
         carriage.rail_damping,
+        "s/m",
         0.0,
         true,
         1e3,
-        "must be within [0, 1e3] s/m (Hunt–Crossley damping; beyond it the rail is a glue)"
+        "must be within [0, 1e3] s/m (Hunt–Crossley damping; beyond it the rail is a glue)",
+        None
     ),
-    limit!(
+    param!(
         "links.l1",
         links.l1,
+        "m",
         0.0,
         false,
         10.0,
-        "must be within (0, 10] m (a bench's thigh; lengths are squared in the mass matrix)"
+        "must be within (0, 10] m (a bench's thigh; lengths are squared in the mass matrix)",
+        None
     ),
-    limit!(
+    param!(
         "links.l2",
         links.l2,
+        "m",
         0.0,
         false,
         10.0,
-        "must be within (0, 10] m (a bench's shank; lengths are squared in the mass matrix)"
+        "must be within (0, 10] m (a bench's shank; lengths are squared in the mass matrix)",
+        None
     ),
-    limit!(
+    param!(
         "links.hip_height",
         links.hip_height,
+        "m",
         0.0,
         false,
         10.0,
-        "must be within (0, 10] m (a bench's hip above the ground)"
+        "must be within (0, 10] m (a bench's hip above the ground)",
+        None
     ),
-    limit!(
+    param!(
         "links.thigh_mass",
         links.thigh_mass,
+        "kg",
         0.0,
         false,
         100.0,
-        "must be within (0, 100] kg (the mass matrix's entries stay comparable)"
+        "must be within (0, 100] kg (the mass matrix's entries stay comparable)",
+        None
     ),
-    limit!(
+    param!(
         "links.knee_mass",
         links.knee_mass,
+        "kg",
         0.0,
         true,
         100.0,
-        "must be within [0, 100] kg (the mass matrix's entries stay comparable)"
+        "must be within [0, 100] kg (the mass matrix's entries stay comparable)",
+        None
     ),
-    limit!(
+    param!(
         "links.shank_mass",
         links.shank_mass,
+        "kg",
         0.0,
         false,
         100.0,
-        "must be within (0, 100] kg (the mass matrix's entries stay comparable)"
+        "must be within (0, 100] kg (the mass matrix's entries stay comparable)",
+        None
     ),
-    limit!(
+    param!(
         "links.foot_mass",
         links.foot_mass,
+        "kg",
         0.0,
         true,
         100.0,
-        "must be within [0, 100] kg (the mass matrix's entries stay comparable)"
+        "must be within [0, 100] kg (the mass matrix's entries stay comparable)",
+        None
     ),
-    limit!(
+    param!(
         "links.foot_radius",
         links.foot_radius,
+        "m",
         0.0,
         true,
         1.0,
-        "must be within [0, 1] m (a foot sphere; the ground is the plane y = -r)"
+        "must be within [0, 1] m (a foot sphere; the ground is the plane y = -r)",
+        None
     ),
-    limit!(
+    param!(
         "servo.kp",
         servo.kp,
+        "N·m/rad",
         0.0,
         true,
         1e4,
-        "must be within [0, 1e4] N·m/rad (the explicit servo torque stays stable at the internal step)"
+        "must be within [0, 1e4] N·m/rad (the explicit servo torque stays stable at the internal step)",
+        Some(Randomized {
+            field: "randomize.servo_kp",
+            draw: 0,
+            spread: Spread::LogUniform,
+            range: |r: &BenchRanges| r.servo_kp,
+        })
     ),
-    limit!(
+    param!(
         "servo.torque_limit",
         servo.torque_limit,
+        "N·m",
         0.0,
         true,
         1e3,
-        "must be within [0, 1e3] N·m (a bench servo's stall torque)"
+        "must be within [0, 1e3] N·m (a bench servo's stall torque)",
+        None
     ),
-    limit!(
+    param!(
         "servo.no_load_speed",
         servo.no_load_speed,
+        "rad/s",
         1e-3,
         true,
         1e4,
-        "must be within [1e-3, 1e4] rad/s (the back-EMF damping torque_limit/no_load_speed stays finite)"
+        "must be within [1e-3, 1e4] rad/s (the back-EMF damping torque_limit/no_load_speed stays finite)",
+        None
     ),
-    limit!(
+    param!(
         "servo.armature",
         servo.armature,
+        "kg·m²",
         0.0,
         true,
         10.0,
-        "must be within [0, 10] kg·m² (a rotor's inertia at the joint)"
+        "must be within [0, 10] kg·m² (a rotor's inertia at the joint)",
+        None
     ),
-    limit!(
+    param!(
         "servo.frame",
         servo.frame,
+        "s",
         0.0,
         false,
         1.0,
-        "must be within (0, 1] s (a servo takes a new reference at least once a second)"
+        "must be within (0, 1] s (a servo takes a new reference at least once a second)",
+        Some(Randomized {
+            field: "randomize.servo_frame",
+            draw: 4,
+            spread: Spread::Choice,
+            range: |r: &BenchRanges| r.servo_frame,
+        })
     ),
-    limit!(
+    param!(
         "contact.friction",
         contact.friction,
+        "",
         0.0,
         true,
         10.0,
-        "must be within [0, 10] (a friction coefficient; rubber on rough ground is about 1)"
+        "must be within [0, 10] (a friction coefficient; rubber on rough ground is about 1)",
+        Some(Randomized {
+            field: "randomize.contact_friction",
+            draw: 1,
+            spread: Spread::Uniform,
+            range: |r: &BenchRanges| r.contact_friction,
+        })
     ),
-    limit!(
+    param!(
         "contact.stiffness",
         contact.stiffness,
+        "N/m",
         0.0,
         false,
         1e8,
-        "must be within (0, 1e8] N/m (k h² stays within the implicit step's range; a stiffer foot is rigid at this step)"
+        "must be within (0, 1e8] N/m (k h² stays within the implicit step's range; a stiffer foot is rigid at this step)",
+        None
     ),
-    limit!(
+    param!(
         "contact.damping",
         contact.damping,
+        "s/m",
         0.0,
         true,
         1e3,
-        "must be within [0, 1e3] s/m (Hunt–Crossley damping; beyond it the foot sticks to the ground)"
+        "must be within [0, 1e3] s/m (Hunt–Crossley damping; beyond it the foot sticks to the ground)",
+        None
     ),
-    limit!(
+    param!(
         "contact.slip_speed",
         contact.slip_speed,
+        "m/s",
         1e-6,
         true,
         10.0,
-        "must be within [1e-6, 10] m/s (below, the friction's slope 1/v_s overflows the step; above, it is viscous at every speed)"
+        "must be within [1e-6, 10] m/s (below, the friction's slope 1/v_s overflows the step; above, it is viscous at every speed)",
+        None
     ),
-    limit!(
+    param!(
         "contact.stance_force",
         contact.stance_force,
+        "N",
         0.0,
         true,
         1e4,
-        "must be within [0, 1e4] N (a threshold on the foot's normal force)"
+        "must be within [0, 1e4] N (a threshold on the foot's normal force)",
+        None
     ),
-    limit!(
+    param!(
         "stops.stiffness",
         stops.stiffness,
+        "N·m/rad",
         0.0,
         true,
         1e6,
-        "must be within [0, 1e6] N·m/rad (k h² stays within the implicit step's range)"
+        "must be within [0, 1e6] N·m/rad (k h² stays within the implicit step's range)",
+        None
     ),
-    limit!(
+    param!(
         "stops.damping",
         stops.damping,
+        "s/rad",
         0.0,
         true,
         1e3,
-        "must be within [0, 1e3] s/rad (Hunt–Crossley damping; beyond it a stop is a glue)"
+        "must be within [0, 1e3] s/rad (Hunt–Crossley damping; beyond it a stop is a glue)",
+        None
     ),
 ];
 
@@ -558,11 +685,11 @@ impl Bench {
     ///
     /// # Errors
     /// A [`BenchError`] naming the first field that is not finite or outside its
-    /// [`BENCH_LIMITS`] entry, or a joint range whose ends are not finite, beyond
+    /// [`BENCH_PARAMS`] entry, or a joint range whose ends are not finite, beyond
     /// `±`[`MAX_JOINT_ANGLE`], or not `lo < hi`.
     pub fn validate(&self) -> Result<(), BenchError> {
-        for limit in &BENCH_LIMITS {
-            limit.check(limit.field, (limit.value)(self))?;
+        for param in &BENCH_PARAMS {
+            param.check(param.name, (param.get)(self))?;
         }
         let l = &self.links;
         for (field, [lo, hi]) in [

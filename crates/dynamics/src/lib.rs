@@ -15,8 +15,8 @@ mod two_legs;
 #[cfg(feature = "std")]
 pub use bench::BenchFileError;
 pub use bench::{
-    BENCH_LIMITS, Bench, BenchError, BenchLimit, Carriage, FootContact, Links, MAX_JOINT_ANGLE,
-    Servo, Shortest, Stops,
+    BENCH_PARAMS, Bench, BenchError, BenchParam, Carriage, FootContact, Links, MAX_JOINT_ANGLE,
+    Randomized, Servo, Shortest, Spread, Stops,
 };
 #[cfg(feature = "std")]
 pub use mjcf::{MJCF_TIMESTEP, mjcf, mjcf_two_legs};

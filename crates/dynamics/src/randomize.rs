@@ -4,7 +4,7 @@
 //! The random numbers come from the caller, so this stays `no_std` and allocation-free and a
 //! seeded generator outside (the CLI's ChaCha) makes the draws reproducible.
 
-use crate::bench::{Bench, BenchError, BenchLimit};
+use crate::bench::{BENCH_PARAMS, Bench, BenchError, BenchParam, Randomized, Spread};
 
 /// How many uniform numbers one draw takes ([`BenchRanges::sample`]'s `u`), in this order:
 /// servo gain, foot friction, rail viscous damping, carriage mass, servo frame.
@@ -62,14 +62,6 @@ impl Default for BenchRanges {
     }
 }
 
-/// How a range is sampled.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Spread {
-    Uniform,
-    LogUniform,
-    Choice,
-}
-
 impl BenchRanges {
     /// The default ranges (issue 15's grid).
     pub const DEFAULT: BenchRanges = BenchRanges {
@@ -80,45 +72,19 @@ impl BenchRanges {
         servo_frame: [0.001, 0.020],
     };
 
-    /// Each range with its field in a bench file, the bench field it draws and how it is
-    /// sampled, in the order of the draws.
-    fn ranges(&self) -> [(&'static str, &'static str, [f64; 2], Spread); DRAWS] {
-        [
-            (
-                "randomize.servo_kp",
-                "servo.kp",
-                self.servo_kp,
-                Spread::LogUniform,
-            ),
-            (
-                "randomize.contact_friction",
-                "contact.friction",
-                self.contact_friction,
-                Spread::Uniform,
-            ),
-            (
-                "randomize.carriage_viscous",
-                "carriage.viscous",
-                self.carriage_viscous,
-                Spread::Uniform,
-            ),
-            (
-                "randomize.carriage_mass",
-                "carriage.mass",
-                self.carriage_mass,
-                Spread::Uniform,
-            ),
-            (
-                "randomize.servo_frame",
-                "servo.frame",
-                self.servo_frame,
-                Spread::Choice,
-            ),
-        ]
+    /// The registry's randomised parameters with how each is drawn, in the order of the
+    /// draws (`servo.kp`, `contact.friction`, `carriage.viscous`, `carriage.mass`,
+    /// `servo.frame`).
+    pub fn params() -> impl Iterator<Item = (&'static BenchParam, Randomized)> {
+        (0..DRAWS).filter_map(|draw| {
+            BENCH_PARAMS
+                .iter()
+                .find_map(|p| p.randomized.filter(|r| r.draw == draw).map(|r| (p, r)))
+        })
     }
 
     /// Checks every range: each end within its bench field's limit
-    /// ([`BENCH_LIMITS`](crate::BENCH_LIMITS): finite, and e.g. `contact.friction` within
+    /// ([`BENCH_PARAMS`](crate::BENCH_PARAMS): finite, and e.g. `contact.friction` within
     /// `[0, 10]`), `lo <= hi` (a choice's two values in any order), and positive for the gain
     /// (log-uniform). Every drawn bench is then valid but for the frame, which must also be a
     /// whole number of the model's internal steps (the model checks that).
@@ -126,11 +92,10 @@ impl BenchRanges {
     /// # Errors
     /// A [`BenchError`] naming the range (`randomize.servo_kp`, ...).
     pub fn validate(&self) -> Result<(), BenchError> {
-        for (field, bench_field, [lo, hi], spread) in self.ranges() {
+        for (param, r) in Self::params() {
+            let (field, [lo, hi], spread) = (r.field, (r.range)(self), r.spread);
             for value in [lo, hi] {
-                if let Some(limit) = BenchLimit::of(bench_field) {
-                    limit.check(field, value)?;
-                }
+                param.check(field, value)?;
                 if spread == Spread::LogUniform && value <= 0.0 {
                     return Err(BenchError {
                         field,
@@ -161,9 +126,10 @@ impl BenchRanges {
     /// ([`Bench::validate`]).
     pub fn sample(&self, nominal: &Bench, u: [f64; DRAWS]) -> Result<Bench, BenchError> {
         self.validate()?;
-        let mut value = [0.0; DRAWS];
-        for (i, (field, _, [lo, hi], spread)) in self.ranges().into_iter().enumerate() {
-            let ui = u[i];
+        let mut bench = *nominal;
+        for (param, r) in Self::params() {
+            let (field, [lo, hi], spread) = (r.field, (r.range)(self), r.spread);
+            let ui = u[r.draw];
             if !(0.0..=1.0).contains(&ui) {
                 return Err(BenchError {
                     field,
@@ -171,7 +137,7 @@ impl BenchRanges {
                     expected: "needs a uniform number in [0, 1]",
                 });
             }
-            value[i] = match spread {
+            let value = match spread {
                 Spread::Choice if ui < 0.5 => lo,
                 Spread::Choice => hi,
                 _ if ui == 0.0 || lo == hi => lo,
@@ -179,13 +145,8 @@ impl BenchRanges {
                 Spread::Uniform => ((1.0 - ui) * lo + ui * hi).clamp(lo, hi),
                 Spread::LogUniform => (lo * libm::pow(hi / lo, ui)).clamp(lo, hi),
             };
+            (param.set)(&mut bench, value);
         }
-        let mut bench = *nominal;
-        bench.servo.kp = value[0];
-        bench.contact.friction = value[1];
-        bench.carriage.viscous = value[2];
-        bench.carriage.mass = value[3];
-        bench.servo.frame = value[4];
         bench.validate()?;
         Ok(bench)
     }
@@ -229,6 +190,43 @@ mod tests {
         back.carriage.mass = n.carriage.mass;
         back.servo.frame = n.servo.frame;
         assert_eq!(back, n);
+    }
+
+    #[test]
+    fn the_registry_names_every_draw_once_and_its_setters_write_their_own_field() {
+        let drawn: [&str; DRAWS] = core::array::from_fn(|i| {
+            BenchRanges::params().nth(i).map_or("", |(p, r)| {
+                assert_eq!(r.draw, i);
+                p.name
+            })
+        });
+        assert_eq!(
+            drawn,
+            [
+                "servo.kp",
+                "contact.friction",
+                "carriage.viscous",
+                "carriage.mass",
+                "servo.frame"
+            ]
+        );
+        assert_eq!(
+            crate::BenchParam::of("servo.kp").and_then(|p| p.default_range()),
+            Some([3.0, 30.0])
+        );
+        assert_eq!(
+            crate::BenchParam::of("servo.armature").and_then(|p| p.default_range()),
+            None
+        );
+        for (i, p) in crate::BENCH_PARAMS.iter().enumerate() {
+            // Names are unique and each setter writes only its own field.
+            assert!(crate::BENCH_PARAMS[..i].iter().all(|q| q.name != p.name));
+            let mut b = Bench::NOMINAL;
+            (p.set)(&mut b, 0.0025);
+            assert_eq!((p.get)(&b), 0.0025, "{}", p.name);
+            (p.set)(&mut b, (p.get)(&Bench::NOMINAL));
+            assert_eq!(b, Bench::NOMINAL, "{}", p.name);
+        }
     }
 
     #[test]

@@ -288,30 +288,30 @@ fn with_field(field: &str, value: f64) -> String {
 /// integrate on its own. Just past either end the bench is refused, naming the field.
 #[test]
 fn each_bench_limit_is_simulable_at_its_ends_and_refused_past_them() {
-    use dynamics::{BENCH_LIMITS, Shortest, substeps_for};
-    for limit in &BENCH_LIMITS {
-        let set = |value: f64| Bench::from_toml(&with_field(limit.field, value));
+    use dynamics::{BENCH_PARAMS, Shortest, substeps_for};
+    for limit in &BENCH_PARAMS {
+        let set = |value: f64| Bench::from_toml(&with_field(limit.name, value));
         let low = if limit.min_included {
             limit.min
         } else {
             limit.min + limit.max * 1e-9
         };
         // The frame must be a whole number of internal steps.
-        let low = if limit.field == "servo.frame" {
+        let low = if limit.name == "servo.frame" {
             1.25e-4
         } else {
             low
         };
         for value in [low, limit.max] {
-            let bench = set(value).unwrap_or_else(|e| panic!("{}: {e}", limit.field));
-            assert_eq!((limit.value)(&bench), value);
+            let bench = set(value).unwrap_or_else(|e| panic!("{}: {e}", limit.name));
+            assert_eq!((limit.get)(&bench), value);
             let mut leg = DynamicLeg::new((), &bench, 1e-3, substeps_for(1e-3)).unwrap();
             for k in 0..2000 {
                 let t = k as f64 * 1e-3;
                 let s = (std::f64::consts::TAU * 2.0 * t).sin();
                 leg.step(0.6 * s, 0.8 + 0.7 * s);
                 let finite = leg.q().iter().chain(&leg.v()).all(|x| x.is_finite());
-                assert!(finite, "{} = {value}: diverged at step {k}", limit.field);
+                assert!(finite, "{} = {value}: diverged at step {k}", limit.name);
             }
         }
         for value in [limit.max * 1.001, 1e308, f64::NAN, limit.min - 1.0] {
@@ -319,7 +319,7 @@ fn each_bench_limit_is_simulable_at_its_ends_and_refused_past_them() {
                 continue;
             }
             let e = set(value).unwrap_err().to_string();
-            let want = format!("bench.{} = {} must be within", limit.field, Shortest(value));
+            let want = format!("bench.{} = {} must be within", limit.name, Shortest(value));
             assert!(e.starts_with(&want), "{e}");
         }
         // The message states the range as the table has it: "must be within [lo, hi] …".
