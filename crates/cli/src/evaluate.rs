@@ -24,30 +24,19 @@ pub const MAX_BENCHES: usize = 100_000;
 /// The seed when `--seed` is not given: fixed, so that every gait meets the same benches.
 pub const DEFAULT_SEED: u64 = 1;
 
-/// The randomised parameters of one bench, by their field in the bench file.
-#[derive(Debug, Clone, Copy, Serialize)]
-struct Drawn {
-    #[serde(rename = "servo.kp")]
-    servo_kp: f64,
-    #[serde(rename = "contact.friction")]
-    contact_friction: f64,
-    #[serde(rename = "carriage.viscous")]
-    carriage_viscous: f64,
-    #[serde(rename = "carriage.mass")]
-    carriage_mass: f64,
-    #[serde(rename = "servo.frame")]
-    servo_frame: f64,
-}
+/// The randomised parameters of one bench (`dynamics::BenchRanges::params`, in the order of
+/// the draws), written as a map by their field in the bench file.
+#[derive(Debug, Clone, Copy)]
+struct Drawn(Bench);
 
-impl Drawn {
-    fn of(b: &Bench) -> Self {
-        Self {
-            servo_kp: b.servo.kp,
-            contact_friction: b.contact.friction,
-            carriage_viscous: b.carriage.viscous,
-            carriage_mass: b.carriage.mass,
-            servo_frame: b.servo.frame,
+impl Serialize for Drawn {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut map = serializer.serialize_map(Some(dynamics::DRAWS))?;
+        for (param, _) in BenchRanges::params() {
+            map.serialize_entry(param.name, &(param.get)(&self.0))?;
         }
+        map.end()
     }
 }
 
@@ -208,7 +197,7 @@ pub fn run(args: EvaluateArgs) -> Result<()> {
             ))
         })?;
         sims.push(sim);
-        drawn.push(Drawn::of(&bench));
+        drawn.push(Drawn(bench));
     }
 
     let genome = gait.genome;
