@@ -17,6 +17,8 @@ re-exports them and adds the Python-side pieces:
 - :func:`read_archive`: a ``cpgwalk repertoire`` run's ``archive.csv`` as an
   :class:`Archive` (``Evaluator.evaluate_measures`` gives the same descriptors, for pyribs);
 - :func:`read_mcap`: a recorded log back into numpy arrays;
+- :func:`identify`: the kinetic model's bench parameters fitted to bench logs (``cpgwalk
+  identify``), the fitted bench file and its report;
 - :mod:`cpgwalk.plot` (needs the ``plot`` extra): stick figures, animations, displacement,
   CPG outputs, gait diagrams, convergence.
 
@@ -60,6 +62,7 @@ from ._cpgwalk import (
     Settings,
     Trace,
     __version__,
+    identify,
     load_gait,
     save_gait,
     simulate,
@@ -108,6 +111,7 @@ __all__ = [
     "__version__",
     "evaluate_chunk",
     "evolve",
+    "identify",
     "load_gait",
     "read_archive",
     "read_mcap",

@@ -50,6 +50,7 @@ __all__ = [
     "dynamics_two_leg_feet",
     "dynamics_two_leg_mass_matrix",
     "dynamics_two_leg_rollout",
+    "identify",
     "load_gait",
     "save_gait",
     "simulate",
@@ -358,6 +359,18 @@ def save_gait(
     costs: Costs | None = None,
     provenance: Mapping[str, Any] | None = None,
 ) -> None: ...
+
+# System identification ----------------------------------------------------------------
+
+def identify(
+    logs: Sequence[_Path],
+    params: Sequence[str] | None = None,
+    start: str | None = None,
+    evaluations: int = ...,
+    seed: int = ...,
+    holdout: Sequence[_Path] = ...,
+    threads: int | None = None,
+) -> tuple[str, dict[str, Any]]: ...
 
 # Optimisation -------------------------------------------------------------------------
 

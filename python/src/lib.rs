@@ -15,6 +15,7 @@ pub mod dynamics;
 pub mod errors;
 pub mod evaluator;
 pub mod file;
+pub mod identify;
 pub mod model;
 pub mod optimizer;
 pub mod robot;
@@ -72,5 +73,6 @@ fn _cpgwalk(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(trace::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(file::load_gait, m)?)?;
     m.add_function(wrap_pyfunction!(file::save_gait, m)?)?;
+    m.add_function(wrap_pyfunction!(identify::identify, m)?)?;
     Ok(())
 }

@@ -4,7 +4,7 @@
 //! `cpgwalk.identify` are this crate's glue.
 //!
 //! Each log is replayed through the one simulator of the bench: a noise-free
-//! [`MockBench`] on `Plant::Dynamic(candidate)`, powered up as `run` powers up (the safe
+//! `bench_io::mock::MockBench` on `Plant::Dynamic(candidate)`, powered up as `run` powers up (the safe
 //! pose written, torque on), the carriage where the log's first IR estimate puts it, then per
 //! logged cycle `advance` to the cycle's time, read the state, `write_angles(cmd)`: the
 //! commanded references held over each control cycle exactly as the bench held them (on the
