@@ -119,7 +119,7 @@ fn the_truth_replays_its_own_logs_exactly_and_a_fit_recovers_it() {
     let (a, b) = (d.join("a.mcap"), d.join("b.mcap"));
     write_log(&a, &truth(), 2.5, 0.0);
     write_log(&b, &truth(), 2.0, 1.0);
-    let logs = Logs::read(&[a.clone()], &[b.clone()]).unwrap();
+    let logs = Logs::read(std::slice::from_ref(&a), std::slice::from_ref(&b)).unwrap();
     assert_eq!(logs.protocol(), Protocol::Dynamixel);
     assert_eq!(logs.fitted[0].cycles(), 250);
 
@@ -204,7 +204,7 @@ fn bad_logs_and_names_are_refused_saying_what_is_wrong() {
 
     let junk = d.join("junk.mcap");
     std::fs::write(&junk, b"not an mcap file").unwrap();
-    let e = Logs::read(&[junk.clone()], &[]).unwrap_err();
+    let e = Logs::read(std::slice::from_ref(&junk), &[]).unwrap_err();
     assert!(
         e.to_string().starts_with(&junk.display().to_string()),
         "{e}"
