@@ -70,6 +70,12 @@ use crate::window::{EdgeReached, EdgeStop};
 /// checked (s): the approach leaves the carriage moving (on the mock's kinetic bench it pushes
 /// it back 9 cm), and the gait's own motion takes over after it.
 pub const EDGE_GRACE_S: f64 = 0.3;
+/// The longest a walk's brake ([`Controller::with_brake`]) holds the foot planted waiting for
+/// the body to stop (s); then the foot lifts anyway.
+pub const BRAKE_TIMEOUT_S: f64 = 2.0;
+/// How long the body must read at rest (slower than [`EdgeStop::MIN_SPEED`]) with the foot
+/// planted before the brake lets go (s).
+pub const BRAKE_STILL_S: f64 = 0.15;
 
 /// The longest median window for the IR body estimate (cycles).
 pub const MAX_MEDIAN_WINDOW: usize = 256;
@@ -716,6 +722,53 @@ pub fn lifted_pose(calibration: &LegCalibration, refs: JointAngles) -> JointAngl
     JointAngles::new(refs.hip, knee.clamp(limits.min_rad, limits.max_rad))
 }
 
+/// The pose a leg brakes the carriage with ([`Controller::with_brake`]): the hip held at
+/// `hip`, the knee bent so the foot reaches the ground (`0.9` of the exact angle, so the foot
+/// presses a few millimetres in; the leg straight where it cannot reach), within the joint
+/// limits. The foot comes down where it is, so nothing is swept on the ground.
+pub fn planted_pose(calibration: &LegCalibration, leg: &LegGeometry, hip: f64) -> JointAngles {
+    let safe = calibration.safe_pose.angles();
+    let hip = if hip.is_finite() { hip } else { safe.hip };
+    let ratio = (leg.hip_height - leg.l1 * libm::cos(hip)) / leg.l2;
+    let bend = if libm::fabs(ratio) < 1.0 {
+        0.9 * libm::acos(ratio)
+    } else {
+        0.0
+    };
+    let clamp = |j: Joint, x: f64| {
+        let limits = calibration.joint(j);
+        let x = if x.is_finite() { x } else { safe[j] };
+        x.clamp(limits.min_rad, limits.max_rad)
+    };
+    JointAngles::new(clamp(Joint::Hip, hip), clamp(Joint::Knee, hip + bend))
+}
+
+/// The approach waypoints in the air ([`Controller::with_approach_in_the_air`]): from the safe
+/// pose bend the knee to the lift of `first` ([`lifted_pose`]), swing the hip to `first`'s in
+/// the air, then lower the foot to `first`: the foot touches down where the walk begins, so it
+/// is never swept on the ground.
+pub fn airborne_waypoints(calibration: &LegCalibration, first: JointAngles) -> [JointAngles; 4] {
+    let safe = calibration.safe_pose.angles();
+    let lift = lifted_pose(calibration, first);
+    let limits = calibration.joint(Joint::Hip);
+    let hip = if first.hip.is_finite() {
+        first.hip
+    } else {
+        safe.hip
+    };
+    let lift = JointAngles::new(hip.clamp(limits.min_rad, limits.max_rad), lift.knee);
+    let first = JointAngles::from_fn(|j| {
+        let limits = calibration.joint(j);
+        let angle = if first[j].is_finite() {
+            first[j]
+        } else {
+            safe[j]
+        };
+        angle.clamp(limits.min_rad, limits.max_rad)
+    });
+    [safe, JointAngles::new(safe.hip, lift.knee), lift, first]
+}
+
 /// What drives the joints in the walk phase: the gait's CPGs ([`LegCpg`] for one leg,
 /// [`Cpgs`] for any robot), or another source of references stepped at the CPGs' rate (a
 /// scripted trajectory played back, as the bench evolution's automatic reset does). The
@@ -810,6 +863,10 @@ struct LegState {
     stance: bool,
     /// What the leg's CPGs are fed.
     senses: Senses<f64>,
+    /// The pose it brakes the carriage with (set when the walk ends).
+    planted: JointAngles,
+    /// The leg's geometry (for the brake's pose).
+    geometry: LegGeometry,
 }
 
 impl LegState {
@@ -817,6 +874,8 @@ impl LegState {
         let safe = cal.safe_pose.angles();
         Self {
             waypoints: leg_waypoints(&cal, geometry, first),
+            planted: safe,
+            geometry: *geometry,
             cal,
             refs: safe,
             stance: false,
@@ -863,6 +922,10 @@ pub struct Controller<P = LegCpg> {
     edge: Option<EdgeReached>,
     lift_first: bool,
     lifted: bool,
+    brake: bool,
+    braking: bool,
+    brake_cycles: u64,
+    still_cycles: u64,
     ir_range_fault: bool,
 }
 
@@ -908,6 +971,10 @@ impl<P: Pattern> Controller<P> {
             edge: None,
             lift_first: false,
             lifted: false,
+            brake: false,
+            braking: false,
+            brake_cycles: 0,
+            still_cycles: 0,
             ir_range_fault: true,
         }
     }
@@ -929,6 +996,27 @@ impl<P: Pattern> Controller<P> {
     /// uses this).
     pub fn with_lift_before_safe(mut self) -> Self {
         self.lift_first = true;
+        self
+    }
+
+    /// The same controller, braking the carriage at the walk's end: every foot is put down
+    /// where it is, the hip held ([`planted_pose`]), and held there until the body reads at rest for
+    /// [`BRAKE_STILL_S`] (at most [`BRAKE_TIMEOUT_S`]), and only then does the safe ramp
+    /// begin. On a low-friction rail the carriage coasts on after a walk (its time constant
+    /// on the mock's nominal bench is 1.2 s); the foot's friction stops it where the walk
+    /// ended. Not after a fault or a stop request: those ramp to the safe pose at once.
+    pub fn with_brake(mut self) -> Self {
+        self.brake = true;
+        self
+    }
+
+    /// The same controller, its approach in the air ([`airborne_waypoints`]): the foot
+    /// touches down at the walk's first command, so the approach does not push the carriage.
+    pub fn with_approach_in_the_air(mut self) -> Self {
+        for (_, l) in self.legs.iter_mut() {
+            let first = l.waypoints[3];
+            l.waypoints = airborne_waypoints(&l.cal, first);
+        }
         self
     }
 
@@ -1237,6 +1325,10 @@ impl<P: Pattern> Controller<P> {
             if self.walk_cycle >= config.walk_cycles || at_edge {
                 self.phase = Phase::Safe;
                 self.safe_cycles = 0;
+                self.braking = self.brake;
+                for (_, l) in self.legs.iter_mut() {
+                    l.planted = planted_pose(&l.cal, &l.geometry, l.refs.hip);
+                }
                 event = Some(Event::WalkOver);
                 if at_edge && self.walk_cycle < config.walk_cycles {
                     event = Some(Event::EdgeStop);
@@ -1270,8 +1362,26 @@ impl<P: Pattern> Controller<P> {
                 target = v;
             }
         }
+        // The brake: every foot planted under its hip until the body is at rest.
+        if self.phase == Phase::Safe && self.braking {
+            let speed = self.legs.first.senses.speed;
+            let down = self.legs.iter().all(|(_, l)| close(l.refs, l.planted));
+            if down && speed.is_finite() && libm::fabs(speed) < EdgeStop::MIN_SPEED {
+                self.still_cycles += 1;
+            } else {
+                self.still_cycles = 0;
+            }
+            self.brake_cycles += 1;
+            let still = libm::ceil(BRAKE_STILL_S / config.period_s) as u64;
+            let timeout = libm::ceil(BRAKE_TIMEOUT_S / config.period_s) as u64;
+            if self.fault.is_some() || self.still_cycles >= still || self.brake_cycles > timeout {
+                self.braking = false;
+            } else {
+                target = self.legs.map(|l| l.planted);
+            }
+        }
         // The safe ramp lifting the feet first: every leg to its lifted pose, then the ramp.
-        if self.phase == Phase::Safe && self.lift_first && !self.lifted {
+        if self.phase == Phase::Safe && !self.braking && self.lift_first && !self.lifted {
             let lifts = self.legs.map(|l| lifted_pose(&l.cal, l.refs));
             let up = self
                 .legs
@@ -1297,7 +1407,7 @@ impl<P: Pattern> Controller<P> {
             part.cmd_rad = l.refs;
             record.set_leg(leg, part);
         }
-        if self.phase == Phase::Safe {
+        if self.phase == Phase::Safe && !self.braking {
             self.safe_cycles += 1;
             if at_safe {
                 self.safe_reached = true;

@@ -34,9 +34,9 @@ pub const MAX_RESET_STEPS: usize = 3;
 /// The shortest stroke of a reset step (a fraction of the full stroke).
 pub const MIN_STROKE: f64 = 0.15;
 /// What a backward step moves the carriage before one has been measured (m): the stroke on
-/// the paper's leg is 8.5 cm, and the carriage coasts on after the foot lifts (on the mock's
-/// nominal bench one step moved it 15–23 cm).
-pub const STEP_BACK_GUESS_M: f64 = -0.15;
+/// the paper's leg, 8.5 cm; the foot stays planted after the stroke, so the carriage does not
+/// coast on.
+pub const STEP_BACK_GUESS_M: f64 = -0.085;
 /// How much further than planned a move is assumed to go at worst: a move is at most the room
 /// to the window's edge over this.
 pub const OVERSHOOT: f64 = 1.5;
@@ -283,8 +283,8 @@ impl ResetPlan {
     }
 }
 
-/// Cycles of one scripted step at `rate_hz`: swing back in the air, touch down, stroke (twice
-/// as long), lift, hold: 0.25 s each.
+/// Cycles of one scripted step at `rate_hz`: touch down, stroke (twice as long), hold planted,
+/// lift, swing back in the air (twice as long): 0.25 s each quarter, 1.75 s in all.
 pub fn step_cycles(rate_hz: f64) -> usize {
     let quarter = libm::ceil(0.25 * rate_hz);
     let quarter = if quarter.is_finite() && quarter >= 2.0 {
@@ -292,17 +292,20 @@ pub fn step_cycles(rate_hz: f64) -> usize {
     } else {
         2
     };
-    6 * quarter
+    7 * quarter
 }
 
-/// `steps` backward steps of the leg `leg` (forward steps: [`StepsMove::forwards`], the same
-/// played backwards), one reference a cycle at `rate_hz`, each stroke `fraction` of the full
-/// one. The foot touches down behind the hip (the thigh vertical, the knee bent so the foot
-/// just reaches the ground) and is swept forward on the ground to ahead of the hip (the hip to
-/// `0.9 acos((h − l2)/l1)`, the knee keeping the foot on the ground): with the foot fixed the
-/// hip, and so the carriage, moves back by the stroke (about 8.5 cm on the paper's leg). Then
-/// it lifts and swings back in the air. Every contact angle is 0.9 of the exact one, so the
-/// foot presses a few millimetres into the ground.
+/// `steps` backward (or, [`StepsMove::forwards`], forward) steps of the leg `leg`, one
+/// reference a cycle at `rate_hz`, each stroke `fraction` of the full one. A backward step
+/// touches the foot down behind the hip (the thigh vertical, the knee bent so the foot just
+/// reaches the ground) and sweeps it forward on the ground towards ahead of the hip (the hip
+/// to `0.9 acos((h − l2)/l1)`, the knee keeping the foot on the ground): with the foot fixed
+/// the hip, and so the carriage, moves back by the stroke (about 8.5 cm on the paper's leg).
+/// The foot then stays planted for a quarter (its friction stops the carriage's coast), lifts
+/// in place and swings back in the air, slowly, to where the step began. A forward step is the
+/// mirror: touch down ahead, sweep back on the ground, plant, lift, swing forward in the air.
+/// Every contact angle is 0.9 of the exact one, so the foot presses a few millimetres into
+/// the ground.
 pub fn scripted_steps(leg: &LegGeometry, step: StepsMove, rate_hz: f64) -> Vec<JointAngles> {
     let (l1, l2, h) = (leg.l1, leg.l2, leg.hip_height);
     let acos = |c: f64| libm::acos(c.clamp(-1.0, 1.0));
@@ -310,34 +313,34 @@ pub fn scripted_steps(leg: &LegGeometry, step: StepsMove, rate_hz: f64) -> Vec<J
     // The knee that keeps the foot on the ground at hip angle `hip`.
     let knee_on_ground = |hip: f64| hip + 0.9 * acos((h - l1 * libm::cos(hip)) / l2);
     let lifted = 1.2_f64.max(knee_on_ground(ahead) + 0.5);
-    let n = step_cycles(rate_hz) / 6;
+    let n = step_cycles(rate_hz) / 7;
     let lerp = |a: JointAngles, b: JointAngles, i: usize, m: usize| {
         let t = (i + 1) as f64 / m as f64;
         JointAngles::new(a.hip + (b.hip - a.hip) * t, a.knee + (b.knee - a.knee) * t)
     };
-    let behind_up = JointAngles::new(0.0, lifted);
-    let behind_down = JointAngles::new(0.0, knee_on_ground(0.0));
-    let ahead_up = JointAngles::new(ahead, lifted);
+    // The stroke's ends: backward from the thigh vertical towards ahead, forward from ahead
+    // back towards vertical.
+    let reach = ahead * step.fraction.clamp(0.0, 1.0);
+    let (from, to) = if step.forwards {
+        (ahead, ahead - reach)
+    } else {
+        (0.0, reach)
+    };
+    let up = JointAngles::new(from, lifted);
+    let down = JointAngles::new(from, knee_on_ground(from));
+    let end = JointAngles::new(to, knee_on_ground(to));
+    let end_up = JointAngles::new(to, lifted);
     let count = step.count.min(MAX_RESET_STEPS);
-    let mut refs = Vec::with_capacity(count * 6 * n);
+    let mut refs = Vec::with_capacity(count * 7 * n);
     for _ in 0..count {
-        // Lifted ahead (where the ramp in ends: it touches down ahead of the hip, so the
-        // knee only bends to get here, nothing drags), then back in the air.
-        refs.extend((0..n).map(|i| lerp(ahead_up, behind_up, i, n)));
-        refs.extend((0..n).map(|i| lerp(behind_up, behind_down, i, n)));
-        // The stroke, on the ground: `fraction` of the way to ahead.
-        let reach = ahead * step.fraction.clamp(0.0, 1.0);
+        refs.extend((0..n).map(|i| lerp(up, down, i, n)));
         refs.extend((0..2 * n).map(|i| {
-            let hip = reach * (i + 1) as f64 / (2 * n) as f64;
+            let hip = from + (to - from) * (i + 1) as f64 / (2 * n) as f64;
             JointAngles::new(hip, knee_on_ground(hip))
         }));
-        let end = JointAngles::new(reach, knee_on_ground(reach));
-        refs.extend((0..n).map(|i| lerp(end, ahead_up, i, n)));
-        refs.extend((0..n).map(|_| ahead_up));
-    }
-    if step.forwards {
-        // A step played backwards: touch down ahead, sweep back on the ground.
-        refs.reverse();
+        refs.extend((0..n).map(|_| end));
+        refs.extend((0..n).map(|i| lerp(end, end_up, i, n)));
+        refs.extend((0..2 * n).map(|i| lerp(end_up, up, i, 2 * n)));
     }
     refs
 }
@@ -484,23 +487,43 @@ mod tests {
     }
 
     #[test]
-    fn forward_steps_are_backward_steps_played_backwards() {
+    fn a_step_strokes_on_the_ground_and_swings_back_in_the_air() {
         let leg = LegGeometry::default();
-        let back = StepsMove {
-            forwards: false,
-            count: 2,
-            fraction: 1.0,
-            blind: false,
-            planned_m: -0.3,
-        };
-        let forward = StepsMove {
-            forwards: true,
-            ..back
-        };
-        let mut b = scripted_steps(&leg, back, 100.0);
-        let f = scripted_steps(&leg, forward, 100.0);
-        assert_eq!(b.len(), 2 * step_cycles(100.0));
-        b.reverse();
-        assert_eq!(b, f);
+        let (l1, l2, h) = (leg.l1, leg.l2, leg.hip_height);
+        // The foot's depth below the hip (the knee angle is the shank's from vertical).
+        let depth = |a: JointAngles| l1 * libm::cos(a.hip) + l2 * libm::cos(a.knee - a.hip);
+        for forwards in [false, true] {
+            let step = StepsMove {
+                forwards,
+                count: 2,
+                fraction: 1.0,
+                blind: false,
+                planned_m: if forwards { 0.3 } else { -0.3 },
+            };
+            let refs = scripted_steps(&leg, step, 100.0);
+            assert_eq!(refs.len(), 2 * step_cycles(100.0));
+            let q = step_cycles(100.0) / 7;
+            // Each step begins and ends lifted, at the same pose (a step repeats).
+            assert!(depth(refs[0]) < h && depth(refs[7 * q - 1]) < h);
+            assert_eq!(refs[7 * q - 1], refs[14 * q - 1]);
+            // The stroke: the foot on the ground, the hip moving one way only: forward
+            // (the carriage back) for a backward step, backward for a forward one.
+            let stroke = &refs[q..3 * q];
+            assert!(stroke.iter().all(|a| depth(*a) >= h), "{forwards}");
+            let sign = if forwards { -1.0 } else { 1.0 };
+            assert!(
+                stroke
+                    .windows(2)
+                    .all(|w| sign * (w[1].hip - w[0].hip) > 0.0)
+            );
+            // Planted, then lifted in place: the hip held.
+            assert!(refs[3 * q..4 * q].iter().all(|a| *a == refs[3 * q]));
+            assert!(refs[4 * q..5 * q].iter().all(|a| a.hip == refs[3 * q].hip));
+            // The swing back: in the air throughout.
+            assert!(
+                refs[5 * q..7 * q].iter().all(|a| depth(*a) < h),
+                "{forwards}"
+            );
+        }
     }
 }

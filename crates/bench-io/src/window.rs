@@ -61,6 +61,9 @@ pub struct EdgeStop {
     pub watch_low: bool,
     /// Whether the high edge (`max_x_m`, ahead) is watched.
     pub watch_high: bool,
+    /// The deceleration after the stop (m/s², `INFINITY`: none counted, the look-ahead is all):
+    /// the braked carriage's stopping distance `v²/(2a)` is added to the look-ahead position.
+    pub stop_decel_mps2: f64,
     /// What the carriage moves after the walk besides its coast (m): the ramp to the safe
     /// pose's own push, as earlier trials measured it; added to the look-ahead position.
     pub drift_after_m: f64,
@@ -72,6 +75,14 @@ impl EdgeStop {
     /// The default look-ahead (s): the ramp to the safe pose and the coast after it (the
     /// nominal carriage's time constant, 0.6 kg over 0.5 N·s/m, is 1.2 s).
     pub const LOOKAHEAD_S: f64 = 1.2;
+    /// The look-ahead (s) when the walk ends with the brake
+    /// ([`Controller::with_brake`](crate::controller::Controller::with_brake)): about the IR
+    /// median's lag (half its 150 ms window) and the foot coming down.
+    pub const BRAKED_LOOKAHEAD_S: f64 = 0.1;
+    /// The deceleration (m/s²) of the braked carriage, the foot's friction on it: a braked
+    /// walk stops `v·BRAKED_LOOKAHEAD_S + v²/(2·BRAKE_DECEL)` on. Fitted on the mock's nominal
+    /// bench: the seed-2 gait stopped at 0.72 m/s came to rest about 0.14 m on (with the lag).
+    pub const BRAKE_DECEL_MPS2: f64 = 2.0;
     /// The speed (m/s) below which the body counts as at rest (the IR estimate's noise).
     pub const MIN_SPEED: f64 = 0.01;
 
@@ -83,7 +94,19 @@ impl EdgeStop {
             lookahead_s: Self::LOOKAHEAD_S,
             watch_low: true,
             watch_high: true,
+            stop_decel_mps2: f64::INFINITY,
             drift_after_m: 0.0,
+        }
+    }
+
+    /// The same stop for a walk that ends with the brake: its look-ahead
+    /// [`BRAKED_LOOKAHEAD_S`](Self::BRAKED_LOOKAHEAD_S) and the braking distance at
+    /// [`BRAKE_DECEL_MPS2`](Self::BRAKE_DECEL_MPS2).
+    pub fn braked(self) -> Self {
+        Self {
+            lookahead_s: Self::BRAKED_LOOKAHEAD_S,
+            stop_decel_mps2: Self::BRAKE_DECEL_MPS2,
+            ..self
         }
     }
 
@@ -135,7 +158,9 @@ impl EdgeStop {
         } else {
             0.0
         };
-        let ahead = x_m + speed * self.lookahead_s + self.drift_after_m;
+        let braking = speed * libm::fabs(speed) / (2.0 * self.stop_decel_mps2);
+        let braking = if braking.is_finite() { braking } else { 0.0 };
+        let ahead = x_m + speed * self.lookahead_s + braking + self.drift_after_m;
         let (lo, hi) = self.window.inner(self.margin_m);
         let low = self.watch_low && (speed < -Self::MIN_SPEED || ahead < x_m) && ahead < lo;
         let high = self.watch_high && (speed > Self::MIN_SPEED || ahead > x_m) && ahead > hi;
@@ -195,6 +220,10 @@ mod tests {
         // A drift after the walk counts as a move towards its edge.
         assert!(edge.with_drift_after(0.4).leaving(0.2, 0.0));
         assert!(!edge.with_drift_after(0.4).leaving(0.1, 0.0));
+        // Braked: a short look-ahead and the braking distance, 0.3 + 0.5·0.1 + 0.25/7 = 0.385.
+        let braked = edge.braked();
+        assert!(!braked.leaving(0.3, 0.5) && braked.leaving(0.45, 0.5));
+        assert!(!braked.leaving(-0.01, -0.18) && braked.leaving(-0.03, -0.18));
         let blind = edge.starting_at(None, true);
         assert!(!blind.leaving(0.0, -0.1) && blind.leaving(0.5, 0.1));
     }

@@ -1,12 +1,12 @@
 //! The trial's stop at the IR window's edge on the mock bench (the kinetic plant, the default
 //! calibration: the sensor at 0.70 m, the window −0.10…0.60 m) in simulated time: a fast gait
-//! (the dynamic model's seed-2 gait, 5 m in 10 s) walks out of the window and faults without
-//! the stop, and with it is stopped before the edge, on both protocols' servos, with no fault
-//! and the walk inside the window.
+//! (the dynamic model's seed-2 gait, 5 m in 10 s) walks out of the window without the stop,
+//! unseen by the IR (its estimate pinned at the edge), and with it (and the brake) is stopped
+//! before the edge, on both protocols' servos, with no fault and the walk inside the window.
 
 use std::time::Duration;
 
-use bench_io::controller::{Action, Controller, ControllerConfig, Fault, Inputs, Pattern, Summary};
+use bench_io::controller::{Action, Controller, ControllerConfig, Inputs, Pattern, Summary};
 use bench_io::mock::{MockBench, MockConfig};
 use bench_io::{
     Calibration, EdgeStop, Error as _, IrWindow, JointActuator, LinkHealth, Protocol, Sensors,
@@ -79,39 +79,45 @@ fn fast_trial(protocol: Protocol, edge: bool, seconds: f64) -> (MockBench, Drive
         .cpg(&gait.genome)
         .unwrap();
     let mut bench = MockBench::new(cal, MockConfig::for_protocol(protocol, 7)).unwrap();
+    // As the bench evolution drives a trial: the approach in the air, the brake at the walk's
+    // end, the foot lifted before the safe ramp.
     let mut ctrl = Controller::new(
         cal,
         trial_config(&gait.settings, seconds),
         cpg,
         &gait.settings.leg,
-    );
+    )
+    .with_approach_in_the_air()
+    .with_brake()
+    .with_lift_before_safe();
     if edge {
-        ctrl = ctrl
-            .with_edge_stop(EdgeStop::of(&cal))
-            .with_lift_before_safe();
+        ctrl = ctrl.with_edge_stop(EdgeStop::of(&cal).braked());
     }
     let run = drive(ctrl, &mut bench);
     (bench, run)
 }
 
+/// Without the stop the fast gait walks the carriage out of the window ahead (to about
+/// 0.82 m), and the IR does not see it: below the sensor's 10 cm the Sharp reading stays at its
+/// near end, so the estimate stays pinned at the window's edge and no out-of-range fault comes.
+/// What the IR reads cannot tell a carriage at the edge from one beyond it: the stop must come
+/// before.
 #[test]
-#[ignore = "unmet: on the mock the fast gait's carriage stops at 0.5997 m, just inside the \
-            window's 0.60 m edge, so no fault; the issue-26 fast-gait case is open"]
-fn without_the_edge_stop_the_fast_gait_walks_out_of_the_window() {
+fn without_the_edge_stop_the_fast_gait_walks_out_of_the_window_unseen() {
     let (_, run) = fast_trial(Protocol::Dynamixel, false, 2.0);
-    assert!(
-        matches!(run.summary.fault, Some(Fault::OutOfRange { .. })),
-        "{:?}",
-        run.summary
-    );
     let window = IrWindow::of(&Calibration::default());
-    assert!(run.true_x.iter().any(|&x| x > window.max_x_m));
+    let max = run.true_x.iter().copied().fold(f64::MIN, f64::max);
+    assert!(max > window.max_x_m + 0.1, "{max}");
+    let x_end = run.summary.x_end.expect("an estimate");
+    assert!(
+        (x_end - window.max_x_m).abs() < 0.01,
+        "the estimate {x_end} at the window's edge {}",
+        window.max_x_m
+    );
+    assert_eq!(run.summary.fault, None, "{:?}", run.summary);
 }
 
 #[test]
-#[ignore = "unmet: on firmata the edge stop fires on the backward push at the walk's start \
-            (x -0.048 m, -0.066 m/s) before the gait turns forward; the issue-26 fast-gait \
-            case is open"]
 fn the_fast_gait_stops_at_the_edge_inside_the_window_and_is_scored() {
     for protocol in Protocol::ALL {
         let (_, run) = fast_trial(protocol, true, 2.0);

@@ -410,7 +410,8 @@ fn drive_scored<D: Clocked, P: Pattern>(
     let coast_to = match (records.last(), records.len().checked_sub(window)) {
         (Some(last), Some(i)) => records.get(i).map(|first| {
             let v = (last.x_body_m - first.x_body_m) / ((window - 1) as f64 * config.period_s);
-            last.x_body_m + v * EdgeStop::LOOKAHEAD_S
+            let braking = v * v.abs() / (2.0 * EdgeStop::BRAKE_DECEL_MPS2);
+            last.x_body_m + v * EdgeStop::BRAKED_LOOKAHEAD_S + braking
         }),
         _ => None,
     }
@@ -1287,7 +1288,9 @@ fn trials<D: Clocked>(device: &mut D, bench: &Rig, session: &mut Session) -> Res
                 let drift = &session.state.drift_after_m;
                 let drift = drift.iter().sum::<f64>() / drift.len().max(1) as f64;
                 let ctrl = Controller::new(bench.cal, config, cpg, &settings.leg)
-                    .with_edge_stop(EdgeStop::of(&bench.cal).with_drift_after(drift))
+                    .with_edge_stop(EdgeStop::of(&bench.cal).braked().with_drift_after(drift))
+                    .with_approach_in_the_air()
+                    .with_brake()
                     .with_lift_before_safe();
                 let mut meta = trial_meta(bench, session, index, purpose, &genome);
                 meta.insert("home_x_m".into(), home.to_string());
@@ -1562,7 +1565,13 @@ fn reset_session<D: Clocked>(
     };
     let replay = Replay::new(refs, config.steps_per_cycle);
     let mut ctrl = Controller::new(bench.cal, reset_config, replay, &session.base.settings.leg)
-        .with_edge_stop(EdgeStop::of(&bench.cal).starting_at(x, step.forwards))
+        .with_edge_stop(
+            EdgeStop::of(&bench.cal)
+                .braked()
+                .starting_at(x, step.forwards),
+        )
+        .with_approach_in_the_air()
+        .with_brake()
         .with_lift_before_safe();
     if x.is_none() {
         ctrl = ctrl.without_ir_range_fault();
