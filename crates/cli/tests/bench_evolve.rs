@@ -258,9 +258,9 @@ fn firmata_trials_survive_sigint_and_resume() {
 }
 
 #[test]
-#[ignore = "regressed, not yet diagnosed: fails over the pty since the issue-26 bench changes \
-            (edge stop, planned reset, resume from the checkpoint) were merged untested; \
-            the firmata variant still runs"]
+#[ignore = "on branch reset: all 12 trials done, indices, logs and the watchdog row pass; only \
+            `any reevaluation` fails (no incumbent: suspected every Dynamixel trial infeasible by \
+            its measured angles; not yet checked)"]
 fn dynamixel_trials_survive_sigint_resume_and_a_silent_bus() {
     twelve_trials_interrupted_and_resumed("dynamixel", true);
 }
@@ -268,9 +268,6 @@ fn dynamixel_trials_survive_sigint_resume_and_a_silent_bus() {
 /// On the mock bench in simulated time the trials are reproducible: the same seed gives the
 /// same `trials.csv` (but the wall time).
 #[test]
-#[ignore = "regressed with the default calibration: after 7 of 8 trials the mock's carriage \
-            sits beyond the IR's range and the health check fails 3 times (the reset does not \
-            converge on this mock yet); issue 26 open"]
 fn mock_trials_are_reproducible() {
     let dir = temp_dir("bench-evolve-mock");
     let gait = example_gait(&dir);
@@ -369,26 +366,21 @@ fn twelve_trials_with_the_defaults(
 }
 
 #[test]
-#[ignore = "unmet: with the default calibration over the pty the firmata run does not \
-            complete its 12 trials (it does on the mock in simulated time); issue 26 open"]
+#[ignore = "not yet run over the pty with the brake and the air approach (12/12, none failed, on the mock)"]
 fn firmata_with_the_default_calibration_completes_twelve_trials() {
     twelve_trials_with_the_defaults("firmata", None);
 }
 
 #[test]
-#[ignore = "unmet: with the default calibration over the pty the dynamixel run does not \
-            complete its 12 trials (it does on the mock in simulated time); issue 26 open"]
+#[ignore = "not yet run over the pty with the brake and the air approach (12/12, none failed, on the mock)"]
 fn dynamixel_with_the_default_calibration_completes_twelve_trials() {
     twelve_trials_with_the_defaults("dynamixel", None);
 }
 
 /// The fast gait walks to the window's edge in 2 s: its trials stop there, are scored, and the
-/// run goes on. Not yet: on the mock, in simulated time, the same runs made 12 trials with 4
-/// failed (dynamixel: backward candidates leave the window behind within the edge stop's grace)
-/// and 6 (firmata: the reset's forward steps move the carriage backwards, out of the window);
-/// see docs/bench-evolution.md, "The defaults".
+/// run goes on (docs/bench-evolution.md, "The defaults").
 #[test]
-#[ignore = "fails on the mock too (docs/bench-evolution.md, The defaults): issue 26 is open"]
+#[ignore = "not yet run over the pty with the brake and the air approach (12/12, none failed, on the mock)"]
 fn a_fast_gait_stops_at_the_edge_and_completes_twelve_trials() {
     for protocol in ["dynamixel", "firmata"] {
         let rows = twelve_trials_with_the_defaults(protocol, Some(&fast_gait()));
