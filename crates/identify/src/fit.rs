@@ -120,10 +120,10 @@ pub(crate) struct Budget {
     pub(crate) threads: usize,
 }
 
-/// How many servo frames [`fit`] tries.
+/// How many servo frames the fit tries.
 pub const FRAME_SCAN: usize = 16;
 
-/// Which parameters a CMA-ES stage of [`fit`] searches.
+/// Which parameters a CMA-ES stage of the fit searches.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Group {
     /// The servos' but the frame, over their whole boxes.
@@ -154,7 +154,7 @@ pub enum Stage {
     Frames,
 }
 
-/// The stages of [`fit`], in order.
+/// The stages of the fit, in order.
 pub const PLAN: [Stage; 4] = [
     Stage::CmaEs(Group::Servo, 25),
     Stage::Frames,

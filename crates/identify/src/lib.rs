@@ -388,7 +388,7 @@ fn spread(logs: &[Log], bench: &Bench, p: Param, cost: f64, samples: usize) -> S
     }
 }
 
-/// Fits `fitting`'s parameters to `logs.fitted` ([`fit::fit`]) and reports the residuals of
+/// Fits `fitting`'s parameters to `logs.fitted` (in stages, [`fit::PLAN`]) and reports the residuals of
 /// every log on the start and the fitted bench. `progress` hears of each stage and
 /// generation, and of the start bench's cost before the search.
 ///
