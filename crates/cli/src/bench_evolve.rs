@@ -337,6 +337,14 @@ fn healthy<D: Clocked>(device: &mut D, bench: &Rig) -> Result<f64> {
     ))
 }
 
+/// How far below 0 (or above a joint's bound) a measured angle may read before the trial
+/// counts as infeasible (rad): a Dynamixel reads to 0.0015 rad and tracks a reference at 0
+/// within a few mrad, so with the kinematic model's tolerance of 0 its noise alone made every
+/// trial infeasible (no incumbent, no reevaluation). The kinetic model's stops allow the
+/// same ([`dynamics::MAX_STOP_OVERTRAVEL`]). Commanded angles (hobby servos report none)
+/// keep the model's tolerance.
+const MEASURED_ANGLE_TOLERANCE_RAD: f64 = dynamics::MAX_STOP_OVERTRAVEL;
+
 /// How a trial's walk is scored: the model's J2 weight, constraint tolerance and joint bounds.
 #[derive(Debug, Clone, Copy)]
 struct Scoring {
@@ -416,6 +424,14 @@ fn drive_scored<D: Clocked, P: Pattern>(
         _ => None,
     }
     .filter(|x| x.is_finite());
+    // Angles the servos measured (Dynamixel) sit a few mrad either side of a reference at 0:
+    // scored on them, the constraints allow what the kinetic model allows its stops.
+    let measured = records.iter().any(|r| r.measured_rad.hip.is_finite());
+    let tolerance = if measured {
+        tolerance.max(MEASURED_ANGLE_TOLERANCE_RAD)
+    } else {
+        tolerance
+    };
     let costs = match (summary.fault, summary.x_walk_start) {
         (None, Some(x0)) => {
             let mut sums = gait::CostLanes::new(0.0, tolerance).with_joint_max(joint_max);
@@ -638,15 +654,32 @@ fn trial_costs(g: &Gait, objective: Objective) -> Vec<f64> {
         .collect()
 }
 
-/// The incumbent: the lowest mean cost (every trial feasible), more trials first on a tie.
+/// The incumbent: the lowest mean cost among the gaits whose every trial was feasible, more
+/// trials first on a tie. Where no gait has been feasible on the bench (a compliant servo's
+/// measured angles dip below a bound its references keep, so a gait from the kinematic model
+/// can violate on every trial), the lowest mean violation among the gaits none of whose trials
+/// failed: the constrained ranking the optimiser is told (feasible first, then by violation),
+/// so a run still reevaluates and reports its best; `best.json`'s costs show the violation.
 fn incumbent(gaits: &[Gait], objective: Objective) -> Option<usize> {
-    gaits
-        .iter()
-        .enumerate()
-        .map(|(i, g)| (i, mean_sd(&trial_costs(g, objective)).0, g.scores.len()))
-        .filter(|(_, m, _)| m.is_finite())
-        .min_by(|a, b| a.1.total_cmp(&b.1).then(b.2.cmp(&a.2)))
-        .map(|(i, _, _)| i)
+    let by = |key: &dyn Fn(&Gait) -> f64| {
+        gaits
+            .iter()
+            .enumerate()
+            .map(|(i, g)| (i, key(g), g.scores.len()))
+            .filter(|(_, m, _)| m.is_finite())
+            .min_by(|a, b| a.1.total_cmp(&b.1).then(b.2.cmp(&a.2)))
+            .map(|(i, _, _)| i)
+    };
+    by(&|g| mean_sd(&trial_costs(g, objective)).0).or_else(|| {
+        by(&|g| {
+            let violations: Vec<f64> = g
+                .scores
+                .iter()
+                .map(|s| s.costs.map_or(f64::INFINITY, |c| c.violation))
+                .collect();
+            mean_sd(&violations).0
+        })
+    })
 }
 
 fn record_gait(gaits: &mut Vec<Gait>, genes: &[f64], trial: u64, score: Score) {

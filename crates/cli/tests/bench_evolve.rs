@@ -258,9 +258,6 @@ fn firmata_trials_survive_sigint_and_resume() {
 }
 
 #[test]
-#[ignore = "on branch reset: all 12 trials done, indices, logs and the watchdog row pass; only \
-            `any reevaluation` fails (no incumbent: suspected every Dynamixel trial infeasible by \
-            its measured angles; not yet checked)"]
 fn dynamixel_trials_survive_sigint_resume_and_a_silent_bus() {
     twelve_trials_interrupted_and_resumed("dynamixel", true);
 }
