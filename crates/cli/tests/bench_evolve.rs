@@ -363,13 +363,11 @@ fn twelve_trials_with_the_defaults(
 }
 
 #[test]
-#[ignore = "not yet run over the pty with the brake and the air approach (12/12, none failed, on the mock)"]
 fn firmata_with_the_default_calibration_completes_twelve_trials() {
     twelve_trials_with_the_defaults("firmata", None);
 }
 
 #[test]
-#[ignore = "not yet run over the pty with the brake and the air approach (12/12, none failed, on the mock)"]
 fn dynamixel_with_the_default_calibration_completes_twelve_trials() {
     twelve_trials_with_the_defaults("dynamixel", None);
 }
@@ -377,7 +375,8 @@ fn dynamixel_with_the_default_calibration_completes_twelve_trials() {
 /// The fast gait walks to the window's edge in 2 s: its trials stop there, are scored, and the
 /// run goes on (docs/bench-evolution.md, "The defaults").
 #[test]
-#[ignore = "not yet run over the pty with the brake and the air approach (12/12, none failed, on the mock)"]
+#[ignore = "passes (406 s for both protocols on the 2-core machine, 2026-12-25), kept out of the \
+            default run for its time: cargo test --profile ci --test cli -- --ignored a_fast_gait"]
 fn a_fast_gait_stops_at_the_edge_and_completes_twelve_trials() {
     for protocol in ["dynamixel", "firmata"] {
         let rows = twelve_trials_with_the_defaults(protocol, Some(&fast_gait()));
