@@ -147,6 +147,15 @@ impl EdgeStop {
         }
     }
 
+    /// Where a body at `x_m` moving at `speed_mps` comes to rest once the walk stops: its
+    /// look-ahead at that speed and, braked ([`braked`](Self::braked)), the braking distance
+    /// (the drift after the walk not included).
+    pub fn comes_to_rest_at(&self, x_m: f64, speed_mps: f64) -> f64 {
+        let braking = speed_mps * libm::fabs(speed_mps) / (2.0 * self.stop_decel_mps2);
+        let braking = if braking.is_finite() { braking } else { 0.0 };
+        x_m + speed_mps * self.lookahead_s + braking
+    }
+
     /// Whether a body at `x_m` moving at `speed_mps` is about to leave the window (true for a
     /// NaN position: no estimate is not inside; a NaN speed counts as 0, at rest).
     pub fn leaving(&self, x_m: f64, speed_mps: f64) -> bool {
@@ -158,9 +167,7 @@ impl EdgeStop {
         } else {
             0.0
         };
-        let braking = speed * libm::fabs(speed) / (2.0 * self.stop_decel_mps2);
-        let braking = if braking.is_finite() { braking } else { 0.0 };
-        let ahead = x_m + speed * self.lookahead_s + braking + self.drift_after_m;
+        let ahead = self.comes_to_rest_at(x_m, speed) + self.drift_after_m;
         let (lo, hi) = self.window.inner(self.margin_m);
         let low = self.watch_low && (speed < -Self::MIN_SPEED || ahead < x_m) && ahead < lo;
         let high = self.watch_high && (speed > Self::MIN_SPEED || ahead > x_m) && ahead > hi;

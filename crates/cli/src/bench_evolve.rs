@@ -174,7 +174,7 @@ struct TrialsCheckpoint {
     /// Where the carriage was last seen (m, IR): the end of the last trial's walk.
     last_x_m: Option<f64>,
     /// Where the last trial's walk ended and where its speed would have coasted it
-    /// (`x + v·EdgeStop::LOOKAHEAD_S`, m), until the reset sees where it came to rest.
+    /// (`EdgeStop::comes_to_rest_at`, braked; m), until the reset sees where it came to rest.
     #[serde(default)]
     walk_end_x_m: Option<f64>,
     /// What the carriage moved after the walks beyond that (m, the last few): the ramp to the
@@ -418,8 +418,9 @@ fn drive_scored<D: Clocked, P: Pattern>(
     let coast_to = match (records.last(), records.len().checked_sub(window)) {
         (Some(last), Some(i)) => records.get(i).map(|first| {
             let v = (last.x_body_m - first.x_body_m) / ((window - 1) as f64 * config.period_s);
-            let braking = v * v.abs() / (2.0 * EdgeStop::BRAKE_DECEL_MPS2);
-            last.x_body_m + v * EdgeStop::BRAKED_LOOKAHEAD_S + braking
+            EdgeStop::of(&bench.cal)
+                .braked()
+                .comes_to_rest_at(last.x_body_m, v)
         }),
         _ => None,
     }
