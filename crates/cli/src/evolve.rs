@@ -377,7 +377,7 @@ pub fn run(args: EvolveArgs) -> Result<()> {
     let bench_run = args
         .resume
         .as_ref()
-        .is_some_and(|d| d.join(crate::bench_evolve::CHECKPOINT_FILE).exists());
+        .is_some_and(|d| d.join(crate::trials::CHECKPOINT_FILE).exists());
     if args.trials.device.is_some() || bench_run {
         return crate::bench_evolve::run(args);
     }

@@ -23,6 +23,7 @@ mod realtime;
 mod repertoire;
 mod run;
 mod simulate;
+mod trials;
 
 use std::process::ExitCode;
 
