@@ -1,6 +1,7 @@
 """Type stubs of the extension module ``cpgwalk._cpgwalk`` (built from ``python/src``)."""
 
 import os
+from pathlib import Path
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any, Final, final
 
@@ -371,6 +372,57 @@ def identify(
     holdout: Sequence[_Path] = ...,
     threads: int | None = None,
 ) -> tuple[str, dict[str, Any]]: ...
+
+# The bench ------------------------------------------------------------------------------
+
+def bench_run(
+    gait: Gait | _Path | None = None,
+    *,
+    device: str = "mock",
+    protocol: str = "firmata",
+    calibration: str | None = None,
+    duration: float = 3.0,
+    rate: float = 100.0,
+    log: _Path | None = None,
+    seed: int = 1,
+    mock_bench: str | None = None,
+) -> dict[str, Any]: ...
+@final
+class BenchTrials:
+    def __new__(
+        cls,
+        out: _Path,
+        *,
+        device: str = "mock",
+        protocol: str = "firmata",
+        calibration: str | None = None,
+        base: Gait | _Path | None = None,
+        trial_duration: float = 3.0,
+        rate: float = 100.0,
+        cost: str = "j1",
+        reset: str = "auto",
+        reset_tolerance: float = 0.05,
+        seed: int = 1,
+        mock_bench: str | None = None,
+        resume: bool = False,
+    ) -> BenchTrials: ...
+    def run(
+        self, genes: Sequence[float], purpose: str = "candidate", generation: int = 0
+    ) -> dict[str, Any]: ...
+    def evaluate(
+        self, genes: Sequence[float], purpose: str = "candidate", generation: int = 0
+    ) -> float: ...
+    @property
+    def trials(self) -> list[dict[str, Any]]: ...
+    @property
+    def bounds(self) -> list[tuple[float, float]]: ...
+    @property
+    def base_genes(self) -> list[float]: ...
+    def predicted_distance(self, genes: Sequence[float]) -> float | None: ...
+    def best(self) -> Gait | None: ...
+    def notes(self) -> list[str]: ...
+    @property
+    def out(self) -> Path: ...
 
 # Optimisation -------------------------------------------------------------------------
 

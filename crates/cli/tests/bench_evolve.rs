@@ -206,7 +206,11 @@ fn twelve_trials_interrupted_and_resumed(protocol: &str, fault: bool) {
         let log = read_log(&out.join(&r["log"]));
         assert_eq!(log.start["trial"], r["trial"]);
         assert!(!log.samples.is_empty());
-        if fault && r["trial"] == faulted.to_string() {
+        // The silence falls 0.7 s after the log opens: in the ramp in or the walk, unless the
+        // walk stopped at the IR window's edge before it (a fast candidate), whose ramp out
+        // to the safe pose does not need the bus's answers.
+        let walked_off_first = r["failed"] == "0" && r["edge_stop"] == "1";
+        if fault && r["trial"] == faulted.to_string() && !walked_off_first {
             assert_eq!(r["failed"], "1", "{r:?}");
             assert!(r["fault"].contains("watchdog"), "{r:?}");
             assert_eq!(log.result["outcome"], "fault");
