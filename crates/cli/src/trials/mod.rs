@@ -662,6 +662,55 @@ impl BenchTrials {
     }
 }
 
+/// Runs `gait` on the device as a trial runs it (from the safe pose, the ramp in, a walk of
+/// `duration_s` that stops at the IR window's edge, the ramp back), logged to `log` with
+/// `meta` as its start metadata, and scores the walk: one gait on the bench without a
+/// session (`cpgwalk.bench.run`).
+///
+/// # Errors
+/// A duration or gait the controller refuses, a log that cannot be written.
+pub fn run_gait(
+    device: &mut Device,
+    rig: &Rig,
+    gait: &GaitFile,
+    duration_s: f64,
+    log: &Path,
+    meta: BTreeMap<String, String>,
+) -> Result<Outcome, TrialError> {
+    let settings = gait.settings;
+    if !settings.robot.is_one_leg() {
+        return Err(TrialError::Invalid(
+            "the gait has two legs: run it with `cpgwalk run --robot FILE`".into(),
+        ));
+    }
+    let config = ControllerConfig::new(rig.rate_hz, settings.dt, duration_s).map_err(|e| {
+        TrialError::Invalid(format!(
+            "duration {duration_s} s at {} Hz with the gait's dt {} s: {e}",
+            rig.rate_hz, settings.dt
+        ))
+    })?;
+    let sim = gait::Simulator::new(settings)
+        .map_err(|e| TrialError::Invalid(format!("the gait: {e}")))?;
+    let cpg = sim
+        .cpg(&gait.genome)
+        .map_err(|e| TrialError::Invalid(format!("the gait's CPGs: {e}")))?;
+    let scoring = Scoring {
+        energy_weight: settings.energy_weight,
+        tolerance: sim.constraint_tolerance(),
+        joint_max: settings.robot.joint_max(),
+    };
+    let ctrl = Controller::new(rig.calibration, config, cpg, &settings.leg)
+        .with_edge_stop(EdgeStop::of(&rig.calibration).braked())
+        .with_approach_in_the_air()
+        .with_brake()
+        .with_lift_before_safe();
+    let mut ignore = |_: Note| {};
+    match device {
+        Device::Mock(b) => score::drive_scored(&mut **b, rig, ctrl, log, meta, scoring, &mut ignore),
+        Device::Host(b) => score::drive_scored(&mut **b, rig, ctrl, log, meta, scoring, &mut ignore),
+    }
+}
+
 /// The gait of `genes` on `base`'s kind of CPG and feedback.
 pub fn genome_of(base: &Genome, genes: &[f64]) -> Option<Genome> {
     let g: [f64; 12] = genes.try_into().ok()?;

@@ -58,6 +58,8 @@ pub struct Outcome {
     pub edge: Option<EdgeReached>,
     /// Where the walk's speed would coast the carriage from its last cycle (m).
     pub coast_to: Option<f64>,
+    /// The walk's cycles, as written to the device.
+    pub records: Vec<CycleRecord>,
 }
 
 impl Outcome {
@@ -71,6 +73,7 @@ impl Outcome {
             x_end: None,
             edge: None,
             coast_to: None,
+            records: Vec::new(),
         }
     }
 }
@@ -164,6 +167,7 @@ pub fn drive_scored<D: Clocked, P: Pattern>(
         x_end: summary.x_end,
         edge: summary.edge,
         coast_to,
+        records,
     })
 }
 
