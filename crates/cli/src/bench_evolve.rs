@@ -1,6 +1,7 @@
 //! `cpgwalk evolve --device`: evolution on the bench. Every evaluation is a **trial**: the
 //! candidate gait through the controller `cpgwalk run` uses (`bench_io::controller`), on the
-//! same device code (`run::open_device`, `run::drive`), scored from the bench's sensors.
+//! same device code (`bench_host::open_device`, `bench_host::drive`), scored from the bench's
+//! sensors.
 //!
 //! One trial, in order (`docs/bench-evolution.md`):
 //!
@@ -40,6 +41,8 @@ use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, anyhow};
+use bench_host::text::{describe, end_text};
+use bench_host::{BenchLog, Device, LoopStats, Pacer, SetupClock, SimulatedTime, WallClock, drive};
 use bench_io::controller::{Controller, ControllerConfig, CycleRecord, Fault, Pattern};
 use bench_io::reset::{
     RESET_ATTEMPTS, Replay, ResetMove, ResetPlan, StepEffect, StepsMove, scripted_steps,
@@ -51,12 +54,9 @@ use gait::{Costs, Genome, Objective};
 use serde::{Deserialize, Serialize};
 
 use crate::args::{EvolveArgs, ResetMode};
-use crate::bench_log::BenchLog;
-use crate::bench_report::{describe, end_text, finish_log};
+use crate::bench_report::finish_log;
 use crate::failure::{Interrupted, bad_input};
 use crate::output;
-use crate::realtime::WallClock;
-use crate::run::{Device, LoopStats, Pacer, SetupClock, SimulatedTime, drive};
 
 /// The checkpoint's file name in the run directory.
 pub const CHECKPOINT_FILE: &str = "trials-checkpoint.json";
@@ -223,7 +223,7 @@ impl Clocked for bench_io::mock::MockBench {
     }
 }
 
-impl<C: bench_io::Clock> Clocked for bench_io::host::HostBench<crate::run::Serial, C> {
+impl<C: bench_io::Clock> Clocked for bench_io::host::HostBench<bench_host::Serial, C> {
     type Time = WallClock;
     fn time() -> WallClock {
         WallClock::start()

@@ -1,5 +1,5 @@
 //! `cpgwalk identify`: system identification of the kinetic model's bench parameters
-//! (`dynamics::Bench`) from the bench's own logs (`cpgwalk run --log`, `bench_log.rs`). The
+//! (`dynamics::Bench`) from the bench's own logs (`cpgwalk run --log`, `crates/bench-host/src/schema.rs`). The
 //! work is `crates/identify`'s (the replay on the mock, the cost, the staged CMA-ES, the
 //! report); this is its glue: the flags, the files and the terminal. The result is `--out`
 //! (the `--start` bench, or the logs' protocol's mock plant, with the fitted values

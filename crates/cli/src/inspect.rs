@@ -221,7 +221,7 @@ fn bench_log(path: &Path, log: &McapLog<'_>, start: &BTreeMap<String, String>) -
         *channels.entry(message.channel.topic.clone()).or_default() += 1;
         let value = || serde_json::from_slice::<Value>(&message.data).ok();
         match message.channel.topic.as_str() {
-            "/bench/sample" => {
+            bench_host::schema::SAMPLE_TOPIC => {
                 cycles += 1;
                 first_ns.get_or_insert(message.log_time);
                 last_ns = message.log_time;
@@ -233,17 +233,17 @@ fn bench_log(path: &Path, log: &McapLog<'_>, start: &BTreeMap<String, String>) -
                     x_last = Some(x);
                 }
             }
-            "/log" => {
+            bench_host::schema::LOG_TOPIC => {
                 let v = value().with_context(|| {
                     format!("the /log message at {} ns is not JSON", message.log_time)
                 })?;
                 let level = v.get("level").and_then(Value::as_u64).unwrap_or(0);
-                if level >= u64::from(crate::bench_log::level::WARNING) {
+                if level >= u64::from(bench_host::level::WARNING) {
                     let text = v.get("message").and_then(Value::as_str).unwrap_or("");
                     events.push(format!(
                         "{:.3} s {}: {text}",
                         message.log_time as f64 * 1e-9,
-                        if level >= u64::from(crate::bench_log::level::ERROR) {
+                        if level >= u64::from(bench_host::level::ERROR) {
                             "error"
                         } else {
                             "warning"

@@ -1,10 +1,11 @@
 //! `cpgwalk run --live`: the bench's log served live over the Foxglove WebSocket protocol (the
 //! `foxglove` crate's `WebSocketServer`), so Foxglove shows the bench as it walks.
 //!
-//! The server advertises exactly the log's channels ([`crate::bench_log::channels`]: the same
+//! The server advertises exactly the log's channels (`bench_host::schema::channels`: the same
 //! topics, schemas and encodings; a two-leg run's include a channel per leg,
-//! `/bench/leg/<name>`) and is fed by the log's writer thread with the very bytes it writes to
-//! the MCAP file, stamped with the same log time. The control loop never touches it.
+//! `/bench/leg/<name>`) and is fed by the log's writer thread, as the log's `LogTap`, with the
+//! very bytes it writes to the MCAP file, stamped with the same log time. The control loop
+//! never touches it.
 //!
 //! A slow or vanished viewer cannot hold anything up: publishing only hands each message to
 //! every subscribed client's bounded queue ([`BACKLOG`] messages, allocated by the crate per
@@ -35,7 +36,9 @@ use foxglove::{
     WebSocketServerHandle,
 };
 
-use crate::bench_log::ChannelSpec;
+use bench_host::LogTap;
+use bench_host::schema::ChannelSpec;
+
 use crate::failure::bad_input;
 
 /// The address `--live` alone serves on: Foxglove's default.
@@ -351,6 +354,21 @@ impl LiveServer {
                 .block_on(async { tokio::time::timeout(CLOSE_WAIT, shutdown.wait()).await });
         }
         self.front.abort();
+    }
+}
+
+/// The log's writer feeds the live view.
+impl LogTap for LiveServer {
+    fn wanted(&self, index: usize) -> bool {
+        LiveServer::wanted(self, index)
+    }
+
+    fn publish(&self, index: usize, log_time_ns: u64, payload: &[u8]) {
+        LiveServer::publish(self, index, log_time_ns, payload);
+    }
+
+    fn close(self: Box<Self>) {
+        self.stop();
     }
 }
 

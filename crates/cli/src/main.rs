@@ -3,7 +3,6 @@
 
 mod args;
 mod bench_evolve;
-mod bench_log;
 mod bench_report;
 mod config;
 mod emulate;
@@ -12,14 +11,12 @@ mod evolve;
 mod failure;
 mod identify;
 mod inspect;
-mod jitter;
 mod live;
 mod mcap_log;
 mod model;
 mod mujoco_bench;
 mod output;
 mod pareto;
-mod realtime;
 mod repertoire;
 mod run;
 mod simulate;

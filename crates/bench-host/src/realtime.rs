@@ -1,49 +1,9 @@
-//! The operating system's part of the bench loop: the monotonic clock with absolute sleeps,
-//! memory locking and `SCHED_FIFO`, and the FTDI latency-timer check.
+//! The operating system's part of a real-time bench run: memory locking and `SCHED_FIFO`
+//! ([`realtime_setup`]), and the FTDI latency-timer check ([`ftdi_latency_warning`]). The
+//! clock with absolute sleeps is [`crate::WallClock`].
 
-use std::time::Duration;
-
-use crate::run::Pacer;
-
-/// The monotonic clock and absolute sleeps.
-pub struct WallClock {
-    start: nix::sys::time::TimeSpec,
-}
-
-impl WallClock {
-    /// A clock whose time 0 is now.
-    pub fn start() -> Self {
-        Self { start: monotonic() }
-    }
-}
-
-fn monotonic() -> nix::sys::time::TimeSpec {
-    nix::time::clock_gettime(nix::time::ClockId::CLOCK_MONOTONIC)
-        .unwrap_or_else(|_| nix::sys::time::TimeSpec::new(0, 0))
-}
-
-fn timespec_ns(ts: nix::sys::time::TimeSpec) -> i128 {
-    i128::from(ts.tv_sec()) * 1_000_000_000 + i128::from(ts.tv_nsec())
-}
-
-impl<D: ?Sized> Pacer<D> for WallClock {
-    fn now_ns(&self) -> u64 {
-        u64::try_from(timespec_ns(monotonic()) - timespec_ns(self.start)).unwrap_or(0)
-    }
-
-    fn sleep_until(&mut self, deadline_ns: u64, _device: &mut D) {
-        let at =
-            self.start + nix::sys::time::TimeSpec::from_duration(Duration::from_nanos(deadline_ns));
-        // Retry when a signal (Ctrl-C) interrupts the sleep.
-        while let Err(nix::errno::Errno::EINTR) = nix::time::clock_nanosleep(
-            nix::time::ClockId::CLOCK_MONOTONIC,
-            nix::time::ClockNanosleepFlags::TIMER_ABSTIME,
-            &at,
-        ) {}
-    }
-}
-
-/// Locks memory and asks for `SCHED_FIFO`; returns a note for each that was refused.
+/// Locks memory and asks for `SCHED_FIFO`; returns a note for each that was refused (what
+/// it costs, and how to allow it).
 pub fn realtime_setup() -> Vec<String> {
     use nix::sys::mman::{MlockAllFlags, mlockall};
     let mut notes = Vec::new();
@@ -81,7 +41,7 @@ fn set_fifo(priority: i32) -> std::io::Result<()> {
     }
 }
 
-/// A warning when the device is an FTDI adapter whose latency timer holds replies back.
+/// A warning when `device` is an FTDI adapter whose latency timer holds replies back.
 pub fn ftdi_latency_warning(device: &str) -> Option<String> {
     let real = std::fs::canonicalize(device).ok()?;
     let name = real.file_name()?.to_str()?.to_string();

@@ -1,0 +1,36 @@
+//! The bench runtime on a host: what runs a gait on the test bench, apart from any command
+//! line, so that the CLI, a second binary, a ROS node or Python can all drive the bench.
+//!
+//! - [`time`]: the loop's one time abstraction, [`Pacer`]: simulated time ([`SimulatedTime`],
+//!   the mock's physics moved by each sleep), the wall clock ([`WallClock`], `clock_nanosleep`
+//!   on absolute deadlines) and simulated time at the wall clock's pace ([`WallPaced`]); the
+//!   set-up's [`SetupClock`], which gives up on Ctrl-C. [`realtime`]: the OS part
+//!   (`mlockall`, `SCHED_FIFO`, the FTDI latency check).
+//! - [`device`]: the serial port ([`Serial`]), opening the mock or a device of any protocol
+//!   ([`open_device`], [`Device`]), and reading what a run needs (the gait, the calibration,
+//!   the robot on the bench).
+//! - [`cycle`]: [`drive`], the one cycle loop every back-end uses (deadlines, skipped cycles,
+//!   read → step → write, device faults, release), and what it measured ([`LoopStats`], with
+//!   the fixed-memory [`Histogram`] of [`jitter`]).
+//! - [`text`]: what each event, fault, end and release says.
+//! - [`log`]: the bench log ([`BenchLog`]: MCAP written on its own thread, with a
+//!   [`LogTap`] that sees each message, e.g. a live view), whose channels are defined once in
+//!   [`schema`].
+//!
+//! The control logic itself (phases, limits, watchdogs, the safe stop) is
+//! `bench_io::controller::Controller`, which does no I/O.
+
+pub mod cycle;
+pub mod device;
+pub mod jitter;
+pub mod log;
+pub mod realtime;
+pub mod schema;
+pub mod text;
+pub mod time;
+
+pub use cycle::{LoopStats, StanceStats, drive};
+pub use device::{Device, Serial, SetupError, open_device};
+pub use jitter::{Histogram, Jitter};
+pub use log::{BenchLog, ClosedLog, LogCounts, LogError, LogEvent, LogTap, finish_log, level};
+pub use time::{Pacer, SetupClock, SimulatedTime, WallClock, WallPaced};

@@ -1,0 +1,10 @@
+//! The bench runtime on the mock bench in simulated time: no pty, no wall clock.
+
+/// Helpers: a controller for the example gait, the mock, reading a log back.
+mod common;
+/// `drive`: a gait runs, the loop counts its cycles, Ctrl-C and a fault end in a safe stop.
+mod cycle;
+/// `open_device` for the mock, and reading a run's gait, calibration and robot.
+mod device;
+/// The bench log: the schema round trip through an MCAP file, the tap, the texts.
+mod log;
