@@ -72,7 +72,7 @@ fn open(
     seed: u64,
     mock_bench: Option<&str>,
     interrupts: &Arc<AtomicU32>,
-) -> PyResult<Device> {
+) -> PyResult<(Device, Option<bench_io::mock::MockConfig>)> {
     if !(rate_hz.is_finite() && rate_hz > 0.0) {
         return Err(invalid(format!("rate {rate_hz} must be a positive number of Hz"), Some("rate")));
     }
@@ -101,7 +101,7 @@ fn open(
     })?;
     armed.store(false, Ordering::Relaxed);
     opened
-        .map(|(d, _found)| d)
+        .map(|(d, _found)| (d, mock))
         .map_err(|e| raise(Kind::Base, e.to_string(), &[]))
 }
 
@@ -233,11 +233,22 @@ pub fn run<'py>(
     let protocol = protocol_of(protocol)?;
     let cal = calibration_of(calibration, protocol)?;
     let interrupts = Arc::new(AtomicU32::new(0));
-    let mut dev = open(py, device, protocol, &cal, rate, seed, mock_bench, &interrupts)?;
+    let (mut dev, mock) = open(py, device, protocol, &cal, rate, seed, mock_bench, &interrupts)?;
     let log = match log {
         Some(p) => p,
         None => std::env::temp_dir().join(format!("cpgwalk-bench-{}.mcap", std::process::id())),
     };
+    let meta = bench_host::schema::run_metadata(&bench_host::schema::RunInfo {
+        device,
+        protocol,
+        rate_hz: rate,
+        duration_s: duration,
+        seed,
+        gait: &gait,
+        calibration: &cal,
+        robot: &gait.settings.robot,
+        mock: mock.as_ref(),
+    });
     let rig = Rig {
         device_name: device.into(),
         calibration: cal,
@@ -247,7 +258,7 @@ pub fn run<'py>(
         simulated: dev.is_simulated(),
     };
     let result = interruptible(py, &interrupts, || {
-        bench_host::trials::run_gait(&mut dev, &rig, &gait, duration, &log)
+        bench_host::trials::run_gait(&mut dev, &rig, &gait, duration, &log, meta)
     })?
     .map_err(trial_error)?;
     let d = PyDict::new(py);
@@ -258,6 +269,8 @@ pub fn run<'py>(
     d.set_item("x_start", o.x_start)?;
     d.set_item("x_end", o.x_end)?;
     d.set_item("edge_stop_s", o.edge.map(|e| e.walk_s))?;
+    d.set_item("edge_stop_x", o.edge.map(|e| e.x_m))?;
+    d.set_item("edge_stop_speed", o.edge.map(|e| e.speed_mps))?;
     d.set_item("log", log)?;
     d.set_item("trace", trace_dict(py, &o.records)?)?;
     Ok(d)
@@ -357,7 +370,7 @@ impl PyBenchTrials {
         };
         let setup = file.setup().map_err(trial_error)?;
         let interrupts = Arc::new(AtomicU32::new(0));
-        let dev = open(
+        let (dev, _) = open(
             py,
             device,
             setup.protocol,
@@ -407,8 +420,9 @@ impl PyBenchTrials {
         let interrupts = Arc::clone(trials.interrupts());
         let objective = trials.setup().objective;
         let dir = trials.dir().to_path_buf();
+        let session: &mut BenchTrials = &mut trials;
         let record = interruptible(py, &interrupts, || {
-            trials.run(&genes, purpose, generation).cloned()
+            session.run(&genes, purpose, generation).cloned()
         });
         // Ctrl-C is counted for one trial only: the next call starts afresh.
         interrupts.store(0, Ordering::Relaxed);

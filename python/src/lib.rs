@@ -8,8 +8,10 @@
 //! - [`file`](mod@file): `Gait`, `load_gait`, `save_gait` (the gait file via `gait::file`).
 //! - [`evaluator`]: `Evaluator` (batches on a rayon pool, GIL released).
 //! - [`optimizer`]: `Optimizer` (ask/tell, in-process runs, checkpoints).
+//! - [`bench`]: `bench_run` and `BenchTrials`, the bench from Python (`cpgwalk.bench`).
 //! - [`errors`]: the exception classes.
 
+pub mod bench;
 pub mod config;
 pub mod dynamics;
 pub mod errors;
@@ -74,5 +76,7 @@ fn _cpgwalk(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(file::load_gait, m)?)?;
     m.add_function(wrap_pyfunction!(file::save_gait, m)?)?;
     m.add_function(wrap_pyfunction!(identify::identify, m)?)?;
+    m.add_function(wrap_pyfunction!(bench::run, m)?)?;
+    m.add_class::<bench::PyBenchTrials>()?;
     Ok(())
 }

@@ -61,14 +61,19 @@ def test_a_gait_runs_on_the_mock_bench_the_same_every_time(tmp_path: Path) -> No
     assert len(log["/bench/sample"]["t"]) > 200
 
 
-def test_the_walk_scores_like_the_model_on_one_scale(tmp_path: Path) -> None:
-    gait = cpgwalk.Gait(cpgwalk.Genome.example(), cpgwalk.Settings(duration=2.0))
-    r = bench.run(gait, duration=2.0, log=tmp_path / "a.mcap")
-    model = cpgwalk.simulate(gait.genome, gait.settings).costs
-    # The mock's kinetic bench and the kinematic model differ, but the costs are the same
-    # kind of sum: J1 is minus the summed displacement, of the model's order.
-    assert r["costs"].j1 < 0 and model.j1 < 0
-    assert 0.2 < r["costs"].j1 / model.j1 < 5
+def test_the_walk_is_scored_on_the_models_scale(tmp_path: Path) -> None:
+    # The mock runs the kinetic model; the bench sums one cycle for the model's steps in it
+    # (10 at 100 Hz and dt 1 ms), so a cycle's energy is the model's per step.
+    settings = cpgwalk.Settings(duration=2.0, model="dynamic")
+    gait = cpgwalk.Gait(cpgwalk.Genome.example(), settings)
+    r = bench.run(gait, duration=2.0, seed=2, log=tmp_path / "a.mcap")
+    cycles = len(r["trace"]["t"])
+    assert cycles == 200 and r["edge_stop_s"] is None
+    model = cpgwalk.simulate(gait.genome, settings).costs
+    steps = round(settings.duration / settings.dt)
+    per_step = (r["costs"].energy / (cycles * 10)) / (model.energy / steps)
+    assert 0.8 < per_step < 1.25, per_step
+    assert r["costs"].violation == 0.0 and model.violation == 0.0
 
 
 @pytest.fixture
@@ -77,21 +82,20 @@ def emulator(request: pytest.FixtureRequest) -> Iterator[tuple[str, str]]:
     if exe is None:
         pytest.skip("the cpgwalk CLI binary (cpgwalk emulate) is not built")
     protocol = request.param
-    proc = subprocess.Popen(
+    with subprocess.Popen(
         [exe, "emulate", "--protocol", protocol],
         stdin=subprocess.PIPE,
         stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
         text=True,
-    )
-    assert proc.stdout is not None
-    path = proc.stdout.readline().strip()
-    assert path.startswith("/dev/"), path
-    try:
-        yield path, protocol
-    finally:
-        proc.kill()
-        proc.wait(timeout=10)
+    ) as proc:
+        assert proc.stdout is not None
+        path = proc.stdout.readline().strip()
+        assert path.startswith("/dev/"), path
+        try:
+            yield path, protocol
+        finally:
+            proc.kill()
 
 
 @pytest.mark.parametrize("emulator", ["firmata", "dynamixel"], indirect=True)
@@ -183,15 +187,23 @@ def test_pycma_drives_twelve_trials_on_the_mock_interrupted_and_resumed(tmp_path
             part.kill()
             break
     part.wait(timeout=60)
+    part.stdout.close()
+    assert part.stderr is not None
+    part.stderr.close()
     done = len(rows(split / "trials.csv"))
     assert 6 <= done < 12
     again = drive(tmp_path, split, "mock", "firmata", resume=True)
     out, err = again.communicate(timeout=600)
     assert again.returncode == 0, err
     resumed = check_twelve_trials_once(split)
-    # The mock in simulated time: the same trials, cost for cost, as the whole run.
-    assert [r["cost"] for r in resumed] == [r["cost"] for r in reference]
-    assert [r["hip.A"] for r in resumed] == [r["hip.A"] for r in reference]
+    # The mock in simulated time: the trials before the stop are the whole run's, cost for
+    # cost; after it a new mock (its carriage and noise start afresh) is asked for the same
+    # gaits until the first generation told a cost measured after the stop (popsize 4).
+    genes = [n for n in cpgwalk.GENE_NAMES]
+    assert [r["cost"] for r in resumed[:done]] == [r["cost"] for r in reference[:done]]
+    same = 4 * (done // 4 + 1)
+    for r, ref in zip(resumed[:same], reference[:same]):
+        assert [r[g] for g in genes] == [ref[g] for g in genes]
 
 
 def test_a_resumed_session_refuses_an_optimiser_that_asks_for_other_gaits(

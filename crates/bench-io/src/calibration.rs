@@ -1103,6 +1103,20 @@ impl Calibration {
 
     // ---- Sensors -----------------------------------------------------------------------
 
+    /// How far the body position read by the IR moves for one ADC count either side of
+    /// `counts` (m, the larger step): the reading's resolution there, a few mm near the
+    /// sensor and centimetres at the far end of its range, where the Sharp's curve is flat.
+    /// 0 where a neighbouring count is out of the curve's range.
+    pub fn ir_resolution_m(&self, counts: u16) -> f64 {
+        let x = |c: u16| self.proximity.distance_m(self.adc.volts(c)).ok();
+        let here = x(counts);
+        let step = |n: Option<u16>| match (here, n.and_then(x)) {
+            (Some(a), Some(b)) if (a - b).is_finite() => libm::fabs(a - b),
+            _ => 0.0,
+        };
+        step(counts.checked_add(1)).max(step(counts.checked_sub(1)))
+    }
+
     /// Converts raw ADC counts into a [`SensorSample`] (the IR and the first leg).
     pub fn sample(&self, raw: RawSensors, joint_angles: Option<JointAngles>) -> SensorSample {
         let proximity_volts = self.adc.volts(raw.proximity_counts);

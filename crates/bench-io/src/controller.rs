@@ -618,9 +618,24 @@ impl Median {
         sorted.sort_unstable_by(f64::total_cmp);
         sorted.get(self.len / 2).copied().unwrap_or(f64::NAN)
     }
+
+    /// How many readings of the window are new ones: one more than the changes between
+    /// consecutive values (a sensor sampled slower than the loop repeats its reading).
+    fn fresh(&self) -> usize {
+        let at = |k: usize| self.ring.get((self.next + self.window - self.len + k) % self.window);
+        1 + (1..self.len).filter(|&k| at(k) != at(k - 1)).count()
+    }
 }
 
 // ---- The body's speed -------------------------------------------------------------------------
+
+/// The Sharp IR's output noise (V, sd) the edge stop allows for: about 3 counts of a 10-bit
+/// ADC at 5 V, a few centimetres of position at the far end of the sensor's range, where its
+/// curve is flat (the mock's sensor has the same, `mock::SensorParams::ir_noise_v`).
+pub const IR_NOISE_V: f64 = 0.015;
+
+/// How many standard deviations of the speed estimate's noise the edge stop looks past.
+pub const EDGE_NOISE_SIGMAS: f64 = 3.0;
 
 /// The body's speed from the filtered IR position, one position a cycle: the change over
 /// the last `window` positions over their time span; 0 until `window` finite positions are
@@ -644,6 +659,20 @@ impl SpeedEstimate {
             len: 0,
             span_s: (window - 1) as f64 * period_s,
         }
+    }
+
+    /// The speed a body at rest reads at most, nearly always (m/s): [`EDGE_NOISE_SIGMAS`]
+    /// standard deviations of the estimate, the difference of two medians of `fresh` new
+    /// readings each over `span_s`, for a reading at `counts` with the IR's noise
+    /// ([`IR_NOISE_V`], or one count where that is finer) through the curve's slope there.
+    fn noise_floor(&self, cal: &Calibration, counts: u16, fresh: usize) -> f64 {
+        let lsb_v = cal.adc.volts(1) - cal.adc.volts(0);
+        let sigma_x = cal.ir_resolution_m(counts) * (IR_NOISE_V / lsb_v).max(1.0);
+        // A median's sd is about 1.25 σ/√n; the difference of two, √2 times that.
+        let sigma_v = 1.25 * core::f64::consts::SQRT_2 * sigma_x
+            / libm::sqrt(fresh.max(1) as f64)
+            / self.span_s;
+        EDGE_NOISE_SIGMAS * sigma_v
     }
 
     /// Adds this cycle's position (NaN: not known yet) and returns the speed (m/s).
@@ -908,6 +937,8 @@ pub struct Controller<P = LegCpg> {
     median: Median,
     x_est: f64,
     speed: SpeedEstimate,
+    /// The speed estimate's noise floor where the body is (m/s, `SpeedEstimate::noise_floor`).
+    speed_noise: f64,
     x_walk_start: Option<f64>,
     last_fresh: u64,
     last_fresh_cycle: u64,
@@ -957,6 +988,7 @@ impl<P: Pattern> Controller<P> {
             safe_reached: false,
             x_est: f64::NAN,
             speed: SpeedEstimate::new(config.median_window, config.period_s),
+            speed_noise: 0.0,
             x_walk_start: None,
             last_fresh: 0,
             last_fresh_cycle: 0,
@@ -1318,10 +1350,14 @@ impl<P: Pattern> Controller<P> {
             let speed = self.legs.first.senses.speed;
             // Not in the walk's first [`EDGE_GRACE_S`]: the approach's own motion is dying out.
             let grace = libm::ceil(EDGE_GRACE_S / config.period_s) as u64;
+            // The speed less its noise floor: at the far end of the IR's range one count is
+            // centimetres, and a count's flicker read as a speed stopped walks that had not
+            // moved (the default calibration's start is there).
+            let moving = libm::copysign((libm::fabs(speed) - self.speed_noise).max(0.0), speed);
             let at_edge = self.walk_cycle >= grace
                 && self
                     .edge_stop
-                    .is_some_and(|e| self.x_est.is_finite() && e.leaving(self.x_est, speed));
+                    .is_some_and(|e| self.x_est.is_finite() && e.leaving(self.x_est, moving));
             if self.walk_cycle >= config.walk_cycles || at_edge {
                 self.phase = Phase::Safe;
                 self.safe_cycles = 0;
@@ -1502,6 +1538,9 @@ impl<P: Pattern> Controller<P> {
                     }
                 }
                 let speed = self.speed.push(self.x_est);
+                self.speed_noise =
+                    self.speed
+                        .noise_floor(&self.cal, s.raw.proximity_counts, self.median.fresh());
                 for (_, l) in self.legs.iter_mut() {
                     l.senses.speed = speed;
                 }

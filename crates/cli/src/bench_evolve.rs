@@ -1,5 +1,5 @@
 //! `cpgwalk evolve --device`: evolution on the bench, an optimiser driving a trial session
-//! (`crate::trials::BenchTrials`: health check, trial, score, reset, the files;
+//! (`bench_host::trials::BenchTrials`: health check, trial, score, reset, the files;
 //! `docs/bench-evolution.md`).
 //!
 //! The search: the optimiser (`--strategy`, the GA by default) asks for a batch, each member
@@ -27,8 +27,8 @@ use serde::{Deserialize, Serialize};
 use crate::args::{EvolveArgs, ResetMode};
 use crate::failure::{Interrupted, bad_input};
 use crate::output;
-use crate::run::SetupClock;
-use crate::trials::{
+use bench_host::SetupClock;
+use bench_host::trials::{
     BenchTrials, CHECKPOINT_FILE, MIN_TRIAL_CYCLES, OperatorReply, Purpose, TrialError,
     TrialRecord, TrialsFile, TrialsSetup, genome_of, objective_cost,
 };
@@ -276,7 +276,7 @@ pub fn run(args: EvolveArgs) -> Result<()> {
 
 /// The operator's reset at the terminal: Enter when the carriage is back, `here` to start
 /// from where it is.
-fn operator(interrupts: Arc<AtomicU32>) -> Box<crate::trials::Operator> {
+fn operator(interrupts: Arc<AtomicU32>) -> Box<bench_host::trials::Operator> {
     Box::new(move |x, home, tol| {
         eprintln!(
             "reset: the carriage is at {x:.3} m, its start is {home:.3} m (IR): move it back \
@@ -388,7 +388,7 @@ fn new_run(args: &EvolveArgs, command: Vec<String>) -> Result<(TrialsFile, PathB
     if !(t.trial_duration.is_finite()
         && t.trial_duration > 0.0
         && t.trial_duration >= cycles
-        && t.trial_duration <= crate::trials::MAX_TRIAL_S)
+        && t.trial_duration <= bench_host::trials::MAX_TRIAL_S)
     {
         return Err(bad_input(format!(
             "--trial-duration {} must be a number of seconds from {} ({MIN_TRIAL_CYCLES} \
@@ -468,8 +468,8 @@ fn new_run(args: &EvolveArgs, command: Vec<String>) -> Result<(TrialsFile, PathB
         rate_hz: t.rate,
         trial_duration_s: t.trial_duration,
         reset: match t.reset {
-            ResetMode::Auto => crate::trials::ResetMode::Auto,
-            ResetMode::Operator => crate::trials::ResetMode::Operator,
+            ResetMode::Auto => bench_host::trials::ResetMode::Auto,
+            ResetMode::Operator => bench_host::trials::ResetMode::Operator,
         },
         reset_tolerance_m: t.reset_tolerance,
         seed,
@@ -498,7 +498,7 @@ fn summary(trials: &BenchTrials, started: Instant) {
     let objective = trials.setup().objective;
     let records = trials.trials();
     let gaits = trials.gaits();
-    let mut ranked: Vec<(usize, crate::trials::GaitSummary)> = (0..gaits.all().len())
+    let mut ranked: Vec<(usize, bench_host::trials::GaitSummary)> = (0..gaits.all().len())
         .map(|i| (i, gaits.summary(i, records, objective)))
         .filter(|(_, s)| s.cost_mean.is_finite())
         .collect();

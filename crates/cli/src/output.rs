@@ -3,7 +3,7 @@
 
 use std::fs::{self, File};
 use std::io::{self, BufWriter, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use anyhow::{Context, Result};
 
@@ -42,99 +42,33 @@ pub const MAX_CHECKPOINT_BYTES: u64 = 1 << 30;
 /// longest allowed duration, `gait::limits::MAX_STEPS` samples, is a few hundred MB).
 pub const MAX_LOG_BYTES: u64 = 1 << 30;
 
-/// Reads a file of at most `max` bytes.
-///
-/// # Errors
-/// The file cannot be read or is longer than `max` bytes.
-pub fn read_bytes_capped(path: &Path, max: u64) -> io::Result<Vec<u8>> {
-    use std::io::Read;
-    let mut bytes = Vec::new();
-    File::open(path)?.take(max + 1).read_to_end(&mut bytes)?;
-    if bytes.len() as u64 > max {
-        return Err(io::Error::new(
-            io::ErrorKind::InvalidData,
-            format!("the file is larger than {max} bytes, far more than any valid one"),
-        ));
-    }
-    Ok(bytes)
-}
+pub use bench_host::files::{read_bytes_capped, read_capped};
 
-/// Reads a text file of at most `max` bytes.
-///
-/// # Errors
-/// The file cannot be read, is not UTF-8, or is longer than `max` bytes.
-pub fn read_capped(path: &Path, max: u64) -> io::Result<String> {
-    use std::io::Read;
-    let mut text = String::new();
-    File::open(path)?.take(max + 1).read_to_string(&mut text)?;
-    if text.len() as u64 > max {
-        return Err(io::Error::new(
-            io::ErrorKind::InvalidData,
-            format!("the file is larger than {max} bytes, far more than any valid one"),
-        ));
-    }
-    Ok(text)
-}
-
-fn temp_path(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
-}
-
-/// Writes `path` atomically with whatever `fill` writes into the buffered temp file.
-///
-/// A path that already names something other than a regular file (`/dev/null`, `/dev/stdout`,
-/// a FIFO, a terminal) is written in place instead: renaming a temp file over it would replace
-/// the device with a regular file (as root, `--csv /dev/null` turned the machine's `/dev/null`
-/// into a file that every later reader saw the written bytes in).
+/// Writes `path` atomically with whatever `fill` writes into the buffered temp file
+/// (`bench_host::files::write_atomic`: a device such as `/dev/null` is written in place).
 pub fn write_atomic<F>(path: &Path, fill: F) -> Result<()>
 where
     F: FnOnce(&mut BufWriter<File>) -> Result<()>,
 {
-    if fs::metadata(path).is_ok_and(|m| !m.is_file() && !m.is_dir()) {
-        return (|| -> Result<()> {
-            let file = File::options()
-                .write(true)
-                .open(path)
-                .with_context(|| format!("cannot open {}", path.display()))?;
-            let mut w = BufWriter::new(file);
-            fill(&mut w)?;
-            w.flush()?;
-            Ok(())
-        })()
-        .with_context(|| format!("writing {}", path.display()));
+    // `fill`'s own error is kept whole (its context chain), the file's gets the path.
+    let mut failed: Option<anyhow::Error> = None;
+    let written = bench_host::files::write_atomic(path, |w| {
+        fill(w).map_err(|e| {
+            let shown = io::Error::other(format!("{e:#}"));
+            failed = Some(e);
+            shown
+        })
+    });
+    match (written, failed) {
+        (Ok(()), _) => Ok(()),
+        (Err(_), Some(e)) => Err(e.context(format!("writing {}", path.display()))),
+        (Err(e), None) => Err(e.into()),
     }
-    let tmp = temp_path(path);
-    let result = (|| -> Result<()> {
-        let mut w = BufWriter::new(
-            File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?,
-        );
-        fill(&mut w)?;
-        let file = w.into_inner().map_err(io::IntoInnerError::into_error)?;
-        file.sync_all()?;
-        fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
-        // The rename is durable only once the directory entry is on disk too.
-        let dir = path
-            .parent()
-            .filter(|d| !d.as_os_str().is_empty())
-            .unwrap_or(Path::new("."));
-        File::open(dir)
-            .and_then(|d| d.sync_all())
-            .with_context(|| format!("cannot sync directory {}", dir.display()))?;
-        Ok(())
-    })();
-    if result.is_err() {
-        let _ = fs::remove_file(&tmp);
-    }
-    result.with_context(|| format!("writing {}", path.display()))
 }
 
 /// Writes `bytes` to `path` atomically.
 pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    write_atomic(path, |w| Ok(w.write_all(bytes)?))
+    Ok(bench_host::files::write_bytes_atomic(path, bytes)?)
 }
 
 /// `println!` that never panics: a line to stdout, whose failure (a closed pipe, as in
@@ -188,23 +122,6 @@ pub fn refuse_overwriting_inputs(
         }
     }
     Ok(())
-}
-
-/// `path` if nothing is there, else the first of `STEM-2.EXT`, `STEM-3.EXT`, … that is free:
-/// a new name for a file that must not overwrite an earlier one.
-pub fn unused_name(path: &Path) -> PathBuf {
-    let stem = path
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let ext = path
-        .extension()
-        .map(|e| format!(".{}", e.to_string_lossy()))
-        .unwrap_or_default();
-    std::iter::once(path.to_path_buf())
-        .chain((2u64..).map(|n| path.with_file_name(format!("{stem}-{n}{ext}"))))
-        .find(|p| fs::symlink_metadata(p).is_err())
-        .unwrap_or_else(|| path.to_path_buf())
 }
 
 /// The files a run leaves in its output directory (`evolve`, and `evolve --device`'s
@@ -361,19 +278,6 @@ fn civil_from_days(days: i64) -> (i64, u32, u32) {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn unused_names_count_up_past_the_files_there() {
-        let dir = std::env::temp_dir().join(format!("cpgwalk-unused-{}", std::process::id()));
-        fs::create_dir_all(&dir).unwrap();
-        let log = dir.join("0003-reset1.mcap");
-        assert_eq!(unused_name(&log), log);
-        fs::write(&log, "").unwrap();
-        assert_eq!(unused_name(&log), dir.join("0003-reset1-2.mcap"));
-        fs::write(dir.join("0003-reset1-2.mcap"), "").unwrap();
-        assert_eq!(unused_name(&log), dir.join("0003-reset1-3.mcap"));
-        fs::remove_dir_all(&dir).unwrap();
-    }
 
     #[test]
     fn a_run_dir_is_refused_while_locked_and_its_stale_temp_files_go_on_resume() {

@@ -22,8 +22,6 @@
 //! seed), so no trial runs twice. The driver's own state (an optimiser's) rides in the
 //! checkpoint ([`BenchTrials::set_driver`]).
 
-#![allow(dead_code, unused_imports)] // until the module moves to its library crate
-
 mod carriage;
 mod error;
 mod health;
@@ -52,8 +50,7 @@ pub use record::{
 };
 pub use score::{MEASURED_ANGLE_TOLERANCE_RAD, Outcome, Scoring, walk_costs};
 
-use crate::realtime::WallClock;
-use crate::run::{Device, Pacer, Serial, SimulatedTime};
+use crate::{Device, Pacer, Serial, SimulatedTime, WallClock};
 
 /// The checkpoint's file name in the session's folder.
 pub const CHECKPOINT_FILE: &str = "trials-checkpoint.json";
@@ -69,7 +66,7 @@ pub const MAX_TRIAL_S: f64 = 600.0;
 // ---- Time on each back-end -------------------------------------------------------------------
 
 /// A device and its time: simulated time moves the mock bench, the wall clock waits.
-pub(crate) trait Clocked: Bench + Sized {
+pub trait Clocked: Bench + Sized {
     /// The pacing of its loop.
     type Time: Pacer<Self>;
     /// Time 0 now.
@@ -131,6 +128,11 @@ pub enum Note {
         /// The start (m, IR).
         home_m: f64,
     },
+    /// A trial's or a reset's log was closed (what it holds).
+    LogClosed {
+        /// [`crate::ClosedLog`]'s text.
+        text: String,
+    },
     /// The first gait walks further in the model than the IR window leaves room for.
     LittleRoom {
         /// Room ahead of the start (m).
@@ -158,6 +160,7 @@ impl std::fmt::Display for Note {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Self::HealthRetry { attempt, why } => write!(f, "health check {attempt}: {why}"),
+            Self::LogClosed { text } => write!(f, "{text}"),
             Self::JointsReleased => write!(f, "note: the joints were released"),
             Self::ResetBlind { why } => {
                 write!(f, "reset: {why}; stepping blind towards the start")
@@ -365,7 +368,7 @@ impl TrialsFile {
             path: path.clone(),
             message,
         };
-        let text = crate::output::read_capped(&path, MAX_CHECKPOINT_BYTES).map_err(|source| {
+        let text = crate::files::read_capped(&path, MAX_CHECKPOINT_BYTES).map_err(|source| {
             TrialError::File {
                 path: path.clone(),
                 source,
@@ -721,10 +724,10 @@ pub fn genome_of(base: &Genome, genes: &[f64]) -> Option<Genome> {
 }
 
 impl Core {
-    fn file_error(path: &Path) -> impl FnOnce(anyhow::Error) -> TrialError + '_ {
-        move |e| TrialError::File {
+    fn file_error(path: &Path) -> impl FnOnce(std::io::Error) -> TrialError + '_ {
+        move |source| TrialError::File {
             path: path.to_path_buf(),
-            source: std::io::Error::other(format!("{e:#}")),
+            source,
         }
     }
 
@@ -732,7 +735,7 @@ impl Core {
         let path = self.dir.join(CHECKPOINT_FILE);
         let json = serde_json::to_string(&self.file)
             .map_err(|e| TrialError::Invalid(format!("serialising the checkpoint: {e}")))?;
-        crate::output::write_bytes_atomic(&path, json.as_bytes()).map_err(Self::file_error(&path))
+        crate::files::write_bytes_atomic(&path, json.as_bytes()).map_err(Self::file_error(&path))
     }
 
     fn predicted_distance(&self, genes: &[f64]) -> Option<f64> {
@@ -774,11 +777,11 @@ impl Core {
     fn write_reports(&self) -> Result<(), TrialError> {
         let gaits = record::gaits_csv(&self.gaits, &self.file.trials, self.setup.objective);
         let path = self.dir.join("gaits.csv");
-        crate::output::write_bytes_atomic(&path, gaits.as_bytes())
+        crate::files::write_bytes_atomic(&path, gaits.as_bytes())
             .map_err(Self::file_error(&path))?;
         if let Some(best) = self.best() {
             let path = self.dir.join("best.json");
-            crate::output::write_bytes_atomic(&path, best.to_json().as_bytes())
+            crate::files::write_bytes_atomic(&path, best.to_json().as_bytes())
                 .map_err(Self::file_error(&path))?;
         }
         Ok(())
@@ -801,7 +804,7 @@ impl Core {
         let meta = self.meta();
         let dir = self.dir.clone();
         let log_path = move |index: u64, attempt: u32| {
-            crate::output::unused_name(
+            crate::files::unused_name(
                 &dir.join("trials")
                     .join(format!("{index:04}-reset{attempt}.mcap")),
             )
@@ -953,7 +956,7 @@ fn open_trials_csv(path: &Path, keep: u64) -> Result<std::fs::File, TrialError> 
         source,
     };
     let text = if path.exists() {
-        crate::output::read_capped(path, 1 << 30).map_err(file_error)?
+        crate::files::read_capped(path, 1 << 30).map_err(file_error)?
     } else {
         String::new()
     };
@@ -986,10 +989,7 @@ fn open_trials_csv(path: &Path, keep: u64) -> Result<std::fs::File, TrialError> 
         kept.push_str(r);
         kept.push('\n');
     }
-    crate::output::write_bytes_atomic(path, kept.as_bytes()).map_err(|e| TrialError::File {
-        path: path.to_path_buf(),
-        source: std::io::Error::other(format!("{e:#}")),
-    })?;
+    crate::files::write_bytes_atomic(path, kept.as_bytes()).map_err(file_error)?;
     std::fs::OpenOptions::new()
         .append(true)
         .open(path)

@@ -9,9 +9,8 @@ use bench_io::{EdgeReached, EdgeStop};
 use gait::Costs;
 
 use super::{Clocked, Note, Rig, TrialError};
-use crate::bench_log::BenchLog;
-use crate::bench_report::{describe, end_text, finish_log};
-use crate::run::{LoopStats, drive};
+use crate::text::{describe, end_text};
+use crate::{BenchLog, LoopStats, drive, finish_log};
 
 /// How far below 0 (or above a joint's bound) a measured angle may read before the trial
 /// counts as infeasible (rad): a Dynamixel reads to 0.0015 rad and tracks a reference at 0
@@ -91,9 +90,9 @@ pub fn drive_scored<D: Clocked, P: Pattern>(
     scoring: Scoring,
     note: &mut dyn FnMut(Note),
 ) -> Result<Outcome, TrialError> {
-    let log_error = |e: anyhow::Error| TrialError::Log {
+    let log_error = |e: crate::LogError| TrialError::Log {
         path: log_path.to_path_buf(),
-        message: format!("{e:#}"),
+        message: e.to_string(),
     };
     let config = *ctrl.config();
     let capacity = (config.walk_cycles as usize + 4096).min(1 << 20);
@@ -131,7 +130,11 @@ pub fn drive_scored<D: Clocked, P: Pattern>(
     };
     if let Some(l) = log {
         let t_end = summary.cycles.saturating_mul(config.period_ns());
-        finish_log(l, t_end, message.as_deref(), outcome, &ctrl, &stats, &[]).map_err(log_error)?;
+        let closed = finish_log(l, t_end, message.as_deref(), outcome, &ctrl, &stats, &[])
+            .map_err(log_error)?;
+        note(Note::LogClosed {
+            text: closed.to_string(),
+        });
     }
     let window = config.median_window.max(2);
     let coast_to = match (records.last(), records.len().checked_sub(window)) {

@@ -52,7 +52,8 @@ impl HealthError {
 /// What stopped a trial session.
 #[derive(Debug, thiserror::Error)]
 pub enum TrialError {
-    /// Ctrl-C (or [`crate::trials::BenchTrials::interrupt`]); the leg was made safe.
+    /// Ctrl-C (the session's interrupt counter, [`crate::trials::BenchTrials::interrupts`]); the
+    /// leg was made safe.
     #[error("interrupted (Ctrl-C) {0}")]
     Interrupted(String),
     /// The bench failed its health check on every attempt.
