@@ -52,7 +52,10 @@ fn protocol_of(name: &str) -> PyResult<Protocol> {
 }
 
 /// The calibration: a file's path, TOML text, or `None` for the stock bench's.
-fn calibration_of(calibration: Option<&str>, protocol: Protocol) -> PyResult<bench_io::Calibration> {
+fn calibration_of(
+    calibration: Option<&str>,
+    protocol: Protocol,
+) -> PyResult<bench_io::Calibration> {
     let path = calibration.map(Path::new).filter(|p| p.is_file());
     match (calibration, path) {
         (None, _) | (Some(_), Some(_)) => bench_host::device::read_calibration(path, protocol, 1)
@@ -74,14 +77,16 @@ fn open(
     interrupts: &Arc<AtomicU32>,
 ) -> PyResult<(Device, Option<bench_io::mock::MockConfig>)> {
     if !(rate_hz.is_finite() && rate_hz > 0.0) {
-        return Err(invalid(format!("rate {rate_hz} must be a positive number of Hz"), Some("rate")));
+        return Err(invalid(
+            format!("rate {rate_hz} must be a positive number of Hz"),
+            Some("rate"),
+        ));
     }
     let mock = if device == "mock" {
         let mut config = bench_io::mock::MockConfig::for_protocol(protocol, seed);
         if let Some(b) = mock_bench {
             let bench = match Path::new(b).is_file() {
-                true => std::fs::read_to_string(b)
-                    .map_err(|e| crate::errors::io_error(&e, b))?,
+                true => std::fs::read_to_string(b).map_err(|e| crate::errors::io_error(&e, b))?,
                 false => b.to_string(),
             };
             let bench = dynamics::Bench::from_toml(&bench)
@@ -176,7 +181,10 @@ fn trace_dict<'py>(py: Python<'py>, records: &[CycleRecord]) -> PyResult<Bound<'
     d.set_item("cmd_hip", col(|r| r.cmd_rad.hip).into_pyarray(py))?;
     d.set_item("cmd_knee", col(|r| r.cmd_rad.knee).into_pyarray(py))?;
     d.set_item("measured_hip", col(|r| r.measured_rad.hip).into_pyarray(py))?;
-    d.set_item("measured_knee", col(|r| r.measured_rad.knee).into_pyarray(py))?;
+    d.set_item(
+        "measured_knee",
+        col(|r| r.measured_rad.knee).into_pyarray(py),
+    )?;
     d.set_item("ir_m", col(|r| r.ir_m).into_pyarray(py))?;
     d.set_item("x_body_raw", col(|r| r.x_body_raw_m).into_pyarray(py))?;
     d.set_item("x_body", col(|r| r.x_body_m).into_pyarray(py))?;
@@ -191,7 +199,10 @@ fn trace_dict<'py>(py: Python<'py>, records: &[CycleRecord]) -> PyResult<Bound<'
 
 fn gait_or_default(gait: Option<&Bound<'_, PyAny>>) -> PyResult<GaitFile> {
     match gait {
-        None => Ok(GaitFile::new(gait::Genome::EXAMPLE, gait::Settings::default())),
+        None => Ok(GaitFile::new(
+            gait::Genome::EXAMPLE,
+            gait::Settings::default(),
+        )),
         Some(g) => {
             if let Ok(g) = g.cast::<PyGait>() {
                 return Ok(g.get().inner.clone());
@@ -233,7 +244,16 @@ pub fn run<'py>(
     let protocol = protocol_of(protocol)?;
     let cal = calibration_of(calibration, protocol)?;
     let interrupts = Arc::new(AtomicU32::new(0));
-    let (mut dev, mock) = open(py, device, protocol, &cal, rate, seed, mock_bench, &interrupts)?;
+    let (mut dev, mock) = open(
+        py,
+        device,
+        protocol,
+        &cal,
+        rate,
+        seed,
+        mock_bench,
+        &interrupts,
+    )?;
     let log = match log {
         Some(p) => p,
         None => std::env::temp_dir().join(format!("cpgwalk-bench-{}.mcap", std::process::id())),
@@ -433,7 +453,13 @@ impl PyBenchTrials {
     /// feasible trial; ``1e6`` plus the violation for an infeasible one, ``1e9`` for a failed
     /// one (worse than any walk, as the CLI's GA is told).
     #[pyo3(signature = (genes, purpose="candidate", generation=0))]
-    fn evaluate(&self, py: Python<'_>, genes: Vec<f64>, purpose: &str, generation: u64) -> PyResult<f64> {
+    fn evaluate(
+        &self,
+        py: Python<'_>,
+        genes: Vec<f64>,
+        purpose: &str,
+        generation: u64,
+    ) -> PyResult<f64> {
         let r = self.run(py, genes, purpose, generation)?;
         let costs: Option<PyRef<'_, PyCosts>> = r.get_item("costs")?.and_then(|c| c.extract().ok());
         let cost: Option<f64> = r.get_item("cost")?.and_then(|c| c.extract().ok());
@@ -486,7 +512,10 @@ impl PyBenchTrials {
 
     /// What the session said so far (health-check retries, reset moves, notes), and clears it.
     fn notes(&self) -> Vec<String> {
-        self.notes.lock().map(|mut v| std::mem::take(&mut *v)).unwrap_or_default()
+        self.notes
+            .lock()
+            .map(|mut v| std::mem::take(&mut *v))
+            .unwrap_or_default()
     }
 
     /// The session's folder.

@@ -74,7 +74,8 @@ where
     let tmp = temp_path(path);
     let result = (|| -> io::Result<()> {
         let mut w = BufWriter::new(
-            File::create(&tmp).map_err(|e| context(e, format!("cannot create {}", tmp.display())))?,
+            File::create(&tmp)
+                .map_err(|e| context(e, format!("cannot create {}", tmp.display())))?,
         );
         fill(&mut w)?;
         let file = w.into_inner().map_err(io::IntoInnerError::into_error)?;
@@ -123,7 +124,8 @@ mod tests {
     use super::*;
 
     fn dir(name: &str) -> PathBuf {
-        let d = std::env::temp_dir().join(format!("bench-host-files-{name}-{}", std::process::id()));
+        let d =
+            std::env::temp_dir().join(format!("bench-host-files-{name}-{}", std::process::id()));
         let _ = fs::remove_dir_all(&d);
         fs::create_dir_all(&d).unwrap();
         d

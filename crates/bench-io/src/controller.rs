@@ -622,7 +622,10 @@ impl Median {
     /// How many readings of the window are new ones: one more than the changes between
     /// consecutive values (a sensor sampled slower than the loop repeats its reading).
     fn fresh(&self) -> usize {
-        let at = |k: usize| self.ring.get((self.next + self.window - self.len + k) % self.window);
+        let at = |k: usize| {
+            self.ring
+                .get((self.next + self.window - self.len + k) % self.window)
+        };
         1 + (1..self.len).filter(|&k| at(k) != at(k - 1)).count()
     }
 }
@@ -1350,10 +1353,19 @@ impl<P: Pattern> Controller<P> {
             let speed = self.legs.first.senses.speed;
             // Not in the walk's first [`EDGE_GRACE_S`]: the approach's own motion is dying out.
             let grace = libm::ceil(EDGE_GRACE_S / config.period_s) as u64;
-            // The speed less its noise floor: at the far end of the IR's range one count is
-            // centimetres, and a count's flicker read as a speed stopped walks that had not
-            // moved (the default calibration's start is there).
-            let moving = libm::copysign((libm::fabs(speed) - self.speed_noise).max(0.0), speed);
+            // Towards the low edge the speed counts less its noise floor: there, at the far
+            // end of the IR's range, one count is centimetres, and the reading's flicker read
+            // as a speed stopped walks that had not moved back at all (the default
+            // calibration's start is there). A carriage that does leave that edge is seen
+            // leaving (the IR's out-of-range fault stops it), so a late stop costs a failed
+            // trial at worst. Towards the high edge the speed counts whole: below the sensor's
+            // near end its reading stays pinned, the carriage leaves unseen, and the stop
+            // must come in time.
+            let moving = if speed < 0.0 {
+                (speed + self.speed_noise).min(0.0)
+            } else {
+                speed
+            };
             let at_edge = self.walk_cycle >= grace
                 && self
                     .edge_stop

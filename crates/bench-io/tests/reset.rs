@@ -142,3 +142,52 @@ fn the_fast_gait_stops_at_the_edge_inside_the_window_and_is_scored() {
         );
     }
 }
+
+/// `gait` for `seconds` from the mock's start with `seed`, with or without the edge stop.
+fn trial_of(gait: &GaitFile, protocol: Protocol, seed: u64, edge: bool, seconds: f64) -> Drive {
+    let cal = Calibration::default();
+    let cpg = Simulator::new(gait.settings)
+        .unwrap()
+        .cpg(&gait.genome)
+        .unwrap();
+    let mut bench = MockBench::new(cal, MockConfig::for_protocol(protocol, seed)).unwrap();
+    let mut ctrl = Controller::new(
+        cal,
+        trial_config(&gait.settings, seconds),
+        cpg,
+        &gait.settings.leg,
+    )
+    .with_approach_in_the_air()
+    .with_brake()
+    .with_lift_before_safe();
+    if edge {
+        ctrl = ctrl.with_edge_stop(EdgeStop::of(&cal).braked());
+    }
+    drive(ctrl, &mut bench)
+}
+
+/// No false alarm: the example gait from the mock's start (near the far end of the IR's
+/// range, where its reading is noisiest) is stopped at the edge only on seeds where, run
+/// without the stop, the carriage truly left the window's inner part. Before the stop
+/// looked past the speed estimate's noise, seeds 1 and 3 stopped within 1 s.
+#[test]
+fn the_edge_stop_does_not_stop_a_walk_that_stays_inside_the_window() {
+    let gait = GaitFile::new(gait::Genome::EXAMPLE, Settings::default());
+    let window = IrWindow::of(&Calibration::default());
+    let (lo, hi) = window.inner(EdgeStop::MARGIN_M);
+    for protocol in Protocol::ALL {
+        for seed in 1..=8 {
+            let free = trial_of(&gait, protocol, seed, false, 3.0);
+            let min = free.true_x.iter().copied().fold(f64::MAX, f64::min);
+            let max = free.true_x.iter().copied().fold(f64::MIN, f64::max);
+            let stopped = trial_of(&gait, protocol, seed, true, 3.0).summary.edge;
+            if min > lo && max < hi {
+                assert_eq!(
+                    stopped, None,
+                    "{protocol} seed {seed}: the carriage stayed in {min:.3}…{max:.3} m, inside \
+                     {lo:.3}…{hi:.3} m, but the walk was stopped"
+                );
+            }
+        }
+    }
+}

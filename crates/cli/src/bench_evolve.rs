@@ -331,16 +331,15 @@ fn say_trial(r: &TrialRecord, objective: Objective) -> std::io::Result<()> {
             c.distance,
             r.wall_s,
             match (r.edge_stop_s, r.x_end_m) {
-                (Some(s), Some(x)) => format!(
-                    "; stopped at the IR window's edge after {s:.2} s, at {x:.3} m"
-                ),
+                (Some(s), Some(x)) =>
+                    format!("; stopped at the IR window's edge after {s:.2} s, at {x:.3} m"),
                 (Some(s), None) => format!("; stopped at the IR window's edge after {s:.2} s"),
                 _ => String::new(),
             }
         ),
-        (None, None) => output::say!(
-            "trial {index} ({purpose}): no score (the IR estimate was not valid)"
-        ),
+        (None, None) => {
+            output::say!("trial {index} ({purpose}): no score (the IR estimate was not valid)")
+        }
     }
 }
 
@@ -626,5 +625,3 @@ fn front_genome(base: &Genome, layout: &gait::GeneLayout, genes: &[f64]) -> Opti
     }
     genome_of(base, genes.get(..12)?)
 }
-
-

@@ -160,8 +160,12 @@ pub fn reset<D: Clocked>(
             carriage.last_x_m = Some(x);
         }
         pending = None;
-        let step = match plan.next(x, last_seen, &carriage.step_effect, &carriage.forward_effect)
-        {
+        let step = match plan.next(
+            x,
+            last_seen,
+            &carriage.step_effect,
+            &carriage.forward_effect,
+        ) {
             Ok(ResetMove::Home) => return Ok(()),
             Ok(ResetMove::Steps(step)) => step,
             Err(e) => return Err(TrialError::ResetPlan(e)),

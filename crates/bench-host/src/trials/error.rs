@@ -93,7 +93,9 @@ pub enum TrialError {
         tolerance_m: f64,
     },
     /// The operator reset has no operator to ask.
-    #[error("the operator reset needs an operator: give the session one, or use the automatic reset")]
+    #[error(
+        "the operator reset needs an operator: give the session one, or use the automatic reset"
+    )]
     NoOperator,
     /// A value given to the session is not valid (a caller's mistake).
     #[error("{0}")]

@@ -709,8 +709,12 @@ pub fn run_gait(
         .with_lift_before_safe();
     let mut ignore = |_: Note| {};
     match device {
-        Device::Mock(b) => score::drive_scored(&mut **b, rig, ctrl, log, meta, scoring, &mut ignore),
-        Device::Host(b) => score::drive_scored(&mut **b, rig, ctrl, log, meta, scoring, &mut ignore),
+        Device::Mock(b) => {
+            score::drive_scored(&mut **b, rig, ctrl, log, meta, scoring, &mut ignore)
+        }
+        Device::Host(b) => {
+            score::drive_scored(&mut **b, rig, ctrl, log, meta, scoring, &mut ignore)
+        }
     }
 }
 
@@ -845,7 +849,8 @@ impl Core {
             Some(home) => home,
             None => {
                 // The first trial: is there room for it?
-                let plan = ResetPlan::new(x_now, self.setup.reset_tolerance_m, &self.rig.calibration);
+                let plan =
+                    ResetPlan::new(x_now, self.setup.reset_tolerance_m, &self.rig.calibration);
                 plan.check_home().map_err(TrialError::Start)?;
                 let room_m = plan.window.inner(plan.margin_m).1 - x_now;
                 if let Some(walks_m) = sim_distance_m
@@ -862,9 +867,8 @@ impl Core {
                 x_now
             }
         };
-        let genome = genome_of(&self.setup.base.genome, genes).ok_or_else(|| {
-            TrialError::Invalid(format!("a genome of {} genes", genes.len()))
-        })?;
+        let genome = genome_of(&self.setup.base.genome, genes)
+            .ok_or_else(|| TrialError::Invalid(format!("a genome of {} genes", genes.len())))?;
         let started = Instant::now();
         let outcome = match self.sim.cpg(&genome) {
             Ok(cpg) => {

@@ -172,7 +172,11 @@ impl Gaits {
                 .iter()
                 .enumerate()
                 .map(|(i, g)| {
-                    let xs: Vec<f64> = g.trials.iter().map(|&t| key(&records[t as usize])).collect();
+                    let xs: Vec<f64> = g
+                        .trials
+                        .iter()
+                        .map(|&t| key(&records[t as usize]))
+                        .collect();
                     (i, mean_sd(&xs).0, g.trials.len())
                 })
                 .filter(|(_, m, _)| m.is_finite())
@@ -187,7 +191,11 @@ impl Gaits {
     pub fn summary(&self, i: usize, records: &[TrialRecord], objective: Objective) -> GaitSummary {
         let g = &self.gaits[i];
         let of = |t: &u64| &records[*t as usize];
-        let costs: Vec<f64> = g.trials.iter().map(|t| of(t).ranked_cost(objective)).collect();
+        let costs: Vec<f64> = g
+            .trials
+            .iter()
+            .map(|t| of(t).ranked_cost(objective))
+            .collect();
         let distances: Vec<f64> = g
             .trials
             .iter()

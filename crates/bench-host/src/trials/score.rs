@@ -96,7 +96,8 @@ pub fn drive_scored<D: Clocked, P: Pattern>(
     };
     let config = *ctrl.config();
     let capacity = (config.walk_cycles as usize + 4096).min(1 << 20);
-    let mut log = Some(BenchLog::create(Some(log_path), None, meta, capacity, &[]).map_err(log_error)?);
+    let mut log =
+        Some(BenchLog::create(Some(log_path), None, meta, capacity, &[]).map_err(log_error)?);
     let mut records: Vec<CycleRecord> = Vec::with_capacity(config.walk_cycles as usize);
     let stats: LoopStats = {
         let mut time = D::time();
