@@ -31,12 +31,12 @@ pub const MAX_INPUT_BYTES: u64 = 16 << 20;
 #[non_exhaustive]
 pub enum SetupError {
     /// The gait file cannot be read.
-    #[error("cannot read the gait file {}: {source}", path.display())]
+    #[error("cannot read the gait file {}: {error}", path.display())]
     ReadGait {
         /// The file.
         path: PathBuf,
         /// Why.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// The gait file is not a valid gait.
     #[error("{} is not a valid gait file: {error}", path.display())]
@@ -50,12 +50,12 @@ pub enum SetupError {
     #[error("the stock calibration: {0}")]
     StockCalibration(CalibrationError),
     /// The calibration file cannot be read.
-    #[error("cannot read the calibration {}: {source}", path.display())]
+    #[error("cannot read the calibration {}: {error}", path.display())]
     ReadCalibration {
         /// The file.
         path: PathBuf,
         /// Why.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// The calibration file is invalid for the protocol or the number of legs.
     #[error("{}: {error}", path.display())]
@@ -148,9 +148,9 @@ fn read_capped(path: &Path, max: u64) -> std::io::Result<String> {
 
 /// The gait file at `path`, read (at most [`MAX_INPUT_BYTES`]) and checked to be simulable.
 pub fn read_gait(path: &Path) -> Result<GaitFile, SetupError> {
-    let text = read_capped(path, MAX_INPUT_BYTES).map_err(|source| SetupError::ReadGait {
+    let text = read_capped(path, MAX_INPUT_BYTES).map_err(|error| SetupError::ReadGait {
         path: path.to_path_buf(),
-        source,
+        error,
     })?;
     GaitFile::from_json(&text).map_err(|error| SetupError::Gait {
         path: path.to_path_buf(),
@@ -172,9 +172,9 @@ pub fn read_calibration(
             .map_err(SetupError::StockCalibration),
         Some(p) => {
             let text =
-                read_capped(p, MAX_INPUT_BYTES).map_err(|source| SetupError::ReadCalibration {
+                read_capped(p, MAX_INPUT_BYTES).map_err(|error| SetupError::ReadCalibration {
                     path: p.to_path_buf(),
-                    source,
+                    error,
                 })?;
             Calibration::from_toml_str_for_legs(&text, protocol, legs).map_err(|error| {
                 SetupError::Calibration {

@@ -187,7 +187,8 @@ pub fn run(args: EmulateArgs) -> Result<()> {
         },
     };
     let legs = robot.robot.legs().len();
-    let cal = crate::run::read_calibration(args.calibration.as_deref(), args.protocol, legs)?;
+    let cal =
+        bench_host::device::read_calibration(args.calibration.as_deref(), args.protocol, legs)?;
     if let Some(d) = args.duration
         && !(d.is_finite() && d > 0.0)
     {

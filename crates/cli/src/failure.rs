@@ -1,5 +1,7 @@
 //! How a failure maps to an exit code: 0 success, 1 runtime failure, 2 bad usage or bad input,
-//! 130 interrupted (Ctrl-C). A broken pipe (`cpgwalk simulate | head`) counts as success.
+//! 130 interrupted (Ctrl-C). A broken pipe (`cpgwalk simulate | head`) counts as success. The
+//! bench runtime's set-up errors say themselves whether they are bad input
+//! (`bench_host::SetupError::is_bad_input`).
 
 use std::fmt;
 
@@ -39,7 +41,11 @@ pub const BROKEN_PIPE: u8 = 0;
 /// The exit code for an error.
 pub fn exit_code(err: &anyhow::Error) -> u8 {
     for cause in err.chain() {
-        if cause.is::<BadInput>() {
+        if cause.is::<BadInput>()
+            || cause
+                .downcast_ref::<bench_host::SetupError>()
+                .is_some_and(bench_host::SetupError::is_bad_input)
+        {
             return 2;
         }
         if cause.is::<Interrupted>() {

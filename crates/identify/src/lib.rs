@@ -1,6 +1,6 @@
 //! System identification of the kinetic model's bench parameters
 //! (`dynamics::Bench`) from the bench's own logs (`cpgwalk run --log`,
-//! `crates/cli/src/bench_log.rs`); the CLI's `cpgwalk identify` and Python's
+//! `crates/bench-host/src/schema.rs`); the CLI's `cpgwalk identify` and Python's
 //! `cpgwalk.identify` are this crate's glue.
 //!
 //! Each log is replayed through the one simulator of the bench: a noise-free
