@@ -12,7 +12,8 @@
 //! - [`cycle`]: [`drive`], the one cycle loop every back-end uses (deadlines, skipped cycles,
 //!   read → step → write, device faults, release), and what it measured ([`LoopStats`], with
 //!   the fixed-memory [`Histogram`] of [`jitter`]).
-//! - [`text`]: what each event, fault, end and release says.
+//! - [`text`]: what each event, fault, end and release says; [`report`]: the end of a run
+//!   (the log's last event and result metadata).
 //! - [`log`]: the bench log ([`BenchLog`]: MCAP written on its own thread, with a
 //!   [`LogTap`] that sees each message, e.g. a live view), whose channels are defined once in
 //!   [`schema`].
@@ -25,6 +26,7 @@ pub mod device;
 pub mod jitter;
 pub mod log;
 pub mod realtime;
+pub mod report;
 pub mod schema;
 pub mod text;
 pub mod time;
@@ -32,5 +34,7 @@ pub mod time;
 pub use cycle::{LoopStats, StanceStats, drive};
 pub use device::{Device, Serial, SetupError, open_device};
 pub use jitter::{Histogram, Jitter};
-pub use log::{BenchLog, ClosedLog, LogCounts, LogError, LogEvent, LogTap, finish_log, level};
+pub use log::{BenchLog, LogCounts, LogError, LogEvent, LogTap};
+pub use report::{ClosedLog, finish_log};
+pub use schema::level;
 pub use time::{Pacer, SetupClock, SimulatedTime, WallClock, WallPaced};

@@ -7,34 +7,33 @@
 //!
 //! Same conventions as the rollout logs: `log_time = publish_time =` ns since the run
 //! started, a JSON schema on every channel, zstd chunks of 64 KiB (a crash loses at most
-//! one), and the summary written at the end. [`finish_log`] writes a run's last event and
-//! its result metadata and closes the log.
+//! one), and the summary written at the end. `finish_log` (`report.rs`) writes a run's
+//! last event and its result metadata and closes the log.
 
 use std::collections::BTreeMap;
-use std::fmt;
 use std::fs::File;
 use std::io::{BufWriter, Write as _};
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
 use std::thread::JoinHandle;
 
-use bench_io::controller::{Controller, CycleRecord, Event, Pattern};
+use bench_io::controller::{CycleRecord, Event};
 
-use crate::cycle::LoopStats;
 use crate::schema::{
     FIRST_LEG_CHANNEL, LOG_CHANNEL, RESULT_METADATA, RUN_METADATA, SAMPLE_CHANNEL, channels,
-    leg_message, log_message, sample_message,
+    leg_message, level, log_message, sample_message,
 };
-use crate::text::log_event_text;
+use crate::text::event_text;
 
-/// Log levels, as `foxglove.Log` numbers them.
-pub mod level {
-    /// Information.
-    pub const INFO: u8 = 2;
-    /// A warning.
-    pub const WARNING: u8 = 3;
-    /// An error.
-    pub const ERROR: u8 = 4;
+/// The log level and text of an event the loop queues.
+pub fn log_event_text(event: LogEvent) -> (u8, &'static str) {
+    match event {
+        LogEvent::Approach => (
+            level::INFO,
+            "approach: from the safe pose to the gait's first pose",
+        ),
+        LogEvent::Controller(e) => event_text(e),
+    }
 }
 
 /// An event the cycle loop queues: a code, formatted on the writer thread
@@ -393,99 +392,4 @@ impl Drop for BenchLog {
             let _ = handle.join();
         }
     }
-}
-
-/// A closed log: what was written, for the run's last line ([`fmt::Display`]: "log: 1000
-/// samples, 5 events").
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct ClosedLog {
-    /// What the writer wrote.
-    pub counts: LogCounts,
-    /// Samples dropped because the writer fell behind.
-    pub dropped: u64,
-    /// Whether there was a file (else only the tap was fed).
-    pub has_file: bool,
-}
-
-impl fmt::Display for ClosedLog {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "{}: {} samples, {} events",
-            if self.has_file { "log" } else { "live view" },
-            self.counts.samples,
-            self.counts.events
-        )?;
-        if self.dropped > 0 {
-            write!(
-                f,
-                ", {} samples dropped (the writer fell behind)",
-                self.dropped
-            )?;
-        }
-        Ok(())
-    }
-}
-
-/// Writes a run's last event (`message`, an error, or `done: …`) at `t_end` and the result
-/// metadata (`outcome`, the message, the controller's counts, the loop's timing, the IR body
-/// positions; for two legs, each of `legs`' stance), and closes the log.
-pub fn finish_log(
-    mut log: BenchLog,
-    t_end: u64,
-    message: Option<&str>,
-    outcome: &str,
-    ctrl: &Controller<impl Pattern>,
-    stats: &LoopStats,
-    legs: &[String],
-) -> Result<ClosedLog, LogError> {
-    let summary = ctrl.summary();
-    let lat = stats.latencies.jitter();
-    let per = stats.period_deviations.jitter();
-    let fmt_x = |x: Option<f64>| x.map_or("n/a".to_string(), |x| format!("{x:.4}"));
-    match message {
-        Some(m) => log.message(t_end, level::ERROR, m),
-        None if legs.is_empty() => log.message(
-            t_end,
-            level::INFO,
-            "done: the walk is over, the leg is at the safe pose",
-        ),
-        None => log.message(
-            t_end,
-            level::INFO,
-            "done: the walk is over, the legs are at their safe poses",
-        ),
-    }
-    let mut result = BTreeMap::new();
-    let mut put = |key: &str, value: String| {
-        result.insert(key.to_string(), value);
-    };
-    put("outcome", outcome.to_string());
-    put("message", message.unwrap_or_default().to_string());
-    put("cycles", summary.cycles.to_string());
-    put("walk_cycles", summary.walk_cycles.to_string());
-    put("missed_deadlines", summary.missed.to_string());
-    put("latency_p50_us", format!("{:.1}", lat.p50_us));
-    put("latency_p99_us", format!("{:.1}", lat.p99_us));
-    put("latency_max_us", format!("{:.1}", lat.max_us));
-    put("period_jitter_p50_us", format!("{:.1}", per.p50_us));
-    put("period_jitter_p99_us", format!("{:.1}", per.p99_us));
-    put("period_jitter_max_us", format!("{:.1}", per.max_us));
-    put("x_walk_start_m", fmt_x(summary.x_walk_start));
-    put("x_end_m", fmt_x(summary.x_end));
-    for (name, s) in legs.iter().zip(&stats.stance) {
-        put(
-            &format!("{name}_stance_cycles"),
-            s.stance_cycles.to_string(),
-        );
-        put(&format!("{name}_touchdowns"), s.touchdowns.to_string());
-    }
-    let dropped = log.dropped();
-    let has_file = log.has_file();
-    let counts = log.finish(result)?;
-    Ok(ClosedLog {
-        counts,
-        dropped,
-        has_file,
-    })
 }

@@ -50,6 +50,16 @@ pub const LOG_CHANNEL: usize = 1;
 /// Index of the first leg's channel in [`channels`] (a two-leg run's), the second's after it.
 pub const FIRST_LEG_CHANNEL: usize = 2;
 
+/// Log levels, as `foxglove.Log` numbers them.
+pub mod level {
+    /// Information.
+    pub const INFO: u8 = 2;
+    /// A warning.
+    pub const WARNING: u8 = 3;
+    /// An error.
+    pub const ERROR: u8 = 4;
+}
+
 /// One channel of the log: the same in the MCAP file and in the live view.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ChannelSpec {

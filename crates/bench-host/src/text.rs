@@ -1,15 +1,13 @@
-//! What a bench run says: the text of each controller event ([`event_text`]) and of the
-//! log's own events ([`log_event_text`]), each fault with what to do about it
-//! ([`describe`]), how the leg ended ([`end_text`]), and a leg's stance over the walk
-//! ([`stance_text`]). Printing them is the caller's.
+//! What a bench run says: the text of each controller event ([`event_text`]), each fault
+//! with what to do about it ([`describe`]), how the leg ended ([`end_text`]), and the run's
+//! outcome ([`outcome`]). Printing them is the caller's.
 
 use std::path::Path;
 
 use bench_io::ErrorKind;
 use bench_io::controller::{ControllerConfig, End, Event, Fault, ReleaseReason};
 
-use crate::cycle::StanceStats;
-use crate::log::{LogEvent, level};
+use crate::schema::level;
 
 /// The log level and text of a controller event.
 pub fn event_text(event: Event) -> (u8, &'static str) {
@@ -32,17 +30,6 @@ pub fn release_text(reason: ReleaseReason) -> &'static str {
             "release: the safe pose was not reached in time, so the joints are released"
         }
         ReleaseReason::SecondStop => "release: a second Ctrl-C, so the joints are released",
-    }
-}
-
-/// The log level and text of an event the loop queues.
-pub fn log_event_text(event: LogEvent) -> (u8, &'static str) {
-    match event {
-        LogEvent::Approach => (
-            level::INFO,
-            "approach: from the safe pose to the gait's first pose",
-        ),
-        LogEvent::Controller(e) => event_text(e),
     }
 }
 
@@ -110,20 +97,6 @@ pub fn end_text(end: End, release: Option<ReleaseReason>) -> &'static str {
         (End::NothingMoved, _) => " before anything moved",
         (End::Running, _) => "",
     }
-}
-
-/// A leg's stance over the walk, in a phrase: "front leg: stance 52 % of the walk, 9
-/// touchdowns".
-pub fn stance_text(name: &str, s: &StanceStats) -> String {
-    let percent = if s.walk_cycles == 0 {
-        0.0
-    } else {
-        100.0 * s.stance_cycles as f64 / s.walk_cycles as f64
-    };
-    format!(
-        "{name} leg: stance {percent:.0} % of the walk, {} touchdowns",
-        s.touchdowns
-    )
 }
 
 /// The run's outcome as the log's result metadata names it: `completed`, `interrupted`, or

@@ -1,9 +1,10 @@
 //! What `cpgwalk run` prints at the end: the figures (for two legs, each leg's stance and
 //! touchdowns over the walk), the log's last line, and the outcome as the exit status. The
-//! texts are `bench_host::text`'s, the log's result metadata `bench_host::finish_log`'s.
+//! texts are `bench_host::text`'s, the log's result metadata `bench_host::report`'s.
 
 use anyhow::{Result, anyhow};
-use bench_host::text::{describe, end_text, outcome, stance_text};
+use bench_host::report::stance_text;
+use bench_host::text::{describe, end_text, outcome};
 use bench_host::{BenchLog, LoopStats};
 use bench_io::Protocol;
 use bench_io::controller::{Controller, Fault, Pattern};
