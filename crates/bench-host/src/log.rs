@@ -65,7 +65,11 @@ pub trait LogTap: Send {
 #[non_exhaustive]
 pub enum LogError {
     /// The file cannot be created.
-    #[error("cannot create the log {}", path.display())]
+    #[error(
+        "cannot create the log {} (check that its directory exists and that you may write \
+         there)",
+        path.display()
+    )]
     Create {
         /// The file.
         path: PathBuf,
@@ -78,8 +82,8 @@ pub enum LogError {
     /// Writing the MCAP file failed.
     #[error("writing the MCAP log")]
     Mcap(#[source] mcap::McapError),
-    /// Writing a message or the file failed.
-    #[error("writing the MCAP log")]
+    /// Writing a message or the file failed (e.g. the disk is full).
+    #[error("writing the MCAP log (is the disk full?)")]
     Io(#[source] std::io::Error),
     /// A message could not be made.
     #[error("writing the MCAP log: a message")]
