@@ -66,6 +66,7 @@ fn calibration_of(
 }
 
 /// Opens `device` (`"mock"` or a serial port) for one leg; Ctrl-C gives up the bring-up.
+#[allow(clippy::too_many_arguments)]
 fn open(
     py: Python<'_>,
     device: &str,

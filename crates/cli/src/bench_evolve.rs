@@ -299,8 +299,8 @@ fn operator(interrupts: Arc<AtomicU32>) -> Box<bench_host::trials::Operator> {
 fn drive_search(trials: &mut BenchTrials, driver: &mut Driver, quiet: bool) -> Result<()> {
     let objective = trials.setup().objective;
     // Trials recorded after the optimiser's state was last saved are booked again.
-    for r in trials.trials()[driver.search.booked as usize..].to_vec() {
-        driver.book(&r, objective)?;
+    for r in &trials.trials()[driver.search.booked as usize..] {
+        driver.book(r, objective)?;
     }
     while let Some((purpose, genes)) = driver.next(trials) {
         let r = trials
