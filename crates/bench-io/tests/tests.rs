@@ -7,6 +7,9 @@ mod calibration;
 mod controller;
 /// Sensor curves and their inversions.
 mod curves;
+/// The damage scenarios of `benches/damage/` on the mock's dynamic plant.
+#[cfg(feature = "mock")]
+mod damage;
 /// The host-side drivers against scripted streams.
 mod drivers;
 /// Published byte vectors for Dynamixel Protocol 2.0 (e-manual examples, CRC check value).

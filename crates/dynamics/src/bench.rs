@@ -88,7 +88,8 @@ pub(crate) fn range_pair<'de, D: serde::Deserializer<'de>>(d: D) -> Result<[f64;
     d.deserialize_seq(Pair)
 }
 
-/// The two position servos (hip and knee, identical).
+/// The two position servos (hip and knee): the same servo model, each joint's at its own
+/// strength (`hip_strength`, `knee_strength`: 1 for both on the nominal bench).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
@@ -103,6 +104,13 @@ pub struct Servo {
     pub armature: f64,
     /// Servo frame (s): the reference is latched at frame boundaries and held in between.
     pub frame: f64,
+    /// The hip servo's strength: the fraction of `kp` and `torque_limit` it has (1: all).
+    /// The back-EMF damping `torque_limit/no_load_speed` stays that of the full servo, so a
+    /// weak servo is one at a fraction of its supply voltage: its stall torque and no-load
+    /// speed both fall by the factor (`benches/damage/weak-knee.toml`).
+    pub hip_strength: f64,
+    /// The knee servo's strength, as [`hip_strength`](Self::hip_strength).
+    pub knee_strength: f64,
 }
 
 /// The foot-ground contact: a compliant one-sided penalty with regularised Coulomb friction.
@@ -120,6 +128,11 @@ pub struct FootContact {
     pub slip_speed: f64,
     /// Stance is a normal force above this (N).
     pub stance_force: f64,
+    /// The fraction of the normal force the foot's force sensors (the FSRs) read: 1 as
+    /// calibrated, 0 a dead sensor (`benches/damage/dead-fsr.toml`). It changes what is
+    /// sensed, never the contact: the mock bench's FSRs and the simulated feedback's foot
+    /// load ([`Bench::load_per_newton`]) read `fsr_gain` times the force.
+    pub fsr_gain: f64,
 }
 
 /// The joint stops at the ends of the hip and knee ranges: stiff one-sided penalties of the
@@ -330,7 +343,7 @@ macro_rules! param {
 /// `docs/dynamics.md`'s) and keep the step's arithmetic finite: the stiff terms enter the
 /// implicit update as `k h²` and `c h` at the internal step `h = 1/8 ms`; the lower ends of
 /// the regularisation speeds keep `1/v_s³` finite. `docs/limits.md` gives each reason.
-pub const BENCH_PARAMS: [BenchParam; 27] = [
+pub const BENCH_PARAMS: [BenchParam; 30] = [
     param!(
         "gravity",
         gravity,
@@ -552,6 +565,26 @@ pub const BENCH_PARAMS: [BenchParam; 27] = [
         })
     ),
     param!(
+        "servo.hip_strength",
+        servo.hip_strength,
+        "",
+        0.0,
+        true,
+        1.0,
+        "must be within [0, 1] (the fraction of servo.kp and servo.torque_limit the hip servo has; 0 drives nothing)",
+        None
+    ),
+    param!(
+        "servo.knee_strength",
+        servo.knee_strength,
+        "",
+        0.0,
+        true,
+        1.0,
+        "must be within [0, 1] (the fraction of servo.kp and servo.torque_limit the knee servo has; 0 drives nothing)",
+        None
+    ),
+    param!(
         "contact.friction",
         contact.friction,
         "",
@@ -607,6 +640,16 @@ pub const BENCH_PARAMS: [BenchParam; 27] = [
         None
     ),
     param!(
+        "contact.fsr_gain",
+        contact.fsr_gain,
+        "",
+        0.0,
+        true,
+        10.0,
+        "must be within [0, 10] (the fraction of the normal force the foot's FSRs read; 0 is a dead sensor)",
+        None
+    ),
+    param!(
         "stops.stiffness",
         stops.stiffness,
         "N·m/rad",
@@ -635,6 +678,19 @@ impl Bench {
         let l = &self.links;
         self.gravity
             * (self.carriage.mass + l.thigh_mass + l.knee_mass + l.shank_mass + l.foot_mass)
+    }
+
+    /// The foot's sensed load per newton of normal force (1/N): `contact.fsr_gain` over the
+    /// [`weight`](Self::weight), what the feedback's foot load multiplies the normal force
+    /// by (`1/weight` to the bit at the nominal `fsr_gain = 1`).
+    pub fn load_per_newton(&self) -> f64 {
+        self.contact.fsr_gain / self.weight()
+    }
+
+    /// Each servo's `(kp, torque_limit)` at its strength, hip then knee (N·m/rad, N·m).
+    pub fn servo_drive(&self) -> [(f64, f64); 2] {
+        let s = &self.servo;
+        [s.hip_strength, s.knee_strength].map(|k| (s.kp * k, s.torque_limit * k))
     }
 
     /// The nominal bench (see `docs/dynamics.md` for where each value comes from).
@@ -667,6 +723,8 @@ impl Bench {
             no_load_speed: 6.0,
             armature: 1e-3,
             frame: 0.020,
+            hip_strength: 1.0,
+            knee_strength: 1.0,
         },
         contact: FootContact {
             friction: 0.8,
@@ -674,6 +732,7 @@ impl Bench {
             damping: 3.0,
             slip_speed: 1e-2,
             stance_force: 0.05,
+            fsr_gain: 1.0,
         },
         stops: Stops {
             stiffness: 1e3,
@@ -822,11 +881,72 @@ mod tests {
         bench.carriage.mass = 0.7;
         bench.links.l1 = 0.11;
         bench.servo.kp = 4.0;
+        bench.servo.knee_strength = 0.35;
         bench.contact.friction = 0.5;
+        bench.contact.fsr_gain = 0.0;
         bench.stops.damping = 2.0;
         assert_eq!(Bench::from_toml(&bench.to_toml()).unwrap(), bench);
         let (_, ranges) = Bench::from_toml_with_ranges(&bench.to_toml()).unwrap();
         assert_eq!(ranges, None);
+    }
+
+    /// Each servo drives at its own strength: at a large error the first internal step's
+    /// torque (from rest, so no back-EMF) is each joint's clipped stall torque.
+    #[test]
+    fn each_servo_drives_at_its_strength() {
+        let first_torque = |bench: &Bench| {
+            let mut leg = crate::DynamicLeg::new((), bench, 1.25e-4, 1).unwrap();
+            let hip = crate::start_hip_angle(bench);
+            leg.step(hip + 1.0, 1.0).torque
+        };
+        assert_eq!(first_torque(&Bench::NOMINAL), [1.0, 1.0]);
+        let mut weak = Bench::NOMINAL;
+        weak.servo.knee_strength = 0.35;
+        assert_eq!(first_torque(&weak), [1.0, 0.35]);
+        assert_eq!(weak.servo_drive(), [(10.0, 1.0), (3.5, 0.35)]);
+        weak.servo.hip_strength = 0.0;
+        assert_eq!(first_torque(&weak), [0.0, 0.35]);
+        let e = Bench::from_toml("[servo]\nknee_strength = 1.5\n").unwrap_err();
+        assert!(
+            e.to_string().contains("bench.servo.knee_strength = 1.5"),
+            "{e}"
+        );
+    }
+
+    /// The sensed load per newton is `1/weight` to the bit at the nominal gain, zero for a
+    /// dead sensor.
+    #[test]
+    fn the_fsr_gain_scales_the_sensed_load() {
+        let n = Bench::NOMINAL;
+        assert_eq!(n.load_per_newton().to_bits(), (1.0 / n.weight()).to_bits());
+        let mut dead = n;
+        dead.contact.fsr_gain = 0.0;
+        assert_eq!(dead.load_per_newton(), 0.0);
+        let e = Bench::from_toml("[contact]\nfsr_gain = -1\n").unwrap_err();
+        assert!(e.to_string().contains("bench.contact.fsr_gain"), "{e}");
+    }
+
+    /// The MuJoCo export carries each servo at its strength and a sensor gain other than 1.
+    #[test]
+    fn the_mjcf_carries_each_servo_strength_and_the_fsr_gain() {
+        let mut b = Bench::NOMINAL;
+        b.servo.knee_strength = 0.35;
+        b.contact.fsr_gain = 0.0;
+        let hip = r#"<position name="hip" joint="theta2" kp="10.0" forcerange="-1.0 1.0"/>"#;
+        let knee = r#"<position name="knee" joint="theta3" kp="3.5" forcerange="-0.35 0.35"/>"#;
+        let xml = crate::mjcf(&b);
+        assert!(xml.contains(hip) && xml.contains(knee), "{xml}");
+        assert!(
+            xml.contains(r#"<numeric name="fsr_gain" data="0.0"/>"#),
+            "{xml}"
+        );
+        assert!(!crate::mjcf(&Bench::NOMINAL).contains("<custom>"));
+        let two = crate::mjcf_two_legs(&b, [0.06, -0.06]).unwrap();
+        assert!(two.contains(r#"joint="theta3_2" kp="3.5" forcerange="-0.35 0.35""#));
+        assert!(
+            two.contains(r#"<numeric name="fsr_gain" data="0.0"/>"#),
+            "{two}"
+        );
     }
 
     #[test]

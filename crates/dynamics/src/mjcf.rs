@@ -51,7 +51,7 @@ pub const MJCF_TIMESTEP: f64 = 1e-3;
 /// angle from the vertical being `θ2 − θ3`). Each body carries one `<inertial>` with the
 /// exact composite mass, centre of mass and inertia of the model; only the foot sphere
 /// collides, with the plane `z = −r`. The servos are `position` actuators (`kp`, `forcerange
-/// ±τ_max`) with the back-EMF damping `τ_max/ω0` and the armature on their joints; the rail's
+/// ±τ_max`, each at its joint's strength) with the back-EMF damping `τ_max/ω0` and the armature on their joints; the rail's
 /// viscous friction is the slide's `damping`, its Coulomb friction `frictionloss` (a
 /// constraint in MuJoCo, regularised in our model). With `carriage.one_sided` the carriage
 /// also slides along +z (joint `y_b`, after `x_b` in `qpos`) above a lower limit at its rest
@@ -75,6 +75,7 @@ pub fn mjcf(bench: &Bench) -> String {
         shank_inertia,
     } = Bodies::of(bench);
     let damping = bench.servo_damping();
+    let drive = bench.servo_drive();
     let s = &bench.servo;
     let c = &bench.carriage;
     let mu = bench.contact.friction;
@@ -106,9 +107,9 @@ pub fn mjcf(bench: &Bench) -> String {
     </body>
   </worldbody>
   <actuator>
-    <position name="hip" joint="theta2" kp="{kp:?}" forcerange="{nt:?} {t:?}"/>
-    <position name="knee" joint="theta3" kp="{kp:?}" forcerange="{nt:?} {t:?}"/>
-  </actuator>
+    <position name="hip" joint="theta2" kp="{kp_hip:?}" forcerange="{nt_hip:?} {t_hip:?}"/>
+    <position name="knee" joint="theta3" kp="{kp_knee:?}" forcerange="{nt_knee:?} {t_knee:?}"/>
+  </actuator>{custom}
 </mujoco>
 "#,
         lift = if c.one_sided {
@@ -135,9 +136,29 @@ pub fn mjcf(bench: &Bench) -> String {
         sm = shank_mass,
         si = shank_inertia,
         nl2 = -l2,
-        kp = s.kp,
-        nt = -s.torque_limit,
-        t = s.torque_limit,
+        kp_hip = drive[0].0,
+        nt_hip = -drive[0].1,
+        t_hip = drive[0].1,
+        kp_knee = drive[1].0,
+        nt_knee = -drive[1].1,
+        t_knee = drive[1].1,
+        custom = fsr_gain_numeric(bench),
+    );
+    x
+}
+
+/// The foot sensors' gain as an MJCF `<custom>` number named `fsr_gain`, which the MuJoCo
+/// bench's FSRs read (MuJoCo has no force sensor of its own); nothing at the nominal gain 1,
+/// so the nominal export is unchanged.
+fn fsr_gain_numeric(bench: &Bench) -> String {
+    let gain = bench.contact.fsr_gain;
+    if gain == 1.0 {
+        return String::new();
+    }
+    let mut x = String::new();
+    let _ = write!(
+        x,
+        "\n  <custom>\n    <numeric name=\"fsr_gain\" data=\"{gain:?}\"/>\n  </custom>"
     );
     x
 }
@@ -171,6 +192,7 @@ pub fn mjcf_two_legs(bench: &Bench, hip_x: [f64; 2]) -> Result<String, DynamicsE
     let (l1, l2, r) = (l.l1, l.l2, l.foot_radius);
     let b = Bodies::of(bench);
     let damping = bench.servo_damping();
+    let drive = bench.servo_drive();
     let s = &bench.servo;
     let c = &bench.carriage;
     let mu = bench.contact.friction;
@@ -209,11 +231,14 @@ pub fn mjcf_two_legs(bench: &Bench, hip_x: [f64; 2]) -> Result<String, DynamicsE
         let _ = write!(
             actuators,
             r#"
-    <position name="hip_{n}" joint="theta2_{n}" kp="{kp:?}" forcerange="{nt:?} {t:?}"/>
-    <position name="knee_{n}" joint="theta3_{n}" kp="{kp:?}" forcerange="{nt:?} {t:?}"/>"#,
-            kp = s.kp,
-            nt = -s.torque_limit,
-            t = s.torque_limit,
+    <position name="hip_{n}" joint="theta2_{n}" kp="{kp_hip:?}" forcerange="{nt_hip:?} {t_hip:?}"/>
+    <position name="knee_{n}" joint="theta3_{n}" kp="{kp_knee:?}" forcerange="{nt_knee:?} {t_knee:?}"/>"#,
+            kp_hip = drive[0].0,
+            nt_hip = -drive[0].1,
+            t_hip = drive[0].1,
+            kp_knee = drive[1].0,
+            nt_knee = -drive[1].1,
+            t_knee = drive[1].1,
         );
     }
     let mut x = String::new();
@@ -232,9 +257,10 @@ pub fn mjcf_two_legs(bench: &Bench, hip_x: [f64; 2]) -> Result<String, DynamicsE
     </body>
   </worldbody>
   <actuator>{actuators}
-  </actuator>
+  </actuator>{custom}
 </mujoco>
 "#,
+        custom = fsr_gain_numeric(bench),
         gz = -bench.gravity,
         ground = -r,
         hh = l.hip_height,

@@ -57,8 +57,9 @@ pub(crate) struct Params {
     pub(crate) h2: f64,
     pub(crate) substeps: u32,
     pub(crate) frame_steps: u64,
-    pub(crate) kp: f64,
-    pub(crate) torque_limit: f64,
+    /// Each servo's gain and stall torque at its strength (hip, knee).
+    pub(crate) kp: [f64; 2],
+    pub(crate) torque_limit: [f64; 2],
     pub(crate) servo_damping: f64,
     pub(crate) servo_damping_h: f64,
     pub(crate) rail_viscous: f64,
@@ -95,6 +96,7 @@ impl Params {
             }
         };
         let l = &bench.links;
+        let [(kp_hip, limit_hip), (kp_knee, limit_knee)] = bench.servo_drive();
         Ok(Params {
             inertia: Inertia::of(bench),
             l1: l.l1,
@@ -105,8 +107,8 @@ impl Params {
             h2: h * h,
             substeps,
             frame_steps,
-            kp: bench.servo.kp,
-            torque_limit: bench.servo.torque_limit,
+            kp: [kp_hip, kp_knee],
+            torque_limit: [limit_hip, limit_knee],
             servo_damping: bench.servo_damping(),
             servo_damping_h: bench.servo_damping() * h,
             rail_viscous: bench.carriage.viscous,
@@ -263,8 +265,8 @@ pub(crate) fn clip<L: Lane>(x: L, limit: L) -> L {
     L::select(x.gt(limit), limit, L::select(x.lt(-limit), -limit, x))
 }
 
-/// A leg's servo torques on `(θ2, θ3)`: the clipped P term on the latched `reference` (zero
-/// for a released servo) minus the back-EMF damping (implicit in the step, like MuJoCo's
+/// A leg's servo torques on `(θ2, θ3)`: the clipped P term on the latched `reference`, each
+/// joint at its own gain and stall torque (its strength; zero for a released servo) minus the back-EMF damping (implicit in the step, like MuJoCo's
 /// joint damping).
 #[inline(always)]
 pub(crate) fn servo_torque<L: Lane>(
@@ -275,10 +277,9 @@ pub(crate) fn servo_torque<L: Lane>(
     enabled: [bool; 2],
 ) -> [L; 2] {
     let z = angles[0].splat(0.0);
-    let tmax = z + p.torque_limit;
     let mut drive = [
-        clip((reference[0] - angles[0]) * p.kp, tmax),
-        clip((reference[1] - angles[1]) * p.kp, tmax),
+        clip((reference[0] - angles[0]) * p.kp[0], z + p.torque_limit[0]),
+        clip((reference[1] - angles[1]) * p.kp[1], z + p.torque_limit[1]),
     ];
     // A released servo: no drive (a scalar flag, the same for every lane).
     for (d, on) in drive.iter_mut().zip(enabled) {

@@ -319,7 +319,9 @@ impl Simulator {
             Plant::Kinematic => Walker::new(cpg, Leg::new(self.settings.leg)),
             Plant::Dynamic { bench, substeps } => {
                 match DynamicLeg::new((), &bench, self.settings.dt, substeps) {
-                    Ok(leg) => Walker::dynamic(cpg, leg, self.settings.leg, bench.weight()),
+                    Ok(leg) => {
+                        Walker::dynamic(cpg, leg, self.settings.leg, bench.load_per_newton())
+                    }
                     // Validated in `Simulator::new`; a kinematic leg rather than a panic.
                     Err(_) => Walker::new(cpg, Leg::new(self.settings.leg)),
                 }

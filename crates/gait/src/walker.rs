@@ -113,7 +113,8 @@ enum Plant {
     Dynamic {
         leg: DynamicLeg,
         state: DynamicState,
-        /// `1 / weight`: the normal force as the foot's load.
+        /// `fsr_gain / weight` (`Bench::load_per_newton`): the normal force as the foot's
+        /// sensed load.
         inv_weight: f64,
     },
     /// Two kinematic legs on one carriage, the second with its own CPGs.
@@ -167,13 +168,14 @@ impl Walker {
     }
 
     /// The dynamic leg, in its start pose at rest (`dynamics::DynamicsLanes::new`): sample 0
-    /// is that pose, with no contact force yet. `weight` (N, `Bench::weight`) scales the
-    /// normal force into the feedback's foot load.
+    /// is that pose, with no contact force yet. `load_per_newton` (1/N,
+    /// `Bench::load_per_newton`: the FSRs' gain over the weight) scales the normal force into
+    /// the feedback's foot load.
     pub fn dynamic(
         cpg: LegCpg,
         leg: DynamicLeg,
         geometry: kinematics::LegGeometry,
-        weight: f64,
+        load_per_newton: f64,
     ) -> Self {
         let pose = dynamic_pose(&leg, false);
         Self {
@@ -182,7 +184,7 @@ impl Walker {
             plant: Plant::Dynamic {
                 leg,
                 state: DynamicState::default(),
-                inv_weight: 1.0 / weight,
+                inv_weight: load_per_newton,
             },
             pose,
             speed: 0.0,

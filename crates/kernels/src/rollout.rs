@@ -529,7 +529,8 @@ fn rollout_dynamic<L: Lane, O: OscillatorBatch<L>>(
         CostLanes::new(start[0], dynamics::MAX_STOP_OVERTRAVEL).with_joint_max(spec.joint_max);
     let mut diverged = [0_u64; MAX_LANES];
     let lanes = L::LANES.min(count);
-    let inv_weight = 1.0 / bench.weight();
+    // `fsr_gain / weight`: the sensed load per newton (`1 / weight` at the nominal gain).
+    let inv_weight = bench.load_per_newton();
     let mut senses = Senses {
         load: start[0].splat(0.0),
         angles: Joints {

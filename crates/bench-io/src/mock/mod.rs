@@ -13,7 +13,8 @@
 //!   it coasts after lift-off; the foot presses on and slides over a compliant ground, so it
 //!   slips. A released servo exerts no torque but its damping, and the leg sinks under
 //!   gravity. The measured angles, `x_b` and stance (contact force above
-//!   `contact.stance_force`) are the model's; the FSRs feel its contact normal force.
+//!   `contact.stance_force`) are the model's; the FSRs feel its contact normal force (times
+//!   the bench's `contact.fsr_gain`: 0 is a dead sensor).
 //! - **Kinematic**: a [`ServoModel`] per joint (frame latch, deadband, slew, lag) whose
 //!   output angles are the *commands* of the model's hybrid leg ([`kinematics::Leg`]), so the
 //!   body moves by the same flight/touchdown/stance/lift-off rule as in `gait`, only with
@@ -734,10 +735,15 @@ impl MockBench {
     }
 
     /// The ADC counts of every sensor of every leg now: the IR and the first leg's FSRs, and
-    /// a two-leg bench's second leg's FSRs. Each foot in stance carries an equal share of the
+    /// a two-leg bench's second leg's FSRs. On the dynamic plant the FSRs feel its bench's
+    /// `contact.fsr_gain` times the contact normal force (0 for a dead sensor,
+    /// `benches/damage/dead-fsr.toml`). Each foot in stance carries an equal share of the
     /// body's weight ([`SensorParams::stance_force_n`]).
     pub fn raw_legs(&mut self) -> (RawSensors, Option<[u16; FOOT_SENSORS]>) {
-        if let Some(load) = self.contact_normal_n() {
+        if let Body::Dynamic(body) = &self.body {
+            // What the FSRs feel of the contact force: `contact.fsr_gain` of it (0: dead).
+            let normal = body.last.map_or(0.0, |s| s.normal);
+            let load = normal * body.bench.contact.fsr_gain;
             return (self.sensors.read_load(&self.calibration, load), None);
         }
         let Some(second) = self.second else {
