@@ -29,7 +29,10 @@
 //! Faults at a moment of your choosing come on stdin, one command a line: `silent S` stops
 //! answering for `S` seconds from now (then it answers again, as a board that browned out
 //! and recovered would not, but a bus with a loose connector does). A test that knows when a
-//! trial runs uses it to fault exactly that trial.
+//! trial runs uses it to fault exactly that trial. `bench FILE` switches the dynamic plant
+//! to that bench file from now on (a damage scenario of `benches/damage/` starting mid-run;
+//! the carriage and the leg keep their state, `MockBench::set_dynamics`), reported on
+//! stderr; a file that cannot be read or used is reported and the plant keeps its bench.
 
 use std::io::{Read, Write};
 use std::time::{Duration, Instant};
@@ -130,13 +133,21 @@ fn parse_faults(specs: &[String]) -> Result<Faults> {
 }
 
 /// A fault command read from stdin.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 enum Command {
     /// Stop answering for this many seconds.
     Silent(f64),
+    /// Switch the dynamic plant to this bench file.
+    Bench(std::path::PathBuf),
 }
 
 fn parse_command(line: &str) -> Option<Command> {
+    let line = line.trim();
+    if let Some(path) = line.strip_prefix("bench ") {
+        // The rest of the line is the path (it may hold spaces).
+        let path = path.trim();
+        return (!path.is_empty()).then(|| Command::Bench(path.into()));
+    }
     let mut words = line.split_whitespace();
     match (words.next(), words.next(), words.next()) {
         (Some("silent"), Some(s), None) => s
@@ -145,6 +156,41 @@ fn parse_command(line: &str) -> Option<Command> {
             .filter(|s: &f64| s.is_finite() && *s >= 0.0 && *s <= 3600.0)
             .map(Command::Silent),
         _ => None,
+    }
+}
+
+/// Switches `bench`'s dynamic plant to the bench file at `path` at `t` s, saying so on
+/// stderr; a file that cannot be used, or the kinematic plant, is reported and changes
+/// nothing. The new bench, if it was switched to.
+fn switch_bench(bench: &mut MockBench, path: &std::path::Path, t: f64) -> Option<dynamics::Bench> {
+    let switched = crate::model::load_bench(path).and_then(|b| {
+        bench.set_dynamics(b).map_err(|e| anyhow::anyhow!("{e}"))?;
+        Ok(b)
+    });
+    match switched {
+        Ok(b) => {
+            let s = &b.servo;
+            eprintln!(
+                "emulate: bench {} at {t:.3} s: servo kp {} (hip x{}, knee x{}), knee range \
+                 {:?}, foot friction {}, carriage mass {} kg, fsr gain {}",
+                path.display(),
+                s.kp,
+                s.hip_strength,
+                s.knee_strength,
+                b.links.knee_range,
+                b.contact.friction,
+                b.carriage.mass,
+                b.contact.fsr_gain,
+            );
+            Some(b)
+        }
+        Err(e) => {
+            eprintln!(
+                "emulate: bench {}: {e:#}; the plant keeps its bench",
+                path.display()
+            );
+            None
+        }
     }
 }
 
@@ -162,7 +208,9 @@ fn stdin_commands() -> std::sync::mpsc::Receiver<Command> {
                     }
                 }
                 None if line.trim().is_empty() => {}
-                None => eprintln!("emulate: unknown command {line:?}: use `silent SECONDS`"),
+                None => eprintln!(
+                    "emulate: unknown command {line:?}: use `silent SECONDS` or `bench FILE`"
+                ),
             }
         }
     });
@@ -197,7 +245,7 @@ pub fn run(args: EmulateArgs) -> Result<()> {
     }
     let protocol = args.protocol;
     let config = mock_config(protocol, args.seed, &args.plant, &robot)?;
-    let variation = match args.vary_every {
+    let mut variation = match args.vary_every {
         None => None,
         Some(s) if s.is_finite() && s > 0.0 => match config.plant {
             bench_io::mock::Plant::Dynamic(nominal) => {
@@ -271,6 +319,13 @@ pub fn run(args: EmulateArgs) -> Result<()> {
                 Command::Silent(seconds) => {
                     eprintln!("emulate: fault injected: silent for {seconds} s at {t:.3} s");
                     silent_until = Some(now + Duration::from_secs_f64(seconds));
+                }
+                Command::Bench(path) => {
+                    let switched = switch_bench(emulator.bench_mut(), &path, t);
+                    // `--vary-every` draws around the bench in force from now on.
+                    if let (Some(b), Some((_, nominal, _))) = (switched, &mut variation) {
+                        *nominal = b;
+                    }
                 }
             }
         }
@@ -380,5 +435,11 @@ mod tests {
         assert_eq!(parse_command("silent -1"), None);
         assert_eq!(parse_command("silent 1 2"), None);
         assert_eq!(parse_command("loud 1"), None);
+        assert_eq!(
+            parse_command(" bench benches/damage/weak knee.toml "),
+            Some(Command::Bench("benches/damage/weak knee.toml".into()))
+        );
+        assert_eq!(parse_command("bench "), None);
+        assert_eq!(parse_command("bench"), None);
     }
 }

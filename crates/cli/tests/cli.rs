@@ -8,6 +8,9 @@ mod bench;
 /// `evolve --device`: trials on the emulated bench over a pty, SIGINT and resume, a faulted
 /// trial, reproducible trials on the mock.
 mod bench_evolve;
+/// The damage scenarios of `benches/damage/`: simulate, evolve, the mock and emulate's
+/// `bench FILE` on stdin.
+mod damage;
 /// `evaluate`: randomised benches, their JSON, reproducing `simulate`, seeds and threads.
 mod evaluate;
 /// `evolve`: the files it writes, determinism across threads, resume, Ctrl-C.
