@@ -55,7 +55,9 @@ pub const MJCF_TIMESTEP: f64 = 1e-3;
 /// viscous friction is the slide's `damping`, its Coulomb friction `frictionloss` (a
 /// constraint in MuJoCo, regularised in our model). With `carriage.one_sided` the carriage
 /// also slides along +z (joint `y_b`, after `x_b` in `qpos`) above a lower limit at its rest
-/// height (MuJoCo's soft limit, our penalty). Angles in radians
+/// height (MuJoCo's soft limit, our penalty). A `contact.fsr_gain` other than 1 (a sensor,
+/// which MuJoCo has none of) is the `<custom>` number `fsr_gain`, which the MuJoCo bench's
+/// FSRs read. Angles in radians
 /// (`<compiler angle="radian"/>`); integrator `Euler` at [`MJCF_TIMESTEP`].
 ///
 /// ```

@@ -4,8 +4,9 @@
         [--bench FILE] [--effects FILE] [--calibration FILE] [--seed N] [--duration S]
 
 Prints the device path on its first stdout line, then serves until killed; ``silent S`` on
-stdin stops answering for S seconds. Bad input (an unreadable or invalid file, a bad value)
-exits with status 2 and a message naming what was wrong.
+stdin stops answering for S seconds, ``bench FILE`` goes on with that bench file's export
+(``cpgwalk export mjcf --bench FILE``) from now on. Bad input (an unreadable or invalid
+file, a bad value) exits with status 2 and a message naming what was wrong.
 """
 
 from __future__ import annotations
@@ -96,7 +97,7 @@ def main(argv: list[str] | None = None) -> int:
     except (BadInput, CalibrationError, EffectsError, PlantError) as e:
         print(f"mujoco_bench: {e}", file=sys.stderr)
         return 2
-    serve(plant, args.protocol, cal, args.duration)
+    serve(plant, args.protocol, cal, args.duration, lambda path: exported_mjcf(Path(path)))
     return 0
 
 

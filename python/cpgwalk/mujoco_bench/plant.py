@@ -154,6 +154,23 @@ class Servo:
         return self.torque
 
 
+def fsr_gain(m: mujoco.MjModel) -> float:
+    """The fraction of the foot's normal force its FSRs read: the MJCF's ``<custom>``
+    number ``fsr_gain`` (``cpgwalk export mjcf`` writes it for a bench file's
+    ``contact.fsr_gain`` other than 1; 0 is a dead sensor), else 1."""
+    i = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_NUMERIC, "fsr_gain")
+    if i < 0:
+        return 1.0
+    adr, size = int(m.numeric_adr[i]), int(m.numeric_size[i])
+    gain = float(m.numeric_data[adr]) if size == 1 else math.nan
+    if not (math.isfinite(gain) and 0.0 <= gain <= 10.0):
+        raise PlantError(
+            "the MJCF's <custom> numeric 'fsr_gain' must be one number within [0, 10] (the "
+            "fraction of the foot's normal force its FSRs read, as contact.fsr_gain)"
+        )
+    return gain
+
+
 def ir_volts(curve: str, cal: Calibration, distance_cm: float) -> float:
     """The Sharp IR's output (V) at a distance (cm): the calibration's own fit, or the
     data sheet's curve with its fold below 6 cm."""
@@ -176,6 +193,7 @@ class Plant:
             raise PlantError(f"MuJoCo cannot load the MJCF: {e}") from e
         m = self.model
         self.data = mujoco.MjData(m)
+        self.protocol = protocol
         self.cal = cal
         self.effects = effects
         self.rng = np.random.default_rng(seed)
@@ -249,6 +267,7 @@ class Plant:
                     )
                 )
             )
+        self.fsr_gain = fsr_gain(m)
         rail = effects.rail
         mjcf_coulomb = float(m.dof_frictionloss[self.x_dof])
         self.coulomb = rail.coulomb_n if rail.coulomb_n is not None else mjcf_coulomb
@@ -276,6 +295,28 @@ class Plant:
         self.x_history.clear()
         self.x_history.append(self.x_b)
         self.ir_held = self.x_b
+
+    def switch_model(self, xml: str) -> None:
+        """Goes on with the MJCF `xml` (another bench's export: a damage scenario starting
+        mid-run) from now on: its servos' gains and stall torques, joint ranges, masses,
+        friction and FSR gain, the carriage and the leg keeping their state, the servos their
+        commands, frame phases and torque."""
+        new = Plant(xml, self.cal, self.effects, self.protocol, 0)
+        if (new.model.nq, new.model.nv) != (self.model.nq, self.model.nv):
+            raise PlantError(
+                "the new MJCF has other joints than the running one (a one-sided rail, or "
+                "another leg): it cannot take over the running bench's state"
+            )
+        new.data.qpos[:] = self.data.qpos
+        new.data.qvel[:] = self.data.qvel
+        mujoco.mj_forward(new.model, new.data)
+        for servo, fresh in zip(self.servos, new.servos, strict=True):
+            servo.p.kp = fresh.p.kp
+            servo.p.stall_torque = fresh.p.stall_torque
+            servo.p.no_load_speed = fresh.p.no_load_speed
+        self.model, self.data = new.model, new.data
+        self.fsr_gain = new.fsr_gain
+        self.coulomb, self.static = new.coulomb, new.static
 
     @property
     def time(self) -> float:
@@ -338,11 +379,12 @@ class Plant:
         return cal.adc.counts(volts)
 
     def fsr_counts(self) -> tuple[int, int]:
-        """The two FSR channels' counts: half the foot's normal force each, drifting and
-        noisy."""
+        """The two FSR channels' counts: half the foot's normal force each (times the MJCF's
+        ``fsr_gain``), drifting and noisy."""
         cal, fe = self.cal, self.effects.fsr
         minutes = self.time / 60.0
-        force = 0.5 * self.normal_force * (1.0 + fe.gain_drift_per_min * minutes)
+        load = self.normal_force * self.fsr_gain
+        force = 0.5 * load * (1.0 + fe.gain_drift_per_min * minutes)
         out = []
         for _ in range(2):
             volts = cal.fsr.volts(force) + fe.offset_drift_v_per_min * minutes

@@ -4,8 +4,9 @@ calibration's baud rate allows (10 bits a byte; a pty itself ignores the baud ra
 
 The contract is ``cpgwalk emulate``'s (crates/cli/src/emulate.rs): the first line on stdout
 is the device path (e.g. ``/dev/pts/3``); stdin takes one command a line, ``silent S`` (stop
-answering for S seconds from now, the plant running on); the bench serves until killed (or
-for ``--duration`` seconds).
+answering for S seconds from now, the plant running on) or ``bench FILE`` (go on with that
+bench file's MJCF export from now on, the state kept: a damage scenario starting mid-run);
+the bench serves until killed (or for ``--duration`` seconds).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import termios
 import time
 import tty
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
 
@@ -37,6 +39,15 @@ def parse_command(line: str) -> float | None:
     except ValueError:
         return None
     return seconds if math.isfinite(seconds) and 0.0 <= seconds <= 3600.0 else None
+
+
+def parse_bench_command(line: str) -> str | None:
+    """The bench file of a ``bench FILE`` line (the rest of the line), or None if the line
+    is not one."""
+    words = line.strip().split(maxsplit=1)
+    if len(words) != 2 or words[0] != "bench":
+        return None
+    return words[1].strip()
 
 
 class FirmataBench:
@@ -197,6 +208,21 @@ class Outbox:
         self.queue.clear()
 
 
+def switch_bench(
+    plant: Plant, path: str, bench_mjcf: Callable[[str], str] | None, now: float
+) -> None:
+    """``bench FILE``: the plant goes on with that bench file's export, reported on stderr;
+    a file that cannot be used is reported and the plant keeps its model."""
+    try:
+        if bench_mjcf is None:
+            raise ValueError("this bench takes no bench files")
+        plant.switch_model(bench_mjcf(path))
+    except ValueError as e:  # BadInput and PlantError are ValueErrors
+        print(f"mujoco_bench: bench {path}: {e}; the plant keeps its model", file=sys.stderr)
+        return
+    print(f"mujoco_bench: bench {path} at {now:.3f} s", file=sys.stderr)
+
+
 def open_pty() -> tuple[int, int, str]:
     """A pseudo-terminal in raw mode: (master, slave, the slave's path)."""
     master, slave = os.openpty()
@@ -205,8 +231,16 @@ def open_pty() -> tuple[int, int, str]:
     return master, slave, os.ttyname(slave)
 
 
-def serve(plant: Plant, protocol: str, cal: Calibration, duration: float | None) -> None:
-    """Opens the pty, prints its path and serves until killed (or `duration` s)."""
+def serve(
+    plant: Plant,
+    protocol: str,
+    cal: Calibration,
+    duration: float | None,
+    bench_mjcf: Callable[[str], str] | None = None,
+) -> None:
+    """Opens the pty, prints its path and serves until killed (or `duration` s).
+    `bench_mjcf` turns a bench file into its MJCF for ``bench FILE`` on stdin (None: the
+    command is refused)."""
     bench: FirmataBench | DynamixelBench = (
         FirmataBench(plant, cal) if protocol == "firmata" else DynamixelBench(plant, cal)
     )
@@ -246,14 +280,18 @@ def serve(plant: Plant, protocol: str, cal: Calibration, duration: float | None)
                 for line in lines:
                     text = line.decode(errors="replace")
                     seconds = parse_command(text)
+                    bench_file = parse_bench_command(text)
                     if seconds is not None:
                         print(
                             f"mujoco_bench: silent for {seconds} s at {now:.3f} s", file=sys.stderr
                         )
                         silent_until = now + seconds
+                    elif bench_file is not None:
+                        switch_bench(plant, bench_file, bench_mjcf, now)
                     elif text.strip():
                         print(
-                            f"mujoco_bench: unknown command {text!r}: use `silent SECONDS`",
+                            f"mujoco_bench: unknown command {text!r}: use `silent SECONDS` or "
+                            "`bench FILE`",
                             file=sys.stderr,
                         )
             now = time.monotonic() - start
