@@ -266,8 +266,8 @@ pub(crate) fn clip<L: Lane>(x: L, limit: L) -> L {
 }
 
 /// A leg's servo torques on `(θ2, θ3)`: the clipped P term on the latched `reference`, each
-/// joint at its own gain and stall torque (its strength; zero for a released servo) minus the back-EMF damping (implicit in the step, like MuJoCo's
-/// joint damping).
+/// joint at its own gain and stall torque (its strength; zero for a released servo), minus
+/// the back-EMF damping (implicit in the step, like MuJoCo's joint damping).
 #[inline(always)]
 pub(crate) fn servo_torque<L: Lane>(
     p: &Params,
