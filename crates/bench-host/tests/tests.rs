@@ -8,3 +8,5 @@ mod cycle;
 mod device;
 /// The bench log: the schema round trip through an MCAP file, the tap, the texts.
 mod log;
+/// The trial session: trials booked and scored, the checkpoint reopened, replay, bad genes.
+mod trials;
