@@ -19,6 +19,9 @@ re-exports them and adds the Python-side pieces:
 - :func:`read_mcap`: a recorded log back into numpy arrays;
 - :func:`identify`: the kinetic model's bench parameters fitted to bench logs (``cpgwalk
   identify``), the fitted bench file and its report;
+- :mod:`cpgwalk.bench`: the test bench from Python, the runtime and trial session of ``cpgwalk
+  run`` and ``evolve --device``: ``bench.run`` one gait on the mock or a serial device,
+  ``bench.BenchTrials`` an ask/tell trial session for any optimiser;
 - :mod:`cpgwalk.plot` (needs the ``plot`` extra): stick figures, animations, displacement,
   CPG outputs, gait diagrams, convergence.
 

@@ -1,14 +1,16 @@
 """Type stubs of the extension module ``cpgwalk._cpgwalk`` (built from ``python/src``)."""
 
 import os
-from pathlib import Path
 from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
 from typing import Any, Final, final
 
 import numpy as np
 import numpy.typing as npt
 
 __all__ = [
+    "BenchTrials",
+    "bench_run",
     "CPG_GENE_NAMES",
     "CPG_KINDS",
     "COLUMNS",
@@ -387,6 +389,7 @@ def bench_run(
     seed: int = 1,
     mock_bench: str | None = None,
 ) -> dict[str, Any]: ...
+
 @final
 class BenchTrials:
     def __new__(

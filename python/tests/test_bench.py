@@ -19,8 +19,8 @@ import numpy as np
 import pytest
 
 import cpgwalk
-from cpgwalk import bench
 from conftest import cli_binary
+from cpgwalk import bench
 
 PYTHON_DIR = Path(__file__).resolve().parent.parent
 
@@ -39,9 +39,7 @@ def rows(path: Path) -> list[dict[str, str]]:
 
 
 def test_a_gait_runs_on_the_mock_bench_the_same_every_time(tmp_path: Path) -> None:
-    runs = [
-        bench.run(duration=2.0, log=tmp_path / f"{i}.mcap", seed=4) for i in range(2)
-    ]
+    runs = [bench.run(duration=2.0, log=tmp_path / f"{i}.mcap", seed=4) for i in range(2)]
     for r in runs:
         assert r["fault"] is None
         assert r["costs"] is not None and r["costs"].violation == 0.0
@@ -202,7 +200,7 @@ def test_pycma_drives_twelve_trials_on_the_mock_interrupted_and_resumed(tmp_path
     genes = [n for n in cpgwalk.GENE_NAMES]
     assert [r["cost"] for r in resumed[:done]] == [r["cost"] for r in reference[:done]]
     same = 4 * (done // 4 + 1)
-    for r, ref in zip(resumed[:same], reference[:same]):
+    for r, ref in zip(resumed[:same], reference[:same], strict=True):
         assert [r[g] for g in genes] == [ref[g] for g in genes]
 
 
