@@ -8,7 +8,7 @@
 //! - [`file`](mod@file): `Gait`, `load_gait`, `save_gait` (the gait file via `gait::file`).
 //! - [`evaluator`]: `Evaluator` (batches on a rayon pool, GIL released).
 //! - [`optimizer`]: `Optimizer` (ask/tell, in-process runs, checkpoints).
-//! - [`bench`]: `bench_run` and `BenchTrials`, the bench from Python (`cpgwalk.bench`).
+//! - [`bench`](mod@bench): `bench_run` and `BenchTrials`, the bench from Python (`cpgwalk.bench`).
 //! - [`errors`]: the exception classes.
 
 pub mod bench;
