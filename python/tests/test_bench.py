@@ -242,10 +242,15 @@ def test_bad_input_is_refused_naming_the_argument(tmp_path: Path) -> None:
     assert e.value.field == "out"
 
 
+# The child's Ctrl-C is Python's KeyboardInterrupt, as in a terminal or a notebook, even where
+# the test runs with SIGINT ignored (a background job of a script inherits that, and Python
+# keeps an ignored SIGINT ignored).
 CTRL_C = textwrap.dedent(
     """
+    import signal
     import sys
     from cpgwalk import bench
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     print("start", flush=True)
     try:
         bench.run(device=sys.argv[1], protocol="firmata", duration=20.0, log=sys.argv[2])
