@@ -39,7 +39,7 @@ def rows(path: Path) -> list[dict[str, str]]:
 
 
 def test_a_gait_runs_on_the_mock_bench_the_same_every_time(tmp_path: Path) -> None:
-    runs = [bench.run(duration=2.0, log=tmp_path / f"{i}.mcap", seed=4) for i in range(2)]
+    runs = [bench.run(duration=2.0, log=tmp_path / f"{i}.mcap") for i in range(2)]
     for r in runs:
         assert r["fault"] is None
         assert r["costs"] is not None and r["costs"].violation == 0.0
@@ -64,7 +64,7 @@ def test_the_walk_is_scored_on_the_models_scale(tmp_path: Path) -> None:
     # (10 at 100 Hz and dt 1 ms), so a cycle's energy is the model's per step.
     settings = cpgwalk.Settings(duration=2.0, model="dynamic")
     gait = cpgwalk.Gait(cpgwalk.Genome.example(), settings)
-    r = bench.run(gait, duration=2.0, seed=2, log=tmp_path / "a.mcap")
+    r = bench.run(gait, duration=2.0, log=tmp_path / "a.mcap")
     cycles = len(r["trace"]["t"])
     assert cycles == 200 and r["edge_stop_s"] is None
     model = cpgwalk.simulate(gait.genome, settings).costs
