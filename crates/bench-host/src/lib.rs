@@ -26,6 +26,7 @@
 //! The control logic itself (phases, limits, watchdogs, the safe stop) is
 //! `bench_io::controller::Controller`, which does no I/O.
 
+pub mod adapt;
 pub mod cycle;
 pub mod device;
 pub mod files;

@@ -42,6 +42,58 @@ pub enum Command {
     /// archive of the best gait in each cell of a map of gait descriptors (duty factor,
     /// stride frequency, ...), written as DIR/archive.csv; `inspect DIR` summarises it.
     Repertoire(RepertoireArgs),
+    /// Adapt on the bench: Intelligent Trial and Error over a repertoire (a Gaussian process
+    /// with the repertoire's simulated performance as its prior picks each trial), until a
+    /// trial reaches the stopping fraction of the best prediction or the trials are spent.
+    Adapt(AdaptArgs),
+}
+
+/// `cpgwalk adapt` (`docs/repertoire.md`).
+#[derive(Debug, Args)]
+pub struct AdaptArgs {
+    /// The repertoire: a `cpgwalk repertoire` run's folder (its archive.csv and best.json)
+    /// [with `--resume`, the run's].
+    #[arg(
+        long,
+        value_name = "DIR",
+        conflicts_with = "resume",
+        required_unless_present = "resume"
+    )]
+    pub repertoire: Option<PathBuf>,
+    /// The bench and its trials.
+    #[command(flatten)]
+    pub bench: BenchArgs,
+    /// Trials in all (a resumed run's budget, which a larger N extends) [default: 12].
+    #[arg(long, value_name = "N")]
+    pub trials: Option<u64>,
+    /// Stop when a trial reaches this fraction of the best posterior prediction (Cully et
+    /// al.'s 0.9).
+    #[arg(long, value_name = "F", default_value_t = 0.9)]
+    pub stop_fraction: f64,
+    /// The upper confidence bound's weight of the posterior standard deviation.
+    #[arg(long, value_name = "K", default_value_t = 0.05)]
+    pub kappa: f64,
+    /// The Matérn 5/2 kernel's length scale, in the unit descriptor box.
+    #[arg(long, value_name = "L", default_value_t = 0.4)]
+    pub length_scale: f64,
+    /// The cost trials are ranked by [default: j1].
+    #[arg(long, value_parser = cost_parser())]
+    pub cost: Option<gait::Objective>,
+    /// RNG seed (the mock's noise; provenance); when absent one is drawn and recorded.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Output directory (default: `runs/<UTC timestamp>`).
+    #[arg(long, value_name = "DIR", conflicts_with = "resume")]
+    pub out: Option<PathBuf>,
+    /// Overwrite the run already in `--out`.
+    #[arg(long, requires = "out")]
+    pub force: bool,
+    /// Continue the adaptation in DIR (its trials-checkpoint.json), on `--device`.
+    #[arg(long, value_name = "DIR")]
+    pub resume: Option<PathBuf>,
+    /// No progress output and no summary.
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 /// `cpgwalk repertoire`.
@@ -214,9 +266,30 @@ pub struct EvolveArgs {
 /// (`docs/bench-evolution.md`).
 #[derive(Debug, Args)]
 pub struct TrialArgs {
-    /// Evolve on the bench: the serial device (a pty from `cpgwalk emulate`), or `mock` for
-    /// the in-process mock bench in simulated time. Every evaluation is then a trial through
-    /// the controller `cpgwalk run` uses, scored from the bench's sensors.
+    /// The bench and its trials.
+    #[command(flatten)]
+    pub bench: BenchArgs,
+    /// Trials in all (the initial gaits', the candidates' and the re-evaluations') [default:
+    /// 100; with `--resume`, the run's, which a larger N extends].
+    #[arg(long, value_name = "N", requires = "device")]
+    pub evaluations: Option<u64>,
+    /// Start from gaits evolved in simulation: a gait file, a run directory (its best.json,
+    /// and its pareto.csv's gaits) or a pareto.csv. The search is a box of `--radius` around
+    /// the best of them [default: the whole search box].
+    #[arg(long, value_name = "FILE|DIR", requires = "device")]
+    pub init: Option<PathBuf>,
+    /// Half the width of the search box around the initial gait, as a fraction of each
+    /// gene's range (in the unit-scaled space: log genes by factors).
+    #[arg(long, value_name = "R", default_value_t = 0.15, requires = "device")]
+    pub radius: f64,
+}
+
+/// A trial session's bench and trials (`evolve --device`, `adapt`).
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// The bench: the serial device (a pty from `cpgwalk emulate`), or `mock` for the
+    /// in-process mock bench in simulated time. Every evaluation is then a trial through the
+    /// controller `cpgwalk run` uses, scored from the bench's sensors.
     #[arg(long, value_name = "PATH|mock")]
     pub device: Option<String>,
     /// The wire protocol (with `--device mock`, which servos the mock models) [default:
@@ -232,19 +305,6 @@ pub struct TrialArgs {
     /// How long each trial walks (s), between its ramp in and its ramp out.
     #[arg(long, value_name = "S", default_value_t = 5.0, requires = "device")]
     pub trial_duration: f64,
-    /// Trials in all (the initial gaits', the candidates' and the re-evaluations') [default:
-    /// 100; with `--resume`, the run's, which a larger N extends].
-    #[arg(long, value_name = "N", requires = "device")]
-    pub evaluations: Option<u64>,
-    /// Start from gaits evolved in simulation: a gait file, a run directory (its best.json,
-    /// and its pareto.csv's gaits) or a pareto.csv. The search is a box of `--radius` around
-    /// the best of them [default: the whole search box].
-    #[arg(long, value_name = "FILE|DIR", requires = "device")]
-    pub init: Option<PathBuf>,
-    /// Half the width of the search box around the initial gait, as a fraction of each
-    /// gene's range (in the unit-scaled space: log genes by factors).
-    #[arg(long, value_name = "R", default_value_t = 0.15, requires = "device")]
-    pub radius: f64,
     /// How the carriage gets back to its start between trials: `auto` (the trial's own walk
     /// played backwards, confirmed by the IR reading) or `operator` (asks at the terminal).
     #[arg(long, value_enum, default_value = "auto", requires = "device")]

@@ -11,26 +11,21 @@
 //! Ctrl-C during a trial makes the leg safe and ends the run with the checkpoint of the
 //! trials done; the interrupted trial is not counted, and `--resume DIR` runs it again.
 
-use std::io::BufRead;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use anyhow::{Context, Result, anyhow};
-use bench_io::Protocol;
 use ga::{AnyStrategy, Bound, Evaluation};
 use gait::file::GaitFile;
 use gait::{Genome, Objective};
 use serde::{Deserialize, Serialize};
 
-use crate::args::{EvolveArgs, ResetMode};
-use crate::failure::{Interrupted, bad_input};
+use crate::args::EvolveArgs;
+use crate::bench_session::{self, edge_error};
+use crate::failure::bad_input;
 use crate::output;
-use bench_host::SetupClock;
 use bench_host::trials::{
-    BenchTrials, CHECKPOINT_FILE, MIN_TRIAL_CYCLES, OperatorReply, Purpose, TrialError,
-    TrialRecord, TrialsFile, TrialsSetup, genome_of, objective_cost,
+    BenchTrials, Purpose, TrialRecord, TrialsFile, genome_of, objective_cost,
 };
 
 /// Trials in all when `--evaluations` is not given.
@@ -141,26 +136,10 @@ impl Driver {
     }
 }
 
-/// A session's error for the binary's edge: bad input exits 2, Ctrl-C 130.
-fn edge_error(e: TrialError) -> anyhow::Error {
-    match e {
-        TrialError::Interrupted(_) => anyhow::Error::new(Interrupted(e.to_string())),
-        e if e.is_bad_input() => bad_input(e.to_string()),
-        e => anyhow::Error::new(e),
-    }
-}
-
 /// `cpgwalk evolve --device …` (or `--resume DIR` of such a run).
 pub fn run(args: EvolveArgs) -> Result<()> {
-    let interrupts = Arc::new(AtomicU32::new(0));
-    {
-        let interrupts = Arc::clone(&interrupts);
-        let _ = ctrlc::set_handler(move || {
-            interrupts.fetch_add(1, Ordering::Relaxed);
-        });
-    }
     let t = &args.trials;
-    let Some(device_name) = t.device.clone() else {
+    let Some(device_name) = t.bench.device.clone() else {
         return Err(bad_input(
             "--resume of a bench run needs --device: the port the bench is on now",
         ));
@@ -190,61 +169,19 @@ pub fn run(args: EvolveArgs) -> Result<()> {
         .validate_state()
         .map_err(|e| bad_input(format!("checkpoint: the optimiser: {e}")))?;
     let protocol = setup.protocol;
-    // The bench is brought up, and everything checked, before anything is created in the
-    // output directory: a run that cannot start leaves nothing behind.
-    let mock = if device_name == "mock" {
-        let mut config = bench_io::mock::MockConfig::for_protocol(protocol, setup.seed);
-        if let Some(p) = &t.mock_bench {
-            config = config.with_dynamics(crate::model::load_bench(p)?);
-        }
-        Some(config)
-    } else {
-        None
-    };
-    let armed = Arc::new(AtomicBool::new(true));
-    let clock = SetupClock::new(Arc::clone(&interrupts), Arc::clone(&armed));
-    let period = Duration::from_secs_f64(1.0 / setup.rate_hz);
-    let robot = gait::Robot::ONE_LEG;
-    let opened = crate::run::open_device(
-        &device_name,
-        protocol,
-        &setup.calibration,
-        &robot,
-        mock,
-        period,
-        clock,
-    );
-    armed.store(false, Ordering::Relaxed);
-    let done = file.trials.len();
-    let device = match opened {
-        Ok(d) => d,
-        Err(e) if interrupts.load(Ordering::Relaxed) > 0 => {
-            return Err(anyhow::Error::new(Interrupted(format!(
-                "interrupted while bringing up the bench ({e:#}); {done} trials done: continue \
-                 with --resume {}",
-                dir.display()
-            ))));
-        }
-        Err(e) => return Err(e),
-    };
     let claim = match (&args.resume, args.force) {
         (Some(_), _) => ("--resume", output::Claim::Resume),
         (None, true) => ("--out", output::Claim::Overwrite),
         (None, false) => ("--out", output::Claim::New),
     };
-    let _out_lock = output::claim_run_dir(&dir, claim.0, claim.1)?;
-    let mut trials = BenchTrials::open(&dir, file, device, &device_name, Arc::clone(&interrupts))
-        .map_err(edge_error)?;
+    let done = file.trials.len();
     let quiet = args.quiet;
-    trials.on_note(move |n| {
-        if n.is_warning() {
-            eprintln!("{n}");
-        } else if !quiet {
-            // A closed stdout loses the line only: the trials go on.
-            let _ = output::say!("{n}");
-        }
-    });
-    trials.with_operator(operator(Arc::clone(&interrupts)));
+    let claim = bench_session::Claim {
+        flag: claim.0,
+        claim: claim.1,
+    };
+    let (mut trials, _out_lock) =
+        bench_session::open(&t.bench, &device_name, file, &dir, claim, quiet)?;
     let mut driver = Driver::new(search);
     if !quiet {
         let _ = output::say!(
@@ -261,7 +198,7 @@ pub fn run(args: EvolveArgs) -> Result<()> {
     let result = drive_search(&mut trials, &mut driver, quiet);
     trials.save().map_err(edge_error)?;
     if !quiet {
-        summary(&trials, started);
+        bench_session::summary(&trials, started);
     }
     result.map_err(|e| {
         e.context(format!(
@@ -271,27 +208,6 @@ pub fn run(args: EvolveArgs) -> Result<()> {
             driver.search.evaluations,
             dir.display()
         ))
-    })
-}
-
-/// The operator's reset at the terminal: Enter when the carriage is back, `here` to start
-/// from where it is.
-fn operator(interrupts: Arc<AtomicU32>) -> Box<bench_host::trials::Operator> {
-    Box::new(move |x, home, tol| {
-        eprintln!(
-            "reset: the carriage is at {x:.3} m, its start is {home:.3} m (IR): move it back \
-             within {:.0} mm and press Enter (or type `here` and Enter to start from where it is)",
-            tol * 1e3
-        );
-        let mut line = String::new();
-        let read = std::io::stdin().lock().read_line(&mut line);
-        if read.is_err() || interrupts.load(Ordering::Relaxed) > 0 || line.is_empty() {
-            OperatorReply::Stop
-        } else if line.trim() == "here" {
-            OperatorReply::StartHere
-        } else {
-            OperatorReply::Done
-        }
     })
 }
 
@@ -312,35 +228,10 @@ fn drive_search(trials: &mut BenchTrials, driver: &mut Driver, quiet: bool) -> R
             .set_driver(serde_json::to_value(&driver.search)?)
             .map_err(edge_error)?;
         if !quiet {
-            let _ = say_trial(&r, objective);
+            let _ = bench_session::say_trial(&r, objective);
         }
     }
     Ok(())
-}
-
-/// A trial's line.
-fn say_trial(r: &TrialRecord, objective: Objective) -> std::io::Result<()> {
-    let (index, purpose) = (r.index, r.purpose.name());
-    let model = r.sim_distance_m.unwrap_or(f64::NAN);
-    match (&r.fault, r.costs) {
-        (Some(f), _) => output::say!("trial {index} ({purpose}): failed: {f}"),
-        (None, Some(c)) => output::say!(
-            "trial {index} ({purpose}): {} {:.3}, distance {:.3} m (model {model:.3} m), {:.1} s{}",
-            objective.name(),
-            objective_cost(objective, &c),
-            c.distance,
-            r.wall_s,
-            match (r.edge_stop_s, r.x_end_m) {
-                (Some(s), Some(x)) =>
-                    format!("; stopped at the IR window's edge after {s:.2} s, at {x:.3} m"),
-                (Some(s), None) => format!("; stopped at the IR window's edge after {s:.2} s"),
-                _ => String::new(),
-            }
-        ),
-        (None, None) => {
-            output::say!("trial {index} ({purpose}): no score (the IR estimate was not valid)")
-        }
-    }
 }
 
 /// The checkpoint of `dir`, with `--protocol` and `--evaluations` given again checked
@@ -351,7 +242,7 @@ fn resumed(args: &EvolveArgs, dir: &Path) -> Result<TrialsFile> {
     let setup = file.setup().map_err(edge_error)?;
     // The run's own protocol and budget; a flag given again must agree (the protocol is the
     // bench's) or extend the budget.
-    if let Some(p) = t.protocol
+    if let Some(p) = t.bench.protocol
         && p != setup.protocol
     {
         return Err(bad_input(format!(
@@ -377,26 +268,6 @@ fn resumed(args: &EvolveArgs, dir: &Path) -> Result<TrialsFile> {
 
 fn new_run(args: &EvolveArgs, command: Vec<String>) -> Result<(TrialsFile, PathBuf)> {
     let t = &args.trials;
-    // At least MIN_TRIAL_CYCLES control cycles (a walk to score; `--rate` itself is checked
-    // with the controller below), at most 600 s (docs/limits.md).
-    let cycles = if t.rate.is_finite() && t.rate > 0.0 {
-        f64::from(MIN_TRIAL_CYCLES) / t.rate
-    } else {
-        0.0
-    };
-    if !(t.trial_duration.is_finite()
-        && t.trial_duration > 0.0
-        && t.trial_duration >= cycles
-        && t.trial_duration <= bench_host::trials::MAX_TRIAL_S)
-    {
-        return Err(bad_input(format!(
-            "--trial-duration {} must be a number of seconds from {} ({MIN_TRIAL_CYCLES} \
-             control cycles at --rate {}) to 600",
-            dynamics::Shortest(t.trial_duration),
-            dynamics::Shortest(cycles),
-            t.rate
-        )));
-    }
     let evaluations = t.evaluations.unwrap_or(DEFAULT_EVALUATIONS);
     if evaluations == 0 || evaluations > MAX_EVALUATIONS {
         return Err(bad_input(format!(
@@ -409,12 +280,6 @@ fn new_run(args: &EvolveArgs, command: Vec<String>) -> Result<(TrialsFile, PathB
             t.radius
         )));
     }
-    if !(t.reset_tolerance.is_finite() && t.reset_tolerance > 0.0 && t.reset_tolerance < 1.0) {
-        return Err(bad_input(format!(
-            "--reset-tolerance {} must be a distance in metres in (0, 1)",
-            t.reset_tolerance
-        )));
-    }
     let (mut base, inits) = match &t.init {
         Some(p) => read_base(p)?,
         None => (
@@ -423,20 +288,7 @@ fn new_run(args: &EvolveArgs, command: Vec<String>) -> Result<(TrialsFile, PathB
         ),
     };
     crate::model::apply(&args.model, &mut base.settings)?;
-    bench_io::controller::ControllerConfig::new(t.rate, base.settings.dt, t.trial_duration)
-        .map_err(|e| {
-            bad_input(format!(
-                "--rate {} with the gait's dt {} s and --trial-duration {}: {e}",
-                t.rate, base.settings.dt, t.trial_duration
-            ))
-        })?;
-    let protocol = t.protocol.unwrap_or(Protocol::Firmata);
-    let calibration = crate::run::read_calibration(t.calibration.as_deref(), protocol, 1)?;
-    let seed = args.seed.unwrap_or_else(|| {
-        std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(1, |d| d.as_secs())
-    });
+    let seed = bench_session::seed_or_clock(args.seed);
     let full = gait::SearchBox::for_cpg(base.genome.cpg);
     let full_bounds: Vec<Bound> = gait::GaitProblem::bounds_of(&full)
         .into_iter()
@@ -448,35 +300,15 @@ fn new_run(args: &EvolveArgs, command: Vec<String>) -> Result<(TrialsFile, PathB
         box_around(&full_bounds, &base.genome.to_array(), t.radius)
     };
     let strategy = strategy_for(args, bounds.clone(), seed)?;
-    let dir = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("runs").join(output::utc_timestamp()));
-    if dir.join(CHECKPOINT_FILE).exists() && !args.force {
-        return Err(bad_input(format!(
-            "{} holds a bench run already: continue it with --resume {}, or choose another --out",
-            dir.display(),
-            dir.display()
-        )));
-    }
-    let setup = TrialsSetup {
+    let dir = bench_session::new_dir(args.out.as_deref(), args.force, "evolve")?;
+    let setup = bench_session::new_setup(
+        &t.bench,
         base,
-        calibration,
-        protocol,
-        objective: args.cost.unwrap_or_default(),
-        rate_hz: t.rate,
-        trial_duration_s: t.trial_duration,
-        reset: match t.reset {
-            ResetMode::Auto => bench_host::trials::ResetMode::Auto,
-            ResetMode::Operator => bench_host::trials::ResetMode::Operator,
-        },
-        reset_tolerance_m: t.reset_tolerance,
+        args.cost.unwrap_or_default(),
         seed,
         command,
-        strategy: Some(strategy_name(&strategy).into()),
-    };
-    // The IR window must hold a walk besides its margins, and the rest be in range.
-    setup.controller_config().map_err(edge_error)?;
+        strategy_name(&strategy),
+    )?;
     let mut file = TrialsFile::new(&setup).map_err(edge_error)?;
     let search = Search {
         evaluations,
@@ -490,35 +322,6 @@ fn new_run(args: &EvolveArgs, command: Vec<String>) -> Result<(TrialsFile, PathB
     };
     file.driver = Some(serde_json::to_value(&search)?);
     Ok((file, dir))
-}
-
-/// The best gaits by mean cost, at the end.
-fn summary(trials: &BenchTrials, started: Instant) {
-    let objective = trials.setup().objective;
-    let records = trials.trials();
-    let gaits = trials.gaits();
-    let mut ranked: Vec<(usize, bench_host::trials::GaitSummary)> = (0..gaits.all().len())
-        .map(|i| (i, gaits.summary(i, records, objective)))
-        .filter(|(_, s)| s.cost_mean.is_finite())
-        .collect();
-    ranked.sort_by(|a, b| a.1.cost_mean.total_cmp(&b.1.cost_mean));
-    let _ = output::say!(
-        "{} trials in {:.1} s; the best gaits by mean {} (± sd over their trials):",
-        records.len(),
-        started.elapsed().as_secs_f64(),
-        objective.name()
-    );
-    for (i, s) in ranked.iter().take(5) {
-        let _ = output::say!(
-            "  gait {i}: {:.3} ± {:.3} over {} trial(s), distance {:.3} ± {:.3} m (model {:.3} m)",
-            s.cost_mean,
-            s.cost_sd,
-            s.trials,
-            s.distance_mean_m,
-            s.distance_sd_m,
-            s.sim_distance_m.unwrap_or(f64::NAN)
-        );
-    }
 }
 
 fn read_base(path: &Path) -> Result<(GaitFile, Vec<Genome>)> {

@@ -378,7 +378,7 @@ pub fn run(args: EvolveArgs) -> Result<()> {
         .resume
         .as_ref()
         .is_some_and(|d| d.join(bench_host::trials::CHECKPOINT_FILE).exists());
-    if args.trials.device.is_some() || bench_run {
+    if args.trials.bench.device.is_some() || bench_run {
         return crate::bench_evolve::run(args);
     }
     let mut job = resolve(args)?;

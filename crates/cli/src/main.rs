@@ -1,9 +1,11 @@
 //! `cpgwalk`: evolve CPG gaits, simulate and inspect them. The clap structs in `args` only
 //! describe the command line; each command converts them once into the domain's settings.
 
+mod adapt;
 mod args;
 mod bench_evolve;
 mod bench_report;
+mod bench_session;
 mod config;
 mod emulate;
 mod evaluate;
@@ -41,6 +43,7 @@ fn main() -> ExitCode {
         Command::Export(a) => model::export(a),
         Command::Identify(a) => identify::run(a),
         Command::Repertoire(a) => repertoire::run(a),
+        Command::Adapt(a) => adapt::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

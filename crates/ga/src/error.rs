@@ -222,6 +222,10 @@ pub enum GaError {
         got: usize,
     },
 
+    /// An Intelligent Trial and Error search was given a map, a trial or a state it cannot use.
+    #[error("intelligent trial and error: {0}")]
+    Adaptation(String),
+
     /// A checkpoint could not be written or read, or is inconsistent.
     #[error("checkpoint error: {0}")]
     Checkpoint(String),

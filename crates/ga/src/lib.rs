@@ -18,6 +18,8 @@
 //!   ([`Evaluation::with_measures`]), with the best feasible genome of each
 //!   cell ([`AnyStrategy::archive`]): many different good solutions rather
 //!   than one.
+//! - [`Ite`] (Intelligent Trial and Error) searches such a map on the robot: a Gaussian
+//!   process with the map's simulated performance as its prior mean picks the next trial.
 //! - Constraints: Deb's feasibility rules or a weighted penalty
 //!   ([`ConstraintHandling`]).
 //! - [`run`] evaluates each batch on a rayon pool of exactly the requested
@@ -80,6 +82,7 @@ mod error;
 mod evaluate;
 mod float_serde;
 mod ga;
+mod ite;
 mod map_elites;
 mod nsga2;
 mod observer;
@@ -106,6 +109,7 @@ pub use constraints::{ConstraintHandling, default_penalty_weight};
 pub use error::GaError;
 pub use evaluate::ParallelEvaluator;
 pub use ga::{Ga, GaConfig};
+pub use ite::{Ite, IteConfig, MAX_ITE_OBSERVATIONS, MAX_ITE_POINTS, Observation, Posterior};
 pub use map_elites::{MapElites, MapElitesConfig, Variation};
 pub use nsga2::{Nsga2, Nsga2Config};
 pub use observer::Observer;

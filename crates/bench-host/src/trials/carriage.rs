@@ -232,7 +232,7 @@ fn step_session<D: Clocked>(
     let mut meta = cx.meta.clone();
     meta.insert("reset_after_trial".into(), cx.after_trial.to_string());
     let log = (cx.log_path)(cx.after_trial, attempt);
-    let out = drive_scored(device, rig, ctrl, &log, meta, Scoring::RESET, note)?;
+    let out = drive_scored(device, rig, ctrl, Some(&log), meta, Scoring::RESET, note)?;
     if out.interrupted {
         return Err(TrialError::Interrupted(
             "during the reset; the leg was made safe".into(),

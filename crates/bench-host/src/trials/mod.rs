@@ -48,7 +48,7 @@ pub use health::{HEALTH_ATTEMPTS, HEALTH_READINGS, health_check};
 pub use record::{
     Gait, GaitSummary, Gaits, Purpose, TrialRecord, mean_sd, objective_cost, trials_header,
 };
-pub use score::{MEASURED_ANGLE_TOLERANCE_RAD, Outcome, Scoring, walk_costs};
+pub use score::{MEASURED_ANGLE_TOLERANCE_RAD, Outcome, Scoring, drive_scored, walk_costs};
 
 use crate::{Device, Pacer, Serial, SimulatedTime, WallClock};
 
@@ -702,20 +702,37 @@ pub fn run_gait(
         tolerance: sim.constraint_tolerance(),
         joint_max: settings.robot.joint_max(),
     };
-    let ctrl = Controller::new(rig.calibration, config, cpg, &settings.leg)
-        .with_edge_stop(EdgeStop::of(&rig.calibration).braked())
-        .with_approach_in_the_air()
-        .with_brake()
-        .with_lift_before_safe();
+    let ctrl = trial_controller(rig.calibration, config, cpg, &settings.leg, 0.0);
     let mut ignore = |_: Note| {};
     match device {
         Device::Mock(b) => {
-            score::drive_scored(&mut **b, rig, ctrl, log, meta, scoring, &mut ignore)
+            score::drive_scored(&mut **b, rig, ctrl, Some(log), meta, scoring, &mut ignore)
         }
         Device::Host(b) => {
-            score::drive_scored(&mut **b, rig, ctrl, log, meta, scoring, &mut ignore)
+            score::drive_scored(&mut **b, rig, ctrl, Some(log), meta, scoring, &mut ignore)
         }
     }
+}
+
+/// A trial's controller: from the safe pose the approach with the foot in the air, the walk
+/// stopped (braked) where the body is about to leave the IR window (allowing `drift_after_m`
+/// of push after it), the brake, the lift before the safe pose.
+pub fn trial_controller<P: bench_io::controller::Pattern>(
+    calibration: Calibration,
+    config: ControllerConfig,
+    pattern: P,
+    leg: &gait::LegGeometry,
+    drift_after_m: f64,
+) -> Controller<P> {
+    Controller::new(calibration, config, pattern, leg)
+        .with_edge_stop(
+            EdgeStop::of(&calibration)
+                .braked()
+                .with_drift_after(drift_after_m),
+        )
+        .with_approach_in_the_air()
+        .with_brake()
+        .with_lift_before_safe()
 }
 
 /// The gait of `genes` on `base`'s kind of CPG and feedback.
@@ -872,20 +889,13 @@ impl Core {
         let started = Instant::now();
         let outcome = match self.sim.cpg(&genome) {
             Ok(cpg) => {
-                let ctrl = Controller::new(
+                let ctrl = trial_controller(
                     self.rig.calibration,
                     self.config,
                     cpg,
                     &self.setup.base.settings.leg,
-                )
-                .with_edge_stop(
-                    EdgeStop::of(&self.rig.calibration)
-                        .braked()
-                        .with_drift_after(self.file.carriage.drift_after()),
-                )
-                .with_approach_in_the_air()
-                .with_brake()
-                .with_lift_before_safe();
+                    self.file.carriage.drift_after(),
+                );
                 let mut meta = self.meta();
                 meta.insert("duration_s".into(), self.setup.trial_duration_s.to_string());
                 meta.insert("trial".into(), index.to_string());
@@ -904,7 +914,7 @@ impl Core {
                     device,
                     &self.rig,
                     ctrl,
-                    &log,
+                    Some(&log),
                     meta,
                     self.scoring,
                     &mut *self.note,

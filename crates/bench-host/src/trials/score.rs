@@ -77,7 +77,8 @@ impl Outcome {
     }
 }
 
-/// Runs one controller to its end on the device, logging to `log_path`, and scores its walk.
+/// Runs one controller to its end on the device, logging to `log_path` (none: no log), and
+/// scores its walk.
 ///
 /// # Errors
 /// The log could not be created or closed.
@@ -85,19 +86,23 @@ pub fn drive_scored<D: Clocked, P: Pattern>(
     device: &mut D,
     rig: &Rig,
     mut ctrl: Controller<P>,
-    log_path: &Path,
+    log_path: Option<&Path>,
     meta: BTreeMap<String, String>,
     scoring: Scoring,
     note: &mut dyn FnMut(Note),
 ) -> Result<Outcome, TrialError> {
     let log_error = |e: crate::LogError| TrialError::Log {
-        path: log_path.to_path_buf(),
+        path: log_path.map(Path::to_path_buf).unwrap_or_default(),
         message: e.to_string(),
     };
     let config = *ctrl.config();
     let capacity = (config.walk_cycles as usize + 4096).min(1 << 20);
-    let mut log =
-        Some(BenchLog::create(Some(log_path), None, meta, capacity, &[]).map_err(log_error)?);
+    let mut log = match log_path {
+        Some(path) => {
+            Some(BenchLog::create(Some(path), None, meta, capacity, &[]).map_err(log_error)?)
+        }
+        None => None,
+    };
     let mut records: Vec<CycleRecord> = Vec::with_capacity(config.walk_cycles as usize);
     let stats: LoopStats = {
         let mut time = D::time();
