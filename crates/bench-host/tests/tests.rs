@@ -1,5 +1,7 @@
 //! The bench runtime on the mock bench in simulated time: no pty, no wall clock.
 
+/// Adaptation: the search on a damaged mock against the best its map holds there, a resume.
+mod adapt;
 /// Helpers: a controller for the example gait, the mock, reading a log back.
 mod common;
 /// `drive`: a gait runs, the loop counts its cycles, Ctrl-C and a fault end in a safe stop.

@@ -67,14 +67,16 @@ pub struct AdaptArgs {
     #[arg(long, value_name = "N")]
     pub trials: Option<u64>,
     /// Stop when a trial reaches this fraction of the best posterior prediction (Cully et
-    /// al.'s 0.9).
+    /// al.'s 0.9; above 1, only the budget stops it) [with --resume, the run's, as are
+    /// --kappa and --length-scale].
     #[arg(long, value_name = "F", default_value_t = 0.9)]
     pub stop_fraction: f64,
     /// The upper confidence bound's weight of the posterior standard deviation.
     #[arg(long, value_name = "K", default_value_t = 0.05)]
     pub kappa: f64,
-    /// The Matérn 5/2 kernel's length scale, in the unit descriptor box.
-    #[arg(long, value_name = "L", default_value_t = 0.4)]
+    /// The Matérn 5/2 kernel's length scale, in the unit descriptor box (the best of
+    /// docs/repertoire.md's study; Cully et al. used 0.4 on a 6-D map).
+    #[arg(long, value_name = "L", default_value_t = bench_host::adapt::MAP_LENGTH_SCALE)]
     pub length_scale: f64,
     /// The cost trials are ranked by [default: j1].
     #[arg(long, value_parser = cost_parser())]

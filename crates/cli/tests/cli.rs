@@ -1,6 +1,9 @@
 //! End-to-end tests of the `cpgwalk` binary: each runs the built executable in a temporary
 //! directory and checks the files it leaves and its exit codes.
 
+/// `adapt`: Intelligent Trial and Error over a repertoire on a damaged mock and over a pty,
+/// resumed; bad input.
+mod adapt;
 /// Bad input: each exits 2 with a clear message and no panic.
 mod bad_input;
 /// `run` and `emulate`: the mock bench, both protocols over a pty, faults, Ctrl-C.

@@ -41,7 +41,8 @@ pub struct IteConfig {
     /// The upper confidence bound's weight of the posterior standard deviation (Cully: 0.05).
     pub kappa: f64,
     /// The search stops when a trial reaches this fraction of the highest posterior mean
-    /// (Cully: 0.9).
+    /// (Cully: 0.9). Above 1 only a trial that beats every prediction by that factor stops
+    /// it: the budget decides.
     pub stop_fraction: f64,
 }
 
@@ -98,8 +99,8 @@ impl IteConfig {
         check(
             "stop_fraction",
             s,
-            s.is_finite() && s > 0.0 && s <= 1.0,
-            "a fraction 0 < stop_fraction <= 1",
+            s.is_finite() && s > 0.0 && s <= 1e6,
+            "a fraction 0 < stop_fraction <= 1 (above 1, up to 1e6: no early stop)",
         )
     }
 }
@@ -493,7 +494,7 @@ mod tests {
         assert!(Ite::new(line(2), vec![1.0], IteConfig::default()).is_err());
         assert!(Ite::new(Vec::new(), Vec::new(), IteConfig::default()).is_err());
         let bad = IteConfig {
-            stop_fraction: 1.5,
+            stop_fraction: 0.0,
             ..IteConfig::default()
         };
         assert!(matches!(

@@ -31,6 +31,21 @@ use crate::trials::{
     drive_scored, genome_of, objective_cost, trial_controller,
 };
 
+/// The kernel's length scale for a repertoire's map (in the unit descriptor box): the best of
+/// `docs/repertoire.md`'s adaptation study on a 20 × 20 map of two descriptors, where Cully et
+/// al.'s 0.4 (for a 6-D map of 13 000 cells) spreads one disappointing trial over most of the
+/// map and stops the search early.
+pub const MAP_LENGTH_SCALE: f64 = 0.05;
+
+/// The search's settings for a repertoire's map: Cully et al.'s but the length scale
+/// ([`MAP_LENGTH_SCALE`]).
+pub fn map_config() -> IteConfig {
+    IteConfig {
+        length_scale: MAP_LENGTH_SCALE,
+        ..IteConfig::default()
+    }
+}
+
 /// The performance a failed trial counts as: a leg that stood still.
 pub const FAILED_PERFORMANCE: f64 = 0.0;
 
