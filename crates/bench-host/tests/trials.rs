@@ -147,3 +147,113 @@ fn a_session_refuses_what_it_cannot_run() {
     let e = TrialsFile::read(&d).unwrap_err();
     assert!(e.to_string().contains("format 1 is not supported"), "{e}");
 }
+
+/// A reset that overshoots its start and loses the carriage from the IR's sight behind it
+/// steps blind back the way it came, not towards where the carriage was last seen (which,
+/// before this, drove it further out every attempt until the health check gave up). The
+/// trials of `evolve --device --mock-bench benches/damage/heavy-carriage.toml --seed 9` from
+/// a repertoire's best gait, whose third reset overshoots.
+#[test]
+fn a_reset_that_overshoots_out_of_sight_steps_back_the_way_it_came() {
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../benches/damage/heavy-carriage.toml"),
+    )
+    .unwrap();
+    let heavy = dynamics::Bench::from_toml_with_ranges(&text).unwrap().0;
+    let clock = SetupClock::new(Arc::new(AtomicU32::new(0)), Arc::new(AtomicBool::new(true)));
+    let (device, _) = open_device(
+        "mock",
+        Protocol::Firmata,
+        &Calibration::default(),
+        &gait::Robot::ONE_LEG,
+        Some(MockConfig::for_protocol(Protocol::Firmata, 9).with_dynamics(heavy)),
+        Duration::from_millis(10),
+        clock,
+    )
+    .unwrap();
+    let d = dir("overshoot");
+    let mut s = setup(5.0);
+    s.base.settings.model = gait::Model::Dynamic;
+    s.seed = 9;
+    let mut trials = BenchTrials::open(
+        &d,
+        TrialsFile::new(&s).unwrap(),
+        device,
+        "mock",
+        Arc::default(),
+    )
+    .unwrap();
+    let blind = Arc::new(std::sync::Mutex::new(0));
+    let seen = Arc::clone(&blind);
+    trials.on_note(move |n| {
+        if matches!(n, bench_host::trials::Note::ResetBlind { .. }) {
+            *seen.lock().unwrap() += 1;
+        }
+    });
+    let gaits: [[f64; 12]; 4] = [
+        [
+            0.02873941399662002,
+            0.47975727262747436,
+            2.9434980753063122,
+            0.8267413426985254,
+            1.9641622027027295,
+            0.9667058731134535,
+            1.4918147590922666,
+            0.7778508338718534,
+            0.11792390579420145,
+            0.0983601812589,
+            3.7852932489398947,
+            0.1461640097157505,
+        ],
+        [
+            0.0289574402123246,
+            0.5389790862922275,
+            2.404100720643551,
+            0.589418080210903,
+            2.093037364873389,
+            1.2300860746272961,
+            1.402519893128694,
+            0.7040983874403526,
+            0.20534501946369105,
+            0.0925077048568271,
+            3.7952790049545486,
+            0.581172081360622,
+        ],
+        [
+            0.13946638115832277,
+            0.5021042437521587,
+            4.558651098881192,
+            0.5835424721289214,
+            1.8927979011537337,
+            1.7480225507011395,
+            1.374388445125387,
+            0.777588618889748,
+            0.2010577791845311,
+            0.13758625147271394,
+            3.977104604219548,
+            1.5153124528355248,
+        ],
+        [
+            0.22039132997248562,
+            0.47469619900238913,
+            4.720588483965383,
+            0.5909980601318261,
+            2.6013737932405334,
+            3.718882302962022,
+            1.350484843888286,
+            0.7889609087324904,
+            0.16627797364390343,
+            0.07593249169259535,
+            4.295431403226204,
+            1.4095180973035006,
+        ],
+    ];
+    for g in &gaits {
+        trials.run(g, Purpose::Candidate, 0).unwrap();
+    }
+    assert!(
+        *blind.lock().unwrap() > 0,
+        "no reset lost the carriage: the case is gone"
+    );
+    trials.reset().unwrap();
+}

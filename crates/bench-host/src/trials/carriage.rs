@@ -129,6 +129,8 @@ pub fn reset<D: Clocked>(
     let mut last_seen = carriage.last_x_m;
     // The last move, to book once its result is seen.
     let mut pending: Option<(f64, StepsMove)> = None;
+    // The direction of this reset's last move (`true`: forwards).
+    let mut last_move: Option<bool> = None;
     for attempt in 1..=RESET_ATTEMPTS {
         // The carriage at rest, read by the IR; out of its sight (a coast past the window's
         // edge) it is stepped blind towards home from where it was seen.
@@ -136,6 +138,13 @@ pub fn reset<D: Clocked>(
             Ok(x) => Some(x),
             Err(TrialError::Unhealthy { why, .. }) if why.is_ir() => {
                 note(Note::ResetBlind { why });
+                // Lost from sight by a move of this reset: beyond the window's edge on that
+                // move's side (an overshoot past home leaves by the other edge than the one
+                // it was last seen nearest).
+                if let Some(forwards) = last_move {
+                    let w = plan.window;
+                    last_seen = Some(if forwards { w.max_x_m } else { w.min_x_m });
+                }
                 None
             }
             Err(e) => return Err(e),
@@ -173,6 +182,7 @@ pub fn reset<D: Clocked>(
         let refs = scripted_steps(cx.leg, step, rig.rate_hz);
         let cycles = refs.len();
         step_session(device, rig, cx, refs, x, step, attempt, note)?;
+        last_move = Some(step.forwards);
         if let Some(x) = x {
             pending = Some((x, step));
         }
