@@ -226,6 +226,49 @@ mod tests {
         assert_eq!(r.unit_points(), vec![vec![0.5, 0.5], vec![0.9, 1.0]]);
     }
 
+    proptest::proptest! {
+        /// Any cut, any byte changed, any line dropped: an archive parses into elites of 12
+        /// genes and one measure per descriptor, or is refused; it never panics.
+        #[test]
+        fn a_damaged_archive_parses_consistently_or_is_refused(
+            cut in 0usize..4000,
+            flips in proptest::collection::vec((0usize..4000, 0u8..=255), 0..6),
+            drop_line in proptest::option::of(0usize..6),
+        ) {
+            let row = |cell: usize| {
+                let mut v: Vec<String> = vec![cell.to_string()];
+                v.extend(gait::Genome::EXAMPLE.to_array().iter().map(|g| g.to_string()));
+                v.extend(["-100", "0", "0.5", "0.4", "1.5"].map(String::from));
+                v.join(",")
+            };
+            let mut text = format!("{}\n{}\n{}\n{}\n", header(), row(1), row(2), row(3));
+            if let Some(k) = drop_line {
+                text = text
+                    .lines()
+                    .enumerate()
+                    .filter(|(i, _)| *i != k)
+                    .map(|(_, l)| format!("{l}\n"))
+                    .collect();
+            }
+            let mut bytes = text.into_bytes();
+            for (at, b) in flips {
+                if let Some(x) = bytes.get_mut(at) {
+                    *x = b;
+                }
+            }
+            bytes.truncate(cut);
+            let text = String::from_utf8_lossy(&bytes);
+            if let Ok((d, elites)) = parse_archive(&text) {
+                proptest::prop_assert!(!elites.is_empty());
+                for e in &elites {
+                    proptest::prop_assert_eq!(e.genes.len(), 12);
+                    proptest::prop_assert_eq!(e.measures.len(), d.len());
+                    proptest::prop_assert!(e.genes.iter().all(|g| g.is_finite()));
+                }
+            }
+        }
+    }
+
     #[test]
     fn a_bad_archive_says_what_is_wrong() {
         assert!(parse_archive("").unwrap_err().contains("empty"));
