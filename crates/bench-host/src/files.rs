@@ -119,6 +119,19 @@ pub fn unused_name(path: &Path) -> PathBuf {
         .unwrap_or_else(|| path.to_path_buf())
 }
 
+/// Whether `a` and `b` name the same file: the same path, or the same device and inode of an
+/// existing file (so links and different spellings of one path count).
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    if a == b {
+        return true;
+    }
+    match (fs::metadata(a), fs::metadata(b)) {
+        (Ok(a), Ok(b)) => a.dev() == b.dev() && a.ino() == b.ino(),
+        _ => false,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -165,5 +178,19 @@ mod tests {
         assert_eq!(unused_name(&p), d.join("0001-reset1-2.mcap"));
         fs::write(d.join("0001-reset1-2.mcap"), "").unwrap();
         assert_eq!(unused_name(&p), d.join("0001-reset1-3.mcap"));
+    }
+
+    #[test]
+    fn a_link_and_another_spelling_are_the_same_file() {
+        let d = dir("same");
+        let p = d.join("c.txt");
+        fs::write(&p, "").unwrap();
+        let link = d.join("link.txt");
+        std::os::unix::fs::symlink(&p, &link).unwrap();
+        assert!(same_file(&p, &link));
+        assert!(same_file(&p, &d.join(".").join("c.txt")));
+        fs::write(d.join("other.txt"), "").unwrap();
+        assert!(!same_file(&p, &d.join("other.txt")));
+        assert!(!same_file(&p, &d.join("missing.txt")));
     }
 }

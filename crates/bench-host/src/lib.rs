@@ -21,7 +21,8 @@
 //! - [`trials`]: trials as a session any optimiser drives ([`trials::BenchTrials`]: reset,
 //!   health check, trial, score, the records, `trials.csv` and the checkpoint), and
 //!   [`trials::run_gait`], one gait scored without a session.
-//! - [`files`]: bounded reads and atomic writes.
+//! - [`files`]: bounded reads and atomic writes; [`run_dir`]: a run's output directory,
+//!   locked for its lifetime.
 //!
 //! The control logic itself (phases, limits, watchdogs, the safe stop) is
 //! `bench_io::controller::Controller`, which does no I/O.
@@ -33,6 +34,7 @@ pub mod jitter;
 pub mod log;
 pub mod realtime;
 pub mod report;
+pub mod run_dir;
 pub mod schema;
 pub mod text;
 pub mod time;

@@ -8,5 +8,7 @@ mod cycle;
 mod device;
 /// The bench log: the schema round trip through an MCAP file, the tap, the texts.
 mod log;
+/// A run's output directory: claimed, locked, refused while another run holds it.
+mod run_dir;
 /// The trial session: trials booked and scored, the checkpoint reopened, replay, bad genes.
 mod trials;
