@@ -16,11 +16,13 @@
 //!   (the log's last event and result metadata).
 //! - [`log`]: the bench log ([`BenchLog`]: MCAP written on its own thread, with a
 //!   [`LogTap`] that sees each message, e.g. a live view), whose channels are defined once in
-//!   [`schema`].
+//!   [`schema`]; [`log_summary`]: a written log read back as a summary.
 //!
 //! - [`trials`]: trials as a session any optimiser drives ([`trials::BenchTrials`]: reset,
 //!   health check, trial, score, the records, `trials.csv` and the checkpoint), and
 //!   [`trials::run_gait`], one gait scored without a session.
+//! - [`emulate`]: the emulated bench apart from its pty (the mock a robot and a plant choice
+//!   give, the faults of a test, the varying bench).
 //! - [`files`]: bounded reads and atomic writes; [`run_dir`]: a run's output directory,
 //!   locked for its lifetime.
 //!
@@ -29,9 +31,11 @@
 
 pub mod cycle;
 pub mod device;
+pub mod emulate;
 pub mod files;
 pub mod jitter;
 pub mod log;
+pub mod log_summary;
 pub mod realtime;
 pub mod report;
 pub mod run_dir;

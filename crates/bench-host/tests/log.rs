@@ -292,3 +292,77 @@ fn field_types_admit_their_values() {
     assert!(!FieldType::Number.admits(&json!(true)));
     assert!(FieldType::Boolean.admits(&json!(false)) && !FieldType::Boolean.admits(&json!(1)));
 }
+
+/// A logged run summarised (`LogSummary::read`) as its records say: one cycle a sample over
+/// the run's time, the body estimate's first and last finite values, no warning in a clean
+/// run; cut short, the log is summarised up to its last whole record.
+#[test]
+fn a_logged_run_summarises_as_the_loop_recorded_it() {
+    use bench_host::log_summary::LogSummary;
+
+    let path = temp_path("summary.mcap");
+    let gait = GaitFile::new(Genome::EXAMPLE, Settings::default());
+    let calibration = bench_io::Calibration::default();
+    let info = RunInfo {
+        device: "mock",
+        protocol: Protocol::Firmata,
+        rate_hz: 100.0,
+        duration_s: 1.0,
+        seed: 3,
+        gait: &gait,
+        calibration: &calibration,
+        robot: &gait::Robot::ONE_LEG,
+        mock: None,
+    };
+    let mut log =
+        Some(BenchLog::create(Some(&path), None, run_metadata(&info), 4096, &[]).unwrap());
+    let mut bench = mock_bench(Protocol::Firmata, 3);
+    let mut ctrl = controller(config(1.0));
+    let mut records: Vec<CycleRecord> = Vec::new();
+    let stats = drive(
+        &mut bench,
+        &mut SimulatedTime::default(),
+        &mut ctrl,
+        &mut log,
+        &AtomicU32::new(0),
+        &mut |r| records.push(*r),
+    );
+    let t_end = ctrl.summary().cycles * ctrl.config().period_ns();
+    let fault = ctrl.summary().fault;
+    finish_log(
+        log.take().unwrap(),
+        t_end,
+        None,
+        outcome(fault.as_ref()),
+        &ctrl,
+        &stats,
+        &[],
+    )
+    .unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    let file = McapLog::open(&bytes, Ending::Complete).unwrap();
+    let s = LogSummary::read(&file).unwrap();
+    assert_eq!(s.cycles, records.len() as u64);
+    assert_eq!(s.channels["/bench/sample"], records.len() as u64);
+    assert_eq!(s.channels["/log"], 4, "approach, walk, safe, done");
+    let span = (records.last().unwrap().t_ns - records[0].t_ns) as f64 * 1e-9;
+    assert_eq!(s.duration_s, span);
+    let xs: Vec<f64> = records
+        .iter()
+        .map(|r| r.x_body_m)
+        .filter(|x| x.is_finite())
+        .collect();
+    assert_eq!(s.body_m, Some((xs[0], *xs.last().unwrap())));
+    assert!(s.events.is_empty(), "{:?}", s.events);
+    assert_eq!(s.damaged, None);
+
+    let cut = &bytes[..bytes.len() / 2];
+    let file = McapLog::open(cut, Ending::MayBeCut).unwrap();
+    assert!(file.cut_at().is_some());
+    let s = LogSummary::read(&file).unwrap();
+    assert!(
+        s.cycles > 0 && s.cycles < records.len() as u64,
+        "{}",
+        s.cycles
+    );
+}

@@ -6,6 +6,8 @@ mod common;
 mod cycle;
 /// `open_device` for the mock, and reading a run's gait, calibration and robot.
 mod device;
+/// The emulated bench: the mock plant chosen for a robot, the varying bench.
+mod emulate;
 /// The bench log: the schema round trip through an MCAP file, the tap, the texts.
 mod log;
 /// A run's output directory: claimed, locked, refused while another run holds it.

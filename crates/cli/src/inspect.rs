@@ -6,10 +6,10 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
+use bench_host::log_summary::LogSummary;
 use gait::{Costs, GaitMetrics, MetricsSink};
 use mcap_read::{Ending, McapLog};
-use serde_json::Value;
 
 use crate::args::InspectArgs;
 use crate::failure::bad_input;
@@ -205,55 +205,7 @@ fn print(path: &Path, source: &str, c: &Costs, m: &GaitMetrics) -> std::io::Resu
 /// its channels, the warnings and faults of `/log`, the result metadata (absent if the run
 /// did not end cleanly), and the distance walked by the IR body estimate.
 fn bench_log(path: &Path, log: &McapLog<'_>, start: &BTreeMap<String, String>) -> Result<()> {
-    let mut channels: BTreeMap<String, u64> = BTreeMap::new();
-    let (mut cycles, mut first_ns, mut last_ns) = (0u64, None, 0u64);
-    let (mut x_first, mut x_last) = (None, None);
-    let mut events = Vec::new();
-    let mut damaged = None;
-    for message in log.messages() {
-        let message = match message {
-            Ok(m) => m,
-            Err(e) => {
-                damaged = Some(e);
-                break;
-            }
-        };
-        *channels.entry(message.channel.topic.clone()).or_default() += 1;
-        let value = || serde_json::from_slice::<Value>(&message.data).ok();
-        match message.channel.topic.as_str() {
-            bench_host::schema::SAMPLE_TOPIC => {
-                cycles += 1;
-                first_ns.get_or_insert(message.log_time);
-                last_ns = message.log_time;
-                if let Some(x) = value()
-                    .and_then(|v| v.get("x_body_m").and_then(Value::as_f64))
-                    .filter(|x| x.is_finite())
-                {
-                    x_first.get_or_insert(x);
-                    x_last = Some(x);
-                }
-            }
-            bench_host::schema::LOG_TOPIC => {
-                let v = value().with_context(|| {
-                    format!("the /log message at {} ns is not JSON", message.log_time)
-                })?;
-                let level = v.get("level").and_then(Value::as_u64).unwrap_or(0);
-                if level >= u64::from(bench_host::level::WARNING) {
-                    let text = v.get("message").and_then(Value::as_str).unwrap_or("");
-                    events.push(format!(
-                        "{:.3} s {}: {text}",
-                        message.log_time as f64 * 1e-9,
-                        if level >= u64::from(bench_host::level::ERROR) {
-                            "error"
-                        } else {
-                            "warning"
-                        }
-                    ));
-                }
-            }
-            _ => {}
-        }
-    }
+    let summary = LogSummary::read(log)?;
     let field = |key: &str| start.get(key).map_or("?", String::as_str);
     say!("{} (bench log)", path.display())?;
     say!(
@@ -267,16 +219,21 @@ fn bench_log(path: &Path, log: &McapLog<'_>, start: &BTreeMap<String, String>) -
     if let Some(legs) = start.get("legs") {
         say!("  legs              {legs}")?;
     }
-    let duration = first_ns.map_or(0.0, |t0| (last_ns - t0) as f64 * 1e-9);
-    say!("  cycles            {cycles} in {duration:.3} s")?;
-    let listed: Vec<String> = channels.iter().map(|(t, n)| format!("{t} ({n})")).collect();
+    say!(
+        "  cycles            {} in {:.3} s",
+        summary.cycles,
+        summary.duration_s
+    )?;
+    let listed: Vec<String> = (summary.channels.iter())
+        .map(|(t, n)| format!("{t} ({n})"))
+        .collect();
     say!("  channels          {}", listed.join(", "))?;
-    match (x_first, x_last) {
-        (Some(a), Some(b)) => say!(
+    match summary.body_m {
+        Some((a, b)) => say!(
             "  body (IR)         {a:.4} m at the first estimate, {b:.4} m at the last: {:.4} m walked",
             b - a
         )?,
-        _ => say!("  body (IR)         no estimate in the log")?,
+        None => say!("  body (IR)         no estimate in the log")?,
     }
     match log.metadata("cpgwalk.bench_result") {
         Some(result) => {
@@ -297,15 +254,16 @@ fn bench_log(path: &Path, log: &McapLog<'_>, start: &BTreeMap<String, String>) -
         }
         None => say!("  result            none: the run did not end cleanly")?,
     }
-    for event in &events {
-        say!("  {event}")?;
+    for e in &summary.events {
+        let kind = if e.error { "error" } else { "warning" };
+        say!("  {:.3} s {kind}: {}", e.time_s, e.text)?;
     }
     if let Some(at) = log.cut_at() {
         say!(
             "  note: the log has no footer (a run that did not end cleanly); it is read up to byte {at}, the end of its last whole record"
         )?;
     }
-    if let Some(e) = damaged {
+    if let Some(e) = &summary.damaged {
         say!("  note: the messages stop at a record the reader refused: {e}")?;
     }
     Ok(())

@@ -42,7 +42,8 @@ use gait::file::GaitFile;
 use crate::args::RunArgs;
 use crate::bench_report::{finish_log, report};
 use crate::failure::bad_input;
-use crate::live::{self, LiveServer};
+use crate::live;
+use live_view::LiveServer;
 
 /// The longest bench run `--duration` accepts (s): a day. Nothing is allocated per cycle
 /// (the timing statistics are a fixed histogram, the log streams to its writer), so the
@@ -136,7 +137,7 @@ fn start_live(args: &RunArgs, legs: &[String]) -> Result<Option<LiveServer>> {
     let Some(addr) = args.live else {
         return Ok(None);
     };
-    let server = LiveServer::start(addr, &channels(legs), live::BACKLOG)?;
+    let server = live::start(addr, &channels(legs), live::BACKLOG)?;
     eprintln!(
         "live view: ws://{} (in Foxglove: Open connection, Foxglove WebSocket)",
         server.addr()
