@@ -37,6 +37,13 @@ pub enum Claim {
     Resume,
 }
 
+impl Claim {
+    /// A new run's claim: over an earlier run's files with `force`, else [`Claim::New`].
+    pub fn fresh(force: bool) -> Self {
+        if force { Self::Overwrite } else { Self::New }
+    }
+}
+
 /// Why a directory cannot be a run's output directory. `flag` is the option (or keyword)
 /// that named it, for the message.
 #[derive(Debug, thiserror::Error)]

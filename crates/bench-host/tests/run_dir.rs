@@ -52,6 +52,12 @@ fn a_directory_that_cannot_be_made_is_bad_input_naming_it() {
 }
 
 #[test]
+fn a_forced_new_run_overwrites() {
+    assert_eq!(Claim::fresh(false), Claim::New);
+    assert_eq!(Claim::fresh(true), Claim::Overwrite);
+}
+
+#[test]
 fn timestamps_are_utc_dates_and_times() {
     assert_eq!(timestamp_of(0), "19700101T000000Z");
     assert_eq!(timestamp_of(20_800 * 86_400 + 3661), "20261213T010101Z");

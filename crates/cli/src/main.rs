@@ -8,6 +8,7 @@ mod config;
 mod emulate;
 mod evaluate;
 mod evolve;
+mod evolve_report;
 mod failure;
 mod identify;
 mod inspect;

@@ -72,6 +72,19 @@ impl RunCheckpoint {
         serde_json::from_str(text).map_err(|e| ConfigError::CheckpointJson(e.to_string()))
     }
 
+    /// The run a checkpoint's JSON resumes: parsed, its generation limit set to `generations`
+    /// if given (a run continued further), then validated ([`RunCheckpoint::validate`]).
+    ///
+    /// # Errors
+    /// A [`ConfigError`] naming what is wrong.
+    pub fn resume(text: &str, generations: Option<u64>) -> Result<ResumedRun, ConfigError> {
+        let mut state = Self::from_json(text)?;
+        if let Some(g) = generations {
+            state.config.stop.max_generations = Some(g);
+        }
+        state.validate()
+    }
+
     /// Validates the checkpoint exactly as a fresh run: its configuration within every
     /// limit ([`EvolveConfig::validate`]), the optimiser's state consistent and belonging to
     /// that configuration ([`EvolveConfig::validate_strategy`]).

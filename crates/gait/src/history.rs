@@ -49,3 +49,15 @@ pub fn history_row(s: &ga::GenerationStats) -> String {
         s.wall_time_s
     )
 }
+
+/// The whole `history.csv`: the header and one row per generation, each line ending in a
+/// newline.
+pub fn history_csv(stats: &[ga::GenerationStats]) -> String {
+    let mut csv = history_header();
+    csv.push('\n');
+    for s in stats {
+        csv.push_str(&history_row(s));
+        csv.push('\n');
+    }
+    csv
+}

@@ -36,7 +36,11 @@ mod measures;
 #[cfg(feature = "ga")]
 mod problem;
 #[cfg(feature = "ga")]
+pub mod randomized;
+#[cfg(feature = "ga")]
 pub mod robust;
+#[cfg(feature = "ga")]
+pub mod run;
 #[cfg(feature = "std")]
 mod trace;
 
@@ -50,7 +54,7 @@ pub use genome::{
     InterLeg, JointFeedback, JointGenes, MAX_GENES, cpg_gene_names,
 };
 #[cfg(feature = "ga")]
-pub use history::{HISTORY_COLUMNS, history_header, history_row};
+pub use history::{HISTORY_COLUMNS, history_csv, history_header, history_row};
 pub use kernels::{Isa, Kernel, KernelError};
 #[cfg(feature = "ga")]
 pub use measures::default_archive;

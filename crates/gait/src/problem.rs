@@ -422,6 +422,28 @@ impl Default for EvolveConfig {
 }
 
 impl EvolveConfig {
+    /// Sets the optimiser to `named` (with the defaults both the CLI and Python run,
+    /// [`strategy_config`]); when none is named and the configuration's source did not name
+    /// one either (`source_names_one`), the cost picks it ([`Objective::default_strategy`]:
+    /// NSGA-II for J2). Set the cost first.
+    pub fn name_strategy(&mut self, named: Option<ga::StrategyKind>, source_names_one: bool) {
+        let kind = match named {
+            Some(kind) => kind,
+            None if !source_names_one => self.cost.default_strategy(),
+            None => return,
+        };
+        self.strategy = strategy_config(kind);
+    }
+
+    /// Fits the search box's genes between the legs to the settings' robot (its controller
+    /// says which there are, `LegsBox::for_robot`) when the robot was just named
+    /// (`robot_named`) or the box has none (a configuration written without them).
+    pub fn fit_legs_box(&mut self, robot_named: bool) {
+        if robot_named || self.search_box.legs.is_empty() {
+            self.search_box.legs = crate::LegsBox::for_robot(&self.settings.robot);
+        }
+    }
+
     /// Sets the population: the GA's or NSGA-II's population, or CMA-ES's offspring count λ.
     pub fn set_population(&mut self, population: usize) {
         match &mut self.strategy {

@@ -164,6 +164,25 @@ impl Randomize {
         Ok(())
     }
 
+    /// Scores on `benches` drawn benches (checked as [`Randomize::check_benches`] does, before
+    /// anything is drawn), from `ranges` if given (a bench file's `[randomize]` table).
+    ///
+    /// # Errors
+    /// [`GaitError::TooManyBenches`](crate::GaitError::TooManyBenches) above the limit; then
+    /// nothing changes.
+    pub fn draw_on(
+        &mut self,
+        benches: usize,
+        ranges: Option<BenchRanges>,
+    ) -> Result<(), crate::GaitError> {
+        Self::check_benches(benches)?;
+        self.benches = benches;
+        if let Some(ranges) = ranges {
+            self.ranges = ranges;
+        }
+        Ok(())
+    }
+
     /// Whether no bench is drawn.
     pub fn is_off(&self) -> bool {
         self.benches == 0

@@ -322,6 +322,18 @@ impl SearchBox {
         }
     }
 
+    /// This box for another kind of CPG: that kind's default box ([`SearchBox::for_cpg`])
+    /// with this box's feedback genes; this box itself for its own kind.
+    pub fn with_cpg(self, cpg: CpgKind) -> Self {
+        if cpg == self.cpg {
+            return self;
+        }
+        Self {
+            feedback: self.feedback,
+            ..Self::for_cpg(cpg)
+        }
+    }
+
     /// The genes this box searches: the 12 CPG genes and its feedback genes.
     pub fn layout(&self) -> crate::GeneLayout {
         let mut indices = [0_u8; crate::genome::FEEDBACK_GENES];

@@ -27,6 +27,8 @@ mod invariants;
 mod limits;
 /// The history file's rows and the robust costs' aggregates.
 mod pieces;
+/// A run's segments, best gait and files; an evaluation on randomised benches.
+mod run;
 /// Robots as data: the one-leg robot file gives the paper's bits, two legs on one carriage
 /// through the simulator (costs, trace, metrics, files), and the genes between the legs.
 mod two_legs;
