@@ -42,12 +42,12 @@ pub const BACKLOG: usize = 1024;
 
 /// How long the end of a run waits for the clients to be sent their close frames; a client
 /// that does not read is cut off after it.
-const CLOSE_WAIT: Duration = Duration::from_secs(1);
+pub const CLOSE_WAIT: Duration = Duration::from_secs(1);
 
 /// How long the end of a run leaves a subscribed client's queue to go out before the server
 /// stops. The SDK's connection stops sending at the stop signal and drops what is still
 /// queued, which was the run's last events (`done:` or the error) on a busy machine.
-const LINGER: Duration = Duration::from_millis(250);
+pub const LINGER: Duration = Duration::from_millis(250);
 
 /// Why the live view cannot start.
 #[derive(Debug, thiserror::Error)]

@@ -195,7 +195,8 @@ fn a_taken_port_is_a_bind_error_naming_the_address() {
 /// server's owner hears of it with the client's address.
 #[test]
 fn an_old_client_is_refused_with_the_reason() {
-    let heard: Arc<Mutex<Vec<(Option<SocketAddr>, String)>>> = Arc::default();
+    type Heard = Vec<(Option<SocketAddr>, String)>;
+    let heard: Arc<Mutex<Heard>> = Arc::default();
     let on_refusal: OnRefusal = {
         let heard = Arc::clone(&heard);
         Arc::new(move |peer, text| heard.lock().unwrap().push((peer, text.to_owned())))
@@ -207,9 +208,7 @@ fn an_old_client_is_refused_with_the_reason() {
         on_refusal,
     )
     .unwrap();
-    let (status, body) = try_connect(server.addr(), OLD_SUBPROTOCOL)
-        .err()
-        .expect("refused");
+    let (status, body) = try_connect(server.addr(), OLD_SUBPROTOCOL).expect_err("refused");
     assert_eq!(status, 400);
     assert!(body.contains("old name of the same protocol"), "{body}");
     let heard = heard.lock().unwrap().clone();
