@@ -83,12 +83,13 @@ class Decoder:
     def __init__(self, evaluator: cpgwalk.Evaluator) -> None:
         lo, hi = evaluator.bounds()
         self.log = np.array([n.endswith(("tau_s", "tau_m")) for n in evaluator.gene_names])
-        self.lo = np.where(self.log, np.log(lo), lo)
-        self.hi = np.where(self.log, np.log(hi), hi)
+        self.lo, self.hi = lo.copy(), hi.copy()
+        self.lo[self.log], self.hi[self.log] = np.log(lo[self.log]), np.log(hi[self.log])
 
     def genes(self, unit: np.ndarray) -> np.ndarray:
         x = self.lo + np.clip(unit, 0.0, 1.0) * (self.hi - self.lo)
-        return np.where(self.log, np.exp(x), x)
+        x[:, self.log] = np.exp(x[:, self.log])
+        return x
 
 
 def score(j1: np.ndarray, cells: int) -> dict[str, float]:
