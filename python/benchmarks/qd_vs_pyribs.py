@@ -30,7 +30,9 @@ coverage ``elites / 400``, QD score ``sum(max(0, 0 - J1))`` (offset 0, the CLI's
 ``qd_offset``; ``cpgwalk.Archive.qd_score``) and the best J1. cpgwalk's archive is read
 from its ``archive.csv`` (``cpgwalk.read_archive``); pyribs's from ``archive.data()``.
 Wall time is each run's from start to its final archive (the CLI's process, ``--quiet``;
-pyribs from its emitters' construction).
+pyribs from its emitters' construction); CPU time is the CLI process's user and system time
+(``RUSAGE_CHILDREN``) or this process's over the pyribs run (``time.process_time``, the
+Evaluator's threads included), which a shared machine's load does not inflate.
 
 ``--check`` runs a small budget first and shows that both are scored on one scale: the
 pyribs archive's cell of every cpgwalk elite's measures is the elite's cell in
@@ -50,6 +52,7 @@ import json
 import math
 import os
 import re
+import resource
 import statistics
 import subprocess
 import tempfile
@@ -125,14 +128,20 @@ def cpgwalk_run(cli: str, strategy: str, seed: int, evaluations: int, threads: i
         out,
         "--quiet",
     ]
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), children_cpu()
     subprocess.run(command, check=True)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, children_cpu() - cpu0
     inspect = subprocess.run(
         [cli, "inspect", out], check=True, capture_output=True, text=True
     ).stdout
     done = int(re.search(r"(\d+) evaluations", inspect).group(1))
-    return wall, cpgwalk.read_archive(out), done, inspect
+    return wall, cpu, cpgwalk.read_archive(out), done, inspect
+
+
+def children_cpu() -> float:
+    """User and system CPU seconds of the finished child processes."""
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
 
 
 def pyribs_archive(seed: int, **thresholds: float) -> GridArchive:
@@ -205,7 +214,7 @@ def pyribs_run(
 ):
     """One pyribs run: its wall time, its archive and its evaluations."""
     decoder = Decoder(evaluator)
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), time.process_time()
     archive = pyribs_archive(seed)
     if kind == "pyribs CMA-MAE":  # thresholds from the QD offset; elites in a plain archive
         annealed = pyribs_archive(
@@ -221,8 +230,8 @@ def pyribs_run(
         objective, measures, violation = tell_values(evaluator, decoder.genes(unit))
         scheduler.tell(objective, measures, violation=violation)
         done += len(unit)
-    wall = time.perf_counter() - t0
-    return wall, archive, done
+    wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
+    return wall, cpu, archive, done
 
 
 def feasible_pyribs(archive: GridArchive) -> dict[str, np.ndarray]:
@@ -238,7 +247,7 @@ def check(cli: str, threads: int, evaluations: int) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         for strategy in ("cma_me", "map_elites"):
             out = os.path.join(tmp, strategy)
-            _, a, done, inspect = cpgwalk_run(cli, strategy, 1, evaluations, threads, out)
+            _, _, a, done, inspect = cpgwalk_run(cli, strategy, 1, evaluations, threads, out)
             assert a.ranges == tuple(RANGES) and a.cells == (CELLS, CELLS), (a.ranges, a.cells)
             cells = pyribs_archive(1).index_of(a.measures)
             mismatch = int((cells != a.cell).sum())
@@ -269,7 +278,8 @@ def median_row(runs: list[dict], name: str) -> dict:
     mine = [r for r in runs if r["run"] == name]
     return {
         key: statistics.median(r[key] for r in mine)
-        for key in ("qd_score", "coverage", "best_j1", "wall_s", "evaluations")
+        for key in ("qd_score", "coverage", "best_j1", "wall_s", "cpu_s", "evaluations")
+        if all(key in r for r in mine)
     }
 
 
@@ -277,21 +287,22 @@ def markdown(runs: list[dict], seeds: list[int], names: tuple[str, ...]) -> str:
     lines = [
         f"Medians over seeds {', '.join(map(str, seeds))}:",
         "",
-        "| run | evaluations | QD score | coverage | best J1 | wall time (s) |",
-        "| --- | --- | --- | --- | --- | --- |",
+        "| run | evaluations | QD score | coverage | best J1 | wall time (s) | CPU time (s) |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
     ]
     for name in names:
         m = median_row(runs, name)
         lines.append(
             f"| {name} | {m['evaluations']:.0f} | {m['qd_score']:.0f} | {m['coverage']:.4f} "
-            f"| {m['best_j1']:.0f} | {m['wall_s']:.1f} |"
+            f"| {m['best_j1']:.0f} | {m['wall_s']:.1f} | {m.get('cpu_s', math.nan):.1f} |"
         )
-    lines += ["", "Each run:", "", "| seed | run | QD score | coverage | best J1 | wall (s) |"]
-    lines.append("| --- | --- | --- | --- | --- | --- |")
+    lines += ["", "Each run:", ""]
+    lines.append("| seed | run | QD score | coverage | best J1 | wall (s) | CPU (s) |")
+    lines.append("| --- | --- | --- | --- | --- | --- | --- |")
     for r in runs:
         lines.append(
             f"| {r['seed']} | {r['run']} | {r['qd_score']:.0f} | {r['coverage']:.4f} "
-            f"| {r['best_j1']:.0f} | {r['wall_s']:.1f} |"
+            f"| {r['best_j1']:.0f} | {r['wall_s']:.1f} | {r.get('cpu_s', math.nan):.1f} |"
         )
     return "\n".join(lines) + "\n"
 
@@ -326,16 +337,16 @@ def main(argv: list[str] | None = None) -> None:
             for name in chosen_runs(args):
                 if name.startswith("cpgwalk"):
                     out = os.path.join(tmp, f"{name.split()[1]}-{seed}")
-                    wall, a, done, _ = cpgwalk_run(
+                    wall, cpu, a, done, _ = cpgwalk_run(
                         args.cli, name.split()[1], seed, args.evaluations, args.threads, out
                     )
                     j1 = a.j1
                 else:
-                    wall, archive, done = pyribs_run(
+                    wall, cpu, archive, done = pyribs_run(
                         name, seed, args.evaluations, evaluator, args.add_mode
                     )
                     j1 = -feasible_pyribs(archive)["objective"]
-                r = {"seed": seed, "run": name, "evaluations": done, "wall_s": wall}
+                r = {"seed": seed, "run": name, "evaluations": done, "wall_s": wall, "cpu_s": cpu}
                 r |= score(j1, CELLS**2)
                 runs.append(r)
                 print(json.dumps(r), flush=True)
