@@ -62,8 +62,23 @@ def trial_performances(run_dir: Path) -> list[float]:
 def trialled(gait: Path, scenario: str, seed: int, tmp: Path) -> float:
     """One trial of `gait` on the (damaged) mock."""
     out = tmp / f"trial-{scenario}-{seed}-{gait.parent.name}"
-    run(["evolve", "--device", "mock", *bench_args(scenario), "--init", str(gait),
-         "--evaluations", "1", "--seed", str(seed), "-q", "--out", str(out)])
+    run(
+        [
+            "evolve",
+            "--device",
+            "mock",
+            *bench_args(scenario),
+            "--init",
+            str(gait),
+            "--evaluations",
+            "1",
+            "--seed",
+            str(seed),
+            "-q",
+            "--out",
+            str(out),
+        ]
+    )
     return trial_performances(out)[0]
 
 
@@ -71,8 +86,20 @@ def oracle(scenario: str, tmp: Path) -> float:
     best = float("-inf")
     for seed in (1, 2, 3):
         out = tmp / f"oracle-{scenario}-{seed}"
-        args = ["evolve", "--model", "dynamic", "--pop", "50", "--threads", "2",
-                "--seed", str(seed), "-q", "--out", str(out)]
+        args = [
+            "evolve",
+            "--model",
+            "dynamic",
+            "--pop",
+            "50",
+            "--threads",
+            "2",
+            "--seed",
+            str(seed),
+            "-q",
+            "--out",
+            str(out),
+        ]
         if scenario != "undamaged":
             args += ["--bench", str(REPO / "benches" / "damage" / f"{scenario}.toml")]
         run(args)
@@ -98,19 +125,51 @@ def main() -> None:
             row = {"oracle": best_possible, "favourite": fav, "adapt": [], "evolve": []}
             for seed in range(1, a.seeds + 1):
                 out = tmp / f"adapt-{scenario}-{seed}"
-                error = run(["adapt", "--device", "mock", *bench_args(scenario), "--repertoire",
-                             str(a.repertoire), "--trials", str(TRIALS), "--seed", str(seed),
-                             "-q", "--out", str(out)], may_fail=True)
+                error = run(
+                    [
+                        "adapt",
+                        "--device",
+                        "mock",
+                        *bench_args(scenario),
+                        "--repertoire",
+                        str(a.repertoire),
+                        "--trials",
+                        str(TRIALS),
+                        "--seed",
+                        str(seed),
+                        "-q",
+                        "--out",
+                        str(out),
+                    ],
+                    may_fail=True,
+                )
                 perf = trial_performances(out) or [0.0]
-                row["adapt"].append({"trials": len(perf), "best": max(perf), "curve": perf,
-                                     "error": error})
+                row["adapt"].append(
+                    {"trials": len(perf), "best": max(perf), "curve": perf, "error": error}
+                )
                 out = tmp / f"evolve-{scenario}-{seed}"
-                error = run(["evolve", "--device", "mock", *bench_args(scenario), "--init",
-                             str(favourite), "--evaluations", str(TRIALS), "--seed", str(seed),
-                             "-q", "--out", str(out)], may_fail=True)
+                error = run(
+                    [
+                        "evolve",
+                        "--device",
+                        "mock",
+                        *bench_args(scenario),
+                        "--init",
+                        str(favourite),
+                        "--evaluations",
+                        str(TRIALS),
+                        "--seed",
+                        str(seed),
+                        "-q",
+                        "--out",
+                        str(out),
+                    ],
+                    may_fail=True,
+                )
                 perf = trial_performances(out) or [0.0]
-                row["evolve"].append({"trials": len(perf), "best": max(perf), "curve": perf,
-                                      "error": error})
+                row["evolve"].append(
+                    {"trials": len(perf), "best": max(perf), "curve": perf, "error": error}
+                )
             results[scenario] = row
             print(scenario, json.dumps(row), flush=True)
     if a.json:
@@ -118,19 +177,23 @@ def main() -> None:
         a.json.write_text(json.dumps(results, indent=1))
     if a.figure:
         figure(results, a.figure)
-    print("\n| bench | oracle | the map's favourite | adapt: trials (median, max) | adapt: best "
-          "(median, min) | adapt: runs ≥ 80 % | evolve --device, 12 trials: best (median, min) "
-          "| evolve: runs ≥ 80 % |")
+    print(
+        "\n| bench | oracle | the map's favourite | adapt: trials (median, max) | adapt: best "
+        "(median, min) | adapt: runs ≥ 80 % | evolve --device, 12 trials: best (median, min) "
+        "| evolve: runs ≥ 80 % |"
+    )
     print("| --- | --- | --- | --- | --- | --- | --- | --- |")
     for scenario, r in results.items():
         o = r["oracle"]
         ad = [x["best"] / o for x in r["adapt"]]
         ev = [x["best"] / o for x in r["evolve"]]
         used = [x["trials"] for x in r["adapt"]]
-        print(f"| {scenario} | {o:.0f} | {r['favourite'] / o:.2f} | {statistics.median(used):.0f}, "
-              f"{max(used)} | {statistics.median(ad):.2f}, {min(ad):.2f} | "
-              f"{sum(x >= 0.8 for x in ad)} of {len(ad)} | {statistics.median(ev):.2f}, "
-              f"{min(ev):.2f} | {sum(x >= 0.8 for x in ev)} of {len(ev)} |")
+        print(
+            f"| {scenario} | {o:.0f} | {r['favourite'] / o:.2f} | {statistics.median(used):.0f}, "
+            f"{max(used)} | {statistics.median(ad):.2f}, {min(ad):.2f} | "
+            f"{sum(x >= 0.8 for x in ad)} of {len(ad)} | {statistics.median(ev):.2f}, "
+            f"{min(ev):.2f} | {sum(x >= 0.8 for x in ev)} of {len(ev)} |"
+        )
 
 
 def best_so_far(curve: list[float], oracle: float) -> list[float]:
@@ -151,9 +214,11 @@ def figure(results: dict, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, len(results), figsize=(3.2 * len(results), 3.2), sharey=True)
-    for ax, (scenario, r) in zip(axes, results.items()):
-        for key, label, colour in (("adapt", "adapt (ITE)", "C0"),
-                                   ("evolve", "evolve --device", "C1")):
+    for ax, (scenario, r) in zip(axes, results.items(), strict=True):
+        for key, label, colour in (
+            ("adapt", "adapt (ITE)", "C0"),
+            ("evolve", "evolve --device", "C1"),
+        ):
             curves = [best_so_far(x["curve"], r["oracle"]) for x in r[key]]
             median = [statistics.median(c[k] for c in curves) for k in range(TRIALS)]
             lo = [min(c[k] for c in curves) for k in range(TRIALS)]
