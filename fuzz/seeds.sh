@@ -22,6 +22,7 @@ seed() { # target name file
 # The repository's own files.
 for f in ../robots/*.toml; do seed robot_file "$(basename "$f" .toml)" "$f"; done
 seed bench_file perturbed "../docs/feedback/perturbed_bench.toml"
+for f in ../benches/damage/*.toml; do seed bench_file "damage-$(basename "$f" .toml)" "$f"; done
 for f in ../docs/reproduction/*_best.json; do seed gait_file "$(basename "$f" .json)" "$f"; done
 # The calibration file of crates/bench-io/README.md (its first TOML block: every table).
 awk '/^```toml$/ && !done {f=1; next} /^```$/ && f {f=0; done=1} f' \
