@@ -14,5 +14,7 @@ mod emulate;
 mod log;
 /// A run's output directory: claimed, locked, refused while another run holds it.
 mod run_dir;
+/// Evolution on the bench: the search's trials in order, its state in the checkpoint, a resume.
+mod search;
 /// The trial session: trials booked and scored, the checkpoint reopened, replay, bad genes.
 mod trials;

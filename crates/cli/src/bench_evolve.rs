@@ -14,127 +14,20 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::{Context, Result, anyhow};
-use ga::{AnyStrategy, Bound, Evaluation};
+use anyhow::Result;
+use ga::{AnyStrategy, Bound};
+use gait::Genome;
 use gait::file::GaitFile;
-use gait::{Genome, Objective};
-use serde::{Deserialize, Serialize};
 
 use crate::args::EvolveArgs;
 use crate::bench_session::{self, edge_error};
 use crate::failure::bad_input;
 use crate::output;
-use bench_host::trials::{
-    BenchTrials, Purpose, TrialRecord, TrialsFile, genome_of, objective_cost,
-};
+use bench_host::trials::search::{self, Search, SearchError};
+use bench_host::trials::{TrialsFile, genome_of};
 
-/// Trials in all when `--evaluations` is not given.
-const DEFAULT_EVALUATIONS: u64 = 100;
-/// The most trials a run may have.
-const MAX_EVALUATIONS: u64 = 100_000;
-/// The default batch for bench evolution (a budget of 50–300 trials).
-const DEFAULT_POPULATION: usize = 6;
 /// At most this many initial gaits are trialled from a Pareto front.
 const MAX_INIT_GAITS: usize = 5;
-/// The evaluation a failed trial is told: feasible never, worse than any real violation.
-const FAILED: Evaluation = Evaluation::constrained(0.0, 1e6);
-
-/// The optimiser's state, kept in the session's checkpoint after every trial.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct Search {
-    /// Trials in all.
-    evaluations: u64,
-    /// The search box: the 12 CPG genes.
-    bounds: Vec<Bound>,
-    /// The optimiser before it was asked for the current batch.
-    strategy: AnyStrategy,
-    /// The current batch's evaluations so far.
-    told: Vec<Evaluation>,
-    /// Whether the incumbent's re-evaluation is due before the next batch.
-    reevaluation_due: bool,
-    /// The `--init` gaits not trialled yet.
-    init_pending: Vec<Vec<f64>>,
-    /// The optimiser's generations.
-    generation: u64,
-    /// The session's trials this state has booked (a trial recorded after the last save of
-    /// this state is booked again on resume).
-    booked: u64,
-}
-
-/// The search as it runs: its saved state, the optimiser asked, the current batch.
-struct Driver {
-    search: Search,
-    strategy: AnyStrategy,
-    batch: Vec<Vec<f64>>,
-}
-
-impl Driver {
-    fn new(search: Search) -> Self {
-        Self {
-            strategy: search.strategy.clone(),
-            search,
-            batch: Vec::new(),
-        }
-    }
-
-    /// The next trial: what it is for and its genes (`None`: the budget is spent).
-    fn next(&mut self, trials: &BenchTrials) -> Option<(Purpose, Vec<f64>)> {
-        if trials.trials().len() as u64 >= self.search.evaluations {
-            return None;
-        }
-        if let Some(g) = self.search.init_pending.first() {
-            return Some((Purpose::Init, g.clone()));
-        }
-        if self.search.reevaluation_due {
-            if let Some(i) = trials.incumbent() {
-                return Some((Purpose::Reevaluation, trials.gaits().all()[i].genes.clone()));
-            }
-            self.search.reevaluation_due = false;
-        }
-        if self.batch.is_empty() {
-            self.batch = self.strategy.as_dyn_mut().ask().to_vec();
-        }
-        self.batch
-            .get(self.search.told.len())
-            .map(|g| (Purpose::Candidate, g.clone()))
-    }
-
-    /// Books a trial: the optimiser is told its batch once every member has a score.
-    fn book(&mut self, record: &TrialRecord, objective: Objective) -> Result<()> {
-        self.search.booked = record.index + 1;
-        match record.purpose {
-            Purpose::Init => {
-                if !self.search.init_pending.is_empty() {
-                    self.search.init_pending.remove(0);
-                }
-            }
-            Purpose::Reevaluation => self.search.reevaluation_due = false,
-            Purpose::Candidate => {
-                if self.batch.is_empty() {
-                    self.batch = self.strategy.as_dyn_mut().ask().to_vec();
-                }
-                let evaluation = match record.costs {
-                    Some(c) => Evaluation::constrained(objective_cost(objective, &c), c.violation),
-                    None => FAILED,
-                };
-                self.search.told.push(evaluation);
-                if self.search.told.len() >= self.batch.len() {
-                    self.strategy
-                        .as_dyn_mut()
-                        .tell(&self.search.told)
-                        .map_err(|e| anyhow!("the optimiser: {e}"))?;
-                    self.search.told.clear();
-                    self.batch.clear();
-                    self.search.strategy = self.strategy.clone();
-                    self.search.generation += 1;
-                    self.search.reevaluation_due = true;
-                }
-            }
-        }
-        Ok(())
-    }
-}
 
 /// `cpgwalk evolve --device …` (or `--resume DIR` of such a run).
 pub fn run(args: EvolveArgs) -> Result<()> {
@@ -144,7 +37,7 @@ pub fn run(args: EvolveArgs) -> Result<()> {
             "--resume of a bench run needs --device: the port the bench is on now",
         ));
     };
-    let (file, dir) = match &args.resume {
+    let (mut file, dir) = match &args.resume {
         Some(dir) => (resumed(&args, dir)?, dir.clone()),
         None => new_run(&args, output::command_line())?,
     };
@@ -158,16 +51,14 @@ pub fn run(args: EvolveArgs) -> Result<()> {
             setup.base.settings.robot.name().as_str()
         )));
     }
-    let search: Search = file
-        .driver
-        .clone()
-        .ok_or_else(|| anyhow!("the checkpoint holds no optimiser"))
-        .and_then(|v| serde_json::from_value(v).context("the optimiser's state"))
-        .map_err(|e| bad_input(format!("checkpoint: {e:#}")))?;
-    search
-        .strategy
-        .validate_state()
-        .map_err(|e| bad_input(format!("checkpoint: the optimiser: {e}")))?;
+    let mut search = Search::from_state(file.driver.as_ref())
+        .map_err(|e| bad_input(format!("checkpoint: {e}")))?;
+    if args.resume.is_some()
+        && let Some(n) = t.evaluations
+    {
+        search.set_evaluations(n);
+        file.driver = Some(search.state());
+    }
     let protocol = setup.protocol;
     let claim = match (&args.resume, args.force) {
         (Some(_), _) => ("--resume", output::Claim::Resume),
@@ -182,63 +73,53 @@ pub fn run(args: EvolveArgs) -> Result<()> {
     };
     let (mut trials, _out_lock) =
         bench_session::open(&t.bench, &device_name, file, &dir, claim, quiet)?;
-    let mut driver = Driver::new(search);
     if !quiet {
         let _ = output::say!(
             "cpgwalk evolve on the bench: {} on {} ({}), {} of {} trials done, output {}",
-            strategy_name(&driver.strategy),
+            search.strategy_name(),
             device_name,
             protocol,
             done,
-            driver.search.evaluations,
+            search.evaluations(),
             dir.display()
         );
     }
     let started = Instant::now();
-    let result = drive_search(&mut trials, &mut driver, quiet);
+    let objective = trials.setup().objective;
+    let result = search.run(&mut trials, |r| {
+        if !quiet {
+            let _ = bench_session::say_trial(r, objective);
+        }
+    });
     trials.save().map_err(edge_error)?;
     if !quiet {
         bench_session::summary(&trials, started);
     }
-    result.map_err(|e| {
+    result.map_err(search_error).map_err(|e| {
         e.context(format!(
             "{} of {} trials done and saved: continue with `cpgwalk evolve --resume {} \
              --device PORT`",
             trials.trials().len(),
-            driver.search.evaluations,
+            search.evaluations(),
             dir.display()
         ))
     })
 }
 
-/// The trials the optimiser asks for, until the budget is spent or something stops the run.
-fn drive_search(trials: &mut BenchTrials, driver: &mut Driver, quiet: bool) -> Result<()> {
-    let objective = trials.setup().objective;
-    // Trials recorded after the optimiser's state was last saved are booked again.
-    for r in &trials.trials()[driver.search.booked as usize..] {
-        driver.book(r, objective)?;
+/// A search's error for the binary's edge: bad input exits 2, Ctrl-C 130.
+fn search_error(e: SearchError) -> anyhow::Error {
+    match e {
+        SearchError::Trial(e) => edge_error(e),
+        SearchError::Strategy(_) | SearchError::Invalid(_) => bad_input(e.to_string()),
+        SearchError::Optimiser(_) => anyhow::Error::new(e),
     }
-    while let Some((purpose, genes)) = driver.next(trials) {
-        let r = trials
-            .run(&genes, purpose, driver.search.generation)
-            .map_err(edge_error)?
-            .clone();
-        driver.book(&r, objective)?;
-        trials
-            .set_driver(serde_json::to_value(&driver.search)?)
-            .map_err(edge_error)?;
-        if !quiet {
-            let _ = bench_session::say_trial(&r, objective);
-        }
-    }
-    Ok(())
 }
 
 /// The checkpoint of `dir`, with `--protocol` and `--evaluations` given again checked
 /// against it.
 fn resumed(args: &EvolveArgs, dir: &Path) -> Result<TrialsFile> {
     let t = &args.trials;
-    let mut file = TrialsFile::read(dir).map_err(|e| bad_input(format!("checkpoint {e}")))?;
+    let file = TrialsFile::read(dir).map_err(|e| bad_input(format!("checkpoint {e}")))?;
     let setup = file.setup().map_err(edge_error)?;
     // The run's own protocol and budget; a flag given again must agree (the protocol is the
     // bench's) or extend the budget.
@@ -253,14 +134,12 @@ fn resumed(args: &EvolveArgs, dir: &Path) -> Result<TrialsFile> {
     }
     if let Some(n) = t.evaluations {
         let done = file.trials.len() as u64;
-        if n < done || n > MAX_EVALUATIONS {
+        if n < done || n > search::MAX_EVALUATIONS {
             return Err(bad_input(format!(
                 "--evaluations {n}: the run has done {done} trials already; give at least that \
-                 many, at most {MAX_EVALUATIONS}"
+                 many, at most {}",
+                search::MAX_EVALUATIONS
             )));
-        }
-        if let Some(v) = file.driver.as_mut().and_then(|d| d.get_mut("evaluations")) {
-            *v = n.into();
         }
     }
     Ok(file)
@@ -268,10 +147,11 @@ fn resumed(args: &EvolveArgs, dir: &Path) -> Result<TrialsFile> {
 
 fn new_run(args: &EvolveArgs, command: Vec<String>) -> Result<(TrialsFile, PathBuf)> {
     let t = &args.trials;
-    let evaluations = t.evaluations.unwrap_or(DEFAULT_EVALUATIONS);
-    if evaluations == 0 || evaluations > MAX_EVALUATIONS {
+    let evaluations = t.evaluations.unwrap_or(search::DEFAULT_EVALUATIONS);
+    if evaluations == 0 || evaluations > search::MAX_EVALUATIONS {
         return Err(bad_input(format!(
-            "--evaluations {evaluations} must be between 1 and {MAX_EVALUATIONS}"
+            "--evaluations {evaluations} must be between 1 and {}",
+            search::MAX_EVALUATIONS
         )));
     }
     if !(t.radius.is_finite() && t.radius > 0.0 && t.radius <= 1.0) {
@@ -297,9 +177,11 @@ fn new_run(args: &EvolveArgs, command: Vec<String>) -> Result<(TrialsFile, PathB
     let bounds = if inits.is_empty() {
         full_bounds
     } else {
-        box_around(&full_bounds, &base.genome.to_array(), t.radius)
+        search::box_around(&full_bounds, &base.genome.to_array(), t.radius)
     };
     let strategy = strategy_for(args, bounds.clone(), seed)?;
+    let init = inits.iter().map(|g| g.to_array().to_vec()).collect();
+    let search = Search::new(strategy, bounds, evaluations, init).map_err(search_error)?;
     let dir = bench_session::new_dir(args.out.as_deref(), args.force, "evolve")?;
     let setup = bench_session::new_setup(
         &t.bench,
@@ -307,20 +189,10 @@ fn new_run(args: &EvolveArgs, command: Vec<String>) -> Result<(TrialsFile, PathB
         args.cost.unwrap_or_default(),
         seed,
         command,
-        strategy_name(&strategy),
+        search.strategy_name(),
     )?;
     let mut file = TrialsFile::new(&setup).map_err(edge_error)?;
-    let search = Search {
-        evaluations,
-        bounds,
-        strategy,
-        told: Vec::new(),
-        reevaluation_due: false,
-        init_pending: inits.iter().map(|g| g.to_array().to_vec()).collect(),
-        generation: 0,
-        booked: 0,
-    };
-    file.driver = Some(serde_json::to_value(&search)?);
+    file.driver = Some(search.state());
     Ok((file, dir))
 }
 
@@ -366,57 +238,18 @@ fn read_base(path: &Path) -> Result<(GaitFile, Vec<Genome>)> {
     Ok((base, gaits))
 }
 
-/// The box of `radius` (unit space) around `centre`, inside `bounds`.
-fn box_around(bounds: &[Bound], centre: &[f64], radius: f64) -> Vec<Bound> {
-    bounds
-        .iter()
-        .zip(centre)
-        .map(|(b, &x)| {
-            let u = b.to_unit(b.clamp(x));
-            let (lo, hi) = ((u - radius).max(0.0), (u + radius).min(1.0));
-            Bound {
-                min: b.from_unit(lo),
-                max: b.from_unit(hi),
-                scale: b.scale,
-            }
-        })
-        .collect()
-}
-
 fn strategy_for(args: &EvolveArgs, bounds: Vec<Bound>, seed: u64) -> Result<AnyStrategy> {
     // The GA: at 60 trials it beat CMA-ES on the emulated bench (docs/bench-evolution.md).
     let kind = args.strategy.unwrap_or(ga::StrategyKind::Ga);
-    let mut config = gait::strategy_config(kind);
-    let pop = args.pop.unwrap_or(DEFAULT_POPULATION);
-    match &mut config {
-        ga::StrategyConfig::Ga(c) => c.population = pop,
-        ga::StrategyConfig::CmaEs(c) => {
-            c.population = Some(pop);
-            c.initial_sigma = 0.3;
-        }
-        ga::StrategyConfig::Nsga2(_)
-        | ga::StrategyConfig::MapElites(_)
-        | ga::StrategyConfig::CmaMe(_) => {
-            return Err(bad_input(format!(
-                "--strategy {}: evolution on the bench minimises one cost (--cost j1 or j2); \
-                 use ga or cma_es",
-                kind.name()
-            )));
-        }
-    }
-    config
-        .build(bounds, seed)
-        .map_err(|e| bad_input(format!("the optimiser: {e}")))
-}
-
-fn strategy_name(s: &AnyStrategy) -> &'static str {
-    match s {
-        AnyStrategy::Ga(_) => ga::StrategyKind::Ga.name(),
-        AnyStrategy::CmaEs(_) => ga::StrategyKind::CmaEs.name(),
-        AnyStrategy::Nsga2(_) => ga::StrategyKind::Nsga2.name(),
-        AnyStrategy::MapElites(_) => ga::StrategyKind::MapElites.name(),
-        AnyStrategy::CmaMe(_) => ga::StrategyKind::CmaMe.name(),
-    }
+    let pop = args.pop.unwrap_or(search::DEFAULT_POPULATION);
+    search::strategy(kind, pop, bounds, seed).map_err(|e| match e {
+        SearchError::Strategy(kind) => bad_input(format!(
+            "--strategy {}: evolution on the bench minimises one cost (--cost j1 or j2); use \
+             ga or cma_es",
+            kind.name()
+        )),
+        e => search_error(e),
+    })
 }
 
 /// A front's gait as a start of the bench evolution, which evolves the 12 CPG genes: its CPG

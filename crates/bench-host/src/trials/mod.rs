@@ -27,6 +27,7 @@ mod error;
 mod health;
 mod record;
 mod score;
+pub mod search;
 
 use std::collections::BTreeMap;
 use std::io::Write as _;
