@@ -1,17 +1,15 @@
 //! `cpgwalk repertoire`: a quality-diversity run on the gait problem with descriptors
-//! (`gait::Descriptor`), in segments of [`SEGMENT`] generations, each ending with a
-//! progress line and the checkpoint (`gait::RunCheckpoint`, as `evolve` writes it). It
-//! leaves in the output directory, each written atomically:
+//! (`gait::Descriptor`; the rules are `gait::repertoire`'s), in segments of generations, each
+//! ending with a progress line and the checkpoint (`gait::RunCheckpoint`, as `evolve` writes
+//! it). It leaves in the output directory, each written atomically:
 //!
-//! - `archive.csv`: one row per elite: its cell, every gene by name, J1, violation,
-//!   distance and each descriptor (floats that parse back to the same bits);
+//! - `archive.csv` (`gait::archive_file`): one row per elite: its cell, every gene by name,
+//!   J1, violation, distance and each descriptor (floats that parse back to the same bits);
 //! - `best.json`: the best elite as a gait file;
 //! - `checkpoint.json` and `config.toml`, as `evolve` writes them (`--resume DIR`).
 //!
 //! Ctrl-C finishes the current generation, writes all of these, and exits with 130.
 
-use std::fmt::Write as _;
-use std::io::Write as _;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -20,8 +18,8 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use ga::{AnyStrategy, GenerationStats, Individual, Observer, RunOptions, StopReason};
-use gait::file::{GaitFile, Provenance};
-use gait::{Descriptor, EvolveConfig, GaitProblem, RunCheckpoint};
+use gait::repertoire::{BestElite, RepertoireError, repertoire_config};
+use gait::{Descriptor, EvolveConfig, GaitProblem, RunCheckpoint, archive_file};
 
 use crate::args::RepertoireArgs;
 use crate::config::{self, describe_ga_error};
@@ -29,10 +27,7 @@ use crate::failure::{Interrupted, bad_input};
 use crate::output;
 
 /// The archive's file in a repertoire's directory (what `inspect` recognises it by).
-pub const ARCHIVE_FILE: &str = "archive.csv";
-
-/// Generations between progress lines and checkpoints.
-const SEGMENT: u64 = 50;
+pub const ARCHIVE_FILE: &str = archive_file::FILE_NAME;
 
 /// The evaluations of a fresh run without `--evaluations`.
 const DEFAULT_EVALUATIONS: u64 = 100_000;
@@ -46,31 +41,17 @@ struct Job {
     strategy: AnyStrategy,
 }
 
-/// The configuration a fresh run's flags describe.
+/// The configuration a fresh run's flags describe (`gait::repertoire`'s rules).
 fn configure(args: &RepertoireArgs, evaluations: u64) -> Result<EvolveConfig> {
-    let kind = ga::StrategyKind::from_name(&args.strategy)
-        .filter(|k| ga::StrategyKind::QUALITY_DIVERSITY.contains(k))
-        .ok_or_else(|| {
-            bad_input(format!(
-                "--strategy {}: expected cma_me or map_elites",
-                args.strategy
-            ))
-        })?;
+    let strategy = || {
+        bad_input(format!(
+            "--strategy {}: expected cma_me or map_elites",
+            args.strategy
+        ))
+    };
+    let kind = ga::StrategyKind::from_name(&args.strategy).ok_or_else(strategy)?;
     let descriptors = Descriptor::parse_list(&args.descriptors)
         .map_err(|e| bad_input(format!("--descriptors {}: {e}", args.descriptors)))?;
-    let cells = u32::try_from(descriptors.len())
-        .ok()
-        .and_then(|d| args.cells.checked_pow(d))
-        .filter(|&n| args.cells >= 1 && n <= ga::MAX_ARCHIVE_CELLS);
-    if cells.is_none() {
-        return Err(bad_input(format!(
-            "--cells {}: give at least 1 cell per descriptor and at most {} cells in all \
-             ({} descriptors)",
-            args.cells,
-            ga::MAX_ARCHIVE_CELLS,
-            descriptors.len()
-        )));
-    }
     let mut config = match &args.config {
         Some(path) => config::load(path)?.0,
         None => EvolveConfig::default(),
@@ -79,16 +60,15 @@ fn configure(args: &RepertoireArgs, evaluations: u64) -> Result<EvolveConfig> {
     if args.model.robot.is_some() || config.search_box.legs.is_empty() {
         config.search_box.legs = gait::LegsBox::for_robot(&config.settings.robot);
     }
-    config.cost = gait::Objective::J1;
-    config.strategy = gait::strategy_config(kind);
-    let mut config = config.with_descriptors(descriptors, args.cells);
-    config.stop = ga::StopCriteria {
-        max_generations: Some(evaluations.min(gait::limits::MAX_GENERATIONS)),
-        max_evaluations: Some(evaluations),
-        ..ga::StopCriteria::default()
-    };
-    config::validate(&config).map_err(bad_input)?;
-    Ok(config)
+    repertoire_config(config, kind, descriptors, args.cells, evaluations).map_err(|e| match e {
+        RepertoireError::Strategy(_) => strategy(),
+        RepertoireError::Cells { cells, descriptors } => bad_input(format!(
+            "--cells {cells}: give at least 1 cell per descriptor and at most {} cells in all \
+             ({descriptors} descriptors)",
+            ga::MAX_ARCHIVE_CELLS
+        )),
+        e => bad_input(e.to_string()),
+    })
 }
 
 fn resolve(args: &RepertoireArgs) -> Result<Job> {
@@ -100,19 +80,13 @@ fn resolve(args: &RepertoireArgs) -> Result<Job> {
         let path = dir.join("checkpoint.json");
         let text = output::read_capped(&path, output::MAX_CHECKPOINT_BYTES)
             .map_err(|e| bad_input(format!("cannot read {}: {e}", path.display())))?;
-        let bad = |e: gait::ConfigError| bad_input(format!("checkpoint {}: {e}", path.display()));
-        let mut state = RunCheckpoint::from_json(&text).map_err(bad)?;
-        if let Some(n) = args.evaluations {
-            state.config.stop.max_evaluations = Some(n);
-            state.config.stop.max_generations = Some(n.min(gait::limits::MAX_GENERATIONS));
-        }
-        let run = state.validate().map_err(bad)?;
-        if run.strategy.archive().is_none() || run.config.descriptors.is_empty() {
-            return Err(bad_input(format!(
+        let run = gait::repertoire::resume(&text, args.evaluations).map_err(|e| match e {
+            RepertoireError::NotRepertoire => bad_input(format!(
                 "--resume {}: not a repertoire (use `cpgwalk evolve --resume`)",
                 dir.display()
-            )));
-        }
+            )),
+            e => bad_input(format!("checkpoint {}: {e}", path.display())),
+        })?;
         output::prepare_dir(dir)?;
         return Ok(Job {
             out: dir.clone(),
@@ -188,9 +162,8 @@ pub fn run(args: RepertoireArgs) -> Result<()> {
     let started = Instant::now();
     let before = job.strategy.as_dyn().evaluations();
     let reason = loop {
-        let mut stop = job.config.stop.clone();
-        let end = job.strategy.as_dyn().generation() + SEGMENT;
-        stop.max_generations = stop.max_generations.map(|l| l.min(end));
+        let generation = job.strategy.as_dyn().generation();
+        let stop = gait::repertoire::segment_stop(&job.config.stop, generation);
         let options = RunOptions {
             threads,
             chunk_size: None,
@@ -203,11 +176,7 @@ pub fn run(args: RepertoireArgs) -> Result<()> {
             println!("{}", progress_line(&job, before, started));
         }
         let limit = job.config.stop.max_generations;
-        let done = match report.reason {
-            StopReason::Generations => limit.is_some_and(|l| report.generation >= l),
-            _ => true,
-        };
-        if done {
+        if gait::run::segment_done(report.reason, report.generation, limit) {
             break report.reason;
         }
     };
@@ -232,12 +201,8 @@ pub fn run(args: RepertoireArgs) -> Result<()> {
 }
 
 fn write_checkpoint(job: &Job) -> Result<()> {
-    let state = RunCheckpoint::new(
-        job.seed,
-        job.command.clone(),
-        job.config.clone(),
-        job.strategy.clone(),
-    );
+    let (config, strategy) = (job.config.clone(), job.strategy.clone());
+    let state = RunCheckpoint::new(job.seed, job.command.clone(), config, strategy);
     let json = state.to_json().context("serialising the checkpoint")?;
     output::write_bytes_atomic(&job.out.join("checkpoint.json"), json.as_bytes())
 }
@@ -267,68 +232,32 @@ fn summary(strategy: &AnyStrategy) -> String {
     )
 }
 
-/// `archive.csv`: every elite, by cell.
+/// `archive.csv` (`gait::archive_file`): every elite, by cell.
 fn write_archive(path: &Path, job: &Job, problem: &GaitProblem) -> Result<()> {
     let Some(archive) = job.strategy.archive() else {
         return Ok(());
     };
-    let mut elites: Vec<&ga::Elite> = archive.elites().iter().collect();
-    elites.sort_by_key(|e| e.cell);
-    let rows: Vec<Vec<f64>> = elites.iter().map(|e| e.genome.clone()).collect();
-    let costs = problem.costs_of(&rows);
-    let mut header = vec!["cell".to_string()];
-    header.extend(problem.layout().names().map(String::from));
-    header.extend(["j1", "violation", "distance"].map(String::from));
-    header.extend(job.config.descriptors.iter().map(|d| d.name().to_string()));
     output::write_atomic(path, |w| {
-        writeln!(w, "{}", header.join(","))?;
-        for (elite, cost) in elites.iter().zip(&costs) {
-            let mut line = elite.cell.to_string();
-            let e = &elite.evaluation;
-            let distance = cost.map_or(f64::NAN, |c| c.distance);
-            let values = elite
-                .genome
-                .iter()
-                .chain([&e.cost, &e.violation, &distance]);
-            for v in values.chain(e.measures.as_slice()) {
-                let _ = write!(line, ",{v}");
-            }
-            writeln!(w, "{line}")?;
-        }
-        Ok(())
+        Ok(archive_file::write(
+            w,
+            archive,
+            problem,
+            &job.config.descriptors,
+        )?)
     })
 }
 
-/// `best.json`: the archive's best elite as a gait file.
+/// `best.json`: the archive's best elite as a gait file (`gait::repertoire::best_gait`).
 fn write_best(job: &Job, problem: &GaitProblem) -> Result<()> {
-    let Some(best) = job.strategy.archive().and_then(ga::Archive::best) else {
-        return Ok(());
-    };
-    let genome = problem
-        .genome(&best.genome)
-        .context("the archive holds a genome of the wrong length")?;
-    let costs = problem.simulator().score(&genome)?;
-    let s = job.strategy.as_dyn();
-    let gait = GaitFile {
-        genome,
-        settings: job.config.settings,
-        costs: Some(costs),
-        provenance: Some(Provenance {
-            cpgwalk_version: Some(env!("CARGO_PKG_VERSION").into()),
-            seed: Some(job.seed),
-            generations: Some(s.generation()),
-            evaluations: Some(s.evaluations()),
-            cost: Some(job.config.cost.name().into()),
-            constraints: Some(job.config.constraints),
-            strategy: Some(job.config.strategy_name().into()),
-            command: Some(job.command.clone()),
-            created_unix: std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .ok()
-                .map(|d| d.as_secs()),
-        }),
-    };
-    output::write_bytes_atomic(&job.out.join("best.json"), gait.to_json().as_bytes())
+    let command = Some(job.command.clone());
+    let best = gait::repertoire::best_gait(&job.config, &job.strategy, problem, job.seed, command)
+        .context("the archive's best elite")?;
+    match best {
+        Some(gait) => {
+            output::write_bytes_atomic(&job.out.join("best.json"), gait.to_json().as_bytes())
+        }
+        None => Ok(()),
+    }
 }
 
 /// `cpgwalk inspect DIR` on a repertoire: its archive's figures and its best gait.
@@ -351,22 +280,18 @@ pub fn inspect(dir: &Path) -> Result<()> {
         s.evaluations()
     );
     println!("{}", summary(&run.strategy));
-    let best = run.strategy.archive().and_then(ga::Archive::best);
+    let best = BestElite::of(&run.config, &run.strategy).map_err(|e| bad_input(e.to_string()))?;
     if let Some(best) = best {
-        let measures: Vec<String> = names
+        let measures: Vec<String> = best
+            .measures
             .iter()
-            .zip(best.evaluation.measures.as_slice())
-            .map(|(n, v)| format!("{n} = {v:.4}"))
+            .map(|(d, v)| format!("{} = {v:.4}", d.name()))
             .collect();
-        let problem = run.config.problem().map_err(|e| bad_input(e.to_string()))?;
-        let distance = problem
-            .genome(&best.genome)
-            .and_then(|g| problem.simulator().score(&g).ok())
-            .map_or(f64::NAN, |c| c.distance);
         println!(
-            "best: cell {}, J1 = {:.6}, distance = {distance:.6} m, {}",
+            "best: cell {}, J1 = {:.6}, distance = {:.6} m, {}",
             best.cell,
-            best.evaluation.cost,
+            best.cost,
+            best.distance,
             measures.join(", ")
         );
     }

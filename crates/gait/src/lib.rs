@@ -24,6 +24,8 @@ mod settings;
 mod walker;
 
 #[cfg(feature = "ga")]
+pub mod archive_file;
+#[cfg(feature = "ga")]
 mod checkpoint;
 #[cfg(feature = "std")]
 pub mod csv;
@@ -37,6 +39,8 @@ mod measures;
 mod problem;
 #[cfg(feature = "ga")]
 pub mod randomized;
+#[cfg(feature = "ga")]
+pub mod repertoire;
 #[cfg(feature = "ga")]
 pub mod robust;
 #[cfg(feature = "ga")]

@@ -1,5 +1,8 @@
 //! Integration tests of the gait simulator (one test binary; see each module).
 
+/// `archive.csv`: a quality-diversity run's archive written and read back to the bits, and
+/// what the reader refuses.
+mod archive_file;
 /// Batched rollouts give the scalar rollout's bits, at every lane count, and the gait
 /// problem's (J1, energy) evaluations too.
 mod batch;

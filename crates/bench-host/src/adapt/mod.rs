@@ -24,7 +24,8 @@ use ga::{Ite, IteConfig};
 use gait::Objective;
 use serde::{Deserialize, Serialize};
 
-pub use repertoire::{Elite, Repertoire};
+pub use gait::archive_file::Elite;
+pub use repertoire::Repertoire;
 
 use crate::trials::{
     BenchTrials, Note, Outcome, Purpose, Rig, Scoring, TrialError, TrialRecord, TrialsSetup,
