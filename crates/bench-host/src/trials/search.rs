@@ -225,8 +225,8 @@ impl Search {
     ) -> Result<(), SearchError> {
         let objective = trials.setup().objective;
         let from = (self.state.booked as usize).min(trials.trials().len());
-        for r in trials.trials()[from..].to_vec() {
-            self.book(&r, objective)?;
+        for r in &trials.trials()[from..] {
+            self.book(r, objective)?;
         }
         while let Some((purpose, genes)) = self.next(trials) {
             let r = trials.run(&genes, purpose, self.state.generation)?.clone();
