@@ -5,12 +5,10 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, AtomicU32};
-use std::time::Duration;
 
+use bench_host::Device;
 use bench_host::adapt::{AdaptEnd, Adaptation, Repertoire, map_config, prior};
 use bench_host::trials::{BenchTrials, ResetMode, TrialsFile, TrialsSetup};
-use bench_host::{Device, SetupClock, open_device};
 use bench_io::mock::MockConfig;
 use bench_io::{Calibration, Protocol};
 use gait::file::GaitFile;
@@ -92,19 +90,8 @@ fn setup(base: GaitFile, seed: u64) -> TrialsSetup {
 }
 
 fn mock(seed: u64, bench: dynamics::Bench) -> Device {
-    let clock = SetupClock::new(Arc::new(AtomicU32::new(0)), Arc::new(AtomicBool::new(true)));
     let config = MockConfig::for_protocol(Protocol::Firmata, seed).with_dynamics(bench);
-    let (device, _) = open_device(
-        "mock",
-        Protocol::Firmata,
-        &Calibration::default(),
-        &gait::Robot::ONE_LEG,
-        Some(config),
-        Duration::from_millis(10),
-        clock,
-    )
-    .unwrap();
-    device
+    crate::common::mock_device(Protocol::Firmata, config)
 }
 
 fn slippery() -> dynamics::Bench {

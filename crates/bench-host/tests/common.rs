@@ -26,21 +26,27 @@ pub fn controller(config: ControllerConfig) -> Controller {
     Controller::new(Calibration::default(), config, cpg, &settings.leg)
 }
 
-/// The mock bench of `protocol`'s servos, opened as a run opens it.
-pub fn mock_bench(protocol: Protocol, seed: u64) -> MockBench {
+/// The mock bench of `config` on `protocol`, opened as a run opens it, on the stock
+/// calibration at 100 Hz.
+pub fn mock_device(protocol: Protocol, config: MockConfig) -> Device {
     let clock = SetupClock::new(Arc::new(AtomicU32::new(0)), Arc::new(AtomicBool::new(true)));
     let (device, found) = open_device(
         "mock",
         protocol,
         &Calibration::default(),
         &gait::Robot::ONE_LEG,
-        Some(MockConfig::for_protocol(protocol, seed)),
+        Some(config),
         Duration::from_millis(10),
         clock,
     )
     .unwrap();
     assert!(found.is_empty(), "{found:?}");
-    match device {
+    device
+}
+
+/// The mock bench of `protocol`'s servos, opened as a run opens it.
+pub fn mock_bench(protocol: Protocol, seed: u64) -> MockBench {
+    match mock_device(protocol, MockConfig::for_protocol(protocol, seed)) {
         Device::Mock(bench) => *bench,
         Device::Host(_) => panic!("the mock opened a port"),
     }

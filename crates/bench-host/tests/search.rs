@@ -4,12 +4,10 @@
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, AtomicU32};
-use std::time::Duration;
+use std::sync::atomic::AtomicU32;
 
 use bench_host::trials::search::{self, Search, SearchError};
 use bench_host::trials::{BenchTrials, Purpose, ResetMode, TrialsFile, TrialsSetup};
-use bench_host::{SetupClock, open_device};
 use bench_io::mock::MockConfig;
 use bench_io::{Calibration, Protocol};
 use ga::{AnyStrategy, Bound, StrategyKind};
@@ -43,17 +41,10 @@ fn setup() -> TrialsSetup {
 }
 
 fn open(dir: &Path, file: TrialsFile) -> BenchTrials {
-    let clock = SetupClock::new(Arc::new(AtomicU32::new(0)), Arc::new(AtomicBool::new(true)));
-    let (device, _) = open_device(
-        "mock",
+    let device = crate::common::mock_device(
         Protocol::Firmata,
-        &Calibration::default(),
-        &gait::Robot::ONE_LEG,
-        Some(MockConfig::for_protocol(Protocol::Firmata, 5)),
-        Duration::from_millis(10),
-        clock,
-    )
-    .unwrap();
+        MockConfig::for_protocol(Protocol::Firmata, 5),
+    );
     BenchTrials::open(dir, file, device, "mock", Arc::new(AtomicU32::new(0))).unwrap()
 }
 

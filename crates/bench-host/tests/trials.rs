@@ -4,11 +4,12 @@
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, AtomicU32};
-use std::time::Duration;
+use std::sync::atomic::AtomicU32;
 
+use bench_host::Device;
 use bench_host::trials::{BenchTrials, Purpose, ResetMode, TrialError, TrialsFile, TrialsSetup};
-use bench_host::{Device, SetupClock, open_device};
+
+use crate::common::mock_device;
 use bench_io::mock::MockConfig;
 use bench_io::{Calibration, Protocol};
 use gait::file::GaitFile;
@@ -38,18 +39,10 @@ fn setup(duration_s: f64) -> TrialsSetup {
 }
 
 fn mock(seed: u64) -> Device {
-    let clock = SetupClock::new(Arc::new(AtomicU32::new(0)), Arc::new(AtomicBool::new(true)));
-    let (device, _) = open_device(
-        "mock",
+    mock_device(
         Protocol::Firmata,
-        &Calibration::default(),
-        &gait::Robot::ONE_LEG,
-        Some(MockConfig::for_protocol(Protocol::Firmata, seed)),
-        Duration::from_millis(10),
-        clock,
+        MockConfig::for_protocol(Protocol::Firmata, seed),
     )
-    .unwrap();
-    device
 }
 
 fn open(dir: &Path, file: TrialsFile) -> BenchTrials {
@@ -160,17 +153,10 @@ fn a_reset_that_overshoots_out_of_sight_steps_back_the_way_it_came() {
     )
     .unwrap();
     let heavy = dynamics::Bench::from_toml_with_ranges(&text).unwrap().0;
-    let clock = SetupClock::new(Arc::new(AtomicU32::new(0)), Arc::new(AtomicBool::new(true)));
-    let (device, _) = open_device(
-        "mock",
+    let device = mock_device(
         Protocol::Firmata,
-        &Calibration::default(),
-        &gait::Robot::ONE_LEG,
-        Some(MockConfig::for_protocol(Protocol::Firmata, 9).with_dynamics(heavy)),
-        Duration::from_millis(10),
-        clock,
-    )
-    .unwrap();
+        MockConfig::for_protocol(Protocol::Firmata, 9).with_dynamics(heavy),
+    );
     let d = dir("overshoot");
     let mut s = setup(5.0);
     s.base.settings.model = gait::Model::Dynamic;

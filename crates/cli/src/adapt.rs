@@ -90,15 +90,7 @@ pub fn run(args: AdaptArgs) -> Result<()> {
         }
         (None, None) => return Err(bad_input("adapt needs --repertoire DIR (or --resume DIR)")),
     };
-    let claim = match (&args.resume, args.force) {
-        (Some(_), _) => ("--resume", output::Claim::Resume),
-        (None, true) => ("--out", output::Claim::Overwrite),
-        (None, false) => ("--out", output::Claim::New),
-    };
-    let claim = bench_session::Claim {
-        flag: claim.0,
-        claim: claim.1,
-    };
+    let claim = bench_session::Claim::of(args.resume.is_some(), args.force);
     let (mut trials, _lock) =
         bench_session::open(&args.bench, &device_name, file, &dir, claim, args.quiet)?;
     let budget = args.trials.unwrap_or(DEFAULT_TRIALS);

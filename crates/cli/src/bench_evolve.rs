@@ -60,17 +60,9 @@ pub fn run(args: EvolveArgs) -> Result<()> {
         file.driver = Some(search.state());
     }
     let protocol = setup.protocol;
-    let claim = match (&args.resume, args.force) {
-        (Some(_), _) => ("--resume", output::Claim::Resume),
-        (None, true) => ("--out", output::Claim::Overwrite),
-        (None, false) => ("--out", output::Claim::New),
-    };
     let done = file.trials.len();
     let quiet = args.quiet;
-    let claim = bench_session::Claim {
-        flag: claim.0,
-        claim: claim.1,
-    };
+    let claim = bench_session::Claim::of(args.resume.is_some(), args.force);
     let (mut trials, _out_lock) =
         bench_session::open(&t.bench, &device_name, file, &dir, claim, quiet)?;
     if !quiet {

@@ -131,6 +131,19 @@ pub struct Claim {
     pub claim: output::Claim,
 }
 
+impl Claim {
+    /// The claim of a run continued (`--resume`), or new in `--out` (over an earlier run with
+    /// `--force`).
+    pub fn of(resume: bool, force: bool) -> Self {
+        let (flag, claim) = match (resume, force) {
+            (true, _) => ("--resume", output::Claim::Resume),
+            (false, true) => ("--out", output::Claim::Overwrite),
+            (false, false) => ("--out", output::Claim::New),
+        };
+        Self { flag, claim }
+    }
+}
+
 /// Brings the bench up (everything checked before anything is created in `dir`, so a run
 /// that cannot start leaves nothing behind), claims `dir` and opens the session on `file`.
 /// The lock on `dir` lasts as long as the returned guard.

@@ -289,12 +289,15 @@ impl Ite {
     pub fn posterior(&self) -> Vec<Posterior> {
         let scale = self.scale();
         let obs = &self.observations;
-        if obs.is_empty() {
-            return self
-                .prior
+        // Without a trial, or should the factorisation fail, the prior itself.
+        let prior_only = || {
+            self.prior
                 .iter()
                 .map(|&p| Posterior { mean: p, sd: scale })
-                .collect();
+                .collect()
+        };
+        if obs.is_empty() {
+            return prior_only();
         }
         let n = obs.len();
         let at = |o: &Observation| &self.points[o.point];
@@ -303,11 +306,7 @@ impl Ite {
         });
         // K + σ²I is positive definite for σ² > 0 (the kernel is positive semi-definite).
         let Some(chol) = k.cholesky() else {
-            return self
-                .prior
-                .iter()
-                .map(|&p| Posterior { mean: p, sd: scale })
-                .collect();
+            return prior_only();
         };
         let residual = DVector::from_iterator(
             n,

@@ -215,9 +215,8 @@ impl Adaptation {
 
     /// Books the session's trials recorded after this state was last saved (a resume).
     pub fn catch_up(&mut self, trials: &BenchTrials, objective: Objective) {
-        let records: Vec<TrialRecord> =
-            trials.trials()[self.booked.min(trials.trials().len() as u64) as usize..].to_vec();
-        for r in &records {
+        let records = trials.trials();
+        for r in &records[self.booked.min(records.len() as u64) as usize..] {
             self.book(r, objective);
         }
     }
@@ -300,11 +299,7 @@ pub fn prior(
     let sim = gait::Simulator::new(settings)
         .map_err(|e| AdaptError::Invalid(format!("the repertoire's settings: {e}")))?;
     let config = setup.controller_config()?;
-    let scoring = Scoring {
-        energy_weight: settings.energy_weight,
-        tolerance: sim.constraint_tolerance(),
-        joint_max: settings.robot.joint_max(),
-    };
+    let scoring = Scoring::of(&settings, &sim);
     let bench = settings.bench.unwrap_or_default();
     let mock = MockConfig::for_protocol(setup.protocol, setup.seed).with_dynamics(bench);
     // Fail early, naming the cause, rather than once per elite.

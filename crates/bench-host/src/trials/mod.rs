@@ -492,11 +492,7 @@ impl BenchTrials {
             ..settings
         })
         .ok();
-        let scoring = Scoring {
-            energy_weight: settings.energy_weight,
-            tolerance: sim.constraint_tolerance(),
-            joint_max: settings.robot.joint_max(),
-        };
+        let scoring = Scoring::of(&settings, &sim);
         let trials_dir = dir.join("trials");
         std::fs::create_dir_all(&trials_dir).map_err(|source| TrialError::File {
             path: trials_dir,
@@ -698,11 +694,7 @@ pub fn run_gait(
     let cpg = sim
         .cpg(&gait.genome)
         .map_err(|e| TrialError::Invalid(format!("the gait's CPGs: {e}")))?;
-    let scoring = Scoring {
-        energy_weight: settings.energy_weight,
-        tolerance: sim.constraint_tolerance(),
-        joint_max: settings.robot.joint_max(),
-    };
+    let scoring = Scoring::of(&settings, &sim);
     let ctrl = trial_controller(rig.calibration, config, cpg, &settings.leg, 0.0);
     let mut ignore = |_: Note| {};
     match device {

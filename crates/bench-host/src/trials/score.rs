@@ -32,6 +32,16 @@ pub struct Scoring {
 }
 
 impl Scoring {
+    /// The scoring of a gait of `settings` that `sim` simulates: its J2 weight, the model's
+    /// constraint tolerance and the robot's joint bounds.
+    pub fn of(settings: &gait::Settings, sim: &gait::Simulator) -> Self {
+        Self {
+            energy_weight: settings.energy_weight,
+            tolerance: sim.constraint_tolerance(),
+            joint_max: settings.robot.joint_max(),
+        }
+    }
+
     /// A reset's (its score is not used).
     pub const RESET: Self = Self {
         energy_weight: 0.0,
