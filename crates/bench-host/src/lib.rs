@@ -21,6 +21,8 @@
 //! - [`trials`]: trials as a session any optimiser drives ([`trials::BenchTrials`]: reset,
 //!   health check, trial, score, the records, `trials.csv` and the checkpoint), and
 //!   [`trials::run_gait`], one gait scored without a session.
+//! - [`transfer`]: the sim-to-real loop in one run (probe trials, identification, evolution
+//!   on the identified bench, validation trials; `cpgwalk transfer`).
 //! - [`emulate`]: the emulated bench apart from its pty (the mock a robot and a plant choice
 //!   give, the faults of a test, the varying bench).
 //! - [`files`]: bounded reads and atomic writes; [`run_dir`]: a run's output directory,
@@ -43,6 +45,7 @@ pub mod run_dir;
 pub mod schema;
 pub mod text;
 pub mod time;
+pub mod transfer;
 pub mod trials;
 
 pub use cycle::{LoopStats, StanceStats, drive};

@@ -16,5 +16,7 @@ mod log;
 mod run_dir;
 /// Evolution on the bench: the search's trials in order, its state in the checkpoint, a resume.
 mod search;
+/// The transfer: probes, fits, candidates on the trial's footing, the report, a resume.
+mod transfer;
 /// The trial session: trials booked and scored, the checkpoint reopened, replay, bad genes.
 mod trials;

@@ -79,6 +79,7 @@ pub fn run(args: AdaptArgs) -> Result<()> {
             let dir = bench_session::new_dir(args.out.as_deref(), args.force, "adapt")?;
             let setup = bench_session::new_setup(
                 &args.bench,
+                bench_session::DEFAULT_TRIAL_S,
                 repertoire.base.clone(),
                 args.cost.unwrap_or_default(),
                 seed,

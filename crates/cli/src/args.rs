@@ -46,6 +46,78 @@ pub enum Command {
     /// with the repertoire's simulated performance as its prior picks each trial), until a
     /// trial reaches the stopping fraction of the best prediction or the trials are spent.
     Adapt(AdaptArgs),
+    /// Transfer to the bench: probe trials, identification of the bench from their logs,
+    /// evolution on the identified bench (randomised as far as the fit is uncertain),
+    /// validation trials, in rounds until a gait keeps its promise or the trials are spent;
+    /// writes DIR/best.json (on the identified bench) and DIR/report.json (`docs/transfer.md`).
+    Transfer(TransferArgs),
+}
+
+/// `cpgwalk transfer` (`docs/transfer.md`).
+#[derive(Debug, Args)]
+pub struct TransferArgs {
+    /// The bench and its trials.
+    #[command(flatten)]
+    pub bench: BenchArgs,
+    /// The bench file the probes are evolved on and the fits start from [default: the
+    /// protocol's nominal bench, as the mock models it].
+    #[arg(long, value_name = "FILE", conflicts_with = "resume")]
+    pub start_bench: Option<PathBuf>,
+    /// Trials in all, probes and validations (a resumed run's budget, which a larger N
+    /// extends).
+    #[arg(long, value_name = "N", default_value_t = 30)]
+    pub trials: u64,
+    /// Gaits evolved on the start bench and trialled as probes.
+    #[arg(long, value_name = "N", default_value_t = 2)]
+    pub probes: usize,
+    /// Gaits evolved on each identified bench and validated.
+    #[arg(long, value_name = "N", default_value_t = 2)]
+    pub candidates: usize,
+    /// Trials of each probe and candidate.
+    #[arg(long, value_name = "N", default_value_t = 2)]
+    pub repeats: usize,
+    /// Randomised benches each candidate is scored on while it evolves.
+    #[arg(long, value_name = "N", default_value_t = 8)]
+    pub benches: usize,
+    /// The randomisation's half-width in the fit's standard deviations.
+    #[arg(long, value_name = "K", default_value_t = 2.0)]
+    pub sigmas: f64,
+    /// The GA's population in each evolution.
+    #[arg(long, default_value_t = 50)]
+    pub pop: usize,
+    /// The GA's generations in each evolution.
+    #[arg(long, default_value_t = 100)]
+    pub generations: u64,
+    /// Each identification's evaluations.
+    #[arg(long, value_name = "N", default_value_t = identify::DEFAULT_EVALUATIONS)]
+    pub identify_evaluations: u64,
+    /// Stop once a validated gait keeps this fraction of its prediction and walks as far as
+    /// every probe (above 1: only the trial budget stops it).
+    #[arg(long, value_name = "F", default_value_t = 0.9)]
+    pub keep_target: f64,
+    /// The cost the evolutions minimise [default: j1].
+    #[arg(long, value_parser = cost_parser())]
+    pub cost: Option<gait::Objective>,
+    /// Evaluation threads [default: all cores]. Results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// RNG seed of the evolutions, the fits and the mock's noise; when absent one is drawn
+    /// and recorded.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Output directory (default: `runs/<UTC timestamp>`).
+    #[arg(long, value_name = "DIR", conflicts_with = "resume")]
+    pub out: Option<PathBuf>,
+    /// Overwrite the run already in `--out`.
+    #[arg(long, requires = "out")]
+    pub force: bool,
+    /// Continue the transfer in DIR (its trials-checkpoint.json), on `--device`: the fits and
+    /// evolutions run again (they are deterministic) and the recorded trials answer them.
+    #[arg(long, value_name = "DIR")]
+    pub resume: Option<PathBuf>,
+    /// No progress output and no summary.
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 /// `cpgwalk adapt` (`docs/repertoire.md`).
@@ -304,9 +376,10 @@ pub struct BenchArgs {
     /// Control rate of the trials (Hz).
     #[arg(long, value_name = "HZ", default_value_t = 100.0, requires = "device")]
     pub rate: f64,
-    /// How long each trial walks (s), between its ramp in and its ramp out.
-    #[arg(long, value_name = "S", default_value_t = 5.0, requires = "device")]
-    pub trial_duration: f64,
+    /// How long each trial walks (s), between its ramp in and its ramp out [default: 5;
+    /// `transfer`: 3].
+    #[arg(long, value_name = "S", requires = "device")]
+    pub trial_duration: Option<f64>,
     /// How the carriage gets back to its start between trials: `auto` (the trial's own walk
     /// played backwards, confirmed by the IR reading) or `operator` (asks at the terminal).
     #[arg(long, value_enum, default_value = "auto", requires = "device")]

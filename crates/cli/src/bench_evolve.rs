@@ -177,6 +177,7 @@ fn new_run(args: &EvolveArgs, command: Vec<String>) -> Result<(TrialsFile, PathB
     let dir = bench_session::new_dir(args.out.as_deref(), args.force, "evolve")?;
     let setup = bench_session::new_setup(
         &t.bench,
+        bench_session::DEFAULT_TRIAL_S,
         base,
         args.cost.unwrap_or_default(),
         seed,

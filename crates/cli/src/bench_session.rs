@@ -31,15 +31,21 @@ pub fn edge_error(e: TrialError) -> anyhow::Error {
     }
 }
 
-/// A new session's set-up from the flags, checked, naming the flags.
+/// A trial's walk when `--trial-duration` is not given (s): `evolve --device`'s and `adapt`'s.
+pub const DEFAULT_TRIAL_S: f64 = 5.0;
+
+/// A new session's set-up from the flags (a trial of `default_trial_s` where
+/// `--trial-duration` is not given), checked, naming the flags.
 pub fn new_setup(
     b: &BenchArgs,
+    default_trial_s: f64,
     base: GaitFile,
     objective: Objective,
     seed: u64,
     command: Vec<String>,
     strategy: &str,
 ) -> Result<TrialsSetup> {
+    let trial_duration = b.trial_duration.unwrap_or(default_trial_s);
     // At least MIN_TRIAL_CYCLES control cycles (a walk to score; `--rate` itself is checked
     // with the controller below), at most 600 s (docs/limits.md).
     let cycles = if b.rate.is_finite() && b.rate > 0.0 {
@@ -47,15 +53,15 @@ pub fn new_setup(
     } else {
         0.0
     };
-    if !(b.trial_duration.is_finite()
-        && b.trial_duration > 0.0
-        && b.trial_duration >= cycles
-        && b.trial_duration <= bench_host::trials::MAX_TRIAL_S)
+    if !(trial_duration.is_finite()
+        && trial_duration > 0.0
+        && trial_duration >= cycles
+        && trial_duration <= bench_host::trials::MAX_TRIAL_S)
     {
         return Err(bad_input(format!(
             "--trial-duration {} must be a number of seconds from {} ({MIN_TRIAL_CYCLES} \
              control cycles at --rate {}) to 600",
-            dynamics::Shortest(b.trial_duration),
+            dynamics::Shortest(trial_duration),
             dynamics::Shortest(cycles),
             b.rate
         )));
@@ -66,13 +72,14 @@ pub fn new_setup(
             b.reset_tolerance
         )));
     }
-    bench_io::controller::ControllerConfig::new(b.rate, base.settings.dt, b.trial_duration)
-        .map_err(|e| {
+    bench_io::controller::ControllerConfig::new(b.rate, base.settings.dt, trial_duration).map_err(
+        |e| {
             bad_input(format!(
                 "--rate {} with the gait's dt {} s and --trial-duration {}: {e}",
-                b.rate, base.settings.dt, b.trial_duration
+                b.rate, base.settings.dt, trial_duration
             ))
-        })?;
+        },
+    )?;
     let protocol = b.protocol.unwrap_or(Protocol::Firmata);
     let calibration = crate::run::read_calibration(b.calibration.as_deref(), protocol, 1)?;
     let setup = TrialsSetup {
@@ -81,7 +88,7 @@ pub fn new_setup(
         protocol,
         objective,
         rate_hz: b.rate,
-        trial_duration_s: b.trial_duration,
+        trial_duration_s: trial_duration,
         reset: match b.reset {
             ResetMode::Auto => bench_host::trials::ResetMode::Auto,
             ResetMode::Operator => bench_host::trials::ResetMode::Operator,

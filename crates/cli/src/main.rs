@@ -23,6 +23,7 @@ mod pareto;
 mod repertoire;
 mod run;
 mod simulate;
+mod transfer;
 
 use std::process::ExitCode;
 
@@ -45,6 +46,7 @@ fn main() -> ExitCode {
         Command::Identify(a) => identify::run(a),
         Command::Repertoire(a) => repertoire::run(a),
         Command::Adapt(a) => adapt::run(a),
+        Command::Transfer(a) => transfer::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

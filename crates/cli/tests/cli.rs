@@ -47,6 +47,8 @@ mod robots;
 mod simulate;
 /// Repository hygiene: module docs on every source file.
 mod tidy;
+/// `transfer`: a mismatched mock's transfer, its files and report, a resume, bad flags.
+mod transfer;
 /// `run --robot` and `emulate --robot` with two legs: both protocols over a pty and the mock,
 /// a channel per leg in the log, and the two-leg refusals.
 mod two_leg_bench;

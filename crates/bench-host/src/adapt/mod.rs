@@ -14,12 +14,8 @@
 
 mod repertoire;
 
-use std::collections::BTreeMap;
 use std::path::PathBuf;
-use std::sync::Arc;
-use std::sync::atomic::AtomicU32;
 
-use bench_io::mock::{MockBench, MockConfig};
 use ga::{Ite, IteConfig};
 use gait::Objective;
 use serde::{Deserialize, Serialize};
@@ -28,8 +24,7 @@ pub use gait::archive_file::Elite;
 pub use repertoire::Repertoire;
 
 use crate::trials::{
-    BenchTrials, Note, Outcome, Purpose, Rig, Scoring, TrialError, TrialRecord, TrialsSetup,
-    drive_scored, genome_of, objective_cost, trial_controller,
+    BenchTrials, MockTrial, Purpose, TrialError, TrialRecord, TrialsSetup, objective_cost,
 };
 
 /// The kernel's length scale for a repertoire's map (in the unit descriptor box): the best of
@@ -295,51 +290,20 @@ pub fn prior(
     setup: &TrialsSetup,
     threads: usize,
 ) -> Result<Vec<f64>, AdaptError> {
-    let settings = setup.base.settings;
-    let sim = gait::Simulator::new(settings)
-        .map_err(|e| AdaptError::Invalid(format!("the repertoire's settings: {e}")))?;
-    let config = setup.controller_config()?;
-    let scoring = Scoring::of(&settings, &sim);
-    let bench = settings.bench.unwrap_or_default();
-    let mock = MockConfig::for_protocol(setup.protocol, setup.seed).with_dynamics(bench);
+    let trial = MockTrial::new(setup).map_err(|e| match e {
+        TrialError::Invalid(m) => AdaptError::Invalid(format!("the repertoire's settings: {m}")),
+        e => AdaptError::Trial(e),
+    })?;
+    let bench = setup.base.settings.bench.unwrap_or_default();
     // Fail early, naming the cause, rather than once per elite.
-    MockBench::new(setup.calibration, mock)
-        .map_err(|e| AdaptError::Invalid(format!("the prior's mock bench: {e}")))?;
-    let rig = Rig {
-        device_name: "mock".into(),
-        calibration: setup.calibration,
-        protocol: setup.protocol,
-        rate_hz: setup.rate_hz,
-        interrupts: Arc::new(AtomicU32::new(0)),
-        simulated: true,
-    };
+    trial
+        .check(bench)
+        .map_err(|e| AdaptError::Invalid(format!("the prior's {e}")))?;
     let objective = setup.objective;
-    let base = repertoire.base.genome;
     let one = |genes: &[f64]| -> f64 {
-        let Some(cpg) = genome_of(&base, genes).and_then(|g| sim.cpg(&g).ok()) else {
-            return FAILED_PERFORMANCE;
-        };
-        let Ok(mut device) = MockBench::new(setup.calibration, mock) else {
-            return FAILED_PERFORMANCE;
-        };
-        let ctrl = trial_controller(setup.calibration, config, cpg, &settings.leg, 0.0);
-        let mut ignore = |_: Note| {};
-        match drive_scored(
-            &mut device,
-            &rig,
-            ctrl,
-            None,
-            BTreeMap::new(),
-            scoring,
-            &mut ignore,
-        ) {
-            Ok(Outcome {
-                costs: Some(c),
-                fault: None,
-                ..
-            }) => -objective_cost(objective, &c),
-            _ => FAILED_PERFORMANCE,
-        }
+        trial
+            .costs(genes, bench)
+            .map_or(FAILED_PERFORMANCE, |c| -objective_cost(objective, &c))
     };
     let elites = &repertoire.elites;
     let chunk = elites.len().div_ceil(threads.clamp(1, 64));

@@ -25,6 +25,7 @@
 mod carriage;
 mod error;
 mod health;
+mod mock_trial;
 mod record;
 mod score;
 pub mod search;
@@ -46,6 +47,7 @@ use serde::{Deserialize, Serialize};
 pub use carriage::{Carriage, Operator, OperatorReply, ResetMode};
 pub use error::{HealthError, TrialError};
 pub use health::{HEALTH_ATTEMPTS, HEALTH_READINGS, health_check};
+pub use mock_trial::MockTrial;
 pub use record::{
     Gait, GaitSummary, Gaits, Purpose, TrialRecord, mean_sd, objective_cost, trials_header,
 };

@@ -17,6 +17,11 @@ pub enum Purpose {
     Candidate,
     /// A gait tried again (the incumbent, whose costs are noisy).
     Reevaluation,
+    /// A gait run to learn the bench from its log (`transfer`).
+    Probe,
+    /// A gait evolved on an identified bench, run to see whether it keeps its promise
+    /// (`transfer`).
+    Validation,
 }
 
 impl Purpose {
@@ -26,14 +31,22 @@ impl Purpose {
             Self::Init => "init",
             Self::Candidate => "candidate",
             Self::Reevaluation => "reevaluation",
+            Self::Probe => "probe",
+            Self::Validation => "validation",
         }
     }
 
     /// The purpose of `name` ([`Purpose::name`]).
     pub fn from_name(name: &str) -> Option<Self> {
-        [Self::Init, Self::Candidate, Self::Reevaluation]
-            .into_iter()
-            .find(|p| p.name() == name)
+        [
+            Self::Init,
+            Self::Candidate,
+            Self::Reevaluation,
+            Self::Probe,
+            Self::Validation,
+        ]
+        .into_iter()
+        .find(|p| p.name() == name)
     }
 }
 

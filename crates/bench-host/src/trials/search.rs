@@ -269,6 +269,8 @@ impl Search {
                 }
             }
             Purpose::Reevaluation => self.state.reevaluation_due = false,
+            // A transfer's trials: no search asks for them.
+            Purpose::Probe | Purpose::Validation => {}
             Purpose::Candidate => {
                 if self.batch.is_empty() {
                     self.batch = self.strategy.as_dyn_mut().ask().to_vec();
