@@ -100,7 +100,10 @@ fn transfer_on_a_mismatched_mock_writes_its_result_and_resumes_with_a_larger_bud
     assert!(more.contains("6 of 8 trials done"), "{more}");
     let r2 = report(&out);
     assert_eq!(r2["trials_used"], 8);
-    assert_eq!(r2["trials"].as_array().unwrap()[..6], r["trials"].as_array().unwrap()[..]);
+    assert_eq!(
+        r2["trials"].as_array().unwrap()[..6],
+        r["trials"].as_array().unwrap()[..]
+    );
 }
 
 #[test]

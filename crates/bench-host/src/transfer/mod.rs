@@ -31,8 +31,13 @@ use crate::trials::{BenchTrials, MockTrial, Purpose, TrialError, TrialRecord, ge
 
 /// The most trials a transfer may take.
 pub const MAX_TRIALS: u64 = 1000;
-/// How many of an evolution's best gaits (by the model's rollouts) mock trials judge.
-pub const SCREENED: usize = 24;
+/// How many of an evolution's best gaits (by the model's rollouts) mock trials judge at most
+/// (its whole final population at the default 50).
+pub const SCREENED: usize = 64;
+/// The most trial logs one fit replays: the first [`MAX_FIT_LOGS`]` / 2` (the probes') and
+/// the latest. Every evaluation of the fit replays every log, so a fit of all 30 trials'
+/// logs would cost 8 times one of the probes'.
+pub const MAX_FIT_LOGS: usize = 8;
 /// The most gaits evolved per stage (each an evolution).
 pub const MAX_GAITS: usize = 16;
 
@@ -298,9 +303,7 @@ impl Transfer {
         while self.left() > 0 {
             round += 1;
             let before = self.done;
-            let fitted_trials: Vec<u64> = scored(&trials.trials()[..self.done])
-                .map(|r| r.index)
-                .collect();
+            let fitted_trials = fit_logs(&trials.trials()[..self.done]);
             if fitted_trials.is_empty() {
                 return Err(TransferError::NoProbe);
             }
@@ -587,6 +590,19 @@ fn scored(records: &[TrialRecord]) -> impl Iterator<Item = &TrialRecord> {
     records.iter().filter(|r| r.costs.is_some())
 }
 
+/// The trials a fit replays: every scored one, or where there are more than
+/// [`MAX_FIT_LOGS`], the first half of that many (the probes) and the latest.
+fn fit_logs(records: &[TrialRecord]) -> Vec<u64> {
+    let all: Vec<u64> = scored(records).map(|r| r.index).collect();
+    if all.len() <= MAX_FIT_LOGS {
+        return all;
+    }
+    let half = MAX_FIT_LOGS / 2;
+    let mut picked = all[..half].to_vec();
+    picked.extend_from_slice(&all[all.len() - (MAX_FIT_LOGS - half)..]);
+    picked
+}
+
 /// How far an unfitted randomised parameter varies either way (a fraction of its value).
 pub const UNFITTED_SPREAD: f64 = 0.2;
 
@@ -638,6 +654,30 @@ fn set_range(ranges: &mut BenchRanges, field: &str, range: [f64; 2]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn record(index: u64, scored: bool) -> TrialRecord {
+        TrialRecord {
+            index,
+            purpose: Purpose::Validation,
+            generation: 1,
+            genes: vec![0.0; 12],
+            costs: scored.then(gait::Costs::default),
+            sim_distance_m: None,
+            x_start_m: None,
+            x_end_m: None,
+            edge_stop_s: None,
+            fault: None,
+            wall_s: 0.0,
+        }
+    }
+
+    #[test]
+    fn a_fit_replays_the_first_and_the_latest_scored_logs() {
+        let few: Vec<TrialRecord> = (0..6).map(|i| record(i, i != 2)).collect();
+        assert_eq!(fit_logs(&few), vec![0, 1, 3, 4, 5]);
+        let many: Vec<TrialRecord> = (0..20).map(|i| record(i, i != 1)).collect();
+        assert_eq!(fit_logs(&many), vec![0, 2, 3, 4, 16, 17, 18, 19]);
+    }
 
     #[test]
     fn the_defaults_are_valid_and_each_bad_value_is_named() {
