@@ -104,6 +104,12 @@ pub struct Servo {
     pub armature: f64,
     /// Servo frame (s): the reference is latched at frame boundaries and held in between.
     pub frame: f64,
+    /// Where the first frame boundary falls, as a fraction of the frame in `[0, 1]`: the
+    /// servos first latch the commanded angles after `⌊frame_phase · frame/h⌋` internal
+    /// steps of `h` and hold the start pose until then (0, the default: at the first
+    /// internal step; 1: after one whole frame). The commands and the servo's frame clock
+    /// are not synchronised on a bench, so a robust gait must not depend on it.
+    pub frame_phase: f64,
     /// The hip servo's strength: the fraction of `kp` and `torque_limit` it has (1: all).
     /// The back-EMF damping `torque_limit/no_load_speed` stays that of the full servo, so a
     /// weak servo is one at a fraction of its supply voltage: its stall torque and no-load
@@ -133,6 +139,21 @@ pub struct FootContact {
     /// sensed, never the contact: the mock bench's FSRs and the simulated feedback's foot
     /// load ([`Bench::load_per_newton`]) read `fsr_gain` times the force.
     pub fsr_gain: f64,
+}
+
+/// The leg's pose at rest at the start (`DynamicsLanes::new`, [`Bench::start_pose`]): the
+/// knee bent by `knee`, the hip at the angle that puts the foot on the ground at that knee
+/// plus `hip_lift`, which lifts the foot off it. Both 0 (the default) is the straight leg
+/// with its foot on the ground, [`start_hip_angle`](crate::start_hip_angle).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+pub struct StartPose {
+    /// The hip's angle beyond the foot's touch of the ground (rad, `≥ 0`: the foot never
+    /// starts in the ground).
+    pub hip_lift: f64,
+    /// The knee's bend `θ3` (rad, `≥ 0`: from its stop).
+    pub knee: f64,
 }
 
 /// The joint stops at the ends of the hip and knee ranges: stiff one-sided penalties of the
@@ -167,6 +188,8 @@ pub struct Bench {
     pub contact: FootContact,
     /// The joint stops.
     pub stops: Stops,
+    /// The leg's pose at the start.
+    pub start: StartPose,
 }
 
 impl Default for Carriage {
@@ -192,6 +215,11 @@ impl Default for FootContact {
 impl Default for Stops {
     fn default() -> Self {
         Bench::NOMINAL.stops
+    }
+}
+impl Default for StartPose {
+    fn default() -> Self {
+        Bench::NOMINAL.start
     }
 }
 impl Default for Bench {
@@ -343,7 +371,7 @@ macro_rules! param {
 /// `docs/dynamics.md`'s) and keep the step's arithmetic finite: the stiff terms enter the
 /// implicit update as `k h²` and `c h` at the internal step `h = 1/8 ms`; the lower ends of
 /// the regularisation speeds keep `1/v_s³` finite. `docs/limits.md` gives each reason.
-pub const BENCH_PARAMS: [BenchParam; 30] = [
+pub const BENCH_PARAMS: [BenchParam; 33] = [
     param!(
         "gravity",
         gravity,
@@ -565,6 +593,21 @@ pub const BENCH_PARAMS: [BenchParam; 30] = [
         })
     ),
     param!(
+        "servo.frame_phase",
+        servo.frame_phase,
+        "",
+        0.0,
+        true,
+        1.0,
+        "must be within [0, 1] (a fraction of the servo frame: where its first boundary falls)",
+        Some(Randomized {
+            field: "randomize.servo_frame_phase",
+            draw: 8,
+            spread: Spread::Uniform,
+            range: |r: &BenchRanges| r.servo_frame_phase,
+        })
+    ),
+    param!(
         "servo.hip_strength",
         servo.hip_strength,
         "",
@@ -607,7 +650,12 @@ pub const BENCH_PARAMS: [BenchParam; 30] = [
         false,
         1e8,
         "must be within (0, 1e8] N/m (k h² stays within the implicit step's range; a stiffer foot is rigid at this step)",
-        None
+        Some(Randomized {
+            field: "randomize.contact_stiffness",
+            draw: 5,
+            spread: Spread::LogUniform,
+            range: |r: &BenchRanges| r.contact_stiffness,
+        })
     ),
     param!(
         "contact.damping",
@@ -617,7 +665,12 @@ pub const BENCH_PARAMS: [BenchParam; 30] = [
         true,
         1e3,
         "must be within [0, 1e3] s/m (Hunt–Crossley damping; beyond it the foot sticks to the ground)",
-        None
+        Some(Randomized {
+            field: "randomize.contact_damping",
+            draw: 6,
+            spread: Spread::Uniform,
+            range: |r: &BenchRanges| r.contact_damping,
+        })
     ),
     param!(
         "contact.slip_speed",
@@ -627,7 +680,12 @@ pub const BENCH_PARAMS: [BenchParam; 30] = [
         true,
         10.0,
         "must be within [1e-6, 10] m/s (below, the friction's slope 1/v_s overflows the step; above, it is viscous at every speed)",
-        None
+        Some(Randomized {
+            field: "randomize.contact_slip_speed",
+            draw: 7,
+            spread: Spread::LogUniform,
+            range: |r: &BenchRanges| r.contact_slip_speed,
+        })
     ),
     param!(
         "contact.stance_force",
@@ -668,6 +726,36 @@ pub const BENCH_PARAMS: [BenchParam; 30] = [
         1e3,
         "must be within [0, 1e3] s/rad (Hunt–Crossley damping; beyond it a stop is a glue)",
         None
+    ),
+    param!(
+        "start.hip_lift",
+        start.hip_lift,
+        "rad",
+        0.0,
+        true,
+        0.5,
+        "must be within [0, 0.5] rad (a start pose near the foot's touch of the ground; the foot never starts in it)",
+        Some(Randomized {
+            field: "randomize.start_hip_lift",
+            draw: 9,
+            spread: Spread::Uniform,
+            range: |r: &BenchRanges| r.start_hip_lift,
+        })
+    ),
+    param!(
+        "start.knee",
+        start.knee,
+        "rad",
+        0.0,
+        true,
+        0.5,
+        "must be within [0, 0.5] rad (a start pose near the straight leg, the knee off its stop at 0)",
+        Some(Randomized {
+            field: "randomize.start_knee",
+            draw: 10,
+            spread: Spread::Uniform,
+            range: |r: &BenchRanges| r.start_knee,
+        })
     ),
 ];
 
@@ -723,6 +811,7 @@ impl Bench {
             no_load_speed: 6.0,
             armature: 1e-3,
             frame: 0.020,
+            frame_phase: 0.0,
             hip_strength: 1.0,
             knee_strength: 1.0,
         },
@@ -738,7 +827,28 @@ impl Bench {
             stiffness: 1e3,
             damping: 1.0,
         },
+        start: StartPose {
+            hip_lift: 0.0,
+            knee: 0.0,
+        },
     };
+
+    /// The start pose `[θ2, θ3]` (rad) of [`start`](Self::start): the knee at `start.knee`,
+    /// the hip at the angle `θ2 > 0` where the foot touches the ground with that knee
+    /// (`L1 cos θ2 + L2 cos(θ2 − θ3) = h`, the leg's reach then `R = |L1 + L2 e^{iθ3}|`:
+    /// `θ2 = arg(L1 + L2 e^{iθ3}) + acos(h/R)`, or the `arg` alone if the leg cannot reach)
+    /// plus `start.hip_lift`. With both 0 it is `[`[`start_hip_angle`](crate::start_hip_angle)`, 0]`
+    /// to the bit.
+    pub fn start_pose(&self) -> [f64; 2] {
+        let l = &self.links;
+        let knee = self.start.knee;
+        let (a, b) = (l.l1 + l.l2 * libm::cos(knee), l.l2 * libm::sin(knee));
+        let reach = lanes::sqrt(a * a + b * b);
+        let span2 = reach * reach - l.hip_height * l.hip_height;
+        let span = lanes::sqrt(if span2 > 0.0 { span2 } else { 0.0 });
+        let touch = lanes::atan2(b, a) + lanes::atan2(span, l.hip_height);
+        [touch + self.start.hip_lift, knee]
+    }
 
     /// Checks every field.
     ///
@@ -838,6 +948,7 @@ impl Bench {
             servo: file.servo.unwrap_or(n.servo),
             contact: file.contact.unwrap_or(n.contact),
             stops: file.stops.unwrap_or(n.stops),
+            start: file.start.unwrap_or(n.start),
         };
         bench.validate()?;
         if let Some(ranges) = &file.randomize {
@@ -866,6 +977,7 @@ struct BenchFileToml {
     servo: Option<Servo>,
     contact: Option<FootContact>,
     stops: Option<Stops>,
+    start: Option<StartPose>,
     randomize: Option<crate::BenchRanges>,
 }
 

@@ -7,17 +7,37 @@
 use crate::bench::{BENCH_PARAMS, Bench, BenchError, BenchParam, Randomized, Spread};
 
 /// How many uniform numbers one draw takes ([`BenchRanges::sample`]'s `u`), in this order:
-/// servo gain, foot friction, rail viscous damping, carriage mass, servo frame.
-pub const DRAWS: usize = 5;
+/// servo gain, foot friction, rail viscous damping, carriage mass, servo frame (issue 15's
+/// five, [`FIRST_DRAWS`]), then contact stiffness, contact damping, the friction law's
+/// regularisation speed, the servo frame's phase, the start hip lift and the start knee
+/// (issue 29's, appended so that the first five of a seed's draws are the same as before).
+//
+// Issue 29's command latency (the `effects` helper's `servo.latency`) is the next draw,
+// 11: its registry entry takes `draw: 11` and a `BenchRanges` range with its default, and
+// `DRAWS` becomes 12; the draws before it stay as they are.
+pub const DRAWS: usize = 11;
+
+/// The draws issue 15 had (gain, friction, rail damping, carriage mass, frame): a seed's
+/// first [`FIRST_DRAWS`] numbers of each bench are drawn as they were then
+/// (`gait::robust::draw_benches`), the later ones from a stream of their own.
+pub const FIRST_DRAWS: usize = 5;
 
 /// The ranges a randomised bench's parameters are drawn from; every other parameter is the
 /// nominal bench's. In a bench file it is the `[randomize]` table (every field optional, a
 /// missing one takes its default, an unknown one is an error). A range `[lo, hi]` with
 /// `lo == hi` fixes the parameter.
 ///
-/// The defaults span issue 15's grid of plausible benches: servo gain 3–30 N·m/rad, foot
-/// friction 0.6–1.0, rail viscous damping 0.2–2.0 N·s/m, carriage 0.5–1.0 kg, 1 or 20 ms
-/// servo frames.
+/// The first five defaults span issue 15's grid of plausible benches: servo gain 3–30
+/// N·m/rad, foot friction 0.6–1.0, rail viscous damping 0.2–2.0 N·s/m, carriage 0.5–1.0 kg,
+/// 1 or 20 ms servo frames. The rest are issue 29's, what a gait must not lean on
+/// (`docs/dynamics.md`, "What a robust gait must not lean on"): the foot's contact
+/// stiffness 4·10³–5·10⁴ N/m (Hertz's sphere of rubber, `E` = 1–10 MPa, radius 1 cm, on a
+/// rigid floor, linearised at 0.5–10 N of load), its Hunt–Crossley damping 1–6 s/m (a
+/// restitution of 0.5–0.8 at touchdowns of 0.1–0.5 m/s), the friction law's regularisation
+/// speed 3–30 mm/s (a numerical choice around the nominal 10 mm/s), the frame's phase
+/// anywhere in the frame, and a start pose up to 0.05 rad (2.9°) of hip lift and of knee
+/// bend. Setting a range to the nominal value (`contact_stiffness = [1e4, 1e4]`,
+/// `servo_frame_phase = [0, 0]`, ...) fixes it and gives issue 15's benches to the bit.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
@@ -54,6 +74,42 @@ pub struct BenchRanges {
         serde(deserialize_with = "crate::bench::range_pair")
     )]
     pub servo_frame: [f64; 2],
+    /// `contact.stiffness` (N/m), log-uniform; `lo > 0`.
+    #[cfg_attr(
+        feature = "serde",
+        serde(deserialize_with = "crate::bench::range_pair")
+    )]
+    pub contact_stiffness: [f64; 2],
+    /// `contact.damping` (s/m), uniform.
+    #[cfg_attr(
+        feature = "serde",
+        serde(deserialize_with = "crate::bench::range_pair")
+    )]
+    pub contact_damping: [f64; 2],
+    /// `contact.slip_speed` (m/s), the friction law's regularisation, log-uniform; `lo > 0`.
+    #[cfg_attr(
+        feature = "serde",
+        serde(deserialize_with = "crate::bench::range_pair")
+    )]
+    pub contact_slip_speed: [f64; 2],
+    /// `servo.frame_phase` (a fraction of the frame), uniform.
+    #[cfg_attr(
+        feature = "serde",
+        serde(deserialize_with = "crate::bench::range_pair")
+    )]
+    pub servo_frame_phase: [f64; 2],
+    /// `start.hip_lift` (rad), uniform.
+    #[cfg_attr(
+        feature = "serde",
+        serde(deserialize_with = "crate::bench::range_pair")
+    )]
+    pub start_hip_lift: [f64; 2],
+    /// `start.knee` (rad), uniform.
+    #[cfg_attr(
+        feature = "serde",
+        serde(deserialize_with = "crate::bench::range_pair")
+    )]
+    pub start_knee: [f64; 2],
 }
 
 impl Default for BenchRanges {
@@ -63,18 +119,40 @@ impl Default for BenchRanges {
 }
 
 impl BenchRanges {
-    /// The default ranges (issue 15's grid).
+    /// The default ranges (issue 15's grid and issue 29's perturbations).
     pub const DEFAULT: BenchRanges = BenchRanges {
         servo_kp: [3.0, 30.0],
         contact_friction: [0.6, 1.0],
         carriage_viscous: [0.2, 2.0],
         carriage_mass: [0.5, 1.0],
         servo_frame: [0.001, 0.020],
+        contact_stiffness: [4e3, 5e4],
+        contact_damping: [1.0, 6.0],
+        contact_slip_speed: [3e-3, 3e-2],
+        servo_frame_phase: [0.0, 1.0],
+        start_hip_lift: [0.0, 0.05],
+        start_knee: [0.0, 0.05],
     };
+
+    /// The ranges that draw issue 15's five parameters only: every later one fixed at the
+    /// `nominal` bench's value, so [`sample`](Self::sample) gives the benches issue 15's
+    /// ranges gave, to the bit.
+    pub fn first_five_only(&self, nominal: &Bench) -> BenchRanges {
+        let mut r = *self;
+        let n = nominal;
+        r.contact_stiffness = [n.contact.stiffness; 2];
+        r.contact_damping = [n.contact.damping; 2];
+        r.contact_slip_speed = [n.contact.slip_speed; 2];
+        r.servo_frame_phase = [n.servo.frame_phase; 2];
+        r.start_hip_lift = [n.start.hip_lift; 2];
+        r.start_knee = [n.start.knee; 2];
+        r
+    }
 
     /// The registry's randomised parameters with how each is drawn, in the order of the
     /// draws (`servo.kp`, `contact.friction`, `carriage.viscous`, `carriage.mass`,
-    /// `servo.frame`).
+    /// `servo.frame`, `contact.stiffness`, `contact.damping`, `contact.slip_speed`,
+    /// `servo.frame_phase`, `start.hip_lift`, `start.knee`).
     pub fn params() -> impl Iterator<Item = (&'static BenchParam, Randomized)> {
         (0..DRAWS).filter_map(|draw| {
             BENCH_PARAMS
@@ -85,8 +163,8 @@ impl BenchRanges {
 
     /// Checks every range: each end within its bench field's limit
     /// ([`BENCH_PARAMS`](crate::BENCH_PARAMS): finite, and e.g. `contact.friction` within
-    /// `[0, 10]`), `lo <= hi` (a choice's two values in any order), and positive for the gain
-    /// (log-uniform). Every drawn bench is then valid but for the frame, which must also be a
+    /// `[0, 10]`), `lo <= hi` (a choice's two values in any order), and positive for a
+    /// log-uniform one (the gain, the contact stiffness and slip speed). Every drawn bench is then valid but for the frame, which must also be a
     /// whole number of the model's internal steps (the model checks that).
     ///
     /// # Errors
@@ -100,7 +178,7 @@ impl BenchRanges {
                     return Err(BenchError {
                         field,
                         value,
-                        expected: "must be positive (the gain is drawn log-uniformly)",
+                        expected: "must be positive (it is drawn log-uniformly)",
                     });
                 }
             }
@@ -182,13 +260,33 @@ mod tests {
             ],
             [30.0, 1.0, 2.0, 1.0, 0.020]
         );
+        assert_eq!(
+            [
+                lo.contact.stiffness,
+                lo.contact.damping,
+                lo.contact.slip_speed,
+                lo.servo.frame_phase,
+                lo.start.hip_lift,
+                lo.start.knee
+            ],
+            [4e3, 1.0, 3e-3, 0.0, 0.0, 0.0]
+        );
+        assert_eq!(
+            [
+                hi.contact.stiffness,
+                hi.contact.damping,
+                hi.contact.slip_speed,
+                hi.servo.frame_phase,
+                hi.start.hip_lift,
+                hi.start.knee
+            ],
+            [5e4, 6.0, 3e-2, 1.0, 0.05, 0.05]
+        );
         // Everything else is the nominal bench's.
         let mut back = lo;
-        back.servo.kp = n.servo.kp;
-        back.contact.friction = n.contact.friction;
-        back.carriage.viscous = n.carriage.viscous;
-        back.carriage.mass = n.carriage.mass;
-        back.servo.frame = n.servo.frame;
+        for (p, _) in BenchRanges::params() {
+            (p.set)(&mut back, (p.get)(&n));
+        }
         assert_eq!(back, n);
     }
 
@@ -207,7 +305,13 @@ mod tests {
                 "contact.friction",
                 "carriage.viscous",
                 "carriage.mass",
-                "servo.frame"
+                "servo.frame",
+                "contact.stiffness",
+                "contact.damping",
+                "contact.slip_speed",
+                "servo.frame_phase",
+                "start.hip_lift",
+                "start.knee"
             ]
         );
         assert_eq!(
@@ -242,14 +346,33 @@ mod tests {
     #[test]
     fn bad_draws_and_ranges_name_the_field() {
         let r = BenchRanges::DEFAULT;
-        let e = r
-            .sample(&Bench::NOMINAL, [0.5, f64::NAN, 0.5, 0.5, 0.5])
-            .unwrap_err();
+        let with = |i: usize, x: f64| {
+            let mut u = [0.5; DRAWS];
+            u[i] = x;
+            u
+        };
+        let e = r.sample(&Bench::NOMINAL, with(1, f64::NAN)).unwrap_err();
         assert_eq!(e.field, "randomize.contact_friction");
-        let e = r
-            .sample(&Bench::NOMINAL, [0.5, 0.5, 0.5, 0.5, 1.5])
-            .unwrap_err();
+        let e = r.sample(&Bench::NOMINAL, with(4, 1.5)).unwrap_err();
         assert_eq!(e.field, "randomize.servo_frame");
+        let e = r.sample(&Bench::NOMINAL, with(10, -0.1)).unwrap_err();
+        assert_eq!(e.field, "randomize.start_knee");
+        let bad = BenchRanges {
+            contact_stiffness: [0.0, 1e4],
+            ..r
+        };
+        assert_eq!(
+            bad.validate().unwrap_err().field,
+            "randomize.contact_stiffness"
+        );
+        let bad = BenchRanges {
+            servo_frame_phase: [0.0, 1.5],
+            ..r
+        };
+        assert_eq!(
+            bad.validate().unwrap_err().field,
+            "randomize.servo_frame_phase"
+        );
         let bad = BenchRanges {
             servo_kp: [0.0, 30.0],
             ..r

@@ -57,6 +57,8 @@ pub(crate) struct Params {
     pub(crate) h2: f64,
     pub(crate) substeps: u32,
     pub(crate) frame_steps: u64,
+    /// Internal steps before the first latch: `⌊servo.frame_phase · frame_steps⌋`.
+    pub(crate) first_latch: u64,
     /// Each servo's gain and stall torque at its strength (hip, knee).
     pub(crate) kp: [f64; 2],
     pub(crate) torque_limit: [f64; 2],
@@ -107,6 +109,8 @@ impl Params {
             h2: h * h,
             substeps,
             frame_steps,
+            // The phase is within [0, 1] (validated), so this is within [0, frame_steps].
+            first_latch: (bench.servo.frame_phase * frame_steps as f64) as u64,
             kp: [kp_hip, kp_knee],
             torque_limit: [limit_hip, limit_knee],
             servo_damping: bench.servo_damping(),
@@ -156,7 +160,8 @@ pub struct StepLanes<L: Lane> {
 /// of the dynamics: [`DynamicLeg`] is its `f64` instance.
 ///
 /// Each [`step`](Self::step) advances `dt` in `substeps` internal steps of `h = dt/substeps`.
-/// At each internal step `k` with `k mod (frame/h) == 0` (step counting, from `k = 0`) the
+/// At each internal step `k` with `(k − first) mod (frame/h) == 0`, `k ≥ first` (step
+/// counting, from `k = 0`; `first = ⌊servo.frame_phase · frame/h⌋`, 0 by default) the
 /// servos latch the commanded angles; in between they hold them.
 ///
 /// Non-finite commands or states are not refused: they propagate as NaN through the state
@@ -394,8 +399,9 @@ pub(crate) fn foot_x<L: Lane>(p: &Params, t: &Trig<L>, hip_x: L) -> L {
 }
 
 impl<L: Lane> DynamicsLanes<L> {
-    /// Legs at rest in the start pose (`x_b = 0`, `θ2 =` [`start_hip_angle`], `θ3 = 0`, the
-    /// foot on the ground), the servo references at that pose.
+    /// Legs at rest in the start pose (`x_b = 0`, `[θ2, θ3] =` [`Bench::start_pose`]: at the
+    /// defaults `θ2 =` [`start_hip_angle`], `θ3 = 0`, the foot on the ground), the servo
+    /// references at that pose until their first latch (`servo.frame_phase`).
     ///
     /// # Errors
     /// [`DynamicsError`] for an invalid bench, a bad step, or a servo frame that is not a
@@ -408,18 +414,18 @@ impl<L: Lane> DynamicsLanes<L> {
     ) -> Result<Self, DynamicsError> {
         let params = Params::new(bench, dt, substeps)?;
         let zero = L::from_fn(token, |_| 0.0);
-        let hip = zero.splat(start_hip_angle(bench));
+        let [hip, knee] = bench.start_pose().map(|a| zero.splat(a));
         Ok(Self {
             params,
-            q: [zero, hip, zero],
+            q: [zero, hip, knee],
             v: [zero; 3],
             lift: [zero; 2],
-            reference: [hip, zero],
+            reference: [hip, knee],
             steps: 0,
             torque_enabled: [true; 2],
-            until_frame: 0,
-            trig: Trig::new(hip, zero),
-            trig_at: [hip, zero],
+            until_frame: params.first_latch,
+            trig: Trig::new(hip, knee),
+            trig_at: [hip, knee],
             resync: true,
         })
     }

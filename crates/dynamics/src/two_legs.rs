@@ -12,7 +12,7 @@ use crate::bench::Bench;
 use crate::model::{ArrowMatrix, Trig};
 use crate::step::{
     Contact, DynamicsError, Params, StepLanes, Stops, contact, foot_height, foot_x, servo_torque,
-    start_hip_angle, stops,
+    stops,
 };
 
 /// Pairs of legs on one carriage of one bench, a pair per lane of `L`, stepped together:
@@ -53,8 +53,10 @@ pub struct TwoLegDynamicsLanes<L: Lane> {
 pub type DynamicTwoLegs = TwoLegDynamicsLanes<f64>;
 
 impl<L: Lane> TwoLegDynamicsLanes<L> {
-    /// Both legs at rest in the one-leg start pose (`θ2 =` [`start_hip_angle`], `θ3 = 0`,
-    /// the feet on the ground), `x_b = 0`, the hips at `hip_x` on the carriage.
+    /// Both legs at rest in the one-leg start pose ([`Bench::start_pose`]: at the defaults
+    /// `θ2 =` [`start_hip_angle`](crate::start_hip_angle), `θ3 = 0`, the feet on the ground), `x_b = 0`, the hips
+    /// at `hip_x` on the carriage; the servos latch first as the one leg's do
+    /// (`servo.frame_phase`).
     ///
     /// # Errors
     /// As [`DynamicsLanes::new`](crate::DynamicsLanes::new), and
@@ -77,18 +79,18 @@ impl<L: Lane> TwoLegDynamicsLanes<L> {
         let l = &bench.links;
         let leg_mass = l.thigh_mass + l.knee_mass + l.shank_mass + l.foot_mass;
         let zero = L::from_fn(token, |_| 0.0);
-        let hip = zero.splat(start_hip_angle(bench));
+        let [hip, knee] = bench.start_pose().map(|a| zero.splat(a));
         Ok(Self {
             params,
             mass: bench.carriage.mass + 2.0 * leg_mass,
             hip_x,
-            q: [zero, hip, zero, hip, zero],
+            q: [zero, hip, knee, hip, knee],
             v: [zero; 5],
-            reference: [[hip, zero]; 2],
+            reference: [[hip, knee]; 2],
             steps: 0,
-            until_frame: 0,
-            trig: [Trig::new(hip, zero); 2],
-            trig_at: [[hip, zero]; 2],
+            until_frame: params.first_latch,
+            trig: [Trig::new(hip, knee); 2],
+            trig_at: [[hip, knee]; 2],
             resync: true,
         })
     }

@@ -95,11 +95,19 @@ fn check<L: Lane>(token: L::Token, bench: &Bench, gs: &[Gait]) -> Result<(), Tes
 proptest! {
     #![proptest_config(ProptestConfig { cases: 4, ..ProptestConfig::default() })]
 
-    /// Random gaits with contact, stops and friction: every lane type gives the scalar bits.
+    /// Random gaits with contact, stops and friction, the servo frame at a random phase and
+    /// a random start pose: every lane type gives the scalar bits.
     #[test]
-    fn every_lane_type_gives_the_scalar_bits(gs in gaits(8), one_sided in any::<bool>()) {
+    fn every_lane_type_gives_the_scalar_bits(
+        gs in gaits(8),
+        one_sided in any::<bool>(),
+        frame_phase in 0.0..=1.0f64,
+        start in proptest::array::uniform2(0.0..0.05f64),
+    ) {
         let mut bench = Bench::NOMINAL;
         bench.carriage.one_sided = one_sided;
+        bench.servo.frame_phase = frame_phase;
+        [bench.start.hip_lift, bench.start.knee] = start;
         check::<lanes::Lanes<4>>((), &bench, &gs)?;
         check::<lanes::Lanes<8>>((), &bench, &gs)?;
         #[cfg(target_arch = "x86_64")]

@@ -3,21 +3,23 @@
 //! only the ranged parameters, grows with its uniform number, and is the same for the same
 //! numbers.
 
-use dynamics::{Bench, BenchRanges, DRAWS, DynamicLeg, substeps_for};
+use dynamics::{Bench, BenchRanges, DRAWS, DynamicLeg, FIRST_DRAWS, substeps_for};
 use proptest::prelude::*;
 
 fn draws() -> impl Strategy<Value = [f64; DRAWS]> {
-    proptest::array::uniform5(0.0..1.0f64)
+    proptest::array::uniform11(0.0..1.0f64)
 }
 
+/// The drawn parameters of a bench, in the order of the draws.
 fn ranged(b: &Bench) -> [f64; DRAWS] {
-    [
-        b.servo.kp,
-        b.contact.friction,
-        b.carriage.viscous,
-        b.carriage.mass,
-        b.servo.frame,
-    ]
+    let mut params = BenchRanges::params();
+    core::array::from_fn(|_| params.next().map_or(f64::NAN, |(p, _)| (p.get)(b)))
+}
+
+/// Each draw's range in `r`, in the order of the draws.
+fn ranges_of(r: &BenchRanges) -> [[f64; 2]; DRAWS] {
+    let mut params = BenchRanges::params();
+    core::array::from_fn(|_| params.next().map_or([f64::NAN; 2], |(_, d)| (d.range)(r)))
 }
 
 fn within(value: f64, [lo, hi]: [f64; 2]) -> bool {
@@ -31,12 +33,13 @@ proptest! {
     fn a_draw_is_within_its_ranges_and_valid(u in draws()) {
         let r = BenchRanges::DEFAULT;
         let b = r.sample(&Bench::NOMINAL, u).unwrap();
-        let v = ranged(&b);
-        let ranges = [r.servo_kp, r.contact_friction, r.carriage_viscous, r.carriage_mass];
-        for (value, range) in v.iter().zip(ranges) {
-            prop_assert!(within(*value, range), "{value} outside {range:?}");
+        for (i, (value, range)) in ranged(&b).iter().zip(ranges_of(&r)).enumerate() {
+            if i == 4 {
+                prop_assert!(r.servo_frame.contains(value));
+            } else {
+                prop_assert!(within(*value, range), "draw {i}: {value} outside {range:?}");
+            }
         }
-        prop_assert!(r.servo_frame.contains(&b.servo.frame));
         prop_assert!(b.validate().is_ok());
         // The model takes it at the gait's step: the frame is a whole number of internal steps.
         prop_assert!(DynamicLeg::new((), &b, 1e-3, substeps_for(1e-3)).is_ok());
@@ -44,12 +47,32 @@ proptest! {
         prop_assert_eq!(r.sample(&Bench::NOMINAL, u).unwrap(), b);
         // Only the ranged parameters differ from the nominal bench.
         let mut back = b;
-        back.servo.kp = Bench::NOMINAL.servo.kp;
-        back.contact.friction = Bench::NOMINAL.contact.friction;
-        back.carriage.viscous = Bench::NOMINAL.carriage.viscous;
-        back.carriage.mass = Bench::NOMINAL.carriage.mass;
-        back.servo.frame = Bench::NOMINAL.servo.frame;
+        for (p, _) in BenchRanges::params() {
+            (p.set)(&mut back, (p.get)(&Bench::NOMINAL));
+        }
         prop_assert_eq!(back, Bench::NOMINAL);
+    }
+
+    /// Issue 29's draws come after issue 15's five: whatever the later numbers, the first
+    /// five parameters are the ones issue 15's ranges drew from the first five numbers, and
+    /// with the later ranges fixed at the nominal values the bench is issue 15's to the bit.
+    #[test]
+    fn the_later_draws_leave_the_first_five_alone(u in draws(), v in draws()) {
+        let r = BenchRanges::DEFAULT;
+        let mut w = v;
+        w[..FIRST_DRAWS].copy_from_slice(&u[..FIRST_DRAWS]);
+        let (a, b) = (r.sample(&Bench::NOMINAL, u).unwrap(), r.sample(&Bench::NOMINAL, w).unwrap());
+        prop_assert_eq!(ranged(&a)[..FIRST_DRAWS].to_vec(), ranged(&b)[..FIRST_DRAWS].to_vec());
+        let old = r.first_five_only(&Bench::NOMINAL);
+        let (a, b) = (old.sample(&Bench::NOMINAL, u).unwrap(), old.sample(&Bench::NOMINAL, w).unwrap());
+        prop_assert_eq!(a, b);
+        let mut five = a;
+        for (p, d) in BenchRanges::params() {
+            if d.draw >= FIRST_DRAWS {
+                (p.set)(&mut five, (p.get)(&Bench::NOMINAL));
+            }
+        }
+        prop_assert_eq!(five, a);
     }
 
     #[test]
@@ -76,14 +99,21 @@ proptest! {
             carriage_viscous: [lo[2], lo[2] + width[2]],
             carriage_mass: [lo[3], lo[3] + width[3]],
             servo_frame: [0.002, 0.010],
+            contact_stiffness: [lo[0] * 1e3, (lo[0] + width[0]) * 1e4],
+            contact_damping: [lo[1], lo[1] + width[1]],
+            contact_slip_speed: [lo[2] * 1e-3, (lo[2] + width[2]) * 1e-3],
+            servo_frame_phase: [lo[3] / 10.0, (lo[3] + width[3]) / 10.0],
+            start_hip_lift: [lo[0] / 100.0, (lo[0] + width[0]) / 100.0],
+            start_knee: [lo[1] / 100.0, (lo[1] + width[1]) / 100.0],
         };
         prop_assert!(r.validate().is_ok());
         let b = r.sample(&Bench::NOMINAL, u).unwrap();
-        let v = ranged(&b);
-        let ranges = [r.servo_kp, r.contact_friction, r.carriage_viscous, r.carriage_mass];
-        for (value, range) in v.iter().zip(ranges) {
-            prop_assert!(within(*value, range), "{value} outside {range:?}");
+        for (i, (value, range)) in ranged(&b).iter().zip(ranges_of(&r)).enumerate() {
+            if i != 4 {
+                prop_assert!(within(*value, range), "draw {i}: {value} outside {range:?}");
+            }
         }
+        prop_assert!(b.validate().is_ok());
     }
 }
 
@@ -92,8 +122,14 @@ fn both_ends_are_exact_for_the_default_ranges() {
     let r = BenchRanges::DEFAULT;
     let lo = ranged(&r.sample(&Bench::NOMINAL, [0.0; DRAWS]).unwrap());
     let hi = ranged(&r.sample(&Bench::NOMINAL, [1.0; DRAWS]).unwrap());
-    assert_eq!(lo, [3.0, 0.6, 0.2, 0.5, 0.001]);
-    assert_eq!(hi, [30.0, 1.0, 2.0, 1.0, 0.020]);
+    assert_eq!(
+        lo,
+        [3.0, 0.6, 0.2, 0.5, 0.001, 4e3, 1.0, 3e-3, 0.0, 0.0, 0.0]
+    );
+    assert_eq!(
+        hi,
+        [30.0, 1.0, 2.0, 1.0, 0.020, 5e4, 6.0, 3e-2, 1.0, 0.05, 0.05]
+    );
     // Just below 1 is within a rounding of the top.
     let below = ranged(
         &r.sample(&Bench::NOMINAL, [1.0 - f64::EPSILON; DRAWS])
@@ -110,7 +146,7 @@ proptest! {
     /// admits samples to a valid bench.
     #[test]
     fn any_ranges_sample_or_refuse_without_panicking(
-        ends in proptest::array::uniform10(prop_oneof![
+        ends in proptest::array::uniform22(prop_oneof![
             Just(f64::NAN), Just(f64::INFINITY), Just(-1.0), Just(0.0), Just(1e308),
             0.0..50.0f64,
         ]),
@@ -122,6 +158,12 @@ proptest! {
             carriage_viscous: [ends[4], ends[5]],
             carriage_mass: [ends[6], ends[7]],
             servo_frame: [ends[8], ends[9]],
+            contact_stiffness: [ends[10], ends[11]],
+            contact_damping: [ends[12], ends[13]],
+            contact_slip_speed: [ends[14], ends[15]],
+            servo_frame_phase: [ends[16], ends[17]],
+            start_hip_lift: [ends[18], ends[19]],
+            start_knee: [ends[20], ends[21]],
         };
         match r.sample(&Bench::NOMINAL, u) {
             Ok(b) => {
