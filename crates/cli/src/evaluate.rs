@@ -141,21 +141,28 @@ fn print_table(r: &EvaluationReport) -> Result<()> {
         r.benches,
         r.seed
     )?;
-    writeln!(
-        out,
-        "ranges: servo.kp {}–{} N·m/rad (log-uniform), contact.friction {}–{}, \
-         carriage.viscous {}–{} N·s/m, carriage.mass {}–{} kg, servo.frame {} or {} s",
-        g.servo_kp[0],
-        g.servo_kp[1],
-        g.contact_friction[0],
-        g.contact_friction[1],
-        g.carriage_viscous[0],
-        g.carriage_viscous[1],
-        g.carriage_mass[0],
-        g.carriage_mass[1],
-        g.servo_frame[0],
-        g.servo_frame[1]
-    )?;
+    let mut ranges = String::from("ranges:");
+    for (param, r) in dynamics::BenchRanges::params() {
+        let [lo, hi] = (r.range)(g);
+        let how = match r.spread {
+            dynamics::Spread::Uniform => "",
+            dynamics::Spread::LogUniform => " (log-uniform)",
+            dynamics::Spread::Choice => "",
+        };
+        let unit = if param.unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {}", param.unit)
+        };
+        let span = if r.spread == dynamics::Spread::Choice {
+            format!("{lo} or {hi}")
+        } else {
+            format!("{lo}–{hi}")
+        };
+        ranges.push_str(&format!(" {} {span}{unit}{how},", param.name));
+    }
+    ranges.pop();
+    writeln!(out, "{ranges}")?;
     writeln!(out)?;
     writeln!(
         out,
@@ -195,15 +202,35 @@ fn print_table(r: &EvaluationReport) -> Result<()> {
         w.costs.violation,
         yes(w.feasible)
     )?;
+    let d = &s.distance;
     for (name, q) in [
-        ("5 % quantile", s.distance.q05),
-        ("25 % quantile", s.distance.q25),
-        ("median", s.distance.q50),
-        ("75 % quantile", s.distance.q75),
-        ("best", s.distance.best),
+        ("5 % quantile", d.q05),
+        ("25 % quantile", d.q25),
+        ("median", d.q50),
+        ("75 % quantile", d.q75),
+        ("95 % quantile", d.q95),
+        ("best", d.best),
     ] {
         writeln!(out, "{name:<22} {q:>12.4}")?;
     }
+    let spread = d
+        .spread
+        .map_or("undefined (the median is not positive)".to_owned(), |x| {
+            format!("{:.1} %", 100.0 * x)
+        });
+    writeln!(
+        out,
+        "spread = (q95 − q5) / median = {spread}; two clusters: {}; {}",
+        yes(d.two_clusters),
+        if d.bistable {
+            format!(
+                "bistable (spread above {:.0} % or two clusters)",
+                100.0 * gait::randomized::BISTABLE_SPREAD
+            )
+        } else {
+            "not bistable".to_owned()
+        }
+    )?;
     match s.kept {
         Some(k) => writeln!(out, "kept = worst / nominal = {k:.3}")?,
         None => writeln!(

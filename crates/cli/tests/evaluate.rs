@@ -88,19 +88,19 @@ fn evaluate_reproduces_simulate_and_its_own_numbers() {
     let third = &benches[3];
     let p = &third["params"];
     let bench_file = dir.join("third.toml");
-    std::fs::write(
-        &bench_file,
-        format!(
-            "[servo]\nkp = {:?}\nframe = {:?}\n[contact]\nfriction = {:?}\n\
-             [carriage]\nviscous = {:?}\nmass = {:?}\n",
-            p["servo.kp"].as_f64().unwrap(),
-            p["servo.frame"].as_f64().unwrap(),
-            p["contact.friction"].as_f64().unwrap(),
-            p["carriage.viscous"].as_f64().unwrap(),
-            p["carriage.mass"].as_f64().unwrap(),
-        ),
-    )
-    .unwrap();
+    // Every drawn parameter (`table.field`) in its table.
+    let mut tables: std::collections::BTreeMap<&str, String> = Default::default();
+    for (name, value) in p.as_object().unwrap() {
+        let (table, field) = name.split_once('.').unwrap();
+        let line = format!("{field} = {:?}\n", value.as_f64().unwrap());
+        tables.entry(table).or_default().push_str(&line);
+    }
+    assert_eq!(tables.len(), 4, "{tables:?}"); // servo, contact, carriage, start
+    let text: String = tables
+        .iter()
+        .map(|(table, lines)| format!("[{table}]\n{lines}"))
+        .collect();
+    std::fs::write(&bench_file, text).unwrap();
     let simulated = simulated_costs(&[
         "simulate",
         "--params",
@@ -119,6 +119,20 @@ fn evaluate_reproduces_simulate_and_its_own_numbers() {
     assert!((3.0..=30.0).contains(&kp), "{kp}");
     let frame = p["servo.frame"].as_f64().unwrap();
     assert!(frame == 0.001 || frame == 0.02, "{frame}");
+    let stiffness = p["contact.stiffness"].as_f64().unwrap();
+    assert!((4e3..=5e4).contains(&stiffness), "{stiffness}");
+
+    // The spread and the bistable flag, in the table and the JSON, from its quantiles.
+    let d = &report["summary"]["distance"];
+    let [q05, q50, q95] = ["q05", "q50", "q95"].map(|k| d[k].as_f64().unwrap());
+    let spread = d["spread"].as_f64().unwrap();
+    assert_eq!(spread.to_bits(), ((q95 - q05) / q50).to_bits());
+    let bistable = spread > 0.2 || d["two_clusters"].as_bool().unwrap();
+    assert_eq!(d["bistable"].as_bool(), Some(bistable));
+    assert!(table.contains("95 % quantile"), "{table}");
+    let line = table.lines().find(|l| l.starts_with("spread = ")).unwrap();
+    assert!(line.contains(&format!("{:.1} %", 100.0 * spread)), "{line}");
+    assert_eq!(line.ends_with("not bistable"), !bistable, "{line}");
 
     // The same seed: the same table and file, on one thread as on two.
     let again = dir.join("again.json");
@@ -143,7 +157,7 @@ fn evaluate_reproduces_simulate_and_its_own_numbers() {
 }
 
 /// A bench file's `[randomize]` table sets the ranges; ranges fixed at the nominal values
-/// give the nominal costs on every randomised bench.
+/// give the nominal costs on every randomised bench (and so no spread: not bistable).
 #[test]
 fn evaluate_reads_the_ranges_from_the_bench_file() {
     let dir = temp_dir("evaluate-ranges");
@@ -152,7 +166,10 @@ fn evaluate_reads_the_ranges_from_the_bench_file() {
     std::fs::write(
         &bench,
         "[randomize]\nservo_kp = [10.0, 10.0]\ncontact_friction = [0.8, 0.8]\n\
-         carriage_viscous = [0.5, 0.5]\ncarriage_mass = [0.6, 0.6]\nservo_frame = [0.02, 0.02]\n",
+         carriage_viscous = [0.5, 0.5]\ncarriage_mass = [0.6, 0.6]\nservo_frame = [0.02, 0.02]\n\
+         contact_stiffness = [1e4, 1e4]\ncontact_damping = [3.0, 3.0]\n\
+         contact_slip_speed = [0.01, 0.01]\nservo_frame_phase = [0.0, 0.0]\n\
+         start_hip_lift = [0.0, 0.0]\nstart_knee = [0.0, 0.0]\n",
     )
     .unwrap();
     let json = dir.join("fixed.json");
@@ -177,6 +194,10 @@ fn evaluate_reads_the_ranges_from_the_bench_file() {
         );
     }
     assert_eq!(report["summary"]["kept"].as_f64(), Some(1.0));
+    // Equal distances: no spread, one cluster, not bistable.
+    let d = &report["summary"]["distance"];
+    assert_eq!(d["spread"].as_f64(), Some(0.0));
+    assert_eq!(d["bistable"].as_bool(), Some(false));
     assert_eq!(
         report["ranges"]["servo_kp"],
         serde_json::json!([10.0, 10.0])

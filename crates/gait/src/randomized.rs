@@ -1,7 +1,7 @@
 //! A gait evaluated on its nominal bench and N randomised ones (`cpgwalk evaluate`): the
 //! benches drawn and their simulators built ([`RandomizedBenches`]), and the results with
 //! their summary ([`EvaluationReport`], the `--json` file; [`Summary`]: the distance's
-//! quantiles, the worst bench, the share kept). Scoring is the caller's (one bench a task, in
+//! quantiles and spread, whether it is bistable, the worst bench, the share kept). Scoring is the caller's (one bench a task, in
 //! any order: each result has its bench's slot), so the numbers do not depend on threads.
 
 use std::string::String;
@@ -140,8 +140,43 @@ pub struct DistanceSummary {
     pub q50: f64,
     /// The 75 % quantile.
     pub q75: f64,
+    /// The 95 % quantile.
+    pub q95: f64,
     /// The longest.
     pub best: f64,
+    /// `(q95 − q05) / q50`, how far the distance spreads around its median (issue 29: a
+    /// robust gait keeps it within [`BISTABLE_SPREAD`]); `None` when the median is not
+    /// positive.
+    pub spread: Option<f64>,
+    /// Whether the distances fall in two clusters ([`two_clusters`]).
+    pub two_clusters: bool,
+    /// Whether the gait's distance is bimodal over the benches (issue 29): its
+    /// [`spread`](Self::spread) above [`BISTABLE_SPREAD`], or [`two_clusters`](Self::two_clusters).
+    pub bistable: bool,
+}
+
+/// The largest `(q95 − q05) / median` of a gait that is not [`DistanceSummary::bistable`]:
+/// issue 29's criterion, 20 %.
+pub const BISTABLE_SPREAD: f64 = 0.2;
+
+/// Whether sorted distances fall in two clusters: the widest gap between neighbours with at
+/// least two distances on either side is wider than either side's own range and than a
+/// tenth of the largest distance's magnitude (so a spread of equal distances, or a few
+/// millimetres' noise, is one cluster). E.g. 0.1, 0.2, 2.5, 2.6 are two; 1, 2, 3, 4 are one.
+pub fn two_clusters(sorted: &[f64]) -> bool {
+    let n = sorted.len();
+    if n < 4 {
+        return false;
+    }
+    let scale = sorted[0].abs().max(sorted[n - 1].abs());
+    // The gap after index i: sorted[i + 1] - sorted[i], with i + 1 >= 2 and n - i - 1 >= 2.
+    let Some(i) = (1..n - 2)
+        .max_by(|&a, &b| (sorted[a + 1] - sorted[a]).total_cmp(&(sorted[b + 1] - sorted[b])))
+    else {
+        return false;
+    };
+    let gap = sorted[i + 1] - sorted[i];
+    gap > 0.1 * scale && gap > sorted[i] - sorted[0] && gap > sorted[n - 1] - sorted[i + 1]
 }
 
 /// The summary over the randomised benches.
@@ -188,15 +223,22 @@ impl Summary {
         let mean =
             |f: fn(&Costs) -> f64| results.iter().map(|r| f(&r.costs)).sum::<f64>() / n as f64;
         let worst = d[0];
+        let (q05, q50, q95) = (quantile(&d, 0.05), quantile(&d, 0.50), quantile(&d, 0.95));
+        let spread = (q50 > 0.0).then(|| (q95 - q05) / q50);
+        let two_clusters = two_clusters(&d);
         Some(Self {
             distance: DistanceSummary {
                 mean: mean(|c| c.distance),
                 worst,
-                q05: quantile(&d, 0.05),
+                q05,
                 q25: quantile(&d, 0.25),
-                q50: quantile(&d, 0.50),
+                q50,
                 q75: quantile(&d, 0.75),
+                q95,
                 best: d[n - 1],
+                spread,
+                two_clusters,
+                bistable: spread.is_some_and(|s| s > BISTABLE_SPREAD) || two_clusters,
             },
             worst_bench,
             energy_mean: mean(|c| c.energy),
@@ -278,5 +320,94 @@ impl EvaluationReport {
             summary,
             randomized,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::vec;
+
+    fn results(distances: &[f64]) -> Vec<BenchResult> {
+        distances
+            .iter()
+            .enumerate()
+            .map(|(index, &distance)| BenchResult {
+                index,
+                params: Drawn(Bench::NOMINAL),
+                costs: Costs {
+                    distance,
+                    ..Costs::default()
+                },
+                feasible: true,
+            })
+            .collect()
+    }
+
+    fn summary(distances: &[f64]) -> DistanceSummary {
+        let nominal = Costs {
+            distance: 1.0,
+            ..Costs::default()
+        };
+        Summary::of(&results(distances), &nominal).unwrap().distance
+    }
+
+    /// 20 distances 0.95, 0.96, ..., 1.14 (shuffled): q05 = 0.9595, q95 = 1.1305, the
+    /// median 1.045, so the spread is 0.1710 / 1.045 = 0.1636: not bistable. Stretched by 1.5
+    /// about the median it is 0.2455: bistable.
+    #[test]
+    fn the_spread_is_the_quantiles_over_the_median() {
+        let mut d: Vec<f64> = (0..20).map(|i| 0.95 + 0.01 * f64::from(i)).collect();
+        d.reverse();
+        let s = summary(&d);
+        assert!((s.q05 - 0.9595).abs() < 1e-12 && (s.q95 - 1.1305).abs() < 1e-12);
+        assert!((s.spread.unwrap() - 0.171 / 1.045).abs() < 1e-12);
+        assert!(!s.two_clusters && !s.bistable);
+        let wide: Vec<f64> = d.iter().map(|x| 1.045 + 1.5 * (x - 1.045)).collect();
+        let w = summary(&wide);
+        assert!((w.spread.unwrap() - 1.5 * 0.171 / 1.045).abs() < 1e-12);
+        assert!(w.bistable && !w.two_clusters);
+    }
+
+    /// Issue 29's kick-and-glide gait: most starts walk 2.5 m, a few 0.2 m. Its spread is
+    /// large and the two clusters are found; the same with the short ones alone below 5 %
+    /// of the draws is still two clusters (which the quantiles miss).
+    #[test]
+    fn two_clusters_are_bistable() {
+        let mut d = vec![2.56; 16];
+        d.extend([0.18, 0.2, 0.21, 0.19]);
+        for (i, x) in d.iter_mut().enumerate() {
+            *x += 1e-3 * i as f64;
+        }
+        let s = summary(&d);
+        assert!(s.two_clusters && s.bistable && s.spread.unwrap() > 0.8);
+        // Two short of 40: the 5 % quantile is within the long cluster.
+        let mut rare = vec![2.5; 38];
+        for (i, x) in rare.iter_mut().enumerate() {
+            *x += 1e-3 * i as f64;
+        }
+        rare.extend([0.18, 0.2]);
+        let r = summary(&rare);
+        assert!(r.spread.unwrap() < BISTABLE_SPREAD, "{r:?}");
+        assert!(r.two_clusters && r.bistable);
+        // One outlier is not a cluster; nor is evenly spaced noise.
+        let mut one = vec![2.5, 2.51, 2.52, 2.53, 2.54];
+        one.push(0.1);
+        assert!(!summary(&one).two_clusters);
+        assert!(!two_clusters(&[1.0, 2.0, 3.0, 4.0]));
+        assert!(two_clusters(&[0.1, 0.2, 2.5, 2.6]));
+        assert!(!two_clusters(&[1.0, 1.0, 1.0, 1.0]));
+        assert!(!two_clusters(&[1.0, 1.0, 1.0 + 1e-9, 1.0 + 1e-9]));
+    }
+
+    /// A gait that goes nowhere or backwards has no spread; it is bistable only by clusters.
+    #[test]
+    fn no_spread_without_a_positive_median() {
+        let s = summary(&[-0.3, -0.2, -0.25, -0.22]);
+        assert_eq!(s.spread, None);
+        assert!(!s.bistable);
+        let s = summary(&[-1.0, -1.01, 1.0, 1.01, 0.0]);
+        assert_eq!(s.spread, None);
+        assert!(!s.two_clusters, "the middle 0 joins a side: {s:?}");
     }
 }

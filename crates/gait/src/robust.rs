@@ -10,14 +10,18 @@ use core::str::FromStr;
 use std::string::String;
 use std::vec::Vec;
 
-use dynamics::{Bench, BenchError, BenchRanges, DRAWS};
+use dynamics::{Bench, BenchError, BenchRanges, DRAWS, FIRST_DRAWS};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::costs::Costs;
 
-/// `n` benches drawn from `ranges` around `nominal`, in order, from one ChaCha8 stream
-/// seeded with `seed` (each bench takes [`DRAWS`] uniform numbers).
+/// `n` benches drawn from `ranges` around `nominal`, in order, from a ChaCha8 generator
+/// seeded with `seed`. Each bench takes [`DRAWS`] uniform numbers: its first
+/// [`FIRST_DRAWS`] (issue 15's five parameters) from the generator's stream 0, bench after
+/// bench as before issue 29, and the rest (issue 29's contact, frame phase and start pose)
+/// from its stream 1, so that a seed's benches keep their first five parameters whatever is
+/// appended (`dynamics::BenchRanges`).
 ///
 /// # Errors
 /// The index of the first bench the ranges make invalid, and why.
@@ -27,10 +31,18 @@ pub fn draw_benches(
     seed: u64,
     n: usize,
 ) -> Result<Vec<Bench>, (usize, BenchError)> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut first = ChaCha8Rng::seed_from_u64(seed);
+    let mut later = ChaCha8Rng::seed_from_u64(seed);
+    later.set_stream(1);
     (0..n)
         .map(|i| {
-            let u: [f64; DRAWS] = core::array::from_fn(|_| rng.random::<f64>());
+            let u: [f64; DRAWS] = core::array::from_fn(|d| {
+                if d < FIRST_DRAWS {
+                    first.random::<f64>()
+                } else {
+                    later.random::<f64>()
+                }
+            });
             ranges.sample(nominal, u).map_err(|e| (i, e))
         })
         .collect()
@@ -196,6 +208,54 @@ impl Default for Randomize {
             seed: Self::DEFAULT_SEED,
             aggregate: Aggregate::Mean,
             ranges: BenchRanges::DEFAULT,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Issue 15's draws, as `draw_benches` made them before issue 29: five numbers a bench
+    /// from one stream.
+    fn issue_15_benches(ranges: &BenchRanges, seed: u64, n: usize) -> Vec<Bench> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let five = ranges.first_five_only(&Bench::NOMINAL);
+        (0..n)
+            .map(|_| {
+                let mut u = [0.0; DRAWS];
+                for x in &mut u[..FIRST_DRAWS] {
+                    *x = rng.random::<f64>();
+                }
+                five.sample(&Bench::NOMINAL, u).unwrap()
+            })
+            .collect()
+    }
+
+    /// A seed's benches keep issue 15's five parameters: with issue 29's ranges fixed at
+    /// the nominal values they are issue 15's benches to the bit, and with the default
+    /// ranges they differ from them only in issue 29's parameters.
+    #[test]
+    fn a_seed_keeps_its_first_five_draws() {
+        let r = BenchRanges::DEFAULT;
+        for seed in [1, 1001, 7] {
+            let old = issue_15_benches(&r, seed, 12);
+            let five = r.first_five_only(&Bench::NOMINAL);
+            assert_eq!(draw_benches(&Bench::NOMINAL, &five, seed, 12).unwrap(), old);
+            let new = draw_benches(&Bench::NOMINAL, &r, seed, 12).unwrap();
+            for (new, old) in new.iter().zip(&old) {
+                let mut back = *new;
+                for (p, d) in BenchRanges::params() {
+                    if d.draw >= FIRST_DRAWS {
+                        (p.set)(&mut back, (p.get)(&Bench::NOMINAL));
+                    }
+                }
+                assert_eq!(back, *old);
+                assert_ne!(new, old);
+            }
+            // A bench set only grows: the first n benches of n + 5 are the n.
+            let more = draw_benches(&Bench::NOMINAL, &r, seed, 17).unwrap();
+            assert_eq!(more[..12], new[..]);
         }
     }
 }

@@ -26,10 +26,25 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 4, ..ProptestConfig::default() })]
 
     /// The batched dynamic kernel gives the scalar dynamic rollout's bits at every lane count
-    /// and instruction set, and the scalar path's FMA copy the portable one's.
+    /// and instruction set, and the scalar path's FMA copy the portable one's, on the nominal
+    /// bench and with the servo frame at a random phase from a random start pose (issue 29).
     #[test]
-    fn every_kernel_gives_the_scalar_dynamic_bits(gs in genomes(9)) {
-        let sim = dynamic(1.0);
+    fn every_kernel_gives_the_scalar_dynamic_bits(
+        gs in genomes(9),
+        perturbed in any::<bool>(),
+        frame_phase in 0.0..=1.0f64,
+        start in proptest::array::uniform2(0.0..0.05f64),
+    ) {
+        let mut bench = Bench::NOMINAL;
+        if perturbed {
+            bench.servo.frame_phase = frame_phase;
+            [bench.start.hip_lift, bench.start.knee] = start;
+        }
+        let sim = Simulator::new(Settings {
+            duration: 1.0,
+            ..Settings::for_model(Model::Dynamic).with_bench(bench)
+        })
+        .unwrap();
         for g in &gs {
             let a = sim.score(g).map(|c| bits(&c));
             let b = sim.rollout_portable(g, ()).map(|c| bits(&c));
