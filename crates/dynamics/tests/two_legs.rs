@@ -261,10 +261,21 @@ proptest! {
     }
 }
 
-/// Every lane of a batch gives the scalar bits.
+/// Every lane of a batch gives the scalar bits, on the nominal bench and with the servo
+/// frame's phase and the start pose perturbed (issue 29).
 #[test]
 fn a_batch_gives_every_lane_the_scalar_bits() {
-    let bench = Bench::NOMINAL;
+    let mut perturbed = Bench::NOMINAL;
+    perturbed.servo.frame_phase = 0.37;
+    perturbed.start.hip_lift = 0.03;
+    perturbed.start.knee = 0.04;
+    for bench in [Bench::NOMINAL, perturbed] {
+        a_batch_on(&bench);
+    }
+}
+
+fn a_batch_on(bench: &Bench) {
+    let bench = *bench;
     let mut one = DynamicTwoLegs::new((), &bench, HIPS, 1e-3, 8).unwrap();
     let mut four = TwoLegDynamicsLanes::<Lanes<4>>::new((), &bench, HIPS, 1e-3, 8).unwrap();
     for k in 0..1000 {
