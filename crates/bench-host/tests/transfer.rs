@@ -65,7 +65,6 @@ fn small(trials: u64) -> TransferConfig {
         generations: 15,
         benches: 3,
         identify_evaluations: 120,
-        keep_target: 10.0,
         ..TransferConfig::default()
     }
 }

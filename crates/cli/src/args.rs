@@ -92,9 +92,9 @@ pub struct TransferArgs {
     #[arg(long, value_name = "N", default_value_t = identify::DEFAULT_EVALUATIONS)]
     pub identify_evaluations: u64,
     /// Stop once a validated gait keeps this fraction of its prediction and walks as far as
-    /// every probe (above 1: only the trial budget stops it).
-    #[arg(long, value_name = "F", default_value_t = 0.9)]
-    pub keep_target: f64,
+    /// every probe [default: only the trial budget stops it].
+    #[arg(long, value_name = "F")]
+    pub keep_target: Option<f64>,
     /// The cost the evolutions minimise [default: j1].
     #[arg(long, value_parser = cost_parser())]
     pub cost: Option<gait::Objective>,

@@ -66,8 +66,9 @@ pub struct TransferConfig {
     /// Each identification's evaluation budget.
     pub identify_evaluations: u64,
     /// Stop once a validated gait keeps this fraction of its prediction and walks at least
-    /// as far as every probe (above 1: only the trial budget stops it).
-    pub keep_target: f64,
+    /// as far as every probe (`None`: only the trial budget stops it, so later rounds may find
+    /// a faster gait than the first that keeps its promise).
+    pub keep_target: Option<f64>,
     /// The seed of the evolutions and the fits.
     pub seed: u64,
 }
@@ -84,7 +85,7 @@ impl Default for TransferConfig {
             population: 50,
             generations: 100,
             identify_evaluations: identify::DEFAULT_EVALUATIONS,
-            keep_target: 0.9,
+            keep_target: None,
             seed: 1,
         }
     }
@@ -138,11 +139,10 @@ impl TransferConfig {
         }
         identify::check_evaluations(self.identify_evaluations)
             .map_err(|e| TransferError::Invalid(format!("identify_evaluations: {e}")))?;
-        if !(self.keep_target.is_finite() && self.keep_target > 0.0) {
-            return bad(
-                "keep_target",
-                format!("{} must be a positive fraction", self.keep_target),
-            );
+        if let Some(k) = self.keep_target
+            && !(k.is_finite() && k > 0.0)
+        {
+            return bad("keep_target", format!("{k} must be a positive fraction"));
         }
         Ok(())
     }
@@ -339,16 +339,19 @@ impl Transfer {
                 )));
                 break;
             }
+            let Some(target) = c.keep_target else {
+                continue;
+            };
             let report = self.report(trials);
             if report
                 .rounds
                 .last()
-                .is_some_and(|r| r.best_kept.is_some_and(|k| k >= c.keep_target) && r.beats_probes)
+                .is_some_and(|r| r.best_kept.is_some_and(|k| k >= target) && r.beats_probes)
             {
                 note(TransferNote::Stage(format!(
                     "round {round}: a validated gait keeps at least {:.0} % of its prediction \
                      and walks as far as every probe: done",
-                    c.keep_target * 100.0
+                    target * 100.0
                 )));
                 break;
             }
@@ -689,7 +692,7 @@ mod tests {
             ("repeats", |c| c.repeats = 11),
             ("sigmas", |c| c.sigmas = f64::NAN),
             ("population", |c| c.population = 1),
-            ("keep_target", |c| c.keep_target = -1.0),
+            ("keep_target", |c| c.keep_target = Some(-1.0)),
         ];
         for (field, break_it) in cases {
             let mut c = TransferConfig::default();
