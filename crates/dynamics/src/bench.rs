@@ -17,6 +17,15 @@ pub struct Carriage {
     pub coulomb: f64,
     /// The Coulomb regularisation speed `v_s` (m/s).
     pub slip_speed: f64,
+    /// Breakaway (static) rail friction `F_s` (N; `static` in the bench file). At or below
+    /// `coulomb` (the default 0) there is no stiction; above it the friction falls from `F_s`
+    /// at rest to `coulomb` as `F_c + (F_s − F_c)·exp(−(v/v_st)²)` with `v_st` the
+    /// [`stribeck_speed`](Self::stribeck_speed), through the same regularised term.
+    #[cfg_attr(feature = "serde", serde(rename = "static"))]
+    pub static_friction: f64,
+    /// The Stribeck speed `v_st` (m/s): how fast the rail friction falls from `static` to
+    /// `coulomb`.
+    pub stribeck_speed: f64,
     /// One-sided rail: the carriage rests on the rails and may lift (a fourth coordinate,
     /// its height `y_b` above the rest height). `false` (default): the rail holds the hip at
     /// `h`.
@@ -111,6 +120,18 @@ pub struct Servo {
     pub hip_strength: f64,
     /// The knee servo's strength, as [`hip_strength`](Self::hip_strength).
     pub knee_strength: f64,
+    /// Internal latency (s): a reference latched at a frame boundary acts on the motor this
+    /// much later (0, the default: at once). A whole number of internal steps, at most
+    /// [`MAX_LATENCY_FRAMES`](crate::MAX_LATENCY_FRAMES) frames.
+    pub latency: f64,
+    /// Deadband (rad): no drive while the error `|reference − angle|` is within it (0, the
+    /// default: none).
+    pub deadband: f64,
+    /// Backlash (rad, the total play): the motor's side of the gears has this much play
+    /// around the output. Out of contact the motor runs free at `no_load_speed·τ/τ_max` and
+    /// passes no torque; in contact on the side it pushes, the output gets its torque (0,
+    /// the default: rigid gears).
+    pub backlash: f64,
 }
 
 /// The foot-ground contact: a compliant one-sided penalty with regularised Coulomb friction.
@@ -343,7 +364,7 @@ macro_rules! param {
 /// `docs/dynamics.md`'s) and keep the step's arithmetic finite: the stiff terms enter the
 /// implicit update as `k h²` and `c h` at the internal step `h = 1/8 ms`; the lower ends of
 /// the regularisation speeds keep `1/v_s³` finite. `docs/limits.md` gives each reason.
-pub const BENCH_PARAMS: [BenchParam; 30] = [
+pub const BENCH_PARAMS: [BenchParam; 35] = [
     param!(
         "gravity",
         gravity,
@@ -402,6 +423,26 @@ pub const BENCH_PARAMS: [BenchParam; 30] = [
         true,
         10.0,
         "must be within [1e-6, 10] m/s (below, the friction's slope 1/v_s overflows the step; above, it is viscous at every speed)",
+        None
+    ),
+    param!(
+        "carriage.static",
+        carriage.static_friction,
+        "N",
+        0.0,
+        true,
+        1e4,
+        "must be within [0, 1e4] N (the breakaway friction; at or below carriage.coulomb there is no stiction)",
+        None
+    ),
+    param!(
+        "carriage.stribeck_speed",
+        carriage.stribeck_speed,
+        "m/s",
+        1e-6,
+        true,
+        10.0,
+        "must be within [1e-6, 10] m/s (how fast the friction falls from carriage.static to carriage.coulomb)",
         None
     ),
     param!(
@@ -585,6 +626,36 @@ pub const BENCH_PARAMS: [BenchParam; 30] = [
         None
     ),
     param!(
+        "servo.latency",
+        servo.latency,
+        "s",
+        0.0,
+        true,
+        0.1,
+        "must be within [0, 0.1] s (a servo's internal delay; also a whole number of internal steps and at most 15 frames)",
+        None
+    ),
+    param!(
+        "servo.deadband",
+        servo.deadband,
+        "rad",
+        0.0,
+        true,
+        0.35,
+        "must be within [0, 0.35] rad (20°; a hobby servo's is under 1°)",
+        None
+    ),
+    param!(
+        "servo.backlash",
+        servo.backlash,
+        "rad",
+        0.0,
+        true,
+        0.35,
+        "must be within [0, 0.35] rad (20° of gear play, total)",
+        None
+    ),
+    param!(
         "contact.friction",
         contact.friction,
         "",
@@ -701,6 +772,8 @@ impl Bench {
             viscous: 0.5,
             coulomb: 0.1,
             slip_speed: 1e-3,
+            static_friction: 0.0,
+            stribeck_speed: 0.01,
             one_sided: false,
             rail_stiffness: 1e4,
             rail_damping: 3.0,
@@ -725,6 +798,9 @@ impl Bench {
             frame: 0.020,
             hip_strength: 1.0,
             knee_strength: 1.0,
+            latency: 0.0,
+            deadband: 0.0,
+            backlash: 0.0,
         },
         contact: FootContact {
             friction: 0.8,

@@ -23,7 +23,7 @@ pub use mjcf::{MJCF_TIMESTEP, mjcf, mjcf_two_legs};
 pub use model::{ArrowMatrix, Inertia, Sym2, Sym3, Sym4, Trig, sym_mul, sym_solve, sym_solve4};
 pub use randomize::{BenchRanges, DRAWS};
 pub use step::{
-    CONVERGED_STEP, DynamicLeg, DynamicsError, DynamicsLanes, MAX_STOP_OVERTRAVEL, StepLanes,
-    start_hip_angle, substeps_for,
+    CONVERGED_STEP, DynamicLeg, DynamicsError, DynamicsLanes, MAX_LATENCY_FRAMES,
+    MAX_STOP_OVERTRAVEL, StepLanes, start_hip_angle, substeps_for,
 };
 pub use two_legs::{DynamicTwoLegs, TwoLegDynamicsLanes};

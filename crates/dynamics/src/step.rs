@@ -31,6 +31,20 @@ pub enum DynamicsError {
         /// The internal step `dt / substeps` (s).
         step: f64,
     },
+    /// The servo latency is not a whole number of internal steps (to 1e-9 relative) or is
+    /// above [`MAX_LATENCY_FRAMES`] servo frames.
+    #[error(
+        "servo.latency = {latency} s must be a whole number of internal steps of {step} s and \
+         at most {MAX_LATENCY_FRAMES} servo frames of {frame} s"
+    )]
+    Latency {
+        /// The servo latency (s).
+        latency: f64,
+        /// The internal step `dt / substeps` (s).
+        step: f64,
+        /// The servo frame (s).
+        frame: f64,
+    },
     /// Two legs on the one-sided rail (the two-leg model has the two-sided rail only).
     #[error(
         "two legs on the one-sided rail (carriage.one_sided = true) are not modelled; the \
@@ -76,6 +90,19 @@ pub(crate) struct Params {
     pub(crate) k_stop: f64,
     pub(crate) d_stop: f64,
     pub(crate) ranges: [[f64; 2]; 2],
+    /// The servo latency in internal steps (0: none).
+    pub(crate) latency_steps: u64,
+    /// The servo deadband (rad; 0: none).
+    pub(crate) deadband: f64,
+    /// Half the servo backlash (rad; 0: none).
+    pub(crate) backlash_half: f64,
+    /// The motor's free speed per N·m of drive, `no_load_speed/torque_limit` (0 for a servo
+    /// without torque, which never drives).
+    pub(crate) free_speed_per_torque: f64,
+    /// The rail's breakaway friction above Coulomb's, `F_s − F_c` (N; 0 or less: none).
+    pub(crate) rail_stiction: f64,
+    /// `1/v_st²` of the Stribeck speed (s²/m²).
+    pub(crate) rail_stribeck_inv2: f64,
 }
 
 impl Params {
@@ -95,6 +122,18 @@ impl Params {
                 });
             }
         };
+        let s = &bench.servo;
+        let latency_steps = match cpg::whole_steps(s.latency, h) {
+            Some(n) if n <= MAX_LATENCY_FRAMES * frame_steps => n,
+            _ => {
+                return Err(DynamicsError::Latency {
+                    latency: s.latency,
+                    step: h,
+                    frame: s.frame,
+                });
+            }
+        };
+        let c = &bench.carriage;
         let l = &bench.links;
         let [(kp_hip, limit_hip), (kp_knee, limit_knee)] = bench.servo_drive();
         Ok(Params {
@@ -125,6 +164,16 @@ impl Params {
             k_stop: bench.stops.stiffness,
             d_stop: bench.stops.damping,
             ranges: [l.hip_range, l.knee_range],
+            latency_steps,
+            deadband: s.deadband,
+            backlash_half: 0.5 * s.backlash,
+            free_speed_per_torque: if s.torque_limit > 0.0 {
+                s.no_load_speed / s.torque_limit
+            } else {
+                0.0
+            },
+            rail_stiction: c.static_friction - c.coulomb,
+            rail_stribeck_inv2: 1.0 / (c.stribeck_speed * c.stribeck_speed),
         })
     }
 }
@@ -146,7 +195,8 @@ pub struct StepLanes<L: Lane> {
     pub tangential: L,
     /// Servo torques on `θ2` and `θ3`, back-EMF damping included (N·m).
     pub torque: [L; 2],
-    /// The servo references in force (rad), as latched at the last frame boundary.
+    /// The servo references in force on the motors (rad): latched at a frame boundary,
+    /// acting `servo.latency` later.
     pub reference: [L; 2],
     /// Stance: `F_n` above `contact.stance_force`.
     pub stance: L::Mask,
@@ -157,7 +207,9 @@ pub struct StepLanes<L: Lane> {
 ///
 /// Each [`step`](Self::step) advances `dt` in `substeps` internal steps of `h = dt/substeps`.
 /// At each internal step `k` with `k mod (frame/h) == 0` (step counting, from `k = 0`) the
-/// servos latch the commanded angles; in between they hold them.
+/// servos latch the commanded angles; each latched pair acts `servo.latency` later and holds
+/// until the next acts. The servo and rail effects (latency, deadband, backlash, stiction)
+/// are off on the nominal bench, and off the step is the same arithmetic as without them.
 ///
 /// Non-finite commands or states are not refused: they propagate as NaN through the state
 /// (no panic), which [`is_finite`](Self::is_finite) detects.
@@ -180,6 +232,13 @@ pub struct DynamicsLanes<L: Lane> {
     v: [L; 3],
     lift: [L; 2],
     reference: [L; 2],
+    /// The latched references in flight (`servo.latency`).
+    latency: Latency<[L; 2]>,
+    /// Each servo's backlash play, its motor's side relative to the output (rad, within
+    /// `±servo.backlash/2`).
+    play: [L; 2],
+    /// A steady external force on the carriage along +x (N; `None`: none).
+    carriage_force: Option<L>,
     steps: u64,
     /// Per servo (hip, knee): whether it drives (see [`set_torque_enabled`](Self::set_torque_enabled)).
     torque_enabled: [bool; 2],
@@ -265,9 +324,70 @@ pub(crate) fn clip<L: Lane>(x: L, limit: L) -> L {
     L::select(x.gt(limit), limit, L::select(x.lt(-limit), -limit, x))
 }
 
-/// A leg's servo torques on `(θ2, θ3)`: the clipped P term on the latched `reference`, each
-/// joint at its own gain and stall torque (its strength; zero for a released servo), minus
-/// the back-EMF damping (implicit in the step, like MuJoCo's joint damping).
+/// The most servo frames a latched reference may wait before it acts (`servo.latency` at
+/// most this many frames): the references in flight are kept in a fixed ring of
+/// `MAX_LATENCY_FRAMES + 1` slots per joint and lane (no allocation).
+pub const MAX_LATENCY_FRAMES: u64 = 15;
+
+/// The ring's slots: a latched reference waits at most `MAX_LATENCY_FRAMES` frames, so at
+/// most this many are in flight at once.
+const LATENCY_SLOTS: usize = MAX_LATENCY_FRAMES as usize + 1;
+
+/// The servos' internal latency: the references latched at frame boundaries, each acting
+/// on the motor `latency_steps` internal steps after its latch. Latches come every
+/// `frame_steps`, so they act every `frame_steps` too, the first at step `latency_steps`;
+/// in between, the last one to act stays in force. `T` is one leg's references or both legs'.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Latency<T: Copy> {
+    /// The references latched and not yet acting, in latch order from `next_out`.
+    ring: [T; LATENCY_SLOTS],
+    next_in: usize,
+    next_out: usize,
+    /// Internal steps until the next latched reference acts (0: at this one).
+    until_acting: u64,
+}
+
+impl<T: Copy> Latency<T> {
+    /// Nothing in flight; the first latched reference acts `p.latency_steps` from now.
+    pub(crate) fn new(p: &Params, initial: T) -> Self {
+        Self {
+            ring: [initial; LATENCY_SLOTS],
+            next_in: 0,
+            next_out: 0,
+            until_acting: p.latency_steps,
+        }
+    }
+
+    /// One internal step: `latched` is the reference latched at it (at a frame boundary),
+    /// the answer the one that acts from it on (`None`: the one in force stays). Without
+    /// latency, the latched one at once.
+    #[inline(always)]
+    pub(crate) fn pass(&mut self, p: &Params, latched: Option<T>) -> Option<T> {
+        if p.latency_steps == 0 {
+            return latched;
+        }
+        if let Some(reference) = latched {
+            self.ring[self.next_in] = reference;
+            self.next_in = (self.next_in + 1) % LATENCY_SLOTS;
+        }
+        let acting = if self.until_acting == 0 {
+            self.until_acting = p.frame_steps;
+            let reference = self.ring[self.next_out];
+            self.next_out = (self.next_out + 1) % LATENCY_SLOTS;
+            Some(reference)
+        } else {
+            None
+        };
+        self.until_acting -= 1;
+        acting
+    }
+}
+
+/// A leg's servo torques on `(θ2, θ3)`: the clipped P term on the `reference` in force,
+/// each joint at its own gain and stall torque (its strength; zero for a released servo or
+/// within the deadband, and, with backlash, while the motor crosses its play: `play`, the
+/// motor's side relative to the output, per joint), minus the back-EMF damping (implicit in
+/// the step, like MuJoCo's joint damping, on the output with or without backlash).
 #[inline(always)]
 pub(crate) fn servo_torque<L: Lane>(
     p: &Params,
@@ -275,22 +395,66 @@ pub(crate) fn servo_torque<L: Lane>(
     angles: [L; 2],
     rates: [L; 2],
     enabled: [bool; 2],
+    play: &mut [L; 2],
 ) -> [L; 2] {
     let z = angles[0].splat(0.0);
+    let error = [reference[0] - angles[0], reference[1] - angles[1]];
     let mut drive = [
-        clip((reference[0] - angles[0]) * p.kp[0], z + p.torque_limit[0]),
-        clip((reference[1] - angles[1]) * p.kp[1], z + p.torque_limit[1]),
+        clip(error[0] * p.kp[0], z + p.torque_limit[0]),
+        clip(error[1] * p.kp[1], z + p.torque_limit[1]),
     ];
+    // The effects are scalar flags, the same for every lane: off, the step is today's.
+    if p.deadband > 0.0 {
+        for (d, e) in drive.iter_mut().zip(error) {
+            *d = L::select(e.abs().le(z + p.deadband), z, *d);
+        }
+    }
     // A released servo: no drive (a scalar flag, the same for every lane).
     for (d, on) in drive.iter_mut().zip(enabled) {
         if !on {
             *d = z;
         }
     }
+    if p.backlash_half > 0.0 {
+        let half = z + p.backlash_half;
+        for j in 0..2 {
+            // The motor runs at its free speed relative to the output until it meets the
+            // gear on the side it pushes.
+            let free = drive[j] * p.free_speed_per_torque;
+            play[j] = clip((free - rates[j]).mul_add(z + p.h, play[j]), half);
+            let engaged =
+                (drive[j].gt(z) & play[j].ge(half)) | (drive[j].lt(z) & play[j].le(-half));
+            drive[j] = L::select(engaged, drive[j], z);
+        }
+    }
     [
         drive[0] - rates[0] * p.servo_damping,
         drive[1] - rates[1] * p.servo_damping,
     ]
+}
+
+/// The rail's friction on the carriage at its speed `v` and its slope `∂(−F)/∂v` for the
+/// implicit update, given `inv_root = 1/√(v² + v_r²)`: viscous plus the regularised dry
+/// term `−F(v)·v/√(v² + v_r²)`, `F(v) = F_c` or, with stiction,
+/// `F_c + (F_s − F_c)·exp(−(v/v_st)²)`. The slope keeps the regularisation's stiff part
+/// (at `F(v)`) implicit and leaves the Stribeck fall explicit (it softens the friction).
+#[inline(always)]
+pub(crate) fn rail_friction<L: Lane>(p: &Params, v: L, inv_root: L) -> (L, L) {
+    let cube = inv_root * inv_root * inv_root;
+    if p.rail_stiction > 0.0 {
+        let z = v.splat(0.0);
+        let fall = lanes::exp(-(v * v) * p.rail_stribeck_inv2);
+        let dry = fall.mul_add(z + p.rail_stiction, z + p.rail_coulomb);
+        (
+            -(v * p.rail_viscous) - v * dry * inv_root,
+            cube.mul_add(dry * p.rail_slip2, z + p.rail_viscous),
+        )
+    } else {
+        (
+            -(v * p.rail_viscous) - v * p.rail_coulomb * inv_root,
+            cube.mul_add_c(p.rail_coulomb * p.rail_slip2, p.rail_viscous),
+        )
+    }
 }
 
 /// A leg's foot contact (see [`contact`]).
@@ -415,6 +579,9 @@ impl<L: Lane> DynamicsLanes<L> {
             v: [zero; 3],
             lift: [zero; 2],
             reference: [hip, zero],
+            latency: Latency::new(&params, [hip, zero]),
+            play: [zero; 2],
+            carriage_force: None,
             steps: 0,
             torque_enabled: [true; 2],
             until_frame: 0,
@@ -443,6 +610,18 @@ impl<L: Lane> DynamicsLanes<L> {
     /// Which servos drive (hip, knee).
     pub fn torque_enabled(&self) -> [bool; 2] {
         self.torque_enabled
+    }
+
+    /// Applies a steady external force on the carriage along +x (N), as a pull test's force
+    /// gauge would (`None`, as at construction: none).
+    pub fn set_carriage_force(&mut self, force: Option<L>) {
+        self.carriage_force = force;
+    }
+
+    /// Each servo's backlash play (hip, knee): its motor's side relative to the output (rad,
+    /// within `±servo.backlash/2`; 0 without backlash).
+    pub fn play(&self) -> [L; 2] {
+        self.play
     }
 
     /// One-sided rail: sets the carriage's height above its rest height and its rate
@@ -537,10 +716,12 @@ impl<L: Lane> DynamicsLanes<L> {
         let p = self.params;
         let latch = self.until_frame == 0;
         if latch {
-            self.reference = [hip, knee];
             self.until_frame = p.frame_steps;
         }
         self.until_frame -= 1;
+        if let Some(reference) = self.latency.pass(&p, latch.then_some([hip, knee])) {
+            self.reference = reference;
+        }
         let (q, v) = (self.q, self.v);
         let z = hip.splat(0.0);
         // The same choice for every lane (step counting), so every lane width gives the
@@ -562,6 +743,7 @@ impl<L: Lane> DynamicsLanes<L> {
             [q[1], q[2]],
             [v[1], v[2]],
             self.torque_enabled,
+            &mut self.play,
         );
 
         // Foot contact at the sphere's lowest point. `J_n = (0, jn[1], jn[2])`: the rail is
@@ -595,9 +777,11 @@ impl<L: Lane> DynamicsLanes<L> {
         let rt = lanes::sqrt(vt.mul_add(vt, z + p.slip2));
         let both = (z + 1.0) / (root * rt);
         let (inv_root, inv_rt) = (rt * both, root * both);
-        let rail = -(v[0] * p.rail_viscous) - v[0] * p.rail_coulomb * inv_root;
-        let rail_slope = (inv_root * inv_root * inv_root)
-            .mul_add_c(p.rail_coulomb * p.rail_slip2, p.rail_viscous);
+        let (rail, rail_slope) = rail_friction(&p, v[0], inv_root);
+        let rail = match self.carriage_force {
+            Some(force) => rail + force,
+            None => rail,
+        };
         let mu_n = normal * p.friction;
         let tangential = -(mu_n * vt) * inv_rt;
         let ct = mu_n * p.slip2 * (inv_rt * inv_rt * inv_rt);

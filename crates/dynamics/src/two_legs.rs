@@ -11,8 +11,8 @@ use lanes::Lane;
 use crate::bench::Bench;
 use crate::model::{ArrowMatrix, Trig};
 use crate::step::{
-    Contact, DynamicsError, Params, StepLanes, Stops, contact, foot_height, foot_x, servo_torque,
-    start_hip_angle, stops,
+    Contact, DynamicsError, Latency, Params, StepLanes, Stops, contact, foot_height, foot_x,
+    rail_friction, servo_torque, start_hip_angle, stops,
 };
 
 /// Pairs of legs on one carriage of one bench, a pair per lane of `L`, stepped together:
@@ -40,6 +40,10 @@ pub struct TwoLegDynamicsLanes<L: Lane> {
     q: [L; 5],
     v: [L; 5],
     reference: [[L; 2]; 2],
+    /// Both legs' latched references in flight (`servo.latency`).
+    latency: Latency<[[L; 2]; 2]>,
+    /// Each leg's servos' backlash play (as `DynamicsLanes::play`).
+    play: [[L; 2]; 2],
     steps: u64,
     until_frame: u64,
     /// Per leg, the sines and cosines of the last internal step and the angles they are of
@@ -85,6 +89,8 @@ impl<L: Lane> TwoLegDynamicsLanes<L> {
             q: [zero, hip, zero, hip, zero],
             v: [zero; 5],
             reference: [[hip, zero]; 2],
+            latency: Latency::new(&params, [[hip, zero]; 2]),
+            play: [[zero; 2]; 2],
             steps: 0,
             until_frame: 0,
             trig: [Trig::new(hip, zero); 2],
@@ -200,13 +206,16 @@ impl<L: Lane> TwoLegDynamicsLanes<L> {
         let p = self.params;
         let latch = self.until_frame == 0;
         if latch {
-            self.reference = [
-                [commands[0].0, commands[0].1],
-                [commands[1].0, commands[1].1],
-            ];
             self.until_frame = p.frame_steps;
         }
         self.until_frame -= 1;
+        let latched = [
+            [commands[0].0, commands[0].1],
+            [commands[1].0, commands[1].1],
+        ];
+        if let Some(reference) = self.latency.pass(&p, latch.then_some(latched)) {
+            self.reference = reference;
+        }
         let (q, v) = (self.q, self.v);
         let z = q[0].splat(0.0);
         let resync = latch || self.resync;
@@ -225,11 +234,9 @@ impl<L: Lane> TwoLegDynamicsLanes<L> {
         let mut m = p.inertia.two_leg_mass_matrix(self.mass, &t);
         let bias = p.inertia.two_leg_bias(&t, &v);
 
-        // The rail: viscous plus regularised Coulomb, and its slope for the implicit update.
+        // The rail: viscous plus regularised Coulomb (Stribeck with stiction), and its slope.
         let inv_root = (z + 1.0) / lanes::sqrt(v[0].mul_add(v[0], z + p.rail_slip2));
-        let rail = -(v[0] * p.rail_viscous) - v[0] * p.rail_coulomb * inv_root;
-        let rail_slope = (inv_root * inv_root * inv_root)
-            .mul_add_c(p.rail_coulomb * p.rail_slip2, p.rail_viscous);
+        let (rail, rail_slope) = rail_friction(&p, v[0], inv_root);
         let (hh, hh2) = (z + p.h, z + p.h2);
 
         let mut out = [StepLanes {
@@ -249,7 +256,14 @@ impl<L: Lane> TwoLegDynamicsLanes<L> {
             let angles = [q[j2], q[j3]];
             let rates = [v[j2], v[j3]];
             let leg_v = [v[0], v[j2], v[j3]];
-            let torque = servo_torque(&p, self.reference[i], angles, rates, [true; 2]);
+            let torque = servo_torque(
+                &p,
+                self.reference[i],
+                angles,
+                rates,
+                [true; 2],
+                &mut self.play[i],
+            );
             let Contact {
                 jn,
                 jt,

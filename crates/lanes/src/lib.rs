@@ -15,19 +15,19 @@
 //!   the instruction set was detected on this machine.
 //!
 //! # One set of math
-//! Every function here ([`tanh`], [`sin_cos`], [`atan2`], [`sqrt`]) is written once, generic
+//! Every function here ([`tanh`], [`exp`], [`sin_cos`], [`atan2`], [`sqrt`]) is written once, generic
 //! over [`Lane`], from operations IEEE 754 rounds correctly and identically in scalar and
 //! vector registers (`+ - * /`, the fused multiply-add [`Lane::mul_add`], `sqrt`,
 //! comparisons, sign and exponent bits). A fused multiply-add is used only where the code
 //! says `mul_add` (Rust never contracts `a * b + c` by itself), and it is correctly rounded
 //! whether the FMA instruction or libm's software `fma` computes it. So
 //! lane `i` of a batched result is the same bits as the `f64` result for lane `i`'s input,
-//! at every width and on every instruction set. `tanh`, `sin_cos` and `atan2` are polynomial
+//! at every width and on every instruction set. `tanh`, `exp`, `sin_cos` and `atan2` are polynomial
 //! approximations written here for that reason: a libm call cannot be vectorised, and a
 //! vectorised libm would differ from the scalar one in the last bits.
 //!
 //! Accuracy against libm, measured by `tests/accuracy.rs` over the model's ranges: [`tanh`]
-//! ≤ 3 ulp, [`sin_cos`] ≤ 2 ulp for `|x| ≤ 1e5`, [`atan2`] ≤ 2 ulp, [`sqrt`] correctly
+//! ≤ 3 ulp, [`exp`] ≤ 1 ulp for `x` in `[-708, 709]`, [`sin_cos`] ≤ 2 ulp for `|x| ≤ 1e5`, [`atan2`] ≤ 2 ulp, [`sqrt`] correctly
 //! rounded.
 //!
 //! ```
@@ -52,7 +52,7 @@ mod scalar;
 #[cfg(target_arch = "x86_64")]
 mod x86;
 
-pub use math::{atan2, sin_cos, sqrt, tanh};
+pub use math::{atan2, exp, sin_cos, sqrt, tanh};
 pub use portable::{Lanes, Mask};
 #[cfg(target_arch = "x86_64")]
 pub use x86::{Avx2, Avx2Mask, Avx2Token, Avx512, Avx512Mask, Avx512Token, FmaToken};

@@ -1,4 +1,4 @@
-//! `tanh`, `sin_cos`, `atan2` and `sqrt`, generic over [`Lane`], from IEEE basic operations.
+//! `tanh`, `exp`, `sin_cos`, `atan2` and `sqrt`, generic over [`Lane`], from IEEE basic operations.
 //!
 //! Each reduces its argument exactly (or to well below an ulp) and evaluates a polynomial by
 //! Estrin's scheme (a shorter dependency chain than Horner's for the same operations), every
@@ -79,6 +79,34 @@ pub fn tanh<L: Lane>(x: L) -> L {
     let m = scale.mul_add(p, scale - 1.0);
     let y = -m / (m + 2.0);
     y.copysign(x)
+}
+
+/// `e^x`, lane by lane. Within 1 ulp of libm's `exp` for `x` in `[-708, 709]`; `0` below
+/// `-708` (where `e^x` nears the subnormals: flushed to zero), `+∞` above `709` (`e^x`
+/// overflows at 709.78; the values between are not needed), `exp(±0) = 1`, NaN for NaN.
+///
+/// `x = k ln 2 + r` with `|r| <= ln2 / 2`, then `e^x = 2^k (expm1 r + 1)` with one rounding.
+///
+/// ```
+/// assert_eq!(lanes::exp(0.0_f64), 1.0);
+/// assert!((lanes::exp(-1.0_f64) - 0.36787944117144233).abs() < 1e-16);
+/// assert_eq!(lanes::exp(-1e3_f64), 0.0);
+/// ```
+#[inline(always)]
+pub fn exp<L: Lane>(x: L) -> L {
+    let (lo, hi) = (x.splat(-708.0), x.splat(709.0));
+    let (under, over) = (x.lt(lo), x.gt(hi));
+    // Clamped so that 2^k stays normal; NaN compares false and stays NaN.
+    let t = L::select(under, lo, L::select(over, hi, x));
+    let k = round(t * INV_LN2);
+    let r = k.mul_add(x.splat(-LN2_LO), k.mul_add(x.splat(-LN2_HI), t));
+    let scale = k.exp2_int();
+    let y = scale.mul_add(expm1_small(r), scale);
+    L::select(
+        under,
+        x.splat(0.0),
+        L::select(over, x.splat(f64::INFINITY), y),
+    )
 }
 
 // pi/2 in three pieces (fdlibm's rem_pio2): PIO2_1 and PIO2_2 have 33 significant bits, so

@@ -6,6 +6,9 @@ use lanes::{Lane, Lanes};
 fn tanh1(x: f64) -> f64 {
     lanes::tanh(x)
 }
+fn exp1(x: f64) -> f64 {
+    lanes::exp(x)
+}
 fn sin_cos1(x: f64) -> (f64, f64) {
     lanes::sin_cos(x)
 }
@@ -80,6 +83,35 @@ fn tanh_special_values() {
     for x in sweep(-20.0, 20.0, 10_000) {
         assert_eq!(tanh1(-x).to_bits(), (-tanh1(x)).to_bits(), "odd at {x}");
         assert!(tanh1(x).abs() <= 1.0);
+    }
+}
+
+#[test]
+fn exp_is_within_1_ulp_of_libm() {
+    // The Stribeck rail friction's exp(-(v/v_s)^2): from 1 down to nothing; the whole range.
+    let mut max = 0;
+    for (lo, hi) in [(-1e-6, 1e-6), (-40.0, 0.0), (-708.0, 709.0)] {
+        let e = worst(
+            &format!("exp [{lo}, {hi}]"),
+            sweep(lo, hi, 500_000).map(|x| (x, exp1(x), libm::exp(x))),
+        );
+        max = max.max(e);
+    }
+    assert!(max <= 1, "exp: {max} ulp");
+}
+
+#[test]
+fn exp_special_values() {
+    assert_eq!(exp1(0.0), 1.0);
+    assert_eq!(exp1(-0.0), 1.0);
+    assert!(ulps(exp1(1.0), core::f64::consts::E) <= 1);
+    assert_eq!(exp1(-709.0), 0.0);
+    assert_eq!(exp1(f64::NEG_INFINITY), 0.0);
+    assert_eq!(exp1(710.0), f64::INFINITY);
+    assert_eq!(exp1(f64::INFINITY), f64::INFINITY);
+    assert!(exp1(f64::NAN).is_nan());
+    for x in sweep(-700.0, 700.0, 10_000) {
+        assert!(exp1(x) > 0.0 && exp1(x).is_finite());
     }
 }
 

@@ -26,6 +26,7 @@ fn check<L: Lane>(token: L::Token, xs: &[f64], ys: &[f64]) -> Result<(), TestCas
     let picked = L::select(x.lt(y) | y.sign_bit(), x, y);
     let results = [
         lanes::tanh(x),
+        lanes::exp(x),
         s,
         c,
         lanes::atan2(y, x),
@@ -40,6 +41,7 @@ fn check<L: Lane>(token: L::Token, xs: &[f64], ys: &[f64]) -> Result<(), TestCas
         let (s1, c1) = lanes::sin_cos(a);
         let expect = [
             lanes::tanh(a),
+            lanes::exp(a),
             s1,
             c1,
             lanes::atan2(b, a),
