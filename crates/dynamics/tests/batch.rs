@@ -115,6 +115,44 @@ proptest! {
     }
 }
 
+/// The nominal bench with every servo and rail effect on.
+fn with_effects(one_sided: bool) -> Bench {
+    let mut bench = Bench::NOMINAL;
+    bench.carriage.one_sided = one_sided;
+    bench.servo.latency = 2.0 * bench.servo.frame;
+    bench.servo.deadband = 0.02;
+    bench.servo.backlash = 0.05;
+    bench.carriage.static_friction = 0.4;
+    bench.carriage.stribeck_speed = 0.01;
+    bench
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 3, ..ProptestConfig::default() })]
+
+    /// With latency, deadband, backlash and stiction on, every lane type gives the scalar
+    /// bits too (their masks and selects are per lane, their flags the same for all).
+    #[test]
+    fn every_lane_type_gives_the_scalar_bits_with_the_effects_on(
+        gs in gaits(8),
+        one_sided in any::<bool>(),
+    ) {
+        let bench = with_effects(one_sided);
+        check::<lanes::Lanes<4>>((), &bench, &gs)?;
+        check::<lanes::Lanes<8>>((), &bench, &gs)?;
+        #[cfg(target_arch = "x86_64")]
+        {
+            if let Some(t) = lanes::Avx2Token::detect() {
+                check::<lanes::Avx2<1>>(t, &bench, &gs)?;
+                check::<lanes::Avx2<2>>(t, &bench, &gs)?;
+            }
+            if let Some(t) = lanes::Avx512Token::detect() {
+                check::<lanes::Avx512<1>>(t, &bench, &gs)?;
+            }
+        }
+    }
+}
+
 #[test]
 fn non_finite_commands_propagate_as_nan_in_their_lane_only() {
     let bench = Bench::NOMINAL;

@@ -112,13 +112,32 @@ fn command(k: usize, phase: f64) -> (f64, f64) {
 /// Two identical legs at one hip, commanded alike, are the one-leg model with half the
 /// carriage: `T = ½ m_c ẋ² + 2 T_leg`, so each leg moves as one leg on a carriage of
 /// `m_c / 2` with half the rail's viscous and Coulomb friction. With contact, over 2 s.
+///
+/// With the servo and rail effects on too (the stiction halved with the rest of the rail's
+/// friction): they are the one-leg model's per leg.
 #[test]
 fn two_identical_legs_are_one_leg_on_half_the_carriage() {
-    let bench = Bench::NOMINAL;
+    one_leg_on_half_the_carriage(Bench::NOMINAL);
+    one_leg_on_half_the_carriage(with_effects());
+}
+
+/// The nominal bench with every servo and rail effect on.
+fn with_effects() -> Bench {
+    let mut bench = Bench::NOMINAL;
+    bench.servo.latency = 2.0 * bench.servo.frame;
+    bench.servo.deadband = 0.02;
+    bench.servo.backlash = 0.05;
+    bench.carriage.static_friction = 0.4;
+    bench.carriage.stribeck_speed = 0.01;
+    bench
+}
+
+fn one_leg_on_half_the_carriage(bench: Bench) {
     let mut half = bench;
     half.carriage.mass /= 2.0;
     half.carriage.viscous /= 2.0;
     half.carriage.coulomb /= 2.0;
+    half.carriage.static_friction /= 2.0;
     for hip_x in [0.0, 0.04] {
         let mut two = DynamicTwoLegs::new((), &bench, [hip_x; 2], 1e-3, 8).unwrap();
         let mut one = DynamicLeg::new((), &half, 1e-3, 8).unwrap();
@@ -261,10 +280,14 @@ proptest! {
     }
 }
 
-/// Every lane of a batch gives the scalar bits.
+/// Every lane of a batch gives the scalar bits, with the servo and rail effects off and on.
 #[test]
 fn a_batch_gives_every_lane_the_scalar_bits() {
-    let bench = Bench::NOMINAL;
+    a_batch_gives_every_lane_the_scalar_bits_on(Bench::NOMINAL);
+    a_batch_gives_every_lane_the_scalar_bits_on(with_effects());
+}
+
+fn a_batch_gives_every_lane_the_scalar_bits_on(bench: Bench) {
     let mut one = DynamicTwoLegs::new((), &bench, HIPS, 1e-3, 8).unwrap();
     let mut four = TwoLegDynamicsLanes::<Lanes<4>>::new((), &bench, HIPS, 1e-3, 8).unwrap();
     for k in 0..1000 {
