@@ -60,6 +60,15 @@ pub const MJCF_TIMESTEP: f64 = 1e-3;
 /// FSRs read. Angles in radians
 /// (`<compiler angle="radian"/>`); integrator `Euler` at [`MJCF_TIMESTEP`].
 ///
+/// Of the servo and rail effects, MuJoCo expresses the servo latency: a `servo.latency`
+/// above 0 is each actuator's `delay` (with the `nsample` history it needs; MuJoCo holds the
+/// control it was given that long, to its own step; MuJoCo 4.2 loads it, versions without
+/// actuator delays refuse the attribute). The rest is not exported: a position actuator
+/// has no deadband and rigid gears (no backlash), and the slide's `frictionloss` is a dry
+/// friction whose breakaway equals its sliding force, so the export keeps
+/// `carriage.coulomb` there and leaves out `carriage.static` and `carriage.stribeck_speed`
+/// (the MuJoCo bench's effects file has its own Stribeck rail, `docs/mujoco-bench.md`).
+///
 /// ```
 /// let xml = dynamics::mjcf(&dynamics::Bench::NOMINAL);
 /// assert!(xml.contains(r#"<compiler angle="radian""#));
@@ -109,8 +118,8 @@ pub fn mjcf(bench: &Bench) -> String {
     </body>
   </worldbody>
   <actuator>
-    <position name="hip" joint="theta2" kp="{kp_hip:?}" forcerange="{nt_hip:?} {t_hip:?}"/>
-    <position name="knee" joint="theta3" kp="{kp_knee:?}" forcerange="{nt_knee:?} {t_knee:?}"/>
+    <position name="hip" joint="theta2" kp="{kp_hip:?}" forcerange="{nt_hip:?} {t_hip:?}"{delay}/>
+    <position name="knee" joint="theta3" kp="{kp_knee:?}" forcerange="{nt_knee:?} {t_knee:?}"{delay}/>
   </actuator>{custom}
 </mujoco>
 "#,
@@ -145,7 +154,23 @@ pub fn mjcf(bench: &Bench) -> String {
         nt_knee = -drive[1].1,
         t_knee = drive[1].1,
         custom = fsr_gain_numeric(bench),
+        delay = delay_attributes(bench),
     );
+    x
+}
+
+/// The servo latency as an actuator's `delay` and `nsample` attributes (the history buffer
+/// holds the controls of the delay's steps and two more); nothing without latency, so the
+/// nominal export is unchanged.
+fn delay_attributes(bench: &Bench) -> String {
+    let delay = bench.servo.latency;
+    if delay == 0.0 {
+        return String::new();
+    }
+    // The latency is at most 0.1 s, 100 steps of the export's 1 ms.
+    let samples = libm::ceil(delay / MJCF_TIMESTEP) as u32 + 2;
+    let mut x = String::new();
+    let _ = write!(x, r#" delay="{delay:?}" nsample="{samples}""#);
     x
 }
 
@@ -233,14 +258,15 @@ pub fn mjcf_two_legs(bench: &Bench, hip_x: [f64; 2]) -> Result<String, DynamicsE
         let _ = write!(
             actuators,
             r#"
-    <position name="hip_{n}" joint="theta2_{n}" kp="{kp_hip:?}" forcerange="{nt_hip:?} {t_hip:?}"/>
-    <position name="knee_{n}" joint="theta3_{n}" kp="{kp_knee:?}" forcerange="{nt_knee:?} {t_knee:?}"/>"#,
+    <position name="hip_{n}" joint="theta2_{n}" kp="{kp_hip:?}" forcerange="{nt_hip:?} {t_hip:?}"{delay}/>
+    <position name="knee_{n}" joint="theta3_{n}" kp="{kp_knee:?}" forcerange="{nt_knee:?} {t_knee:?}"{delay}/>"#,
             kp_hip = drive[0].0,
             nt_hip = -drive[0].1,
             t_hip = drive[0].1,
             kp_knee = drive[1].0,
             nt_knee = -drive[1].1,
             t_knee = drive[1].1,
+            delay = delay_attributes(bench),
         );
     }
     let mut x = String::new();

@@ -301,3 +301,26 @@ proptest! {
         }
     }
 }
+
+/// The MuJoCo export carries what MuJoCo can express: the latency as each actuator's
+/// `delay`; the rail keeps its Coulomb `frictionloss` (no Stribeck curve in MuJoCo), and
+/// nothing of the deadband or the backlash. Without latency the export is unchanged.
+#[test]
+fn the_mjcf_carries_the_latency_and_only_it() {
+    let mut bench = Bench::NOMINAL;
+    bench.servo.latency = 0.04;
+    bench.servo.deadband = 0.02;
+    bench.servo.backlash = 0.05;
+    bench.carriage.static_friction = 0.4;
+    let xml = dynamics::mjcf(&bench);
+    let delay = r#"forcerange="-1.0 1.0" delay="0.04" nsample="42"/>"#;
+    assert_eq!(xml.matches(delay).count(), 2, "{xml}");
+    assert!(xml.contains(r#"frictionloss="0.1""#), "{xml}");
+    let without = Bench {
+        servo: Bench::NOMINAL.servo,
+        ..bench
+    };
+    assert_eq!(dynamics::mjcf(&without), dynamics::mjcf(&Bench::NOMINAL));
+    let two = dynamics::mjcf_two_legs(&bench, [0.06, -0.06]).unwrap();
+    assert_eq!(two.matches(delay).count(), 4, "{two}");
+}
