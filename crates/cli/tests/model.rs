@@ -124,6 +124,62 @@ fn a_bench_file_sets_the_dynamic_model_and_bad_ones_are_refused() {
     assert!(msg.contains("kinematic"), "{msg}");
 }
 
+/// A bench file with the servo and rail effects (latency, deadband, backlash, stiction) runs
+/// the dynamic model (a different walk from the nominal one) and exports its latency to
+/// MuJoCo; the file parses to what it says, and a bad value of a new key exits 2 naming it.
+#[test]
+fn a_bench_file_with_the_servo_and_rail_effects_runs_and_bad_ones_are_refused() {
+    let dir = temp_dir("model-effects");
+    let gait = dir.join("example.json");
+    let example = gait::file::GaitFile::new(gait::Genome::EXAMPLE, gait::Settings::default());
+    std::fs::write(&gait, example.to_json()).unwrap();
+    let effects = dir.join("effects.toml");
+    let text = "[servo]\nlatency = 0.02\ndeadband = 0.01\nbacklash = 0.03\n\
+                [carriage]\nstatic = 0.4\nstribeck_speed = 0.02\n";
+    std::fs::write(&effects, text).unwrap();
+    let bench = dynamics::Bench::from_toml(text).unwrap();
+    assert_eq!(bench.servo.latency, 0.02);
+    assert_eq!(bench.carriage.static_friction, 0.4);
+    assert_eq!(dynamics::Bench::from_toml(&bench.to_toml()).unwrap(), bench);
+    let simulate = |bench: Option<&std::path::Path>| {
+        let mut args = vec!["simulate", "--params", s(&gait), "--model", "dynamic"];
+        if let Some(b) = bench {
+            args.extend(["--bench", s(b)]);
+        }
+        args.extend(["--csv", "-"]);
+        ok(&args)
+    };
+    let (nominal, with_effects) = (simulate(None), simulate(Some(&effects)));
+    assert_ne!(nominal.lines().last(), with_effects.lines().last());
+    let xml = ok(&["export", "mjcf", "--bench", s(&effects)]);
+    assert_eq!(xml, dynamics::mjcf(&bench));
+    assert!(xml.contains(r#"delay="0.02""#), "{xml}");
+    let broken = dir.join("broken.toml");
+    for (text, field) in [
+        ("[servo]\nbacklash = -0.1\n", "bench.servo.backlash = -0.1"),
+        (
+            "[carriage]\nstribeck_speed = 0\n",
+            "bench.carriage.stribeck_speed = 0",
+        ),
+        (
+            "[servo]\nlatency = 0.0001\n",
+            "bench.servo.latency = 0.0001",
+        ),
+    ] {
+        std::fs::write(&broken, text).unwrap();
+        let msg = bad(&[
+            "simulate",
+            "--params",
+            s(&gait),
+            "--model",
+            "dynamic",
+            "--bench",
+            s(&broken),
+        ]);
+        assert!(msg.contains(field), "{msg}");
+    }
+}
+
 /// `export mjcf` writes the bench as a MuJoCo model: the nominal one, or a bench file's.
 #[test]
 fn export_mjcf_writes_the_bench() {

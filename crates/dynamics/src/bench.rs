@@ -961,6 +961,12 @@ mod tests {
         bench.contact.friction = 0.5;
         bench.contact.fsr_gain = 0.0;
         bench.stops.damping = 2.0;
+        bench.servo.latency = 0.04;
+        bench.servo.deadband = 0.01;
+        bench.servo.backlash = 0.03;
+        bench.carriage.static_friction = 0.3;
+        bench.carriage.stribeck_speed = 0.02;
+        assert!(bench.to_toml().contains("static = 0.3"));
         assert_eq!(Bench::from_toml(&bench.to_toml()).unwrap(), bench);
         let (_, ranges) = Bench::from_toml_with_ranges(&bench.to_toml()).unwrap();
         assert_eq!(ranges, None);

@@ -149,6 +149,12 @@ impl Simulator {
                         expected: "must be a whole number of the dynamic model's internal \
                                    steps (dt / substeps, 1/8 ms at dt = 1 ms)",
                     },
+                    DynamicsError::Latency { latency, .. } => GaitError::Setting {
+                        field: "bench.servo.latency",
+                        value: latency,
+                        expected: "must be a whole number of the dynamic model's internal \
+                                   steps (1/8 ms at dt = 1 ms) and at most 15 servo frames",
+                    },
                     DynamicsError::OneSidedTwoLegs => GaitError::TwoLegsOneSided,
                     DynamicsError::HipX { value } => GaitError::Setting {
                         field: "robot.legs.hip_x",
