@@ -46,14 +46,22 @@ impl Problem for Identification<'_> {
 /// either way (log-scaled, within the whole boxes).
 pub const ZOOM: f64 = 1.5;
 
-/// `bounds` narrowed to `ZOOM` either way around `best`.
+/// `bounds` narrowed to `ZOOM` either way around `best` (a linear box, an effect's: to a
+/// quarter of its width either way).
 fn zoom(bounds: &[Bound], best: &[f64]) -> Vec<Bound> {
     bounds
         .iter()
         .zip(best)
-        .map(|(b, &v)| {
-            let (lo, hi) = ((v / ZOOM).max(b.min), (v * ZOOM).min(b.max));
-            Bound::log(lo.min(hi), hi.max(lo))
+        .map(|(b, &v)| match b.scale {
+            ga::Scale::Log => {
+                let (lo, hi) = ((v / ZOOM).max(b.min), (v * ZOOM).min(b.max));
+                Bound::log(lo.min(hi), hi.max(lo))
+            }
+            ga::Scale::Linear => {
+                let reach = (b.max - b.min) / 4.0;
+                let (lo, hi) = ((v - reach).max(b.min), (v + reach).min(b.max));
+                Bound::linear(lo.min(hi), hi.max(lo))
+            }
         })
         .collect()
 }

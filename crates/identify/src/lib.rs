@@ -55,7 +55,8 @@ mod report;
 pub use error::IdentifyError;
 pub use log::Log;
 pub use params::{
-    DEFAULT_PARAMS, FACTOR, FITTABLE, FRAME_STEP, Param, param_names, parse_params, snap_frame,
+    DEFAULT_PARAMS, EFFECTS, FACTOR, FITTABLE, FRAME_STEP, Param, param_names, parse_params,
+    snap_frame, snap_latency,
 };
 pub use report::{LogReport, ParamReport, Report, Residuals, Weights};
 
@@ -357,7 +358,7 @@ fn spread(logs: &[Log], bench: &Bench, p: Param, cost: f64, samples: usize) -> S
     };
     let step = |factor: f64| {
         let (actual, c) = at(v * factor);
-        if actual == v && p.name() == "servo.frame" {
+        if actual == v && p.snaps() {
             at(v + FRAME_STEP * factor.ln().signum())
         } else {
             (actual, c)

@@ -7,8 +7,9 @@ use ga::Bound;
 use crate::IdentifyError;
 
 /// Every parameter an identification may fit: those the logs' motion depends on and that a
-/// bench's builder cannot simply measure (the links' lengths and masses are measured).
-pub const FITTABLE: [&str; 11] = [
+/// bench's builder cannot simply measure (the links' lengths and masses are measured). The
+/// servo and rail effects ([`EFFECTS`]) are fitted only when named.
+pub const FITTABLE: [&str; 15] = [
     "servo.kp",
     "servo.torque_limit",
     "servo.no_load_speed",
@@ -20,6 +21,22 @@ pub const FITTABLE: [&str; 11] = [
     "contact.friction",
     "contact.stiffness",
     "contact.damping",
+    "servo.latency",
+    "servo.deadband",
+    "servo.backlash",
+    "carriage.static",
+];
+
+/// The servo and rail effects an identification may fit, each with the upper end of its
+/// search box, which starts at 0 (none: their nominal value) and is linear: the latency (s;
+/// also at most `dynamics::MAX_LATENCY_FRAMES` of the start bench's frames), the deadband and
+/// the backlash (rad), the breakaway friction (N, as a multiple of the start's
+/// `carriage.coulomb`, at least 1 N: at or below Coulomb's it is off).
+pub const EFFECTS: [(&str, f64); 4] = [
+    ("servo.latency", 0.05),
+    ("servo.deadband", 0.05),
+    ("servo.backlash", 0.1),
+    ("carriage.static", FACTOR),
 ];
 
 /// What is fitted when no parameters are named: the servos (gain, stall torque, no-load speed,
@@ -45,6 +62,11 @@ pub const FRAME_STEP: f64 = dynamics::CONVERGED_STEP;
 /// A frame snapped to a whole number of internal steps (at least one).
 pub fn snap_frame(frame: f64) -> f64 {
     (frame / FRAME_STEP).round().max(1.0) * FRAME_STEP
+}
+
+/// A latency snapped to a whole number of internal steps (0 or more).
+pub fn snap_latency(latency: f64) -> f64 {
+    (latency / FRAME_STEP).round().max(0.0) * FRAME_STEP
 }
 
 /// A fittable parameter: its registry entry.
@@ -75,23 +97,47 @@ impl Param {
         (self.0.get)(bench)
     }
 
-    /// Sets it in `bench`; the frame snapped to a whole number of internal steps.
+    /// Sets it in `bench`; the frame and the latency snapped to a whole number of internal
+    /// steps.
     pub fn set(&self, bench: &mut Bench, value: f64) {
-        let value = if self.name() == "servo.frame" {
-            snap_frame(value)
-        } else {
-            value
+        let value = match self.name() {
+            "servo.frame" => snap_frame(value),
+            "servo.latency" => snap_latency(value),
+            _ => value,
         };
         (self.0.set)(bench, value);
+    }
+
+    /// Whether its value is snapped to whole internal steps (the frame, the latency).
+    pub fn snaps(&self) -> bool {
+        matches!(self.name(), "servo.frame" | "servo.latency")
+    }
+
+    /// Its [`EFFECTS`] box's upper end, for a servo or rail effect.
+    fn effect_span(&self) -> Option<f64> {
+        EFFECTS
+            .iter()
+            .find(|(name, _)| *name == self.name())
+            .map(|&(_, span)| span)
     }
 
     /// Its search box: the hull of its `[randomize]` range (`ranges`, the start file's table
     /// or `BenchRanges::DEFAULT`: the plausible benches) and `start / FACTOR ..= start ·
     /// FACTOR` (a measured bench may lie outside the plausible ones), log-scaled (each
     /// parameter is a scale: a gain, a friction, a time). A start value of 0 spans from the
-    /// nominal value instead. The frame's box starts at one internal step.
+    /// nominal value instead. The frame's box starts at one internal step. A servo or rail
+    /// effect's box is linear from 0 ([`EFFECTS`]), reaching `start · FACTOR` at least.
     pub fn search_box(&self, start: &Bench, ranges: &BenchRanges) -> Bound {
         let s = self.get(start);
+        if let Some(span) = self.effect_span() {
+            let hi = match self.name() {
+                "servo.latency" => span
+                    .min((dynamics::MAX_LATENCY_FRAMES as f64 * start.servo.frame).max(FRAME_STEP)),
+                "carriage.static" => (span * start.carriage.coulomb).max(1.0),
+                _ => span,
+            };
+            return Bound::linear(0.0, hi.max(s * FACTOR));
+        }
         let reference = if s > 0.0 {
             s
         } else {
@@ -176,6 +222,22 @@ mod tests {
         let kp = Param::of("servo.kp").unwrap();
         let b = kp.search_box(&Bench::NOMINAL, &BenchRanges::DEFAULT);
         assert_eq!((b.min, b.max), (2.5, 40.0));
+        let latency = Param::of("servo.latency").unwrap();
+        let b = latency.search_box(&Bench::NOMINAL, &BenchRanges::DEFAULT);
+        assert_eq!((b.min, b.max, b.scale), (0.0, 0.05, ga::Scale::Linear));
+        let mut dx = Bench::NOMINAL;
+        dx.servo.frame = 1e-3;
+        assert_eq!(latency.search_box(&dx, &BenchRanges::DEFAULT).max, 0.015);
+        let b = Param::of("carriage.static")
+            .unwrap()
+            .search_box(&Bench::NOMINAL, &BenchRanges::DEFAULT);
+        assert_eq!((b.min, b.max), (0.0, 1.0));
+        assert_eq!(snap_latency(0.00031), 2.5e-4);
+        assert_eq!(snap_latency(-1.0), 0.0);
+        // The effects are not fitted by default.
+        for (name, _) in EFFECTS {
+            assert!(FITTABLE.contains(&name) && !DEFAULT_PARAMS.contains(&name));
+        }
         let frame = Param::of("servo.frame").unwrap();
         let mut dx = Bench::NOMINAL;
         dx.servo.frame = 1e-3;

@@ -191,6 +191,35 @@ fn the_truth_replays_its_own_logs_exactly_and_a_fit_recovers_it() {
     std::fs::remove_dir_all(&d).ok();
 }
 
+/// The servo latency, an effect fitted only when named, is recovered from logs of a bench
+/// that has it, from a start without (to the internal step it is snapped to).
+#[test]
+fn a_fit_recovers_the_servo_latency() {
+    let d = dir("latency");
+    let a = d.join("a.mcap");
+    let mut late = truth();
+    late.servo.latency = 0.012;
+    write_log(&a, &late, 2.5, 0.0);
+    let logs = Logs::read(std::slice::from_ref(&a), &[]).unwrap();
+    let mut fitting = Fitting::new(truth());
+    fitting.params = parse_params(Some(&["servo.latency"])).unwrap();
+    fitting.evaluations = 60;
+    fitting.threads = 2;
+    let fitted = identify::identify(&logs, &fitting, &mut Quiet).unwrap();
+    let r = &fitted.report;
+    assert!(r.cost_fitted < r.cost_start * 1e-3, "{r}");
+    let got = fitted.bench.servo.latency;
+    eprintln!("fitted latency {got} s, cost {} -> {}", r.cost_start, r.cost_fitted);
+    assert!(
+        (got - 0.012).abs() <= 2.0 * identify::FRAME_STEP,
+        "fitted {got} s, truth 0.012 s\n{r}"
+    );
+    let mut rest = fitted.bench;
+    rest.servo.latency = 0.0;
+    assert_eq!(rest, truth());
+    std::fs::remove_dir_all(&d).ok();
+}
+
 #[test]
 fn bad_logs_and_names_are_refused_saying_what_is_wrong() {
     let d = dir("bad");
