@@ -103,6 +103,9 @@ pub(crate) struct Params {
     pub(crate) rail_stiction: f64,
     /// `1/v_st²` of the Stribeck speed (s²/m²).
     pub(crate) rail_stribeck_inv2: f64,
+    /// Whether any servo or rail effect is on: off, the step is compiled without them
+    /// (`EFFECTS = false` in the substeps), today's step to the instruction.
+    pub(crate) effects: bool,
 }
 
 impl Params {
@@ -174,6 +177,10 @@ impl Params {
             },
             rail_stiction: c.static_friction - c.coulomb,
             rail_stribeck_inv2: 1.0 / (c.stribeck_speed * c.stribeck_speed),
+            effects: latency_steps > 0
+                || s.deadband > 0.0
+                || s.backlash > 0.0
+                || c.static_friction > c.coulomb,
         })
     }
 }
@@ -232,8 +239,6 @@ pub struct DynamicsLanes<L: Lane> {
     v: [L; 3],
     lift: [L; 2],
     reference: [L; 2],
-    /// The latched references in flight (`servo.latency`).
-    latency: Latency<[L; 2]>,
     /// Each servo's backlash play, its motor's side relative to the output (rad, within
     /// `±servo.backlash/2`).
     play: [L; 2],
@@ -252,6 +257,8 @@ pub struct DynamicsLanes<L: Lane> {
     trig: Trig<L>,
     trig_at: [L; 2],
     resync: bool,
+    /// The latched references in flight (`servo.latency`).
+    latency: Latency<[L; 2]>,
 }
 
 /// The scalar dynamic leg: traces, `simulate`, the bench loop.
@@ -358,28 +365,34 @@ impl<T: Copy> Latency<T> {
         }
     }
 
-    /// One internal step: `latched` is the reference latched at it (at a frame boundary),
-    /// the answer the one that acts from it on (`None`: the one in force stays). Without
-    /// latency, the latched one at once.
+    /// One internal step: at a frame boundary (`latch`) the servos latch `command`;
+    /// `reference`, the one in force, becomes the latched one that acts from this step on, if
+    /// one does. Without latency (or `EFFECTS`), the latched one at once (and nothing else is
+    /// touched).
     #[inline(always)]
-    pub(crate) fn pass(&mut self, p: &Params, latched: Option<T>) -> Option<T> {
-        if p.latency_steps == 0 {
-            return latched;
+    pub(crate) fn pass<const EFFECTS: bool>(
+        &mut self,
+        p: &Params,
+        latch: bool,
+        command: T,
+        reference: &mut T,
+    ) {
+        if !EFFECTS || p.latency_steps == 0 {
+            if latch {
+                *reference = command;
+            }
+            return;
         }
-        if let Some(reference) = latched {
-            self.ring[self.next_in] = reference;
+        if latch {
+            self.ring[self.next_in] = command;
             self.next_in = (self.next_in + 1) % LATENCY_SLOTS;
         }
-        let acting = if self.until_acting == 0 {
+        if self.until_acting == 0 {
             self.until_acting = p.frame_steps;
-            let reference = self.ring[self.next_out];
+            *reference = self.ring[self.next_out];
             self.next_out = (self.next_out + 1) % LATENCY_SLOTS;
-            Some(reference)
-        } else {
-            None
-        };
+        }
         self.until_acting -= 1;
-        acting
     }
 }
 
@@ -387,9 +400,10 @@ impl<T: Copy> Latency<T> {
 /// each joint at its own gain and stall torque (its strength; zero for a released servo or
 /// within the deadband, and, with backlash, while the motor crosses its play: `play`, the
 /// motor's side relative to the output, per joint), minus the back-EMF damping (implicit in
-/// the step, like MuJoCo's joint damping, on the output with or without backlash).
+/// the step, like MuJoCo's joint damping, on the output with or without backlash). Without
+/// `EFFECTS`, no deadband or backlash whatever `p` says.
 #[inline(always)]
-pub(crate) fn servo_torque<L: Lane>(
+pub(crate) fn servo_torque<const EFFECTS: bool, L: Lane>(
     p: &Params,
     reference: [L; 2],
     angles: [L; 2],
@@ -404,7 +418,7 @@ pub(crate) fn servo_torque<L: Lane>(
         clip(error[1] * p.kp[1], z + p.torque_limit[1]),
     ];
     // The effects are scalar flags, the same for every lane: off, the step is today's.
-    if p.deadband > 0.0 {
+    if EFFECTS && p.deadband > 0.0 {
         for (d, e) in drive.iter_mut().zip(error) {
             *d = L::select(e.abs().le(z + p.deadband), z, *d);
         }
@@ -415,7 +429,7 @@ pub(crate) fn servo_torque<L: Lane>(
             *d = z;
         }
     }
-    if p.backlash_half > 0.0 {
+    if EFFECTS && p.backlash_half > 0.0 {
         let half = z + p.backlash_half;
         for j in 0..2 {
             // The motor runs at its free speed relative to the output until it meets the
@@ -438,10 +452,11 @@ pub(crate) fn servo_torque<L: Lane>(
 /// term `−F(v)·v/√(v² + v_r²)`, `F(v) = F_c` or, with stiction,
 /// `F_c + (F_s − F_c)·exp(−(v/v_st)²)`. The slope keeps the regularisation's stiff part
 /// (at `F(v)`) implicit and leaves the Stribeck fall explicit (it softens the friction).
+/// Without `EFFECTS`, no stiction whatever `p` says.
 #[inline(always)]
-pub(crate) fn rail_friction<L: Lane>(p: &Params, v: L, inv_root: L) -> (L, L) {
+pub(crate) fn rail_friction<const EFFECTS: bool, L: Lane>(p: &Params, v: L, inv_root: L) -> (L, L) {
     let cube = inv_root * inv_root * inv_root;
-    if p.rail_stiction > 0.0 {
+    if EFFECTS && p.rail_stiction > 0.0 {
         let z = v.splat(0.0);
         let fall = lanes::exp(-(v * v) * p.rail_stribeck_inv2);
         let dry = fall.mul_add(z + p.rail_stiction, z + p.rail_coulomb);
@@ -703,25 +718,35 @@ impl<L: Lane> DynamicsLanes<L> {
     /// (latched at servo frame boundaries).
     #[inline(always)]
     pub fn step(&mut self, hip: L, knee: L) -> StepLanes<L> {
-        let mut out = self.substep(hip, knee);
+        if self.params.effects || self.carriage_force.is_some() {
+            self.step_with::<true>(hip, knee)
+        } else {
+            self.step_with::<false>(hip, knee)
+        }
+    }
+
+    /// [`step`](Self::step), compiled with the servo and rail effects and the carriage force
+    /// (`EFFECTS`) or without.
+    #[inline(always)]
+    fn step_with<const EFFECTS: bool>(&mut self, hip: L, knee: L) -> StepLanes<L> {
+        let mut out = self.substep::<EFFECTS>(hip, knee);
         for _ in 1..self.params.substeps {
-            out = self.substep(hip, knee);
+            out = self.substep::<EFFECTS>(hip, knee);
         }
         out
     }
 
     /// One internal step of `h`.
     #[inline(always)]
-    fn substep(&mut self, hip: L, knee: L) -> StepLanes<L> {
+    fn substep<const EFFECTS: bool>(&mut self, hip: L, knee: L) -> StepLanes<L> {
         let p = self.params;
         let latch = self.until_frame == 0;
         if latch {
             self.until_frame = p.frame_steps;
         }
         self.until_frame -= 1;
-        if let Some(reference) = self.latency.pass(&p, latch.then_some([hip, knee])) {
-            self.reference = reference;
-        }
+        self.latency
+            .pass::<EFFECTS>(&p, latch, [hip, knee], &mut self.reference);
         let (q, v) = (self.q, self.v);
         let z = hip.splat(0.0);
         // The same choice for every lane (step counting), so every lane width gives the
@@ -737,7 +762,7 @@ impl<L: Lane> DynamicsLanes<L> {
         let mut a: Sym3<L> = p.inertia.mass_matrix(&t);
         let bias = p.inertia.bias(&t, &v);
 
-        let torque = servo_torque(
+        let torque = servo_torque::<EFFECTS, L>(
             &p,
             self.reference,
             [q[1], q[2]],
@@ -777,10 +802,10 @@ impl<L: Lane> DynamicsLanes<L> {
         let rt = lanes::sqrt(vt.mul_add(vt, z + p.slip2));
         let both = (z + 1.0) / (root * rt);
         let (inv_root, inv_rt) = (rt * both, root * both);
-        let (rail, rail_slope) = rail_friction(&p, v[0], inv_root);
+        let (rail, rail_slope) = rail_friction::<EFFECTS, L>(&p, v[0], inv_root);
         let rail = match self.carriage_force {
-            Some(force) => rail + force,
-            None => rail,
+            Some(force) if EFFECTS => rail + force,
+            _ => rail,
         };
         let mu_n = normal * p.friction;
         let tangential = -(mu_n * vt) * inv_rt;

@@ -191,9 +191,19 @@ impl<L: Lane> TwoLegDynamicsLanes<L> {
     /// `(x_b, θ2, θ3)` of that leg (the same carriage), its forces and references its own.
     #[inline(always)]
     pub fn step(&mut self, commands: [(L, L); 2]) -> [StepLanes<L>; 2] {
-        let mut out = self.substep(commands);
+        if self.params.effects {
+            self.step_with::<true>(commands)
+        } else {
+            self.step_with::<false>(commands)
+        }
+    }
+
+    /// [`step`](Self::step), compiled with the servo and rail effects (`EFFECTS`) or without.
+    #[inline(always)]
+    fn step_with<const EFFECTS: bool>(&mut self, commands: [(L, L); 2]) -> [StepLanes<L>; 2] {
+        let mut out = self.substep::<EFFECTS>(commands);
         for _ in 1..self.params.substeps {
-            out = self.substep(commands);
+            out = self.substep::<EFFECTS>(commands);
         }
         out
     }
@@ -202,7 +212,7 @@ impl<L: Lane> TwoLegDynamicsLanes<L> {
     /// system `(M + h C + h² K) Δv = h (f − h K q̇)` assembled per leg into an
     /// [`ArrowMatrix`] and solved by its Schur complement.
     #[inline(always)]
-    fn substep(&mut self, commands: [(L, L); 2]) -> [StepLanes<L>; 2] {
+    fn substep<const EFFECTS: bool>(&mut self, commands: [(L, L); 2]) -> [StepLanes<L>; 2] {
         let p = self.params;
         let latch = self.until_frame == 0;
         if latch {
@@ -213,9 +223,8 @@ impl<L: Lane> TwoLegDynamicsLanes<L> {
             [commands[0].0, commands[0].1],
             [commands[1].0, commands[1].1],
         ];
-        if let Some(reference) = self.latency.pass(&p, latch.then_some(latched)) {
-            self.reference = reference;
-        }
+        self.latency
+            .pass::<EFFECTS>(&p, latch, latched, &mut self.reference);
         let (q, v) = (self.q, self.v);
         let z = q[0].splat(0.0);
         let resync = latch || self.resync;
@@ -236,7 +245,7 @@ impl<L: Lane> TwoLegDynamicsLanes<L> {
 
         // The rail: viscous plus regularised Coulomb (Stribeck with stiction), and its slope.
         let inv_root = (z + 1.0) / lanes::sqrt(v[0].mul_add(v[0], z + p.rail_slip2));
-        let (rail, rail_slope) = rail_friction(&p, v[0], inv_root);
+        let (rail, rail_slope) = rail_friction::<EFFECTS, L>(&p, v[0], inv_root);
         let (hh, hh2) = (z + p.h, z + p.h2);
 
         let mut out = [StepLanes {
@@ -256,7 +265,7 @@ impl<L: Lane> TwoLegDynamicsLanes<L> {
             let angles = [q[j2], q[j3]];
             let rates = [v[j2], v[j3]];
             let leg_v = [v[0], v[j2], v[j3]];
-            let torque = servo_torque(
+            let torque = servo_torque::<EFFECTS, L>(
                 &p,
                 self.reference[i],
                 angles,
