@@ -11,8 +11,8 @@ use lanes::Lane;
 use crate::bench::Bench;
 use crate::model::{ArrowMatrix, Trig};
 use crate::step::{
-    Contact, DynamicsError, Params, StepLanes, Stops, contact, foot_height, foot_x, servo_torque,
-    stops,
+    Contact, DynamicsError, Latency, Params, StepLanes, Stops, contact, foot_height, foot_x,
+    rail_friction, servo_torque, stops,
 };
 
 /// Pairs of legs on one carriage of one bench, a pair per lane of `L`, stepped together:
@@ -40,6 +40,10 @@ pub struct TwoLegDynamicsLanes<L: Lane> {
     q: [L; 5],
     v: [L; 5],
     reference: [[L; 2]; 2],
+    /// Both legs' latched references in flight (`servo.latency`).
+    latency: Latency<[[L; 2]; 2]>,
+    /// Each leg's servos' backlash play (as `DynamicsLanes::play`).
+    play: [[L; 2]; 2],
     steps: u64,
     until_frame: u64,
     /// Per leg, the sines and cosines of the last internal step and the angles they are of
@@ -87,6 +91,8 @@ impl<L: Lane> TwoLegDynamicsLanes<L> {
             q: [zero, hip, knee, hip, knee],
             v: [zero; 5],
             reference: [[hip, knee]; 2],
+            latency: Latency::new(&params, [[hip, knee]; 2]),
+            play: [[zero; 2]; 2],
             steps: 0,
             until_frame: params.first_latch,
             trig: [Trig::new(hip, knee); 2],
@@ -187,9 +193,19 @@ impl<L: Lane> TwoLegDynamicsLanes<L> {
     /// `(x_b, θ2, θ3)` of that leg (the same carriage), its forces and references its own.
     #[inline(always)]
     pub fn step(&mut self, commands: [(L, L); 2]) -> [StepLanes<L>; 2] {
-        let mut out = self.substep(commands);
+        if self.params.effects {
+            self.step_with::<true>(commands)
+        } else {
+            self.step_with::<false>(commands)
+        }
+    }
+
+    /// [`step`](Self::step), compiled with the servo and rail effects (`EFFECTS`) or without.
+    #[inline(always)]
+    fn step_with<const EFFECTS: bool>(&mut self, commands: [(L, L); 2]) -> [StepLanes<L>; 2] {
+        let mut out = self.substep::<EFFECTS>(commands);
         for _ in 1..self.params.substeps {
-            out = self.substep(commands);
+            out = self.substep::<EFFECTS>(commands);
         }
         out
     }
@@ -198,17 +214,19 @@ impl<L: Lane> TwoLegDynamicsLanes<L> {
     /// system `(M + h C + h² K) Δv = h (f − h K q̇)` assembled per leg into an
     /// [`ArrowMatrix`] and solved by its Schur complement.
     #[inline(always)]
-    fn substep(&mut self, commands: [(L, L); 2]) -> [StepLanes<L>; 2] {
+    fn substep<const EFFECTS: bool>(&mut self, commands: [(L, L); 2]) -> [StepLanes<L>; 2] {
         let p = self.params;
         let latch = self.until_frame == 0;
         if latch {
-            self.reference = [
-                [commands[0].0, commands[0].1],
-                [commands[1].0, commands[1].1],
-            ];
             self.until_frame = p.frame_steps;
         }
         self.until_frame -= 1;
+        let latched = [
+            [commands[0].0, commands[0].1],
+            [commands[1].0, commands[1].1],
+        ];
+        self.latency
+            .pass::<EFFECTS>(&p, latch, latched, &mut self.reference);
         let (q, v) = (self.q, self.v);
         let z = q[0].splat(0.0);
         let resync = latch || self.resync;
@@ -227,11 +245,9 @@ impl<L: Lane> TwoLegDynamicsLanes<L> {
         let mut m = p.inertia.two_leg_mass_matrix(self.mass, &t);
         let bias = p.inertia.two_leg_bias(&t, &v);
 
-        // The rail: viscous plus regularised Coulomb, and its slope for the implicit update.
+        // The rail: viscous plus regularised Coulomb (Stribeck with stiction), and its slope.
         let inv_root = (z + 1.0) / lanes::sqrt(v[0].mul_add(v[0], z + p.rail_slip2));
-        let rail = -(v[0] * p.rail_viscous) - v[0] * p.rail_coulomb * inv_root;
-        let rail_slope = (inv_root * inv_root * inv_root)
-            .mul_add_c(p.rail_coulomb * p.rail_slip2, p.rail_viscous);
+        let (rail, rail_slope) = rail_friction::<EFFECTS, L>(&p, v[0], inv_root);
         let (hh, hh2) = (z + p.h, z + p.h2);
 
         let mut out = [StepLanes {
@@ -251,7 +267,14 @@ impl<L: Lane> TwoLegDynamicsLanes<L> {
             let angles = [q[j2], q[j3]];
             let rates = [v[j2], v[j3]];
             let leg_v = [v[0], v[j2], v[j3]];
-            let torque = servo_torque(&p, self.reference[i], angles, rates, [true; 2]);
+            let torque = servo_torque::<EFFECTS, L>(
+                &p,
+                self.reference[i],
+                angles,
+                rates,
+                [true; 2],
+                &mut self.play[i],
+            );
             let Contact {
                 jn,
                 jt,
