@@ -209,7 +209,10 @@ fn a_fit_recovers_the_servo_latency() {
     let r = &fitted.report;
     assert!(r.cost_fitted < r.cost_start * 1e-3, "{r}");
     let got = fitted.bench.servo.latency;
-    eprintln!("fitted latency {got} s, cost {} -> {}", r.cost_start, r.cost_fitted);
+    eprintln!(
+        "fitted latency {got} s, cost {} -> {}",
+        r.cost_start, r.cost_fitted
+    );
     assert!(
         (got - 0.012).abs() <= 2.0 * identify::FRAME_STEP,
         "fitted {got} s, truth 0.012 s\n{r}"
