@@ -517,7 +517,10 @@ impl Transfer {
             bounds: gait::GaitProblem::bounds_of(&config.search_box),
         };
         let genomes: Vec<Vec<f64>> = pool.iter().map(|i| i.genome.clone()).collect();
-        let judged = problem::evaluate_all(&judge, &genomes, self.threads);
+        let mut judged = vec![ga::Evaluation::INVALID; genomes.len()];
+        ga::ParallelEvaluator::new(self.threads)
+            .and_then(|e| e.evaluate(&judge, &genomes, &mut judged))
+            .map_err(|e| fail(gait::describe_ga_error(&e)))?;
         // The feasible gait of least cost; where the trial's scoring finds none feasible (a
         // command a hair below 0 counts there, where the model's rollout checks the actual
         // angles), the one that violates least.

@@ -38,25 +38,3 @@ impl ga::Problem for TrialProblem<'_> {
         Evaluation::constrained(cost / n, violation / n)
     }
 }
-
-/// `problem`'s evaluation of each of `genomes`, on `threads` threads (the result does not
-/// depend on how many).
-pub(super) fn evaluate_all(
-    problem: &TrialProblem<'_>,
-    genomes: &[Vec<f64>],
-    threads: usize,
-) -> Vec<Evaluation> {
-    use ga::Problem as _;
-    let mut out = vec![FAILED; genomes.len()];
-    let chunk = genomes.len().div_ceil(threads.clamp(1, 64)).max(1);
-    std::thread::scope(|scope| {
-        for (slots, part) in out.chunks_mut(chunk).zip(genomes.chunks(chunk)) {
-            scope.spawn(move || {
-                for (slot, g) in slots.iter_mut().zip(part) {
-                    *slot = problem.evaluate(g);
-                }
-            });
-        }
-    });
-    out
-}
